@@ -1,0 +1,47 @@
+"""Shared fixtures: small simulated surveys (session-scoped) and the real data folder."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from waterway_gui.core.simulate import PosErrorModel, SimConfig, simulate
+
+REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
+if not REAL.exists():
+    REAL = Path(os.environ.get("WATERWAY_REAL_DATA", "/work/shared/data/real"))
+
+
+@pytest.fixture(scope="session")
+def real_data() -> Path:
+    """The shared real data folder; skipped locally when absent, required on CI."""
+    if not REAL.is_dir():
+        if os.environ.get("CI"):
+            pytest.fail(f"real data folder {REAL} missing on CI")
+        pytest.skip(f"real data folder {REAL} not available")
+    return REAL
+
+
+def small_config(**kw) -> SimConfig:
+    """A fast simulated survey: 3 strips x 4 frames of 528x396 px."""
+    base = dict(n_strips=3, frames_per_strip=4, scale=0.1, seed=3)
+    base.update(kw)
+    return SimConfig(**base)
+
+
+@pytest.fixture(scope="session")
+def sim_small(tmp_path_factory) -> Path:
+    """Simulated pair with the default POS errors."""
+    out = tmp_path_factory.mktemp("sim_small")
+    simulate(out, small_config())
+    return out
+
+
+@pytest.fixture(scope="session")
+def sim_exact(tmp_path_factory) -> Path:
+    """Simulated pair whose recorded POS is the true POS."""
+    out = tmp_path_factory.mktemp("sim_exact")
+    simulate(out, small_config(errors=PosErrorModel.zero()))
+    return out

@@ -1,0 +1,1 @@
+"""Processing core of Waterway Inspector. Pure Python/NumPy/OpenCV; never imports Qt."""

@@ -1,0 +1,54 @@
+"""Exception hierarchy of the core.
+
+Every error carries the file it concerns (if any) and a short reason, so the CLI and the GUI can
+show one clear line instead of a traceback.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class WaterwayWarning(UserWarning):
+    """A recoverable problem in the input (e.g. an image without GPS that is skipped)."""
+
+
+class WaterwayError(Exception):
+    """Base class of all domain errors raised by the core."""
+
+    def __init__(self, reason: str, path: str | Path | None = None) -> None:
+        self.reason = reason
+        self.path = Path(path) if path is not None else None
+        super().__init__(self.one_line())
+
+    def one_line(self) -> str:
+        """The message shown to the user: ``file: reason`` or just ``reason``."""
+        return f"{self.path}: {self.reason}" if self.path is not None else self.reason
+
+
+class SurveyError(WaterwayError):
+    """An image folder or image cannot be read as a survey."""
+
+
+class PosError(WaterwayError):
+    """A POS table or the POS of an image is missing or malformed."""
+
+
+class CameraError(WaterwayError):
+    """Camera intrinsics cannot be determined or are invalid."""
+
+
+class MosaicError(WaterwayError):
+    """Orthorectification or mosaicking failed (no coverage, bad DEM, ...)."""
+
+
+class RefinementError(WaterwayError):
+    """POS refinement failed."""
+
+
+class ChangeDetectionError(WaterwayError):
+    """Two DOMs cannot be compared (no overlap, wrong CRS, bad weights, ...)."""
+
+
+class Cancelled(Exception):
+    """Raised inside a step when its cancellation token was set."""

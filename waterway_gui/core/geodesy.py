@@ -1,0 +1,57 @@
+"""Working projected CRS (UTM of the survey centroid) and meridian convergence, via pyproj."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from pyproj import CRS, Proj, Transformer
+
+
+def utm_epsg(lat: float, lon: float) -> int:
+    """EPSG code of the WGS84 UTM zone containing ``(lat, lon)``."""
+    zone = int(np.floor((lon + 180.0) / 6.0)) % 60 + 1
+    return (32600 if lat >= 0 else 32700) + zone
+
+
+@dataclass(frozen=True)
+class WorkingCRS:
+    """A projected CRS in metres with conversions to and from WGS84 geographic coordinates."""
+
+    epsg: int
+
+    @cached_property
+    def crs(self) -> CRS:
+        return CRS.from_epsg(self.epsg)
+
+    @cached_property
+    def _fwd(self) -> Transformer:
+        return Transformer.from_crs(4326, self.epsg, always_xy=True)
+
+    @cached_property
+    def _inv(self) -> Transformer:
+        return Transformer.from_crs(self.epsg, 4326, always_xy=True)
+
+    @cached_property
+    def _proj(self) -> Proj:
+        return Proj(self.crs)
+
+    @classmethod
+    def for_points(cls, lat: np.ndarray, lon: np.ndarray) -> WorkingCRS:
+        """The UTM zone of the centroid of the given points."""
+        return cls(utm_epsg(float(np.nanmean(lat)), float(np.nanmean(lon))))
+
+    def to_grid(self, lat: np.ndarray | float, lon: np.ndarray | float) -> tuple:
+        """WGS84 (lat, lon) in degrees to (easting, northing) in metres."""
+        return self._fwd.transform(lon, lat)
+
+    def to_geographic(self, e: np.ndarray | float, n: np.ndarray | float) -> tuple:
+        """(easting, northing) to WGS84 (lat, lon) in degrees."""
+        lon, lat = self._inv.transform(e, n)
+        return lat, lon
+
+    def convergence_deg(self, lat: np.ndarray | float, lon: np.ndarray | float) -> np.ndarray:
+        """Meridian convergence in degrees (pyproj sign: true north lies at grid azimuth -gamma)."""
+        factors = self._proj.get_factors(lon, lat)
+        return np.asarray(factors.meridian_convergence, dtype=float)

@@ -1,0 +1,301 @@
+"""Demo survey simulator: a river reach in UTM, a serpentine low-overlap flight, DJI-like JPEGs.
+
+Frames are rendered by exact projection through the true pose (camera with distortion, ground
+plane or terrain). The recorded POS carries errors like a non-RTK M3E. Ground truth (true poses,
+true orthophotos, change mask, DEM) is written beside the image folders, never inside them.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from datetime import datetime, timedelta
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rasterio
+from PIL import Image
+from rasterio.transform import from_origin
+
+from .atomic import atomic_path
+from .camera import Camera, m3e_wide
+from .geodesy import WorkingCRS
+from .pose import Pose
+from .progress import Progress
+from .scene import WATER, SceneLayout, colourise, land_cover
+
+
+@dataclass
+class PosErrorModel:
+    """POS error magnitudes (1 sigma unless stated) of a non-RTK consumer drone."""
+
+    gnss_bias_h: float = 1.5      # metres, magnitude of the per-flight horizontal bias
+    gnss_bias_v: float = 0.8      # metres
+    gnss_drift: float = 0.3       # metres over the flight (random walk end-point sigma)
+    gnss_noise: float = 0.3       # metres per axis per exposure
+    gnss_noise_v: float = 0.2
+    yaw_bias: float = 1.5         # degrees
+    tilt_bias: float = 0.4        # degrees (pitch and roll)
+    att_noise: float = 0.3        # degrees per exposure
+
+    @classmethod
+    def zero(cls) -> PosErrorModel:
+        return cls(0, 0, 0, 0, 0, 0, 0, 0)
+
+
+@dataclass
+class SimConfig:
+    """Parameters of a simulated survey pair."""
+
+    seed: int = 7
+    lat0: float = 29.975           # the Jiayu reach of the Yangtze
+    lon0: float = 113.93
+    ground_z: float = 22.0         # water level / take-off elevation (m)
+    altitude: float = 100.0        # flying height above the water (m)
+    overlap_forward: float = 0.10
+    overlap_side: float = 0.10
+    n_strips: int = 3
+    frames_per_strip: int = 10
+    scale: float = 0.2             # image size relative to the full 5280x3956 M3E frame
+    speed: float = 10.0            # m/s
+    terrain: bool = False          # banks and dikes rise above the water (DEM in truth/)
+    errors: PosErrorModel = field(default_factory=PosErrorModel)
+    jpeg_quality: int = 92
+    noise_sigma: float = 1.5
+
+
+def plan_flight(cfg: SimConfig, camera: Camera, shift: tuple[float, float] = (0.0, 0.0)):
+    """Planned exposure centres (local x, y), grid headings and strip index, serpentine."""
+    gsd = cfg.altitude / camera.fx
+    along, across = camera.height * gsd, camera.width * gsd
+    step, spacing = (1 - cfg.overlap_forward) * along, (1 - cfg.overlap_side) * across
+    pts = []
+    for s in range(cfg.n_strips):
+        xs = s * spacing
+        ys = np.arange(cfg.frames_per_strip) * step
+        heading = 0.0 if s % 2 == 0 else 180.0
+        if s % 2:
+            ys = ys[::-1]
+        pts += [(xs + shift[0], y + shift[1], heading, s) for y in ys]
+    return pts, along, across
+
+
+class SceneRaster:
+    """The rendered scene of one epoch: RGB, classes, elevation, georeferenced."""
+
+    def __init__(self, rgb: np.ndarray, cls: np.ndarray, elev: np.ndarray, origin: tuple[float, float],
+                 cell: float) -> None:
+        self.rgb, self.cls, self.elev, self.origin, self.cell = rgb, cls, elev, origin, cell
+
+    @property
+    def transform(self):
+        return from_origin(self.origin[0], self.origin[1], self.cell, self.cell)
+
+    def to_pixel(self, e: np.ndarray, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Grid coordinates to fractional (col, row) of cell centres."""
+        return (e - self.origin[0]) / self.cell - 0.5, (self.origin[1] - n) / self.cell - 0.5
+
+    def elevation(self, e: np.ndarray, n: np.ndarray, ground_z: float) -> np.ndarray:
+        c, r = self.to_pixel(e, n)
+        z = cv2.remap(self.elev, c.astype(np.float32), r.astype(np.float32), cv2.INTER_LINEAR,
+                      borderMode=cv2.BORDER_REPLICATE)
+        return ground_z + z
+
+
+def render_frame(scene: SceneRaster, pose: Pose, camera: Camera, ground_z: float, terrain: bool,
+                 vignette: float = 0.25, glint: tuple[float, float] | None = None) -> np.ndarray:
+    """Image seen through ``pose``: exact ray casting onto the ground, bilinear texture lookup."""
+    v, u = np.mgrid[0:camera.height, 0:camera.width].astype(np.float64)
+    rays = pose.rays(camera, u, v)
+    t = (ground_z - pose.C[2]) / rays[..., 2]
+    pts = pose.C + rays * t[..., None]
+    if terrain:
+        for _ in range(6):
+            z = scene.elevation(pts[..., 0], pts[..., 1], ground_z)
+            t = (z - pose.C[2]) / rays[..., 2]
+            pts = pose.C + rays * t[..., None]
+    c, r = scene.to_pixel(pts[..., 0], pts[..., 1])
+    img = cv2.remap(scene.rgb, c.astype(np.float32), r.astype(np.float32), cv2.INTER_LINEAR,
+                    borderMode=cv2.BORDER_REFLECT).astype(np.float32)
+    rr = np.hypot((u - camera.cx) / camera.width, (v - camera.cy) / camera.width)
+    img *= (1.0 - vignette * (rr / 0.6) ** 2)[..., None]
+    if glint is not None:
+        water = cv2.remap(scene.cls, c.astype(np.float32), r.astype(np.float32), cv2.INTER_NEAREST,
+                          borderMode=cv2.BORDER_REFLECT) == WATER
+        g = np.exp(-(((u - glint[0] * camera.width) ** 2 + (v - glint[1] * camera.height) ** 2)
+                     / (2 * (0.08 * camera.width) ** 2)))
+        img += (120 * g * water)[..., None]
+    return img
+
+
+def _dms(deg: float) -> tuple[float, float, float]:
+    a = abs(deg)
+    d = int(a)
+    m = int((a - d) * 60)
+    return float(d), float(m), round((a - d - m / 60) * 3600, 6)
+
+
+def _xmp(pos: dict, camera: Camera) -> bytes:
+    attrs = {
+        "GpsLatitude": f"{pos['lat']:.10f}", "GpsLongitude": f"{pos['lon']:.10f}",
+        "AbsoluteAltitude": f"{pos['alt']:+.3f}", "RelativeAltitude": f"{pos['rel_alt']:+.3f}",
+        "GimbalYawDegree": f"{pos['yaw']:+.4f}", "GimbalPitchDegree": f"{pos['pitch']:+.4f}",
+        "GimbalRollDegree": f"{pos['roll']:+.4f}", "FlightYawDegree": f"{pos['yaw']:+.2f}",
+        "FlightPitchDegree": "+0.00", "FlightRollDegree": "+0.00", "RtkFlag": "0",
+        "CalibratedFocalLength": f"{camera.fx:.4f}",
+        "CalibratedOpticalCenterX": f"{camera.cx + 0.5:.4f}",
+        "CalibratedOpticalCenterY": f"{camera.cy + 0.5:.4f}",
+        "DewarpData": f"2026-01-01;{camera.fx:.4f},{camera.fy:.4f},0.0,0.0,{camera.k1:.6f},"
+                      f"{camera.k2:.6f},{camera.p1:.6f},{camera.p2:.6f},{camera.k3:.6f}",
+    }
+    body = "\n".join(f'   drone-dji:{k}="{v}"' for k, v in attrs.items())
+    return (
+        '<x:xmpmeta xmlns:x="adobe:ns:meta/">\n <rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/'
+        '22-rdf-syntax-ns#">\n  <rdf:Description rdf:about="DJI Meta Data"\n'
+        '    xmlns:tiff="http://ns.adobe.com/tiff/1.0/"\n'
+        '    xmlns:drone-dji="http://www.dji.com/drone-dji/1.0/"\n'
+        '   tiff:Make="DJI"\n   tiff:Model="M3E"\n' + body + ">\n  </rdf:Description>\n"
+        " </rdf:RDF>\n</x:xmpmeta>").encode()
+
+
+def write_dji_jpeg(path: Path, img: np.ndarray, pos: dict, camera: Camera, when: datetime,
+                   quality: int) -> None:
+    """Write a JPEG with EXIF GPS/time/camera tags and a DJI XMP packet, atomically."""
+    exif = Image.Exif()
+    exif[0x010F], exif[0x0110] = "DJI", "M3E"
+    sub = exif.get_ifd(0x8769)
+    sub[0x9003] = when.strftime("%Y:%m:%d %H:%M:%S")
+    sub[0x9291] = f"{when.microsecond // 1000:03d}"
+    sub[0x920A] = 12.29 * camera.width / 5280 * 5280 / camera.width
+    sub[0xA405] = 24
+    sub[0xA002], sub[0xA003] = camera.width, camera.height
+    sub[0xA20E] = sub[0xA20F] = camera.width / 1.73  # pixels per cm over a 17.3 mm wide sensor
+    sub[0xA210] = 3
+    gps = exif.get_ifd(0x8825)
+    gps[0] = b"\x02\x03\x00\x00"
+    gps[1], gps[2] = ("N" if pos["lat"] >= 0 else "S"), _dms(pos["lat"])
+    gps[3], gps[4] = ("E" if pos["lon"] >= 0 else "W"), _dms(pos["lon"])
+    gps[5], gps[6] = b"\x00", round(abs(pos["alt"]), 3)
+    with atomic_path(path) as tmp:
+        Image.fromarray(img).save(tmp, "JPEG", quality=quality, exif=exif.tobytes(),
+                                  xmp=_xmp(pos, camera))
+
+
+def _write_geotiff(path: Path, bands: np.ndarray, transform, epsg: int, nodata=None) -> None:
+    arr = bands if bands.ndim == 3 else bands[None]
+    with atomic_path(path) as tmp:
+        with rasterio.open(tmp, "w", driver="GTiff", width=arr.shape[2], height=arr.shape[1],
+                           count=arr.shape[0], dtype=arr.dtype, crs=f"EPSG:{epsg}",
+                           transform=transform, nodata=nodata, tiled=True, compress="deflate") as ds:
+            ds.write(arr)
+
+
+def _pos_errors(rng: np.random.Generator, n: int, m: PosErrorModel) -> dict[str, np.ndarray]:
+    ang = rng.uniform(0, 2 * np.pi)
+    bias = np.array([m.gnss_bias_h * np.cos(ang), m.gnss_bias_h * np.sin(ang),
+                     m.gnss_bias_v * rng.choice([-1, 1])])
+    walk = np.cumsum(rng.standard_normal((n, 3)), axis=0) / np.sqrt(max(n, 1)) * m.gnss_drift
+    walk[:, 2] *= 0.5
+    noise = rng.standard_normal((n, 3)) * [m.gnss_noise, m.gnss_noise, m.gnss_noise_v]
+    att_bias = np.array([m.yaw_bias * rng.choice([-1, 1]), m.tilt_bias * rng.standard_normal(),
+                         m.tilt_bias * rng.standard_normal()])
+    att = att_bias + rng.standard_normal((n, 3)) * m.att_noise
+    return {"pos": bias + walk + noise, "att": att}
+
+
+def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progress | None = None) -> dict:
+    """Write ``before/``, ``after/`` image folders and ``truth/`` under ``outdir``.
+
+    Returns a summary (paths, CRS, frame counts). Deterministic for a given seed.
+    """
+    cfg = cfg or SimConfig()
+    progress = progress or Progress()
+    out = Path(outdir)
+    camera = m3e_wide(cfg.scale)
+    crs = WorkingCRS.for_points(np.array([cfg.lat0]), np.array([cfg.lon0]))
+    e0, n0 = crs.to_grid(cfg.lat0, cfg.lon0)
+    pts, along, across = plan_flight(cfg, camera)
+    margin = 0.6 * max(along, across) + 20
+    xs = np.array([p[0] for p in pts])
+    ys = np.array([p[1] for p in pts])
+    width_m = xs.max() - xs.min() + 2 * margin
+    height_m = ys.max() - ys.min() + 2 * margin
+    gsd = cfg.altitude / camera.fx
+    cell = round(0.7 * gsd, 3)
+    layout = SceneLayout(width_m, height_m, river_width=min(100.0, 0.3 * width_m), seed=cfg.seed)
+    # Local frame origin (lower-left) in grid coordinates; the flight is centred in the scene.
+    origin_e = float(e0) - width_m / 2
+    origin_n = float(n0) - height_m / 2
+    offset_x = width_m / 2 - (xs.max() + xs.min()) / 2
+    offset_y = height_m / 2 - (ys.max() + ys.min()) / 2
+    truth = out / "truth"
+    truth.mkdir(parents=True, exist_ok=True)
+    rng_master = np.random.default_rng(cfg.seed)
+    summary: dict = {"crs_epsg": crs.epsg, "camera": asdict(camera), "epochs": {},
+                     "config": asdict(cfg)}
+    masks = []
+    for epoch, name in enumerate(("before", "after")):
+        progress.update(0.02 + 0.48 * epoch, f"building the {name} scene")
+        cls, elev, changes = land_cover(layout, cell, np.random.default_rng(cfg.seed), epoch)
+        gain = (1.0, 1.0, 1.0) if epoch == 0 else (0.86, 0.92, 1.06)
+        rgb = colourise(cls, cell, cfg.seed + 100, gain, offset=0.0 if epoch == 0 else 6.0)
+        if not cfg.terrain:
+            elev = np.zeros_like(elev)
+        scene = SceneRaster(rgb, cls, elev, (origin_e, origin_n + height_m), cell)
+        masks.append(cls)
+        _write_geotiff(truth / f"{name}_ortho.tif", np.moveaxis(rgb, 2, 0), scene.transform, crs.epsg)
+        if epoch == 0 and cfg.terrain:
+            _write_geotiff(truth / "dem.tif", (elev + cfg.ground_z).astype(np.float32)[None],
+                           scene.transform, crs.epsg, nodata=-9999.0)
+        if epoch == 0:
+            _write_geotiff(truth / "water_mask.tif", (cls == WATER).astype(np.uint8)[None],
+                           scene.transform, crs.epsg)
+        shift = (0.0, 0.0) if epoch == 0 else (4.0, -6.0)
+        plan, _, _ = plan_flight(cfg, camera, shift)
+        rng = np.random.default_rng(rng_master.integers(1 << 31))
+        errs = _pos_errors(rng, len(plan), cfg.errors)
+        start = datetime(2026, 6, 2, 9, 30) if epoch == 0 else datetime(2026, 10, 20, 14, 5)
+        folder = out / name
+        folder.mkdir(parents=True, exist_ok=True)
+        records = []
+        t = start
+        for i, (px, py, heading, strip) in enumerate(plan):
+            progress.update(0.05 + 0.48 * epoch + 0.43 * i / len(plan), f"{name}: frame {i + 1}/{len(plan)}")
+            if i > 0:
+                t += timedelta(seconds=along * (1 - cfg.overlap_forward) / cfg.speed
+                               if plan[i - 1][3] == strip else 25.0)
+            e = origin_e + px + offset_x + rng.normal(0, 1.0)
+            n = origin_n + py + offset_y + rng.normal(0, 1.0)
+            z = cfg.ground_z + cfg.altitude + rng.normal(0, 0.5)
+            lat, lon = crs.to_geographic(e, n)
+            gamma = float(crs.convergence_deg(lat, lon))
+            true_yaw = heading + rng.normal(0, 2.0) + gamma
+            true_pitch, true_roll = -90.0 + rng.normal(0, 0.6), rng.normal(0, 0.6)
+            pose = Pose.from_dji(e, n, z, true_yaw, true_pitch, true_roll, gamma)
+            glint = (0.7 + 0.1 * np.sin(i), 0.3) if epoch == 1 else (0.3, 0.6)
+            img = render_frame(scene, pose, camera, cfg.ground_z, cfg.terrain, glint=glint)
+            img += rng.normal(0, cfg.noise_sigma, img.shape)
+            img = np.clip(img, 0, 255).astype(np.uint8)
+            de, dn, dz = errs["pos"][i]
+            rlat, rlon = crs.to_geographic(e + de, n + dn)
+            rec = {"image": f"DJI_{t:%Y%m%d%H%M%S}_{i + 1:04d}_W.JPG", "lat": float(rlat),
+                   "lon": float(rlon), "alt": float(z + dz), "rel_alt": float(z + dz - cfg.ground_z),
+                   "yaw": float((true_yaw + errs["att"][i, 0] + 180) % 360 - 180),
+                   "pitch": float(true_pitch + errs["att"][i, 1]),
+                   "roll": float(true_roll + errs["att"][i, 2])}
+            write_dji_jpeg(folder / rec["image"], img, rec, camera, t, cfg.jpeg_quality)
+            records.append({"recorded": rec, "true": {
+                "e": e, "n": n, "z": z, "lat": float(lat), "lon": float(lon),
+                "yaw": float((true_yaw + 180) % 360 - 180), "pitch": true_pitch, "roll": true_roll,
+                "strip": strip, "time": t.isoformat()}})
+        (truth / f"{name}_poses.json").write_text(json.dumps(records, indent=1))
+        summary["epochs"][name] = {"folder": str(folder), "frames": len(records),
+                                   "changes": [{**c, "e": origin_e + c["x"], "n": origin_n + c["y"]}
+                                               for c in changes]}
+    changed = (masks[0] != masks[1]).astype(np.uint8)
+    _write_geotiff(truth / "change_mask.tif", changed[None], scene.transform, crs.epsg)
+    summary.update({"cell": cell, "ground_z": cfg.ground_z, "scene_origin": [origin_e, origin_n + height_m]})
+    (truth / "scene.json").write_text(json.dumps(summary, indent=1, default=str))
+    progress.update(1.0, "simulation done")
+    return summary

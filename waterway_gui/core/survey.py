@@ -1,0 +1,313 @@
+"""A survey: the images of one flight, their POS (from metadata or a CSV), camera and strips."""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field, replace
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from .camera import Camera, focal_from_35mm, load_camera
+from .errors import CameraError, PosError, SurveyError, WaterwayWarning
+from .geodesy import WorkingCRS
+from .metadata import ImageMeta, exif_datetime, gps_degrees, read_image_meta
+from .pos import PosRecord, read_pos_csv
+from .pose import Pose
+
+IMAGE_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff")
+# Non-RTK defaults (1 sigma) for a consumer DJI POS: GNSS metres, gimbal degrees.
+DEFAULT_STD_H = 1.5
+DEFAULT_STD_V = 1.0
+DEFAULT_STD_ATT = 1.0
+
+
+def _num(values: dict, *keys: str) -> float | None:
+    for k in keys:
+        v = values.get(k)
+        if v is None or v == "":
+            continue
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            continue
+        if f == f:
+            return f
+    return None
+
+
+@dataclass
+class Exposure:
+    """One image with its POS (geographic position, DJI angles) as recorded or refined."""
+
+    name: str
+    path: Path
+    width: int
+    height: int
+    lat: float
+    lon: float
+    alt: float
+    yaw: float
+    pitch: float
+    roll: float
+    time: datetime | None = None
+    rel_alt: float | None = None
+    std_h: float = DEFAULT_STD_H
+    std_v: float = DEFAULT_STD_V
+    std_att: float = DEFAULT_STD_ATT
+    rtk_flag: int | None = None
+    make: str = ""
+    model: str = ""
+    strip: int = 0
+    warnings: list[str] = field(default_factory=list)
+
+
+def camera_from_meta(meta: ImageMeta) -> Camera:
+    """Intrinsics from XMP calibration, else EXIF focal plane resolution, else 35 mm equivalent."""
+    x, e, w, h = meta.xmp, meta.exif, meta.width, meta.height
+    name = f"{e.get('Make', '')} {e.get('Model', '')}".strip() or "camera"
+    cal_f = _num(x, "CalibratedFocalLength")
+    cal_cx, cal_cy = _num(x, "CalibratedOpticalCenterX"), _num(x, "CalibratedOpticalCenterY")
+    dewarp = x.get("DewarpData", "")
+    if cal_f and cal_cx and cal_cy:
+        # The calibration describes the native sensor; the file may have been downsampled.
+        native_w, native_h = 2 * cal_cx, 2 * cal_cy
+        s = w / native_w
+        fx = fy = cal_f
+        cx, cy, k = cal_cx, cal_cy, [0.0] * 5
+        if ";" in dewarp:
+            try:
+                vals = [float(t) for t in dewarp.split(";", 1)[1].split(",")]
+                fx, fy = vals[0], vals[1]
+                cx, cy = native_w / 2 + vals[2], native_h / 2 + vals[3]
+                k = vals[4:9]
+            except (ValueError, IndexError):
+                pass
+        return Camera(w, h, fx * s, fy * s, (cx + 0.5) * s - 0.5, (cy + 0.5) * (h / native_h) - 0.5,
+                      k1=k[0], k2=k[1], p1=k[2], p2=k[3], k3=k[4], name=name)
+    f_mm = _num(e, "FocalLength")
+    res = _num(e, "FocalPlaneXResolution")
+    unit = {2: 25.4, 3: 10.0, 4: 1.0}.get(int(_num(e, "FocalPlaneResolutionUnit") or 2), 25.4)
+    exif_w = _num(e, "ExifImageWidth", "PixelXDimension") or w
+    if f_mm and res:
+        f = f_mm * res / unit * (w / exif_w)
+    elif _num(e, "FocalLengthIn35mmFilm"):
+        f = focal_from_35mm(_num(e, "FocalLengthIn35mmFilm"), w, h)
+    else:
+        raise CameraError("no focal length in EXIF/XMP; give a camera JSON file", meta.path)
+    return Camera(w, h, f, f, (w - 1) / 2, (h - 1) / 2, name=name)
+
+
+def exposure_from_meta(meta: ImageMeta) -> Exposure:
+    """Interpret metadata as a POS record, applying the known DJI firmware quirks."""
+    x, e, g = meta.xmp, meta.exif, meta.gps
+    notes: list[str] = []
+    lat = _num(x, "GpsLatitude", "Latitude")
+    lon = _num(x, "GpsLongitude", "GpsLongtitude", "Longitude")
+    if lat is None or lon is None:
+        lat = gps_degrees(g.get("GPSLatitude"), g.get("GPSLatitudeRef"))
+        lon = gps_degrees(g.get("GPSLongitude"), g.get("GPSLongitudeRef"))
+    if lat is None or lon is None or (lat == 0 and lon == 0):
+        raise PosError("no GPS position in EXIF or XMP", meta.path)
+    alt = _num(x, "AbsoluteAltitude")
+    if alt is None:
+        alt = _num(g, "GPSAltitude")
+        ref = g.get("GPSAltitudeRef")
+        if alt is not None and ref in (b"\x01", 1):
+            alt = -alt
+    if alt is None:
+        raise PosError("no altitude in EXIF or XMP", meta.path)
+    rel = _num(x, "RelativeAltitude")
+    gimbal = [_num(x, f"Gimbal{a}Degree") for a in ("Yaw", "Pitch", "Roll")]
+    flight = [_num(x, f"Flight{a}Degree") for a in ("Yaw", "Pitch", "Roll")]
+    sensefly = [_num(x, a) for a in ("Yaw", "Pitch", "Roll")]
+    if all(v is not None for v in gimbal) and any(v != 0 for v in gimbal):
+        yaw, pitch, roll = gimbal
+    elif all(v is not None for v in gimbal) and flight[0] is not None:
+        yaw, pitch, roll = flight[0], -90.0, 0.0
+        notes.append("gimbal angles all 0.00 (firmware quirk): flight yaw used, nadir camera assumed")
+    elif sensefly[0] is not None:
+        # senseFly: Pitch/Roll are deviations from nadir, Yaw the heading.
+        yaw, pitch, roll = sensefly[0], -90.0 + (sensefly[1] or 0.0), sensefly[2] or 0.0
+    elif flight[0] is not None:
+        yaw, pitch, roll = flight[0], -90.0, 0.0
+        notes.append("no gimbal angles: flight yaw used, nadir camera assumed")
+    else:
+        yaw, pitch, roll = 0.0, -90.0, 0.0
+        notes.append("no attitude in metadata: nadir, yaw 0 assumed")
+    if abs(abs(roll) - 180.0) < 5.0:
+        # M3E quirk: roll +-180 with yaw+180 describes the same nadir view.
+        yaw, roll = yaw + 180.0, roll - 180.0 * np.sign(roll)
+        notes.append("roll ±180 with yaw+180 normalised")
+    yaw = (yaw + 180.0) % 360.0 - 180.0
+    exp = Exposure(meta.path.name, meta.path, meta.width, meta.height, lat, lon, alt, yaw, pitch,
+                   roll, time=exif_datetime(e), rel_alt=rel, make=str(e.get("Make", "")),
+                   model=str(e.get("Model", "")), warnings=notes)
+    flag = _num(x, "RtkFlag")
+    if flag is not None:
+        exp.rtk_flag = int(flag)
+        std_lon, std_lat, std_hgt = (_num(x, k) for k in ("RtkStdLon", "RtkStdLat", "RtkStdHgt"))
+        if flag >= 16 and std_lon and std_lat:
+            exp.std_h = float(np.hypot(std_lon, std_lat) / np.sqrt(2))
+            exp.std_v = std_hgt or exp.std_v
+    acc_h, acc_v = _num(x, "GPSXYAccuracy"), _num(x, "GPSZAccuracy")
+    if acc_h:
+        exp.std_h = acc_h
+    if acc_v:
+        exp.std_v = acc_v
+    return exp
+
+
+def detect_strips(e: np.ndarray, n: np.ndarray, turn_deg: float = 45.0) -> np.ndarray:
+    """Strip index per exposure (in time order) from changes of the course over ground.
+
+    Consecutive legs with a similar course form a strip; a single leg between two strips (the
+    turn) is a transition, and each exposure takes the strip of the leg that brought it in, unless
+    that leg is a transition.
+    """
+    count = len(e)
+    if count < 3:
+        return np.zeros(count, dtype=int)
+    course = np.degrees(np.arctan2(np.diff(e), np.diff(n)))
+    group = np.zeros(len(course), dtype=int)
+    ref = course[0]
+    for i in range(1, len(course)):
+        if abs((course[i] - ref + 180) % 360 - 180) > turn_deg:
+            group[i] = group[i - 1] + 1
+            ref = course[i]
+        else:
+            group[i] = group[i - 1]
+    sizes = np.bincount(group)
+    transition = (sizes[group] == 1) & (np.arange(len(course)) > 0) & (np.arange(len(course)) < len(course) - 1)
+    leg = np.empty(count, dtype=int)
+    leg[0] = group[0]
+    for i in range(1, count):
+        incoming = i - 1
+        if transition[incoming] and i < count - 1:
+            leg[i] = group[i]
+        else:
+            leg[i] = group[incoming]
+    return np.unique(leg, return_inverse=True)[1]
+
+
+@dataclass
+class Survey:
+    """A flight: exposures in time order, camera, working CRS and ground reference."""
+
+    folder: Path
+    exposures: list[Exposure]
+    camera: Camera
+    crs: WorkingCRS
+    ground_z: float
+    skipped: list[str] = field(default_factory=list)
+
+    @property
+    def names(self) -> list[str]:
+        return [x.name for x in self.exposures]
+
+    def grid_positions(self) -> np.ndarray:
+        """(N, 3) camera centres in the working CRS (E, N, altitude)."""
+        lat = np.array([x.lat for x in self.exposures])
+        lon = np.array([x.lon for x in self.exposures])
+        e, n = self.crs.to_grid(lat, lon)
+        return np.stack([e, n, [x.alt for x in self.exposures]], axis=1)
+
+    def poses(self) -> list[Pose]:
+        """Grid poses of every exposure (convergence applied)."""
+        pos = self.grid_positions()
+        out = []
+        for x, p in zip(self.exposures, pos):
+            gamma = float(self.crs.convergence_deg(x.lat, x.lon))
+            out.append(Pose.from_dji(p[0], p[1], p[2], x.yaw, x.pitch, x.roll, gamma))
+        return out
+
+    def with_pos(self, table: dict[str, PosRecord], source: str = "POS table") -> Survey:
+        """A copy whose exposures take position/attitude from a POS table (by image name)."""
+        new = []
+        missing = []
+        for x in self.exposures:
+            rec = table.get(x.name) or table.get(Path(x.name).stem)
+            if rec is None:
+                missing.append(x.name)
+                continue
+            new.append(replace(x, lat=rec.lat, lon=rec.lon, alt=rec.alt if rec.alt is not None else x.alt,
+                               yaw=rec.yaw if rec.yaw is not None else x.yaw,
+                               pitch=rec.pitch if rec.pitch is not None else x.pitch,
+                               roll=rec.roll if rec.roll is not None else x.roll,
+                               std_h=rec.std_h or x.std_h, std_v=rec.std_v or x.std_v,
+                               std_att=rec.std_att or x.std_att, warnings=list(x.warnings)))
+        if not new:
+            raise PosError(f"no image of the survey is listed in the {source}")
+        if missing:
+            warnings.warn(f"{len(missing)} images not in the {source}, left out: "
+                          f"{', '.join(missing[:5])}", WaterwayWarning, stacklevel=2)
+        return replace(self, exposures=new, skipped=self.skipped + missing)
+
+
+def list_images(folder: Path) -> list[Path]:
+    """Image files of a survey folder, sorted by name."""
+    return sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
+
+
+def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
+                camera_json: str | Path | None = None, ground_z: float | None = None) -> Survey:
+    """Read a survey folder; images without GPS are skipped with a warning.
+
+    Raises :class:`SurveyError` when the folder holds no usable image.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise SurveyError("not a folder", folder)
+    files = list_images(folder)
+    if not files:
+        raise SurveyError("no JPEG or TIFF images in the folder", folder)
+    exposures, skipped, cameras = [], [], {}
+    for f in files:
+        try:
+            meta = read_image_meta(f)
+            x = exposure_from_meta(meta) if pos_csv is None else _exposure_no_gps(meta)
+            cameras.setdefault((meta.width, meta.height), meta)
+        except (PosError, SurveyError) as exc:
+            warnings.warn(f"skipped: {exc.one_line()}", WaterwayWarning, stacklevel=2)
+            skipped.append(f.name)
+            continue
+        exposures.append(x)
+    if not exposures:
+        raise SurveyError(f"no usable image ({len(skipped)} skipped: no GPS or unreadable)", folder)
+    sizes = {(x.width, x.height) for x in exposures}
+    if len(sizes) > 1:
+        raise SurveyError(f"images of different sizes {sorted(sizes)}: one camera per survey", folder)
+    camera = load_camera(camera_json) if camera_json else camera_from_meta(next(iter(cameras.values())))
+    if (camera.width, camera.height) != next(iter(sizes)):
+        camera = camera.scaled(*next(iter(sizes)))
+    survey = Survey(folder, exposures, camera, WorkingCRS(4326), 0.0, skipped)
+    if pos_csv is not None:
+        survey = survey.with_pos(read_pos_csv(pos_csv), f"POS table {Path(pos_csv).name}")
+    return finalise_survey(survey, ground_z)
+
+
+def _exposure_no_gps(meta: ImageMeta) -> Exposure:
+    try:
+        return exposure_from_meta(meta)
+    except PosError:
+        return Exposure(meta.path.name, meta.path, meta.width, meta.height, 0.0, 0.0, 0.0, 0.0,
+                        -90.0, 0.0, time=exif_datetime(meta.exif))
+
+
+def finalise_survey(survey: Survey, ground_z: float | None = None) -> Survey:
+    """Order by time, choose the UTM working CRS, the ground elevation and the strips."""
+    xs = sorted(survey.exposures, key=lambda x: (x.time or datetime.min, x.name))
+    lat = np.array([x.lat for x in xs])
+    lon = np.array([x.lon for x in xs])
+    crs = WorkingCRS.for_points(lat, lon)
+    if ground_z is None:
+        rel = [x.alt - x.rel_alt for x in xs if x.rel_alt is not None]
+        ground_z = float(np.median(rel)) if rel else float(np.median([x.alt for x in xs]) - 100.0)
+        if not rel:
+            warnings.warn(f"{survey.folder}: no RelativeAltitude; ground assumed 100 m below the "
+                          "median altitude (give --ground-elevation)", WaterwayWarning, stacklevel=2)
+    e, n = crs.to_grid(lat, lon)
+    for x, s in zip(xs, detect_strips(np.asarray(e), np.asarray(n))):
+        x.strip = int(s)
+    return replace(survey, exposures=xs, crs=crs, ground_z=float(ground_z))
