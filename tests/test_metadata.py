@@ -31,7 +31,7 @@ def test_p4rtk_tiff_xmp_rtk_and_dewarp_scaled_to_image(real_data):
     cam = camera_from_meta(meta)
     assert (cam.width, cam.height) == (1368, 912)
     assert cam.fx == pytest.approx(3657.02 / 4, rel=1e-6)
-    assert cam.cx == pytest.approx((2736 - 4.03 + 0.5) / 4 - 0.5, rel=1e-6)
+    assert cam.cx == pytest.approx((2736 - 4.03) / 4 - 0.5, rel=1e-6)
     assert cam.k1 == pytest.approx(-0.267098)
 
 

@@ -242,7 +242,9 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
         rgb = colourise(cls, cell, cfg.seed + 100, gain, offset=0.0 if epoch == 0 else 6.0)
         if not cfg.terrain:
             elev = np.zeros_like(elev)
-        scene = SceneRaster(rgb, cls, elev, (origin_e, origin_n + height_m), cell)
+        # The camera integrates over its pixel: render from a low-passed scene (PSF), not aliased.
+        psf = cv2.GaussianBlur(rgb, (0, 0), 0.5 * gsd / cell)
+        scene = SceneRaster(psf, cls, elev, (origin_e, origin_n + height_m), cell)
         masks.append(cls)
         _write_geotiff(truth / f"{name}_ortho.tif", np.moveaxis(rgb, 2, 0), scene.transform, crs.epsg)
         if epoch == 0 and cfg.terrain:

@@ -84,7 +84,9 @@ def camera_from_meta(meta: ImageMeta) -> Camera:
                 k = vals[4:9]
             except (ValueError, IndexError):
                 pass
-        return Camera(w, h, fx * s, fy * s, (cx + 0.5) * s - 0.5, (cy + 0.5) * (h / native_h) - 0.5,
+        # DJI optical centres are measured from the image corner (width/2 at the centre);
+        # ours from the centre of the top-left pixel.
+        return Camera(w, h, fx * s, fy * s, cx * s - 0.5, cy * (h / native_h) - 0.5,
                       k1=k[0], k2=k[1], p1=k[2], p2=k[3], k3=k[4], name=name)
     f_mm = _num(e, "FocalLength")
     res = _num(e, "FocalPlaneXResolution")

@@ -1,0 +1,239 @@
+"""Tie points between overlapping frames: SIFT inside the overlap that the POS predicts, ratio
+test, mutual consistency and RANSAC. One place for matching: the seam-error measure and the EKF
+both use it."""
+
+from __future__ import annotations
+
+from concurrent.futures import Executor, ThreadPoolExecutor
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from shapely.geometry import Polygon
+
+from .camera import Camera
+from .ortho import footprint
+from .pose import Pose
+from .progress import Progress
+
+
+@dataclass
+class FrameFeatures:
+    """Keypoints (full-resolution pixel coordinates) and SIFT descriptors of one frame."""
+
+    uv: np.ndarray
+    desc: np.ndarray
+
+
+@dataclass
+class TiePair:
+    """Matched observations of the same ground features in frames ``i`` and ``j``."""
+
+    i: int
+    j: int
+    kind: str              # "forward" (same strip) or "side" (neighbouring strips)
+    uv_i: np.ndarray       # (n, 2) pixels in frame i
+    uv_j: np.ndarray       # (n, 2) pixels in frame j
+    candidates: int = 0    # putative matches before RANSAC
+
+    @property
+    def count(self) -> int:
+        return len(self.uv_i)
+
+
+@dataclass
+class MatchOptions:
+    """Feature matching parameters."""
+
+    max_dim: int = 1400          # frames are downscaled to at most this many pixels wide
+    n_features: int = 6000
+    ratio: float = 0.8
+    ransac_px: float = 3.0       # in downscaled pixels
+    margin_m: float = 12.0       # search margin around the predicted overlap (POS error)
+    min_overlap_m2: float = 20.0
+    min_matches: int = 8
+    refine_patch: int = 24       # ground patch (px) for sub-pixel refinement; 0 disables
+    refine_min_response: float = 0.2
+
+
+def detect_features(image: np.ndarray, options: MatchOptions) -> FrameFeatures:
+    """SIFT on a downscaled grey frame; coordinates returned in full-resolution pixels."""
+    grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
+    s = min(1.0, options.max_dim / max(grey.shape))
+    small = cv2.resize(grey, None, fx=s, fy=s, interpolation=cv2.INTER_AREA) if s < 1 else grey
+    sift = cv2.SIFT_create(nfeatures=options.n_features)
+    kps, desc = sift.detectAndCompute(small, None)
+    if desc is None or not kps:
+        return FrameFeatures(np.zeros((0, 2)), np.zeros((0, 128), np.float32))
+    uv = (np.array([k.pt for k in kps]) + 0.5) / s - 0.5
+    return FrameFeatures(uv, desc)
+
+
+def _in_polygon(uv: np.ndarray, pose: Pose, camera: Camera, ground, poly: Polygon) -> np.ndarray:
+    """Which pixels of a frame fall, on the ground, inside ``poly``."""
+    import shapely
+
+    if len(uv) == 0 or poly.is_empty:
+        return np.zeros(len(uv), bool)
+    pts = ground.intersect(pose, pose.rays(camera, uv[:, 0], uv[:, 1]))
+    ok = np.isfinite(pts).all(axis=1)
+    inside = np.zeros(len(uv), bool)
+    inside[ok] = shapely.contains_xy(poly, pts[ok, 0], pts[ok, 1])
+    return inside
+
+
+def candidate_pairs(poses: list[Pose], camera: Camera, ground, strips: list[int],
+                    options: MatchOptions) -> list[tuple[int, int, str, Polygon]]:
+    """Pairs of frames whose footprints overlap (with the search margin), and the search area."""
+    fps = [footprint(p, camera, ground) for p in poses]
+    out = []
+    for i in range(len(poses)):
+        for j in range(i + 1, len(poses)):
+            a, b = fps[i], fps[j]
+            if a.is_empty or b.is_empty or not a.buffer(options.margin_m).intersects(b):
+                continue
+            area = a.buffer(options.margin_m).intersection(b.buffer(options.margin_m))
+            if area.area < options.min_overlap_m2:
+                continue
+            kind = "forward" if strips[i] == strips[j] else "side"
+            out.append((i, j, kind, area))
+    return out
+
+
+def match_pair(fi: FrameFeatures, fj: FrameFeatures, pose_i: Pose, pose_j: Pose, camera: Camera,
+               ground, area: Polygon, options: MatchOptions) -> tuple[np.ndarray, np.ndarray, int]:
+    """Mutual nearest-neighbour SIFT matches inside ``area`` passing ratio test and RANSAC."""
+    si = _in_polygon(fi.uv, pose_i, camera, ground, area)
+    sj = _in_polygon(fj.uv, pose_j, camera, ground, area)
+    if si.sum() < options.min_matches or sj.sum() < options.min_matches:
+        return np.zeros((0, 2)), np.zeros((0, 2)), 0
+    ui, di = fi.uv[si], fi.desc[si]
+    uj, dj = fj.uv[sj], fj.desc[sj]
+    bf = cv2.BFMatcher(cv2.NORM_L2)
+    fwd = bf.knnMatch(di, dj, k=2)
+    back = {m[0].queryIdx: m[0].trainIdx for m in bf.knnMatch(dj, di, k=1) if m}
+    pairs = [(m[0].queryIdx, m[0].trainIdx) for m in fwd
+             if len(m) == 2 and m[0].distance < options.ratio * m[1].distance
+             and back.get(m[0].trainIdx) == m[0].queryIdx]
+    if len(pairs) < options.min_matches:
+        return np.zeros((0, 2)), np.zeros((0, 2)), len(pairs)
+    a = ui[[p[0] for p in pairs]]
+    b = uj[[p[1] for p in pairs]]
+    s = min(1.0, options.max_dim / max(camera.width, camera.height))
+    # The ground is near-planar at this scale: a homography explains true matches.
+    _, inl = cv2.findHomography(a, b, cv2.USAC_MAGSAC, options.ransac_px / s, maxIters=5000,
+                                confidence=0.999)
+    if inl is None:
+        return np.zeros((0, 2)), np.zeros((0, 2)), len(pairs)
+    keep = inl.ravel().astype(bool)
+    return a[keep], b[keep], len(pairs)
+
+
+def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centres: np.ndarray,
+                    step: float, size: int) -> np.ndarray:
+    """Grey ground-rectified patches (n, size, size) around ground points, north up."""
+    off = (np.arange(size) - (size - 1) / 2) * step
+    de, dn = np.meshgrid(off, -off)
+    e = centres[:, 0, None, None] + de[None]
+    n = centres[:, 1, None, None] + dn[None]
+    z = ground.elevation(e.reshape(-1, size), n.reshape(-1, size)).reshape(e.shape)
+    u, v, _ = pose.project(camera, np.stack([e, n, z], axis=-1))
+    grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
+    out = cv2.remap(grey.astype(np.float32), np.nan_to_num(u, nan=-1e4).reshape(-1, size).astype(np.float32),
+                    np.nan_to_num(v, nan=-1e4).reshape(-1, size).astype(np.float32), cv2.INTER_LINEAR,
+                    borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+    return out.reshape(-1, size, size)
+
+
+def refine_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, camera: Camera,
+                ground, uv_i: np.ndarray, uv_j: np.ndarray, options: MatchOptions) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-pixel ties: phase correlation of ground-rectified patches around each SIFT match.
+
+    Frame i's observation is kept; frame j's is moved to where the patch content really lies.
+    Ties whose correlation is weak or disagrees with SIFT by more than 3 px are dropped.
+    """
+    size = options.refine_patch
+    if size <= 0 or len(uv_i) == 0:
+        return uv_i, uv_j
+    gi = ground.intersect(pose_i, pose_i.rays(camera, uv_i[:, 0], uv_i[:, 1]))
+    gj = ground.intersect(pose_j, pose_j.rays(camera, uv_j[:, 0], uv_j[:, 1]))
+    step = float(np.median(np.hypot(*np.diff(ground.intersect(
+        pose_j, pose_j.rays(camera, np.array([camera.cx, camera.cx + 1]), np.array([camera.cy] * 2))),
+        axis=0)[0, :2])))
+    pa = _ground_patches(img_i, pose_i, camera, ground, gi, step, size)
+    pb = _ground_patches(img_j, pose_j, camera, ground, gj, step, size)
+    win = cv2.createHanningWindow((size, size), cv2.CV_64F)
+    keep = np.zeros(len(uv_i), bool)
+    target = gj.copy()
+    for k in range(len(uv_i)):
+        a, b = pa[k], pb[k]
+        if (a < 0).any() or (b < 0).any() or a.std() < 1.0:
+            continue
+        (dx, dy), resp = cv2.phaseCorrelate((a - a.mean()).astype(np.float64),
+                                            (b - b.mean()).astype(np.float64), win)
+        if resp < options.refine_min_response or np.hypot(dx, dy) > 3.0:
+            continue
+        target[k, 0] += dx * step
+        target[k, 1] -= dy * step
+        keep[k] = True
+    u, v, _ = pose_j.project(camera, target[keep])
+    return uv_i[keep], np.column_stack([u, v])
+
+
+def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: list[int],
+                 options: MatchOptions | None = None, progress: Progress | None = None,
+                 executor: Executor | None = None) -> list[TiePair]:
+    """Tie points for every overlapping pair of a survey (features once per frame)."""
+    opts = options or MatchOptions()
+    progress = progress or Progress()
+    pairs = candidate_pairs(poses, camera, ground, strips, opts)
+    needed = sorted({k for p in pairs for k in p[:2]})
+    own = executor is None
+    pool = executor or ThreadPoolExecutor(max_workers=2)
+    feats: dict[int, FrameFeatures] = {}
+    try:
+        for n, (k, f) in enumerate(zip(needed, pool.map(lambda k: detect_features(load_image(k), opts), needed))):
+            feats[k] = f
+            progress.update(0.6 * (n + 1) / max(len(needed), 1), f"features {n + 1}/{len(needed)}")
+
+        def job(p):
+            i, j, kind, area = p
+            a, b, cand = match_pair(feats[i], feats[j], poses[i], poses[j], camera, ground, area, opts)
+            if len(a) >= opts.min_matches:
+                a, b = refine_ties(load_image(i), load_image(j), poses[i], poses[j], camera, ground,
+                                   a, b, opts)
+            return TiePair(i, j, kind, a, b, cand)
+
+        out = []
+        for n, tp in enumerate(pool.map(job, pairs)):
+            out.append(tp)
+            progress.update(0.6 + 0.4 * (n + 1) / max(len(pairs), 1), f"pairs {n + 1}/{len(pairs)}")
+    finally:
+        if own:
+            pool.shutdown(wait=True)
+    return out
+
+
+def save_ties(path, ties: list[TiePair]) -> None:
+    """Store tie points as a plain .npz (no pickle) so a later step can reuse them."""
+    from .atomic import atomic_path
+
+    rows = [np.column_stack([np.full(t.count, t.i), np.full(t.count, t.j),
+                             np.full(t.count, 1 if t.kind == "side" else 0), t.uv_i, t.uv_j])
+            for t in ties if t.count]
+    arr = np.vstack(rows) if rows else np.zeros((0, 7))
+    meta = np.array([[t.i, t.j, 1 if t.kind == "side" else 0, t.candidates] for t in ties]).reshape(-1, 4)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez_compressed(fh, ties=arr, pairs=meta)
+
+
+def load_ties(path) -> list[TiePair]:
+    """Read tie points written by :func:`save_ties`."""
+    with np.load(path, allow_pickle=False) as z:
+        arr, meta = z["ties"], z["pairs"]
+    out = []
+    for i, j, side, cand in meta.astype(int):
+        sel = (arr[:, 0] == i) & (arr[:, 1] == j)
+        out.append(TiePair(int(i), int(j), "side" if side else "forward", arr[sel, 3:5], arr[sel, 5:7], int(cand)))
+    return out

@@ -1,0 +1,253 @@
+"""Seamless DOM mosaics: most-nadir frame per cell, narrow feathering, gain balancing, tiled
+GeoTIFF written window by window (memory bounded by a few frames plus a few tiles)."""
+
+from __future__ import annotations
+
+import json
+import time
+from collections import OrderedDict
+from concurrent.futures import Executor, ThreadPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rasterio
+from rasterio.enums import Resampling
+from rasterio.windows import Window
+from shapely.geometry import box, mapping
+from shapely.ops import unary_union
+
+from .atomic import atomic_path, write_text_atomic
+from .camera import Camera
+from .errors import MosaicError, SurveyError
+from .ortho import Grid, footprint, native_gsd, warp_frame
+from .pose import Pose
+from .progress import Progress
+
+TILE = 512
+
+
+class FrameCache:
+    """Decoded frames, least recently used first out (bounded memory)."""
+
+    def __init__(self, paths: list[Path], capacity: int = 8) -> None:
+        self.paths, self.capacity = paths, capacity
+        self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
+        self.decode_s = 0.0
+
+    def get(self, i: int) -> np.ndarray:
+        """RGB uint8 pixels of frame ``i``."""
+        if i in self._cache:
+            self._cache.move_to_end(i)
+            return self._cache[i]
+        t0 = time.perf_counter()
+        img = cv2.imread(str(self.paths[i]), cv2.IMREAD_COLOR)
+        if img is None:
+            raise SurveyError("cannot decode image", self.paths[i])
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        self.decode_s += time.perf_counter() - t0
+        self._cache[i] = img
+        while len(self._cache) > self.capacity:
+            self._cache.popitem(last=False)
+        return img
+
+
+@dataclass
+class MosaicOptions:
+    """Mosaicking parameters."""
+
+    gsd: float | None = None          # metres; default: median native GSD, rounded
+    feather_px: float = 6.0           # width of the blend across a seam
+    balance: bool = True              # per-frame gain balancing from the overlaps
+    overviews: tuple[int, ...] = (2, 4, 8, 16, 32)
+    cache_frames: int = 8
+    workers: int = 2
+
+
+@dataclass
+class MosaicResult:
+    """What a mosaic run produced and how long its parts took."""
+
+    path: Path
+    grid: Grid
+    gains: np.ndarray
+    footprints_path: Path | None
+    timings: dict[str, float] = field(default_factory=dict)
+    frames_used: list[int] = field(default_factory=list)
+
+
+def default_gsd(poses: list[Pose], camera: Camera, ground) -> float:
+    """Median native GSD of the frames, rounded to the centimetre (millimetres below 5 cm)."""
+    g = float(np.median([native_gsd(p, camera, ground) for p in poses]))
+    step = 0.01 if g >= 0.05 else 0.001
+    return max(round(g / step) * step, step)
+
+
+def _coarse_gains(cache: FrameCache, poses: list[Pose], camera: Camera, ground, grid: Grid,
+                  frames: list[int], progress: Progress) -> np.ndarray:
+    """Per-frame, per-band gains that equalise brightness in the overlaps (log least squares)."""
+    factor = max(int(round(2.0 / grid.gsd)), 1)
+    coarse = Grid(grid.epsg, grid.xmin, grid.ymax, grid.gsd * factor,
+                  int(np.ceil(grid.width / factor)), int(np.ceil(grid.height / factor)))
+    warped = {}
+    for k, i in enumerate(frames):
+        progress.update(0.1 * k / len(frames), "balancing exposure")
+        img = cv2.resize(cache.get(i), None, fx=1 / factor, fy=1 / factor, interpolation=cv2.INTER_AREA)
+        small = camera.scaled(img.shape[1], img.shape[0])
+        warped[i] = warp_frame(img, poses[i], small, ground, coarse, (0, 0, coarse.width, coarse.height))
+    idx = {f: k for k, f in enumerate(frames)}
+    rows, rhs = [], []
+    for a in frames:
+        for b in frames:
+            if b <= a:
+                continue
+            both = warped[a][1] & warped[b][1]
+            if both.sum() < 20:
+                continue
+            ma = warped[a][0][both].mean(axis=0)
+            mb = warped[b][0][both].mean(axis=0)
+            r = np.zeros(len(frames))
+            r[idx[a]], r[idx[b]] = 1.0, -1.0
+            rows.append(r * np.sqrt(both.sum()))
+            rhs.append((np.log(mb + 1) - np.log(ma + 1)) * np.sqrt(both.sum()))
+    bands = warped[frames[0]][0].shape[2]
+    if not rows:
+        return np.ones((len(poses), bands))
+    A = np.array(rows)
+    lam = 0.05 * np.sqrt(np.mean(np.sum(A * A, axis=1)))
+    A = np.vstack([A, lam * np.eye(len(frames))])
+    B = np.vstack([np.array(rhs), np.zeros((len(frames), bands))])
+    logg = np.linalg.lstsq(A, B, rcond=None)[0]
+    gains = np.ones((len(poses), bands))
+    gains[frames] = np.exp(logg)
+    return gains
+
+
+def _compose_tile(window, frames_in, cache, poses, camera, ground, grid, gains, feather_m, timings):
+    """Blend the frames covering one window: most-nadir wins, linear feather across seams."""
+    col0, row0, w, h = window
+    e, n = grid.cell_centres(col0, row0, w, h)
+    warped, dists = [], []
+    for i in frames_in:
+        img = cache.get(i)
+        t0 = time.perf_counter()
+        pix, valid = warp_frame(img, poses[i], camera, ground, grid, window)
+        timings["warp"] += time.perf_counter() - t0
+        d = np.hypot(e - poses[i].C[0], n - poses[i].C[1])
+        warped.append((i, pix, valid))
+        dists.append(np.where(valid, d, np.inf))
+    t0 = time.perf_counter()
+    if not warped:
+        return np.zeros((h, w, 3), np.uint8), np.zeros((h, w), bool)
+    dmin = np.min(np.stack(dists), axis=0)
+    acc = np.zeros((h, w, warped[0][1].shape[2]), np.float32)
+    wsum = np.zeros((h, w), np.float32)
+    for (i, pix, valid), d in zip(warped, dists):
+        wgt = np.zeros((h, w), np.float32)
+        wgt[valid] = np.clip(1.0 - (d[valid] - dmin[valid]) / feather_m, 0.0, 1.0)
+        acc += pix * (wgt[..., None] * gains[i].astype(np.float32))
+        wsum += wgt
+    covered = wsum > 0
+    out = np.zeros_like(acc)
+    out[covered] = acc[covered] / wsum[covered, None]
+    timings["blend"] += time.perf_counter() - t0
+    return np.clip(out + 0.5, 0, 255).astype(np.uint8), covered
+
+
+def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, ground, epsg: int,
+                 out_path: str | Path, options: MosaicOptions | None = None, grid: Grid | None = None,
+                 include: list[int] | None = None, progress: Progress | None = None,
+                 executor: Executor | None = None, footprints_path: str | Path | None = None) -> MosaicResult:
+    """Orthorectify and mosaic frames into a tiled, compressed GeoTIFF with mask and overviews.
+
+    ``grid`` fixes the output grid (e.g. shared by two epochs); otherwise it covers all
+    footprints at ``options.gsd``. The file is written to a temporary name and renamed.
+    """
+    opts = options or MosaicOptions()
+    progress = progress or Progress()
+    frames = list(range(len(poses))) if include is None else list(include)
+    if not frames:
+        raise MosaicError("no frame to mosaic")
+    timings = {"decode": 0.0, "warp": 0.0, "blend": 0.0, "write": 0.0, "overviews": 0.0, "balance": 0.0}
+    t_start = time.perf_counter()
+    fps = {i: footprint(poses[i], camera, ground) for i in frames}
+    fps = {i: p for i, p in fps.items() if not p.is_empty and p.area > 0}
+    if not fps:
+        raise MosaicError("no frame footprint intersects the ground (check attitude and altitude)")
+    frames = sorted(fps)
+    if grid is None:
+        gsd = opts.gsd or default_gsd([poses[i] for i in frames], camera, ground)
+        grid = Grid.from_bounds(epsg, unary_union(list(fps.values())).bounds, gsd)
+    if grid.width * grid.height > 2_000_000_000:
+        raise MosaicError(f"mosaic grid too large ({grid.width}x{grid.height} cells)")
+    cache = FrameCache(image_paths, opts.cache_frames)
+    t0 = time.perf_counter()
+    gains = (_coarse_gains(cache, poses, camera, ground, grid, frames, progress.for_step(progress.step))
+             if opts.balance and len(frames) > 1 else np.ones((len(poses), 3)))
+    timings["balance"] = time.perf_counter() - t0
+    tiles = [(c, r, min(TILE, grid.width - c), min(TILE, grid.height - r))
+             for r in range(0, grid.height, TILE) for c in range(0, grid.width, TILE)]
+    out_path = Path(out_path)
+    feather_m = opts.feather_px * grid.gsd
+    own_pool = executor is None
+    pool = executor or ThreadPoolExecutor(max_workers=opts.workers)
+    caches = {}
+
+    def job(tile):
+        import threading
+
+        key = threading.get_ident()
+        local = caches.setdefault(key, FrameCache(image_paths, opts.cache_frames))
+        tb = grid.transform * (tile[0], tile[1] + tile[3]), grid.transform * (tile[0] + tile[2], tile[1])
+        tbox = box(tb[0][0], tb[0][1], tb[1][0], tb[1][1])
+        inside = [i for i in frames if fps[i].intersects(tbox)]
+        t = {"warp": 0.0, "blend": 0.0}
+        rgb, covered = _compose_tile(tile, inside, local, poses, camera, ground, grid, gains, feather_m, t)
+        return tile, rgb, covered, t
+
+    try:
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), atomic_path(out_path) as tmp:
+            profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
+                           crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
+                           blockysize=TILE, compress="deflate", predictor=2, photometric="RGB",
+                           BIGTIFF="IF_SAFER")
+            with rasterio.open(tmp, "w", **profile) as dst:
+                batch = max(2 * opts.workers, 2)
+                for b0 in range(0, len(tiles), batch):
+                    progress.update(0.1 + 0.8 * b0 / len(tiles), f"tile {b0 + 1}/{len(tiles)}")
+                    for tile, rgb, covered, t in pool.map(job, tiles[b0:b0 + batch]):
+                        timings["warp"] += t["warp"]
+                        timings["blend"] += t["blend"]
+                        t0 = time.perf_counter()
+                        win = Window(tile[0], tile[1], tile[2], tile[3])
+                        dst.write(np.moveaxis(rgb, 2, 0), window=win)
+                        dst.write_mask((covered * 255).astype(np.uint8), window=win)
+                        timings["write"] += time.perf_counter() - t0
+                progress.update(0.92, "building overviews")
+                t0 = time.perf_counter()
+                levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
+                if levels:
+                    dst.build_overviews(levels, Resampling.average)
+                    dst.update_tags(ns="rio_overview", resampling="average")
+                timings["overviews"] = time.perf_counter() - t0
+    finally:
+        if own_pool:
+            pool.shutdown(wait=True)
+    timings["decode"] = cache.decode_s + sum(c.decode_s for c in caches.values())
+    timings["total"] = time.perf_counter() - t_start
+    fp_path = None
+    if footprints_path is not None:
+        fp_path = Path(footprints_path)
+        write_footprints(fp_path, {image_paths[i].name: fps[i] for i in frames}, epsg)
+    progress.update(1.0, "mosaic written")
+    return MosaicResult(out_path, grid, gains, fp_path, timings, frames)
+
+
+def write_footprints(path: Path, polygons: dict, epsg: int) -> None:
+    """Frame footprints as GeoJSON in the working CRS (named CRS member for QGIS)."""
+    feats = [{"type": "Feature", "properties": {"image": name}, "geometry": mapping(poly)}
+             for name, poly in polygons.items()]
+    doc = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": f"EPSG:{epsg}"}},
+           "features": feats}
+    write_text_atomic(path, json.dumps(doc))

@@ -1,0 +1,96 @@
+"""Direct georeferencing of single frames: output grid, footprints, back-projection by remap."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from affine import Affine
+from shapely.geometry import Polygon
+
+from .camera import Camera
+from .pose import Pose, ground_points
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A north-up raster grid in the working CRS (cell centres at half-integer offsets)."""
+
+    epsg: int
+    xmin: float
+    ymax: float
+    gsd: float
+    width: int
+    height: int
+
+    @classmethod
+    def from_bounds(cls, epsg: int, bounds: tuple[float, float, float, float], gsd: float) -> Grid:
+        """The grid covering ``bounds`` snapped to multiples of ``gsd``."""
+        xmin = np.floor(bounds[0] / gsd) * gsd
+        ymax = np.ceil(bounds[3] / gsd) * gsd
+        width = int(np.ceil((bounds[2] - xmin) / gsd))
+        height = int(np.ceil((ymax - bounds[1]) / gsd))
+        return cls(epsg, float(xmin), float(ymax), float(gsd), width, height)
+
+    @property
+    def transform(self) -> Affine:
+        return Affine(self.gsd, 0.0, self.xmin, 0.0, -self.gsd, self.ymax)
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        return (self.xmin, self.ymax - self.height * self.gsd, self.xmin + self.width * self.gsd, self.ymax)
+
+    def cell_centres(self, col0: int, row0: int, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
+        """Grid coordinates (E, N) of the cell centres of a window."""
+        e = self.xmin + (col0 + np.arange(w) + 0.5) * self.gsd
+        n = self.ymax - (row0 + np.arange(h) + 0.5) * self.gsd
+        return np.meshgrid(e, n)
+
+    def window_of(self, bounds: tuple[float, float, float, float]) -> tuple[int, int, int, int] | None:
+        """(col0, row0, w, h) of the cells overlapping ``bounds``, clipped; None if outside."""
+        c0 = max(int(np.floor((bounds[0] - self.xmin) / self.gsd)), 0)
+        c1 = min(int(np.ceil((bounds[2] - self.xmin) / self.gsd)), self.width)
+        r0 = max(int(np.floor((self.ymax - bounds[3]) / self.gsd)), 0)
+        r1 = min(int(np.ceil((self.ymax - bounds[1]) / self.gsd)), self.height)
+        if c1 <= c0 or r1 <= r0:
+            return None
+        return c0, r0, c1 - c0, r1 - r0
+
+
+def footprint(pose: Pose, camera: Camera, ground, samples: int = 16) -> Polygon:
+    """Ground polygon of a frame from rays along its border."""
+    t = np.linspace(0.0, 1.0, samples, endpoint=False)
+    w, h = camera.width - 1.0, camera.height - 1.0
+    u = np.concatenate([t * w, np.full_like(t, w), (1 - t) * w, np.zeros_like(t)])
+    v = np.concatenate([np.zeros_like(t), t * h, np.full_like(t, h), (1 - t) * h])
+    pts = ground.intersect(pose, pose.rays(camera, u, v))
+    ok = np.isfinite(pts).all(axis=1)
+    return Polygon(pts[ok, :2]).buffer(0)
+
+
+def native_gsd(pose: Pose, camera: Camera, ground) -> float:
+    """Ground distance of one pixel at the principal point of a frame (metres)."""
+    c = np.array([camera.cx, camera.cx + 1.0]), np.array([camera.cy, camera.cy])
+    p = ground_points(pose, camera, ground, *c)
+    return float(np.hypot(*(p[1, :2] - p[0, :2])))
+
+
+def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground, grid: Grid,
+               window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Back-project a frame into a grid window: ``(pixels float32 HxWxC, valid mask HxW)``.
+
+    Every output cell is projected into the image (camera model with distortion, ground from the
+    plane or the DEM) and sampled bilinearly with OpenCV's remap.
+    """
+    col0, row0, w, h = window
+    e, n = grid.cell_centres(col0, row0, w, h)
+    z = ground.elevation(e, n)
+    u, v, front = pose.project(camera, np.stack([e, n, z], axis=-1))
+    valid = front & (u >= -0.5) & (v >= -0.5) & (u <= camera.width - 0.5) & (v <= camera.height - 0.5)
+    mx = np.where(valid, u, -10).astype(np.float32)
+    my = np.where(valid, v, -10).astype(np.float32)
+    out = cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if out.ndim == 2:
+        out = out[..., None]
+    return out.astype(np.float32), valid

@@ -1,0 +1,68 @@
+"""Survey-level building blocks shared by the CLI, the pipeline and the GUI."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+from shapely.ops import unary_union
+
+from .errors import SurveyError
+from .ground import DemGround, GroundPlane, load_dem
+from .matching import MatchOptions, TiePair, match_survey
+from .mosaic import MosaicOptions, MosaicResult, build_mosaic, default_gsd
+from .ortho import footprint
+from .pose import Pose
+from .progress import Progress
+from .seams import SeamReport, seam_error
+from .survey import Survey
+
+
+def make_ground(survey: Survey, ground_z: float | None = None, dem: str | Path | None = None,
+                poses: list[Pose] | None = None) -> GroundPlane | DemGround:
+    """The ground model: a DEM reprojected over the survey, or a plane at the given elevation."""
+    z = survey.ground_z if ground_z is None else float(ground_z)
+    plane = GroundPlane(z)
+    if dem is None:
+        return plane
+    poses = poses or survey.poses()
+    fps = unary_union([footprint(p, survey.camera, plane) for p in poses]).buffer(50.0)
+    return load_dem(dem, survey.crs.epsg, fps.bounds, z, res=1.0)
+
+
+def image_loader(survey: Survey):
+    """A function returning the RGB pixels of exposure ``k`` (clear error if undecodable)."""
+
+    def load(k: int) -> np.ndarray:
+        path = survey.exposures[k].path
+        img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        if img is None:
+            raise SurveyError("cannot decode image", path)
+        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+
+    return load
+
+
+def survey_ties(survey: Survey, poses: list[Pose], ground, options: MatchOptions | None = None,
+                progress: Progress | None = None) -> list[TiePair]:
+    """Tie points of all overlapping pairs predicted by ``poses``."""
+    strips = [x.strip for x in survey.exposures]
+    return match_survey(image_loader(survey), poses, survey.camera, ground, strips, options, progress)
+
+
+def survey_seams(survey: Survey, poses: list[Pose], ground, ties: list[TiePair] | None = None,
+                 gsd: float | None = None, progress: Progress | None = None) -> SeamReport:
+    """Seam error of a survey under ``poses`` (ties matched with those poses if not given)."""
+    ties = ties if ties is not None else survey_ties(survey, poses, ground, progress=progress)
+    gsd = gsd or default_gsd(poses, survey.camera, ground)
+    return seam_error(ties, poses, survey.camera, ground, gsd)
+
+
+def survey_mosaic(survey: Survey, poses: list[Pose], ground, out: str | Path,
+                  options: MosaicOptions | None = None, grid=None, include: list[int] | None = None,
+                  progress: Progress | None = None, footprints: str | Path | None = None) -> MosaicResult:
+    """Build the DOM of a survey under ``poses``."""
+    return build_mosaic([x.path for x in survey.exposures], poses, survey.camera, ground,
+                        survey.crs.epsg, out, options, grid, include, progress,
+                        footprints_path=footprints)
