@@ -1,10 +1,180 @@
-"""Sub-commands of ``waterway-inspect`` for the processing steps (ortho, seams, refine, detect, run)."""
+"""Sub-commands of ``waterway-inspect`` for the processing steps (ortho, seams, detect, run, demo)."""
 
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
+
+
+def _progress():
+    from .cli import _progress as p
+
+    return p()
+
+
+def _survey_and_ground(args):
+    from .core.steps import make_ground
+    from .core.survey import read_survey
+
+    survey = read_survey(args.survey, pos_csv=args.pos, ground_z=getattr(args, "ground_elevation", None))
+    poses = survey.poses()
+    ground = make_ground(survey, getattr(args, "ground_elevation", None), getattr(args, "dem", None), poses)
+    return survey, poses, ground
+
+
+def cmd_ortho(args: argparse.Namespace) -> int:
+    from .core.mosaic import MosaicOptions
+    from .core.steps import survey_mosaic
+
+    survey, poses, ground = _survey_and_ground(args)
+    out = Path(args.out)
+    res = survey_mosaic(survey, poses, ground, out, MosaicOptions(gsd=args.gsd, balance=not args.no_balance),
+                        progress=_progress(), footprints=out.with_suffix(".footprints.geojson"))
+    g = res.grid
+    print(f"{out}: {g.width}x{g.height} px, GSD {g.gsd:.3f} m, EPSG:{g.epsg}, {len(res.frames_used)} frames, "
+          f"{res.timings['total']:.1f} s")
+    return 0
+
+
+def cmd_seams(args: argparse.Namespace) -> int:
+    from .core.steps import survey_seams
+
+    survey, poses, ground = _survey_and_ground(args)
+    rep = survey_seams(survey, poses, ground, progress=_progress())
+    if args.json:
+        print(json.dumps(rep.to_dict(), indent=1))
+        return 0
+    for p in rep.pairs:
+        name_i, name_j = survey.exposures[p.i].name, survey.exposures[p.j].name
+        figs = "too few matches" if p.median_px is None else f"median {p.median_px:6.2f} px  p95 {p.p95_px:6.2f} px"
+        print(f"{name_i} - {name_j} ({p.kind:7s}) {p.count:5d} ties  {figs}")
+    if rep.median_px is None:
+        print("seam error: no pair had enough matches")
+    else:
+        print(f"seam error: median {rep.median_px:.2f} px, p95 {rep.p95_px:.2f} px over {rep.count} ties "
+              f"in {rep.pairs_measured} pairs ({rep.pairs_too_few} pairs with too few matches), GSD {rep.gsd:.3f} m")
+    return 0
+
+
+def _change_options(args):
+    from .core.change import ChangeOptions
+
+    try:
+        weights = tuple(float(w) for w in args.weights.split(","))
+    except ValueError:
+        raise SystemExit(f"error: --weights must be comma-separated numbers, not {args.weights!r}") from None
+    thr = args.threshold
+    try:
+        thr = float(thr)
+    except ValueError:
+        pass
+    return ChangeOptions(threshold=thr, weights=weights, min_area_m2=args.min_area, normalize=not args.no_normalize,
+                         aoi=args.aoi, water_mask=args.water_mask, coregister=not args.no_coregister)
+
+
+def _add_detect_options(s):
+    s.add_argument("--threshold", default="otsu", help="a value of D, 'otsu' (auto) or 'ksigma'")
+    s.add_argument("--weights", default="1,1,1", help="band weights, e.g. 1,1,1 (normalised)")
+    s.add_argument("--min-area", type=float, default=4.0, help="minimum region area (m2)")
+    s.add_argument("--aoi", help="GeoJSON polygon(s) of the area of interest")
+    s.add_argument("--water-mask", help="GeoJSON polygon(s) or raster of water to leave out")
+    s.add_argument("--no-normalize", action="store_true", help="plain variant: no radiometric normalisation")
+    s.add_argument("--no-coregister", action="store_true", help="do not remove the misregistration between epochs")
+
+
+def cmd_detect(args: argparse.Namespace) -> int:
+    from .core.change import detect_changes
+
+    res = detect_changes(args.before, args.after, args.out, _change_options(args), _progress())
+    print(f"threshold {res.threshold:.2f} ({res.threshold_method}), {len(res.regions)} regions, "
+          f"{res.changed_area_m2:.1f} m2 changed of {res.common_area_m2:.0f} m2, co-registration shift "
+          f"{res.coreg_shift_px[0]:+.2f},{res.coreg_shift_px[1]:+.2f} px (residual {res.coreg_residual_px}) -> {args.out}")
+    return 0
+
+
+def _run_config(args, before, after):
+    from .core.pipeline import RunConfig
+
+    return RunConfig(before=str(before), after=str(after), out=str(args.out), refine=args.refine,
+                     gsd=args.gsd, dem=args.dem, change=_change_options(args))
+
+
+def _print_run(doc: dict, out) -> None:
+    f = doc["figures"]
+    for name in ("before", "after"):
+        s = f[f"{name}_seam_raw"]
+        med = "n/a" if s["median_px"] is None else f"{s['median_px']:.2f}"
+        p95 = "n/a" if s["p95_px"] is None else f"{s['p95_px']:.2f}"
+        print(f"{name}: {f[f'{name}_frames']} frames, seam error median {med} px, p95 {p95} px")
+    print(f"co-registration shift {f['coreg_shift_px'][0]:+.2f},{f['coreg_shift_px'][1]:+.2f} px, residual "
+          f"{f['coreg_residual_px']}; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
+          f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
+    print(f"outputs in {out}: before_dom.tif after_dom.tif change_magnitude.tif change_mask.tif "
+          "change_color.tif changes.geojson changes.csv run.json")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .core.pipeline import run_pipeline
+
+    doc = run_pipeline(_run_config(args, args.before, args.after), _progress())
+    _print_run(doc, args.out)
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .core.evaluate import evaluate_against_truth
+    from .core.pipeline import run_pipeline
+    from .core.simulate import SimConfig, simulate
+
+    out = Path(args.out)
+    data = out / "survey"
+    if not (data / "truth" / "scene.json").exists():
+        print(f"simulating the demo survey pair into {data} ...")
+        simulate(data, SimConfig(seed=args.seed), _progress())
+    args.dem = None
+    doc = run_pipeline(_run_config(args, data / "before", data / "after"), _progress())
+    _print_run(doc, out)
+    ev = evaluate_against_truth(out / "change_mask.tif", data / "truth" / "change_mask.tif")
+    print(f"against the simulator's truth: F1 {ev['f1']:.3f}, precision {ev['precision']:.3f}, "
+          f"recall {ev['recall']:.3f}, IoU {ev['iou']:.3f}")
+    return 0
 
 
 def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     """Register the processing-step sub-commands."""
-    return None
+    for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
+                            ("seams", cmd_seams, "seam error between overlapping frames")):
+        s = sub.add_parser(name, help=hlp)
+        s.add_argument("survey")
+        s.add_argument("--pos", help="POS CSV (e.g. refined) instead of the image metadata")
+        s.add_argument("--ground-elevation", type=float, help="ground/water elevation (m)")
+        s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
+        if name == "ortho":
+            s.add_argument("--out", required=True)
+            s.add_argument("--gsd", type=float, help="output ground sampling distance (m)")
+            s.add_argument("--no-balance", action="store_true", help="no exposure balancing")
+        else:
+            s.add_argument("--json", action="store_true")
+        s.set_defaults(func=func)
+    s = sub.add_parser("detect", help="multi-band difference change detection of two DOMs")
+    s.add_argument("before")
+    s.add_argument("after")
+    s.add_argument("--out", required=True)
+    _add_detect_options(s)
+    s.set_defaults(func=cmd_detect)
+    for name, func, hlp in (("run", cmd_run, "the whole pipeline on two surveys"),
+                            ("demo", cmd_demo, "simulate the built-in survey pair and run the pipeline")):
+        s = sub.add_parser(name, help=hlp)
+        if name == "run":
+            s.add_argument("before")
+            s.add_argument("after")
+            s.add_argument("--out", required=True)
+            s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
+        else:
+            s.add_argument("out")
+            s.add_argument("--seed", type=int, default=7)
+        s.add_argument("--refine", default="none", choices=["none"], help="POS refinement method")
+        s.add_argument("--gsd", type=float)
+        _add_detect_options(s)
+        s.set_defaults(func=func)

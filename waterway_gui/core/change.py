@@ -1,0 +1,413 @@
+"""Multi-band difference change detection (Yu, Li, Duan, eqs. 9-11) on two co-registered DOMs.
+
+ΔI_i = I2_i − I1_i per band, D = sqrt(Σ w_i ΔI_i²), threshold (manual, Otsu or k·σ),
+morphological clean-up, minimum area, gradient-coloured classes and region polygons.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rasterio
+from rasterio.enums import Resampling
+from rasterio.errors import RasterioIOError
+from rasterio.features import geometry_mask, shapes
+from rasterio.vrt import WarpedVRT
+from rasterio.windows import Window
+from shapely.geometry import mapping, shape
+
+from .atomic import atomic_path, write_text_atomic
+from .errors import ChangeDetectionError
+from .geodesy import WorkingCRS
+from .progress import Progress
+from .registration import block_shifts
+
+# Light yellow to deep red: the paper's gradient-based segmented colouring (Fig. 8).
+CLASS_COLOURS = np.array([[255, 245, 160], [254, 204, 92], [253, 141, 60], [227, 26, 28],
+                          [128, 0, 38]], np.uint8)
+WINDOW = 1024
+
+
+@dataclass
+class ChangeOptions:
+    """Parameters of the detect step."""
+
+    threshold: float | str = "otsu"     # a value of D, "otsu", or "ksigma"
+    k_sigma: float = 2.5
+    weights: tuple[float, ...] = (1.0, 1.0, 1.0)
+    min_area_m2: float = 4.0
+    morph_radius_px: int = 1
+    normalize: bool = True
+    coregister: bool = True
+    aoi: str | None = None              # GeoJSON polygon(s) to keep
+    water_mask: str | None = None       # GeoJSON polygon(s) or raster (nonzero = water) to drop
+    classes: int = 5
+
+
+@dataclass
+class Region:
+    """One changed area."""
+
+    id: int
+    area_m2: float
+    perimeter_m: float
+    centroid_e: float
+    centroid_n: float
+    lat: float
+    lon: float
+    mean_d: float
+    max_d: float
+    bbox: tuple[float, float, float, float]
+    geometry: dict = field(repr=False, default_factory=dict)
+
+
+@dataclass
+class ChangeResult:
+    """Figures of a detect run."""
+
+    threshold: float
+    threshold_method: str
+    class_bounds: list[float]
+    coreg_shift_px: tuple[float, float]
+    coreg_residual_px: float | None
+    gains: list[list[float]]
+    changed_area_m2: float
+    common_area_m2: float
+    regions: list[Region]
+
+    def summary(self) -> dict:
+        d = asdict(self)
+        d["regions"] = len(self.regions)
+        return d
+
+
+def fuse_difference(before: np.ndarray, after: np.ndarray, weights) -> np.ndarray:
+    """D = sqrt(Σ w_i (I2_i − I1_i)²) over bands (eq. 9-10); weights are normalised to sum 1."""
+    w = np.asarray(weights, np.float64)
+    if before.shape != after.shape or len(w) != before.shape[0] or np.any(w < 0) or w.sum() <= 0:
+        raise ChangeDetectionError(f"bad weights {list(weights)} for {before.shape[0]} bands")
+    w = w / w.sum()
+    d2 = np.zeros(before.shape[1:], np.float32)
+    for i in range(before.shape[0]):
+        diff = after[i].astype(np.float32) - before[i].astype(np.float32)
+        d2 += np.float32(w[i]) * diff * diff
+    return np.sqrt(d2)
+
+
+def otsu_threshold(hist: np.ndarray, edges: np.ndarray) -> float:
+    """Otsu's threshold from a histogram (maximum between-class variance)."""
+    p = hist.astype(np.float64) / max(hist.sum(), 1)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w0 = np.cumsum(p)
+    m = np.cumsum(p * centres)
+    mt = m[-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = (mt * w0 - m) ** 2 / (w0 * (1 - w0))
+    between[~np.isfinite(between)] = 0
+    return float(edges[int(np.argmax(between)) + 1])
+
+
+def fit_gains(before: np.ndarray, after: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Per-band (gain, offset) mapping ``after`` onto ``before`` from pseudo-invariant pixels.
+
+    Pseudo-invariant = the half of the valid pixels with the smallest standardised difference
+    after an initial moment match; then a least-squares line per band on those pixels.
+    """
+    bands = before.shape[0]
+    b = before[:, valid].astype(np.float64)
+    a = after[:, valid].astype(np.float64)
+    if b.shape[1] < 100:
+        return np.array([[1.0, 0.0]] * bands)
+    g0 = b.std(axis=1) / np.maximum(a.std(axis=1), 1e-6)
+    o0 = b.mean(axis=1) - g0 * a.mean(axis=1)
+    resid = np.sqrt((((g0[:, None] * a + o0[:, None]) - b) ** 2).sum(axis=0))
+    pif = resid <= np.percentile(resid, 50)
+    out = []
+    for k in range(bands):
+        A = np.column_stack([a[k, pif], np.ones(pif.sum())])
+        g, o = np.linalg.lstsq(A, b[k, pif], rcond=None)[0]
+        out.append([g, o])
+    return np.array(out)
+
+
+def _open(path: str | Path):
+    try:
+        ds = rasterio.open(path)
+    except RasterioIOError as exc:
+        raise ChangeDetectionError(f"cannot open raster ({exc})", path) from exc
+    if ds.crs is None:
+        ds.close()
+        raise ChangeDetectionError("raster has no CRS", path)
+    if ds.count < 1:
+        ds.close()
+        raise ChangeDetectionError("raster has no band", path)
+    return ds
+
+
+def _polygons_mask(path: str, ds, invert: bool) -> np.ndarray:
+    """Raster mask (True inside) of GeoJSON polygons (EPSG:4326 or with a named CRS)."""
+    from pyproj import Transformer
+    from shapely.ops import transform as shp_transform
+
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise ChangeDetectionError(f"not a readable GeoJSON ({exc})", path) from exc
+    src_crs = doc.get("crs", {}).get("properties", {}).get("name", "EPSG:4326")
+    tr = Transformer.from_crs(src_crs, ds.crs, always_xy=True)
+    feats = doc.get("features", [doc] if doc.get("type") in ("Polygon", "MultiPolygon") else [])
+    geoms = [mapping(shp_transform(tr.transform, shape(f.get("geometry", f)))) for f in feats]
+    if not geoms:
+        raise ChangeDetectionError("no polygon in GeoJSON", path)
+    return geometry_mask(geoms, out_shape=(ds.height, ds.width), transform=ds.transform, invert=invert)
+
+
+def _water(path: str, ds) -> np.ndarray:
+    if str(path).lower().endswith((".json", ".geojson")):
+        return _polygons_mask(path, ds, invert=True)
+    with _open(path) as src, WarpedVRT(src, crs=ds.crs, transform=ds.transform, width=ds.width,
+                                        height=ds.height, resampling=Resampling.nearest) as vrt:
+        return vrt.read(1) > 0
+
+
+def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray, float | None, int]:
+    """Shift (dx, dy) in full-resolution pixels of the after DOM against the before DOM.
+
+    Phase correlation in tiles on a decimated read of both, robust (median) combination;
+    returns the shift, the residual spread (median absolute deviation, px) and the tile count.
+    """
+    h, w = max(before.height // factor, 1), max(before.width // factor, 1)
+    b = before.read(out_shape=(before.count, h, w), resampling=Resampling.average).astype(np.float32)
+    a = after_vrt.read(out_shape=(after_vrt.count, h, w), resampling=Resampling.average).astype(np.float32)
+    vb = before.read_masks(1, out_shape=(h, w)) > 0
+    va = after_vrt.read_masks(1, out_shape=(h, w)) > 0
+    valid = vb & va
+    sh = block_shifts(b.mean(axis=0), a.mean(axis=0), valid, block=64, min_response=0.05, sigma=0.7)
+    if len(sh) < 3:
+        return np.zeros(2), None, len(sh)
+    med = np.median(sh[:, 2:4], axis=0)
+    resid = np.hypot(*(sh[:, 2:4] - med).T)
+    good = resid < max(3 * np.median(resid), 0.5)
+    med = np.median(sh[good, 2:4], axis=0)
+    return med * factor, float(np.median(np.hypot(*(sh[good, 2:4] - med).T)) * factor), int(good.sum())
+
+
+def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str | Path,
+                   options: ChangeOptions | None = None, progress: Progress | None = None) -> ChangeResult:
+    """Run change detection of two DOMs into ``outdir`` (magnitude, mask, colour, polygons, CSV)."""
+    opts = options or ChangeOptions()
+    progress = progress or Progress()
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    with _open(before_path) as bef, _open(after_path) as aft:
+        if bef.count != aft.count:
+            raise ChangeDetectionError(f"band counts differ ({bef.count} vs {aft.count})", after_path)
+        if len(opts.weights) != bef.count:
+            raise ChangeDetectionError(f"{len(opts.weights)} weights for {bef.count} bands")
+        gsd = abs(bef.transform.a)
+        vrt_args = dict(crs=bef.crs, transform=bef.transform, width=bef.width, height=bef.height,
+                        resampling=Resampling.bilinear)
+        shift, resid, ntiles = np.zeros(2), None, 0
+        with WarpedVRT(aft, **vrt_args) as vrt0:
+            if not (vrt0.read_masks(1, out_shape=(max(bef.height // 16, 1), max(bef.width // 16, 1))) > 0).any():
+                raise ChangeDetectionError("the two DOMs do not overlap", after_path)
+            if opts.coregister:
+                progress.update(0.05, "co-registering the epochs")
+                shift, _, ntiles = estimate_coregistration(bef, vrt0, 4)
+        # Content of "after" lies at +shift px: sample it from there.
+        t = bef.transform
+        moved = rasterio.Affine(t.a, t.b, t.c + shift[0] * t.a, t.d, t.e, t.f + shift[1] * t.e)
+        vrt_args["transform"] = moved
+        with WarpedVRT(aft, **vrt_args) as vrt:
+            if opts.coregister:
+                after_check, resid, _ = estimate_coregistration(bef, vrt, 4)
+                resid = float(np.hypot(*after_check))
+            return _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path)
+
+
+def _windows(ds):
+    for r in range(0, ds.height, WINDOW):
+        for c in range(0, ds.width, WINDOW):
+            yield Window(c, r, min(WINDOW, ds.width - c), min(WINDOW, ds.height - r))
+
+
+def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) -> ChangeResult:
+    keep = np.ones((bef.height, bef.width), bool)
+    if opts.aoi:
+        keep &= _polygons_mask(opts.aoi, bef, invert=True)
+    if opts.water_mask:
+        keep &= ~_water(opts.water_mask, bef)
+    # Radiometric normalisation from a decimated read.
+    gains = np.array([[1.0, 0.0]] * bef.count)
+    if opts.normalize:
+        f = max(1, int(np.ceil(np.sqrt(bef.width * bef.height / 4e6))))
+        h, w = max(bef.height // f, 1), max(bef.width // f, 1)
+        b = bef.read(out_shape=(bef.count, h, w), resampling=Resampling.average)
+        a = vrt.read(out_shape=(vrt.count, h, w), resampling=Resampling.average)
+        v = (bef.read_masks(1, out_shape=(h, w)) > 0) & (vrt.read_masks(1, out_shape=(h, w)) > 0)
+        v &= cv2.resize(keep.astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST) > 0
+        gains = fit_gains(b, a, v)
+    edges = np.linspace(0, 256, 1025)
+    hist = np.zeros(1024, np.int64)
+    valid_all = np.zeros((bef.height, bef.width), bool)
+    prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
+                tiled=True, blockxsize=256, blockysize=256, compress="deflate")
+    mag_path = outdir / "change_magnitude.tif"
+    wins = list(_windows(bef))
+    with atomic_path(mag_path) as tmp_mag:
+        with rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag:
+            for k, win in enumerate(wins):
+                progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
+                b = bef.read(window=win).astype(np.float32)
+                a = vrt.read(window=win).astype(np.float32)
+                a = a * gains[:, 0, None, None].astype(np.float32) + gains[:, 1, None, None].astype(np.float32)
+                valid = (bef.read_masks(1, window=win) > 0) & (vrt.read_masks(1, window=win) > 0)
+                sl = np.s_[win.row_off:win.row_off + win.height, win.col_off:win.col_off + win.width]
+                valid &= keep[sl]
+                d = fuse_difference(b, a, opts.weights)
+                d[~valid] = -1.0
+                valid_all[sl] = valid
+                hist += np.histogram(d[valid], bins=edges)[0]
+                mag.write(d, 1, window=win)
+    if hist.sum() == 0:
+        raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
+    thr, method = _threshold(opts, hist, edges)
+    progress.update(0.65, f"threshold {thr:.1f} ({method})")
+    with rasterio.open(mag_path) as mag:
+        dfull = mag.read(1)
+    mask = (dfull > thr) & valid_all
+    if opts.morph_radius_px > 0:
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * opts.morph_radius_px + 1,) * 2)
+        m8 = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k)
+        mask = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, k).astype(bool) & valid_all
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    min_px = opts.min_area_m2 / (gsd * gsd)
+    small = np.zeros(n, bool)
+    small[1:] = stats[1:, cv2.CC_STAT_AREA] < min_px
+    mask[small[labels]] = False
+    progress.update(0.75, "regions")
+    regions = _regions(mask, dfull, bef, gsd)
+    above = dfull[mask]
+    top = float(np.percentile(above, 99)) if above.size else thr + 1
+    bounds = list(np.linspace(thr, max(top, thr + 1e-3), opts.classes + 1))
+    _write_outputs(outdir, bef, prof, mask, valid_all, dfull, bounds, regions)
+    progress.update(1.0, f"{len(regions)} changed regions")
+    return ChangeResult(float(thr), method, [float(b) for b in bounds],
+                        (float(shift[0]), float(shift[1])), resid, gains.tolist(),
+                        float(mask.sum() * gsd * gsd), float(valid_all.sum() * gsd * gsd), regions)
+
+
+def _threshold(opts: ChangeOptions, hist: np.ndarray, edges: np.ndarray) -> tuple[float, str]:
+    if isinstance(opts.threshold, (int, float)) and not isinstance(opts.threshold, bool):
+        return float(opts.threshold), "manual"
+    if str(opts.threshold).lower() in ("ksigma", "k-sigma", "sigma"):
+        c = 0.5 * (edges[1:] + edges[:-1])
+        p = hist / hist.sum()
+        mu = (p * c).sum()
+        sd = np.sqrt((p * (c - mu) ** 2).sum())
+        return float(mu + opts.k_sigma * sd), f"mean+{opts.k_sigma:g}sigma"
+    if str(opts.threshold).lower() in ("auto", "otsu"):
+        return otsu_threshold(hist, edges), "otsu"
+    try:
+        return float(opts.threshold), "manual"
+    except ValueError:
+        raise ChangeDetectionError(f"threshold must be a number, 'otsu' or 'ksigma', not {opts.threshold!r}") from None
+
+
+def _regions(mask: np.ndarray, d: np.ndarray, ds, gsd: float) -> list[Region]:
+    wcrs = WorkingCRS(ds.crs.to_epsg() or 4326)
+    n, labels = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return []
+    idx = labels.ravel()
+    dv = d.ravel()
+    counts = np.bincount(idx, minlength=n)
+    sums = np.bincount(idx, weights=dv, minlength=n)
+    maxs = np.zeros(n)
+    np.maximum.at(maxs, idx, dv)
+    geoms: dict[int, list] = {}
+    for geom, val in shapes(labels.astype(np.int32), mask=mask, transform=ds.transform, connectivity=8):
+        geoms.setdefault(int(val), []).append(shape(geom))
+    from shapely.ops import unary_union
+
+    out = []
+    for lab, parts in geoms.items():
+        poly = unary_union(parts)
+        c = poly.centroid
+        lat, lon = wcrs.to_geographic(c.x, c.y)
+        out.append(Region(0, float(poly.area), float(poly.length), float(c.x), float(c.y), float(lat),
+                          float(lon), float(sums[lab] / counts[lab]), float(maxs[lab]),
+                          tuple(float(v) for v in poly.bounds), mapping(poly)))
+    out.sort(key=lambda r: -r.area_m2)
+    for k, r in enumerate(out, start=1):
+        r.id = k
+    return out
+
+
+def colour_lut(bounds: list[float], dmax: float = 256.0, size: int = 256) -> np.ndarray:
+    """RGBA lookup table over D in [0, dmax): transparent below the threshold, classes above."""
+    centres = (np.arange(size) + 0.5) * dmax / size
+    lut = np.zeros((size, 4), np.uint8)
+    cls = np.clip(np.searchsorted(bounds, centres, side="right") - 1, 0, len(bounds) - 2)
+    above = centres > bounds[0]
+    palette = _palette(len(bounds) - 1)
+    lut[above, :3] = palette[cls[above]]
+    lut[above, 3] = 255
+    return lut
+
+
+def _palette(n: int) -> np.ndarray:
+    x = np.linspace(0, 1, n)
+    xp = np.linspace(0, 1, len(CLASS_COLOURS))
+    return np.stack([np.interp(x, xp, CLASS_COLOURS[:, k]) for k in range(3)], axis=1).astype(np.uint8)
+
+
+def _write_outputs(outdir: Path, ds, prof: dict, mask, valid, d, bounds, regions) -> None:
+    m = np.where(valid, mask.astype(np.uint8), 255).astype(np.uint8)
+    with atomic_path(outdir / "change_mask.tif") as tmp:
+        with rasterio.open(tmp, "w", count=1, dtype="uint8", nodata=255, **prof) as dst:
+            dst.write(m, 1)
+    palette = _palette(len(bounds) - 1)
+    cls = np.clip(np.searchsorted(bounds, d, side="right") - 1, 0, len(bounds) - 2)
+    rgba = np.zeros((4,) + d.shape, np.uint8)
+    for k in range(3):
+        rgba[k] = np.where(mask, palette[cls, k], 0)
+    rgba[3] = np.where(mask, 255, 0)
+    with atomic_path(outdir / "change_color.tif") as tmp:
+        with rasterio.open(tmp, "w", count=4, dtype="uint8", photometric="RGB", **prof) as dst:
+            dst.write(rgba)
+            dst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
+                               rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
+    write_regions(outdir, regions, ds.crs.to_epsg())
+    (outdir / "change_legend.json").write_text(json.dumps(
+        {"bounds": bounds, "colours": palette.tolist()}, indent=1))
+
+
+def write_regions(outdir: Path, regions: list[Region], epsg: int) -> None:
+    """``changes.geojson`` (EPSG:4326) and ``changes.csv`` of the changed regions."""
+    from pyproj import Transformer
+    from shapely.ops import transform as shp_transform
+
+    tr = Transformer.from_crs(epsg, 4326, always_xy=True)
+    feats = []
+    for r in regions:
+        props = {k: v for k, v in asdict(r).items() if k != "geometry"}
+        props["bbox"] = list(r.bbox)
+        geom = mapping(shp_transform(tr.transform, shape(r.geometry))) if r.geometry else None
+        feats.append({"type": "Feature", "properties": props, "geometry": geom})
+    write_text_atomic(outdir / "changes.geojson", json.dumps({"type": "FeatureCollection", "features": feats}))
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["id", "area_m2", "perimeter_m", "centroid_e", "centroid_n", "lat", "lon", "mean_d",
+                "max_d", "bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax"])
+    for r in regions:
+        w.writerow([r.id, f"{r.area_m2:.2f}", f"{r.perimeter_m:.2f}", f"{r.centroid_e:.2f}",
+                    f"{r.centroid_n:.2f}", f"{r.lat:.8f}", f"{r.lon:.8f}", f"{r.mean_d:.2f}",
+                    f"{r.max_d:.2f}"] + [f"{v:.2f}" for v in r.bbox])
+    write_text_atomic(outdir / "changes.csv", buf.getvalue())
