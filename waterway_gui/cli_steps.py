@@ -106,7 +106,11 @@ def _print_run(doc: dict, out) -> None:
         s = f[f"{name}_seam_raw"]
         med = "n/a" if s["median_px"] is None else f"{s['median_px']:.2f}"
         p95 = "n/a" if s["p95_px"] is None else f"{s['p95_px']:.2f}"
-        print(f"{name}: {f[f'{name}_frames']} frames, seam error median {med} px, p95 {p95} px")
+        r = f.get(f"{name}_seam_refined", s)
+        rmed = "n/a" if r["median_px"] is None else f"{r['median_px']:.2f}"
+        rp95 = "n/a" if r["p95_px"] is None else f"{r['p95_px']:.2f}"
+        print(f"{name}: {f[f'{name}_frames']} frames, seam error raw median {med} px / p95 {p95} px,"
+              f" refined median {rmed} px / p95 {rp95} px")
     print(f"co-registration shift {f['coreg_shift_px'][0]:+.2f},{f['coreg_shift_px'][1]:+.2f} px, residual "
           f"{f['coreg_residual_px']}; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
           f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
@@ -141,8 +145,41 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_refine(args: argparse.Namespace) -> int:
+    from .core.mosaic import default_gsd
+    from .core.refine.run import refine_survey, write_refined_pos, write_residual_table
+    from .core.steps import survey_seams, survey_ties
+
+    survey, poses, ground = _survey_and_ground(args)
+    ties = survey_ties(survey, poses, ground, progress=_progress())
+    gsd = default_gsd(poses, survey.camera, ground)
+    raw = survey_seams(survey, poses, ground, ties, gsd)
+    ref = refine_survey(survey, ties, ground, gsd, args.method, progress=_progress())
+    new = survey_seams(survey, ref.poses, ground, ties, gsd)
+    write_refined_pos(args.out, survey, ref)
+    if args.residuals:
+        write_residual_table(args.residuals, survey, ref)
+
+    def fmt(v):
+        return "n/a" if v is None else f"{v:.2f}"
+
+    print(f"{args.method}: {len(survey.exposures)} exposures, {sum(t.count for t in ties)} ties, "
+          f"{ref.seconds:.1f} s; seam error median {fmt(raw.median_px)} -> {fmt(new.median_px)} px, "
+          f"p95 {fmt(raw.p95_px)} -> {fmt(new.p95_px)} px -> {args.out}")
+    return 0
+
+
 def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     """Register the processing-step sub-commands."""
+    s = sub.add_parser("refine", help="refine the POS of a survey from tie points (EKF, BA)")
+    s.add_argument("survey")
+    s.add_argument("--out", required=True, help="refined POS CSV")
+    s.add_argument("--residuals", help="per-exposure residual table CSV")
+    s.add_argument("--method", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"])
+    s.add_argument("--pos", help="POS CSV instead of the image metadata")
+    s.add_argument("--ground-elevation", type=float)
+    s.add_argument("--dem")
+    s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
                             ("seams", cmd_seams, "seam error between overlapping frames")):
         s = sub.add_parser(name, help=hlp)
@@ -174,7 +211,8 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         else:
             s.add_argument("out")
             s.add_argument("--seed", type=int, default=7)
-        s.add_argument("--refine", default="none", choices=["none"], help="POS refinement method")
+        s.add_argument("--refine", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"],
+                       help="POS refinement method")
         s.add_argument("--gsd", type=float)
         _add_detect_options(s)
         s.set_defaults(func=func)

@@ -17,11 +17,12 @@ from .errors import RefinementError
 from .mosaic import MosaicOptions, default_gsd
 from .ortho import Grid, footprint
 from .pos import PosRecord, write_pos_csv
+from .refine.run import refine_survey, write_refined_pos, write_residual_table
 from .progress import Progress
 from .steps import make_ground, survey_mosaic, survey_seams, survey_ties
 from .survey import Survey, read_survey
 
-REFINE_METHODS = ("none",)
+REFINE_METHODS = ("ekf-rts", "ekf", "ba", "none")
 
 
 @dataclass
@@ -31,7 +32,7 @@ class RunConfig:
     before: str
     after: str
     out: str
-    refine: str = "none"
+    refine: str = "ekf-rts"
     gsd: float | None = None
     dem: str | None = None
     ground_elevation: float | None = None
@@ -64,7 +65,6 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None) -> dict:
         s = read_survey(getattr(cfg, name), ground_z=cfg.ground_elevation)
         surveys[name], poses[name] = s, s.poses()
         grounds[name] = make_ground(s, cfg.ground_elevation, cfg.dem, poses[name])
-        write_pos_csv(out / f"{name}_pos_refined.csv", _pos_records(s))
         timings[f"read_{name}"] = time.perf_counter() - t0
     sb = surveys["before"]
     gsd = cfg.gsd or default_gsd(poses["before"], sb.camera, grounds["before"])
@@ -74,18 +74,23 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None) -> dict:
         t0 = time.perf_counter()
         s = surveys[name]
         ties = survey_ties(s, poses[name], grounds[name], progress=progress.for_step(f"ties {name}"))
-        rep = survey_seams(s, poses[name], grounds[name], ties, gsd)
-        figures[f"{name}_seam_raw"] = {"median_px": rep.median_px, "p95_px": rep.p95_px,
-                                       "count": rep.count, "pairs": rep.pairs_measured,
-                                       "pairs_too_few": rep.pairs_too_few}
+        raw = survey_seams(s, poses[name], grounds[name], ties, gsd)
+        timings[f"ties_{name}"] = time.perf_counter() - t0
+        ref = refine_survey(s, ties, grounds[name], gsd, cfg.refine, progress=progress.for_step(f"refine {name}"))
+        timings[f"refine_{name}"] = ref.seconds
+        write_refined_pos(out / f"{name}_pos_refined.csv", s, ref)
+        write_residual_table(out / f"{name}_ekf.csv", s, ref)
+        refined = survey_seams(s, ref.poses, grounds[name], ties, gsd)
+        for tag, rep in (("raw", raw), ("refined", refined)):
+            figures[f"{name}_seam_{tag}"] = {"median_px": rep.median_px, "p95_px": rep.p95_px,
+                                             "count": rep.count, "pairs": rep.pairs_measured,
+                                             "pairs_too_few": rep.pairs_too_few}
         figures[f"{name}_frames"] = len(s.exposures)
-        timings[f"seams_{name}"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         dom = out / f"{name}_dom.tif"
-        if not (cfg.resume and dom.exists() and _same_grid(dom, grid)):
-            survey_mosaic(s, poses[name], grounds[name], dom, MosaicOptions(gsd=gsd), grid=grid,
-                          progress=progress.for_step(f"DOM {name}"),
-                          footprints=out / f"{name}_footprints.geojson")
+        survey_mosaic(s, ref.poses, grounds[name], dom, MosaicOptions(gsd=gsd), grid=grid,
+                      progress=progress.for_step(f"DOM {name}"),
+                      footprints=out / f"{name}_footprints.geojson")
         timings[f"dom_{name}"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     res = detect_changes(out / "before_dom.tif", out / "after_dom.tif", out, cfg.change,

@@ -1,0 +1,1 @@
+"""POS refinement from tie points: shared pose-correction model and the solvers."""

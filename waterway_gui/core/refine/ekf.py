@@ -1,0 +1,181 @@
+"""POS refinement by an Extended Kalman Filter over the exposures in time order, with RTS smoothing.
+
+State (12): the correction ``c_k`` of the current exposure (dE, dN, dU, dyaw, dpitch, droll) and
+the systematic POS error ``b_k`` (GNSS bias, attitude/boresight bias), a first-order Gauss–Markov
+process. Time prediction (paper eq. 7): ``b_k = φ b_{k-1} + w_b``, ``c_k = b_k + n_k`` where
+``φ = exp(-Δt/τ)`` and ``n_k`` is the per-exposure POS noise (the POS observation: the recorded
+POS equals the truth up to bias and noise). Update (eq. 8): each tie pair between exposure k and
+an already refined exposure j says both frames put a feature on the same ground point; the
+partner's uncertainty enters R. Innovations are gated by chi-square on the NIS. A
+Rauch–Tung–Striebel pass then carries later information back to earlier exposures.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+from scipy.stats import chi2
+
+from ..progress import Progress
+from .model import PosBase, TieGeometry, ground_xy
+
+
+@dataclass
+class EkfSettings:
+    """Noise model of the filter (1 sigma)."""
+
+    bias_pos: float = 1.5          # m, GNSS bias
+    bias_att: float = 1.5          # deg, attitude/boresight bias
+    noise_pos: float = 0.35        # m, per-exposure GNSS noise
+    noise_att: float = 0.35        # deg, per-exposure attitude noise
+    tau_s: float = 900.0           # s, correlation time of the bias
+    tie_sigma_px: float = 0.5
+    gate: float = 0.999            # chi-square gate probability
+    sweeps: int = 3                # forward passes; later ones also use ties to later frames
+
+
+@dataclass
+class ExposureResidual:
+    """Per-exposure figures of the filter, for the residual table and the GUI."""
+
+    innovation_px: float = float("nan")
+    nis: float = float("nan")
+    nis_bound: float = float("nan")
+    ties_used: int = 0
+    ties_rejected: int = 0
+
+
+def _jacobian(base: PosBase, k: int, c: np.ndarray, rays: np.ndarray, ground, eps: np.ndarray) -> np.ndarray:
+    """d(ground xy)/d(c) by central differences, shape (2n, 6)."""
+    cols = []
+    for m in range(6):
+        d = np.zeros(6)
+        d[m] = eps[m]
+        gp = ground_xy(base.pose(k, c + d), rays, ground)
+        gm = ground_xy(base.pose(k, c - d), rays, ground)
+        cols.append(((gp - gm) / (2 * eps[m])).ravel())
+    return np.stack(cols, axis=1)
+
+
+def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray,
+               settings: EkfSettings | None = None, smooth: bool = True,
+               progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual]]:
+    """Corrections (N, 6), sigmas (N, 6) and per-exposure residuals."""
+    s = settings or EkfSettings()
+    progress = progress or Progress()
+    n = len(base.enu)
+    sig_b = np.array([s.bias_pos] * 3 + [s.bias_att] * 3)
+    sig_n = np.array([s.noise_pos] * 3 + [s.noise_att] * 3)
+    eps = np.array([0.01] * 3 + [0.01] * 3)
+    tie_sigma = s.tie_sigma_px * gsd
+    by_frame: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {k: [] for k in range(n)}
+    for t, ri, rj in zip(ties.pairs, ties.rays_i, ties.rays_j):
+        by_frame[t.i].append((t.j, ri, rj))
+        by_frame[t.j].append((t.i, rj, ri))
+    X = np.zeros((n, 6))
+    Pc = np.tile(np.diag(sig_b ** 2 + sig_n ** 2), (n, 1, 1))
+    done = np.zeros(n, bool)
+    residuals = [ExposureResidual() for _ in range(n)]
+    for sweep in range(max(1, s.sweeps)):
+        ekf = ExtendedKalmanFilter(dim_x=12, dim_z=2)
+        ekf.x = np.zeros(12)
+        ekf.P = np.diag(np.concatenate([sig_b ** 2 + sig_n ** 2, sig_b ** 2]))
+        hist = []
+        for k in range(n):
+            progress.update((sweep + k / n) / max(1, s.sweeps), f"EKF sweep {sweep + 1}, exposure {k + 1}/{n}")
+            dt = float(times[k] - times[k - 1]) if k else 0.0
+            phi = np.exp(-max(dt, 0.0) / s.tau_s)
+            F = np.zeros((12, 12))
+            F[:6, 6:] = phi * np.eye(6)
+            F[6:, 6:] = phi * np.eye(6)
+            qb = np.diag(sig_b ** 2 * (1 - phi ** 2))
+            Q = np.zeros((12, 12))
+            Q[:6, :6] = qb + np.diag(sig_n ** 2)
+            Q[:6, 6:] = Q[6:, :6] = qb
+            Q[6:, 6:] = qb
+            if k == 0:
+                F, Q = np.eye(12), np.zeros((12, 12))
+            ekf.F, ekf.Q = F, Q
+            ekf.predict()
+            x_prior, P_prior = ekf.x.copy(), ekf.P.copy()
+            partners = [(j, rk, rj) for j, rk, rj in by_frame[k] if done[j] or sweep > 0]
+            residuals[k] = _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, s.gate, gsd)
+            hist.append((x_prior, P_prior, ekf.x.copy(), ekf.P.copy(), F))
+            X[k], Pc[k] = ekf.x[:6], ekf.P[:6, :6]
+            done[k] = True
+        if smooth:
+            xs, Ps = _rts(hist)
+            X, Pc = xs[:, :6].copy(), Ps[:, :6, :6].copy()
+    std = np.sqrt(np.clip(np.diagonal(Pc, axis1=1, axis2=2), 0, None))
+    progress.update(1.0, "EKF done")
+    return X, std, residuals
+
+
+def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd) -> ExposureResidual:
+    res = ExposureResidual()
+    if not partners:
+        return res
+    zs, Hs, Rs = [], [], []
+    for j, rk, rj in partners:
+        gj = ground_xy(base.pose(j, X[j]), rj, ground)
+        gk = ground_xy(base.pose(k, ekf.x[:6]), rk, ground)
+        r = gj - gk
+        # Robust pre-gate: the POS error moves all ties of a pair together; outliers do not.
+        med = np.median(r, axis=0)
+        dev = np.hypot(*(r - med).T)
+        ok = dev < max(4.0 * np.median(dev) * 1.4826, 3 * tie_sigma)
+        res.ties_rejected += int((~ok).sum())
+        if ok.sum() < 4:
+            res.ties_rejected += int(ok.sum())
+            continue
+        Jk = _jacobian(base, k, ekf.x[:6], rk[ok], ground, eps)
+        Jj = _jacobian(base, j, X[j], rj[ok], ground, eps)
+        R = tie_sigma ** 2 * np.eye(2 * ok.sum()) + Jj @ Pc[j] @ Jj.T
+        zs.append(r[ok].ravel())
+        H = np.zeros((2 * ok.sum(), 12))
+        H[:, :6] = Jk
+        Hs.append(H)
+        Rs.append(R)
+    if not zs:
+        return res
+    y = np.concatenate(zs)
+    H = np.vstack(Hs)
+    R = _block_diag(Rs)
+    S = H @ ekf.P @ H.T + R
+    nis = float(y @ np.linalg.solve(S, y))
+    bound = float(chi2.ppf(gate, len(y)))
+    res.innovation_px = float(np.sqrt(np.mean(y.reshape(-1, 2) ** 2) * 2) / gsd)
+    res.nis, res.nis_bound = nis / len(y), bound / len(y)
+    if nis > bound * 25:
+        # Far outside the gate: the ties contradict the POS beyond any plausible error.
+        res.ties_rejected += len(y) // 2
+        return res
+    res.ties_used = len(y) // 2
+    # The innovation is already y = z - h(x); filterpy's update takes z and h, so pass h(x)=0.
+    ekf.update(y, lambda x: H, lambda x: np.zeros(len(y)), R=R)
+    return res
+
+
+def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
+    size = sum(b.shape[0] for b in blocks)
+    out = np.zeros((size, size))
+    o = 0
+    for b in blocks:
+        out[o:o + b.shape[0], o:o + b.shape[0]] = b
+        o += b.shape[0]
+    return out
+
+
+def _rts(hist) -> tuple[np.ndarray, np.ndarray]:
+    """Rauch–Tung–Striebel smoother over stored priors, posteriors and transition matrices."""
+    n = len(hist)
+    xs = np.array([h[2] for h in hist])
+    Ps = np.array([h[3] for h in hist])
+    for k in range(n - 2, -1, -1):
+        x_prior_next, P_prior_next, _, _, F_next = hist[k + 1]
+        C = Ps[k] @ F_next.T @ np.linalg.pinv(P_prior_next)
+        xs[k] = xs[k] + C @ (xs[k + 1] - x_prior_next)
+        Ps[k] = Ps[k] + C @ (Ps[k + 1] - P_prior_next) @ C.T
+    return xs, Ps

@@ -1,0 +1,70 @@
+"""Pose-correction model shared by the refinement solvers.
+
+A correction of one exposure is ``x = (dE, dN, dU [m], dyaw, dpitch, droll [deg])`` added to its
+recorded POS. A tie observation says that the two frames put the same feature on the same ground
+point; its residual is the horizontal ground distance between the two projections (metres).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..camera import Camera
+from ..matching import TiePair
+from ..pose import Pose, rotation_from_dji
+from ..survey import Survey
+
+
+@dataclass
+class PosBase:
+    """Recorded POS of each exposure in grid terms."""
+
+    enu: np.ndarray        # (N, 3)
+    ypr: np.ndarray        # (N, 3) DJI yaw, pitch, roll (deg)
+    gamma: np.ndarray      # (N,) meridian convergence (deg)
+    std: np.ndarray        # (N, 6) prior sigma of the correction
+
+    @classmethod
+    def from_survey(cls, survey: Survey, std_att: float | None = None) -> PosBase:
+        enu = survey.grid_positions()
+        xs = survey.exposures
+        ypr = np.array([[x.yaw, x.pitch, x.roll] for x in xs], float)
+        gamma = np.array([float(survey.crs.convergence_deg(x.lat, x.lon)) for x in xs])
+        std = np.array([[x.std_h, x.std_h, x.std_v] + [std_att or x.std_att] * 3 for x in xs], float)
+        return cls(enu, ypr, gamma, std)
+
+    def pose(self, k: int, x: np.ndarray) -> Pose:
+        """Pose of exposure ``k`` with correction ``x`` applied."""
+        c = self.enu[k] + x[:3]
+        ypr = self.ypr[k] + x[3:6]
+        return Pose(c, rotation_from_dji(ypr[0], ypr[1], ypr[2], self.gamma[k]))
+
+    def poses(self, X: np.ndarray) -> list[Pose]:
+        return [self.pose(k, X[k]) for k in range(len(self.enu))]
+
+
+class TieGeometry:
+    """Ties with their undistorted normalised coordinates precomputed (pose-independent)."""
+
+    def __init__(self, ties: list[TiePair], camera: Camera, min_count: int = 8) -> None:
+        self.pairs = [t for t in ties if t.count >= min_count]
+        self.rays_i = [np.stack([*camera.undistort(t.uv_i[:, 0], t.uv_i[:, 1]), np.ones(t.count)], 1)
+                       for t in self.pairs]
+        self.rays_j = [np.stack([*camera.undistort(t.uv_j[:, 0], t.uv_j[:, 1]), np.ones(t.count)], 1)
+                       for t in self.pairs]
+
+    @property
+    def count(self) -> int:
+        return sum(t.count for t in self.pairs)
+
+
+def ground_xy(pose: Pose, cam_rays: np.ndarray, ground) -> np.ndarray:
+    """Horizontal ground coordinates (n, 2) of camera-frame rays under ``pose``."""
+    return ground.intersect(pose, cam_rays @ pose.R.T)[:, :2]
+
+
+def tie_residual(base: PosBase, ground, rays_i, rays_j, i, j, xi, xj) -> np.ndarray:
+    """Ground disagreement (n, 2) in metres of one pair under corrections ``xi``, ``xj``."""
+    return ground_xy(base.pose(i, xi), rays_i, ground) - ground_xy(base.pose(j, xj), rays_j, ground)

@@ -1,0 +1,103 @@
+"""Refine the POS of a survey: ties, then EKF / EKF-RTS / bundle adjustment; write the refined
+POS CSV and the per-exposure residual table."""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..atomic import write_text_atomic
+from ..errors import RefinementError
+from ..matching import TiePair
+from ..pos import PosRecord, write_pos_csv
+from ..pose import Pose
+from ..progress import Progress
+from ..survey import Survey
+from .ba import bundle_adjust
+from .ekf import EkfSettings, ExposureResidual, ekf_refine
+from .model import PosBase, TieGeometry
+
+METHODS = ("ekf-rts", "ekf", "ba", "none")
+
+
+@dataclass
+class Refinement:
+    """Result of a refinement: corrected poses, sigmas, residual table."""
+
+    method: str
+    corrections: np.ndarray
+    std: np.ndarray
+    poses: list[Pose]
+    residuals: list[ExposureResidual]
+    seconds: float
+    info: dict = field(default_factory=dict)
+
+
+def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, method: str = "ekf-rts",
+                  settings: EkfSettings | None = None, progress: Progress | None = None) -> Refinement:
+    """Refine the POS of ``survey`` from tie points with the chosen method."""
+    if method not in METHODS:
+        raise RefinementError(f"unknown refinement method {method!r} (choose from {', '.join(METHODS)})")
+    base = PosBase.from_survey(survey)
+    n = len(base.enu)
+    t0 = time.perf_counter()
+    tg = TieGeometry(ties, survey.camera)
+    s = settings or EkfSettings()
+    if method == "none" or tg.count == 0:
+        X, std = np.zeros((n, 6)), base.std.copy()
+        res = [ExposureResidual() for _ in range(n)]
+        info = {"note": "no ties" if method != "none" else "raw POS"}
+    elif method == "ba":
+        X, std, info = bundle_adjust(base, tg, ground, s.tie_sigma_px * gsd, progress)
+        res = _ba_residuals(tg, n)
+    else:
+        t_first = survey.exposures[0].time
+        times = np.array([(x.time - t_first).total_seconds() if x.time and t_first else 10.0 * k
+                          for k, x in enumerate(survey.exposures)])
+        X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
+                                 progress=progress)
+        info = {"sweeps": s.sweeps}
+    return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
+
+
+def _ba_residuals(tg: TieGeometry, n: int) -> list[ExposureResidual]:
+    res = [ExposureResidual() for _ in range(n)]
+    for t in tg.pairs:
+        res[t.i].ties_used += t.count
+        res[t.j].ties_used += t.count
+    return res
+
+
+def write_refined_pos(path: str | Path, survey: Survey, ref: Refinement) -> None:
+    """Refined POS CSV in the input's columns (DJI convention), with sigma columns."""
+    base = PosBase.from_survey(survey)
+    recs = []
+    for k, x in enumerate(survey.exposures):
+        e, n, z = base.enu[k] + ref.corrections[k, :3]
+        lat, lon = survey.crs.to_geographic(e, n)
+        yaw, pitch, roll = base.ypr[k] + ref.corrections[k, 3:]
+        sd = ref.std[k]
+        recs.append(PosRecord(x.name, float(lat), float(lon), float(z), float((yaw + 180) % 360 - 180),
+                              float(pitch), float(roll), float(np.hypot(sd[0], sd[1]) / np.sqrt(2)),
+                              float(sd[2]), float(np.max(sd[3:]))))
+    write_pos_csv(path, recs)
+
+
+def write_residual_table(path: str | Path, survey: Survey, ref: Refinement) -> None:
+    """Per-exposure residual table: innovation, NIS and bound, ties, corrections."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["image", "strip", "innovation_px", "nis", "nis_bound", "ties_used", "ties_rejected",
+                "d_e", "d_n", "d_u", "d_yaw", "d_pitch", "d_roll", "std_e", "std_n", "std_u",
+                "std_yaw", "std_pitch", "std_roll", "repairs"])
+    for k, x in enumerate(survey.exposures):
+        r = ref.residuals[k]
+        w.writerow([x.name, x.strip, f"{r.innovation_px:.3f}", f"{r.nis:.3f}", f"{r.nis_bound:.3f}",
+                    r.ties_used, r.ties_rejected] + [f"{v:.4f}" for v in ref.corrections[k]] +
+                   [f"{v:.4f}" for v in ref.std[k]] + [""])
+    write_text_atomic(path, buf.getvalue())
