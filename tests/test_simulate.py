@@ -50,7 +50,7 @@ def test_simulated_frame_matches_truth_ortho(sim_exact):
         inv = ~ds.transform
     v, u = np.mgrid[100:300:7, 100:430:7]
     pts = ground_points(pose, s.camera, GroundPlane(s.ground_z), u.ravel().astype(float), v.ravel().astype(float))
-    col, row = inv * (pts[:, 0], pts[:, 1])
+    col, row = inv @ (pts[:, 0], pts[:, 1])
     ref = ortho[np.floor(row).astype(int), np.floor(col).astype(int)]
     got = img[v.ravel(), u.ravel()]
     assert np.corrcoef(ref, got)[0, 1] > 0.85

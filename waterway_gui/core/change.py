@@ -42,11 +42,15 @@ class ChangeOptions:
     k_sigma: float = 2.5
     weights: tuple[float, ...] = (1.0, 1.0, 1.0)
     min_area_m2: float = 4.0
-    morph_radius_px: int = 1
+    morph_radius_px: int = 2
     normalize: bool = True
     coregister: bool = True
     aoi: str | None = None              # GeoJSON polygon(s) to keep
     water_mask: str | None = None       # GeoJSON polygon(s) or raster (nonzero = water) to drop
+    auto_water: bool = True             # also drop areas that are smooth water in both epochs
+    water_texture: float = 4.0          # local grey std (DN) below which a pixel looks like water
+    water_min_area_m2: float = 400.0
+    smooth_sigma_px: float = 1.0        # low-pass both epochs before differencing (0 = plain)
     classes: int = 5
 
 
@@ -110,7 +114,12 @@ def otsu_threshold(hist: np.ndarray, edges: np.ndarray) -> float:
     with np.errstate(divide="ignore", invalid="ignore"):
         between = (mt * w0 - m) ** 2 / (w0 * (1 - w0))
     between[~np.isfinite(between)] = 0
-    return float(edges[int(np.argmax(between)) + 1])
+    # Empty bins between the modes make a plateau of equal scores: take its middle.
+    first = int(np.argmax(between))
+    last = first
+    while last + 1 < len(between) and between[last + 1] >= between[first] * (1 - 1e-9):
+        last += 1
+    return float(edges[(first + last) // 2 + 1])
 
 
 def fit_gains(before: np.ndarray, after: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -176,26 +185,57 @@ def _water(path: str, ds) -> np.ndarray:
         return vrt.read(1) > 0
 
 
-def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray, float | None, int]:
-    """Shift (dx, dy) in full-resolution pixels of the after DOM against the before DOM.
+def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray | None, float | None, int]:
+    """Affine correction of the after DOM's georeferencing from tile-wise phase correlation.
 
-    Phase correlation in tiles on a decimated read of both, robust (median) combination;
-    returns the shift, the residual spread (median absolute deviation, px) and the tile count.
+    Tiles of a decimated read are phase-correlated; an affine map from where a feature lies in
+    the after DOM to where it lies in the before DOM is fitted by iteratively reweighted least
+    squares. Returns the 2x3 ground affine (None if too few tiles), the median residual of the
+    tiles after the fit (full-resolution px) and the tile count used.
     """
     h, w = max(before.height // factor, 1), max(before.width // factor, 1)
     b = before.read(out_shape=(before.count, h, w), resampling=Resampling.average).astype(np.float32)
     a = after_vrt.read(out_shape=(after_vrt.count, h, w), resampling=Resampling.average).astype(np.float32)
-    vb = before.read_masks(1, out_shape=(h, w)) > 0
-    va = after_vrt.read_masks(1, out_shape=(h, w)) > 0
-    valid = vb & va
+    valid = (before.read_masks(1, out_shape=(h, w)) > 0) & (after_vrt.read_masks(1, out_shape=(h, w)) > 0)
     sh = block_shifts(b.mean(axis=0), a.mean(axis=0), valid, block=64, min_response=0.05, sigma=0.7)
-    if len(sh) < 3:
-        return np.zeros(2), None, len(sh)
-    med = np.median(sh[:, 2:4], axis=0)
-    resid = np.hypot(*(sh[:, 2:4] - med).T)
-    good = resid < max(3 * np.median(resid), 0.5)
-    med = np.median(sh[good, 2:4], axis=0)
-    return med * factor, float(np.median(np.hypot(*(sh[good, 2:4] - med).T)) * factor), int(good.sum())
+    if len(sh) < 6:
+        return None, None, len(sh)
+    t = before.transform
+    sx, sy = w / before.width, h / before.height
+    px, py = sh[:, 0] / sx, sh[:, 1] / sy
+    qx, qy = (sh[:, 0] + sh[:, 2]) / sx, (sh[:, 1] + sh[:, 3]) / sy
+    P = np.column_stack([t.c + px * t.a, t.f + py * t.e])
+    Q = np.column_stack([t.c + qx * t.a, t.f + qy * t.e])
+    keep = np.ones(len(P), bool)
+    for _ in range(4):
+        A = np.column_stack([Q[keep], np.ones(keep.sum())])
+        M = np.linalg.lstsq(A, P[keep], rcond=None)[0].T
+        pred = np.column_stack([Q, np.ones(len(Q))]) @ M.T
+        r = np.hypot(*(pred - P).T) / abs(t.a)
+        keep = r < max(3.0 * np.median(r[keep]), 1.0 * factor)
+        if keep.sum() < 6:
+            return None, None, int(keep.sum())
+    return M, float(np.median(r[keep])), int(keep.sum())
+
+
+def residual_misregistration(before, after_vrt, samples: int = 64, block: int = 128) -> float | None:
+    """Median residual shift (px) between the epochs, by full-resolution phase correlation on
+    blocks spread over the common coverage."""
+    rng = np.random.default_rng(0)
+    shifts = []
+    for _ in range(samples * 3):
+        if len(shifts) >= samples or before.width <= block or before.height <= block:
+            break
+        c, r = int(rng.integers(0, before.width - block)), int(rng.integers(0, before.height - block))
+        win = Window(c, r, block, block)
+        valid = (before.read_masks(1, window=win) > 0) & (after_vrt.read_masks(1, window=win) > 0)
+        if valid.mean() < 0.99:
+            continue
+        sh = block_shifts(before.read(window=win).mean(axis=0), after_vrt.read(window=win).mean(axis=0),
+                          valid, block=block, min_response=0.2, min_texture=5.0)
+        if len(sh):
+            shifts.append(np.hypot(sh[0, 2], sh[0, 3]))
+    return float(np.median(shifts)) if shifts else None
 
 
 def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str | Path,
@@ -213,21 +253,27 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
         gsd = abs(bef.transform.a)
         vrt_args = dict(crs=bef.crs, transform=bef.transform, width=bef.width, height=bef.height,
                         resampling=Resampling.bilinear)
-        shift, resid, ntiles = np.zeros(2), None, 0
+        M, resid, ntiles = None, None, 0
         with WarpedVRT(aft, **vrt_args) as vrt0:
-            if not (vrt0.read_masks(1, out_shape=(max(bef.height // 16, 1), max(bef.width // 16, 1))) > 0).any():
+            from rasterio.warp import transform_bounds
+
+            ab = transform_bounds(aft.crs, bef.crs, *aft.bounds)
+            bb = bef.bounds
+            if ab[0] >= bb[2] or ab[2] <= bb[0] or ab[1] >= bb[3] or ab[3] <= bb[1] or not (
+                    vrt0.read_masks(1, out_shape=(max(bef.height // 16, 1), max(bef.width // 16, 1))) > 0).any():
                 raise ChangeDetectionError("the two DOMs do not overlap", after_path)
             if opts.coregister:
                 progress.update(0.05, "co-registering the epochs")
-                shift, _, ntiles = estimate_coregistration(bef, vrt0, 4)
-        # Content of "after" lies at +shift px: sample it from there.
-        t = bef.transform
-        moved = rasterio.Affine(t.a, t.b, t.c + shift[0] * t.a, t.d, t.e, t.f + shift[1] * t.e)
-        vrt_args["transform"] = moved
+                M, _, ntiles = estimate_coregistration(bef, vrt0, 4)
+        shift = np.zeros(2)
+        if M is not None:
+            corr = rasterio.Affine(M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2])
+            vrt_args["src_transform"] = corr @ aft.transform
+            centre = bef.transform @ (bef.width / 2, bef.height / 2)
+            moved = corr @ centre
+            shift = np.array([(centre[0] - moved[0]) / gsd, (moved[1] - centre[1]) / gsd])
         with WarpedVRT(aft, **vrt_args) as vrt:
-            if opts.coregister:
-                after_check, resid, _ = estimate_coregistration(bef, vrt, 4)
-                resid = float(np.hypot(*after_check))
+            resid = residual_misregistration(bef, vrt)
             return _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path)
 
 
@@ -254,8 +300,8 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) ->
         v &= cv2.resize(keep.astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST) > 0
         gains = fit_gains(b, a, v)
     edges = np.linspace(0, 256, 1025)
-    hist = np.zeros(1024, np.int64)
     valid_all = np.zeros((bef.height, bef.width), bool)
+    water_all = np.zeros((bef.height, bef.width), bool)
     prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
                 tiled=True, blockxsize=256, blockysize=256, compress="deflate")
     mag_path = outdir / "change_magnitude.tif"
@@ -270,17 +316,27 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) ->
                 valid = (bef.read_masks(1, window=win) > 0) & (vrt.read_masks(1, window=win) > 0)
                 sl = np.s_[win.row_off:win.row_off + win.height, win.col_off:win.col_off + win.width]
                 valid &= keep[sl]
+                if opts.auto_water:
+                    water_all[sl] = _smooth_surface(b, opts.water_texture) & _smooth_surface(a, opts.water_texture)
+                if opts.smooth_sigma_px > 0:
+                    b = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in b])
+                    a = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in a])
                 d = fuse_difference(b, a, opts.weights)
                 d[~valid] = -1.0
                 valid_all[sl] = valid
-                hist += np.histogram(d[valid], bins=edges)[0]
                 mag.write(d, 1, window=win)
+    with rasterio.open(mag_path) as mag:
+        dfull = mag.read(1)
+    water_area = 0.0
+    if opts.auto_water:
+        water = _clean_water(water_all, opts.water_min_area_m2 / (gsd * gsd))
+        water_area = float(water.sum() * gsd * gsd)
+        valid_all &= ~water
+    hist = np.histogram(dfull[valid_all], bins=edges)[0]
     if hist.sum() == 0:
         raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
     thr, method = _threshold(opts, hist, edges)
     progress.update(0.65, f"threshold {thr:.1f} ({method})")
-    with rasterio.open(mag_path) as mag:
-        dfull = mag.read(1)
     mask = (dfull > thr) & valid_all
     if opts.morph_radius_px > 0:
         k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * opts.morph_radius_px + 1,) * 2)
@@ -301,6 +357,24 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) ->
     return ChangeResult(float(thr), method, [float(b) for b in bounds],
                         (float(shift[0]), float(shift[1])), resid, gains.tolist(),
                         float(mask.sum() * gsd * gsd), float(valid_all.sum() * gsd * gsd), regions)
+
+
+def _smooth_surface(bands: np.ndarray, texture: float) -> np.ndarray:
+    """Pixels whose 7x7 grey standard deviation is below ``texture`` (calm water looks so)."""
+    grey = bands.mean(axis=0).astype(np.float32)
+    m = cv2.blur(grey, (7, 7))
+    m2 = cv2.blur(grey * grey, (7, 7))
+    return np.sqrt(np.clip(m2 - m * m, 0, None)) < texture
+
+
+def _clean_water(water: np.ndarray, min_px: float) -> np.ndarray:
+    """Keep large smooth areas only (a road or a sand patch is not the river), slightly grown."""
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+    w8 = cv2.morphologyEx(water.astype(np.uint8), cv2.MORPH_CLOSE, k)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(w8, connectivity=8)
+    big = np.zeros(n, bool)
+    big[1:] = stats[1:, cv2.CC_STAT_AREA] >= min_px
+    return cv2.dilate(big[labels].astype(np.uint8), k).astype(bool)
 
 
 def _threshold(opts: ChangeOptions, hist: np.ndarray, edges: np.ndarray) -> tuple[float, str]:

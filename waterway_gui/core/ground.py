@@ -28,10 +28,12 @@ class DemGround:
 
     def elevation(self, e: np.ndarray, n: np.ndarray) -> np.ndarray:
         """Ground elevation at grid coordinates (edge values beyond the DEM)."""
+        e, n = np.asarray(e, float), np.asarray(n, float)
         inv = ~self.transform
-        col = (inv.a * e + inv.b * n + inv.c - 0.5).astype(np.float32)
-        row = (inv.d * e + inv.e * n + inv.f - 0.5).astype(np.float32)
-        return cv2.remap(self.zgrid, col, row, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        col = (inv.a * e + inv.b * n + inv.c - 0.5).astype(np.float32).reshape(-1, max(e.shape[-1:] or [1]))
+        row = (inv.d * e + inv.e * n + inv.f - 0.5).astype(np.float32).reshape(col.shape)
+        z = cv2.remap(self.zgrid, col, row, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        return z.reshape(e.shape)
 
     def intersect(self, pose: Pose, rays: np.ndarray, iterations: int = 8) -> np.ndarray:
         """Ray-terrain intersection by fixed-point iteration from the median-elevation plane."""

@@ -199,7 +199,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
 
         key = threading.get_ident()
         local = caches.setdefault(key, FrameCache(image_paths, opts.cache_frames))
-        tb = grid.transform * (tile[0], tile[1] + tile[3]), grid.transform * (tile[0] + tile[2], tile[1])
+        tb = grid.transform @ (tile[0], tile[1] + tile[3]), grid.transform @ (tile[0] + tile[2], tile[1])
         tbox = box(tb[0][0], tb[0][1], tb[1][0], tb[1][1])
         inside = [i for i in frames if fps[i].intersects(tbox)]
         t = {"warp": 0.0, "blend": 0.0}

@@ -1,0 +1,90 @@
+"""Multi-band difference change detection: formula, threshold, synthetic pair, real DSIFN pairs."""
+
+import numpy as np
+import pytest
+import rasterio
+from rasterio.transform import from_origin
+
+from waterway_gui.core.change import ChangeOptions, detect_changes, fuse_difference, otsu_threshold
+from waterway_gui.core.errors import ChangeDetectionError
+
+
+def test_fuse_difference_is_weighted_root_sum_square():
+    b = np.zeros((3, 2, 2), np.uint8)
+    a = np.zeros((3, 2, 2), np.uint8)
+    a[0, 0, 0], a[1, 0, 0], a[2, 0, 0] = 30, 40, 0
+    d = fuse_difference(b, a, (1, 1, 1))
+    assert d[0, 0] == pytest.approx(np.sqrt((900 + 1600) / 3))
+    d = fuse_difference(b, a, (1, 0, 0))
+    assert d[0, 0] == pytest.approx(30.0) and d[1, 1] == 0
+    with pytest.raises(ChangeDetectionError):
+        fuse_difference(b, a, (1, 1))
+
+
+def test_otsu_separates_two_modes():
+    rng = np.random.default_rng(0)
+    v = np.concatenate([rng.normal(10, 2, 5000), rng.normal(60, 5, 500)])
+    edges = np.linspace(0, 256, 1025)
+    t = otsu_threshold(np.histogram(v, bins=edges)[0], edges)
+    assert 20 < t < 50
+
+
+def _write(path, arr, transform, crs="EPSG:32649"):
+    with rasterio.open(path, "w", driver="GTiff", width=arr.shape[2], height=arr.shape[1], count=3,
+                       dtype="uint8", crs=crs, transform=transform) as ds:
+        ds.write(arr)
+
+
+def test_synthetic_pair_finds_the_changed_square(tmp_path):
+    rng = np.random.default_rng(1)
+    base = np.clip(rng.normal(120, 25, (3, 400, 400)), 0, 255)
+    import cv2
+
+    base = np.stack([cv2.GaussianBlur(b, (0, 0), 2) for b in base]).astype(np.float64)
+    after = base * np.array([0.9, 1.0, 1.1])[:, None, None] + 5
+    after[:, 100:160, 200:280] = [[[230]], [[60]], [[40]]]
+    tr = from_origin(500000, 3300000, 0.1, 0.1)
+    _write(tmp_path / "b.tif", base.astype(np.uint8), tr)
+    _write(tmp_path / "a.tif", np.clip(after, 0, 255).astype(np.uint8), tr)
+    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "out",
+                         ChangeOptions(auto_water=False, coregister=False))
+    assert len(res.regions) == 1
+    assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.1)
+    with rasterio.open(tmp_path / "out" / "change_mask.tif") as m:
+        mask = m.read(1)
+    assert mask[130, 240] == 1 and mask[300, 50] == 0
+    assert (tmp_path / "out" / "changes.geojson").exists()
+
+
+def test_non_overlapping_and_crs_less_rasters(tmp_path):
+    arr = np.full((3, 50, 50), 100, np.uint8)
+    _write(tmp_path / "b.tif", arr, from_origin(500000, 3300000, 0.1, 0.1))
+    _write(tmp_path / "a.tif", arr, from_origin(600000, 3300000, 0.1, 0.1))
+    with pytest.raises(ChangeDetectionError, match="do not overlap"):
+        detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o")
+    with rasterio.open(tmp_path / "n.tif", "w", driver="GTiff", width=50, height=50, count=3, dtype="uint8") as ds:
+        ds.write(arr)
+    with pytest.raises(ChangeDetectionError, match="no CRS"):
+        detect_changes(tmp_path / "b.tif", tmp_path / "n.tif", tmp_path / "o")
+
+
+def test_real_dsifn_pairs_plain_method(real_data):
+    """Pooled pixel F1 of the paper's plain method (band differences, RSS, Otsu) on DSIFN."""
+    from PIL import Image
+
+    from waterway_gui.core.evaluate import scores
+
+    d = real_data / "change_pairs_dsifn"
+    preds, truths = [], []
+    edges = np.linspace(0, 256, 1025)
+    for p in sorted((d / "A").glob("*.png")):
+        a = np.moveaxis(np.asarray(Image.open(p).convert("RGB")), 2, 0)
+        b = np.moveaxis(np.asarray(Image.open(d / "B" / p.name).convert("RGB")), 2, 0)
+        lab = np.asarray(Image.open(d / "label" / p.name).convert("L")) > 127
+        D = fuse_difference(a, b, (1, 1, 1))
+        t = otsu_threshold(np.histogram(D, bins=edges)[0], edges)
+        preds.append(D > t)
+        truths.append(lab)
+    s = scores(np.concatenate([x.ravel() for x in preds]), np.concatenate([x.ravel() for x in truths]))
+    print(f"DSIFN plain pooled F1 {s['f1']:.3f}")
+    assert 0.3 < s["f1"] < 0.55

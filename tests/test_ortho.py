@@ -1,0 +1,117 @@
+"""DOM accuracy against the simulator's truth, GeoTIFF structure, seam error, real frames."""
+
+import json
+
+import numpy as np
+import pytest
+import rasterio
+from rasterio.vrt import WarpedVRT
+
+from waterway_gui.core.errors import MosaicError
+from waterway_gui.core.mosaic import MosaicOptions
+from waterway_gui.core.registration import block_shifts
+from waterway_gui.core.steps import make_ground, survey_mosaic, survey_seams
+from waterway_gui.core.survey import read_survey
+
+
+def _dom_vs_truth(dom_path, truth_path):
+    with rasterio.open(dom_path) as ds, rasterio.open(truth_path) as t:
+        with WarpedVRT(t, crs=ds.crs, transform=ds.transform, width=ds.width, height=ds.height,
+                       resampling=rasterio.enums.Resampling.bilinear) as v:
+            ref = v.read().mean(axis=0)
+        dom = ds.read().mean(axis=0)
+        valid = ds.read_masks(1) > 0
+    sh = block_shifts(ref, dom, valid, 128)
+    return np.hypot(sh[:, 2], sh[:, 3])
+
+
+@pytest.fixture(scope="module")
+def exact_dom(sim_exact, tmp_path_factory):
+    s = read_survey(sim_exact / "before")
+    out = tmp_path_factory.mktemp("dom") / "dom.tif"
+    poses = s.poses()
+    res = survey_mosaic(s, poses, make_ground(s), out, footprints=out.with_suffix(".geojson"))
+    return s, poses, out, res
+
+
+def test_dom_with_exact_pos_matches_truth(exact_dom, sim_exact):
+    _, _, out, _ = exact_dom
+    d = _dom_vs_truth(out, sim_exact / "truth" / "before_ortho.tif")
+    assert len(d) > 30
+    assert np.median(d) < 0.5 and np.percentile(d, 90) < 0.5
+
+
+def test_geotiff_structure(exact_dom):
+    s, _, out, res = exact_dom
+    with rasterio.open(out) as ds:
+        assert ds.crs.to_epsg() == s.crs.epsg == 32649
+        assert ds.transform.a == pytest.approx(res.grid.gsd) and ds.transform.e == pytest.approx(-res.grid.gsd)
+        assert ds.profile["tiled"] and ds.count == 3
+        assert ds.overviews(1), "internal overviews missing"
+        mask = ds.read_masks(1)
+        assert 0.3 < (mask > 0).mean() < 0.98, "nodata must be masked, coverage not everywhere"
+        assert rasterio.enums.MaskFlags.per_dataset in ds.mask_flag_enums[0]
+    fps = json.loads(out.with_suffix(".geojson").read_text())
+    assert len(fps["features"]) == len(s.exposures)
+
+
+def test_seam_error_exact_below_half_pixel(exact_dom):
+    s, poses, _, _ = exact_dom
+    rep = survey_seams(s, poses, make_ground(s))
+    assert rep.pairs_measured >= 10
+    assert rep.p95_px < 0.75 and rep.median_px < 0.5
+
+
+def test_seam_error_raw_pos_is_several_pixels(sim_small):
+    s = read_survey(sim_small / "before")
+    rep = survey_seams(s, s.poses(), make_ground(s))
+    assert rep.median_px > 3.0
+    assert rep.pairs_too_few >= 0 and rep.count > 100
+
+
+def test_missing_dem_is_a_clear_error(sim_small, tmp_path):
+    s = read_survey(sim_small / "before")
+    with pytest.raises(MosaicError, match="cannot read DEM"):
+        make_ground(s, dem=tmp_path / "nope.tif")
+
+
+def test_dem_relief_displacement(tmp_path):
+    """Over terrain the DEM-based DOM matches truth; a flat plane shows relief displacement."""
+    from waterway_gui.core.simulate import PosErrorModel, simulate
+
+    from .conftest import small_config
+
+    simulate(tmp_path, small_config(errors=PosErrorModel.zero(), terrain=True, n_strips=2, frames_per_strip=3))
+    s = read_survey(tmp_path / "before")
+    poses = s.poses()
+    truth = tmp_path / "truth" / "before_ortho.tif"
+    flat = survey_mosaic(s, poses, make_ground(s), tmp_path / "flat.tif", MosaicOptions(balance=False))
+    dem = survey_mosaic(s, poses, make_ground(s, dem=tmp_path / "truth" / "dem.tif"), tmp_path / "dem.tif",
+                        MosaicOptions(balance=False), grid=flat.grid)
+    d_dem = _dom_vs_truth(dem.path, truth)
+    d_flat = _dom_vs_truth(flat.path, truth)
+    assert np.percentile(d_dem, 90) < 0.6
+    assert np.percentile(d_flat, 90) > 2 * np.percentile(d_dem, 90)
+
+
+def test_real_mavic_mini_frame_lands_north_up_at_its_gps(real_data, tmp_path):
+    import cv2
+    import warnings
+
+    from waterway_gui.core.errors import WaterwayWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        s = read_survey(real_data / "dji_mavic_mini_ilkeston")
+    poses = s.poses()
+    res = survey_mosaic(s, poses, make_ground(s), tmp_path / "mm.tif", MosaicOptions(gsd=0.5),
+                        include=[0, 1])
+    with rasterio.open(res.path) as ds:
+        assert ds.crs.to_epsg() == 32630 and ds.transform.e < 0 < ds.transform.a
+        cx, cy = ds.xy(ds.height // 2, ds.width // 2)
+        rgb = np.moveaxis(ds.read(), 0, 2)
+    assert np.hypot(cx - (poses[0].C[0] + poses[1].C[0]) / 2, cy - (poses[0].C[1] + poses[1].C[1]) / 2) < 60
+    # The frame is rotated by its yaw (~174 deg): its content appears upside down in the DOM.
+    img = cv2.cvtColor(cv2.imread(str(s.exposures[0].path)), cv2.COLOR_BGR2RGB)
+    assert rgb.shape[0] > 100 and img.shape[1] == 4000
+    cv2.imwrite(str(tmp_path / "mm.png"), rgb[..., ::-1])

@@ -1,0 +1,60 @@
+"""POS refinement on a simulated 10 % overlap survey: seams, pose errors, NIS consistency."""
+
+import json
+
+import numpy as np
+import pytest
+
+from waterway_gui.core.mosaic import default_gsd
+from waterway_gui.core.refine.run import refine_survey, write_refined_pos, write_residual_table
+from waterway_gui.core.steps import make_ground, survey_seams, survey_ties
+from waterway_gui.core.survey import read_survey
+
+
+@pytest.fixture(scope="module")
+def setup(sim_small):
+    s = read_survey(sim_small / "before")
+    g = make_ground(s)
+    poses = s.poses()
+    ties = survey_ties(s, poses, g)
+    gsd = default_gsd(poses, s.camera, g)
+    raw = survey_seams(s, poses, g, ties, gsd)
+    truth = json.loads((sim_small / "truth" / "before_poses.json").read_text())
+    return s, g, ties, gsd, raw, truth
+
+
+@pytest.mark.parametrize("method,p95_max", [("ekf-rts", 1.5), ("ekf", 1.5), ("ba", 1.0)])
+def test_refinement_makes_seams_sub_pixel(setup, method, p95_max):
+    s, g, ties, gsd, raw, truth = setup
+    ref = refine_survey(s, ties, g, gsd, method)
+    new = survey_seams(s, ref.poses, g, ties, gsd)
+    assert raw.p95_px > 8.0
+    assert new.p95_px < p95_max and new.p95_px < 0.15 * raw.p95_px
+    true_yaw = np.array([t["true"]["yaw"] for t in truth])
+    raw_yaw = np.array([x.yaw for x in s.exposures])
+    new_yaw = raw_yaw + ref.corrections[:, 3]
+    assert np.median(np.abs(new_yaw - true_yaw)) < np.median(np.abs(raw_yaw - true_yaw))
+
+
+def test_nis_mostly_inside_bound(setup):
+    s, g, ties, gsd, _, _ = setup
+    ref = refine_survey(s, ties, g, gsd, "ekf")
+    nis = np.array([r.nis for r in ref.residuals])
+    bound = np.array([r.nis_bound for r in ref.residuals])
+    ok = np.isfinite(nis)
+    assert ok.sum() >= len(nis) - 1
+    assert np.mean(nis[ok] <= bound[ok]) >= 0.8
+
+
+def test_refined_pos_csv_reads_back(setup, tmp_path):
+    from waterway_gui.core.pos import read_pos_csv
+
+    s, g, ties, gsd, _, _ = setup
+    ref = refine_survey(s, ties, g, gsd, "ekf-rts")
+    write_refined_pos(tmp_path / "r.csv", s, ref)
+    write_residual_table(tmp_path / "e.csv", s, ref)
+    back = read_survey(s.folder, pos_csv=tmp_path / "r.csv")
+    got = back.grid_positions()
+    want = s.grid_positions() + ref.corrections[:, :3]
+    assert np.max(np.abs(got - want)) < 1e-3
+    assert len((tmp_path / "e.csv").read_text().splitlines()) == len(s.exposures) + 1
