@@ -45,12 +45,15 @@ class ChangeOptions:
     morph_radius_px: int = 2
     normalize: bool = True
     coregister: bool = True
+    local_coregister: bool = True       # also remove local (non-affine) misregistration
+    field_block: int = 128              # px, block of the local shift field
     aoi: str | None = None              # GeoJSON polygon(s) to keep
     water_mask: str | None = None       # GeoJSON polygon(s) or raster (nonzero = water) to drop
     auto_water: bool = True             # also drop areas that are smooth water in both epochs
     water_texture: float = 4.0          # local grey std (DN) below which a pixel looks like water
     water_min_area_m2: float = 400.0
     smooth_sigma_px: float = 1.0        # low-pass both epochs before differencing (0 = plain)
+    edge_px: int = 4                    # ignore this many px along the edge of the common coverage
     classes: int = 5
 
 
@@ -122,27 +125,48 @@ def otsu_threshold(hist: np.ndarray, edges: np.ndarray) -> float:
     return float(edges[(first + last) // 2 + 1])
 
 
-def fit_gains(before: np.ndarray, after: np.ndarray, valid: np.ndarray) -> np.ndarray:
+def log_otsu_threshold(hist: np.ndarray, edges: np.ndarray) -> float:
+    """Otsu's threshold of log(1 + D): better suited when changes are rare (long-tailed D)."""
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    log_edges = np.linspace(0, np.log1p(edges[-1]), 513)
+    h = np.histogram(np.log1p(centres), bins=log_edges, weights=hist)[0]
+    return float(np.expm1(otsu_threshold(h, log_edges)))
+
+
+def fit_gains(before: np.ndarray, after: np.ndarray, valid: np.ndarray, iterations: int = 3) -> np.ndarray:
     """Per-band (gain, offset) mapping ``after`` onto ``before`` from pseudo-invariant pixels.
 
-    Pseudo-invariant = the half of the valid pixels with the smallest standardised difference
-    after an initial moment match; then a least-squares line per band on those pixels.
+    Start from the identity; pseudo-invariant pixels are those the current mapping leaves below
+    the Otsu threshold of D (unchanged ground); refit a least-squares line per band on them and
+    iterate. The fit is rejected (identity kept) if it would change the contrast implausibly.
     """
     bands = before.shape[0]
     b = before[:, valid].astype(np.float64)
     a = after[:, valid].astype(np.float64)
+    gains = np.array([[1.0, 0.0]] * bands)
     if b.shape[1] < 100:
+        return gains
+    edges = np.linspace(0, 256, 1025)
+    for _ in range(iterations):
+        mapped = gains[:, :1] * a + gains[:, 1:]
+        d = np.sqrt(((mapped - b) ** 2).mean(axis=0))
+        t = otsu_threshold(np.histogram(d, bins=edges)[0], edges)
+        pif = d < min(t, np.percentile(d, 75))
+        if pif.sum() < 100:
+            break
+        new = []
+        for k in range(bands):
+            A = np.column_stack([a[k, pif], np.ones(pif.sum())])
+            new.append(np.linalg.lstsq(A, b[k, pif], rcond=None)[0])
+        gains = np.array(new)
+    if np.any(gains[:, 0] < 0.5) or np.any(gains[:, 0] > 2.0):
         return np.array([[1.0, 0.0]] * bands)
-    g0 = b.std(axis=1) / np.maximum(a.std(axis=1), 1e-6)
-    o0 = b.mean(axis=1) - g0 * a.mean(axis=1)
-    resid = np.sqrt((((g0[:, None] * a + o0[:, None]) - b) ** 2).sum(axis=0))
-    pif = resid <= np.percentile(resid, 50)
-    out = []
-    for k in range(bands):
-        A = np.column_stack([a[k, pif], np.ones(pif.sum())])
-        g, o = np.linalg.lstsq(A, b[k, pif], rcond=None)[0]
-        out.append([g, o])
-    return np.array(out)
+    return gains
+
+
+def _bands(vrt) -> list[int]:
+    """Colour band indexes of a warped view opened with an alpha band."""
+    return list(range(1, vrt.count))
 
 
 def _open(path: str | Path):
@@ -195,7 +219,7 @@ def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray 
     """
     h, w = max(before.height // factor, 1), max(before.width // factor, 1)
     b = before.read(out_shape=(before.count, h, w), resampling=Resampling.average).astype(np.float32)
-    a = after_vrt.read(out_shape=(after_vrt.count, h, w), resampling=Resampling.average).astype(np.float32)
+    a = after_vrt.read(_bands(after_vrt), out_shape=(after_vrt.count - 1, h, w), resampling=Resampling.average).astype(np.float32)
     valid = (before.read_masks(1, out_shape=(h, w)) > 0) & (after_vrt.read_masks(1, out_shape=(h, w)) > 0)
     sh = block_shifts(b.mean(axis=0), a.mean(axis=0), valid, block=64, min_response=0.05, sigma=0.7)
     if len(sh) < 6:
@@ -218,7 +242,8 @@ def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray 
     return M, float(np.median(r[keep])), int(keep.sum())
 
 
-def residual_misregistration(before, after_vrt, samples: int = 64, block: int = 128) -> float | None:
+def residual_misregistration(before, after_vrt, samples: int = 64, block: int = 128,
+                             field: np.ndarray | None = None) -> float | None:
     """Median residual shift (px) between the epochs, by full-resolution phase correlation on
     blocks spread over the common coverage."""
     rng = np.random.default_rng(0)
@@ -228,14 +253,81 @@ def residual_misregistration(before, after_vrt, samples: int = 64, block: int = 
             break
         c, r = int(rng.integers(0, before.width - block)), int(rng.integers(0, before.height - block))
         win = Window(c, r, block, block)
-        valid = (before.read_masks(1, window=win) > 0) & (after_vrt.read_masks(1, window=win) > 0)
+        a, va = _read_warped(after_vrt, win, field, block)
+        valid = (before.read_masks(1, window=win) > 0) & va
         if valid.mean() < 0.99:
             continue
-        sh = block_shifts(before.read(window=win).mean(axis=0), after_vrt.read(window=win).mean(axis=0),
+        sh = block_shifts(before.read(window=win).mean(axis=0), a.mean(axis=0),
                           valid, block=block, min_response=0.2, min_texture=5.0)
         if len(sh):
             shifts.append(np.hypot(sh[0, 2], sh[0, 3]))
     return float(np.median(shifts)) if shifts else None
+
+
+def shift_field(before, after_vrt, block: int, max_shift: float = 8.0) -> np.ndarray:
+    """Local misregistration field (gh, gw, 2) in pixels, one phase-correlation shift per block,
+    outliers against the neighbourhood removed and holes (water, no texture) filled."""
+    gh, gw = max(before.height // block, 1), max(before.width // block, 1)
+    field = np.full((gh, gw, 2), np.nan)
+    step = max(1, 1024 // block) * block
+    for r0 in range(0, gh * block, step):
+        for c0 in range(0, gw * block, step):
+            win = Window(c0, r0, min(step, gw * block - c0), min(step, gh * block - r0))
+            b = before.read(window=win).mean(axis=0)
+            a = after_vrt.read(_bands(after_vrt), window=win).mean(axis=0)
+            valid = (before.read_masks(1, window=win) > 0) & (after_vrt.read_masks(1, window=win) > 0)
+            for x, y, dx, dy, _ in block_shifts(b, a, valid, block=block, min_response=0.15, min_texture=4.0):
+                if np.hypot(dx, dy) <= max_shift:
+                    field[int((r0 + y) // block), int((c0 + x) // block)] = (dx, dy)
+    return _clean_field(field)
+
+
+def _clean_field(field: np.ndarray) -> np.ndarray:
+    from scipy.ndimage import generic_filter
+
+    known = np.isfinite(field[..., 0])
+    if known.sum() == 0:
+        return np.zeros_like(field)
+    for k in range(2):
+        med = generic_filter(field[..., k], np.nanmedian, size=3, mode="nearest")
+        bad = np.isfinite(field[..., k]) & (np.abs(field[..., k] - med) > 0.75)
+        field[bad] = np.nan
+    known = np.isfinite(field[..., 0])
+    # Fill holes by repeated neighbourhood means, then smooth lightly.
+    for _ in range(max(field.shape[:2])):
+        if known.all():
+            break
+        for k in range(2):
+            fill = generic_filter(field[..., k], np.nanmean, size=3, mode="nearest")
+            field[~known, k] = fill[~known]
+        known = np.isfinite(field[..., 0])
+    field = np.nan_to_num(field)
+    for k in range(2):
+        field[..., k] = cv2.blur(field[..., k].astype(np.float32), (3, 3), borderType=cv2.BORDER_REPLICATE)
+    return field
+
+
+def _read_warped(vrt, win: Window, field: np.ndarray | None, block: int, halo: int = 16):
+    """After-DOM bands and validity for a window, resampled through the local shift field."""
+    if field is None:
+        return vrt.read(_bands(vrt), window=win).astype(np.float32), vrt.read_masks(1, window=win) > 0
+    from scipy.ndimage import map_coordinates
+
+    c0, r0 = max(int(win.col_off) - halo, 0), max(int(win.row_off) - halo, 0)
+    c1 = min(int(win.col_off + win.width) + halo, vrt.width)
+    r1 = min(int(win.row_off + win.height) + halo, vrt.height)
+    big = Window(c0, r0, c1 - c0, r1 - r0)
+    bands = vrt.read(_bands(vrt), window=big).astype(np.float32)
+    valid = (vrt.read_masks(1, window=big) > 0).astype(np.float32)
+    rows, cols = np.mgrid[win.row_off:win.row_off + win.height, win.col_off:win.col_off + win.width]
+    fy, fx = (rows + 0.5) / block - 0.5, (cols + 0.5) / block - 0.5
+    dx = map_coordinates(field[..., 0], [fy, fx], order=1, mode="nearest")
+    dy = map_coordinates(field[..., 1], [fy, fx], order=1, mode="nearest")
+    mx = (cols - c0 + dx).astype(np.float32)
+    my = (rows - r0 + dy).astype(np.float32)
+    out = np.stack([cv2.remap(b, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for b in bands])
+    ok = cv2.remap(valid, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0.5
+    return out, ok
 
 
 def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str | Path,
@@ -251,8 +343,9 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
         if len(opts.weights) != bef.count:
             raise ChangeDetectionError(f"{len(opts.weights)} weights for {bef.count} bands")
         gsd = abs(bef.transform.a)
+        # add_alpha: the warped view carries the after DOM's nodata mask as its last band.
         vrt_args = dict(crs=bef.crs, transform=bef.transform, width=bef.width, height=bef.height,
-                        resampling=Resampling.bilinear)
+                        resampling=Resampling.bilinear, add_alpha=True)
         M, resid, ntiles = None, None, 0
         with WarpedVRT(aft, **vrt_args) as vrt0:
             from rasterio.warp import transform_bounds
@@ -273,8 +366,12 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
             moved = corr @ centre
             shift = np.array([(centre[0] - moved[0]) / gsd, (moved[1] - centre[1]) / gsd])
         with WarpedVRT(aft, **vrt_args) as vrt:
-            resid = residual_misregistration(bef, vrt)
-            return _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path)
+            field = None
+            if opts.coregister and opts.local_coregister:
+                progress.update(0.08, "local co-registration")
+                field = shift_field(bef, vrt, opts.field_block)
+            resid = residual_misregistration(bef, vrt, field=field, block=opts.field_block)
+            return _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path, field)
 
 
 def _windows(ds):
@@ -283,7 +380,7 @@ def _windows(ds):
             yield Window(c, r, min(WINDOW, ds.width - c), min(WINDOW, ds.height - r))
 
 
-def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) -> ChangeResult:
+def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path, field=None) -> ChangeResult:
     keep = np.ones((bef.height, bef.width), bool)
     if opts.aoi:
         keep &= _polygons_mask(opts.aoi, bef, invert=True)
@@ -295,7 +392,7 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) ->
         f = max(1, int(np.ceil(np.sqrt(bef.width * bef.height / 4e6))))
         h, w = max(bef.height // f, 1), max(bef.width // f, 1)
         b = bef.read(out_shape=(bef.count, h, w), resampling=Resampling.average)
-        a = vrt.read(out_shape=(vrt.count, h, w), resampling=Resampling.average)
+        a = vrt.read(_bands(vrt), out_shape=(vrt.count - 1, h, w), resampling=Resampling.average)
         v = (bef.read_masks(1, out_shape=(h, w)) > 0) & (vrt.read_masks(1, out_shape=(h, w)) > 0)
         v &= cv2.resize(keep.astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST) > 0
         gains = fit_gains(b, a, v)
@@ -311,9 +408,9 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) ->
             for k, win in enumerate(wins):
                 progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
                 b = bef.read(window=win).astype(np.float32)
-                a = vrt.read(window=win).astype(np.float32)
+                a, va = _read_warped(vrt, win, field, opts.field_block)
                 a = a * gains[:, 0, None, None].astype(np.float32) + gains[:, 1, None, None].astype(np.float32)
-                valid = (bef.read_masks(1, window=win) > 0) & (vrt.read_masks(1, window=win) > 0)
+                valid = (bef.read_masks(1, window=win) > 0) & va
                 sl = np.s_[win.row_off:win.row_off + win.height, win.col_off:win.col_off + win.width]
                 valid &= keep[sl]
                 if opts.auto_water:
@@ -327,6 +424,9 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path) ->
                 mag.write(d, 1, window=win)
     with rasterio.open(mag_path) as mag:
         dfull = mag.read(1)
+    if opts.edge_px > 0:
+        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * opts.edge_px + 1,) * 2)
+        valid_all &= cv2.erode(valid_all.astype(np.uint8), k, borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0
     water_area = 0.0
     if opts.auto_water:
         water = _clean_water(water_all, opts.water_min_area_m2 / (gsd * gsd))
@@ -386,6 +486,8 @@ def _threshold(opts: ChangeOptions, hist: np.ndarray, edges: np.ndarray) -> tupl
         mu = (p * c).sum()
         sd = np.sqrt((p * (c - mu) ** 2).sum())
         return float(mu + opts.k_sigma * sd), f"mean+{opts.k_sigma:g}sigma"
+    if str(opts.threshold).lower() in ("otsu-log", "log-otsu"):
+        return log_otsu_threshold(hist, edges), "otsu on log D"
     if str(opts.threshold).lower() in ("auto", "otsu"):
         return otsu_threshold(hist, edges), "otsu"
     try:

@@ -31,8 +31,8 @@ TILE = 512
 class FrameCache:
     """Decoded frames, least recently used first out (bounded memory)."""
 
-    def __init__(self, paths: list[Path], capacity: int = 8) -> None:
-        self.paths, self.capacity = paths, capacity
+    def __init__(self, paths: list[Path], capacity: int = 8, flat: np.ndarray | None = None) -> None:
+        self.paths, self.capacity, self.flat = paths, capacity, flat
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
         self.decode_s = 0.0
 
@@ -46,6 +46,10 @@ class FrameCache:
         if img is None:
             raise SurveyError("cannot decode image", self.paths[i])
         img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        if self.flat is not None:
+            if self.flat.shape != img.shape[:2]:
+                raise SurveyError(f"image size {img.shape[1]}x{img.shape[0]} differs from the survey's", self.paths[i])
+            img = np.clip(img.astype(np.float32) * self.flat[..., None] + 0.5, 0, 255).astype(np.uint8)
         self.decode_s += time.perf_counter() - t0
         self._cache[i] = img
         while len(self._cache) > self.capacity:
@@ -60,6 +64,7 @@ class MosaicOptions:
     gsd: float | None = None          # metres; default: median native GSD, rounded
     feather_px: float = 6.0           # width of the blend across a seam
     balance: bool = True              # per-frame gain balancing from the overlaps
+    devignette: bool = True           # estimate and remove the radial light fall-off
     overviews: tuple[int, ...] = (2, 4, 8, 16, 32)
     cache_frames: int = 8
     workers: int = 2
@@ -75,6 +80,7 @@ class MosaicResult:
     footprints_path: Path | None
     timings: dict[str, float] = field(default_factory=dict)
     frames_used: list[int] = field(default_factory=list)
+    vignetting: tuple[float, float] | None = None
 
 
 def default_gsd(poses: list[Pose], camera: Camera, ground) -> float:
@@ -82,6 +88,37 @@ def default_gsd(poses: list[Pose], camera: Camera, ground) -> float:
     g = float(np.median([native_gsd(p, camera, ground) for p in poses]))
     step = 0.01 if g >= 0.05 else 0.001
     return max(round(g / step) * step, step)
+
+
+def estimate_vignetting(paths: list[Path], frames: list[int], camera: Camera,
+                       size: int = 96) -> tuple[np.ndarray, tuple[float, float]] | None:
+    """Radial fall-off V(r) = 1 + a r^2 + b r^4 from the median of many frames (content averages
+    out); returns the full-size correction 1/V and (a, b), or None if not measurable."""
+    if len(frames) < 8:
+        return None
+    thumbs = []
+    for i in frames:
+        img = cv2.imread(str(paths[i]), cv2.IMREAD_REDUCED_GRAYSCALE_4)
+        if img is None:
+            raise SurveyError("cannot decode image", paths[i])
+        thumbs.append(cv2.resize(img, (size, int(size * camera.height / camera.width)),
+                                 interpolation=cv2.INTER_AREA).astype(np.float32))
+    med = np.median(np.stack(thumbs), axis=0)
+    h, w = med.shape
+    v, u = np.mgrid[0:h, 0:w]
+    half_diag = 0.5 * np.hypot(w, h)
+    r2 = (((u + 0.5) * camera.width / w - 0.5 - camera.cx) ** 2 +
+          ((v + 0.5) * camera.height / h - 0.5 - camera.cy) ** 2) / (half_diag * camera.width / w) ** 2
+    ok = med > 5
+    A = np.column_stack([np.ones(ok.sum()), r2[ok], r2[ok] ** 2])
+    c = np.linalg.lstsq(A, np.log(med[ok]), rcond=None)[0]
+    a, b = float(c[1]), float(c[2])
+    vig = np.exp(a * r2 + b * r2 * r2)
+    if not np.isfinite(vig).all() or vig.min() > 0.97 or vig.min() < 0.3:
+        return None
+    V, U = np.mgrid[0:camera.height, 0:camera.width].astype(np.float32)
+    R2 = ((U - camera.cx) ** 2 + (V - camera.cy) ** 2) / (0.5 * np.hypot(camera.width, camera.height)) ** 2
+    return np.exp(-(a * R2 + b * R2 * R2)).astype(np.float32), (a, b)
 
 
 def _coarse_gains(cache: FrameCache, poses: list[Pose], camera: Camera, ground, grid: Grid,
@@ -181,7 +218,11 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         grid = Grid.from_bounds(epsg, unary_union(list(fps.values())).bounds, gsd)
     if grid.width * grid.height > 2_000_000_000:
         raise MosaicError(f"mosaic grid too large ({grid.width}x{grid.height} cells)")
-    cache = FrameCache(image_paths, opts.cache_frames)
+    t0 = time.perf_counter()
+    vig = estimate_vignetting(image_paths, frames, camera) if opts.devignette else None
+    flat = vig[0] if vig else None
+    timings["vignetting"] = time.perf_counter() - t0
+    cache = FrameCache(image_paths, opts.cache_frames, flat)
     t0 = time.perf_counter()
     gains = (_coarse_gains(cache, poses, camera, ground, grid, frames, progress.for_step(progress.step))
              if opts.balance and len(frames) > 1 else np.ones((len(poses), 3)))
@@ -198,7 +239,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         import threading
 
         key = threading.get_ident()
-        local = caches.setdefault(key, FrameCache(image_paths, opts.cache_frames))
+        local = caches.setdefault(key, FrameCache(image_paths, opts.cache_frames, flat))
         tb = grid.transform @ (tile[0], tile[1] + tile[3]), grid.transform @ (tile[0] + tile[2], tile[1])
         tbox = box(tb[0][0], tb[0][1], tb[1][0], tb[1][1])
         inside = [i for i in frames if fps[i].intersects(tbox)]
@@ -241,7 +282,9 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         fp_path = Path(footprints_path)
         write_footprints(fp_path, {image_paths[i].name: fps[i] for i in frames}, epsg)
     progress.update(1.0, "mosaic written")
-    return MosaicResult(out_path, grid, gains, fp_path, timings, frames)
+    res = MosaicResult(out_path, grid, gains, fp_path, timings, frames)
+    res.vignetting = vig[1] if vig else None
+    return res
 
 
 def write_footprints(path: Path, polygons: dict, epsg: int) -> None:

@@ -12,12 +12,14 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-WATER, BANK, RIPRAP, DIKE, SAND, GRASS, TREE, ROAD, RUBBLE = range(9)
-CLASS_NAMES = ["water", "bank", "riprap", "dike", "sand", "grass", "tree", "road", "rubble"]
+WATER, BANK, RIPRAP, DIKE, SAND, GRASS, TREE, ROAD, RUBBLE, SOIL, ROCK = range(11)
+CLASS_NAMES = ["water", "bank", "riprap", "dike", "sand", "grass", "tree", "road", "rubble",
+               "exposed soil", "rock"]
 _BASE_RGB = np.array([
     [78, 96, 84], [150, 130, 100], [128, 124, 118], [150, 146, 138], [205, 188, 150],
-    [92, 128, 64], [46, 84, 40], [88, 88, 92], [110, 96, 80]], dtype=np.float32)
-_TEXTURE = np.array([6, 22, 48, 40, 14, 26, 34, 10, 42], dtype=np.float32)
+    [92, 128, 64], [46, 84, 40], [88, 88, 92], [110, 96, 80], [172, 128, 84],
+    [176, 172, 164]], dtype=np.float32)
+_TEXTURE = np.array([6, 22, 48, 40, 14, 26, 34, 10, 42, 18, 50], dtype=np.float32)
 
 
 def fractal_noise(rng: np.random.Generator, shape: tuple[int, int], cell: float,
@@ -117,11 +119,14 @@ def land_cover(layout: SceneLayout, cell: float, rng: np.random.Generator,
             elev[eroded & dike] = 0.0
             changes.append({"kind": "eroded spur-dike head", "x": tip, "y": yd, "r": 13.0})
     if epoch == 1:
-        # Collapsed revetment section: riprap slumps into rubble along 35 m of the east bank.
+        # Collapsed revetment section: the riprap slumps into the river as rubble and leaves a
+        # scar of exposed, wet soil along 35 m of the east bank.
         yc = layout.height_m * 0.62
         xe = float(layout.centreline(np.array(yc)) + layout.river_width / 2)
         slump = _disc(x, y, xe, yc, 11.0, 18.0) & ((cls == RIPRAP) | (cls == BANK) | (cls == WATER))
+        scar = slump & (x > xe - 2)
         cls[slump] = RUBBLE
+        cls[scar] = SOIL
         changes.append({"kind": "collapsed revetment", "x": xe, "y": yc, "r": 18.0})
         # Deposited sand downstream of a dike.
         yd2, side2 = layout.dike_positions()[min(2, len(layout.dike_positions()) - 1)]
@@ -134,7 +139,7 @@ def land_cover(layout: SceneLayout, cell: float, rng: np.random.Generator,
         xr = float(layout.centreline(np.array(yr)) - layout.river_width / 2 - 8)
         blocks = _disc(x, y, xr, yr, 9.0, 7.0) & (fractal_noise(np.random.default_rng(layout.seed + 14),
                                                                 (h, w), cell, (2.0, 0.8)) > -0.2)
-        cls[blocks] = RUBBLE
+        cls[blocks] = ROCK
         elev[blocks] += 0.8
         changes.append({"kind": "rockfall", "x": xr, "y": yr, "r": 9.0})
     return cls, elev.astype(np.float32), changes

@@ -1,0 +1,1 @@
+"""Qt desktop application of Waterway Inspector (calls the core; the core never calls it)."""
