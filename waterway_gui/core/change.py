@@ -437,6 +437,15 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path, fi
         raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
     thr, method = _threshold(opts, hist, edges)
     progress.update(0.65, f"threshold {thr:.1f} ({method})")
+    res = _regions_and_outputs(outdir, bef, prof, dfull, valid_all, thr, method, opts, gsd, progress)
+    res.coreg_shift_px = (float(shift[0]), float(shift[1]))
+    res.coreg_residual_px = resid
+    res.gains = gains.tolist()
+    return res
+
+
+def _regions_and_outputs(outdir, ds, prof, dfull, valid_all, thr, method, opts, gsd, progress) -> ChangeResult:
+    """Threshold, clean-up, regions and the mask/colour/polygon outputs."""
     mask = (dfull > thr) & valid_all
     if opts.morph_radius_px > 0:
         k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * opts.morph_radius_px + 1,) * 2)
@@ -448,15 +457,36 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path, fi
     small[1:] = stats[1:, cv2.CC_STAT_AREA] < min_px
     mask[small[labels]] = False
     progress.update(0.75, "regions")
-    regions = _regions(mask, dfull, bef, gsd)
+    regions = _regions(mask, dfull, ds, gsd)
     above = dfull[mask]
     top = float(np.percentile(above, 99)) if above.size else thr + 1
     bounds = list(np.linspace(thr, max(top, thr + 1e-3), opts.classes + 1))
-    _write_outputs(outdir, bef, prof, mask, valid_all, dfull, bounds, regions)
+    _write_outputs(outdir, ds, prof, mask, valid_all, dfull, bounds, regions)
     progress.update(1.0, f"{len(regions)} changed regions")
-    return ChangeResult(float(thr), method, [float(b) for b in bounds],
-                        (float(shift[0]), float(shift[1])), resid, gains.tolist(),
+    return ChangeResult(float(thr), method, [float(b) for b in bounds], (0.0, 0.0), None, [],
                         float(mask.sum() * gsd * gsd), float(valid_all.sum() * gsd * gsd), regions)
+
+
+def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
+                    progress: Progress | None = None) -> ChangeResult:
+    """Re-threshold an existing detect output (``change_magnitude.tif``) without recomputing D:
+    new mask, colours, regions and polygons. Used when the inspector moves the threshold."""
+    outdir = Path(outdir)
+    opts = options or ChangeOptions()
+    opts = ChangeOptions(**{**asdict(opts), "threshold": threshold})
+    progress = progress or Progress()
+    with _open(outdir / "change_magnitude.tif") as mag, _open(outdir / "change_mask.tif") as old:
+        dfull = mag.read(1)
+        valid_all = old.read(1) != 255
+        prof = dict(driver="GTiff", width=mag.width, height=mag.height, crs=mag.crs, transform=mag.transform,
+                    tiled=True, blockxsize=256, blockysize=256, compress="deflate")
+        edges = np.linspace(0, 256, 1025)
+        hist = np.histogram(dfull[valid_all], bins=edges)[0]
+        if hist.sum() == 0:
+            raise ChangeDetectionError("no valid pixel in the common coverage", outdir / "change_mask.tif")
+        thr, method = _threshold(opts, hist, edges)
+        return _regions_and_outputs(outdir, mag, prof, dfull, valid_all, thr, method, opts,
+                                    abs(mag.transform.a), progress)
 
 
 def _smooth_surface(bands: np.ndarray, texture: float) -> np.ndarray:

@@ -1,0 +1,78 @@
+"""Project file (``.wwi``, JSON): the inputs, parameters, run folder and view state of an
+inspection, saved atomically. Relative paths are stored relative to the project file."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from .atomic import write_text_atomic
+from .errors import WaterwayError
+
+PROJECT_SUFFIX = ".wwi"
+FORMAT_VERSION = 1
+
+
+class ProjectError(WaterwayError):
+    """A project file cannot be read."""
+
+
+@dataclass
+class Project:
+    """What an inspector saves and reopens."""
+
+    name: str = "Untitled inspection"
+    before: str | None = None
+    after: str | None = None
+    run_dir: str | None = None
+    refine: str = "ekf-rts"
+    gsd: float | None = None
+    dem: str | None = None
+    threshold: float | str = "otsu"
+    weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    min_area_m2: float = 4.0
+    normalize: bool = True
+    view: dict = field(default_factory=dict)
+    path: str | None = None
+
+    def resolve(self, value: str | None) -> Path | None:
+        """An input path, relative paths taken from the project file's folder."""
+        if value is None:
+            return None
+        p = Path(value)
+        if not p.is_absolute() and self.path:
+            p = Path(self.path).parent / p
+        return p
+
+    def save(self, path: str | Path | None = None) -> Path:
+        """Write the project atomically; returns its path."""
+        target = Path(path or self.path or "inspection.wwi")
+        if target.suffix != PROJECT_SUFFIX:
+            target = target.with_suffix(PROJECT_SUFFIX)
+        self.path = str(target)
+        doc = asdict(self)
+        doc.pop("path")
+        doc["format"] = FORMAT_VERSION
+        write_text_atomic(target, json.dumps(doc, indent=1))
+        return target
+
+
+def load_project(path: str | Path) -> Project:
+    """Read a project file; raise :class:`ProjectError` naming the file on any problem."""
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ProjectError(f"not a readable project file ({exc})", path) from exc
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT_VERSION:
+        raise ProjectError("not a Waterway Inspector project (format missing or newer)", path)
+    known = {k: v for k, v in doc.items() if k in Project.__dataclass_fields__ and k != "path"}
+    try:
+        proj = Project(**known)
+    except TypeError as exc:
+        raise ProjectError(f"malformed project ({exc})", path) from exc
+    if isinstance(proj.weights, list):
+        proj.weights = tuple(proj.weights)
+    proj.path = str(path)
+    return proj

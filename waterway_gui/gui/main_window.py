@@ -1,0 +1,533 @@
+"""The main window: menus, toolbar, status bar, dockable panes around the map; every long step
+runs in a :class:`Worker` and the window never blocks."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+from PySide6.QtCore import QSettings, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import (QDockWidget, QFileDialog, QLabel, QMainWindow, QMessageBox,
+                               QProgressBar, QPushButton, QWidget, QHBoxLayout)
+
+from .. import __version__
+from ..core.change import ChangeOptions, apply_threshold
+from ..core.geodesy import WorkingCRS
+from ..core.pipeline import RunConfig, run_pipeline
+from ..core.project import Project, load_project
+from .mapview import MapView
+from .panes import ChangePane, FlightPathPane, LayersPane, LogPane, ResidualPane, quick_figures
+from .rundata import RunData, load_regions, load_run, read_view
+from .worker import Worker
+
+ORG, APP = "WaterwayInspector", "Waterway Inspector"
+
+
+class ProgressWidget(QWidget):
+    """Permanent status-bar widget: step, percent and Cancel ("Cancelling…" until stopped)."""
+
+    cancel_requested = Signal()
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.label = QLabel(self.tr("Ready"))
+        self.bar = QProgressBar()
+        self.bar.setRange(0, 100)
+        self.bar.setFixedWidth(160)
+        self.button = QPushButton(self.tr("Cancel"))
+        self.button.setEnabled(False)
+        self.button.clicked.connect(self._cancel)
+        lay = QHBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.label)
+        lay.addWidget(self.bar)
+        lay.addWidget(self.button)
+
+    def _cancel(self) -> None:
+        self.button.setText(self.tr("Cancelling…"))
+        self.button.setEnabled(False)
+        self.cancel_requested.emit()
+
+    def busy(self, step: str, fraction: float, message: str) -> None:
+        self.label.setText(f"{step}: {message}"[:70])
+        self.bar.setValue(int(100 * fraction))
+        if self.button.text() == self.tr("Cancel"):
+            self.button.setEnabled(True)
+
+    def idle(self, text: str) -> None:
+        self.label.setText(text)
+        self.bar.setValue(0)
+        self.button.setText(self.tr("Cancel"))
+        self.button.setEnabled(False)
+
+
+class MainWindow(QMainWindow):
+    """Waterway Inspector's main window."""
+
+    run_loaded = Signal()
+    task_done = Signal(str, bool)
+
+    def __init__(self, settings: QSettings | None = None) -> None:
+        super().__init__()
+        self.settings = settings or QSettings(ORG, APP)
+        self.setWindowTitle(APP)
+        self.project = Project()
+        self.data: RunData | None = None
+        self.worker: Worker | None = None
+        self.threshold_worker: Worker | None = None
+        self._pending_threshold: float | None = None
+        self.crs: WorkingCRS | None = None
+        self.map = MapView()
+        self.setCentralWidget(self.map)
+        self.layers = LayersPane()
+        self.flight = FlightPathPane()
+        self.residuals = ResidualPane()
+        self.change = ChangePane()
+        self.log = LogPane()
+        self.docks = {}
+        for key, title, widget, area in (
+                ("layers", self.tr("Layers"), self.layers, Qt.LeftDockWidgetArea),
+                ("flight", self.tr("Flight path"), self.flight, Qt.LeftDockWidgetArea),
+                ("change", self.tr("Change"), self.change, Qt.RightDockWidgetArea),
+                ("residuals", self.tr("EKF residuals"), self.residuals, Qt.RightDockWidgetArea),
+                ("log", self.tr("Log"), self.log, Qt.BottomDockWidgetArea)):
+            dock = QDockWidget(title, self)
+            dock.setObjectName(f"dock_{key}")
+            dock.setWidget(widget)
+            self.addDockWidget(area, dock)
+            self.docks[key] = dock
+        self.tabifyDockWidget(self.docks["change"], self.docks["residuals"])
+        self.docks["change"].raise_()
+        self.map.setMinimumWidth(480)
+        self.log.setMinimumHeight(60)
+        self.layers.setMinimumHeight(110)
+        self._build_status()
+        self._build_actions()
+        self._connect()
+        geom, state = self.settings.value("geometry"), self.settings.value("windowState")
+        self._restored = state is not None
+        if geom is not None:
+            self.restoreGeometry(geom)
+        if state is not None:
+            self.restoreState(state)
+
+    def showEvent(self, ev) -> None:
+        super().showEvent(ev)
+        if not self._restored:
+            self._restored = True
+            QTimer.singleShot(0, self.default_layout)
+
+    def default_layout(self) -> None:
+        """Side panes narrow, log short, the map gets the rest."""
+        w = self.width()
+        self.resizeDocks([self.docks["layers"], self.docks["flight"]], [int(w * 0.24)] * 2, Qt.Horizontal)
+        self.resizeDocks([self.docks["change"]], [int(w * 0.3)], Qt.Horizontal)
+        self.resizeDocks([self.docks["log"]], [90], Qt.Vertical)
+        self.resizeDocks([self.docks["layers"], self.docks["flight"]], [130, 400], Qt.Vertical)
+
+    # -- construction -------------------------------------------------------------------------
+    def _build_status(self) -> None:
+        sb = self.statusBar()
+        self.coord_label = QLabel("E — N —")
+        self.value_label = QLabel("")
+        self.gsd_label = QLabel(self.tr("GSD —"))
+        self.epsg_label = QLabel("EPSG —")
+        self.progress = ProgressWidget()
+        for w in (self.coord_label, self.value_label):
+            sb.addWidget(w)
+        for w in (self.gsd_label, self.epsg_label, self.progress):
+            sb.addPermanentWidget(w)
+        self.progress.cancel_requested.connect(self.cancel)
+
+    def _action(self, menu, text, slot, shortcut=None, tip=None) -> QAction:
+        act = QAction(text, self)
+        if shortcut:
+            act.setShortcut(QKeySequence(shortcut))
+        if tip:
+            act.setStatusTip(tip)
+        act.triggered.connect(slot)
+        menu.addAction(act)
+        return act
+
+    def _build_actions(self) -> None:
+        mb = self.menuBar()
+        f = mb.addMenu(self.tr("&File"))
+        self.act_new = self._action(f, self.tr("&New project"), self.new_project, QKeySequence.New)
+        self.act_open = self._action(f, self.tr("&Open project…"), self.open_project_dialog, QKeySequence.Open)
+        self.act_save = self._action(f, self.tr("&Save project"), self.save_project, QKeySequence.Save)
+        f.addSeparator()
+        self._action(f, self.tr("Add &before survey…"), lambda: self.add_survey("before"))
+        self._action(f, self.tr("Add &after survey…"), lambda: self.add_survey("after"))
+        self._action(f, self.tr("Open &run folder…"), self.open_run_dialog)
+        f.addSeparator()
+        self.act_report = self._action(f, self.tr("Export PDF &report…"), self.export_report, "Ctrl+P")
+        self._action(f, self.tr("Export change &polygons / GeoTIFF…"), self.export_changes, "Ctrl+E")
+        self.recent_menu = f.addMenu(self.tr("Recent projects"))
+        self._refresh_recent()
+        f.addSeparator()
+        self._action(f, self.tr("&Quit"), self.close, QKeySequence.Quit)
+        p = mb.addMenu(self.tr("&Process"))
+        self.act_refine = self._action(p, self.tr("&Refine POS"), lambda: self.run_steps(("refine",)), "F5")
+        self.act_dom = self._action(p, self.tr("Build &DOMs"), lambda: self.run_steps(("dom",)), "F6")
+        self.act_detect = self._action(p, self.tr("Detect &changes"), lambda: self.run_steps(("detect",)), "F7")
+        self.act_all = self._action(p, self.tr("Run &all"), lambda: self.run_steps(("refine", "dom", "detect")), "F9")
+        self.act_cancel = self._action(p, self.tr("&Cancel"), self.cancel, "Esc")
+        v = mb.addMenu(self.tr("&View"))
+        for dock in self.docks.values():
+            v.addAction(dock.toggleViewAction())
+        h = mb.addMenu(self.tr("&Help"))
+        self._action(h, self.tr("&About"), self.about)
+        self._action(h, self.tr("&Keyboard shortcuts"), self.shortcuts, "F1")
+        tb = self.addToolBar(self.tr("Main"))
+        tb.setObjectName("toolbar_main")
+        for act in (self.act_open, self.act_save, self.act_all, self.act_cancel, self.act_report):
+            tb.addAction(act)
+
+    def _connect(self) -> None:
+        self.map.cursor_moved.connect(self._cursor)
+        self.flight.selected.connect(self.select_exposure)
+        self.change.mode_changed.connect(self.map.set_mode)
+        self.change.threshold_moved.connect(self._threshold_moved)
+        self.change.threshold_released.connect(self._threshold_released)
+        self.change.region_clicked.connect(self._zoom_region)
+        self.change.weights_changed.connect(self._weights)
+        self.layers.changed.connect(self._apply_layers)
+
+    # -- project --------------------------------------------------------------------------------
+    def new_project(self) -> None:
+        self.project = Project()
+        self.data = None
+        self.setWindowTitle(APP)
+
+    def open_project_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, self.tr("Open project"), "", self.tr("Projects (*.wwi)"))
+        if path:
+            self.open_path(path)
+
+    def open_run_dialog(self) -> None:
+        path = QFileDialog.getExistingDirectory(self, self.tr("Open run folder"))
+        if path:
+            self.open_path(path)
+
+    def open_path(self, path: str | Path) -> None:
+        """Open a project file or a run folder (errors become a dialog, never a crash)."""
+        path = Path(path)
+        try:
+            if path.is_dir():
+                self.project = Project(name=path.name, run_dir=str(path))
+            else:
+                self.project = load_project(path)
+                self._remember(path)
+        except Exception as exc:  # noqa: BLE001 - shown to the user
+            self.error(str(exc))
+            return
+        self.setWindowTitle(f"{self.project.name} — {APP}")
+        if self.project.run_dir and (self.project.resolve(self.project.run_dir) / "run.json").exists():
+            self.load_run_folder(self.project.resolve(self.project.run_dir))
+
+    def save_project(self) -> None:
+        if not self.project.path:
+            path, _ = QFileDialog.getSaveFileName(self, self.tr("Save project"), "inspection.wwi",
+                                                  self.tr("Projects (*.wwi)"))
+            if not path:
+                return
+            self.project.path = path
+        self.project.view = {"mode": self.map.mode, "threshold": self.change.value(),
+                             "auto": self.change.auto.isChecked()}
+        try:
+            self._remember(self.project.save())
+        except OSError as exc:
+            self.error(self.tr("cannot save the project: {0}").format(exc))
+
+    def _remember(self, path: Path) -> None:
+        recent = [str(path)] + [p for p in (self.settings.value("recent") or []) if p != str(path)]
+        self.settings.setValue("recent", recent[:8])
+        self._refresh_recent()
+
+    def _refresh_recent(self) -> None:
+        self.recent_menu.clear()
+        for p in self.settings.value("recent") or []:
+            act = self.recent_menu.addAction(p)
+            act.triggered.connect(lambda _=False, p=p: self.open_path(p))
+
+    def add_survey(self, epoch: str) -> None:
+        path = QFileDialog.getExistingDirectory(self, self.tr("Image folder of the {0} survey").format(epoch))
+        if path:
+            setattr(self.project, epoch, path)
+            self.log.log(f"{epoch} survey: {path}")
+
+    # -- work -------------------------------------------------------------------------------------
+    def busy(self) -> bool:
+        return self.worker is not None and self.worker.isRunning()
+
+    def start(self, name: str, task, on_done, quiet: bool = False) -> Worker | None:
+        """Run ``task(progress)`` in a worker; ``on_done(result)`` runs on the GUI thread."""
+        if self.busy():
+            self.statusBar().showMessage(self.tr("A task is already running."), 3000)
+            return None
+        w = Worker(name, task, self)
+        w.progressed.connect(self.progress.busy)
+        w.finished_ok.connect(lambda res: self._done(name, on_done, res))
+        w.failed.connect(lambda line, details: self._failed(name, line, details))
+        w.cancelled.connect(lambda: self._cancelled(name))
+        self.worker = w
+        self.log.log(f"started: {name}")
+        w.start()
+        return w
+
+    def _done(self, name, on_done, result) -> None:
+        self.progress.idle(self.tr("{0}: done").format(name))
+        self.log.log(f"finished: {name}")
+        try:
+            on_done(result)
+        finally:
+            self.task_done.emit(name, True)
+
+    def _failed(self, name: str, line: str, details: str) -> None:
+        self.progress.idle(self.tr("{0}: failed").format(name))
+        self.log.log(details)
+        self.error(line)
+        self.task_done.emit(name, False)
+
+    def _cancelled(self, name: str) -> None:
+        self.progress.idle(self.tr("{0}: cancelled").format(name))
+        self.log.log(f"cancelled: {name}")
+        self.task_done.emit(name, False)
+
+    def cancel(self) -> None:
+        if self.busy():
+            self.worker.cancel()
+
+    def error(self, line: str) -> None:
+        """One-line error dialog (non-modal, so tests and batch use never hang on it)."""
+        self.log.log(f"error: {line}")
+        box = QMessageBox(QMessageBox.Warning, APP, line, QMessageBox.Ok, self)
+        box.setModal(False)
+        box.show()
+        self._last_error = box
+
+    def run_config(self) -> RunConfig:
+        p = self.project
+        if not (p.before and p.after):
+            raise ValueError(self.tr("Add the before and the after survey first (File menu)."))
+        run_dir = p.resolve(p.run_dir) if p.run_dir else Path(p.resolve(p.before)).parent / "run"
+        p.run_dir = str(run_dir)
+        change = ChangeOptions(threshold=p.threshold, weights=tuple(p.weights), min_area_m2=p.min_area_m2,
+                               normalize=p.normalize)
+        return RunConfig(before=str(p.resolve(p.before)), after=str(p.resolve(p.after)), out=str(run_dir),
+                         refine=p.refine, gsd=p.gsd, dem=p.dem, change=change)
+
+    def run_steps(self, steps: tuple[str, ...]) -> None:
+        """Run pipeline steps in the worker, then (re)load the run folder."""
+        try:
+            cfg = self.run_config()
+        except ValueError as exc:
+            self.error(str(exc))
+            return
+        if "detect" in steps:
+            cfg.resume = False
+        self.start("run" if len(steps) > 1 else steps[0],
+                   lambda progress: run_pipeline(cfg, progress, steps),
+                   lambda _doc: self.load_run_folder(Path(cfg.out)))
+
+    def load_run_folder(self, run_dir: Path) -> None:
+        self.start("load", lambda progress: load_run(run_dir), self._show_run)
+
+    def _show_run(self, data: RunData) -> None:
+        self.data = data
+        self.crs = WorkingCRS(data.epsg)
+        self.gsd_label.setText(self.tr("GSD {0:.3f} m").format(data.gsd))
+        self.epsg_label.setText(f"EPSG:{data.epsg}")
+        self.map.set_data(data)
+        self.flight.set_data(data)
+        self.residuals.set_data(data, "before")
+        f = data.run.get("figures", {})
+        thr = float(f.get("threshold") or 30.0)
+        view = self.project.view or {}
+        shown = float(view.get("threshold", thr)) if not view.get("auto", True) else thr
+        self.change.auto.setChecked(bool(view.get("auto", True)))
+        self.change.set_threshold(shown, auto_value=thr)
+        if view.get("mode"):
+            self.change.mode.setCurrentText(view["mode"])
+        self._recolour(shown)
+        self.change.set_regions(data.regions)
+        if data.regions or f:
+            area = f.get("changed_area_m2", 0.0)
+            cover = f.get("common_area_m2", 1.0) or 1.0
+            self.change.set_figures(area, 100 * area / cover, int(f.get("regions", len(data.regions))), True)
+        self._apply_layers()
+        ref = data.before or data.after
+        if ref is not None:
+            QTimer.singleShot(80, lambda: self.map.vb.setRange(
+                _rect_of(ref.bounds), padding=0.02))
+        QTimer.singleShot(150, self.run_loaded.emit)
+
+    # -- change pane --------------------------------------------------------------------------------
+    def _class_bounds(self) -> list[float] | None:
+        if self.data is None:
+            return None
+        return self.data.run.get("figures", {}).get("class_bounds")
+
+    def _recolour(self, t: float) -> None:
+        lut = self.map.threshold_lut(t, self._class_bounds())
+        self.map.set_lut(lut)
+        b = self._class_bounds()
+        self.change.set_legend(lut, t, max(b[-1] if b else t + 60, t + 1))
+
+    def _threshold_moved(self, t: float) -> None:
+        """Instant: rebuild the 256-entry table and the approximate figures."""
+        self._recolour(t)
+        if self.data is not None and self.map.d8 is not None:
+            area, pct, n = quick_figures(self.map.d8, self.data.mask_valid, t, self.data.magnitude.pixel,
+                                         self.project.min_area_m2)
+            self.change.set_figures(area, pct, n, exact=False)
+
+    def _threshold_released(self, t: float) -> None:
+        """On release: exact regions recomputed in a worker from the full-resolution D."""
+        if self.data is None or not (self.data.run_dir / "change_magnitude.tif").exists():
+            return
+        if self.threshold_worker is not None and self.threshold_worker.isRunning():
+            self._pending_threshold = t
+            return
+        run_dir = self.data.run_dir
+        opts = ChangeOptions(min_area_m2=self.project.min_area_m2)
+        self.project.threshold = t
+        w = Worker("threshold", lambda progress: (apply_threshold(run_dir, t, opts, progress),
+                                                  load_regions(run_dir),
+                                                  read_view(run_dir / "change_mask.tif", self.data.magnitude.bounds,
+                                                            max_size=max(self.map.d8.shape))), self)
+        w.finished_ok.connect(self._threshold_done)
+        w.failed.connect(lambda line, details: (self.log.log(details), self.error(line)))
+        self.threshold_worker = w
+        w.start()
+
+    def _threshold_done(self, result) -> None:
+        res, rows, _mask = result
+        if self.data is not None:
+            self.data.regions = rows
+            self.data.run.setdefault("figures", {})["class_bounds"] = res.class_bounds
+        self.change.set_regions(rows)
+        cover = res.common_area_m2 or 1.0
+        self.change.set_figures(res.changed_area_m2, 100 * res.changed_area_m2 / cover, len(res.regions), True)
+        self._recolour(res.threshold)
+        if self._pending_threshold is not None:
+            t, self._pending_threshold = self._pending_threshold, None
+            self._threshold_released(t)
+        else:
+            self.task_done.emit("threshold", True)
+
+    def _weights(self, weights: tuple) -> None:
+        self.project.weights = tuple(weights)
+        self.run_steps(("detect",))
+
+    def _zoom_region(self, rid: int) -> None:
+        if self.data is None:
+            return
+        for r in self.data.regions:
+            if r["id"] == rid:
+                self.map.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
+                return
+
+    def _apply_layers(self) -> None:
+        items = [self.map.overlay, None, self.map.base]
+        n = len(self.layers.layers())
+        for rank, (idx, visible, opacity) in enumerate(self.layers.layers()):
+            z = 10 * (n - rank)
+            if idx == 1:
+                self.map.set_footprints_visible(visible)
+                for it in self.map.footprint_items:
+                    it.setZValue(z)
+                    it.setOpacity(opacity)
+                continue
+            items[idx].setVisible(visible)
+            items[idx].setOpacity(opacity)
+            items[idx].setZValue(z)
+
+    # -- selection and status -----------------------------------------------------------------------
+    def select_exposure(self, epoch: str, k: int) -> None:
+        """Select an exposure everywhere: flight path, residual pane, footprint on the map."""
+        self.flight.highlight(k)
+        self.residuals.highlight(epoch, k)
+        ep = self.data.epochs.get(epoch) if self.data else None
+        if ep is not None and k < len(ep.footprints):
+            self.map.highlight_polygon(ep.footprints[k])
+        self.docks["residuals"].raise_()
+
+    def _cursor(self, e: float, n: float) -> None:
+        text = f"E {e:,.1f}  N {n:,.1f}"
+        if self.crs is not None:
+            lat, lon = self.crs.to_geographic(e, n)
+            text += f"  ({lat:.6f}°, {lon:.6f}°)"
+        self.coord_label.setText(text)
+        self.value_label.setText(self.map.value_at(e, n))
+
+    # -- export and help ------------------------------------------------------------------------------
+    def export_changes(self) -> None:
+        if self.data is None:
+            self.error(self.tr("Open a run with a change map first."))
+            return
+        folder = QFileDialog.getExistingDirectory(self, self.tr("Export change polygons and rasters to"))
+        if folder:
+            self.export_changes_to(Path(folder))
+
+    def export_changes_to(self, folder: Path) -> list[Path]:
+        out = []
+        for name in ("changes.geojson", "changes.csv", "change_mask.tif", "change_color.tif",
+                     "change_magnitude.tif"):
+            src = self.data.run_dir / name
+            if src.exists():
+                tmp = folder / f".{name}.partial"
+                shutil.copyfile(src, tmp)
+                tmp.replace(folder / name)
+                out.append(folder / name)
+        self.log.log(f"exported {len(out)} files to {folder}")
+        return out
+
+    def export_report(self) -> None:
+        if self.data is None:
+            self.error(self.tr("Open a run with a change map first."))
+            return
+        path, _ = QFileDialog.getSaveFileName(self, self.tr("Export PDF report"),
+                                              str(self.data.run_dir / "report.pdf"), "PDF (*.pdf)")
+        if path:
+            self.export_report_to(Path(path))
+
+    def export_report_to(self, path: Path) -> None:
+        from ..core.report import build_report
+
+        run_dir = self.data.run_dir
+        self.start("report", lambda progress: build_report(run_dir, path, progress=progress),
+                   lambda p: self.log.log(f"report written: {p}"))
+
+    def about(self) -> None:
+        QMessageBox.about(self, APP, self.tr(
+            "<b>Waterway Inspector {0}</b><br>EKF POS refinement, orthophoto mosaics and "
+            "multi-band difference change detection for low-overlap UAV river surveys.").format(__version__))
+
+    def shortcuts(self) -> None:
+        QMessageBox.information(self, APP, self.tr(
+            "F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel<br>"
+            "Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes<br>"
+            "Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)"))
+
+    def closeEvent(self, ev) -> None:
+        self.settings.setValue("geometry", self.saveGeometry())
+        self.settings.setValue("windowState", self.saveState())
+        for w in (self.worker, self.threshold_worker):
+            if w is not None and w.isRunning():
+                w.cancel()
+                w.wait(5000)
+        super().closeEvent(ev)
+
+
+def _rect_of(bounds):
+    from PySide6.QtCore import QRectF
+
+    return QRectF(bounds[0], bounds[1], bounds[2] - bounds[0], bounds[3] - bounds[1])
+
+
+def composite_pixels(window: MainWindow) -> np.ndarray | None:
+    """The base-layer array currently shown (for tests and screenshots)."""
+    return window.map.composed()

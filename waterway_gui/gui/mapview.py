@@ -1,0 +1,217 @@
+"""The central map: DOMs with pan/zoom, a before/after swipe, the change overlay rendered through
+a 256-entry lookup table, frame footprints and exposure markers, all in world coordinates."""
+
+from __future__ import annotations
+
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import QRectF, Qt, Signal
+from PySide6.QtGui import QColor
+
+from ..core.change import colour_lut
+from .rundata import RasterView, RunData
+
+pg.setConfigOptions(imageAxisOrder="row-major", antialias=True)
+MODES = ("before", "swipe", "after", "difference")
+
+
+def _rect(bounds) -> QRectF:
+    return QRectF(bounds[0], bounds[1], bounds[2] - bounds[0], bounds[3] - bounds[1])
+
+
+class MetreAxis(pg.AxisItem):
+    """Axis with plain metre labels (no scientific notation for UTM coordinates)."""
+
+    def __init__(self, *args, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.enableAutoSIPrefix(False)
+
+    def tickStrings(self, values, scale, spacing):
+        return [f"{v:.0f}" for v in values]
+
+
+def metre_axes() -> dict:
+    return {"bottom": MetreAxis("bottom"), "left": MetreAxis("left")}
+
+
+class MapView(pg.GraphicsLayoutWidget):
+    """World-coordinate map (x = easting, y = northing, north up)."""
+
+    cursor_moved = Signal(float, float)
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.setBackground(QColor(40, 44, 52))
+        self.plot = self.addPlot(axisItems=metre_axes())
+        self.plot.setAspectLocked(True)
+        self.plot.showGrid(x=False, y=False)
+        self.plot.getAxis("bottom").setLabel("Easting (m)")
+        self.plot.getAxis("left").setLabel("Northing (m)")
+        self.vb = self.plot.getViewBox()
+        self.base = pg.ImageItem()
+        self.overlay = pg.ImageItem()
+        self.base.setZValue(0)
+        self.overlay.setZValue(10)
+        self.plot.addItem(self.base)
+        self.plot.addItem(self.overlay)
+        self.divider = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen("w", width=2),
+                                       hoverPen=pg.mkPen("y", width=3))
+        self.divider.setZValue(30)
+        self.divider.setVisible(False)
+        self.plot.addItem(self.divider)
+        self.footprint_items: list[pg.PlotDataItem] = []
+        self.highlight = pg.PlotDataItem(pen=pg.mkPen((0, 230, 255), width=3))
+        self.highlight.setZValue(40)
+        self.plot.addItem(self.highlight)
+        self.mode = "after"
+        self.data: RunData | None = None
+        self.d8: np.ndarray | None = None
+        self.lut = np.zeros((256, 4), np.uint8)
+        self.divider.sigPositionChanged.connect(self.compose)
+        self.scene().sigMouseMoved.connect(self._mouse)
+
+    def set_data(self, data: RunData) -> None:
+        """Show a run: DOMs, change magnitude and footprints."""
+        self.data = data
+        ref = data.before or data.after
+        if ref is None:
+            return
+        if data.magnitude is not None:
+            d = np.nan_to_num(data.magnitude.data.astype(np.float32), nan=0.0)
+            d8 = np.clip(np.rint(d), 0, 255).astype(np.uint8)
+            if data.mask_valid is not None:
+                d8[~data.mask_valid] = 0
+            self.d8 = d8
+        self.divider.setValue((ref.bounds[0] + ref.bounds[2]) / 2)
+        self._draw_footprints()
+        self.compose()
+        self.vb.setRange(_rect(ref.bounds), padding=0.02)
+
+    def _draw_footprints(self) -> None:
+        for it in self.footprint_items:
+            self.plot.removeItem(it)
+        self.footprint_items = []
+        if not self.data:
+            return
+        colours = {"before": (120, 200, 255, 160), "after": (255, 200, 120, 160)}
+        for name, ep in self.data.epochs.items():
+            for poly in ep.footprints:
+                if len(poly):
+                    it = pg.PlotDataItem(poly[:, 0], poly[:, 1], pen=pg.mkPen(colours[name], width=1))
+                    it.setZValue(20)
+                    self.plot.addItem(it)
+                    self.footprint_items.append(it)
+
+    def set_footprints_visible(self, visible: bool) -> None:
+        for it in self.footprint_items:
+            it.setVisible(visible)
+
+    def set_mode(self, mode: str) -> None:
+        """before | swipe | after | difference."""
+        self.mode = mode
+        self.divider.setVisible(mode == "swipe")
+        self.compose()
+
+    def divider_column(self, view: RasterView) -> int:
+        """Column of ``view`` at the divider's easting."""
+        x = self.divider.value()
+        return int(np.clip((x - view.bounds[0]) / view.pixel, 0, view.data.shape[1]))
+
+    def composed(self) -> np.ndarray | None:
+        """The RGB(A) array the base layer shows in the current mode (row 0 = north)."""
+        d = self.data
+        if d is None:
+            return None
+        b, a = d.before, d.after
+        if self.mode == "difference" and self.d8 is not None:
+            g = np.clip(self.d8.astype(np.float32) * 3, 0, 255).astype(np.uint8)
+            return np.dstack([g, g, g, np.where(d.mask_valid, 255, 0).astype(np.uint8)])
+        if self.mode == "before" or (a is None and b is not None):
+            return _rgba(b)
+        if self.mode == "after" or b is None:
+            return _rgba(a)
+        if b.data.shape != a.data.shape:
+            return _rgba(a)
+        out = _rgba(b)
+        col = self.divider_column(b)
+        out[:, col:] = _rgba(a)[:, col:]
+        return out
+
+    def compose(self) -> None:
+        """Redraw the base layer for the mode and divider position."""
+        img = self.composed()
+        if img is None:
+            return
+        view = self.data.before or self.data.after
+        self.base.setImage(img[::-1], autoLevels=False, levels=(0, 255))
+        self.base.setRect(_rect(view.bounds))
+        self._overlay()
+
+    def set_lut(self, lut: np.ndarray) -> None:
+        """New change colours: only the 256-entry table changes, not the data."""
+        self.lut = lut
+        self._overlay()
+
+    def _overlay(self) -> None:
+        if self.d8 is None or self.data is None or self.data.magnitude is None:
+            return
+        self.overlay.setImage(self.d8[::-1], autoLevels=False, levels=(0, 255), lut=self.lut)
+        self.overlay.setRect(_rect(self.data.magnitude.bounds))
+
+    def threshold_lut(self, threshold: float, bounds: list[float] | None = None) -> np.ndarray:
+        """LUT for a threshold: the run's class layout stretched from the new threshold."""
+        if bounds and len(bounds) > 1:
+            top = max(bounds[-1], threshold + 1)
+            b = list(np.linspace(threshold, top, len(bounds)))
+        else:
+            b = list(np.linspace(threshold, threshold + 60, 6))
+        return colour_lut(b)
+
+    def highlight_polygon(self, poly: np.ndarray | None) -> None:
+        if poly is None or not len(poly):
+            self.highlight.setData([], [])
+        else:
+            self.highlight.setData(poly[:, 0], poly[:, 1])
+
+    def zoom_to(self, bounds, pad: float = 0.5) -> None:
+        w, h = bounds[2] - bounds[0], bounds[3] - bounds[1]
+        m = max(w, h) * pad + 5
+        self.vb.setRange(QRectF(bounds[0] - m, bounds[1] - m, w + 2 * m, h + 2 * m), padding=0)
+
+    def keyPressEvent(self, ev) -> None:
+        """Arrow keys nudge the swipe divider (Shift: ten times further)."""
+        if self.mode == "swipe" and ev.key() in (Qt.Key_Left, Qt.Key_Right) and self.data:
+            view = self.data.before or self.data.after
+            step = view.pixel * (10 if ev.modifiers() & Qt.ShiftModifier else 1) * 4
+            self.divider.setValue(self.divider.value() + (step if ev.key() == Qt.Key_Right else -step))
+            ev.accept()
+            return
+        super().keyPressEvent(ev)
+
+    def _mouse(self, pos) -> None:
+        if self.plot.sceneBoundingRect().contains(pos):
+            p = self.vb.mapSceneToView(pos)
+            self.cursor_moved.emit(p.x(), p.y())
+
+    def value_at(self, e: float, n: float) -> str:
+        """Text for the status bar: D and RGB under the cursor."""
+        d = self.data
+        if d is None:
+            return ""
+        parts = []
+        for name, view in (("D", d.magnitude), ("after", d.after)):
+            if view is None:
+                continue
+            c = int((e - view.bounds[0]) / view.pixel)
+            r = int((view.bounds[3] - n) / view.pixel)
+            if 0 <= r < view.data.shape[0] and 0 <= c < view.data.shape[1] and view.valid[r, c]:
+                v = view.data[r, c]
+                parts.append(f"{name} {float(v):.1f}" if np.ndim(v) == 0 else f"{name} RGB {tuple(int(x) for x in v[:3])}")
+        return "  ".join(parts)
+
+
+def _rgba(view: RasterView | None) -> np.ndarray:
+    if view is None:
+        return np.zeros((1, 1, 4), np.uint8)
+    rgb = view.data if view.data.ndim == 3 else np.dstack([view.data] * 3)
+    return np.dstack([rgb[..., :3], np.where(view.valid, 255, 0).astype(np.uint8)]).copy()

@@ -1,0 +1,361 @@
+"""Dockable panes: layers, flight path, EKF residuals, change (threshold, swipe, regions), log."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout,
+                               QGroupBox, QHBoxLayout, QLabel, QListWidget, QListWidgetItem,
+                               QPlainTextEdit, QPushButton, QSlider, QSpinBox, QTableWidget,
+                               QTableWidgetItem, QVBoxLayout, QWidget)
+
+from .mapview import metre_axes
+from .rundata import RunData
+
+STRIP_COLOURS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
+                 (140, 86, 75), (227, 119, 194), (127, 127, 127)]
+
+
+class LayersPane(QWidget):
+    """Layer list with visibility checkboxes, opacity and order (top item drawn on top)."""
+
+    changed = Signal()
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.list = QListWidget()
+        self.list.setDragDropMode(QAbstractItemView.InternalMove)
+        for name in (self.tr("Change map"), self.tr("Footprints"), self.tr("DOMs (before/after)")):
+            item = QListWidgetItem(name)
+            item.setFlags(item.flags() | Qt.ItemIsUserCheckable)
+            item.setCheckState(Qt.Checked)
+            item.setData(Qt.UserRole, 1.0)
+            self.list.addItem(item)
+        self.opacity = QSlider(Qt.Horizontal)
+        self.opacity.setRange(0, 100)
+        self.opacity.setValue(100)
+        up, down = QPushButton(self.tr("Up")), QPushButton(self.tr("Down"))
+        up.clicked.connect(lambda: self._move(-1))
+        down.clicked.connect(lambda: self._move(1))
+        row = QHBoxLayout()
+        row.addWidget(QLabel(self.tr("Opacity")))
+        row.addWidget(self.opacity)
+        row.addWidget(up)
+        row.addWidget(down)
+        lay = QVBoxLayout(self)
+        lay.addWidget(self.list)
+        lay.addLayout(row)
+        self.list.itemChanged.connect(lambda *_: self.changed.emit())
+        self.list.currentItemChanged.connect(self._current)
+        self.opacity.valueChanged.connect(self._opacity)
+        self.list.model().rowsMoved.connect(lambda *_: self.changed.emit())
+
+    def _current(self, item, _prev=None) -> None:
+        if item is not None:
+            self.opacity.blockSignals(True)
+            self.opacity.setValue(int(100 * float(item.data(Qt.UserRole))))
+            self.opacity.blockSignals(False)
+
+    def _opacity(self, v: int) -> None:
+        item = self.list.currentItem()
+        if item is not None:
+            item.setData(Qt.UserRole, v / 100.0)
+            self.changed.emit()
+
+    def _move(self, step: int) -> None:
+        row = self.list.currentRow()
+        if row < 0 or not (0 <= row + step < self.list.count()):
+            return
+        item = self.list.takeItem(row)
+        self.list.insertItem(row + step, item)
+        self.list.setCurrentRow(row + step)
+        self.changed.emit()
+
+    def layers(self) -> list[tuple[int, bool, float]]:
+        """(layer index in creation order, visible, opacity), top first."""
+        names = [self.tr("Change map"), self.tr("Footprints"), self.tr("DOMs (before/after)")]
+        out = []
+        for i in range(self.list.count()):
+            it = self.list.item(i)
+            out.append((names.index(it.text()), it.checkState() == Qt.Checked, float(it.data(Qt.UserRole))))
+        return out
+
+
+class FlightPathPane(QWidget):
+    """Raw and refined exposure positions per epoch; click an exposure to select it."""
+
+    selected = Signal(str, int)
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.plot = pg.PlotWidget(axisItems=metre_axes())
+        self.plot.setAspectLocked(True)
+        self.plot.setLabel("bottom", self.tr("Easting (m)"))
+        self.plot.setLabel("left", self.tr("Northing (m)"))
+        self.plot.addLegend(offset=(5, 5))
+        self.epoch = QComboBox()
+        self.epoch.addItems(["before", "after"])
+        self.epoch.currentTextChanged.connect(lambda *_: self.refresh())
+        lay = QVBoxLayout(self)
+        top = QHBoxLayout()
+        top.addWidget(QLabel(self.tr("Epoch")))
+        top.addWidget(self.epoch)
+        top.addStretch(1)
+        lay.addLayout(top)
+        lay.addWidget(self.plot)
+        self.data: RunData | None = None
+        self.sel = pg.ScatterPlotItem(size=16, pen=pg.mkPen((0, 230, 255), width=3), brush=None)
+        self.current = -1
+
+    def set_data(self, data: RunData) -> None:
+        self.data = data
+        self.refresh()
+
+    def refresh(self) -> None:
+        self.plot.clear()
+        if not self.data or self.epoch.currentText() not in self.data.epochs:
+            return
+        ep = self.data.epochs[self.epoch.currentText()]
+        self.plot.plot(ep.raw[:, 0], ep.raw[:, 1], pen=None, symbol="x", symbolSize=7,
+                       symbolPen=pg.mkPen((150, 150, 150)), name=self.tr("raw POS"))
+        for s in np.unique(ep.strips):
+            sel = ep.strips == s
+            c = STRIP_COLOURS[int(s) % len(STRIP_COLOURS)]
+            self.plot.plot(ep.refined[sel, 0], ep.refined[sel, 1], pen=pg.mkPen(c, width=1))
+        spots = [{"pos": ep.refined[k], "data": k, "brush": pg.mkBrush(STRIP_COLOURS[int(ep.strips[k]) % 8]),
+                  "size": 9} for k in range(len(ep.names))]
+        pts = pg.ScatterPlotItem(spots=spots, pen=pg.mkPen("k"), name=self.tr("refined POS"))
+        pts.sigClicked.connect(self._clicked)
+        self.plot.addItem(pts)
+        self.sel = pg.ScatterPlotItem(size=18, pen=pg.mkPen((0, 230, 255), width=3), brush=None)
+        self.plot.addItem(self.sel)
+        if self.current >= 0:
+            self.highlight(self.current)
+
+    def _clicked(self, item, points, *args) -> None:
+        if len(points):
+            self.selected.emit(self.epoch.currentText(), int(points[0].data()))
+
+    def highlight(self, k: int) -> None:
+        self.current = k
+        if self.data and self.epoch.currentText() in self.data.epochs:
+            ep = self.data.epochs[self.epoch.currentText()]
+            if 0 <= k < len(ep.names):
+                self.sel.setData([ep.refined[k, 0]], [ep.refined[k, 1]])
+
+
+class ResidualPane(QWidget):
+    """Per exposure: innovation, NIS against its chi-square bound, ties used/rejected."""
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.innov = pg.PlotWidget()
+        self.innov.setLabel("left", self.tr("innovation (px)"))
+        self.nis = pg.PlotWidget()
+        self.nis.setLabel("left", self.tr("NIS / dof"))
+        self.nis.setLabel("bottom", self.tr("exposure"))
+        self.nis.setXLink(self.innov)
+        self.info = QLabel(self.tr("Select an exposure in the flight path."))
+        self.info.setWordWrap(True)
+        lay = QVBoxLayout(self)
+        lay.addWidget(self.innov, 1)
+        lay.addWidget(self.nis, 1)
+        lay.addWidget(self.info)
+        self.lines = [pg.InfiniteLine(angle=90, pen=pg.mkPen((0, 200, 255), width=2)) for _ in range(2)]
+        self.data: RunData | None = None
+        self.epoch = "before"
+        self.selected = -1
+
+    def set_data(self, data: RunData, epoch: str = "before") -> None:
+        self.data, self.epoch = data, epoch
+        self.innov.clear()
+        self.nis.clear()
+        ep = data.epochs.get(epoch)
+        if ep is None or not ep.residuals:
+            return
+        x = np.arange(len(ep.names))
+        r = ep.residuals
+        self.innov.addItem(pg.BarGraphItem(x=x, height=np.nan_to_num(r["innovation_px"]), width=0.7,
+                                           brush=(90, 160, 220)))
+        self.nis.plot(x, np.nan_to_num(r["nis"]), pen=None, symbol="o", symbolSize=6, name="NIS")
+        self.nis.plot(x, np.nan_to_num(r["nis_bound"]), pen=pg.mkPen((220, 60, 60), width=2, style=Qt.DashLine))
+        self.innov.addItem(self.lines[0])
+        self.nis.addItem(self.lines[1])
+        if self.selected >= 0:
+            self.highlight(epoch, self.selected)
+
+    def highlight(self, epoch: str, k: int) -> None:
+        self.selected = k
+        if self.data is None:
+            return
+        if epoch != self.epoch:
+            self.set_data(self.data, epoch)
+        for ln in self.lines:
+            ln.setValue(k)
+        ep = self.data.epochs.get(epoch)
+        if ep is not None and ep.residuals and 0 <= k < len(ep.names):
+            r = ep.residuals
+            self.info.setText(self.tr("{0} #{1} {2}: innovation {3:.2f} px, NIS {4:.2f} (bound {5:.2f}), "
+                                      "ties {6:.0f} used / {7:.0f} rejected, correction dE {8:+.2f} m dN {9:+.2f} m "
+                                      "dyaw {10:+.2f}°").format(
+                epoch, k, ep.names[k], r["innovation_px"][k], r["nis"][k], r["nis_bound"][k],
+                r["ties_used"][k], r["ties_rejected"][k], r["d_e"][k], r["d_n"][k], r["d_yaw"][k]))
+
+    def highlighted(self) -> float:
+        return self.lines[0].value()
+
+
+class ChangePane(QWidget):
+    """Threshold slider + spin box, swipe mode, band weights, legend, figures and region table."""
+
+    threshold_moved = Signal(float)
+    threshold_released = Signal(float)
+    mode_changed = Signal(str)
+    region_clicked = Signal(int)
+    weights_changed = Signal(tuple)
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.mode = QComboBox()
+        self.mode.addItems(["before", "swipe", "after", "difference"])
+        self.mode.setCurrentText("after")
+        self.mode.currentTextChanged.connect(self.mode_changed.emit)
+        self.slider = QSlider(Qt.Horizontal)
+        self.slider.setRange(1, 2550)
+        self.spin = QDoubleSpinBox()
+        self.spin.setRange(0.1, 255.0)
+        self.spin.setDecimals(1)
+        self.spin.setSingleStep(0.5)
+        self.auto = QCheckBox(self.tr("Auto (Otsu)"))
+        self.auto.setChecked(True)
+        self.weights = [QDoubleSpinBox() for _ in range(3)]
+        wrow = QHBoxLayout()
+        for w, name in zip(self.weights, ("R", "G", "B")):
+            w.setRange(0.0, 10.0)
+            w.setValue(1.0)
+            w.setSingleStep(0.1)
+            w.setPrefix(f"{name} ")
+            wrow.addWidget(w)
+        self.apply_weights = QPushButton(self.tr("Apply weights"))
+        self.apply_weights.clicked.connect(lambda: self.weights_changed.emit(tuple(w.value() for w in self.weights)))
+        wrow.addWidget(self.apply_weights)
+        self.area = QLabel("—")
+        self.count = QLabel("—")
+        self.legend = QLabel()
+        self.legend.setWordWrap(True)
+        self.legend.setTextFormat(Qt.RichText)
+        self.table = QTableWidget(0, 5)
+        self.table.setHorizontalHeaderLabels([self.tr("id"), self.tr("area m²"), self.tr("E"), self.tr("N"),
+                                              self.tr("mean D")])
+        self.table.setEditTriggers(QAbstractItemView.NoEditTriggers)
+        self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
+        self.table.verticalHeader().setVisible(False)
+        self.table.cellClicked.connect(lambda r, _c: self.region_clicked.emit(int(self.table.item(r, 0).text())))
+        form = QFormLayout()
+        form.addRow(self.tr("View"), self.mode)
+        trow = QHBoxLayout()
+        trow.addWidget(self.slider, 1)
+        trow.addWidget(self.spin)
+        trow.addWidget(self.auto)
+        form.addRow(self.tr("Threshold D"), trow)
+        form.addRow(self.tr("Band weights"), wrow)
+        form.addRow(self.tr("Changed area"), self.area)
+        form.addRow(self.tr("Regions"), self.count)
+        box = QGroupBox(self.tr("Legend"))
+        bl = QVBoxLayout(box)
+        bl.addWidget(self.legend)
+        lay = QVBoxLayout(self)
+        lay.addLayout(form)
+        lay.addWidget(box)
+        lay.addWidget(self.table, 1)
+        self.slider.valueChanged.connect(self._slider)
+        self.slider.sliderReleased.connect(lambda: self.threshold_released.emit(self.value()))
+        self.spin.editingFinished.connect(self._spin)
+        self.auto.toggled.connect(self._auto)
+        self._auto_value = 30.0
+
+    def value(self) -> float:
+        return self.slider.value() / 10.0
+
+    def set_threshold(self, t: float, auto_value: float | None = None) -> None:
+        if auto_value is not None:
+            self._auto_value = auto_value
+        for w in (self.slider, self.spin):
+            w.blockSignals(True)
+        self.slider.setValue(int(round(t * 10)))
+        self.spin.setValue(t)
+        for w in (self.slider, self.spin):
+            w.blockSignals(False)
+
+    def _slider(self, v: int) -> None:
+        self.spin.blockSignals(True)
+        self.spin.setValue(v / 10.0)
+        self.spin.blockSignals(False)
+        if self.auto.isChecked():
+            self.auto.blockSignals(True)
+            self.auto.setChecked(False)
+            self.auto.blockSignals(False)
+        self.threshold_moved.emit(v / 10.0)
+        if not self.slider.isSliderDown():
+            self.threshold_released.emit(v / 10.0)
+
+    def _spin(self) -> None:
+        self.slider.setValue(int(round(self.spin.value() * 10)))
+
+    def _auto(self, on: bool) -> None:
+        if on:
+            self.slider.setValue(int(round(self._auto_value * 10)))
+
+    def set_figures(self, area_m2: float, pct: float, regions: int, exact: bool) -> None:
+        mark = "" if exact else " ≈"
+        self.area.setText(f"{mark}{area_m2:,.1f} m² ({pct:.2f} % of the common coverage)")
+        self.count.setText(f"{mark}{regions}")
+
+    def set_legend(self, lut: np.ndarray, threshold: float, top: float) -> None:
+        steps = np.linspace(threshold, top, 6)
+        cells = []
+        for lo, hi in zip(steps[:-1], steps[1:]):
+            c = lut[min(int((lo + hi) / 2), 255)]
+            cells.append(f"<span style='background-color: rgb({c[0]},{c[1]},{c[2]});'>&nbsp;&nbsp;&nbsp;&nbsp;</span>"
+                         f" {lo:.0f}–{hi:.0f}")
+        self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>" + "<br>".join(cells))
+
+    def set_regions(self, rows: list[dict]) -> None:
+        self.table.setRowCount(len(rows))
+        for i, r in enumerate(rows):
+            for j, v in enumerate((str(r["id"]), f"{r['area_m2']:.1f}", f"{r['centroid_e']:.1f}",
+                                   f"{r['centroid_n']:.1f}", f"{r['mean_d']:.1f}")):
+                self.table.setItem(i, j, QTableWidgetItem(v))
+        self.table.resizeColumnsToContents()
+
+
+def quick_figures(d8: np.ndarray, valid: np.ndarray, threshold: float, pixel_m: float,
+                  min_area_m2: float) -> tuple[float, float, int]:
+    """Changed area (m²), its share of the coverage (%) and the region count at display
+    resolution: instant feedback while the slider moves (the worker computes exact ones)."""
+    mask = (d8 > threshold) & valid
+    n, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    px_area = pixel_m * pixel_m
+    areas = stats[1:, cv2.CC_STAT_AREA] * px_area
+    keep = areas >= min_area_m2
+    total = float(areas[keep].sum())
+    cover = float(valid.sum() * px_area)
+    return total, 100.0 * total / cover if cover else 0.0, int(keep.sum())
+
+
+class LogPane(QPlainTextEdit):
+    """Details of warnings and errors (the dialogs show one line)."""
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.setReadOnly(True)
+        self.setMaximumBlockCount(5000)
+
+    def log(self, text: str) -> None:
+        self.appendPlainText(text)
+
+
+__all__ = ["LayersPane", "FlightPathPane", "ResidualPane", "ChangePane", "LogPane", "quick_figures",
+           "QSpinBox"]

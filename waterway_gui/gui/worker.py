@@ -1,0 +1,48 @@
+"""Background worker: runs one core task in a QThread with the core's progress callback and
+cancellation token; queued signals carry progress, the result or a one-line error to the GUI."""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+from PySide6.QtCore import QThread, Signal
+
+from ..core.errors import Cancelled, WaterwayError
+from ..core.progress import CancelToken, Progress
+
+
+class Worker(QThread):
+    """Run ``task(progress)`` off the GUI thread; emits exactly one of finished/failed/cancelled."""
+
+    progressed = Signal(str, float, str)
+    finished_ok = Signal(object)
+    failed = Signal(str, str)
+    cancelled = Signal()
+
+    def __init__(self, name: str, task: Callable[[Progress], Any], parent=None) -> None:
+        super().__init__(parent)
+        self.name = name
+        self.task = task
+        self.token = CancelToken()
+
+    def cancel(self) -> None:
+        """Ask the task to stop at its next progress check."""
+        self.token.cancel()
+
+    def run(self) -> None:  # noqa: D401 - Qt override
+        progress = Progress(self.progressed.emit, self.token, self.name, min_interval_s=0.1)
+        try:
+            result = self.task(progress)
+        except Cancelled:
+            self.cancelled.emit()
+        except WaterwayError as exc:
+            self.failed.emit(exc.one_line(), traceback.format_exc())
+        except Exception as exc:  # the GUI must never crash on a task's bug: show it instead
+            self.failed.emit(f"{type(exc).__name__}: {exc}", traceback.format_exc())
+        else:
+            if self.token.cancelled:
+                self.cancelled.emit()
+            else:
+                self.finished_ok.emit(result)
