@@ -15,7 +15,7 @@ def test_run_writes_the_run_folder(sim_small, tmp_path, capsys):
     assert code == 0
     for name in ("before_pos_refined.csv", "after_pos_refined.csv", "before_ekf.csv", "after_ekf.csv",
                  "before_dom.tif", "after_dom.tif", "change_magnitude.tif", "change_mask.tif",
-                 "change_color.tif", "changes.geojson", "changes.csv", "run.json"):
+                 "change_color.tif", "changes.geojson", "changes.csv", "run.json", "report.pdf"):
         assert (out / name).exists(), name
     assert not list(out.glob("*.partial"))
     doc = json.loads((out / "run.json").read_text())

@@ -98,9 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_info)
 
-    from .cli_steps import add_step_parsers
+    from .cli_steps import add_report_parser, add_step_parsers
 
     add_step_parsers(sub)
+    add_report_parser(sub)
     return p
 
 

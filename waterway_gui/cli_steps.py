@@ -97,7 +97,7 @@ def _run_config(args, before, after):
     from .core.pipeline import RunConfig
 
     return RunConfig(before=str(before), after=str(after), out=str(args.out), refine=args.refine,
-                     gsd=args.gsd, dem=args.dem, change=_change_options(args))
+                     gsd=args.gsd, dem=args.dem, change=_change_options(args), title=args.title)
 
 
 def _print_run(doc: dict, out) -> None:
@@ -115,7 +115,7 @@ def _print_run(doc: dict, out) -> None:
           f"{f['coreg_residual_px']}; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
           f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
     print(f"outputs in {out}: before_dom.tif after_dom.tif change_magnitude.tif change_mask.tif "
-          "change_color.tif changes.geojson changes.csv run.json")
+          "change_color.tif changes.geojson changes.csv report.pdf run.json")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -137,6 +137,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print(f"simulating the demo survey pair into {data} ...")
         simulate(data, SimConfig(seed=args.seed), _progress())
     args.dem = None
+    args.title = args.title or "Jiayu reach, Yangtze (simulated demo)"
     doc = run_pipeline(_run_config(args, data / "before", data / "after"), _progress())
     _print_run(doc, out)
     ev = evaluate_against_truth(out / "change_mask.tif", data / "truth" / "change_mask.tif")
@@ -214,5 +215,26 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s.add_argument("--refine", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"],
                        help="POS refinement method")
         s.add_argument("--gsd", type=float)
+        s.add_argument("--title", help="waterway / reach name for the report")
         _add_detect_options(s)
         s.set_defaults(func=func)
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .core.report import build_report
+
+    path = build_report(args.run_dir, args.out, title=args.title, operator=args.operator,
+                        max_regions=args.max_regions, progress=_progress())
+    print(f"report written: {path}")
+    return 0
+
+
+def add_report_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``report``."""
+    s = sub.add_parser("report", help="PDF change report of a run folder")
+    s.add_argument("run_dir")
+    s.add_argument("--out", help="PDF path (default RUN_DIR/report.pdf)")
+    s.add_argument("--title", help="waterway / reach name")
+    s.add_argument("--operator")
+    s.add_argument("--max-regions", type=int, default=6, help="atlas pages for the largest N regions")
+    s.set_defaults(func=cmd_report)

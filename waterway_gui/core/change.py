@@ -485,8 +485,19 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
         if hist.sum() == 0:
             raise ChangeDetectionError("no valid pixel in the common coverage", outdir / "change_mask.tif")
         thr, method = _threshold(opts, hist, edges)
-        return _regions_and_outputs(outdir, mag, prof, dfull, valid_all, thr, method, opts,
-                                    abs(mag.transform.a), progress)
+        res = _regions_and_outputs(outdir, mag, prof, dfull, valid_all, thr, method, opts,
+                                   abs(mag.transform.a), progress)
+    run_json = outdir / "run.json"
+    if run_json.exists():
+        # Keep the run's figures in step with the outputs (the report reads them).
+        doc = json.loads(run_json.read_text())
+        doc.setdefault("figures", {}).update({
+            "threshold": res.threshold, "threshold_method": res.threshold_method,
+            "regions": len(res.regions), "changed_area_m2": res.changed_area_m2,
+            "class_bounds": res.class_bounds})
+        doc.setdefault("parameters", {}).setdefault("change", {})["threshold"] = res.threshold
+        write_text_atomic(run_json, json.dumps(doc, indent=1, default=str))
+    return res
 
 
 def _smooth_surface(bands: np.ndarray, texture: float) -> np.ndarray:

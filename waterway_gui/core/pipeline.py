@@ -38,9 +38,10 @@ class RunConfig:
     ground_elevation: float | None = None
     change: ChangeOptions = field(default_factory=ChangeOptions)
     resume: bool = True
+    title: str | None = None
 
 
-STEPS = ("refine", "dom", "detect")
+STEPS = ("refine", "dom", "detect", "report")
 EPOCHS = ("before", "after")
 
 
@@ -163,7 +164,7 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
         raise RefinementError(f"refinement method {cfg.refine!r} is not available (choose from "
                               f"{', '.join(REFINE_METHODS)})")
     docs = {}
-    for step in STEPS:
+    for step in STEPS[:3]:
         if step in steps:
             docs[step] = _done(out, cfg, step) or STEP_FUNCS[step](cfg, progress)
         elif (out / f"step_{step}.json").exists():
@@ -177,6 +178,13 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
            "crs_epsg": dom.get("crs_epsg", figures.get("before_crs_epsg")), "gsd": dom.get("gsd"),
            "grid": dom.get("grid"), "timings_s": timings, "figures": figures}
     write_text_atomic(out / "run.json", json.dumps(doc, indent=1, default=str))
+    if "report" in steps and (out / "change_color.tif").exists():
+        from .report import build_report
+
+        t0 = time.perf_counter()
+        build_report(out, out / "report.pdf", title=cfg.title, progress=progress.for_step("report"))
+        doc["timings_s"]["report"] = time.perf_counter() - t0
+        write_text_atomic(out / "run.json", json.dumps(doc, indent=1, default=str))
     progress.for_step("done").update(1.0, "run complete", force=True)
     return doc
 

@@ -31,7 +31,8 @@ def ensure_demo(progress, folder: Path) -> Path:
     if not (folder / "survey" / "truth" / "scene.json").exists():
         simulate(folder / "survey", SimConfig(), progress.for_step("simulate"))
     run_pipeline(RunConfig(before=str(folder / "survey" / "before"), after=str(folder / "survey" / "after"),
-                           out=str(folder / "run"), change=ChangeOptions()), progress)
+                           out=str(folder / "run"), change=ChangeOptions(),
+                           title="Jiayu reach, Yangtze (simulated demo)"), progress)
     Project(name="Demo reach (simulated)", before="survey/before", after="survey/after", run_dir="run").save(proj)
     return proj
 
@@ -52,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     from .i18n import install_translator
     from .main_window import MainWindow
 
+    # Workers run Python too: hand the interpreter back to the GUI thread often.
+    sys.setswitchinterval(0.002)
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("Waterway Inspector")
     install_translator(app)

@@ -4,6 +4,7 @@ runs in a :class:`Worker` and the window never blocks."""
 from __future__ import annotations
 
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +72,8 @@ class MainWindow(QMainWindow):
 
     def __init__(self, settings: QSettings | None = None) -> None:
         super().__init__()
+        # Workers run Python too: hand the interpreter back to the GUI thread often.
+        sys.setswitchinterval(0.002)
         self.settings = settings or QSettings(ORG, APP)
         self.setWindowTitle(APP)
         self.project = Project()

@@ -95,12 +95,15 @@ class MapView(pg.GraphicsLayoutWidget):
             return
         colours = {"before": (120, 200, 255, 160), "after": (255, 200, 120, 160)}
         for name, ep in self.data.epochs.items():
-            for poly in ep.footprints:
-                if len(poly):
-                    it = pg.PlotDataItem(poly[:, 0], poly[:, 1], pen=pg.mkPen(colours[name], width=1))
-                    it.setZValue(20)
-                    self.plot.addItem(it)
-                    self.footprint_items.append(it)
+            # One item per epoch, polygons separated by NaN: cheap to add and to draw.
+            polys = [np.vstack([p, [[np.nan, np.nan]]]) for p in ep.footprints if len(p)]
+            if not polys:
+                continue
+            xy = np.vstack(polys)
+            it = pg.PlotDataItem(xy[:, 0], xy[:, 1], pen=pg.mkPen(colours[name], width=1), connect="finite")
+            it.setZValue(20)
+            self.plot.addItem(it)
+            self.footprint_items.append(it)
 
     def set_footprints_visible(self, visible: bool) -> None:
         for it in self.footprint_items:

@@ -1,0 +1,162 @@
+"""The desktop application, built for real with pytest-qt (offscreen)."""
+
+import os
+import time
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+from PySide6.QtCore import QSettings, QTimer  # noqa: E402
+
+from waterway_gui.core.project import Project  # noqa: E402
+from waterway_gui.gui.main_window import MainWindow  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def run_dir(sim_small, tmp_path_factory):
+    from waterway_gui.cli import main
+
+    out = tmp_path_factory.mktemp("gui_run") / "run"
+    assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out)]) == 0
+    return out
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.IniFormat)
+    w = MainWindow(settings)
+    qtbot.addWidget(w)
+    w.resize(1366, 768)
+    w.show()
+    yield w
+    for worker in (w.worker, w.threshold_worker):
+        if worker is not None and worker.isRunning():
+            worker.cancel()
+            worker.wait(10000)
+
+
+def _open(qtbot, window, run_dir):
+    with qtbot.waitSignal(window.run_loaded, timeout=60000):
+        window.open_path(run_dir)
+    return window.data
+
+
+class GapMeter:
+    """Largest interval between ticks of a 20 ms timer: how long the event loop was blocked."""
+
+    def __init__(self):
+        self.timer = QTimer()
+        self.timer.setInterval(20)
+        self.last = time.perf_counter()
+        self.max_gap = 0.0
+        self.timer.timeout.connect(self.tick)
+        self.timer.start()
+
+    def tick(self):
+        now = time.perf_counter()
+        self.max_gap = max(self.max_gap, now - self.last)
+        self.last = now
+
+
+def test_run_pipeline_in_worker_keeps_the_window_responsive(qtbot, window, sim_small, tmp_path):
+    window.project = Project(before=str(sim_small / "before"), after=str(sim_small / "after"),
+                             run_dir=str(tmp_path / "run"))
+    meter = GapMeter()
+    with qtbot.waitSignal(window.run_loaded, timeout=300000):
+        window.run_steps(("refine", "dom", "detect"))
+    meter.timer.stop()
+    assert (tmp_path / "run" / "change_mask.tif").exists()
+    assert window.data is not None and window.data.after is not None
+    print(f"largest event-loop gap during the run: {1000 * meter.max_gap:.0f} ms")
+    assert meter.max_gap < 0.2
+
+
+def test_threshold_slider_recolours_and_recounts(qtbot, window, run_dir):
+    data = _open(qtbot, window, run_dir)
+    pane = window.change
+    low = float(np.percentile(window.map.d8[data.mask_valid], 97))
+    pane.slider.setSliderDown(True)
+    pane.slider.setValue(int(low * 10))
+    lut_low = window.map.lut.copy()
+    count_low = pane.count.text()
+    shown_low = (lut_low[window.map.d8][..., 3] > 0).sum()
+    pane.slider.setValue(int((low + 40) * 10))
+    shown_high = (window.map.lut[window.map.d8][..., 3] > 0).sum()
+    assert shown_low > shown_high, "raising the threshold must colour fewer pixels"
+    assert pane.count.text() != count_low or shown_low != shown_high
+    with qtbot.waitSignal(window.task_done, timeout=60000, check_params_cb=lambda n, ok: n == "threshold"):
+        pane.slider.setSliderDown(False)
+        pane.slider.sliderReleased.emit()
+    import rasterio
+
+    with rasterio.open(run_dir / "change_mask.tif") as m:
+        changed = (m.read(1) == 1).sum()
+    with rasterio.open(run_dir / "change_magnitude.tif") as d:
+        assert changed <= (d.read(1) > low + 40).sum()
+    assert pane.table.rowCount() == len(window.data.regions)
+
+
+def test_swipe_divider_switches_sides(qtbot, window, run_dir):
+    data = _open(qtbot, window, run_dir)
+    window.change.mode.setCurrentText("swipe")
+    b, a = data.before, data.after
+    x_mid = (b.bounds[0] + b.bounds[2]) / 2
+    window.map.divider.setValue(x_mid)
+    img = window.map.composed()
+    col = window.map.divider_column(b)
+    rows = np.nonzero(b.valid[:, col - 5] & a.valid[:, col - 5] & b.valid[:, col + 5] & a.valid[:, col + 5])[0]
+    assert len(rows) > 10
+    differs = np.any(b.data[rows, col - 5] != a.data[rows, col - 5], axis=-1)
+    assert differs.mean() > 0.5
+    assert np.array_equal(img[rows, col - 5, :3], b.data[rows, col - 5, :3])
+    assert np.array_equal(img[rows, col + 5, :3], a.data[rows, col + 5, :3])
+    window.map.divider.setValue(x_mid + 10 * b.pixel)
+    img2 = window.map.composed()
+    assert np.array_equal(img2[rows, col + 5, :3], b.data[rows, col + 5, :3])
+
+
+def test_cancel_stops_and_leaves_no_partial_output(qtbot, window, sim_small, tmp_path):
+    out = tmp_path / "run"
+    window.project = Project(before=str(sim_small / "before"), after=str(sim_small / "after"), run_dir=str(out))
+    started = []
+    window.run_steps(("refine", "dom", "detect"))
+    window.worker.progressed.connect(lambda step, f, m: started.append(step))
+    qtbot.waitUntil(lambda: any(s.startswith("ties") for s in started), timeout=60000)
+    t0 = time.perf_counter()
+    with qtbot.waitSignal(window.worker.cancelled, timeout=30000):
+        window.progress.button.click()
+        assert window.progress.button.text().startswith("Cancelling")
+    print(f"cancel took {time.perf_counter() - t0:.2f} s")
+    assert not list(out.glob("*.partial")) and not list(out.glob(".*.partial"))
+    assert not (out / "before_dom.tif").exists()
+    assert window.progress.button.text() == "Cancel"
+
+
+def test_selecting_an_exposure_highlights_it(qtbot, window, run_dir):
+    _open(qtbot, window, run_dir)
+    window.flight.selected.emit("before", 3)
+    assert window.residuals.highlighted() == 3
+    xs, ys = window.map.highlight.getData()
+    assert xs is not None and len(xs) > 3
+    assert "#3" in window.residuals.info.text()
+
+
+def test_screenshot_shows_the_map(qtbot, window, run_dir, tmp_path):
+    _open(qtbot, window, run_dir)
+    qtbot.wait(300)
+    path = tmp_path / "shot.png"
+    assert window.grab().save(str(path))
+    from PIL import Image
+
+    img = np.asarray(Image.open(path).convert("RGB"))
+    assert img.shape[0] >= 700
+    centre = img[img.shape[0] // 3: 2 * img.shape[0] // 3, img.shape[1] // 3: 2 * img.shape[1] // 3]
+    assert centre.std() > 10, "the map area must show imagery, not an empty canvas"
+
+
+def test_bad_run_folder_is_a_dialog_not_a_crash(qtbot, window, tmp_path):
+    (tmp_path / "run.json").write_text("{not json")
+    window.open_path(tmp_path / "nope.wwi")
+    assert "nope.wwi" in window._last_error.text()

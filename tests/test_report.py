@@ -1,0 +1,44 @@
+"""PDF report: opens, expected pages, text carries the figures of changes.csv."""
+
+import csv
+
+import pytest
+from pypdf import PdfReader
+
+from waterway_gui.core.change import apply_threshold
+from waterway_gui.core.report import build_report
+
+
+@pytest.fixture(scope="module")
+def run_dir(sim_small, tmp_path_factory):
+    from waterway_gui.cli import main
+
+    out = tmp_path_factory.mktemp("report_run") / "run"
+    assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
+                 "--title", "Test reach"]) == 0
+    return out
+
+
+def test_report_text_matches_changes_csv(run_dir):
+    path = run_dir / "report.pdf"
+    assert path.exists()
+    reader = PdfReader(str(path))
+    text = "\n".join(p.extract_text() for p in reader.pages)
+    rows = list(csv.DictReader(open(run_dir / "changes.csv")))
+    assert len(reader.pages) >= 4
+    assert f"{len(rows)} changed regions" in text
+    for r in rows:
+        assert r["area_m2"] in text
+    assert "Test reach" in text and "EPSG:32649" in text and "Limitations" in text
+
+
+def test_report_without_changes_says_so(run_dir, tmp_path):
+    import shutil
+
+    copy = tmp_path / "run"
+    shutil.copytree(run_dir, copy)
+    res = apply_threshold(copy, 255.0)
+    assert res.regions == []
+    out = build_report(copy, copy / "none.pdf")
+    text = "\n".join(p.extract_text() for p in PdfReader(str(out)).pages)
+    assert "No change was detected" in text

@@ -1,0 +1,354 @@
+"""PDF change report, built section by section with reportlab (no display, no Qt).
+
+Sections: title block, overview map, before/after/change thumbnails, method and parameters,
+accuracy, statistics, region table, atlas pages of the largest regions, limitations.
+Maps are raster images with vector overlays (frame, coordinate ticks, scale bar, north arrow,
+legend, EPSG) drawn by reportlab, so text stays text.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as dt
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rasterio
+from PIL import Image
+from rasterio.enums import Resampling
+from reportlab.graphics.charts.barcharts import VerticalBarChart
+from reportlab.graphics.shapes import Drawing, String
+from reportlab.lib import colors
+from reportlab.lib.pagesizes import A4
+from reportlab.lib.styles import ParagraphStyle, getSampleStyleSheet
+from reportlab.lib.units import mm
+from reportlab.platypus import (Flowable, Image as RLImage, KeepTogether, PageBreak, Paragraph,
+                                SimpleDocTemplate, Spacer, Table, TableStyle)
+
+from .atomic import atomic_path
+from .change import colour_lut
+from .errors import WaterwayError
+from .progress import Progress
+
+PAGE_W, PAGE_H = A4
+MARGIN = 16 * mm
+
+
+class ReportError(WaterwayError):
+    """The report cannot be built from this run folder."""
+
+
+@dataclass
+class MapImage:
+    """An RGB image covering a world rectangle (row 0 = north)."""
+
+    rgb: np.ndarray
+    bounds: tuple[float, float, float, float]
+
+
+def _read(path: Path, bounds=None, max_px: int = 1400, resampling=Resampling.average):
+    with rasterio.open(path) as ds:
+        win = (rasterio.windows.Window(0, 0, ds.width, ds.height) if bounds is None else
+               rasterio.windows.from_bounds(*bounds, transform=ds.transform).round_offsets().round_lengths())
+        scale = max(win.width / max_px, win.height / max_px, 1.0)
+        h, w = max(int(win.height / scale), 1), max(int(win.width / scale), 1)
+        data = ds.read(window=win, out_shape=(ds.count, h, w), resampling=resampling, boundless=True)
+        mask = ds.read_masks(1, window=win, out_shape=(h, w), boundless=True) > 0
+        b = rasterio.windows.bounds(win, ds.transform)
+    return data, mask, (b[0], b[1], b[2], b[3])
+
+
+def render_map(run_dir: Path, layer: str, bounds=None, max_px: int = 1400, alpha: float = 0.85) -> MapImage:
+    """``before``, ``after`` or ``change`` (after DOM with the coloured change overlay)."""
+    dom = run_dir / ("before_dom.tif" if layer == "before" else "after_dom.tif")
+    data, mask, b = _read(dom, bounds, max_px)
+    rgb = np.moveaxis(data[:3], 0, 2).astype(np.float32)
+    rgb[~mask] = 255.0
+    if layer == "change":
+        col, cmask, _ = _read(run_dir / "change_color.tif", b, max_px, Resampling.nearest)
+        col = np.asarray(Image.fromarray(np.moveaxis(col, 0, 2)).resize((rgb.shape[1], rgb.shape[0]), Image.NEAREST))
+        a = (col[..., 3:4] / 255.0) * alpha
+        rgb = rgb * (1 - a) + col[..., :3] * a
+    return MapImage(np.clip(rgb, 0, 255).astype(np.uint8), b)
+
+
+def _nice(x: float) -> float:
+    e = 10 ** np.floor(np.log10(x))
+    for m in (1, 2, 5, 10):
+        if m * e >= x:
+            return float(m * e)
+    return float(10 * e)
+
+
+class MapFlowable(Flowable):
+    """A map image with a frame, coordinate ticks, scale bar and north arrow in vector."""
+
+    def __init__(self, img: MapImage, width: float, epsg: int | None = None, ticks: bool = True,
+                 title: str | None = None, max_height: float | None = None) -> None:
+        super().__init__()
+        self.img = img
+        h, w = img.rgb.shape[:2]
+        if max_height is not None and width * h / w > max_height:
+            width = max_height * w / h
+        self.width = width
+        self.height = width * h / w
+        self.epsg, self.ticks, self.title = epsg, ticks, title
+        self.pad = 9 * mm if ticks else 0
+
+    def wrap(self, aw, ah):
+        return self.width + self.pad, self.height + self.pad + (4 * mm if self.title else 0)
+
+    def draw(self) -> None:
+        c = self.canv
+        x0, y0 = self.pad, self.pad
+        buf = io.BytesIO()
+        Image.fromarray(self.img.rgb).save(buf, "PNG")
+        buf.seek(0)
+        from reportlab.lib.utils import ImageReader
+
+        c.drawImage(ImageReader(buf), x0, y0, self.width, self.height)
+        c.setStrokeColor(colors.black)
+        c.setLineWidth(0.6)
+        c.rect(x0, y0, self.width, self.height)
+        xmin, ymin, xmax, ymax = self.img.bounds
+        sx = self.width / (xmax - xmin)
+        if self.title:
+            c.setFont("Helvetica-Bold", 8)
+            c.drawString(x0, y0 + self.height + 1.5 * mm, self.title)
+        if self.ticks:
+            c.setFont("Helvetica", 6)
+            step = _nice((xmax - xmin) / 4)
+            for e in np.arange(np.ceil(xmin / step) * step, xmax, step):
+                x = x0 + (e - xmin) * sx
+                c.line(x, y0, x, y0 - 1.5 * mm)
+                c.drawCentredString(x, y0 - 4 * mm, f"{e:.0f}")
+            for n in np.arange(np.ceil(ymin / step) * step, ymax, step):
+                y = y0 + (n - ymin) * sx
+                c.line(x0, y, x0 - 1.5 * mm, y)
+                c.saveState()
+                c.translate(x0 - 2.5 * mm, y)
+                c.rotate(90)
+                c.drawCentredString(0, 0, f"{n:.0f}")
+                c.restoreState()
+        # Scale bar: a round length near a fifth of the width.
+        length = _nice((xmax - xmin) / 5)
+        bar = length * sx
+        bx, by = x0 + 3 * mm, y0 + 3 * mm
+        c.setFillColor(colors.white)
+        c.rect(bx - 1.5 * mm, by - 1.5 * mm, bar + 3 * mm, 6 * mm, stroke=0, fill=1)
+        c.setFillColor(colors.black)
+        c.rect(bx, by, bar / 2, 1.2 * mm, stroke=1, fill=1)
+        c.rect(bx + bar / 2, by, bar / 2, 1.2 * mm, stroke=1, fill=0)
+        c.setFont("Helvetica", 6)
+        c.drawString(bx, by + 2 * mm, f"0        {length:g} m")
+        # North arrow (the grid is north-up).
+        ax, ay = x0 + self.width - 7 * mm, y0 + self.height - 11 * mm
+        c.setFillColor(colors.white)
+        c.circle(ax, ay + 3 * mm, 4.5 * mm, stroke=0, fill=1)
+        c.setFillColor(colors.black)
+        p = c.beginPath()
+        p.moveTo(ax, ay + 6.5 * mm)
+        p.lineTo(ax - 2 * mm, ay)
+        p.lineTo(ax, ay + 1.2 * mm)
+        p.lineTo(ax + 2 * mm, ay)
+        p.close()
+        c.drawPath(p, stroke=0, fill=1)
+        c.setFont("Helvetica-Bold", 6)
+        c.drawCentredString(ax, ay - 2.5 * mm, "N")
+        if self.epsg:
+            c.setFont("Helvetica", 6)
+            c.drawRightString(x0 + self.width - 1 * mm, y0 + 1.2 * mm, f"EPSG:{self.epsg}")
+
+
+def _legend(bounds: list[float]) -> Table:
+    lut = colour_lut(bounds)
+    cells, styles = [], []
+    for k, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+        c = lut[min(int((lo + hi) / 2), 255)]
+        cells.append(["", f"D {lo:.1f} – {hi:.1f}" + (" and above" if k == len(bounds) - 2 else "")])
+        styles.append(("BACKGROUND", (0, k), (0, k), colors.Color(c[0] / 255, c[1] / 255, c[2] / 255)))
+    t = Table(cells, colWidths=[6 * mm, 52 * mm], rowHeights=4.5 * mm)
+    t.setStyle(TableStyle(styles + [("FONTSIZE", (0, 0), (-1, -1), 7), ("BOX", (0, 0), (0, -1), 0.3, colors.grey)]))
+    return t
+
+
+def _residual_chart(run_dir: Path, name: str, width: float) -> Drawing | None:
+    path = run_dir / f"{name}_ekf.csv"
+    if not path.exists():
+        return None
+    with open(path, newline="") as fh:
+        vals = [float(r["innovation_px"]) if r["innovation_px"] not in ("", "nan") else 0.0 for r in csv.DictReader(fh)]
+    if not vals:
+        return None
+    d = Drawing(width, 32 * mm)
+    ch = VerticalBarChart()
+    ch.x, ch.y, ch.width, ch.height = 10 * mm, 6 * mm, width - 14 * mm, 22 * mm
+    ch.data = [vals]
+    ch.bars[0].fillColor = colors.Color(0.35, 0.6, 0.85)
+    ch.categoryAxis.visibleLabels = False
+    ch.valueAxis.valueMin = 0
+    ch.valueAxis.labels.fontSize = 6
+    d.add(ch)
+    d.add(String(10 * mm, 29 * mm, f"{name}: EKF innovation per exposure (px, before the update)", fontSize=7))
+    return d
+
+
+def _fmt(v, spec=".2f", missing="n/a") -> str:
+    return missing if v is None else format(v, spec)
+
+
+def _styles():
+    ss = getSampleStyleSheet()
+    return {"h1": ss["Title"], "h2": ss["Heading2"], "body": ss["BodyText"],
+            "small": ParagraphStyle("small", parent=ss["BodyText"], fontSize=8, leading=10)}
+
+
+def _table(rows, widths, header=True, font=7.5) -> Table:
+    t = Table(rows, colWidths=widths, repeatRows=1 if header else 0)
+    st = [("FONTSIZE", (0, 0), (-1, -1), font), ("GRID", (0, 0), (-1, -1), 0.25, colors.grey),
+          ("VALIGN", (0, 0), (-1, -1), "MIDDLE")]
+    if header:
+        st += [("BACKGROUND", (0, 0), (-1, 0), colors.Color(0.88, 0.9, 0.94)),
+               ("FONTNAME", (0, 0), (-1, 0), "Helvetica-Bold")]
+    t.setStyle(TableStyle(st))
+    return t
+
+
+def load_regions_csv(run_dir: Path) -> list[dict[str, str]]:
+    path = run_dir / "changes.csv"
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def build_report(run_dir: str | Path, out: str | Path | None = None, title: str | None = None,
+                 operator: str | None = None, max_regions: int = 6,
+                 progress: Progress | None = None) -> Path:
+    """Write the PDF change report of a run folder; returns its path."""
+    from .. import __version__
+
+    run_dir = Path(run_dir)
+    progress = progress or Progress()
+    out = Path(out) if out else run_dir / "report.pdf"
+    try:
+        run = json.loads((run_dir / "run.json").read_text())
+    except (OSError, ValueError) as exc:
+        raise ReportError(f"no readable run.json ({exc})", run_dir) from exc
+    for need in ("after_dom.tif", "before_dom.tif", "change_color.tif"):
+        if not (run_dir / need).exists():
+            raise ReportError(f"missing {need}: run the pipeline first", run_dir)
+    f = run.get("figures", {})
+    params = run.get("parameters", {})
+    change = params.get("change", {})
+    epsg = run.get("crs_epsg")
+    S = _styles()
+    regions = sorted(load_regions_csv(run_dir), key=lambda r: -float(r["area_m2"]))
+    story = []
+    reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
+    progress.update(0.05, "title")
+    story += [Paragraph(f"Change report: {reach}", S["h1"])]
+    tb = [["Before survey", str(f.get("before_start", "n/a"))[:19], "After survey", str(f.get("after_start", "n/a"))[:19]],
+          ["Operator", operator or "—", "Report date", dt.date.today().isoformat()],
+          ["Software", run.get("software", f"waterway-inspector {__version__}"), "CRS", f"EPSG:{epsg}"]]
+    story += [_table(tb, [28 * mm, 58 * mm, 28 * mm, 58 * mm], header=False, font=8), Spacer(1, 4 * mm)]
+    n_reg = int(f.get("regions", len(regions)))
+    area = float(f.get("changed_area_m2", sum(float(r["area_m2"]) for r in regions)))
+    cover = float(f.get("common_area_m2") or 0.0)
+    summary = (f"<b>{n_reg} changed regions</b>, {area:.2f} m² changed"
+               + (f" ({100 * area / cover:.2f} % of the {cover:.0f} m² common coverage)." if cover else ".")
+               if n_reg else "<b>No change was detected</b> above the threshold in the common coverage.")
+    story += [Paragraph(summary, S["body"]), Spacer(1, 3 * mm)]
+    progress.update(0.15, "overview map")
+    overview = render_map(run_dir, "change", max_px=1600)
+    bounds = f.get("class_bounds")
+    ov = MapFlowable(overview, PAGE_W - 2 * MARGIN - 70 * mm, epsg, title="Overview: after DOM with the change classes",
+                     max_height=PAGE_H - 2 * MARGIN - 75 * mm)
+    side = [Paragraph("<b>Legend</b>", S["small"]), _legend(bounds)] if bounds else []
+    side += [Spacer(1, 3 * mm), Paragraph(f"Coordinates in metres, EPSG:{epsg}. Transparent: below the "
+                                          "threshold; white: outside the coverage.", S["small"])]
+    story += [Table([[ov, side]], colWidths=[PAGE_W - 2 * MARGIN - 62 * mm, 62 * mm],
+                    style=[("VALIGN", (0, 0), (-1, -1), "TOP")])]
+    story += [PageBreak(), Paragraph("Before, after and change", S["h2"])]
+    progress.update(0.35, "thumbnails")
+    thumbs = [MapFlowable(render_map(run_dir, k, max_px=700), (PAGE_W - 2 * MARGIN) / 3 - 4 * mm, None,
+                          ticks=False, title=k, max_height=95 * mm) for k in ("before", "after", "change")]
+    story += [Table([thumbs], colWidths=[(PAGE_W - 2 * MARGIN) / 3] * 3)]
+    story += [Paragraph("Method and parameters", S["h2"])]
+    thr_method = f.get("threshold_method", change.get("threshold"))
+    rows = [["Parameter", "Value"],
+            ["POS refinement", str(params.get("refine", "n/a"))],
+            ["POS accuracy assumed (1σ)", "GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.0° (non-RTK defaults; RTK flags override)"],
+            ["Band weights (R, G, B)", ", ".join(f"{w:g}" for w in change.get("weights", [1, 1, 1]))],
+            ["Threshold", f"{_fmt(f.get('threshold'))} ({thr_method})"],
+            ["Minimum region area", f"{change.get('min_area_m2', 'n/a')} m²"],
+            ["Radiometric normalisation", "on" if change.get("normalize", True) else "off (paper's plain variant)"],
+            ["Co-registration of the epochs", "affine + local shift field" if change.get("coregister", True) else "off"],
+            ["Ground sampling distance", f"{_fmt(run.get('gsd'), '.3f')} m"]]
+    story += [_table(rows, [55 * mm, PAGE_W - 2 * MARGIN - 55 * mm])]
+    story += [Paragraph("Accuracy", S["h2"])]
+    acc = [["Measure", "Before", "After"]]
+    for tag, label in (("raw", "Seam error, raw POS (median / p95 px)"), ("refined", "Seam error, refined POS (median / p95 px)")):
+        acc.append([label] + [f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('median_px'))} / "
+                              f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('p95_px'))}" for e in ("before", "after")])
+    acc.append(["Frames", str(f.get("before_frames", "n/a")), str(f.get("after_frames", "n/a"))])
+    acc.append(["Co-registration residual (px)", _fmt(f.get("coreg_residual_px")), ""])
+    story += [_table(acc, [70 * mm, 50 * mm, 50 * mm])]
+    for name in ("before", "after"):
+        chart = _residual_chart(run_dir, name, PAGE_W - 2 * MARGIN)
+        if chart is not None:
+            story += [chart]
+    progress.update(0.55, "region table")
+    story += [PageBreak(), Paragraph("Statistics and changed regions", S["h2"]), Paragraph(summary, S["body"])]
+    if regions:
+        rows = [["id", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D", "max D"]]
+        rows += [[r["id"], r["area_m2"], r["centroid_e"], r["centroid_n"], f"{float(r['lat']):.6f}",
+                  f"{float(r['lon']):.6f}", r["mean_d"], r["max_d"]] for r in regions]
+        story += [_table(rows, [10 * mm, 20 * mm, 25 * mm, 27 * mm, 22 * mm, 24 * mm, 17 * mm, 17 * mm])]
+    else:
+        story += [Paragraph("No region to list.", S["body"])]
+    for k, r in enumerate(regions[:max_regions]):
+        progress.update(0.6 + 0.35 * k / max(1, min(max_regions, len(regions))), f"atlas {k + 1}")
+        story += _atlas_page(run_dir, r, epsg, S)
+    story += [PageBreak(), Paragraph("Limitations", S["h2"])]
+    for text in (
+            "Absolute accuracy: without ground control points the position, height (scale) and heading of a "
+            "whole flight are only as good as the drone's GNSS; the refinement removes the seams between frames, "
+            "and the after epoch is co-registered on the before epoch, but the map as a whole may be offset by "
+            "metres from its true position.",
+            "Water: the river surface changes with level, turbidity and sun glint; areas that are calm water in "
+            "both epochs are left out of the analysis, and changes under water are not seen.",
+            "Threshold: the change map depends on the threshold on D. The automatic value is Otsu's; the "
+            "inspector should confirm each region on the before/after images before acting on it.",
+            "Lighting: shadows and seasonal vegetation change between the flights can be detected as change."):
+        story += [Paragraph("• " + text, S["body"])]
+
+    def footer(canv, doc):
+        canv.setFont("Helvetica", 7)
+        canv.drawString(MARGIN, 9 * mm, f"Waterway Inspector change report — {reach}")
+        canv.drawRightString(PAGE_W - MARGIN, 9 * mm, f"page {doc.page}")
+
+    with atomic_path(out) as tmp:
+        doc = SimpleDocTemplate(str(tmp), pagesize=A4, leftMargin=MARGIN, rightMargin=MARGIN,
+                                topMargin=MARGIN, bottomMargin=MARGIN, title=f"Change report {reach}",
+                                author="Waterway Inspector")
+        doc.build(story, onFirstPage=footer, onLaterPages=footer)
+    progress.update(1.0, "report written")
+    return out
+
+
+def _atlas_page(run_dir: Path, r: dict, epsg, S) -> list:
+    xmin, ymin, xmax, ymax = (float(r[k]) for k in ("bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax"))
+    side = max(xmax - xmin, ymax - ymin) * 1.6 + 10
+    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    b = (cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2)
+    width = (PAGE_W - 2 * MARGIN) / 2 - 12 * mm
+    chips = [MapFlowable(render_map(run_dir, k, b, max_px=600), width, epsg if k == "change" else None,
+                         ticks=True, title=k, max_height=110 * mm) for k in ("before", "after", "change")]
+    head = Paragraph(f"Region {r['id']}: {float(r['area_m2']):.2f} m², centroid E {r['centroid_e']} N {r['centroid_n']} "
+                     f"({float(r['lat']):.6f}°, {float(r['lon']):.6f}°), mean D {r['mean_d']}, max D {r['max_d']}", S["body"])
+    grid = Table([[chips[0], chips[1]], [chips[2], ""]], colWidths=[(PAGE_W - 2 * MARGIN) / 2] * 2)
+    return [PageBreak(), Paragraph(f"Atlas: region {r['id']}", S["h2"]), KeepTogether([head, Spacer(1, 2 * mm), grid])]
