@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -288,6 +289,12 @@ def _clean_field(field: np.ndarray) -> np.ndarray:
     known = np.isfinite(field[..., 0])
     if known.sum() == 0:
         return np.zeros_like(field)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN neighbourhoods are expected
+        return _clean_field_inner(field, generic_filter)
+
+
+def _clean_field_inner(field: np.ndarray, generic_filter) -> np.ndarray:
     for k in range(2):
         med = generic_filter(field[..., k], np.nanmedian, size=3, mode="nearest")
         bad = np.isfinite(field[..., k]) & (np.abs(field[..., k] - med) > 0.75)
@@ -527,6 +534,13 @@ def _threshold(opts: ChangeOptions, hist: np.ndarray, edges: np.ndarray) -> tupl
         mu = (p * c).sum()
         sd = np.sqrt((p * (c - mu) ** 2).sum())
         return float(mu + opts.k_sigma * sd), f"mean+{opts.k_sigma:g}sigma"
+    if str(opts.threshold).lower() in ("robust", "mad"):
+        c = 0.5 * (edges[1:] + edges[:-1])
+        cdf = np.cumsum(hist) / hist.sum()
+        med = c[np.searchsorted(cdf, 0.5)]
+        dev_hist = np.histogram(np.abs(c - med), bins=edges, weights=hist)[0]
+        mad = c[np.searchsorted(np.cumsum(dev_hist) / dev_hist.sum(), 0.5)]
+        return float(med + opts.k_sigma * 1.4826 * mad), f"median+{opts.k_sigma:g}·MAD"
     if str(opts.threshold).lower() in ("otsu-log", "log-otsu"):
         return log_otsu_threshold(hist, edges), "otsu on log D"
     if str(opts.threshold).lower() in ("auto", "otsu"):

@@ -33,7 +33,9 @@ class EkfSettings:
     tau_s: float = 900.0           # s, correlation time of the bias
     tie_sigma_px: float = 0.5
     gate: float = 0.999            # chi-square gate probability
-    sweeps: int = 3                # forward passes; later ones also use ties to later frames
+    sweeps: int = 4                # forward passes; later ones also use ties to later frames
+    iterations: int = 3            # iterated-EKF relinearisations per update
+    max_ties_per_pair: int = 40    # ties per pair used by the filter (spread at random)
 
 
 @dataclass
@@ -101,7 +103,7 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
             ekf.predict()
             x_prior, P_prior = ekf.x.copy(), ekf.P.copy()
             partners = [(j, rk, rj) for j, rk, rj in by_frame[k] if done[j] or sweep > 0]
-            residuals[k] = _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, s.gate, gsd)
+            residuals[k] = _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, s.gate, gsd, s)
             hist.append((x_prior, P_prior, ekf.x.copy(), ekf.P.copy(), F))
             X[k], Pc[k] = ekf.x[:6], ekf.P[:6, :6]
             done[k] = True
@@ -113,48 +115,84 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     return X, std, residuals
 
 
-def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd) -> ExposureResidual:
+def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, settings) -> ExposureResidual:
+    """Iterated EKF update of exposure k with its tie pairs, gated pair by pair."""
     res = ExposureResidual()
     if not partners:
         return res
-    zs, Hs, Rs = [], [], []
+    x_prior = ekf.x.copy()
+    rng = np.random.default_rng(k)
+    pairs = []
     for j, rk, rj in partners:
         gj = ground_xy(base.pose(j, X[j]), rj, ground)
-        gk = ground_xy(base.pose(k, ekf.x[:6]), rk, ground)
+        gk = ground_xy(base.pose(k, x_prior[:6]), rk, ground)
         r = gj - gk
         # Robust pre-gate: the POS error moves all ties of a pair together; outliers do not.
         med = np.median(r, axis=0)
         dev = np.hypot(*(r - med).T)
         ok = dev < max(4.0 * np.median(dev) * 1.4826, 3 * tie_sigma)
         res.ties_rejected += int((~ok).sum())
-        if ok.sum() < 4:
-            res.ties_rejected += int(ok.sum())
+        idx = np.nonzero(ok)[0]
+        if len(idx) < 4:
+            res.ties_rejected += len(idx)
             continue
-        Jk = _jacobian(base, k, ekf.x[:6], rk[ok], ground, eps)
-        Jj = _jacobian(base, j, X[j], rj[ok], ground, eps)
-        R = tie_sigma ** 2 * np.eye(2 * ok.sum()) + Jj @ Pc[j] @ Jj.T
-        zs.append(r[ok].ravel())
-        H = np.zeros((2 * ok.sum(), 12))
-        H[:, :6] = Jk
-        Hs.append(H)
-        Rs.append(R)
-    if not zs:
+        if len(idx) > settings.max_ties_per_pair:
+            idx = np.sort(rng.choice(idx, settings.max_ties_per_pair, replace=False))
+        Jj = _jacobian(base, j, X[j], rj[idx], ground, eps)
+        # The partner's uncertainty enters R (its estimate is not re-filtered here); later
+        # sweeps use the partners' improved estimates.
+        R = tie_sigma ** 2 * np.eye(2 * len(idx)) + Jj @ Pc[j] @ Jj.T
+        pairs.append((rk[idx], gj[idx].ravel(), R))
+    if not pairs:
         return res
-    y = np.concatenate(zs)
-    H = np.vstack(Hs)
-    R = _block_diag(Rs)
-    S = H @ ekf.P @ H.T + R
-    nis = float(y @ np.linalg.solve(S, y))
-    bound = float(chi2.ppf(gate, len(y)))
-    res.innovation_px = float(np.sqrt(np.mean(y.reshape(-1, 2) ** 2) * 2) / gsd)
-    res.nis, res.nis_bound = nis / len(y), bound / len(y)
-    if nis > bound * 25:
-        # Far outside the gate: the ties contradict the POS beyond any plausible error.
-        res.ties_rejected += len(y) // 2
+
+    def linearise(x):
+        hs, Hs = [], []
+        for rk, _z, _R in pairs:
+            hs.append(ground_xy(base.pose(k, x[:6]), rk, ground).ravel())
+            H = np.zeros((len(rk) * 2, 12))
+            H[:, :6] = _jacobian(base, k, x[:6], rk, ground, eps)
+            Hs.append(H)
+        return hs, Hs
+
+    # Chi-square gate per pair at the prior: a pair that contradicts the POS beyond any
+    # plausible error (a wrong match set) is left out rather than bending the pose.
+    hs, Hs = linearise(x_prior)
+    keep = []
+    for (rk, z, R), h, H in zip(pairs, hs, Hs):
+        y = z - h
+        S = H @ ekf.P @ H.T + R
+        nis = float(y @ np.linalg.solve(S, y))
+        if nis <= chi2.ppf(gate, len(y)):
+            keep.append(True)
+        else:
+            keep.append(False)
+            res.ties_rejected += len(rk)
+    if not any(keep):
         return res
-    res.ties_used = len(y) // 2
-    # The innovation is already y = z - h(x); filterpy's update takes z and h, so pass h(x)=0.
-    ekf.update(y, lambda x: H, lambda x: np.zeros(len(y)), R=R)
+    pairs = [p for p, kk in zip(pairs, keep) if kk]
+    hs = [h for h, kk in zip(hs, keep) if kk]
+    Hs = [H for H, kk in zip(Hs, keep) if kk]
+    z = np.concatenate([p[1] for p in pairs])
+    R = _block_diag([p[2] for p in pairs])
+    y0 = z - np.concatenate(hs)
+    H0 = np.vstack(Hs)
+    S0 = H0 @ ekf.P @ H0.T + R
+    nis = float(y0 @ np.linalg.solve(S0, y0))
+    res.innovation_px = float(np.sqrt(np.mean(y0.reshape(-1, 2) ** 2) * 2) / gsd)
+    res.nis, res.nis_bound = nis / len(y0), float(chi2.ppf(gate, len(y0))) / len(y0)
+    res.ties_used = len(y0) // 2
+    # Iterated EKF: relinearise the observation at the updated estimate (Gauss-Newton on the
+    # posterior), which matters when the raw POS error makes h(x) visibly non-linear.
+    x_i, h_i, H_i = x_prior, np.concatenate(hs), H0
+    for _ in range(max(0, settings.iterations - 1)):
+        S = H_i @ ekf.P @ H_i.T + R
+        K = ekf.P @ H_i.T @ np.linalg.inv(S)
+        x_i = x_prior + K @ (z - h_i - H_i @ (x_prior - x_i))
+        hs, Hs = linearise(x_i)
+        h_i, H_i = np.concatenate(hs), np.vstack(Hs)
+    xi, hi, Hi = x_i, h_i, H_i
+    ekf.update(z, lambda x: Hi, lambda x: hi + Hi @ (x - xi), R=R)
     return res
 
 
