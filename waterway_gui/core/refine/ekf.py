@@ -33,7 +33,7 @@ class EkfSettings:
     tau_s: float = 900.0           # s, correlation time of the bias
     tie_sigma_px: float = 0.5
     gate: float = 0.999            # chi-square gate probability
-    sweeps: int = 4                # forward passes; later ones also use ties to later frames
+    sweeps: int = 6                # forward passes; later ones also use ties to later frames
     iterations: int = 3            # iterated-EKF relinearisations per update
     max_ties_per_pair: int = 40    # ties per pair used by the filter (spread at random)
 
@@ -146,14 +146,16 @@ def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, se
     if not pairs:
         return res
 
+    sizes = [2 * len(p[0]) for p in pairs]
+    rays_all = np.vstack([p[0] for p in pairs])
+
     def linearise(x):
-        hs, Hs = [], []
-        for rk, _z, _R in pairs:
-            hs.append(ground_xy(base.pose(k, x[:6]), rk, ground).ravel())
-            H = np.zeros((len(rk) * 2, 12))
-            H[:, :6] = _jacobian(base, k, x[:6], rk, ground, eps)
-            Hs.append(H)
-        return hs, Hs
+        # One evaluation of the frame's geometry for all its pairs at once.
+        h = ground_xy(base.pose(k, x[:6]), rays_all, ground).ravel()
+        H = np.zeros((len(h), 12))
+        H[:, :6] = _jacobian(base, k, x[:6], rays_all, ground, eps)
+        cuts = np.cumsum(sizes)[:-1]
+        return np.split(h, cuts), np.split(H, cuts)
 
     # Chi-square gate per pair at the prior: a pair that contradicts the POS beyond any
     # plausible error (a wrong match set) is left out rather than bending the pose.
@@ -173,26 +175,46 @@ def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, se
     pairs = [p for p, kk in zip(pairs, keep) if kk]
     hs = [h for h, kk in zip(hs, keep) if kk]
     Hs = [H for H, kk in zip(Hs, keep) if kk]
+    sizes = [2 * len(p[0]) for p in pairs]
+    rays_all = np.vstack([p[0] for p in pairs])
     z = np.concatenate([p[1] for p in pairs])
-    R = _block_diag([p[2] for p in pairs])
-    y0 = z - np.concatenate(hs)
-    H0 = np.vstack(Hs)
-    S0 = H0 @ ekf.P @ H0.T + R
-    nis = float(y0 @ np.linalg.solve(S0, y0))
+    # R is block-diagonal (one block per pair): whiten block by block, so no large matrix is
+    # ever inverted; the update then works in the 12-dimensional information form.
+    chol = [np.linalg.cholesky(p[2]) for p in pairs]
+    cuts = np.cumsum([2 * len(p[0]) for p in pairs])[:-1]
+
+    def whiten(v):
+        parts = np.split(v, cuts) if v.ndim == 1 else np.split(v, cuts, axis=0)
+        return np.concatenate([np.linalg.solve(L, part) for L, part in zip(chol, parts)])
+
+    h0, H0 = np.concatenate(hs), np.vstack(Hs)
+    y0 = z - h0
+    wy, wH = whiten(y0), whiten(H0)
+    P_inv = np.linalg.inv(ekf.P)
+    info = P_inv + wH.T @ wH
+    # NIS by Woodbury: y' S^-1 y with S = H P H' + R.
+    nis = float(wy @ wy - wy @ wH @ np.linalg.solve(info, wH.T @ wy))
     res.innovation_px = float(np.sqrt(np.mean(y0.reshape(-1, 2) ** 2) * 2) / gsd)
     res.nis, res.nis_bound = nis / len(y0), float(chi2.ppf(gate, len(y0))) / len(y0)
     res.ties_used = len(y0) // 2
     # Iterated EKF: relinearise the observation at the updated estimate (Gauss-Newton on the
     # posterior), which matters when the raw POS error makes h(x) visibly non-linear.
-    x_i, h_i, H_i = x_prior, np.concatenate(hs), H0
+    x_i, h_i, H_i = x_prior, h0, H0
     for _ in range(max(0, settings.iterations - 1)):
-        S = H_i @ ekf.P @ H_i.T + R
-        K = ekf.P @ H_i.T @ np.linalg.inv(S)
-        x_i = x_prior + K @ (z - h_i - H_i @ (x_prior - x_i))
+        wH = whiten(H_i)
+        wr = whiten(z - h_i - H_i @ (x_prior - x_i))
+        x_i = x_prior + np.linalg.solve(P_inv + wH.T @ wH, wH.T @ wr)
         hs, Hs = linearise(x_i)
         h_i, H_i = np.concatenate(hs), np.vstack(Hs)
-    xi, hi, Hi = x_i, h_i, H_i
-    ekf.update(z, lambda x: Hi, lambda x: hi + Hi @ (x - xi), R=R)
+    # Compress the whitened, linearised observation to six equations (QR on the pose columns)
+    # and hand it to filterpy's update: same posterior, small matrices.
+    wH = whiten(H_i)[:, :6]
+    wz = whiten(z - h_i + H_i @ x_i)
+    q, r6 = np.linalg.qr(wH)
+    Hc = np.zeros((6, 12))
+    Hc[:, :6] = r6
+    zc = q.T @ wz
+    ekf.update(zc, lambda x: Hc, lambda x: Hc @ x, R=np.eye(6))
     return res
 
 
