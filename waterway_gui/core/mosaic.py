@@ -248,7 +248,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         return tile, rgb, covered, t
 
     try:
-        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), atomic_path(out_path) as tmp:
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), atomic_path(out_path) as tmp:
             profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
                            crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
                            blockysize=TILE, compress="deflate", predictor=2, photometric="RGB",

@@ -10,7 +10,7 @@ from affine import Affine
 from shapely.geometry import Polygon
 
 from .camera import Camera
-from .pose import Pose, ground_points
+from .pose import GroundPlane, Pose, ground_points
 
 
 @dataclass(frozen=True)
@@ -76,6 +76,24 @@ def native_gsd(pose: Pose, camera: Camera, ground) -> float:
     return float(np.hypot(*(p[1, :2] - p[0, :2])))
 
 
+def _interp_matrix(n: int, m: int, step: int) -> np.ndarray:
+    """(n, m) matrix of linear interpolation from a lattice every ``step`` samples."""
+    t = np.arange(n) / step
+    i0 = np.minimum(np.floor(t).astype(int), m - 2)
+    f = t - i0
+    a = np.zeros((n, m))
+    a[np.arange(n), i0] = 1 - f
+    a[np.arange(n), i0 + 1] = f
+    return a
+
+
+def _project_cells(pose: Pose, camera: Camera, ground, grid: Grid, window) -> tuple:
+    col0, row0, w, h = window
+    e, n = grid.cell_centres(col0, row0, w, h)
+    z = ground.elevation(e, n)
+    return pose.project(camera, np.stack([e, n, z], axis=-1))
+
+
 def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground, grid: Grid,
                window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
     """Back-project a frame into a grid window: ``(pixels float32 HxWxC, valid mask HxW)``.
@@ -84,9 +102,22 @@ def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground, grid: Grid
     plane or the DEM) and sampled bilinearly with OpenCV's remap.
     """
     col0, row0, w, h = window
-    e, n = grid.cell_centres(col0, row0, w, h)
-    z = ground.elevation(e, n)
-    u, v, front = pose.project(camera, np.stack([e, n, z], axis=-1))
+    step = 8
+    if isinstance(ground, GroundPlane) and w > 2 * step and h > 2 * step:
+        # Over a plane the image coordinates vary smoothly: project a coarse lattice of cells and
+        # interpolate (error well below 0.01 px for lens-like distortion), 50x fewer projections.
+        cw, ch = (w - 1) // step + 2, (h - 1) // step + 2
+        e, n = grid.cell_centres(col0, row0, cw * step, ch * step)
+        e, n = e[::step, ::step], n[::step, ::step]
+        u, v, front = pose.project(camera, np.stack([e, n, np.full_like(e, ground.z)], axis=-1))
+        if not front.all():
+            u, v, front = _project_cells(pose, camera, ground, grid, window)
+        else:
+            ay, ax = _interp_matrix(h, ch, step), _interp_matrix(w, cw, step)
+            u, v = ay @ u @ ax.T, ay @ v @ ax.T
+            front = np.ones((h, w), bool)
+    else:
+        u, v, front = _project_cells(pose, camera, ground, grid, window)
     valid = front & (u >= -0.5) & (v >= -0.5) & (u <= camera.width - 0.5) & (v <= camera.height - 0.5)
     mx = np.where(valid, u, -10).astype(np.float32)
     my = np.where(valid, v, -10).astype(np.float32)
