@@ -115,3 +115,21 @@ def test_real_mavic_mini_frame_lands_north_up_at_its_gps(real_data, tmp_path):
     img = cv2.cvtColor(cv2.imread(str(s.exposures[0].path)), cv2.COLOR_BGR2RGB)
     assert rgb.shape[0] > 100 and img.shape[1] == 4000
     cv2.imwrite(str(tmp_path / "mm.png"), rgb[..., ::-1])
+
+
+def test_output_crs_cgcs2000_gauss_kruger_lands_where_utm_lands(exact_dom, sim_exact, tmp_path):
+    """A DOM built in EPSG:4547 (CGCS2000 3-degree GK, CM 114 E) reprojects onto the UTM DOM."""
+    s_utm, _, utm_path, _ = exact_dom
+    s = read_survey(sim_exact / "before", crs_epsg=4547)
+    res = survey_mosaic(s, s.poses(), make_ground(s), tmp_path / "gk.tif")
+    with rasterio.open(res.path) as gk:
+        assert gk.crs.to_epsg() == 4547
+    d = _dom_vs_truth(utm_path, res.path)
+    assert len(d) > 20 and np.median(d) < 0.5
+
+
+def test_geographic_output_crs_is_refused_clearly(sim_small):
+    from waterway_gui.core.errors import SurveyError
+
+    with pytest.raises(SurveyError, match="not a projected CRS"):
+        read_survey(sim_small / "before", crs_epsg=4490)

@@ -13,11 +13,21 @@ def _progress():
     return p()
 
 
+def _epsg(text: str | None) -> int | None:
+    if not text:
+        return None
+    t = text.upper().removeprefix("EPSG:")
+    if not t.isdigit():
+        raise SystemExit(f"error: --crs must look like EPSG:4547, not {text!r}")
+    return int(t)
+
+
 def _survey_and_ground(args):
     from .core.steps import make_ground
     from .core.survey import read_survey
 
-    survey = read_survey(args.survey, pos_csv=args.pos, ground_z=getattr(args, "ground_elevation", None))
+    survey = read_survey(args.survey, pos_csv=args.pos, ground_z=getattr(args, "ground_elevation", None),
+                         crs_epsg=_epsg(getattr(args, "crs", None)))
     poses = survey.poses()
     ground = make_ground(survey, getattr(args, "ground_elevation", None), getattr(args, "dem", None), poses)
     return survey, poses, ground
@@ -97,7 +107,8 @@ def _run_config(args, before, after):
     from .core.pipeline import RunConfig
 
     return RunConfig(before=str(before), after=str(after), out=str(args.out), refine=args.refine,
-                     gsd=args.gsd, dem=args.dem, change=_change_options(args), title=args.title)
+                     gsd=args.gsd, dem=args.dem, change=_change_options(args), title=args.title,
+                     crs_epsg=_epsg(args.crs))
 
 
 def _print_run(doc: dict, out) -> None:
@@ -180,6 +191,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--pos", help="POS CSV instead of the image metadata")
     s.add_argument("--ground-elevation", type=float)
     s.add_argument("--dem")
+    s.add_argument("--crs", help="working CRS, projected (default: UTM zone)")
     s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
                             ("seams", cmd_seams, "seam error between overlapping frames")):
@@ -188,6 +200,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s.add_argument("--pos", help="POS CSV (e.g. refined) instead of the image metadata")
         s.add_argument("--ground-elevation", type=float, help="ground/water elevation (m)")
         s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
+        s.add_argument("--crs", help="output CRS, projected, e.g. EPSG:4547 (default: UTM zone)")
         if name == "ortho":
             s.add_argument("--out", required=True)
             s.add_argument("--gsd", type=float, help="output ground sampling distance (m)")
@@ -216,6 +229,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
                        help="POS refinement method")
         s.add_argument("--gsd", type=float)
         s.add_argument("--title", help="waterway / reach name for the report")
+        s.add_argument("--crs", help="output CRS, projected, e.g. EPSG:4547 (default: UTM zone)")
         _add_detect_options(s)
         s.set_defaults(func=func)
 

@@ -55,3 +55,8 @@ class WorkingCRS:
         """Meridian convergence in degrees (pyproj sign: true north lies at grid azimuth -gamma)."""
         factors = self._proj.get_factors(lon, lat)
         return np.asarray(factors.meridian_convergence, dtype=float)
+
+    @property
+    def easting_first(self) -> bool:
+        """Whether the CRS's first axis is easting (GK zones in EPSG order are northing first)."""
+        return self.crs.axis_info[0].direction in ("east", "East")

@@ -39,6 +39,7 @@ class RunConfig:
     change: ChangeOptions = field(default_factory=ChangeOptions)
     resume: bool = True
     title: str | None = None
+    crs_epsg: int | None = None
 
 
 STEPS = ("refine", "dom", "detect", "report")
@@ -49,7 +50,8 @@ def _step_key(cfg: RunConfig, step: str) -> str:
     """Fingerprint of the parameters a step depends on (a changed parameter reruns it)."""
     import hashlib
 
-    d = {"before": cfg.before, "after": cfg.after, "ground": cfg.ground_elevation, "dem": cfg.dem}
+    d = {"before": cfg.before, "after": cfg.after, "ground": cfg.ground_elevation, "dem": cfg.dem,
+         "crs": cfg.crs_epsg}
     if step in ("refine", "dom"):
         d["refine"] = cfg.refine
     if step in ("dom", "detect"):
@@ -77,7 +79,7 @@ def _finish(out: Path, cfg: RunConfig, step: str, doc: dict) -> dict:
 
 
 def _read(cfg: RunConfig, name: str, pos_csv: Path | None = None):
-    s = read_survey(getattr(cfg, name), pos_csv=pos_csv, ground_z=cfg.ground_elevation)
+    s = read_survey(getattr(cfg, name), pos_csv=pos_csv, ground_z=cfg.ground_elevation, crs_epsg=cfg.crs_epsg)
     poses = s.poses()
     return s, poses, make_ground(s, cfg.ground_elevation, cfg.dem, poses)
 

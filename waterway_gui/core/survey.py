@@ -253,7 +253,8 @@ def list_images(folder: Path) -> list[Path]:
 
 
 def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
-                camera_json: str | Path | None = None, ground_z: float | None = None) -> Survey:
+                camera_json: str | Path | None = None, ground_z: float | None = None,
+                crs_epsg: int | None = None) -> Survey:
     """Read a survey folder; images without GPS are skipped with a warning.
 
     Raises :class:`SurveyError` when the folder holds no usable image.
@@ -286,7 +287,7 @@ def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
     survey = Survey(folder, exposures, camera, WorkingCRS(4326), 0.0, skipped)
     if pos_csv is not None:
         survey = survey.with_pos(read_pos_csv(pos_csv), f"POS table {Path(pos_csv).name}")
-    return finalise_survey(survey, ground_z)
+    return finalise_survey(survey, ground_z, crs_epsg)
 
 
 def _exposure_no_gps(meta: ImageMeta) -> Exposure:
@@ -297,12 +298,29 @@ def _exposure_no_gps(meta: ImageMeta) -> Exposure:
                         -90.0, 0.0, time=exif_datetime(meta.exif))
 
 
-def finalise_survey(survey: Survey, ground_z: float | None = None) -> Survey:
-    """Order by time, choose the UTM working CRS, the ground elevation and the strips."""
+def working_crs(epsg: int | None, lat: np.ndarray, lon: np.ndarray) -> WorkingCRS:
+    """The output CRS when given (it must be projected, in metres), else the UTM zone."""
+    if epsg is None:
+        return WorkingCRS.for_points(lat, lon)
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
+    try:
+        crs = CRS.from_epsg(int(epsg))
+    except (CRSError, ValueError) as exc:
+        raise SurveyError(f"unknown CRS EPSG:{epsg}") from exc
+    if not crs.is_projected or crs.axis_info[0].unit_name not in ("metre", "meter"):
+        raise SurveyError(f"EPSG:{epsg} ({crs.name}) is not a projected CRS in metres; choose e.g. "
+                          "UTM or a CGCS2000 Gauss-Krüger zone such as EPSG:4547")
+    return WorkingCRS(int(epsg))
+
+
+def finalise_survey(survey: Survey, ground_z: float | None = None, crs_epsg: int | None = None) -> Survey:
+    """Order by time, choose the working CRS, the ground elevation and the strips."""
     xs = sorted(survey.exposures, key=lambda x: (x.time or datetime.min, x.name))
     lat = np.array([x.lat for x in xs])
     lon = np.array([x.lon for x in xs])
-    crs = WorkingCRS.for_points(lat, lon)
+    crs = working_crs(crs_epsg, lat, lon)
     if ground_z is None:
         rel = [x.alt - x.rel_alt for x in xs if x.rel_alt is not None]
         ground_z = float(np.median(rel)) if rel else float(np.median([x.alt for x in xs]) - 100.0)
