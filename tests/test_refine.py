@@ -47,7 +47,6 @@ def test_nis_mostly_inside_bound(setup):
 
 
 def test_refined_pos_csv_reads_back(setup, tmp_path):
-    from waterway_gui.core.pos import read_pos_csv
 
     s, g, ties, gsd, _, _ = setup
     ref = refine_survey(s, ties, g, gsd, "ekf-rts")

@@ -434,10 +434,10 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path, fi
     if opts.edge_px > 0:
         k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * opts.edge_px + 1,) * 2)
         valid_all &= cv2.erode(valid_all.astype(np.uint8), k, borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0
-    water_area = 0.0
+
     if opts.auto_water:
         water = _clean_water(water_all, opts.water_min_area_m2 / (gsd * gsd))
-        water_area = float(water.sum() * gsd * gsd)
+
         valid_all &= ~water
     hist = np.histogram(dfull[valid_all], bins=edges)[0]
     if hist.sum() == 0:

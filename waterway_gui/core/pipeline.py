@@ -191,15 +191,5 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
     return doc
 
 
-def _same_grid(path: Path, grid: Grid) -> bool:
-    import rasterio
-
-    try:
-        with rasterio.open(path) as ds:
-            return (ds.width, ds.height) == (grid.width, grid.height) and ds.transform.almost_equals(grid.transform)
-    except rasterio.errors.RasterioIOError:
-        return False
-
-
 def _jsonable(d):
     return json.loads(json.dumps(d, default=str))
