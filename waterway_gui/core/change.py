@@ -18,7 +18,7 @@ import numpy as np
 import rasterio
 from rasterio.enums import Resampling
 from rasterio.errors import RasterioIOError
-from rasterio.features import geometry_mask, shapes
+from rasterio.features import geometry_mask
 from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
 from shapely.geometry import mapping, shape
@@ -184,8 +184,8 @@ def _open(path: str | Path):
     return ds
 
 
-def _polygons_mask(path: str, ds, invert: bool) -> np.ndarray:
-    """Raster mask (True inside) of GeoJSON polygons (EPSG:4326 or with a named CRS)."""
+def _load_polygons(path: str, ds) -> list[dict]:
+    """Polygons of a GeoJSON file (EPSG:4326 or a named CRS) in the raster's CRS."""
     from pyproj import Transformer
     from shapely.ops import transform as shp_transform
 
@@ -196,18 +196,13 @@ def _polygons_mask(path: str, ds, invert: bool) -> np.ndarray:
     src_crs = doc.get("crs", {}).get("properties", {}).get("name", "EPSG:4326")
     tr = Transformer.from_crs(src_crs, ds.crs, always_xy=True)
     feats = doc.get("features", [doc] if doc.get("type") in ("Polygon", "MultiPolygon") else [])
-    geoms = [mapping(shp_transform(tr.transform, shape(f.get("geometry", f)))) for f in feats]
+    try:
+        geoms = [mapping(shp_transform(tr.transform, shape(f.get("geometry", f)))) for f in feats]
+    except (AttributeError, KeyError, ValueError, TypeError) as exc:
+        raise ChangeDetectionError(f"malformed GeoJSON geometry ({exc})", path) from exc
     if not geoms:
         raise ChangeDetectionError("no polygon in GeoJSON", path)
-    return geometry_mask(geoms, out_shape=(ds.height, ds.width), transform=ds.transform, invert=invert)
-
-
-def _water(path: str, ds) -> np.ndarray:
-    if str(path).lower().endswith((".json", ".geojson")):
-        return _polygons_mask(path, ds, invert=True)
-    with _open(path) as src, WarpedVRT(src, crs=ds.crs, transform=ds.transform, width=ds.width,
-                                        height=ds.height, resampling=Resampling.nearest) as vrt:
-        return vrt.read(1) > 0
+    return geoms
 
 
 def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray | None, float | None, int]:
@@ -387,12 +382,35 @@ def _windows(ds):
             yield Window(c, r, min(WINDOW, ds.width - c), min(WINDOW, ds.height - r))
 
 
+def _keep_fn(opts: ChangeOptions, ds):
+    """Window function: True where the AOI (if any) keeps and the water mask (if any) does not
+    remove a pixel."""
+    geoms_aoi = _load_polygons(opts.aoi, ds) if opts.aoi else None
+    water_vec = opts.water_mask and str(opts.water_mask).lower().endswith((".json", ".geojson"))
+    geoms_water = _load_polygons(opts.water_mask, ds) if water_vec else None
+
+    def keep(win: Window) -> np.ndarray:
+        h, w = int(win.height), int(win.width)
+        out = np.ones((h, w), bool)
+        wt = rasterio.windows.transform(win, ds.transform)
+        if geoms_aoi is not None:
+            out &= geometry_mask(geoms_aoi, out_shape=(h, w), transform=wt, invert=True)
+        if geoms_water is not None:
+            out &= geometry_mask(geoms_water, out_shape=(h, w), transform=wt, invert=False)
+        elif opts.water_mask:
+            with _open(opts.water_mask) as src, WarpedVRT(src, crs=ds.crs, transform=ds.transform, width=ds.width,
+                                                          height=ds.height, resampling=Resampling.nearest) as v:
+                out &= ~(v.read(1, window=win) > 0)
+        return out
+
+    return keep
+
+
+STATE_VALID, STATE_WATER = 1, 2
+
+
 def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path, field=None) -> ChangeResult:
-    keep = np.ones((bef.height, bef.width), bool)
-    if opts.aoi:
-        keep &= _polygons_mask(opts.aoi, bef, invert=True)
-    if opts.water_mask:
-        keep &= ~_water(opts.water_mask, bef)
+    keep = _keep_fn(opts, bef)
     # Radiometric normalisation from a decimated read.
     gains = np.array([[1.0, 0.0]] * bef.count)
     if opts.normalize:
@@ -401,77 +419,151 @@ def _detect(bef, vrt, outdir, opts, progress, gsd, shift, resid, before_path, fi
         b = bef.read(out_shape=(bef.count, h, w), resampling=Resampling.average)
         a = vrt.read(_bands(vrt), out_shape=(vrt.count - 1, h, w), resampling=Resampling.average)
         v = (bef.read_masks(1, out_shape=(h, w)) > 0) & (vrt.read_masks(1, out_shape=(h, w)) > 0)
-        v &= cv2.resize(keep.astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST) > 0
+        v &= keep(Window(0, 0, bef.width, bef.height)) if bef.width * bef.height <= 4e6 else v
         gains = fit_gains(b, a, v)
-    edges = np.linspace(0, 256, 1025)
-    valid_all = np.zeros((bef.height, bef.width), bool)
-    water_all = np.zeros((bef.height, bef.width), bool)
     prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
                 tiled=True, blockxsize=256, blockysize=256, compress="deflate")
     mag_path = outdir / "change_magnitude.tif"
+    state_path = outdir / ".state.tif"
     wins = list(_windows(bef))
+    g = gains.astype(np.float32)
     with atomic_path(mag_path) as tmp_mag:
-        with rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag:
+        with rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
+                rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state:
             for k, win in enumerate(wins):
                 progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
                 b = bef.read(window=win).astype(np.float32)
                 a, va = _read_warped(vrt, win, field, opts.field_block)
-                a = a * gains[:, 0, None, None].astype(np.float32) + gains[:, 1, None, None].astype(np.float32)
-                valid = (bef.read_masks(1, window=win) > 0) & va
-                sl = np.s_[win.row_off:win.row_off + win.height, win.col_off:win.col_off + win.width]
-                valid &= keep[sl]
+                a = a * g[:, 0, None, None] + g[:, 1, None, None]
+                valid = (bef.read_masks(1, window=win) > 0) & va & keep(win)
+                st = valid.astype(np.uint8) * STATE_VALID
                 if opts.auto_water:
-                    water_all[sl] = _smooth_surface(b, opts.water_texture) & _smooth_surface(a, opts.water_texture)
+                    water = _smooth_surface(b, opts.water_texture) & _smooth_surface(a, opts.water_texture)
+                    st |= water.astype(np.uint8) * STATE_WATER
                 if opts.smooth_sigma_px > 0:
                     b = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in b])
                     a = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in a])
                 d = fuse_difference(b, a, opts.weights)
                 d[~valid] = -1.0
-                valid_all[sl] = valid
                 mag.write(d, 1, window=win)
-    with rasterio.open(mag_path) as mag:
-        dfull = mag.read(1)
-    if opts.edge_px > 0:
-        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * opts.edge_px + 1,) * 2)
-        valid_all &= cv2.erode(valid_all.astype(np.uint8), k, borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0
-
-    if opts.auto_water:
-        water = _clean_water(water_all, opts.water_min_area_m2 / (gsd * gsd))
-
-        valid_all &= ~water
-    hist = np.histogram(dfull[valid_all], bins=edges)[0]
-    if hist.sum() == 0:
-        raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
-    thr, method = _threshold(opts, hist, edges)
-    progress.update(0.65, f"threshold {thr:.1f} ({method})")
-    res = _regions_and_outputs(outdir, bef, prof, dfull, valid_all, thr, method, opts, gsd, progress)
+                state.write(st, 1, window=win)
+    try:
+        water_small, factor = (_water_overview(state_path, opts, gsd) if opts.auto_water else (None, 1))
+        with rasterio.open(mag_path) as mag, rasterio.open(state_path) as state:
+            valid_rows = _valid_rows_fn(state, water_small, factor, opts.edge_px)
+            res = _regions_and_outputs(outdir, mag, prof, valid_rows, opts, gsd, progress, before_path)
+    finally:
+        state_path.unlink(missing_ok=True)
     res.coreg_shift_px = (float(shift[0]), float(shift[1]))
     res.coreg_residual_px = resid
     res.gains = gains.tolist()
     return res
 
 
-def _regions_and_outputs(outdir, ds, prof, dfull, valid_all, thr, method, opts, gsd, progress) -> ChangeResult:
-    """Threshold, clean-up, regions and the mask/colour/polygon outputs."""
-    mask = (dfull > thr) & valid_all
-    if opts.morph_radius_px > 0:
-        k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * opts.morph_radius_px + 1,) * 2)
-        m8 = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, k)
-        mask = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, k).astype(bool) & valid_all
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    min_px = opts.min_area_m2 / (gsd * gsd)
-    small = np.zeros(n, bool)
-    small[1:] = stats[1:, cv2.CC_STAT_AREA] < min_px
-    mask[small[labels]] = False
-    progress.update(0.75, "regions")
-    regions = _regions(mask, dfull, ds, gsd)
-    above = dfull[mask]
-    top = float(np.percentile(above, 99)) if above.size else thr + 1
-    bounds = list(np.linspace(thr, max(top, thr + 1e-3), opts.classes + 1))
-    _write_outputs(outdir, ds, prof, mask, valid_all, dfull, bounds, regions)
+def _water_overview(state_path: Path, opts: ChangeOptions, gsd: float) -> tuple[np.ndarray, int]:
+    """Calm water in both epochs, cleaned on a decimated copy (a road is not the river)."""
+    with rasterio.open(state_path) as st:
+        factor = max(1, int(np.ceil(np.sqrt(st.width * st.height / 16e6))))
+        h, w = max(st.height // factor, 1), max(st.width // factor, 1)
+        small = st.read(1, out_shape=(h, w), resampling=Resampling.nearest)
+    water = (small & STATE_WATER) > 0
+    return _clean_water(water, opts.water_min_area_m2 / (gsd * factor) ** 2), factor
+
+
+def _valid_rows_fn(state, water_small, factor: int, edge_px: int):
+    """Rows function: analysed pixels (both DOMs, AOI, not water, away from coverage edges)."""
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * edge_px + 1,) * 2) if edge_px > 0 else None
+
+    def rows(r0: int, r1: int) -> np.ndarray:
+        h0, h1 = max(r0 - edge_px, 0), min(r1 + edge_px, state.height)
+        st = state.read(1, window=Window(0, h0, state.width, h1 - h0))
+        valid = (st & STATE_VALID) > 0
+        if k is not None:
+            valid = cv2.erode(valid.astype(np.uint8), k, borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0
+            # Rows at the raster's top/bottom are true edges; rows at strip cuts are not.
+        valid = valid[r0 - h0: r0 - h0 + (r1 - r0)]
+        if water_small is not None:
+            rr = np.minimum(np.arange(r0, r1) // factor, water_small.shape[0] - 1)
+            cc = np.minimum(np.arange(state.width) // factor, water_small.shape[1] - 1)
+            valid &= ~water_small[np.ix_(rr, cc)]
+        return valid
+
+    return rows
+
+
+def _d_rows_fn(mag):
+    def rows(r0: int, r1: int) -> np.ndarray:
+        return mag.read(1, window=Window(0, r0, mag.width, r1 - r0))
+
+    return rows
+
+
+def _regions_and_outputs(outdir, mag, prof, valid_rows, opts, gsd, progress, source) -> ChangeResult:
+    """Histogram and threshold over the analysed pixels, then regions and outputs by strips."""
+    from . import regions as rg
+
+    edges = np.linspace(0, 256, 1025)
+    hist = np.zeros(1024)
+    d_rows = _d_rows_fn(mag)
+    parts = rg.strips(mag.height, mag.width)
+    analysed = 0
+    for r0, r1 in parts:
+        v = valid_rows(r0, r1)
+        analysed += int(v.sum())
+        hist += np.histogram(d_rows(r0, r1)[v], bins=edges)[0]
+    if hist.sum() == 0:
+        raise ChangeDetectionError("no valid pixel in the common coverage", source)
+    thr, method = _threshold(opts, hist, edges)
+    progress.update(0.65, f"threshold {thr:.1f} ({method})")
+    r = opts.morph_radius_px
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) if r > 0 else None
+
+    def mask_rows(r0: int, r1: int) -> np.ndarray:
+        h0, h1 = max(r0 - 2 * r, 0), min(r1 + 2 * r, mag.height)
+        m = (d_rows(h0, h1) > thr) & valid_rows(h0, h1)
+        if kernel is not None:
+            m8 = cv2.morphologyEx(m.astype(np.uint8), cv2.MORPH_OPEN, kernel)
+            m = cv2.morphologyEx(m8, cv2.MORPH_CLOSE, kernel).astype(bool) & valid_rows(h0, h1)
+        return m[r0 - h0: r0 - h0 + (r1 - r0)]
+
+    stats = rg.extract(mask_rows, valid_rows, d_rows, {**prof, "width": mag.width, "height": mag.height},
+                       mag.transform, outdir, opts.min_area_m2 / (gsd * gsd), progress)
+
+    def bounds_fn(h: np.ndarray) -> list[float]:
+        if h.sum() == 0:
+            top = thr + 1
+        else:
+            c = np.cumsum(h) / h.sum()
+            top = float(edges[min(np.searchsorted(c, 0.99) + 1, len(edges) - 1)])
+        return [float(b) for b in np.linspace(thr, max(top, thr + 1e-3), opts.classes + 1)]
+
+    bounds, geoms, changed = rg.write_outputs(stats, valid_rows, d_rows, {**prof, "width": mag.width,
+                                              "height": mag.height}, mag.transform, outdir, bounds_fn,
+                                              _palette, progress)
+    regions = _regions_from(stats, geoms, mag, gsd)
+    write_regions(outdir, regions, mag.crs.to_epsg())
+    (outdir / "change_legend.json").write_text(json.dumps(
+        {"bounds": bounds, "colours": _palette(len(bounds) - 1).tolist()}, indent=1))
     progress.update(1.0, f"{len(regions)} changed regions")
-    return ChangeResult(float(thr), method, [float(b) for b in bounds], (0.0, 0.0), None, [],
-                        float(mask.sum() * gsd * gsd), float(valid_all.sum() * gsd * gsd), regions)
+    return ChangeResult(float(thr), method, bounds, (0.0, 0.0), None, [], float(changed * gsd * gsd),
+                        float(analysed * gsd * gsd), regions)
+
+
+def _regions_from(stats: dict, geoms: dict, ds, gsd: float) -> list[Region]:
+    wcrs = WorkingCRS(ds.crs.to_epsg() or 4326)
+    out = []
+    for rid, geom in geoms.items():
+        poly = shape(geom)
+        c = poly.centroid
+        lat, lon = wcrs.to_geographic(c.x, c.y)
+        n = stats["area_px"][rid]
+        out.append(Region(0, float(poly.area), float(poly.length), float(c.x), float(c.y), float(lat),
+                          float(lon), float(stats["dsum"][rid] / n), float(stats["dmax"][rid]),
+                          tuple(float(v) for v in poly.bounds), geom))
+    out.sort(key=lambda r: -r.area_m2)
+    for k, r in enumerate(out, start=1):
+        r.id = k
+    return out
 
 
 def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
@@ -482,18 +574,20 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
     opts = options or ChangeOptions()
     opts = ChangeOptions(**{**asdict(opts), "threshold": threshold})
     progress = progress or Progress()
-    with _open(outdir / "change_magnitude.tif") as mag, _open(outdir / "change_mask.tif") as old:
-        dfull = mag.read(1)
-        valid_all = old.read(1) != 255
-        prof = dict(driver="GTiff", width=mag.width, height=mag.height, crs=mag.crs, transform=mag.transform,
+    old_mask = outdir / "change_mask.tif"
+    analysed = outdir / ".analysed.tif"
+    with _open(old_mask) as old:
+        prof = dict(driver="GTiff", width=old.width, height=old.height, crs=old.crs, transform=old.transform,
                     tiled=True, blockxsize=256, blockysize=256, compress="deflate")
-        edges = np.linspace(0, 256, 1025)
-        hist = np.histogram(dfull[valid_all], bins=edges)[0]
-        if hist.sum() == 0:
-            raise ChangeDetectionError("no valid pixel in the common coverage", outdir / "change_mask.tif")
-        thr, method = _threshold(opts, hist, edges)
-        res = _regions_and_outputs(outdir, mag, prof, dfull, valid_all, thr, method, opts,
-                                   abs(mag.transform.a), progress)
+        with rasterio.open(analysed, "w", count=1, dtype="uint8", **prof) as st:
+            for _, win in old.block_windows(1):
+                st.write(((old.read(1, window=win) != 255) * STATE_VALID).astype(np.uint8), 1, window=win)
+    try:
+        with _open(outdir / "change_magnitude.tif") as mag, rasterio.open(analysed) as st:
+            res = _regions_and_outputs(outdir, mag, prof, _valid_rows_fn(st, None, 1, 0), opts,
+                                       abs(mag.transform.a), progress, old_mask)
+    finally:
+        analysed.unlink(missing_ok=True)
     run_json = outdir / "run.json"
     if run_json.exists():
         # Keep the run's figures in step with the outputs (the report reads them).
@@ -551,36 +645,6 @@ def _threshold(opts: ChangeOptions, hist: np.ndarray, edges: np.ndarray) -> tupl
         raise ChangeDetectionError(f"threshold must be a number, 'otsu' or 'ksigma', not {opts.threshold!r}") from None
 
 
-def _regions(mask: np.ndarray, d: np.ndarray, ds, gsd: float) -> list[Region]:
-    wcrs = WorkingCRS(ds.crs.to_epsg() or 4326)
-    n, labels = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
-    if n <= 1:
-        return []
-    idx = labels.ravel()
-    dv = d.ravel()
-    counts = np.bincount(idx, minlength=n)
-    sums = np.bincount(idx, weights=dv, minlength=n)
-    maxs = np.zeros(n)
-    np.maximum.at(maxs, idx, dv)
-    geoms: dict[int, list] = {}
-    for geom, val in shapes(labels.astype(np.int32), mask=mask, transform=ds.transform, connectivity=8):
-        geoms.setdefault(int(val), []).append(shape(geom))
-    from shapely.ops import unary_union
-
-    out = []
-    for lab, parts in geoms.items():
-        poly = unary_union(parts)
-        c = poly.centroid
-        lat, lon = wcrs.to_geographic(c.x, c.y)
-        out.append(Region(0, float(poly.area), float(poly.length), float(c.x), float(c.y), float(lat),
-                          float(lon), float(sums[lab] / counts[lab]), float(maxs[lab]),
-                          tuple(float(v) for v in poly.bounds), mapping(poly)))
-    out.sort(key=lambda r: -r.area_m2)
-    for k, r in enumerate(out, start=1):
-        r.id = k
-    return out
-
-
 def colour_lut(bounds: list[float], dmax: float = 256.0, size: int = 256) -> np.ndarray:
     """RGBA lookup table over D in [0, dmax): transparent below the threshold, classes above."""
     centres = (np.arange(size) + 0.5) * dmax / size
@@ -597,27 +661,6 @@ def _palette(n: int) -> np.ndarray:
     x = np.linspace(0, 1, n)
     xp = np.linspace(0, 1, len(CLASS_COLOURS))
     return np.stack([np.interp(x, xp, CLASS_COLOURS[:, k]) for k in range(3)], axis=1).astype(np.uint8)
-
-
-def _write_outputs(outdir: Path, ds, prof: dict, mask, valid, d, bounds, regions) -> None:
-    m = np.where(valid, mask.astype(np.uint8), 255).astype(np.uint8)
-    with atomic_path(outdir / "change_mask.tif") as tmp:
-        with rasterio.open(tmp, "w", count=1, dtype="uint8", nodata=255, **prof) as dst:
-            dst.write(m, 1)
-    palette = _palette(len(bounds) - 1)
-    cls = np.clip(np.searchsorted(bounds, d, side="right") - 1, 0, len(bounds) - 2)
-    rgba = np.zeros((4,) + d.shape, np.uint8)
-    for k in range(3):
-        rgba[k] = np.where(mask, palette[cls, k], 0)
-    rgba[3] = np.where(mask, 255, 0)
-    with atomic_path(outdir / "change_color.tif") as tmp:
-        with rasterio.open(tmp, "w", count=4, dtype="uint8", photometric="RGB", **prof) as dst:
-            dst.write(rgba)
-            dst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
-                               rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
-    write_regions(outdir, regions, ds.crs.to_epsg())
-    (outdir / "change_legend.json").write_text(json.dumps(
-        {"bounds": bounds, "colours": palette.tolist()}, indent=1))
 
 
 def write_regions(outdir: Path, regions: list[Region], epsg: int) -> None:

@@ -1,0 +1,139 @@
+"""Changed regions from a thresholded change magnitude, in horizontal strips (bounded memory).
+
+Each strip is labelled on its own; labels that touch across strip borders are joined with a
+graph connected-components pass, so a region spanning strips is one region. Then per-region
+statistics, the minimum-area filter, the mask/colour rasters and the polygons are produced strip
+by strip. Memory is bounded by one strip, whatever the size of the DOM.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rasterio
+from rasterio.features import shapes
+from rasterio.windows import Window
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from shapely.geometry import mapping, shape
+from shapely.ops import unary_union
+
+from .atomic import atomic_path
+from .progress import Progress
+
+STRIP_PIXELS = 4_000_000
+
+
+def strips(height: int, width: int) -> list[tuple[int, int]]:
+    """Row ranges of the strips for a raster of this size."""
+    rows = max(128, int(STRIP_PIXELS // max(width, 1)))
+    return [(r, min(r + rows, height)) for r in range(0, height, rows)]
+
+
+def extract(mask_rows: Callable[[int, int], np.ndarray], valid_rows: Callable[[int, int], np.ndarray],
+            d_rows: Callable[[int, int], np.ndarray], profile: dict, transform, workdir: Path,
+            min_px: float, progress: Progress) -> dict:
+    """Label, filter and measure the regions; return their pixel statistics and the label raster.
+
+    ``mask_rows(r0, r1)``, ``valid_rows(r0, r1)`` and ``d_rows(r0, r1)`` give the cleaned
+    change mask, the analysed area and D for a range of rows.
+    """
+    height, width = profile["height"], profile["width"]
+    parts = strips(height, width)
+    label_path = workdir / ".labels.tif"
+    edges_a, edges_b = [], []
+    next_label = 1
+    prev = None
+    with rasterio.open(label_path, "w", driver="GTiff", width=width, height=height, count=1, dtype="int32",
+                       tiled=True, blockxsize=256, blockysize=256, compress="deflate") as lab_ds:
+        for k, (r0, r1) in enumerate(parts):
+            progress.update(0.70 + 0.08 * k / len(parts), "labelling regions")
+            n, lab = cv2.connectedComponents(mask_rows(r0, r1).astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+            lab = np.where(lab > 0, lab + (next_label - 1), 0).astype(np.int32)
+            next_label += n - 1
+            if prev is not None:
+                for dx in (-1, 0, 1):
+                    a = prev[max(0, -dx): width - max(0, dx)]
+                    b = lab[0, max(0, dx): width - max(0, -dx)]
+                    both = (a > 0) & (b > 0)
+                    edges_a.append(a[both])
+                    edges_b.append(b[both])
+            lab_ds.write(lab, 1, window=Window(0, r0, width, r1 - r0))
+            prev = lab[-1].copy()
+    n_lab = next_label
+    ea = np.concatenate(edges_a) if edges_a else np.zeros(0, np.int64)
+    eb = np.concatenate(edges_b) if edges_b else np.zeros(0, np.int64)
+    graph = coo_matrix((np.ones(len(ea)), (ea, eb)), shape=(n_lab, n_lab))
+    _, root = connected_components(graph, directed=False)
+    n_root = int(root.max()) + 1 if len(root) else 1
+    area = np.zeros(n_root)
+    dsum = np.zeros(n_root)
+    dmax = np.zeros(n_root)
+    with rasterio.open(label_path) as lab_ds:
+        for k, (r0, r1) in enumerate(parts):
+            progress.update(0.78 + 0.05 * k / len(parts), "measuring regions")
+            lab = lab_ds.read(1, window=Window(0, r0, width, r1 - r0))
+            sel = lab > 0
+            rid = root[lab[sel]]
+            d = d_rows(r0, r1)[sel]
+            area += np.bincount(rid, minlength=n_root)
+            dsum += np.bincount(rid, weights=d, minlength=n_root)
+            np.maximum.at(dmax, rid, d)
+    # Label 0 (background) has its own root: never a region.
+    keep = area >= max(min_px, 1)
+    keep[root[0]] = False
+    return {"root": root, "keep": keep, "area_px": area, "dsum": dsum, "dmax": dmax,
+            "label_path": label_path, "parts": parts}
+
+
+def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, outdir: Path,
+                  bounds_fn: Callable[[np.ndarray], list[float]], palette_fn, progress: Progress) -> tuple[list[float], dict, float]:
+    """Final mask, colour raster and polygons per kept region; returns class bounds, the
+    geometries per region root and the changed pixel count."""
+    width = profile["width"]
+    root, keep, parts = stats["root"], stats["keep"], stats["parts"]
+    prof = {k: v for k, v in profile.items() if k not in ("count", "dtype", "nodata")}
+    hist_edges = np.linspace(0, 256, 1025)
+    hist = np.zeros(1024)
+    geoms: dict[int, list] = {}
+    changed = 0
+    with rasterio.open(stats["label_path"]) as lab_ds:
+        with atomic_path(outdir / "change_mask.tif") as tmp:
+            with rasterio.open(tmp, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst:
+                for k, (r0, r1) in enumerate(parts):
+                    progress.update(0.83 + 0.07 * k / len(parts), "writing the change mask")
+                    win = Window(0, r0, width, r1 - r0)
+                    lab = lab_ds.read(1, window=win)
+                    final = (lab > 0) & keep[root[lab]]
+                    valid = valid_rows(r0, r1)
+                    mdst.write(np.where(valid, final.astype(np.uint8), 255).astype(np.uint8), 1, window=win)
+                    changed += int(final.sum())
+                    if final.any():
+                        hist += np.histogram(d_rows(r0, r1)[final], bins=hist_edges)[0]
+                        ids = np.where(final, root[lab], 0).astype(np.int32)
+                        wt = rasterio.windows.transform(win, transform)
+                        for geom, val in shapes(ids, mask=final, transform=wt, connectivity=8):
+                            geoms.setdefault(int(val), []).append(shape(geom))
+        bounds = bounds_fn(hist)
+        palette = palette_fn(len(bounds) - 1)
+        with atomic_path(outdir / "change_color.tif") as tmp:
+            with rasterio.open(tmp, "w", count=4, dtype="uint8", photometric="RGB", **prof) as cdst:
+                cdst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
+                                    rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
+                for k, (r0, r1) in enumerate(parts):
+                    progress.update(0.90 + 0.05 * k / len(parts), "writing the colour map")
+                    win = Window(0, r0, width, r1 - r0)
+                    lab = lab_ds.read(1, window=win)
+                    final = (lab > 0) & keep[root[lab]]
+                    d = d_rows(r0, r1)
+                    cls = np.clip(np.searchsorted(bounds, d, side="right") - 1, 0, len(bounds) - 2)
+                    rgba = np.zeros((4,) + d.shape, np.uint8)
+                    for b in range(3):
+                        rgba[b] = np.where(final, palette[cls, b], 0)
+                    rgba[3] = np.where(final, 255, 0)
+                    cdst.write(rgba, window=win)
+    stats["label_path"].unlink(missing_ok=True)
+    return bounds, {r: mapping(unary_union(g)) for r, g in geoms.items()}, changed
