@@ -122,6 +122,10 @@ def _print_run(doc: dict, out) -> None:
         rp95 = "n/a" if r["p95_px"] is None else f"{r['p95_px']:.2f}"
         print(f"{name}: {f[f'{name}_frames']} frames, seam error raw median {med} px / p95 {p95} px,"
               f" refined median {rmed} px / p95 {rp95} px")
+        reps = f.get(f"{name}_repairs", [])
+        print(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
+        for r in reps[:20]:
+            print(f"  {r['image']}: {r['problem']} -> {r['action']}")
     print(f"co-registration shift {f['coreg_shift_px'][0]:+.2f},{f['coreg_shift_px'][1]:+.2f} px, residual "
           f"{f['coreg_residual_px']}; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
           f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
@@ -162,7 +166,16 @@ def cmd_refine(args: argparse.Namespace) -> int:
     from .core.refine.run import refine_survey, write_refined_pos, write_residual_table
     from .core.steps import survey_seams, survey_ties
 
+    from .core.refine.robust import check_and_repair
+    from .core.steps import image_loader
+
     survey, poses, ground = _survey_and_ground(args)
+    survey, repairs, excluded = check_and_repair(survey, image_loader(survey), ground, progress=_progress())
+    for r in repairs:
+        print(f"repair: {r.image}: {r.problem} -> {r.action}")
+    if not repairs:
+        print("POS check: no gross error found")
+    poses = survey.poses()
     ties = survey_ties(survey, poses, ground, progress=_progress())
     gsd = default_gsd(poses, survey.camera, ground)
     raw = survey_seams(survey, poses, ground, ties, gsd)
@@ -170,7 +183,7 @@ def cmd_refine(args: argparse.Namespace) -> int:
     new = survey_seams(survey, ref.poses, ground, ties, gsd)
     write_refined_pos(args.out, survey, ref)
     if args.residuals:
-        write_residual_table(args.residuals, survey, ref)
+        write_residual_table(args.residuals, survey, ref, repairs)
 
     def fmt(v):
         return "n/a" if v is None else f"{v:.2f}"

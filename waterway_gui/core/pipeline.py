@@ -19,7 +19,8 @@ from .ortho import Grid, footprint
 from .refine.run import refine_survey, write_refined_pos, write_residual_table
 from .progress import Progress
 from .matching import save_ties
-from .steps import make_ground, survey_mosaic, survey_seams, survey_ties
+from .refine.robust import check_and_repair
+from .steps import image_loader, make_ground, survey_mosaic, survey_seams, survey_ties
 from .survey import read_survey
 
 REFINE_METHODS = ("ekf-rts", "ekf", "ba", "none")
@@ -93,6 +94,8 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
         t0 = time.perf_counter()
         progress.for_step(f"read {name}").update(0.0, f"reading the {name} survey", force=True)
         s, poses, ground = _read(cfg, name)
+        s, repairs, excluded = check_and_repair(s, image_loader(s), ground, progress=progress.for_step(f"check {name}"))
+        poses = s.poses()
         gsd = cfg.gsd or default_gsd(poses, s.camera, ground)
         ties = survey_ties(s, poses, ground, progress=progress.for_step(f"ties {name}"))
         save_ties(out / f"{name}_ties.npz", ties)
@@ -101,7 +104,9 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
         ref = refine_survey(s, ties, ground, gsd, cfg.refine, progress=progress.for_step(f"refine {name}"))
         timings[f"refine_{name}"] = ref.seconds
         write_refined_pos(out / f"{name}_pos_refined.csv", s, ref)
-        write_residual_table(out / f"{name}_ekf.csv", s, ref)
+        write_residual_table(out / f"{name}_ekf.csv", s, ref, repairs)
+        figures[f"{name}_repairs"] = [r.to_dict() for r in repairs]
+        figures[f"{name}_excluded"] = [s.exposures[k].name for k in excluded]
         refined = survey_seams(s, ref.poses, ground, ties, gsd)
         for tag, rep in (("raw", raw), ("refined", refined)):
             figures[f"{name}_seam_{tag}"] = {"median_px": rep.median_px, "p95_px": rep.p95_px,
@@ -126,9 +131,13 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     fps = [footprint(p, s.camera, g) for s, poses, g in data.values() for p in poses]
     grid = Grid.from_bounds(sb.crs.epsg, unary_union(fps).bounds, gsd)
     timings, vig = {}, {}
+    refine_doc = json.loads((out / "step_refine.json").read_text()) if (out / "step_refine.json").exists() else {}
     for name, (s, poses, ground) in data.items():
         t0 = time.perf_counter()
+        left_out = set(refine_doc.get("figures", {}).get(f"{name}_excluded", []))
+        include = [k for k, x in enumerate(s.exposures) if x.name not in left_out]
         res = survey_mosaic(s, poses, ground, out / f"{name}_dom.tif", MosaicOptions(gsd=gsd), grid=grid,
+                            include=include,
                             progress=progress.for_step(f"DOM {name}"),
                             footprints=out / f"{name}_footprints.geojson")
         timings[f"dom_{name}"] = time.perf_counter() - t0

@@ -45,6 +45,17 @@ class PosErrorModel:
 
 
 @dataclass
+class Faults:
+    """Gross POS faults seen on real DJI data, injected into the recorded POS (before epoch)."""
+
+    reversed_yaw_strip: int | None = None   # the camera kept facing; the POS yaw is 180° off
+    zero_gimbal: bool = False               # all Gimbal*Degree written as 0.00 (Mavic Mini)
+    altitude_drift_m: float = 0.0           # linear drift of the recorded altitude over the flight
+    gps_jump: tuple[int, float] | None = None   # (frame, metres east) jump of one position
+    missing_gps: int | None = None          # frame written without any GPS
+
+
+@dataclass
 class SimConfig:
     """Parameters of a simulated survey pair."""
 
@@ -63,6 +74,7 @@ class SimConfig:
     errors: PosErrorModel = field(default_factory=PosErrorModel)
     jpeg_quality: int = 92
     noise_sigma: float = 1.5
+    faults: Faults = field(default_factory=Faults)
 
 
 def plan_flight(cfg: SimConfig, camera: Camera, shift: tuple[float, float] = (0.0, 0.0)):
@@ -137,18 +149,20 @@ def _dms(deg: float) -> tuple[float, float, float]:
 
 
 def _xmp(pos: dict, camera: Camera) -> bytes:
-    attrs = {
-        "GpsLatitude": f"{pos['lat']:.10f}", "GpsLongitude": f"{pos['lon']:.10f}",
+    attrs = {} if pos.get("no_gps") else {
+        "GpsLatitude": f"{pos['lat']:.10f}", "GpsLongitude": f"{pos['lon']:.10f}"}
+    gimbal = (0.0, 0.0, 0.0) if pos.get("zero_gimbal") else (pos["yaw"], pos["pitch"], pos["roll"])
+    attrs.update({
         "AbsoluteAltitude": f"{pos['alt']:+.3f}", "RelativeAltitude": f"{pos['rel_alt']:+.3f}",
-        "GimbalYawDegree": f"{pos['yaw']:+.4f}", "GimbalPitchDegree": f"{pos['pitch']:+.4f}",
-        "GimbalRollDegree": f"{pos['roll']:+.4f}", "FlightYawDegree": f"{pos['yaw']:+.2f}",
+        "GimbalYawDegree": f"{gimbal[0]:+.4f}", "GimbalPitchDegree": f"{gimbal[1]:+.4f}",
+        "GimbalRollDegree": f"{gimbal[2]:+.4f}", "FlightYawDegree": f"{pos['yaw']:+.2f}",
         "FlightPitchDegree": "+0.00", "FlightRollDegree": "+0.00", "RtkFlag": "0",
         "CalibratedFocalLength": f"{camera.fx:.4f}",
         "CalibratedOpticalCenterX": f"{camera.cx + 0.5:.4f}",
         "CalibratedOpticalCenterY": f"{camera.cy + 0.5:.4f}",
         "DewarpData": f"2026-01-01;{camera.fx:.4f},{camera.fy:.4f},0.0,0.0,{camera.k1:.6f},"
                       f"{camera.k2:.6f},{camera.p1:.6f},{camera.p2:.6f},{camera.k3:.6f}",
-    }
+    })
     body = "\n".join(f'   drone-dji:{k}="{v}"' for k, v in attrs.items())
     return (
         '<x:xmpmeta xmlns:x="adobe:ns:meta/">\n <rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/'
@@ -172,11 +186,12 @@ def write_dji_jpeg(path: Path, img: np.ndarray, pos: dict, camera: Camera, when:
     sub[0xA002], sub[0xA003] = camera.width, camera.height
     sub[0xA20E] = sub[0xA20F] = camera.width / 1.73  # pixels per cm over a 17.3 mm wide sensor
     sub[0xA210] = 3
-    gps = exif.get_ifd(0x8825)
-    gps[0] = b"\x02\x03\x00\x00"
-    gps[1], gps[2] = ("N" if pos["lat"] >= 0 else "S"), _dms(pos["lat"])
-    gps[3], gps[4] = ("E" if pos["lon"] >= 0 else "W"), _dms(pos["lon"])
-    gps[5], gps[6] = b"\x00", round(abs(pos["alt"]), 3)
+    if not pos.get("no_gps"):
+        gps = exif.get_ifd(0x8825)
+        gps[0] = b"\x02\x03\x00\x00"
+        gps[1], gps[2] = ("N" if pos["lat"] >= 0 else "S"), _dms(pos["lat"])
+        gps[3], gps[4] = ("E" if pos["lon"] >= 0 else "W"), _dms(pos["lon"])
+        gps[5], gps[6] = b"\x00", round(abs(pos["alt"]), 3)
     with atomic_path(path) as tmp:
         Image.fromarray(img).save(tmp, "JPEG", quality=quality, exif=exif.tobytes(),
                                   xmp=_xmp(pos, camera))
@@ -272,7 +287,13 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
             z = cfg.ground_z + cfg.altitude + rng.normal(0, 0.5)
             lat, lon = crs.to_geographic(e, n)
             gamma = float(crs.convergence_deg(lat, lon))
+            faults = cfg.faults if epoch == 0 else Faults()
             true_yaw = heading + rng.normal(0, 2.0) + gamma
+            # Reversed-yaw strip: the camera kept facing the other way; the POS reports the
+            # flight heading as usual, so the recorded yaw is 180° away from the image content.
+            pos_yaw = true_yaw
+            if faults.reversed_yaw_strip == strip:
+                true_yaw = true_yaw + 180.0
             true_pitch, true_roll = -90.0 + rng.normal(0, 0.6), rng.normal(0, 0.6)
             pose = Pose.from_dji(e, n, z, true_yaw, true_pitch, true_roll, gamma)
             glint = (0.7 + 0.1 * np.sin(i), 0.3) if epoch == 1 else (0.3, 0.6)
@@ -280,13 +301,17 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
             img += rng.normal(0, cfg.noise_sigma, img.shape)
             img = np.clip(img, 0, 255).astype(np.uint8)
             de, dn, dz = errs["pos"][i]
+            dz += faults.altitude_drift_m * i / max(len(plan) - 1, 1)
+            if faults.gps_jump and faults.gps_jump[0] == i:
+                de += faults.gps_jump[1]
             rlat, rlon = crs.to_geographic(e + de, n + dn)
             rec = {"image": f"DJI_{t:%Y%m%d%H%M%S}_{i + 1:04d}_W.JPG", "lat": float(rlat),
                    "lon": float(rlon), "alt": float(z + dz), "rel_alt": float(z + dz - cfg.ground_z),
-                   "yaw": float((true_yaw + errs["att"][i, 0] + 180) % 360 - 180),
+                   "yaw": float((pos_yaw + errs["att"][i, 0] + 180) % 360 - 180),
                    "pitch": float(true_pitch + errs["att"][i, 1]),
                    "roll": float(true_roll + errs["att"][i, 2])}
-            write_dji_jpeg(folder / rec["image"], img, rec, camera, t, cfg.jpeg_quality)
+            flags = {"zero_gimbal": faults.zero_gimbal, "no_gps": faults.missing_gps == i}
+            write_dji_jpeg(folder / rec["image"], img, {**rec, **flags}, camera, t, cfg.jpeg_quality)
             records.append({"recorded": rec, "true": {
                 "e": e, "n": n, "z": z, "lat": float(lat), "lon": float(lon),
                 "yaw": float((true_yaw + 180) % 360 - 180), "pitch": true_pitch, "roll": true_roll,

@@ -347,6 +347,11 @@ class MainWindow(QMainWindow):
         self.flight.set_data(data)
         self.residuals.set_data(data, "before")
         f = data.run.get("figures", {})
+        for name in ("before", "after"):
+            reps = f.get(f"{name}_repairs", [])
+            self.log.log(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
+            for r in reps:
+                self.log.log(f"  {r['image']}: {r['problem']} -> {r['action']}")
         thr = float(f.get("threshold") or 30.0)
         view = self.project.view or {}
         shown = float(view.get("threshold", thr)) if not view.get("auto", True) else thr

@@ -88,8 +88,11 @@ def write_refined_pos(path: str | Path, survey: Survey, ref: Refinement) -> None
     write_pos_csv(path, recs)
 
 
-def write_residual_table(path: str | Path, survey: Survey, ref: Refinement) -> None:
-    """Per-exposure residual table: innovation, NIS and bound, ties, corrections."""
+def write_residual_table(path: str | Path, survey: Survey, ref: Refinement, repairs=()) -> None:
+    """Per-exposure residual table: innovation, NIS and bound, ties, corrections, repairs."""
+    notes: dict[str, list[str]] = {}
+    for r in repairs:
+        notes.setdefault(r.image, []).append(f"{r.problem}: {r.action}")
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["image", "strip", "innovation_px", "nis", "nis_bound", "ties_used", "ties_rejected",
@@ -99,5 +102,5 @@ def write_residual_table(path: str | Path, survey: Survey, ref: Refinement) -> N
         r = ref.residuals[k]
         w.writerow([x.name, x.strip, f"{r.innovation_px:.3f}", f"{r.nis:.3f}", f"{r.nis_bound:.3f}",
                     r.ties_used, r.ties_rejected] + [f"{v:.4f}" for v in ref.corrections[k]] +
-                   [f"{v:.4f}" for v in ref.std[k]] + [""])
+                   [f"{v:.4f}" for v in ref.std[k]] + [" | ".join(notes.get(x.name, []))])
     write_text_atomic(path, buf.getvalue())
