@@ -18,6 +18,7 @@ from rasterio.windows import Window
 from shapely.geometry import box, mapping
 from shapely.ops import unary_union
 
+from . import overviews
 from .atomic import atomic_path, write_text_atomic
 from .camera import Camera
 from .errors import MosaicError, SurveyError
@@ -265,13 +266,11 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
                         dst.write(np.moveaxis(rgb, 2, 0), window=win)
                         dst.write_mask((covered * 255).astype(np.uint8), window=win)
                         timings["write"] += time.perf_counter() - t0
-                progress.update(0.92, "building overviews")
-                t0 = time.perf_counter()
-                levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
-                if levels:
-                    dst.build_overviews(levels, Resampling.average)
-                    dst.update_tags(ns="rio_overview", resampling="average")
-                timings["overviews"] = time.perf_counter() - t0
+            progress.update(0.92, "building overviews")
+            t0 = time.perf_counter()
+            levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
+            overviews.build(tmp, levels, check=progress.check)
+            timings["overviews"] = time.perf_counter() - t0
     finally:
         if own_pool:
             pool.shutdown(wait=True)

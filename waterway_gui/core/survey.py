@@ -20,7 +20,8 @@ IMAGE_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff")
 # Non-RTK defaults (1 sigma) for a consumer DJI POS: GNSS metres, gimbal degrees.
 DEFAULT_STD_H = 1.5
 DEFAULT_STD_V = 1.0
-DEFAULT_STD_ATT = 1.0
+DEFAULT_STD_ATT = 1.5
+ASSUMED_STD_ATT = 6.0   # degrees, when the attitude is assumed (no usable gimbal angles)
 
 
 def _num(values: dict, *keys: str) -> float | None:
@@ -146,6 +147,9 @@ def exposure_from_meta(meta: ImageMeta) -> Exposure:
     exp = Exposure(meta.path.name, meta.path, meta.width, meta.height, lat, lon, alt, yaw, pitch,
                    roll, time=exif_datetime(e), rel_alt=rel, make=str(e.get("Make", "")),
                    model=str(e.get("Model", "")), warnings=notes)
+    if any("assumed" in n for n in notes):
+        # The attitude is a guess (nadir): let the refinement move it further than a gimbal's.
+        exp.std_att = ASSUMED_STD_ATT
     flag = _num(x, "RtkFlag")
     if flag is not None:
         exp.rtk_flag = int(flag)

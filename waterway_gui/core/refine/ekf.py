@@ -68,8 +68,13 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     s = settings or EkfSettings()
     progress = progress or Progress()
     n = len(base.enu)
-    sig_b = np.array([s.bias_pos] * 3 + [s.bias_att] * 3)
-    sig_n = np.array([s.noise_pos] * 3 + [s.noise_att] * 3)
+    # Per-exposure POS accuracy (RTK flags, assumed attitudes) splits into a systematic part
+    # (no larger than the exposure's own sigma) and a per-exposure noise part.
+    std = base.std
+    sig_b_k = np.minimum(np.array([s.bias_pos] * 3 + [s.bias_att] * 3), std)
+    sig_n_k = np.maximum(np.minimum(np.array([s.noise_pos] * 3 + [s.noise_att] * 3), std),
+                         np.sqrt(np.clip(std ** 2 - sig_b_k ** 2, 0, None)))
+    sig_b = np.median(sig_b_k, axis=0)
     eps = np.array([0.01] * 3 + [0.01] * 3)
     tie_sigma = s.tie_sigma_px * gsd
     by_frame: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {k: [] for k in range(n)}
@@ -77,13 +82,13 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
         by_frame[t.i].append((t.j, ri, rj))
         by_frame[t.j].append((t.i, rj, ri))
     X = np.zeros((n, 6))
-    Pc = np.tile(np.diag(sig_b ** 2 + sig_n ** 2), (n, 1, 1))
+    Pc = np.array([np.diag(sig_b ** 2 + sig_n_k[k] ** 2) for k in range(n)])
     done = np.zeros(n, bool)
     residuals = [ExposureResidual() for _ in range(n)]
     for sweep in range(max(1, s.sweeps)):
         ekf = ExtendedKalmanFilter(dim_x=12, dim_z=2)
         ekf.x = np.zeros(12)
-        ekf.P = np.diag(np.concatenate([sig_b ** 2 + sig_n ** 2, sig_b ** 2]))
+        ekf.P = np.diag(np.concatenate([sig_b ** 2 + sig_n_k[0] ** 2, sig_b ** 2]))
         hist = []
         for k in range(n):
             progress.update((sweep + k / n) / max(1, s.sweeps), f"EKF sweep {sweep + 1}, exposure {k + 1}/{n}")
@@ -94,7 +99,7 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
             F[6:, 6:] = phi * np.eye(6)
             qb = np.diag(sig_b ** 2 * (1 - phi ** 2))
             Q = np.zeros((12, 12))
-            Q[:6, :6] = qb + np.diag(sig_n ** 2)
+            Q[:6, :6] = qb + np.diag(sig_n_k[k] ** 2)
             Q[:6, 6:] = Q[6:, :6] = qb
             Q[6:, 6:] = qb
             if k == 0:
@@ -139,9 +144,16 @@ def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, se
         if len(idx) > settings.max_ties_per_pair:
             idx = np.sort(rng.choice(idx, settings.max_ties_per_pair, replace=False))
         Jj = _jacobian(base, j, X[j], rj[idx], ground, eps)
+        # What no pose change can explain (relief off the ground model, trees, buildings) shows
+        # as scatter about an affine fit between the two ground projections: it joins the tie
+        # noise, so real scenes are down-weighted instead of rejected.
+        A = np.column_stack([gk[idx], np.ones(len(idx))])
+        fit_res = gj[idx] - A @ np.linalg.lstsq(A, gj[idx], rcond=None)[0]
+        model = 1.4826 * float(np.median(np.abs(fit_res)))
+        var = tie_sigma ** 2 + (model ** 2 if model > 3 * tie_sigma else 0.0)
         # The partner's uncertainty enters R (its estimate is not re-filtered here); later
         # sweeps use the partners' improved estimates.
-        R = tie_sigma ** 2 * np.eye(2 * len(idx)) + Jj @ Pc[j] @ Jj.T
+        R = var * np.eye(2 * len(idx)) + Jj @ Pc[j] @ Jj.T
         pairs.append((rk[idx], gj[idx].ravel(), R))
     if not pairs:
         return res

@@ -133,7 +133,10 @@ def check_and_repair(survey: Survey, load_image, ground, settings: RobustSetting
         edges.append((i, j, _wrap(meas[0] - pred[0]) / (sign or 1.0), np.log(meas[1] / pred[1]), meas[2]))
     verified = {k for e in edges for k in e[:2]}
     repairs += _repair_yaw(survey, edges, st)
-    repairs += _repair_altitude(survey, edges, st)
+    # With the attitude unknown (assumed nadir), a tilted camera changes the scale between frames
+    # just as an altitude error would: the two cannot be told apart, so the altitude is left alone.
+    if not any(x.std_att > 3.0 for x in survey.exposures):
+        repairs += _repair_altitude(survey, edges, st)
     excluded = [k for k, x in enumerate(survey.exposures)
                 if k not in verified and any(r.image == x.name and "jump" in r.problem for r in repairs)]
     for k in excluded:
