@@ -100,7 +100,7 @@ def test_threshold_slider_recolours_and_recounts(qtbot, window, run_dir):
 
 def test_swipe_divider_switches_sides(qtbot, window, run_dir):
     data = _open(qtbot, window, run_dir)
-    window.change.mode.setCurrentText("swipe")
+    window.change.set_mode("swipe")
     b, a = data.before, data.after
     x_mid = (b.bounds[0] + b.bounds[2]) / 2
     window.map.divider.setValue(x_mid)

@@ -44,6 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--demo", action="store_true", help="create (once) and open the demo project")
     p.add_argument("--screenshot", help="save a PNG of the window after loading, then exit")
     p.add_argument("--size", default="1600x960", help="window size, e.g. 1366x768")
+    p.add_argument("--mode", choices=["before", "swipe", "after", "difference"],
+                   help="change view to show after loading")
+    p.add_argument("--lang", help="interface language, e.g. zh_CN (default: setting or system locale)")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     args = p.parse_args(argv)
 
@@ -57,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     sys.setswitchinterval(0.002)
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("Waterway Inspector")
-    install_translator(app)
+    install_translator(app, args.lang)
     settings = None
     if args.screenshot:
         # A screenshot shows the default layout, not whatever the user last arranged.
@@ -75,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.screenshot:
             QTimer.singleShot(400, lambda: (win.grab().save(args.screenshot), app.quit()))
 
+    if args.mode:
+        win.run_loaded.connect(lambda: win.change.set_mode(args.mode))
     if args.screenshot:
         win.run_loaded.connect(shoot)
         win.task_done.connect(lambda name, ok: None if ok else shoot())

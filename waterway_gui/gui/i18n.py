@@ -6,7 +6,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QLocale, QSettings, QTranslator
 
-RESOURCES = Path(__file__).resolve().parents[1] / "resources"
+RESOURCES = Path(__file__).resolve().parents[1] / "resources" / "i18n"
 
 
 def install_translator(app, language: str | None = None) -> QTranslator | None:

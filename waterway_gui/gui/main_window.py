@@ -75,7 +75,8 @@ class MainWindow(QMainWindow):
         # Workers run Python too: hand the interpreter back to the GUI thread often.
         sys.setswitchinterval(0.002)
         self.settings = settings or QSettings(ORG, APP)
-        self.setWindowTitle(APP)
+        self.app_name = self.tr("Waterway Inspector")
+        self.setWindowTitle(self.app_name)
         self.project = Project()
         self.data: RunData | None = None
         self.worker: Worker | None = None
@@ -133,7 +134,7 @@ class MainWindow(QMainWindow):
     # -- construction -------------------------------------------------------------------------
     def _build_status(self) -> None:
         sb = self.statusBar()
-        self.coord_label = QLabel("E — N —")
+        self.coord_label = QLabel(self.tr("E — N —"))
         self.value_label = QLabel("")
         self.gsd_label = QLabel(self.tr("GSD —"))
         self.epsg_label = QLabel("EPSG —")
@@ -202,7 +203,7 @@ class MainWindow(QMainWindow):
     def new_project(self) -> None:
         self.project = Project()
         self.data = None
-        self.setWindowTitle(APP)
+        self.setWindowTitle(self.app_name)
 
     def open_project_dialog(self) -> None:
         path, _ = QFileDialog.getOpenFileName(self, self.tr("Open project"), "", self.tr("Projects (*.wwi)"))
@@ -226,7 +227,7 @@ class MainWindow(QMainWindow):
         except Exception as exc:  # noqa: BLE001 - shown to the user
             self.error(str(exc))
             return
-        self.setWindowTitle(f"{self.project.name} — {APP}")
+        self.setWindowTitle(f"{self.project.name} — {self.app_name}")
         if self.project.run_dir and (self.project.resolve(self.project.run_dir) / "run.json").exists():
             self.load_run_folder(self.project.resolve(self.project.run_dir))
 
@@ -306,7 +307,7 @@ class MainWindow(QMainWindow):
     def error(self, line: str) -> None:
         """One-line error dialog (non-modal, so tests and batch use never hang on it)."""
         self.log.log(f"error: {line}")
-        box = QMessageBox(QMessageBox.Warning, APP, line, QMessageBox.Ok, self)
+        box = QMessageBox(QMessageBox.Warning, self.app_name, line, QMessageBox.Ok, self)
         box.setModal(False)
         box.show()
         self._last_error = box
@@ -358,7 +359,7 @@ class MainWindow(QMainWindow):
         self.change.auto.setChecked(bool(view.get("auto", True)))
         self.change.set_threshold(shown, auto_value=thr)
         if view.get("mode"):
-            self.change.mode.setCurrentText(view["mode"])
+            self.change.set_mode(view["mode"])
         self._recolour(shown)
         self.change.set_regions(data.regions)
         if data.regions or f:
@@ -464,7 +465,7 @@ class MainWindow(QMainWindow):
         self.docks["residuals"].raise_()
 
     def _cursor(self, e: float, n: float) -> None:
-        text = f"E {e:,.1f}  N {n:,.1f}"
+        text = self.tr("E {0:,.1f}  N {1:,.1f}").format(e, n)
         if self.crs is not None:
             lat, lon = self.crs.to_geographic(e, n)
             text += f"  ({lat:.6f}°, {lon:.6f}°)"
@@ -510,12 +511,12 @@ class MainWindow(QMainWindow):
                    lambda p: self.log.log(f"report written: {p}"))
 
     def about(self) -> None:
-        QMessageBox.about(self, APP, self.tr(
+        QMessageBox.about(self, self.app_name, self.tr(
             "<b>Waterway Inspector {0}</b><br>EKF POS refinement, orthophoto mosaics and "
             "multi-band difference change detection for low-overlap UAV river surveys.").format(__version__))
 
     def shortcuts(self) -> None:
-        QMessageBox.information(self, APP, self.tr(
+        QMessageBox.information(self, self.app_name, self.tr(
             "F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel<br>"
             "Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes<br>"
             "Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)"))

@@ -94,10 +94,11 @@ class FlightPathPane(QWidget):
         self.plot.setAspectLocked(True)
         self.plot.setLabel("bottom", self.tr("Easting (m)"))
         self.plot.setLabel("left", self.tr("Northing (m)"))
-        self.plot.addLegend(offset=(5, 5))
+        self.plot.addLegend(offset=(-5, -5))
         self.epoch = QComboBox()
-        self.epoch.addItems(["before", "after"])
-        self.epoch.currentTextChanged.connect(lambda *_: self.refresh())
+        self.epoch.addItem(self.tr("before"), "before")
+        self.epoch.addItem(self.tr("after"), "after")
+        self.epoch.currentIndexChanged.connect(lambda *_: self.refresh())
         lay = QVBoxLayout(self)
         top = QHBoxLayout()
         top.addWidget(QLabel(self.tr("Epoch")))
@@ -115,9 +116,9 @@ class FlightPathPane(QWidget):
 
     def refresh(self) -> None:
         self.plot.clear()
-        if not self.data or self.epoch.currentText() not in self.data.epochs:
+        if not self.data or self.epoch.currentData() not in self.data.epochs:
             return
-        ep = self.data.epochs[self.epoch.currentText()]
+        ep = self.data.epochs[self.epoch.currentData()]
         self.plot.plot(ep.raw[:, 0], ep.raw[:, 1], pen=None, symbol="x", symbolSize=7,
                        symbolPen=pg.mkPen((150, 150, 150)), name=self.tr("raw POS"))
         for s in np.unique(ep.strips):
@@ -136,12 +137,12 @@ class FlightPathPane(QWidget):
 
     def _clicked(self, item, points, *args) -> None:
         if len(points):
-            self.selected.emit(self.epoch.currentText(), int(points[0].data()))
+            self.selected.emit(self.epoch.currentData(), int(points[0].data()))
 
     def highlight(self, k: int) -> None:
         self.current = k
-        if self.data and self.epoch.currentText() in self.data.epochs:
-            ep = self.data.epochs[self.epoch.currentText()]
+        if self.data and self.epoch.currentData() in self.data.epochs:
+            ep = self.data.epochs[self.epoch.currentData()]
             if 0 <= k < len(ep.names):
                 self.sel.setData([ep.refined[k, 0]], [ep.refined[k, 1]])
 
@@ -219,9 +220,11 @@ class ChangePane(QWidget):
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
         self.mode = QComboBox()
-        self.mode.addItems(["before", "swipe", "after", "difference"])
-        self.mode.setCurrentText("after")
-        self.mode.currentTextChanged.connect(self.mode_changed.emit)
+        for key, text in (("before", self.tr("before")), ("swipe", self.tr("swipe")),
+                          ("after", self.tr("after")), ("difference", self.tr("difference"))):
+            self.mode.addItem(text, key)
+        self.mode.setCurrentIndex(2)
+        self.mode.currentIndexChanged.connect(lambda *_: self.mode_changed.emit(self.mode.currentData()))
         self.slider = QSlider(Qt.Horizontal)
         self.slider.setRange(1, 2550)
         self.spin = QDoubleSpinBox()
@@ -236,7 +239,7 @@ class ChangePane(QWidget):
             w.setRange(0.0, 10.0)
             w.setValue(1.0)
             w.setSingleStep(0.1)
-            w.setPrefix(f"{name} ")
+            w.setPrefix(f"{name} ")  # band letters are the same in every language
             wrow.addWidget(w)
         self.apply_weights = QPushButton(self.tr("Apply weights"))
         self.apply_weights.clicked.connect(lambda: self.weights_changed.emit(tuple(w.value() for w in self.weights)))
@@ -279,6 +282,12 @@ class ChangePane(QWidget):
     def value(self) -> float:
         return self.slider.value() / 10.0
 
+    def set_mode(self, key: str) -> None:
+        """Select a view mode by its key (before | swipe | after | difference)."""
+        i = self.mode.findData(key)
+        if i >= 0:
+            self.mode.setCurrentIndex(i)
+
     def set_threshold(self, t: float, auto_value: float | None = None) -> None:
         if auto_value is not None:
             self._auto_value = auto_value
@@ -309,8 +318,8 @@ class ChangePane(QWidget):
             self.slider.setValue(int(round(self._auto_value * 10)))
 
     def set_figures(self, area_m2: float, pct: float, regions: int, exact: bool) -> None:
-        mark = "" if exact else " ≈"
-        self.area.setText(f"{mark}{area_m2:,.1f} m² ({pct:.2f} % of the common coverage)")
+        mark = "" if exact else "≈ "
+        self.area.setText(mark + self.tr("{0:,.1f} m² ({1:.2f} % of the common coverage)").format(area_m2, pct))
         self.count.setText(f"{mark}{regions}")
 
     def set_legend(self, lut: np.ndarray, threshold: float, top: float) -> None:
@@ -319,7 +328,7 @@ class ChangePane(QWidget):
         for lo, hi in zip(steps[:-1], steps[1:]):
             c = lut[min(int((lo + hi) / 2), 255)]
             cells.append(f"<span style='background-color: rgb({c[0]},{c[1]},{c[2]});'>&nbsp;&nbsp;&nbsp;&nbsp;</span>"
-                         f" {lo:.0f}–{hi:.0f}")
+                         f" {lo:.0f}–{hi:.0f}")  # numbers only
         self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>" + "<br>".join(cells))
 
     def set_regions(self, rows: list[dict]) -> None:
