@@ -48,7 +48,8 @@ def extract(mask_rows: Callable[[int, int], np.ndarray], valid_rows: Callable[[i
     next_label = 1
     prev = None
     with rasterio.open(label_path, "w", driver="GTiff", width=width, height=height, count=1, dtype="int32",
-                       tiled=True, blockxsize=256, blockysize=256, compress="deflate") as lab_ds:
+                       crs=profile.get("crs"), transform=transform, tiled=True, blockxsize=256,
+                       blockysize=256, compress="deflate") as lab_ds:
         for k, (r0, r1) in enumerate(parts):
             progress.update(0.70 + 0.08 * k / len(parts), "labelling regions")
             n, lab = cv2.connectedComponents(mask_rows(r0, r1).astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)

@@ -75,6 +75,7 @@ class SimConfig:
     jpeg_quality: int = 92
     noise_sigma: float = 1.5
     faults: Faults = field(default_factory=Faults)
+    river_fraction: float | None = None   # river width as a fraction of the scene width
 
 
 def plan_flight(cfg: SimConfig, camera: Camera, shift: tuple[float, float] = (0.0, 0.0)):
@@ -238,7 +239,8 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
     height_m = ys.max() - ys.min() + 2 * margin
     gsd = cfg.altitude / camera.fx
     cell = round(0.7 * gsd, 3)
-    layout = SceneLayout(width_m, height_m, river_width=min(100.0, 0.3 * width_m), seed=cfg.seed)
+    river = cfg.river_fraction * width_m if cfg.river_fraction else min(100.0, 0.3 * width_m)
+    layout = SceneLayout(width_m, height_m, river_width=river, seed=cfg.seed)
     # Local frame origin (lower-left) in grid coordinates; the flight is centred in the scene.
     origin_e = float(e0) - width_m / 2
     origin_n = float(n0) - height_m / 2
