@@ -125,7 +125,7 @@ def check_and_repair(survey: Survey, load_image, ground, settings: RobustSetting
         progress.update(0.6 + 0.3 * (n + 1) / max(len(pairs), 1), "relative motion from the images")
         meas = _similarity(feats[i], feats[j], opts, st.min_inliers)
         pred = _predicted(poses[i], poses[j], cam, ground)
-        if meas is None or pred is None:
+        if meas is None or pred is None or meas[1] <= 0 or pred[1] <= 0:
             continue
         # How the predicted angle moves with frame j's yaw gives the sign of the correction.
         alt = _predicted(poses[i], Pose(poses[j].C, _turn(poses[j].R, 10.0)), cam, ground)
