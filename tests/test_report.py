@@ -42,3 +42,13 @@ def test_report_without_changes_says_so(run_dir, tmp_path):
     out = build_report(copy, copy / "none.pdf")
     text = "\n".join(p.extract_text() for p in PdfReader(str(out)).pages)
     assert "No change was detected" in text
+
+
+def test_chinese_report_text(run_dir, tmp_path):
+    rows = list(csv.DictReader(open(run_dir / "changes.csv")))
+    out = build_report(run_dir, tmp_path / "zh.pdf", title="嘉鱼河段", lang="zh")
+    reader = PdfReader(str(out))
+    text = "\n".join(p.extract_text() for p in reader.pages)
+    assert f"{len(rows)} 个变化区域" in text and "局限性" in text and "嘉鱼河段" in text
+    fonts = {str(f.get("/BaseFont")) for p in reader.pages for f in (p["/Resources"].get("/Font") or {}).values()}
+    assert any("STSong" in f for f in fonts)

@@ -251,7 +251,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .core.report import build_report
 
     path = build_report(args.run_dir, args.out, title=args.title, operator=args.operator,
-                        max_regions=args.max_regions, progress=_progress())
+                        max_regions=args.max_regions, progress=_progress(), lang=args.lang)
     print(f"report written: {path}")
     return 0
 
@@ -264,4 +264,5 @@ def add_report_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--title", help="waterway / reach name")
     s.add_argument("--operator")
     s.add_argument("--max-regions", type=int, default=6, help="atlas pages for the largest N regions")
+    s.add_argument("--lang", default="en", choices=["en", "zh"], help="report language")
     s.set_defaults(func=cmd_report)

@@ -87,8 +87,9 @@ class MapFlowable(Flowable):
     """A map image with a frame, coordinate ticks, scale bar and north arrow in vector."""
 
     def __init__(self, img: MapImage, width: float, epsg: int | None = None, ticks: bool = True,
-                 title: str | None = None, max_height: float | None = None) -> None:
+                 title: str | None = None, max_height: float | None = None, font: str | None = None) -> None:
         super().__init__()
+        self.font = font
         self.img = img
         h, w = img.rgb.shape[:2]
         if max_height is not None and width * h / w > max_height:
@@ -116,7 +117,7 @@ class MapFlowable(Flowable):
         xmin, ymin, xmax, ymax = self.img.bounds
         sx = self.width / (xmax - xmin)
         if self.title:
-            c.setFont("Helvetica-Bold", 8)
+            c.setFont(self.font or "Helvetica-Bold", 8)
             c.drawString(x0, y0 + self.height + 1.5 * mm, self.title)
         if self.ticks:
             c.setFont("Helvetica", 6)
@@ -163,19 +164,20 @@ class MapFlowable(Flowable):
             c.drawRightString(x0 + self.width - 1 * mm, y0 + 1.2 * mm, f"EPSG:{self.epsg}")
 
 
-def _legend(bounds: list[float]) -> Table:
+def _legend(bounds: list[float], T=lambda t: t, font: str = "Helvetica") -> Table:
     lut = colour_lut(bounds)
     cells, styles = [], []
     for k, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
         c = lut[min(int((lo + hi) / 2), 255)]
-        cells.append(["", f"D {lo:.1f} – {hi:.1f}" + (" and above" if k == len(bounds) - 2 else "")])
+        cells.append(["", f"D {lo:.1f} – {hi:.1f}" + (T(" and above") if k == len(bounds) - 2 else "")])
         styles.append(("BACKGROUND", (0, k), (0, k), colors.Color(c[0] / 255, c[1] / 255, c[2] / 255)))
     t = Table(cells, colWidths=[6 * mm, 52 * mm], rowHeights=4.5 * mm)
-    t.setStyle(TableStyle(styles + [("FONTSIZE", (0, 0), (-1, -1), 7), ("BOX", (0, 0), (0, -1), 0.3, colors.grey)]))
+    t.setStyle(TableStyle(styles + [("FONTSIZE", (0, 0), (-1, -1), 7), ("FONTNAME", (0, 0), (-1, -1), font),
+                                    ("BOX", (0, 0), (0, -1), 0.3, colors.grey)]))
     return t
 
 
-def _residual_chart(run_dir: Path, name: str, width: float) -> Drawing | None:
+def _residual_chart(run_dir: Path, name: str, width: float, T=lambda t: t, font: str = "Helvetica") -> Drawing | None:
     path = run_dir / f"{name}_ekf.csv"
     if not path.exists():
         return None
@@ -192,7 +194,8 @@ def _residual_chart(run_dir: Path, name: str, width: float) -> Drawing | None:
     ch.valueAxis.valueMin = 0
     ch.valueAxis.labels.fontSize = 6
     d.add(ch)
-    d.add(String(10 * mm, 29 * mm, f"{name}: EKF innovation per exposure (px, before the update)", fontSize=7))
+    d.add(String(10 * mm, 29 * mm, T("{0}: EKF innovation per exposure (px, before the update)").format(T(name)),
+                 fontSize=7, fontName=font))
     return d
 
 
@@ -200,19 +203,24 @@ def _fmt(v, spec=".2f", missing="n/a") -> str:
     return missing if v is None else format(v, spec)
 
 
-def _styles():
+def _styles(font: str | None = None):
     ss = getSampleStyleSheet()
-    return {"h1": ss["Title"], "h2": ss["Heading2"], "body": ss["BodyText"],
-            "small": ParagraphStyle("small", parent=ss["BodyText"], fontSize=8, leading=10)}
+    st = {"h1": ss["Title"], "h2": ss["Heading2"], "body": ss["BodyText"],
+          "small": ParagraphStyle("small", parent=ss["BodyText"], fontSize=8, leading=10)}
+    if font:
+        st = {k: ParagraphStyle(f"{k}_{font}", parent=v, fontName=font, wordWrap="CJK") for k, v in st.items()}
+    return st
 
 
-def _table(rows, widths, header=True, font=7.5) -> Table:
+def _table(rows, widths, header=True, font=7.5, face: str | None = None) -> Table:
     t = Table(rows, colWidths=widths, repeatRows=1 if header else 0)
     st = [("FONTSIZE", (0, 0), (-1, -1), font), ("GRID", (0, 0), (-1, -1), 0.25, colors.grey),
           ("VALIGN", (0, 0), (-1, -1), "MIDDLE")]
+    if face:
+        st.append(("FONTNAME", (0, 0), (-1, -1), face))
     if header:
         st += [("BACKGROUND", (0, 0), (-1, 0), colors.Color(0.88, 0.9, 0.94)),
-               ("FONTNAME", (0, 0), (-1, 0), "Helvetica-Bold")]
+               ("FONTNAME", (0, 0), (-1, 0), face or "Helvetica-Bold")]
     t.setStyle(TableStyle(st))
     return t
 
@@ -227,9 +235,19 @@ def load_regions_csv(run_dir: Path) -> list[dict[str, str]]:
 
 def build_report(run_dir: str | Path, out: str | Path | None = None, title: str | None = None,
                  operator: str | None = None, max_regions: int = 6,
-                 progress: Progress | None = None) -> Path:
-    """Write the PDF change report of a run folder; returns its path."""
+                 progress: Progress | None = None, lang: str = "en") -> Path:
+    """Write the PDF change report of a run folder (English, or Chinese with ``lang="zh"``)."""
     from .. import __version__
+    from .report_i18n import translator
+
+    T = translator(lang)
+    face = None
+    if lang == "zh":
+        from reportlab.pdfbase import pdfmetrics
+        from reportlab.pdfbase.cidfonts import UnicodeCIDFont
+
+        face = "STSong-Light"
+        pdfmetrics.registerFont(UnicodeCIDFont(face))
 
     run_dir = Path(run_dir)
     progress = progress or Progress()
@@ -245,75 +263,76 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     params = run.get("parameters", {})
     change = params.get("change", {})
     epsg = run.get("crs_epsg")
-    S = _styles()
+    S = _styles(face)
     regions = sorted(load_regions_csv(run_dir), key=lambda r: -float(r["area_m2"]))
     story = []
     reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
     progress.update(0.05, "title")
-    story += [Paragraph(f"Change report: {reach}", S["h1"])]
-    tb = [["Before survey", str(f.get("before_start", "n/a"))[:19], "After survey", str(f.get("after_start", "n/a"))[:19]],
-          ["Operator", operator or "—", "Report date", dt.date.today().isoformat()],
-          ["Software", run.get("software", f"waterway-inspector {__version__}"), "CRS", f"EPSG:{epsg}"]]
-    story += [_table(tb, [28 * mm, 58 * mm, 28 * mm, 58 * mm], header=False, font=8), Spacer(1, 4 * mm)]
+    story += [Paragraph(T("Change report: {0}").format(reach), S["h1"])]
+    tb = [[T("Before survey"), str(f.get("before_start", "n/a"))[:19], T("After survey"), str(f.get("after_start", "n/a"))[:19]],
+          [T("Operator"), operator or "—", T("Report date"), dt.date.today().isoformat()],
+          [T("Software"), run.get("software", f"waterway-inspector {__version__}"), T("CRS"), f"EPSG:{epsg}"]]
+    story += [_table(tb, [28 * mm, 58 * mm, 28 * mm, 58 * mm], header=False, font=8, face=face), Spacer(1, 4 * mm)]
     n_reg = int(f.get("regions", len(regions)))
     area = float(f.get("changed_area_m2", sum(float(r["area_m2"]) for r in regions)))
     cover = float(f.get("common_area_m2") or 0.0)
-    summary = (f"<b>{n_reg} changed regions</b>, {area:.2f} m² changed"
-               + (f" ({100 * area / cover:.2f} % of the {cover:.0f} m² common coverage)." if cover else ".")
-               if n_reg else "<b>No change was detected</b> above the threshold in the common coverage.")
+    summary = (T("<b>{0} changed regions</b>, {1:.2f} m² changed").format(n_reg, area)
+               + (T(" ({0:.2f} % of the {1:.0f} m² common coverage).").format(100 * area / cover, cover) if cover else ".")
+               if n_reg else T("<b>No change was detected</b> above the threshold in the common coverage."))
     story += [Paragraph(summary, S["body"]), Spacer(1, 3 * mm)]
     progress.update(0.15, "overview map")
     overview = render_map(run_dir, "change", max_px=1600)
     bounds = f.get("class_bounds")
-    ov = MapFlowable(overview, PAGE_W - 2 * MARGIN - 70 * mm, epsg, title="Overview: after DOM with the change classes",
+    ov = MapFlowable(overview, PAGE_W - 2 * MARGIN - 70 * mm, epsg, title=T("Overview: after DOM with the change classes"), font=face,
                      max_height=PAGE_H - 2 * MARGIN - 75 * mm)
-    side = [Paragraph("<b>Legend</b>", S["small"]), _legend(bounds)] if bounds else []
-    side += [Spacer(1, 3 * mm), Paragraph(f"Coordinates in metres, EPSG:{epsg}. Transparent: below the "
-                                          "threshold; white: outside the coverage.", S["small"])]
+    side = [Paragraph(f"<b>{T('Legend')}</b>", S["small"]), _legend(bounds, T, face or "Helvetica")] if bounds else []
+    side += [Spacer(1, 3 * mm), Paragraph(T("Coordinates in metres, EPSG:{0}. Transparent: below the "
+                                            "threshold; white: outside the coverage.").format(epsg), S["small"])]
     story += [Table([[ov, side]], colWidths=[PAGE_W - 2 * MARGIN - 62 * mm, 62 * mm],
                     style=[("VALIGN", (0, 0), (-1, -1), "TOP")])]
-    story += [PageBreak(), Paragraph("Before, after and change", S["h2"])]
+    story += [PageBreak(), Paragraph(T("Before, after and change"), S["h2"])]
     progress.update(0.35, "thumbnails")
     thumbs = [MapFlowable(render_map(run_dir, k, max_px=700), (PAGE_W - 2 * MARGIN) / 3 - 4 * mm, None,
-                          ticks=False, title=k, max_height=95 * mm) for k in ("before", "after", "change")]
+                          ticks=False, title=T(k), max_height=95 * mm, font=face) for k in ("before", "after", "change")]
     story += [Table([thumbs], colWidths=[(PAGE_W - 2 * MARGIN) / 3] * 3)]
-    story += [Paragraph("Method and parameters", S["h2"])]
+    story += [Paragraph(T("Method and parameters"), S["h2"])]
     thr_method = f.get("threshold_method", change.get("threshold"))
-    rows = [["Parameter", "Value"],
-            ["POS refinement", str(params.get("refine", "n/a"))],
-            ["POS accuracy assumed (1σ)", "GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.0° (non-RTK defaults; RTK flags override)"],
-            ["Band weights (R, G, B)", ", ".join(f"{w:g}" for w in change.get("weights", [1, 1, 1]))],
-            ["Threshold", f"{_fmt(f.get('threshold'))} ({thr_method})"],
-            ["Minimum region area", f"{change.get('min_area_m2', 'n/a')} m²"],
-            ["Radiometric normalisation", "on" if change.get("normalize", True) else "off (paper's plain variant)"],
-            ["Co-registration of the epochs", "affine + local shift field" if change.get("coregister", True) else "off"],
-            ["Ground sampling distance", f"{_fmt(run.get('gsd'), '.3f')} m"]]
-    story += [_table(rows, [55 * mm, PAGE_W - 2 * MARGIN - 55 * mm])]
-    story += [Paragraph("Accuracy", S["h2"])]
-    acc = [["Measure", "Before", "After"]]
+    P = lambda text: Paragraph(text, S["small"])  # noqa: E731 - wrapped table cells
+    rows = [[T("Parameter"), T("Value")],
+            [T("POS refinement"), str(params.get("refine", "n/a"))],
+            [T("POS accuracy assumed (1σ)"), P(T("GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.5° (non-RTK defaults; RTK flags override)"))],
+            [T("Band weights (R, G, B)"), ", ".join(f"{w:g}" for w in change.get("weights", [1, 1, 1]))],
+            [T("Threshold"), f"{_fmt(f.get('threshold'))} ({thr_method})"],
+            [T("Minimum region area"), f"{change.get('min_area_m2', 'n/a')} m²"],
+            [T("Radiometric normalisation"), T("on") if change.get("normalize", True) else T("off (paper's plain variant)")],
+            [T("Co-registration of the epochs"), T("affine + local shift field") if change.get("coregister", True) else T("off")],
+            [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"]]
+    story += [_table(rows, [55 * mm, PAGE_W - 2 * MARGIN - 55 * mm], face=face)]
+    story += [Paragraph(T("Accuracy"), S["h2"])]
+    acc = [[T("Measure"), T("Before"), T("After")]]
     for tag, label in (("raw", "Seam error, raw POS (median / p95 px)"), ("refined", "Seam error, refined POS (median / p95 px)")):
-        acc.append([label] + [f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('median_px'))} / "
-                              f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('p95_px'))}" for e in ("before", "after")])
-    acc.append(["Frames", str(f.get("before_frames", "n/a")), str(f.get("after_frames", "n/a"))])
-    acc.append(["Co-registration residual (px)", _fmt(f.get("coreg_residual_px")), ""])
-    story += [_table(acc, [70 * mm, 50 * mm, 50 * mm])]
+        acc.append([T(label)] + [f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('median_px'))} / "
+                                 f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('p95_px'))}" for e in ("before", "after")])
+    acc.append([T("Frames"), str(f.get("before_frames", "n/a")), str(f.get("after_frames", "n/a"))])
+    acc.append([T("Co-registration residual (px)"), _fmt(f.get("coreg_residual_px")), ""])
+    story += [_table(acc, [70 * mm, 50 * mm, 50 * mm], face=face)]
     for name in ("before", "after"):
-        chart = _residual_chart(run_dir, name, PAGE_W - 2 * MARGIN)
+        chart = _residual_chart(run_dir, name, PAGE_W - 2 * MARGIN, T, face or "Helvetica")
         if chart is not None:
             story += [chart]
     progress.update(0.55, "region table")
-    story += [PageBreak(), Paragraph("Statistics and changed regions", S["h2"]), Paragraph(summary, S["body"])]
+    story += [PageBreak(), Paragraph(T("Statistics and changed regions"), S["h2"]), Paragraph(summary, S["body"])]
     if regions:
-        rows = [["id", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D", "max D"]]
+        rows = [[T(h) for h in ("id", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D", "max D")]]
         rows += [[r["id"], r["area_m2"], r["centroid_e"], r["centroid_n"], f"{float(r['lat']):.6f}",
                   f"{float(r['lon']):.6f}", r["mean_d"], r["max_d"]] for r in regions]
-        story += [_table(rows, [10 * mm, 20 * mm, 25 * mm, 27 * mm, 22 * mm, 24 * mm, 17 * mm, 17 * mm])]
+        story += [_table(rows, [10 * mm, 20 * mm, 25 * mm, 27 * mm, 22 * mm, 24 * mm, 17 * mm, 17 * mm], face=face)]
     else:
-        story += [Paragraph("No region to list.", S["body"])]
+        story += [Paragraph(T("No region to list."), S["body"])]
     for k, r in enumerate(regions[:max_regions]):
         progress.update(0.6 + 0.35 * k / max(1, min(max_regions, len(regions))), f"atlas {k + 1}")
-        story += _atlas_page(run_dir, r, epsg, S)
-    story += [PageBreak(), Paragraph("Limitations", S["h2"])]
+        story += _atlas_page(run_dir, r, epsg, S, T, face)
+    story += [PageBreak(), Paragraph(T("Limitations"), S["h2"])]
     for text in (
             "Absolute accuracy: without ground control points the position, height (scale) and heading of a "
             "whole flight are only as good as the drone's GNSS; the refinement removes the seams between frames, "
@@ -324,12 +343,12 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
             "Threshold: the change map depends on the threshold on D. The automatic value is Otsu's; the "
             "inspector should confirm each region on the before/after images before acting on it.",
             "Lighting: shadows and seasonal vegetation change between the flights can be detected as change."):
-        story += [Paragraph("• " + text, S["body"])]
+        story += [Paragraph("• " + T(text), S["body"])]
 
     def footer(canv, doc):
-        canv.setFont("Helvetica", 7)
-        canv.drawString(MARGIN, 9 * mm, f"Waterway Inspector change report — {reach}")
-        canv.drawRightString(PAGE_W - MARGIN, 9 * mm, f"page {doc.page}")
+        canv.setFont(face or "Helvetica", 7)
+        canv.drawString(MARGIN, 9 * mm, T("Waterway Inspector change report — {0}").format(reach))
+        canv.drawRightString(PAGE_W - MARGIN, 9 * mm, T("page {0}").format(doc.page))
 
     with atomic_path(out) as tmp:
         doc = SimpleDocTemplate(str(tmp), pagesize=A4, leftMargin=MARGIN, rightMargin=MARGIN,
@@ -340,15 +359,16 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     return out
 
 
-def _atlas_page(run_dir: Path, r: dict, epsg, S) -> list:
+def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None) -> list:
     xmin, ymin, xmax, ymax = (float(r[k]) for k in ("bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax"))
     side = max(xmax - xmin, ymax - ymin) * 1.6 + 10
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
     b = (cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2)
     width = (PAGE_W - 2 * MARGIN) / 2 - 12 * mm
     chips = [MapFlowable(render_map(run_dir, k, b, max_px=600), width, epsg if k == "change" else None,
-                         ticks=True, title=k, max_height=110 * mm) for k in ("before", "after", "change")]
-    head = Paragraph(f"Region {r['id']}: {float(r['area_m2']):.2f} m², centroid E {r['centroid_e']} N {r['centroid_n']} "
-                     f"({float(r['lat']):.6f}°, {float(r['lon']):.6f}°), mean D {r['mean_d']}, max D {r['max_d']}", S["body"])
+                         ticks=True, title=T(k), max_height=110 * mm, font=face) for k in ("before", "after", "change")]
+    head = Paragraph(T("Region {0}: {1:.2f} m², centroid E {2} N {3} ({4:.6f}°, {5:.6f}°), mean D {6}, max D {7}").format(
+        r["id"], float(r["area_m2"]), r["centroid_e"], r["centroid_n"], float(r["lat"]), float(r["lon"]),
+        r["mean_d"], r["max_d"]), S["body"])
     grid = Table([[chips[0], chips[1]], [chips[2], ""]], colWidths=[(PAGE_W - 2 * MARGIN) / 2] * 2)
-    return [PageBreak(), Paragraph(f"Atlas: region {r['id']}", S["h2"]), KeepTogether([head, Spacer(1, 2 * mm), grid])]
+    return [PageBreak(), Paragraph(T("Atlas: region {0}").format(r["id"]), S["h2"]), KeepTogether([head, Spacer(1, 2 * mm), grid])]
