@@ -13,7 +13,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rasterio
-from rasterio.enums import Resampling
 from rasterio.windows import Window
 from shapely.geometry import box, mapping
 from shapely.ops import unary_union
