@@ -101,14 +101,19 @@ def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, out
     hist = np.zeros(1024)
     geoms: dict[int, list] = {}
     changed = 0
+
+    def kept(lab_ds, k: int, r0: int, r1: int, what: str, start: float):
+        """Labels and the kept-region mask of one strip."""
+        progress.update(start + 0.07 * k / len(parts), what)
+        win = Window(0, r0, width, r1 - r0)
+        lab = lab_ds.read(1, window=win)
+        return win, lab, (lab > 0) & keep[root[lab]]
+
     with rasterio.open(stats["label_path"]) as lab_ds:
         with atomic_path(outdir / "change_mask.tif") as tmp:
             with rasterio.open(tmp, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst:
                 for k, (r0, r1) in enumerate(parts):
-                    progress.update(0.83 + 0.07 * k / len(parts), "writing the change mask")
-                    win = Window(0, r0, width, r1 - r0)
-                    lab = lab_ds.read(1, window=win)
-                    final = (lab > 0) & keep[root[lab]]
+                    win, lab, final = kept(lab_ds, k, r0, r1, "writing the change mask", 0.83)
                     valid = valid_rows(r0, r1)
                     mdst.write(np.where(valid, final.astype(np.uint8), 255).astype(np.uint8), 1, window=win)
                     changed += int(final.sum())
@@ -125,10 +130,7 @@ def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, out
                 cdst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
                                     rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
                 for k, (r0, r1) in enumerate(parts):
-                    progress.update(0.90 + 0.05 * k / len(parts), "writing the colour map")
-                    win = Window(0, r0, width, r1 - r0)
-                    lab = lab_ds.read(1, window=win)
-                    final = (lab > 0) & keep[root[lab]]
+                    win, _, final = kept(lab_ds, k, r0, r1, "writing the colour map", 0.90)
                     d = d_rows(r0, r1)
                     cls = np.clip(np.searchsorted(bounds, d, side="right") - 1, 0, len(bounds) - 2)
                     rgba = np.zeros((4,) + d.shape, np.uint8)
