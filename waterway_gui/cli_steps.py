@@ -251,7 +251,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .core.report import build_report
 
     path = build_report(args.run_dir, args.out, title=args.title, operator=args.operator,
-                        max_regions=args.max_regions, progress=_progress(), lang=args.lang)
+                        max_regions=args.max_regions, progress=_progress(), lang=args.lang,
+                        review=args.review, include_false_alarms=args.include_false_alarms)
     print(f"report written: {path}")
     return 0
 
@@ -265,4 +266,6 @@ def add_report_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--operator")
     s.add_argument("--max-regions", type=int, default=6, help="atlas pages for the largest N regions")
     s.add_argument("--lang", default="en", choices=["en", "zh"], help="report language")
+    s.add_argument("--review", help="inspector review JSON (default: RUN_DIR/review.json if present)")
+    s.add_argument("--include-false-alarms", action="store_true", help="list regions reviewed as false alarms")
     s.set_defaults(func=cmd_report)

@@ -235,7 +235,8 @@ def load_regions_csv(run_dir: Path) -> list[dict[str, str]]:
 
 def build_report(run_dir: str | Path, out: str | Path | None = None, title: str | None = None,
                  operator: str | None = None, max_regions: int = 6,
-                 progress: Progress | None = None, lang: str = "en") -> Path:
+                 progress: Progress | None = None, lang: str = "en", review: str | Path | None = None,
+                 include_false_alarms: bool = False) -> Path:
     """Write the PDF change report of a run folder (English, or Chinese with ``lang="zh"``)."""
     from .. import __version__
     from .report_i18n import translator
@@ -265,6 +266,10 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     epsg = run.get("crs_epsg")
     S = _styles(face)
     regions = sorted(load_regions_csv(run_dir), key=lambda r: -float(r["area_m2"]))
+    review_note = None
+    if review is not None or (run_dir / "review.json").exists():
+        regions, review_note = _apply_review(run_dir, regions, review or run_dir / "review.json",
+                                             include_false_alarms)
     story = []
     reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
     progress.update(0.05, "title")
@@ -280,6 +285,8 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
                + (T(" ({0:.2f} % of the {1:.0f} m² common coverage).").format(100 * area / cover, cover) if cover else ".")
                if n_reg else T("<b>No change was detected</b> above the threshold in the common coverage."))
     story += [Paragraph(summary, S["body"]), Spacer(1, 3 * mm)]
+    if review_note:
+        story += [Paragraph(review_note, S["body"]), Spacer(1, 2 * mm)]
     progress.update(0.15, "overview map")
     overview = render_map(run_dir, "change", max_px=1600)
     bounds = f.get("class_bounds")
@@ -322,7 +329,12 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
             story += [chart]
     progress.update(0.55, "region table")
     story += [PageBreak(), Paragraph(T("Statistics and changed regions"), S["h2"]), Paragraph(summary, S["body"])]
-    if regions:
+    if regions and review_note:
+        rows = [[T(h) for h in ("id", "class", "sev.", "area m²", "centroid E", "centroid N", "mean D", "comment")]]
+        rows += [[r["id"], r.get("class") or "unreviewed", r.get("severity") or "", r["area_m2"], r["centroid_e"],
+                  r["centroid_n"], r["mean_d"], Paragraph(r.get("comment", ""), S["small"])] for r in regions]
+        story += [_table(rows, [10 * mm, 33 * mm, 9 * mm, 18 * mm, 23 * mm, 25 * mm, 14 * mm, 46 * mm], face=face)]
+    elif regions:
         rows = [[T(h) for h in ("id", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D", "max D")]]
         rows += [[r["id"], r["area_m2"], r["centroid_e"], r["centroid_n"], f"{float(r['lat']):.6f}",
                   f"{float(r['lon']):.6f}", r["mean_d"], r["max_d"]] for r in regions]
@@ -359,6 +371,32 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     return out
 
 
+def _apply_review(run_dir: Path, regions: list[dict], review_path, include_false_alarms: bool):
+    """Regions with the inspector's class/severity/comment, grouped by class and severity,
+    false alarms left out unless asked; and a sentence saying what was done."""
+    from .review import CLASSES, FALSE_ALARM, attach, load_reviews
+
+    attached = attach(run_dir, load_reviews(review_path))
+    out, false_alarms = [], 0
+    for r in regions:
+        rev = attached.get(int(r["id"]))
+        r = dict(r)
+        if rev is not None and rev.reviewed:
+            r.update({"class": rev.change_class, "severity": rev.severity, "comment": rev.comment})
+        if r.get("class") == FALSE_ALARM and not include_false_alarms:
+            false_alarms += 1
+            continue
+        out.append(r)
+    order = {c: k for k, c in enumerate(CLASSES)}
+    out.sort(key=lambda r: (order.get(r.get("class"), len(CLASSES)), -int(r.get("severity") or 0),
+                            -float(r["area_m2"])))
+    reviewed = sum(1 for r in out if r.get("class"))
+    note = (f"Inspector review: {reviewed} of {len(out)} listed regions reviewed; "
+            f"{len(out) - reviewed} unreviewed; {false_alarms} false alarm(s) left out. "
+            "Regions are grouped by class, then severity (3 = most severe).")
+    return out, note
+
+
 def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None) -> list:
     xmin, ymin, xmax, ymax = (float(r[k]) for k in ("bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax"))
     side = max(xmax - xmin, ymax - ymin) * 1.6 + 10
@@ -367,8 +405,11 @@ def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None) -> li
     width = (PAGE_W - 2 * MARGIN) / 2 - 12 * mm
     chips = [MapFlowable(render_map(run_dir, k, b, max_px=600), width, epsg if k == "change" else None,
                          ticks=True, title=T(k), max_height=110 * mm, font=face) for k in ("before", "after", "change")]
-    head = Paragraph(T("Region {0}: {1:.2f} m², centroid E {2} N {3} ({4:.6f}°, {5:.6f}°), mean D {6}, max D {7}").format(
+    text = T("Region {0}: {1:.2f} m², centroid E {2} N {3} ({4:.6f}°, {5:.6f}°), mean D {6}, max D {7}").format(
         r["id"], float(r["area_m2"]), r["centroid_e"], r["centroid_n"], float(r["lat"]), float(r["lon"]),
-        r["mean_d"], r["max_d"]), S["body"])
+        r["mean_d"], r["max_d"])
+    if r.get("class"):
+        text += f" — <b>{r['class']}</b>, severity {r.get('severity') or '—'}: {r.get('comment', '')}"
+    head = Paragraph(text, S["body"])
     grid = Table([[chips[0], chips[1]], [chips[2], ""]], colWidths=[(PAGE_W - 2 * MARGIN) / 2] * 2)
     return [PageBreak(), Paragraph(T("Atlas: region {0}").format(r["id"]), S["h2"]), KeepTogether([head, Spacer(1, 2 * mm), grid])]

@@ -3,6 +3,7 @@ runs in a :class:`Worker` and the window never blocks."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -81,6 +82,9 @@ class MainWindow(QMainWindow):
         self.data: RunData | None = None
         self.worker: Worker | None = None
         self.threshold_worker: Worker | None = None
+        self.reviews = None
+        self.attached: dict = {}
+        self.review_index = -1
         self._pending_threshold: float | None = None
         self.crs: WorkingCRS | None = None
         self.map = MapView()
@@ -197,6 +201,14 @@ class MainWindow(QMainWindow):
         self.change.threshold_released.connect(self._threshold_released)
         self.change.region_clicked.connect(self._zoom_region)
         self.change.weights_changed.connect(self._weights)
+        self.change.prev_button.clicked.connect(lambda: self.review_step(-1))
+        self.change.next_button.clicked.connect(lambda: self.review_step(1))
+        self.change.review_apply.clicked.connect(self.review_save)
+        for key, step in ((QKeySequence(Qt.Key_PageDown), 1), (QKeySequence(Qt.Key_PageUp), -1)):
+            act = QAction(self)
+            act.setShortcut(key)
+            act.triggered.connect(lambda _=False, s=step: self.review_step(s))
+            self.addAction(act)
         self.layers.changed.connect(self._apply_layers)
 
     # -- project --------------------------------------------------------------------------------
@@ -361,7 +373,7 @@ class MainWindow(QMainWindow):
         if view.get("mode"):
             self.change.set_mode(view["mode"])
         self._recolour(shown)
-        self.change.set_regions(data.regions)
+        self.load_review()
         if data.regions or f:
             area = f.get("changed_area_m2", 0.0)
             cover = f.get("common_area_m2", 1.0) or 1.0
@@ -417,7 +429,7 @@ class MainWindow(QMainWindow):
         if self.data is not None:
             self.data.regions = rows
             self.data.run.setdefault("figures", {})["class_bounds"] = res.class_bounds
-        self.change.set_regions(rows)
+        self.load_review()
         cover = res.common_area_m2 or 1.0
         self.change.set_figures(res.changed_area_m2, 100 * res.changed_area_m2 / cover, len(res.regions), True)
         self._recolour(res.threshold)
@@ -426,6 +438,56 @@ class MainWindow(QMainWindow):
             self._threshold_released(t)
         else:
             self.task_done.emit("threshold", True)
+
+    # -- inspector review ---------------------------------------------------------------------
+    def review_path(self) -> Path | None:
+        return self.data.run_dir / "review.json" if self.data else None
+
+    def load_review(self) -> None:
+        """Read review.json and attach it to the current regions (by overlap)."""
+        from ..core.review import attach, load_reviews
+
+        self.reviews = load_reviews(self.review_path()) if self.data else None
+        self.attached = attach(self.data.run_dir, self.reviews) if self.data and self.data.regions else {}
+        self.change.set_regions(self.data.regions if self.data else [],
+                                {k: r.change_class for k, r in self.attached.items()})
+        self.review_index = -1
+
+    def review_step(self, step: int) -> None:
+        """Go to the next/previous region (largest first) and show its review."""
+        if not self.data or not self.data.regions:
+            return
+        n = len(self.data.regions)
+        self.review_index = (self.review_index + step) % n if self.review_index >= 0 else (0 if step > 0 else n - 1)
+        r = self.data.regions[self.review_index]
+        self.change.review_label.setText(self.tr("Region {0} of {1} (id {2}, {3:.1f} m²)").format(
+            self.review_index + 1, n, r["id"], r["area_m2"]))
+        rev = self.attached.get(int(r["id"]))
+        c = self.change
+        c.review_class.setCurrentIndex(max(c.review_class.findData(rev.change_class if rev else ""), 0))
+        c.review_severity.setValue(rev.severity if rev else 0)
+        c.review_comment.setText(rev.comment if rev else "")
+        self._zoom_region(int(r["id"]))
+
+    def review_save(self) -> None:
+        """Store the current region's class/severity/comment, atomically, in review.json."""
+        from ..core.review import region_geometries
+
+        if not self.data or self.review_index < 0:
+            return
+        rid = int(self.data.regions[self.review_index]["id"])
+        geom = region_geometries(self.data.run_dir)[rid]
+        c = self.change
+        try:
+            rev = self.reviews.set(geom, c.review_class.currentData(), c.review_severity.value(),
+                                   c.review_comment.text(), reviewer=os.environ.get("USER", ""))
+            self.reviews.save(self.review_path())
+        except Exception as exc:  # noqa: BLE001 - shown to the user
+            self.error(str(exc))
+            return
+        self.attached[rid] = rev
+        self.change.set_regions(self.data.regions, {k: r.change_class for k, r in self.attached.items()})
+        self.log.log(f"review saved: region {rid}: {rev.change_class} severity {rev.severity}")
 
     def _weights(self, weights: tuple) -> None:
         self.project.weights = tuple(weights)

@@ -7,9 +7,11 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (QAbstractItemView, QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout,
-                               QGroupBox, QHBoxLayout, QLabel, QListWidget, QListWidgetItem,
+                               QGroupBox, QHBoxLayout, QLabel, QLineEdit, QListWidget, QListWidgetItem,
                                QPlainTextEdit, QPushButton, QSlider, QSpinBox, QTableWidget,
                                QTableWidgetItem, QVBoxLayout, QWidget)
+
+from ..core.review import CLASSES
 
 from .mapview import metre_axes
 from .rundata import RunData
@@ -249,9 +251,9 @@ class ChangePane(QWidget):
         self.legend = QLabel()
         self.legend.setWordWrap(True)
         self.legend.setTextFormat(Qt.RichText)
-        self.table = QTableWidget(0, 5)
+        self.table = QTableWidget(0, 6)
         self.table.setHorizontalHeaderLabels([self.tr("id"), self.tr("area m²"), self.tr("E"), self.tr("N"),
-                                              self.tr("mean D")])
+                                              self.tr("mean D"), self.tr("review")])
         self.table.setEditTriggers(QAbstractItemView.NoEditTriggers)
         self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
         self.table.verticalHeader().setVisible(False)
@@ -269,10 +271,34 @@ class ChangePane(QWidget):
         box = QGroupBox(self.tr("Legend"))
         bl = QVBoxLayout(box)
         bl.addWidget(self.legend)
+        self.review_box = QGroupBox(self.tr("Review"))
+        self.review_label = QLabel(self.tr("No region selected."))
+        self.prev_button = QPushButton(self.tr("Previous"))
+        self.next_button = QPushButton(self.tr("Next"))
+        self.review_class = QComboBox()
+        self.review_class.addItem(self.tr("(unreviewed)"), "")
+        for c in CLASSES:
+            self.review_class.addItem(self.class_label(c), c)
+        self.review_severity = QSpinBox()
+        self.review_severity.setRange(0, 3)
+        self.review_comment = QLineEdit()
+        self.review_comment.setPlaceholderText(self.tr("comment"))
+        self.review_apply = QPushButton(self.tr("Save review"))
+        rl = QFormLayout(self.review_box)
+        nav = QHBoxLayout()
+        nav.addWidget(self.prev_button)
+        nav.addWidget(self.review_label, 1)
+        nav.addWidget(self.next_button)
+        rl.addRow(nav)
+        rl.addRow(self.tr("Class"), self.review_class)
+        rl.addRow(self.tr("Severity (1-3)"), self.review_severity)
+        rl.addRow(self.tr("Comment"), self.review_comment)
+        rl.addRow(self.review_apply)
         lay = QVBoxLayout(self)
         lay.addLayout(form)
         lay.addWidget(box)
         lay.addWidget(self.table, 1)
+        lay.addWidget(self.review_box)
         self.slider.valueChanged.connect(self._slider)
         self.slider.sliderReleased.connect(lambda: self.threshold_released.emit(self.value()))
         self.spin.editingFinished.connect(self._spin)
@@ -281,6 +307,15 @@ class ChangePane(QWidget):
 
     def value(self) -> float:
         return self.slider.value() / 10.0
+
+    def class_label(self, key: str) -> str:
+        """The translated name of a change class (literal tr() calls, so lupdate finds them)."""
+        labels = {"erosion": self.tr("erosion"), "scour": self.tr("scour"), "deposition": self.tr("deposition"),
+                  "rockfall / collapse": self.tr("rockfall / collapse"),
+                  "revetment or dike damage": self.tr("revetment or dike damage"),
+                  "vegetation": self.tr("vegetation"), "water-level effect": self.tr("water-level effect"),
+                  "false alarm": self.tr("false alarm"), "other": self.tr("other")}
+        return labels.get(key, key)
 
     def set_mode(self, key: str) -> None:
         """Select a view mode by its key (before | swipe | after | difference)."""
@@ -331,11 +366,13 @@ class ChangePane(QWidget):
                          f" {lo:.0f}–{hi:.0f}")  # numbers only
         self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>" + "<br>".join(cells))
 
-    def set_regions(self, rows: list[dict]) -> None:
+    def set_regions(self, rows: list[dict], classes: dict[int, str] | None = None) -> None:
+        classes = classes or {}
         self.table.setRowCount(len(rows))
         for i, r in enumerate(rows):
             for j, v in enumerate((str(r["id"]), f"{r['area_m2']:.1f}", f"{r['centroid_e']:.1f}",
-                                   f"{r['centroid_n']:.1f}", f"{r['mean_d']:.1f}")):
+                                   f"{r['centroid_n']:.1f}", f"{r['mean_d']:.1f}",
+                                   self.class_label(classes.get(int(r["id"]), "")))):
                 self.table.setItem(i, j, QTableWidgetItem(v))
         self.table.resizeColumnsToContents()
 
