@@ -8,7 +8,6 @@ import tempfile
 import time
 from pathlib import Path
 
-
 from waterway_gui.core.mosaic import default_gsd
 from waterway_gui.core.refine.robust import check_and_repair
 from waterway_gui.core.refine.run import refine_survey

@@ -5,7 +5,13 @@ import pytest
 
 from waterway_gui.core.camera import Camera
 from waterway_gui.core.geodesy import WorkingCRS, utm_epsg
-from waterway_gui.core.pose import GroundPlane, Pose, dji_from_rotation, ground_points, rotation_from_dji
+from waterway_gui.core.pose import (
+    GroundPlane,
+    Pose,
+    dji_from_rotation,
+    ground_points,
+    rotation_from_dji,
+)
 
 LAT, LON = 29.975, 113.93
 

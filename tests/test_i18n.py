@@ -7,8 +7,14 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 import defusedxml.ElementTree as SafeET  # noqa: E402
 from PySide6.QtCore import QSettings  # noqa: E402
-from PySide6.QtWidgets import (QAbstractButton, QComboBox, QDockWidget, QGroupBox, QLabel,  # noqa: E402
-                               QTableWidget)
+from PySide6.QtWidgets import (  # noqa: E402
+    QAbstractButton,
+    QComboBox,
+    QDockWidget,
+    QGroupBox,
+    QLabel,
+    QTableWidget,
+)
 
 from waterway_gui.gui.i18n import RESOURCES, install_translator  # noqa: E402
 from waterway_gui.gui.main_window import MainWindow  # noqa: E402

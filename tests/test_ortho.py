@@ -95,8 +95,9 @@ def test_dem_relief_displacement(tmp_path):
 
 
 def test_real_mavic_mini_frame_lands_north_up_at_its_gps(real_data, tmp_path):
-    import cv2
     import warnings
+
+    import cv2
 
     from waterway_gui.core.errors import WaterwayWarning
 

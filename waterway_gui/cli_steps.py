@@ -163,11 +163,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 def cmd_refine(args: argparse.Namespace) -> int:
     from .core.mosaic import default_gsd
-    from .core.refine.run import refine_survey, write_refined_pos, write_residual_table
-    from .core.steps import survey_seams, survey_ties
-
     from .core.refine.robust import check_and_repair
-    from .core.steps import image_loader
+    from .core.refine.run import refine_survey, write_refined_pos, write_residual_table
+    from .core.steps import image_loader, survey_seams, survey_ties
 
     survey, poses, ground = _survey_and_ground(args)
     survey, repairs, excluded = check_and_repair(survey, image_loader(survey), ground, progress=_progress())

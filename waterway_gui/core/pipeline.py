@@ -14,12 +14,12 @@ from shapely.ops import unary_union
 from .atomic import write_text_atomic
 from .change import ChangeOptions, detect_changes
 from .errors import RefinementError
+from .matching import save_ties
 from .mosaic import MosaicOptions, default_gsd
 from .ortho import Grid, footprint
-from .refine.run import refine_survey, write_refined_pos, write_residual_table
 from .progress import Progress
-from .matching import save_ties
 from .refine.robust import check_and_repair
+from .refine.run import refine_survey, write_refined_pos, write_residual_table
 from .steps import image_loader, make_ground, survey_mosaic, survey_seams, survey_ties
 from .survey import read_survey
 

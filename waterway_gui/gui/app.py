@@ -9,6 +9,8 @@ from pathlib import Path
 
 from .. import __version__
 
+ICON = Path(__file__).resolve().parents[1] / "resources" / "icons" / "waterway-inspector.svg"
+
 
 def demo_dir() -> Path:
     """Where the demo project lives (created once)."""
@@ -51,6 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
 
     from PySide6.QtCore import QTimer
+    from PySide6.QtGui import QIcon
     from PySide6.QtWidgets import QApplication
 
     from .i18n import install_translator
@@ -60,6 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     sys.setswitchinterval(0.002)
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("Waterway Inspector")
+    app.setDesktopFileName("waterway-inspector")
+    app.setWindowIcon(QIcon(str(ICON)))
     install_translator(app, args.lang)
     settings = None
     if args.screenshot:

@@ -101,9 +101,9 @@ def load_epoch(run_dir: Path, name: str, crs: WorkingCRS, survey_dir: str | None
         strips = np.array([int(r["strip"]) for r in rows])
     raw_latlon = dict(refined)
     if survey_dir:
-        from ..core.survey import read_survey
-
         import warnings
+
+        from ..core.survey import read_survey
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

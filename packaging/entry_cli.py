@@ -1,0 +1,12 @@
+"""Frozen entry point of ``waterway-inspect`` (PyInstaller runs this file, not the console script)."""
+
+import sys
+
+from waterway_gui.core.overviews import run_child_if_requested
+
+if __name__ == "__main__":
+    if run_child_if_requested(sys.argv):
+        sys.exit(0)
+    from waterway_gui.cli import main
+
+    sys.exit(main())

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Smoke test of the frozen application: build it (skip with --no-build), then, in a clean
+# environment (no venv, no PYTHONPATH, a fresh HOME, offscreen Qt), run the frozen CLI's demo
+# and the frozen GUI's --demo --screenshot, check the outputs and print start-up times.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD="${WATERWAY_BUILD_DIR:-$(pwd)/build/packaging}"
+if [ "${1:-}" != "--no-build" ]; then
+    packaging/build.sh
+fi
+APP="$BUILD/dist/waterway-inspector"
+CHECK_PY="$BUILD/venv/bin/python"
+TMP="$(mktemp -d)"
+mkdir -p "$TMP/home"
+clean() {
+    env -i HOME="$TMP/home" PATH=/usr/bin:/bin LANG=C.UTF-8 QT_QPA_PLATFORM=offscreen \
+        WATERWAY_DEMO_DIR="$TMP/gui-demo" "$@"
+}
+elapsed() { awk -v a="$1" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.2f", b - a }'; }
+
+echo "== bundle: $APP ($(du -sh "$APP" | cut -f1))"
+missing="$(find "$APP/_internal" -name '*.so*' -exec ldd {} + 2>/dev/null | grep 'not found' | sort -u || true)"
+if [ -n "$missing" ]; then
+    echo "system libraries the bundle expects from the desktop (not bundled, as with any Qt app):"
+    echo "$missing" | awk '{print "   ", $1}' | sort -u
+fi
+
+t0=$EPOCHREALTIME
+clean "$APP/waterway-inspect" --version
+echo "== frozen CLI start-up (--version): $(elapsed "$t0") s"
+
+t0=$EPOCHREALTIME
+clean "$APP/waterway-inspect" demo "$TMP/cli-demo" | tee "$TMP/cli-demo.log"
+echo "== frozen CLI demo: $(elapsed "$t0") s"
+
+t0=$EPOCHREALTIME
+clean "$APP/waterway-gui" --demo --screenshot "$TMP/gui-demo.png" --size 1366x768
+echo "== frozen GUI --demo (simulate + pipeline + screenshot): $(elapsed "$t0") s"
+
+t0=$EPOCHREALTIME
+clean "$APP/waterway-gui" --screenshot "$TMP/gui-empty.png" --size 1366x768
+echo "== frozen GUI start-up to an empty main window (+0.4 s screenshot delay): $(elapsed "$t0") s"
+
+t0=$EPOCHREALTIME
+clean "$APP/waterway-gui" "$TMP/gui-demo/demo.wwi" --screenshot "$TMP/gui-open.png" --size 1366x768
+echo "== frozen GUI start-up with the demo project loaded (+0.4 s screenshot delay): $(elapsed "$t0") s"
+
+"$CHECK_PY" packaging/check_frozen.py "$TMP/cli-demo" "$TMP/gui-demo.png" "$TMP/gui-open.png"
+if command -v desktop-file-validate >/dev/null 2>&1; then
+    desktop-file-validate resources/linux/waterway-inspector.desktop && echo "desktop file valid"
+fi
+echo "smoke outputs in $TMP"
