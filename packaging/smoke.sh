@@ -19,10 +19,14 @@ clean() {
 elapsed() { awk -v a="$1" -v b="$EPOCHREALTIME" 'BEGIN { printf "%.2f", b - a }'; }
 
 echo "== bundle: $APP ($(du -sh "$APP" | cut -f1))"
-missing="$(find "$APP/_internal" -name '*.so*' -exec ldd {} + 2>/dev/null | grep 'not found' | sort -u || true)"
+# Bundled libraries find each other by soname once loaded; give ldd the same view, so that
+# what it still cannot find is what the bundle expects from the system.
+libdirs="$(find "$APP/_internal" -name '*.so*' -printf '%h\n' | sort -u | paste -sd:)"
+missing="$(find "$APP/_internal" -name '*.so*' -exec env LD_LIBRARY_PATH="$libdirs" ldd {} + 2>/dev/null \
+    | grep 'not found' | awk '{print $1}' | sort -u || true)"
 if [ -n "$missing" ]; then
     echo "system libraries the bundle expects from the desktop (not bundled, as with any Qt app):"
-    echo "$missing" | awk '{print "   ", $1}' | sort -u
+    echo "$missing" | sed 's/^/    /'
 fi
 
 t0=$EPOCHREALTIME

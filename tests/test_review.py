@@ -49,7 +49,7 @@ def test_review_three_regions_survives_reopen_and_rerun(qtbot, run_dir, tmp_path
         c.review_comment.setText(comment)
         c.review_apply.click()
     assert (work / "review.json").exists()
-    ids = [int(r["id"]) for r in w.data.regions[:3]]
+    ids = [int(r["id"]) for r in w.review_rows[:3]]
     # Reopen in a new window: the reviews are back.
     w2 = _window(qtbot, tmp_path)
     with qtbot.waitSignal(w2.run_loaded, timeout=60000):
@@ -68,3 +68,129 @@ def test_review_three_regions_survives_reopen_and_rerun(qtbot, run_dir, tmp_path
     report = "\n".join(p.extract_text() for p in PdfReader(str(pdf)).pages)
     assert "erosion" in report and "deposition" in report and "dike head gone" in report
     assert "wet rock shine" not in report and "1 false alarm(s) left out" in report
+
+
+def _click_world(qtbot, w, x, y, double=False):
+    """A real mouse click on the map at world coordinates (easting, northing)."""
+    from PySide6.QtCore import QPointF, Qt
+
+    vp = w.map.mapFromScene(w.map.vb.mapViewToScene(QPointF(x, y)))
+    if double:
+        qtbot.mouseDClick(w.map.viewport(), Qt.LeftButton, pos=vp)
+    else:
+        qtbot.mouseClick(w.map.viewport(), Qt.LeftButton, pos=vp)
+
+
+def _free_square(w, half):
+    """Centre of a square of side 2*half inside the after DOM that touches no detected region."""
+    import numpy as np
+    from shapely.geometry import box, shape
+
+    regions = [shape(r["geometry"]) for r in w.review_rows]
+    x0, y0, x1, y1 = w.data.after.bounds
+    for fx in np.linspace(0.2, 0.8, 7):
+        for fy in np.linspace(0.2, 0.8, 7):
+            cx, cy = x0 + fx * (x1 - x0), y0 + fy * (y1 - y0)
+            sq = box(cx - half, cy - half, cx + half, cy + half)
+            if not any(sq.buffer(2).intersects(g) for g in regions):
+                return cx, cy
+    raise AssertionError("no free square on the test DOM")
+
+
+def test_draw_merge_split_survive_reopen_rerun_export_and_report(qtbot, run_dir, tmp_path):
+    from PySide6.QtCore import QItemSelectionModel, Qt
+
+    work = tmp_path / "run"
+    shutil.copytree(run_dir, work)
+    w = _window(qtbot, tmp_path)
+    w.resize(1366, 768)
+    with qtbot.waitSignal(w.run_loaded, timeout=60000):
+        w.open_path(work)
+    detected = [r for r in w.review_rows if r["source"] == "detected"]
+    assert len(detected) >= 4, "the test survey must give at least four regions"
+    n0 = len(w.review_rows)
+
+    # 1. Draw a region the detector missed: four corners clicked on the map, Enter to finish.
+    cx, cy = _free_square(w, 4.0)
+    w.map.zoom_to((cx - 6, cy - 6, cx + 6, cy + 6), pad=0.2)
+    qtbot.wait(50)
+    w.change.draw_button.click()
+    for dx, dy in ((-4, -4), (4, -4), (4, 4), (-4, 4)):
+        _click_world(qtbot, w, cx + dx, cy + dy)
+    assert len(w.map.sketch_points) == 4
+    qtbot.keyClick(w.map, Qt.Key_Return)
+    assert len(w.review_rows) == n0 + 1
+    cur = w.review_rows[w.review_index]
+    assert cur["source"] == "manual"
+    assert abs(cur["area_m2"] - 64.0) < 64.0 * 0.1, "the drawn square is 8 m x 8 m"
+    c = w.change
+    c.review_class.setCurrentIndex(c.review_class.findData("rockfall / collapse"))
+    c.review_severity.setValue(2)
+    c.review_comment.setText("missed by the detector")
+    c.review_apply.click()
+
+    # 2. Merge the second and third largest detected regions (Ctrl-selection in the table).
+    a, b = detected[1], detected[2]
+    c.table.clearSelection()
+    for rid in (a["id"], b["id"]):
+        row = next(i for i in range(c.table.rowCount()) if int(c.table.item(i, 0).text()) == rid)
+        c.table.selectionModel().select(c.table.model().index(row, 0),
+                                        QItemSelectionModel.Select | QItemSelectionModel.Rows)
+    c.merge_button.click()
+    merged = w.review_rows[w.review_index]
+    assert merged["source"] == "merged"
+    assert abs(merged["area_m2"] - (a["area_m2"] + b["area_m2"])) < 0.05 * (a["area_m2"] + b["area_m2"])
+    assert {a["id"], b["id"]}.isdisjoint(int(r["id"]) for r in w.review_rows)
+    assert len(w.review_rows) == n0
+
+    # 3. Split the largest region along a vertical line through its centroid (double-click ends).
+    big = detected[0]
+    w._zoom_region(int(big["id"]))
+    qtbot.wait(50)
+    c.split_button.click()
+    x = big["centroid_e"]
+    _click_world(qtbot, w, x, big["bbox_ymax"] + 2)
+    _click_world(qtbot, w, x, big["bbox_ymin"] - 2)
+    _click_world(qtbot, w, x, big["bbox_ymin"] - 2, double=True)
+    parts = [r for r in w.review_rows if r["source"] == "split"]
+    assert len(parts) >= 2
+    assert abs(sum(p["area_m2"] for p in parts) - big["area_m2"]) < 0.05 * big["area_m2"]
+    assert int(big["id"]) not in [int(r["id"]) for r in w.review_rows]
+    sources = sorted(r["source"] for r in w.review_rows if r["source"] != "detected")
+
+    # 4. Reopen: the same edits come back from review.json.
+    w2 = _window(qtbot, tmp_path)
+    with qtbot.waitSignal(w2.run_loaded, timeout=60000):
+        w2.open_path(work)
+    assert sorted(r["source"] for r in w2.review_rows if r["source"] != "detected") == sources
+    drawn = next(r for r in w2.review_rows if r["source"] == "manual")
+    assert w2.attached[int(drawn["id"])].comment == "missed by the detector"
+
+    # 5. Rerun detection with another threshold: the edits still replace what they cover.
+    apply_threshold(work, 21.5)
+    from shapely.geometry import shape
+
+    from waterway_gui.core.review import reviewed_regions
+
+    rows, attached = reviewed_regions(work, load_reviews(work / "review.json"))
+    assert sorted(r["source"] for r in rows if r["source"] != "detected") == sources
+    edits = [shape(r["geometry"]) for r in rows if r["source"] != "detected"]
+    for r in rows:
+        if r["source"] == "detected":
+            g = shape(r["geometry"])
+            assert sum(g.intersection(e).area for e in edits) <= 0.5 * g.area
+
+    # 6. Export and report carry the inspector's regions.
+    gj, cp = export_reviewed(work, load_reviews(work / "review.json"), tmp_path)
+    import json
+
+    feats = json.loads(gj.read_text())["features"]
+    manual = [f for f in feats if f["properties"]["source"] == "manual"]
+    assert len(manual) == 1 and manual[0]["properties"]["class"] == "rockfall / collapse"
+    lon, lat = manual[0]["geometry"]["coordinates"][0][0]
+    assert 100 < lon < 125 and 20 < lat < 40, "exported in WGS84 lon/lat"
+    assert "missed by the detector" in cp.read_text()
+    pdf = build_report(work, tmp_path / "r2.pdf", max_regions=20)
+    report = "\n".join(p.extract_text() for p in PdfReader(str(pdf)).pages)
+    assert "drawn by the inspector" in report and "missed by the detector" in report
+    assert "(merged)" in report and "(split)" in report

@@ -277,7 +277,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     review_note = None
     if review is not None or (run_dir / "review.json").exists():
         regions, review_note = _apply_review(run_dir, regions, review or run_dir / "review.json",
-                                             include_false_alarms)
+                                             include_false_alarms, T)
     story = []
     reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
     progress.update(0.05, "title")
@@ -339,8 +339,10 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     story += [PageBreak(), Paragraph(T("Statistics and changed regions"), S["h2"]), Paragraph(summary, S["body"])]
     if regions and review_note:
         rows = [[T(h) for h in ("id", "class", "sev.", "area m²", "centroid E", "centroid N", "mean D", "comment")]]
-        rows += [[r["id"], r.get("class") or "unreviewed", r.get("severity") or "", r["area_m2"], r["centroid_e"],
-                  r["centroid_n"], r["mean_d"], Paragraph(r.get("comment", ""), S["small"])] for r in regions]
+        made = {"manual": T("drawn"), "merged": T("merged"), "split": T("split")}
+        rows += [[r["id"], T(r.get("class") or "unreviewed") + (f" ({made[r['source']]})" if r.get("source") in made else ""),
+                  r.get("severity") or "", _num(r["area_m2"]), _num(r["centroid_e"]), _num(r["centroid_n"]),
+                  _num(r["mean_d"]), Paragraph(r.get("comment", ""), S["small"])] for r in regions]
         story += [_table(rows, [10 * mm, 33 * mm, 9 * mm, 18 * mm, 23 * mm, 25 * mm, 14 * mm, 46 * mm], face=face)]
     elif regions:
         rows = [[T(h) for h in ("id", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D", "max D")]]
@@ -379,16 +381,26 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     return out
 
 
-def _apply_review(run_dir: Path, regions: list[dict], review_path, include_false_alarms: bool):
-    """Regions with the inspector's class/severity/comment, grouped by class and severity,
-    false alarms left out unless asked; and a sentence saying what was done."""
-    from .review import CLASSES, FALSE_ALARM, attach, load_reviews
+def _num(v) -> str:
+    """A figure from changes.csv (text) or computed (float), with two decimals."""
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    return "n/a" if f != f else f"{f:.2f}"
 
-    attached = attach(run_dir, load_reviews(review_path))
+
+def _apply_review(run_dir: Path, regions: list[dict], review_path, include_false_alarms: bool,
+                  T=lambda t: t):
+    """The reviewed region list (the inspector's drawn, merged and split regions in place of
+    the detected ones they cover) with class/severity/comment, grouped by class and severity,
+    false alarms left out unless asked; and a sentence saying what was done."""
+    from .review import CLASSES, FALSE_ALARM, load_reviews, reviewed_regions
+
+    rows, attached = reviewed_regions(run_dir, load_reviews(review_path))
     out, false_alarms = [], 0
-    for r in regions:
+    for r in rows:
         rev = attached.get(int(r["id"]))
-        r = dict(r)
         if rev is not None and rev.reviewed:
             r.update({"class": rev.change_class, "severity": rev.severity, "comment": rev.comment})
         if r.get("class") == FALSE_ALARM and not include_false_alarms:
@@ -399,9 +411,14 @@ def _apply_review(run_dir: Path, regions: list[dict], review_path, include_false
     out.sort(key=lambda r: (order.get(r.get("class"), len(CLASSES)), -int(r.get("severity") or 0),
                             -float(r["area_m2"])))
     reviewed = sum(1 for r in out if r.get("class"))
-    note = (f"Inspector review: {reviewed} of {len(out)} listed regions reviewed; "
-            f"{len(out) - reviewed} unreviewed; {false_alarms} false alarm(s) left out. "
-            "Regions are grouped by class, then severity (3 = most severe).")
+    made = {k: sum(1 for r in rows if r["source"] == k) for k in ("manual", "merged", "split")}
+    note = T("Inspector review: {0} of {1} listed regions reviewed; {2} unreviewed; {3} false alarm(s) left "
+             "out. Regions are grouped by class, then severity (3 = most severe).").format(
+        reviewed, len(out), len(out) - reviewed, false_alarms)
+    if any(made.values()):
+        note += " " + T("The inspector drew {0} region(s) by hand, made {1} by merging and {2} by splitting; "
+                        "these replace the detected regions they cover.").format(
+            made["manual"], made["merged"], made["split"])
     return out, note
 
 
@@ -414,10 +431,14 @@ def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None) -> li
     chips = [MapFlowable(render_map(run_dir, k, b, max_px=600), width, epsg if k == "change" else None,
                          ticks=True, title=T(k), max_height=110 * mm, font=face) for k in ("before", "after", "change")]
     text = T("Region {0}: {1:.2f} m², centroid E {2} N {3} ({4:.6f}°, {5:.6f}°), mean D {6}, max D {7}").format(
-        r["id"], float(r["area_m2"]), r["centroid_e"], r["centroid_n"], float(r["lat"]), float(r["lon"]),
-        r["mean_d"], r["max_d"])
+        r["id"], float(r["area_m2"]), _num(r["centroid_e"]), _num(r["centroid_n"]), float(r["lat"]), float(r["lon"]),
+        _num(r["mean_d"]), _num(r["max_d"]))
+    if r.get("source") in ("manual", "merged", "split"):
+        text += " " + {"manual": T("(drawn by the inspector)"), "merged": T("(merged by the inspector)"),
+                       "split": T("(a part split off by the inspector)")}[r["source"]]
     if r.get("class"):
-        text += f" — <b>{r['class']}</b>, severity {r.get('severity') or '—'}: {r.get('comment', '')}"
+        text += " — " + T("<b>{0}</b>, severity {1}: {2}").format(T(r["class"]), r.get("severity") or "—",
+                                                                  r.get("comment", ""))
     head = Paragraph(text, S["body"])
     grid = Table([[chips[0], chips[1]], [chips[2], ""]], colWidths=[(PAGE_W - 2 * MARGIN) / 2] * 2)
     return [PageBreak(), Paragraph(T("Atlas: region {0}").format(r["id"]), S["h2"]), KeepTogether([head, Spacer(1, 2 * mm), grid])]

@@ -63,6 +63,20 @@ ZH = {
     "Waterway Inspector change report — {0}": "航道巡检变化检测报告 — {0}",
     "page {0}": "第 {0} 页",
     " and above": " 及以上",
+    "class": "类别", "sev.": "等级", "comment": "备注", "unreviewed": "未审核",
+    "erosion": "侵蚀", "scour": "冲刷", "deposition": "淤积", "rockfall / collapse": "落石 / 坍塌",
+    "revetment or dike damage": "护岸或坝体损坏", "vegetation": "植被", "water-level effect": "水位影响",
+    "false alarm": "误报", "other": "其他",
+    "drawn": "手绘", "merged": "合并", "split": "拆分",
+    "(drawn by the inspector)": "（巡检人员手绘）", "(merged by the inspector)": "（巡检人员合并）",
+    "(a part split off by the inspector)": "（巡检人员拆分所得）",
+    "<b>{0}</b>, severity {1}: {2}": "<b>{0}</b>，严重程度 {1}：{2}",
+    "Inspector review: {0} of {1} listed regions reviewed; {2} unreviewed; {3} false alarm(s) left out. "
+    "Regions are grouped by class, then severity (3 = most severe).":
+        "巡检审核：所列 {1} 个区域中已审核 {0} 个，未审核 {2} 个；已剔除误报 {3} 个。区域按类别分组，再按严重程度排序（3 为最严重）。",
+    "The inspector drew {0} region(s) by hand, made {1} by merging and {2} by splitting; these replace the "
+    "detected regions they cover.":
+        "巡检人员手绘区域 {0} 个，合并得到 {1} 个，拆分得到 {2} 个；它们取代其覆盖的检测区域。",
 }
 
 

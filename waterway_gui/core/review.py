@@ -1,5 +1,10 @@
 """Inspector review of detected changes: class, severity and comment per region, kept in a JSON
-file beside the run and re-attached to the regions of a new detection by polygon overlap."""
+file beside the run and re-attached to the regions of a new detection by polygon overlap.
+
+The inspector can also edit the region list: draw a region the detector missed (``manual``),
+merge several regions into one (``merged``) or cut one in parts (``split``). Such a review
+carries its own geometry and replaces the detected regions it covers, also after a rerun of
+detection; :func:`reviewed_regions` gives the resulting list."""
 
 from __future__ import annotations
 
@@ -10,7 +15,11 @@ import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from shapely.geometry import mapping, shape
+import numpy as np
+import shapely
+from shapely.geometry import LineString, Polygon, mapping, shape
+from shapely.ops import split as shp_split
+from shapely.ops import unary_union
 
 from .atomic import write_text_atomic
 from .errors import WaterwayError
@@ -18,6 +27,8 @@ from .errors import WaterwayError
 CLASSES = ("erosion", "scour", "deposition", "rockfall / collapse", "revetment or dike damage",
            "vegetation", "water-level effect", "false alarm", "other")
 FALSE_ALARM = "false alarm"
+EDIT_SOURCES = ("manual", "merged", "split")
+COVERED = 0.5  # a detected region more than half covered by inspector-made regions is replaced
 
 
 class ReviewError(WaterwayError):
@@ -51,23 +62,30 @@ class ReviewSet:
         """Write atomically as JSON."""
         write_text_atomic(path, json.dumps({"format": 1, "reviews": [asdict(r) for r in self.reviews]}, indent=1))
 
-    def set(self, geometry: dict, change_class: str, severity: int, comment: str, reviewer: str = "") -> Review:
-        """Record (or update) the review of the region with this geometry."""
+    def set(self, geometry: dict, change_class: str, severity: int, comment: str, reviewer: str = "",
+            source: str = "detected") -> Review:
+        """Record (or update) the review of the region with this geometry; ``source`` says whether
+        it is a detected region or one the inspector made (manual, merged, split)."""
         if change_class and change_class not in CLASSES:
             raise ReviewError(f"unknown class {change_class!r} (one of: {', '.join(CLASSES)})")
-        r = self.match(geometry)
+        edit = source in EDIT_SOURCES
+        r = self.match(geometry, sources=EDIT_SOURCES if edit else ("detected",))
         if r is None:
-            r = Review(geometry)
+            r = Review(geometry, source=source)
             self.reviews.append(r)
         r.geometry, r.change_class, r.severity, r.comment = geometry, change_class, int(severity), comment
-        r.reviewer, r.time = reviewer, dt.datetime.now().isoformat(timespec="seconds")
+        r.reviewer, r.time = reviewer, _now()
         return r
 
-    def match(self, geometry: dict, min_overlap: float = 0.3) -> Review | None:
-        """The review whose region overlaps ``geometry`` most (intersection over the smaller area)."""
+    def match(self, geometry: dict, min_overlap: float = 0.3,
+              sources: tuple[str, ...] | None = None) -> Review | None:
+        """The review whose region overlaps ``geometry`` most (intersection over the smaller area),
+        among reviews of the given sources (all by default)."""
         g = shape(geometry)
         best, score = None, min_overlap
         for r in self.reviews:
+            if sources is not None and r.source not in sources:
+                continue
             h = shape(r.geometry)
             if not g.intersects(h):
                 continue
@@ -75,6 +93,79 @@ class ReviewSet:
             if inter > score:
                 best, score = r, inter
         return best
+
+    def edits(self) -> list[Review]:
+        """The regions the inspector drew, merged or split, in the order they were made."""
+        return [r for r in self.reviews if r.source in EDIT_SOURCES]
+
+    def add_manual(self, ring: list[tuple[float, float]], reviewer: str = "") -> Review:
+        """A region the detector missed, drawn by hand as a polygon ring in the working CRS."""
+        poly = Polygon(ring)
+        if len(ring) < 3 or not poly.is_valid or poly.area <= 0:
+            poly = poly.buffer(0)
+            if poly.is_empty or poly.area <= 0:
+                raise ReviewError("a hand-drawn region needs at least three points enclosing an area")
+        r = Review(mapping(poly), source="manual", reviewer=reviewer, time=_now())
+        self.reviews.append(r)
+        return r
+
+    def merge(self, geometries: list[dict], reviewer: str = "") -> Review:
+        """One region made of several (their union); the first reviewed member's class,
+        severity and comment carry over, the members' own reviews are replaced."""
+        if len(geometries) < 2:
+            raise ReviewError("select at least two regions to merge")
+        members = [self._own_review(g) for g in geometries]
+        carried = next((m for m in members if m is not None and m.reviewed), None)
+        for m in members:
+            if m is not None and m in self.reviews:
+                self.reviews.remove(m)
+        union = unary_union([shape(g) for g in geometries])
+        r = Review(mapping(union), source="merged", reviewer=reviewer, time=_now())
+        if carried is not None:
+            r.change_class, r.severity, r.comment = carried.change_class, carried.severity, carried.comment
+        self.reviews.append(r)
+        return r
+
+    def split(self, geometry: dict, line: list[tuple[float, float]], reviewer: str = "") -> list[Review]:
+        """Cut a region along a polyline drawn across it; each part keeps the region's review."""
+        if len(line) < 2:
+            raise ReviewError("a cut line needs at least two points")
+        parts = [p for p in shp_split(shape(geometry), LineString(line)).geoms if p.area > 0]
+        if len(parts) < 2:
+            raise ReviewError("the cut line must cross the region from one side to the other")
+        own = self._own_review(geometry)
+        if own is not None:
+            self.reviews.remove(own)
+        out = []
+        for p in parts:
+            r = Review(mapping(p), source="split", reviewer=reviewer, time=_now())
+            if own is not None:
+                r.change_class, r.severity, r.comment = own.change_class, own.severity, own.comment
+            self.reviews.append(r)
+            out.append(r)
+        return out
+
+    def remove_edit(self, geometry: dict) -> bool:
+        """Delete an inspector-made region (e.g. a hand-drawn one drawn by mistake)."""
+        r = self._own_review(geometry)
+        if r is None or r.source not in EDIT_SOURCES:
+            return False
+        self.reviews.remove(r)
+        return True
+
+    def _own_review(self, geometry: dict) -> Review | None:
+        """The review that belongs to this region: an edit with (almost) this very geometry, else
+        the detected-region review that overlaps it."""
+        g = shape(geometry)
+        for r in self.edits():
+            h = shape(r.geometry)
+            if g.symmetric_difference(h).area <= 1e-6 * max(g.area, 1e-9):
+                return r
+        return self.match(geometry, sources=("detected",))
+
+
+def _now() -> str:
+    return dt.datetime.now().isoformat(timespec="seconds")
 
 
 def load_reviews(path: str | Path) -> ReviewSet:
@@ -93,43 +184,131 @@ def load_reviews(path: str | Path) -> ReviewSet:
 def region_geometries(run_dir: Path) -> dict[int, dict]:
     """Region id -> polygon in the working CRS, from ``changes.geojson`` (stored in EPSG:4326)."""
     from pyproj import Transformer
-    from shapely.ops import transform as shp_transform
 
     run = json.loads((run_dir / "run.json").read_text())
     tr = Transformer.from_crs(4326, int(run.get("crs_epsg") or 4326), always_xy=True)
     doc = json.loads((run_dir / "changes.geojson").read_text())
-    return {int(f["properties"]["id"]): mapping(shp_transform(tr.transform, shape(f["geometry"])))
+    return {int(f["properties"]["id"]): mapping(_reproject(shape(f["geometry"]), tr))
             for f in doc["features"] if f.get("geometry")}
 
 
+def _reproject(geom, transformer):
+    """``geom`` with its coordinates passed through a pyproj transformer (always_xy)."""
+    return shapely.transform(geom, lambda xy: np.column_stack(transformer.transform(xy[:, 0], xy[:, 1])))
+
+
 def attach(run_dir: Path, reviews: ReviewSet) -> dict[int, Review]:
-    """Region id -> its review, matched by overlap (survives a rerun of detection)."""
-    out = {}
-    for rid, geom in region_geometries(run_dir).items():
-        r = reviews.match(geom)
-        if r is not None:
-            out[rid] = r
-    return out
+    """Region id -> its review, for the list :func:`reviewed_regions` gives (matched by overlap,
+    so it survives a rerun of detection)."""
+    return reviewed_regions(run_dir, reviews)[1]
+
+
+def load_region_rows(run_dir: Path) -> list[dict]:
+    """Rows of ``changes.csv`` (numbers as floats, id as int)."""
+    path = Path(run_dir) / "changes.csv"
+    if not path.exists():
+        return []
+    with open(path, newline="") as fh:
+        return [{k: (float(v) if k != "id" else int(v)) for k, v in r.items()} for r in csv.DictReader(fh)]
+
+
+def region_row(geometry: dict, rid: int, run_dir: Path) -> dict:
+    """A ``changes.csv``-style row for a region the inspector made: area, perimeter, centroid
+    E/N and lat/lon, mean/max D inside it (from ``change_magnitude.tif``) and bounding box."""
+    import rasterio
+    from pyproj import Transformer
+    from rasterio.features import geometry_mask
+    from rasterio.windows import Window, from_bounds
+
+    g = shape(geometry)
+    run = json.loads((Path(run_dir) / "run.json").read_text())
+    to_ll = Transformer.from_crs(int(run.get("crs_epsg") or 4326), 4326, always_xy=True)
+    c = g.centroid
+    lon, lat = to_ll.transform(c.x, c.y)
+    mean_d = max_d = float("nan")
+    mag = Path(run_dir) / "change_magnitude.tif"
+    if mag.exists():
+        with rasterio.open(mag) as ds:
+            win = from_bounds(*g.bounds, transform=ds.transform).round_offsets().round_lengths()
+            win = win.intersection(Window(0, 0, ds.width, ds.height)) if _overlaps(win, ds) else None
+            if win is not None and win.width > 0 and win.height > 0:
+                d = ds.read(1, window=win, masked=True).astype(np.float64).filled(np.nan)
+                inside = geometry_mask([g], out_shape=d.shape, transform=ds.window_transform(win), invert=True,
+                                       all_touched=True)
+                vals = d[inside & np.isfinite(d)]
+                if vals.size:
+                    mean_d, max_d = float(vals.mean()), float(vals.max())
+    x0, y0, x1, y1 = g.bounds
+    return {"id": rid, "area_m2": float(g.area), "perimeter_m": float(g.length), "centroid_e": float(c.x),
+            "centroid_n": float(c.y), "lat": float(lat), "lon": float(lon), "mean_d": mean_d, "max_d": max_d,
+            "bbox_xmin": x0, "bbox_ymin": y0, "bbox_xmax": x1, "bbox_ymax": y1}
+
+
+def _overlaps(win, ds) -> bool:
+    return (win.col_off < ds.width and win.row_off < ds.height and win.col_off + win.width > 0
+            and win.row_off + win.height > 0)
+
+
+def reviewed_regions(run_dir: Path, reviews: ReviewSet) -> tuple[list[dict], dict[int, Review]]:
+    """The region list after the inspector's edits, largest first, and region id -> review.
+
+    Detected regions come from ``changes.csv`` (``source`` "detected") unless more than half of
+    one is covered by regions the inspector made; those follow (``source`` manual / merged /
+    split) with ids after the largest detected id, their figures computed from their geometry.
+    Every row carries its polygon in the working CRS under ``geometry``.
+    """
+    run_dir = Path(run_dir)
+    rows = load_region_rows(run_dir)
+    geoms = region_geometries(run_dir) if rows else {}
+    edits = reviews.edits()
+    cover = unary_union([shape(e.geometry) for e in edits]) if edits else None
+    out, attached = [], {}
+    for row in rows:
+        geom = geoms.get(int(row["id"]))
+        if geom is None:
+            continue
+        g = shape(geom)
+        if cover is not None and g.area > 0 and g.intersection(cover).area / g.area > COVERED:
+            continue
+        out.append(dict(row, source="detected", geometry=geom))
+        rev = reviews.match(geom, sources=("detected",))
+        if rev is not None:
+            attached[int(row["id"])] = rev
+    next_id = max((int(r["id"]) for r in rows), default=0) + 1
+    for k, e in enumerate(edits):
+        out.append(dict(region_row(e.geometry, next_id + k, run_dir), source=e.source, geometry=e.geometry))
+        attached[next_id + k] = e
+    out.sort(key=lambda r: -float(r["area_m2"]))
+    return out, attached
 
 
 def export_reviewed(run_dir: Path, reviews: ReviewSet, out_dir: Path) -> tuple[Path, Path]:
-    """``changes_reviewed.geojson`` / ``.csv``: the regions with class, severity, comment,
-    reviewer and time as properties."""
-    attached = attach(run_dir, reviews)
-    doc = json.loads((run_dir / "changes.geojson").read_text())
-    for f in doc["features"]:
-        r = attached.get(int(f["properties"]["id"]))
-        f["properties"].update({"class": r.change_class if r else "", "severity": r.severity if r else 0,
-                                "comment": r.comment if r else "", "reviewer": r.reviewer if r else "",
-                                "reviewed_at": r.time if r else "", "reviewed": bool(r and r.reviewed)})
+    """``changes_reviewed.geojson`` / ``.csv``: the reviewed region list (detected regions and the
+    inspector's own) with class, severity, comment, reviewer, time and source as properties."""
+    from pyproj import Transformer
+
+    run = json.loads((Path(run_dir) / "run.json").read_text())
+    to_ll = Transformer.from_crs(int(run.get("crs_epsg") or 4326), 4326, always_xy=True)
+    rows, attached = reviewed_regions(run_dir, reviews)
+    features = []
+    for row in rows:
+        rid = int(row["id"])
+        r = attached.get(rid)
+        props = {k: v for k, v in row.items() if k != "geometry" and not (isinstance(v, float) and v != v)}
+        props.update({"class": r.change_class if r else "", "severity": r.severity if r else 0,
+                      "comment": r.comment if r else "", "reviewer": r.reviewer if r else "",
+                      "reviewed_at": r.time if r else "", "reviewed": bool(r and r.reviewed)})
+        geom = mapping(_reproject(shape(row["geometry"]), to_ll))
+        features.append({"type": "Feature", "geometry": geom, "properties": props})
+    doc = {"type": "FeatureCollection", "features": features}
     gj = out_dir / "changes_reviewed.geojson"
     write_text_atomic(gj, json.dumps(doc))
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    keys = ["id", "area_m2", "centroid_e", "centroid_n", "lat", "lon", "mean_d", "max_d", "class", "severity",
-            "comment", "reviewer", "reviewed_at"]
+    keys = ["id", "source", "area_m2", "centroid_e", "centroid_n", "lat", "lon", "mean_d", "max_d", "class",
+            "severity", "comment", "reviewer", "reviewed_at"]
     w.writerow(keys)
-    for f in doc["features"]:
+    for f in features:
         w.writerow([f["properties"].get(k, "") for k in keys])
     cp = out_dir / "changes_reviewed.csv"
     write_text_atomic(cp, buf.getvalue())

@@ -36,6 +36,22 @@ from .worker import Worker
 ORG, APP = "WaterwayInspector", "Waterway Inspector"
 
 
+def shape_area(geometry: dict) -> float:
+    from shapely.geometry import shape
+
+    return float(shape(geometry).area)
+
+
+def outline(geometry: dict) -> np.ndarray:
+    """Exterior rings of a polygon or multipolygon as one NaN-separated (N, 2) array."""
+    from shapely.geometry import shape
+
+    g = shape(geometry)
+    parts = list(g.geoms) if hasattr(g, "geoms") else [g]
+    rings = [np.vstack([np.asarray(p.exterior.coords), [[np.nan, np.nan]]]) for p in parts if not p.is_empty]
+    return np.vstack(rings) if rings else np.zeros((0, 2))
+
+
 class ProgressWidget(QWidget):
     """Permanent status-bar widget: step, percent and Cancel ("Cancelling…" until stopped)."""
 
@@ -93,6 +109,7 @@ class MainWindow(QMainWindow):
         self.threshold_worker: Worker | None = None
         self.reviews = None
         self.attached: dict = {}
+        self.review_rows: list[dict] = []
         self.review_index = -1
         self._pending_threshold: float | None = None
         self.crs: WorkingCRS | None = None
@@ -213,6 +230,12 @@ class MainWindow(QMainWindow):
         self.change.prev_button.clicked.connect(lambda: self.review_step(-1))
         self.change.next_button.clicked.connect(lambda: self.review_step(1))
         self.change.review_apply.clicked.connect(self.review_save)
+        self.change.draw_button.clicked.connect(lambda: self._start_sketch("polygon"))
+        self.change.split_button.clicked.connect(lambda: self._start_sketch("line"))
+        self.change.merge_button.clicked.connect(self.review_merge)
+        self.change.delete_button.clicked.connect(self.review_delete)
+        self.map.sketch_finished.connect(self._sketch_done)
+        self.map.sketch_changed.connect(lambda n: self.change.show_sketch_state(self.map.sketch_kind, n))
         for key, step in ((QKeySequence(Qt.Key_PageDown), 1), (QKeySequence(Qt.Key_PageUp), -1)):
             act = QAction(self)
             act.setShortcut(key)
@@ -454,21 +477,38 @@ class MainWindow(QMainWindow):
 
     def load_review(self) -> None:
         """Read review.json and attach it to the current regions (by overlap)."""
-        from ..core.review import attach, load_reviews
+        from ..core.review import load_reviews
 
         self.reviews = load_reviews(self.review_path()) if self.data else None
-        self.attached = attach(self.data.run_dir, self.reviews) if self.data and self.data.regions else {}
-        self.change.set_regions(self.data.regions if self.data else [],
-                                {k: r.change_class for k, r in self.attached.items()})
         self.review_index = -1
+        self._refresh_reviews()
+
+    def _refresh_reviews(self, select_id: int | None = None) -> None:
+        """Recompute the reviewed region list (detected regions, minus those the inspector's own
+        regions replace, plus those) and show it; optionally make one region the current one."""
+        from ..core.review import reviewed_regions
+
+        if self.data and self.reviews is not None and (self.data.regions or self.reviews.edits()):
+            self.review_rows, self.attached = reviewed_regions(self.data.run_dir, self.reviews)
+        else:
+            self.review_rows, self.attached = [], {}
+        self.change.set_regions(self.review_rows, {k: r.change_class for k, r in self.attached.items()})
+        if select_id is not None:
+            ids = [int(r["id"]) for r in self.review_rows]
+            if select_id in ids:
+                self.review_index = ids.index(select_id)
+                self.review_step(0)
 
     def review_step(self, step: int) -> None:
-        """Go to the next/previous region (largest first) and show its review."""
-        if not self.data or not self.data.regions:
+        """Go to the next/previous region (largest first), show its review and outline it."""
+        if not self.review_rows:
             return
-        n = len(self.data.regions)
-        self.review_index = (self.review_index + step) % n if self.review_index >= 0 else (0 if step > 0 else n - 1)
-        r = self.data.regions[self.review_index]
+        n = len(self.review_rows)
+        if self.review_index < 0:
+            self.review_index = 0 if step >= 0 else n - 1
+        else:
+            self.review_index = (self.review_index + step) % n
+        r = self.review_rows[self.review_index]
         self.change.review_label.setText(self.tr("Region {0} of {1} (id {2}, {3:.1f} m²)").format(
             self.review_index + 1, n, r["id"], r["area_m2"]))
         rev = self.attached.get(int(r["id"]))
@@ -478,33 +518,119 @@ class MainWindow(QMainWindow):
         c.review_comment.setText(rev.comment if rev else "")
         self._zoom_region(int(r["id"]))
 
+    def _current_row(self) -> dict | None:
+        if not self.data or self.reviews is None or not (0 <= self.review_index < len(self.review_rows)):
+            return None
+        return self.review_rows[self.review_index]
+
+    def _save_reviews(self, what: str) -> bool:
+        """Write review.json atomically; on failure say so and keep the window as it was."""
+        try:
+            self.reviews.save(self.review_path())
+        except Exception as exc:  # noqa: BLE001 - shown to the user
+            self.error(self.tr("Could not save the review: {0}").format(exc))
+            return False
+        self.log.log(what)
+        return True
+
     def review_save(self) -> None:
         """Store the current region's class/severity/comment, atomically, in review.json."""
-        from ..core.review import region_geometries
-
-        if not self.data or self.review_index < 0:
+        row = self._current_row()
+        if row is None:
             return
-        rid = int(self.data.regions[self.review_index]["id"])
-        geom = region_geometries(self.data.run_dir)[rid]
         c = self.change
         try:
-            rev = self.reviews.set(geom, c.review_class.currentData(), c.review_severity.value(),
-                                   c.review_comment.text(), reviewer=os.environ.get("USER", ""))
-            self.reviews.save(self.review_path())
+            rev = self.reviews.set(row["geometry"], c.review_class.currentData(), c.review_severity.value(),
+                                   c.review_comment.text(), reviewer=os.environ.get("USER", ""),
+                                   source=row["source"])
         except Exception as exc:  # noqa: BLE001 - shown to the user
             self.error(str(exc))
             return
-        self.attached[rid] = rev
-        self.change.set_regions(self.data.regions, {k: r.change_class for k, r in self.attached.items()})
-        self.log.log(f"review saved: region {rid}: {rev.change_class} severity {rev.severity}")
+        if self._save_reviews(f"review saved: region {row['id']}: {rev.change_class} severity {rev.severity}"):
+            self.attached[int(row["id"])] = rev
+            self.change.set_regions(self.review_rows, {k: r.change_class for k, r in self.attached.items()})
+
+    def _start_sketch(self, kind: str) -> None:
+        if not self.data:
+            return
+        if kind == "line" and self._current_row() is None:
+            self.error(self.tr("Choose the region to split first (Next/Previous or the table)."))
+            return
+        self.map.start_sketch(kind)
+
+    def _sketch_done(self, kind: str, points: list) -> None:
+        """A drawn polygon becomes a new region; a cut line splits the current region."""
+        from ..core.review import ReviewError
+
+        user = os.environ.get("USER", "")
+        try:
+            if kind == "polygon":
+                new = [self.reviews.add_manual(points, reviewer=user)]
+                what = f"region drawn by hand: {shape_area(new[0].geometry):.1f} m²"
+            else:
+                row = self._current_row()
+                if row is None:
+                    return
+                new = self.reviews.split(row["geometry"], points, reviewer=user)
+                what = f"region {row['id']} split in {len(new)} parts"
+        except ReviewError as exc:
+            self.error(exc.one_line())
+            return
+        if self._save_reviews(what):
+            self._refresh_reviews(self._id_of(new[0]))
+
+    def review_merge(self) -> None:
+        """Merge the regions selected in the table into one."""
+        from ..core.review import ReviewError
+
+        ids = self.change.selected_ids()
+        rows = {int(r["id"]): r for r in self.review_rows}
+        try:
+            merged = self.reviews.merge([rows[i]["geometry"] for i in ids if i in rows],
+                                        reviewer=os.environ.get("USER", ""))
+        except ReviewError as exc:
+            self.error(exc.one_line())
+            return
+        if self._save_reviews(f"regions {', '.join(map(str, ids))} merged"):
+            self._refresh_reviews(self._id_of(merged))
+
+    def review_delete(self) -> None:
+        """Delete the current region if the inspector made it (drawn, merged or split)."""
+        row = self._current_row()
+        if row is None or row["source"] == "detected":
+            self.error(self.tr("Only regions drawn, merged or split by the inspector can be deleted; "
+                               "mark a detected region as a false alarm instead."))
+            return
+        if self.reviews.remove_edit(row["geometry"]) and self._save_reviews(f"region {row['id']} deleted"):
+            self.review_index = -1
+            self.map.highlight_polygon(None)
+            self._refresh_reviews()
+
+    def _id_of(self, review) -> int | None:
+        for rid, rev in self.attached.items():
+            if rev is review:
+                return rid
+        from ..core.review import reviewed_regions
+
+        _rows, attached = reviewed_regions(self.data.run_dir, self.reviews)
+        return next((rid for rid, rev in attached.items() if rev is review), None)
 
     def _weights(self, weights: tuple) -> None:
         self.project.weights = tuple(weights)
         self.run_steps(("detect",))
 
     def _zoom_region(self, rid: int) -> None:
+        """Zoom the map to a region and outline it."""
         if self.data is None:
             return
+        for k, r in enumerate(self.review_rows):
+            if int(r["id"]) == rid:
+                self.map.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
+                self.map.highlight_polygon(outline(r["geometry"]))
+                if self.review_index != k:
+                    self.review_index = k
+                    self.review_step(0)
+                return
         for r in self.data.regions:
             if r["id"] == rid:
                 self.map.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))

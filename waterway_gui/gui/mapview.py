@@ -38,6 +38,8 @@ class MapView(pg.GraphicsLayoutWidget):
     """World-coordinate map (x = easting, y = northing, north up)."""
 
     cursor_moved = Signal(float, float)
+    sketch_finished = Signal(str, list)  # "polygon" | "line", [(easting, northing), ...]
+    sketch_changed = Signal(int)  # number of points so far (-1: sketch ended)
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
@@ -60,15 +62,22 @@ class MapView(pg.GraphicsLayoutWidget):
         self.divider.setVisible(False)
         self.plot.addItem(self.divider)
         self.footprint_items: list[pg.PlotDataItem] = []
-        self.highlight = pg.PlotDataItem(pen=pg.mkPen((0, 230, 255), width=3))
+        self.highlight = pg.PlotDataItem(pen=pg.mkPen((0, 230, 255), width=3), connect="finite")
         self.highlight.setZValue(40)
         self.plot.addItem(self.highlight)
+        self.sketch_item = pg.PlotDataItem(pen=pg.mkPen((255, 235, 59), width=2, style=Qt.DashLine),
+                                           symbol="o", symbolSize=7, symbolBrush=(255, 235, 59))
+        self.sketch_item.setZValue(50)
+        self.plot.addItem(self.sketch_item)
+        self.sketch_kind: str | None = None
+        self.sketch_points: list[tuple[float, float]] = []
         self.mode = "after"
         self.data: RunData | None = None
         self.d8: np.ndarray | None = None
         self.lut = np.zeros((256, 4), np.uint8)
         self.divider.sigPositionChanged.connect(self.compose)
         self.scene().sigMouseMoved.connect(self._mouse)
+        self.scene().sigMouseClicked.connect(self._clicked)
 
     def set_data(self, data: RunData) -> None:
         """Show a run: DOMs, change magnitude and footprints."""
@@ -181,8 +190,78 @@ class MapView(pg.GraphicsLayoutWidget):
         m = max(w, h) * pad + 5
         self.vb.setRange(QRectF(bounds[0] - m, bounds[1] - m, w + 2 * m, h + 2 * m), padding=0)
 
+    # -- sketching: a polygon (a region drawn by hand) or a polyline (a cut line) ---------------
+    def start_sketch(self, kind: str) -> None:
+        """Collect points from left clicks; double click or Enter ends, Backspace undoes, Esc cancels."""
+        self.sketch_kind, self.sketch_points = kind, []
+        self.sketch_item.setData([], [])
+        self.setCursor(Qt.CrossCursor)
+        self.setFocus()
+        self.sketch_changed.emit(0)
+
+    def add_sketch_point(self, x: float, y: float) -> None:
+        if self.sketch_kind is None:
+            return
+        self.sketch_points.append((float(x), float(y)))
+        self._draw_sketch()
+
+    def finish_sketch(self) -> None:
+        """End the sketch and hand its points on (nothing if too few for its kind)."""
+        kind, pts = self.sketch_kind, list(self.sketch_points)
+        self.cancel_sketch()
+        if kind is not None and len(pts) >= (3 if kind == "polygon" else 2):
+            self.sketch_finished.emit(kind, pts)
+
+    def cancel_sketch(self) -> None:
+        self.sketch_kind, self.sketch_points = None, []
+        self.sketch_item.setData([], [])
+        self.unsetCursor()
+        self.sketch_changed.emit(-1)
+
+    def _draw_sketch(self) -> None:
+        pts = list(self.sketch_points)
+        if self.sketch_kind == "polygon" and len(pts) > 2:
+            pts.append(pts[0])
+        xy = np.asarray(pts, float).reshape(-1, 2)
+        self.sketch_item.setData(xy[:, 0], xy[:, 1])
+        self.sketch_changed.emit(len(self.sketch_points))
+
+    def _clicked(self, ev) -> None:
+        if self.sketch_kind is None or ev.button() != Qt.LeftButton:
+            return
+        if not self.plot.sceneBoundingRect().contains(ev.scenePos()):
+            return
+        ev.accept()
+        if ev.double():
+            return  # handled by mouseDoubleClickEvent
+        p = self.vb.mapSceneToView(ev.scenePos())
+        self.add_sketch_point(p.x(), p.y())
+
+    def mouseDoubleClickEvent(self, ev) -> None:
+        """A double click ends a sketch (Qt turns the second press of a double click into this
+        event, so the click before it has already placed the last point)."""
+        if self.sketch_kind is not None and ev.button() == Qt.LeftButton:
+            ev.accept()
+            self.finish_sketch()
+            return
+        super().mouseDoubleClickEvent(ev)
+
     def keyPressEvent(self, ev) -> None:
-        """Arrow keys nudge the swipe divider (Shift: ten times further)."""
+        """Sketch keys (Enter, Backspace, Esc) while sketching; else arrow keys nudge the swipe
+        divider (Shift: ten times further)."""
+        if self.sketch_kind is not None:
+            if ev.key() in (Qt.Key_Return, Qt.Key_Enter):
+                self.finish_sketch()
+            elif ev.key() == Qt.Key_Escape:
+                self.cancel_sketch()
+            elif ev.key() == Qt.Key_Backspace and self.sketch_points:
+                self.sketch_points.pop()
+                self._draw_sketch()
+            else:
+                super().keyPressEvent(ev)
+                return
+            ev.accept()
+            return
         if self.mode == "swipe" and ev.key() in (Qt.Key_Left, Qt.Key_Right) and self.data:
             view = self.data.before or self.data.after
             step = view.pixel * (10 if ev.modifiers() & Qt.ShiftModifier else 1) * 4

@@ -272,6 +272,7 @@ class ChangePane(QWidget):
                                               self.tr("mean D"), self.tr("review")])
         self.table.setEditTriggers(QAbstractItemView.NoEditTriggers)
         self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
+        self.table.setSelectionMode(QAbstractItemView.ExtendedSelection)
         self.table.verticalHeader().setVisible(False)
         self.table.cellClicked.connect(lambda r, _c: self.region_clicked.emit(int(self.table.item(r, 0).text())))
         form = QFormLayout()
@@ -300,6 +301,17 @@ class ChangePane(QWidget):
         self.review_comment = QLineEdit()
         self.review_comment.setPlaceholderText(self.tr("comment"))
         self.review_apply = QPushButton(self.tr("Save review"))
+        self.draw_button = QPushButton(self.tr("Draw region"))
+        self.draw_button.setToolTip(self.tr("Draw a region the detector missed: click its corners on the map, "
+                                            "double-click or Enter to finish, Esc to cancel"))
+        self.split_button = QPushButton(self.tr("Split"))
+        self.split_button.setToolTip(self.tr("Cut the current region in parts along a line drawn across it"))
+        self.merge_button = QPushButton(self.tr("Merge selected"))
+        self.merge_button.setToolTip(self.tr("Merge the regions selected in the table (Ctrl+click) into one"))
+        self.delete_button = QPushButton(self.tr("Delete"))
+        self.delete_button.setToolTip(self.tr("Undo an edit: delete the current drawn, merged or split region"))
+        self.sketch_hint = QLabel()
+        self.sketch_hint.setWordWrap(True)
         rl = QFormLayout(self.review_box)
         nav = QHBoxLayout()
         nav.addWidget(self.prev_button)
@@ -310,6 +322,11 @@ class ChangePane(QWidget):
         rl.addRow(self.tr("Severity (1-3)"), self.review_severity)
         rl.addRow(self.tr("Comment"), self.review_comment)
         rl.addRow(self.review_apply)
+        edit_row = QHBoxLayout()
+        for b in (self.draw_button, self.split_button, self.merge_button, self.delete_button):
+            edit_row.addWidget(b)
+        rl.addRow(edit_row)
+        rl.addRow(self.sketch_hint)
         lay = QVBoxLayout(self)
         lay.addLayout(form)
         lay.addWidget(box)
@@ -383,14 +400,36 @@ class ChangePane(QWidget):
         self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>" + "<br>".join(cells))
 
     def set_regions(self, rows: list[dict], classes: dict[int, str] | None = None) -> None:
+        """Fill the region table; inspector-made regions are marked (drawn, merged, split)."""
         classes = classes or {}
+        made = {"manual": self.tr("drawn"), "merged": self.tr("merged"), "split": self.tr("split")}
         self.table.setRowCount(len(rows))
         for i, r in enumerate(rows):
+            review = self.class_label(classes.get(int(r["id"]), ""))
+            if r.get("source") in made:
+                review = f"{review} ({made[r['source']]})" if review else made[r["source"]]
+            mean_d = float(r["mean_d"])
             for j, v in enumerate((str(r["id"]), f"{r['area_m2']:.1f}", f"{r['centroid_e']:.1f}",
-                                   f"{r['centroid_n']:.1f}", f"{r['mean_d']:.1f}",
-                                   self.class_label(classes.get(int(r["id"]), "")))):
+                                   f"{r['centroid_n']:.1f}", f"{mean_d:.1f}" if mean_d == mean_d else "—", review)):
                 self.table.setItem(i, j, QTableWidgetItem(v))
         self.table.resizeColumnsToContents()
+
+    def selected_ids(self) -> list[int]:
+        """Ids of the regions selected in the table, in table order."""
+        rows = sorted({ix.row() for ix in self.table.selectionModel().selectedRows()})
+        return [int(self.table.item(r, 0).text()) for r in rows]
+
+    def show_sketch_state(self, kind: str | None, points: int) -> None:
+        """Tell the inspector what the map expects while a region or a cut line is drawn."""
+        if kind is None or points < 0:
+            self.sketch_hint.setText("")
+        elif kind == "polygon":
+            self.sketch_hint.setText(self.tr("Drawing a region: {0} point(s). Click the corners on the map; "
+                                             "double-click or Enter to finish, Backspace to undo, Esc to cancel.")
+                                     .format(points))
+        else:
+            self.sketch_hint.setText(self.tr("Cut line: {0} point(s). Click across the region; double-click or "
+                                             "Enter to cut, Esc to cancel.").format(points))
 
 
 def quick_figures(d8: np.ndarray, valid: np.ndarray, threshold: float, pixel_m: float,
