@@ -166,3 +166,21 @@ def test_bad_run_folder_is_a_dialog_not_a_crash(qtbot, window, tmp_path):
     (tmp_path / "run.json").write_text("{not json")
     window.open_path(tmp_path / "nope.wwi")
     assert "nope.wwi" in window._last_error.text()
+
+
+def test_output_crs_choice_reaches_the_run_config(qtbot, window, sim_small, tmp_path):
+    """Process > Output CRS: the choice is saved with the project and passed to the pipeline."""
+    from waterway_gui.core.project import load_project
+
+    window.project = Project(before=str(sim_small / "before"), after=str(sim_small / "after"),
+                             run_dir=str(tmp_path / "run"))
+    codes = [c for c, _ in window.crs_choices()]
+    assert None in codes and 4490 in codes and 4547 in codes
+    label = dict(window.crs_choices())[4547]
+    assert "114" in label
+    window.choose_crs(code=4490)
+    assert window.run_config().crs_epsg == 4490
+    path = window.project.save(tmp_path / "p.wwi")
+    assert load_project(path).crs_epsg == 4490
+    window.choose_crs(code=None)
+    assert window.run_config().crs_epsg is None

@@ -129,8 +129,36 @@ def test_output_crs_cgcs2000_gauss_kruger_lands_where_utm_lands(exact_dom, sim_e
     assert len(d) > 20 and np.median(d) < 0.5
 
 
-def test_geographic_output_crs_is_refused_clearly(sim_small):
+def test_geographic_output_crs_is_computed_in_its_gauss_kruger_zone(sim_small):
+    """EPSG:4490 output: the survey is computed in the CGCS2000 3-degree zone of its longitude."""
+    s = read_survey(sim_small / "before", crs_epsg=4490)
+    lon = np.mean([x.lon for x in s.exposures])
+    assert s.crs.epsg == 4534 + (round(lon / 3) * 3 - 75) // 3 == 4547
+
+
+def test_unsupported_geographic_crs_is_refused_clearly(sim_small):
     from waterway_gui.core.errors import SurveyError
 
-    with pytest.raises(SurveyError, match="not a projected CRS"):
-        read_survey(sim_small / "before", crs_epsg=4490)
+    with pytest.raises(SurveyError, match="neither a projected CRS"):
+        read_survey(sim_small / "before", crs_epsg=4214)
+
+
+def test_dom_reprojected_to_cgcs2000_geographic_lands_where_utm_lands(exact_dom, tmp_path):
+    """The EPSG:4490 deliverable of a DOM: same place (block shifts against the UTM DOM), same
+    coverage, tiled with a mask and overviews."""
+    from waterway_gui.core.deliver import reproject_raster
+
+    _, _, utm_path, _ = exact_dom
+    geo = tmp_path / "dom_epsg4490.tif"
+    reproject_raster(utm_path, geo, 4490, rasterio.enums.Resampling.bilinear)
+    with rasterio.open(geo) as g, rasterio.open(utm_path) as u:
+        assert g.crs.to_epsg() == 4490 and g.crs.is_geographic
+        assert g.profile["tiled"] and g.overviews(1)
+        assert abs(g.res[0] * 111_000 * np.cos(np.radians(30)) - u.res[0]) < 0.3 * u.res[0]
+        lat = np.radians((g.bounds.bottom + g.bounds.top) / 2)
+        px_m2 = g.res[0] * 111_320 * np.cos(lat) * g.res[1] * 110_574
+        cover_g = (g.read_masks(1) > 0).sum() * px_m2
+        cover_u = (u.read_masks(1) > 0).sum() * u.res[0] * u.res[1]
+        assert abs(cover_g - cover_u) < 0.03 * cover_u, (cover_g, cover_u)
+    d = _dom_vs_truth(utm_path, geo)
+    assert len(d) > 20 and np.median(d) < 0.5

@@ -30,7 +30,9 @@ def main() -> int:
         else:
             missing.append(src)
     ElementTree(tree.getroot()).write(TS, encoding="utf-8", xml_declaration=True)
-    subprocess.run(["pyside6-lrelease", str(TS), "-qm", str(TS.with_suffix(".qm"))], check=True)
+    lrelease = Path(sys.executable).with_name("pyside6-lrelease")
+    subprocess.run([str(lrelease) if lrelease.exists() else "pyside6-lrelease", str(TS), "-qm",
+                    str(TS.with_suffix(".qm"))], check=True)
     for m in missing:
         print(f"untranslated: {m!r}")
     return 1 if missing else 0

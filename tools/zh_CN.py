@@ -111,4 +111,31 @@ ZH_CN = {
     "Severity (1-3)": "严重程度 (1-3)",
     "Comment": "备注",
     "Region {0} of {1} (id {2}, {3:.1f} m²)": "第 {0} / {1} 个区域（编号 {2}，{3:.1f} m²）",
+    "Draw region": "手绘区域",
+    "Draw a region the detector missed: click its corners on the map, double-click or Enter to finish, Esc to cancel":
+        "手绘漏检区域：在地图上依次点击其角点，双击或按回车结束，按 Esc 取消",
+    "Split": "拆分",
+    "Cut the current region in parts along a line drawn across it": "沿穿过当前区域绘制的线将其拆分",
+    "Merge selected": "合并所选",
+    "Merge the regions selected in the table (Ctrl+click) into one": "将表中所选区域（Ctrl+单击）合并为一个",
+    "Delete": "删除",
+    "Undo an edit: delete the current drawn, merged or split region": "撤销编辑：删除当前手绘、合并或拆分的区域",
+    "drawn": "手绘",
+    "merged": "合并",
+    "split": "拆分",
+    "Drawing a region: {0} point(s). Click the corners on the map; double-click or Enter to finish, Backspace to undo, Esc to cancel.":
+        "正在绘制区域：{0} 个点。在地图上点击角点；双击或按回车结束，退格键撤销，Esc 取消。",
+    "Cut line: {0} point(s). Click across the region; double-click or Enter to cut, Esc to cancel.":
+        "拆分线：{0} 个点。在区域上横穿点击；双击或按回车拆分，Esc 取消。",
+    "Output C&RS...": "输出坐标系(&R)...",
+    "UTM zone of the survey (WGS 84, automatic)": "测区所在 UTM 带（WGS 84，自动）",
+    "CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)": "CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）",
+    "EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E": "EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E",
+    "Output CRS": "输出坐标系",
+    "DOMs, change rasters and polygons are written in:": "正射影像、变化栅格和多边形的输出坐标系：",
+    "Could not save the review: {0}": "无法保存审核结果：{0}",
+    "Choose the region to split first (Next/Previous or the table).": "请先选择要拆分的区域（上一个/下一个或在表中选择）。",
+    "Only regions drawn, merged or split by the inspector can be deleted; mark a detected region as a false alarm instead.":
+        "只能删除巡检人员手绘、合并或拆分的区域；检测到的区域请标记为误报。",
+
 }

@@ -127,10 +127,12 @@ def _print_run(doc: dict, out) -> None:
         for r in reps[:20]:
             print(f"  {r['image']}: {r['problem']} -> {r['action']}")
     print(f"co-registration shift {f['coreg_shift_px'][0]:+.2f},{f['coreg_shift_px'][1]:+.2f} px, residual "
-          f"{f['coreg_residual_px']}; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
+          f"{'n/a' if f['coreg_residual_px'] is None else format(f['coreg_residual_px'], '.2f')} px; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
           f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
-    print(f"outputs in {out}: before_dom.tif after_dom.tif change_magnitude.tif change_mask.tif "
-          "change_color.tif changes.geojson changes.csv report.pdf run.json")
+    print(f"outputs in {out} (EPSG:{doc['crs_epsg']}): before_dom.tif after_dom.tif change_magnitude.tif "
+          "change_mask.tif change_color.tif changes.geojson changes.csv report.pdf run.json")
+    if doc.get("deliverables"):
+        print(f"in the output CRS EPSG:{doc['output_crs_epsg']}: {' '.join(doc['deliverables'])}")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -211,7 +213,9 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s.add_argument("--pos", help="POS CSV (e.g. refined) instead of the image metadata")
         s.add_argument("--ground-elevation", type=float, help="ground/water elevation (m)")
         s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
-        s.add_argument("--crs", help="output CRS, projected, e.g. EPSG:4547 (default: UTM zone)")
+        s.add_argument("--crs", help="output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or "
+                       "geographic EPSG:4490 (CGCS2000) / EPSG:4326, computed in the matching GK / UTM "
+                       "zone and reprojected (default: UTM zone)")
         if name == "ortho":
             s.add_argument("--out", required=True)
             s.add_argument("--gsd", type=float, help="output ground sampling distance (m)")
@@ -240,7 +244,9 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
                        help="POS refinement method")
         s.add_argument("--gsd", type=float)
         s.add_argument("--title", help="waterway / reach name for the report")
-        s.add_argument("--crs", help="output CRS, projected, e.g. EPSG:4547 (default: UTM zone)")
+        s.add_argument("--crs", help="output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or "
+                       "geographic EPSG:4490 (CGCS2000) / EPSG:4326, computed in the matching GK / UTM "
+                       "zone and reprojected (default: UTM zone)")
         _add_detect_options(s)
         s.set_defaults(func=func)
 

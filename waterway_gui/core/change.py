@@ -598,6 +598,9 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
             "class_bounds": res.class_bounds})
         doc.setdefault("parameters", {}).setdefault("change", {})["threshold"] = res.threshold
         write_text_atomic(run_json, json.dumps(doc, indent=1, default=str))
+    from .deliver import refresh_change_outputs
+
+    refresh_change_outputs(outdir)
     return res
 
 

@@ -15,6 +15,30 @@ def utm_epsg(lat: float, lon: float) -> int:
     return (32600 if lat >= 0 else 32700) + zone
 
 
+def cgcs2000_gk3_epsg(lon: float) -> int:
+    """EPSG code of the CGCS2000 3-degree Gauss-Krüger zone (central-meridian codes
+    EPSG:4534-4554, CM 75 E to 135 E) whose central meridian is nearest to ``lon``."""
+    cm = int(round(lon / 3.0)) * 3
+    if not 75 <= cm <= 135:
+        from .errors import WaterwayError
+
+        raise WaterwayError(f"longitude {lon:.3f} is outside the CGCS2000 3-degree zones (75-135 E)")
+    return 4534 + (cm - 75) // 3
+
+
+GEOGRAPHIC_OUTPUTS = {4490: "CGCS2000", 4326: "WGS 84"}
+
+
+def processing_epsg(output_epsg: int, lat: float, lon: float) -> int:
+    """The projected CRS (metres) in which a run with a geographic output CRS is computed:
+    the CGCS2000 3-degree GK zone for EPSG:4490, the UTM zone for EPSG:4326."""
+    if output_epsg == 4490:
+        return cgcs2000_gk3_epsg(lon)
+    if output_epsg == 4326:
+        return utm_epsg(lat, lon)
+    raise ValueError(f"EPSG:{output_epsg} is not a supported geographic output CRS")
+
+
 @dataclass(frozen=True)
 class WorkingCRS:
     """A projected CRS in metres with conversions to and from WGS84 geographic coordinates."""

@@ -44,6 +44,7 @@ class RunConfig:
 
 
 STEPS = ("refine", "dom", "detect", "report")
+GEOGRAPHIC_OUTPUTS = (4490, 4326)
 EPOCHS = ("before", "after")
 
 
@@ -185,9 +186,17 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
         figures.update(d.get("figures", {}))
         timings.update(d.get("timings_s", {}))
     dom = docs.get("dom", {})
+    work_epsg = dom.get("crs_epsg", figures.get("before_crs_epsg"))
     doc = {"software": f"waterway-inspector {__version__}", "parameters": _jsonable(asdict(cfg)),
-           "crs_epsg": dom.get("crs_epsg", figures.get("before_crs_epsg")), "gsd": dom.get("gsd"),
+           "crs_epsg": work_epsg, "output_crs_epsg": cfg.crs_epsg or work_epsg, "gsd": dom.get("gsd"),
            "grid": dom.get("grid"), "timings_s": timings, "figures": figures}
+    if cfg.crs_epsg in GEOGRAPHIC_OUTPUTS and ({"dom", "detect"} & set(steps)):
+        from .deliver import export_output_crs
+
+        t0 = time.perf_counter()
+        written = export_output_crs(out, int(cfg.crs_epsg), progress=progress.for_step("export"))
+        doc["deliverables"] = [p.name for p in written]
+        doc["timings_s"]["export"] = time.perf_counter() - t0
     write_text_atomic(out / "run.json", json.dumps(doc, indent=1, default=str))
     if "report" in steps and (out / "change_color.tif").exists():
         from .report import build_report

@@ -33,6 +33,7 @@ class Project:
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     min_area_m2: float = 4.0
     normalize: bool = True
+    crs_epsg: int | None = None
     view: dict = field(default_factory=dict)
     path: str | None = None
 

@@ -284,7 +284,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     story += [Paragraph(T("Change report: {0}").format(reach), S["h1"])]
     tb = [[T("Before survey"), str(f.get("before_start", "n/a"))[:19], T("After survey"), str(f.get("after_start", "n/a"))[:19]],
           [T("Operator"), operator or "—", T("Report date"), dt.date.today().isoformat()],
-          [T("Software"), run.get("software", f"waterway-inspector {__version__}"), T("CRS"), f"EPSG:{epsg}"]]
+          [T("Software"), run.get("software", f"waterway-inspector {__version__}"), T("CRS"), _crs_text(run, T)]]
     story += [_table(tb, [28 * mm, 58 * mm, 28 * mm, 58 * mm], header=False, font=8, face=face), Spacer(1, 4 * mm)]
     n_reg = int(f.get("regions", len(regions)))
     area = float(f.get("changed_area_m2", sum(float(r["area_m2"]) for r in regions)))
@@ -379,6 +379,21 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
         doc.build(story, onFirstPage=footer, onLaterPages=footer)
     progress.update(1.0, "report written")
     return out
+
+
+def _crs_text(run: dict, T) -> str:
+    """The CRS line: the output CRS, and the projected CRS the run was computed in if different."""
+    from pyproj import CRS
+
+    work, out = run.get("crs_epsg"), run.get("output_crs_epsg") or run.get("crs_epsg")
+    try:
+        name = CRS.from_epsg(int(out)).name
+    except Exception:  # noqa: BLE001 - a name is a nicety
+        name = ""
+    text = f"EPSG:{out}" + (f" ({name})" if name else "")
+    if work and out and int(work) != int(out):
+        text += T("; computed in EPSG:{0}, deliverables *_epsg{1}.tif").format(work, out)
+    return text
 
 
 def _num(v) -> str:

@@ -67,6 +67,7 @@ ZH = {
     "erosion": "侵蚀", "scour": "冲刷", "deposition": "淤积", "rockfall / collapse": "落石 / 坍塌",
     "revetment or dike damage": "护岸或坝体损坏", "vegetation": "植被", "water-level effect": "水位影响",
     "false alarm": "误报", "other": "其他",
+    "; computed in EPSG:{0}, deliverables *_epsg{1}.tif": "；在 EPSG:{0} 中计算，成果为 *_epsg{1}.tif",
     "drawn": "手绘", "merged": "合并", "split": "拆分",
     "(drawn by the inspector)": "（巡检人员手绘）", "(merged by the inspector)": "（巡检人员合并）",
     "(a part split off by the inspector)": "（巡检人员拆分所得）",

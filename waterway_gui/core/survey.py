@@ -303,19 +303,27 @@ def _exposure_no_gps(meta: ImageMeta) -> Exposure:
 
 
 def working_crs(epsg: int | None, lat: np.ndarray, lon: np.ndarray) -> WorkingCRS:
-    """The output CRS when given (it must be projected, in metres), else the UTM zone."""
+    """The CRS the survey is computed in: the output CRS when it is projected (metres); for a
+    geographic output CRS (CGCS2000 EPSG:4490, WGS84 EPSG:4326) its projected companion
+    (CGCS2000 3-degree GK zone, UTM zone), the deliverables being reprojected at the end;
+    else the UTM zone."""
     if epsg is None:
         return WorkingCRS.for_points(lat, lon)
     from pyproj import CRS
     from pyproj.exceptions import CRSError
 
+    from .geodesy import GEOGRAPHIC_OUTPUTS, processing_epsg
+
     try:
         crs = CRS.from_epsg(int(epsg))
     except (CRSError, ValueError) as exc:
         raise SurveyError(f"unknown CRS EPSG:{epsg}") from exc
+    if int(epsg) in GEOGRAPHIC_OUTPUTS:
+        return WorkingCRS(processing_epsg(int(epsg), float(np.nanmean(lat)), float(np.nanmean(lon))))
     if not crs.is_projected or crs.axis_info[0].unit_name not in ("metre", "meter"):
-        raise SurveyError(f"EPSG:{epsg} ({crs.name}) is not a projected CRS in metres; choose e.g. "
-                          "UTM or a CGCS2000 Gauss-Krüger zone such as EPSG:4547")
+        raise SurveyError(f"EPSG:{epsg} ({crs.name}) is neither a projected CRS in metres nor a supported "
+                          "geographic one; choose UTM, a CGCS2000 Gauss-Krüger zone such as EPSG:4547, "
+                          "or CGCS2000 geographic EPSG:4490")
     return WorkingCRS(int(epsg))
 
 

@@ -208,6 +208,8 @@ class MainWindow(QMainWindow):
         self.act_detect = self._action(p, self.tr("Detect &changes"), lambda: self.run_steps(("detect",)), "F7")
         self.act_all = self._action(p, self.tr("Run &all"), lambda: self.run_steps(("refine", "dom", "detect")), "F9")
         self.act_cancel = self._action(p, self.tr("&Cancel"), self.cancel, "Esc")
+        p.addSeparator()
+        self.act_crs = self._action(p, self.tr("Output C&RS..."), self.choose_crs)
         v = mb.addMenu(self.tr("&View"))
         for dock in self.docks.values():
             v.addAction(dock.toggleViewAction())
@@ -345,7 +347,10 @@ class MainWindow(QMainWindow):
         self.task_done.emit(name, False)
 
     def cancel(self) -> None:
-        if self.busy():
+        """Esc: end a sketch on the map if one is being drawn, else cancel the running task."""
+        if self.map.sketch_kind is not None:
+            self.map.cancel_sketch()
+        elif self.busy():
             self.worker.cancel()
 
     def error(self, line: str) -> None:
@@ -365,7 +370,34 @@ class MainWindow(QMainWindow):
         change = ChangeOptions(threshold=p.threshold, weights=tuple(p.weights), min_area_m2=p.min_area_m2,
                                normalize=p.normalize)
         return RunConfig(before=str(p.resolve(p.before)), after=str(p.resolve(p.after)), out=str(run_dir),
-                         refine=p.refine, gsd=p.gsd, dem=p.dem, change=change)
+                         refine=p.refine, gsd=p.gsd, dem=p.dem, change=change, crs_epsg=p.crs_epsg)
+
+    def crs_choices(self) -> list[tuple[int | None, str]]:
+        """Output CRS offered: UTM (automatic), CGCS2000 geographic, the CGCS2000 3-degree GK zones."""
+        out = [(None, self.tr("UTM zone of the survey (WGS 84, automatic)")),
+               (4490, self.tr("CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)"))]
+        for code in range(4534, 4555):
+            out.append((code, self.tr("EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E")
+                        .format(code, 75 + 3 * (code - 4534))))
+        return out
+
+    def choose_crs(self, _checked: bool = False, code: int | None | str = "ask") -> None:
+        """Choose the output CRS of the project (used by the next run of the pipeline)."""
+        choices = self.crs_choices()
+        if code == "ask":
+            from PySide6.QtWidgets import QInputDialog
+
+            labels = [t for _, t in choices]
+            current = next((k for k, (c, _) in enumerate(choices) if c == self.project.crs_epsg), 0)
+            label, ok = QInputDialog.getItem(self, self.tr("Output CRS"),
+                                             self.tr("DOMs, change rasters and polygons are written in:"),
+                                             labels, current, False)
+            if not ok:
+                return
+            code = choices[labels.index(label)][0]
+        self.project.crs_epsg = code
+        self.log.log(f"output CRS: {'UTM (automatic)' if code is None else f'EPSG:{code}'}; "
+                     "rerun the pipeline to apply it")
 
     def run_steps(self, steps: tuple[str, ...]) -> None:
         """Run pipeline steps in the worker, then (re)load the run folder."""
@@ -387,7 +419,8 @@ class MainWindow(QMainWindow):
         self.data = data
         self.crs = WorkingCRS(data.epsg)
         self.gsd_label.setText(self.tr("GSD {0:.3f} m").format(data.gsd))
-        self.epsg_label.setText(f"EPSG:{data.epsg}")
+        out_epsg = data.run.get("output_crs_epsg") or data.epsg
+        self.epsg_label.setText(f"EPSG:{data.epsg}" + (f" → EPSG:{out_epsg}" if out_epsg != data.epsg else ""))
         self.map.set_data(data)
         self.flight.set_data(data)
         self.residuals.set_data(data, "before")

@@ -3,235 +3,300 @@
 <context>
     <name>ChangePane</name>
     <message>
-        <location filename="../../gui/panes.py" line="225" />
+        <location filename="../../gui/panes.py" line="241" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="225" />
+        <location filename="../../gui/panes.py" line="241" />
         <source>swipe</source>
         <translation>卷帘</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="226" />
+        <location filename="../../gui/panes.py" line="242" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="226" />
+        <location filename="../../gui/panes.py" line="242" />
         <source>difference</source>
         <translation>差值</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="236" />
+        <location filename="../../gui/panes.py" line="252" />
         <source>Auto (Otsu)</source>
         <translation>自动（Otsu）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="246" />
+        <location filename="../../gui/panes.py" line="262" />
         <source>Apply weights</source>
         <translation>应用权重</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="255" />
+        <location filename="../../gui/panes.py" line="271" />
         <source>id</source>
         <translation>编号</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="255" />
+        <location filename="../../gui/panes.py" line="271" />
         <source>area m²</source>
         <translation>面积 m²</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="255" />
+        <location filename="../../gui/panes.py" line="271" />
         <source>E</source>
         <translation>东坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="255" />
+        <location filename="../../gui/panes.py" line="271" />
         <source>N</source>
         <translation>北坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="256" />
+        <location filename="../../gui/panes.py" line="272" />
         <source>mean D</source>
         <translation>平均 D</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="256" />
+        <location filename="../../gui/panes.py" line="272" />
         <source>review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="262" />
+        <location filename="../../gui/panes.py" line="279" />
         <source>View</source>
         <translation>视图</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="267" />
+        <location filename="../../gui/panes.py" line="284" />
         <source>Threshold D</source>
         <translation>阈值 D</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="268" />
+        <location filename="../../gui/panes.py" line="285" />
         <source>Band weights</source>
         <translation>波段权重</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="269" />
+        <location filename="../../gui/panes.py" line="286" />
         <source>Changed area</source>
         <translation>变化面积</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="270" />
+        <location filename="../../gui/panes.py" line="287" />
         <source>Regions</source>
         <translation>变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="271" />
+        <location filename="../../gui/panes.py" line="288" />
         <source>Legend</source>
         <translation>图例</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="274" />
+        <location filename="../../gui/panes.py" line="291" />
         <source>Review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="275" />
+        <location filename="../../gui/panes.py" line="292" />
         <source>No region selected.</source>
         <translation>未选择区域。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="276" />
+        <location filename="../../gui/panes.py" line="293" />
         <source>Previous</source>
         <translation>上一个</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="277" />
+        <location filename="../../gui/panes.py" line="294" />
         <source>Next</source>
         <translation>下一个</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="279" />
+        <location filename="../../gui/panes.py" line="296" />
         <source>(unreviewed)</source>
         <translation>（未核查）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="285" />
+        <location filename="../../gui/panes.py" line="302" />
         <source>comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="286" />
+        <location filename="../../gui/panes.py" line="303" />
         <source>Save review</source>
         <translation>保存核查</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="293" />
+        <location filename="../../gui/panes.py" line="304" />
+        <source>Draw region</source>
+        <translation>手绘区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="305" />
+        <source>Draw a region the detector missed: click its corners on the map, double-click or Enter to finish, Esc to cancel</source>
+        <translation>手绘漏检区域：在地图上依次点击其角点，双击或按回车结束，按 Esc 取消</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="307" />
+        <source>Split</source>
+        <translation>拆分</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="308" />
+        <source>Cut the current region in parts along a line drawn across it</source>
+        <translation>沿穿过当前区域绘制的线将其拆分</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="309" />
+        <source>Merge selected</source>
+        <translation>合并所选</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="310" />
+        <source>Merge the regions selected in the table (Ctrl+click) into one</source>
+        <translation>将表中所选区域（Ctrl+单击）合并为一个</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="311" />
+        <source>Delete</source>
+        <translation>删除</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="312" />
+        <source>Undo an edit: delete the current drawn, merged or split region</source>
+        <translation>撤销编辑：删除当前手绘、合并或拆分的区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="321" />
         <source>Class</source>
         <translation>类别</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="294" />
+        <location filename="../../gui/panes.py" line="322" />
         <source>Severity (1-3)</source>
         <translation>严重程度 (1-3)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="295" />
+        <location filename="../../gui/panes.py" line="323" />
         <source>Comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="313" />
+        <location filename="../../gui/panes.py" line="346" />
         <source>erosion</source>
         <translation>冲刷侵蚀</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="313" />
+        <location filename="../../gui/panes.py" line="346" />
         <source>scour</source>
         <translation>淘刷</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="313" />
+        <location filename="../../gui/panes.py" line="346" />
         <source>deposition</source>
         <translation>淤积</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="314" />
+        <location filename="../../gui/panes.py" line="347" />
         <source>rockfall / collapse</source>
         <translation>落石 / 坍塌</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="315" />
+        <location filename="../../gui/panes.py" line="348" />
         <source>revetment or dike damage</source>
         <translation>护岸或丁坝损毁</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="316" />
+        <location filename="../../gui/panes.py" line="349" />
         <source>vegetation</source>
         <translation>植被</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="316" />
+        <location filename="../../gui/panes.py" line="349" />
         <source>water-level effect</source>
         <translation>水位影响</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="317" />
+        <location filename="../../gui/panes.py" line="350" />
         <source>false alarm</source>
         <translation>误报</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="317" />
+        <location filename="../../gui/panes.py" line="350" />
         <source>other</source>
         <translation>其他</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="357" />
+        <location filename="../../gui/panes.py" line="390" />
         <source>{0:,.1f} m² ({1:.2f} % of the common coverage)</source>
         <translation>{0:,.1f} m²（占共同覆盖区的 {1:.2f} %）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="367" />
+        <location filename="../../gui/panes.py" line="400" />
         <source>D above the threshold, light yellow to deep red:</source>
         <translation>高于阈值的 D，由浅黄到深红：</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="405" />
+        <source>drawn</source>
+        <translation>手绘</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="405" />
+        <source>merged</source>
+        <translation>合并</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="405" />
+        <source>split</source>
+        <translation>拆分</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="427" />
+        <source>Drawing a region: {0} point(s). Click the corners on the map; double-click or Enter to finish, Backspace to undo, Esc to cancel.</source>
+        <translation>正在绘制区域：{0} 个点。在地图上点击角点；双击或按回车结束，退格键撤销，Esc 取消。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="431" />
+        <source>Cut line: {0} point(s). Click across the region; double-click or Enter to cut, Esc to cancel.</source>
+        <translation>拆分线：{0} 个点。在区域上横穿点击；双击或按回车拆分，Esc 取消。</translation>
     </message>
 </context>
 <context>
     <name>FlightPathPane</name>
     <message>
-        <location filename="../../gui/panes.py" line="97" />
+        <location filename="../../gui/panes.py" line="113" />
         <source>Easting (m)</source>
         <translation>东坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="98" />
+        <location filename="../../gui/panes.py" line="114" />
         <source>Northing (m)</source>
         <translation>北坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="101" />
+        <location filename="../../gui/panes.py" line="117" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="102" />
+        <location filename="../../gui/panes.py" line="118" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="106" />
+        <location filename="../../gui/panes.py" line="122" />
         <source>Epoch</source>
         <translation>时相</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="125" />
+        <location filename="../../gui/panes.py" line="141" />
         <source>raw POS</source>
         <translation>原始 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="132" />
+        <location filename="../../gui/panes.py" line="148" />
         <source>refined POS</source>
         <translation>优化后 POS</translation>
     </message>
@@ -239,35 +304,35 @@
 <context>
     <name>LayersPane</name>
     <message>
-        <location filename="../../gui/panes.py" line="32" />
-        <location filename="../../gui/panes.py" line="80" />
+        <location filename="../../gui/panes.py" line="48" />
+        <location filename="../../gui/panes.py" line="96" />
         <source>Change map</source>
         <translation>变化图</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="32" />
-        <location filename="../../gui/panes.py" line="80" />
+        <location filename="../../gui/panes.py" line="48" />
+        <location filename="../../gui/panes.py" line="96" />
         <source>Footprints</source>
         <translation>像片覆盖范围</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="32" />
-        <location filename="../../gui/panes.py" line="80" />
+        <location filename="../../gui/panes.py" line="48" />
+        <location filename="../../gui/panes.py" line="96" />
         <source>DOMs (before/after)</source>
         <translation>正射影像（前/后）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="41" />
+        <location filename="../../gui/panes.py" line="57" />
         <source>Up</source>
         <translation>上移</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="41" />
+        <location filename="../../gui/panes.py" line="57" />
         <source>Down</source>
         <translation>下移</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="45" />
+        <location filename="../../gui/panes.py" line="61" />
         <source>Opacity</source>
         <translation>不透明度</translation>
     </message>
@@ -275,249 +340,294 @@
 <context>
     <name>MainWindow</name>
     <message>
-        <location filename="../../gui/main_window.py" line="79" />
+        <location filename="../../gui/main_window.py" line="104" />
         <source>Waterway Inspector</source>
         <translation>航道巡检 Waterway Inspector</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="99" />
+        <location filename="../../gui/main_window.py" line="125" />
         <source>Layers</source>
         <translation>图层</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="100" />
+        <location filename="../../gui/main_window.py" line="126" />
         <source>Flight path</source>
         <translation>航线</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="101" />
+        <location filename="../../gui/main_window.py" line="127" />
         <source>Change</source>
         <translation>变化</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="102" />
+        <location filename="../../gui/main_window.py" line="128" />
         <source>EKF residuals</source>
         <translation>EKF 残差</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="103" />
+        <location filename="../../gui/main_window.py" line="129" />
         <source>Log</source>
         <translation>日志</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="141" />
+        <location filename="../../gui/main_window.py" line="167" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="143" />
+        <location filename="../../gui/main_window.py" line="169" />
         <source>GSD —</source>
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="164" />
+        <location filename="../../gui/main_window.py" line="190" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="165" />
+        <location filename="../../gui/main_window.py" line="191" />
         <source>&amp;New project</source>
         <translation>新建项目(&amp;N)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="166" />
+        <location filename="../../gui/main_window.py" line="192" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="167" />
+        <location filename="../../gui/main_window.py" line="193" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="169" />
+        <location filename="../../gui/main_window.py" line="195" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="170" />
+        <location filename="../../gui/main_window.py" line="196" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="171" />
+        <location filename="../../gui/main_window.py" line="197" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="173" />
+        <location filename="../../gui/main_window.py" line="199" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="174" />
+        <location filename="../../gui/main_window.py" line="200" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="175" />
+        <location filename="../../gui/main_window.py" line="201" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="178" />
+        <location filename="../../gui/main_window.py" line="204" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="179" />
+        <location filename="../../gui/main_window.py" line="205" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="180" />
+        <location filename="../../gui/main_window.py" line="206" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="181" />
+        <location filename="../../gui/main_window.py" line="207" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="182" />
+        <location filename="../../gui/main_window.py" line="208" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="183" />
+        <location filename="../../gui/main_window.py" line="209" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="184" />
+        <location filename="../../gui/main_window.py" line="210" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="185" />
+        <location filename="../../gui/main_window.py" line="212" />
+        <source>Output C&amp;RS...</source>
+        <translation>输出坐标系(&amp;R)...</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="213" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="188" />
+        <location filename="../../gui/main_window.py" line="216" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="189" />
+        <location filename="../../gui/main_window.py" line="217" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="190" />
+        <location filename="../../gui/main_window.py" line="218" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="191" />
+        <location filename="../../gui/main_window.py" line="219" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="221" />
+        <location filename="../../gui/main_window.py" line="255" />
         <source>Open project</source>
         <translation>打开项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="221" />
-        <location filename="../../gui/main_window.py" line="249" />
+        <location filename="../../gui/main_window.py" line="255" />
+        <location filename="../../gui/main_window.py" line="283" />
         <source>Projects (*.wwi)</source>
         <translation>项目文件 (*.wwi)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="226" />
+        <location filename="../../gui/main_window.py" line="260" />
         <source>Open run folder</source>
         <translation>打开运行目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="248" />
+        <location filename="../../gui/main_window.py" line="282" />
         <source>Save project</source>
         <translation>保存项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="258" />
+        <location filename="../../gui/main_window.py" line="292" />
         <source>cannot save the project: {0}</source>
         <translation>无法保存项目：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="272" />
+        <location filename="../../gui/main_window.py" line="306" />
         <source>Image folder of the {0} survey</source>
         <translation>{0}航测的影像目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="284" />
+        <location filename="../../gui/main_window.py" line="318" />
         <source>A task is already running.</source>
         <translation>已有任务在运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="297" />
+        <location filename="../../gui/main_window.py" line="331" />
         <source>{0}: done</source>
         <translation>{0}：完成</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="305" />
+        <location filename="../../gui/main_window.py" line="339" />
         <source>{0}: failed</source>
         <translation>{0}：失败</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="311" />
+        <location filename="../../gui/main_window.py" line="345" />
         <source>{0}: cancelled</source>
         <translation>{0}：已取消</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="330" />
+        <location filename="../../gui/main_window.py" line="367" />
         <source>Add the before and the after survey first (File menu).</source>
         <translation>请先添加前期和后期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="357" />
+        <location filename="../../gui/main_window.py" line="377" />
+        <source>UTM zone of the survey (WGS 84, automatic)</source>
+        <translation>测区所在 UTM 带（WGS 84，自动）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="378" />
+        <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
+        <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="380" />
+        <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
+        <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="392" />
+        <source>Output CRS</source>
+        <translation>输出坐标系</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="393" />
+        <source>DOMs, change rasters and polygons are written in:</source>
+        <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="421" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="463" />
+        <location filename="../../gui/main_window.py" line="545" />
         <source>Region {0} of {1} (id {2}, {3:.1f} m²)</source>
         <translation>第 {0} / {1} 个区域（编号 {2}，{3:.1f} m²）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="530" />
+        <location filename="../../gui/main_window.py" line="564" />
+        <source>Could not save the review: {0}</source>
+        <translation>无法保存审核结果：{0}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="590" />
+        <source>Choose the region to split first (Next/Previous or the table).</source>
+        <translation>请先选择要拆分的区域（上一个/下一个或在表中选择）。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="634" />
+        <source>Only regions drawn, merged or split by the inspector can be deleted; mark a detected region as a false alarm instead.</source>
+        <translation>只能删除巡检人员手绘、合并或拆分的区域；检测到的区域请标记为误报。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="698" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="540" />
-        <location filename="../../gui/main_window.py" line="561" />
+        <location filename="../../gui/main_window.py" line="708" />
+        <location filename="../../gui/main_window.py" line="729" />
         <source>Open a run with a change map first.</source>
         <translation>请先打开含有变化图的运行目录。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="542" />
+        <location filename="../../gui/main_window.py" line="710" />
         <source>Export change polygons and rasters to</source>
         <translation>导出变化多边形和栅格到</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="563" />
+        <location filename="../../gui/main_window.py" line="731" />
         <source>Export PDF report</source>
         <translation>导出 PDF 报告</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="577" />
+        <location filename="../../gui/main_window.py" line="745" />
         <source>&lt;b&gt;Waterway Inspector {0}&lt;/b&gt;&lt;br&gt;EKF POS refinement, orthophoto mosaics and multi-band difference change detection for low-overlap UAV river surveys.</source>
         <translation>&lt;b&gt;航道巡检 {0}&lt;/b&gt;&lt;br&gt;基于扩展卡尔曼滤波的 POS 优化、正射影像拼接与多波段差分变化检测，适用于低重叠度无人机河道航测。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="582" />
+        <location filename="../../gui/main_window.py" line="750" />
         <source>F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
         <translation>F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍步长）</translation>
     </message>
@@ -525,12 +635,12 @@
 <context>
     <name>MapView</name>
     <message>
-        <location filename="../../gui/mapview.py" line="48" />
+        <location filename="../../gui/mapview.py" line="50" />
         <source>Easting (m)</source>
         <translation>东坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="49" />
+        <location filename="../../gui/mapview.py" line="51" />
         <source>Northing (m)</source>
         <translation>北坐标 (m)</translation>
     </message>
@@ -538,19 +648,19 @@
 <context>
     <name>ProgressWidget</name>
     <message>
-        <location filename="../../gui/main_window.py" line="37" />
+        <location filename="../../gui/main_window.py" line="62" />
         <source>Ready</source>
         <translation>就绪</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="41" />
-        <location filename="../../gui/main_window.py" line="58" />
-        <location filename="../../gui/main_window.py" line="64" />
+        <location filename="../../gui/main_window.py" line="66" />
+        <location filename="../../gui/main_window.py" line="83" />
+        <location filename="../../gui/main_window.py" line="89" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="51" />
+        <location filename="../../gui/main_window.py" line="76" />
         <source>Cancelling…</source>
         <translation>正在取消…</translation>
     </message>
@@ -558,27 +668,27 @@
 <context>
     <name>ResidualPane</name>
     <message>
-        <location filename="../../gui/panes.py" line="158" />
+        <location filename="../../gui/panes.py" line="174" />
         <source>innovation (px)</source>
         <translation>新息 (像素)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="160" />
+        <location filename="../../gui/panes.py" line="176" />
         <source>NIS / dof</source>
         <translation>NIS / 自由度</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="161" />
+        <location filename="../../gui/panes.py" line="177" />
         <source>exposure</source>
         <translation>曝光点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="163" />
+        <location filename="../../gui/panes.py" line="179" />
         <source>Select an exposure in the flight path.</source>
         <translation>请在航线中选择一个曝光点。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="203" />
+        <location filename="../../gui/panes.py" line="219" />
         <source>{0} #{1} {2}: innovation {3:.2f} px, NIS {4:.2f} (bound {5:.2f}), ties {6:.0f} used / {7:.0f} rejected, correction dE {8:+.2f} m dN {9:+.2f} m dyaw {10:+.2f}°</source>
         <translation>{0} #{1} {2}：新息 {3:.2f} 像素，NIS {4:.2f}（界限 {5:.2f}），连接点 使用 {6:.0f} / 剔除 {7:.0f}，改正 dE {8:+.2f} m dN {9:+.2f} m d偏航 {10:+.2f}°</translation>
     </message>
