@@ -184,3 +184,50 @@ def test_output_crs_choice_reaches_the_run_config(qtbot, window, sim_small, tmp_
     assert load_project(path).crs_epsg == 4490
     window.choose_crs(code=None)
     assert window.run_config().crs_epsg is None
+
+
+def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, window, run_dir):
+    """Large DOMs open at overview resolution; zoomed in, the visible window is read from the
+    GeoTIFFs at native resolution and shown over it; zoomed out, at screen resolution."""
+    import rasterio
+    from rasterio.windows import from_bounds
+
+    window.display_size = 256  # makes the small test DOM behave like a large one
+    data = _open(qtbot, window, run_dir)
+    assert data.after.pixel > 1.5 * data.gsd, "the base layer must be an overview"
+    m = window.map
+    assert not m.detail.isVisible()
+    x0, y0, x1, y1 = data.after.bounds
+    cx, cy, half = (x0 + x1) / 2, (y0 + y1) / 2, 50 * data.gsd
+    with qtbot.waitSignal(m.detail_ready, timeout=10000):
+        m.zoom_to((cx - half, cy - half, cx + half, cy + half), pad=0)
+    qtbot.waitUntil(lambda: m.detail.isVisible(), timeout=5000)
+    b, a, mag, mask = m.detail_views
+    assert abs(a.pixel - data.gsd) < 0.01 * data.gsd, "the detail is read at native resolution"
+    with rasterio.open(run_dir / "after_dom.tif") as ds:
+        win = from_bounds(*a.bounds, transform=ds.transform).round_offsets().round_lengths()
+        full = np.moveaxis(ds.read(window=win), 0, 2)
+    assert full.shape == a.data.shape and np.array_equal(full, a.data)
+    shown = m.detail.image[::-1]  # what the map draws (row 0 = north once flipped back)
+    assert np.array_equal(shown[..., :3][a.valid], a.data[..., :3][a.valid])
+    assert m.detail_overlay.isVisible() == (m.detail_d8 is not None)
+    # Swipe mode recomposes the detail from the two epochs without reading again.
+    window.change.set_mode("swipe")
+    m.divider.setValue(cx)
+    col = m.divider_column(b)
+    shown = m.detail.image[::-1]
+    assert np.array_equal(shown[:, :col, :3], _rgba_of(b)[:, :col, :3])
+    assert np.array_equal(shown[:, col:, :3], _rgba_of(a)[:, col:, :3])
+    # Zoomed out to the whole reach: read at screen resolution, never more pixels than the screen.
+    with qtbot.waitSignal(m.detail_ready, timeout=10000):
+        m.zoom_to(data.after.bounds, pad=0)
+    qtbot.wait(50)
+    _, a2, _, _ = m.detail_views
+    assert a2.pixel > 1.5 * data.gsd
+    assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
+
+
+def _rgba_of(view):
+    from waterway_gui.gui.mapview import _rgba
+
+    return _rgba(view)

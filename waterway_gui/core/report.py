@@ -318,7 +318,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
             [T("POS accuracy assumed (1σ)"), P(T("GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.5° (non-RTK defaults; RTK flags override)"))],
             [T("Band weights (R, G, B)"), ", ".join(f"{w:g}" for w in change.get("weights", [1, 1, 1]))],
             [T("Threshold"), f"{_fmt(f.get('threshold'))} ({thr_method})"],
-            [T("Minimum region area"), f"{change.get('min_area_m2', 'n/a')} m²"],
+            [T("Minimum region area"), f"{change.get('min_area_m2', 'n/a')} " + T("m²")],
             [T("Radiometric normalisation"), T("on") if change.get("normalize", True) else T("off (paper's plain variant)")],
             [T("Co-registration of the epochs"), T("affine + local shift field") if change.get("coregister", True) else T("off")],
             [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"]]

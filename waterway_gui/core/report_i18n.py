@@ -45,7 +45,7 @@ ZH = {
     "Co-registration residual (px)": "配准残差（像素）",
     "{0}: EKF innovation per exposure (px, before the update)": "{0}：各曝光点 EKF 新息（像素，更新前）",
     "Statistics and changed regions": "统计与变化区域",
-    "id": "编号", "area 平方米": "面积 平方米", "centroid E": "质心 E", "centroid N": "质心 N", "lat": "纬度",
+    "id": "编号", "area m²": "面积（平方米）", "m²": "平方米", "centroid E": "质心 E", "centroid N": "质心 N", "lat": "纬度",
     "lon": "经度", "mean D": "平均 D", "max D": "最大 D",
     "No region to list.": "无变化区域。",
     "Atlas: region {0}": "图集：区域 {0}",

@@ -30,7 +30,7 @@ from ..core.pipeline import RunConfig, run_pipeline
 from ..core.project import Project, load_project
 from .mapview import MapView
 from .panes import ChangePane, FlightPathPane, LayersPane, LogPane, ResidualPane, quick_figures
-from .rundata import RunData, load_regions, load_run, read_view
+from .rundata import MAX_DISPLAY, RunData, load_regions, load_run, read_view
 from .worker import Worker
 
 ORG, APP = "WaterwayInspector", "Waterway Inspector"
@@ -110,6 +110,7 @@ class MainWindow(QMainWindow):
         self.reviews = None
         self.attached: dict = {}
         self.review_rows: list[dict] = []
+        self.display_size = MAX_DISPLAY  # overview size; zoomed views read the visible window
         self.review_index = -1
         self._pending_threshold: float | None = None
         self.crs: WorkingCRS | None = None
@@ -413,7 +414,7 @@ class MainWindow(QMainWindow):
                    lambda _doc: self.load_run_folder(Path(cfg.out)))
 
     def load_run_folder(self, run_dir: Path) -> None:
-        self.start("load", lambda progress: load_run(run_dir), self._show_run)
+        self.start("load", lambda progress: load_run(run_dir, self.display_size), self._show_run)
 
     def _show_run(self, data: RunData) -> None:
         self.data = data
@@ -683,6 +684,7 @@ class MainWindow(QMainWindow):
             items[idx].setVisible(visible)
             items[idx].setOpacity(opacity)
             items[idx].setZValue(z)
+        self.map.sync_detail()
 
     # -- selection and status -----------------------------------------------------------------------
     def select_exposure(self, epoch: str, k: int) -> None:

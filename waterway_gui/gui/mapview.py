@@ -3,13 +3,16 @@ a 256-entry lookup table, frame footprints and exposure markers, all in world co
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QRectF, Qt, Signal
+from PySide6.QtCore import QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor
+from rasterio.enums import Resampling
 
 from ..core.change import colour_lut
-from .rundata import RasterView, RunData
+from .rundata import RasterView, RunData, read_view
 
 pg.setConfigOptions(imageAxisOrder="row-major", antialias=True)
 MODES = ("before", "swipe", "after", "difference")
@@ -38,6 +41,7 @@ class MapView(pg.GraphicsLayoutWidget):
     """World-coordinate map (x = easting, y = northing, north up)."""
 
     cursor_moved = Signal(float, float)
+    detail_ready = Signal(int, object)  # request number, (before, after, magnitude, mask) views
     sketch_finished = Signal(str, list)  # "polygon" | "line", [(easting, northing), ...]
     sketch_changed = Signal(int)  # number of points so far (-1: sketch ended)
 
@@ -56,6 +60,21 @@ class MapView(pg.GraphicsLayoutWidget):
         self.overlay.setZValue(10)
         self.plot.addItem(self.base)
         self.plot.addItem(self.overlay)
+        # Full-resolution reads of the visible window, shown over the overview-resolution layers
+        # when the view is zoomed in further than those resolve (large DOMs).
+        self.detail = pg.ImageItem()
+        self.detail_overlay = pg.ImageItem()
+        self.plot.addItem(self.detail)
+        self.plot.addItem(self.detail_overlay)
+        self.detail_views: tuple | None = None
+        self.detail_d8: np.ndarray | None = None
+        self._detail_request = 0
+        self._detail_timer = QTimer(self)
+        self._detail_timer.setSingleShot(True)
+        self._detail_timer.setInterval(150)
+        self._detail_timer.timeout.connect(self.request_detail)
+        self.detail_ready.connect(self._detail_arrived)
+        self.vb.sigRangeChanged.connect(lambda *_: self._detail_timer.start())
         self.divider = pg.InfiniteLine(angle=90, movable=True, pen=pg.mkPen("w", width=2),
                                        hoverPen=pg.mkPen("y", width=3))
         self.divider.setZValue(30)
@@ -82,6 +101,7 @@ class MapView(pg.GraphicsLayoutWidget):
     def set_data(self, data: RunData) -> None:
         """Show a run: DOMs, change magnitude and footprints."""
         self.data = data
+        self._clear_detail()
         ref = data.before or data.after
         if ref is None:
             return
@@ -134,10 +154,13 @@ class MapView(pg.GraphicsLayoutWidget):
         d = self.data
         if d is None:
             return None
-        b, a = d.before, d.after
-        if self.mode == "difference" and self.d8 is not None:
-            g = np.clip(self.d8.astype(np.float32) * 3, 0, 255).astype(np.uint8)
-            return np.dstack([g, g, g, np.where(d.mask_valid, 255, 0).astype(np.uint8)])
+        return self._compose(d.before, d.after, self.d8, d.mask_valid)
+
+    def _compose(self, b: RasterView | None, a: RasterView | None, d8: np.ndarray | None,
+                 valid: np.ndarray | None) -> np.ndarray:
+        if self.mode == "difference" and d8 is not None and valid is not None and d8.shape == valid.shape:
+            g = np.clip(d8.astype(np.float32) * 3, 0, 255).astype(np.uint8)
+            return np.dstack([g, g, g, np.where(valid, 255, 0).astype(np.uint8)])
         if self.mode == "before" or (a is None and b is not None):
             return _rgba(b)
         if self.mode == "after" or b is None:
@@ -158,11 +181,104 @@ class MapView(pg.GraphicsLayoutWidget):
         self.base.setImage(img[::-1], autoLevels=False, levels=(0, 255))
         self.base.setRect(_rect(view.bounds))
         self._overlay()
+        self._compose_detail()
 
     def set_lut(self, lut: np.ndarray) -> None:
         """New change colours: only the 256-entry table changes, not the data."""
         self.lut = lut
         self._overlay()
+        if self.detail_d8 is not None and self.detail.isVisible():
+            self.detail_overlay.setImage(self.detail_d8[::-1], autoLevels=False, levels=(0, 255), lut=self.lut)
+
+    # -- detail: the visible window read at screen resolution ----------------------------------
+    def needs_detail(self) -> tuple[float, float, float, float] | None:
+        """The visible world rectangle if the overview-resolution layers are coarser than the
+        screen there (else None)."""
+        d = self.data
+        ref = (d.before or d.after) if d else None
+        if ref is None or self.width() < 10:
+            return None
+        r = self.vb.viewRect()
+        x0, y0 = max(r.left(), ref.bounds[0]), max(r.top(), ref.bounds[1])
+        x1, y1 = min(r.right(), ref.bounds[2]), min(r.bottom(), ref.bounds[3])
+        if x1 <= x0 or y1 <= y0:
+            return None
+        screen_px = r.width() / max(self.vb.width(), 1.0)
+        native = float(d.gsd or 0.0) or ref.pixel
+        if ref.pixel <= 1.25 * max(screen_px, native):
+            return None
+        return (x0, y0, x1, y1)
+
+    def request_detail(self) -> None:
+        """Read the visible window of the DOMs and change rasters in a thread (newest wins)."""
+        bounds = self.needs_detail()
+        self._detail_request += 1
+        if bounds is None:
+            self._clear_detail()
+            return
+        n, run_dir = self._detail_request, self.data.run_dir
+        size = int(max(self.vb.width(), self.vb.height()) * 1.2)
+
+        def work() -> None:
+            try:
+                views = []
+                for name, res in (("before_dom.tif", Resampling.average), ("after_dom.tif", Resampling.average),
+                                  ("change_magnitude.tif", Resampling.nearest),
+                                  ("change_mask.tif", Resampling.nearest)):
+                    path = run_dir / name
+                    views.append(read_view(path, bounds, max_size=size, resampling=res) if path.exists() else None)
+            except Exception:  # noqa: BLE001 - a missing detail only leaves the overview shown
+                return
+            self.detail_ready.emit(n, tuple(views))
+
+        threading.Thread(target=work, daemon=True).start()
+
+    def _detail_arrived(self, n: int, views: tuple) -> None:
+        if n != self._detail_request or self.data is None:
+            return
+        b, a, mag, mask = views
+        self.detail_views = (b, a, mag, mask)
+        self.detail_d8 = None
+        if mag is not None and mask is not None and mag.data.shape == mask.data.shape:
+            d8 = np.clip(np.rint(np.nan_to_num(mag.data.astype(np.float32), nan=0.0)), 0, 255).astype(np.uint8)
+            d8[mask.data == 255] = 0
+            self.detail_d8 = d8
+        self._compose_detail()
+
+    def _compose_detail(self) -> None:
+        if self.detail_views is None:
+            return
+        b, a, mag, mask = self.detail_views
+        ref = b or a
+        if ref is None:
+            return
+        valid = (mask.data != 255) if mask is not None else None
+        if valid is not None and valid.shape != ref.data.shape[:2]:
+            valid = None
+        img = self._compose(b, a, self.detail_d8 if valid is not None else None, valid)
+        self.detail.setImage(img[::-1], autoLevels=False, levels=(0, 255))
+        self.detail.setRect(_rect(ref.bounds))
+        self.detail.setVisible(self.base.isVisible())
+        if self.detail_d8 is not None:
+            self.detail_overlay.setImage(self.detail_d8[::-1], autoLevels=False, levels=(0, 255), lut=self.lut)
+            self.detail_overlay.setRect(_rect(mag.bounds))
+            self.detail_overlay.setVisible(self.overlay.isVisible())
+        self.sync_detail()
+
+    def sync_detail(self) -> None:
+        """Keep the detail layers in the visibility, opacity and order of the layers they refine."""
+        has = self.detail_views is not None
+        for item, parent in ((self.detail, self.base), (self.detail_overlay, self.overlay)):
+            item.setVisible(has and parent.isVisible())
+            item.setOpacity(parent.opacity())
+            item.setZValue(parent.zValue() + 1)
+        if self.detail_d8 is None:
+            self.detail_overlay.setVisible(False)
+
+    def _clear_detail(self) -> None:
+        self.detail_views, self.detail_d8 = None, None
+        self.detail.setVisible(False)
+        self.detail_overlay.setVisible(False)
 
     def _overlay(self) -> None:
         if self.d8 is None or self.data is None or self.data.magnitude is None:

@@ -397,7 +397,9 @@ class ChangePane(QWidget):
             c = lut[min(int((lo + hi) / 2), 255)]
             cells.append(f"<span style='background-color: rgb({c[0]},{c[1]},{c[2]});'>&nbsp;&nbsp;&nbsp;&nbsp;</span>"
                          f" {lo:.0f}–{hi:.0f}")  # numbers only
-        self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>" + "<br>".join(cells))
+        # One line of swatches: the region table below needs the height more than the legend.
+        self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>"
+                            + "&nbsp;&nbsp;".join(cells))
 
     def set_regions(self, rows: list[dict], classes: dict[int, str] | None = None) -> None:
         """Fill the region table; inspector-made regions are marked (drawn, merged, split)."""
