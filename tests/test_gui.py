@@ -44,18 +44,23 @@ def _open(qtbot, window, run_dir):
 
 
 class BusyTicks:
-    """Counts ticks of a 20 ms timer that the GUI thread handled while a worker was running."""
+    """Counts ticks of a 20 ms timer that the GUI thread handled while a worker was running, and
+    the largest interval between ticks (how long the event loop was held up: a figure)."""
 
     def __init__(self, window):
         self.window = window
         self.timer = QTimer()
         self.timer.setInterval(20)
         self.busy_ticks = 0
+        self.max_gap = 0.0
+        self.last = time.perf_counter()
         self.worker_threads = set()
         self.timer.timeout.connect(self.tick)
         self.timer.start()
 
     def tick(self):
+        now = time.perf_counter()
+        self.max_gap, self.last = max(self.max_gap, now - self.last), now
         if self.window.busy():
             self.busy_ticks += 1
             self.worker_threads.add(self.window.worker)
@@ -64,16 +69,21 @@ class BusyTicks:
 def test_run_pipeline_in_worker_keeps_the_window_handling_events(qtbot, window, sim_small, tmp_path):
     """The pipeline runs in a worker thread and the GUI thread keeps handling events meanwhile.
 
-    How long the event loop may stall is a figure, not a test: bench/gui_responsiveness.py.
+    How long the event loop stalls is measured and printed, not asserted: it depends on the
+    machine's load (bench/gui_responsiveness.py gives the figures).
     """
     window.project = Project(before=str(sim_small / "before"), after=str(sim_small / "after"),
                              run_dir=str(tmp_path / "run"))
     meter = BusyTicks(window)
-    with qtbot.waitSignal(window.run_loaded, timeout=300000):
-        window.run_steps(("refine", "dom", "detect"))
-    meter.timer.stop()
+    try:
+        with qtbot.waitSignal(window.run_loaded, timeout=300000):
+            window.run_steps(("refine", "dom", "detect"))
+    finally:
+        meter.timer.stop()
     assert (tmp_path / "run" / "change_mask.tif").exists()
     assert window.data is not None and window.data.after is not None
+    print(f"largest event-loop gap during the run: {1000 * meter.max_gap:.0f} ms "
+          f"({meter.busy_ticks} timer ticks handled while the worker ran)")
     assert meter.busy_ticks >= 10, "the GUI thread must keep running its event loop during the run"
     assert all(w is not None for w in meter.worker_threads)
     assert not window.busy()

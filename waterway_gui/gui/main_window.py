@@ -311,7 +311,10 @@ class MainWindow(QMainWindow):
 
     # -- work -------------------------------------------------------------------------------------
     def busy(self) -> bool:
-        return self.worker is not None and self.worker.isRunning()
+        """Whether a pipeline task is running (a worker whose Qt object is gone is not)."""
+        import shiboken6
+
+        return self.worker is not None and shiboken6.isValid(self.worker) and self.worker.isRunning()
 
     def start(self, name: str, task, on_done, quiet: bool = False) -> Worker | None:
         """Run ``task(progress)`` in a worker; ``on_done(result)`` runs on the GUI thread."""

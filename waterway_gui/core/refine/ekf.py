@@ -21,6 +21,8 @@ from scipy.stats import chi2
 from ..progress import Progress
 from .model import PosBase, TieGeometry, ground_xy
 
+GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong match set
+
 
 @dataclass
 class EkfSettings:
@@ -173,11 +175,17 @@ def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, se
     # plausible error (a wrong match set) is left out rather than bending the pose.
     hs, Hs = linearise(x_prior)
     keep = []
-    for (rk, z, R), h, H in zip(pairs, hs, Hs):
+    for m, ((rk, z, R), h, H) in enumerate(zip(pairs, hs, Hs)):
         y = z - h
         S = H @ ekf.P @ H.T + R
         nis = float(y @ np.linalg.solve(S, y))
-        if nis <= chi2.ppf(gate, len(y)):
+        bound = chi2.ppf(gate, len(y))
+        if nis <= bound:
+            keep.append(True)
+        elif nis <= GROSS * bound:
+            # Beyond the gate but not absurd: keep the pair with its noise inflated until it
+            # sits on the gate (a robust, Huber-like update) instead of losing its information.
+            pairs[m] = (rk, z, R * (nis / bound))
             keep.append(True)
         else:
             keep.append(False)
