@@ -61,7 +61,7 @@ def synthetic(n_strips: int, per_strip: int, seed: int = 0):
 
 
 def main(max_frames: int = 520) -> None:
-    print(f"{'frames':>6} {'ties':>7} {'raw p95':>8} {'EKF-RTS s':>10} {'EKF p95':>8} {'BA s':>8} {'BA p95':>8} {'BA/EKF time':>11}")
+    print(f"{'frames':>6} {'ties':>7} {'raw p95':>8} {'EKF-RTS s':>10} {'EKF p95':>8} {'BA s':>8} {'BA p95':>8} {'BA/EKF time':>11} {'sweeps':>6}")
     for strips, per in ((3, 10), (4, 15), (6, 20), (8, 32), (10, 52)):
         if strips * per > max_frames:
             break
@@ -70,7 +70,8 @@ def main(max_frames: int = 520) -> None:
         gsd = 100 / cam.fx
         raw = seam_error(ties, recorded, cam, ground, gsd)
         t0 = time.perf_counter()
-        X, _, _ = ekf_refine(base, tg, ground, gsd, times)
+        stats: dict = {}
+        X, _, _ = ekf_refine(base, tg, ground, gsd, times, stats=stats)
         t_ekf = time.perf_counter() - t0
         ekf = seam_error(ties, base.poses(X), cam, ground, gsd)
         t0 = time.perf_counter()
@@ -78,7 +79,7 @@ def main(max_frames: int = 520) -> None:
         t_ba = time.perf_counter() - t0
         ba = seam_error(ties, base.poses(Xb), cam, ground, gsd)
         print(f"{strips * per:6d} {tg.count:7d} {raw.p95_px:8.2f} {t_ekf:10.2f} {ekf.p95_px:8.2f} {t_ba:8.2f} "
-              f"{ba.p95_px:8.2f} {t_ba / t_ekf:11.2f}", flush=True)
+              f"{ba.p95_px:8.2f} {t_ba / t_ekf:11.2f} {stats['sweeps']:6d}", flush=True)
 
 
 if __name__ == "__main__":

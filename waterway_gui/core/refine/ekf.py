@@ -35,7 +35,9 @@ class EkfSettings:
     tau_s: float = 900.0           # s, correlation time of the bias
     tie_sigma_px: float = 0.5
     gate: float = 0.999            # chi-square gate probability
-    sweeps: int = 6                # forward passes; later ones also use ties to later frames
+    sweeps: int = 16               # at most this many forward passes (later ones also use ties
+    min_sweeps: int = 4            # to later frames); at least min_sweeps, then until converged:
+    converged_px: float = 0.1      # no footprint moved more than this (px) relative to the flight
     iterations: int = 3            # iterated-EKF relinearisations per update
     max_ties_per_pair: int = 40    # ties per pair used by the filter (spread at random)
 
@@ -65,8 +67,10 @@ def _jacobian(base: PosBase, k: int, c: np.ndarray, rays: np.ndarray, ground, ep
 
 def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray,
                settings: EkfSettings | None = None, smooth: bool = True,
-               progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual]]:
-    """Corrections (N, 6), sigmas (N, 6) and per-exposure residuals."""
+               progress: Progress | None = None, stats: dict | None = None
+               ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual]]:
+    """Corrections (N, 6), sigmas (N, 6) and per-exposure residuals; ``stats``, if given, gets
+    the number of sweeps run and how far (px) the footprints moved in each."""
     s = settings or EkfSettings()
     progress = progress or Progress()
     n = len(base.enu)
@@ -87,7 +91,10 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     Pc = np.array([np.diag(sig_b ** 2 + sig_n_k[k] ** 2) for k in range(n)])
     done = np.zeros(n, bool)
     residuals = [ExposureResidual() for _ in range(n)]
+    probe = {k: np.vstack([r[:4] for _, r, _ in by_frame[k]]) for k in range(n) if by_frame[k]}
+    moves: list[float] = []
     for sweep in range(max(1, s.sweeps)):
+        X_before = X.copy()
         ekf = ExtendedKalmanFilter(dim_x=12, dim_z=2)
         ekf.x = np.zeros(12)
         ekf.P = np.diag(np.concatenate([sig_b ** 2 + sig_n_k[0] ** 2, sig_b ** 2]))
@@ -117,9 +124,28 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
         if smooth:
             xs, Ps = _rts(hist)
             X, Pc = xs[:, :6].copy(), Ps[:, :6, :6].copy()
+        moves.append(_relative_move(base, X_before, X, probe, ground) / gsd)
+        if sweep + 1 >= s.min_sweeps and moves[-1] < s.converged_px:
+            break
+    if stats is not None:
+        stats.update(sweeps=len(moves), moved_px=moves)
     std = np.sqrt(np.clip(np.diagonal(Pc, axis1=1, axis2=2), 0, None))
     progress.update(1.0, "EKF done")
     return X, std, residuals
+
+
+def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, ground) -> float:
+    """Largest movement (m) of a frame's tie points on the ground between two estimates, after
+    removing the movement common to the whole flight: the flight as a whole drifts slowly towards
+    its POS-weighted position sweep after sweep, which no seam sees; what frames do to each other
+    is what the sweeps are for."""
+    if not probe:
+        return 0.0
+    d = np.array([(ground_xy(base.pose(k, X1[k]), r, ground) - ground_xy(base.pose(k, X0[k]), r, ground)).mean(0)
+                  for k, r in probe.items()])
+    worst = [np.abs(ground_xy(base.pose(k, X1[k]), r, ground) - ground_xy(base.pose(k, X0[k]), r, ground)
+                    - np.median(d, axis=0)).max() for k, r in probe.items()]
+    return float(max(worst))
 
 
 def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, settings) -> ExposureResidual:

@@ -59,9 +59,9 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         t_first = survey.exposures[0].time
         times = np.array([(x.time - t_first).total_seconds() if x.time and t_first else 10.0 * k
                           for k, x in enumerate(survey.exposures)])
+        info: dict = {}
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
-                                 progress=progress)
-        info = {"sweeps": s.sweeps}
+                                 progress=progress, stats=info)
     return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
 
 

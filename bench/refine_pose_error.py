@@ -1,0 +1,58 @@
+"""Pose error against the simulator's truth before and after refinement (EKF-RTS, BA): what tie
+points at 10 % overlap can fix and what they cannot.
+
+Figures per method on a simulated epoch (default POS errors, 3 strips x 10 frames): horizontal
+position error RMS; the same after removing the flight's mean offset (the relative part, which
+ties measure; the common offset is the GNSS bias no tie can see); yaw error median; seam p95.
+Baseline: the raw POS ("none"), in the same process.
+Usage: python bench/refine_pose_error.py [SEED]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from waterway_gui.core.mosaic import default_gsd
+from waterway_gui.core.refine.run import refine_survey
+from waterway_gui.core.simulate import SimConfig, simulate
+from waterway_gui.core.steps import make_ground, survey_seams, survey_ties
+from waterway_gui.core.survey import read_survey
+
+
+def main(seed: int = 11) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        simulate(tmp, SimConfig(n_strips=3, frames_per_strip=10, scale=0.15, seed=seed))
+        s = read_survey(Path(tmp) / "before")
+        truth = {t["recorded"]["image"]: t["true"] for t in
+                 json.loads((Path(tmp) / "truth" / "before_poses.json").read_text())}
+        g = make_ground(s)
+        poses = s.poses()
+        ties = survey_ties(s, poses, g)
+        gsd = default_gsd(poses, s.camera, g)
+        true_en = np.array([[truth[x.name]["e"], truth[x.name]["n"]] for x in s.exposures])
+        true_yaw = np.array([truth[x.name]["yaw"] for x in s.exposures])
+        raw_yaw = np.array([x.yaw for x in s.exposures])
+        print(f"{s.crs.epsg}: {len(s.exposures)} frames, GSD {gsd:.3f} m, {sum(t.count for t in ties)} ties")
+        print(f"{'method':<8} {'horiz RMS m':>11} {'relative RMS m':>14} {'yaw med deg':>11} {'seam p95 px':>11} {'s':>6}")
+        for m in ("none", "ekf-rts", "ba"):
+            t0 = time.perf_counter()
+            ref = refine_survey(s, ties, g, gsd, m)
+            dt = time.perf_counter() - t0
+            en = np.array([p.C[:2] for p in ref.poses])
+            d = en - true_en
+            rel = d - d.mean(axis=0)
+            yaw = raw_yaw + ref.corrections[:, 3]
+            dyaw = (yaw - true_yaw + 180) % 360 - 180
+            seam = survey_seams(s, ref.poses, g, ties, gsd)
+            print(f"{m:<8} {np.sqrt((d ** 2).sum(1).mean()):11.2f} {np.sqrt((rel ** 2).sum(1).mean()):14.2f} "
+                  f"{np.median(np.abs(dyaw)):11.2f} {seam.p95_px:11.2f} {dt:6.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 11)
