@@ -162,3 +162,16 @@ def test_dom_reprojected_to_cgcs2000_geographic_lands_where_utm_lands(exact_dom,
         assert abs(cover_g - cover_u) < 0.03 * cover_u, (cover_g, cover_u)
     d = _dom_vs_truth(utm_path, geo)
     assert len(d) > 20 and np.median(d) < 0.5
+
+
+def test_cli_ortho_with_cgcs2000_geographic_output(sim_small, tmp_path, capsys):
+    """``ortho --crs EPSG:4490``: the DOM in its GK zone and its EPSG:4490 copy beside it."""
+    from waterway_gui.cli import main
+
+    out = tmp_path / "dom.tif"
+    assert main(["ortho", str(sim_small / "before"), "--out", str(out), "--crs", "EPSG:4490"]) == 0
+    with rasterio.open(out) as gk, rasterio.open(tmp_path / "dom_epsg4490.tif") as geo:
+        assert gk.crs.to_epsg() == 4547 and geo.crs.to_epsg() == 4490
+        lon, lat = geo.xy(geo.height // 2, geo.width // 2)
+        assert 113.5 < lon < 114.5 and 29.5 < lat < 30.5
+    assert "EPSG:4490" in capsys.readouterr().out

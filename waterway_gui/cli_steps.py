@@ -44,6 +44,15 @@ def cmd_ortho(args: argparse.Namespace) -> int:
     g = res.grid
     print(f"{out}: {g.width}x{g.height} px, GSD {g.gsd:.3f} m, EPSG:{g.epsg}, {len(res.frames_used)} frames, "
           f"{res.timings['total']:.1f} s")
+    out_epsg = _epsg(args.crs)
+    if out_epsg is not None and out_epsg != g.epsg:
+        from rasterio.enums import Resampling
+
+        from .core.deliver import output_name, reproject_raster
+
+        geo = out.with_name(output_name(out.name, out_epsg))
+        reproject_raster(out, geo, out_epsg, Resampling.bilinear)
+        print(f"{geo}: the DOM in the output CRS EPSG:{out_epsg}")
     return 0
 
 
