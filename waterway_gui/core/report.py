@@ -185,25 +185,33 @@ def _legend(bounds: list[float], T=lambda t: t, font: str = "Helvetica") -> Tabl
     return t
 
 
-def _residual_chart(run_dir: Path, name: str, width: float, T=lambda t: t, font: str = "Helvetica") -> Drawing | None:
-    path = run_dir / f"{name}_ekf.csv"
-    if not path.exists():
-        return None
-    with open(path, newline="") as fh:
-        vals = [float(r["innovation_px"]) if r["innovation_px"] not in ("", "nan") else 0.0 for r in csv.DictReader(fh)]
-    if not vals:
+def _residual_chart(run_dir: Path, width: float, T=lambda t: t, font: str = "Helvetica") -> Drawing | None:
+    """EKF innovation per exposure of both epochs, side by side in one drawing (one line of the page)."""
+    series = []
+    for name in ("before", "after"):
+        path = run_dir / f"{name}_ekf.csv"
+        if path.exists():
+            with open(path, newline="") as fh:
+                vals = [float(r["innovation_px"]) if r["innovation_px"] not in ("", "nan") else 0.0
+                        for r in csv.DictReader(fh)]
+            if vals:
+                series.append((name, vals))
+    if not series:
         return None
     d = Drawing(width, 32 * mm)
-    ch = VerticalBarChart()
-    ch.x, ch.y, ch.width, ch.height = 10 * mm, 6 * mm, width - 14 * mm, 22 * mm
-    ch.data = [vals]
-    ch.bars[0].fillColor = colors.Color(0.35, 0.6, 0.85)
-    ch.categoryAxis.visibleLabels = False
-    ch.valueAxis.valueMin = 0
-    ch.valueAxis.labels.fontSize = 6
-    d.add(ch)
-    d.add(String(10 * mm, 29 * mm, T("{0}: EKF innovation per exposure (px, before the update)").format(T(name)),
-                 fontSize=7, fontName=font))
+    part = width / len(series)
+    for k, (name, vals) in enumerate(series):
+        ch = VerticalBarChart()
+        ch.x, ch.y, ch.width, ch.height = k * part + 10 * mm, 6 * mm, part - 14 * mm, 22 * mm
+        ch.data = [vals]
+        ch.bars[0].fillColor = colors.Color(0.35, 0.6, 0.85)
+        ch.categoryAxis.visibleLabels = False
+        ch.valueAxis.valueMin = 0
+        ch.valueAxis.labels.fontSize = 6
+        d.add(ch)
+        d.add(String(k * part + 10 * mm, 29 * mm,
+                     T("{0}: EKF innovation per exposure (px, before the update)").format(T(name)),
+                     fontSize=7, fontName=font))
     return d
 
 
@@ -331,10 +339,9 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     acc.append([T("Frames"), str(f.get("before_frames", "n/a")), str(f.get("after_frames", "n/a"))])
     acc.append([T("Co-registration residual (px)"), _fmt(f.get("coreg_residual_px")), ""])
     story += [_table(acc, [70 * mm, 50 * mm, 50 * mm], face=face)]
-    for name in ("before", "after"):
-        chart = _residual_chart(run_dir, name, PAGE_W - 2 * MARGIN, T, face or "Helvetica")
-        if chart is not None:
-            story += [chart]
+    chart = _residual_chart(run_dir, PAGE_W - 2 * MARGIN, T, face or "Helvetica")
+    if chart is not None:
+        story += [chart]
     progress.update(0.55, "region table")
     story += [PageBreak(), Paragraph(T("Statistics and changed regions"), S["h2"]), Paragraph(summary, S["body"])]
     if regions and review_note:
