@@ -2,8 +2,10 @@
 points at 10 % overlap can fix and what they cannot.
 
 Figures per method on a simulated epoch (default POS errors, 3 strips x 10 frames): horizontal
-position error RMS; the same after removing the flight's mean offset (the relative part, which
-ties measure; the common offset is the GNSS bias no tie can see); yaw error median; seam p95.
+position error RMS; the same after removing the flight's mean offset; the same after removing a
+best-fit 2D similarity (the block's shape error: a GCP-free block's offset, rotation and scale are
+set by the POS alone, no tie sees them) with that similarity's rotation and scale; yaw error
+median; seam p95.
 Baseline: the raw POS ("none"), in the same process.
 Usage: python bench/refine_pose_error.py [SEED]
 """
@@ -39,7 +41,8 @@ def main(seed: int = 11) -> None:
         true_yaw = np.array([truth[x.name]["yaw"] for x in s.exposures])
         raw_yaw = np.array([x.yaw for x in s.exposures])
         print(f"{s.crs.epsg}: {len(s.exposures)} frames, GSD {gsd:.3f} m, {sum(t.count for t in ties)} ties")
-        print(f"{'method':<8} {'horiz RMS m':>11} {'relative RMS m':>14} {'yaw med deg':>11} {'seam p95 px':>11} {'s':>6}")
+        print(f"{'method':<8} {'horiz RMS m':>11} {'offset removed':>14} {'shape RMS m':>11} {'rot deg':>8} "
+              f"{'scale-1 %':>9} {'yaw med deg':>11} {'seam p95 px':>11} {'s':>6}")
         for m in ("none", "ekf-rts", "ba"):
             t0 = time.perf_counter()
             ref = refine_survey(s, ties, g, gsd, m)
@@ -47,10 +50,16 @@ def main(seed: int = 11) -> None:
             en = np.array([p.C[:2] for p in ref.poses])
             d = en - true_en
             rel = d - d.mean(axis=0)
+            a, b = en - en.mean(axis=0), true_en - true_en.mean(axis=0)
+            u, sv, vt = np.linalg.svd(a.T @ b)
+            rot = (u @ vt).T
+            scale = sv.sum() / (a ** 2).sum()
+            shape = np.sqrt(((scale * a @ rot.T - b) ** 2).sum(1).mean())
             yaw = raw_yaw + ref.corrections[:, 3]
             dyaw = (yaw - true_yaw + 180) % 360 - 180
             seam = survey_seams(s, ref.poses, g, ties, gsd)
             print(f"{m:<8} {np.sqrt((d ** 2).sum(1).mean()):11.2f} {np.sqrt((rel ** 2).sum(1).mean()):14.2f} "
+                  f"{shape:11.2f} {np.degrees(np.arctan2(rot[1, 0], rot[0, 0])):8.3f} {100 * (scale - 1):9.3f} "
                   f"{np.median(np.abs(dyaw)):11.2f} {seam.p95_px:11.2f} {dt:6.1f}", flush=True)
 
 

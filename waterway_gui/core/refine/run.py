@@ -62,7 +62,36 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         info: dict = {}
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
                                  progress=progress, stats=info)
+    if method != "none" and tg.count:
+        X, info["datum"] = restore_datum(base, X, float(getattr(ground, "z", 0.0)))
     return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
+
+
+def restore_datum(base: PosBase, X: np.ndarray, ground_z: float) -> tuple[np.ndarray, dict]:
+    """Give the refined block the rotation, scale and position of the GNSS positions.
+
+    Tie points fix a GCP-free block only up to a similarity: its offset, rotation about the
+    vertical and scale are set by the POS alone, and a sequential filter lets them wander. The
+    least-squares 2D similarity from the refined camera centres onto the recorded ones is applied
+    to the whole block (centres; heights above the ground scaled alike; yaw turned alike): every
+    ground point of every frame moves by that same similarity, so the seams stay as they are.
+    """
+    c = base.enu + X[:, :3]
+    if len(c) < 3:
+        return X, {}
+    a = c[:, :2] - c[:, :2].mean(axis=0)
+    b = base.enu[:, :2] - base.enu[:, :2].mean(axis=0)
+    u, sv, vt = np.linalg.svd(a.T @ b)
+    d = np.sign(np.linalg.det(u @ vt))
+    rot = (u @ np.diag([1.0, d]) @ vt).T
+    scale = float((sv * [1.0, d]).sum() / max((a ** 2).sum(), 1e-9))
+    theta = float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0])))  # counter-clockwise in E/N
+    out = X.copy()
+    new_xy = scale * a @ rot.T + base.enu[:, :2].mean(axis=0)
+    out[:, :2] = new_xy - base.enu[:, :2]
+    out[:, 2] = ground_z + scale * (c[:, 2] - ground_z) - base.enu[:, 2]
+    out[:, 3] = X[:, 3] - theta  # yaw is clockwise from north
+    return out, {"rotation_deg": theta, "scale": scale}
 
 
 def _ba_residuals(tg: TieGeometry, n: int) -> list[ExposureResidual]:
