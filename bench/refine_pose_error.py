@@ -6,8 +6,9 @@ position error RMS; the same after removing the flight's mean offset; the same a
 best-fit 2D similarity (the block's shape error: a GCP-free block's offset, rotation and scale are
 set by the POS alone, no tie sees them) with that similarity's rotation and scale; yaw error
 median; seam p95.
-Baseline: the raw POS ("none"), in the same process.
-Usage: python bench/refine_pose_error.py [SEED]
+Baseline: the raw POS ("none"), in the same process. Cases: 10 % overlap, 5 %, 20 %, and a
+reach that is half water.
+Usage: python bench/refine_pose_error.py [SEED] [--quick]   (--quick: the 10 % case only)
 """
 
 from __future__ import annotations
@@ -26,10 +27,20 @@ from waterway_gui.core.simulate import SimConfig, simulate
 from waterway_gui.core.steps import make_ground, survey_seams, survey_ties
 from waterway_gui.core.survey import read_survey
 
+CASES = [("10 % overlap", {}), ("5 % overlap", {"overlap_forward": 0.05, "overlap_side": 0.05}),
+         ("20 % overlap", {"overlap_forward": 0.2, "overlap_side": 0.2}),
+         ("10 %, half the reach water", {"river_fraction": 0.5})]
 
-def main(seed: int = 11) -> None:
+
+def main(seed: int = 11, quick: bool = False) -> None:
+    for name, kw in CASES[:1] if quick else CASES:
+        print(f"## {name}")
+        one(seed, kw)
+
+
+def one(seed: int, kw: dict) -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        simulate(tmp, SimConfig(n_strips=3, frames_per_strip=10, scale=0.15, seed=seed))
+        simulate(tmp, SimConfig(n_strips=3, frames_per_strip=10, scale=0.15, seed=seed, **kw))
         s = read_survey(Path(tmp) / "before")
         truth = {t["recorded"]["image"]: t["true"] for t in
                  json.loads((Path(tmp) / "truth" / "before_poses.json").read_text())}
@@ -64,4 +75,5 @@ def main(seed: int = 11) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 11)
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    main(int(args[0]) if args else 11, "--quick" in sys.argv)
