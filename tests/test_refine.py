@@ -57,3 +57,29 @@ def test_refined_pos_csv_reads_back(setup, tmp_path):
     want = s.grid_positions() + ref.corrections[:, :3]
     assert np.max(np.abs(got - want)) < 1e-3
     assert len((tmp_path / "e.csv").read_text().splitlines()) == len(s.exposures) + 1
+
+
+def test_datum_from_gnss_keeps_the_seams_and_improves_positions(setup):
+    """restore_datum moves every ground point by one similarity: seams unchanged, the block now
+    has the GNSS positions' rotation and scale, and frame positions are nearer the truth."""
+    s, g, ties, gsd, _, truth = setup
+    true_en = {t["recorded"]["image"]: (t["true"]["e"], t["true"]["n"]) for t in truth}
+    true = np.array([true_en[x.name] for x in s.exposures])
+    plain = refine_survey(s, ties, g, gsd, "ekf-rts")
+    fixed = refine_survey(s, ties, g, gsd, "ekf-rts", datum_from_gnss=True)
+    p_seam = survey_seams(s, plain.poses, g, ties, gsd).p95_px
+    f_seam = survey_seams(s, fixed.poses, g, ties, gsd).p95_px
+    assert abs(f_seam - p_seam) < 0.05
+    raw = np.array([p.C[:2] for p in s.poses()])
+    en = np.array([p.C[:2] for p in fixed.poses])
+    a, b = en - en.mean(0), raw - raw.mean(0)
+    u, sv, vt = np.linalg.svd(a.T @ b)
+    rot = (u @ vt).T
+    assert abs(np.degrees(np.arctan2(rot[1, 0], rot[0, 0]))) < 1e-6
+    assert abs(sv.sum() / (a ** 2).sum() - 1) < 1e-9
+
+    def offset_removed(poses):
+        d = np.array([p.C[:2] for p in poses]) - true
+        return float(np.sqrt(((d - d.mean(0)) ** 2).sum(1).mean()))
+
+    assert offset_removed(fixed.poses) <= offset_removed(plain.poses) + 1e-9

@@ -188,7 +188,8 @@ def cmd_refine(args: argparse.Namespace) -> int:
     ties = survey_ties(survey, poses, ground, progress=_progress())
     gsd = default_gsd(poses, survey.camera, ground)
     raw = survey_seams(survey, poses, ground, ties, gsd)
-    ref = refine_survey(survey, ties, ground, gsd, args.method, progress=_progress())
+    ref = refine_survey(survey, ties, ground, gsd, args.method, progress=_progress(),
+                        datum_from_gnss=args.datum_from_gnss)
     new = survey_seams(survey, ref.poses, ground, ties, gsd)
     write_refined_pos(args.out, survey, ref)
     if args.residuals:
@@ -214,6 +215,9 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--ground-elevation", type=float)
     s.add_argument("--dem")
     s.add_argument("--crs", help="working CRS, projected (default: UTM zone)")
+    s.add_argument("--datum-from-gnss", action="store_true",
+                   help="give the refined block the rotation and scale of the GNSS positions (better "
+                        "per-frame positions; not used by `run`, see README)")
     s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
                             ("seams", cmd_seams, "seam error between overlapping frames")):

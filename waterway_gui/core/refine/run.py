@@ -39,8 +39,11 @@ class Refinement:
 
 
 def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, method: str = "ekf-rts",
-                  settings: EkfSettings | None = None, progress: Progress | None = None) -> Refinement:
-    """Refine the POS of ``survey`` from tie points with the chosen method."""
+                  settings: EkfSettings | None = None, progress: Progress | None = None,
+                  datum_from_gnss: bool = False) -> Refinement:
+    """Refine the POS of ``survey`` from tie points with the chosen method; with
+    ``datum_from_gnss`` the block is then given the GNSS positions' rotation and scale
+    (:func:`restore_datum`)."""
     if method not in METHODS:
         raise RefinementError(f"unknown refinement method {method!r} (choose from {', '.join(METHODS)})")
     base = PosBase.from_survey(survey)
@@ -62,7 +65,7 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         info: dict = {}
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
                                  progress=progress, stats=info)
-    if method != "none" and tg.count:
+    if datum_from_gnss and method != "none" and tg.count:
         X, info["datum"] = restore_datum(base, X, float(getattr(ground, "z", 0.0)))
     return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
 
