@@ -63,3 +63,14 @@ def test_fault_detected_repaired_and_seams_recover(tmp_path, baseline, faults, e
         assert len(hits) == 1
     print(f"{expect}: refined seam p95 {p95:.2f} px (no fault {baseline[0]:.2f} px)")
     assert p95 <= 1.5 * baseline[0] + 0.1
+
+
+def test_half_water_reach_without_faults_reports_no_repair(tmp_path):
+    """Frames over water give a few false whole-frame matches (repeated texture, glint): one with a
+    degenerate scale used to flip ten frames by 90° and fit an absurd altitude drift."""
+    from waterway_gui.core.simulate import SimConfig, simulate
+
+    simulate(tmp_path, SimConfig(n_strips=3, frames_per_strip=8, scale=0.15, seed=11, river_fraction=0.5))
+    s = read_survey(tmp_path / "before")
+    _, repairs, excluded = check_and_repair(s, image_loader(s), make_ground(s))
+    assert repairs == [] and excluded == []

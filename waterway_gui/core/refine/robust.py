@@ -41,6 +41,7 @@ class RobustSettings:
     alt_min_m: float = 5.0           # drifts below this over the flight are left to the EKF
     jump_min_m: float = 8.0
     jump_std_m: float = 5.0          # sigma given to a repaired position
+    max_scale_ratio: float = 1.5     # a measured/predicted scale beyond this is a false match
 
 
 def _similarity(fa, fb, opts: MatchOptions, min_inliers: int):
@@ -130,7 +131,12 @@ def check_and_repair(survey: Survey, load_image, ground, settings: RobustSetting
         # How the predicted angle moves with frame j's yaw gives the sign of the correction.
         alt = _predicted(poses[i], Pose(poses[j].C, _turn(poses[j].R, 10.0)), cam, ground)
         sign = np.sign(_wrap(alt[0] - pred[0])) if alt else 1.0
-        edges.append((i, j, _wrap(meas[0] - pred[0]) / (sign or 1.0), np.log(meas[1] / pred[1]), meas[2]))
+        dlog = float(np.log(meas[1] / pred[1]))
+        if abs(dlog) > np.log(st.max_scale_ratio):
+            # No POS height error halves or doubles the scale between neighbours: such a
+            # "match" is texture that repeats (water, glint) and says nothing about the pose.
+            continue
+        edges.append((i, j, _wrap(meas[0] - pred[0]) / (sign or 1.0), dlog, meas[2]))
     verified = {k for e in edges for k in e[:2]}
     repairs += _repair_yaw(survey, edges, st)
     # With the attitude unknown (assumed nadir), a tilted camera changes the scale between frames
@@ -201,8 +207,10 @@ def _repair_yaw(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
     """Frame-level yaw offsets in multiples of 90° from the pair mismatches (graph walk)."""
     n = len(survey.exposures)
     adj: dict[int, list[tuple[int, float]]] = {k: [] for k in range(n)}
-    for i, j, dyaw, _dscale, _inl in edges:
+    for i, j, dyaw, _dscale, inl in edges:
         q = 90.0 * round(dyaw / 90.0)
+        if q != 0 and inl < 2 * st.min_inliers:
+            continue  # a flip is declared on solid evidence only, never on a weak match
         if abs(dyaw - q) <= st.angle_tol:
             adj[i].append((j, q))
             adj[j].append((i, -q))
