@@ -202,6 +202,8 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     import rasterio
     from rasterio.windows import from_bounds
 
+    from waterway_gui.gui.mapview import _rgba
+
     window.display_size = 256  # makes the small test DOM behave like a large one
     data = _open(qtbot, window, run_dir)
     assert data.after.pixel > 1.5 * data.gsd, "the base layer must be an overview"
@@ -226,8 +228,8 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     m.divider.setValue(cx)
     col = m.divider_column(b)
     shown = m.detail.image[::-1]
-    assert np.array_equal(shown[:, :col, :3], _rgba_of(b)[:, :col, :3])
-    assert np.array_equal(shown[:, col:, :3], _rgba_of(a)[:, col:, :3])
+    assert np.array_equal(shown[:, :col, :3], _rgba(b)[:, :col, :3])
+    assert np.array_equal(shown[:, col:, :3], _rgba(a)[:, col:, :3])
     # Zoomed out to the whole reach: read at screen resolution, never more pixels than the screen.
     with qtbot.waitSignal(m.detail_ready, timeout=10000):
         m.zoom_to(data.after.bounds, pad=0)
@@ -235,9 +237,3 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     _, a2, _, _ = m.detail_views
     assert a2.pixel > 1.5 * data.gsd
     assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
-
-
-def _rgba_of(view):
-    from waterway_gui.gui.mapview import _rgba
-
-    return _rgba(view)

@@ -13,6 +13,10 @@ def _progress():
     return p()
 
 
+CRS_HELP = ("output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or geographic EPSG:4490 "
+            "(CGCS2000) / EPSG:4326, computed in the matching GK / UTM zone and reprojected (default: UTM zone)")
+
+
 def _epsg(text: str | None) -> int | None:
     if not text:
         return None
@@ -226,9 +230,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s.add_argument("--pos", help="POS CSV (e.g. refined) instead of the image metadata")
         s.add_argument("--ground-elevation", type=float, help="ground/water elevation (m)")
         s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
-        s.add_argument("--crs", help="output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or "
-                       "geographic EPSG:4490 (CGCS2000) / EPSG:4326, computed in the matching GK / UTM "
-                       "zone and reprojected (default: UTM zone)")
+        s.add_argument("--crs", help=CRS_HELP)
         if name == "ortho":
             s.add_argument("--out", required=True)
             s.add_argument("--gsd", type=float, help="output ground sampling distance (m)")
@@ -257,9 +259,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
                        help="POS refinement method")
         s.add_argument("--gsd", type=float)
         s.add_argument("--title", help="waterway / reach name for the report")
-        s.add_argument("--crs", help="output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or "
-                       "geographic EPSG:4490 (CGCS2000) / EPSG:4326, computed in the matching GK / UTM "
-                       "zone and reprojected (default: UTM zone)")
+        s.add_argument("--crs", help=CRS_HELP)
         _add_detect_options(s)
         s.set_defaults(func=func)
 

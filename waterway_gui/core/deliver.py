@@ -18,6 +18,7 @@ from rasterio.warp import calculate_default_transform
 
 from .atomic import atomic_path, write_text_atomic
 from .errors import WaterwayError
+from .geodesy import GEOGRAPHIC_OUTPUTS
 from .progress import Progress
 
 RASTERS = {"before_dom.tif": Resampling.bilinear, "after_dom.tif": Resampling.bilinear,
@@ -102,8 +103,6 @@ def reproject_polygons(src_path: Path, dst_path: Path, epsg: int) -> None:
 def export_output_crs(run_dir: str | Path, epsg: int, names: tuple[str, ...] | None = None,
                       progress: Progress | None = None) -> list[Path]:
     """Reproject the run's deliverables (or only ``names``) into the geographic output CRS."""
-    from .geodesy import GEOGRAPHIC_OUTPUTS
-
     if epsg not in GEOGRAPHIC_OUTPUTS:
         raise WaterwayError(f"EPSG:{epsg} is not a geographic output CRS (supported: "
                             f"{', '.join(f'EPSG:{k}' for k in GEOGRAPHIC_OUTPUTS)})")
@@ -131,8 +130,6 @@ def refresh_change_outputs(run_dir: str | Path, progress: Progress | None = None
         epsg = json.loads((run_dir / "run.json").read_text()).get("output_crs_epsg")
     except (OSError, ValueError):
         return []
-    from .geodesy import GEOGRAPHIC_OUTPUTS
-
     if epsg not in GEOGRAPHIC_OUTPUTS:
         return []
     return export_output_crs(run_dir, int(epsg), CHANGE_RASTERS + ("changes.geojson",), progress)

@@ -14,6 +14,7 @@ from shapely.ops import unary_union
 from .atomic import write_text_atomic
 from .change import ChangeOptions, detect_changes
 from .errors import RefinementError
+from .geodesy import GEOGRAPHIC_OUTPUTS
 from .matching import save_ties
 from .mosaic import MosaicOptions, default_gsd
 from .ortho import Grid, footprint
@@ -44,7 +45,6 @@ class RunConfig:
 
 
 STEPS = ("refine", "dom", "detect", "report")
-GEOGRAPHIC_OUTPUTS = (4490, 4326)
 EPOCHS = ("before", "after")
 
 

@@ -284,7 +284,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     regions = sorted(load_regions_csv(run_dir), key=lambda r: -float(r["area_m2"]))
     review_note = None
     if review is not None or (run_dir / "review.json").exists():
-        regions, review_note = _apply_review(run_dir, regions, review or run_dir / "review.json",
+        regions, review_note = _apply_review(run_dir, review or run_dir / "review.json",
                                              include_false_alarms, T)
     story = []
     reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
@@ -412,7 +412,7 @@ def _num(v) -> str:
     return "n/a" if f != f else f"{f:.2f}"
 
 
-def _apply_review(run_dir: Path, regions: list[dict], review_path, include_false_alarms: bool,
+def _apply_review(run_dir: Path, review_path, include_false_alarms: bool,
                   T=lambda t: t):
     """The reviewed region list (the inspector's drawn, merged and split regions in place of
     the detected ones they cover) with class/severity/comment, grouped by class and severity,

@@ -520,9 +520,10 @@ class MainWindow(QMainWindow):
         self.review_index = -1
         self._refresh_reviews()
 
-    def _refresh_reviews(self, select_id: int | None = None) -> None:
+    def _refresh_reviews(self, select=None) -> None:
         """Recompute the reviewed region list (detected regions, minus those the inspector's own
-        regions replace, plus those) and show it; optionally make one region the current one."""
+        regions replace, plus those) and show it; optionally make the region of review ``select``
+        the current one."""
         from ..core.review import reviewed_regions
 
         if self.data and self.reviews is not None and (self.data.regions or self.reviews.edits()):
@@ -530,11 +531,11 @@ class MainWindow(QMainWindow):
         else:
             self.review_rows, self.attached = [], {}
         self.change.set_regions(self.review_rows, {k: r.change_class for k, r in self.attached.items()})
-        if select_id is not None:
+        select_id = next((rid for rid, rev in self.attached.items() if rev is select), None)
+        if select is not None and select_id is not None:
             ids = [int(r["id"]) for r in self.review_rows]
-            if select_id in ids:
-                self.review_index = ids.index(select_id)
-                self.review_step(0)
+            self.review_index = ids.index(select_id)
+            self.review_step(0)
 
     def review_step(self, step: int) -> None:
         """Go to the next/previous region (largest first), show its review and outline it."""
@@ -614,7 +615,7 @@ class MainWindow(QMainWindow):
             self.error(exc.one_line())
             return
         if self._save_reviews(what):
-            self._refresh_reviews(self._id_of(new[0]))
+            self._refresh_reviews(new[0])
 
     def review_merge(self) -> None:
         """Merge the regions selected in the table into one."""
@@ -629,7 +630,7 @@ class MainWindow(QMainWindow):
             self.error(exc.one_line())
             return
         if self._save_reviews(f"regions {', '.join(map(str, ids))} merged"):
-            self._refresh_reviews(self._id_of(merged))
+            self._refresh_reviews(merged)
 
     def review_delete(self) -> None:
         """Delete the current region if the inspector made it (drawn, merged or split)."""
@@ -642,15 +643,6 @@ class MainWindow(QMainWindow):
             self.review_index = -1
             self.map.highlight_polygon(None)
             self._refresh_reviews()
-
-    def _id_of(self, review) -> int | None:
-        for rid, rev in self.attached.items():
-            if rev is review:
-                return rid
-        from ..core.review import reviewed_regions
-
-        _rows, attached = reviewed_regions(self.data.run_dir, self.reviews)
-        return next((rid for rid, rev in attached.items() if rev is review), None)
 
     def _weights(self, weights: tuple) -> None:
         self.project.weights = tuple(weights)

@@ -154,9 +154,7 @@ def load_run(run_dir: str | Path, max_size: int = MAX_DISPLAY) -> RunData:
 
 
 def load_regions(run_dir: Path) -> list[dict]:
-    """Rows of ``changes.csv``."""
-    path = Path(run_dir) / "changes.csv"
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        return [{k: (float(v) if k != "id" else int(v)) for k, v in r.items()} for r in csv.DictReader(fh)]
+    """Rows of ``changes.csv`` (the core's reader)."""
+    from ..core.review import load_region_rows
+
+    return load_region_rows(run_dir)

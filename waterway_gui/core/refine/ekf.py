@@ -141,11 +141,10 @@ def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, g
     is what the sweeps are for."""
     if not probe:
         return 0.0
-    d = np.array([(ground_xy(base.pose(k, X1[k]), r, ground) - ground_xy(base.pose(k, X0[k]), r, ground)).mean(0)
-                  for k, r in probe.items()])
-    worst = [np.abs(ground_xy(base.pose(k, X1[k]), r, ground) - ground_xy(base.pose(k, X0[k]), r, ground)
-                    - np.median(d, axis=0)).max() for k, r in probe.items()]
-    return float(max(worst))
+    moved = [ground_xy(base.pose(k, X1[k]), r, ground) - ground_xy(base.pose(k, X0[k]), r, ground)
+             for k, r in probe.items()]
+    common = np.median([m.mean(0) for m in moved], axis=0)
+    return float(max(np.abs(m - common).max() for m in moved))
 
 
 def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, settings) -> ExposureResidual:
