@@ -61,8 +61,9 @@ def test_nan_row_is_broken(tmp_path):
 
 
 def test_refined_pos_round_trip(tmp_path):
-    recs = [PosRecord("a.jpg", 29.97512345678, 113.9301234567, 122.5, 1.5, -89.5, 0.25, 0.1, 0.2, 0.05)]
+    recs = [PosRecord("a.jpg", 29.97512345678, 113.9301234567, 122.5, 1.5, -89.5, 0.25, 0.1, 0.2, 0.05, 22.0)]
     write_pos_csv(tmp_path / "r.csv", recs)
     back = read_pos_csv(tmp_path / "r.csv")["a.jpg"]
     assert (back.lat, back.lon) == pytest.approx((recs[0].lat, recs[0].lon), abs=1e-9)
     assert (back.yaw, back.pitch, back.roll, back.std_h) == pytest.approx((1.5, -89.5, 0.25, 0.1))
+    assert back.ground_z == pytest.approx(22.0)

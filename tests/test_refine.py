@@ -59,6 +59,22 @@ def test_refined_pos_csv_reads_back(setup, tmp_path):
     assert len((tmp_path / "e.csv").read_text().splitlines()) == len(s.exposures) + 1
 
 
+def test_refined_pos_keeps_the_ground_of_the_refinement(setup, tmp_path):
+    """The ground elevation of a survey read with a POS table comes from altitude minus relative
+    altitude; with the refined altitudes that moved the ground by the median height correction,
+    and the DOM no longer had the geometry the refinement found. The refined CSV states its ground."""
+    s, g, ties, gsd, _, _ = setup
+    ref = refine_survey(s, ties, g, gsd, "ekf-rts", datum_from_gnss=True)
+    assert abs(np.median(ref.corrections[:, 2])) > 0.05      # heights were corrected
+    write_refined_pos(tmp_path / "r.csv", s, ref)
+    back = read_survey(s.folder, pos_csv=tmp_path / "r.csv")
+    assert back.ground_z == pytest.approx(s.ground_z, abs=1e-3)
+    g2 = make_ground(back)
+    seam_back = survey_seams(back, back.poses(), g2, ties, gsd).p95_px
+    seam_ref = survey_seams(s, ref.poses, g, ties, gsd).p95_px
+    assert seam_back == pytest.approx(seam_ref, abs=0.05)
+
+
 def test_datum_from_gnss_keeps_the_seams_and_improves_positions(setup):
     """restore_datum moves every ground point by one similarity: seams unchanged, the block now
     has the GNSS positions' rotation and scale, and frame positions are nearer the truth."""

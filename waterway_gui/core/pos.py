@@ -32,6 +32,7 @@ _ALIASES = {
     "std_n": ("std_n", "std_y", "std_lat", "rtkstdlat"),
     "std_v": ("std_v", "std_z", "accuracy_v", "vertical_accuracy", "std_alt", "rtkstdhgt"),
     "std_att": ("std_att", "std_yaw", "accuracy_att"),
+    "ground_z": ("ground_z", "ground_elevation"),
 }
 
 _DMS = re.compile(
@@ -53,6 +54,7 @@ class PosRecord:
     std_h: float | None = None
     std_v: float | None = None
     std_att: float | None = None
+    ground_z: float | None = None   # ground elevation the table's altitudes refer to (refined POS)
 
 
 def parse_angle(text: str) -> float:
@@ -139,14 +141,15 @@ def read_pos_csv(path: str | Path) -> dict[str, PosRecord]:
             se, sn = _opt(row, cols, "std_e"), _opt(row, cols, "std_n")
             if std_h is None and se is not None and sn is not None:
                 std_h = float(np.hypot(se, sn) / np.sqrt(2))
-            vals = [v for v in (alt, yaw, pitch, roll, std_h) if v is not None]
+            ground_z = _opt(row, cols, "ground_z")
+            vals = [v for v in (alt, yaw, pitch, roll, std_h, ground_z) if v is not None]
             if not all(np.isfinite(vals)):
                 raise ValueError("NaN or infinite value")
         except (ValueError, IndexError) as exc:
             bad.append(f"line {lineno}: {exc}")
             continue
         table[name] = PosRecord(name, lat, lon, alt, yaw, pitch, roll, std_h,
-                                _opt(row, cols, "std_v"), _opt(row, cols, "std_att"))
+                                _opt(row, cols, "std_v"), _opt(row, cols, "std_att"), ground_z)
     if bad:
         warnings.warn(f"{path}: {len(bad)} broken row(s) skipped ({'; '.join(bad[:3])})",
                       WaterwayWarning, stacklevel=2)
@@ -163,7 +166,7 @@ def _from_opk(omega: float, phi: float, kappa: float) -> tuple[float, float, flo
     return dji_from_rotation(r @ np.diag([1.0, -1.0, -1.0]))
 
 
-POS_COLUMNS = ["image", "lat", "lon", "alt", "yaw", "pitch", "roll", "std_h", "std_v", "std_att"]
+POS_COLUMNS = ["image", "lat", "lon", "alt", "yaw", "pitch", "roll", "std_h", "std_v", "std_att", "ground_z"]
 
 
 def write_pos_csv(path: str | Path, records: list[PosRecord]) -> None:
@@ -174,5 +177,6 @@ def write_pos_csv(path: str | Path, records: list[PosRecord]) -> None:
     for r in records:
         w.writerow([r.image, f"{r.lat:.10f}", f"{r.lon:.10f}", f"{r.alt:.4f}", f"{r.yaw:.5f}",
                     f"{r.pitch:.5f}", f"{r.roll:.5f}"] +
-                   ["" if v is None else f"{v:.5f}" for v in (r.std_h, r.std_v, r.std_att)])
+                   ["" if v is None else f"{v:.5f}" for v in (r.std_h, r.std_v, r.std_att)] +
+                   ["" if r.ground_z is None else f"{r.ground_z:.4f}"])
     write_text_atomic(path, buf.getvalue())

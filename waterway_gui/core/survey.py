@@ -290,7 +290,15 @@ def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
         camera = camera.scaled(*next(iter(sizes)))
     survey = Survey(folder, exposures, camera, WorkingCRS(4326), 0.0, skipped)
     if pos_csv is not None:
-        survey = survey.with_pos(read_pos_csv(pos_csv), f"POS table {Path(pos_csv).name}")
+        table = read_pos_csv(pos_csv)
+        survey = survey.with_pos(table, f"POS table {Path(pos_csv).name}")
+        if ground_z is None:
+            # A refined POS states the ground its altitudes were refined against; deriving the
+            # ground from the refined altitudes instead would move it with every height
+            # correction and break the geometry the refinement found.
+            used = {x.name for x in survey.exposures}
+            refs = [r.ground_z for r in table.values() if r.ground_z is not None and r.image in used]
+            ground_z = float(np.median(refs)) if refs else None
     return finalise_survey(survey, ground_z, crs_epsg)
 
 

@@ -106,7 +106,8 @@ def _ba_residuals(tg: TieGeometry, n: int) -> list[ExposureResidual]:
 
 
 def write_refined_pos(path: str | Path, survey: Survey, ref: Refinement) -> None:
-    """Refined POS CSV in the input's columns (DJI convention), with sigma columns."""
+    """Refined POS CSV in the input's columns (DJI convention), with sigma columns and the ground
+    elevation the refinement used (``ground_z``: the DOM must be built on the same ground)."""
     base = PosBase.from_survey(survey)
     recs = []
     for k, x in enumerate(survey.exposures):
@@ -116,7 +117,7 @@ def write_refined_pos(path: str | Path, survey: Survey, ref: Refinement) -> None
         sd = ref.std[k]
         recs.append(PosRecord(x.name, float(lat), float(lon), float(z), float((yaw + 180) % 360 - 180),
                               float(pitch), float(roll), float(np.hypot(sd[0], sd[1]) / np.sqrt(2)),
-                              float(sd[2]), float(np.max(sd[3:]))))
+                              float(sd[2]), float(np.max(sd[3:])), survey.ground_z))
     write_pos_csv(path, recs)
 
 
