@@ -54,10 +54,11 @@ def one(seed: int, kw: dict) -> None:
         print(f"{s.crs.epsg}: {len(s.exposures)} frames, GSD {gsd:.3f} m, {sum(t.count for t in ties)} ties")
         print(f"{'method':<13} {'horiz RMS m':>11} {'offset removed':>14} {'shape RMS m':>11} {'rot deg':>8} "
               f"{'scale-1 %':>9} {'yaw med deg':>11} {'seam p95 px':>11} {'s':>6}")
-        for m, datum in (("none", False), ("ekf-rts", False), ("ba", False), ("ekf-rts", True), ("ba", True)):
+        for m, datum in (("none", "gnss"), ("ekf-rts", "solver"), ("ba", "solver"), ("ekf-rts", "gnss"),
+                         ("ba", "gnss")):
             t0 = time.perf_counter()
-            ref = refine_survey(s, ties, g, gsd, m, datum_from_gnss=datum)
-            m = m + ("+datum" if datum else "")
+            ref = refine_survey(s, ties, g, gsd, m, datum=datum)
+            m = m + (" (solver)" if datum == "solver" else "")
             dt = time.perf_counter() - t0
             en = np.array([p.C[:2] for p in ref.poses])
             d = en - true_en

@@ -64,7 +64,7 @@ def test_refined_pos_keeps_the_ground_of_the_refinement(setup, tmp_path):
     altitude; with the refined altitudes that moved the ground by the median height correction,
     and the DOM no longer had the geometry the refinement found. The refined CSV states its ground."""
     s, g, ties, gsd, _, _ = setup
-    ref = refine_survey(s, ties, g, gsd, "ekf-rts", datum_from_gnss=True)
+    ref = refine_survey(s, ties, g, gsd, "ekf-rts", datum="gnss")
     assert abs(np.median(ref.corrections[:, 2])) > 0.05      # heights were corrected
     write_refined_pos(tmp_path / "r.csv", s, ref)
     back = read_survey(s.folder, pos_csv=tmp_path / "r.csv")
@@ -75,14 +75,14 @@ def test_refined_pos_keeps_the_ground_of_the_refinement(setup, tmp_path):
     assert seam_back == pytest.approx(seam_ref, abs=0.05)
 
 
-def test_datum_from_gnss_keeps_the_seams_and_improves_positions(setup):
+def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):
     """restore_datum moves every ground point by one similarity: seams unchanged, the block now
     has the GNSS positions' rotation and scale, and frame positions are nearer the truth."""
     s, g, ties, gsd, _, truth = setup
     true_en = {t["recorded"]["image"]: (t["true"]["e"], t["true"]["n"]) for t in truth}
     true = np.array([true_en[x.name] for x in s.exposures])
-    plain = refine_survey(s, ties, g, gsd, "ekf-rts")
-    fixed = refine_survey(s, ties, g, gsd, "ekf-rts", datum_from_gnss=True)
+    plain = refine_survey(s, ties, g, gsd, "ekf-rts", datum="solver")
+    fixed = refine_survey(s, ties, g, gsd, "ekf-rts", datum="gnss")
     p_seam = survey_seams(s, plain.poses, g, ties, gsd).p95_px
     f_seam = survey_seams(s, fixed.poses, g, ties, gsd).p95_px
     assert abs(f_seam - p_seam) < 0.05

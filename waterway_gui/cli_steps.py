@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from .core.refine import DATUM_HELP, DATUMS
+
 
 def _progress():
     from .cli import _progress as p
@@ -119,7 +121,7 @@ def cmd_detect(args: argparse.Namespace) -> int:
 def _run_config(args, before, after):
     from .core.pipeline import RunConfig
 
-    return RunConfig(before=str(before), after=str(after), out=str(args.out), refine=args.refine,
+    return RunConfig(before=str(before), after=str(after), out=str(args.out), refine=args.refine, datum=args.datum,
                      gsd=args.gsd, dem=args.dem, change=_change_options(args), title=args.title,
                      crs_epsg=_epsg(args.crs))
 
@@ -193,7 +195,7 @@ def cmd_refine(args: argparse.Namespace) -> int:
     gsd = default_gsd(poses, survey.camera, ground)
     raw = survey_seams(survey, poses, ground, ties, gsd)
     ref = refine_survey(survey, ties, ground, gsd, args.method, progress=_progress(),
-                        datum_from_gnss=args.datum_from_gnss)
+                        datum=args.datum)
     new = survey_seams(survey, ref.poses, ground, ties, gsd)
     write_refined_pos(args.out, survey, ref)
     if args.residuals:
@@ -219,9 +221,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--ground-elevation", type=float)
     s.add_argument("--dem")
     s.add_argument("--crs", help="working CRS, projected (default: UTM zone)")
-    s.add_argument("--datum-from-gnss", action="store_true",
-                   help="give the refined block the rotation and scale of the GNSS positions (better "
-                        "per-frame positions; not used by `run`, see README)")
+    s.add_argument("--datum", default="gnss", choices=list(DATUMS), help=DATUM_HELP)
     s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
                             ("seams", cmd_seams, "seam error between overlapping frames")):
@@ -257,6 +257,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
             s.add_argument("--seed", type=int, default=7)
         s.add_argument("--refine", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"],
                        help="POS refinement method")
+        s.add_argument("--datum", default="gnss", choices=list(DATUMS), help=DATUM_HELP)
         s.add_argument("--gsd", type=float)
         s.add_argument("--title", help="waterway / reach name for the report")
         s.add_argument("--crs", help=CRS_HELP)

@@ -35,6 +35,7 @@ class RunConfig:
     after: str
     out: str
     refine: str = "ekf-rts"
+    datum: str = "gnss"         # block rotation/scale after refinement (refine.run.DATUMS)
     gsd: float | None = None
     dem: str | None = None
     ground_elevation: float | None = None
@@ -56,6 +57,7 @@ def _step_key(cfg: RunConfig, step: str) -> str:
          "crs": cfg.crs_epsg}
     if step in ("refine", "dom"):
         d["refine"] = cfg.refine
+        d["datum"] = cfg.datum
     if step in ("dom", "detect"):
         d["gsd"] = cfg.gsd
     if step == "detect":
@@ -102,7 +104,8 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
         save_ties(out / f"{name}_ties.npz", ties)
         raw = survey_seams(s, poses, ground, ties, gsd)
         timings[f"ties_{name}"] = time.perf_counter() - t0
-        ref = refine_survey(s, ties, ground, gsd, cfg.refine, progress=progress.for_step(f"refine {name}"))
+        ref = refine_survey(s, ties, ground, gsd, cfg.refine, progress=progress.for_step(f"refine {name}"),
+                            datum=cfg.datum)
         timings[f"refine_{name}"] = ref.seconds
         write_refined_pos(out / f"{name}_pos_refined.csv", s, ref)
         write_residual_table(out / f"{name}_ekf.csv", s, ref, repairs)

@@ -18,11 +18,13 @@ from ..pos import PosRecord, write_pos_csv
 from ..pose import Pose
 from ..progress import Progress
 from ..survey import Survey
+from . import DATUMS
 from .ba import bundle_adjust
 from .ekf import EkfSettings, ExposureResidual, ekf_refine
 from .model import PosBase, TieGeometry
 
 METHODS = ("ekf-rts", "ekf", "ba", "none")
+
 
 
 @dataclass
@@ -40,12 +42,13 @@ class Refinement:
 
 def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, method: str = "ekf-rts",
                   settings: EkfSettings | None = None, progress: Progress | None = None,
-                  datum_from_gnss: bool = False) -> Refinement:
-    """Refine the POS of ``survey`` from tie points with the chosen method; with
-    ``datum_from_gnss`` the block is then given the GNSS positions' rotation and scale
-    (:func:`restore_datum`)."""
+                  datum: str = "gnss") -> Refinement:
+    """Refine the POS of ``survey`` from tie points with the chosen method; with ``datum="gnss"``
+    the block is then given the GNSS positions' rotation and scale (:func:`restore_datum`)."""
     if method not in METHODS:
         raise RefinementError(f"unknown refinement method {method!r} (choose from {', '.join(METHODS)})")
+    if datum not in DATUMS:
+        raise RefinementError(f"unknown datum {datum!r} (choose from {', '.join(DATUMS)})")
     base = PosBase.from_survey(survey)
     n = len(base.enu)
     t0 = time.perf_counter()
@@ -65,7 +68,7 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         info: dict = {}
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
                                  progress=progress, stats=info)
-    if datum_from_gnss and method != "none" and tg.count:
+    if datum == "gnss" and method != "none" and tg.count:
         X, info["datum"] = restore_datum(base, X, float(getattr(ground, "z", 0.0)))
     return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
 
