@@ -52,7 +52,7 @@ def one(seed: int, kw: dict) -> None:
         true_yaw = np.array([truth[x.name]["yaw"] for x in s.exposures])
         raw_yaw = np.array([x.yaw for x in s.exposures])
         print(f"{s.crs.epsg}: {len(s.exposures)} frames, GSD {gsd:.3f} m, {sum(t.count for t in ties)} ties")
-        print(f"{'method':<13} {'horiz RMS m':>11} {'offset removed':>14} {'shape RMS m':>11} {'rot deg':>8} "
+        print(f"{'method':<17} {'horiz RMS m':>11} {'offset removed':>14} {'shape RMS m':>11} {'rot deg':>8} "
               f"{'scale-1 %':>9} {'yaw med deg':>11} {'seam p95 px':>11} {'s':>6}")
         for m, datum in (("none", "gnss"), ("ekf-rts", "solver"), ("ba", "solver"), ("ekf-rts", "gnss"),
                          ("ba", "gnss")):
@@ -71,7 +71,7 @@ def one(seed: int, kw: dict) -> None:
             yaw = raw_yaw + ref.corrections[:, 3]
             dyaw = (yaw - true_yaw + 180) % 360 - 180
             seam = survey_seams(s, ref.poses, g, ties, gsd)
-            print(f"{m:<13} {np.sqrt((d ** 2).sum(1).mean()):11.2f} {np.sqrt((rel ** 2).sum(1).mean()):14.2f} "
+            print(f"{m:<17} {np.sqrt((d ** 2).sum(1).mean()):11.2f} {np.sqrt((rel ** 2).sum(1).mean()):14.2f} "
                   f"{shape:11.2f} {np.degrees(np.arctan2(rot[1, 0], rot[0, 0])):8.3f} {100 * (scale - 1):9.3f} "
                   f"{np.median(np.abs(dyaw)):11.2f} {seam.p95_px:11.2f} {dt:6.1f}", flush=True)
 

@@ -99,3 +99,31 @@ def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):
         return float(np.sqrt(((d - d.mean(0)) ** 2).sum(1).mean()))
 
     assert offset_removed(fixed.poses) <= offset_removed(plain.poses) + 1e-9
+
+
+def test_refine_command_datum_choice(setup, tmp_path, capsys):
+    """`refine --datum solver` keeps the solver's block; the default gives it the GNSS datum; both
+    write the ground they were refined on."""
+    from waterway_gui.cli import main
+
+    s = setup[0]
+    out = {}
+    for datum in ("gnss", "solver"):
+        path = tmp_path / f"{datum}.csv"
+        assert main(["refine", str(s.folder), "--out", str(path), "--datum", datum]) == 0
+        out[datum] = read_survey(s.folder, pos_csv=path)
+        assert out[datum].ground_z == pytest.approx(s.ground_z, abs=1e-3)
+    raw = s.grid_positions()[:, :2]
+
+    def rotation_to_raw(sv):
+        a = sv.grid_positions()[:, :2]
+        a, b = a - a.mean(0), raw - raw.mean(0)
+        u, _, vt = np.linalg.svd(a.T @ b)
+        rot = (u @ vt).T
+        return abs(np.degrees(np.arctan2(rot[1, 0], rot[0, 0])))
+
+    assert rotation_to_raw(out["gnss"]) < 1e-4
+    assert rotation_to_raw(out["solver"]) > 10 * rotation_to_raw(out["gnss"])
+    with pytest.raises(SystemExit):
+        main(["refine", str(s.folder), "--out", str(tmp_path / "x.csv"), "--datum", "ties"])
+    assert "invalid choice" in capsys.readouterr().err
