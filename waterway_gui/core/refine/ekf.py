@@ -168,7 +168,8 @@ def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, se
         if len(idx) < 4:
             res.ties_rejected += len(idx)
             continue
-        if len(idx) > settings.max_ties_per_pair:
+        n_ok = len(idx)
+        if n_ok > settings.max_ties_per_pair:
             idx = np.sort(rng.choice(idx, settings.max_ties_per_pair, replace=False))
         Jj = _jacobian(base, j, X[j], rj[idx], ground, eps)
         # What no pose change can explain (relief off the ground model, trees, buildings) shows
@@ -177,7 +178,10 @@ def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, se
         A = np.column_stack([gk[idx], np.ones(len(idx))])
         fit_res = gj[idx] - A @ np.linalg.lstsq(A, gj[idx], rcond=None)[0]
         model = 1.4826 * float(np.median(np.abs(fit_res)))
-        var = tie_sigma ** 2 + (model ** 2 if model > 3 * tie_sigma else 0.0)
+        # The ties used stand for all n_ok ties of the pair: their independent matching noise is
+        # scaled down so the pair carries the information of all of them (the systematic scatter
+        # of the scene is not: it does not average out).
+        var = tie_sigma ** 2 * len(idx) / n_ok + (model ** 2 if model > 3 * tie_sigma else 0.0)
         # The partner's uncertainty enters R (its estimate is not re-filtered here); later
         # sweeps use the partners' improved estimates.
         R = var * np.eye(2 * len(idx)) + Jj @ Pc[j] @ Jj.T
