@@ -35,7 +35,7 @@ class RunConfig:
     after: str
     out: str
     refine: str = "ekf-rts"
-    datum: str = "gnss"         # block rotation/scale after refinement (refine.run.DATUMS)
+    datum: str = "gnss"         # block rotation/scale after refinement (refine.DATUMS)
     gsd: float | None = None
     dem: str | None = None
     ground_elevation: float | None = None

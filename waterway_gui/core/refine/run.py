@@ -26,7 +26,6 @@ from .model import PosBase, TieGeometry
 METHODS = ("ekf-rts", "ekf", "ba", "none")
 
 
-
 @dataclass
 class Refinement:
     """Result of a refinement: corrected poses, sigmas, residual table."""
