@@ -21,7 +21,7 @@ from rasterio.enums import Resampling
 from rasterio.vrt import WarpedVRT
 
 from waterway_gui.core.change import apply_threshold
-from waterway_gui.core.evaluate import scores
+from waterway_gui.core.evaluate import evaluate_against_truth
 from waterway_gui.core.pipeline import RunConfig, run_pipeline
 from waterway_gui.core.registration import block_shifts
 from waterway_gui.core.simulate import SimConfig, simulate
@@ -39,17 +39,6 @@ def dom_offset(dom: Path, truth_ortho: Path) -> tuple[float, float]:
     return float(np.median(sh[:, 2])), float(np.median(sh[:, 3]))
 
 
-def f1(mask: Path, truth: Path, dx: float = 0.0, dy: float = 0.0) -> float:
-    """F1 of the change mask against the truth mask shifted by (dx, dy) DOM pixels."""
-    with rasterio.open(mask) as m:
-        pred = m.read(1)
-        tr = m.transform * rasterio.Affine.translation(-dx, -dy)
-        with rasterio.open(truth) as t, WarpedVRT(t, crs=m.crs, transform=tr, width=m.width, height=m.height,
-                                                  resampling=Resampling.nearest) as vt:
-            want, tvalid = vt.read(1) > 0, vt.read_masks(1) > 0
-    return scores(pred == 1, want, (pred != 255) & tvalid)["f1"]
-
-
 def one(tmp: Path, seed: int) -> None:
     src = tmp / f"sim{seed}"
     simulate(src, SimConfig(seed=seed, scale=0.15))
@@ -62,8 +51,9 @@ def one(tmp: Path, seed: int) -> None:
         cells = []
         for th in THRESHOLDS:
             apply_threshold(out, th)
-            mask = out / "change_mask.tif"
-            cells.append(f"{f1(mask, truth / 'change_mask.tif'):.3f}/{f1(mask, truth / 'change_mask.tif', dx, dy):.3f}")
+            mask, want = out / "change_mask.tif", truth / "change_mask.tif"
+            cells.append(f"{evaluate_against_truth(mask, want)['f1']:.3f}/"
+                         f"{evaluate_against_truth(mask, want, (dx, dy))['f1']:.3f}")
         print(f"{seed:>4} {datum:<7} {doc['figures']['coreg_residual_px']:9.3f} {np.hypot(dx, dy):10.1f} "
               + " ".join(f"{c:>13}" for c in cells), flush=True)
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from waterway_gui.core.mosaic import default_gsd
-from waterway_gui.core.refine.run import refine_survey
+from waterway_gui.core.refine.run import fit_similarity, refine_survey
 from waterway_gui.core.simulate import SimConfig, simulate
 from waterway_gui.core.steps import make_ground, survey_seams, survey_ties
 from waterway_gui.core.survey import read_survey
@@ -63,16 +63,14 @@ def one(seed: int, kw: dict) -> None:
             en = np.array([p.C[:2] for p in ref.poses])
             d = en - true_en
             rel = d - d.mean(axis=0)
+            rot, scale, theta = fit_similarity(en, true_en)
             a, b = en - en.mean(axis=0), true_en - true_en.mean(axis=0)
-            u, sv, vt = np.linalg.svd(a.T @ b)
-            rot = (u @ vt).T
-            scale = sv.sum() / (a ** 2).sum()
             shape = np.sqrt(((scale * a @ rot.T - b) ** 2).sum(1).mean())
             yaw = raw_yaw + ref.corrections[:, 3]
             dyaw = (yaw - true_yaw + 180) % 360 - 180
             seam = survey_seams(s, ref.poses, g, ties, gsd)
             print(f"{m:<17} {np.sqrt((d ** 2).sum(1).mean()):11.2f} {np.sqrt((rel ** 2).sum(1).mean()):14.2f} "
-                  f"{shape:11.2f} {np.degrees(np.arctan2(rot[1, 0], rot[0, 0])):8.3f} {100 * (scale - 1):9.3f} "
+                  f"{shape:11.2f} {theta:8.3f} {100 * (scale - 1):9.3f} "
                   f"{np.median(np.abs(dyaw)):11.2f} {seam.p95_px:11.2f} {dt:6.1f}", flush=True)
 
 

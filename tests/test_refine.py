@@ -11,6 +11,15 @@ from waterway_gui.core.steps import make_ground, survey_seams, survey_ties
 from waterway_gui.core.survey import read_survey
 
 
+def _similarity(src: np.ndarray, dst: np.ndarray) -> tuple[float, float]:
+    """Rotation (deg) and scale of the least-squares 2D similarity from ``src`` onto ``dst``
+    (computed here, independently of the core's fit)."""
+    a, b = src - src.mean(0), dst - dst.mean(0)
+    u, sv, vt = np.linalg.svd(a.T @ b)
+    rot = (u @ vt).T
+    return float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0]))), float(sv.sum() / (a ** 2).sum())
+
+
 @pytest.fixture(scope="module")
 def setup(sim_small):
     s = read_survey(sim_small / "before")
@@ -88,11 +97,9 @@ def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):
     assert abs(f_seam - p_seam) < 0.05
     raw = np.array([p.C[:2] for p in s.poses()])
     en = np.array([p.C[:2] for p in fixed.poses])
-    a, b = en - en.mean(0), raw - raw.mean(0)
-    u, sv, vt = np.linalg.svd(a.T @ b)
-    rot = (u @ vt).T
-    assert abs(np.degrees(np.arctan2(rot[1, 0], rot[0, 0]))) < 1e-6
-    assert abs(sv.sum() / (a ** 2).sum() - 1) < 1e-9
+    angle, scale = _similarity(en, raw)
+    assert abs(angle) < 1e-6
+    assert abs(scale - 1) < 1e-9
 
     def offset_removed(poses):
         d = np.array([p.C[:2] for p in poses]) - true
@@ -116,11 +123,7 @@ def test_refine_command_datum_choice(setup, tmp_path, capsys):
     raw = s.grid_positions()[:, :2]
 
     def rotation_to_raw(sv):
-        a = sv.grid_positions()[:, :2]
-        a, b = a - a.mean(0), raw - raw.mean(0)
-        u, _, vt = np.linalg.svd(a.T @ b)
-        rot = (u @ vt).T
-        return abs(np.degrees(np.arctan2(rot[1, 0], rot[0, 0])))
+        return abs(_similarity(sv.grid_positions()[:, :2], raw)[0])
 
     assert rotation_to_raw(out["gnss"]) < 1e-4
     assert rotation_to_raw(out["solver"]) > 10 * rotation_to_raw(out["gnss"])

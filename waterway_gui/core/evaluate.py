@@ -22,11 +22,15 @@ def scores(pred: np.ndarray, truth: np.ndarray, valid: np.ndarray | None = None)
     return {"precision": prec, "recall": rec, "f1": f1, "iou": iou, "tp": tp, "fp": fp, "fn": fn}
 
 
-def evaluate_against_truth(mask_path: str | Path, truth_path: str | Path) -> dict:
-    """Scores of ``change_mask.tif`` (1 change, 0 none, 255 nodata) against a truth raster."""
+def evaluate_against_truth(mask_path: str | Path, truth_path: str | Path,
+                           shift_px: tuple[float, float] = (0.0, 0.0)) -> dict:
+    """Scores of ``change_mask.tif`` (1 change, 0 none, 255 nodata) against a truth raster;
+    ``shift_px`` moves the truth by (dx, dy) mask pixels first (to score a map whose DOM keeps a
+    known offset, e.g. the GNSS bias, against truth in true coordinates)."""
     with rasterio.open(mask_path) as m:
         pred = m.read(1)
-        with rasterio.open(truth_path) as t, WarpedVRT(t, crs=m.crs, transform=m.transform, width=m.width,
+        tr = m.transform * rasterio.Affine.translation(-shift_px[0], -shift_px[1])
+        with rasterio.open(truth_path) as t, WarpedVRT(t, crs=m.crs, transform=tr, width=m.width,
                                                        height=m.height, resampling=Resampling.nearest) as vt:
             truth = vt.read(1)
             tvalid = vt.read_masks(1) > 0

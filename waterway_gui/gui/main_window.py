@@ -531,8 +531,10 @@ class MainWindow(QMainWindow):
         else:
             self.review_rows, self.attached = [], {}
         self.change.set_regions(self.review_rows, {k: r.change_class for k, r in self.attached.items()})
+        if select is None:
+            return
         select_id = next((rid for rid, rev in self.attached.items() if rev is select), None)
-        if select is not None and select_id is not None:
+        if select_id is not None:
             ids = [int(r["id"]) for r in self.review_rows]
             self.review_index = ids.index(select_id)
             self.review_step(0)

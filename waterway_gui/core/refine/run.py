@@ -68,8 +68,19 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
                                  progress=progress, stats=info)
     if datum == "gnss" and method != "none" and tg.count:
-        X, info["datum"] = restore_datum(base, X, float(getattr(ground, "z", 0.0)))
+        X, info["datum"] = restore_datum(base, X, float(ground.z))
     return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
+
+
+def fit_similarity(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Least-squares 2D similarity taking the points ``src`` (n, 2) onto ``dst``: rotation
+    matrix, scale and the rotation angle (deg, counter-clockwise in E/N), about the centroids."""
+    a, b = src - src.mean(axis=0), dst - dst.mean(axis=0)
+    u, sv, vt = np.linalg.svd(a.T @ b)
+    d = np.sign(np.linalg.det(u @ vt))
+    rot = (u @ np.diag([1.0, d]) @ vt).T
+    scale = float((sv * [1.0, d]).sum() / max((a ** 2).sum(), 1e-9))
+    return rot, scale, float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0])))
 
 
 def restore_datum(base: PosBase, X: np.ndarray, ground_z: float) -> tuple[np.ndarray, dict]:
@@ -84,15 +95,9 @@ def restore_datum(base: PosBase, X: np.ndarray, ground_z: float) -> tuple[np.nda
     c = base.enu + X[:, :3]
     if len(c) < 3:
         return X, {}
-    a = c[:, :2] - c[:, :2].mean(axis=0)
-    b = base.enu[:, :2] - base.enu[:, :2].mean(axis=0)
-    u, sv, vt = np.linalg.svd(a.T @ b)
-    d = np.sign(np.linalg.det(u @ vt))
-    rot = (u @ np.diag([1.0, d]) @ vt).T
-    scale = float((sv * [1.0, d]).sum() / max((a ** 2).sum(), 1e-9))
-    theta = float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0])))  # counter-clockwise in E/N
+    rot, scale, theta = fit_similarity(c[:, :2], base.enu[:, :2])
     out = X.copy()
-    new_xy = scale * a @ rot.T + base.enu[:, :2].mean(axis=0)
+    new_xy = scale * (c[:, :2] - c[:, :2].mean(axis=0)) @ rot.T + base.enu[:, :2].mean(axis=0)
     out[:, :2] = new_xy - base.enu[:, :2]
     out[:, 2] = ground_z + scale * (c[:, 2] - ground_z) - base.enu[:, 2]
     out[:, 3] = X[:, 3] - theta  # yaw is clockwise from north
