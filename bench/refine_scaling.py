@@ -24,6 +24,9 @@ from waterway_gui.core.simulate import PosErrorModel, SimConfig, _pos_errors, pl
 
 
 def synthetic(n_strips: int, per_strip: int, seed: int = 0):
+    """A simulated serpentine flight with ties synthesised from its true geometry (ground points
+    projected into every overlapping pair, 0.3 px noise): POS base, ties, camera, ground, recorded
+    poses, exposure times and the true poses."""
     rng = np.random.default_rng(seed)
     cfg = SimConfig(n_strips=n_strips, frames_per_strip=per_strip, scale=0.1)
     cam = m3e_wide(cfg.scale)
@@ -57,7 +60,7 @@ def synthetic(n_strips: int, per_strip: int, seed: int = 0):
             ties.append(TiePair(i, j, kind, np.column_stack([ui[ok], vi[ok]]) + noise[:, :2],
                                 np.column_stack([uj[ok], vj[ok]]) + noise[:, 2:]))
     times = np.arange(n) * 9.5
-    return base, ties, cam, ground, recorded, times
+    return base, ties, cam, ground, recorded, times, true
 
 
 def main(max_frames: int = 520) -> None:
@@ -65,7 +68,7 @@ def main(max_frames: int = 520) -> None:
     for strips, per in ((3, 10), (4, 15), (6, 20), (8, 32), (10, 52)):
         if strips * per > max_frames:
             break
-        base, ties, cam, ground, recorded, times = synthetic(strips, per)
+        base, ties, cam, ground, recorded, times, _ = synthetic(strips, per)
         tg = TieGeometry(ties, cam)
         gsd = 100 / cam.fx
         raw = seam_error(ties, recorded, cam, ground, gsd)

@@ -34,20 +34,22 @@ clean "$APP/waterway-inspect" --version
 echo "== frozen CLI start-up (--version): $(elapsed "$t0") s"
 
 t0=$EPOCHREALTIME
-clean "$APP/waterway-inspect" demo "$TMP/cli-demo" | tee "$TMP/cli-demo.log"
+clean timeout 1200 "$APP/waterway-inspect" demo "$TMP/cli-demo" | tee "$TMP/cli-demo.log"
 echo "== frozen CLI demo: $(elapsed "$t0") s"
 
+# The GUI opens the run folder the frozen CLI demo wrote (simulating and running the demo a
+# second time inside the GUI would double the smoke test's time; pytest covers that path).
 t0=$EPOCHREALTIME
-clean "$APP/waterway-gui" --demo --screenshot "$TMP/gui-demo.png" --size 1366x768
-echo "== frozen GUI --demo (simulate + pipeline + screenshot): $(elapsed "$t0") s"
+clean timeout 300 "$APP/waterway-gui" "$TMP/cli-demo" --screenshot "$TMP/gui-demo.png" --size 1366x768
+echo "== frozen GUI start-up with the CLI demo's run folder (+0.4 s screenshot delay): $(elapsed "$t0") s"
 
 t0=$EPOCHREALTIME
-clean "$APP/waterway-gui" --screenshot "$TMP/gui-empty.png" --size 1366x768
+clean timeout 300 "$APP/waterway-gui" --screenshot "$TMP/gui-empty.png" --size 1366x768
 echo "== frozen GUI start-up to an empty main window (+0.4 s screenshot delay): $(elapsed "$t0") s"
 
 t0=$EPOCHREALTIME
-clean "$APP/waterway-gui" "$TMP/gui-demo/demo.wwi" --screenshot "$TMP/gui-open.png" --size 1366x768
-echo "== frozen GUI start-up with the demo project loaded (+0.4 s screenshot delay): $(elapsed "$t0") s"
+clean timeout 300 "$APP/waterway-gui" "$TMP/cli-demo" --mode swipe --screenshot "$TMP/gui-open.png" --size 1366x768
+echo "== frozen GUI start-up with the demo run in swipe mode (+0.4 s screenshot delay): $(elapsed "$t0") s"
 
 "$CHECK_PY" packaging/check_frozen.py "$TMP/cli-demo" "$TMP/gui-demo.png" "$TMP/gui-open.png"
 if command -v desktop-file-validate >/dev/null 2>&1; then

@@ -46,10 +46,16 @@ def test_synthetic_pair_finds_the_changed_square(tmp_path):
     tr = from_origin(500000, 3300000, 0.1, 0.1)
     _write(tmp_path / "b.tif", base.astype(np.uint8), tr)
     _write(tmp_path / "a.tif", np.clip(after, 0, 255).astype(np.uint8), tr)
+    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "diff",
+                         ChangeOptions(method="difference", auto_water=False, coregister=False))
+    assert len(res.regions) == 1
+    assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.1)
+    # IR-MAD on this almost noise-free pair also flags the blurred rim of the square (about 2 px
+    # at 0.1 m), which differs from the affine model far beyond the noise.
     res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "out",
                          ChangeOptions(auto_water=False, coregister=False))
     assert len(res.regions) == 1
-    assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.1)
+    assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.3)
     with rasterio.open(tmp_path / "out" / "change_mask.tif") as m:
         mask = m.read(1)
     assert mask[130, 240] == 1 and mask[300, 50] == 0

@@ -41,7 +41,7 @@ def baseline(tmp_path_factory):
 
 def test_no_fault_reports_no_repair(baseline):
     p95, repairs = baseline
-    assert repairs == []
+    assert [r for r in repairs if r.kind != "note"] == []
     assert p95 < 1.5
 
 
@@ -73,4 +73,6 @@ def test_half_water_reach_without_faults_reports_no_repair(tmp_path):
     simulate(tmp_path, SimConfig(n_strips=3, frames_per_strip=8, scale=0.15, seed=11, river_fraction=0.5))
     s = read_survey(tmp_path / "before")
     _, repairs, excluded = check_and_repair(s, image_loader(s), make_ground(s))
-    assert repairs == [] and excluded == []
+    # A weak hint may be reported as suspect; the POS is never changed without a fault.
+    assert [r for r in repairs if r.kind == "repair"] == [] and excluded == []
+    assert len([r for r in repairs if r.kind == "suspect"]) <= 1

@@ -216,7 +216,11 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     qtbot.waitUntil(lambda: m.detail.isVisible(), timeout=5000)
     b, a, mag, mask = m.detail_views
     assert abs(a.pixel - data.gsd) < 0.01 * data.gsd, "the detail is read at native resolution"
-    with rasterio.open(run_dir / "after_dom.tif") as ds:
+    # The map shows the after DOM co-registered onto the before DOM (what the swipe compares).
+    from waterway_gui.core.runfolder import RunFolder
+
+    with rasterio.open(RunFolder(run_dir).display_dom("after")) as ds:
+        assert ds.name.endswith("after_dom_coreg.tif")
         win = from_bounds(*a.bounds, transform=ds.transform).round_offsets().round_lengths()
         full = np.moveaxis(ds.read(window=win), 0, 2)
     assert full.shape == a.data.shape and np.array_equal(full, a.data)
@@ -237,3 +241,25 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     _, a2, _, _ = m.detail_views
     assert a2.pixel > 1.5 * data.gsd
     assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
+
+
+def test_a_task_started_when_the_previous_one_reports_is_not_refused(qtbot, window, monkeypatch):
+    """The result of a worker reaches the GUI thread while the worker's thread is still ending;
+    the task its callback starts (the load after a run) must run, not be refused as "already
+    running" (it was, at random, and the run then showed nothing)."""
+    import time
+
+    from waterway_gui.gui.worker import Worker
+
+    real_run = Worker.run
+
+    def slow_end(self):
+        real_run(self)
+        time.sleep(0.5)   # the thread is still running when the result signal is handled
+
+    monkeypatch.setattr(Worker, "run", slow_end)
+    seen = []
+    with qtbot.waitSignal(window.task_done, timeout=20000, check_params_cb=lambda n, ok: n == "second"):
+        window.start("first", lambda progress: 1,
+                     lambda _r: window.start("second", lambda progress: 2, seen.append))
+    assert seen == [2]

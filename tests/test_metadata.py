@@ -17,8 +17,8 @@ def test_mavic_mini_zero_gimbal_quirk(real_data):
     assert any("firmware quirk" in w for w in x.warnings)
     assert x.rel_alt == pytest.approx(107.7)
     cam = camera_from_meta(meta)
-    # 24 mm equivalent on a 4000x2250 frame (diagonal convention).
-    assert cam.fx == pytest.approx(24 * (4000**2 + 2250**2) ** 0.5 / (36**2 + 24**2) ** 0.5)
+    # 4.49 mm on the 6.17 mm wide 4000x3000 sensor (sensor table); the 16:9 still keeps the full width.
+    assert cam.fx == pytest.approx(4.49 / 6.17 * 4000) and "sensor table" in cam.source
 
 
 def test_p4rtk_tiff_xmp_rtk_and_dewarp_scaled_to_image(real_data):

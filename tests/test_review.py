@@ -22,7 +22,7 @@ def run_dir(sim_small, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("review_run") / "run"
     assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
-                 "--threshold", "20"]) == 0
+                 "--change-method", "difference", "--threshold", "20"]) == 0
     return out
 
 

@@ -1,6 +1,12 @@
 """zh_CN translations of the interface, written into the .ts file by tools/translate.py."""
 
 ZH_CN = {
+    "agrees with its neighbours": "与相邻影像一致",
+    "check: disagrees": "检查：不一致",
+    "DISAGREES with its neighbours": "与相邻影像不一致",
+    "no check point with a neighbour": "与相邻影像无检查点",
+    "n/a": "无",
+    "; check points {0}: {1}": "；检查点 {0}：{1}",
     "Waterway Inspector": "航道巡检 Waterway Inspector",
     "Auto (Otsu)": "自动（Otsu）",
     "Apply weights": "应用权重",

@@ -1,33 +1,36 @@
 """``waterway-inspect``: the command-line face of the processing core.
 
 Each sub-command is a thin layer: parse arguments, call one core function, print a summary.
-Domain errors become one line on stderr and exit code 2.
+Arguments and paths are validated before any work. Every failure is one line on stderr naming
+the file or option and what is wrong: exit 2 for bad input, 3 for the environment (permissions,
+disk full, memory), 130 when interrupted, and 1 only for a bug, whose traceback goes to a log
+file (``$XDG_CACHE_HOME/waterway-inspector/``) that the line names. Warnings about the input
+are ``warning:`` lines; other libraries' warnings are shown only with ``-W`` / ``PYTHONWARNINGS``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
+import os
 import sys
 import warnings
 
 from . import __version__
+from .cli_args import (
+    OneLineParser,
+    _progress,
+    check_paths,
+    image_scale,
+    overlap_fraction,
+    positive_float,
+    positive_int,
+    say,
+    write_crash_log,
+)
 from .core.errors import Cancelled, WaterwayError, WaterwayWarning
-from .core.progress import Progress
-
-
-def _terminal_progress(step: str, fraction: float, message: str) -> None:
-    if not sys.stderr.isatty():
-        return
-    bar = "#" * int(30 * fraction)
-    sys.stderr.write(f"\r{step[:14]:<14} [{bar:<30}] {100 * fraction:5.1f}% {message[:40]:<40}")
-    if fraction >= 1.0:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
-def _progress() -> Progress:
-    return Progress(_terminal_progress)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -63,7 +66,9 @@ def cmd_info(args: argparse.Namespace) -> int:
         return 0
     cam = survey.camera
     print(f"{survey.folder}: {len(rows)} images, {len(survey.skipped)} skipped, EPSG:{survey.crs.epsg},"
-          f" ground {survey.ground_z:.2f} m, camera {cam.name} {cam.width}x{cam.height} f={cam.fx:.1f}px")
+          f" ground {survey.ground_z:.2f} m")
+    print(f"camera {cam.name} {cam.width}x{cam.height}: fx {cam.fx:.1f} px, principal point "
+          f"({cam.cx:.1f}, {cam.cy:.1f}), from {cam.source or 'unknown'}")
     print(f"{'image':<34} {'time':<23} {'lat':>12} {'lon':>13} {'AGL':>7} {'yaw':>8} {'pitch':>7}"
           f" {'roll':>6} {'strip':>5}  warnings")
     for r in rows:
@@ -73,20 +78,22 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- argument types: a value outside its domain is an argparse error (one line, exit 2) ---
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``waterway-inspect`` (one sub-command per pipeline step)."""
-    p = argparse.ArgumentParser(prog="waterway-inspect", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="waterway-inspect", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("simulate", help="write a simulated before/after survey pair with truth")
     s.add_argument("outdir")
     s.add_argument("--seed", type=int, default=7)
-    s.add_argument("--overlap", type=float, default=0.10, help="forward and side overlap (0..1)")
-    s.add_argument("--altitude", type=float, default=100.0, help="flying height above water (m)")
-    s.add_argument("--scale", type=float, default=0.2, help="image size relative to 5280x3956")
-    s.add_argument("--strips", type=int, default=3)
-    s.add_argument("--frames", type=int, default=10, help="frames per strip")
+    s.add_argument("--overlap", type=overlap_fraction, default=0.10, help="forward and side overlap (0..1)")
+    s.add_argument("--altitude", type=positive_float, default=100.0, help="flying height above water (m)")
+    s.add_argument("--scale", type=image_scale, default=0.2, help="image size relative to 5280x3956 (0..1)")
+    s.add_argument("--strips", type=positive_int, default=3)
+    s.add_argument("--frames", type=positive_int, default=10, help="frames per strip")
     s.add_argument("--terrain", action="store_true", help="banks and dikes rise above the water")
     s.add_argument("--no-errors", action="store_true", help="record the true POS (zero error)")
     s.set_defaults(func=cmd_simulate)
@@ -104,26 +111,77 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+# --- failures: one line, and an exit code saying whose fault it is ---
+
+_ENVIRONMENT_ERRNOS = {errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EROFS, errno.EDQUOT, errno.ENOMEM,
+                       errno.EMFILE, errno.ENFILE, errno.EIO, errno.EFBIG}
+
+
+def describe_failure(exc: BaseException) -> tuple[int, str]:
+    """Exit code and message of a failure: 2 bad input, 3 environment, 1 a bug."""
+    if isinstance(exc, WaterwayError):
+        return exc.exit_code, exc.one_line()
+    if isinstance(exc, MemoryError):
+        return 3, f"out of memory{f' ({exc})' if str(exc) else ''}: process a smaller survey or free memory"
+    if isinstance(exc, OSError):
+        where = f"{exc.filename}: " if exc.filename else ""
+        return (3 if exc.errno in _ENVIRONMENT_ERRNOS else 2), f"{where}{exc.strerror or exc}"
+    if type(exc).__module__ == "cv2" and "Insufficient memory" in str(exc):
+        return 3, "out of memory (OpenCV could not allocate): process a smaller survey or free memory"
+    return 1, f"{type(exc).__name__}: {exc}"
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    say(f"warning: {message}")
+
+
+def _run(args: argparse.Namespace) -> int:
+    check_paths(args)
+    return int(args.func(args) or 0)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the process exit code."""
-    args = build_parser().parse_args(argv)
-
-    def show(message, category, filename, lineno, file=None, line=None):
-        print(f"warning: {message}", file=sys.stderr)
-
-    warnings.showwarning = show
-    warnings.simplefilter("always", WaterwayWarning)
+    """Entry point; returns the process exit code. An argument error is one line on stderr and
+    ``SystemExit(2)``, as argparse does (``--help`` and ``--version``: ``SystemExit(0)``)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
-        return int(args.func(args) or 0)
-    except WaterwayError as exc:
-        print(f"error: {exc.one_line()}", file=sys.stderr)
-        return 2
+        args = build_parser().parse_args(argv)
+    except KeyboardInterrupt:
+        say("interrupted")
+        return 130
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            if not sys.warnoptions:
+                # Libraries' warnings speak of their internals; -W or PYTHONWARNINGS shows them.
+                warnings.simplefilter("ignore")
+            warnings.simplefilter("always", WaterwayWarning)
+            return _run(args)
+    except SystemExit as exc:
+        if isinstance(exc.code, str):
+            say(exc.code if exc.code.startswith("error: ") else f"error: {exc.code}")
+            return 2
+        return 0 if exc.code is None else int(exc.code)
     except Cancelled:
-        print("cancelled", file=sys.stderr)
+        say("cancelled")
         return 130
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        say("interrupted")
         return 130
+    except BrokenPipeError:
+        # The reader of the output went away (``| head``): not a failure; stop quietly as a
+        # process killed by SIGPIPE would.
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    except Exception as exc:  # every failure becomes one line; a bug's traceback goes to a log
+        code, message = describe_failure(exc)
+        if code == 1:
+            log = write_crash_log(exc, argv)
+            where = f"traceback in {log}" if log else "no log could be written"
+            message = f"internal error, please report it: {message}; {where}"
+        say(f"error: {message}")
+        return code
 
 
 if __name__ == "__main__":

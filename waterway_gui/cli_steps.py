@@ -6,11 +6,26 @@ import argparse
 import json
 from pathlib import Path
 
+from .cli_args import (
+    THRESHOLD_METHODS,
+    check_geometry,
+    check_survey_folder,
+    epsg_arg,
+    finite_float,
+    fraction_arg,
+    nonnegative_float,
+    nonnegative_int,
+    positive_float,
+    probability_arg,
+    threshold_arg,
+    weights_arg,
+)
 from .core.refine import DATUM_HELP, DATUMS
+from .core.runfolder import RunFolder
 
 
 def _progress():
-    from .cli import _progress as p
+    from .cli_args import _progress as p
 
     return p()
 
@@ -36,6 +51,7 @@ def _survey_and_ground(args):
                          crs_epsg=_epsg(getattr(args, "crs", None)))
     poses = survey.poses()
     ground = make_ground(survey, getattr(args, "ground_elevation", None), getattr(args, "dem", None), poses)
+    check_geometry(survey, poses, ground)
     return survey, poses, ground
 
 
@@ -94,17 +110,38 @@ def _change_options(args):
         thr = float(thr)
     except ValueError:
         pass
-    return ChangeOptions(threshold=thr, weights=weights, min_area_m2=args.min_area, normalize=not args.no_normalize,
-                         aoi=args.aoi, water_mask=args.water_mask, coregister=not args.no_coregister)
+    return ChangeOptions(method=args.change_method, threshold=thr, probability=args.probability,
+                         hysteresis=args.hysteresis, weights=weights, min_area_m2=args.min_area,
+                         normalize=not args.no_normalize, aoi=args.aoi, water_mask=args.water_mask,
+                         coregister=not args.no_coregister, ignore_shadows=args.ignore_shadows,
+                         ignore_vegetation=args.ignore_vegetation)
 
 
 def _add_detect_options(s):
-    s.add_argument("--threshold", default="otsu", help="a value of D, 'otsu' (auto) or 'ksigma'")
-    s.add_argument("--weights", default="1,1,1", help="band weights, e.g. 1,1,1 (normalised)")
-    s.add_argument("--min-area", type=float, default=4.0, help="minimum region area (m2)")
+    from .core.change import METHODS
+
+    s.add_argument("--change-method", choices=list(METHODS), default="difference",
+                   help="difference: the paper's multi-band difference, normalised (default, the best "
+                        "measured); irmad: IR-MAD with its chi-square statistic, insensitive to a global "
+                        "change of brightness, contrast or colour balance")
+    s.add_argument("--threshold", type=threshold_arg, default="auto",
+                   help="a value of D, 'auto' (the method's own: Otsu for difference, the chi-square "
+                        "level for irmad), "
+                        "or one of " + ", ".join(THRESHOLD_METHODS[1:]))
+    s.add_argument("--probability", type=probability_arg, default=0.999,
+                   help="irmad: change probability of the chi-square level (default 0.999)")
+    s.add_argument("--hysteresis", type=fraction_arg, default=0.6,
+                   help="regions are seeded above the threshold and grown down to this fraction of it (1 = off)")
+    s.add_argument("--weights", type=weights_arg, default="1,1,1", help="band weights, e.g. 1,1,1 (normalised)")
+    s.add_argument("--min-area", type=nonnegative_float, default=4.0, help="minimum region area (m2)")
     s.add_argument("--aoi", help="GeoJSON polygon(s) of the area of interest")
     s.add_argument("--water-mask", help="GeoJSON polygon(s) or raster of water to leave out")
-    s.add_argument("--no-normalize", action="store_true", help="plain variant: no radiometric normalisation")
+    s.add_argument("--ignore-shadows", action="store_true",
+                   help="leave out brightness-only differences where one epoch is in shadow")
+    s.add_argument("--ignore-vegetation", action="store_true",
+                   help="leave out pixels that are vegetation in both epochs (seasonal colour)")
+    s.add_argument("--no-normalize", action="store_true",
+                   help="difference method: no radiometric normalisation (the paper's plain variant)")
     s.add_argument("--no-coregister", action="store_true", help="do not remove the misregistration between epochs")
 
 
@@ -122,11 +159,14 @@ def _run_config(args, before, after):
     from .core.pipeline import RunConfig
 
     return RunConfig(before=str(before), after=str(after), out=str(args.out), refine=args.refine, datum=args.datum,
-                     gsd=args.gsd, dem=args.dem, change=_change_options(args), title=args.title,
-                     crs_epsg=_epsg(args.crs))
+                     gsd=args.gsd, dem=args.dem, ground_elevation=getattr(args, "ground_elevation", None),
+                     before_pos=getattr(args, "before_pos", None), after_pos=getattr(args, "after_pos", None),
+                     change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs))
 
 
 def _print_run(doc: dict, out) -> None:
+    from .core.check import check_line
+
     f = doc["figures"]
     for name in ("before", "after"):
         s = f[f"{name}_seam_raw"]
@@ -137,6 +177,8 @@ def _print_run(doc: dict, out) -> None:
         rp95 = "n/a" if r["p95_px"] is None else f"{r['p95_px']:.2f}"
         print(f"{name}: {f[f'{name}_frames']} frames, seam error raw median {med} px / p95 {p95} px,"
               f" refined median {rmed} px / p95 {rp95} px")
+        if f.get(f"{name}_seam_check"):
+            print(check_line(name, f[f"{name}_seam_check"]))
         reps = f.get(f"{name}_repairs", [])
         print(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
         for r in reps[:20]:
@@ -144,8 +186,9 @@ def _print_run(doc: dict, out) -> None:
     print(f"co-registration shift {f['coreg_shift_px'][0]:+.2f},{f['coreg_shift_px'][1]:+.2f} px, residual "
           f"{'n/a' if f['coreg_residual_px'] is None else format(f['coreg_residual_px'], '.2f')} px; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
           f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
-    print(f"outputs in {out} (EPSG:{doc['crs_epsg']}): before_dom.tif after_dom.tif change_magnitude.tif "
-          "change_mask.tif change_color.tif changes.geojson changes.csv report.pdf run.json")
+    run = RunFolder(out)
+    names = [p.name for p in run.rasters() + [run.changes_geojson, run.changes_csv, run.report_pdf, run.run_json]]
+    print(f"outputs in {out} (EPSG:{doc['crs_epsg']}): {' '.join(names)}")
     if doc.get("deliverables"):
         print(f"in the output CRS EPSG:{doc['output_crs_epsg']}: {' '.join(doc['deliverables'])}")
 
@@ -153,6 +196,8 @@ def _print_run(doc: dict, out) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from .core.pipeline import run_pipeline
 
+    for folder, pos in ((args.before, args.before_pos), (args.after, args.after_pos)):
+        check_survey_folder(folder, args.crs, pos, args.ground_elevation)
     doc = run_pipeline(_run_config(args, args.before, args.after), _progress())
     _print_run(doc, args.out)
     return 0
@@ -172,41 +217,32 @@ def cmd_demo(args: argparse.Namespace) -> int:
     args.title = args.title or "Jiayu reach, Yangtze (simulated demo)"
     doc = run_pipeline(_run_config(args, data / "before", data / "after"), _progress())
     _print_run(doc, out)
-    ev = evaluate_against_truth(out / "change_mask.tif", data / "truth" / "change_mask.tif")
+    ev = evaluate_against_truth(RunFolder(out).change_mask, data / "truth" / "change_mask.tif")
     print(f"against the simulator's truth: F1 {ev['f1']:.3f}, precision {ev['precision']:.3f}, "
           f"recall {ev['recall']:.3f}, IoU {ev['iou']:.3f}")
     return 0
 
 
 def cmd_refine(args: argparse.Namespace) -> int:
-    from .core.mosaic import default_gsd
-    from .core.refine.robust import check_and_repair
-    from .core.refine.run import refine_survey, write_refined_pos, write_residual_table
-    from .core.steps import image_loader, survey_seams, survey_ties
+    from .core.check import check_line
+    from .core.refine.epoch import refine_epoch, write_epoch
 
-    survey, poses, ground = _survey_and_ground(args)
-    survey, repairs, excluded = check_and_repair(survey, image_loader(survey), ground, progress=_progress())
-    for r in repairs:
+    survey, _, ground = _survey_and_ground(args)
+    res = refine_epoch(survey, ground, args.method, args.datum, progress=_progress())
+    for r in res.repairs:
         print(f"repair: {r.image}: {r.problem} -> {r.action}")
-    if not repairs:
+    if not res.repairs:
         print("POS check: no gross error found")
-    poses = survey.poses()
-    ties = survey_ties(survey, poses, ground, progress=_progress())
-    gsd = default_gsd(poses, survey.camera, ground)
-    raw = survey_seams(survey, poses, ground, ties, gsd)
-    ref = refine_survey(survey, ties, ground, gsd, args.method, progress=_progress(),
-                        datum=args.datum)
-    new = survey_seams(survey, ref.poses, ground, ties, gsd)
-    write_refined_pos(args.out, survey, ref)
-    if args.residuals:
-        write_residual_table(args.residuals, survey, ref, repairs)
+    write_epoch(res, args.out, args.residuals)
 
     def fmt(v):
         return "n/a" if v is None else f"{v:.2f}"
 
-    print(f"{args.method}: {len(survey.exposures)} exposures, {sum(t.count for t in ties)} ties, "
-          f"{ref.seconds:.1f} s; seam error median {fmt(raw.median_px)} -> {fmt(new.median_px)} px, "
+    raw, new, chk = res.raw, res.refined, res.check
+    print(f"{args.method}: {len(res.survey.exposures)} exposures, {sum(t.count for t in res.ties)} ties, "
+          f"{res.refinement.seconds:.1f} s; seam error median {fmt(raw.median_px)} -> {fmt(new.median_px)} px, "
           f"p95 {fmt(raw.p95_px)} -> {fmt(new.p95_px)} px -> {args.out}")
+    print(check_line("", chk.summary()))
     return 0
 
 
@@ -218,9 +254,9 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--residuals", help="per-exposure residual table CSV")
     s.add_argument("--method", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"])
     s.add_argument("--pos", help="POS CSV instead of the image metadata")
-    s.add_argument("--ground-elevation", type=float)
+    s.add_argument("--ground-elevation", type=finite_float)
     s.add_argument("--dem")
-    s.add_argument("--crs", help="working CRS, projected (default: UTM zone)")
+    s.add_argument("--crs", type=epsg_arg, help="working CRS, projected (default: UTM zone)")
     s.add_argument("--datum", default="gnss", choices=list(DATUMS), help=DATUM_HELP)
     s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
@@ -228,12 +264,12 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s = sub.add_parser(name, help=hlp)
         s.add_argument("survey")
         s.add_argument("--pos", help="POS CSV (e.g. refined) instead of the image metadata")
-        s.add_argument("--ground-elevation", type=float, help="ground/water elevation (m)")
+        s.add_argument("--ground-elevation", type=finite_float, help="ground/water elevation (m)")
         s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
-        s.add_argument("--crs", help=CRS_HELP)
+        s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)
         if name == "ortho":
             s.add_argument("--out", required=True)
-            s.add_argument("--gsd", type=float, help="output ground sampling distance (m)")
+            s.add_argument("--gsd", type=positive_float, help="output ground sampling distance (m)")
             s.add_argument("--no-balance", action="store_true", help="no exposure balancing")
         else:
             s.add_argument("--json", action="store_true")
@@ -252,15 +288,19 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
             s.add_argument("after")
             s.add_argument("--out", required=True)
             s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
+            s.add_argument("--ground-elevation", type=finite_float,
+                           help="ground/water elevation (m) where there is no DEM")
+            s.add_argument("--before-pos", help="POS CSV of the before flight instead of its image metadata")
+            s.add_argument("--after-pos", help="POS CSV of the after flight instead of its image metadata")
         else:
             s.add_argument("out")
             s.add_argument("--seed", type=int, default=7)
         s.add_argument("--refine", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"],
                        help="POS refinement method")
         s.add_argument("--datum", default="gnss", choices=list(DATUMS), help=DATUM_HELP)
-        s.add_argument("--gsd", type=float)
+        s.add_argument("--gsd", type=positive_float)
         s.add_argument("--title", help="waterway / reach name for the report")
-        s.add_argument("--crs", help=CRS_HELP)
+        s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)
         _add_detect_options(s)
         s.set_defaults(func=func)
 
@@ -275,15 +315,29 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from .core.deliver import export_deliverables
+
+    to = Path(args.to) if args.to else RunFolder(args.run_dir).export_dir
+    written = export_deliverables(args.run_dir, to, _progress())
+    print(f"{len(written)} file(s) exported to {to}: {' '.join(p.name for p in written)}")
+    return 0
+
+
 def add_report_parser(sub: argparse._SubParsersAction) -> None:
-    """Register ``report``."""
+    """Register ``report`` and ``export``."""
     s = sub.add_parser("report", help="PDF change report of a run folder")
     s.add_argument("run_dir")
     s.add_argument("--out", help="PDF path (default RUN_DIR/report.pdf)")
     s.add_argument("--title", help="waterway / reach name")
     s.add_argument("--operator")
-    s.add_argument("--max-regions", type=int, default=6, help="atlas pages for the largest N regions")
+    s.add_argument("--max-regions", type=nonnegative_int, default=6, help="atlas pages for the largest N regions")
     s.add_argument("--lang", default="en", choices=["en", "zh"], help="report language")
     s.add_argument("--review", help="inspector review JSON (default: RUN_DIR/review.json if present)")
     s.add_argument("--include-false-alarms", action="store_true", help="list regions reviewed as false alarms")
     s.set_defaults(func=cmd_report)
+    s = sub.add_parser("export", help="the reviewed deliverables of a run folder (region list with the "
+                                      "inspector's review, Cloud-Optimized GeoTIFFs, report)")
+    s.add_argument("run_dir")
+    s.add_argument("--to", help="output folder (default RUN_DIR/export)")
+    s.set_defaults(func=cmd_export)

@@ -7,7 +7,7 @@ Camera frame: x right, y down, z along the optical axis.
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +31,8 @@ class Camera:
     p1: float = 0.0
     p2: float = 0.0
     name: str = "camera"
+    # Where the intrinsics came from (XMP calibration, sensor table, ...); not compared.
+    source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         if self.width <= 0 or self.height <= 0 or not (self.fx > 0 and self.fy > 0):
@@ -96,6 +98,7 @@ def load_camera(path: str | Path) -> Camera:
     try:
         data = json.loads(p.read_text())
         fields = {k: data[k] for k in Camera.__dataclass_fields__ if k in data}
+        fields["source"] = f"camera file {p.name}"
         return Camera(**fields)
     except (OSError, ValueError, TypeError, KeyError) as exc:
         raise CameraError(f"not a valid camera file ({exc})", p) from exc

@@ -14,7 +14,12 @@ class WaterwayWarning(UserWarning):
 
 
 class WaterwayError(Exception):
-    """Base class of all domain errors raised by the core."""
+    """Base class of all domain errors raised by the core.
+
+    ``exit_code`` is what the CLI exits with: 2 for bad input, 3 for the environment.
+    """
+
+    exit_code = 2
 
     def __init__(self, reason: str, path: str | Path | None = None) -> None:
         self.reason = reason
@@ -24,6 +29,16 @@ class WaterwayError(Exception):
     def one_line(self) -> str:
         """The message shown to the user: ``file: reason`` or just ``reason``."""
         return f"{self.path}: {self.reason}" if self.path is not None else self.reason
+
+
+class InputError(WaterwayError):
+    """An input or output path or a file's content is unusable (wrong kind, wrong shape)."""
+
+
+class EnvironmentProblem(WaterwayError):
+    """The machine, not the input, stops the work: permissions, a full disk, memory."""
+
+    exit_code = 3
 
 
 class SurveyError(WaterwayError):

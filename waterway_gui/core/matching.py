@@ -182,11 +182,13 @@ def refine_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose
 
 def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: list[int],
                  options: MatchOptions | None = None, progress: Progress | None = None,
-                 executor: Executor | None = None) -> list[TiePair]:
-    """Tie points for every overlapping pair of a survey (features once per frame)."""
+                 executor: Executor | None = None,
+                 skip: set[tuple[int, int]] | None = None) -> list[TiePair]:
+    """Tie points for every overlapping pair of a survey (features once per frame), leaving
+    out the pairs in ``skip``."""
     opts = options or MatchOptions()
     progress = progress or Progress()
-    pairs = candidate_pairs(poses, camera, ground, strips, opts)
+    pairs = [p for p in candidate_pairs(poses, camera, ground, strips, opts) if (p[0], p[1]) not in (skip or ())]
     needed = sorted({k for p in pairs for k in p[:2]})
     own = executor is None
     pool = executor or ThreadPoolExecutor(max_workers=2)

@@ -5,6 +5,7 @@ XMP is untrusted input: it is parsed with defusedxml, which rejects DTDs and ent
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass, field
 from datetime import datetime
@@ -58,7 +59,8 @@ def parse_xmp(packet: bytes | str, path: Path | None = None) -> dict[str, str]:
         root = SafeET.fromstring(packet)
     except DefusedXmlException as exc:
         raise SurveyError(f"XMP rejected as unsafe ({type(exc).__name__})", path) from exc
-    except SafeET.ParseError as exc:
+    except (SafeET.ParseError, ValueError, LookupError) as exc:
+        # ValueError: a multi-byte encoding declared; LookupError: an unknown one.
         raise SurveyError(f"malformed XMP ({exc})", path) from exc
     values: dict[str, str] = {}
     for elem in root.iter():
@@ -95,7 +97,7 @@ def _gdal_exif(xml_text: str, path: Path) -> tuple[dict[str, Any], dict[str, Any
     """EXIF items from a GDALMetadata TIFF tag (how GDAL-written TIFFs carry EXIF)."""
     try:
         root = SafeET.fromstring(xml_text)
-    except (DefusedXmlException, SafeET.ParseError):
+    except (DefusedXmlException, SafeET.ParseError, ValueError, LookupError):
         return {}, {}
     exif: dict[str, Any] = {}
     gps: dict[str, Any] = {}
@@ -110,14 +112,74 @@ def _gdal_exif(xml_text: str, path: Path) -> tuple[dict[str, Any], dict[str, Any
     return exif, gps
 
 
+_TAIL_BYTES = 1 << 16
+
+
+def _jpeg_complete(path: Path) -> bool:
+    """True if a JPEG ends with its end-of-image marker, or, when other data follows the image
+    (some cameras append some), if it decodes without running out of data."""
+    with open(path, "rb") as fh:
+        fh.seek(0, os.SEEK_END)
+        fh.seek(max(0, fh.tell() - _TAIL_BYTES))
+        tail = fh.read()
+    if tail.rstrip(b"\x00").endswith(b"\xff\xd9"):
+        return True
+    try:
+        with Image.open(path) as im:
+            im.load()
+    except (OSError, SyntaxError, ValueError, Image.DecompressionBombError):
+        return False
+    return True
+
+
+def _tiff_complete(im: Image.Image, size: int) -> bool:
+    """True if every strip or tile of the first TIFF image lies inside the file."""
+    tags = getattr(im, "tag_v2", {})
+    for offsets_tag, counts_tag in ((273, 279), (324, 325)):
+        offsets, counts = tags.get(offsets_tag), tags.get(counts_tag)
+        if offsets is None or counts is None:
+            continue
+        offsets = offsets if isinstance(offsets, tuple) else (offsets,)
+        counts = counts if isinstance(counts, tuple) else (counts,)
+        return all(int(o) + int(c) <= size for o, c in zip(offsets, counts))
+    return True
+
+
+def _check_complete(im: Image.Image, path: Path) -> None:
+    if im.format in ("JPEG", "MPO") and not _jpeg_complete(path):
+        raise SurveyError("truncated JPEG: the file ends before its image data does (partial copy?)", path)
+    if im.format == "TIFF" and not _tiff_complete(im, path.stat().st_size):
+        raise SurveyError("truncated TIFF: image data runs past the end of the file (partial copy?)", path)
+
+
+def check_complete(path: str | Path) -> None:
+    """Raise :class:`SurveyError` naming the file if an image is unreadable or cut short.
+
+    OpenCV decodes a truncated JPEG without an error (libjpeg only prints "Premature end of JPEG
+    file") and fills the rest of the frame with grey; check a file with this before decoding.
+    """
+    path = Path(path)
+    try:
+        with Image.open(path) as im:
+            _check_complete(im, path)
+    except SurveyError:
+        raise
+    except Image.DecompressionBombError as exc:
+        raise SurveyError(f"image too large, refused as a possible decompression bomb ({exc})", path) from exc
+    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
+        raise SurveyError(f"not a readable image ({exc})", path) from exc
+
+
 def read_image_meta(path: str | Path) -> ImageMeta:
-    """Read size, EXIF, GPS and XMP of an image; raise :class:`SurveyError` if it is unreadable."""
+    """Read size, EXIF, GPS and XMP of an image; raise :class:`SurveyError` if it is unreadable,
+    cut short (see :func:`check_complete`) or too large."""
     path = Path(path)
     try:
         with Image.open(path) as im:
             width, height = im.size
             if width * height > MAX_IMAGE_PIXELS:
                 raise SurveyError(f"image too large ({width}x{height} px)", path)
+            _check_complete(im, path)
             raw = im.getexif()
             exif = {ExifTags.TAGS.get(k, str(k)): _exif_value(v) for k, v in raw.items()
                     if k not in (0x927C, 0x9C9C, 0x9C9E)}
@@ -133,6 +195,8 @@ def read_image_meta(path: str | Path) -> ImageMeta:
             xmp_raw = im.info.get("xmp") or im.info.get("XML:com.adobe.xmp")
     except SurveyError:
         raise
+    except Image.DecompressionBombError as exc:
+        raise SurveyError(f"image too large, refused as a possible decompression bomb ({exc})", path) from exc
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
         raise SurveyError(f"not a readable image ({exc})", path) from exc
     packet = None

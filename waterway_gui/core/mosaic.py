@@ -1,5 +1,6 @@
 """Seamless DOM mosaics: most-nadir frame per cell, narrow feathering, gain balancing, tiled
-GeoTIFF written window by window (memory bounded by a few frames plus a few tiles)."""
+GeoTIFF written window by window (memory bounded by a few frames plus a few tiles), then copied
+into a Cloud-Optimized GeoTIFF (:mod:`.cog`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import json
 import time
 from collections import OrderedDict
 from concurrent.futures import Executor, ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import cv2
@@ -17,8 +18,8 @@ from rasterio.windows import Window
 from shapely.geometry import box, mapping
 from shapely.ops import unary_union
 
-from . import overviews
-from .atomic import atomic_path, write_text_atomic
+from . import cog
+from .atomic import write_text_atomic
 from .camera import Camera
 from .errors import MosaicError, SurveyError
 from .ortho import Grid, footprint, native_gsd, warp_frame
@@ -65,7 +66,10 @@ class MosaicOptions:
     feather_px: float = 6.0           # width of the blend across a seam
     balance: bool = True              # per-frame gain balancing from the overlaps
     devignette: bool = True           # estimate and remove the radial light fall-off
-    overviews: tuple[int, ...] = (2, 4, 8, 16, 32)
+    overviews: tuple[int, ...] = (2, 4, 8, 16, 32)  # kept while the level is >= 64 px; () none
+    compression: str = "deflate"      # "deflate" (lossless) or "jpeg" (YCbCr, lossy, ~8x smaller)
+    jpeg_quality: int = 90
+    acquisition: str | None = None    # ISO time / interval; default: from the frames' EXIF
     cache_frames: int = 8
     workers: int = 2
 
@@ -196,12 +200,14 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
                  out_path: str | Path, options: MosaicOptions | None = None, grid: Grid | None = None,
                  include: list[int] | None = None, progress: Progress | None = None,
                  executor: Executor | None = None, footprints_path: str | Path | None = None) -> MosaicResult:
-    """Orthorectify and mosaic frames into a tiled, compressed GeoTIFF with mask and overviews.
+    """Orthorectify and mosaic frames into a Cloud-Optimized GeoTIFF with mask and overviews.
 
     ``grid`` fixes the output grid (e.g. shared by two epochs); otherwise it covers all
     footprints at ``options.gsd``. The file is written to a temporary name and renamed.
     """
     opts = options or MosaicOptions()
+    if opts.compression not in cog.COMPRESSIONS:
+        raise MosaicError(f"unknown DOM compression {opts.compression!r} (one of: {', '.join(cog.COMPRESSIONS)})")
     progress = progress or Progress()
     frames = list(range(len(poses))) if include is None else list(include)
     if not frames:
@@ -227,6 +233,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     gains = (_coarse_gains(cache, poses, camera, ground, grid, frames, progress.for_step(progress.step))
              if opts.balance and len(frames) > 1 else np.ones((len(poses), 3)))
     timings["balance"] = time.perf_counter() - t0
+    levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
     tiles = [(c, r, min(TILE, grid.width - c), min(TILE, grid.height - r))
              for r in range(0, grid.height, TILE) for c in range(0, grid.width, TILE)]
     out_path = Path(out_path)
@@ -248,12 +255,17 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         return tile, rgb, covered, t
 
     try:
-        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), atomic_path(out_path) as tmp:
+        spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
+                            opts.acquisition or _acquisition([image_paths[i] for i in frames]))
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), cog.scratch_path(out_path) as tmp:
+            # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
+            # fastest) unless that would take more than 0.5 GB of scratch disk.
+            squeeze = dict(compress="deflate", zlevel=1, predictor=2) if grid.width * grid.height > 170e6 else {}
             profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
                            crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
-                           blockysize=TILE, compress="deflate", predictor=2, photometric="RGB",
-                           BIGTIFF="IF_SAFER")
+                           blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)
             with rasterio.open(tmp, "w", **profile) as dst:
+                cog.apply_metadata(dst, spec)
                 batch = max(2 * opts.workers, 2)
                 for b0 in range(0, len(tiles), batch):
                     progress.update(0.1 + 0.8 * b0 / len(tiles), f"tile {b0 + 1}/{len(tiles)}")
@@ -265,10 +277,10 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
                         dst.write(np.moveaxis(rgb, 2, 0), window=win)
                         dst.write_mask((covered * 255).astype(np.uint8), window=win)
                         timings["write"] += time.perf_counter() - t0
-            progress.update(0.92, "building overviews")
+            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
             t0 = time.perf_counter()
-            levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
-            overviews.build(tmp, levels, check=progress.check)
+            cog.convert(tmp, out_path, replace(spec, tags={}, descriptions=()), check=progress.check)
+            # The COG copy builds the overviews: its time is reported where theirs was.
             timings["overviews"] = time.perf_counter() - t0
     finally:
         if own_pool:
@@ -285,10 +297,51 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     return res
 
 
+def _acquisition(paths: list[Path]) -> str | None:
+    """The time span of the frames from the EXIF of the first and last one (None if unknown)."""
+    from .metadata import exif_datetime, read_image_meta
+
+    times = []
+    for path in (paths[0], paths[-1]) if paths else ():
+        try:
+            times.append(exif_datetime(read_image_meta(path).exif))
+        except SurveyError:
+            times.append(None)
+    known = sorted(t for t in times if t is not None)
+    return cog.acquisition_text(known[0], known[-1]) if known else None
+
+
 def write_footprints(path: Path, polygons: dict, epsg: int) -> None:
-    """Frame footprints as GeoJSON in the working CRS (named CRS member for QGIS)."""
-    feats = [{"type": "Feature", "properties": {"image": name}, "geometry": mapping(poly)}
+    """Frame footprints as RFC 7946 GeoJSON: WGS84 longitude/latitude, 7 decimals (1 cm), no
+    ``crs`` member; readers working in the projected CRS convert back (``footprints_in_crs``)."""
+    import shapely
+    from pyproj import Transformer
+
+    tr = Transformer.from_crs(epsg, 4326, always_xy=True)
+
+    def to_lonlat(xy: np.ndarray) -> np.ndarray:
+        return np.round(np.column_stack(tr.transform(xy[:, 0], xy[:, 1])), 7)
+
+    feats = [{"type": "Feature", "properties": {"image": name},
+              "geometry": mapping(shapely.transform(poly, to_lonlat))}
              for name, poly in polygons.items()]
-    doc = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": f"EPSG:{epsg}"}},
-           "features": feats}
-    write_text_atomic(path, json.dumps(doc))
+    write_text_atomic(path, json.dumps({"type": "FeatureCollection", "features": feats}))
+
+
+def footprints_in_crs(path: Path, epsg: int) -> dict[str, np.ndarray]:
+    """Image name -> footprint ring (N x 2) in EPSG:``epsg`` from a footprints file: RFC 7946
+    lon/lat, or the coordinates as they are in a file of older versions that names its CRS."""
+    from pyproj import Transformer
+
+    doc = json.loads(Path(path).read_text())
+    tr = None if "crs" in doc else Transformer.from_crs(4326, epsg, always_xy=True)
+    out = {}
+    for f in doc.get("features", []):
+        g = f.get("geometry") or {}
+        if g.get("type") != "Polygon":
+            continue
+        ring = np.asarray(g["coordinates"][0], dtype=float)
+        if tr is not None and len(ring):
+            ring = np.column_stack(tr.transform(ring[:, 0], ring[:, 1]))
+        out[f["properties"]["image"]] = ring
+    return out

@@ -1,9 +1,10 @@
-"""Internal overviews of a GeoTIFF, built in a child process.
+"""GDAL jobs that hold Python's interpreter lock, run in a child process: internal overviews of a
+GeoTIFF, and the Cloud-Optimized GeoTIFF copy (:mod:`.cog`), whose driver builds overviews too.
 
-GDAL's overview builder holds Python's interpreter lock for its whole run (rasterio does not
-release it), which would freeze a GUI for as long; a child process keeps the caller responsive.
-Run as ``python -m waterway_gui.core.overviews PATH LEVEL...``; a frozen build (PyInstaller)
-has no ``-m``, so its executables start the child with ``CHILD_FLAG`` instead (see
+GDAL's overview builder holds the interpreter lock for its whole run (rasterio does not release
+it), which would freeze a GUI for as long; a child process keeps the caller responsive and can be
+killed on cancel. Run as ``python -m waterway_gui.core.overviews JOB ARG...``; a frozen build
+(PyInstaller) has no ``-m``, so its executables start the child with ``CHILD_FLAG`` instead (see
 ``run_child_if_requested``, called first thing by the frozen entry points).
 """
 
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import rasterio
@@ -29,15 +31,28 @@ def build_here(path: str | Path, levels: list[int]) -> None:
             ds.update_tags(ns="rio_overview", resampling="average")
 
 
-def build(path: str | Path, levels: list[int], check=None) -> None:
-    """Build overviews in a child process; ``check`` (a cancellation check) is polled meanwhile."""
-    if not levels:
-        return
+def _overviews_job(args: list[str]) -> None:
+    build_here(args[0], [int(v) for v in args[1:]])
+
+
+def _cog_job(args: list[str]) -> None:
+    from .cog import convert_here_argv
+
+    convert_here_argv(args)
+
+
+# The jobs a child can be asked for (the first argument after the module or the flag).
+JOBS: dict[str, Callable[[list[str]], None]] = {"overviews": _overviews_job, "cog": _cog_job}
+
+
+def run_child(job: str, args: list[str], path: str | Path, what: str, check=None) -> None:
+    """Run ``job`` in a child process; ``check`` (a cancellation check) is polled meanwhile and
+    kills the child when it raises. A failure raises :class:`MosaicError` naming ``path``."""
     if getattr(sys, "frozen", False):
-        cmd = [sys.executable, CHILD_FLAG, str(path)]
+        cmd = [sys.executable, CHILD_FLAG, job]
     else:
-        cmd = [sys.executable, "-m", "waterway_gui.core.overviews", str(path)]
-    proc = subprocess.Popen(cmd + [str(v) for v in levels], stdout=subprocess.PIPE,
+        cmd = [sys.executable, "-m", "waterway_gui.core.overviews", job]
+    proc = subprocess.Popen(cmd + [str(a) for a in args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     while True:
         try:
@@ -52,16 +67,31 @@ def build(path: str | Path, levels: list[int], check=None) -> None:
                     proc.wait()
                     raise
     if proc.returncode != 0:
-        raise MosaicError(f"building overviews failed ({err.strip().splitlines()[-1] if err.strip() else proc.returncode})", path)
+        last = err.strip().splitlines()[-1] if err.strip() else proc.returncode
+        raise MosaicError(f"{what} failed ({last})", path)
+
+
+def build(path: str | Path, levels: list[int], check=None) -> None:
+    """Build overviews in a child process; ``check`` (a cancellation check) is polled meanwhile."""
+    if levels:
+        run_child("overviews", [str(path)] + [str(v) for v in levels], path, "building overviews", check)
+
+
+def run_job(argv: list[str]) -> None:
+    """Do the job ``argv[0]`` with arguments ``argv[1:]`` in this process."""
+    if not argv or argv[0] not in JOBS:
+        raise SystemExit(f"unknown job {argv[:1]} (one of: {', '.join(JOBS)})")
+    JOBS[argv[0]](argv[1:])
 
 
 def run_child_if_requested(argv: list[str]) -> bool:
-    """In a frozen executable: if started as the overview child, do that job and return True."""
+    """In a frozen executable: if started as a GDAL child (``CHILD_FLAG JOB ARG...``), do that
+    job and return True."""
     if len(argv) > 2 and argv[1] == CHILD_FLAG:
-        build_here(argv[2], [int(v) for v in argv[3:]])
+        run_job(argv[2:])
         return True
     return False
 
 
 if __name__ == "__main__":
-    build_here(sys.argv[1], [int(v) for v in sys.argv[2:]])
+    run_job(sys.argv[1:])

@@ -69,6 +69,8 @@ def parse_angle(text: str) -> float:
         if not m:
             raise ValueError(f"not an angle: {s!r}") from None
         deg, mins, secs, hemi = m.groups()
+        if float(mins or 0) >= 60 or float(secs or 0) >= 60:
+            raise ValueError(f"minutes and seconds must be below 60: {s!r}") from None
         v = abs(float(deg)) + float(mins or 0) / 60 + float(secs or 0) / 3600
         if deg.startswith("-") or (hemi and hemi.upper() in "SW"):
             v = -v
@@ -88,18 +90,57 @@ def _columns(header: list[str]) -> dict[str, int]:
     return found
 
 
-def _opt(row: list[str], cols: dict[str, int], key: str) -> float | None:
+# Domain of each numeric column: (low, high, low end open).
+_DOMAIN = {"lat": (-90.0, 90.0, False), "lon": (-180.0, 180.0, False),
+           "alt": (-1000.0, 100_000.0, False), "ground_z": (-1000.0, 100_000.0, False),
+           **{k: (-360.0, 360.0, False) for k in ("yaw", "pitch", "roll", "omega", "phi", "kappa")},
+           **{k: (0.0, 10_000.0, True) for k in ("std_h", "std_e", "std_n", "std_v", "std_att")}}
+
+
+def _opt(row: list[str], cols: dict[str, int], key: str, header: list[str] | None = None) -> float | None:
+    """The value of column ``key`` in ``row`` (None if empty), checked against its domain."""
     i = cols.get(key)
     if i is None or i >= len(row) or not row[i].strip():
         return None
-    return parse_angle(row[i]) if key in ("lat", "lon") else float(row[i])
+    name = header[i].strip() if header and i < len(header) else key
+    try:
+        v = parse_angle(row[i]) if key in ("lat", "lon") else float(row[i])
+    except ValueError as exc:
+        raise ValueError(f"column {name}: {exc}") from None
+    lo, hi, open_low = _DOMAIN.get(key, (-np.inf, np.inf, False))
+    if not np.isfinite(v):
+        raise ValueError(f"column {name}: {row[i].strip()!r} is not a finite number")
+    if open_low and v <= lo:
+        raise ValueError(f"column {name}: {v:g} is not positive")
+    if not lo <= v <= hi:
+        raise ValueError(f"column {name}: {v:g} is outside {lo:g}..{hi:g}")
+    return v
+
+
+def _read_rows(text: str, path: Path) -> list[tuple[int, list[str]]]:
+    """CSV rows with their line numbers; malformed CSV raises :class:`PosError`."""
+    try:
+        dialect = csv.Sniffer().sniff(text[:4096], delimiters=",;\t")
+    except csv.Error:
+        dialect = csv.excel
+    reader = csv.reader(io.StringIO(text, newline=""), dialect)
+    rows = []
+    try:
+        for row in reader:
+            rows.append((reader.line_num, row))
+    except csv.Error as exc:
+        raise PosError(f"malformed CSV at line {reader.line_num + 1} ({exc})", path) from None
+    return rows
 
 
 def read_pos_csv(path: str | Path) -> dict[str, PosRecord]:
     """Read a POS CSV keyed by image file name; broken rows are skipped with a warning.
 
-    Raises :class:`PosError` if the file is unreadable, lacks the required columns or has no
-    usable row.
+    Every cell is checked against its column's domain (latitude and longitude ranges, DMS
+    minutes and seconds below 60, finite angles and altitudes, accuracies positive and finite);
+    a row that fails is broken, and the warning names its line and column. Raises
+    :class:`PosError` if the file is unreadable or not CSV, lacks the required columns, lists
+    an image twice (naming both lines) or has no usable row.
     """
     path = Path(path)
     try:
@@ -109,52 +150,52 @@ def read_pos_csv(path: str | Path) -> dict[str, PosRecord]:
     except UnicodeDecodeError as exc:
         raise PosError("not a text CSV file", path) from exc
     except OSError as exc:
-        raise PosError(f"cannot read ({exc.strerror})", path) from exc
-    try:
-        dialect = csv.Sniffer().sniff(text[:4096], delimiters=",;\t")
-    except csv.Error:
-        dialect = csv.excel
-    rows = list(csv.reader(io.StringIO(text), dialect))
+        raise PosError(f"cannot read ({exc.strerror or exc})", path) from exc
+    if "\x00" in text:
+        raise PosError("not a text CSV file (NUL bytes)", path)
+    rows = _read_rows(text, path)
     if not rows:
         raise PosError("empty file", path)
-    cols = _columns(rows[0])
+    header = rows[0][1]
+    cols = _columns(header)
     missing = [k for k in ("image", "lat", "lon") if k not in cols]
     if missing:
-        raise PosError(f"missing column(s) {', '.join(missing)} in header {rows[0]}", path)
+        shown = str(header) if len(str(header)) <= 200 else str(header)[:200] + "..."
+        raise PosError(f"missing column(s) {', '.join(missing)} in header {shown}", path)
     table: dict[str, PosRecord] = {}
+    line_of: dict[str, int] = {}
     bad: list[str] = []
-    for lineno, row in enumerate(rows[1:], start=2):
+    for lineno, row in rows[1:]:
         if not any(c.strip() for c in row):
             continue
         try:
             name = Path(row[cols["image"]].strip().replace("\\", "/")).name
-            lat, lon = _opt(row, cols, "lat"), _opt(row, cols, "lon")
+            lat, lon = _opt(row, cols, "lat", header), _opt(row, cols, "lon", header)
             if lat is None or lon is None or not name:
                 raise ValueError("missing image name or coordinates")
-            if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-                raise ValueError(f"coordinates out of range ({lat}, {lon})")
-            alt = _opt(row, cols, "alt")
-            yaw, pitch, roll = (_opt(row, cols, k) for k in ("yaw", "pitch", "roll"))
+            alt = _opt(row, cols, "alt", header)
+            yaw, pitch, roll = (_opt(row, cols, k, header) for k in ("yaw", "pitch", "roll"))
             if yaw is None and "kappa" in cols:
-                yaw, pitch, roll = _from_opk(*(_opt(row, cols, k) or 0.0 for k in ("omega", "phi", "kappa")))
-            std_h = _opt(row, cols, "std_h")
-            se, sn = _opt(row, cols, "std_e"), _opt(row, cols, "std_n")
+                yaw, pitch, roll = _from_opk(*(_opt(row, cols, k, header) or 0.0
+                                               for k in ("omega", "phi", "kappa")))
+            std_h = _opt(row, cols, "std_h", header)
+            se, sn = _opt(row, cols, "std_e", header), _opt(row, cols, "std_n", header)
             if std_h is None and se is not None and sn is not None:
                 std_h = float(np.hypot(se, sn) / np.sqrt(2))
-            ground_z = _opt(row, cols, "ground_z")
-            vals = [v for v in (alt, yaw, pitch, roll, std_h, ground_z) if v is not None]
-            if not all(np.isfinite(vals)):
-                raise ValueError("NaN or infinite value")
+            ground_z = _opt(row, cols, "ground_z", header)
+            std_v, std_att = _opt(row, cols, "std_v", header), _opt(row, cols, "std_att", header)
         except (ValueError, IndexError) as exc:
             bad.append(f"line {lineno}: {exc}")
             continue
-        table[name] = PosRecord(name, lat, lon, alt, yaw, pitch, roll, std_h,
-                                _opt(row, cols, "std_v"), _opt(row, cols, "std_att"), ground_z)
+        if name in line_of:
+            raise PosError(f"image {name} is listed twice (lines {line_of[name]} and {lineno})", path)
+        line_of[name] = lineno
+        table[name] = PosRecord(name, lat, lon, alt, yaw, pitch, roll, std_h, std_v, std_att, ground_z)
+    if not table:
+        raise PosError("no usable row" + (f" ({len(bad)} broken: {'; '.join(bad[:3])})" if bad else ""), path)
     if bad:
         warnings.warn(f"{path}: {len(bad)} broken row(s) skipped ({'; '.join(bad[:3])})",
                       WaterwayWarning, stacklevel=2)
-    if not table:
-        raise PosError("no usable row", path)
     return table
 
 

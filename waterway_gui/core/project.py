@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .atomic import write_text_atomic
+from .change import ChangeOptions
 from .errors import WaterwayError
 
 PROJECT_SUFFIX = ".wwi"
@@ -29,10 +30,14 @@ class Project:
     refine: str = "ekf-rts"
     gsd: float | None = None
     dem: str | None = None
-    threshold: float | str = "otsu"
+    change_method: str = "difference"
+    threshold: float | str = "auto"
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
     min_area_m2: float = 4.0
     normalize: bool = True
+    hysteresis: float = 0.6
+    ignore_shadows: bool = False
+    ignore_vegetation: bool = False
     crs_epsg: int | None = None
     view: dict = field(default_factory=dict)
     path: str | None = None
@@ -45,6 +50,12 @@ class Project:
         if not p.is_absolute() and self.path:
             p = Path(self.path).parent / p
         return p
+
+    def change_options(self) -> ChangeOptions:
+        """The detect step's options this project asks for (the rest at their defaults)."""
+        return ChangeOptions(method=self.change_method, threshold=self.threshold, weights=tuple(self.weights),
+                             min_area_m2=self.min_area_m2, normalize=self.normalize, hysteresis=self.hysteresis,
+                             ignore_shadows=self.ignore_shadows, ignore_vegetation=self.ignore_vegetation)
 
     def save(self, path: str | Path | None = None) -> Path:
         """Write the project atomically; returns its path."""
@@ -64,7 +75,7 @@ def load_project(path: str | Path) -> Project:
     path = Path(path)
     try:
         doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise ProjectError(f"not a readable project file ({exc})", path) from exc
     if not isinstance(doc, dict) or doc.get("format") != FORMAT_VERSION:
         raise ProjectError("not a Waterway Inspector project (format missing or newer)", path)

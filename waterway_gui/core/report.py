@@ -40,6 +40,7 @@ from .atomic import atomic_path
 from .change import colour_lut
 from .errors import WaterwayError
 from .progress import Progress
+from .runfolder import RunFolder
 
 PAGE_W, PAGE_H = A4
 MARGIN = 16 * mm
@@ -71,12 +72,13 @@ def _read(path: Path, bounds=None, max_px: int = 1400, resampling=Resampling.ave
 
 def render_map(run_dir: Path, layer: str, bounds=None, max_px: int = 1400, alpha: float = 0.85) -> MapImage:
     """``before``, ``after`` or ``change`` (after DOM with the coloured change overlay)."""
-    dom = run_dir / ("before_dom.tif" if layer == "before" else "after_dom.tif")
+    names = RunFolder(run_dir)
+    dom = names.display_dom("before" if layer == "before" else "after")
     data, mask, b = _read(dom, bounds, max_px)
     rgb = np.moveaxis(data[:3], 0, 2).astype(np.float32)
     rgb[~mask] = 255.0
     if layer == "change":
-        col, cmask, _ = _read(run_dir / "change_color.tif", b, max_px, Resampling.nearest)
+        col, cmask, _ = _read(names.change_color, b, max_px, Resampling.nearest)
         col = np.asarray(Image.fromarray(np.moveaxis(col, 0, 2)).resize((rgb.shape[1], rgb.shape[0]), Image.NEAREST))
         a = (col[..., 3:4] / 255.0) * alpha
         rgb = rgb * (1 - a) + col[..., :3] * a
@@ -215,6 +217,23 @@ def _residual_chart(run_dir: Path, width: float, T=lambda t: t, font: str = "Hel
     return d
 
 
+def _geometry_warnings(f: dict, S, T) -> list:
+    """Paragraphs naming the frames the check points contradict or cannot verify, and the
+    frames the POS check left as recorded on weak evidence (suspects)."""
+    out = []
+    for e in ("before", "after"):
+        c = f.get(f"{e}_seam_check") or {}
+        named = [(T("disagree with their neighbours at the check points (the map may be wrong there)"), c.get("flagged")),
+                 (T("share no check point with any neighbour they overlap (not verified)"), c.get("unverified")),
+                 (T("suspect POS left as recorded (weak or ambiguous image evidence)"),
+                  [r["image"] for r in f.get(f"{e}_repairs", []) if r.get("kind") == "suspect"])]
+        for text, names in named:
+            if names:
+                out.append(Paragraph(f"<b>{T(e)}</b>: " + T("{0} frame(s) {1}: {2}").format(
+                    len(names), text, ", ".join(names[:12]) + (" …" if len(names) > 12 else "")), S["small"]))
+    return out
+
+
 def _fmt(v, spec=".2f", missing="n/a") -> str:
     return missing if v is None else format(v, spec)
 
@@ -241,16 +260,38 @@ def _table(rows, widths, header=True, font=7.5, face: str | None = None) -> Tabl
     return t
 
 
+METHOD_TEXT = {
+    "irmad": "IR-MAD (iteratively reweighted multivariate alteration detection, Nielsen 2007): canonical "
+             "correlation of the two epochs' bands, insensitive to a change of brightness, contrast or colour balance",
+    "difference": "multi-band difference D = sqrt(Σ w_i ΔI_i²) (the paper's eqs. 9-11)",
+}
+UNIT_TEXT = {
+    "irmad": "10·sqrt(Z), Z = Σ (MAD_i/σ_i)² chi-square distributed on unchanged ground (tenths of a standard "
+             "deviation)",
+    "difference": "digital numbers (0-255) of the weighted band difference",
+}
+
+
+def _radiometry_text(method: str, change: dict, f: dict, T) -> str:
+    if method == "irmad":
+        rho = (f.get("irmad") or {}).get("rho")
+        return T("by the IR-MAD fit itself") + (f" (ρ = {', '.join(f'{r:.3f}' for r in rho)})" if rho else "")
+    return T("on") if change.get("normalize", True) else T("off (paper's plain variant)")
+
+
 def load_regions_csv(run_dir: Path) -> list[dict[str, str]]:
-    path = run_dir / "changes.csv"
+    """The region list of ``changes.csv``, most significant first (larger first in older runs)."""
+    path = RunFolder(run_dir).changes_csv
     if not path.exists():
         return []
     with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+        rows = list(csv.DictReader(fh))
+    key = "significance" if rows and "significance" in rows[0] else "area_m2"
+    return sorted(rows, key=lambda r: -float(r[key] or 0))
 
 
 def build_report(run_dir: str | Path, out: str | Path | None = None, title: str | None = None,
-                 operator: str | None = None, max_regions: int = 6,
+                 operator: str | None = None, max_regions: int = 6, max_table_rows: int = 60,
                  progress: Progress | None = None, lang: str = "en", review: str | Path | None = None,
                  include_false_alarms: bool = False) -> Path:
     """Write the PDF change report of a run folder (English, or Chinese with ``lang="zh"``)."""
@@ -269,22 +310,23 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     run_dir = Path(run_dir)
     progress = progress or Progress()
     out = Path(out) if out else run_dir / "report.pdf"
+    names = RunFolder(run_dir)
     try:
-        run = json.loads((run_dir / "run.json").read_text())
+        run = json.loads(names.run_json.read_text())
     except (OSError, ValueError) as exc:
         raise ReportError(f"no readable run.json ({exc})", run_dir) from exc
-    for need in ("after_dom.tif", "before_dom.tif", "change_color.tif"):
-        if not (run_dir / need).exists():
-            raise ReportError(f"missing {need}: run the pipeline first", run_dir)
+    for need in (names.dom("after"), names.dom("before"), names.change_color):
+        if not need.exists():
+            raise ReportError(f"missing {need.name}: run the pipeline first", run_dir)
     f = run.get("figures", {})
     params = run.get("parameters", {})
     change = params.get("change", {})
     epsg = run.get("crs_epsg")
     S = _styles(face)
-    regions = sorted(load_regions_csv(run_dir), key=lambda r: -float(r["area_m2"]))
+    regions = load_regions_csv(run_dir)
     review_note = None
-    if review is not None or (run_dir / "review.json").exists():
-        regions, review_note = _apply_review(run_dir, review or run_dir / "review.json",
+    if review is not None or names.review_json.exists():
+        regions, review_note = _apply_review(run_dir, review or names.review_json,
                                              include_false_alarms, T)
     story = []
     reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
@@ -321,13 +363,20 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     story += [Paragraph(T("Method and parameters"), S["h2"])]
     thr_method = f.get("threshold_method", change.get("threshold"))
     P = lambda text: Paragraph(text, S["small"])  # noqa: E731 - wrapped table cells
+    method = f.get("change_method", change.get("method", "difference"))
+    grow = f.get("grow_threshold")
+    thr_text = f"{_fmt(f.get('threshold'))} ({thr_method})" + (
+        T("; regions grown down to {0}").format(_fmt(grow)) if grow is not None and grow < (f.get("threshold") or 0) else "")
     rows = [[T("Parameter"), T("Value")],
             [T("POS refinement"), str(params.get("refine", "n/a"))],
             [T("POS accuracy assumed (1σ)"), P(T("GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.5° (non-RTK defaults; RTK flags override)"))],
-            [T("Band weights (R, G, B)"), ", ".join(f"{w:g}" for w in change.get("weights", [1, 1, 1]))],
-            [T("Threshold"), f"{_fmt(f.get('threshold'))} ({thr_method})"],
+            [T("Change method"), P(T(METHOD_TEXT.get(method, method)))],
+            [T("Change magnitude D"), P(T(UNIT_TEXT.get(method, "")))],
+            [T("Band weights (R, G, B)"), ", ".join(f"{w:g}" for w in change.get("weights", [1, 1, 1]))
+             if method == "difference" else T("not used by IR-MAD")],
+            [T("Threshold"), P(thr_text)],
             [T("Minimum region area"), f"{change.get('min_area_m2', 'n/a')} " + T("m²")],
-            [T("Radiometric normalisation"), T("on") if change.get("normalize", True) else T("off (paper's plain variant)")],
+            [T("Radiometric normalisation"), P(_radiometry_text(method, change, f, T))],
             [T("Co-registration of the epochs"), T("affine + local shift field") if change.get("coregister", True) else T("off")],
             [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"]]
     story += [_table(rows, [55 * mm, PAGE_W - 2 * MARGIN - 55 * mm], face=face)]
@@ -336,9 +385,16 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     for tag, label in (("raw", "Seam error, raw POS (median / p95 px)"), ("refined", "Seam error, refined POS (median / p95 px)")):
         acc.append([T(label)] + [f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('median_px'))} / "
                                  f"{_fmt(f.get(f'{e}_seam_{tag}', {}).get('p95_px'))}" for e in ("before", "after")])
+    acc.append([T("Seam error at check points (median / p95 px)")] +
+               [f"{_fmt(f.get(f'{e}_seam_check', {}).get('median_px'))} / "
+                f"{_fmt(f.get(f'{e}_seam_check', {}).get('p95_px'))}" for e in ("before", "after")])
     acc.append([T("Frames"), str(f.get("before_frames", "n/a")), str(f.get("after_frames", "n/a"))])
     acc.append([T("Co-registration residual (px)"), _fmt(f.get("coreg_residual_px")), ""])
     story += [_table(acc, [70 * mm, 50 * mm, 50 * mm], face=face)]
+    story += [Paragraph(T("Check points: a share of every pair's tie points held out of the refinement, and a "
+                          "fresh matching pass under the refined POS; the solver never saw them, so a wrong "
+                          "solution that the fitted ties agree with shows here."), S["small"])]
+    story += _geometry_warnings(f, S, T)
     chart = _residual_chart(run_dir, PAGE_W - 2 * MARGIN, T, face or "Helvetica")
     if chart is not None:
         story += [chart]
@@ -352,10 +408,15 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
                   _num(r["mean_d"]), Paragraph(r.get("comment", ""), S["small"])] for r in regions]
         story += [_table(rows, [10 * mm, 33 * mm, 9 * mm, 18 * mm, 23 * mm, 25 * mm, 14 * mm, 46 * mm], face=face)]
     elif regions:
-        rows = [[T(h) for h in ("id", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D", "max D")]]
-        rows += [[r["id"], r["area_m2"], r["centroid_e"], r["centroid_n"], f"{float(r['lat']):.6f}",
-                  f"{float(r['lon']):.6f}", r["mean_d"], r["max_d"]] for r in regions]
-        story += [_table(rows, [10 * mm, 20 * mm, 25 * mm, 27 * mm, 22 * mm, 24 * mm, 17 * mm, 17 * mm], face=face)]
+        rows = [[T(h) for h in ("id", "signif.", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D")]]
+        rows += [[r["id"], _num(r.get("significance", "")), r["area_m2"], r["centroid_e"], r["centroid_n"],
+                  f"{float(r['lat']):.6f}", f"{float(r['lon']):.6f}", r["mean_d"]] for r in regions[:max_table_rows]]
+        story += [_table(rows, [10 * mm, 17 * mm, 18 * mm, 25 * mm, 27 * mm, 22 * mm, 24 * mm, 17 * mm], face=face)]
+        if len(regions) > max_table_rows:
+            story += [Paragraph(T("The {0} most significant of {1} regions are listed (significance = area × "
+                                  "mean D / threshold); {2} more are in changes.csv and changes.geojson in the "
+                                  "run folder.").format(max_table_rows, len(regions), len(regions) - max_table_rows),
+                                S["small"])]
     else:
         story += [Paragraph(T("No region to list."), S["body"])]
     for k, r in enumerate(regions[:max_regions]):
@@ -369,9 +430,12 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
             "metres from its true position.",
             "Water: the river surface changes with level, turbidity and sun glint; areas that are calm water in "
             "both epochs are left out of the analysis, and changes under water are not seen.",
-            "Threshold: the change map depends on the threshold on D. The automatic value is Otsu's; the "
-            "inspector should confirm each region on the before/after images before acting on it.",
-            "Lighting: shadows and seasonal vegetation change between the flights can be detected as change."):
+            "Threshold: the change map depends on the threshold on D, found automatically from the histogram of D "
+            "(the Methods table says how); the inspector should confirm each region on the before/after images "
+            "before acting on it.",
+            "Lighting: moved shadows and seasonal vegetation can be detected as change unless the shadow and "
+            "vegetation options are on; IR-MAD takes up a global change of brightness, contrast and colour "
+            "balance between the flights, but not a different exposure of each frame."):
         story += [Paragraph("• " + T(text), S["body"])]
 
     def footer(canv, doc):

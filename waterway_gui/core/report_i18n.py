@@ -38,6 +38,13 @@ ZH = {
     "affine + local shift field": "仿射 + 局部位移场", "off": "关闭",
     "Ground sampling distance": "地面分辨率",
     "Accuracy": "精度",
+    "Seam error at check points (median / p95 px)": "检查点接缝误差（中位数 / p95 像素）",
+    "Check points: a share of every pair's tie points held out of the refinement, and a fresh matching pass under the refined POS; the solver never saw them, so a wrong solution that the fitted ties agree with shows here.":
+        "检查点：每对影像留出一部分连接点不参与优化，并在优化后的 POS 下重新匹配；解算从未使用它们，因此连接点无法显示的错误解会在此显现。",
+    "disagree with their neighbours at the check points (the map may be wrong there)": "在检查点处与相邻影像不一致（该处地图可能有误）",
+    "share no check point with any neighbour they overlap (not verified)": "与重叠的相邻影像没有共同检查点（未验证）",
+    "suspect POS left as recorded (weak or ambiguous image evidence)": "可疑 POS，保持原记录（影像证据弱或有歧义）",
+    "{0} frame(s) {1}: {2}": "{0} 张影像{1}：{2}",
     "Measure": "指标", "Before": "前期", "After": "后期",
     "Seam error, raw POS (median / p95 px)": "接缝误差，原始 POS（中值 / p95 像素）",
     "Seam error, refined POS (median / p95 px)": "接缝误差，优化后 POS（中值 / p95 像素）",
@@ -56,10 +63,6 @@ ZH = {
         "绝对精度：没有地面控制点时，整个架次的位置、高度（比例尺）和航向只能达到无人机 GNSS 的精度；优化消除了像片之间的接缝，后期影像已配准到前期影像，但整幅地图可能与真实位置相差数米。",
     "Water: the river surface changes with level, turbidity and sun glint; areas that are calm water in both epochs are left out of the analysis, and changes under water are not seen.":
         "水面：河面随水位、浊度和太阳耀斑变化；两期均为平静水面的区域不参与分析，水下变化无法发现。",
-    "Threshold: the change map depends on the threshold on D. The automatic value is Otsu's; the inspector should confirm each region on the before/after images before acting on it.":
-        "阈值：变化图取决于 D 的阈值。自动阈值采用 Otsu 方法；巡检人员应在前后期影像上逐一确认各区域后再采取措施。",
-    "Lighting: shadows and seasonal vegetation change between the flights can be detected as change.":
-        "光照：两次飞行之间的阴影和植被季节变化可能被检测为变化。",
     "Waterway Inspector change report — {0}": "航道巡检变化检测报告 — {0}",
     "page {0}": "第 {0} 页",
     " and above": " 及以上",
@@ -78,6 +81,24 @@ ZH = {
     "The inspector drew {0} region(s) by hand, made {1} by merging and {2} by splitting; these replace the "
     "detected regions they cover.":
         "巡检人员手绘区域 {0} 个，合并得到 {1} 个，拆分得到 {2} 个；它们取代其覆盖的检测区域。",
+    "Threshold: the change map depends on the threshold on D, found automatically from the histogram of D (the Methods table says how); the inspector should confirm each region on the before/after images before acting on it.":
+        "阈值：变化图取决于 D 的阈值，该阈值由 D 的直方图自动确定（方法表说明了方式）；巡检人员应在前后期影像上逐一确认各区域后再采取措施。",
+    "Lighting: moved shadows and seasonal vegetation can be detected as change unless the shadow and vegetation options are on; IR-MAD takes up a global change of brightness, contrast and colour balance between the flights, but not a different exposure of each frame.":
+        "光照：除非开启阴影和植被选项，移动的阴影和季节性植被可能被检测为变化；IR-MAD 可吸收两次飞行之间整体的亮度、对比度和色彩平衡变化，但无法吸收各帧曝光的差异。",
+    "; regions grown down to {0}": "；区域向下生长至 {0}",
+    "Change method": "变化检测方法",
+    "Change magnitude D": "变化强度 D",
+    "not used by IR-MAD": "IR-MAD 不使用",
+    "by the IR-MAD fit itself": "由 IR-MAD 拟合本身完成",
+    "signif.": "显著性",
+    "IR-MAD (iteratively reweighted multivariate alteration detection, Nielsen 2007): canonical correlation of the two epochs' bands, insensitive to a change of brightness, contrast or colour balance":
+        "IR-MAD（迭代加权多元变化检测，Nielsen 2007）：两期波段的典型相关分析，对亮度、对比度或色彩平衡的变化不敏感",
+    "multi-band difference D = sqrt(Σ w_i ΔI_i²) (the paper's eqs. 9-11)": "多波段差分 D = sqrt(Σ w_i ΔI_i²)（论文式 9-11）",
+    "10·sqrt(Z), Z = Σ (MAD_i/σ_i)² chi-square distributed on unchanged ground (tenths of a standard deviation)":
+        "10·sqrt(Z)，Z = Σ (MAD_i/σ_i)² 在未变化地物上服从卡方分布（以十分之一标准差为单位）",
+    "digital numbers (0-255) of the weighted band difference": "加权波段差分的灰度值（0-255）",
+    "The {0} most significant of {1} regions are listed (significance = area × mean D / threshold); {2} more are in changes.csv and changes.geojson in the run folder.":
+        "列出了 {1} 个区域中最显著的 {0} 个（显著性 = 面积 × 平均 D / 阈值）；其余 {2} 个见运行文件夹中的 changes.csv 和 changes.geojson。",
 }
 
 

@@ -23,12 +23,15 @@ from shapely.ops import unary_union
 
 from .atomic import write_text_atomic
 from .errors import WaterwayError
+from .runfolder import RunFolder
 
 CLASSES = ("erosion", "scour", "deposition", "rockfall / collapse", "revetment or dike damage",
            "vegetation", "water-level effect", "false alarm", "other")
 FALSE_ALARM = "false alarm"
 EDIT_SOURCES = ("manual", "merged", "split")
 COVERED = 0.5  # a detected region more than half covered by inspector-made regions is replaced
+# What every feature of changes.geojson and row of changes.csv says of the inspector's review.
+REVIEW_FIELDS = ("class", "severity", "comment", "reviewer", "reviewed_at", "source")
 
 
 class ReviewError(WaterwayError):
@@ -57,6 +60,16 @@ class ReviewSet:
     """All reviews of a run."""
 
     reviews: list[Review] = field(default_factory=list)
+    # Shapely geometry per review, rebuilt only when a review's geometry is replaced: matching
+    # many regions against many reviews would otherwise rebuild every polygon on every test.
+    _shapes: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def shape_of(self, r: Review):
+        """``r``'s polygon as a shapely geometry (cached)."""
+        cached = self._shapes.get(id(r))
+        if cached is None or cached[0] is not r.geometry:
+            cached = self._shapes[id(r)] = (r.geometry, shape(r.geometry))
+        return cached[1]
 
     def save(self, path: str | Path) -> None:
         """Write atomically as JSON."""
@@ -86,7 +99,7 @@ class ReviewSet:
         for r in self.reviews:
             if sources is not None and r.source not in sources:
                 continue
-            h = shape(r.geometry)
+            h = self.shape_of(r)
             if not g.intersects(h):
                 continue
             inter = g.intersection(h).area / max(min(g.area, h.area), 1e-9)
@@ -158,7 +171,7 @@ class ReviewSet:
         the detected-region review that overlaps it."""
         g = shape(geometry)
         for r in self.edits():
-            h = shape(r.geometry)
+            h = self.shape_of(r)
             if g.symmetric_difference(h).area <= 1e-6 * max(g.area, 1e-9):
                 return r
         return self.match(geometry, sources=("detected",))
@@ -185,9 +198,10 @@ def region_geometries(run_dir: Path) -> dict[int, dict]:
     """Region id -> polygon in the working CRS, from ``changes.geojson`` (stored in EPSG:4326)."""
     from pyproj import Transformer
 
-    run = json.loads((run_dir / "run.json").read_text())
+    folder = RunFolder(run_dir)
+    run = folder.load_run()
     tr = Transformer.from_crs(4326, int(run.get("crs_epsg") or 4326), always_xy=True)
-    doc = json.loads((run_dir / "changes.geojson").read_text())
+    doc = json.loads(folder.changes_geojson.read_text())
     return {int(f["properties"]["id"]): mapping(_reproject(shape(f["geometry"]), tr))
             for f in doc["features"] if f.get("geometry")}
 
@@ -204,12 +218,14 @@ def attach(run_dir: Path, reviews: ReviewSet) -> dict[int, Review]:
 
 
 def load_region_rows(run_dir: Path) -> list[dict]:
-    """Rows of ``changes.csv`` (numbers as floats, id as int)."""
-    path = Path(run_dir) / "changes.csv"
+    """Rows of ``changes.csv`` (numbers as floats, id as int), without the review fields (the
+    review file is their source: :func:`reviewed_regions` attaches it)."""
+    path = RunFolder(run_dir).changes_csv
     if not path.exists():
         return []
     with open(path, newline="") as fh:
-        return [{k: (float(v) if k != "id" else int(v)) for k, v in r.items()} for r in csv.DictReader(fh)]
+        return [{k: (float(v) if k != "id" else int(v)) for k, v in r.items() if k not in REVIEW_FIELDS}
+                for r in csv.DictReader(fh)]
 
 
 def region_row(geometry: dict, rid: int, run_dir: Path) -> dict:
@@ -221,12 +237,12 @@ def region_row(geometry: dict, rid: int, run_dir: Path) -> dict:
     from rasterio.windows import Window, from_bounds
 
     g = shape(geometry)
-    run = json.loads((Path(run_dir) / "run.json").read_text())
+    run = RunFolder(run_dir).load_run()
     to_ll = Transformer.from_crs(int(run.get("crs_epsg") or 4326), 4326, always_xy=True)
     c = g.centroid
     lon, lat = to_ll.transform(c.x, c.y)
     mean_d = max_d = float("nan")
-    mag = Path(run_dir) / "change_magnitude.tif"
+    mag = RunFolder(run_dir).change_magnitude
     if mag.exists():
         with rasterio.open(mag) as ds:
             win = from_bounds(*g.bounds, transform=ds.transform).round_offsets().round_lengths()
@@ -250,7 +266,8 @@ def _overlaps(win, ds) -> bool:
 
 
 def reviewed_regions(run_dir: Path, reviews: ReviewSet) -> tuple[list[dict], dict[int, Review]]:
-    """The region list after the inspector's edits, largest first, and region id -> review.
+    """The region list after the inspector's edits, most significant first (area × mean D /
+    threshold, as the detector ranks its regions), and region id -> review.
 
     Detected regions come from ``changes.csv`` (``source`` "detected") unless more than half of
     one is covered by regions the inspector made; those follow (``source`` manual / merged /
@@ -261,7 +278,7 @@ def reviewed_regions(run_dir: Path, reviews: ReviewSet) -> tuple[list[dict], dic
     rows = load_region_rows(run_dir)
     geoms = region_geometries(run_dir) if rows else {}
     edits = reviews.edits()
-    cover = unary_union([shape(e.geometry) for e in edits]) if edits else None
+    cover = unary_union([reviews.shape_of(e) for e in edits]) if edits else None
     out, attached = [], {}
     for row in rows:
         geom = geoms.get(int(row["id"]))
@@ -278,7 +295,18 @@ def reviewed_regions(run_dir: Path, reviews: ReviewSet) -> tuple[list[dict], dic
     for k, e in enumerate(edits):
         out.append(dict(region_row(e.geometry, next_id + k, run_dir), source=e.source, geometry=e.geometry))
         attached[next_id + k] = e
-    out.sort(key=lambda r: -float(r["area_m2"]))
+    try:
+        thr = float(RunFolder(run_dir).figures().get("threshold") or 1.0)
+    except (WaterwayError, TypeError, ValueError):
+        thr = 1.0
+
+    def significance(r: dict) -> float:
+        if r.get("significance") not in (None, ""):
+            return float(r["significance"])
+        mean_d = float(r.get("mean_d") or 0.0)
+        return float(r["area_m2"]) * (mean_d if mean_d == mean_d else 0.0) / max(thr, 1e-6)
+
+    out.sort(key=lambda r: -significance(r))
     return out, attached
 
 
@@ -287,7 +315,7 @@ def export_reviewed(run_dir: Path, reviews: ReviewSet, out_dir: Path) -> tuple[P
     inspector's own) with class, severity, comment, reviewer, time and source as properties."""
     from pyproj import Transformer
 
-    run = json.loads((Path(run_dir) / "run.json").read_text())
+    run = RunFolder(run_dir).load_run()
     to_ll = Transformer.from_crs(int(run.get("crs_epsg") or 4326), 4326, always_xy=True)
     rows, attached = reviewed_regions(run_dir, reviews)
     features = []
@@ -301,7 +329,8 @@ def export_reviewed(run_dir: Path, reviews: ReviewSet, out_dir: Path) -> tuple[P
         geom = mapping(_reproject(shape(row["geometry"]), to_ll))
         features.append({"type": "Feature", "geometry": geom, "properties": props})
     doc = {"type": "FeatureCollection", "features": features}
-    gj = out_dir / "changes_reviewed.geojson"
+    names = RunFolder(out_dir)
+    gj = names.changes_reviewed_geojson
     write_text_atomic(gj, json.dumps(doc))
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -310,6 +339,90 @@ def export_reviewed(run_dir: Path, reviews: ReviewSet, out_dir: Path) -> tuple[P
     w.writerow(keys)
     for f in features:
         w.writerow([f["properties"].get(k, "") for k in keys])
-    cp = out_dir / "changes_reviewed.csv"
+    cp = names.changes_reviewed_csv
     write_text_atomic(cp, buf.getvalue())
     return gj, cp
+
+
+def review_properties(review: Review | None, source: str = "detected") -> dict:
+    """The review fields of one region: null (None) when it is not reviewed; ``source`` says
+    whether the region is as detected or was drawn, merged or split by the inspector."""
+    done = review is not None and review.reviewed
+    return {"class": review.change_class if done else None, "severity": review.severity if done else None,
+            "comment": (review.comment or None) if done else None,
+            "reviewer": (review.reviewer or None) if done else None,
+            "reviewed_at": (review.time or None) if done else None, "source": source}
+
+
+def _review_of(geom, reviews: ReviewSet, cover) -> tuple[Review | None, str]:
+    """The review that speaks for a detected region: the inspector-made region replacing it (as
+    :func:`reviewed_regions` decides), else the detected-region review matching it."""
+    if cover is not None and geom.area > 0 and geom.intersection(cover).area / geom.area > COVERED:
+        best = max(reviews.edits(), key=lambda e: geom.intersection(reviews.shape_of(e)).area)
+        return best, best.source
+    return reviews.match(mapping(geom), sources=("detected",)), "detected"
+
+
+def _working_epsg(folder: RunFolder) -> int:
+    """The run's working CRS: run.json's, else the change raster's (a detection not yet recorded)."""
+    try:
+        epsg = folder.load_run().get("crs_epsg")
+    except WaterwayError:
+        epsg = None
+    if not epsg and folder.change_magnitude.exists():
+        import rasterio
+
+        with rasterio.open(folder.change_magnitude) as ds:
+            epsg = ds.crs.to_epsg() if ds.crs else None
+    return int(epsg or 4326)
+
+
+def write_review_fields(run_dir: str | Path, reviews: ReviewSet | None = None) -> None:
+    """Add the review fields (:data:`REVIEW_FIELDS`) to every feature of ``changes.geojson`` and
+    every row of ``changes.csv``, from ``reviews`` (default: the run's review file), and rewrite
+    both atomically with all their other properties and columns as they were."""
+    folder = RunFolder(run_dir)
+    if not folder.changes_geojson.exists():
+        return
+    reviews = load_reviews(folder.review_json) if reviews is None else reviews
+    doc = json.loads(folder.changes_geojson.read_text(encoding="utf-8"))
+    by_id = {}
+    if reviews.reviews:
+        from pyproj import Transformer
+
+        to_work = Transformer.from_crs(4326, _working_epsg(folder), always_xy=True)
+        edits = reviews.edits()
+        cover = unary_union([reviews.shape_of(e) for e in edits]) if edits else None
+    for f in doc.get("features", []):
+        review, source = None, "detected"
+        if reviews.reviews and f.get("geometry"):
+            review, source = _review_of(_reproject(shape(f["geometry"]), to_work), reviews, cover)
+        f["properties"].update(review_properties(review, source))
+        by_id[str(f["properties"].get("id"))] = f["properties"]
+    write_text_atomic(folder.changes_geojson, json.dumps(doc))
+    if folder.changes_csv.exists():
+        _rewrite_csv(folder.changes_csv, by_id)
+
+
+def _rewrite_csv(path: Path, props_by_id: dict[str, dict]) -> None:
+    """``changes.csv`` with the review fields of each row's region (empty when not reviewed)."""
+    with open(path, newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        rows = list(reader)
+        keys = [k for k in (reader.fieldnames or []) if k not in REVIEW_FIELDS] + list(REVIEW_FIELDS)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, keys, lineterminator="\n")
+    w.writeheader()
+    for row in rows:
+        props = props_by_id.get(row.get("id"), review_properties(None))
+        w.writerow({**row, **{k: "" if props.get(k) is None else props[k] for k in REVIEW_FIELDS}})
+    write_text_atomic(path, buf.getvalue())
+
+
+def save_review(run_dir: str | Path, reviews: ReviewSet) -> Path:
+    """Save the run's review file and bring the review fields of ``changes.geojson`` / ``.csv``
+    up to date (what the GUI calls on every decision)."""
+    folder = RunFolder(run_dir)
+    reviews.save(folder.review_json)
+    write_review_fields(run_dir, reviews)
+    return folder.review_json

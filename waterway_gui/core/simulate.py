@@ -8,7 +8,7 @@ true orthophotos, change mask, DEM) is written beside the image folders, never i
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from datetime import datetime, timedelta
 from pathlib import Path
 
@@ -23,6 +23,7 @@ from .camera import Camera, m3e_wide
 from .geodesy import WorkingCRS
 from .pose import Pose
 from .progress import Progress
+from .realscene import real_scene
 from .scene import WATER, SceneLayout, colourise, land_cover
 
 
@@ -38,10 +39,12 @@ class PosErrorModel:
     yaw_bias: float = 1.5         # degrees
     tilt_bias: float = 0.4        # degrees (pitch and roll)
     att_noise: float = 0.3        # degrees per exposure
+    baro_bias: float = 0.3        # metres, magnitude of the barometric RelativeAltitude bias
+    baro_noise: float = 0.1       # metres per exposure
 
     @classmethod
     def zero(cls) -> PosErrorModel:
-        return cls(0, 0, 0, 0, 0, 0, 0, 0)
+        return cls(0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
 
 
 @dataclass
@@ -53,6 +56,8 @@ class Faults:
     altitude_drift_m: float = 0.0           # linear drift of the recorded altitude over the flight
     gps_jump: tuple[int, float] | None = None   # (frame, metres east) jump of one position
     missing_gps: int | None = None          # frame written without any GPS
+    yaw_turn_frames: dict[int, float] = field(default_factory=dict)  # frame: degrees the camera
+    # was turned by (true attitude) while the POS kept the flight yaw
 
 
 @dataclass
@@ -69,6 +74,7 @@ class SimConfig:
     n_strips: int = 3
     frames_per_strip: int = 10
     scale: float = 0.2             # image size relative to the full 5280x3956 M3E frame
+    camera_model: str = "M3E"      # camera and metadata profile (CAMERA_PROFILES); scale is of its full frame
     speed: float = 10.0            # m/s
     terrain: bool = False          # banks and dikes rise above the water (DEM in truth/)
     errors: PosErrorModel = field(default_factory=PosErrorModel)
@@ -76,6 +82,8 @@ class SimConfig:
     noise_sigma: float = 1.5
     faults: Faults = field(default_factory=Faults)
     river_fraction: float | None = None   # river width as a fraction of the scene width
+    texture: str | None = None     # real-imagery recipe (realscene.RECIPES) instead of synthetic
+    texture_dir: str | None = None  # real data root holding the recipe's images
 
 
 def plan_flight(cfg: SimConfig, camera: Camera, shift: tuple[float, float] = (0.0, 0.0)):
@@ -149,50 +157,131 @@ def _dms(deg: float) -> tuple[float, float, float]:
     return float(d), float(m), round((a - d - m / 60) * 3600, 6)
 
 
+@dataclass(frozen=True)
+class CameraProfile:
+    """A simulated camera: its true intrinsics and how its files record themselves."""
+
+    make: str
+    model: str
+    native: Camera            # true intrinsics of the full-size file (what ``scale`` refers to)
+    sensor_size: tuple[int, int]   # native sensor frame (px) the XMP calibration refers to
+    sensor_mm: float          # sensor width
+    focal_mm: float           # EXIF FocalLength
+    f35: int                  # EXIF FocalLengthIn35mmFilm
+    calibrated: bool          # XMP Calibrated*/DewarpData, RtkFlag and EXIF focal plane resolution
+
+
+_M3E = m3e_wide()
+CAMERA_PROFILES: dict[str, CameraProfile] = {
+    # Mavic 3 Enterprise wide: calibrated XMP like the real files; the true principal point is
+    # 12 px right of and 8 px above the nominal centre (native pixels), as DewarpData states.
+    "M3E": CameraProfile("DJI", "M3E", replace(_M3E, cx=_M3E.cx + 12.0, cy=_M3E.cy - 8.0,
+                                                  source="simulator truth"),
+                         (5280, 3956), 17.3, 12.29, 24, True),
+    # Phantom 3 (FC300S): 16:9 stills, a full-width 4000x2250 crop of the 4000x3000 1/2.3-inch
+    # sensor (6.17 mm), 3.61 mm lens (20 mm equivalent); no calibration tags, no focal plane
+    # resolution, XMP with altitudes and gimbal/flight angles only (2 decimals).
+    "FC300S": CameraProfile("DJI", "FC300S", Camera(4000, 2250, 3.61 / 6.17 * 4000, 3.61 / 6.17 * 4000,
+                                                    1999.5, 1124.5, name="DJI FC300S",
+                                                    source="simulator truth"),
+                            (4000, 3000), 6.17, 3.61, 20, False),
+}
+
+
+def sim_camera(cfg: SimConfig) -> Camera:
+    """The true camera of a simulated survey: the profile's full-size file at ``cfg.scale``."""
+    try:
+        full = CAMERA_PROFILES[cfg.camera_model].native
+    except KeyError:
+        raise ValueError(f"unknown camera_model {cfg.camera_model!r}; one of {sorted(CAMERA_PROFILES)}") from None
+    if cfg.scale == 1.0:
+        return full
+    return full.scaled(int(round(full.width * cfg.scale)), int(round(full.height * cfg.scale)))
+
+
+def _profile(camera: Camera) -> CameraProfile:
+    """The profile a (scaled) simulated camera belongs to; M3E for any other camera."""
+    return next((p for p in CAMERA_PROFILES.values() if p.native.name == camera.name),
+                CAMERA_PROFILES["M3E"])
+
+
+def _baro_error(m: PosErrorModel, seed: int, epoch: int, frame: int) -> float:
+    """Barometric RelativeAltitude error of one frame: a per-flight bias and per-frame noise,
+    drawn from their own random stream so that the rest of the simulation is unchanged."""
+    sign = np.random.default_rng((seed, epoch, 0xBA20)).choice([-1.0, 1.0])
+    noise = np.random.default_rng((seed, epoch, 0xBA20, frame + 1)).standard_normal()
+    return float(m.baro_bias * sign + m.baro_noise * noise)
+
+
 def _xmp(pos: dict, camera: Camera) -> bytes:
-    attrs = {} if pos.get("no_gps") else {
-        "GpsLatitude": f"{pos['lat']:.10f}", "GpsLongitude": f"{pos['lon']:.10f}"}
+    """DJI XMP packet of one frame as the profile's camera writes it.
+
+    Calibrated profiles (M3E): ``CalibratedOpticalCenterX/Y`` hold the nominal centre of the
+    native sensor, ``CalibratedFocalLength`` and ``DewarpData`` (``date;fx,fy,cx,cy,k1,k2,p1,p2,k3``,
+    cx and cy from the centre) describe the true camera at native size.
+    """
+    prof = _profile(camera)
     gimbal = (0.0, 0.0, 0.0) if pos.get("zero_gimbal") else (pos["yaw"], pos["pitch"], pos["roll"])
-    attrs.update({
-        "AbsoluteAltitude": f"{pos['alt']:+.3f}", "RelativeAltitude": f"{pos['rel_alt']:+.3f}",
-        "GimbalYawDegree": f"{gimbal[0]:+.4f}", "GimbalPitchDegree": f"{gimbal[1]:+.4f}",
-        "GimbalRollDegree": f"{gimbal[2]:+.4f}", "FlightYawDegree": f"{pos['yaw']:+.2f}",
-        "FlightPitchDegree": "+0.00", "FlightRollDegree": "+0.00", "RtkFlag": "0",
-        "CalibratedFocalLength": f"{camera.fx:.4f}",
-        "CalibratedOpticalCenterX": f"{camera.cx + 0.5:.4f}",
-        "CalibratedOpticalCenterY": f"{camera.cy + 0.5:.4f}",
-        "DewarpData": f"2026-01-01;{camera.fx:.4f},{camera.fy:.4f},0.0,0.0,{camera.k1:.6f},"
-                      f"{camera.k2:.6f},{camera.p1:.6f},{camera.p2:.6f},{camera.k3:.6f}",
-    })
+    if prof.calibrated:
+        attrs = {} if pos.get("no_gps") else {
+            "GpsLatitude": f"{pos['lat']:.10f}", "GpsLongitude": f"{pos['lon']:.10f}"}
+        nw, nh = prof.sensor_size
+        full = camera.scaled(prof.native.width, prof.native.height)
+        dx, dy = full.cx + 0.5 - nw / 2, full.cy + 0.5 - nh / 2
+        attrs.update({
+            "AbsoluteAltitude": f"{pos['alt']:+.3f}", "RelativeAltitude": f"{pos['rel_alt']:+.3f}",
+            "GimbalYawDegree": f"{gimbal[0]:+.4f}", "GimbalPitchDegree": f"{gimbal[1]:+.4f}",
+            "GimbalRollDegree": f"{gimbal[2]:+.4f}", "FlightYawDegree": f"{pos['yaw']:+.2f}",
+            "FlightPitchDegree": "+0.00", "FlightRollDegree": "+0.00", "RtkFlag": "0",
+            "CalibratedFocalLength": f"{full.fx:.6f}",
+            "CalibratedOpticalCenterX": f"{nw / 2:.6f}",
+            "CalibratedOpticalCenterY": f"{nh / 2:.6f}",
+            "DewarpData": f"2026-01-01;{full.fx:.6f},{full.fy:.6f},{dx:.6f},{dy:.6f},{full.k1:.9f},"
+                          f"{full.k2:.9f},{full.p1:.9f},{full.p2:.9f},{full.k3:.9f}",
+        })
+    else:
+        # Phantom 3/4: GPS in EXIF only, altitudes and angles with 2 decimals, in this order.
+        attrs = {
+            "AbsoluteAltitude": f"{pos['alt']:+.2f}", "RelativeAltitude": f"{pos['rel_alt']:+.2f}",
+            "GimbalRollDegree": f"{gimbal[2]:+.2f}", "GimbalYawDegree": f"{gimbal[0]:+.2f}",
+            "GimbalPitchDegree": f"{gimbal[1]:+.2f}", "FlightRollDegree": "+0.00",
+            "FlightYawDegree": f"{pos['yaw']:+.2f}", "FlightPitchDegree": "+0.00",
+        }
     body = "\n".join(f'   drone-dji:{k}="{v}"' for k, v in attrs.items())
     return (
         '<x:xmpmeta xmlns:x="adobe:ns:meta/">\n <rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/'
         '22-rdf-syntax-ns#">\n  <rdf:Description rdf:about="DJI Meta Data"\n'
         '    xmlns:tiff="http://ns.adobe.com/tiff/1.0/"\n'
         '    xmlns:drone-dji="http://www.dji.com/drone-dji/1.0/"\n'
-        '   tiff:Make="DJI"\n   tiff:Model="M3E"\n' + body + ">\n  </rdf:Description>\n"
+        f'   tiff:Make="{prof.make}"\n   tiff:Model="{prof.model}"\n' + body + ">\n  </rdf:Description>\n"
         " </rdf:RDF>\n</x:xmpmeta>").encode()
 
 
 def write_dji_jpeg(path: Path, img: np.ndarray, pos: dict, camera: Camera, when: datetime,
                    quality: int) -> None:
-    """Write a JPEG with EXIF GPS/time/camera tags and a DJI XMP packet, atomically."""
+    """Write a JPEG with EXIF GPS/time/camera tags and a DJI XMP packet, atomically.
+
+    The tags are those of the camera's profile (:data:`CAMERA_PROFILES`, by ``camera.name``).
+    """
+    prof = _profile(camera)
     exif = Image.Exif()
-    exif[0x010F], exif[0x0110] = "DJI", "M3E"
+    exif[0x010F], exif[0x0110] = prof.make, prof.model
     sub = exif.get_ifd(0x8769)
     sub[0x9003] = when.strftime("%Y:%m:%d %H:%M:%S")
     sub[0x9291] = f"{when.microsecond // 1000:03d}"
-    sub[0x920A] = 12.29 * camera.width / 5280 * 5280 / camera.width
-    sub[0xA405] = 24
+    sub[0x920A] = prof.focal_mm
+    sub[0xA405] = prof.f35
     sub[0xA002], sub[0xA003] = camera.width, camera.height
-    sub[0xA20E] = sub[0xA20F] = camera.width / 1.73  # pixels per cm over a 17.3 mm wide sensor
-    sub[0xA210] = 3
+    if prof.calibrated:
+        # Pixels per cm of the file over the sensor width.
+        sub[0xA20E] = sub[0xA20F] = camera.width / (prof.sensor_mm / 10)
+        sub[0xA210] = 3
     if not pos.get("no_gps"):
         gps = exif.get_ifd(0x8825)
         gps[0] = b"\x02\x03\x00\x00"
         gps[1], gps[2] = ("N" if pos["lat"] >= 0 else "S"), _dms(pos["lat"])
         gps[3], gps[4] = ("E" if pos["lon"] >= 0 else "W"), _dms(pos["lon"])
-        gps[5], gps[6] = b"\x00", round(abs(pos["alt"]), 3)
+        gps[5], gps[6] = (b"\x01" if pos["alt"] < 0 else b"\x00"), round(abs(pos["alt"]), 3)
     with atomic_path(path) as tmp:
         Image.fromarray(img).save(tmp, "JPEG", quality=quality, exif=exif.tobytes(),
                                   xmp=_xmp(pos, camera))
@@ -228,7 +317,7 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
     cfg = cfg or SimConfig()
     progress = progress or Progress()
     out = Path(outdir)
-    camera = m3e_wide(cfg.scale)
+    camera = sim_camera(cfg)
     crs = WorkingCRS.for_points(np.array([cfg.lat0]), np.array([cfg.lon0]))
     e0, n0 = crs.to_grid(cfg.lat0, cfg.lon0)
     pts, along, across = plan_flight(cfg, camera)
@@ -256,7 +345,12 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
         progress.update(0.02 + 0.48 * epoch, f"building the {name} scene")
         cls, elev, changes = land_cover(layout, cell, np.random.default_rng(cfg.seed), epoch)
         gain = (1.0, 1.0, 1.0) if epoch == 0 else (0.86, 0.92, 1.06)
-        rgb = colourise(cls, cell, cfg.seed + 100, gain, offset=0.0 if epoch == 0 else 6.0)
+        if cfg.texture:
+            real = real_scene(cfg.texture, cfg.texture_dir, cls.shape, cell, cfg.seed, epoch, layout,
+                              gain, offset=0.0 if epoch == 0 else 6.0)
+            rgb, cls, changes = real.rgb, real.cls, []
+        else:
+            rgb = colourise(cls, cell, cfg.seed + 100, gain, offset=0.0 if epoch == 0 else 6.0)
         if not cfg.terrain:
             elev = np.zeros_like(elev)
         # The camera integrates over its pixel: render from a low-passed scene (PSF), not aliased.
@@ -296,6 +390,7 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
             pos_yaw = true_yaw
             if faults.reversed_yaw_strip == strip:
                 true_yaw = true_yaw + 180.0
+            true_yaw += faults.yaw_turn_frames.get(i, 0.0)
             true_pitch, true_roll = -90.0 + rng.normal(0, 0.6), rng.normal(0, 0.6)
             pose = Pose.from_dji(e, n, z, true_yaw, true_pitch, true_roll, gamma)
             glint = (0.7 + 0.1 * np.sin(i), 0.3) if epoch == 1 else (0.3, 0.6)
@@ -308,7 +403,8 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
                 de += faults.gps_jump[1]
             rlat, rlon = crs.to_geographic(e + de, n + dn)
             rec = {"image": f"DJI_{t:%Y%m%d%H%M%S}_{i + 1:04d}_W.JPG", "lat": float(rlat),
-                   "lon": float(rlon), "alt": float(z + dz), "rel_alt": float(z + dz - cfg.ground_z),
+                   "lon": float(rlon), "alt": float(z + dz),
+                   "rel_alt": float(z - cfg.ground_z + _baro_error(cfg.errors, cfg.seed, epoch, i)),
                    "yaw": float((pos_yaw + errs["att"][i, 0] + 180) % 360 - 180),
                    "pitch": float(true_pitch + errs["att"][i, 1]),
                    "roll": float(true_roll + errs["att"][i, 2])}

@@ -10,7 +10,8 @@ from shapely.ops import unary_union
 
 from .errors import SurveyError
 from .ground import DemGround, GroundPlane, load_dem
-from .matching import MatchOptions, TiePair, match_survey
+from .matching import MatchOptions, TiePair, candidate_pairs, match_survey
+from .metadata import check_complete
 from .mosaic import MosaicOptions, MosaicResult, build_mosaic, default_gsd
 from .ortho import footprint
 from .pose import Pose
@@ -32,10 +33,12 @@ def make_ground(survey: Survey, ground_z: float | None = None, dem: str | Path |
 
 
 def image_loader(survey: Survey):
-    """A function returning the RGB pixels of exposure ``k`` (clear error if undecodable)."""
+    """A function returning the RGB pixels of exposure ``k``; a file that is undecodable or cut
+    short (OpenCV would fill the missing part with grey) raises :class:`SurveyError` naming it."""
 
     def load(k: int) -> np.ndarray:
         path = survey.exposures[k].path
+        check_complete(path)
         img = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if img is None:
             raise SurveyError("cannot decode image", path)
@@ -45,10 +48,19 @@ def image_loader(survey: Survey):
 
 
 def survey_ties(survey: Survey, poses: list[Pose], ground, options: MatchOptions | None = None,
-                progress: Progress | None = None) -> list[TiePair]:
-    """Tie points of all overlapping pairs predicted by ``poses``."""
+                progress: Progress | None = None, skip: set[tuple[int, int]] | None = None) -> list[TiePair]:
+    """Tie points of all overlapping pairs predicted by ``poses`` (but those in ``skip``)."""
     strips = [x.strip for x in survey.exposures]
-    return match_survey(image_loader(survey), poses, survey.camera, ground, strips, options, progress)
+    return match_survey(image_loader(survey), poses, survey.camera, ground, strips, options, progress,
+                        skip=skip)
+
+
+def overlapping_pairs(survey: Survey, poses: list[Pose], ground,
+                      options: MatchOptions | None = None) -> list[tuple[int, int]]:
+    """Frame pairs whose footprints overlap under ``poses``."""
+    strips = [x.strip for x in survey.exposures]
+    return [(i, j) for i, j, _, _ in candidate_pairs(poses, survey.camera, ground, strips,
+                                                     options or MatchOptions())]
 
 
 def survey_seams(survey: Survey, poses: list[Pose], ground, ties: list[TiePair] | None = None,

@@ -15,6 +15,7 @@ from .geodesy import WorkingCRS
 from .metadata import ImageMeta, exif_datetime, gps_degrees, read_image_meta
 from .pos import PosRecord, read_pos_csv
 from .pose import Pose
+from .sensors import assumed_native_frame, fit_to_image, sensor_camera
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff")
 # Non-RTK defaults (1 sigma) for a consumer DJI POS: GNSS metres, gimbal degrees.
@@ -65,41 +66,62 @@ class Exposure:
 
 
 def camera_from_meta(meta: ImageMeta) -> Camera:
-    """Intrinsics from XMP calibration, else EXIF focal plane resolution, else 35 mm equivalent."""
+    """Intrinsics of a file, from the first source it has, recorded in ``Camera.source``.
+
+    In order: the XMP calibration (``CalibratedFocalLength``, ``CalibratedOpticalCenterX/Y``,
+    ``DewarpData``), the sensor table by EXIF Model (:mod:`.sensors`), the EXIF focal plane
+    resolution, and last the 35 mm equivalent on the assumed native frame, a guess that warns.
+    """
     x, e, w, h = meta.xmp, meta.exif, meta.width, meta.height
     name = f"{e.get('Make', '')} {e.get('Model', '')}".strip() or "camera"
     cal_f = _num(x, "CalibratedFocalLength")
     cal_cx, cal_cy = _num(x, "CalibratedOpticalCenterX"), _num(x, "CalibratedOpticalCenterY")
     dewarp = x.get("DewarpData", "")
     if cal_f and cal_cx and cal_cy:
-        # The calibration describes the native sensor; the file may have been downsampled.
+        # The calibration describes the native sensor, whose nominal centre the optical centre
+        # tags hold; DewarpData gives the principal point as an offset from that centre. The
+        # file may have been downsampled or cropped since.
         native_w, native_h = 2 * cal_cx, 2 * cal_cy
-        s = w / native_w
         fx = fy = cal_f
         cx, cy, k = cal_cx, cal_cy, [0.0] * 5
-        if ";" in dewarp:
-            try:
-                vals = [float(t) for t in dewarp.split(";", 1)[1].split(",")]
-                fx, fy = vals[0], vals[1]
-                cx, cy = native_w / 2 + vals[2], native_h / 2 + vals[3]
-                k = vals[4:9]
-            except (ValueError, IndexError):
-                pass
+        tags = "CalibratedFocalLength, CalibratedOpticalCenterX/Y"
+        try:
+            vals = [float(t) for t in dewarp.split(";", 1)[1].split(",")] if ";" in dewarp else []
+        except ValueError:
+            vals = []
+        if len(vals) >= 9:
+            fx, fy = vals[0], vals[1]
+            cx, cy = native_w / 2 + vals[2], native_h / 2 + vals[3]
+            k = vals[4:9]
+            tags = "CalibratedFocalLength, DewarpData"
         # DJI optical centres are measured from the image corner (width/2 at the centre);
         # ours from the centre of the top-left pixel.
-        return Camera(w, h, fx * s, fy * s, cx * s - 0.5, cy * (h / native_h) - 0.5,
-                      k1=k[0], k2=k[1], p1=k[2], p2=k[3], k3=k[4], name=name)
+        native = Camera(int(round(native_w)), int(round(native_h)), fx, fy, cx - 0.5, cy - 0.5,
+                        k1=k[0], k2=k[1], p1=k[2], p2=k[3], k3=k[4], name=name,
+                        source=f"XMP calibration ({tags})")
+        return fit_to_image(native, w, h)
     f_mm = _num(e, "FocalLength")
+    table = sensor_camera(str(e.get("Model", "")), w, h, f_mm, name=name)
+    if table is not None:
+        return table
     res = _num(e, "FocalPlaneXResolution")
     unit = {2: 25.4, 3: 10.0, 4: 1.0}.get(int(_num(e, "FocalPlaneResolutionUnit") or 2), 25.4)
     exif_w = _num(e, "ExifImageWidth", "PixelXDimension") or w
+    f35 = _num(e, "FocalLengthIn35mmFilm")
     if f_mm and res:
         f = f_mm * res / unit * (w / exif_w)
-    elif _num(e, "FocalLengthIn35mmFilm"):
-        f = focal_from_35mm(_num(e, "FocalLengthIn35mmFilm"), w, h)
+        source = "EXIF focal plane resolution"
+    elif f35:
+        nw, nh = assumed_native_frame(w, h)
+        f = focal_from_35mm(f35, nw, nh)
+        source = "35 mm equivalent (guess)"
+        warnings.warn(f"{meta.path.name}: {name} has no calibration tags, is not in the sensor table "
+                      f"and has no focal plane resolution: the focal length {f:.0f} px is a guess from "
+                      f"the {f35:g} mm equivalent on an assumed {nw:.0f}x{nh:.0f} native frame; give a "
+                      "camera JSON file", WaterwayWarning, stacklevel=2)
     else:
         raise CameraError("no focal length in EXIF/XMP; give a camera JSON file", meta.path)
-    return Camera(w, h, f, f, (w - 1) / 2, (h - 1) / 2, name=name)
+    return Camera(w, h, f, f, (w - 1) / 2, (h - 1) / 2, name=name, source=source)
 
 
 def exposure_from_meta(meta: ImageMeta) -> Exposure:

@@ -39,18 +39,64 @@ def ensure_demo(progress, folder: Path) -> Path:
     return proj
 
 
+def window_size(text: str) -> tuple[int, int]:
+    """argparse type: ``WIDTHxHEIGHT`` in pixels, each from 200 to 16384."""
+    parts = text.lower().split("x")
+    try:
+        w, h = (int(v) for v in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must look like 1366x768, not {text!r}") from None
+    if not (200 <= w <= 16384 and 200 <= h <= 16384):
+        raise argparse.ArgumentTypeError(f"width and height must be 200..16384 pixels, not {text!r}")
+    return w, h
+
+
+def _excepthook(kind, exc, tb) -> None:
+    """An exception no handler caught (e.g. in a Qt slot): one line, the traceback in a log."""
+    from ..cli_args import say, write_crash_log
+
+    if issubclass(kind, KeyboardInterrupt):
+        say("interrupted")
+        return
+    log = write_crash_log(exc.with_traceback(tb))
+    say(f"error: internal error, please report it: {kind.__name__}: {exc}; "
+         + (f"traceback in {log}" if log else "no log could be written"))
+
+
+def _check_arguments(args: argparse.Namespace) -> None:
+    """The path to open exists and the screenshot can be written (before any window opens)."""
+    from ..cli_args import check_output_file
+    from ..core.errors import InputError
+
+    if args.path and not Path(args.path).exists():
+        raise InputError("no such project file or run folder", args.path)
+    if args.screenshot:
+        check_output_file(args.screenshot)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the GUI."""
-    p = argparse.ArgumentParser(prog="waterway-gui", description="Waterway Inspector desktop application")
+    from ..cli_args import OneLineParser, say
+    from ..core.errors import WaterwayError
+
+    p = OneLineParser(prog="waterway-gui", description="Waterway Inspector desktop application")
     p.add_argument("path", nargs="?", help="project file (.wwi) or run folder to open")
     p.add_argument("--demo", action="store_true", help="create (once) and open the demo project")
     p.add_argument("--screenshot", help="save a PNG of the window after loading, then exit")
-    p.add_argument("--size", default="1600x960", help="window size, e.g. 1366x768")
+    p.add_argument("--size", type=window_size, default="1600x960", help="window size, e.g. 1366x768")
     p.add_argument("--mode", choices=["before", "swipe", "after", "difference"],
                    help="change view to show after loading")
     p.add_argument("--lang", help="interface language, e.g. zh_CN (default: setting or system locale)")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
-    args = p.parse_args(argv)
+    try:
+        args = p.parse_args(argv)
+        _check_arguments(args)
+    except SystemExit as exc:
+        return 0 if exc.code is None else int(exc.code)
+    except WaterwayError as exc:
+        say(f"error: {exc.one_line()}")
+        return exc.exit_code
+    sys.excepthook = _excepthook
 
     from PySide6.QtCore import QTimer
     from PySide6.QtGui import QIcon
@@ -75,8 +121,7 @@ def main(argv: list[str] | None = None) -> int:
 
         settings = QSettings(str(Path(tempfile.mkdtemp()) / "screenshot.ini"), QSettings.IniFormat)
     win = MainWindow(settings)
-    w, h = (int(v) for v in args.size.lower().split("x"))
-    win.resize(w, h)
+    win.resize(*args.size)
     win.show()
 
     def shoot() -> None:

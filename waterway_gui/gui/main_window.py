@@ -4,7 +4,6 @@ runs in a :class:`Worker` and the window never blocks."""
 from __future__ import annotations
 
 import os
-import shutil
 import sys
 from pathlib import Path
 
@@ -24,10 +23,12 @@ from PySide6.QtWidgets import (
 )
 
 from .. import __version__
-from ..core.change import ChangeOptions, apply_threshold
+from ..core.change import apply_threshold
+from ..core.check import check_line
 from ..core.geodesy import WorkingCRS
 from ..core.pipeline import RunConfig, run_pipeline
 from ..core.project import Project, load_project
+from ..core.runfolder import RunFolder
 from .mapview import MapView
 from .panes import ChangePane, FlightPathPane, LayersPane, LogPane, ResidualPane, quick_figures
 from .rundata import MAX_DISPLAY, RunData, load_regions, load_run, read_view
@@ -230,6 +231,7 @@ class MainWindow(QMainWindow):
         self.change.threshold_released.connect(self._threshold_released)
         self.change.region_clicked.connect(self._zoom_region)
         self.change.weights_changed.connect(self._weights)
+        self.change.method_changed.connect(self._method)
         self.change.prev_button.clicked.connect(lambda: self.review_step(-1))
         self.change.next_button.clicked.connect(lambda: self.review_step(1))
         self.change.review_apply.clicked.connect(self.review_save)
@@ -275,7 +277,7 @@ class MainWindow(QMainWindow):
             self.error(str(exc))
             return
         self.setWindowTitle(f"{self.project.name} — {self.app_name}")
-        if self.project.run_dir and (self.project.resolve(self.project.run_dir) / "run.json").exists():
+        if self.project.run_dir and RunFolder(self.project.resolve(self.project.run_dir)).run_json.exists():
             self.load_run_folder(self.project.resolve(self.project.run_dir))
 
     def save_project(self) -> None:
@@ -320,6 +322,7 @@ class MainWindow(QMainWindow):
         """Run ``task(progress)`` in a worker; ``on_done(result)`` runs on the GUI thread."""
         if self.busy():
             self.statusBar().showMessage(self.tr("A task is already running."), 3000)
+            self.log.log(f"refused: {name} (a task is already running)")
             return None
         w = Worker(name, task, self)
         w.progressed.connect(self.progress.busy)
@@ -331,7 +334,18 @@ class MainWindow(QMainWindow):
         w.start()
         return w
 
+    def _release_worker(self) -> None:
+        """The worker's result signal is queued to this thread while its ``run`` is still
+        returning: wait the moment it needs to end, so that ``busy()`` is False for the next task
+        (otherwise the load that follows a run is refused at random, and nothing is shown)."""
+        import shiboken6
+
+        w = self.worker
+        if w is not None and shiboken6.isValid(w):
+            w.wait(10000)
+
     def _done(self, name, on_done, result) -> None:
+        self._release_worker()
         self.progress.idle(self.tr("{0}: done").format(name))
         self.log.log(f"finished: {name}")
         try:
@@ -340,12 +354,14 @@ class MainWindow(QMainWindow):
             self.task_done.emit(name, True)
 
     def _failed(self, name: str, line: str, details: str) -> None:
+        self._release_worker()
         self.progress.idle(self.tr("{0}: failed").format(name))
         self.log.log(details)
         self.error(line)
         self.task_done.emit(name, False)
 
     def _cancelled(self, name: str) -> None:
+        self._release_worker()
         self.progress.idle(self.tr("{0}: cancelled").format(name))
         self.log.log(f"cancelled: {name}")
         self.task_done.emit(name, False)
@@ -371,8 +387,7 @@ class MainWindow(QMainWindow):
             raise ValueError(self.tr("Add the before and the after survey first (File menu)."))
         run_dir = p.resolve(p.run_dir) if p.run_dir else Path(p.resolve(p.before)).parent / "run"
         p.run_dir = str(run_dir)
-        change = ChangeOptions(threshold=p.threshold, weights=tuple(p.weights), min_area_m2=p.min_area_m2,
-                               normalize=p.normalize)
+        change = p.change_options()
         return RunConfig(before=str(p.resolve(p.before)), after=str(p.resolve(p.after)), out=str(run_dir),
                          refine=p.refine, gsd=p.gsd, dem=p.dem, change=change, crs_epsg=p.crs_epsg)
 
@@ -430,11 +445,17 @@ class MainWindow(QMainWindow):
         self.residuals.set_data(data, "before")
         f = data.run.get("figures", {})
         for name in ("before", "after"):
+            c = f.get(f"{name}_seam_check")
+            if c:
+                self.log.log(check_line(name, c))
             reps = f.get(f"{name}_repairs", [])
             self.log.log(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
             for r in reps:
                 self.log.log(f"  {r['image']}: {r['problem']} -> {r['action']}")
         thr = float(f.get("threshold") or 30.0)
+        change = (data.run.get("parameters") or {}).get("change") or {}
+        self.change.set_method_options(f.get("change_method", change.get("method", "difference")),
+                                       change.get("ignore_shadows", False), change.get("ignore_vegetation", False))
         view = self.project.view or {}
         shown = float(view.get("threshold", thr)) if not view.get("auto", True) else thr
         self.change.auto.setChecked(bool(view.get("auto", True)))
@@ -476,17 +497,17 @@ class MainWindow(QMainWindow):
 
     def _threshold_released(self, t: float) -> None:
         """On release: exact regions recomputed in a worker from the full-resolution D."""
-        if self.data is None or not (self.data.run_dir / "change_magnitude.tif").exists():
+        if self.data is None or not RunFolder(self.data.run_dir).change_magnitude.exists():
             return
         if self.threshold_worker is not None and self.threshold_worker.isRunning():
             self._pending_threshold = t
             return
         run_dir = self.data.run_dir
-        opts = ChangeOptions(min_area_m2=self.project.min_area_m2)
         self.project.threshold = t
-        w = Worker("threshold", lambda progress: (apply_threshold(run_dir, t, opts, progress),
+        # The run's own detect options (those D was computed with); only the threshold changes.
+        w = Worker("threshold", lambda progress: (apply_threshold(run_dir, t, None, progress),
                                                   load_regions(run_dir),
-                                                  read_view(run_dir / "change_mask.tif", self.data.magnitude.bounds,
+                                                  read_view(RunFolder(run_dir).change_mask, self.data.magnitude.bounds,
                                                             max_size=max(self.map.d8.shape))), self)
         w.finished_ok.connect(self._threshold_done)
         w.failed.connect(lambda line, details: (self.log.log(details), self.error(line)))
@@ -510,7 +531,7 @@ class MainWindow(QMainWindow):
 
     # -- inspector review ---------------------------------------------------------------------
     def review_path(self) -> Path | None:
-        return self.data.run_dir / "review.json" if self.data else None
+        return RunFolder(self.data.run_dir).review_json if self.data else None
 
     def load_review(self) -> None:
         """Read review.json and attach it to the current regions (by overlap)."""
@@ -564,9 +585,12 @@ class MainWindow(QMainWindow):
         return self.review_rows[self.review_index]
 
     def _save_reviews(self, what: str) -> bool:
-        """Write review.json atomically; on failure say so and keep the window as it was."""
+        """Write review.json atomically (and the review fields of the exports); on failure say so
+        and keep the window as it was."""
+        from ..core.review import save_review
+
         try:
-            self.reviews.save(self.review_path())
+            save_review(self.data.run_dir, self.reviews)
         except Exception as exc:  # noqa: BLE001 - shown to the user
             self.error(self.tr("Could not save the review: {0}").format(exc))
             return False
@@ -650,6 +674,13 @@ class MainWindow(QMainWindow):
         self.project.weights = tuple(weights)
         self.run_steps(("detect",))
 
+    def _method(self, options: dict) -> None:
+        """Detect again with the method, shadow and vegetation handling chosen in the pane."""
+        for key, value in options.items():
+            setattr(self.project, key, value)
+        self.project.threshold = "auto"
+        self.run_steps(("detect",))
+
     def _zoom_region(self, rid: int) -> None:
         """Zoom the map to a region and outline it."""
         if self.data is None:
@@ -711,15 +742,10 @@ class MainWindow(QMainWindow):
             self.export_changes_to(Path(folder))
 
     def export_changes_to(self, folder: Path) -> list[Path]:
-        out = []
-        for name in ("changes.geojson", "changes.csv", "change_mask.tif", "change_color.tif",
-                     "change_magnitude.tif"):
-            src = self.data.run_dir / name
-            if src.exists():
-                tmp = folder / f".{name}.partial"
-                shutil.copyfile(src, tmp)
-                tmp.replace(folder / name)
-                out.append(folder / name)
+        """The reviewed deliverables (region list with the review, COG rasters, report) into ``folder``."""
+        from ..core.deliver import export_deliverables
+
+        out = export_deliverables(self.data.run_dir, folder)
         self.log.log(f"exported {len(out)} files to {folder}")
         return out
 
@@ -728,7 +754,7 @@ class MainWindow(QMainWindow):
             self.error(self.tr("Open a run with a change map first."))
             return
         path, _ = QFileDialog.getSaveFileName(self, self.tr("Export PDF report"),
-                                              str(self.data.run_dir / "report.pdf"), "PDF (*.pdf)")
+                                              str(RunFolder(self.data.run_dir).report_pdf), "PDF (*.pdf)")
         if path:
             self.export_report_to(Path(path))
 

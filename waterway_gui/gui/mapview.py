@@ -12,6 +12,7 @@ from PySide6.QtGui import QColor
 from rasterio.enums import Resampling
 
 from ..core.change import colour_lut
+from ..core.runfolder import RunFolder
 from .rundata import RasterView, RunData, read_view
 
 pg.setConfigOptions(imageAxisOrder="row-major", antialias=True)
@@ -222,10 +223,11 @@ class MapView(pg.GraphicsLayoutWidget):
         def work() -> None:
             try:
                 views = []
-                for name, res in (("before_dom.tif", Resampling.average), ("after_dom.tif", Resampling.average),
-                                  ("change_magnitude.tif", Resampling.nearest),
-                                  ("change_mask.tif", Resampling.nearest)):
-                    path = run_dir / name
+                folder = RunFolder(run_dir)
+                for path, res in ((folder.dom("before"), Resampling.average),
+                                  (folder.display_dom("after"), Resampling.average),
+                                  (folder.change_magnitude, Resampling.nearest),
+                                  (folder.change_mask, Resampling.nearest)):
                     views.append(read_view(path, bounds, max_size=size, resampling=res) if path.exists() else None)
             except Exception:  # noqa: BLE001 - a missing detail only leaves the overview shown
                 return

@@ -148,6 +148,19 @@ class FlightPathPane(QWidget):
         pts = pg.ScatterPlotItem(spots=spots, pen=pg.mkPen("k"), name=self.tr("refined POS"))
         pts.sigClicked.connect(self._clicked)
         self.plot.addItem(pts)
+        named = [k for k, st in enumerate(ep.check_status) if st in ("disagrees", "unverified")]
+        if named:
+            # Frames the check points contradict (red) or cannot verify (amber), by name.
+            for k in named:
+                bad = ep.check_status[k] == "disagrees"
+                ring = pg.ScatterPlotItem([ep.refined[k, 0]], [ep.refined[k, 1]], size=22, brush=None,
+                                          pen=pg.mkPen((220, 30, 30) if bad else (230, 160, 0), width=3))
+                self.plot.addItem(ring)
+                label = pg.TextItem(ep.names[k], color=(220, 30, 30) if bad else (230, 160, 0), anchor=(0, 1))
+                label.setPos(ep.refined[k, 0], ep.refined[k, 1])
+                self.plot.addItem(label)
+            self.plot.plot([], [], pen=None, symbol="o", symbolSize=12, symbolBrush=None,
+                           symbolPen=pg.mkPen((220, 30, 30), width=2), name=self.tr("check: disagrees"))
         self.sel = pg.ScatterPlotItem(size=18, pen=pg.mkPen((0, 230, 255), width=3), brush=None)
         self.plot.addItem(self.sel)
         if self.current >= 0:
@@ -198,6 +211,17 @@ class ResidualPane(QWidget):
         r = ep.residuals
         self.innov.addItem(pg.BarGraphItem(x=x, height=np.nan_to_num(r["innovation_px"]), width=0.7,
                                            brush=(90, 160, 220)))
+        check = r.get("check_px")
+        if check is not None and np.isfinite(check).any():
+            # The independent figure: seam error at check points the solver never saw; frames the
+            # check names are drawn large and red.
+            bad = np.array([st == "disagrees" for st in ep.check_status] or [False] * len(x), bool)
+            ok = np.isfinite(check)
+            self.innov.plot(x[ok & ~bad], check[ok & ~bad], pen=None, symbol="d", symbolSize=7,
+                            symbolBrush=(240, 150, 40))
+            if (ok & bad).any():
+                self.innov.plot(x[ok & bad], check[ok & bad], pen=None, symbol="x", symbolSize=14,
+                                symbolBrush=(220, 30, 30), symbolPen=pg.mkPen((220, 30, 30), width=2))
         self.nis.plot(x, np.nan_to_num(r["nis"]), pen=None, symbol="o", symbolSize=6, name="NIS")
         self.nis.plot(x, np.nan_to_num(r["nis_bound"]), pen=pg.mkPen((220, 60, 60), width=2, style=Qt.DashLine))
         self.innov.addItem(self.lines[0])
@@ -220,7 +244,18 @@ class ResidualPane(QWidget):
                                       "ties {6:.0f} used / {7:.0f} rejected, correction dE {8:+.2f} m dN {9:+.2f} m "
                                       "dyaw {10:+.2f}°").format(
                 epoch, k, ep.names[k], r["innovation_px"][k], r["nis"][k], r["nis_bound"][k],
-                r["ties_used"][k], r["ties_rejected"][k], r["d_e"][k], r["d_n"][k], r["d_yaw"][k]))
+                r["ties_used"][k], r["ties_rejected"][k], r["d_e"][k], r["d_n"][k], r["d_yaw"][k])
+                + self._check_text(ep, k))
+
+    def _check_text(self, ep, k: int) -> str:
+        check = ep.residuals.get("check_px")
+        status = ep.check_status[k] if k < len(ep.check_status) else ""
+        if check is None or not status:
+            return ""
+        words = {"ok": self.tr("agrees with its neighbours"), "disagrees": self.tr("DISAGREES with its neighbours"),
+                 "unverified": self.tr("no check point with a neighbour")}
+        value = self.tr("n/a") if not np.isfinite(check[k]) else f"{check[k]:.2f} px"
+        return self.tr("; check points {0}: {1}").format(value, words.get(status, status))
 
     def highlighted(self) -> float:
         return self.lines[0].value()
@@ -234,9 +269,17 @@ class ChangePane(QWidget):
     mode_changed = Signal(str)
     region_clicked = Signal(int)
     weights_changed = Signal(tuple)
+    method_changed = Signal(dict)
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
+        self.method = QComboBox()
+        self.method.addItem(self.tr("Difference (paper)"), "difference")
+        self.method.addItem(self.tr("IR-MAD (robust to lighting)"), "irmad")
+        self.shadows = QCheckBox(self.tr("Ignore moved shadows"))
+        self.vegetation = QCheckBox(self.tr("Ignore vegetation"))
+        self.detect_again = QPushButton(self.tr("Detect again"))
+        self.detect_again.clicked.connect(lambda: self.method_changed.emit(self.method_options()))
         self.mode = QComboBox()
         for key, text in (("before", self.tr("before")), ("swipe", self.tr("swipe")),
                           ("after", self.tr("after")), ("difference", self.tr("difference"))):
@@ -249,7 +292,7 @@ class ChangePane(QWidget):
         self.spin.setRange(0.1, 255.0)
         self.spin.setDecimals(1)
         self.spin.setSingleStep(0.5)
-        self.auto = QCheckBox(self.tr("Auto (Otsu)"))
+        self.auto = QCheckBox(self.tr("Auto"))
         self.auto.setChecked(True)
         self.weights = [QDoubleSpinBox() for _ in range(3)]
         wrow = QHBoxLayout()
@@ -283,6 +326,14 @@ class ChangePane(QWidget):
         trow.addWidget(self.auto)
         form.addRow(self.tr("Threshold D"), trow)
         form.addRow(self.tr("Band weights"), wrow)
+        # Two short rows: the pane must fit a 1366-px laptop screen beside the map.
+        mrow, orow = QHBoxLayout(), QHBoxLayout()
+        mrow.addWidget(self.method, 1)
+        mrow.addWidget(self.detect_again)
+        orow.addWidget(self.shadows)
+        orow.addWidget(self.vegetation)
+        form.addRow(self.tr("Change method"), mrow)
+        form.addRow("", orow)
         form.addRow(self.tr("Changed area"), self.area)
         form.addRow(self.tr("Regions"), self.count)
         box = QGroupBox(self.tr("Legend"))
@@ -384,6 +435,19 @@ class ChangePane(QWidget):
     def _auto(self, on: bool) -> None:
         if on:
             self.slider.setValue(int(round(self._auto_value * 10)))
+
+    def method_options(self) -> dict:
+        """The detect options chosen in the pane (method, shadow and vegetation handling)."""
+        return {"change_method": self.method.currentData(), "ignore_shadows": self.shadows.isChecked(),
+                "ignore_vegetation": self.vegetation.isChecked()}
+
+    def set_method_options(self, method: str, shadows: bool, vegetation: bool) -> None:
+        """Show the options a run was made with."""
+        k = self.method.findData(method)
+        if k >= 0:
+            self.method.setCurrentIndex(k)
+        self.shadows.setChecked(bool(shadows))
+        self.vegetation.setChecked(bool(vegetation))
 
     def set_figures(self, area_m2: float, pct: float, regions: int, exact: bool) -> None:
         mark = "" if exact else "≈ "

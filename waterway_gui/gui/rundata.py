@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import rasterio
 from rasterio.enums import Resampling
 
 from ..core.geodesy import WorkingCRS
+from ..core.runfolder import RunFolder
 
 MAX_DISPLAY = 1600
 
@@ -60,6 +60,7 @@ class EpochData:
     strips: np.ndarray
     residuals: dict[str, np.ndarray] = field(default_factory=dict)
     footprints: list[np.ndarray] = field(default_factory=list)
+    check_status: list[str] = field(default_factory=list)   # per frame: ok, disagrees, unverified
 
 
 @dataclass
@@ -85,19 +86,23 @@ def _pos_table(path: Path) -> dict[str, tuple[float, float]]:
 
 def load_epoch(run_dir: Path, name: str, crs: WorkingCRS, survey_dir: str | None) -> EpochData | None:
     """Raw and refined positions, residual table and footprints of one epoch, if present."""
-    ref_csv = run_dir / f"{name}_pos_refined.csv"
+    folder = RunFolder(run_dir)
+    ref_csv = folder.pos_refined(name)
     if not ref_csv.exists():
         return None
     refined = _pos_table(ref_csv)
     names = list(refined)
-    res_path = run_dir / f"{name}_ekf.csv"
+    res_path = folder.residuals(name)
     residuals: dict[str, np.ndarray] = {}
     strips = np.zeros(len(names), int)
+    check_status: list[str] = []
     if res_path.exists():
         with open(res_path, newline="") as fh:
             rows = list(csv.DictReader(fh))
-        for key in ("innovation_px", "nis", "nis_bound", "ties_used", "ties_rejected", "d_e", "d_n", "d_yaw"):
-            residuals[key] = np.array([float(r[key]) if r[key] not in ("", "nan") else np.nan for r in rows])
+        for key in ("innovation_px", "nis", "nis_bound", "ties_used", "ties_rejected", "d_e", "d_n", "d_yaw",
+                    "check_px"):
+            residuals[key] = np.array([float(r.get(key) or "nan") for r in rows])
+        check_status = [r.get("check") or "" for r in rows]
         strips = np.array([int(r["strip"]) for r in rows])
     raw_latlon = dict(refined)
     if survey_dir:
@@ -114,43 +119,50 @@ def load_epoch(run_dir: Path, name: str, crs: WorkingCRS, survey_dir: str | None
                 pass
     to_xy = lambda d: np.array([crs.to_grid(*d[n]) for n in names]).reshape(-1, 2)  # noqa: E731
     fps = []
-    fp_path = run_dir / f"{name}_footprints.geojson"
+    fp_path = folder.footprints(name)
     if fp_path.exists():
-        by_name = {f["properties"]["image"]: np.array(f["geometry"]["coordinates"][0])
-                   for f in json.loads(fp_path.read_text())["features"] if f["geometry"]["type"] == "Polygon"}
+        from ..core.mosaic import footprints_in_crs
+
+        by_name = footprints_in_crs(fp_path, crs.epsg)
         fps = [by_name.get(n, np.zeros((0, 2))) for n in names]
-    return EpochData(names, to_xy(raw_latlon), to_xy(refined), strips, residuals, fps)
+    return EpochData(names, to_xy(raw_latlon), to_xy(refined), strips, residuals, fps, check_status)
 
 
 def load_run(run_dir: str | Path, max_size: int = MAX_DISPLAY) -> RunData:
     """Read a run folder for display."""
-    from ..core.errors import WaterwayError
-
     run_dir = Path(run_dir)
-    run_path = run_dir / "run.json"
-    if not run_path.exists():
-        raise WaterwayError("not a run folder (no run.json)", run_dir)
-    run = json.loads(run_path.read_text())
+    folder = RunFolder(run_dir)
+    run = folder.load_run()
     epsg = int(run.get("crs_epsg") or 4326)
     data = RunData(run_dir, run, epsg, float(run.get("gsd") or 0.0))
     for name in ("before", "after"):
-        dom = run_dir / f"{name}_dom.tif"
+        dom = folder.display_dom(name)
         if dom.exists():
             setattr(data, name, read_view(dom, max_size=max_size))
-    mag = run_dir / "change_magnitude.tif"
+    mag = folder.change_magnitude
     if mag.exists():
         bounds = data.before.bounds if data.before else None
         data.magnitude = read_view(mag, bounds, max_size=max_size, resampling=Resampling.nearest)
-        mask = read_view(run_dir / "change_mask.tif", bounds, max_size=max_size, resampling=Resampling.nearest)
+        mask = read_view(folder.change_mask, bounds, max_size=max_size, resampling=Resampling.nearest)
         data.mask_valid = mask.data != 255
     crs = WorkingCRS(epsg)
     params = run.get("parameters", {})
     for name in ("before", "after"):
-        ep = load_epoch(run_dir, name, crs, params.get(name))
+        ep = load_epoch(run_dir, name, crs, survey_folder(run_dir, params.get(name),
+                                                          run.get("surveys_relative", {}).get(name)))
         if ep is not None:
             data.epochs[name] = ep
     data.regions = load_regions(run_dir)
     return data
+
+
+def survey_folder(run_dir: Path, stored: str | None, relative: str | None) -> str | None:
+    """The survey folder of a run: as stored if it exists, else relative to the run folder (a
+    project moved as a whole), else None (the raw POS is then not shown)."""
+    for candidate in (stored, str(run_dir / relative) if relative else None):
+        if candidate and Path(candidate).is_dir():
+            return candidate
+    return None
 
 
 def load_regions(run_dir: Path) -> list[dict]:

@@ -1,23 +1,52 @@
 """POS refinement by an Extended Kalman Filter over the exposures in time order, with RTS smoothing.
 
-State (12): the correction ``c_k`` of the current exposure (dE, dN, dU, dyaw, dpitch, droll) and
-the systematic POS error ``b_k`` (GNSS bias, attitude/boresight bias), a first-order Gauss–Markov
-process. Time prediction (paper eq. 7): ``b_k = φ b_{k-1} + w_b``, ``c_k = b_k + n_k`` where
-``φ = exp(-Δt/τ)`` and ``n_k`` is the per-exposure POS noise (the POS observation: the recorded
-POS equals the truth up to bias and noise). Update (eq. 8): each tie pair between exposure k and
-an already refined exposure j says both frames put a feature on the same ground point; the
-partner's uncertainty enters R. Innovations are gated by chi-square on the NIS. A
-Rauch–Tung–Striebel pass then carries later information back to earlier exposures.
+Model (paper eqs. 7 and 8). The correction ``c_k`` of exposure k (dE, dN, dU [m], dyaw, dpitch,
+droll [deg]) is a systematic POS error ``b_k`` (GNSS bias, attitude/boresight bias) plus the
+per-exposure POS noise ``n_k``: ``c_k = b_k + n_k``, with ``b_k = φ b_{k-1} + w_b`` a first-order
+Gauss–Markov process, ``φ = exp(-Δt/τ)``. A tie pair between exposure k and an earlier exposure
+says that both frames put a feature on the same ground point. By default neither bias is
+modelled (``bias_pos = bias_att = 0``): each correction has the prior of its exposure's own POS
+sigma, the prior of the bundle adjustment, so that both solve the same problem. (On eleven
+simulated surveys a constant attitude bias, ``bias_att = 1.5`` with ``noise_att`` 0.35 or 1.0°,
+left a camera-centre shape error 8 or 10 % smaller on average, but up to 1.36 or 1.18x larger on
+some, the footprints' up to 2.0 or 1.26x; a GNSS bias with τ = 900 s let the block's rotation and
+scale drift off the GNSS positions.)
+
+State. Besides ``b_k`` the filter carries the correction of every exposure that still has a tie
+pair to a later exposure (on a serpentine flight about one strip: the side overlap ties a frame
+to the next strip), with all cross-covariances. A pair therefore updates both of its frames and
+is used once, when its later frame arrives; the partner is part of the state, not of R. An
+exposure leaves the state after its last pair (an exact marginalisation). The state is held in
+covariance and in information form at once, so that no matrix of its size is ever factorised:
+an exposure costs O(state² x partners), and a pass is linear in the number of frames.
+
+Update. Matches that no pose change can explain (scatter about an affine fit between the two
+ground projections) are rejected. In the first sweep each pair is gated by chi-square on its NIS
+at the prior (a pair beyond the gate is kept with its noise inflated onto the gate, a Huber-like
+update; a pair far beyond it is a wrong match set and left out). Per exposure the filter reports
+the innovation, the NIS and its bound, and the ties used and rejected.
+
+Smoothing and iteration. Every variable leaving the state leaves its conditional on the
+variables still in it (mean offset, gain and conditional covariance: the RTS gain of the
+augmented state); the Rauch–Tung–Striebel pass runs back through them and gives each exposure
+its smoothed correction and covariance (the linearised batch solution, exactly). The first sweep
+linearises the tie geometry around the filter's running estimate (iterated EKF update); each
+later sweep relinearises around the previous sweep's smoothed trajectory and weights every tie
+by the soft-L1 loss of its residual there, as the bundle adjustment does. Such an iterated
+EKF/RTS sweep is one Gauss–Newton step on the whole block, so the sweeps converge on the batch
+optimum instead of a fixed point of their own. Without the RTS pass (method "ekf") an exposure
+stays in the state for a fixed lag after its last pair and keeps the estimate it has then.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import ExtendedKalmanFilter
 from scipy.stats import chi2
 
+from ..matching import TiePair
 from ..progress import Progress
 from .model import PosBase, TieGeometry, ground_xy
 
@@ -26,25 +55,31 @@ GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong mat
 
 @dataclass
 class EkfSettings:
-    """Noise model of the filter (1 sigma)."""
+    """Noise model of the filter (1 sigma) and its iteration."""
 
-    bias_pos: float = 1.5          # m, GNSS bias
-    bias_att: float = 1.5          # deg, attitude/boresight bias
-    noise_pos: float = 0.35        # m, per-exposure GNSS noise
-    noise_att: float = 0.35        # deg, per-exposure attitude noise
-    tau_s: float = 900.0           # s, correlation time of the bias
+    bias_pos: float = 0.0          # m, GNSS bias (0: none, POS errors independent per exposure)
+    bias_att: float = 0.0          # deg, attitude/boresight bias (0: none)
+    noise_pos: float = 0.35        # m, per-exposure GNSS noise beside a GNSS bias
+    noise_att: float = 0.35        # deg, per-exposure attitude noise beside an attitude bias
+    tau_s: float = 900.0           # s, correlation time of the GNSS bias
+    tau_att_s: float = float("inf")  # s, correlation time of the attitude bias (inf: constant)
     tie_sigma_px: float = 0.5
     gate: float = 0.999            # chi-square gate probability
-    sweeps: int = 16               # at most this many forward passes (later ones also use ties
-    min_sweeps: int = 4            # to later frames); at least min_sweeps, then until converged:
-    converged_px: float = 0.1      # no footprint moved more than this (px) relative to the flight
-    iterations: int = 3            # iterated-EKF relinearisations per update
-    max_ties_per_pair: int = 40    # ties per pair used by the filter (spread at random)
+    sweeps: int = 12               # at most this many forward-backward passes; at least
+    min_sweeps: int = 3            # min_sweeps, then until converged:
+    converged_px: float = 0.05     # no footprint moved more than this (px) relative to the flight
+    iterations: int = 2            # iterated-EKF linearisations per update in the first sweep
+    max_ties_per_pair: int = 0     # ties per pair used (spread at random); 0: all of them
+    robust_scale: float = 3.0      # soft-L1 scale of the tie weights, in tie sigmas (as the BA)
+    lag: int | None = None         # without smoothing: exposures stay this many exposures in
+    # the state after their last pair (fixed-lag smoothing) and report the estimate they have
+    # then; None: twice the longest span of a tie pair (a strip and back on a serpentine flight)
 
 
 @dataclass
 class ExposureResidual:
-    """Per-exposure figures of the filter, for the residual table and the GUI."""
+    """Per-exposure figures of the filter (the update with the pairs to earlier exposures), for
+    the residual table and the GUI."""
 
     innovation_px: float = float("nan")
     nis: float = float("nan")
@@ -65,12 +100,176 @@ def _jacobian(base: PosBase, k: int, c: np.ndarray, rays: np.ndarray, ground, ep
     return np.stack(cols, axis=1)
 
 
+class _Window:
+    """Gaussian over the variables in the filter state, held in two forms at once.
+
+    Variables are 6-vectors named by integers (exposure k: ``k``; bias at exposure k: ``n + k``).
+    The covariance form (``mu``, ``P``) gives the prior of an update, its innovations and the
+    filtered estimates; the information form (``info``, ``eta``) gives, when a variable leaves,
+    its conditional on the variables left (what the smoother needs). Every operation is exact in
+    both and costs O(size² x rows touched); no matrix of the state's size is factorised.
+    ``events`` records additions and eliminations in order, each elimination with the
+    conditional (mean offset, gain, covariance) for the backward (RTS) pass.
+    """
+
+    def __init__(self) -> None:
+        self.ids: list[int] = []
+        self.mu, self.P = np.zeros(0), np.zeros((0, 0))
+        self.info, self.eta = np.zeros((0, 0)), np.zeros(0)
+        self.events: list[tuple] = []
+
+    def rows(self, ids: Sequence[int]) -> np.ndarray:
+        """Rows of the variables ``ids`` in ``mu``, ``P``, ``info`` and ``eta``."""
+        pos = {v: p for p, v in enumerate(self.ids)}
+        return np.concatenate([np.arange(6 * pos[v], 6 * pos[v] + 6) for v in ids])
+
+    def add(self, v: int, links: dict[int, np.ndarray], Q: np.ndarray) -> None:
+        """Add ``v = sum(F_u x_u) + w``, ``w ~ N(0, Q)``, over the variables ``u`` in ``links``
+        (none: a prior ``N(0, Q)``)."""
+        d = len(self.mu)
+        r = self.rows(list(links)) if links else np.zeros(0, int)
+        F = np.hstack(list(links.values())) if links else np.zeros((6, 0))
+        cross = F @ self.P[r]                                   # Cov(v, state)
+        P = np.zeros((d + 6, d + 6))
+        P[:d, :d], P[d:, :d], P[:d, d:] = self.P, cross, cross.T
+        P[d:, d:] = cross[:, r] @ F.T + Q
+        self.P, self.mu = P, np.concatenate([self.mu, F @ self.mu[r]])
+        W = np.linalg.inv(Q)
+        J = np.zeros((6, d + 6))
+        J[:, r], J[:, d:] = -F, np.eye(6)
+        info = np.zeros((d + 6, d + 6))
+        info[:d, :d] = self.info
+        self.info, self.eta = info + J.T @ W @ J, np.concatenate([self.eta, np.zeros(6)])
+        self.ids.append(v)
+        self.events.append(("add", v))
+
+    def update(self, ids: Sequence[int], A: np.ndarray, b: np.ndarray) -> None:
+        """Measurement update with the information ``A`` and information vector ``b`` of an
+        observation of the variables ``ids`` (Woodbury on the rows it touches)."""
+        r = self.rows(ids)
+        P_r = self.P[r]
+        M = np.linalg.solve(np.eye(len(r)) + A @ P_r[:, r],
+                            np.column_stack([A, b - A @ self.mu[r]]))
+        self.mu = self.mu + P_r.T @ M[:, -1]
+        self.P = self.P - P_r.T @ M[:, :-1] @ P_r
+        self.P = 0.5 * (self.P + self.P.T)
+        self.info[np.ix_(r, r)] += A
+        self.eta[r] += b
+
+    def copy_state(self) -> tuple[np.ndarray, ...]:
+        """A copy of the state's moments (same variables), for :meth:`set_state`."""
+        return self.mu.copy(), self.P.copy(), self.info.copy(), self.eta.copy()
+
+    def set_state(self, state: tuple[np.ndarray, ...]) -> None:
+        self.mu, self.P, self.info, self.eta = (a.copy() for a in state)
+
+    def eliminate(self, v: int) -> None:
+        """Marginalise ``v`` out, keeping its conditional on the rest for the smoother."""
+        r = self.rows([v])
+        rest = np.setdiff1d(np.arange(len(self.eta)), r)
+        l_vr = self.info[np.ix_(r, rest)]
+        p_cond = np.linalg.inv(self.info[np.ix_(r, r)])
+        p_cond = 0.5 * (p_cond + p_cond.T)
+        a = p_cond @ self.eta[r]
+        self.info = self.info[np.ix_(rest, rest)] - l_vr.T @ p_cond @ l_vr
+        self.eta = self.eta[rest] - l_vr.T @ a
+        self.mu, self.P = self.mu[rest], self.P[np.ix_(rest, rest)]
+        self.ids.remove(v)
+        self.events.append(("elim", v, list(self.ids), a, -p_cond @ l_vr, p_cond))
+
+    def smooth(self) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        """Smoothed mean and covariance of every variable that left the state (RTS pass)."""
+        ids, mu, P = list(self.ids), self.mu.copy(), self.P.copy()
+        out: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for ev in reversed(self.events):
+            pos = {u: p for p, u in enumerate(ids)}
+            if ev[0] == "add":
+                keep = np.setdiff1d(np.arange(len(mu)),
+                                    np.arange(6 * pos[ev[1]], 6 * pos[ev[1]] + 6))
+                mu, P = mu[keep], P[np.ix_(keep, keep)]
+                ids.remove(ev[1])
+                continue
+            _, v, rest, a, G, p_cond = ev
+            r = np.concatenate([np.arange(6 * pos[u], 6 * pos[u] + 6) for u in rest]) if rest \
+                else np.zeros(0, int)
+            mv = a + G @ mu[r]
+            p_v = G @ P[r]
+            p_vv = p_cond + p_v[:, r] @ G.T
+            P = np.block([[P, p_v.T], [p_v, 0.5 * (p_vv + p_vv.T)]])
+            mu = np.concatenate([mu, mv])
+            ids.append(v)
+            out[v] = (mv, p_vv)
+        return out
+
+
+@dataclass
+class _PairObs:
+    """One tie pair linearised at a point: whitened Jacobian on (c_i, c_j) and observation."""
+
+    ids: tuple[int, int]
+    wH: np.ndarray        # (2n, 12)
+    wz: np.ndarray        # (2n,) whitened observation of H x
+    sigma: np.ndarray     # (2n,) noise sigma of each row (m)
+    used: int
+    rejected: int
+
+
+def _pair_obs(base: PosBase, ground, t: TiePair, ri: np.ndarray, rj: np.ndarray, xi: np.ndarray,
+              xj: np.ndarray, eps: np.ndarray, tie_sigma: float, s: EkfSettings, robust: bool,
+              rng: np.random.Generator) -> _PairObs | None:
+    """Linearise the ties of a pair at corrections ``xi``, ``xj``; ``robust``: weight each tie by
+    the soft-L1 loss of its residual there (otherwise the pair's scatter joins its noise)."""
+    gi = ground_xy(base.pose(t.i, xi), ri, ground)
+    gj = ground_xy(base.pose(t.j, xj), rj, ground)
+    ok = np.isfinite(gi).all(1) & np.isfinite(gj).all(1)
+    # A pose error moves the ties of a pair together, almost affinely on the ground; a false
+    # match does not. Two passes, so that the outliers do not set the fit.
+    for _ in range(2):
+        if ok.sum() < 4:
+            return None
+        A = np.column_stack([gi[ok], np.ones(ok.sum())])
+        coef = np.linalg.lstsq(A, gj[ok], rcond=None)[0]
+        dev = np.full(len(gi), np.inf)
+        dev[ok] = np.hypot(*(gj[ok] - A @ coef).T)
+        ok = dev < max(4.0 * 1.4826 * np.median(dev[ok]), 3 * tie_sigma)
+    idx = np.nonzero(ok)[0]
+    if len(idx) < 4:
+        return None
+    n_ok = len(idx)
+    if 0 < s.max_ties_per_pair < n_ok:
+        idx = np.sort(rng.choice(idx, s.max_ties_per_pair, replace=False))
+    # Subsampled ties stand for all n_ok ties of the pair: their matching noise is scaled down.
+    var0 = tie_sigma ** 2 * len(idx) / n_ok
+    r = (gi[idx] - gj[idx]).ravel()
+    if robust:
+        var = var0 * np.sqrt(1.0 + (r / (s.robust_scale * tie_sigma)) ** 2)
+    else:
+        # What no pose change explains (relief off the ground model, trees, buildings) shows as
+        # scatter about the affine fit: it joins the noise, so such pairs are down-weighted.
+        model = 1.4826 * float(np.median(dev[idx]) / np.sqrt(2))
+        var = np.full(len(r), var0 + (model ** 2 if model > 3 * tie_sigma else 0.0))
+    H = np.hstack([_jacobian(base, t.i, xi, ri[idx], ground, eps),
+                   -_jacobian(base, t.j, xj, rj[idx], ground, eps)])
+    w = 1.0 / np.sqrt(var)
+    z = H @ np.concatenate([xi, xj]) - r
+    return _PairObs((t.i, t.j), H * w[:, None], z * w, 1.0 / w, len(idx), len(gi) - n_ok)
+
+
+def _nis(P: np.ndarray, wH: np.ndarray, wy: np.ndarray) -> float:
+    """y' (H P H' + R)^-1 y from whitened H and y (Woodbury: only the state dimension)."""
+    b = wH.T @ wy
+    M = np.linalg.inv(P) + wH.T @ wH
+    return float(wy @ wy - b @ np.linalg.solve(M, b))
+
+
 def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray,
                settings: EkfSettings | None = None, smooth: bool = True,
                progress: Progress | None = None, stats: dict | None = None
                ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual]]:
     """Corrections (N, 6), sigmas (N, 6) and per-exposure residuals; ``stats``, if given, gets
-    the number of sweeps run and how far (px) the footprints moved in each."""
+    the number of sweeps run and how far (px) the footprints moved in each. Without ``smooth``
+    each exposure keeps the filter's estimate when it leaves the state, ``settings.lag``
+    exposures after its last pair."""
     s = settings or EkfSettings()
     progress = progress or Progress()
     n = len(base.enu)
@@ -80,51 +279,26 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     sig_b_k = np.minimum(np.array([s.bias_pos] * 3 + [s.bias_att] * 3), std)
     sig_n_k = np.maximum(np.minimum(np.array([s.noise_pos] * 3 + [s.noise_att] * 3), std),
                          np.sqrt(np.clip(std ** 2 - sig_b_k ** 2, 0, None)))
-    sig_b = np.median(sig_b_k, axis=0)
-    eps = np.array([0.01] * 3 + [0.01] * 3)
-    tie_sigma = s.tie_sigma_px * gsd
-    by_frame: dict[int, list[tuple[int, np.ndarray, np.ndarray]]] = {k: [] for k in range(n)}
-    for t, ri, rj in zip(ties.pairs, ties.rays_i, ties.rays_j):
-        by_frame[t.i].append((t.j, ri, rj))
-        by_frame[t.j].append((t.i, rj, ri))
+    sig_b = np.maximum(np.median(sig_b_k, axis=0), 1e-4)   # 1e-4: no bias on that axis
+    at: dict[int, list[int]] = {k: [] for k in range(n)}   # pairs whose later frame is k
+    last = np.arange(n)
+    by_frame: dict[int, list[np.ndarray]] = {k: [] for k in range(n)}
+    for m, (t, ri, rj) in enumerate(zip(ties.pairs, ties.rays_i, ties.rays_j)):
+        k = max(t.i, t.j)
+        at[k].append(m)
+        last[t.i], last[t.j] = max(last[t.i], k), max(last[t.j], k)
+        by_frame[t.i].append(ri[:4])
+        by_frame[t.j].append(rj[:4])
+    probe = {k: np.vstack(r) for k, r in by_frame.items() if r}
     X = np.zeros((n, 6))
-    Pc = np.array([np.diag(sig_b ** 2 + sig_n_k[k] ** 2) for k in range(n)])
-    done = np.zeros(n, bool)
-    residuals = [ExposureResidual() for _ in range(n)]
-    probe = {k: np.vstack([r[:4] for _, r, _ in by_frame[k]]) for k in range(n) if by_frame[k]}
     moves: list[float] = []
-    for sweep in range(max(1, s.sweeps)):
-        X_before = X.copy()
-        ekf = ExtendedKalmanFilter(dim_x=12, dim_z=2)
-        ekf.x = np.zeros(12)
-        ekf.P = np.diag(np.concatenate([sig_b ** 2 + sig_n_k[0] ** 2, sig_b ** 2]))
-        hist = []
-        for k in range(n):
-            progress.update((sweep + k / n) / max(1, s.sweeps), f"EKF sweep {sweep + 1}, exposure {k + 1}/{n}")
-            dt = float(times[k] - times[k - 1]) if k else 0.0
-            phi = np.exp(-max(dt, 0.0) / s.tau_s)
-            F = np.zeros((12, 12))
-            F[:6, 6:] = phi * np.eye(6)
-            F[6:, 6:] = phi * np.eye(6)
-            qb = np.diag(sig_b ** 2 * (1 - phi ** 2))
-            Q = np.zeros((12, 12))
-            Q[:6, :6] = qb + np.diag(sig_n_k[k] ** 2)
-            Q[:6, 6:] = Q[6:, :6] = qb
-            Q[6:, 6:] = qb
-            if k == 0:
-                F, Q = np.eye(12), np.zeros((12, 12))
-            ekf.F, ekf.Q = F, Q
-            ekf.predict()
-            x_prior, P_prior = ekf.x.copy(), ekf.P.copy()
-            partners = [(j, rk, rj) for j, rk, rj in by_frame[k] if done[j] or sweep > 0]
-            residuals[k] = _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, s.gate, gsd, s)
-            hist.append((x_prior, P_prior, ekf.x.copy(), ekf.P.copy(), F))
-            X[k], Pc[k] = ekf.x[:6], ekf.P[:6, :6]
-            done[k] = True
-        if smooth:
-            xs, Ps = _rts(hist)
-            X, Pc = xs[:, :6].copy(), Ps[:, :6, :6].copy()
-        moves.append(_relative_move(base, X_before, X, probe, ground) / gsd)
+    sweeps = max(1, s.sweeps)
+    for sweep in range(sweeps):
+        ref = X.copy() if sweep else None
+        X_new, P_new, residuals = _sweep(base, ties, ground, gsd, times, s, sig_b, sig_n_k, at, last,
+                                         ref, smooth, progress, (sweep, sweeps))
+        moves.append(_relative_move(base, X, X_new, probe, ground) / gsd)
+        X, Pc = X_new, P_new
         if sweep + 1 >= s.min_sweeps and moves[-1] < s.converged_px:
             break
     if stats is not None:
@@ -132,6 +306,139 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     std = np.sqrt(np.clip(np.diagonal(Pc, axis1=1, axis2=2), 0, None))
     progress.update(1.0, "EKF done")
     return X, std, residuals
+
+
+def _sweep(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray, s: EkfSettings,
+           sig_b: np.ndarray, sig_n_k: np.ndarray, at: dict[int, list[int]], last: np.ndarray,
+           ref: np.ndarray | None, smooth: bool, progress: Progress, sweep: tuple[int, int]
+           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual]]:
+    """One forward pass (and the RTS pass if ``smooth``), linearised at ``ref`` (the previous
+    sweep's trajectory) or, without it, at the filter's running estimate."""
+    n = len(base.enu)
+    eps = np.full(6, 0.01)
+    tie_sigma = s.tie_sigma_px * gsd
+    span = max((abs(t.i - t.j) for t in ties.pairs), default=0)
+    lag = 0 if smooth else (2 * span if s.lag is None else s.lag)
+    win = _Window()
+    residuals = [ExposureResidual() for _ in range(n)]
+    X, P = np.zeros((n, 6)), np.zeros((n, 6, 6))
+    for k in range(n):
+        progress.update((sweep[0] + k / n) / sweep[1],
+                        f"EKF sweep {sweep[0] + 1}, exposure {k + 1}/{n}")
+        # Time update: the bias moves on (Gauss–Markov), the new exposure is bias plus noise.
+        if k == 0:
+            win.add(n, {}, np.diag(sig_b ** 2))
+        else:
+            dt = max(float(times[k] - times[k - 1]), 0.0)
+            phi = np.exp(-dt / np.repeat([s.tau_s, s.tau_att_s], 3))
+            q = sig_b ** 2 * np.maximum(1.0 - phi ** 2, 1e-6)
+            win.add(n + k, {n + k - 1: np.diag(phi)}, np.diag(q))
+            win.eliminate(n + k - 1)
+        win.add(k, {n + k: np.eye(6)}, np.diag(sig_n_k[k] ** 2))
+        if at[k]:
+            residuals[k] = _update(win, base, ties, ground, gsd, k, at[k], ref, s, tie_sigma, eps)
+        done = [j for j in win.ids if j < n and min(last[j] + lag, n - 1) <= k]
+        if not smooth:
+            for j in done:
+                r = win.rows([j])
+                X[j], P[j] = win.mu[r], win.P[np.ix_(r, r)]
+        for j in done:
+            win.eliminate(j)
+    if smooth:
+        for j, (m, c) in win.smooth().items():
+            if j < n:
+                X[j], P[j] = m, c
+    return X, P, residuals
+
+
+def _update(win: _Window, base: PosBase, ties: TieGeometry, ground, gsd: float, k: int,
+            pairs: list[int], ref: np.ndarray | None, s: EkfSettings, tie_sigma: float,
+            eps: np.ndarray) -> ExposureResidual:
+    """EKF update of the state with the pairs between exposure k and earlier exposures."""
+    res = ExposureResidual()
+    rng = np.random.default_rng(k)
+    mu = win.mu
+
+    def at_point(v: int, mean: np.ndarray) -> np.ndarray:
+        return ref[v] if ref is not None else mean[win.rows([v])]
+
+    def linearise(mean: np.ndarray, which: list[int]) -> list[_PairObs | None]:
+        return [_pair_obs(base, ground, ties.pairs[m], ties.rays_i[m], ties.rays_j[m],
+                          at_point(ties.pairs[m].i, mean), at_point(ties.pairs[m].j, mean), eps,
+                          tie_sigma, s, ref is not None, rng) for m in which]
+
+    # Chi-square gate per pair at the prior, in the first sweep: a pair that contradicts the POS
+    # beyond any plausible error (a wrong match set) is left out rather than bending the poses.
+    # Later sweeps, near the solution, weight each tie by its residual instead (as the BA).
+    obs: list[_PairObs] = []
+    inflate: dict[int, float] = {}
+    for m, o in zip(pairs, linearise(mu, pairs)):
+        if o is None:
+            res.ties_rejected += ties.pairs[m].count
+            continue
+        res.ties_rejected += o.rejected
+        r = win.rows(o.ids)
+        wy = o.wz - o.wH @ mu[r]
+        nis = _nis(win.P[np.ix_(r, r)], o.wH, wy)
+        bound = chi2.ppf(s.gate, len(wy))
+        if ref is None and nis > GROSS * bound:
+            res.ties_rejected += o.used
+            continue
+        inflate[m] = max(1.0, nis / bound) if ref is None else 1.0
+        obs.append(o)
+    if not obs:
+        return res
+    kept = [m for m in pairs if m in inflate]
+    _scale(obs, [inflate[m] for m in kept])
+    # Joint innovation and NIS of the exposure over all its pairs (the state's cross-covariances
+    # between the partners included).
+    ids = _joint_ids(k, obs)
+    wH = np.zeros((sum(len(o.wz) for o in obs), 6 * len(ids)))
+    wys, ys, row = [], [], 0
+    for o, c in zip(obs, _columns(ids, obs)):
+        wH[row:row + len(o.wz), c] = o.wH
+        wys.append(o.wz - o.wH @ mu[win.rows(o.ids)])
+        ys.append(wys[-1] * o.sigma)
+        row += len(o.wz)
+    wy, y = np.concatenate(wys), np.concatenate(ys)
+    res.ties_used = sum(o.used for o in obs)
+    res.innovation_px = float(np.sqrt(np.mean(y ** 2) * 2) / gsd)
+    r = win.rows(ids)
+    res.nis = _nis(win.P[np.ix_(r, r)], wH, wy) / len(wy)
+    res.nis_bound = float(chi2.ppf(s.gate, len(wy))) / len(wy)
+    prior = win.copy_state()
+    for it in range(max(1, s.iterations) if ref is None else 1):
+        if it:
+            # Iterated EKF: relinearise at the updated estimate and update again from the prior.
+            mean = win.mu
+            win.set_state(prior)
+            new = [(m, o) for m, o in zip(kept, linearise(mean, kept)) if o is not None]
+            obs = [o for _, o in new]
+            _scale(obs, [inflate[m] for m, _ in new])
+        upd = _joint_ids(k, obs)
+        A, b = np.zeros((6 * len(upd),) * 2), np.zeros(6 * len(upd))
+        for o, c in zip(obs, _columns(upd, obs)):
+            A[np.ix_(c, c)] += o.wH.T @ o.wH
+            b[c] += o.wH.T @ o.wz
+        win.update(upd, A, b)
+    return res
+
+
+def _joint_ids(k: int, obs: list[_PairObs]) -> list[int]:
+    """Exposure k and its partners in the pairs ``obs``."""
+    return [k] + sorted({v for o in obs for v in o.ids} - {k})
+
+
+def _columns(ids: list[int], obs: list[_PairObs]) -> list[np.ndarray]:
+    """Columns of each pair's (c_i, c_j) among the variables ``ids`` (6 each)."""
+    col = {v: 6 * p for p, v in enumerate(ids)}
+    return [np.r_[col[o.ids[0]]:col[o.ids[0]] + 6, col[o.ids[1]]:col[o.ids[1]] + 6] for o in obs]
+
+
+def _scale(obs: list[_PairObs], factors: list[float]) -> None:
+    """Inflate the noise of each pair's ties by its factor (the Huber-like gate)."""
+    for o, f in zip(obs, factors):
+        o.wH, o.wz, o.sigma = o.wH / np.sqrt(f), o.wz / np.sqrt(f), o.sigma * np.sqrt(f)
 
 
 def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, ground) -> float:
@@ -145,146 +452,3 @@ def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, g
              for k, r in probe.items()]
     common = np.median([m.mean(0) for m in moved], axis=0)
     return float(max(np.abs(m - common).max() for m in moved))
-
-
-def _update(ekf, base, k, partners, X, Pc, ground, tie_sigma, eps, gate, gsd, settings) -> ExposureResidual:
-    """Iterated EKF update of exposure k with its tie pairs, gated pair by pair."""
-    res = ExposureResidual()
-    if not partners:
-        return res
-    x_prior = ekf.x.copy()
-    rng = np.random.default_rng(k)
-    pairs = []
-    for j, rk, rj in partners:
-        gj = ground_xy(base.pose(j, X[j]), rj, ground)
-        gk = ground_xy(base.pose(k, x_prior[:6]), rk, ground)
-        r = gj - gk
-        # Robust pre-gate: the POS error moves all ties of a pair together; outliers do not.
-        med = np.median(r, axis=0)
-        dev = np.hypot(*(r - med).T)
-        ok = dev < max(4.0 * np.median(dev) * 1.4826, 3 * tie_sigma)
-        res.ties_rejected += int((~ok).sum())
-        idx = np.nonzero(ok)[0]
-        if len(idx) < 4:
-            res.ties_rejected += len(idx)
-            continue
-        n_ok = len(idx)
-        if n_ok > settings.max_ties_per_pair:
-            idx = np.sort(rng.choice(idx, settings.max_ties_per_pair, replace=False))
-        Jj = _jacobian(base, j, X[j], rj[idx], ground, eps)
-        # What no pose change can explain (relief off the ground model, trees, buildings) shows
-        # as scatter about an affine fit between the two ground projections: it joins the tie
-        # noise, so real scenes are down-weighted instead of rejected.
-        A = np.column_stack([gk[idx], np.ones(len(idx))])
-        fit_res = gj[idx] - A @ np.linalg.lstsq(A, gj[idx], rcond=None)[0]
-        model = 1.4826 * float(np.median(np.abs(fit_res)))
-        # The ties used stand for all n_ok ties of the pair: their independent matching noise is
-        # scaled down so the pair carries the information of all of them (the systematic scatter
-        # of the scene is not: it does not average out).
-        var = tie_sigma ** 2 * len(idx) / n_ok + (model ** 2 if model > 3 * tie_sigma else 0.0)
-        # The partner's uncertainty enters R (its estimate is not re-filtered here); later
-        # sweeps use the partners' improved estimates.
-        R = var * np.eye(2 * len(idx)) + Jj @ Pc[j] @ Jj.T
-        pairs.append((rk[idx], gj[idx].ravel(), R))
-    if not pairs:
-        return res
-
-    sizes = [2 * len(p[0]) for p in pairs]
-    rays_all = np.vstack([p[0] for p in pairs])
-
-    def linearise(x):
-        # One evaluation of the frame's geometry for all its pairs at once.
-        h = ground_xy(base.pose(k, x[:6]), rays_all, ground).ravel()
-        H = np.zeros((len(h), 12))
-        H[:, :6] = _jacobian(base, k, x[:6], rays_all, ground, eps)
-        cuts = np.cumsum(sizes)[:-1]
-        return np.split(h, cuts), np.split(H, cuts)
-
-    # Chi-square gate per pair at the prior: a pair that contradicts the POS beyond any
-    # plausible error (a wrong match set) is left out rather than bending the pose.
-    hs, Hs = linearise(x_prior)
-    keep = []
-    for m, ((rk, z, R), h, H) in enumerate(zip(pairs, hs, Hs)):
-        y = z - h
-        S = H @ ekf.P @ H.T + R
-        nis = float(y @ np.linalg.solve(S, y))
-        bound = chi2.ppf(gate, len(y))
-        if nis <= bound:
-            keep.append(True)
-        elif nis <= GROSS * bound:
-            # Beyond the gate but not absurd: keep the pair with its noise inflated until it
-            # sits on the gate (a robust, Huber-like update) instead of losing its information.
-            pairs[m] = (rk, z, R * (nis / bound))
-            keep.append(True)
-        else:
-            keep.append(False)
-            res.ties_rejected += len(rk)
-    if not any(keep):
-        return res
-    pairs = [p for p, kk in zip(pairs, keep) if kk]
-    hs = [h for h, kk in zip(hs, keep) if kk]
-    Hs = [H for H, kk in zip(Hs, keep) if kk]
-    sizes = [2 * len(p[0]) for p in pairs]
-    rays_all = np.vstack([p[0] for p in pairs])
-    z = np.concatenate([p[1] for p in pairs])
-    # R is block-diagonal (one block per pair): whiten block by block, so no large matrix is
-    # ever inverted; the update then works in the 12-dimensional information form.
-    chol = [np.linalg.cholesky(p[2]) for p in pairs]
-    cuts = np.cumsum([2 * len(p[0]) for p in pairs])[:-1]
-
-    def whiten(v):
-        parts = np.split(v, cuts) if v.ndim == 1 else np.split(v, cuts, axis=0)
-        return np.concatenate([np.linalg.solve(L, part) for L, part in zip(chol, parts)])
-
-    h0, H0 = np.concatenate(hs), np.vstack(Hs)
-    y0 = z - h0
-    wy, wH = whiten(y0), whiten(H0)
-    P_inv = np.linalg.inv(ekf.P)
-    info = P_inv + wH.T @ wH
-    # NIS by Woodbury: y' S^-1 y with S = H P H' + R.
-    nis = float(wy @ wy - wy @ wH @ np.linalg.solve(info, wH.T @ wy))
-    res.innovation_px = float(np.sqrt(np.mean(y0.reshape(-1, 2) ** 2) * 2) / gsd)
-    res.nis, res.nis_bound = nis / len(y0), float(chi2.ppf(gate, len(y0))) / len(y0)
-    res.ties_used = len(y0) // 2
-    # Iterated EKF: relinearise the observation at the updated estimate (Gauss-Newton on the
-    # posterior), which matters when the raw POS error makes h(x) visibly non-linear.
-    x_i, h_i, H_i = x_prior, h0, H0
-    for _ in range(max(0, settings.iterations - 1)):
-        wH = whiten(H_i)
-        wr = whiten(z - h_i - H_i @ (x_prior - x_i))
-        x_i = x_prior + np.linalg.solve(P_inv + wH.T @ wH, wH.T @ wr)
-        hs, Hs = linearise(x_i)
-        h_i, H_i = np.concatenate(hs), np.vstack(Hs)
-    # Compress the whitened, linearised observation to six equations (QR on the pose columns)
-    # and hand it to filterpy's update: same posterior, small matrices.
-    wH = whiten(H_i)[:, :6]
-    wz = whiten(z - h_i + H_i @ x_i)
-    q, r6 = np.linalg.qr(wH)
-    Hc = np.zeros((6, 12))
-    Hc[:, :6] = r6
-    zc = q.T @ wz
-    ekf.update(zc, lambda x: Hc, lambda x: Hc @ x, R=np.eye(6))
-    return res
-
-
-def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
-    size = sum(b.shape[0] for b in blocks)
-    out = np.zeros((size, size))
-    o = 0
-    for b in blocks:
-        out[o:o + b.shape[0], o:o + b.shape[0]] = b
-        o += b.shape[0]
-    return out
-
-
-def _rts(hist) -> tuple[np.ndarray, np.ndarray]:
-    """Rauch–Tung–Striebel smoother over stored priors, posteriors and transition matrices."""
-    n = len(hist)
-    xs = np.array([h[2] for h in hist])
-    Ps = np.array([h[3] for h in hist])
-    for k in range(n - 2, -1, -1):
-        x_prior_next, P_prior_next, _, _, F_next = hist[k + 1]
-        C = Ps[k] @ F_next.T @ np.linalg.pinv(P_prior_next)
-        xs[k] = xs[k] + C @ (xs[k + 1] - x_prior_next)
-        Ps[k] = Ps[k] + C @ (Ps[k + 1] - P_prior_next) @ C.T
-    return xs, Ps

@@ -25,6 +25,7 @@ class Repair:
     image: str
     problem: str
     action: str
+    kind: str = "repair"     # "repair" (POS changed), "suspect" (left as recorded), "note"
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -42,26 +43,95 @@ class RobustSettings:
     jump_min_m: float = 8.0
     jump_std_m: float = 5.0          # sigma given to a repaired position
     max_scale_ratio: float = 1.5     # a measured/predicted scale beyond this is a false match
+    gate_frac: float = 0.12          # match gate around the predicted position (share of width)
+    dominance: float = 3.0           # a pose hypothesis must beat every other by this factor
+    min_spread: float = 0.25         # flip inliers must span this share of the frame width
 
 
-def _similarity(fa, fb, opts: MatchOptions, min_inliers: int):
-    """Similarity a -> b (angle deg, scale, inliers) from whole-frame SIFT matches, or None."""
-    if len(fa.uv) < min_inliers or len(fb.uv) < min_inliers:
-        return None
-    bf = cv2.BFMatcher(cv2.NORM_L2)
-    good = [m[0] for m in bf.knnMatch(fa.desc, fb.desc, k=2) if len(m) == 2 and m[0].distance < 0.75 * m[1].distance]
-    if len(good) < min_inliers:
-        return None
-    a = fa.uv[[m.queryIdx for m in good]].astype(np.float32)
-    b = fb.uv[[m.trainIdx for m in good]].astype(np.float32)
-    M, inl = cv2.estimateAffinePartial2D(a, b, method=cv2.RANSAC, ransacReprojThreshold=6.0, maxIters=4000)
-    if M is None or inl is None or inl.sum() < min_inliers:
-        return None
-    return float(np.degrees(np.arctan2(M[1, 0], M[0, 0]))), float(np.hypot(M[0, 0], M[1, 0])), int(inl.sum())
+HYPOTHESES = (0.0, 90.0, 180.0, -90.0)
 
 
-def _predicted(pa: Pose, pb: Pose, camera, ground):
-    """Similarity a -> b that the POS predicts (through the ground)."""
+@dataclass
+class PairEvidence:
+    """What the whole-frame matches of a pair say about frame j's yaw relative to frame i."""
+
+    i: int
+    j: int
+    counts: dict[float, int]      # consistent inliers under each yaw hypothesis for frame j
+    q: float | None               # the hypothesis the matches decide for, None if ambiguous
+    dyaw: float = 0.0             # residual angle (deg) under that hypothesis
+    dlog: float = 0.0             # log measured/predicted scale
+    inliers: int = 0
+
+
+def _matches(fa, fb, ratio: float = 0.75) -> tuple[np.ndarray, np.ndarray]:
+    """Ratio-test matches of two feature sets (L2 for SIFT, Hamming for binary descriptors)."""
+    if len(fa.uv) < 2 or len(fb.uv) < 2:
+        return np.zeros((0, 2), np.float32), np.zeros((0, 2), np.float32)
+    norm = cv2.NORM_HAMMING if fa.desc.dtype == np.uint8 else cv2.NORM_L2
+    good = [m[0] for m in cv2.BFMatcher(norm).knnMatch(fa.desc, fb.desc, k=2)
+            if len(m) == 2 and m[0].distance < ratio * m[1].distance]
+    return (fa.uv[[m.queryIdx for m in good]].astype(np.float32).reshape(-1, 2),
+            fb.uv[[m.trainIdx for m in good]].astype(np.float32).reshape(-1, 2))
+
+
+def _hypothesis_inliers(a: np.ndarray, b: np.ndarray, M: np.ndarray, gate: float,
+                        st: RobustSettings) -> tuple[int, float, float, float]:
+    """Inliers of the matches near where the pose hypothesis ``M`` (a -> b) puts them, with the
+    residual angle, log scale and the inliers' spread (px) of their similarity."""
+    near = np.hypot(*(a @ M[:, :2].T + M[:, 2] - b).T) < gate
+    if near.sum() < st.min_inliers:
+        return 0, 0.0, 0.0, 0.0
+    F, inl = cv2.estimateAffinePartial2D(a[near], b[near], method=cv2.RANSAC, ransacReprojThreshold=6.0,
+                                         maxIters=4000)
+    if F is None or inl is None:
+        return 0, 0.0, 0.0, 0.0
+    dang = _wrap(np.degrees(np.arctan2(F[1, 0], F[0, 0]) - np.arctan2(M[1, 0], M[0, 0])))
+    dlog = float(np.log(max(np.hypot(F[0, 0], F[1, 0]), 1e-9) / max(np.hypot(M[0, 0], M[1, 0]), 1e-9)))
+    if abs(dang) > st.angle_tol or abs(dlog) > np.log(st.max_scale_ratio):
+        return 0, 0.0, 0.0, 0.0
+    pts = a[near][inl.ravel().astype(bool)]
+    spread = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0)))) if len(pts) else 0.0
+    return int(inl.sum()), float(dang), dlog, spread
+
+
+def pair_evidence(fa, fb, pa: Pose, pb: Pose, camera, ground, st: RobustSettings,
+                  i: int = 0, j: int = 1) -> PairEvidence:
+    """Test frame b's recorded yaw against yaw turned by 90, 180 and -90 degrees.
+
+    Each hypothesis predicts where a's matches must land in b (within the POS uncertainty) and
+    with what rotation; only matches there count. Repetitive or uniform texture gives matches
+    under several hypotheses, or a few scattered ones: such a pair decides nothing. A turn
+    needs solid, well-spread inliers that beat every other hypothesis by ``st.dominance``.
+    """
+    a, b = _matches(fa, fb)
+    gate = st.gate_frac * camera.width
+    counts, fits = {}, {}
+    for q in HYPOTHESES:
+        # A relative offset q is frame b turned by q, or frame a by -q: the same rotation between
+        # the images, but each puts the overlap elsewhere.
+        fits[q] = (0, 0.0, 0.0, 0.0)
+        for ra, rb in ((0.0, q), (-q, 0.0)) if q else ((0.0, 0.0),):
+            M = _predicted_matrix(Pose(pa.C, _turn(pa.R, ra)), Pose(pb.C, _turn(pb.R, rb)), camera,
+                                  ground) if len(a) else None
+            fit = _hypothesis_inliers(a, b, M, gate, st) if M is not None else fits[q]
+            fits[q] = max(fits[q], fit, key=lambda f: f[0])
+        counts[q] = fits[q][0]
+    best = max(HYPOTHESES, key=lambda q: counts[q])
+    n1 = counts[best]
+    n2 = max(counts[q] for q in HYPOTHESES if q != best)
+    need = st.min_inliers if best == 0 else 2 * st.min_inliers
+    decided = n1 >= need and n1 >= st.dominance * n2
+    if best != 0 and fits[best][3] < st.min_spread * camera.width:
+        decided = False
+    ev = PairEvidence(i, j, counts, best if decided else None)
+    if decided:
+        ev.dyaw, ev.dlog, ev.inliers = fits[best][1], fits[best][2], n1
+    return ev
+
+
+def _predicted_matrix(pa: Pose, pb: Pose, camera, ground) -> np.ndarray | None:
+    """2x3 similarity a -> b that the poses predict (through the ground)."""
     v, u = np.mgrid[0.1:0.91:0.2, 0.1:0.91:0.2]
     u, v = u.ravel() * camera.width, v.ravel() * camera.height
     g = ground.intersect(pa, pa.rays(camera, u, v))
@@ -71,9 +141,7 @@ def _predicted(pa: Pose, pb: Pose, camera, ground):
         return None
     M, _ = cv2.estimateAffinePartial2D(np.column_stack([u, v])[ok].astype(np.float32),
                                        np.column_stack([ub, vb])[ok].astype(np.float32), method=cv2.LMEDS)
-    if M is None:
-        return None
-    return float(np.degrees(np.arctan2(M[1, 0], M[0, 0]))), float(np.hypot(M[0, 0], M[1, 0]))
+    return M
 
 
 def _wrap(a: float) -> float:
@@ -121,24 +189,13 @@ def check_and_repair(survey: Survey, load_image, ground, settings: RobustSetting
     for n, k in enumerate(needed):
         progress.update(0.6 * (n + 1) / max(len(needed), 1), f"checking POS against images {n + 1}/{len(needed)}")
         feats[k] = detect_features(load_image(k), opts)
-    edges = []
+    evidence = []
     for n, (i, j) in enumerate(pairs):
         progress.update(0.6 + 0.3 * (n + 1) / max(len(pairs), 1), "relative motion from the images")
-        meas = _similarity(feats[i], feats[j], opts, st.min_inliers)
-        pred = _predicted(poses[i], poses[j], cam, ground)
-        if meas is None or pred is None or meas[1] <= 0 or pred[1] <= 0:
-            continue
-        # How the predicted angle moves with frame j's yaw gives the sign of the correction.
-        alt = _predicted(poses[i], Pose(poses[j].C, _turn(poses[j].R, 10.0)), cam, ground)
-        sign = np.sign(_wrap(alt[0] - pred[0])) if alt else 1.0
-        dlog = float(np.log(meas[1] / pred[1]))
-        if abs(dlog) > np.log(st.max_scale_ratio):
-            # No POS height error halves or doubles the scale between neighbours: such a
-            # "match" is texture that repeats (water, glint) and says nothing about the pose.
-            continue
-        edges.append((i, j, _wrap(meas[0] - pred[0]) / (sign or 1.0), dlog, meas[2]))
+        evidence.append(pair_evidence(feats[i], feats[j], poses[i], poses[j], cam, ground, st, i, j))
+    edges = [(e.i, e.j, e.q, e.dlog, e.inliers) for e in evidence if e.q is not None]
     verified = {k for e in edges for k in e[:2]}
-    repairs += _repair_yaw(survey, edges, st)
+    repairs += _repair_yaw(survey, edges, evidence, pairs, load_image, ground, st)
     # With the attitude unknown (assumed nadir), a tilted camera changes the scale between frames
     # just as an altitude error would: the two cannot be told apart, so the altitude is left alone.
     if not any(x.std_att > 3.0 for x in survey.exposures):
@@ -203,18 +260,14 @@ def _repair_jumps(survey: Survey, st: RobustSettings) -> list[Repair]:
     return out
 
 
-def _repair_yaw(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
-    """Frame-level yaw offsets in multiples of 90° from the pair mismatches (graph walk)."""
-    n = len(survey.exposures)
+def _yaw_offsets(n: int, edges) -> dict[int, float]:
+    """Frame-level yaw offsets in multiples of 90° from the decided pairs (graph walk); in each
+    connected block the majority of frames is taken as right."""
     adj: dict[int, list[tuple[int, float]]] = {k: [] for k in range(n)}
-    for i, j, dyaw, _dscale, inl in edges:
-        q = 90.0 * round(dyaw / 90.0)
-        if q != 0 and inl < 2 * st.min_inliers:
-            continue  # a flip is declared on solid evidence only, never on a weak match
-        if abs(dyaw - q) <= st.angle_tol:
-            adj[i].append((j, q))
-            adj[j].append((i, -q))
-    corr = {}
+    for i, j, q, _dscale, _inl in edges:
+        adj[i].append((j, q))
+        adj[j].append((i, -q))
+    corr: dict[int, float] = {}
     for start in range(n):
         if start in corr or not adj[start]:
             continue
@@ -227,25 +280,69 @@ def _repair_yaw(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
                     corr[j] = _wrap(corr[k] + q)
                     comp.append(j)
                     queue.append(j)
-        # The majority of frames is taken as right: offsets are relative to it.
         vals, counts = np.unique(np.round([corr[k] for k in comp]), return_counts=True)
         ref = vals[int(np.argmax(counts))]
         for k in comp:
             corr[k] = _wrap(corr[k] - ref)
+    return corr
+
+
+def _second_features(image: np.ndarray, st: RobustSettings):
+    """A second, independent set of keypoints to verify a turn that the first set proposed:
+    SIFT at a coarser scale (0.6x), whose keypoints are mostly other blobs than the first set's."""
+    return detect_features(image, MatchOptions(max_dim=int(0.6 * st.max_dim), n_features=3000))
+
+
+def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load_image, ground,
+                st: RobustSettings) -> list[Repair]:
+    """Turn frames by the offsets the decided pairs give, each only when a second detector
+    confirms it against its neighbours; otherwise the frame is reported as suspect."""
+    n = len(survey.exposures)
+    corr = _yaw_offsets(n, edges)
+    proposed = {k: c for k, c in corr.items() if abs(c) >= st.flip_min}
     out = []
-    for k, c in sorted(corr.items()):
-        if abs(c) >= st.flip_min:
+    vouched = {k for e in evidence if e.q == 0.0 for k in (e.i, e.j)}
+    suspects = {k for e in evidence if e.q is None and max(e.counts, key=e.counts.get) != 0
+                and max(e.counts.values()) >= 2 * st.min_inliers for k in (e.i, e.j)} - vouched
+    if proposed:
+        cam, poses = survey.camera, survey.poses()
+        turned = [Pose(p.C, _turn(p.R, proposed.get(k, 0.0))) for k, p in enumerate(poses)]
+        feats: dict[int, object] = {}
+
+        def f(k):
+            if k not in feats:
+                feats[k] = _second_features(load_image(k), st)
+            return feats[k]
+
+        for k, c in sorted(proposed.items()):
+            support = oppose = 0
+            for i, j in pairs:
+                if k not in (i, j):
+                    continue
+                before = pair_evidence(f(i), f(j), poses[i], poses[j], cam, ground, st, i, j)
+                after = pair_evidence(f(i), f(j), turned[i], turned[j], cam, ground, st, i, j)
+                support += after.q == 0.0 and before.q != 0.0
+                oppose += before.q == 0.0
             x = survey.exposures[k]
-            x.yaw = _wrap(x.yaw + c)
-            x.std_att = max(x.std_att, 2.0)
-            out.append(Repair(x.name, f"yaw inconsistent with the image content by {c:+.0f}°",
-                              f"yaw corrected by {c:+.0f}° from the image evidence"))
+            if support >= 1 and oppose == 0:
+                x.yaw = _wrap(x.yaw + c)
+                x.std_att = max(x.std_att, 2.0)
+                out.append(Repair(x.name, f"yaw inconsistent with the image content by {c:+.0f}°",
+                                  f"yaw corrected by {c:+.0f}° from the image evidence "
+                                  f"(confirmed against {support} neighbour(s))"))
+            else:
+                suspects.add(k)
+    for k in sorted(suspects - {k for k in proposed if any(r.image == survey.exposures[k].name for r in out)}):
+        x = survey.exposures[k]
+        out.append(Repair(x.name, "image matches hint at a yaw error but are weak or ambiguous "
+                          "(repetitive or uniform texture)", "left as recorded (suspect)", "suspect"))
     return out
 
 
-def _repair_altitude(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
-    """Heights from the measured scale between frames: log(h_true/h_rec) by least squares,
-    anchored on the first frame (take-off, where barometric altitude is best)."""
+def _drift(survey: Survey, edges) -> tuple[np.ndarray, float, float] | None:
+    """Linear altitude drift in time fitted to the heights that the measured scale between
+    frames gives (log(h_true/h_rec) by least squares, anchored on the first frame, where the
+    barometric altitude is best): the drift per frame, its span and the scatter about it."""
     n = len(survey.exposures)
     rows, rhs, w = [], [], []
     for i, j, _dyaw, dlog, inl in edges:
@@ -255,27 +352,38 @@ def _repair_altitude(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
         rhs.append(dlog)
         w.append(np.sqrt(inl))
     if len(rows) < 2:
-        return []
+        return None
     anchor = np.zeros(n)
     anchor[0] = 10.0
     A = np.vstack([np.array(rows) * np.array(w)[:, None], anchor])
     b = np.concatenate([np.array(rhs) * np.array(w), [0.0]])
     c = np.linalg.lstsq(A, b, rcond=None)[0]
     heights = np.array([x.alt - survey.ground_z for x in survey.exposures])
-    # Barometric/GNSS height errors drift smoothly: fit a linear drift in time to the per-frame
-    # scale residuals and repair only a drift that is large and clearly above their scatter.
     xs = survey.exposures
     t = np.array([(x.time - xs[0].time).total_seconds() if x.time and xs[0].time else float(k)
                   for k, x in enumerate(xs)])
     dh = heights * (np.exp(c) - 1.0)
-    A = np.column_stack([np.ones(n), t])
-    coef, *_ = np.linalg.lstsq(A, dh, rcond=None)
-    fit = A @ coef
-    scatter = float(np.std(dh - fit)) + 1e-6
-    span = abs(fit[-1] - fit[0])
-    if span < st.alt_min_m or span < 4 * scatter / np.sqrt(max(n / 4, 1)):
+    T = np.column_stack([np.ones(n), t])
+    fit = T @ np.linalg.lstsq(T, dh, rcond=None)[0]
+    return fit - fit[0], float(fit[-1] - fit[0]), float(np.std(dh - fit)) + 1e-6
+
+
+def _repair_altitude(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
+    """Repair a barometric/GNSS altitude drift (smooth in time) that is large, clearly above the
+    scatter of the per-frame scale heights, and found alike by two disjoint halves of the pairs
+    (the repair must not rest on a few matches)."""
+    n = len(survey.exposures)
+    whole = _drift(survey, edges)
+    if whole is None:
         return []
-    delta = fit - fit[0]
+    delta, span, scatter = whole
+    if abs(span) < st.alt_min_m or abs(span) < 4 * scatter / np.sqrt(max(n / 4, 1)):
+        return []
+    halves = [_drift(survey, edges[k::2]) for k in (0, 1)]
+    if any(h is None or h[1] * span <= 0 or abs(h[1]) < 0.5 * abs(span) for h in halves):
+        x = survey.exposures[-1]
+        return [Repair(x.name, f"the image scale hints at an altitude drift of {span:+.1f} m over the "
+                       "flight, but the pairs do not agree on it", "left as recorded (suspect)", "suspect")]
     out = []
     for k, x in enumerate(survey.exposures):
         if abs(delta[k]) >= 1.0:
@@ -283,6 +391,6 @@ def _repair_altitude(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
             if x.rel_alt is not None:
                 x.rel_alt = float(x.rel_alt + delta[k])
             out.append(Repair(x.name, f"altitude drift: {delta[k]:+.1f} m against the image scale "
-                              f"({span:.1f} m over the flight)",
+                              f"({abs(span):.1f} m over the flight)",
                               "altitude corrected by the drift fitted to the measured scale between frames"))
     return out

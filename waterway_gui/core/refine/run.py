@@ -128,8 +128,10 @@ def write_refined_pos(path: str | Path, survey: Survey, ref: Refinement) -> None
     write_pos_csv(path, recs)
 
 
-def write_residual_table(path: str | Path, survey: Survey, ref: Refinement, repairs=()) -> None:
-    """Per-exposure residual table: innovation, NIS and bound, ties, corrections, repairs."""
+def write_residual_table(path: str | Path, survey: Survey, ref: Refinement, repairs=(), check=None) -> None:
+    """Per-exposure residual table: innovation, NIS and bound, ties, corrections, repairs, and
+    the check seam error and verdict of each frame when a check report is given."""
+    frames = {f.image: f for f in check.frames} if check is not None else {}
     notes: dict[str, list[str]] = {}
     for r in repairs:
         notes.setdefault(r.image, []).append(f"{r.problem}: {r.action}")
@@ -137,10 +139,17 @@ def write_residual_table(path: str | Path, survey: Survey, ref: Refinement, repa
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(["image", "strip", "innovation_px", "nis", "nis_bound", "ties_used", "ties_rejected",
                 "d_e", "d_n", "d_u", "d_yaw", "d_pitch", "d_roll", "std_e", "std_n", "std_u",
-                "std_yaw", "std_pitch", "std_roll", "repairs"])
+                "std_yaw", "std_pitch", "std_roll", "repairs", "check_px", "check"])
     for k, x in enumerate(survey.exposures):
         r = ref.residuals[k]
         w.writerow([x.name, x.strip, f"{r.innovation_px:.3f}", f"{r.nis:.3f}", f"{r.nis_bound:.3f}",
                     r.ties_used, r.ties_rejected] + [f"{v:.4f}" for v in ref.corrections[k]] +
-                   [f"{v:.4f}" for v in ref.std[k]] + [" | ".join(notes.get(x.name, []))])
+                   [f"{v:.4f}" for v in ref.std[k]] + [" | ".join(notes.get(x.name, []))] +
+                   _check_cells(frames.get(x.name)))
     write_text_atomic(path, buf.getvalue())
+
+
+def _check_cells(frame) -> list[str]:
+    if frame is None:
+        return ["", ""]
+    return ["" if frame.median_px is None else f"{frame.median_px:.3f}", frame.status]

@@ -21,8 +21,9 @@ from scipy.sparse.csgraph import connected_components
 from shapely.geometry import mapping, shape
 from shapely.ops import unary_union
 
-from .atomic import atomic_path
-from .progress import Progress
+from ..atomic import atomic_path
+from ..progress import Progress
+from ..runfolder import RunFolder
 
 STRIP_PIXELS = 4_000_000
 
@@ -35,11 +36,14 @@ def strips(height: int, width: int) -> list[tuple[int, int]]:
 
 def extract(mask_rows: Callable[[int, int], np.ndarray], valid_rows: Callable[[int, int], np.ndarray],
             d_rows: Callable[[int, int], np.ndarray], profile: dict, transform, workdir: Path,
-            min_px: float, progress: Progress) -> dict:
+            min_px: float, progress: Progress, seed: float = 0.0) -> dict:
     """Label, filter and measure the regions; return their pixel statistics and the label raster.
 
     ``mask_rows(r0, r1)``, ``valid_rows(r0, r1)`` and ``d_rows(r0, r1)`` give the cleaned
-    change mask, the analysed area and D for a range of rows.
+    change mask (at the grow level of the hysteresis), the analysed area and D for a range of
+    rows. A region is kept if it has ``min_px`` pixels of which a quarter (at least one) reach
+    ``seed`` (hysteresis thresholding: seeded at the high level, grown to the low one; a single
+    noisy pixel above the seed level does not make a region).
     """
     height, width = profile["height"], profile["width"]
     parts = strips(height, width)
@@ -73,6 +77,7 @@ def extract(mask_rows: Callable[[int, int], np.ndarray], valid_rows: Callable[[i
     area = np.zeros(n_root)
     dsum = np.zeros(n_root)
     dmax = np.zeros(n_root)
+    seeds = np.zeros(n_root)
     with rasterio.open(label_path) as lab_ds:
         for k, (r0, r1) in enumerate(parts):
             progress.update(0.78 + 0.05 * k / len(parts), "measuring regions")
@@ -82,9 +87,10 @@ def extract(mask_rows: Callable[[int, int], np.ndarray], valid_rows: Callable[[i
             d = d_rows(r0, r1)[sel]
             area += np.bincount(rid, minlength=n_root)
             dsum += np.bincount(rid, weights=d, minlength=n_root)
+            seeds += np.bincount(rid, weights=(d > seed), minlength=n_root)
             np.maximum.at(dmax, rid, d)
     # Label 0 (background) has its own root: never a region.
-    keep = area >= max(min_px, 1)
+    keep = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
     keep[root[0]] = False
     return {"root": root, "keep": keep, "area_px": area, "dsum": dsum, "dmax": dmax,
             "label_path": label_path, "parts": parts}
@@ -110,7 +116,7 @@ def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, out
         return win, lab, (lab > 0) & keep[root[lab]]
 
     with rasterio.open(stats["label_path"]) as lab_ds:
-        with atomic_path(outdir / "change_mask.tif") as tmp:
+        with atomic_path(RunFolder(outdir).change_mask) as tmp:
             with rasterio.open(tmp, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst:
                 for k, (r0, r1) in enumerate(parts):
                     win, lab, final = kept(lab_ds, k, r0, r1, "writing the change mask", 0.83)
@@ -125,7 +131,7 @@ def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, out
                             geoms.setdefault(int(val), []).append(shape(geom))
         bounds = bounds_fn(hist)
         palette = palette_fn(len(bounds) - 1)
-        with atomic_path(outdir / "change_color.tif") as tmp:
+        with atomic_path(RunFolder(outdir).change_color) as tmp:
             with rasterio.open(tmp, "w", count=4, dtype="uint8", photometric="RGB", **prof) as cdst:
                 cdst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
                                     rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]

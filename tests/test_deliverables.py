@@ -1,0 +1,337 @@
+"""Deliverables a GIS user opens as they are: every raster a valid Cloud-Optimized GeoTIFF (checked
+by rio-cogeo, an independent validator), the DOM lossless, the mask's colour and attribute
+tables, world-readable files, RFC 7946 footprints, the inspector's review in every export."""
+
+from __future__ import annotations
+
+import csv
+import ctypes
+import ctypes.util
+import glob
+import json
+import os
+import shutil
+import stat
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rasterio
+import rasterio.shutil
+from rio_cogeo.cogeo import cog_validate
+from shapely.geometry import Polygon
+
+from waterway_gui.core import cog
+from waterway_gui.core.change import apply_threshold
+from waterway_gui.core.errors import Cancelled, MosaicError
+from waterway_gui.core.mosaic import (
+    MosaicOptions,
+    build_mosaic,
+    footprints_in_crs,
+    write_footprints,
+)
+from waterway_gui.core.overviews import CHILD_FLAG, run_child_if_requested
+from waterway_gui.core.review import REVIEW_FIELDS, ReviewSet, region_geometries, save_review
+from waterway_gui.core.runfolder import RunFolder
+
+EPSG_OUT = 4490
+
+
+@pytest.fixture(scope="module")
+def run_dir(sim_small, tmp_path_factory):
+    """One run of refine, DOM and detect with a geographic output CRS, under umask 022; the
+    DOMs as the mosaicker wrote them before their COG copy are kept in ``../tiled``."""
+    from waterway_gui.core.change import ChangeOptions
+    from waterway_gui.core.pipeline import RunConfig, run_pipeline
+
+    out = tmp_path_factory.mktemp("deliverables") / "run"
+    tiled = out.parent / "tiled"
+    tiled.mkdir()
+    real_convert = cog.convert
+
+    def keep_source(src, dst, spec, check=None):
+        if Path(dst).name.endswith("_dom.tif"):
+            shutil.copyfile(src, tiled / Path(dst).name)
+        return real_convert(src, dst, spec, check)
+
+    old = os.umask(0o022)
+    cog.convert = keep_source
+    try:
+        run_pipeline(RunConfig(str(sim_small / "before"), str(sim_small / "after"), str(out),
+                               change=ChangeOptions(threshold=20.0), crs_epsg=EPSG_OUT),
+                     steps=("refine", "dom", "detect"))
+    finally:
+        cog.convert = real_convert
+        os.umask(old)
+    return out
+
+
+@pytest.fixture(scope="module")
+def dom_pair(run_dir):
+    """A DOM as the mosaicker wrote it before the COG copy, and the COG it delivered."""
+    return run_dir.parent / "tiled" / "before_dom.tif", run_dir / "before_dom.tif"
+
+
+def _cog_problems(path: Path) -> list[str]:
+    """What keeps ``path`` from being a COG a GIS user reads as such (empty: none)."""
+    valid, errors, warnings = cog_validate(str(path), quiet=True)
+    problems = list(errors) + list(warnings) + ([] if valid else ["not valid"])
+    with rasterio.open(path) as ds:
+        if max(ds.width, ds.height) > cog.BLOCK and not ds.overviews(1):
+            problems.append("no overviews")
+    return problems
+
+
+def _assert_cog(path: Path) -> None:
+    problems = _cog_problems(path)
+    assert not problems, f"{path.name}: {problems}"
+
+
+def test_every_raster_of_a_run_is_a_valid_cog(run_dir):
+    rasters = sorted(run_dir.glob("*.tif"))
+    names = {p.name for p in rasters}
+    assert {"before_dom.tif", "after_dom.tif", f"before_dom_epsg{EPSG_OUT}.tif",
+            f"change_mask_epsg{EPSG_OUT}.tif", "change_mask.tif"} <= names
+    problems = {p.name: _cog_problems(p) for p in rasters}
+    assert not any(problems.values()), (f"{ {k: v for k, v in problems.items() if v} } (the detect step must "
+                                        "end with deliver.finalize_change_outputs(outdir))")
+
+
+def test_dom_is_lossless_keeps_its_mask_and_says_what_it_is(dom_pair):
+    tiled, dom = dom_pair
+    _assert_cog(dom)
+    with rasterio.open(tiled) as a, rasterio.open(dom) as b:
+        assert np.array_equal(a.read(), b.read())
+        assert np.array_equal(a.read_masks(1), b.read_masks(1))
+        assert b.mask_flag_enums[0] == [rasterio.enums.MaskFlags.per_dataset]
+        assert (b.read_masks(1) == 0).any() and (b.read_masks(1) == 255).any()
+        assert b.descriptions == ("red", "green", "blue")
+        tags = b.tags()
+        assert tags["TIFFTAG_SOFTWARE"].startswith("waterway-inspector ")
+        assert tags["ACQUISITION_TIME"].startswith("20")  # the simulator's EXIF times
+
+
+def test_jpeg_dom_is_a_smaller_cog_in_ycbcr(dom_pair, tmp_path):
+    tiled, dom = dom_pair
+    jpeg = cog.convert(tiled, tmp_path / "dom_jpeg.tif", cog.dom_spec("jpeg", 85))
+    _assert_cog(jpeg)
+    with rasterio.open(jpeg) as ds, rasterio.open(dom) as ref:
+        assert ds.tags(ns="IMAGE_STRUCTURE")["COMPRESSION"] == "YCbCr JPEG"
+        assert np.array_equal(ds.read_masks(1), ref.read_masks(1))
+        valid = ref.read_masks(1) > 0
+        assert np.abs(ds.read().astype(int) - ref.read().astype(int))[:, valid].mean() < 3.0
+    assert jpeg.stat().st_size < dom.stat().st_size / 2
+    with pytest.raises(MosaicError, match="compression"):
+        cog.dom_spec("webp")
+    with pytest.raises(MosaicError, match="compression"):
+        build_mosaic([], [], None, None, 0, tmp_path / "x.tif", MosaicOptions(compression="webp"))
+
+
+def _gdal():
+    """GDAL's C library as rasterio ships it (a reader independent of rasterio's API)."""
+    shipped = glob.glob(str(Path(rasterio.__file__).parent.parent / "rasterio.libs" / "libgdal*"))
+    lib = ctypes.CDLL(shipped[0] if shipped else ctypes.util.find_library("gdal"))
+    lib.GDALAllRegister()
+    lib.GDALOpen.restype = lib.GDALGetRasterBand.restype = lib.GDALGetDefaultRAT.restype = ctypes.c_void_p
+    lib.GDALOpen.argtypes = [ctypes.c_char_p, ctypes.c_int]
+    lib.GDALGetRasterBand.argtypes = [ctypes.c_void_p, ctypes.c_int]
+    lib.GDALGetDefaultRAT.argtypes = lib.GDALRATGetRowCount.argtypes = [ctypes.c_void_p]
+    lib.GDALRATGetValueAsString.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_int]
+    lib.GDALRATGetValueAsString.restype = ctypes.c_char_p
+    lib.GDALClose.argtypes = [ctypes.c_void_p]
+    return lib
+
+
+def _rat_classes(path: Path) -> list[str]:
+    lib = _gdal()
+    ds = lib.GDALOpen(str(path).encode(), 0)
+    try:
+        rat = lib.GDALGetDefaultRAT(lib.GDALGetRasterBand(ds, 1))
+        assert rat, "no raster attribute table"
+        return [lib.GDALRATGetValueAsString(rat, r, 1).decode() for r in range(lib.GDALRATGetRowCount(rat))]
+    finally:
+        lib.GDALClose(ds)
+
+
+def test_change_rasters_carry_colours_classes_and_units(run_dir, tmp_path):
+    work = tmp_path / "run"
+    shutil.copytree(run_dir, work)
+    cog.finalize_change_rasters(RunFolder(work))  # as the detect step ends (idempotent)
+    run = RunFolder(work)
+    with rasterio.open(run.change_mask) as ds:
+        cmap = ds.colormap(1)
+        assert ds.nodata == 255 and cmap[1][:3] == (220, 30, 30) and cmap[0][:3] == (160, 160, 160)
+        assert ds.overviews(1)
+    assert _rat_classes(run.change_mask) == ["unchanged", "changed"]
+    assert _rat_classes(run.in_crs(run.change_mask, EPSG_OUT)) == ["unchanged", "changed"]
+    with rasterio.open(run.change_magnitude) as ds:
+        unit = ds.tags().get("unit") or "DN"  # the detection method's unit of D, if it says
+        assert ds.descriptions == ("change magnitude D",) and ds.units == (unit,) and ds.nodata == -1
+        assert "STATISTICS_MAXIMUM" in ds.tags(1)
+        assert ds.tags()["BEFORE_ACQUISITION_TIME"] < ds.tags()["AFTER_ACQUISITION_TIME"]
+    with rasterio.open(run.change_color) as ds:
+        assert ds.colorinterp[3] == rasterio.enums.ColorInterp.alpha
+    for p in (run.change_magnitude, run.change_mask, run.change_color):
+        _assert_cog(p)
+
+
+def test_deliverables_are_world_readable_under_umask_022(run_dir):
+    private = [p.name for p in run_dir.iterdir() if p.is_file() and not stat.S_IMODE(p.stat().st_mode) & 0o004]
+    assert not private, f"not readable by others: {private}"
+
+
+def test_footprints_are_rfc7946_and_round_trip_within_a_centimetre(run_dir, tmp_path):
+    run = RunFolder(run_dir)
+    epsg = run.load_run()["crs_epsg"]
+    doc = json.loads(run.footprints("before").read_text())
+    assert "crs" not in doc and doc["features"]
+    for f in doc["features"]:
+        ring = np.array(f["geometry"]["coordinates"][0])
+        assert (np.abs(ring[:, 0]) <= 180).all() and (np.abs(ring[:, 1]) <= 90).all()
+        assert np.array_equal(ring, np.round(ring, 7))
+    with rasterio.open(run.dom("before")) as ds:
+        dom = Polygon.from_bounds(*ds.bounds)
+    rings = footprints_in_crs(run.footprints("before"), epsg)
+    assert all(dom.intersects(Polygon(r)) for r in rings.values())
+    # Round trip of a known polygon in the working CRS.
+    poly = Polygon([(493100.123, 3317400.456), (493180.789, 3317410.012), (493170.345, 3317480.678)])
+    write_footprints(tmp_path / "fp.geojson", {"a.jpg": poly}, epsg)
+    back = footprints_in_crs(tmp_path / "fp.geojson", epsg)["a.jpg"]
+    assert np.abs(back - np.array(poly.exterior.coords)).max() < 0.01
+    # A file of an older version (working CRS, named crs member) still reads as it is.
+    old = {"type": "FeatureCollection", "crs": {"type": "name", "properties": {"name": f"EPSG:{epsg}"}},
+           "features": [{"type": "Feature", "properties": {"image": "a.jpg"},
+                         "geometry": {"type": "Polygon", "coordinates": [list(poly.exterior.coords)]}}]}
+    (tmp_path / "old.geojson").write_text(json.dumps(old))
+    assert np.allclose(footprints_in_crs(tmp_path / "old.geojson", epsg)["a.jpg"], poly.exterior.coords)
+
+
+def _exports(work: Path) -> tuple[list[dict], list[dict]]:
+    feats = [f["properties"] for f in json.loads((work / "changes.geojson").read_text())["features"]]
+    with open(work / "changes.csv", newline="") as fh:
+        return feats, list(csv.DictReader(fh))
+
+
+def test_review_fields_in_both_exports_survive_a_rethreshold(run_dir, tmp_path):
+    work = tmp_path / "run"
+    shutil.copytree(run_dir, work)
+    feats, rows = _exports(work)
+    columns = list(rows[0])
+    assert all(set(REVIEW_FIELDS) <= set(f) for f in feats), "detection writes the fields (null)"
+    assert all(f["class"] is None and f["source"] == "detected" for f in feats)
+    geoms = region_geometries(work)
+    reviews = ReviewSet()
+    reviews.set(geoms[1], "erosion", 3, "bank cut back", reviewer="lw")
+    reviews.set(geoms[2], "deposition", 1, "new sand bar, 2 m", reviewer="lw")
+    save_review(work, reviews)
+    feats, rows = _exports(work)
+    assert [c for c in rows[0] if c not in REVIEW_FIELDS] == [c for c in columns if c not in REVIEW_FIELDS]
+    by_id = {int(r["id"]): r for r in rows}
+    assert by_id[1]["class"] == "erosion" and by_id[1]["severity"] == "3" and by_id[1]["reviewer"] == "lw"
+    assert by_id[2]["comment"] == "new sand bar, 2 m" and by_id[3]["class"] == "" and by_id[3]["source"] == "detected"
+    assert {f["id"]: f["class"] for f in feats}[1] == "erosion"
+    assert next(f for f in feats if f["id"] == 3)["severity"] is None
+    threshold = RunFolder(work).figures()["threshold"]
+    apply_threshold(work, threshold + 1.5)
+    feats, rows = _exports(work)
+    assert sorted(f["class"] for f in feats if f["class"]) == ["deposition", "erosion"]
+    assert sorted(r["class"] for r in rows if r["class"]) == ["deposition", "erosion"]
+    assert any(f["reviewed_at"] for f in feats) and all("source" in f for f in feats)
+    for p in RunFolder(work).rasters()[2:]:
+        _assert_cog(p)  # a re-threshold delivers COGs too
+
+
+def test_export_writes_the_reviewed_deliverables(run_dir, tmp_path):
+    from waterway_gui.cli import main
+
+    work = tmp_path / "run"
+    shutil.copytree(run_dir, work)
+    geoms = region_geometries(work)
+    reviews = ReviewSet()
+    reviews.set(geoms[1], "scour", 2, "toe of the revetment")
+    save_review(work, reviews)
+    (work / "report.pdf").write_bytes(b"%PDF-1.4 stand-in")
+    # A raster a run of an older version wrote (tiled, overviews after the data) becomes a COG.
+    with rasterio.open(work / "after_dom.tif") as src:
+        profile = src.profile
+        data = src.read()
+    with rasterio.open(work / "after_dom.tif", "w", **profile) as dst:
+        dst.write(data)
+    dest = tmp_path / "out"
+    assert main(["export", str(work), "--to", str(dest)]) == 0
+    names = {p.name for p in dest.iterdir()}
+    assert {"changes_reviewed.geojson", "changes_reviewed.csv", "report.pdf", "before_dom.tif", "after_dom.tif",
+            "change_magnitude.tif", "change_mask.tif", "change_mask.tif.aux.xml", "change_color.tif",
+            f"after_dom_epsg{EPSG_OUT}.tif"} <= names
+    assert "toe of the revetment" in (dest / "changes_reviewed.csv").read_text()
+    for p in dest.glob("*.tif"):
+        _assert_cog(p)
+    with rasterio.open(dest / "after_dom.tif") as ds:
+        assert np.array_equal(ds.read(), data)
+    assert main(["export", str(work)]) == 0 and (work / "export" / "changes_reviewed.geojson").exists()
+    assert [Path(p).name for p in glob.glob(str(dest / ".*"))] == []
+
+
+def test_cancelled_conversion_leaves_the_target_untouched(run_dir, tmp_path):
+    src = tmp_path / "dom.tif"
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True):
+        rasterio.shutil.copy(str(run_dir / "before_dom.tif"), str(src), driver="GTiff", tiled=True)
+    before = src.read_bytes()
+
+    def cancel():
+        raise Cancelled()
+
+    with pytest.raises(Cancelled):
+        cog.convert(src, src, cog.dom_spec(), check=cancel)
+    assert src.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["dom.tif"]
+
+
+def test_frozen_child_flag_runs_the_cog_job(run_dir, tmp_path):
+    dst = tmp_path / "mask_cog.tif"
+    spec = cog.CogSpec("nearest", predictor=False)
+    assert run_child_if_requested(["exe", CHILD_FLAG, "cog", str(run_dir / "change_mask.tif"), str(dst),
+                                   spec.to_json()])
+    _assert_cog(dst)
+    assert not run_child_if_requested(["exe", "--help"])
+
+
+def _block_shifts_cv2(ref_path: Path, mov_path: Path, block: int = 128) -> np.ndarray:
+    """|shift| (px) of ``mov`` against ``ref`` per textured block fully covered by both, by
+    OpenCV's phase correlation (independent of the project's own registration code); both
+    rasters are read on ``ref``'s grid."""
+    import cv2
+    from rasterio.vrt import WarpedVRT
+
+    with rasterio.open(ref_path) as r, rasterio.open(mov_path) as m, \
+            WarpedVRT(m, crs=r.crs, transform=r.transform, width=r.width, height=r.height) as mv:
+        a = r.read().mean(axis=0).astype(np.float64)
+        b = mv.read().mean(axis=0).astype(np.float64)
+        ok = (r.read_masks(1) > 0) & (mv.read_masks(1) > 0)
+    win = cv2.createHanningWindow((block, block), cv2.CV_64F)
+    out = []
+    for y in range(0, a.shape[0] - block, block):
+        for x in range(0, a.shape[1] - block, block):
+            if not ok[y:y + block, x:x + block].all() or a[y:y + block, x:x + block].std() < 8:
+                continue
+            (dx, dy), resp = cv2.phaseCorrelate(a[y:y + block, x:x + block], b[y:y + block, x:x + block], win)
+            if resp > 0.2:
+                out.append(np.hypot(dx, dy))
+    return np.array(out)
+
+
+def test_after_dom_is_delivered_on_the_before_dom(run_dir):
+    """Issue 18: the co-registered after DOM shares the before grid and lies on it within 0.5 px
+    (the raw after DOM keeps the epochs' offset), is a COG, and is what the GUI and report show."""
+    from waterway_gui.core.runfolder import RunFolder
+
+    names = RunFolder(run_dir)
+    with rasterio.open(names.dom("before")) as b, rasterio.open(names.after_dom_coreg) as a:
+        assert (a.width, a.height, a.transform, a.crs) == (b.width, b.height, b.transform, b.crs)
+    _assert_cog(names.after_dom_coreg)
+    raw = _block_shifts_cv2(names.dom("before"), names.dom("after"))
+    fixed = _block_shifts_cv2(names.dom("before"), names.after_dom_coreg)
+    print(f"after DOM against before: raw median {np.median(raw):.2f} px over {len(raw)} blocks, "
+          f"co-registered {np.median(fixed):.2f} px over {len(fixed)}")
+    assert len(fixed) >= 10 and np.median(fixed) < 0.5
+    assert np.median(raw) > 1.0
+    assert names.display_dom("after") == names.after_dom_coreg

@@ -1,0 +1,55 @@
+"""The robust POS stage on surveys rendered from real aerial imagery (Mavic Mini woodland and
+grass, DSIFN villages): no repair where no fault was injected, the injected fault repaired on
+exactly its frame, and the DOM not scrambled (it matches the true orthophoto block by block)."""
+
+import json
+import warnings
+
+import pytest
+
+from waterway_gui.core.check import check_block, split_ties
+from waterway_gui.core.errors import WaterwayWarning
+from waterway_gui.core.evaluate import dom_geometry_error, survey_with_true_pos
+from waterway_gui.core.ground import GroundPlane
+from waterway_gui.core.refine.epoch import refine_epoch
+from waterway_gui.core.simulate import Faults, SimConfig, simulate
+from waterway_gui.core.steps import make_ground, survey_mosaic
+from waterway_gui.core.survey import read_survey
+
+
+def _survey(tmp_path, real_data, texture, seed, faults=None):
+    simulate(tmp_path, SimConfig(n_strips=3, frames_per_strip=5, scale=0.1, seed=seed, texture=texture,
+                                 texture_dir=str(real_data), faults=faults or Faults()))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        s = read_survey(tmp_path / "before")
+    return s, make_ground(s)
+
+
+def test_woodland_survey_without_fault_gets_no_repair(tmp_path, real_data):
+    """Mini woodland texture, seed 3: the old stage turned 6 fault-free frames by -90 deg here.
+    The check points are right (the true poses agree with them), so what they flag is real."""
+    s, g = _survey(tmp_path, real_data, "mini", 3)
+    res = refine_epoch(s, g)
+    assert [r for r in res.repairs if r.kind == "repair"] == []
+    survey_mosaic(res.survey, res.refinement.poses, g, tmp_path / "dom.tif")
+    err = dom_geometry_error(tmp_path / "dom.tif", tmp_path / "truth" / "before_ortho.tif")
+    assert err["matched_fraction"] > 0.97 and err["local"]["p95"] < 1.0, err
+    true = survey_with_true_pos(res.survey, tmp_path / "truth" / "before_poses.json")
+    ground = GroundPlane(json.loads((tmp_path / "truth" / "scene.json").read_text())["ground_z"])
+    _, held = split_ties(res.ties)
+    at_truth = check_block(held, true.poses(), true.camera, ground, res.gsd, true.names)
+    assert at_truth.count > 100 and at_truth.p95_px < 1.0 and at_truth.flagged == []
+
+
+@pytest.mark.parametrize("texture,seed,frame,deg", [("mini", 1, 9, 180.0), ("dsifn", 4, 6, 90.0)])
+def test_single_frame_turn_is_repaired_on_that_frame_only(tmp_path, real_data, texture, seed, frame, deg):
+    s, g = _survey(tmp_path, real_data, texture, seed, Faults(yaw_turn_frames={frame: deg}))
+    truth = json.loads((tmp_path / "truth" / "before_poses.json").read_text())
+    name = truth[frame]["recorded"]["image"]
+    res = refine_epoch(s, g)
+    turned = [r.image for r in res.repairs if r.kind == "repair" and "yaw" in r.problem]
+    assert turned == [name]
+    survey_mosaic(res.survey, res.refinement.poses, g, tmp_path / "dom.tif")
+    err = dom_geometry_error(tmp_path / "dom.tif", tmp_path / "truth" / "before_ortho.tif")
+    assert err["matched_fraction"] > 0.97, err

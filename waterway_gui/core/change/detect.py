@@ -1,0 +1,370 @@
+"""The detect step: co-register the after DOM onto the before DOM, compute D window by window
+with the chosen method, threshold it (with hysteresis), and write the magnitude, mask, colour
+map and region list. ``apply_threshold`` redoes the last part when the inspector moves the
+threshold, without recomputing D."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rasterio
+from rasterio.enums import Resampling
+from rasterio.vrt import WarpedVRT
+from rasterio.windows import Window
+from shapely.geometry import mapping, shape
+
+from .. import cog
+from ..atomic import atomic_path
+from ..errors import ChangeDetectionError, WaterwayError
+from ..geodesy import WorkingCRS
+from ..progress import Progress
+from ..runfolder import RunFolder
+from . import masks as mk
+from . import regions as rg
+from .coreg import (
+    estimate_coregistration,
+    read_warped,
+    residual_misregistration,
+    shift_field,
+)
+from .methods import METHODS, IrMad, fit_gains, fit_irmad, fuse_difference
+from .options import ChangeOptions, ChangeResult, Region
+from .outputs import palette, write_legend, write_regions
+from .thresholds import resolve
+
+WINDOW = 1024
+FIT_PIXELS = 1_000_000      # full-resolution pixels sampled to fit the radiometric model
+FIT_WINDOWS = 16
+UNITS = {"difference": "DN", "irmad": "0.1 sigma (IR-MAD)"}
+
+
+def check_options(opts: ChangeOptions, bands: int | None = None, where: str | Path | None = None) -> None:
+    """A clear error for an unknown method or weights that do not fit the bands."""
+    if opts.method not in METHODS:
+        raise ChangeDetectionError(f"unknown change method {opts.method!r} (choose from {', '.join(METHODS)})")
+    if not 0.5 < opts.probability < 1.0:
+        raise ChangeDetectionError(f"change probability must lie in (0.5, 1), not {opts.probability}")
+    if not 0.0 < opts.hysteresis <= 1.0:
+        raise ChangeDetectionError(f"hysteresis fraction must lie in (0, 1], not {opts.hysteresis}")
+    if bands is not None and len(opts.weights) != bands:
+        raise ChangeDetectionError(f"{len(opts.weights)} weights for {bands} bands", where)
+
+
+def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str | Path,
+                   options: ChangeOptions | None = None, progress: Progress | None = None) -> ChangeResult:
+    """Run change detection of two DOMs into ``outdir`` (magnitude, mask, colour, polygons, CSV)."""
+    opts = options or ChangeOptions()
+    progress = progress or Progress()
+    check_options(opts)
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    with mk.open_raster(before_path) as bef, mk.open_raster(after_path) as aft:
+        if bef.count != aft.count:
+            raise ChangeDetectionError(f"band counts differ ({bef.count} vs {aft.count})", after_path)
+        check_options(opts, bef.count)
+        gsd = abs(bef.transform.a)
+        # add_alpha: the warped view carries the after DOM's nodata mask as its last band.
+        vrt_args = dict(crs=bef.crs, transform=bef.transform, width=bef.width, height=bef.height,
+                        resampling=Resampling.bilinear, add_alpha=True)
+        M = None
+        with WarpedVRT(aft, **vrt_args) as vrt0:
+            _check_overlap(bef, aft, vrt0, after_path)
+            if opts.coregister:
+                progress.update(0.05, "co-registering the epochs")
+                M, _, _ = estimate_coregistration(bef, vrt0, 4)
+        shift = np.zeros(2)
+        if M is not None:
+            corr = rasterio.Affine(M[0, 0], M[0, 1], M[0, 2], M[1, 0], M[1, 1], M[1, 2])
+            vrt_args["src_transform"] = corr @ aft.transform
+            centre = bef.transform @ (bef.width / 2, bef.height / 2)
+            moved = corr @ centre
+            shift = np.array([(centre[0] - moved[0]) / gsd, (moved[1] - centre[1]) / gsd])
+        with WarpedVRT(aft, **vrt_args) as vrt:
+            field = None
+            if opts.coregister and opts.local_coregister:
+                progress.update(0.08, "local co-registration")
+                field = shift_field(bef, vrt, opts.field_block)
+            resid = residual_misregistration(bef, vrt, field=field, block=opts.field_block)
+            res = _detect(bef, vrt, outdir, opts, progress, gsd, before_path, field)
+    res.coreg_shift_px = (float(shift[0]), float(shift[1]))
+    res.coreg_residual_px = resid
+    from ..deliver import finalize_change_outputs
+
+    finalize_change_outputs(outdir, progress)
+    return res
+
+
+def _check_overlap(bef, aft, vrt0, after_path) -> None:
+    from rasterio.warp import transform_bounds
+
+    ab = transform_bounds(aft.crs, bef.crs, *aft.bounds)
+    bb = bef.bounds
+    small = (max(bef.height // 16, 1), max(bef.width // 16, 1))
+    if ab[0] >= bb[2] or ab[2] <= bb[0] or ab[1] >= bb[3] or ab[3] <= bb[1] or not (
+            vrt0.read_masks(1, out_shape=small) > 0).any():
+        raise ChangeDetectionError("the two DOMs do not overlap", after_path)
+
+
+def _windows(ds):
+    for r in range(0, ds.height, WINDOW):
+        for c in range(0, ds.width, WINDOW):
+            yield Window(c, r, min(WINDOW, ds.width - c), min(WINDOW, ds.height - r))
+
+
+class _Reader:
+    """Both epochs of a window as the method sees them: after DOM resampled through the local
+    shift field, both low-passed, with their validity and the state bits."""
+
+    def __init__(self, bef, vrt, field, opts: ChangeOptions, keep) -> None:
+        self.bef, self.vrt, self.field, self.opts, self.keep = bef, vrt, field, opts, keep
+
+    def read(self, win: Window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Before and after bands (smoothed) and the state bits; the after DOM as resampled onto
+        the before grid, unsmoothed, and its validity stay in ``last_after``."""
+        opts = self.opts
+        b = self.bef.read(window=win).astype(np.float32)
+        a, va = read_warped(self.vrt, win, self.field, opts.field_block)
+        self.last_after = (a, va)
+        valid = (self.bef.read_masks(1, window=win) > 0) & va & self.keep(win)
+        st = valid.astype(np.uint8) * mk.STATE_VALID
+        if opts.auto_water:
+            water = mk.smooth_surface(b, opts.water_texture) & mk.smooth_surface(a, opts.water_texture)
+            st |= water.astype(np.uint8) * mk.STATE_WATER
+        if opts.smooth_sigma_px > 0:
+            b = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in b])
+            a = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in a])
+        # Only the bits an option excludes are computed (nothing else reads them).
+        if b.shape[0] >= 3 and opts.ignore_shadows:
+            st |= mk.shadow_only(b, a).astype(np.uint8) * mk.STATE_SHADOW
+        if b.shape[0] >= 3 and opts.ignore_vegetation:
+            st |= mk.vegetation_both(b, a).astype(np.uint8) * mk.STATE_VEGETATION
+        return b, a, st
+
+
+def _exclude_bits(opts: ChangeOptions) -> int:
+    return (mk.STATE_SHADOW if opts.ignore_shadows else 0) | (mk.STATE_VEGETATION if opts.ignore_vegetation else 0)
+
+
+def _fit_sample(reader: _Reader, wins: list[Window], opts: ChangeOptions) -> tuple[np.ndarray, np.ndarray]:
+    """Valid pixels of up to ``FIT_WINDOWS`` windows spread over the DOM, at full resolution and
+    smoothed exactly as the difference sees them, at most ``FIT_PIXELS`` in all, for fitting the
+    radiometric model."""
+    rng = np.random.default_rng(0)
+    picks = np.unique(np.linspace(0, len(wins) - 1, min(len(wins), FIT_WINDOWS)).round().astype(int))
+    per_window = FIT_PIXELS // len(picks)
+    bs, as_ = [], []
+    excl = mk.STATE_WATER | _exclude_bits(opts)
+    for k in picks:
+        b, a, st = reader.read(wins[k])
+        sel = ((st & mk.STATE_VALID) > 0) & ((st & excl) == 0)
+        idx = np.flatnonzero(sel)
+        if len(idx) > per_window:
+            idx = rng.choice(idx, per_window, replace=False)
+        bs.append(b.reshape(b.shape[0], -1)[:, idx])
+        as_.append(a.reshape(a.shape[0], -1)[:, idx])
+    return np.concatenate(bs, axis=1), np.concatenate(as_, axis=1)
+
+
+def _detect(bef, vrt, outdir: Path, opts: ChangeOptions, progress: Progress, gsd: float, before_path,
+            field=None) -> ChangeResult:
+    names = RunFolder(outdir)
+    reader = _Reader(bef, vrt, field, opts, mk.keep_fn(opts.aoi, opts.water_mask, bef))
+    wins = list(_windows(bef))
+    gains = np.array([[1.0, 0.0]] * bef.count)
+    mad: IrMad | None = None
+    if opts.method == "irmad" or opts.normalize:
+        # The paper's plain variant fits nothing: no sample is read for it.
+        progress.update(0.09, f"fitting the radiometric model ({opts.method})")
+        sb, sa = _fit_sample(reader, wins, opts)
+        if sb.shape[1] == 0:
+            raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
+        if opts.method == "irmad":
+            mad = fit_irmad(sb, sa)
+        else:
+            gains = fit_gains(sb, sa)
+    g = gains.astype(np.float32)
+    prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
+                tiled=True, blockxsize=256, blockysize=256, compress="deflate")
+    state_path = names.root / ".state.tif"
+    dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
+    with atomic_path(names.change_magnitude) as tmp_mag, cog.scratch_path(names.after_dom_coreg) as tmp_dom, \
+            rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True):
+        with rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
+                rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
+                rasterio.open(tmp_dom, "w", **{k: v for k, v in dom_prof.items() if v is not None}) as dom:
+            mag.update_tags(method=opts.method, unit=UNITS[opts.method])
+            mag.set_band_description(1, f"change magnitude D ({opts.method})")
+            for k, win in enumerate(wins):
+                progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
+                b, a, st = reader.read(win)
+                if mad is not None:
+                    d = np.minimum(mad.magnitude(b, a), 255.0)
+                else:
+                    d = fuse_difference(b, a * g[:, 0, None, None] + g[:, 1, None, None], opts.weights)
+                d[(st & mk.STATE_VALID) == 0] = -1.0
+                mag.write(d.astype(np.float32), 1, window=win)
+                state.write(st, 1, window=win)
+                a_raw, va = reader.last_after
+                dtype = np.dtype(vrt.dtypes[0])
+                if np.issubdtype(dtype, np.integer):
+                    a_raw = np.clip(np.rint(a_raw), np.iinfo(dtype).min, np.iinfo(dtype).max)
+                dom.write(a_raw.astype(dtype), window=win)
+                dom.write_mask((va * 255).astype(np.uint8), window=win)
+        # The after DOM delivered on the before DOM's grid: the co-registration applied once, here.
+        progress.update(0.62, "writing the co-registered after DOM")
+        cog.convert(tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check)
+    try:
+        water_small, factor = (mk.water_overview(state_path, opts.water_min_area_m2, gsd)
+                               if opts.auto_water else (None, 1))
+        with rasterio.open(names.change_magnitude) as mag, rasterio.open(state_path) as state:
+            valid_rows = mk.valid_rows_fn(state, water_small, factor, opts.edge_px, _exclude_bits(opts))
+            res = _regions_and_outputs(outdir, mag, prof, valid_rows, opts, gsd, progress, before_path)
+    finally:
+        state_path.unlink(missing_ok=True)
+    res.gains = gains.tolist()
+    res.irmad = mad.summary() if mad is not None else None
+    return res
+
+
+def _d_rows_fn(mag):
+    def rows(r0: int, r1: int) -> np.ndarray:
+        return mag.read(1, window=Window(0, r0, mag.width, r1 - r0))
+
+    return rows
+
+
+def _regions_and_outputs(outdir: Path, mag, prof: dict, valid_rows, opts: ChangeOptions, gsd: float,
+                         progress: Progress, source) -> ChangeResult:
+    """Histogram and threshold over the analysed pixels, then regions and outputs by strips."""
+    edges = np.linspace(0, 256, 1025)
+    hist = np.zeros(1024)
+    d_rows = _d_rows_fn(mag)
+    parts = rg.strips(mag.height, mag.width)
+    analysed = 0
+    for r0, r1 in parts:
+        v = valid_rows(r0, r1)
+        analysed += int(v.sum())
+        hist += np.histogram(d_rows(r0, r1)[v], bins=edges)[0]
+    if hist.sum() == 0:
+        raise ChangeDetectionError("no valid pixel in the common coverage", source)
+    # One weight per DOM band (checked by detect_changes): the chi-square degrees of freedom.
+    thr, how = resolve(opts.threshold, opts.method, hist, edges, opts.k_sigma, opts.probability, len(opts.weights))
+    low = thr * opts.hysteresis
+    progress.update(0.65, f"threshold {thr:.1f} ({how}), regions grown to {low:.1f}")
+    r = opts.morph_radius_px
+    merge_r = max(r, int(round(opts.merge_m / (2 * gsd))))
+    open_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) if r > 0 else None
+    close_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * merge_r + 1,) * 2) if merge_r > 0 else None
+    halo = 2 * max(r, merge_r)
+
+    def mask_rows(r0: int, r1: int) -> np.ndarray:
+        h0, h1 = max(r0 - halo, 0), min(r1 + halo, mag.height)
+        valid = valid_rows(h0, h1)
+        m = ((d_rows(h0, h1) > low) & valid).astype(np.uint8)
+        if open_k is not None:
+            m = cv2.morphologyEx(m, cv2.MORPH_OPEN, open_k)
+        if close_k is not None:
+            m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, close_k)
+        return (m > 0)[r0 - h0: r0 - h0 + (r1 - r0)] & valid[r0 - h0: r0 - h0 + (r1 - r0)]
+
+    full = {**prof, "width": mag.width, "height": mag.height}
+    stats = rg.extract(mask_rows, valid_rows, d_rows, full, mag.transform, outdir,
+                       opts.min_area_m2 / (gsd * gsd), progress, seed=thr)
+
+    def bounds_fn(h: np.ndarray) -> list[float]:
+        if h.sum() == 0:
+            top = low + 1
+        else:
+            c = np.cumsum(h) / h.sum()
+            top = float(edges[min(np.searchsorted(c, 0.99) + 1, len(edges) - 1)])
+        return [float(b) for b in np.linspace(low, max(top, low + 1e-3), opts.classes + 1)]
+
+    bounds, geoms, changed = rg.write_outputs(stats, valid_rows, d_rows, full, mag.transform, outdir, bounds_fn,
+                                              palette, progress)
+    regions = _regions_from(stats, geoms, mag, thr)
+    write_regions(outdir, regions, mag.crs.to_epsg())
+    write_legend(outdir, bounds, UNITS[opts.method], opts.method)
+    progress.update(1.0, f"{len(regions)} changed regions")
+    return ChangeResult(float(thr), how, bounds, (0.0, 0.0), None, [], float(changed * gsd * gsd),
+                        float(analysed * gsd * gsd), regions, method=opts.method, grow_threshold=float(low),
+                        unit=UNITS[opts.method])
+
+
+def _regions_from(stats: dict, geoms: dict, ds, threshold: float) -> list[Region]:
+    """Regions with their figures, most significant first (significance = area × mean D / threshold)."""
+    wcrs = WorkingCRS(ds.crs.to_epsg() or 4326)
+    half_px = 0.5 * abs(ds.transform.a)
+    out = []
+    for rid, geom in geoms.items():
+        # Pixel staircases simplified to about half a pixel (area and shape kept to that).
+        poly = shape(geom).simplify(half_px, preserve_topology=True)
+        geom = mapping(poly)
+        c = poly.centroid
+        lat, lon = wcrs.to_geographic(c.x, c.y)
+        n = stats["area_px"][rid]
+        mean_d = float(stats["dsum"][rid] / n)
+        out.append(Region(0, float(poly.area), float(poly.length), float(c.x), float(c.y), float(lat),
+                          float(lon), mean_d, float(stats["dmax"][rid]),
+                          tuple(float(v) for v in poly.bounds), geom,
+                          significance=float(poly.area * mean_d / max(threshold, 1e-6))))
+    out.sort(key=lambda r: -r.significance)
+    for k, r in enumerate(out, start=1):
+        r.id = k
+    return out
+
+
+def run_options(names: RunFolder) -> ChangeOptions:
+    """The detect options a run folder was made with (run.json), defaults where it has none."""
+    known = ChangeOptions.__dataclass_fields__
+    try:
+        stored = names.load_run().get("parameters", {}).get("change", {}) if names.run_json.exists() else {}
+    except WaterwayError:
+        stored = {}
+    kw = {k: v for k, v in (stored if isinstance(stored, dict) else {}).items() if k in known}
+    if isinstance(kw.get("weights"), list):
+        kw["weights"] = tuple(kw["weights"])
+    try:
+        return ChangeOptions(**kw)
+    except TypeError:
+        return ChangeOptions()
+
+
+def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
+                    progress: Progress | None = None) -> ChangeResult:
+    """Re-threshold an existing detect output (``change_magnitude.tif``) without recomputing D:
+    new mask, colours, regions and polygons. Used when the inspector moves the threshold."""
+    names = RunFolder(outdir)
+    opts = replace(options or run_options(names), threshold=threshold)
+    progress = progress or Progress()
+    analysed = names.root / ".analysed.tif"
+    with mk.open_raster(names.change_mask) as old:
+        prof = dict(driver="GTiff", width=old.width, height=old.height, crs=old.crs, transform=old.transform,
+                    tiled=True, blockxsize=256, blockysize=256, compress="deflate")
+        with rasterio.open(analysed, "w", count=1, dtype="uint8", **prof) as st:
+            for _, win in old.block_windows(1):
+                st.write(((old.read(1, window=win) != 255) * mk.STATE_VALID).astype(np.uint8), 1, window=win)
+    try:
+        with mk.open_raster(names.change_magnitude) as mag, rasterio.open(analysed) as st:
+            opts = replace(opts, method=mag.tags().get("method", opts.method))
+            res = _regions_and_outputs(names.root, mag, prof, mk.valid_rows_fn(st, None, 1, 0), opts,
+                                       abs(mag.transform.a), progress, names.change_mask)
+    finally:
+        analysed.unlink(missing_ok=True)
+    if names.run_json.exists():
+        # Keep the run's figures in step with the outputs (the report reads them).
+        doc = names.load_run()
+        doc.setdefault("figures", {}).update({
+            "threshold": res.threshold, "threshold_method": res.threshold_method,
+            "grow_threshold": res.grow_threshold, "regions": len(res.regions),
+            "changed_area_m2": res.changed_area_m2, "class_bounds": res.class_bounds})
+        doc.setdefault("parameters", {}).setdefault("change", {})["threshold"] = res.threshold
+        names.save_run(doc)
+    from ..deliver import refresh_change_outputs
+
+    refresh_change_outputs(names.root)
+    return res
+
+

@@ -1,0 +1,157 @@
+"""What is analysed: both DOMs valid, inside the AOI, not water (given or calm in both epochs),
+away from the coverage edge, and optionally not a shadow-only or vegetation-only difference.
+
+Per-pixel facts are kept as bits of a state raster written beside the magnitude, so the
+re-threshold and the region step read them again without recomputing anything.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rasterio
+from rasterio.enums import Resampling
+from rasterio.errors import RasterioIOError
+from rasterio.features import geometry_mask
+from rasterio.vrt import WarpedVRT
+from rasterio.windows import Window
+from shapely.geometry import mapping, shape
+
+from ..errors import ChangeDetectionError
+
+STATE_VALID, STATE_WATER, STATE_SHADOW, STATE_VEGETATION = 1, 2, 4, 8
+
+
+def open_raster(path: str | Path):
+    """Open a raster for reading; a clear error if it is unreadable, has no CRS or no band."""
+    try:
+        ds = rasterio.open(path)
+    except RasterioIOError as exc:
+        raise ChangeDetectionError(f"cannot open raster ({exc})", path) from exc
+    if ds.crs is None:
+        ds.close()
+        raise ChangeDetectionError("raster has no CRS", path)
+    if ds.count < 1:
+        ds.close()
+        raise ChangeDetectionError("raster has no band", path)
+    return ds
+
+
+def load_polygons(path: str, ds) -> list[dict]:
+    """Polygons of a GeoJSON file (EPSG:4326 or a named CRS) in the raster's CRS."""
+    from pyproj import Transformer
+    from shapely.ops import transform as shp_transform
+
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise ChangeDetectionError(f"not a readable GeoJSON ({exc})", path) from exc
+    src_crs = doc.get("crs", {}).get("properties", {}).get("name", "EPSG:4326")
+    tr = Transformer.from_crs(src_crs, ds.crs, always_xy=True)
+    feats = doc.get("features", [doc] if doc.get("type") in ("Polygon", "MultiPolygon") else [])
+    try:
+        geoms = [mapping(shp_transform(tr.transform, shape(f.get("geometry", f)))) for f in feats]
+    except (AttributeError, KeyError, ValueError, TypeError) as exc:
+        raise ChangeDetectionError(f"malformed GeoJSON geometry ({exc})", path) from exc
+    if not geoms:
+        raise ChangeDetectionError("no polygon in GeoJSON", path)
+    return geoms
+
+
+def keep_fn(aoi: str | None, water_mask: str | None, ds) -> Callable[[Window], np.ndarray]:
+    """Window function: True where the AOI (if any) keeps and the water mask (if any) does not
+    remove a pixel."""
+    geoms_aoi = load_polygons(aoi, ds) if aoi else None
+    water_vec = water_mask and str(water_mask).lower().endswith((".json", ".geojson"))
+    geoms_water = load_polygons(water_mask, ds) if water_vec else None
+
+    def keep(win: Window) -> np.ndarray:
+        h, w = int(win.height), int(win.width)
+        out = np.ones((h, w), bool)
+        wt = rasterio.windows.transform(win, ds.transform)
+        if geoms_aoi is not None:
+            out &= geometry_mask(geoms_aoi, out_shape=(h, w), transform=wt, invert=True)
+        if geoms_water is not None:
+            out &= geometry_mask(geoms_water, out_shape=(h, w), transform=wt, invert=False)
+        elif water_mask:
+            with open_raster(water_mask) as src, WarpedVRT(src, crs=ds.crs, transform=ds.transform, width=ds.width,
+                                                           height=ds.height, resampling=Resampling.nearest) as v:
+                out &= ~(v.read(1, window=win) > 0)
+        return out
+
+    return keep
+
+
+def smooth_surface(bands: np.ndarray, texture: float) -> np.ndarray:
+    """Pixels whose 7x7 grey standard deviation is below ``texture`` (calm water looks so)."""
+    grey = bands.mean(axis=0).astype(np.float32)
+    m = cv2.blur(grey, (7, 7))
+    m2 = cv2.blur(grey * grey, (7, 7))
+    return np.sqrt(np.clip(m2 - m * m, 0, None)) < texture
+
+
+def _chromaticity(bands: np.ndarray) -> np.ndarray:
+    s = bands[:3].sum(axis=0) + 1e-3
+    return bands[:3] / s
+
+
+def shadow_only(before: np.ndarray, after: np.ndarray, value: float = 70.0, chroma: float = 0.04) -> np.ndarray:
+    """A shadow that moved with the sun: dark (max band below ``value``) in at least one epoch,
+    while the chromaticity (r, g, b over their sum) hardly changes. Such a pixel changed in
+    brightness only and is not a change of the ground."""
+    dark = (before[:3].max(axis=0) < value) | (after[:3].max(axis=0) < value)
+    dc = np.abs(_chromaticity(before) - _chromaticity(after)).max(axis=0)
+    return dark & (dc < chroma)
+
+
+def vegetation_both(before: np.ndarray, after: np.ndarray, exg: float = 0.05) -> np.ndarray:
+    """Vegetation in both epochs by the excess-green index 2g − r − b of chromaticities: its
+    seasonal colour change is not what an inspector of structures looks for."""
+    cb, ca = _chromaticity(before), _chromaticity(after)
+    return ((2 * cb[1] - cb[0] - cb[2]) > exg) & ((2 * ca[1] - ca[0] - ca[2]) > exg)
+
+
+def clean_water(water: np.ndarray, min_px: float) -> np.ndarray:
+    """Keep large smooth areas only (a road or a sand patch is not the river), slightly grown."""
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+    w8 = cv2.morphologyEx(water.astype(np.uint8), cv2.MORPH_CLOSE, k)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(w8, connectivity=8)
+    big = np.zeros(n, bool)
+    big[1:] = stats[1:, cv2.CC_STAT_AREA] >= min_px
+    return cv2.dilate(big[labels].astype(np.uint8), k).astype(bool)
+
+
+def water_overview(state_path: Path, min_area_m2: float, gsd: float) -> tuple[np.ndarray, int]:
+    """Calm water in both epochs, cleaned on a decimated copy (a road is not the river)."""
+    with rasterio.open(state_path) as st:
+        factor = max(1, int(np.ceil(np.sqrt(st.width * st.height / 16e6))))
+        h, w = max(st.height // factor, 1), max(st.width // factor, 1)
+        small = st.read(1, out_shape=(h, w), resampling=Resampling.nearest)
+    water = (small & STATE_WATER) > 0
+    return clean_water(water, min_area_m2 / (gsd * factor) ** 2), factor
+
+
+def valid_rows_fn(state, water_small, factor: int, edge_px: int, exclude: int = 0):
+    """Rows function: analysed pixels (both DOMs, AOI, not water, away from coverage edges, none
+    of the ``exclude`` state bits)."""
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * edge_px + 1,) * 2) if edge_px > 0 else None
+
+    def rows(r0: int, r1: int) -> np.ndarray:
+        h0, h1 = max(r0 - edge_px, 0), min(r1 + edge_px, state.height)
+        st = state.read(1, window=Window(0, h0, state.width, h1 - h0))
+        valid = (st & STATE_VALID) > 0
+        if k is not None:
+            valid = cv2.erode(valid.astype(np.uint8), k, borderType=cv2.BORDER_CONSTANT, borderValue=0) > 0
+        valid &= (st & exclude) == 0
+        valid = valid[r0 - h0: r0 - h0 + (r1 - r0)]
+        if water_small is not None:
+            rr = np.minimum(np.arange(r0, r1) // factor, water_small.shape[0] - 1)
+            cc = np.minimum(np.arange(state.width) // factor, water_small.shape[1] - 1)
+            valid &= ~water_small[np.ix_(rr, cc)]
+        return valid
+
+    return rows

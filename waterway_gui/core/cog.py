@@ -1,0 +1,265 @@
+"""Cloud-Optimized GeoTIFFs: every raster a run delivers, as GDAL's ``COG`` driver writes it.
+
+A COG keeps its header and the overviews (smallest first) ahead of the full-resolution tiles, so
+QGIS, ArcGIS or a map server read a screenful from a shared drive or over HTTP without reading
+the whole file. The copy is made in a child process (the driver builds overviews while holding
+Python's interpreter lock, see :mod:`.overviews`), into a temporary name beside the target that is
+renamed when complete, with the permissions the umask gives.
+
+Each raster carries band descriptions and units, the software that wrote it and, when known, the
+acquisition time of the survey(s); ``change_mask.tif`` also a colour table and a raster attribute
+table (GDAL PAM ``.aux.xml``) naming its classes.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+from contextlib import AbstractContextManager
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from xml.sax.saxutils import escape
+
+import rasterio
+import rasterio.shutil
+
+from . import overviews
+from .atomic import atomic_path, temp_file, write_text_atomic
+from .errors import MosaicError
+from .runfolder import EPOCHS, RunFolder
+
+COMPRESSIONS = ("deflate", "jpeg")
+RESAMPLINGS = ("average", "nearest")
+BLOCK = 512
+
+# change_mask.tif: value -> (class name, RGBA). Unchanged ground is grey but fully transparent,
+# so the mask laid over a DOM shows the changes only.
+MASK_CLASSES = {0: ("unchanged", (160, 160, 160, 0)), 1: ("changed", (220, 30, 30, 255))}
+MASK_NODATA = 255
+
+
+@dataclass(frozen=True)
+class CogSpec:
+    """How one raster is written as a COG, and the metadata it is given."""
+
+    resampling: str = "average"        # overviews: "average" continuous values, "nearest" classes
+    compress: str = "deflate"          # "deflate" (lossless) or "jpeg" (lossy, YCbCr for RGB)
+    quality: int = 90                  # JPEG quality
+    predictor: bool = True             # horizontal / floating-point predictor for DEFLATE
+    overview_count: int | None = None  # None: down to one block; 0: none
+    statistics: bool = False           # store band statistics (QGIS stretches floats with them)
+    descriptions: tuple[str, ...] = ()
+    units: tuple[str, ...] = ()
+    tags: dict[str, str] = field(default_factory=dict)
+    colormap: dict[int, tuple[int, int, int, int]] | None = None
+
+    def __post_init__(self) -> None:
+        if self.compress not in COMPRESSIONS:
+            raise MosaicError(f"unknown compression {self.compress!r} (one of: {', '.join(COMPRESSIONS)})")
+        if self.resampling not in RESAMPLINGS:
+            raise MosaicError(f"unknown overview resampling {self.resampling!r}")
+        if not 1 <= int(self.quality) <= 100:
+            raise MosaicError(f"JPEG quality {self.quality} is not within 1..100")
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self))
+
+    @classmethod
+    def from_json(cls, text: str) -> CogSpec:
+        d = json.loads(text)
+        d["descriptions"], d["units"] = tuple(d["descriptions"]), tuple(d["units"])
+        if d["colormap"] is not None:
+            d["colormap"] = {int(k): tuple(v) for k, v in d["colormap"].items()}
+        return cls(**d)
+
+    @property
+    def has_metadata(self) -> bool:
+        return bool(self.descriptions or self.units or self.tags or self.colormap)
+
+
+def creation_options(spec: CogSpec) -> dict[str, str]:
+    """GDAL COG creation options for ``spec``."""
+    # IGNORE_EXISTING: overviews a source may have are rebuilt with this spec's resampling.
+    opts = {"BLOCKSIZE": str(BLOCK), "BIGTIFF": "IF_SAFER", "NUM_THREADS": "ALL_CPUS",
+            "OVERVIEWS": "IGNORE_EXISTING", "OVERVIEW_RESAMPLING": spec.resampling.upper(), "COMPRESS": spec.compress.upper()}
+    if spec.compress == "jpeg":
+        opts["QUALITY"] = str(int(spec.quality))
+    elif spec.predictor:
+        opts["PREDICTOR"] = "YES"  # 2 for integers, 3 for floats
+    if spec.overview_count == 0:
+        opts["OVERVIEWS"] = "NONE"
+    elif spec.overview_count is not None:
+        opts["OVERVIEW_COUNT"] = str(int(spec.overview_count))
+    if spec.statistics:
+        opts["STATISTICS"] = "YES"
+    return opts
+
+
+def software_tags() -> dict[str, str]:
+    """The TIFF Software and DateTime tags: this program and version, now."""
+    from .. import __version__
+
+    return {"TIFFTAG_SOFTWARE": f"waterway-inspector {__version__}",
+            "TIFFTAG_DATETIME": dt.datetime.now().strftime("%Y:%m:%d %H:%M:%S")}
+
+
+def acquisition_text(start: dt.datetime | None, end: dt.datetime | None) -> str | None:
+    """ISO 8601 instant or interval ``start/end`` of a survey, None when unknown."""
+    if start is None and end is None:
+        return None
+    a, b = (start or end).isoformat(timespec="seconds"), (end or start).isoformat(timespec="seconds")
+    return a if a == b else f"{a}/{b}"
+
+
+def apply_metadata(ds, spec: CogSpec) -> None:
+    """Set ``spec``'s descriptions, units, tags and colour table on a dataset open for writing."""
+    for i, text in enumerate(spec.descriptions, start=1):
+        ds.set_band_description(i, text)
+    for i, unit in enumerate(spec.units, start=1):
+        ds.set_band_unit(i, unit)
+    if spec.tags:
+        ds.update_tags(**spec.tags)
+    if spec.colormap:
+        ds.write_colormap(1, spec.colormap)
+
+
+def convert_here(src: str | Path, dst: str | Path, spec: CogSpec) -> None:
+    """Copy ``src`` to ``dst`` as a COG in this process. ``spec``'s metadata is set on a virtual
+    copy (a VRT beside ``dst``) that the driver reads, so ``src`` is never modified. Nodata and an
+    internal mask are kept."""
+    vrt = Path(f"{dst}.vrt")
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256):
+        try:
+            source = str(src)
+            if spec.has_metadata:
+                rasterio.shutil.copy(source, str(vrt), driver="VRT")
+                with rasterio.open(vrt, "r+") as ds:
+                    apply_metadata(ds, spec)
+                source = str(vrt)
+            rasterio.shutil.copy(source, str(dst), driver="COG", **creation_options(spec))
+        finally:
+            vrt.unlink(missing_ok=True)
+
+
+def convert_here_argv(argv: list[str]) -> None:
+    """The child's side: ``SRC DST SPEC_JSON``."""
+    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]))
+
+
+def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None) -> Path:
+    """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) in a child process, atomically;
+    ``check`` (a cancellation check) is polled meanwhile."""
+    dst = Path(dst)
+    if Path(src) == dst and is_finished(dst, spec):
+        return dst
+    with atomic_path(dst) as tmp:
+        try:
+            overviews.run_child("cog", [str(src), str(tmp), spec.to_json()], dst,
+                                "writing the Cloud-Optimized GeoTIFF", check)
+        finally:
+            # What a killed (cancelled) child leaves: its VRT and the driver's overview files.
+            for suffix in (".vrt", ".ovr.tmp", ".msk.ovr.tmp"):
+                Path(f"{tmp}{suffix}").unlink(missing_ok=True)
+    return dst
+
+
+def is_cog(path: str | Path) -> bool:
+    """Whether GDAL's COG driver wrote ``path`` (GDAL reads that from the file's header)."""
+    with rasterio.open(path) as ds:
+        return ds.tags(ns="IMAGE_STRUCTURE").get("LAYOUT") == "COG"
+
+
+def is_finished(path: str | Path, spec: CogSpec) -> bool:
+    """Whether ``path`` is already a COG with ``spec``'s compression, descriptions, units and
+    colour table (a re-threshold leaves the magnitude raster so: it is not copied again)."""
+    with rasterio.open(path) as ds:
+        if ds.tags(ns="IMAGE_STRUCTURE").get("LAYOUT") != "COG":
+            return False
+        if (ds.compression.value.lower() if ds.compression else "") != spec.compress:
+            return False
+        if spec.descriptions and tuple(ds.descriptions) != spec.descriptions:
+            return False
+        if spec.units and tuple(ds.units) != spec.units:
+            return False
+        if spec.colormap:
+            try:
+                cmap = ds.colormap(1)
+            except ValueError:
+                return False
+            return all(tuple(cmap.get(k, ()))[:3] == tuple(v)[:3] for k, v in spec.colormap.items())
+        return True
+
+
+def scratch_path(beside: str | Path) -> AbstractContextManager[Path]:
+    """A temporary ``.tif`` name in ``beside``'s folder, removed on exit (for the plain tiled
+    GeoTIFF a COG is copied from)."""
+    return temp_file(beside, ".tiles.tif")
+
+
+def dom_spec(compress: str = "deflate", quality: int = 90, overview_count: int | None = None,
+             acquisition: str | None = None) -> CogSpec:
+    """An RGB DOM: average overviews, lossless DEFLATE or JPEG (YCbCr)."""
+    tags = software_tags()
+    if acquisition:
+        tags["ACQUISITION_TIME"] = acquisition
+    return CogSpec("average", compress, quality, overview_count=overview_count,
+                   descriptions=("red", "green", "blue"), tags=tags)
+
+
+def _epoch_tags(run: RunFolder) -> dict[str, str]:
+    """``BEFORE_ACQUISITION_TIME`` / ``AFTER_...`` from the DOMs' tags, where known."""
+    out = {}
+    for epoch in EPOCHS:
+        path = run.dom(epoch)
+        if path.exists():
+            with rasterio.open(path) as ds:
+                value = ds.tags().get("ACQUISITION_TIME")
+            if value:
+                out[f"{epoch.upper()}_ACQUISITION_TIME"] = value
+    return out
+
+
+def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
+    """COG specs of the change rasters that exist in ``run``."""
+    tags = {**software_tags(), **_epoch_tags(run)}
+    specs = {}
+    if run.change_magnitude.exists():
+        with rasterio.open(run.change_magnitude) as ds:
+            unit = ds.tags().get("unit") or ds.units[0] or "DN"
+        specs[run.change_magnitude] = CogSpec("average", statistics=True, descriptions=("change magnitude D",),
+                                              units=(unit,), tags=tags)
+    if run.change_mask.exists():
+        specs[run.change_mask] = CogSpec(
+            "nearest", predictor=False, tags=tags,
+            descriptions=("change mask (0 unchanged, 1 changed, 255 no data)",),
+            colormap={v: rgba for v, (_, rgba) in MASK_CLASSES.items()} | {MASK_NODATA: (0, 0, 0, 0)})
+    if run.change_color.exists():
+        specs[run.change_color] = CogSpec("nearest", tags=tags, descriptions=("red", "green", "blue", "alpha"))
+    return specs
+
+
+def finalize_change_rasters(run: RunFolder, check=None) -> list[Path]:
+    """Turn the change rasters of a run folder (magnitude D, mask, colour classes) into COGs in
+    place, with their descriptions, units, colour table and the mask's attribute table."""
+    done = []
+    for path, spec in change_specs(run).items():
+        done.append(convert(path, path, spec, check))
+    if run.change_mask.exists():
+        write_mask_rat(run.change_mask)
+    return done
+
+
+def write_mask_rat(path: Path) -> Path:
+    """The raster attribute table of ``change_mask.tif`` as GDAL PAM (``.aux.xml`` beside it):
+    value, class name and colour per class, read by GDAL, QGIS (3.30+) and ArcGIS."""
+    fields = [("Value", 0, 5), ("Class", 2, 2), ("Red", 0, 6), ("Green", 0, 7), ("Blue", 0, 8), ("Alpha", 0, 9)]
+    lines = ['<PAMDataset>', '  <PAMRasterBand band="1">', '    <GDALRasterAttributeTable tableType="thematic">']
+    lines += [f'      <FieldDefn index="{k}"><Name>{n}</Name><Type>{t}</Type><Usage>{u}</Usage></FieldDefn>'
+              for k, (n, t, u) in enumerate(fields)]
+    for row, (value, (name, rgba)) in enumerate(MASK_CLASSES.items()):
+        cells = "".join(f"<F>{escape(str(v))}</F>" for v in (value, name, *rgba))
+        lines.append(f'      <Row index="{row}">{cells}</Row>')
+    lines += ['    </GDALRasterAttributeTable>', '  </PAMRasterBand>', '</PAMDataset>', '']
+    aux = RunFolder(path.parent).raster_attributes(path)
+    write_text_atomic(aux, "\n".join(lines))
+    return aux

@@ -1,0 +1,97 @@
+"""The refine action for one epoch, shared by ``waterway-inspect refine``, ``run`` and the GUI:
+gross-error check, ties, held-out check points, refinement, seams on the fitted ties and the
+independent check figure."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..check import CheckReport, check_block, merge_check_ties, split_ties
+from ..matching import MatchOptions, TiePair, save_ties
+from ..mosaic import default_gsd
+from ..ortho import footprint
+from ..progress import Progress
+from ..seams import SeamReport
+from ..steps import image_loader, overlapping_pairs, survey_seams, survey_ties
+from ..survey import Survey
+from .robust import Repair, check_and_repair
+from .run import Refinement, refine_survey, write_refined_pos, write_residual_table
+
+EXPECTED_OVERLAP = 0.03   # a pair is expected to share check points above this share of a footprint
+
+
+@dataclass
+class EpochRefinement:
+    """Everything the refine action found for one epoch."""
+
+    survey: Survey
+    repairs: list[Repair]
+    excluded: list[int]
+    ties: list[TiePair]
+    gsd: float
+    raw: SeamReport
+    refined: SeamReport
+    check: CheckReport
+    refinement: Refinement
+
+    def figures(self, name: str) -> dict:
+        """The epoch's figures as run.json stores them (``name`` is the epoch)."""
+        s = self.survey
+        out = {f"{name}_repairs": [r.to_dict() for r in self.repairs],
+               f"{name}_excluded": [s.exposures[k].name for k in self.excluded],
+               f"{name}_seam_check": self.check.summary(),
+               f"{name}_check": self.check.to_dict(),
+               f"{name}_frames": len(s.exposures), f"{name}_skipped": s.skipped,
+               f"{name}_start": str(s.exposures[0].time), f"{name}_crs_epsg": s.crs.epsg}
+        for tag, rep in (("raw", self.raw), ("refined", self.refined)):
+            out[f"{name}_seam_{tag}"] = {"median_px": rep.median_px, "p95_px": rep.p95_px,
+                                         "count": rep.count, "pairs": rep.pairs_measured,
+                                         "pairs_too_few": rep.pairs_too_few}
+        return out
+
+
+def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "gnss",
+                 gsd: float | None = None, progress: Progress | None = None,
+                 label: str = "") -> EpochRefinement:
+    """Check the POS for gross errors, match ties, hold a share out, refine, and check the
+    refined block on the held-out points and a fresh matching pass (``label`` names the epoch
+    in progress messages)."""
+    progress = progress or Progress()
+    step = lambda name: progress.for_step(f"{name} {label}".strip())  # noqa: E731
+    s, repairs, excluded = check_and_repair(survey, image_loader(survey), ground,
+                                            progress=step("check"))
+    poses = s.poses()
+    gsd = gsd or default_gsd(poses, s.camera, ground)
+    ties = survey_ties(s, poses, ground, progress=step("ties"))
+    fit, held = split_ties(ties)
+    raw = survey_seams(s, poses, ground, fit, gsd)
+    ref = refine_survey(s, fit, ground, gsd, method, progress=step("refine"), datum=datum)
+    refined = survey_seams(s, ref.poses, ground, fit, gsd)
+    check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"))
+    return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
+
+
+def check_refinement(survey: Survey, poses, ground, gsd: float, ties: list[TiePair],
+                     held_out: list[TiePair], progress: Progress | None = None) -> CheckReport:
+    """Check figure of ``poses``: held-out points plus a fresh matching pass over the pairs that
+    overlap under ``poses`` and gave no usable tie (water, a false repair, a pair the raw POS
+    did not predict)."""
+    opts = MatchOptions()
+    have = {(t.i, t.j) for t in ties if t.count >= opts.min_matches}
+    fresh = survey_ties(survey, poses, ground, progress=progress, skip=have)
+    area = min(footprint(p, survey.camera, ground).area for p in poses)
+    expected = overlapping_pairs(survey, poses, ground,
+                                 MatchOptions(margin_m=0.0, min_overlap_m2=EXPECTED_OVERLAP * area))
+    return check_block(merge_check_ties(held_out, fresh), poses, survey.camera, ground, gsd,
+                       survey.names, expected)
+
+
+def write_epoch(result: EpochRefinement, pos_csv: str | Path, residuals_csv: str | Path | None = None,
+                ties_npz: str | Path | None = None) -> None:
+    """Write the refined POS CSV, the per-exposure residual table and the ties of an epoch."""
+    write_refined_pos(pos_csv, result.survey, result.refinement)
+    if residuals_csv is not None:
+        write_residual_table(residuals_csv, result.survey, result.refinement, result.repairs, result.check)
+    if ties_npz is not None:
+        save_ties(ties_npz, result.ties)

@@ -1,0 +1,143 @@
+"""The run folder: the one place that spells the name of every file a run reads or writes.
+
+Like OpenSfM's ``DataSet``: steps, the CLI, the report and the GUI ask a :class:`RunFolder` for
+paths and for run.json instead of joining strings, so a renamed output changes in one line.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from .atomic import write_text_atomic
+from .errors import WaterwayError
+
+EPOCHS = ("before", "after")
+
+
+@dataclass(frozen=True)
+class RunFolder:
+    """Paths and documents of one run folder."""
+
+    root: Path
+
+    def __init__(self, root: str | Path) -> None:
+        object.__setattr__(self, "root", Path(root))
+
+    # Per-epoch files: the refined POS, the residual table, ties, DOM and footprints.
+    def pos_refined(self, epoch: str) -> Path:
+        return self.root / f"{epoch}_pos_refined.csv"
+
+    def residuals(self, epoch: str) -> Path:
+        return self.root / f"{epoch}_ekf.csv"
+
+    def ties(self, epoch: str) -> Path:
+        return self.root / f"{epoch}_ties.npz"
+
+    def dom(self, epoch: str) -> Path:
+        return self.root / f"{epoch}_dom.tif"
+
+    @property
+    def after_dom_coreg(self) -> Path:
+        """The after DOM co-registered onto the before DOM's grid by the detect step."""
+        return self.root / "after_dom_coreg.tif"
+
+    def display_dom(self, epoch: str) -> Path:
+        """The DOM to show and deliver for ``epoch``: the after DOM co-registered onto the before
+        DOM where the detect step made it, so a swipe shows no offset."""
+        if epoch == "after" and self.after_dom_coreg.exists():
+            return self.after_dom_coreg
+        return self.dom(epoch)
+
+    def footprints(self, epoch: str) -> Path:
+        return self.root / f"{epoch}_footprints.geojson"
+
+    def step_doc(self, step: str) -> Path:
+        """What a pipeline step recorded (its parameters' key, figures, timings)."""
+        return self.root / f"step_{step}.json"
+
+    @property
+    def run_json(self) -> Path:
+        return self.root / "run.json"
+
+    @property
+    def report_pdf(self) -> Path:
+        return self.root / "report.pdf"
+
+    @property
+    def review_json(self) -> Path:
+        return self.root / "review.json"
+
+    @property
+    def change_magnitude(self) -> Path:
+        return self.root / "change_magnitude.tif"
+
+    @property
+    def change_mask(self) -> Path:
+        return self.root / "change_mask.tif"
+
+    @property
+    def change_color(self) -> Path:
+        return self.root / "change_color.tif"
+
+    @property
+    def change_legend(self) -> Path:
+        return self.root / "change_legend.json"
+
+    @property
+    def changes_geojson(self) -> Path:
+        return self.root / "changes.geojson"
+
+    @property
+    def changes_csv(self) -> Path:
+        return self.root / "changes.csv"
+
+    @property
+    def changes_reviewed_geojson(self) -> Path:
+        return self.root / "changes_reviewed.geojson"
+
+    @property
+    def changes_reviewed_csv(self) -> Path:
+        return self.root / "changes_reviewed.csv"
+
+    @property
+    def export_dir(self) -> Path:
+        """Where ``waterway-inspect export`` writes the deliverables by default."""
+        return self.root / "export"
+
+    def raster_attributes(self, raster: Path) -> Path:
+        """The GDAL PAM file beside a raster (``change_mask.tif.aux.xml``: its attribute table)."""
+        return raster.with_name(f"{raster.name}.aux.xml")
+
+    def in_crs(self, path: Path, epsg: int) -> Path:
+        """The copy of a deliverable reprojected into EPSG:``epsg`` (``name_epsg4490.tif``)."""
+        return path.with_name(f"{path.stem}_epsg{epsg}{path.suffix}")
+
+    def rasters(self) -> list[Path]:
+        """The rasters a finished run delivers, in the order a user reads them."""
+        out = [self.dom("before"), self.dom("after")]
+        if self.after_dom_coreg.exists():
+            out.append(self.after_dom_coreg)
+        return out + [self.change_magnitude, self.change_mask, self.change_color]
+
+    def load_run(self) -> dict:
+        """run.json as a dict; a clear error when it is missing, unreadable or not an object."""
+        try:
+            doc = json.loads(self.run_json.read_text())
+        except FileNotFoundError as exc:
+            raise WaterwayError("not a run folder (no run.json)", self.root) from exc
+        except (OSError, ValueError) as exc:
+            raise WaterwayError(f"run.json is not readable JSON ({exc})", self.run_json) from exc
+        if not isinstance(doc, dict):
+            raise WaterwayError("run.json does not hold a JSON object", self.run_json)
+        return doc
+
+    def figures(self) -> dict:
+        """The figures of run.json (empty when the run has none)."""
+        f = self.load_run().get("figures", {})
+        return f if isinstance(f, dict) else {}
+
+    def save_run(self, doc: dict) -> None:
+        """Write run.json atomically."""
+        write_text_atomic(self.run_json, json.dumps(doc, indent=1, default=str))
