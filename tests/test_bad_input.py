@@ -10,6 +10,7 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
 import stat
 import warnings
@@ -421,8 +422,13 @@ def _snapshot(root: Path) -> dict[Path, str]:
     return files
 
 
+PROGRESS_LINE = re.compile(r"^\d\d:\d\d:\d\d .*\d+% ")
+
+
 def _error_lines(err: str) -> tuple[list[str], list[str]]:
-    lines = [ln for ln in err.splitlines() if ln.strip()]
+    """Error and warning lines of stderr (progress lines of steps that ran before the failure
+    are not failures)."""
+    lines = [ln for ln in err.splitlines() if ln.strip() and not PROGRESS_LINE.match(ln)]
     return [ln for ln in lines if not ln.startswith("warning: ")], [ln for ln in lines if ln.startswith("warning: ")]
 
 
@@ -566,6 +572,33 @@ def test_entry_point_subprocess_one_line(tmp_path):
     p = subprocess.run([sys.executable, "-m", "waterway_gui.cli", "ortho", str(tmp_path), "--out",
                         str(tmp_path / "x.tif"), "--gsd", "nan"], capture_output=True, text=True, env=env)
     assert p.returncode == 2 and p.stderr.count("\n") == 1 and "--gsd" in p.stderr, p.stderr
+
+
+def test_a_killed_runs_leftovers_are_cleaned_and_a_live_run_is_not_disturbed(tmp_path, tiny, tiny_run, capsys):
+    """SIGKILL leaves the run folder's lock and hidden temporary files: the next run removes them;
+    while the process holding the lock is alive, a second run into the folder is refused."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    shutil.copytree(tiny_run, out)
+    argv = ["run", str(tiny / "before"), str(tiny / "after"), "--out", str(out), "--refine", "none", "-q"]
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (out / ".run.lock").write_text(str(live.pid))
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert f"another run (process {live.pid})" in err and err.count("\n") == 1
+    finally:
+        live.kill()
+        live.wait()
+    leftovers = [out / ".change_magnitude.tif.abc123.partial", out / ".before_dom.tif.x9.partial.aux.xml"]
+    for p in leftovers:
+        p.write_bytes(b"half written")
+    outputs = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    assert main(argv) == 0     # the lock's process is gone: a killed run
+    assert not any(p.exists() for p in leftovers) and not (out / ".run.lock").exists()
+    assert set(outputs) <= {p.name for p in out.iterdir()}
 
 
 def test_outputs_take_their_mode_from_the_umask(tmp_path, tiny_run):

@@ -4,10 +4,12 @@ tables, world-readable files, RFC 7946 footprints, the inspector's review in eve
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import ctypes
 import ctypes.util
 import glob
+import io
 import json
 import os
 import shutil
@@ -21,6 +23,7 @@ import rasterio.shutil
 from rio_cogeo.cogeo import cog_validate
 from shapely.geometry import Polygon
 
+from waterway_gui.cli import main
 from waterway_gui.core import cog
 from waterway_gui.core.change import apply_threshold
 from waterway_gui.core.errors import Cancelled, MosaicError
@@ -39,11 +42,9 @@ EPSG_OUT = 4490
 
 @pytest.fixture(scope="module")
 def run_dir(sim_small, tmp_path_factory):
-    """One run of refine, DOM and detect with a geographic output CRS, under umask 022; the
-    DOMs as the mosaicker wrote them before their COG copy are kept in ``../tiled``."""
-    from waterway_gui.core.change import ChangeOptions
-    from waterway_gui.core.pipeline import RunConfig, run_pipeline
-
+    """One ``run`` with a geographic output CRS (CGCS2000, EPSG:4490), under umask 022; the DOMs
+    as the mosaicker wrote them before their COG copy are kept in ``../tiled``, what the command
+    printed in ``../stdout.txt``."""
     out = tmp_path_factory.mktemp("deliverables") / "run"
     tiled = out.parent / "tiled"
     tiled.mkdir()
@@ -56,13 +57,15 @@ def run_dir(sim_small, tmp_path_factory):
 
     old = os.umask(0o022)
     cog.convert = keep_source
+    printed = io.StringIO()
     try:
-        run_pipeline(RunConfig(str(sim_small / "before"), str(sim_small / "after"), str(out),
-                               change=ChangeOptions(threshold=20.0), crs_epsg=EPSG_OUT),
-                     steps=("refine", "dom", "detect"))
+        with contextlib.redirect_stdout(printed):
+            assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
+                         "--crs", f"EPSG:{EPSG_OUT}", "--threshold", "20", "-q"]) == 0
     finally:
         cog.convert = real_convert
         os.umask(old)
+    (out.parent / "stdout.txt").write_text(printed.getvalue())
     return out
 
 
@@ -264,6 +267,10 @@ def test_export_writes_the_reviewed_deliverables(run_dir, tmp_path):
             "change_magnitude.tif", "change_mask.tif", "change_mask.tif.aux.xml", "change_color.tif",
             f"after_dom_epsg{EPSG_OUT}.tif"} <= names
     assert "toe of the revetment" in (dest / "changes_reviewed.csv").read_text()
+    # The export's own QGIS project points at the export's files (relative paths), the reviewed regions.
+    qgs = (dest / "inspection.qgs").read_text()
+    assert "./changes_reviewed.geojson" in qgs and "./before_dom.tif" in qgs and str(work) not in qgs
+    assert (dest / "changes_reviewed.qml").exists()
     for p in dest.glob("*.tif"):
         _assert_cog(p)
     with rasterio.open(dest / "after_dom.tif") as ds:
@@ -272,7 +279,11 @@ def test_export_writes_the_reviewed_deliverables(run_dir, tmp_path):
     assert [Path(p).name for p in glob.glob(str(dest / ".*"))] == []
 
 
-def test_cancelled_conversion_leaves_the_target_untouched(run_dir, tmp_path):
+@pytest.mark.parametrize("in_child", [True, False], ids=["child-killed", "in-process"])
+def test_cancelled_conversion_leaves_the_target_untouched(run_dir, tmp_path, monkeypatch, in_child):
+    from waterway_gui.core import overviews
+
+    monkeypatch.setattr(overviews, "IN_PROCESS_MAX_PX", 0 if in_child else 10**9)
     src = tmp_path / "dom.tif"
     with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True):
         rasterio.shutil.copy(str(run_dir / "before_dom.tif"), str(src), driver="GTiff", tiled=True)
@@ -335,3 +346,108 @@ def test_after_dom_is_delivered_on_the_before_dom(run_dir):
     assert len(fixed) >= 10 and np.median(fixed) < 0.5
     assert np.median(raw) > 1.0
     assert names.display_dom("after") == names.after_dom_coreg
+
+
+def test_run_with_cgcs2000_geographic_output(run_dir, tmp_path):
+    """--crs EPSG:4490: computed in the GK zone, deliverables reprojected into EPSG:4490, the
+    polygons where the projected ones are, the report stating the CRS; a re-threshold updates them."""
+    from pypdf import PdfReader
+    from shapely.geometry import shape
+
+    out = tmp_path / "run"
+    shutil.copytree(run_dir, out)
+    doc = json.loads((out / "run.json").read_text())
+    assert doc["crs_epsg"] == 4547 and doc["output_crs_epsg"] == 4490
+    for name in ("before_dom", "after_dom", "change_magnitude", "change_mask", "change_color"):
+        with rasterio.open(out / f"{name}_epsg4490.tif") as g, rasterio.open(out / f"{name}.tif") as p:
+            assert g.crs.to_epsg() == 4490 and p.crs.to_epsg() == 4547
+            lon0, lat0 = g.xy(0, 0)
+            assert 113 < lon0 < 115 and 29 < lat0 < 31
+    with rasterio.open(out / "change_mask_epsg4490.tif") as g, rasterio.open(out / "change_mask.tif") as p:
+        lat = np.radians((g.bounds.bottom + g.bounds.top) / 2)
+        px = g.res[0] * 111_320 * np.cos(lat) * g.res[1] * 110_850
+        changed_g = (g.read(1) == 1).sum() * px
+        changed_p = (p.read(1) == 1).sum() * p.res[0] * p.res[1]
+        assert changed_p > 0 and abs(changed_g - changed_p) < 0.1 * changed_p
+    geo = json.loads((out / "changes_epsg4490.geojson").read_text())
+    assert geo["crs"]["properties"]["name"].endswith("4490")
+    assert len(geo["features"]) == doc["figures"]["regions"]
+    plain = json.loads((out / "changes.geojson").read_text())
+    a, b = shape(geo["features"][0]["geometry"]), shape(plain["features"][0]["geometry"])
+    assert a.symmetric_difference(b).area < 0.01 * b.area, "CGCS2000 and WGS84 agree within centimetres"
+    text = "\n".join(p.extract_text() for p in PdfReader(str(out / "report.pdf")).pages)
+    assert "EPSG:4490" in text and "EPSG:4547" in text
+    assert "EPSG:4490" in (run_dir.parent / "stdout.txt").read_text()
+    before = (out / "changes_epsg4490.geojson").stat().st_mtime_ns
+    res = apply_threshold(out, doc["figures"]["threshold"] + 5)
+    assert (out / "changes_epsg4490.geojson").stat().st_mtime_ns > before
+    assert len(json.loads((out / "changes_epsg4490.geojson").read_text())["features"]) == len(res.regions)
+
+
+QGIS_SCRIPT = Path(__file__).with_name("qgis_render.py")
+
+
+def _qgis_python() -> str:
+    """The Python with QGIS's bindings (Debian's python3-qgis). CI installs it and sets
+    WATERWAY_REQUIRE_QGIS=1, so there the test cannot be skipped; elsewhere it is skipped
+    when QGIS is not installed."""
+    import subprocess
+
+    py = os.environ.get("WATERWAY_QGIS_PYTHON", "/usr/bin/python3")
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+    ok = Path(py).exists() and subprocess.run([py, "-c", "import qgis.core"], capture_output=True,
+                                              env=env).returncode == 0
+    if not ok:
+        if os.environ.get("WATERWAY_REQUIRE_QGIS"):
+            pytest.fail(f"QGIS's Python bindings are required here but {py} cannot import qgis.core")
+        pytest.skip("QGIS (python3-qgis) is not installed")
+    return py
+
+
+def test_qgis_opens_the_project_and_renders_what_rasterio_reads(run_dir, tmp_path):
+    """inspection.qgs opened in QGIS itself: every layer valid with its CRS, the project in the
+    run's CRS and zoomed to the DOM; QGIS's rendering of the before DOM matches the DOM as rasterio
+    reads it, and the changed regions are drawn where changes.csv puts them."""
+    import subprocess
+
+    from PIL import Image
+
+    py = _qgis_python()
+    proj = run_dir / "inspection.qgs"
+    assert proj.exists() and (run_dir / "changes.qml").exists()
+    with rasterio.open(run_dir / "before_dom.tif") as ds:
+        w = 500
+        h = round(w * ds.height / ds.width)
+        dom = ds.read(out_shape=(3, h, w), resampling=rasterio.enums.Resampling.average).astype(float)
+        valid = ds.read_masks(1, out_shape=(h, w)) > 0
+        bounds, epsg = ds.bounds, ds.crs.to_epsg()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME", "VIRTUAL_ENV")}
+    env["QT_QPA_PLATFORM"] = "offscreen"
+    p = subprocess.run([py, str(QGIS_SCRIPT), str(proj), str(tmp_path), str(w), str(h)], capture_output=True,
+                       text=True, timeout=600, env=env)
+    assert p.returncode == 0, p.stderr[-2000:]
+    report = json.loads(p.stdout.strip().splitlines()[-1])
+    assert report["read"] and report["crs"] == f"EPSG:{epsg}", report
+    layers = {lay["name"]: lay for lay in report["layers"]}
+    assert all(lay["valid"] for lay in report["layers"]), report["layers"]
+    assert {"Before DOM", "After DOM (co-registered)", "Change classes", "Changed regions"} <= set(layers)
+    assert layers["Changed regions"]["crs"] == "EPSG:4326" and layers["Before DOM"]["crs"] == f"EPSG:{epsg}"
+    assert layers["Changed regions"]["visible"] and not layers["Change mask"]["visible"]
+    ext = report["extent"]
+    assert abs(ext[0] - bounds.left) < 1 and abs(ext[3] - bounds.top) < 1
+    lid = layers["Before DOM"]["id"]
+    shot = np.asarray(Image.open(tmp_path / f"{lid}.png").convert("RGB"), dtype=float)
+    assert shot.shape[:2] == (h, w)
+    inner = valid & np.roll(valid, 2, 0) & np.roll(valid, -2, 0) & np.roll(valid, 2, 1) & np.roll(valid, -2, 1)
+    diff = np.abs(shot[inner] - np.moveaxis(dom, 0, 2)[inner]).mean()
+    print(f"QGIS vs rasterio, before DOM: mean abs difference {diff:.1f} DN over {inner.sum()} px")
+    assert diff < 12
+    allp = np.asarray(Image.open(tmp_path / "all.png").convert("RGB"), dtype=int)
+    red = (allp[..., 0] > 150) & (allp[..., 1] < 90) & (allp[..., 2] < 90)
+    with open(run_dir / "changes.csv", newline="") as fh:
+        first = next(csv.DictReader(fh))
+    col = int((float(first["centroid_e"]) - bounds.left) / (bounds.right - bounds.left) * w)
+    row = int((bounds.top - float(first["centroid_n"])) / (bounds.top - bounds.bottom) * h)
+    near = red[max(row - 15, 0):row + 15, max(col - 15, 0):col + 15]
+    assert near.any(), "the most significant region is drawn where changes.csv puts it"
+    assert red.mean() < 0.2, "regions are outlined and lightly filled, not painted over the map"

@@ -15,7 +15,9 @@ from waterway_gui.core.survey import read_survey
 
 
 def _cfg(faults=None):
-    return SimConfig(n_strips=3, frames_per_strip=5, scale=0.15, seed=3, faults=faults or Faults())
+    # The faults are injected in the before flight; the after flight is not simulated.
+    return SimConfig(n_strips=3, frames_per_strip=5, scale=0.15, seed=3, faults=faults or Faults(),
+                     after_epoch=False)
 
 
 def _refined_p95(folder):
@@ -70,7 +72,8 @@ def test_half_water_reach_without_faults_reports_no_repair(tmp_path):
     degenerate scale used to flip ten frames by 90° and fit an absurd altitude drift."""
     from waterway_gui.core.simulate import SimConfig, simulate
 
-    simulate(tmp_path, SimConfig(n_strips=3, frames_per_strip=8, scale=0.15, seed=11, river_fraction=0.5))
+    simulate(tmp_path, SimConfig(n_strips=3, frames_per_strip=8, scale=0.15, seed=11, river_fraction=0.5,
+                                 after_epoch=False))
     s = read_survey(tmp_path / "before")
     _, repairs, excluded = check_and_repair(s, image_loader(s), make_ground(s))
     # A weak hint may be reported as suspect; the POS is never changed without a fault.

@@ -72,16 +72,26 @@ def test_run_pipeline_in_worker_keeps_the_window_handling_events(qtbot, window, 
     How long the event loop stalls is measured and printed, not asserted: it depends on the
     machine's load (bench/gui_responsiveness.py gives the figures).
     """
-    window.project = Project(before=str(sim_small / "before"), after=str(sim_small / "after"),
-                             run_dir=str(tmp_path / "run"))
+    from .test_new_inspection import _not_blank, _save, _shots
+
+    shots = _shots(tmp_path)
+    dlg = window.new_inspection()     # the pair goes through the New inspection dialog
+    for epoch in ("before", "after"):
+        dlg.folders[epoch].edit.setText(str(sim_small / epoch))
+        dlg.inspect(epoch)
+    dlg.out.edit.setText(str(tmp_path / "run"))
+    assert dlg.wait_ready() and dlg.can_run() == (True, "")
+    assert dlg.table.item(0, 1).text() == dlg.table.item(0, 0).text() != ""
+    _save(dlg, shots / "new-inspection-3-pair.png")
     meter = BusyTicks(window)
     try:
         with qtbot.waitSignal(window.run_loaded, timeout=300000):
-            window.run_steps(("refine", "dom", "detect"))
+            dlg.accept()
     finally:
         meter.timer.stop()
-    assert (tmp_path / "run" / "change_mask.tif").exists()
+    assert (tmp_path / "run" / "change_mask.tif").exists() and (tmp_path / "run" / "report.pdf").exists()
     assert window.data is not None and window.data.after is not None
+    assert _not_blank(_save(window, shots / "new-inspection-4-pair-change-map.png")) > 10
     print(f"largest event-loop gap during the run: {1000 * meter.max_gap:.0f} ms "
           f"({meter.busy_ticks} timer ticks handled while the worker ran)")
     assert meter.busy_ticks >= 10, "the GUI thread must keep running its event loop during the run"

@@ -62,3 +62,26 @@ def test_english_stays_the_default(qtbot, tmp_path):
     w = MainWindow(QSettings(str(tmp_path / "s.ini"), QSettings.IniFormat))
     qtbot.addWidget(w)
     assert w.menuBar().actions()[0].text() == "&File"
+
+
+def test_new_inspection_dialog_in_chinese(qtbot, qapp, tmp_path):
+    from waterway_gui.gui.new_inspection import NewInspectionDialog
+
+    tr = install_translator(qapp, "zh_CN")
+    try:
+        dlg = NewInspectionDialog()
+        qtbot.addWidget(dlg)
+        english = {e.replace("&", "") for e in _english_sources()}
+        shown = [dlg.windowTitle(), dlg.status.text(), *(dlg.table.verticalHeaderItem(k).text()
+                                                        for k in range(dlg.table.rowCount()))]
+        for cls, get in ((QLabel, lambda x: [x.text()]), (QAbstractButton, lambda x: [x.text()]),
+                         (QGroupBox, lambda x: [x.title()]),
+                         (QComboBox, lambda x: [x.itemText(i) for i in range(x.count())])):
+            for widget in dlg.findChildren(cls):
+                shown += get(widget)
+        shown = [s for s in shown if s and re.search("[A-Za-z]{2,}", re.sub(r"EKF|RTS|POS|GSD|DEM|RTK", "", s))]
+        leftovers = [s for s in shown if s.replace("&", "") in english or re.fullmatch(r"[\x00-\x7f]+", s)]
+        assert not leftovers, f"untranslated: {leftovers}"
+        assert dlg.windowTitle() == "新建巡检"
+    finally:
+        qapp.removeTranslator(tr)

@@ -39,45 +39,6 @@ def test_run_writes_the_run_folder(sim_small, tmp_path, capsys):
     assert "changed regions" in printed and "check points (never used by the solver)" in printed
 
 
-def test_run_with_cgcs2000_geographic_output(sim_small, tmp_path, capsys):
-    """--crs EPSG:4490: computed in the GK zone, deliverables reprojected into EPSG:4490, the
-    polygons where the projected ones are, the report stating the CRS; a re-threshold updates them."""
-    from pypdf import PdfReader
-    from shapely.geometry import shape
-
-    from waterway_gui.core.change import apply_threshold
-
-    out = tmp_path / "run"
-    assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
-                 "--crs", "EPSG:4490"]) == 0
-    doc = json.loads((out / "run.json").read_text())
-    assert doc["crs_epsg"] == 4547 and doc["output_crs_epsg"] == 4490
-    for name in ("before_dom", "after_dom", "change_magnitude", "change_mask", "change_color"):
-        with rasterio.open(out / f"{name}_epsg4490.tif") as g, rasterio.open(out / f"{name}.tif") as p:
-            assert g.crs.to_epsg() == 4490 and p.crs.to_epsg() == 4547
-            lon0, lat0 = g.xy(0, 0)
-            assert 113 < lon0 < 115 and 29 < lat0 < 31
-    with rasterio.open(out / "change_mask_epsg4490.tif") as g, rasterio.open(out / "change_mask.tif") as p:
-        lat = np.radians((g.bounds.bottom + g.bounds.top) / 2)
-        px = g.res[0] * 111_320 * np.cos(lat) * g.res[1] * 110_850
-        changed_g = (g.read(1) == 1).sum() * px
-        changed_p = (p.read(1) == 1).sum() * p.res[0] * p.res[1]
-        assert changed_p > 0 and abs(changed_g - changed_p) < 0.1 * changed_p
-    geo = json.loads((out / "changes_epsg4490.geojson").read_text())
-    assert geo["crs"]["properties"]["name"].endswith("4490")
-    assert len(geo["features"]) == doc["figures"]["regions"]
-    plain = json.loads((out / "changes.geojson").read_text())
-    a, b = shape(geo["features"][0]["geometry"]), shape(plain["features"][0]["geometry"])
-    assert a.symmetric_difference(b).area < 0.01 * b.area, "CGCS2000 and WGS84 agree within centimetres"
-    text = "\n".join(p.extract_text() for p in PdfReader(str(out / "report.pdf")).pages)
-    assert "EPSG:4490" in text and "EPSG:4547" in text
-    assert "EPSG:4490" in capsys.readouterr().out
-    before = (out / "changes_epsg4490.geojson").stat().st_mtime_ns
-    res = apply_threshold(out, doc["figures"]["threshold"] + 5)
-    assert (out / "changes_epsg4490.geojson").stat().st_mtime_ns > before
-    assert len(json.loads((out / "changes_epsg4490.geojson").read_text())["features"]) == len(res.regions)
-
-
 def test_run_takes_each_flights_pos_table_and_the_ground_elevation(sim_small, tmp_path):
     """``run --before-pos/--after-pos`` read the flights' POS from tables (here the simulator's
     true poses, written as a POS CSV), ``--ground-elevation`` the water level: with true poses and

@@ -23,6 +23,7 @@ from .cli_args import (
     OneLineParser,
     _progress,
     check_paths,
+    configure_output,
     image_scale,
     overlap_fraction,
     positive_float,
@@ -108,6 +109,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_step_parsers(sub)
     add_report_parser(sub)
+    for parser, default in ((p, None), *((s, argparse.SUPPRESS) for s in sub.choices.values())):
+        # Before or after the command's name; a command's own default never overrides the main one.
+        parser.add_argument("-q", "--quiet", action="store_true", default=default or False,
+                            help="no progress lines (warnings and errors still)")
+        parser.add_argument("-v", "--verbose", action="count", default=default or 0,
+                            help="say which steps are reused and finished (-vv: more)")
     return p
 
 
@@ -136,6 +143,7 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 
 def _run(args: argparse.Namespace) -> int:
+    configure_output(args.quiet, args.verbose)
     check_paths(args)
     return int(args.func(args) or 0)
 

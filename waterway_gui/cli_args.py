@@ -35,20 +35,92 @@ def say(line: str) -> None:
     print(text if len(text) <= 2000 else text[:2000] + " ...", file=sys.stderr, flush=True)
 
 
-def _terminal_progress(step: str, fraction: float, message: str) -> None:
-    global _bar_open
-    if not sys.stderr.isatty():
-        return
-    bar = "#" * int(30 * fraction)
-    sys.stderr.write(f"\r{step[:14]:<14} [{bar:<30}] {100 * fraction:5.1f}% {message[:40]:<40}")
-    if fraction >= 1.0:
-        sys.stderr.write("\n")
-    _bar_open = fraction < 1.0
-    sys.stderr.flush()
+def _eta(seconds: float | None) -> str:
+    if seconds is None or not math.isfinite(seconds):
+        return ""
+    m, s = divmod(int(round(seconds)), 60)
+    return f"ETA {m // 60:d}:{m % 60:02d}:{s:02d}" if m >= 60 else f"ETA {m:d}:{s:02d}"
+
+
+class ProgressPrinter:
+    """Progress on stderr: a bar with the step's ETA on a terminal; elsewhere (a log file, CI,
+    nohup) plain time-stamped lines, at most every ``interval_s`` and when a step ends, for the
+    steps that last more than ``quiet_start_s``; nothing when quiet."""
+
+    def __init__(self, quiet: bool = False, interval_s: float = 10.0, tty: bool | None = None,
+                 quiet_start_s: float = 1.0) -> None:
+        self.quiet = quiet
+        self.interval_s = interval_s
+        self.quiet_start_s = quiet_start_s
+        self.tty = tty
+        self._step = None
+        self._t0 = 0.0
+        self._last_line = 0.0
+
+    def _eta_s(self, now: float, fraction: float) -> float | None:
+        elapsed = now - self._t0
+        return elapsed * (1 - fraction) / fraction if fraction > 0.02 and elapsed > 1.0 else None
+
+    def __call__(self, step: str, fraction: float, message: str) -> None:
+        global _bar_open
+        if self.quiet:
+            return
+        now = time.monotonic()
+        started = step != self._step
+        if started:
+            self._step, self._t0 = step, now
+        eta = _eta(self._eta_s(now, fraction)) if fraction < 1.0 else ""
+        tty = sys.stderr.isatty() if self.tty is None else self.tty
+        if tty:
+            bar = "#" * int(30 * fraction)
+            sys.stderr.write(f"\r{step[:14]:<14} [{bar:<30}] {100 * fraction:5.1f}% {eta:<12} {message[:34]:<34}")
+            if fraction >= 1.0:
+                sys.stderr.write("\n")
+            _bar_open = fraction < 1.0
+            sys.stderr.flush()
+        elif now - self._t0 >= self.quiet_start_s and (
+                fraction >= 1.0 or now - self._last_line >= self.interval_s):
+            # A step shorter than quiet_start_s prints nothing: a log shows the work that takes time.
+            self._last_line = now
+            stamp = time.strftime("%H:%M:%S")
+            where = f"{step}: " if step else ""
+            print(f"{stamp} {where}{100 * fraction:3.0f}% {message}" + (f" ({eta})" if eta else ""),
+                  file=sys.stderr, flush=True)
+
+
+PRINTER = ProgressPrinter()
+
+
+def configure_output(quiet: bool = False, verbose: int = 0) -> None:
+    """-q: no progress and no information lines (warnings and errors still); -v: the core's
+    information (steps reused, finished); -vv: debugging detail."""
+    import logging
+
+    PRINTER.quiet = quiet
+    level = logging.WARNING if quiet else (logging.DEBUG if verbose > 1 else logging.INFO)
+    root = logging.getLogger("waterway_gui")
+    root.setLevel(level)
+    if not any(getattr(h, "waterway_cli", False) for h in root.handlers):
+        handler = logging.StreamHandler(_SayStream())
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        handler.waterway_cli = True
+        root.addHandler(handler)
+        root.propagate = False
+
+
+class _SayStream:
+    """A stream for logging that writes through :func:`say` (a progress bar is ended first)."""
+
+    def write(self, text: str) -> None:
+        if text.strip():
+            say(text)
+
+    def flush(self) -> None:
+        return None
 
 
 def _progress() -> Progress:
-    return Progress(_terminal_progress)
+    return Progress(PRINTER)
 
 
 def _number(text: str) -> float:
@@ -402,36 +474,11 @@ def check_run_folder(run_dir: str | Path, review: str | Path | None = None) -> N
         _check_region_polygons(folder.changes_geojson)
 
 
-# --- survey geometry: frames that cannot be mapped are bad input, not a crash later ---
-
-def check_geometry(survey, poses, ground) -> None:
-    """Every camera is above the ground and looks at it; raises :class:`SurveyError` naming the
-    frames otherwise (a ground elevation above the flight, a frame aimed at the horizon)."""
-    import numpy as np
-
-    from .core.errors import SurveyError
-    from .core.ortho import native_gsd
-
-    z = float(getattr(ground, "z", survey.ground_z))
-    names = [x.name for x in survey.exposures]
-    low = [n for n, p in zip(names, poses) if not p.C[2] > z]
-    if low:
-        raise SurveyError(f"{len(low)} of {len(names)} cameras at or below the ground elevation {z:.1f} m "
-                          f"({', '.join(low[:3])}): check --ground-elevation, the DEM and the altitudes",
-                          survey.folder)
-    with np.errstate(all="ignore"):
-        blind = [x for x, p in zip(survey.exposures, poses)
-                 if not np.isfinite(native_gsd(p, survey.camera, ground))]
-    if blind:
-        shown = ", ".join(f"{x.name} (pitch {x.pitch:.1f} deg)" for x in blind[:3])
-        raise SurveyError(f"{len(blind)} frame(s) whose optical axis does not reach the ground: {shown}; "
-                          "only downward-looking frames can be mapped", survey.folder)
-
-
 def check_survey_folder(folder: str | Path, crs: str | None = None, pos: str | None = None,
                         ground: float | None = None) -> None:
     """Read a survey (metadata, or the POS table given) and check its geometry. Its warnings are
     shown only when it fails: otherwise the step that reads it again shows them."""
+    from .core.intake import check_geometry
     from .core.steps import make_ground
     from .core.survey import read_survey
 

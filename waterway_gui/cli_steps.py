@@ -8,7 +8,6 @@ from pathlib import Path
 
 from .cli_args import (
     THRESHOLD_METHODS,
-    check_geometry,
     check_survey_folder,
     epsg_arg,
     finite_float,
@@ -20,6 +19,8 @@ from .cli_args import (
     threshold_arg,
     weights_arg,
 )
+from .core.errors import InputError
+from .core.intake import check_geometry
 from .core.refine import DATUM_HELP, DATUMS
 from .core.runfolder import RunFolder
 
@@ -158,10 +159,11 @@ def cmd_detect(args: argparse.Namespace) -> int:
 def _run_config(args, before, after):
     from .core.pipeline import RunConfig
 
-    return RunConfig(before=str(before), after=str(after), out=str(args.out), refine=args.refine, datum=args.datum,
+    return RunConfig(before=str(before), after=str(after) if after is not None else None, out=str(args.out), refine=args.refine, datum=args.datum,
                      gsd=args.gsd, dem=args.dem, ground_elevation=getattr(args, "ground_elevation", None),
                      before_pos=getattr(args, "before_pos", None), after_pos=getattr(args, "after_pos", None),
-                     change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs))
+                     change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs),
+                     resume=not getattr(args, "force", False))
 
 
 def _print_run(doc: dict, out) -> None:
@@ -169,6 +171,8 @@ def _print_run(doc: dict, out) -> None:
 
     f = doc["figures"]
     for name in ("before", "after"):
+        if f"{name}_seam_raw" not in f:
+            continue
         s = f[f"{name}_seam_raw"]
         med = "n/a" if s["median_px"] is None else f"{s['median_px']:.2f}"
         p95 = "n/a" if s["p95_px"] is None else f"{s['p95_px']:.2f}"
@@ -183,21 +187,30 @@ def _print_run(doc: dict, out) -> None:
         print(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
         for r in reps[:20]:
             print(f"  {r['image']}: {r['problem']} -> {r['action']}")
-    print(f"co-registration shift {f['coreg_shift_px'][0]:+.2f},{f['coreg_shift_px'][1]:+.2f} px, residual "
-          f"{'n/a' if f['coreg_residual_px'] is None else format(f['coreg_residual_px'], '.2f')} px; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
-          f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
+    if "coreg_shift_px" in f:
+        _print_detection(f)
     run = RunFolder(out)
-    names = [p.name for p in run.rasters() + [run.changes_geojson, run.changes_csv, run.report_pdf, run.run_json]]
+    names = [p.name for p in run.rasters() + [run.changes_geojson, run.changes_csv, run.report_pdf, run.run_json]
+             if p.exists()]
     print(f"outputs in {out} (EPSG:{doc['crs_epsg']}): {' '.join(names)}")
     if doc.get("deliverables"):
         print(f"in the output CRS EPSG:{doc['output_crs_epsg']}: {' '.join(doc['deliverables'])}")
+
+
+def _print_detection(f: dict) -> None:
+    print(f"co-registration shift {f['coreg_shift_px'][0]:+.2f},{f['coreg_shift_px'][1]:+.2f} px, residual "
+          f"{'n/a' if f['coreg_residual_px'] is None else format(f['coreg_residual_px'], '.2f')} px; threshold {f['threshold']:.2f} ({f['threshold_method']}); "
+          f"{f['regions']} changed regions, {f['changed_area_m2']:.1f} m2")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .core.pipeline import run_pipeline
 
     for folder, pos in ((args.before, args.before_pos), (args.after, args.after_pos)):
-        check_survey_folder(folder, args.crs, pos, args.ground_elevation)
+        if folder is not None:
+            check_survey_folder(folder, args.crs, pos, args.ground_elevation)
+    if args.after is None and args.after_pos:
+        raise InputError("--after-pos given without an after survey", args.after_pos)
     doc = run_pipeline(_run_config(args, args.before, args.after), _progress())
     _print_run(doc, args.out)
     return 0
@@ -285,7 +298,8 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s = sub.add_parser(name, help=hlp)
         if name == "run":
             s.add_argument("before")
-            s.add_argument("after")
+            s.add_argument("after", nargs="?", help="the later flight (without it: the before flight's DOM, "
+                                                    "seams and survey report, no change detection)")
             s.add_argument("--out", required=True)
             s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
             s.add_argument("--ground-elevation", type=finite_float,
@@ -301,6 +315,8 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s.add_argument("--gsd", type=positive_float)
         s.add_argument("--title", help="waterway / reach name for the report")
         s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)
+        s.add_argument("--force", action="store_true",
+                       help="rerun every step (by default a step already done with the same inputs is reused)")
         _add_detect_options(s)
         s.set_defaults(func=func)
 

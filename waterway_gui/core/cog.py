@@ -147,15 +147,15 @@ def convert_here_argv(argv: list[str]) -> None:
 
 
 def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None) -> Path:
-    """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) in a child process, atomically;
-    ``check`` (a cancellation check) is polled meanwhile."""
+    """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) atomically, in a child process
+    unless it is small; ``check`` (a cancellation check) is polled meanwhile."""
     dst = Path(dst)
     if Path(src) == dst and is_finished(dst, spec):
         return dst
     with atomic_path(dst) as tmp:
         try:
-            overviews.run_child("cog", [str(src), str(tmp), spec.to_json()], dst,
-                                "writing the Cloud-Optimized GeoTIFF", check)
+            overviews.run_job_for("cog", [str(src), str(tmp), spec.to_json()], src, dst,
+                                  "writing the Cloud-Optimized GeoTIFF", check)
         finally:
             # What a killed (cancelled) child leaves: its VRT and the driver's overview files.
             for suffix in (".vrt", ".ovr.tmp", ".msk.ovr.tmp"):

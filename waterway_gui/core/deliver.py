@@ -224,5 +224,11 @@ def export_deliverables(run_dir: str | Path, to: str | Path | None = None,
         with atomic_path(out.report_pdf) as tmp:
             shutil.copyfile(folder.report_pdf, tmp)
         written.append(out.report_pdf)
+    from .qgis_project import write_qgis_project
+
+    project = write_qgis_project(out.root, (run.get("parameters") or {}).get("title"))
+    if project is not None:
+        written += [project] + [p.with_suffix(".qml") for p in (out.changes_reviewed_geojson,)
+                                if p.with_suffix(".qml").exists()]
     progress.update(1.0, f"{len(written)} file(s) exported to {out.root}")
     return written

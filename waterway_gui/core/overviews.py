@@ -16,11 +16,15 @@ from collections.abc import Callable
 from pathlib import Path
 
 import rasterio
+import rasterio.errors
 from rasterio.enums import Resampling
 
 from .errors import MosaicError
 
 CHILD_FLAG = "--waterway-build-overviews"
+# Below this size a job takes a few tens of milliseconds: done in this process, since starting
+# a child interpreter (about half a second) would cost far more than the lock is held.
+IN_PROCESS_MAX_PX = 4_000_000
 
 
 def build_here(path: str | Path, levels: list[int]) -> None:
@@ -43,6 +47,32 @@ def _cog_job(args: list[str]) -> None:
 
 # The jobs a child can be asked for (the first argument after the module or the flag).
 JOBS: dict[str, Callable[[list[str]], None]] = {"overviews": _overviews_job, "cog": _cog_job}
+
+
+def _pixels(path: str | Path) -> int | None:
+    try:
+        with rasterio.open(path) as ds:
+            return ds.width * ds.height
+    except (rasterio.errors.RasterioError, OSError):
+        return None
+
+
+def run_job_for(job: str, args: list[str], source: str | Path, path: str | Path, what: str,
+                check=None) -> None:
+    """Run ``job`` on the raster ``source``: in this process when it is small, else in a child
+    process (:func:`run_child`). A failure raises :class:`MosaicError` naming ``path``."""
+    px = _pixels(source)
+    if px is None or px > IN_PROCESS_MAX_PX:
+        run_child(job, args, path, what, check)
+        return
+    if check is not None:
+        check()
+    try:
+        JOBS[job]([str(a) for a in args])
+    except (rasterio.errors.RasterioError, OSError, ValueError) as exc:
+        raise MosaicError(f"{what} failed ({exc})", path) from exc
+    if check is not None:
+        check()
 
 
 def run_child(job: str, args: list[str], path: str | Path, what: str, check=None) -> None:
@@ -72,9 +102,10 @@ def run_child(job: str, args: list[str], path: str | Path, what: str, check=None
 
 
 def build(path: str | Path, levels: list[int], check=None) -> None:
-    """Build overviews in a child process; ``check`` (a cancellation check) is polled meanwhile."""
+    """Build overviews (in a child process unless the raster is small); ``check`` (a
+    cancellation check) is polled meanwhile."""
     if levels:
-        run_child("overviews", [str(path)] + [str(v) for v in levels], path, "building overviews", check)
+        run_job_for("overviews", [str(path)] + [str(v) for v in levels], path, path, "building overviews", check)
 
 
 def run_job(argv: list[str]) -> None:

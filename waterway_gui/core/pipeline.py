@@ -4,7 +4,9 @@ rerun alone; a step whose outputs exist is skipped on resume."""
 
 from __future__ import annotations
 
+import datetime as dt
 import json
+import logging
 import os
 import time
 from dataclasses import asdict, dataclass, field, replace
@@ -25,6 +27,7 @@ from .steps import make_ground, survey_mosaic
 from .survey import read_survey
 
 REFINE_METHODS = ("ekf-rts", "ekf", "ba", "none")
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -32,7 +35,7 @@ class RunConfig:
     """Everything a run needs; stored in ``run.json``."""
 
     before: str
-    after: str
+    after: str | None   # None: a single flight (its DOM, seams and survey report; no detection)
     out: str
     refine: str = "ekf-rts"
     datum: str = "gnss"         # block rotation/scale after refinement (refine.DATUMS)
@@ -50,6 +53,11 @@ class RunConfig:
 STEPS = ("refine", "dom", "detect", "report")
 RUN_SCHEMA_VERSION = 2   # 2: check figures, absolute and relative survey paths
 EPOCHS = ("before", "after")
+
+
+def epochs_of(cfg: RunConfig) -> tuple[str, ...]:
+    """The epochs a run has: both, or the before flight alone."""
+    return EPOCHS if cfg.after else EPOCHS[:1]
 
 
 def _file_key(path: str | None) -> list | None:
@@ -102,6 +110,8 @@ def _done(out: Path, cfg: RunConfig, step: str) -> dict | None:
 def _finish(out: Path, cfg: RunConfig, step: str, doc: dict) -> dict:
     """Record ``step`` as done; written last, after all the step's outputs."""
     doc["key"] = _step_key(cfg, step)
+    doc["finished"] = dt.datetime.now().astimezone().isoformat(timespec="seconds")
+    log.info("step %s finished", step)
     write_text_atomic(RunFolder(out).step_doc(step), json.dumps(doc, indent=1, default=str))
     return doc
 
@@ -122,7 +132,7 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
     run = RunFolder(out)
     figures: dict = {}
     timings: dict = {}
-    for name in EPOCHS:
+    for name in epochs_of(cfg):
         t0 = time.perf_counter()
         progress.for_step(f"read {name}").update(0.0, f"reading the {name} survey", force=True)
         s, _, ground = _read(cfg, name)
@@ -135,11 +145,11 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
 
 
 def step_dom(cfg: RunConfig, progress: Progress) -> dict:
-    """Both DOMs on one grid from the refined POS."""
+    """The DOMs of the run's epochs on one grid, from the refined POS."""
     out = Path(cfg.out)
     run = RunFolder(out)
     data = {}
-    for name in EPOCHS:
+    for name in epochs_of(cfg):
         pos = run.pos_refined(name)
         data[name] = _read(cfg, name, pos if pos.exists() else None)
     sb, pb, gb = data["before"]
@@ -164,6 +174,8 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
 
 def step_detect(cfg: RunConfig, progress: Progress) -> dict:
     """Change detection between the two DOMs."""
+    if not cfg.after:
+        raise InputError("change detection needs an after survey: add one to the run", cfg.out)
     out = Path(cfg.out)
     t0 = time.perf_counter()
     run = RunFolder(out)
@@ -185,12 +197,11 @@ STEP_FUNCS = {"refine": step_refine, "dom": step_dom, "detect": step_detect}
 def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
                  steps: tuple[str, ...] = STEPS) -> dict:
     """Run the steps (skipping those already done with the same parameters); returns run.json."""
-    from .. import __version__
-
     progress = progress or Progress()
     # Survey paths are stored absolute (a run folder opened from elsewhere still finds them)
     # and relative to the run folder (a project moved as a whole still finds them).
-    cfg = replace(cfg, before=str(Path(cfg.before).resolve()), after=str(Path(cfg.after).resolve()),
+    cfg = replace(cfg, before=str(Path(cfg.before).resolve()),
+                  after=str(Path(cfg.after).resolve()) if cfg.after else None,
                   before_pos=str(Path(cfg.before_pos).resolve()) if cfg.before_pos else None,
                   after_pos=str(Path(cfg.after_pos).resolve()) if cfg.after_pos else None)
     out = Path(cfg.out)
@@ -200,13 +211,27 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder: give a run folder", out)
     out.mkdir(parents=True, exist_ok=True)
+    with RunFolder(out).lock():
+        return _run_steps(cfg, out, progress, steps)
+
+
+def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, ...]) -> dict:
+    """The steps of :func:`run_pipeline`, with the run folder locked."""
+    from .. import __version__
+
     docs = {}
     rerun = False
+    if not cfg.after:
+        steps = tuple(s for s in steps if s != "detect")
+        _refuse_pair_folder(out)
     for step in STEPS[:3]:
         if step in steps:
             # A step after one that was recomputed is recomputed too: its inputs changed.
             done = None if rerun else _done(out, cfg, step)
             rerun = rerun or done is None
+            if done is not None:
+                log.info("reusing step %s (finished %s with the same inputs and parameters; --force reruns it)",
+                         step, _finished(out, step, done))
             docs[step] = done or STEP_FUNCS[step](cfg, progress)
         elif (doc := _step_doc(out, step)) is not None:
             docs[step] = doc
@@ -218,7 +243,7 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
     work_epsg = dom.get("crs_epsg", figures.get("before_crs_epsg"))
     doc = {"schema_version": RUN_SCHEMA_VERSION, "software": f"waterway-inspector {__version__}",
            "parameters": _jsonable(asdict(cfg)),
-           "surveys_relative": {e: os.path.relpath(getattr(cfg, e), out.resolve()) for e in EPOCHS},
+           "surveys_relative": {e: os.path.relpath(getattr(cfg, e), out.resolve()) for e in epochs_of(cfg)},
            "crs_epsg": work_epsg, "output_crs_epsg": cfg.crs_epsg or work_epsg, "gsd": dom.get("gsd"),
            "grid": dom.get("grid"), "timings_s": timings, "figures": figures}
     if cfg.crs_epsg in GEOGRAPHIC_OUTPUTS and ({"dom", "detect"} & set(steps)):
@@ -230,7 +255,11 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
         doc["timings_s"]["export"] = time.perf_counter() - t0
     run = RunFolder(out)
     run.save_run(doc)
-    if "report" in steps and run.change_color.exists():
+    if run.dom("before").exists():
+        from .qgis_project import write_qgis_project
+
+        write_qgis_project(out, cfg.title)
+    if "report" in steps and (run.change_color.exists() or not cfg.after and run.dom("before").exists()):
         from .report import build_report
 
         t0 = time.perf_counter()
@@ -239,6 +268,24 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
         run.save_run(doc)
     progress.for_step("done").update(1.0, "run complete", force=True)
     return doc
+
+
+def _finished(out: Path, step: str, doc: dict) -> str:
+    """When a step finished: its record's time, else (older run folders) the record's mtime."""
+    if doc.get("finished"):
+        return str(doc["finished"])
+    mtime = RunFolder(out).step_doc(step).stat().st_mtime
+    return dt.datetime.fromtimestamp(mtime).astimezone().isoformat(timespec="seconds")
+
+
+def _refuse_pair_folder(out: Path) -> None:
+    """A single flight is not run into the folder of a before/after run: its change outputs
+    would be shown and reported as this run's, and deleting them would lose a user's work."""
+    run = RunFolder(out)
+    pair = [p.name for p in (*run.epoch_outputs("after"), *run.change_outputs()) if p.exists()]
+    if pair:
+        raise InputError(f"holds the outputs of a before/after run ({', '.join(pair[:3])}"
+                         f"{' …' if len(pair) > 3 else ''}): give a single flight its own run folder", out)
 
 
 def _jsonable(d):

@@ -30,6 +30,9 @@ class Project:
     refine: str = "ekf-rts"
     gsd: float | None = None
     dem: str | None = None
+    ground_elevation: float | None = None   # where there is no DEM; None: from the images
+    aoi: str | None = None                  # GeoJSON polygon(s) the change analysis keeps
+    water_mask: str | None = None           # GeoJSON polygon(s) or raster it drops
     change_method: str = "difference"
     threshold: float | str = "auto"
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
@@ -55,7 +58,8 @@ class Project:
         """The detect step's options this project asks for (the rest at their defaults)."""
         return ChangeOptions(method=self.change_method, threshold=self.threshold, weights=tuple(self.weights),
                              min_area_m2=self.min_area_m2, normalize=self.normalize, hysteresis=self.hysteresis,
-                             ignore_shadows=self.ignore_shadows, ignore_vegetation=self.ignore_vegetation)
+                             ignore_shadows=self.ignore_shadows, ignore_vegetation=self.ignore_vegetation,
+                             aoi=_str(self.resolve(self.aoi)), water_mask=_str(self.resolve(self.water_mask)))
 
     def save(self, path: str | Path | None = None) -> Path:
         """Write the project atomically; returns its path."""
@@ -68,6 +72,10 @@ class Project:
         doc["format"] = FORMAT_VERSION
         write_text_atomic(target, json.dumps(doc, indent=1))
         return target
+
+
+def _str(p: Path | None) -> str | None:
+    return None if p is None else str(p)
 
 
 def load_project(path: str | Path) -> Project:

@@ -6,12 +6,19 @@ paths and for run.json instead of joining strings, so a renamed output changes i
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 from .atomic import write_text_atomic
-from .errors import WaterwayError
+from .errors import InputError, WaterwayError
+
+# What an interrupted write leaves in the folder (atomic.temp_file's names and GDAL's sidecars).
+TEMP_PATTERNS = (".*.partial", ".*.partial.*")
 
 EPOCHS = ("before", "after")
 
@@ -115,11 +122,73 @@ class RunFolder:
         return path.with_name(f"{path.stem}_epsg{epsg}{path.suffix}")
 
     def rasters(self) -> list[Path]:
-        """The rasters a finished run delivers, in the order a user reads them."""
+        """The rasters a finished run delivers, in the order a user reads them (a single-flight
+        run: its DOM alone)."""
+        if not self.dom("after").exists() and self.dom("before").exists():
+            return [self.dom("before")]
         out = [self.dom("before"), self.dom("after")]
         if self.after_dom_coreg.exists():
             out.append(self.after_dom_coreg)
         return out + [self.change_magnitude, self.change_mask, self.change_color]
+
+    def epoch_outputs(self, epoch: str) -> list[Path]:
+        """Every file the refine and DOM steps write for ``epoch``."""
+        return [self.pos_refined(epoch), self.residuals(epoch), self.ties(epoch), self.dom(epoch),
+                self.footprints(epoch)]
+
+    def change_outputs(self) -> list[Path]:
+        """Every file the detect step writes (rasters, their attribute tables, regions)."""
+        rasters = [self.after_dom_coreg, self.change_magnitude, self.change_mask, self.change_color]
+        return rasters + [self.raster_attributes(r) for r in rasters] + [
+            self.change_legend, self.changes_geojson, self.changes_csv]
+
+    @property
+    def qgis_project(self) -> Path:
+        """The QGIS project of the run (relative paths: moves with the folder)."""
+        return self.root / "inspection.qgs"
+
+    @property
+    def region_style(self) -> Path:
+        """The QGIS style QGIS loads with ``changes.geojson`` (same base name)."""
+        return self.root / "changes.qml"
+
+    @property
+    def lock_file(self) -> Path:
+        """Held by the process that is running steps in this folder (its PID inside)."""
+        return self.root / ".run.lock"
+
+    def stale_temporaries(self) -> list[Path]:
+        """Temporary files a killed run left behind (never the outputs themselves)."""
+        found: set[Path] = set()
+        for pattern in TEMP_PATTERNS:
+            found.update(p for p in self.root.glob(pattern) if p.is_file())
+        return sorted(found)
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """One writer at a time: a second run into this folder while the first is alive is
+        refused; the lock and the temporary files of a run that was killed are cleaned up."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        for _attempt in range(2):
+            try:
+                fd = os.open(self.lock_file, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+            except FileExistsError:
+                pid = _lock_pid(self.lock_file)
+                if pid is not None and pid != os.getpid() and _alive(pid):
+                    raise InputError(f"another run (process {pid}) is writing this run folder; wait for it "
+                                     f"to end, or delete {self.lock_file.name} if that process is gone",
+                                     self.root) from None
+                self.lock_file.unlink(missing_ok=True)
+                for p in self.stale_temporaries():
+                    p.unlink(missing_ok=True)
+                continue
+            with os.fdopen(fd, "w") as fh:
+                fh.write(str(os.getpid()))
+            break
+        try:
+            yield
+        finally:
+            self.lock_file.unlink(missing_ok=True)
 
     def load_run(self) -> dict:
         """run.json as a dict; a clear error when it is missing, unreadable or not an object."""
@@ -141,3 +210,28 @@ class RunFolder:
     def save_run(self, doc: dict) -> None:
         """Write run.json atomically."""
         write_text_atomic(self.run_json, json.dumps(doc, indent=1, default=str))
+
+
+def _lock_pid(path: Path) -> int | None:
+    try:
+        return int(path.read_text().strip())
+    except (OSError, ValueError):
+        return None
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists (Windows: OpenProcess; elsewhere: signal 0)."""
+    if sys.platform == "win32":
+        import ctypes
+
+        handle = ctypes.windll.kernel32.OpenProcess(0x1000, False, pid)  # PROCESS_QUERY_LIMITED_INFORMATION
+        if handle:
+            ctypes.windll.kernel32.CloseHandle(handle)
+        return bool(handle)
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

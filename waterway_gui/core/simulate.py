@@ -84,6 +84,7 @@ class SimConfig:
     river_fraction: float | None = None   # river width as a fraction of the scene width
     texture: str | None = None     # real-imagery recipe (realscene.RECIPES) instead of synthetic
     texture_dir: str | None = None  # real data root holding the recipe's images
+    after_epoch: bool = True       # False: the before flight alone (the same frames, half the time)
 
 
 def plan_flight(cfg: SimConfig, camera: Camera, shift: tuple[float, float] = (0.0, 0.0)):
@@ -341,7 +342,7 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
     summary: dict = {"crs_epsg": crs.epsg, "camera": asdict(camera), "epochs": {},
                      "config": asdict(cfg)}
     masks = []
-    for epoch, name in enumerate(("before", "after")):
+    for epoch, name in enumerate(("before", "after") if cfg.after_epoch else ("before",)):
         progress.update(0.02 + 0.48 * epoch, f"building the {name} scene")
         cls, elev, changes = land_cover(layout, cell, np.random.default_rng(cfg.seed), epoch)
         gain = (1.0, 1.0, 1.0) if epoch == 0 else (0.86, 0.92, 1.06)
@@ -418,8 +419,9 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
         summary["epochs"][name] = {"folder": str(folder), "frames": len(records),
                                    "changes": [{**c, "e": origin_e + c["x"], "n": origin_n + c["y"]}
                                                for c in changes]}
-    changed = (masks[0] != masks[1]).astype(np.uint8)
-    _write_geotiff(truth / "change_mask.tif", changed[None], scene.transform, crs.epsg)
+    if len(masks) == 2:
+        changed = (masks[0] != masks[1]).astype(np.uint8)
+        _write_geotiff(truth / "change_mask.tif", changed[None], scene.transform, crs.epsg)
     summary.update({"cell": cell, "ground_z": cfg.ground_z, "scene_origin": [origin_e, origin_n + height_m]})
     (truth / "scene.json").write_text(json.dumps(summary, indent=1, default=str))
     progress.update(1.0, "simulation done")

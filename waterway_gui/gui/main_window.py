@@ -3,7 +3,6 @@ runs in a :class:`Worker` and the window never blocks."""
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -26,13 +25,15 @@ from .. import __version__
 from ..core.change import apply_threshold
 from ..core.check import check_line
 from ..core.geodesy import WorkingCRS
+from ..core.intake import default_run_folder
 from ..core.pipeline import RunConfig, run_pipeline
 from ..core.project import Project, load_project
 from ..core.runfolder import RunFolder
 from .mapview import MapView
+from .new_inspection import NewInspectionDialog, project_file_for
 from .panes import ChangePane, FlightPathPane, LayersPane, LogPane, ResidualPane, quick_figures
 from .rundata import MAX_DISPLAY, RunData, load_regions, load_run, read_view
-from .worker import Worker
+from .worker import LogForwarder, Worker
 
 ORG, APP = "WaterwayInspector", "Waterway Inspector"
 
@@ -142,6 +143,10 @@ class MainWindow(QMainWindow):
         self._build_status()
         self._build_actions()
         self._connect()
+        self.setAcceptDrops(True)
+        self.core_log = LogForwarder(self)
+        self.core_log.line.connect(self.log.log)
+        self.core_log.attach()
         geom, state = self.settings.value("geometry"), self.settings.value("windowState")
         self._restored = state is not None
         if geom is not None:
@@ -190,7 +195,8 @@ class MainWindow(QMainWindow):
     def _build_actions(self) -> None:
         mb = self.menuBar()
         f = mb.addMenu(self.tr("&File"))
-        self.act_new = self._action(f, self.tr("&New project"), self.new_project, QKeySequence.New)
+        self.act_new = self._action(f, self.tr("&New inspection…"), self.new_inspection, QKeySequence.New,
+                                    self.tr("Pick the flights, check them, choose the options and run"))
         self.act_open = self._action(f, self.tr("&Open project…"), self.open_project_dialog, QKeySequence.Open)
         self.act_save = self._action(f, self.tr("&Save project"), self.save_project, QKeySequence.Save)
         f.addSeparator()
@@ -212,6 +218,7 @@ class MainWindow(QMainWindow):
         self.act_cancel = self._action(p, self.tr("&Cancel"), self.cancel, "Esc")
         p.addSeparator()
         self.act_crs = self._action(p, self.tr("Output C&RS..."), self.choose_crs)
+        self._action(p, self.tr("Reviewer &name…"), self.set_reviewer)
         v = mb.addMenu(self.tr("&View"))
         for dock in self.docks.values():
             v.addAction(dock.toggleViewAction())
@@ -253,6 +260,56 @@ class MainWindow(QMainWindow):
         self.project = Project()
         self.data = None
         self.setWindowTitle(self.app_name)
+
+    def new_inspection(self) -> NewInspectionDialog:
+        """Open the New inspection dialog (window-modal, not blocking); Run starts the inspection."""
+        dlg = NewInspectionDialog(None, self.settings, self)
+        dlg.accepted.connect(lambda: self.start_inspection(dlg.project()))
+        self._new_dialog = dlg
+        dlg.open()
+        return dlg
+
+    def start_inspection(self, project: Project) -> None:
+        """Save the new inspection's project file in its run folder and run every step (a single
+        flight: its DOM, seams and report)."""
+        try:
+            Path(project.run_dir).mkdir(parents=True, exist_ok=True)
+            self._remember(project.save(project_file_for(project.run_dir, project.name)))
+        except OSError as exc:
+            self.error(self.tr("cannot write to the output folder: {0}").format(exc))
+            return
+        self.project = project
+        self.data = None
+        self.setWindowTitle(f"{project.name} — {self.app_name}")
+        self.log.log(f"new inspection {project.name!r}: before {project.before}, "
+                     f"after {project.after or '(none yet)'}, outputs in {project.run_dir}")
+        self.run_steps(("refine", "dom", "detect", "report"))
+
+    def dragEnterEvent(self, ev) -> None:
+        if ev.mimeData().hasUrls() and all(u.isLocalFile() for u in ev.mimeData().urls()):
+            ev.acceptProposedAction()
+
+    def dropEvent(self, ev) -> None:
+        paths = [Path(u.toLocalFile()) for u in ev.mimeData().urls() if u.isLocalFile()]
+        if paths:
+            ev.acceptProposedAction()
+            self.open_dropped(paths)
+
+    def open_dropped(self, paths: list[Path]) -> None:
+        """A project file or run folder dropped on the window opens; one or two image folders
+        start a New inspection with them as the before (and after) flight."""
+        first = paths[0]
+        if first.suffix == ".wwi" or RunFolder(first).run_json.exists():
+            self.open_path(first)
+            return
+        folders = [p for p in paths if p.is_dir()][:2]
+        if not folders:
+            self.error(self.tr("Drop a project file, a run folder or the image folders of a flight."))
+            return
+        dlg = self.new_inspection()
+        for epoch, folder in zip(("before", "after"), folders):
+            dlg.folders[epoch].edit.setText(str(folder))
+            dlg.inspect(epoch)
 
     def open_project_dialog(self) -> None:
         path, _ = QFileDialog.getOpenFileName(self, self.tr("Open project"), "", self.tr("Projects (*.wwi)"))
@@ -310,6 +367,30 @@ class MainWindow(QMainWindow):
         if path:
             setattr(self.project, epoch, path)
             self.log.log(f"{epoch} survey: {path}")
+
+    def reviewer(self) -> str:
+        """Who signs review edits: the name set in the settings, else the login name (getpass
+        works on Windows too, where $USER is not set)."""
+        name = self.settings.value("reviewer") or ""
+        if not name:
+            import getpass
+
+            try:
+                name = getpass.getuser()
+            except (OSError, KeyError, ImportError):   # no login name in this environment
+                name = ""
+        return str(name)
+
+    def set_reviewer(self, _checked: bool = False, name: str | None = None) -> None:
+        """Settings → Reviewer name (stored with QSettings)."""
+        if name is None:
+            from PySide6.QtWidgets import QInputDialog
+
+            name, ok = QInputDialog.getText(self, self.tr("Reviewer name"),
+                                            self.tr("Name recorded with every review edit:"), text=self.reviewer())
+            if not ok:
+                return
+        self.settings.setValue("reviewer", name.strip())
 
     # -- work -------------------------------------------------------------------------------------
     def busy(self) -> bool:
@@ -382,14 +463,17 @@ class MainWindow(QMainWindow):
         self._last_error = box
 
     def run_config(self) -> RunConfig:
+        """The run the project asks for (a single flight when it has no after survey)."""
         p = self.project
-        if not (p.before and p.after):
-            raise ValueError(self.tr("Add the before and the after survey first (File menu)."))
-        run_dir = p.resolve(p.run_dir) if p.run_dir else Path(p.resolve(p.before)).parent / "run"
+        if not p.before:
+            raise ValueError(self.tr("Start a new inspection or add the before survey first (File menu)."))
+        run_dir = p.resolve(p.run_dir) if p.run_dir else default_run_folder(p.resolve(p.before), p.path)
         p.run_dir = str(run_dir)
         change = p.change_options()
-        return RunConfig(before=str(p.resolve(p.before)), after=str(p.resolve(p.after)), out=str(run_dir),
-                         refine=p.refine, gsd=p.gsd, dem=p.dem, change=change, crs_epsg=p.crs_epsg)
+        return RunConfig(before=str(p.resolve(p.before)), after=_str(p.resolve(p.after)), out=str(run_dir),
+                         refine=p.refine, gsd=p.gsd, dem=_str(p.resolve(p.dem)),
+                         ground_elevation=p.ground_elevation, change=change, crs_epsg=p.crs_epsg,
+                         title=p.name if p.name != Project.name else None)
 
     def crs_choices(self) -> list[tuple[int | None, str]]:
         """Output CRS offered: UTM (automatic), CGCS2000 geographic, the CGCS2000 3-degree GK zones."""
@@ -425,8 +509,11 @@ class MainWindow(QMainWindow):
         except ValueError as exc:
             self.error(str(exc))
             return
-        if "detect" in steps:
-            cfg.resume = False
+        if steps == ("detect",) and not cfg.after:
+            self.error(self.tr("Change detection needs an after survey: add it (File menu), then run again."))
+            return
+        if steps == ("detect",):
+            cfg.resume = False   # asked for again: detect even if nothing changed
         self.start("run" if len(steps) > 1 else steps[0],
                    lambda progress: run_pipeline(cfg, progress, steps),
                    lambda _doc: self.load_run_folder(Path(cfg.out)))
@@ -445,6 +532,8 @@ class MainWindow(QMainWindow):
         self.residuals.set_data(data, "before")
         f = data.run.get("figures", {})
         for name in ("before", "after"):
+            if f"{name}_frames" not in f:
+                continue
             c = f.get(f"{name}_seam_check")
             if c:
                 self.log.log(check_line(name, c))
@@ -605,7 +694,7 @@ class MainWindow(QMainWindow):
         c = self.change
         try:
             rev = self.reviews.set(row["geometry"], c.review_class.currentData(), c.review_severity.value(),
-                                   c.review_comment.text(), reviewer=os.environ.get("USER", ""),
+                                   c.review_comment.text(), reviewer=self.reviewer(),
                                    source=row["source"])
         except Exception as exc:  # noqa: BLE001 - shown to the user
             self.error(str(exc))
@@ -626,7 +715,7 @@ class MainWindow(QMainWindow):
         """A drawn polygon becomes a new region; a cut line splits the current region."""
         from ..core.review import ReviewError
 
-        user = os.environ.get("USER", "")
+        user = self.reviewer()
         try:
             if kind == "polygon":
                 new = [self.reviews.add_manual(points, reviewer=user)]
@@ -651,7 +740,7 @@ class MainWindow(QMainWindow):
         rows = {int(r["id"]): r for r in self.review_rows}
         try:
             merged = self.reviews.merge([rows[i]["geometry"] for i in ids if i in rows],
-                                        reviewer=os.environ.get("USER", ""))
+                                        reviewer=self.reviewer())
         except ReviewError as exc:
             self.error(exc.one_line())
             return
@@ -772,11 +861,12 @@ class MainWindow(QMainWindow):
 
     def shortcuts(self) -> None:
         QMessageBox.information(self, self.app_name, self.tr(
-            "F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel<br>"
+            "Ctrl+N new inspection · F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel<br>"
             "Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes<br>"
             "Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)"))
 
     def closeEvent(self, ev) -> None:
+        self.core_log.detach()
         self.settings.setValue("geometry", self.saveGeometry())
         self.settings.setValue("windowState", self.saveState())
         for w in (self.worker, self.threshold_worker):
@@ -784,6 +874,10 @@ class MainWindow(QMainWindow):
                 w.cancel()
                 w.wait(5000)
         super().closeEvent(ev)
+
+
+def _str(p: Path | None) -> str | None:
+    return None if p is None else str(p)
 
 
 def _rect_of(bounds):

@@ -8,7 +8,8 @@ import threading
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QColor
+from PySide6.QtGui import QColor, QGuiApplication
+from PySide6.QtWidgets import QMenu
 from rasterio.enums import Resampling
 
 from ..core.change import colour_lut
@@ -98,6 +99,10 @@ class MapView(pg.GraphicsLayoutWidget):
         self.divider.sigPositionChanged.connect(self.compose)
         self.scene().sigMouseMoved.connect(self._mouse)
         self.scene().sigMouseClicked.connect(self._clicked)
+        # A map's right-click menu, not pyqtgraph's plot menu (Transforms, Downsample, FFT…).
+        self.plot.setMenuEnabled(False)
+        self.vb.setMenuEnabled(False)
+        self.context_actions: list[str] = []
 
     def set_data(self, data: RunData) -> None:
         """Show a run: DOMs, change magnitude and footprints."""
@@ -345,6 +350,12 @@ class MapView(pg.GraphicsLayoutWidget):
         self.sketch_changed.emit(len(self.sketch_points))
 
     def _clicked(self, ev) -> None:
+        if ev.button() == Qt.RightButton and self.sketch_kind is None:
+            if self.plot.sceneBoundingRect().contains(ev.scenePos()):
+                ev.accept()
+                p = self.vb.mapSceneToView(ev.scenePos())
+                self.context_menu(p.x(), p.y()).popup(ev.screenPos().toPoint())
+            return
         if self.sketch_kind is None or ev.button() != Qt.LeftButton:
             return
         if not self.plot.sceneBoundingRect().contains(ev.scenePos()):
@@ -354,6 +365,57 @@ class MapView(pg.GraphicsLayoutWidget):
             return  # handled by mouseDoubleClickEvent
         p = self.vb.mapSceneToView(ev.scenePos())
         self.add_sketch_point(p.x(), p.y())
+
+    def layer_bounds(self) -> dict[str, tuple[float, float, float, float]]:
+        """World rectangles of the layers shown: the DOMs, the change map, the changed regions."""
+        d = self.data
+        out = {}
+        if d is None:
+            return out
+        for key, view in (("before", d.before), ("after", d.after), ("change", d.magnitude)):
+            if view is not None:
+                out[key] = view.bounds
+        keys = ("bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax")
+        boxes = [r for r in d.regions if all(r.get(k) not in (None, "") for k in keys)]
+        if boxes:
+            b = np.array([[float(r[k]) for k in keys] for r in boxes])
+            out["regions"] = (b[:, 0].min(), b[:, 1].min(), b[:, 2].max(), b[:, 3].max())
+        if out:
+            a = np.array(list(out.values()))
+            out["full"] = (a[:, 0].min(), a[:, 1].min(), a[:, 2].max(), a[:, 3].max())
+        return out
+
+    def zoom_to_layer(self, bounds: tuple[float, float, float, float]) -> None:
+        """Show a layer's world rectangle (with a small margin)."""
+        self.vb.setRange(QRectF(bounds[0], bounds[1], bounds[2] - bounds[0], bounds[3] - bounds[1]), padding=0.02)
+
+    def coordinate_text(self, e: float, n: float) -> str:
+        """A clicked point as text for the clipboard: easting, northing in the map CRS, and
+        latitude, longitude (WGS 84)."""
+        from ..core.geodesy import WorkingCRS
+
+        if self.data is None:
+            return f"{e:.2f}, {n:.2f}"
+        lat, lon = WorkingCRS(self.data.epsg).to_geographic(e, n)
+        return f"{e:.2f}, {n:.2f} (EPSG:{self.data.epsg}); {float(lat):.7f}, {float(lon):.7f} (lat, lon)"
+
+    def context_menu(self, e: float, n: float) -> QMenu:
+        """Zoom to a layer or the full extent; copy the coordinate under the cursor."""
+        menu = QMenu(self)
+        names = {"full": self.tr("Zoom to full extent"), "before": self.tr("Zoom to the before DOM"),
+                 "after": self.tr("Zoom to the after DOM"), "change": self.tr("Zoom to the change map"),
+                 "regions": self.tr("Zoom to the changed regions")}
+        bounds = self.layer_bounds()
+        for key in ("full", "before", "after", "change", "regions"):
+            if key in bounds:
+                act = menu.addAction(names[key])
+                act.triggered.connect(lambda _=False, b=bounds[key]: self.zoom_to_layer(b))
+        menu.addSeparator()
+        text = self.coordinate_text(e, n)
+        copy = menu.addAction(self.tr("Copy coordinate") + f"  {e:.1f}, {n:.1f}")
+        copy.triggered.connect(lambda: QGuiApplication.clipboard().setText(text))
+        self.context_actions = [a.text() for a in menu.actions() if a.text()]
+        return menu
 
     def mouseDoubleClickEvent(self, ev) -> None:
         """A double click ends a sketch (Qt turns the second press of a double click into this

@@ -3,11 +3,12 @@ cancellation token; queued signals carry progress, the result or a one-line erro
 
 from __future__ import annotations
 
+import logging
 import traceback
 from collections.abc import Callable
 from typing import Any
 
-from PySide6.QtCore import QThread, Signal
+from PySide6.QtCore import QObject, QThread, Signal
 
 from ..core.errors import Cancelled, WaterwayError
 from ..core.progress import CancelToken, Progress
@@ -46,3 +47,32 @@ class Worker(QThread):
                 self.cancelled.emit()
             else:
                 self.finished_ok.emit(result)
+
+
+class LogForwarder(QObject):
+    """The core's log records (steps reused or finished), from whichever thread, as a queued
+    signal of one line each, for the Log pane."""
+
+    line = Signal(str)
+
+    def __init__(self, parent=None) -> None:
+        super().__init__(parent)
+        self.handler = logging.Handler(logging.INFO)
+        self.handler.emit = self._emit
+        self.logger = logging.getLogger("waterway_gui")
+
+    def _emit(self, record: logging.LogRecord) -> None:
+        try:
+            self.line.emit(record.getMessage())
+        except RuntimeError:   # the window was deleted without closing: stop forwarding
+            self.detach()
+
+    def attach(self) -> None:
+        """Start forwarding (the core logs at INFO and above)."""
+        if self.logger.level in (logging.NOTSET,) or self.logger.level > logging.INFO:
+            self.logger.setLevel(logging.INFO)
+        self.logger.addHandler(self.handler)
+
+    def detach(self) -> None:
+        """Stop forwarding (the window is closing)."""
+        self.logger.removeHandler(self.handler)

@@ -3,292 +3,292 @@
 <context>
     <name>ChangePane</name>
     <message>
-        <location filename="../../gui/panes.py" line="276" />
+        <location filename="../../gui/panes.py" line="284" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="276" />
+        <location filename="../../gui/panes.py" line="284" />
         <source>swipe</source>
         <translation>卷帘</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="277" />
+        <location filename="../../gui/panes.py" line="285" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="277" />
+        <location filename="../../gui/panes.py" line="285" />
         <source>difference</source>
         <translation>差值</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="287" />
+        <location filename="../../gui/panes.py" line="295" />
         <source>Auto</source>
         <translation>自动</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="297" />
+        <location filename="../../gui/panes.py" line="305" />
         <source>Apply weights</source>
         <translation>应用权重</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="306" />
+        <location filename="../../gui/panes.py" line="314" />
         <source>id</source>
         <translation>编号</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="306" />
+        <location filename="../../gui/panes.py" line="314" />
         <source>area m²</source>
         <translation>面积 m²</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="306" />
+        <location filename="../../gui/panes.py" line="314" />
         <source>E</source>
         <translation>东坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="306" />
+        <location filename="../../gui/panes.py" line="314" />
         <source>N</source>
         <translation>北坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="307" />
+        <location filename="../../gui/panes.py" line="315" />
         <source>mean D</source>
         <translation>平均 D</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="307" />
+        <location filename="../../gui/panes.py" line="315" />
         <source>review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="314" />
+        <location filename="../../gui/panes.py" line="322" />
         <source>View</source>
         <translation>视图</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="319" />
+        <location filename="../../gui/panes.py" line="327" />
         <source>Threshold D</source>
         <translation>阈值 D</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="320" />
+        <location filename="../../gui/panes.py" line="328" />
         <source>Band weights</source>
         <translation>波段权重</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="321" />
+        <location filename="../../gui/panes.py" line="337" />
         <source>Changed area</source>
         <translation>变化面积</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="322" />
+        <location filename="../../gui/panes.py" line="338" />
         <source>Regions</source>
         <translation>变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="323" />
+        <location filename="../../gui/panes.py" line="339" />
         <source>Legend</source>
         <translation>图例</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="326" />
+        <location filename="../../gui/panes.py" line="342" />
         <source>Review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="327" />
+        <location filename="../../gui/panes.py" line="343" />
         <source>No region selected.</source>
         <translation>未选择区域。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="328" />
+        <location filename="../../gui/panes.py" line="344" />
         <source>Previous</source>
         <translation>上一个</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="329" />
+        <location filename="../../gui/panes.py" line="345" />
         <source>Next</source>
         <translation>下一个</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="331" />
+        <location filename="../../gui/panes.py" line="347" />
         <source>(unreviewed)</source>
         <translation>（未核查）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="337" />
+        <location filename="../../gui/panes.py" line="353" />
         <source>comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="338" />
+        <location filename="../../gui/panes.py" line="354" />
         <source>Save review</source>
         <translation>保存核查</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="339" />
+        <location filename="../../gui/panes.py" line="355" />
         <source>Draw region</source>
         <translation>手绘区域</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="340" />
+        <location filename="../../gui/panes.py" line="356" />
         <source>Draw a region the detector missed: click its corners on the map, double-click or Enter to finish, Esc to cancel</source>
         <translation>手绘漏检区域：在地图上依次点击其角点，双击或按回车结束，按 Esc 取消</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="342" />
+        <location filename="../../gui/panes.py" line="358" />
         <source>Split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="343" />
+        <location filename="../../gui/panes.py" line="359" />
         <source>Cut the current region in parts along a line drawn across it</source>
         <translation>沿穿过当前区域绘制的线将其拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="344" />
+        <location filename="../../gui/panes.py" line="360" />
         <source>Merge selected</source>
         <translation>合并所选</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="345" />
+        <location filename="../../gui/panes.py" line="361" />
         <source>Merge the regions selected in the table (Ctrl+click) into one</source>
         <translation>将表中所选区域（Ctrl+单击）合并为一个</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="346" />
+        <location filename="../../gui/panes.py" line="362" />
         <source>Delete</source>
         <translation>删除</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="347" />
+        <location filename="../../gui/panes.py" line="363" />
         <source>Undo an edit: delete the current drawn, merged or split region</source>
         <translation>撤销编辑：删除当前手绘、合并或拆分的区域</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="356" />
+        <location filename="../../gui/panes.py" line="372" />
         <source>Class</source>
         <translation>类别</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="357" />
+        <location filename="../../gui/panes.py" line="373" />
         <source>Severity (1-3)</source>
         <translation>严重程度 (1-3)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="358" />
+        <location filename="../../gui/panes.py" line="374" />
         <source>Comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="381" />
+        <location filename="../../gui/panes.py" line="397" />
         <source>erosion</source>
         <translation>冲刷侵蚀</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="381" />
+        <location filename="../../gui/panes.py" line="397" />
         <source>scour</source>
         <translation>淘刷</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="381" />
+        <location filename="../../gui/panes.py" line="397" />
         <source>deposition</source>
         <translation>淤积</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="382" />
+        <location filename="../../gui/panes.py" line="398" />
         <source>rockfall / collapse</source>
         <translation>落石 / 坍塌</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="383" />
+        <location filename="../../gui/panes.py" line="399" />
         <source>revetment or dike damage</source>
         <translation>护岸或丁坝损毁</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="384" />
+        <location filename="../../gui/panes.py" line="400" />
         <source>vegetation</source>
         <translation>植被</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="384" />
+        <location filename="../../gui/panes.py" line="400" />
         <source>water-level effect</source>
         <translation>水位影响</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="385" />
+        <location filename="../../gui/panes.py" line="401" />
         <source>false alarm</source>
         <translation>误报</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="385" />
+        <location filename="../../gui/panes.py" line="401" />
         <source>other</source>
         <translation>其他</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="425" />
+        <location filename="../../gui/panes.py" line="454" />
         <source>{0:,.1f} m² ({1:.2f} % of the common coverage)</source>
         <translation>{0:,.1f} m²（占共同覆盖区的 {1:.2f} %）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="436" />
+        <location filename="../../gui/panes.py" line="465" />
         <source>D above the threshold, light yellow to deep red:</source>
         <translation>高于阈值的 D，由浅黄到深红：</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="442" />
+        <location filename="../../gui/panes.py" line="471" />
         <source>drawn</source>
         <translation>手绘</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="442" />
+        <location filename="../../gui/panes.py" line="471" />
         <source>merged</source>
         <translation>合并</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="442" />
+        <location filename="../../gui/panes.py" line="471" />
         <source>split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="464" />
+        <location filename="../../gui/panes.py" line="493" />
         <source>Drawing a region: {0} point(s). Click the corners on the map; double-click or Enter to finish, Backspace to undo, Esc to cancel.</source>
         <translation>正在绘制区域：{0} 个点。在地图上点击角点；双击或按回车结束，退格键撤销，Esc 取消。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="468" />
+        <location filename="../../gui/panes.py" line="497" />
         <source>Cut line: {0} point(s). Click across the region; double-click or Enter to cut, Esc to cancel.</source>
         <translation>拆分线：{0} 个点。在区域上横穿点击；双击或按回车拆分，Esc 取消。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="1" />
+        <location filename="../../gui/panes.py" line="278" />
         <source>IR-MAD (robust to lighting)</source>
-        <translation>IR-MAD（不受光照影响）</translation>
+        <translation>IR-MAD（对光照稳健）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="1" />
+        <location filename="../../gui/panes.py" line="277" />
         <source>Difference (paper)</source>
-        <translation>差分法（论文）</translation>
+        <translation>差值法（论文方法）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="1" />
+        <location filename="../../gui/panes.py" line="279" />
         <source>Ignore moved shadows</source>
         <translation>忽略移动的阴影</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="1" />
+        <location filename="../../gui/panes.py" line="280" />
         <source>Ignore vegetation</source>
         <translation>忽略植被</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="1" />
+        <location filename="../../gui/panes.py" line="281" />
         <source>Detect again</source>
         <translation>重新检测</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="1" />
+        <location filename="../../gui/panes.py" line="335" />
         <source>Change method</source>
         <translation>变化检测方法</translation>
     </message>
@@ -375,294 +375,341 @@
 <context>
     <name>MainWindow</name>
     <message>
-        <location filename="../../gui/main_window.py" line="105" />
+        <location filename="../../gui/main_window.py" line="106" />
         <source>Waterway Inspector</source>
         <translation>航道巡检 Waterway Inspector</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="127" />
+        <location filename="../../gui/main_window.py" line="128" />
         <source>Layers</source>
         <translation>图层</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="128" />
+        <location filename="../../gui/main_window.py" line="129" />
         <source>Flight path</source>
         <translation>航线</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="129" />
+        <location filename="../../gui/main_window.py" line="130" />
         <source>Change</source>
         <translation>变化</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="130" />
+        <location filename="../../gui/main_window.py" line="131" />
         <source>EKF residuals</source>
         <translation>EKF 残差</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="131" />
+        <location filename="../../gui/main_window.py" line="132" />
         <source>Log</source>
         <translation>日志</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="169" />
+        <location filename="../../gui/main_window.py" line="174" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="171" />
+        <location filename="../../gui/main_window.py" line="176" />
         <source>GSD —</source>
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="192" />
+        <location filename="../../gui/main_window.py" line="197" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="193" />
         <source>&amp;New project</source>
         <translation>新建项目(&amp;N)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="194" />
+        <location filename="../../gui/main_window.py" line="198" />
+        <source>&amp;New inspection…</source>
+        <translation>新建巡检(&amp;N)…</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="199" />
+        <source>Pick the flights, check them, choose the options and run</source>
+        <translation>选择航测、检查数据、设置选项并运行</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="200" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="195" />
+        <location filename="../../gui/main_window.py" line="201" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="197" />
+        <location filename="../../gui/main_window.py" line="203" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="198" />
+        <location filename="../../gui/main_window.py" line="204" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="199" />
+        <location filename="../../gui/main_window.py" line="205" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="201" />
+        <location filename="../../gui/main_window.py" line="207" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="202" />
+        <location filename="../../gui/main_window.py" line="208" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="203" />
+        <location filename="../../gui/main_window.py" line="209" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="206" />
+        <location filename="../../gui/main_window.py" line="212" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="207" />
+        <location filename="../../gui/main_window.py" line="213" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="208" />
+        <location filename="../../gui/main_window.py" line="214" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="209" />
+        <location filename="../../gui/main_window.py" line="215" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="210" />
+        <location filename="../../gui/main_window.py" line="216" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="211" />
+        <location filename="../../gui/main_window.py" line="217" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="212" />
+        <location filename="../../gui/main_window.py" line="218" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="214" />
+        <location filename="../../gui/main_window.py" line="220" />
         <source>Output C&amp;RS...</source>
         <translation>输出坐标系(&amp;R)...</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="215" />
+        <location filename="../../gui/main_window.py" line="221" />
+        <source>Reviewer &amp;name…</source>
+        <translation>审核人姓名(&amp;N)…</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="222" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="218" />
+        <location filename="../../gui/main_window.py" line="225" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="219" />
+        <location filename="../../gui/main_window.py" line="226" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="220" />
+        <location filename="../../gui/main_window.py" line="227" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="221" />
+        <location filename="../../gui/main_window.py" line="228" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="257" />
+        <location filename="../../gui/main_window.py" line="279" />
+        <source>cannot write to the output folder: {0}</source>
+        <translation>无法写入输出文件夹：{0}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="307" />
+        <source>Drop a project file, a run folder or the image folders of a flight.</source>
+        <translation>请拖入项目文件、运行文件夹或航测影像文件夹。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="315" />
         <source>Open project</source>
         <translation>打开项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="257" />
-        <location filename="../../gui/main_window.py" line="285" />
+        <location filename="../../gui/main_window.py" line="315" />
+        <location filename="../../gui/main_window.py" line="343" />
         <source>Projects (*.wwi)</source>
         <translation>项目文件 (*.wwi)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="262" />
+        <location filename="../../gui/main_window.py" line="320" />
         <source>Open run folder</source>
         <translation>打开运行目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="284" />
+        <location filename="../../gui/main_window.py" line="342" />
         <source>Save project</source>
         <translation>保存项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="294" />
+        <location filename="../../gui/main_window.py" line="352" />
         <source>cannot save the project: {0}</source>
         <translation>无法保存项目：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="308" />
+        <location filename="../../gui/main_window.py" line="366" />
         <source>Image folder of the {0} survey</source>
         <translation>{0}航测的影像目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="323" />
+        <location filename="../../gui/main_window.py" line="389" />
+        <source>Reviewer name</source>
+        <translation>审核人姓名</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="390" />
+        <source>Name recorded with every review edit:</source>
+        <translation>每次审核记录的姓名：</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="405" />
         <source>A task is already running.</source>
         <translation>已有任务在运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="336" />
+        <location filename="../../gui/main_window.py" line="430" />
         <source>{0}: done</source>
         <translation>{0}：完成</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="344" />
+        <location filename="../../gui/main_window.py" line="439" />
         <source>{0}: failed</source>
         <translation>{0}：失败</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="350" />
+        <location filename="../../gui/main_window.py" line="446" />
         <source>{0}: cancelled</source>
         <translation>{0}：已取消</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="372" />
+        <location filename="../../gui/main_window.py" line="469" />
+        <source>Start a new inspection or add the before survey first (File menu).</source>
+        <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="864" />
+        <source>Ctrl+N new inspection · F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
+        <translation>Ctrl+N 新建巡检 · F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍距离）</translation>
+    </message>
+    <message>
         <source>Add the before and the after survey first (File menu).</source>
         <translation>请先添加前期和后期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="382" />
+        <location filename="../../gui/main_window.py" line="480" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="383" />
+        <location filename="../../gui/main_window.py" line="481" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="385" />
+        <location filename="../../gui/main_window.py" line="483" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="397" />
+        <location filename="../../gui/main_window.py" line="495" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="398" />
+        <location filename="../../gui/main_window.py" line="496" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="426" />
+        <location filename="../../gui/main_window.py" line="513" />
+        <source>Change detection needs an after survey: add it (File menu), then run again.</source>
+        <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="527" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="556" />
+        <location filename="../../gui/main_window.py" line="662" />
         <source>Region {0} of {1} (id {2}, {3:.1f} m²)</source>
         <translation>第 {0} / {1} 个区域（编号 {2}，{3:.1f} m²）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="575" />
+        <location filename="../../gui/main_window.py" line="684" />
         <source>Could not save the review: {0}</source>
         <translation>无法保存审核结果：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="601" />
+        <location filename="../../gui/main_window.py" line="710" />
         <source>Choose the region to split first (Next/Previous or the table).</source>
         <translation>请先选择要拆分的区域（上一个/下一个或在表中选择）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="645" />
+        <location filename="../../gui/main_window.py" line="754" />
         <source>Only regions drawn, merged or split by the inspector can be deleted; mark a detected region as a false alarm instead.</source>
         <translation>只能删除巡检人员手绘、合并或拆分的区域；检测到的区域请标记为误报。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="701" />
+        <location filename="../../gui/main_window.py" line="817" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="711" />
-        <location filename="../../gui/main_window.py" line="732" />
+        <location filename="../../gui/main_window.py" line="827" />
+        <location filename="../../gui/main_window.py" line="843" />
         <source>Open a run with a change map first.</source>
         <translation>请先打开含有变化图的运行目录。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="713" />
+        <location filename="../../gui/main_window.py" line="829" />
         <source>Export change polygons and rasters to</source>
         <translation>导出变化多边形和栅格到</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="734" />
+        <location filename="../../gui/main_window.py" line="845" />
         <source>Export PDF report</source>
         <translation>导出 PDF 报告</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="748" />
+        <location filename="../../gui/main_window.py" line="859" />
         <source>&lt;b&gt;Waterway Inspector {0}&lt;/b&gt;&lt;br&gt;EKF POS refinement, orthophoto mosaics and multi-band difference change detection for low-overlap UAV river surveys.</source>
         <translation>&lt;b&gt;航道巡检 {0}&lt;/b&gt;&lt;br&gt;基于扩展卡尔曼滤波的 POS 优化、正射影像拼接与多波段差分变化检测，适用于低重叠度无人机河道航测。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="753" />
         <source>F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
         <translation>F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍步长）</translation>
     </message>
@@ -670,32 +717,358 @@
 <context>
     <name>MapView</name>
     <message>
-        <location filename="../../gui/mapview.py" line="54" />
+        <location filename="../../gui/mapview.py" line="56" />
         <source>Easting (m)</source>
         <translation>东坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="55" />
+        <location filename="../../gui/mapview.py" line="57" />
         <source>Northing (m)</source>
         <translation>北坐标 (m)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="405" />
+        <source>Zoom to full extent</source>
+        <translation>缩放至全图</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="405" />
+        <source>Zoom to the before DOM</source>
+        <translation>缩放至前期正射影像</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="406" />
+        <source>Zoom to the after DOM</source>
+        <translation>缩放至后期正射影像</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="406" />
+        <source>Zoom to the change map</source>
+        <translation>缩放至变化图</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="407" />
+        <source>Zoom to the changed regions</source>
+        <translation>缩放至变化区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="415" />
+        <source>Copy coordinate</source>
+        <translation>复制坐标</translation>
+    </message>
+</context>
+<context>
+    <name>NewInspectionDialog</name>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="75" />
+        <source>Images with a position</source>
+        <translation>有定位的影像</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="76" />
+        <source>Files left out</source>
+        <translation>未使用的文件</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="77" />
+        <source>Camera</source>
+        <translation>相机</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="78" />
+        <source>Image size (px)</source>
+        <translation>影像尺寸 (px)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="79" />
+        <source>Focal length (px)</source>
+        <translation>焦距 (px)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="80" />
+        <source>Intrinsics from</source>
+        <translation>内参来源</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="81" />
+        <source>Flight strips</source>
+        <translation>航带数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="82" />
+        <source>First exposure</source>
+        <translation>首次曝光</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="83" />
+        <source>Last exposure</source>
+        <translation>末次曝光</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="84" />
+        <source>Height above ground (m)</source>
+        <translation>相对地面高度 (m)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="85" />
+        <source>Native GSD (m)</source>
+        <translation>原始地面分辨率 (m)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="86" />
+        <source>RTK fixed frames</source>
+        <translation>RTK 固定解影像</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="87" />
+        <source>before</source>
+        <translation>前期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="88" />
+        <source>after</source>
+        <translation>后期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="92" />
+        <source>New inspection</source>
+        <translation>新建巡检</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="101" />
+        <source>e.g. Jiayu reach, spur dikes 3–7</source>
+        <translation>例如：嘉鱼河段，丁坝 3–7</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="102" />
+        <source>Image folder of the {0} flight</source>
+        <translation>{0}航测的影像文件夹</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="103" />
+        <source>optional: a later flight of the same reach</source>
+        <translation>可选：同一河段的后期航测</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="104" />
+        <source>Output (run) folder</source>
+        <translation>输出（运行）文件夹</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="105" />
+        <source>DEM</source>
+        <translation>数字高程模型</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="105" />
+        <source>GeoTIFF (*.tif *.tiff)</source>
+        <translation>GeoTIFF 文件 (*.tif *.tiff)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="106" />
+        <source>Ground / water elevation (m)</source>
+        <translation>地面 / 水面高程 (m)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="114" />
+        <source>automatic (native)</source>
+        <translation>自动（原始分辨率）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="116" />
+        <source>EKF + RTS smoother (the paper's method)</source>
+        <translation>EKF + RTS 平滑（论文方法）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="117" />
+        <source>EKF, forward pass only</source>
+        <translation>EKF，仅前向滤波</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="117" />
+        <source>bundle adjustment</source>
+        <translation>光束法平差</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="118" />
+        <source>none: the recorded POS</source>
+        <translation>不优化：使用记录的 POS</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="121" />
+        <source>Area of interest</source>
+        <translation>关注区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="121" />
+        <source>GeoJSON (*.geojson *.json)</source>
+        <translation>GeoJSON 文件 (*.geojson *.json)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="122" />
+        <source>Water mask</source>
+        <translation>水体掩膜</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="122" />
+        <source>GeoJSON or raster (*.geojson *.json *.tif)</source>
+        <translation>GeoJSON 或栅格文件 (*.geojson *.json *.tif)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="124" />
+        <source>Before</source>
+        <translation>前期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="124" />
+        <source>After</source>
+        <translation>后期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="134" />
+        <source>Run</source>
+        <translation>运行</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="135" />
+        <source>Cancel</source>
+        <translation>取消</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="155" />
+        <source>Flights</source>
+        <translation>航测</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="157" />
+        <source>Inspection name</source>
+        <translation>巡检名称</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="158" />
+        <source>Before flight</source>
+        <translation>前期航测</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="159" />
+        <source>After flight</source>
+        <translation>后期航测</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="160" />
+        <source>Processing</source>
+        <translation>处理</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="162" />
+        <source>Output folder</source>
+        <translation>输出文件夹</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="163" />
+        <source>DEM (optional)</source>
+        <translation>数字高程模型（可选）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="165" />
+        <source>Output GSD (m)</source>
+        <translation>输出地面分辨率 (m)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="166" />
+        <source>POS refinement</source>
+        <translation>POS 优化</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="167" />
+        <source>Area of interest (optional)</source>
+        <translation>关注区域（可选）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="168" />
+        <source>Water mask (optional)</source>
+        <translation>水体掩膜（可选）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="172" />
+        <source>Warnings and problems</source>
+        <translation>警告与问题</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="219" />
+        <source>Reading the {0} flight…</source>
+        <translation>正在读取{0}航测…</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="251" />
+        <source>{0}: cannot be used: {1}</source>
+        <translation>{0}：无法使用：{1}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="254" />
+        <source>{0}: {1} file(s) left out: {2}</source>
+        <translation>{0}：{1} 个文件未使用：{2}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="257" />
+        <source>No warning.</source>
+        <translation>没有警告。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="270" />
+        <source>Ready: one flight gives its DOM, seams and report; add the after flight later to detect changes.</source>
+        <translation>就绪：单次航测生成正射影像、接缝精度和报告；之后添加后期航测即可检测变化。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="273" />
+        <source>Ready: both flights, their DOMs, the change map and the report.</source>
+        <translation>就绪：两次航测、正射影像、变化图和报告。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="279" />
+        <source>Choose the folder of the before flight.</source>
+        <translation>请选择前期航测的文件夹。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="283" />
+        <source>The {0} flight cannot be used (see the problems above).</source>
+        <translation>{0}航测无法使用（见上方问题）。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="287" />
+        <source>Choose the output folder.</source>
+        <translation>请选择输出文件夹。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="301" />
+        <source>The output folder {0} is on removable media (a memory card or USB drive): outputs are slow to write there and lost with the card. Write there anyway?</source>
+        <translation>输出文件夹 {0} 位于可移动存储（存储卡或 U 盘）上：写入缓慢，且会随存储卡丢失。仍要写入吗？</translation>
+    </message>
+</context>
+<context>
+    <name>PathRow</name>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="51" />
+        <source>Browse…</source>
+        <translation>浏览…</translation>
     </message>
 </context>
 <context>
     <name>ProgressWidget</name>
     <message>
-        <location filename="../../gui/main_window.py" line="63" />
+        <location filename="../../gui/main_window.py" line="64" />
         <source>Ready</source>
         <translation>就绪</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="67" />
-        <location filename="../../gui/main_window.py" line="84" />
-        <location filename="../../gui/main_window.py" line="90" />
+        <location filename="../../gui/main_window.py" line="68" />
+        <location filename="../../gui/main_window.py" line="85" />
+        <location filename="../../gui/main_window.py" line="91" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="77" />
+        <location filename="../../gui/main_window.py" line="78" />
         <source>Cancelling…</source>
         <translation>正在取消…</translation>
     </message>
