@@ -45,3 +45,23 @@ def sim_exact(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("sim_exact")
     simulate(out, small_config(errors=PosErrorModel.zero()))
     return out
+
+
+@pytest.fixture(scope="session")
+def pair_run(sim_small, tmp_path_factory) -> Path:
+    """One ``run`` of the small pair with the default options (title "Test reach"), shared by
+    every test that only reads it; what the command printed is in ``../stdout.txt``. A test that
+    changes a run folder works on a copy (``shutil.copytree``)."""
+    import contextlib
+    import io
+
+    from waterway_gui.cli import main
+
+    out = tmp_path_factory.mktemp("pair_run") / "run"
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
+                     "--title", "Test reach"])
+    assert code == 0, printed.getvalue()
+    (out.parent / "stdout.txt").write_text(printed.getvalue())
+    return out

@@ -15,11 +15,12 @@ from waterway_gui.gui.main_window import MainWindow  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def run_dir(sim_small, tmp_path_factory):
-    from waterway_gui.cli import main
+def run_dir(pair_run, tmp_path_factory):
+    """A copy of the shared run of the small pair (the GUI tests re-threshold and review it)."""
+    import shutil
 
     out = tmp_path_factory.mktemp("gui_run") / "run"
-    assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out)]) == 0
+    shutil.copytree(pair_run, out)
     return out
 
 
@@ -244,13 +245,18 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     shown = m.detail.image[::-1]
     assert np.array_equal(shown[:, :col, :3], _rgba(b)[:, :col, :3])
     assert np.array_equal(shown[:, col:, :3], _rgba(a)[:, col:, :3])
-    # Zoomed out to the whole reach: read at screen resolution, never more pixels than the screen.
-    with qtbot.waitSignal(m.detail_ready, timeout=10000):
+    # Zoomed out to the whole reach: read at screen resolution, never more pixels than the screen;
+    # or, where the map is so small on screen that the overview already resolves it, no read.
+    with qtbot.waitSignal(m.detail_ready, timeout=10000, raising=False) as zoomed_out:
         m.zoom_to(data.after.bounds, pad=0)
-    qtbot.wait(50)
-    _, a2, _, _ = m.detail_views
-    assert a2.pixel > 1.5 * data.gsd
-    assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
+    qtbot.wait(200)
+    print(f"zoomed out: map view {m.vb.width():.0f} x {m.vb.height():.0f} px, detail read: {zoomed_out.signal_triggered}")
+    if zoomed_out.signal_triggered:
+        _, a2, _, _ = m.detail_views
+        assert a2.pixel > 1.5 * data.gsd
+        assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
+    else:
+        assert m.needs_detail() is None and not m.detail.isVisible()
 
 
 def test_a_task_started_when_the_previous_one_reports_is_not_refused(qtbot, window, monkeypatch):

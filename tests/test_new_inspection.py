@@ -192,3 +192,55 @@ def test_single_flight_command_and_a_pair_folder_is_refused(tmp_path, sim_small,
     (out / "after_dom.tif").write_bytes(b"")   # as if the folder held a pair's run
     assert main(["run", str(sim_small / "before"), "--out", str(out)]) == 2
     assert "its own run folder" in capsys.readouterr().err
+
+
+def _multi_sensor_folder(src: Path, dst: Path) -> list[str]:
+    """A DJI M3T-like folder: every wide frame ``*_W.JPG`` beside a thermal ``*_T.JPG`` of another
+    size with the same EXIF GPS and XMP attitude (as the drone writes one exposure per sensor)."""
+    from PIL import Image
+
+    dst.mkdir()
+    wide = []
+    for f in sorted(src.glob("*.JPG")):
+        shutil.copy(f, dst / f.name)
+        wide.append(f.name)
+        with Image.open(f) as im:
+            im.resize((320, 256)).save(dst / f.name.replace("_W.JPG", "_T.JPG"), exif=im.info["exif"],
+                                       xmp=im.info.get("xmp"))
+    return wide
+
+
+def test_a_multi_sensor_folder_maps_the_wide_camera_or_the_one_asked_for(tmp_path, sim_small, capsys):
+    from waterway_gui.cli import main
+    from waterway_gui.core.errors import WaterwayWarning
+
+    folder = tmp_path / "m3t"
+    wide = _multi_sensor_folder(sim_small / "before", folder)
+    assert all(n.endswith("_W.JPG") for n in wide)
+    with pytest.warns(WaterwayWarning, match="DJI wide camera"):
+        s = read_survey(folder)
+    assert sorted(x.name for x in s.exposures) == wide and (s.camera.width, s.camera.height) != (320, 256)
+    assert len(s.skipped) == len(wide)
+    thermal = read_survey(folder, camera="*_T.JPG")
+    assert thermal.camera.width == 320 and len(thermal.exposures) == len(wide)
+    with pytest.raises(Exception, match="no image name matches"):
+        read_survey(folder, camera="_Z")
+    summary = summarize_survey(folder)
+    assert summary.usable and summary.images == len(wide) and any("wide camera" in w for w in summary.warnings)
+    assert main(["info", str(folder), "--camera", "_T", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["camera"]["width"] == 320 and len(info["images"]) == len(wide)
+
+
+def test_closing_with_unsaved_changes_asks_and_cancel_keeps_the_window(qtbot, window, tmp_path, monkeypatch):
+    from PySide6.QtWidgets import QApplication, QMessageBox
+
+    asked = []
+    monkeypatch.setattr(QApplication, "platformName", staticmethod(lambda: "xcb"))   # as on a desktop
+    monkeypatch.setattr(QMessageBox, "question", staticmethod(lambda *a, **k: asked.append(a[2]) or QMessageBox.Cancel))
+    window.project.path = str(tmp_path / "reach.wwi")
+    window.choose_crs(code=4547)
+    assert window.dirty and not window.ask_to_save() and "unsaved changes" in asked[0]
+    monkeypatch.setattr(QMessageBox, "question", staticmethod(lambda *a, **k: QMessageBox.Save))
+    assert window.ask_to_save() and not window.dirty
+    assert load_project(tmp_path / "reach.wwi").crs_epsg == 4547

@@ -9,10 +9,8 @@ import rasterio
 from waterway_gui.cli import main
 
 
-def test_run_writes_the_run_folder(sim_small, tmp_path, capsys):
-    out = tmp_path / "run"
-    code = main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out)])
-    assert code == 0
+def test_run_writes_the_run_folder(pair_run):
+    out = pair_run
     for name in ("before_pos_refined.csv", "after_pos_refined.csv", "before_ekf.csv", "after_ekf.csv",
                  "before_dom.tif", "after_dom.tif", "change_magnitude.tif", "change_mask.tif",
                  "change_color.tif", "changes.geojson", "changes.csv", "run.json", "report.pdf"):
@@ -35,7 +33,7 @@ def test_run_writes_the_run_folder(sim_small, tmp_path, capsys):
     rows = list(csv.DictReader((out / "changes.csv").open()))
     gj = json.loads((out / "changes.geojson").read_text())
     assert len(rows) == len(gj["features"]) == f["regions"]
-    printed = capsys.readouterr().out
+    printed = (out.parent / "stdout.txt").read_text()
     assert "changed regions" in printed and "check points (never used by the solver)" in printed
 
 

@@ -10,13 +10,9 @@ from waterway_gui.core.report import build_report
 
 
 @pytest.fixture(scope="module")
-def run_dir(sim_small, tmp_path_factory):
-    from waterway_gui.cli import main
-
-    out = tmp_path_factory.mktemp("report_run") / "run"
-    assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
-                 "--title", "Test reach"]) == 0
-    return out
+def run_dir(pair_run):
+    """The shared run of the small pair (read only: tests that change it work on a copy)."""
+    return pair_run
 
 
 def test_report_text_matches_changes_csv(run_dir):

@@ -17,12 +17,17 @@ from waterway_gui.gui.main_window import MainWindow  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def run_dir(sim_small, tmp_path_factory):
+def run_dir(sim_small, pair_run, tmp_path_factory):
+    """The shared run of the small pair, detected again at threshold 20 (the refine and DOM
+    steps are reused: their inputs are the same)."""
+    import shutil
+
     from waterway_gui.cli import main
 
     out = tmp_path_factory.mktemp("review_run") / "run"
+    shutil.copytree(pair_run, out)
     assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
-                 "--change-method", "difference", "--threshold", "20"]) == 0
+                 "--change-method", "difference", "--threshold", "20", "-q"]) == 0
     return out
 
 

@@ -222,4 +222,7 @@ ZH_CN = {
     'Zoom to the change map': '缩放至变化图',
     'Zoom to the changed regions': '缩放至变化区域',
     'Copy coordinate': '复制坐标',
+    'The project {0} has unsaved changes. Save them?': '项目 {0} 有未保存的更改。是否保存？',
+    'automatic: the DJI wide camera (_W), else the most frames': '自动：大疆广角相机（_W），否则取影像最多的相机',
+    'Camera (file name pattern)': '相机（文件名模式）',
 }

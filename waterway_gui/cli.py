@@ -51,7 +51,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_info(args: argparse.Namespace) -> int:
     from .core.survey import read_survey
 
-    survey = read_survey(args.survey, pos_csv=args.pos)
+    survey = read_survey(args.survey, pos_csv=args.pos, camera=args.camera)
     rows = []
     for x in survey.exposures:
         rows.append({"image": x.name, "time": x.time.isoformat() if x.time else None,
@@ -102,6 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("info", help="table of the images of a survey folder")
     s.add_argument("survey")
     s.add_argument("--pos", help="POS CSV overriding the image metadata")
+    s.add_argument("--camera", help="the camera of a multi-sensor folder, as a file name pattern (*_W.JPG)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_info)
 

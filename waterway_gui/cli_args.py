@@ -475,7 +475,7 @@ def check_run_folder(run_dir: str | Path, review: str | Path | None = None) -> N
 
 
 def check_survey_folder(folder: str | Path, crs: str | None = None, pos: str | None = None,
-                        ground: float | None = None) -> None:
+                        ground: float | None = None, camera: str | None = None) -> None:
     """Read a survey (metadata, or the POS table given) and check its geometry. Its warnings are
     shown only when it fails: otherwise the step that reads it again shows them."""
     from .core.intake import check_geometry
@@ -485,7 +485,7 @@ def check_survey_folder(folder: str | Path, crs: str | None = None, pos: str | N
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", WaterwayWarning)
         try:
-            survey = read_survey(folder, pos_csv=pos, ground_z=ground,
+            survey = read_survey(folder, pos_csv=pos, ground_z=ground, camera=camera,
                                  crs_epsg=int(crs.removeprefix("EPSG:")) if crs else None)
             poses = survey.poses()
             check_geometry(survey, poses, make_ground(survey, ground, None, poses))

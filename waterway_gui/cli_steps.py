@@ -31,6 +31,8 @@ def _progress():
     return p()
 
 
+CAMERA_HELP = ("the camera to map in a multi-sensor folder, as a file name pattern (*_W.JPG) or part "
+               "(_W); default: the DJI wide camera (_W), else the camera with the most frames")
 CRS_HELP = ("output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or geographic EPSG:4490 "
             "(CGCS2000) / EPSG:4326, computed in the matching GK / UTM zone and reprojected (default: UTM zone)")
 
@@ -49,6 +51,7 @@ def _survey_and_ground(args):
     from .core.survey import read_survey
 
     survey = read_survey(args.survey, pos_csv=args.pos, ground_z=getattr(args, "ground_elevation", None),
+                         camera=getattr(args, "camera", None),
                          crs_epsg=_epsg(getattr(args, "crs", None)))
     poses = survey.poses()
     ground = make_ground(survey, getattr(args, "ground_elevation", None), getattr(args, "dem", None), poses)
@@ -162,6 +165,7 @@ def _run_config(args, before, after):
     return RunConfig(before=str(before), after=str(after) if after is not None else None, out=str(args.out), refine=args.refine, datum=args.datum,
                      gsd=args.gsd, dem=args.dem, ground_elevation=getattr(args, "ground_elevation", None),
                      before_pos=getattr(args, "before_pos", None), after_pos=getattr(args, "after_pos", None),
+                     camera=getattr(args, "camera", None),
                      change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs),
                      resume=not getattr(args, "force", False))
 
@@ -208,7 +212,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     for folder, pos in ((args.before, args.before_pos), (args.after, args.after_pos)):
         if folder is not None:
-            check_survey_folder(folder, args.crs, pos, args.ground_elevation)
+            check_survey_folder(folder, args.crs, pos, args.ground_elevation, args.camera)
     if args.after is None and args.after_pos:
         raise InputError("--after-pos given without an after survey", args.after_pos)
     doc = run_pipeline(_run_config(args, args.before, args.after), _progress())
@@ -271,6 +275,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--dem")
     s.add_argument("--crs", type=epsg_arg, help="working CRS, projected (default: UTM zone)")
     s.add_argument("--datum", default="gnss", choices=list(DATUMS), help=DATUM_HELP)
+    s.add_argument("--camera", help=CAMERA_HELP)
     s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
                             ("seams", cmd_seams, "seam error between overlapping frames")):
@@ -280,6 +285,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s.add_argument("--ground-elevation", type=finite_float, help="ground/water elevation (m)")
         s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
         s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)
+        s.add_argument("--camera", help=CAMERA_HELP)
         if name == "ortho":
             s.add_argument("--out", required=True)
             s.add_argument("--gsd", type=positive_float, help="output ground sampling distance (m)")
@@ -304,6 +310,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
             s.add_argument("--dem", help="DEM GeoTIFF in any CRS")
             s.add_argument("--ground-elevation", type=finite_float,
                            help="ground/water elevation (m) where there is no DEM")
+            s.add_argument("--camera", help=CAMERA_HELP)
             s.add_argument("--before-pos", help="POS CSV of the before flight instead of its image metadata")
             s.add_argument("--after-pos", help="POS CSV of the after flight instead of its image metadata")
         else:

@@ -63,7 +63,8 @@ class SurveySummary:
 
 
 def summarize_survey(folder: str | Path, pos: str | Path | None = None,
-                     ground_elevation: float | None = None, dem: str | Path | None = None) -> SurveySummary:
+                     ground_elevation: float | None = None, dem: str | Path | None = None,
+                     camera: str | None = None) -> SurveySummary:
     """Read a survey folder (its metadata, or the POS table given) without processing it.
 
     Never raises for a bad survey: the problem is the summary's ``error``, the survey's warnings
@@ -76,7 +77,7 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", WaterwayWarning)
         try:
-            survey = read_survey(folder, pos_csv=pos, ground_z=ground_elevation)
+            survey = read_survey(folder, pos_csv=pos, ground_z=ground_elevation, camera=camera)
             poses = survey.poses()
             ground = make_ground(survey, ground_elevation, str(dem) if dem else None, poses)
             _describe(out, survey)

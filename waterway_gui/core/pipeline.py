@@ -44,6 +44,7 @@ class RunConfig:
     ground_elevation: float | None = None
     before_pos: str | None = None   # POS table (CSV) instead of the before images' metadata
     after_pos: str | None = None    # POS table (CSV) instead of the after images' metadata
+    camera: str | None = None       # file name pattern of the camera to map (multi-sensor folders)
     change: ChangeOptions = field(default_factory=ChangeOptions)
     resume: bool = True
     title: str | None = None
@@ -77,6 +78,8 @@ def _step_key(cfg: RunConfig, step: str) -> str:
 
     d = {"before": cfg.before, "after": cfg.after, "ground": cfg.ground_elevation, "dem": cfg.dem,
          "crs": cfg.crs_epsg, "before_pos": _file_key(cfg.before_pos), "after_pos": _file_key(cfg.after_pos)}
+    if cfg.camera:
+        d["camera"] = cfg.camera
     if step in ("refine", "dom"):
         d["refine"] = cfg.refine
         d["datum"] = cfg.datum
@@ -120,7 +123,8 @@ def _read(cfg: RunConfig, name: str, pos_csv: Path | None = None):
     """A survey with ``pos_csv`` (e.g. the refined POS), else the epoch's own POS table if the
     run was given one, else the images' metadata."""
     pos_csv = pos_csv or getattr(cfg, f"{name}_pos")
-    s = read_survey(getattr(cfg, name), pos_csv=pos_csv, ground_z=cfg.ground_elevation, crs_epsg=cfg.crs_epsg)
+    s = read_survey(getattr(cfg, name), pos_csv=pos_csv, ground_z=cfg.ground_elevation, crs_epsg=cfg.crs_epsg,
+                    camera=cfg.camera)
     poses = s.poses()
     return s, poses, make_ground(s, cfg.ground_elevation, cfg.dem, poses)
 

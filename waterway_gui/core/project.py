@@ -33,6 +33,7 @@ class Project:
     ground_elevation: float | None = None   # where there is no DEM; None: from the images
     aoi: str | None = None                  # GeoJSON polygon(s) the change analysis keeps
     water_mask: str | None = None           # GeoJSON polygon(s) or raster it drops
+    camera: str | None = None               # file name pattern of the camera to map (multi-sensor)
     change_method: str = "difference"
     threshold: float | str = "auto"
     weights: tuple[float, float, float] = (1.0, 1.0, 1.0)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import fnmatch
+import re
 import warnings
 from dataclasses import dataclass, field, replace
 from datetime import datetime
@@ -278,10 +280,45 @@ def list_images(folder: Path) -> list[Path]:
     return sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
 
 
+# DJI multi-sensor payloads (M3T, M30T, H20T) write each exposure once per sensor: _W wide,
+# _Z zoom, _T thermal, _V visible; the wide camera is the mapping camera.
+DJI_WIDE = re.compile(r"_W\.(jpe?g|tiff?)$", re.IGNORECASE)
+
+
+def matches_camera(name: str, pattern: str) -> bool:
+    """Whether an image file name belongs to the camera ``pattern``: a glob (``*_W.JPG``) or a
+    part of the name (``_W``), case-insensitive."""
+    if any(c in pattern for c in "*?["):
+        return fnmatch.fnmatch(name.lower(), pattern.lower())
+    return pattern.lower() in name.lower()
+
+
+def _one_camera(exposures: list[Exposure], folder: Path) -> tuple[list[Exposure], list[str]]:
+    """Frames of one camera when a folder holds several (image sizes differ): the DJI wide
+    camera (``_W``) if there is one, else the camera with the most frames; the others are left
+    out with a warning."""
+    groups: dict[tuple[int, int], list[Exposure]] = {}
+    for x in exposures:
+        groups.setdefault((x.width, x.height), []).append(x)
+    if len(groups) == 1:
+        return exposures, []
+    wide = [k for k, g in groups.items() if all(DJI_WIDE.search(x.name) for x in g)]
+    key = wide[0] if len(wide) == 1 else max(groups, key=lambda k: (len(groups[k]), k[0] * k[1]))
+    left = [x.name for k, g in groups.items() if k != key for x in g]
+    why = "the DJI wide camera (_W)" if wide else "the camera with the most frames"
+    warnings.warn(f"{folder}: images of {len(groups)} cameras (sizes {sorted(groups)}); mapping {why}, "
+                  f"{groups[key][0].width}x{groups[key][0].height}, and leaving out {len(left)} frame(s) "
+                  f"({', '.join(left[:3])}{' …' if len(left) > 3 else ''}): choose another with --camera PATTERN",
+                  WaterwayWarning, stacklevel=3)
+    return groups[key], left
+
+
 def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
                 camera_json: str | Path | None = None, ground_z: float | None = None,
-                crs_epsg: int | None = None) -> Survey:
-    """Read a survey folder; images without GPS are skipped with a warning.
+                crs_epsg: int | None = None, camera: str | None = None) -> Survey:
+    """Read a survey folder; images without GPS are skipped with a warning. ``camera``: a file
+    name pattern choosing one camera of a multi-sensor folder (default: the DJI wide camera, or
+    the camera with the most frames).
 
     Raises :class:`SurveyError` when the folder holds no usable image.
     """
@@ -291,6 +328,10 @@ def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
     files = list_images(folder)
     if not files:
         raise SurveyError("no JPEG or TIFF images in the folder", folder)
+    if camera:
+        files = [f for f in files if matches_camera(f.name, camera)]
+        if not files:
+            raise SurveyError(f"no image name matches the camera pattern {camera!r}", folder)
     exposures, skipped, cameras = [], [], {}
     for f in files:
         try:
@@ -305,12 +346,17 @@ def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
     if not exposures:
         raise SurveyError(f"no usable image ({len(skipped)} skipped: no GPS or unreadable)", folder)
     sizes = {(x.width, x.height) for x in exposures}
-    if len(sizes) > 1:
-        raise SurveyError(f"images of different sizes {sorted(sizes)}: one camera per survey", folder)
-    camera = load_camera(camera_json) if camera_json else camera_from_meta(next(iter(cameras.values())))
-    if (camera.width, camera.height) != next(iter(sizes)):
-        camera = camera.scaled(*next(iter(sizes)))
-    survey = Survey(folder, exposures, camera, WorkingCRS(4326), 0.0, skipped)
+    if len(sizes) > 1 and camera:
+        raise SurveyError(f"the images matching {camera!r} have different sizes {sorted(sizes)}: "
+                          "give a pattern that selects one camera", folder)
+    exposures, left_out = _one_camera(exposures, folder)
+    skipped += left_out
+    sizes = {(x.width, x.height) for x in exposures}
+    size = next(iter(sizes))
+    cam = load_camera(camera_json) if camera_json else camera_from_meta(cameras.get(size) or next(iter(cameras.values())))
+    if (cam.width, cam.height) != size:
+        cam = cam.scaled(*size)
+    survey = Survey(folder, exposures, cam, WorkingCRS(4326), 0.0, skipped)
     if pos_csv is not None:
         table = read_pos_csv(pos_csv)
         survey = survey.with_pos(table, f"POS table {Path(pos_csv).name}")

@@ -106,6 +106,7 @@ class MainWindow(QMainWindow):
         self.app_name = self.tr("Waterway Inspector")
         self.setWindowTitle(self.app_name)
         self.project = Project()
+        self.dirty = False               # the project has changes not saved to its file
         self.data: RunData | None = None
         self.worker: Worker | None = None
         self.threshold_worker: Worker | None = None
@@ -279,6 +280,7 @@ class MainWindow(QMainWindow):
             self.error(self.tr("cannot write to the output folder: {0}").format(exc))
             return
         self.project = project
+        self.dirty = False
         self.data = None
         self.setWindowTitle(f"{project.name} — {self.app_name}")
         self.log.log(f"new inspection {project.name!r}: before {project.before}, "
@@ -333,6 +335,7 @@ class MainWindow(QMainWindow):
         except Exception as exc:  # noqa: BLE001 - shown to the user
             self.error(str(exc))
             return
+        self.dirty = False
         self.setWindowTitle(f"{self.project.name} — {self.app_name}")
         if self.project.run_dir and RunFolder(self.project.resolve(self.project.run_dir)).run_json.exists():
             self.load_run_folder(self.project.resolve(self.project.run_dir))
@@ -348,6 +351,7 @@ class MainWindow(QMainWindow):
                              "auto": self.change.auto.isChecked()}
         try:
             self._remember(self.project.save())
+            self.dirty = False
         except OSError as exc:
             self.error(self.tr("cannot save the project: {0}").format(exc))
 
@@ -366,6 +370,7 @@ class MainWindow(QMainWindow):
         path = QFileDialog.getExistingDirectory(self, self.tr("Image folder of the {0} survey").format(epoch))
         if path:
             setattr(self.project, epoch, path)
+            self.dirty = True
             self.log.log(f"{epoch} survey: {path}")
 
     def reviewer(self) -> str:
@@ -472,7 +477,7 @@ class MainWindow(QMainWindow):
         change = p.change_options()
         return RunConfig(before=str(p.resolve(p.before)), after=_str(p.resolve(p.after)), out=str(run_dir),
                          refine=p.refine, gsd=p.gsd, dem=_str(p.resolve(p.dem)),
-                         ground_elevation=p.ground_elevation, change=change, crs_epsg=p.crs_epsg,
+                         ground_elevation=p.ground_elevation, change=change, crs_epsg=p.crs_epsg, camera=p.camera,
                          title=p.name if p.name != Project.name else None)
 
     def crs_choices(self) -> list[tuple[int | None, str]]:
@@ -499,6 +504,7 @@ class MainWindow(QMainWindow):
                 return
             code = choices[labels.index(label)][0]
         self.project.crs_epsg = code
+        self.dirty = True
         self.log.log(f"output CRS: {'UTM (automatic)' if code is None else f'EPSG:{code}'}; "
                      "rerun the pipeline to apply it")
 
@@ -761,6 +767,7 @@ class MainWindow(QMainWindow):
 
     def _weights(self, weights: tuple) -> None:
         self.project.weights = tuple(weights)
+        self.dirty = True
         self.run_steps(("detect",))
 
     def _method(self, options: dict) -> None:
@@ -768,6 +775,7 @@ class MainWindow(QMainWindow):
         for key, value in options.items():
             setattr(self.project, key, value)
         self.project.threshold = "auto"
+        self.dirty = True
         self.run_steps(("detect",))
 
     def _zoom_region(self, rid: int) -> None:
@@ -865,7 +873,27 @@ class MainWindow(QMainWindow):
             "Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes<br>"
             "Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)"))
 
+    def ask_to_save(self) -> bool:
+        """Before closing with unsaved project changes: Save, Discard or Cancel. False: stay open.
+        Nobody can answer on an offscreen display (batch, tests): the question is not asked."""
+        from PySide6.QtWidgets import QApplication
+
+        if not self.dirty or QApplication.platformName() in ("offscreen", "minimal"):
+            return True
+        answer = QMessageBox.question(
+            self, self.app_name, self.tr("The project {0} has unsaved changes. Save them?").format(self.project.name),
+            QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, QMessageBox.Save)
+        if answer == QMessageBox.Cancel:
+            return False
+        if answer == QMessageBox.Save:
+            self.save_project()
+            return not self.dirty
+        return True
+
     def closeEvent(self, ev) -> None:
+        if not self.ask_to_save():
+            ev.ignore()
+            return
         self.core_log.detach()
         self.settings.setValue("geometry", self.saveGeometry())
         self.settings.setValue("windowState", self.saveState())

@@ -118,6 +118,8 @@ class NewInspectionDialog(QDialog):
                   "none": self.tr("none: the recorded POS")}
         for m in REFINE_METHODS:
             self.method.addItem(labels.get(m, m), m)
+        self.camera = QLineEdit(p.camera or "")
+        self.camera.setPlaceholderText(self.tr("automatic: the DJI wide camera (_W), else the most frames"))
         self.aoi = PathRow("file", self.tr("Area of interest"), self.tr("GeoJSON (*.geojson *.json)"))
         self.water = PathRow("file", self.tr("Water mask"), self.tr("GeoJSON or raster (*.geojson *.json *.tif)"))
         self.table = QTableWidget(len(self.ROWS), 2)
@@ -140,7 +142,7 @@ class NewInspectionDialog(QDialog):
         for e in EPOCHS:
             self.folders[e].edit.editingFinished.connect(lambda e=e: self.inspect(e))
             self.folders[e].edit.textChanged.connect(lambda _t, e=e: self._folder_changed(e))
-        for w in (self.dem.edit,):
+        for w in (self.dem.edit, self.camera):
             w.editingFinished.connect(lambda: [self.inspect(e) for e in EPOCHS])
         self.use_ground.toggled.connect(self.ground.setEnabled)
         self.use_ground.toggled.connect(lambda _on: [self.inspect(e) for e in EPOCHS])
@@ -157,6 +159,7 @@ class NewInspectionDialog(QDialog):
         f.addRow(self.tr("Inspection name"), self.name)
         f.addRow(self.tr("Before flight"), self.folders["before"])
         f.addRow(self.tr("After flight"), self.folders["after"])
+        f.addRow(self.tr("Camera (file name pattern)"), self.camera)
         opts = QGroupBox(self.tr("Processing"))
         o = QFormLayout(opts)
         o.addRow(self.tr("Output folder"), self.out)
@@ -215,7 +218,8 @@ class NewInspectionDialog(QDialog):
             self._show()
             return
         ground = self.ground.value() if self.use_ground.isChecked() else None
-        self._pending[epoch] = self._pool.submit(summarize_survey, folder, None, ground, self.dem.text())
+        self._pending[epoch] = self._pool.submit(summarize_survey, folder, None, ground, self.dem.text(),
+                                                 self.camera.text().strip() or None)
         self.status.setText(self.tr("Reading the {0} flight…").format(self.tr(epoch)))
         self._timer.start()
         self._update_state()
@@ -317,7 +321,8 @@ class NewInspectionDialog(QDialog):
                        run_dir=self.out.text(), refine=self.method.currentData(), gsd=self.gsd.value() or None,
                        dem=self.dem.text(),
                        ground_elevation=self.ground.value() if self.use_ground.isChecked() else None,
-                       aoi=self.aoi.text(), water_mask=self.water.text())
+                       aoi=self.aoi.text(), water_mask=self.water.text(),
+                       camera=self.camera.text().strip() or None)
 
 
 def project_file_for(run_dir: str | Path, name: str) -> Path:

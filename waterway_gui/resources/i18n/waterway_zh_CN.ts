@@ -380,42 +380,42 @@
         <translation>航道巡检 Waterway Inspector</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="128" />
+        <location filename="../../gui/main_window.py" line="129" />
         <source>Layers</source>
         <translation>图层</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="129" />
+        <location filename="../../gui/main_window.py" line="130" />
         <source>Flight path</source>
         <translation>航线</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="130" />
+        <location filename="../../gui/main_window.py" line="131" />
         <source>Change</source>
         <translation>变化</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="131" />
+        <location filename="../../gui/main_window.py" line="132" />
         <source>EKF residuals</source>
         <translation>EKF 残差</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="132" />
+        <location filename="../../gui/main_window.py" line="133" />
         <source>Log</source>
         <translation>日志</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="174" />
+        <location filename="../../gui/main_window.py" line="175" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="176" />
+        <location filename="../../gui/main_window.py" line="177" />
         <source>GSD —</source>
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="197" />
+        <location filename="../../gui/main_window.py" line="198" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
@@ -424,288 +424,293 @@
         <translation>新建项目(&amp;N)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="198" />
+        <location filename="../../gui/main_window.py" line="199" />
         <source>&amp;New inspection…</source>
         <translation>新建巡检(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="199" />
+        <location filename="../../gui/main_window.py" line="200" />
         <source>Pick the flights, check them, choose the options and run</source>
         <translation>选择航测、检查数据、设置选项并运行</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="200" />
+        <location filename="../../gui/main_window.py" line="201" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="201" />
+        <location filename="../../gui/main_window.py" line="202" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="203" />
+        <location filename="../../gui/main_window.py" line="204" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="204" />
+        <location filename="../../gui/main_window.py" line="205" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="205" />
+        <location filename="../../gui/main_window.py" line="206" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="207" />
+        <location filename="../../gui/main_window.py" line="208" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="208" />
+        <location filename="../../gui/main_window.py" line="209" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="209" />
+        <location filename="../../gui/main_window.py" line="210" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="212" />
+        <location filename="../../gui/main_window.py" line="213" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="213" />
+        <location filename="../../gui/main_window.py" line="214" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="214" />
+        <location filename="../../gui/main_window.py" line="215" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="215" />
+        <location filename="../../gui/main_window.py" line="216" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="216" />
+        <location filename="../../gui/main_window.py" line="217" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="217" />
+        <location filename="../../gui/main_window.py" line="218" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="218" />
+        <location filename="../../gui/main_window.py" line="219" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="220" />
+        <location filename="../../gui/main_window.py" line="221" />
         <source>Output C&amp;RS...</source>
         <translation>输出坐标系(&amp;R)...</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="221" />
+        <location filename="../../gui/main_window.py" line="222" />
         <source>Reviewer &amp;name…</source>
         <translation>审核人姓名(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="222" />
+        <location filename="../../gui/main_window.py" line="223" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="225" />
+        <location filename="../../gui/main_window.py" line="226" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="226" />
+        <location filename="../../gui/main_window.py" line="227" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="227" />
+        <location filename="../../gui/main_window.py" line="228" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="228" />
+        <location filename="../../gui/main_window.py" line="229" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="279" />
+        <location filename="../../gui/main_window.py" line="280" />
         <source>cannot write to the output folder: {0}</source>
         <translation>无法写入输出文件夹：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="307" />
+        <location filename="../../gui/main_window.py" line="309" />
         <source>Drop a project file, a run folder or the image folders of a flight.</source>
         <translation>请拖入项目文件、运行文件夹或航测影像文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="315" />
+        <location filename="../../gui/main_window.py" line="317" />
         <source>Open project</source>
         <translation>打开项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="315" />
-        <location filename="../../gui/main_window.py" line="343" />
+        <location filename="../../gui/main_window.py" line="317" />
+        <location filename="../../gui/main_window.py" line="346" />
         <source>Projects (*.wwi)</source>
         <translation>项目文件 (*.wwi)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="320" />
+        <location filename="../../gui/main_window.py" line="322" />
         <source>Open run folder</source>
         <translation>打开运行目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="342" />
+        <location filename="../../gui/main_window.py" line="345" />
         <source>Save project</source>
         <translation>保存项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="352" />
+        <location filename="../../gui/main_window.py" line="356" />
         <source>cannot save the project: {0}</source>
         <translation>无法保存项目：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="366" />
+        <location filename="../../gui/main_window.py" line="370" />
         <source>Image folder of the {0} survey</source>
         <translation>{0}航测的影像目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="389" />
+        <location filename="../../gui/main_window.py" line="394" />
         <source>Reviewer name</source>
         <translation>审核人姓名</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="390" />
+        <location filename="../../gui/main_window.py" line="395" />
         <source>Name recorded with every review edit:</source>
         <translation>每次审核记录的姓名：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="405" />
+        <location filename="../../gui/main_window.py" line="410" />
         <source>A task is already running.</source>
         <translation>已有任务在运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="430" />
+        <location filename="../../gui/main_window.py" line="435" />
         <source>{0}: done</source>
         <translation>{0}：完成</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="439" />
+        <location filename="../../gui/main_window.py" line="444" />
         <source>{0}: failed</source>
         <translation>{0}：失败</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="446" />
+        <location filename="../../gui/main_window.py" line="451" />
         <source>{0}: cancelled</source>
         <translation>{0}：已取消</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="469" />
+        <location filename="../../gui/main_window.py" line="474" />
         <source>Start a new inspection or add the before survey first (File menu).</source>
         <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="864" />
+        <location filename="../../gui/main_window.py" line="872" />
         <source>Ctrl+N new inspection · F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
         <translation>Ctrl+N 新建巡检 · F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍距离）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="884" />
+        <source>The project {0} has unsaved changes. Save them?</source>
+        <translation>项目 {0} 有未保存的更改。是否保存？</translation>
     </message>
     <message>
         <source>Add the before and the after survey first (File menu).</source>
         <translation>请先添加前期和后期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="480" />
+        <location filename="../../gui/main_window.py" line="485" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="481" />
+        <location filename="../../gui/main_window.py" line="486" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="483" />
+        <location filename="../../gui/main_window.py" line="488" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="495" />
+        <location filename="../../gui/main_window.py" line="500" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="496" />
+        <location filename="../../gui/main_window.py" line="501" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="513" />
+        <location filename="../../gui/main_window.py" line="519" />
         <source>Change detection needs an after survey: add it (File menu), then run again.</source>
         <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="527" />
+        <location filename="../../gui/main_window.py" line="533" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="662" />
+        <location filename="../../gui/main_window.py" line="668" />
         <source>Region {0} of {1} (id {2}, {3:.1f} m²)</source>
         <translation>第 {0} / {1} 个区域（编号 {2}，{3:.1f} m²）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="684" />
+        <location filename="../../gui/main_window.py" line="690" />
         <source>Could not save the review: {0}</source>
         <translation>无法保存审核结果：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="710" />
+        <location filename="../../gui/main_window.py" line="716" />
         <source>Choose the region to split first (Next/Previous or the table).</source>
         <translation>请先选择要拆分的区域（上一个/下一个或在表中选择）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="754" />
+        <location filename="../../gui/main_window.py" line="760" />
         <source>Only regions drawn, merged or split by the inspector can be deleted; mark a detected region as a false alarm instead.</source>
         <translation>只能删除巡检人员手绘、合并或拆分的区域；检测到的区域请标记为误报。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="817" />
+        <location filename="../../gui/main_window.py" line="825" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="827" />
-        <location filename="../../gui/main_window.py" line="843" />
+        <location filename="../../gui/main_window.py" line="835" />
+        <location filename="../../gui/main_window.py" line="851" />
         <source>Open a run with a change map first.</source>
         <translation>请先打开含有变化图的运行目录。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="829" />
+        <location filename="../../gui/main_window.py" line="837" />
         <source>Export change polygons and rasters to</source>
         <translation>导出变化多边形和栅格到</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="845" />
+        <location filename="../../gui/main_window.py" line="853" />
         <source>Export PDF report</source>
         <translation>导出 PDF 报告</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="859" />
+        <location filename="../../gui/main_window.py" line="867" />
         <source>&lt;b&gt;Waterway Inspector {0}&lt;/b&gt;&lt;br&gt;EKF POS refinement, orthophoto mosaics and multi-band difference change detection for low-overlap UAV river surveys.</source>
         <translation>&lt;b&gt;航道巡检 {0}&lt;/b&gt;&lt;br&gt;基于扩展卡尔曼滤波的 POS 优化、正射影像拼接与多波段差分变化检测，适用于低重叠度无人机河道航测。</translation>
     </message>
@@ -895,152 +900,162 @@
         <translation>不优化：使用记录的 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="121" />
+        <location filename="../../gui/new_inspection.py" line="122" />
+        <source>automatic: the DJI wide camera (_W), else the most frames</source>
+        <translation>自动：大疆广角相机（_W），否则取影像最多的相机</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="123" />
         <source>Area of interest</source>
         <translation>关注区域</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="121" />
+        <location filename="../../gui/new_inspection.py" line="123" />
         <source>GeoJSON (*.geojson *.json)</source>
         <translation>GeoJSON 文件 (*.geojson *.json)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="122" />
+        <location filename="../../gui/new_inspection.py" line="124" />
         <source>Water mask</source>
         <translation>水体掩膜</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="122" />
+        <location filename="../../gui/new_inspection.py" line="124" />
         <source>GeoJSON or raster (*.geojson *.json *.tif)</source>
         <translation>GeoJSON 或栅格文件 (*.geojson *.json *.tif)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="124" />
+        <location filename="../../gui/new_inspection.py" line="126" />
         <source>Before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="124" />
+        <location filename="../../gui/new_inspection.py" line="126" />
         <source>After</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="134" />
+        <location filename="../../gui/new_inspection.py" line="136" />
         <source>Run</source>
         <translation>运行</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="135" />
+        <location filename="../../gui/new_inspection.py" line="137" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="155" />
+        <location filename="../../gui/new_inspection.py" line="157" />
         <source>Flights</source>
         <translation>航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="157" />
+        <location filename="../../gui/new_inspection.py" line="159" />
         <source>Inspection name</source>
         <translation>巡检名称</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="158" />
+        <location filename="../../gui/new_inspection.py" line="160" />
         <source>Before flight</source>
         <translation>前期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="159" />
+        <location filename="../../gui/new_inspection.py" line="161" />
         <source>After flight</source>
         <translation>后期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="160" />
+        <location filename="../../gui/new_inspection.py" line="162" />
+        <source>Camera (file name pattern)</source>
+        <translation>相机（文件名模式）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="163" />
         <source>Processing</source>
         <translation>处理</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="162" />
+        <location filename="../../gui/new_inspection.py" line="165" />
         <source>Output folder</source>
         <translation>输出文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="163" />
+        <location filename="../../gui/new_inspection.py" line="166" />
         <source>DEM (optional)</source>
         <translation>数字高程模型（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="165" />
+        <location filename="../../gui/new_inspection.py" line="168" />
         <source>Output GSD (m)</source>
         <translation>输出地面分辨率 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="166" />
+        <location filename="../../gui/new_inspection.py" line="169" />
         <source>POS refinement</source>
         <translation>POS 优化</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="167" />
+        <location filename="../../gui/new_inspection.py" line="170" />
         <source>Area of interest (optional)</source>
         <translation>关注区域（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="168" />
+        <location filename="../../gui/new_inspection.py" line="171" />
         <source>Water mask (optional)</source>
         <translation>水体掩膜（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="172" />
+        <location filename="../../gui/new_inspection.py" line="175" />
         <source>Warnings and problems</source>
         <translation>警告与问题</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="219" />
+        <location filename="../../gui/new_inspection.py" line="223" />
         <source>Reading the {0} flight…</source>
         <translation>正在读取{0}航测…</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="251" />
+        <location filename="../../gui/new_inspection.py" line="255" />
         <source>{0}: cannot be used: {1}</source>
         <translation>{0}：无法使用：{1}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="254" />
+        <location filename="../../gui/new_inspection.py" line="258" />
         <source>{0}: {1} file(s) left out: {2}</source>
         <translation>{0}：{1} 个文件未使用：{2}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="257" />
+        <location filename="../../gui/new_inspection.py" line="261" />
         <source>No warning.</source>
         <translation>没有警告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="270" />
+        <location filename="../../gui/new_inspection.py" line="274" />
         <source>Ready: one flight gives its DOM, seams and report; add the after flight later to detect changes.</source>
         <translation>就绪：单次航测生成正射影像、接缝精度和报告；之后添加后期航测即可检测变化。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="273" />
+        <location filename="../../gui/new_inspection.py" line="277" />
         <source>Ready: both flights, their DOMs, the change map and the report.</source>
         <translation>就绪：两次航测、正射影像、变化图和报告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="279" />
+        <location filename="../../gui/new_inspection.py" line="283" />
         <source>Choose the folder of the before flight.</source>
         <translation>请选择前期航测的文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="283" />
+        <location filename="../../gui/new_inspection.py" line="287" />
         <source>The {0} flight cannot be used (see the problems above).</source>
         <translation>{0}航测无法使用（见上方问题）。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="287" />
+        <location filename="../../gui/new_inspection.py" line="291" />
         <source>Choose the output folder.</source>
         <translation>请选择输出文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="301" />
+        <location filename="../../gui/new_inspection.py" line="305" />
         <source>The output folder {0} is on removable media (a memory card or USB drive): outputs are slow to write there and lost with the card. Write there anyway?</source>
         <translation>输出文件夹 {0} 位于可移动存储（存储卡或 U 盘）上：写入缓慢，且会随存储卡丢失。仍要写入吗？</translation>
     </message>
