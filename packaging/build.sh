@@ -23,7 +23,7 @@ if [ ! -x "$BUILD/venv/bin/python" ]; then
     "$PYTHON" -m venv "$BUILD/venv"
 fi
 "$BUILD/venv/bin/python" -m pip install -q --upgrade pip
-"$BUILD/venv/bin/python" -m pip install -q . 'pyinstaller>=6.10'
+"$BUILD/venv/bin/python" -m pip install -q '.[gui]' 'pyinstaller>=6.10'
 # A regular (non-editable) install of this very tree, so PyInstaller collects it from site-packages.
 "$BUILD/venv/bin/python" -m pip install -q --force-reinstall --no-deps .
 

@@ -198,8 +198,10 @@ CASES = [
          warns=2),
     Case("survey-decompression-bomb", "survey",
          lambda c: ["info", str(c.folder("bomb", {"big.jpg": _bomb_jpeg()}))], "bomb", warns=1),
+    # Several cameras are grouped (test_new_inspection); a --camera pattern matching two sizes is an error.
     Case("survey-mixed-sizes", "survey",
-         lambda c: ["info", str(c.folder("mix", {"zz.JPG": _resized_frame(c.frames()[0])}, copy=2))], "mix"),
+         lambda c: ["info", str(c.folder("mix", {"zz.JPG": _resized_frame(c.frames()[0])}, copy=2)),
+                    "--camera", "*.JPG"], "mix"),
     # POS tables
     Case("pos-missing", "pos", lambda c: ["info", c.before, "--pos", str(c.tmp / "none.csv")], "none.csv"),
     Case("pos-is-a-folder", "pos", lambda c: ["info", c.before, "--pos", str(c.folder("dir.csv"))], "dir.csv"),

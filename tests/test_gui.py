@@ -256,7 +256,7 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
         assert a2.pixel > 1.5 * data.gsd
         assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
     else:
-        assert m.needs_detail() is None and not m.detail.isVisible()
+        assert m.needs_detail() is None and not m.detail.isVisible(), m.detail_error
 
 
 def test_a_task_started_when_the_previous_one_reports_is_not_refused(qtbot, window, monkeypatch):

@@ -244,3 +244,18 @@ def test_closing_with_unsaved_changes_asks_and_cancel_keeps_the_window(qtbot, wi
     monkeypatch.setattr(QMessageBox, "question", staticmethod(lambda *a, **k: QMessageBox.Save))
     assert window.ask_to_save() and not window.dirty
     assert load_project(tmp_path / "reach.wwi").crs_epsg == 4547
+
+
+def test_the_command_line_runs_without_qt_and_the_gui_says_what_to_install(tmp_path, sim_small):
+    """The desktop application is the optional extra [gui]: without Qt, waterway-inspect works
+    and waterway-gui names the missing package and the install command in one line."""
+    import subprocess
+    import sys
+
+    block = "import sys; sys.modules['PySide6'] = None; sys.modules['pyqtgraph'] = None; "
+    p = subprocess.run([sys.executable, "-c", block + "from waterway_gui.cli import main; "
+                        f"sys.exit(main(['info', {str(sim_small / 'before')!r}]))"], capture_output=True, text=True)
+    assert p.returncode == 0 and "images" in p.stdout, p.stderr
+    p = subprocess.run([sys.executable, "-c", block + "from waterway_gui.gui_main import main; sys.exit(main())"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "waterway-gui[gui]" in p.stderr, p.stderr

@@ -55,6 +55,15 @@ def test_review_three_regions_survives_reopen_and_rerun(qtbot, run_dir, tmp_path
         c.review_apply.click()
     assert (work / "review.json").exists()
     ids = [int(r["id"]) for r in w.review_rows[:3]]
+    # Undo the last decision (on disk too), redo it.
+    def on_disk():
+        return sorted(r.change_class for r in load_reviews(work / "review.json").reviews if r.reviewed)
+
+    assert on_disk() == ["deposition", "erosion", "false alarm"] and w.act_undo.isEnabled()
+    w.act_undo.trigger()
+    assert on_disk() == ["deposition", "erosion"] and w.act_redo.isEnabled()
+    w.act_redo.trigger()
+    assert on_disk() == ["deposition", "erosion", "false alarm"] and not w.act_redo.isEnabled()
     # Reopen in a new window: the reviews are back.
     w2 = _window(qtbot, tmp_path)
     with qtbot.waitSignal(w2.run_loaded, timeout=60000):

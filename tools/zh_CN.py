@@ -225,4 +225,7 @@ ZH_CN = {
     'The project {0} has unsaved changes. Save them?': '项目 {0} 有未保存的更改。是否保存？',
     'automatic: the DJI wide camera (_W), else the most frames': '自动：大疆广角相机（_W），否则取影像最多的相机',
     'Camera (file name pattern)': '相机（文件名模式）',
+    '&Edit': '编辑(&E)',
+    '&Undo review edit': '撤销审核修改(&U)',
+    '&Redo review edit': '重做审核修改(&R)',
 }

@@ -3,6 +3,7 @@ runs in a :class:`Worker` and the window never blocks."""
 
 from __future__ import annotations
 
+import copy
 import sys
 from pathlib import Path
 
@@ -111,6 +112,8 @@ class MainWindow(QMainWindow):
         self.worker: Worker | None = None
         self.threshold_worker: Worker | None = None
         self.reviews = None
+        self._history: list = []         # the review as saved after each edit (undo / redo)
+        self._history_pos = 0
         self.attached: dict = {}
         self.review_rows: list[dict] = []
         self.display_size = MAX_DISPLAY  # overview size; zoomed views read the visible window
@@ -211,6 +214,11 @@ class MainWindow(QMainWindow):
         self._refresh_recent()
         f.addSeparator()
         self._action(f, self.tr("&Quit"), self.close, QKeySequence.Quit)
+        e = mb.addMenu(self.tr("&Edit"))
+        self.act_undo = self._action(e, self.tr("&Undo review edit"), lambda: self.review_undo(-1), QKeySequence.Undo)
+        self.act_redo = self._action(e, self.tr("&Redo review edit"), lambda: self.review_undo(1), QKeySequence.Redo)
+        self.act_undo.setEnabled(False)
+        self.act_redo.setEnabled(False)
         p = mb.addMenu(self.tr("&Process"))
         self.act_refine = self._action(p, self.tr("&Refine POS"), lambda: self.run_steps(("refine",)), "F5")
         self.act_dom = self._action(p, self.tr("Build &DOMs"), lambda: self.run_steps(("dom",)), "F6")
@@ -233,6 +241,7 @@ class MainWindow(QMainWindow):
 
     def _connect(self) -> None:
         self.map.cursor_moved.connect(self._cursor)
+        self.map.detail_failed.connect(lambda why: self.log.log(f"map detail could not be read: {why}"))
         self.flight.selected.connect(self.select_exposure)
         self.change.mode_changed.connect(self.map.set_mode)
         self.change.threshold_moved.connect(self._threshold_moved)
@@ -634,7 +643,10 @@ class MainWindow(QMainWindow):
 
         self.reviews = load_reviews(self.review_path()) if self.data else None
         self.review_index = -1
+        self._history = [copy.deepcopy(self.reviews.reviews)] if self.reviews is not None else []
+        self._history_pos = 0
         self._refresh_reviews()
+        self._update_undo()
 
     def _refresh_reviews(self, select=None) -> None:
         """Recompute the reviewed region list (detected regions, minus those the inspector's own
@@ -679,7 +691,7 @@ class MainWindow(QMainWindow):
             return None
         return self.review_rows[self.review_index]
 
-    def _save_reviews(self, what: str) -> bool:
+    def _save_reviews(self, what: str, record: bool = True) -> bool:
         """Write review.json atomically (and the review fields of the exports); on failure say so
         and keep the window as it was."""
         from ..core.review import save_review
@@ -690,7 +702,31 @@ class MainWindow(QMainWindow):
             self.error(self.tr("Could not save the review: {0}").format(exc))
             return False
         self.log.log(what)
+        if record:
+            del self._history[self._history_pos + 1:]
+            self._history.append(copy.deepcopy(self.reviews.reviews))
+            self._history_pos = len(self._history) - 1
+            self._update_undo()
         return True
+
+    def _update_undo(self) -> None:
+        self.act_undo.setEnabled(self._history_pos > 0)
+        self.act_redo.setEnabled(self._history_pos < len(self._history) - 1)
+
+    def review_undo(self, step: int = -1) -> None:
+        """Ctrl+Z / Ctrl+Shift+Z: go back to (or forward to) the review as it was saved before
+        (after) the last edit; the restored review is saved again, so what is on disk is what
+        is shown."""
+        from ..core.review import ReviewSet
+
+        pos = self._history_pos + step
+        if self.reviews is None or not 0 <= pos < len(self._history):
+            return
+        self.reviews = ReviewSet(reviews=copy.deepcopy(self._history[pos]))
+        if self._save_reviews("undo" if step < 0 else "redo", record=False):
+            self._history_pos = pos
+        self._refresh_reviews()
+        self._update_undo()
 
     def review_save(self) -> None:
         """Store the current region's class/severity/comment, atomically, in review.json."""

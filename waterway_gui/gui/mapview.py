@@ -44,6 +44,7 @@ class MapView(pg.GraphicsLayoutWidget):
 
     cursor_moved = Signal(float, float)
     detail_ready = Signal(int, object)  # request number, (before, after, magnitude, mask) views
+    detail_failed = Signal(str)  # why the visible window could not be read (the overview stays)
     sketch_finished = Signal(str, list)  # "polygon" | "line", [(easting, northing), ...]
     sketch_changed = Signal(int)  # number of points so far (-1: sketch ended)
 
@@ -69,6 +70,7 @@ class MapView(pg.GraphicsLayoutWidget):
         self.plot.addItem(self.detail)
         self.plot.addItem(self.detail_overlay)
         self.detail_views: tuple | None = None
+        self.detail_error: str | None = None
         self.detail_d8: np.ndarray | None = None
         self._detail_request = 0
         self._detail_timer = QTimer(self)
@@ -234,7 +236,9 @@ class MapView(pg.GraphicsLayoutWidget):
                                   (folder.change_magnitude, Resampling.nearest),
                                   (folder.change_mask, Resampling.nearest)):
                     views.append(read_view(path, bounds, max_size=size, resampling=res) if path.exists() else None)
-            except Exception:  # noqa: BLE001 - a missing detail only leaves the overview shown
+            except Exception as exc:  # noqa: BLE001 - a missing detail only leaves the overview shown
+                self.detail_error = f"{type(exc).__name__}: {exc}"
+                self.detail_failed.emit(self.detail_error)
                 return
             self.detail_ready.emit(n, tuple(views))
 
