@@ -21,7 +21,7 @@ import pytest
 import rasterio
 import rasterio.shutil
 from rio_cogeo.cogeo import cog_validate
-from shapely.geometry import Polygon
+from shapely.geometry import Polygon, shape
 
 from waterway_gui.cli import main
 from waterway_gui.core import cog
@@ -271,6 +271,33 @@ def test_export_writes_the_reviewed_deliverables(run_dir, tmp_path):
     qgs = (dest / "inspection.qgs").read_text()
     assert "./changes_reviewed.geojson" in qgs and "./before_dom.tif" in qgs and str(work) not in qgs
     assert (dest / "changes_reviewed.qml").exists()
+    # The GeoPackage read back with the standard library's sqlite3 (not the OGR that wrote it).
+    import sqlite3
+
+    from shapely import wkb as shapely_wkb
+
+    con = sqlite3.connect(dest / "inspection.gpkg")
+    contents = dict(con.execute("SELECT table_name, srs_id FROM gpkg_contents WHERE data_type = 'features'"))
+    assert set(contents) == {"changes", "before_footprints", "after_footprints", "before_exposures",
+                             "after_exposures", "before_flight_path", "after_flight_path"}
+    assert set(contents.values()) == {4326}
+    rows = list(csv.DictReader((dest / "changes_reviewed.csv").open()))
+    cols = [c[1] for c in con.execute("PRAGMA table_info(changes)")]
+    assert {"class", "severity", "comment", "reviewer", "source"} <= set(cols)
+    got = con.execute("SELECT id, comment, geom FROM changes ORDER BY fid").fetchall()
+    assert len(got) == len(rows) and "toe of the revetment" in [g[1] for g in got]
+
+    def from_blob(blob: bytes):
+        assert blob[:2] == b"GP"
+        envelope = {0: 0, 1: 32, 2: 48, 3: 48, 4: 64}[(blob[3] >> 1) & 7]
+        return shapely_wkb.loads(bytes(blob[8 + envelope:]))
+
+    plain = json.loads((dest / "changes_reviewed.geojson").read_text())["features"]
+    first = next(f for f in plain if int(f["properties"]["id"]) == int(got[0][0]))
+    assert from_blob(got[0][2]).equals_exact(shape(first["geometry"]), 1e-9)
+    n_frames = con.execute("SELECT COUNT(*) FROM before_exposures").fetchone()[0]
+    assert n_frames == len(list(csv.DictReader((work / "before_pos_refined.csv").open())))
+    con.close()
     for p in dest.glob("*.tif"):
         _assert_cog(p)
     with rasterio.open(dest / "after_dom.tif") as ds:
@@ -352,7 +379,6 @@ def test_run_with_cgcs2000_geographic_output(run_dir, tmp_path):
     """--crs EPSG:4490: computed in the GK zone, deliverables reprojected into EPSG:4490, the
     polygons where the projected ones are, the report stating the CRS; a re-threshold updates them."""
     from pypdf import PdfReader
-    from shapely.geometry import shape
 
     out = tmp_path / "run"
     shutil.copytree(run_dir, out)

@@ -48,7 +48,7 @@ def temp_file(beside: str | Path, suffix: str = ".partial") -> Iterator[Path]:
 
 
 @contextlib.contextmanager
-def atomic_path(target: str | Path) -> Iterator[Path]:
+def atomic_path(target: str | Path, suffix: str = ".partial") -> Iterator[Path]:
     """Yield a temporary path in the target's folder; rename it onto ``target`` on success.
 
     On any exception (including cancellation) the temporary file is removed and the previous
@@ -56,7 +56,7 @@ def atomic_path(target: str | Path) -> Iterator[Path]:
     one the umask gives a new file (``mkstemp`` alone would leave every output at 0600).
     """
     target = Path(target)
-    with temp_file(target) as tmp_path:
+    with temp_file(target, suffix) as tmp_path:
         yield tmp_path
         os.chmod(tmp_path, _final_mode(target))
         os.replace(tmp_path, target)

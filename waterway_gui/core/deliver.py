@@ -224,8 +224,13 @@ def export_deliverables(run_dir: str | Path, to: str | Path | None = None,
         with atomic_path(out.report_pdf) as tmp:
             shutil.copyfile(folder.report_pdf, tmp)
         written.append(out.report_pdf)
+    from .geopackage import write_geopackage
     from .qgis_project import write_qgis_project
 
+    progress.update(0.97, "writing the GeoPackage")
+    reviewed = out.changes_reviewed_geojson if out.changes_reviewed_geojson.exists() else None
+    if write_geopackage(folder.root, out.geopackage, reviewed) is not None:
+        written.append(out.geopackage)
     project = write_qgis_project(out.root, (run.get("parameters") or {}).get("title"))
     if project is not None:
         written += [project] + [p.with_suffix(".qml") for p in (out.changes_reviewed_geojson,)

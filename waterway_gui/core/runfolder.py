@@ -143,6 +143,11 @@ class RunFolder:
             self.change_legend, self.changes_geojson, self.changes_csv]
 
     @property
+    def geopackage(self) -> Path:
+        """Every vector layer of the run (regions, footprints, exposures, flight paths)."""
+        return self.root / "inspection.gpkg"
+
+    @property
     def qgis_project(self) -> Path:
         """The QGIS project of the run (relative paths: moves with the folder)."""
         return self.root / "inspection.qgs"
