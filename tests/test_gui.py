@@ -247,16 +247,17 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     assert np.array_equal(shown[:, col:, :3], _rgba(a)[:, col:, :3])
     # Zoomed out to the whole reach: read at screen resolution, never more pixels than the screen;
     # or, where the map is so small on screen that the overview already resolves it, no read.
-    with qtbot.waitSignal(m.detail_ready, timeout=10000, raising=False) as zoomed_out:
-        m.zoom_to(data.after.bounds, pad=0)
-    qtbot.wait(200)
-    print(f"zoomed out: map view {m.vb.width():.0f} x {m.vb.height():.0f} px, detail read: {zoomed_out.signal_triggered}")
-    if zoomed_out.signal_triggered:
-        _, a2, _, _ = m.detail_views
-        assert a2.pixel > 1.5 * data.gsd
-        assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
+    m.zoom_to(data.after.bounds, pad=0)
+    qtbot.wait(300)    # the range settles (the timer's own request may be in flight meanwhile)
+    if m.needs_detail() is None:
+        qtbot.waitUntil(lambda: not m.detail.isVisible(), timeout=5000)
     else:
-        assert m.needs_detail() is None and not m.detail.isVisible(), m.detail_error
+        with qtbot.waitSignal(m.detail_ready, timeout=30000):
+            m.request_detail()
+        qtbot.wait(50)
+        _, a2, _, _ = m.detail_views
+        assert a2.pixel > 1.5 * data.gsd, m.detail_error
+        assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
 
 
 def test_a_task_started_when_the_previous_one_reports_is_not_refused(qtbot, window, monkeypatch):

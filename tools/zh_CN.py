@@ -196,7 +196,7 @@ ZH_CN = {
     'Ready: one flight gives its DOM, seams and report; add the after flight later to detect changes.': '就绪：单次航测生成正射影像、接缝精度和报告；之后添加后期航测即可检测变化。',
     'Ready: both flights, their DOMs, the change map and the report.': '就绪：两次航测、正射影像、变化图和报告。',
     'Choose the folder of the before flight.': '请选择前期航测的文件夹。',
-    'The {0} flight cannot be used (see the problems above).': '{0}航测无法使用（见上方问题）。',
+    'The {0} flight cannot be used (see Warnings and problems).': '{0}航测无法使用（见“警告与问题”）。',
     'Choose the output folder.': '请选择输出文件夹。',
     'The output folder {0} is on removable media (a memory card or USB drive): outputs are slow to write there and lost with the card. Write there anyway?': '输出文件夹 {0} 位于可移动存储（存储卡或 U 盘）上：写入缓慢，且会随存储卡丢失。仍要写入吗？',
     'Browse…': '浏览…',

@@ -24,6 +24,7 @@ from PySide6.QtWidgets import (
     QMessageBox,
     QPlainTextEdit,
     QPushButton,
+    QSizePolicy,
     QTableWidget,
     QTableWidgetItem,
     QVBoxLayout,
@@ -130,7 +131,6 @@ class NewInspectionDialog(QDialog):
         self.table.setWordWrap(True)
         self.messages = QPlainTextEdit()
         self.messages.setReadOnly(True)
-        self.messages.setMaximumHeight(110)
         self.status = QLabel()
         self.buttons = QDialogButtonBox()
         self.run_button = self.buttons.addButton(self.tr("Run"), QDialogButtonBox.AcceptRole)
@@ -169,15 +169,25 @@ class NewInspectionDialog(QDialog):
         o.addRow(self.tr("POS refinement"), self.method)
         o.addRow(self.tr("Area of interest (optional)"), self.aoi)
         o.addRow(self.tr("Water mask (optional)"), self.water)
-        lay = QVBoxLayout(self)
-        lay.addWidget(flights)
-        lay.addWidget(self.table, 1)
-        lay.addWidget(QLabel(self.tr("Warnings and problems")))
-        lay.addWidget(self.messages)
-        lay.addWidget(opts)
-        lay.addWidget(self.status)
-        lay.addWidget(self.buttons)
-        self.resize(760, 820)
+        # Two columns, so that the dialog fits a 1366 x 768 laptop screen with every row shown.
+        left = QVBoxLayout()
+        left.addWidget(flights)
+        left.addWidget(self.table)
+        left.addWidget(QLabel(self.tr("Warnings and problems")))
+        left.addWidget(self.messages, 1)
+        right = QVBoxLayout()
+        right.addWidget(opts)
+        right.addStretch(1)
+        self.status.setWordWrap(True)
+        right.addWidget(self.status)
+        right.addWidget(self.buttons)
+        cols = QHBoxLayout(self)
+        cols.addLayout(left, 3)
+        cols.addLayout(right, 2)
+        self.status.setMinimumHeight(3 * self.status.fontMetrics().height())
+        self.table.setMinimumHeight(self.table.verticalHeader().defaultSectionSize() * (len(self.ROWS) + 3))
+        self.table.setSizePolicy(QSizePolicy.Expanding, QSizePolicy.Minimum)
+        self.resize(1180, 660)
 
     def _fill(self, p: Project) -> None:
         for e in EPOCHS:
@@ -284,7 +294,7 @@ class NewInspectionDialog(QDialog):
         for e in EPOCHS:
             s = self.summaries[e]
             if self.folders[e].text() and s is not None and not s.usable:
-                return False, self.tr("The {0} flight cannot be used (see the problems above).").format(self.tr(e))
+                return False, self.tr("The {0} flight cannot be used (see Warnings and problems).").format(self.tr(e))
         if before is None:
             return False, ""
         if not self.out.text():

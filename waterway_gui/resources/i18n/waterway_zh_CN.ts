@@ -420,10 +420,6 @@
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <source>&amp;New project</source>
-        <translation>新建项目(&amp;N)</translation>
-    </message>
-    <message>
         <location filename="../../gui/main_window.py" line="202" />
         <source>&amp;New inspection…</source>
         <translation>新建巡检(&amp;N)…</translation>
@@ -559,220 +555,212 @@
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="288" />
+        <location filename="../../gui/main_window.py" line="289" />
         <source>cannot write to the output folder: {0}</source>
         <translation>无法写入输出文件夹：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="317" />
+        <location filename="../../gui/main_window.py" line="318" />
         <source>Drop a project file, a run folder or the image folders of a flight.</source>
         <translation>请拖入项目文件、运行文件夹或航测影像文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="325" />
+        <location filename="../../gui/main_window.py" line="326" />
         <source>Open project</source>
         <translation>打开项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="325" />
-        <location filename="../../gui/main_window.py" line="354" />
+        <location filename="../../gui/main_window.py" line="326" />
+        <location filename="../../gui/main_window.py" line="355" />
         <source>Projects (*.wwi)</source>
         <translation>项目文件 (*.wwi)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="330" />
+        <location filename="../../gui/main_window.py" line="331" />
         <source>Open run folder</source>
         <translation>打开运行目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="353" />
+        <location filename="../../gui/main_window.py" line="354" />
         <source>Save project</source>
         <translation>保存项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="364" />
+        <location filename="../../gui/main_window.py" line="365" />
         <source>cannot save the project: {0}</source>
         <translation>无法保存项目：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="378" />
+        <location filename="../../gui/main_window.py" line="379" />
         <source>Image folder of the {0} survey</source>
         <translation>{0}航测的影像目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="402" />
+        <location filename="../../gui/main_window.py" line="403" />
         <source>Reviewer name</source>
         <translation>审核人姓名</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="403" />
+        <location filename="../../gui/main_window.py" line="404" />
         <source>Name recorded with every review edit:</source>
         <translation>每次审核记录的姓名：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="418" />
+        <location filename="../../gui/main_window.py" line="419" />
         <source>A task is already running.</source>
         <translation>已有任务在运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="443" />
+        <location filename="../../gui/main_window.py" line="444" />
         <source>{0}: done</source>
         <translation>{0}：完成</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="452" />
+        <location filename="../../gui/main_window.py" line="453" />
         <source>{0}: failed</source>
         <translation>{0}：失败</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="459" />
+        <location filename="../../gui/main_window.py" line="460" />
         <source>{0}: cancelled</source>
         <translation>{0}：已取消</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="482" />
+        <location filename="../../gui/main_window.py" line="483" />
         <source>Start a new inspection or add the before survey first (File menu).</source>
         <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="907" />
+        <location filename="../../gui/main_window.py" line="908" />
         <source>Ctrl+N new inspection · F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
         <translation>Ctrl+N 新建巡检 · F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍距离）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="919" />
+        <location filename="../../gui/main_window.py" line="920" />
         <source>The project {0} has unsaved changes. Save them?</source>
         <translation>项目 {0} 有未保存的更改。是否保存？</translation>
     </message>
     <message>
-        <source>Add the before and the after survey first (File menu).</source>
-        <translation>请先添加前期和后期航测（文件菜单）。</translation>
-    </message>
-    <message>
-        <location filename="../../gui/main_window.py" line="493" />
+        <location filename="../../gui/main_window.py" line="494" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="494" />
+        <location filename="../../gui/main_window.py" line="495" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="496" />
+        <location filename="../../gui/main_window.py" line="497" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="508" />
+        <location filename="../../gui/main_window.py" line="509" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="509" />
+        <location filename="../../gui/main_window.py" line="510" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="527" />
+        <location filename="../../gui/main_window.py" line="528" />
         <source>Change detection needs an after survey: add it (File menu), then run again.</source>
         <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="541" />
+        <location filename="../../gui/main_window.py" line="542" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="679" />
+        <location filename="../../gui/main_window.py" line="680" />
         <source>Region {0} of {1} (id {2}, {3:.1f} m²)</source>
         <translation>第 {0} / {1} 个区域（编号 {2}，{3:.1f} m²）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="701" />
+        <location filename="../../gui/main_window.py" line="702" />
         <source>Could not save the review: {0}</source>
         <translation>无法保存审核结果：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="751" />
+        <location filename="../../gui/main_window.py" line="752" />
         <source>Choose the region to split first (Next/Previous or the table).</source>
         <translation>请先选择要拆分的区域（上一个/下一个或在表中选择）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="795" />
+        <location filename="../../gui/main_window.py" line="796" />
         <source>Only regions drawn, merged or split by the inspector can be deleted; mark a detected region as a false alarm instead.</source>
         <translation>只能删除巡检人员手绘、合并或拆分的区域；检测到的区域请标记为误报。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="860" />
+        <location filename="../../gui/main_window.py" line="861" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="870" />
-        <location filename="../../gui/main_window.py" line="886" />
+        <location filename="../../gui/main_window.py" line="871" />
+        <location filename="../../gui/main_window.py" line="887" />
         <source>Open a run with a change map first.</source>
         <translation>请先打开含有变化图的运行目录。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="872" />
+        <location filename="../../gui/main_window.py" line="873" />
         <source>Export change polygons and rasters to</source>
         <translation>导出变化多边形和栅格到</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="888" />
+        <location filename="../../gui/main_window.py" line="889" />
         <source>Export PDF report</source>
         <translation>导出 PDF 报告</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="902" />
+        <location filename="../../gui/main_window.py" line="903" />
         <source>&lt;b&gt;Waterway Inspector {0}&lt;/b&gt;&lt;br&gt;EKF POS refinement, orthophoto mosaics and multi-band difference change detection for low-overlap UAV river surveys.</source>
         <translation>&lt;b&gt;航道巡检 {0}&lt;/b&gt;&lt;br&gt;基于扩展卡尔曼滤波的 POS 优化、正射影像拼接与多波段差分变化检测，适用于低重叠度无人机河道航测。</translation>
-    </message>
-    <message>
-        <source>F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
-        <translation>F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍步长）</translation>
     </message>
 </context>
 <context>
     <name>MapView</name>
     <message>
-        <location filename="../../gui/mapview.py" line="56" />
+        <location filename="../../gui/mapview.py" line="57" />
         <source>Easting (m)</source>
         <translation>东坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="57" />
+        <location filename="../../gui/mapview.py" line="58" />
         <source>Northing (m)</source>
         <translation>北坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="405" />
+        <location filename="../../gui/mapview.py" line="409" />
         <source>Zoom to full extent</source>
         <translation>缩放至全图</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="405" />
+        <location filename="../../gui/mapview.py" line="409" />
         <source>Zoom to the before DOM</source>
         <translation>缩放至前期正射影像</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="406" />
+        <location filename="../../gui/mapview.py" line="410" />
         <source>Zoom to the after DOM</source>
         <translation>缩放至后期正射影像</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="406" />
+        <location filename="../../gui/mapview.py" line="410" />
         <source>Zoom to the change map</source>
         <translation>缩放至变化图</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="407" />
+        <location filename="../../gui/mapview.py" line="411" />
         <source>Zoom to the changed regions</source>
         <translation>缩放至变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="415" />
+        <location filename="../../gui/mapview.py" line="419" />
         <source>Copy coordinate</source>
         <translation>复制坐标</translation>
     </message>
@@ -950,72 +938,72 @@
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="136" />
+        <location filename="../../gui/new_inspection.py" line="135" />
         <source>Run</source>
         <translation>运行</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="137" />
+        <location filename="../../gui/new_inspection.py" line="136" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="157" />
+        <location filename="../../gui/new_inspection.py" line="156" />
         <source>Flights</source>
         <translation>航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="159" />
+        <location filename="../../gui/new_inspection.py" line="158" />
         <source>Inspection name</source>
         <translation>巡检名称</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="160" />
+        <location filename="../../gui/new_inspection.py" line="159" />
         <source>Before flight</source>
         <translation>前期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="161" />
+        <location filename="../../gui/new_inspection.py" line="160" />
         <source>After flight</source>
         <translation>后期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="162" />
+        <location filename="../../gui/new_inspection.py" line="161" />
         <source>Camera (file name pattern)</source>
         <translation>相机（文件名模式）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="163" />
+        <location filename="../../gui/new_inspection.py" line="162" />
         <source>Processing</source>
         <translation>处理</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="165" />
+        <location filename="../../gui/new_inspection.py" line="164" />
         <source>Output folder</source>
         <translation>输出文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="166" />
+        <location filename="../../gui/new_inspection.py" line="165" />
         <source>DEM (optional)</source>
         <translation>数字高程模型（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="168" />
+        <location filename="../../gui/new_inspection.py" line="167" />
         <source>Output GSD (m)</source>
         <translation>输出地面分辨率 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="169" />
+        <location filename="../../gui/new_inspection.py" line="168" />
         <source>POS refinement</source>
         <translation>POS 优化</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="170" />
+        <location filename="../../gui/new_inspection.py" line="169" />
         <source>Area of interest (optional)</source>
         <translation>关注区域（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="171" />
+        <location filename="../../gui/new_inspection.py" line="170" />
         <source>Water mask (optional)</source>
         <translation>水体掩膜（可选）</translation>
     </message>
@@ -1025,52 +1013,52 @@
         <translation>警告与问题</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="223" />
+        <location filename="../../gui/new_inspection.py" line="230" />
         <source>Reading the {0} flight…</source>
         <translation>正在读取{0}航测…</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="255" />
+        <location filename="../../gui/new_inspection.py" line="262" />
         <source>{0}: cannot be used: {1}</source>
         <translation>{0}：无法使用：{1}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="258" />
+        <location filename="../../gui/new_inspection.py" line="265" />
         <source>{0}: {1} file(s) left out: {2}</source>
         <translation>{0}：{1} 个文件未使用：{2}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="261" />
+        <location filename="../../gui/new_inspection.py" line="268" />
         <source>No warning.</source>
         <translation>没有警告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="274" />
+        <location filename="../../gui/new_inspection.py" line="281" />
         <source>Ready: one flight gives its DOM, seams and report; add the after flight later to detect changes.</source>
         <translation>就绪：单次航测生成正射影像、接缝精度和报告；之后添加后期航测即可检测变化。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="277" />
+        <location filename="../../gui/new_inspection.py" line="284" />
         <source>Ready: both flights, their DOMs, the change map and the report.</source>
         <translation>就绪：两次航测、正射影像、变化图和报告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="283" />
+        <location filename="../../gui/new_inspection.py" line="290" />
         <source>Choose the folder of the before flight.</source>
         <translation>请选择前期航测的文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="287" />
-        <source>The {0} flight cannot be used (see the problems above).</source>
-        <translation>{0}航测无法使用（见上方问题）。</translation>
+        <location filename="../../gui/new_inspection.py" line="294" />
+        <source>The {0} flight cannot be used (see Warnings and problems).</source>
+        <translation>{0}航测无法使用（见“警告与问题”）。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="291" />
+        <location filename="../../gui/new_inspection.py" line="298" />
         <source>Choose the output folder.</source>
         <translation>请选择输出文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="305" />
+        <location filename="../../gui/new_inspection.py" line="312" />
         <source>The output folder {0} is on removable media (a memory card or USB drive): outputs are slow to write there and lost with the card. Write there anyway?</source>
         <translation>输出文件夹 {0} 位于可移动存储（存储卡或 U 盘）上：写入缓慢，且会随存储卡丢失。仍要写入吗？</translation>
     </message>
