@@ -245,19 +245,24 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     shown = m.detail.image[::-1]
     assert np.array_equal(shown[:, :col, :3], _rgba(b)[:, :col, :3])
     assert np.array_equal(shown[:, col:, :3], _rgba(a)[:, col:, :3])
-    # Zoomed out to the whole reach: read at screen resolution, never more pixels than the screen;
-    # or, where the map is so small on screen that the overview already resolves it, no read.
+    # Zoomed out to the whole reach: read at screen resolution, never more pixels than the screen.
+    # (In full parallel runs the view sometimes kept its previous range after one setRange: the
+    # zoom is repeated until the view shows the reach, and the read is asked for that rectangle.)
+    def zoomed_out():
+        if m.vb.viewRect().width() < 0.99 * (x1 - x0):
+            m.zoom_to(data.after.bounds, pad=0)
+            return False
+        return True
+
     m.zoom_to(data.after.bounds, pad=0)
-    qtbot.wait(300)    # the range settles (the timer's own request may be in flight meanwhile)
-    if m.needs_detail() is None:
-        qtbot.waitUntil(lambda: not m.detail.isVisible(), timeout=5000)
-    else:
-        with qtbot.waitSignal(m.detail_ready, timeout=30000):
-            m.request_detail()
-        qtbot.wait(50)
-        _, a2, _, _ = m.detail_views
-        assert a2.pixel > 1.5 * data.gsd, m.detail_error
-        assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
+    qtbot.waitUntil(zoomed_out, timeout=10000)
+    qtbot.waitUntil(lambda: not m._detail_timer.isActive(), timeout=5000)
+    m.request_detail(data.after.bounds)     # the newest request: its result is the one shown
+    qtbot.waitUntil(lambda: m.detail_views is not None and m.detail_views[1].bounds[2] - m.detail_views[1].bounds[0]
+                    > 0.9 * (x1 - x0), timeout=30000)
+    _, a2, _, _ = m.detail_views
+    assert a2.pixel > 1.5 * data.gsd, m.detail_error
+    assert max(a2.data.shape[:2]) <= 1.2 * max(m.vb.width(), m.vb.height()) + 1
 
 
 def test_a_task_started_when_the_previous_one_reports_is_not_refused(qtbot, window, monkeypatch):

@@ -217,9 +217,10 @@ class MapView(pg.GraphicsLayoutWidget):
             return None
         return (x0, y0, x1, y1)
 
-    def request_detail(self) -> None:
-        """Read the visible window of the DOMs and change rasters in a thread (newest wins)."""
-        bounds = self.needs_detail()
+    def request_detail(self, bounds: tuple[float, float, float, float] | None = None) -> None:
+        """Read the visible window (or ``bounds``) of the DOMs and change rasters in a thread,
+        at the screen's resolution at most (newest request wins)."""
+        bounds = bounds or self.needs_detail()
         self._detail_request += 1
         if bounds is None:
             self._clear_detail()
