@@ -331,7 +331,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
         regions, review_note = _apply_review(run_dir, review or names.review_json,
                                              include_false_alarms, T)
     story = []
-    reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
+    reach = _reach_name(run_dir, params, title)
     progress.update(0.05, "title")
     story += [Paragraph(T("Change report: {0}").format(reach), S["h1"])]
     tb = [[T("Before survey"), str(f.get("before_start", "n/a"))[:19], T("After survey"), str(f.get("after_start", "n/a"))[:19]],
@@ -431,16 +431,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
             "balance between the flights, but not a different exposure of each frame."):
         story += [Paragraph("• " + T(text), S["body"])]
 
-    def footer(canv, doc):
-        canv.setFont(face or "Helvetica", 7)
-        canv.drawString(MARGIN, 9 * mm, T("Waterway Inspector change report — {0}").format(reach))
-        canv.drawRightString(PAGE_W - MARGIN, 9 * mm, T("page {0}").format(doc.page))
-
-    with atomic_path(out) as tmp:
-        doc = SimpleDocTemplate(str(tmp), pagesize=A4, leftMargin=MARGIN, rightMargin=MARGIN,
-                                topMargin=MARGIN, bottomMargin=MARGIN, title=f"Change report {reach}",
-                                author="Waterway Inspector")
-        doc.build(story, onFirstPage=footer, onLaterPages=footer)
+    _write_pdf(out, story, T("Waterway Inspector change report — {0}").format(reach), f"Change report {reach}", T, face)
     progress.update(1.0, "report written")
     return out
 
@@ -478,7 +469,7 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
     params = run.get("parameters", {})
     epsg = run.get("crs_epsg")
     S = _styles(face)
-    reach = title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
+    reach = _reach_name(run_dir, params, title)
     progress.update(0.05, "title")
     story = [Paragraph(T("Survey report: {0}").format(reach), S["h1"])]
     tb = [[T("Survey"), str(f.get("before_start", "n/a"))[:19], T("Report date"), dt.date.today().isoformat()],
@@ -519,18 +510,27 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
         "whole flight are only as good as the drone's GNSS; the refinement removes the seams between frames, "
         "but the map as a whole may be offset by metres from its true position."), S["body"])]
 
+    _write_pdf(out, story, T("Waterway Inspector survey report — {0}").format(reach), f"Survey report {reach}", T, face)
+    progress.update(1.0, "report written")
+    return out
+
+
+def _reach_name(run_dir: Path, params: dict, title: str | None) -> str:
+    """The reach the report is about: the title given, the run's title, else the survey's folder."""
+    return title or params.get("title") or f"Reach {Path(params.get('before', run_dir)).parent.name}"
+
+
+def _write_pdf(out: Path, story: list, footer_text: str, title: str, T, face: str | None) -> None:
+    """Lay out ``story`` on A4 with the footer (report name, page number), atomically."""
     def footer(canv, doc):
         canv.setFont(face or "Helvetica", 7)
-        canv.drawString(MARGIN, 9 * mm, T("Waterway Inspector survey report — {0}").format(reach))
+        canv.drawString(MARGIN, 9 * mm, footer_text)
         canv.drawRightString(PAGE_W - MARGIN, 9 * mm, T("page {0}").format(doc.page))
 
     with atomic_path(out) as tmp:
         doc = SimpleDocTemplate(str(tmp), pagesize=A4, leftMargin=MARGIN, rightMargin=MARGIN,
-                                topMargin=MARGIN, bottomMargin=MARGIN, title=f"Survey report {reach}",
-                                author="Waterway Inspector")
+                                topMargin=MARGIN, bottomMargin=MARGIN, title=title, author="Waterway Inspector")
         doc.build(story, onFirstPage=footer, onLaterPages=footer)
-    progress.update(1.0, "report written")
-    return out
 
 
 def _crs_text(run: dict, T) -> str:
