@@ -65,3 +65,21 @@ def pair_run(sim_small, tmp_path_factory) -> Path:
     assert code == 0, printed.getvalue()
     (out.parent / "stdout.txt").write_text(printed.getvalue())
     return out
+
+
+@pytest.fixture
+def window(qtbot, tmp_path):
+    """A main window at 1366 x 768 with its own settings file; its workers are stopped after the test."""
+    from PySide6.QtCore import QSettings
+
+    from waterway_gui.gui.main_window import MainWindow
+
+    w = MainWindow(QSettings(str(tmp_path / "settings.ini"), QSettings.IniFormat))
+    qtbot.addWidget(w)
+    w.resize(1366, 768)
+    w.show()
+    yield w
+    for worker in (w.worker, w.threshold_worker):
+        if worker is not None and worker.isRunning():
+            worker.cancel()
+            worker.wait(10000)

@@ -8,10 +8,9 @@ import pytest
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
-from PySide6.QtCore import QSettings, QTimer  # noqa: E402
+from PySide6.QtCore import QTimer  # noqa: E402
 
 from waterway_gui.core.project import Project  # noqa: E402
-from waterway_gui.gui.main_window import MainWindow  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -22,20 +21,6 @@ def run_dir(pair_run, tmp_path_factory):
     out = tmp_path_factory.mktemp("gui_run") / "run"
     shutil.copytree(pair_run, out)
     return out
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.IniFormat)
-    w = MainWindow(settings)
-    qtbot.addWidget(w)
-    w.resize(1366, 768)
-    w.show()
-    yield w
-    for worker in (w.worker, w.threshold_worker):
-        if worker is not None and worker.isRunning():
-            worker.cancel()
-            worker.wait(10000)
 
 
 def _open(qtbot, window, run_dir):

@@ -14,12 +14,10 @@ import rasterio
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
-from PySide6.QtCore import QSettings  # noqa: E402
 
 from waterway_gui.core.intake import default_run_folder, on_removable_media, summarize_survey  # noqa: E402
 from waterway_gui.core.project import load_project  # noqa: E402
 from waterway_gui.core.survey import read_survey  # noqa: E402
-from waterway_gui.gui.main_window import MainWindow  # noqa: E402
 
 
 def _shots(tmp_path) -> Path:
@@ -38,19 +36,6 @@ def _not_blank(path: Path) -> float:
     from PIL import Image
 
     return float(np.asarray(Image.open(path).convert("L"), dtype=float).std())
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.IniFormat)
-    w = MainWindow(settings)
-    qtbot.addWidget(w)
-    w.resize(1366, 768)
-    w.show()
-    yield w
-    if w.worker is not None and w.worker.isRunning():
-        w.worker.cancel()
-        w.worker.wait(10000)
 
 
 def test_summary_of_a_flight_matches_an_independent_read(sim_small):
