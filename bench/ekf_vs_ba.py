@@ -55,6 +55,7 @@ CASES: dict[str, dict] = {
     "20 %": {"sim": {"overlap_forward": 0.2, "overlap_side": 0.2}},
     "half water": {"sim": {"river_fraction": 0.5}},
     "terrain + DEM": {"sim": {"terrain": True}, "dem": True, "epoch": "after"},
+    "terrain + DEM before": {"sim": {"terrain": True}, "dem": True, "epoch": "before"},
     "real imagery": {"sim": {"texture": "dsifn", "texture_dir": str(REAL), "n_strips": 5,
                              "frames_per_strip": 7}, "needs": REAL / "change_pairs_dsifn"},
     "real Mavic Mini": {"real": REAL / "dji_mavic_mini_ilkeston", "needs": REAL / "dji_mavic_mini_ilkeston"},

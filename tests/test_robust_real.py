@@ -53,3 +53,21 @@ def test_single_frame_turn_is_repaired_on_that_frame_only(tmp_path, real_data, t
     survey_mosaic(res.survey, res.refinement.poses, g, tmp_path / "dom.tif")
     err = dom_geometry_error(tmp_path / "dom.tif", tmp_path / "truth" / "before_ortho.tif")
     assert err["matched_fraction"] > 0.97, err
+
+
+def test_narrow_field_overlap_ties_its_frame_by_area_matching(tmp_path, real_data):
+    """DSIFN seed 1: frame 10 overlaps land only along a 13 m band of fields shared with frame 11
+    (frames 8 and 9 are river), where SIFT keeps 4 matches; that frame kept its raw POS error and
+    the DOM's internal error was p95 4.8 px. Area matching ties every frame, its ties agree with
+    the true poses, and the DOM is within 1 px of the true orthophoto."""
+    s, g = _survey(tmp_path, real_data, "dsifn", 1)
+    res = refine_epoch(s, g)
+    true = survey_with_true_pos(res.survey, tmp_path / "truth" / "before_poses.json")
+    ground = GroundPlane(json.loads((tmp_path / "truth" / "scene.json").read_text())["ground_z"])
+    tied = {k for t in res.ties if t.count >= 8 for k in (t.i, t.j)}
+    assert tied == set(range(len(s.exposures)))
+    at_truth = check_block(res.ties, true.poses(), true.camera, ground, res.gsd, true.names)
+    assert at_truth.p95_px < 1.0 and at_truth.flagged == [], at_truth.p95_px
+    survey_mosaic(res.survey, res.refinement.poses, g, tmp_path / "dom.tif")
+    err = dom_geometry_error(tmp_path / "dom.tif", tmp_path / "truth" / "before_ortho.tif")
+    assert err["shape"]["p95"] < 1.0 and err["local"]["p95"] < 1.0, err

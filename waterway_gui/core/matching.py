@@ -54,6 +54,11 @@ class MatchOptions:
     min_matches: int = 8
     refine_patch: int = 24       # ground patch (px) for sub-pixel refinement; 0 disables
     refine_min_response: float = 0.2
+    area_fallback: bool = True   # area-based ties where SIFT finds too few (narrow overlaps)
+    area_template: int = 17      # template side (ground px) of the area-based matcher
+    area_search: int = 8         # search radius (px) of its coarse level, at half resolution
+    area_min_ncc: float = 0.7    # normalised cross-correlation a template must reach
+    area_max_patches: int = 400
 
 
 def detect_features(image: np.ndarray, options: MatchOptions) -> FrameFeatures:
@@ -180,6 +185,121 @@ def refine_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose
     return uv_i[keep], np.column_stack([u, v])
 
 
+def _valid_box(search: np.ndarray) -> tuple[int, int, int, int]:
+    """Largest box (r0, r1, c0, c1) of ``search`` free of the -1 fill, shrinking the side with
+    the most fill first (the fill is what lies outside the frame: a half-plane or a corner)."""
+    bad = search < 0
+    r0, r1, c0, c1 = 0, bad.shape[0], 0, bad.shape[1]
+    while r1 > r0 and c1 > c0 and bad[r0:r1, c0:c1].any():
+        sub = bad[r0:r1, c0:c1]
+        sides = (sub[0].sum(), sub[-1].sum(), sub[:, 0].sum(), sub[:, -1].sum())
+        k = int(np.argmax(sides))
+        r0, r1, c0, c1 = (r0 + (k == 0), r1 - (k == 1), c0 + (k == 2), c1 - (k == 3))
+    return r0, r1, c0, c1
+
+
+def _ncc_peak(template: np.ndarray, search: np.ndarray) -> tuple[float, float, float, float] | None:
+    """Sub-pixel (dx, dy) of ``template`` in ``search`` (offsets from the centred position),
+    its normalised cross-correlation and the best score outside the peak's 5 x 5 neighbourhood;
+    None when the part of ``search`` inside the frame cannot hold the peak."""
+    r0, r1, c0, c1 = _valid_box(search)
+    t = template.shape[0]
+    if r1 - r0 < t + 2 or c1 - c0 < t + 2:
+        return None
+    res = cv2.matchTemplate(search[r0:r1, c0:c1], template, cv2.TM_CCOEFF_NORMED)
+    _, best, _, (px, py) = cv2.minMaxLoc(res)
+    if not (0 < px < res.shape[1] - 1 and 0 < py < res.shape[0] - 1):
+        return None            # on the border: the true peak may lie outside the search
+    others = res.copy()
+    others[max(py - 2, 0):py + 3, max(px - 2, 0):px + 3] = -1.0
+    second = float(others.max())
+
+    def vertex(a: float, b: float, c: float) -> float:
+        d = a - 2 * b + c
+        return 0.0 if d >= 0 else 0.5 * (a - c) / d
+
+    fx, fy = vertex(*res[py, px - 1:px + 2]), vertex(*res[py - 1:py + 2, px])
+    centre = (search.shape[0] - t) / 2
+    return px + fx + c0 - centre, py + fy + r0 - centre, float(best), second
+
+
+def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, camera: Camera,
+              ground, options: MatchOptions) -> tuple[np.ndarray, np.ndarray]:
+    """Ties by normalised cross-correlation of ground-rectified templates over the overlap.
+
+    At 10 % overlap on small or weakly textured frames SIFT can leave a pair with a handful of
+    matches, and a frame whose only land neighbour is such a pair keeps its raw POS error. Area
+    matching uses every textured part of the overlap: a coarse search at half resolution
+    (+-2 * ``area_search`` px), a fine one around it, templates that are flat, ambiguous
+    (a second peak nearly as good: repeated rows, roofs) or weakly correlated are dropped, and
+    the survivors must agree on one similarity transform (RANSAC).
+    """
+    empty = np.zeros((0, 2)), np.zeros((0, 2))
+    t = options.area_template
+    step = float(np.median(np.hypot(*np.diff(ground.intersect(
+        pose_i, pose_i.rays(camera, np.array([camera.cx, camera.cx + 1]), np.array([camera.cy] * 2))),
+        axis=0)[0, :2])))
+    overlap = footprint(pose_i, camera, ground).intersection(footprint(pose_j, camera, ground))
+    if overlap.is_empty or overlap.area < (2 * t * step) ** 2:
+        return empty
+    x0, y0, x1, y1 = overlap.bounds
+    spacing = max(t * step, float(np.sqrt(overlap.area / options.area_max_patches)))
+    ge, gn = np.meshgrid(np.arange(x0 + spacing / 2, x1, spacing), np.arange(y0 + spacing / 2, y1, spacing))
+    import shapely
+
+    inside = shapely.contains_xy(overlap, ge.ravel(), gn.ravel())
+    centres = np.column_stack([ge.ravel()[inside], gn.ravel()[inside]])
+    if len(centres) < options.min_matches:
+        return empty
+    r = options.area_search
+    tc = t // 2 + 3
+    coarse_i = _ground_patches(img_i, pose_i, camera, ground, centres, 2 * step, tc)
+    coarse_j = _ground_patches(img_j, pose_j, camera, ground, centres, 2 * step, tc + 2 * r)
+    shift = np.full((len(centres), 2), np.nan)
+    for k in range(len(centres)):
+        a, b = coarse_i[k], coarse_j[k]
+        if (a < 0).any() or a.std() < 2.0:
+            continue
+        peak = _ncc_peak(a, b)
+        if peak is None:
+            continue
+        dx, dy, best, second = peak
+        if best >= options.area_min_ncc and second < best - 0.1:
+            shift[k] = 2 * dx, 2 * dy
+    ok = np.isfinite(shift[:, 0])
+    if ok.sum() < options.min_matches:
+        return empty
+    target = centres.copy()
+    target[ok, 0] += shift[ok, 0] * step
+    target[ok, 1] -= shift[ok, 1] * step
+    fr = 3
+    fine_i = _ground_patches(img_i, pose_i, camera, ground, centres[ok], step, t)
+    fine_j = _ground_patches(img_j, pose_j, camera, ground, target[ok], step, t + 2 * fr)
+    src, dst = [], []
+    for k, idx in enumerate(np.flatnonzero(ok)):
+        a, b = fine_i[k], fine_j[k]
+        if (a < 0).any() or a.std() < 2.0:
+            continue
+        peak = _ncc_peak(a, b)
+        if peak is None or peak[2] < options.area_min_ncc or max(abs(peak[0]), abs(peak[1])) >= fr:
+            continue
+        dx, dy = peak[:2]
+        src.append(centres[idx])
+        dst.append(target[idx] + (dx * step, -dy * step))
+    if len(src) < options.min_matches:
+        return empty
+    src, dst = np.array(src), np.array(dst)
+    ui, vi, _ = pose_i.project(camera, np.column_stack([src, ground.elevation(src[:, 0], src[:, 1])]))
+    uj, vj, _ = pose_j.project(camera, np.column_stack([dst, ground.elevation(dst[:, 0], dst[:, 1])]))
+    a, b = np.column_stack([ui, vi]), np.column_stack([uj, vj])
+    _, inl = cv2.estimateAffinePartial2D(a, b, method=cv2.RANSAC, ransacReprojThreshold=1.5,
+                                         maxIters=2000, confidence=0.999)
+    if inl is None or inl.sum() < options.min_matches:
+        return empty
+    keep = inl.ravel().astype(bool)
+    return a[keep], b[keep]
+
+
 def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: list[int],
                  options: MatchOptions | None = None, progress: Progress | None = None,
                  executor: Executor | None = None,
@@ -204,6 +324,8 @@ def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: 
             if len(a) >= opts.min_matches:
                 a, b = refine_ties(load_image(i), load_image(j), poses[i], poses[j], camera, ground,
                                    a, b, opts)
+            if len(a) < opts.min_matches and opts.area_fallback:
+                a, b = area_ties(load_image(i), load_image(j), poses[i], poses[j], camera, ground, opts)
             return TiePair(i, j, kind, a, b, cand)
 
         out = []
