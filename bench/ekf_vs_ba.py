@@ -18,6 +18,8 @@ Usage: python bench/ekf_vs_ba.py [CASE ...] [--old] [--ekf] [--dom] [--cache DIR
   --old   add the filter as it was before issue #16 (``bench/ekf_vs_ba_legacy.py``)
   --ekf   add the forward filter alone (method "ekf")
   --dom   build each solution's DOM and measure it against the true orthophoto
+  --indep add both solvers with independent per-exposure POS priors (no flight-wide bias: the
+          model before this version; "-indep" rows, compared with the BA of the same model)
   --cache keep simulated surveys and their ties in DIR between runs
 """
 
@@ -37,9 +39,9 @@ import numpy as np
 from waterway_gui.core.check import check_block, split_ties
 from waterway_gui.core.matching import TiePair, load_ties, save_ties
 from waterway_gui.core.mosaic import default_gsd
-from waterway_gui.core.pose import Pose
+from waterway_gui.core.pose import GroundPlane, Pose
 from waterway_gui.core.refine.ba import bundle_adjust
-from waterway_gui.core.refine.ekf import ekf_refine
+from waterway_gui.core.refine.ekf import EkfSettings, ekf_refine
 from waterway_gui.core.refine.model import PosBase, TieGeometry
 from waterway_gui.core.refine.robust import check_and_repair
 from waterway_gui.core.refine.run import fit_similarity, restore_datum
@@ -153,16 +155,20 @@ def solve(block: Block, method: str) -> tuple[np.ndarray, float, dict]:
     b = block
     t0 = time.perf_counter()
     info: dict = {}
+    default = EkfSettings()
+    bias = (0.0, 0.0) if method.endswith("-indep") else (default.bias_pos, default.bias_att)
+    method = method.removesuffix("-indep")
     if method == "ba":
-        X, _, info = bundle_adjust(b.base, b.fit, b.ground, 0.5 * b.gsd)
+        X, _, info = bundle_adjust(b.base, b.fit, b.ground, 0.5 * b.gsd, bias=bias)
     elif method == "old":
         from ekf_vs_ba_legacy import ekf_refine as legacy_refine
 
         X, _, _ = legacy_refine(b.base, b.fit, b.ground, b.gsd, b.times, stats=info)
     else:
         X, _, _ = ekf_refine(b.base, b.fit, b.ground, b.gsd, b.times, smooth=method == "ekf-rts",
-                             stats=info)
-    X, _ = restore_datum(b.base, X, float(b.ground.z))
+                             settings=EkfSettings(bias_pos=bias[0], bias_att=bias[1]), stats=info)
+    if isinstance(b.ground, GroundPlane):      # as refine_survey: not over a DEM
+        X, _ = restore_datum(b.base, X, float(b.ground.z))
     return X, time.perf_counter() - t0, info
 
 
@@ -235,6 +241,7 @@ def main(argv: list[str]) -> None:
     ap.add_argument("--old", action="store_true", help="add the filter as it was before issue #16")
     ap.add_argument("--ekf", action="store_true", help='add the forward filter alone (method "ekf")')
     ap.add_argument("--dom", action="store_true", help="measure each solution's DOM against the truth")
+    ap.add_argument("--indep", action="store_true", help="add both solvers without the flight-wide POS bias")
     ap.add_argument("--cache", type=Path, help="keep simulated surveys and their ties here")
     args = ap.parse_args(argv)
     unknown = [c for c in args.cases if c not in CASES]
@@ -255,9 +262,13 @@ def main(argv: list[str]) -> None:
                 continue
             block = load_block(name, args.cache or Path(tmp))
             dom_dir = Path(tmp) if args.dom else None
-            Xb, tb, _ = solve(block, "ba")
-            fb = figures(block, Xb, dom_dir)
-            for f in filters:
+            runs = [("ba", f) for f in filters] + ([("ba-indep", "ekf-rts-indep")] if args.indep else [])
+            base_figs: dict[str, tuple] = {}
+            for ba, f in runs:
+                if ba not in base_figs:
+                    Xb, tb, _ = solve(block, ba)
+                    base_figs[ba] = (figures(block, Xb, dom_dir), tb)
+                fb, tb = base_figs[ba]
                 Xe, te, info = solve(block, f)
                 fe = figures(block, Xe, dom_dir)
                 cells = [name, f"{f} ({info.get('sweeps', '?')} sweeps)"]

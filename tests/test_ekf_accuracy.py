@@ -58,3 +58,25 @@ def test_block_shape_as_good_as_bundle_adjustment(solved):
     the filter's sweeps used to settle on a fixed point of their own, 2x the adjustment's."""
     ekf, ba = solved["ekf-rts"][1], solved["ba"][1]
     assert ekf <= RATIO * ba
+
+
+def test_terrain_refinement_keeps_its_seams_on_the_dem(tmp_path):
+    """Over banks and dikes with the DEM, the refined block stays where the ties across relief
+    put it: moving it onto the GNSS positions afterwards (as on a plane) shifted every frame
+    against the DEM and opened the check seams from p95 0.7 to 2-3.7 px. The after epoch is not
+    worse than the before."""
+    from tests.conftest import small_config
+    from waterway_gui.core.simulate import simulate
+
+    simulate(tmp_path, small_config(terrain=True))
+    figures = {}
+    for epoch in ("before", "after"):
+        s = read_survey(tmp_path / epoch)
+        g = make_ground(s, dem=tmp_path / "truth" / "dem.tif")
+        ties = survey_ties(s, s.poses(), g)
+        gsd = default_gsd(s.poses(), s.camera, g)
+        fit, held = split_ties(ties)
+        ref = refine_survey(s, fit, g, gsd, "ekf-rts")
+        assert "terrain" in ref.info["datum"]["note"]
+        figures[epoch] = check_block(held, ref.poses, s.camera, g, gsd, s.names).p95_px
+    assert figures["before"] < 1.0 and figures["after"] < 1.0, figures

@@ -86,7 +86,10 @@ def test_refined_pos_keeps_the_ground_of_the_refinement(setup, tmp_path):
 
 def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):
     """restore_datum moves every ground point by one similarity: seams unchanged, the block now
-    has the GNSS positions' rotation and scale, and frame positions are nearer the truth."""
+    has the GNSS positions' rotation and scale, and frame positions stay as near the truth. (With
+    independent POS priors the filter's block wandered and the GNSS datum brought the positions
+    nearer; with the flight-wide bias model the solver's own block already has the GNSS rotation
+    to 0.001 deg, and either is within 10 % of the other.)"""
     s, g, ties, gsd, _, truth = setup
     true_en = {t["recorded"]["image"]: (t["true"]["e"], t["true"]["n"]) for t in truth}
     true = np.array([true_en[x.name] for x in s.exposures])
@@ -105,7 +108,8 @@ def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):
         d = np.array([p.C[:2] for p in poses]) - true
         return float(np.sqrt(((d - d.mean(0)) ** 2).sum(1).mean()))
 
-    assert offset_removed(fixed.poses) <= offset_removed(plain.poses) + 1e-9
+    assert offset_removed(fixed.poses) <= 1.1 * offset_removed(plain.poses)
+    assert offset_removed(fixed.poses) < 0.6 * offset_removed(s.poses())
 
 
 def test_refine_command_datum_choice(setup, tmp_path, capsys):

@@ -55,7 +55,7 @@ class MatchOptions:
     refine_patch: int = 24       # ground patch (px) for sub-pixel refinement; 0 disables
     refine_min_response: float = 0.2
     area_fallback: bool = True   # area-based ties where SIFT finds too few (narrow overlaps)
-    area_template: int = 17      # template side (ground px) of the area-based matcher
+    area_template: int = 27      # template length (ground px) along the overlap band, a third across
     area_search: int = 8         # search radius (px) of its coarse level, at half resolution
     area_min_ncc: float = 0.7    # normalised cross-correlation a template must reach
     area_max_patches: int = 400
@@ -135,19 +135,22 @@ def match_pair(fi: FrameFeatures, fj: FrameFeatures, pose_i: Pose, pose_j: Pose,
 
 
 def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centres: np.ndarray,
-                    step: float, size: int) -> np.ndarray:
-    """Grey ground-rectified patches (n, size, size) around ground points, north up."""
-    off = (np.arange(size) - (size - 1) / 2) * step
-    de, dn = np.meshgrid(off, -off)
-    e = centres[:, 0, None, None] + de[None]
-    n = centres[:, 1, None, None] + dn[None]
-    z = ground.elevation(e.reshape(-1, size), n.reshape(-1, size)).reshape(e.shape)
+                    step: float, size: int | tuple[int, int], angle: float = 0.0) -> np.ndarray:
+    """Grey ground-rectified patches (n, rows, cols) around ground points; columns run along
+    the direction ``angle`` (radians from east, counter-clockwise), rows across it (angle 0:
+    north up). Pixels outside the frame are -1."""
+    rows, cols = (size, size) if isinstance(size, int) else size
+    ax, bx = np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
+    oc, orow = np.meshgrid((np.arange(cols) - (cols - 1) / 2) * step, (np.arange(rows) - (rows - 1) / 2) * step)
+    e = centres[:, 0, None, None] + oc[None] * ax[0] + orow[None] * bx[0]
+    n = centres[:, 1, None, None] + oc[None] * ax[1] + orow[None] * bx[1]
+    z = ground.elevation(e.reshape(-1, cols), n.reshape(-1, cols)).reshape(e.shape)
     u, v, _ = pose.project(camera, np.stack([e, n, z], axis=-1))
     grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
-    out = cv2.remap(grey.astype(np.float32), np.nan_to_num(u, nan=-1e4).reshape(-1, size).astype(np.float32),
-                    np.nan_to_num(v, nan=-1e4).reshape(-1, size).astype(np.float32), cv2.INTER_LINEAR,
+    out = cv2.remap(grey.astype(np.float32), np.nan_to_num(u, nan=-1e4).reshape(-1, cols).astype(np.float32),
+                    np.nan_to_num(v, nan=-1e4).reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
                     borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
-    return out.reshape(-1, size, size)
+    return out.reshape(-1, rows, cols)
 
 
 def refine_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, camera: Camera,
@@ -199,12 +202,12 @@ def _valid_box(search: np.ndarray) -> tuple[int, int, int, int]:
 
 
 def _ncc_peak(template: np.ndarray, search: np.ndarray) -> tuple[float, float, float, float] | None:
-    """Sub-pixel (dx, dy) of ``template`` in ``search`` (offsets from the centred position),
-    its normalised cross-correlation and the best score outside the peak's 5 x 5 neighbourhood;
-    None when the part of ``search`` inside the frame cannot hold the peak."""
+    """Sub-pixel (dx, dy) of ``template`` in ``search`` (offsets from the centred position, in
+    columns and rows), its normalised cross-correlation and the best score outside the peak's
+    5 x 5 neighbourhood; None when the part of ``search`` inside the frame cannot hold the peak."""
     r0, r1, c0, c1 = _valid_box(search)
-    t = template.shape[0]
-    if r1 - r0 < t + 2 or c1 - c0 < t + 2:
+    th, tw = template.shape
+    if r1 - r0 < th + 2 or c1 - c0 < tw + 2:
         return None
     res = cv2.matchTemplate(search[r0:r1, c0:c1], template, cv2.TM_CCOEFF_NORMED)
     _, best, _, (px, py) = cv2.minMaxLoc(res)
@@ -219,8 +222,16 @@ def _ncc_peak(template: np.ndarray, search: np.ndarray) -> tuple[float, float, f
         return 0.0 if d >= 0 else 0.5 * (a - c) / d
 
     fx, fy = vertex(*res[py, px - 1:px + 2]), vertex(*res[py - 1:py + 2, px])
-    centre = (search.shape[0] - t) / 2
-    return px + fx + c0 - centre, py + fy + r0 - centre, float(best), second
+    return (px + fx + c0 - (search.shape[1] - tw) / 2, py + fy + r0 - (search.shape[0] - th) / 2,
+            float(best), second)
+
+
+def _band_axes(overlap: Polygon) -> float:
+    """Direction (radians from east) of the long side of an overlap's minimum rectangle."""
+    xy = np.asarray(overlap.minimum_rotated_rectangle.exterior.coords)[:3]
+    d1, d2 = xy[1] - xy[0], xy[2] - xy[1]
+    d = d1 if np.hypot(*d1) >= np.hypot(*d2) else d2
+    return float(np.arctan2(d[1], d[0]))
 
 
 def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, camera: Camera,
@@ -229,63 +240,70 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
 
     At 10 % overlap on small or weakly textured frames SIFT can leave a pair with a handful of
     matches, and a frame whose only land neighbour is such a pair keeps its raw POS error. Area
-    matching uses every textured part of the overlap: a coarse search at half resolution
-    (+-2 * ``area_search`` px), a fine one around it, templates that are flat, ambiguous
-    (a second peak nearly as good: repeated rows, roofs) or weakly correlated are dropped, and
-    the survivors must agree on one similarity transform (RANSAC).
+    matching uses every textured part of the overlap: templates three times longer along the
+    overlap band than across it (the band can be a few dozen pixels wide), a coarse search at
+    half resolution (+-2 * ``area_search`` px), a fine one around it; templates that are flat,
+    ambiguous (a second peak nearly as good: repeated rows, roofs) or weakly correlated are
+    dropped, and the survivors must agree on one similarity transform (RANSAC).
     """
+    import shapely
+
     empty = np.zeros((0, 2)), np.zeros((0, 2))
     t = options.area_template
+    tsize, csize = (t // 3 | 1, t), (max(t // 6, 2) | 1, t // 2 | 1)
     step = float(np.median(np.hypot(*np.diff(ground.intersect(
         pose_i, pose_i.rays(camera, np.array([camera.cx, camera.cx + 1]), np.array([camera.cy] * 2))),
         axis=0)[0, :2])))
     overlap = footprint(pose_i, camera, ground).intersection(footprint(pose_j, camera, ground))
-    if overlap.is_empty or overlap.area < (2 * t * step) ** 2:
+    if overlap.is_empty or overlap.area < tsize[0] * tsize[1] * step ** 2 * options.min_matches:
         return empty
-    x0, y0, x1, y1 = overlap.bounds
-    spacing = max(t * step, float(np.sqrt(overlap.area / options.area_max_patches)))
-    ge, gn = np.meshgrid(np.arange(x0 + spacing / 2, x1, spacing), np.arange(y0 + spacing / 2, y1, spacing))
-    import shapely
-
-    inside = shapely.contains_xy(overlap, ge.ravel(), gn.ravel())
-    centres = np.column_stack([ge.ravel()[inside], gn.ravel()[inside]])
+    angle = _band_axes(overlap)
+    ax, bx = np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
+    rel = np.asarray(overlap.exterior.coords) - np.asarray(overlap.centroid.coords[0])
+    along, across = rel @ ax, rel @ bx
+    sa, sb = 0.75 * tsize[1] * step, 0.75 * tsize[0] * step
+    grow = float(np.sqrt(overlap.area / (sa * sb) / options.area_max_patches))
+    sa, sb = sa * max(grow, 1.0), sb * max(grow, 1.0)
+    ga, gb = np.meshgrid(np.arange(along.min() + sa / 2, along.max(), sa),
+                         np.arange(across.min() + sb / 2, across.max(), sb))
+    pts = np.asarray(overlap.centroid.coords[0]) + ga.ravel()[:, None] * ax + gb.ravel()[:, None] * bx
+    centres = pts[shapely.contains_xy(overlap, pts[:, 0], pts[:, 1])]
     if len(centres) < options.min_matches:
         return empty
+
+    def to_ground(shift: np.ndarray, scale: float) -> np.ndarray:
+        return (shift[:, :1] * ax + shift[:, 1:] * bx) * scale
+
     r = options.area_search
-    tc = t // 2 + 3
-    coarse_i = _ground_patches(img_i, pose_i, camera, ground, centres, 2 * step, tc)
-    coarse_j = _ground_patches(img_j, pose_j, camera, ground, centres, 2 * step, tc + 2 * r)
+    coarse_i = _ground_patches(img_i, pose_i, camera, ground, centres, 2 * step, csize, angle)
+    coarse_j = _ground_patches(img_j, pose_j, camera, ground, centres, 2 * step,
+                               (csize[0] + 2 * r, csize[1] + 2 * r), angle)
     shift = np.full((len(centres), 2), np.nan)
     for k in range(len(centres)):
-        a, b = coarse_i[k], coarse_j[k]
+        a = coarse_i[k]
         if (a < 0).any() or a.std() < 2.0:
             continue
-        peak = _ncc_peak(a, b)
-        if peak is None:
-            continue
-        dx, dy, best, second = peak
-        if best >= options.area_min_ncc and second < best - 0.1:
-            shift[k] = 2 * dx, 2 * dy
+        peak = _ncc_peak(a, coarse_j[k])
+        if peak is not None and peak[2] >= options.area_min_ncc and peak[3] < peak[2] - 0.1:
+            shift[k] = peak[:2]
     ok = np.isfinite(shift[:, 0])
     if ok.sum() < options.min_matches:
         return empty
-    target = centres.copy()
-    target[ok, 0] += shift[ok, 0] * step
-    target[ok, 1] -= shift[ok, 1] * step
+    target = centres[ok] + to_ground(shift[ok], 2 * step)
     fr = 3
-    fine_i = _ground_patches(img_i, pose_i, camera, ground, centres[ok], step, t)
-    fine_j = _ground_patches(img_j, pose_j, camera, ground, target[ok], step, t + 2 * fr)
+    fine_i = _ground_patches(img_i, pose_i, camera, ground, centres[ok], step, tsize, angle)
+    fine_j = _ground_patches(img_j, pose_j, camera, ground, target, step,
+                             (tsize[0] + 2 * fr, tsize[1] + 2 * fr), angle)
     src, dst = [], []
     for k, idx in enumerate(np.flatnonzero(ok)):
-        a, b = fine_i[k], fine_j[k]
+        a = fine_i[k]
         if (a < 0).any() or a.std() < 2.0:
             continue
-        peak = _ncc_peak(a, b)
+        peak = _ncc_peak(a, fine_j[k])
         if peak is None or peak[2] < options.area_min_ncc or max(abs(peak[0]), abs(peak[1])) >= fr:
             continue
-        dx, dy = peak[:2]
         src.append(centres[idx])
-        dst.append(target[idx] + (dx * step, -dy * step))
+        dst.append(target[k] + to_ground(np.array([peak[:2]]), step)[0])
     if len(src) < options.min_matches:
         return empty
     src, dst = np.array(src), np.array(dst)

@@ -1,7 +1,9 @@
 """Batch bundle adjustment over ties and POS priors: the gold standard the EKF is compared with.
 
 scipy's ``least_squares`` with a sparse Jacobian (each tie touches two exposures) and a robust
-soft-L1 loss on the tie residuals.
+soft-L1 loss on the tie residuals. With a flight-wide POS bias (``bias``, as the EKF's bias
+model) the adjustment also solves for one 6-vector ``b``: each exposure's correction has the
+prior ``b + noise``, ``b`` its own prior.
 """
 
 from __future__ import annotations
@@ -11,17 +13,23 @@ from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
 
 from ..progress import Progress
-from .model import PosBase, TieGeometry, tie_residual
+from .model import PosBase, TieGeometry, split_prior, tie_residual
 
 
 def bundle_adjust(base: PosBase, ties: TieGeometry, ground, tie_sigma_m: float,
-                  progress: Progress | None = None, max_nfev: int = 60) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Corrections (N, 6), their sigmas (N, 6) and solver figures."""
+                  progress: Progress | None = None, max_nfev: int = 60,
+                  bias: tuple[float, float] = (0.0, 0.0), noise: tuple[float, float] = (0.35, 0.35)
+                  ) -> tuple[np.ndarray, np.ndarray, dict]:
+    """Corrections (N, 6), their sigmas (N, 6) and solver figures; ``bias``/``noise`` split
+    the POS prior as :func:`split_prior` does (no bias: independent per exposure)."""
     progress = progress or Progress()
     n = len(base.enu)
+    with_bias = max(bias) > 0
+    sig_b, sig_n = split_prior(base.std, bias, noise) if with_bias else (np.zeros(6), base.std)
+    nb = 6 if with_bias else 0
     counts = [t.count for t in ties.pairs]
     n_tie = 2 * sum(counts)
-    sparsity = lil_matrix((n_tie + 6 * n, 6 * n), dtype=int)
+    sparsity = lil_matrix((n_tie + 6 * n + nb, 6 * n + nb), dtype=int)
     row = 0
     for t, c in zip(ties.pairs, counts):
         for k in (t.i, t.j):
@@ -29,27 +37,34 @@ def bundle_adjust(base: PosBase, ties: TieGeometry, ground, tie_sigma_m: float,
         row += 2 * c
     for k in range(6 * n):
         sparsity[n_tie + k, k] = 1
-    prior = base.std.ravel()
+        if with_bias:
+            sparsity[n_tie + k, 6 * n + k % 6] = 1
+    for k in range(nb):
+        sparsity[n_tie + 6 * n + k, 6 * n + k] = 1
     evals = [0]
 
     def residuals(v: np.ndarray) -> np.ndarray:
-        X = v.reshape(n, 6)
+        X = v[:6 * n].reshape(n, 6)
         evals[0] += 1
         if evals[0] % 20 == 0:
             progress.update(min(0.95, evals[0] / (max_nfev * 8.0)), "bundle adjustment")
         parts = [tie_residual(base, ground, ri, rj, t.i, t.j, X[t.i], X[t.j]).ravel() / tie_sigma_m
                  for t, ri, rj in zip(ties.pairs, ties.rays_i, ties.rays_j)]
-        parts.append(v / prior)
+        b = v[6 * n:] if with_bias else np.zeros(6)
+        parts.append(((X - b) / sig_n).ravel())
+        if with_bias:
+            parts.append(b / sig_b)
         return np.concatenate(parts)
 
-    x0 = np.zeros(6 * n)
+    x0 = np.zeros(6 * n + nb)
+    scale = np.concatenate([base.std.ravel(), sig_b if with_bias else []])
     res = least_squares(residuals, x0, jac_sparsity=sparsity, loss="soft_l1", f_scale=3.0,
-                        x_scale=prior, max_nfev=max_nfev, method="trf", diff_step=1e-4)
+                        x_scale=scale, max_nfev=max_nfev, method="trf", diff_step=1e-4)
     J = res.jac.toarray() if hasattr(res.jac, "toarray") else res.jac
     try:
         cov = np.linalg.inv(J.T @ J)
-        std = np.sqrt(np.clip(np.diag(cov), 0, None)).reshape(n, 6)
+        std = np.sqrt(np.clip(np.diag(cov)[:6 * n], 0, None)).reshape(n, 6)
     except np.linalg.LinAlgError:
         std = np.tile(base.std[0], (n, 1))
     progress.update(1.0, "bundle adjustment done")
-    return res.x.reshape(n, 6), std, {"nfev": res.nfev, "cost": float(res.cost), "status": int(res.status)}
+    return res.x[:6 * n].reshape(n, 6), std, {"nfev": res.nfev, "cost": float(res.cost), "status": int(res.status)}

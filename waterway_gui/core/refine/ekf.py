@@ -4,13 +4,16 @@ Model (paper eqs. 7 and 8). The correction ``c_k`` of exposure k (dE, dN, dU [m]
 droll [deg]) is a systematic POS error ``b_k`` (GNSS bias, attitude/boresight bias) plus the
 per-exposure POS noise ``n_k``: ``c_k = b_k + n_k``, with ``b_k = φ b_{k-1} + w_b`` a first-order
 Gauss–Markov process, ``φ = exp(-Δt/τ)``. A tie pair between exposure k and an earlier exposure
-says that both frames put a feature on the same ground point. By default neither bias is
-modelled (``bias_pos = bias_att = 0``): each correction has the prior of its exposure's own POS
-sigma, the prior of the bundle adjustment, so that both solve the same problem. (On eleven
-simulated surveys a constant attitude bias, ``bias_att = 1.5`` with ``noise_att`` 0.35 or 1.0°,
-left a camera-centre shape error 8 or 10 % smaller on average, but up to 1.36 or 1.18x larger on
-some, the footprints' up to 2.0 or 1.26x; a GNSS bias with τ = 900 s let the block's rotation and
-scale drift off the GNSS positions.)
+says that both frames put a feature on the same ground point. By default both biases are
+constant over the flight (``tau_s`` infinite; ``bias_pos`` 1.5 m, ``bias_att`` 1.5°, each capped
+by the exposure's own POS sigma) beside 0.35 m / 0.35° of per-exposure noise: a consumer drone's
+GNSS and compass/gimbal errors are mostly common to a flight, so neighbouring exposures agree far
+better than their absolute sigma says, and that is what holds the ends of a 10 %-overlap block
+(footprint error after the block's similarity 0.41 -> 0.20 px at 10 % overlap, 0.29 -> 0.17 px on
+imagery rendered from real photos; at 5 % overlap 0.41 -> 0.49 px, ``bench/ekf_vs_ba.py --indep``).
+The bundle adjustment solves the same model with six bias parameters. ``bias_pos = bias_att = 0``
+gives every exposure its own independent prior (the model before; a Gauss–Markov GNSS bias with
+a finite ``tau_s`` loses part of the constraint: 0.35 px instead of 0.20 px at 10 % overlap).
 
 State. Besides ``b_k`` the filter carries the correction of every exposure that still has a tie
 pair to a later exposure (on a serpentine flight about one strip: the side overlap ties a frame
@@ -48,7 +51,7 @@ from scipy.stats import chi2
 
 from ..matching import TiePair
 from ..progress import Progress
-from .model import PosBase, TieGeometry, ground_xy
+from .model import PosBase, TieGeometry, ground_xy, split_prior
 
 GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong match set
 
@@ -57,11 +60,11 @@ GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong mat
 class EkfSettings:
     """Noise model of the filter (1 sigma) and its iteration."""
 
-    bias_pos: float = 0.0          # m, GNSS bias (0: none, POS errors independent per exposure)
-    bias_att: float = 0.0          # deg, attitude/boresight bias (0: none)
+    bias_pos: float = 1.5          # m, GNSS bias (0: none, POS errors independent per exposure)
+    bias_att: float = 1.5          # deg, attitude/boresight bias (0: none)
     noise_pos: float = 0.35        # m, per-exposure GNSS noise beside a GNSS bias
     noise_att: float = 0.35        # deg, per-exposure attitude noise beside an attitude bias
-    tau_s: float = 900.0           # s, correlation time of the GNSS bias
+    tau_s: float = float("inf")    # s, correlation time of the GNSS bias (inf: constant)
     tau_att_s: float = float("inf")  # s, correlation time of the attitude bias (inf: constant)
     tie_sigma_px: float = 0.5
     gate: float = 0.999            # chi-square gate probability
@@ -275,11 +278,7 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     n = len(base.enu)
     # Per-exposure POS accuracy (RTK flags, assumed attitudes) splits into a systematic part
     # (no larger than the exposure's own sigma) and a per-exposure noise part.
-    std = base.std
-    sig_b_k = np.minimum(np.array([s.bias_pos] * 3 + [s.bias_att] * 3), std)
-    sig_n_k = np.maximum(np.minimum(np.array([s.noise_pos] * 3 + [s.noise_att] * 3), std),
-                         np.sqrt(np.clip(std ** 2 - sig_b_k ** 2, 0, None)))
-    sig_b = np.maximum(np.median(sig_b_k, axis=0), 1e-4)   # 1e-4: no bias on that axis
+    sig_b, sig_n_k = split_prior(base.std, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att))
     at: dict[int, list[int]] = {k: [] for k in range(n)}   # pairs whose later frame is k
     last = np.arange(n)
     by_frame: dict[int, list[np.ndarray]] = {k: [] for k in range(n)}

@@ -45,6 +45,19 @@ class PosBase:
         return [self.pose(k, X[k]) for k in range(len(self.enu))]
 
 
+def split_prior(std: np.ndarray, bias: tuple[float, float], noise: tuple[float, float]
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Split each exposure's POS sigma (N, 6) into one flight-wide systematic part (6,) and a
+    per-exposure noise part (N, 6), as the EKF's bias model and the adjustment's bias
+    parameters share them. ``bias``/``noise`` are (position m, attitude deg); a bias of 0 means
+    independent errors. A bias is never larger than the exposure's own sigma (RTK frames)."""
+    b = np.array([bias[0]] * 3 + [bias[1]] * 3)
+    sig_b_k = np.minimum(b, std)
+    sig_n = np.maximum(np.minimum(np.array([noise[0]] * 3 + [noise[1]] * 3), std),
+                       np.sqrt(np.clip(std ** 2 - sig_b_k ** 2, 0, None)))
+    return np.maximum(np.median(sig_b_k, axis=0), 1e-4), sig_n
+
+
 class TieGeometry:
     """Ties with their undistorted normalised coordinates precomputed (pose-independent)."""
 

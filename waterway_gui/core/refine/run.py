@@ -15,7 +15,7 @@ from ..atomic import write_text_atomic
 from ..errors import RefinementError
 from ..matching import TiePair
 from ..pos import PosRecord, write_pos_csv
-from ..pose import Pose
+from ..pose import GroundPlane, Pose
 from ..progress import Progress
 from ..survey import Survey
 from . import DATUMS
@@ -43,7 +43,8 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
                   settings: EkfSettings | None = None, progress: Progress | None = None,
                   datum: str = "gnss") -> Refinement:
     """Refine the POS of ``survey`` from tie points with the chosen method; with ``datum="gnss"``
-    the block is then given the GNSS positions' rotation and scale (:func:`restore_datum`)."""
+    a block on a ground plane is then given the GNSS positions' rotation and scale
+    (:func:`restore_datum`); on a DEM the ties across relief fix it."""
     if method not in METHODS:
         raise RefinementError(f"unknown refinement method {method!r} (choose from {', '.join(METHODS)})")
     if datum not in DATUMS:
@@ -58,7 +59,8 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         res = [ExposureResidual() for _ in range(n)]
         info = {"note": "no ties" if method != "none" else "raw POS"}
     elif method == "ba":
-        X, std, info = bundle_adjust(base, tg, ground, s.tie_sigma_px * gsd, progress)
+        X, std, info = bundle_adjust(base, tg, ground, s.tie_sigma_px * gsd, progress,
+                                     bias=(s.bias_pos, s.bias_att), noise=(s.noise_pos, s.noise_att))
         res = _ba_residuals(tg, n)
     else:
         t_first = survey.exposures[0].time
@@ -68,7 +70,13 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
                                  progress=progress, stats=info)
     if datum == "gnss" and method != "none" and tg.count:
-        X, info["datum"] = restore_datum(base, X, float(ground.z))
+        if isinstance(ground, GroundPlane):
+            X, info["datum"] = restore_datum(base, X, float(ground.z))
+        else:
+            # Over a DEM, ties across relief place the block on the terrain; moving it by a
+            # similarity afterwards would shift every frame against the DEM and open the seams
+            # (terrain survey: check p95 0.66 px as solved, 3.69 px after the move).
+            info["datum"] = {"note": "terrain: the block stays where the ties put it on the DEM"}
     return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
 
 
