@@ -13,6 +13,7 @@ import os
 import re
 import shutil
 import stat
+import sys
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -658,3 +659,26 @@ def test_valid_run_folder_with_an_inspector_review_still_reports(tiny_run, tmp_p
     reviews.save(run / "review.json")
     code, out, err = _call(["report", str(run), "--max-regions", "1"], capsys)
     assert code == 0 and "report written" in out, err
+
+
+@pytest.mark.parametrize("case", ["corrupt-project", "folder-without-run", "corrupt-review"])
+def test_gui_batch_screenshot_never_hangs_on_a_bad_path(case, tiny_run, tmp_path):
+    """`waterway-gui PATH --screenshot` ends, with the screenshot, on a path it cannot show;
+    an error shown in the window makes the exit status 2 and names the path in the log."""
+    import subprocess
+
+    if case == "corrupt-project":
+        target = tmp_path / "bad.wwi"
+        target.write_text("{not json")
+    elif case == "folder-without-run":
+        target = tmp_path / "flights"
+        target.mkdir()
+    else:
+        target = tmp_path / "run"
+        shutil.copytree(tiny_run, target)
+        (target / "review.json").write_text('{"reviews": [{"geometry": 5}')
+    shot = tmp_path / "shot.png"
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    p = subprocess.run([sys.executable, "-m", "waterway_gui.gui.app", str(target), "--screenshot", str(shot)],
+                       capture_output=True, text=True, timeout=120, env=env)
+    assert shot.exists() and p.returncode == 2, (p.returncode, p.stderr)

@@ -208,3 +208,24 @@ def test_draw_merge_split_survive_reopen_rerun_export_and_report(qtbot, run_dir,
     report = "\n".join(p.extract_text() for p in PdfReader(str(pdf)).pages)
     assert "drawn by the inspector" in report and "missed by the detector" in report
     assert "(merged)" in report and "(split)" in report
+
+
+def test_unreadable_review_file_is_kept_and_the_run_still_opens(qtbot, run_dir, tmp_path):
+    """A corrupt review.json: the run opens without its reviews, the error names the file, and
+    the first save copies the unreadable file aside instead of replacing what it held."""
+    work = tmp_path / "run"
+    shutil.copytree(run_dir, work)
+    broken = '{"reviews": [{"change_class": "erosion", '
+    (work / "review.json").write_text(broken)
+    w = _window(qtbot, tmp_path)
+    with qtbot.waitSignal(w.run_loaded, timeout=60000):
+        w.open_path(work)
+    assert w.errors_shown == 1 and "review.json" in w.log.toPlainText()
+    assert w.data.regions and w.review_rows
+    w.review_step(1)
+    c = w.change
+    c.review_class.setCurrentIndex(c.review_class.findData("scour"))
+    c.review_apply.click()
+    kept = list(work.glob("review.unreadable-*.json"))
+    assert len(kept) == 1 and kept[0].read_text() == broken
+    assert [r.change_class for r in load_reviews(work / "review.json").reviews] == ["scour"]

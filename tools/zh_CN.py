@@ -228,4 +228,9 @@ ZH_CN = {
     '&Edit': '编辑(&E)',
     '&Undo review edit': '撤销审核修改(&U)',
     '&Redo review edit': '重做审核修改(&R)',
+    '{0} is not a run folder (it has no run.json): open a run folder or a project file, or start File → New inspection':
+        '{0} 不是运行文件夹（其中没有 run.json）：请打开运行文件夹或项目文件，或选择 文件 → 新建巡检',
+    '{0}: the reviews were not loaded; the file is kept and copied aside before the next save':
+        '{0}：审核结果未载入；该文件会保留，并在下次保存前另存一份副本',
+    'the unreadable review file was kept as {0}': '无法读取的审核文件已另存为 {0}',
 }

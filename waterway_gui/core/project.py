@@ -60,7 +60,7 @@ class Project:
         return ChangeOptions(method=self.change_method, threshold=self.threshold, weights=tuple(self.weights),
                              min_area_m2=self.min_area_m2, normalize=self.normalize, hysteresis=self.hysteresis,
                              ignore_shadows=self.ignore_shadows, ignore_vegetation=self.ignore_vegetation,
-                             aoi=_str(self.resolve(self.aoi)), water_mask=_str(self.resolve(self.water_mask)))
+                             aoi=path_or_none(self.resolve(self.aoi)), water_mask=path_or_none(self.resolve(self.water_mask)))
 
     def save(self, path: str | Path | None = None) -> Path:
         """Write the project atomically; returns its path."""
@@ -75,7 +75,8 @@ class Project:
         return target
 
 
-def _str(p: Path | None) -> str | None:
+def path_or_none(p: Path | None) -> str | None:
+    """A path as text for JSON and configurations, None kept as None."""
     return None if p is None else str(p)
 
 

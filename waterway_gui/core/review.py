@@ -22,6 +22,7 @@ from shapely.ops import split as shp_split
 from shapely.ops import unary_union
 
 from .atomic import write_text_atomic
+from .change.options import significance_of
 from .errors import WaterwayError
 from .runfolder import RunFolder
 
@@ -303,8 +304,7 @@ def reviewed_regions(run_dir: Path, reviews: ReviewSet) -> tuple[list[dict], dic
     def significance(r: dict) -> float:
         if r.get("significance") not in (None, ""):
             return float(r["significance"])
-        mean_d = float(r.get("mean_d") or 0.0)
-        return float(r["area_m2"]) * (mean_d if mean_d == mean_d else 0.0) / max(thr, 1e-6)
+        return significance_of(float(r["area_m2"]), float(r.get("mean_d") or 0.0), thr)
 
     out.sort(key=lambda r: -significance(r))
     return out, attached

@@ -137,10 +137,13 @@ def main(argv: list[str] | None = None) -> int:
         folder = demo_dir()
         win.start("demo", lambda progress: ensure_demo(progress, folder), win.open_path)
     elif args.path:
-        win.open_path(args.path)
+        if not win.open_path(args.path):
+            shoot()
     elif args.screenshot:
         shoot()
-    return app.exec()
+    code = app.exec()
+    # In batch use an error shown in the window is the run's outcome too.
+    return code or (2 if args.screenshot and win.errors_shown else 0)
 
 
 if __name__ == "__main__":

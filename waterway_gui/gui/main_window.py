@@ -28,7 +28,7 @@ from ..core.check import check_line
 from ..core.geodesy import WorkingCRS
 from ..core.intake import default_run_folder
 from ..core.pipeline import RunConfig, run_pipeline
-from ..core.project import Project, load_project
+from ..core.project import Project, load_project, path_or_none
 from ..core.runfolder import RunFolder
 from .mapview import MapView
 from .new_inspection import NewInspectionDialog, project_file_for
@@ -108,6 +108,8 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(self.app_name)
         self.project = Project()
         self.dirty = False               # the project has changes not saved to its file
+        self.errors_shown = 0            # error dialogs shown (batch use exits non-zero after one)
+        self._unreadable_review: Path | None = None
         self.data: RunData | None = None
         self.worker: Worker | None = None
         self.threshold_worker: Worker | None = None
@@ -332,9 +334,14 @@ class MainWindow(QMainWindow):
         if path:
             self.open_path(path)
 
-    def open_path(self, path: str | Path) -> None:
-        """Open a project file or a run folder (errors become a dialog, never a crash)."""
+    def open_path(self, path: str | Path) -> bool:
+        """Open a project file or a run folder (errors become a dialog, never a crash); True when
+        a run is being loaded (``run_loaded`` or a failed ``task_done`` follows)."""
         path = Path(path)
+        if path.is_dir() and not RunFolder(path).run_json.exists():
+            self.error(self.tr("{0} is not a run folder (it has no run.json): open a run folder or a "
+                               "project file, or start File → New inspection").format(path))
+            return False
         try:
             if path.is_dir():
                 self.project = Project(name=path.name, run_dir=str(path))
@@ -343,11 +350,13 @@ class MainWindow(QMainWindow):
                 self._remember(path)
         except Exception as exc:  # noqa: BLE001 - shown to the user
             self.error(str(exc))
-            return
+            return False
         self.dirty = False
         self.setWindowTitle(f"{self.project.name} — {self.app_name}")
         if self.project.run_dir and RunFolder(self.project.resolve(self.project.run_dir)).run_json.exists():
             self.load_run_folder(self.project.resolve(self.project.run_dir))
+            return True
+        return False
 
     def save_project(self) -> None:
         if not self.project.path:
@@ -471,6 +480,7 @@ class MainWindow(QMainWindow):
     def error(self, line: str) -> None:
         """One-line error dialog (non-modal, so tests and batch use never hang on it)."""
         self.log.log(f"error: {line}")
+        self.errors_shown += 1
         box = QMessageBox(QMessageBox.Warning, self.app_name, line, QMessageBox.Ok, self)
         box.setModal(False)
         box.show()
@@ -484,8 +494,8 @@ class MainWindow(QMainWindow):
         run_dir = p.resolve(p.run_dir) if p.run_dir else default_run_folder(p.resolve(p.before), p.path)
         p.run_dir = str(run_dir)
         change = p.change_options()
-        return RunConfig(before=str(p.resolve(p.before)), after=_str(p.resolve(p.after)), out=str(run_dir),
-                         refine=p.refine, gsd=p.gsd, dem=_str(p.resolve(p.dem)),
+        return RunConfig(before=str(p.resolve(p.before)), after=path_or_none(p.resolve(p.after)), out=str(run_dir),
+                         refine=p.refine, gsd=p.gsd, dem=path_or_none(p.resolve(p.dem)),
                          ground_elevation=p.ground_elevation, change=change, crs_epsg=p.crs_epsg, camera=p.camera,
                          title=p.name if p.name != Project.name else None)
 
@@ -639,9 +649,19 @@ class MainWindow(QMainWindow):
 
     def load_review(self) -> None:
         """Read review.json and attach it to the current regions (by overlap)."""
-        from ..core.review import load_reviews
+        from ..core.errors import WaterwayError
+        from ..core.review import ReviewSet, load_reviews
 
-        self.reviews = load_reviews(self.review_path()) if self.data else None
+        self._unreadable_review = None
+        try:
+            self.reviews = load_reviews(self.review_path()) if self.data else None
+        except WaterwayError as exc:
+            # Show the run without its reviews; the file is kept (copied aside before the first
+            # save would replace it), so nothing the inspector wrote is lost.
+            self._unreadable_review = self.review_path()
+            self.reviews = ReviewSet()
+            self.error(self.tr("{0}: the reviews were not loaded; the file is kept and copied aside "
+                               "before the next save").format(exc))
         self.review_index = -1
         self._history = [copy.deepcopy(self.reviews.reviews)] if self.reviews is not None else []
         self._history_pos = 0
@@ -697,6 +717,7 @@ class MainWindow(QMainWindow):
         from ..core.review import save_review
 
         try:
+            self._keep_unreadable_review()
             save_review(self.data.run_dir, self.reviews)
         except Exception as exc:  # noqa: BLE001 - shown to the user
             self.error(self.tr("Could not save the review: {0}").format(exc))
@@ -708,6 +729,18 @@ class MainWindow(QMainWindow):
             self._history_pos = len(self._history) - 1
             self._update_undo()
         return True
+
+    def _keep_unreadable_review(self) -> None:
+        """Copy a review file that could not be read to ``review.unreadable-<time>.json`` before
+        the first save replaces it."""
+        path, self._unreadable_review = self._unreadable_review, None
+        if path is not None and Path(path).exists():
+            import shutil
+            import time
+
+            backup = Path(path).with_name(f"review.unreadable-{time.strftime('%Y%m%d-%H%M%S')}.json")
+            shutil.copy2(path, backup)
+            self.log.log(self.tr("the unreadable review file was kept as {0}").format(backup))
 
     def _update_undo(self) -> None:
         self.act_undo.setEnabled(self._history_pos > 0)
@@ -938,10 +971,6 @@ class MainWindow(QMainWindow):
                 w.cancel()
                 w.wait(5000)
         super().closeEvent(ev)
-
-
-def _str(p: Path | None) -> str | None:
-    return None if p is None else str(p)
 
 
 def _rect_of(bounds):

@@ -31,7 +31,7 @@ from .coreg import (
     shift_field,
 )
 from .methods import METHODS, IrMad, fit_gains, fit_irmad, fuse_difference
-from .options import ChangeOptions, ChangeResult, Region
+from .options import ChangeOptions, ChangeResult, Region, significance_of
 from .outputs import palette, write_legend, write_regions
 from .thresholds import resolve
 
@@ -309,7 +309,7 @@ def _regions_from(stats: dict, geoms: dict, ds, threshold: float) -> list[Region
         out.append(Region(0, float(poly.area), float(poly.length), float(c.x), float(c.y), float(lat),
                           float(lon), mean_d, float(stats["dmax"][rid]),
                           tuple(float(v) for v in poly.bounds), geom,
-                          significance=float(poly.area * mean_d / max(threshold, 1e-6))))
+                          significance=significance_of(poly.area, mean_d, threshold)))
     out.sort(key=lambda r: -r.significance)
     for k, r in enumerate(out, start=1):
         r.id = k

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 
+import numpy as np
+
 
 @dataclass
 class ChangeOptions:
@@ -32,6 +34,13 @@ class ChangeOptions:
     smooth_sigma_px: float = 1.0        # low-pass both epochs before differencing (0 = plain)
     edge_px: int = 4                    # ignore this many px along the edge of the common coverage
     classes: int = 5
+
+
+def significance_of(area_m2: float, mean_d: float, threshold: float) -> float:
+    """Area x mean D / threshold: what orders region lists (a large, strong change first); a
+    region without a finite mean D counts by its area alone times zero."""
+    mean_d = mean_d if np.isfinite(mean_d) else 0.0
+    return float(area_m2 * mean_d / max(threshold, 1e-6))
 
 
 @dataclass

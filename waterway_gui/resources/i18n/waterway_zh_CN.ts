@@ -380,344 +380,359 @@
         <translation>航道巡检 Waterway Inspector</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="132" />
+        <location filename="../../gui/main_window.py" line="134" />
         <source>Layers</source>
         <translation>图层</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="133" />
+        <location filename="../../gui/main_window.py" line="135" />
         <source>Flight path</source>
         <translation>航线</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="134" />
+        <location filename="../../gui/main_window.py" line="136" />
         <source>Change</source>
         <translation>变化</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="135" />
+        <location filename="../../gui/main_window.py" line="137" />
         <source>EKF residuals</source>
         <translation>EKF 残差</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="136" />
+        <location filename="../../gui/main_window.py" line="138" />
         <source>Log</source>
         <translation>日志</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="178" />
+        <location filename="../../gui/main_window.py" line="180" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="180" />
+        <location filename="../../gui/main_window.py" line="182" />
         <source>GSD —</source>
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="201" />
+        <location filename="../../gui/main_window.py" line="203" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="202" />
+        <location filename="../../gui/main_window.py" line="204" />
         <source>&amp;New inspection…</source>
         <translation>新建巡检(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="203" />
+        <location filename="../../gui/main_window.py" line="205" />
         <source>Pick the flights, check them, choose the options and run</source>
         <translation>选择航测、检查数据、设置选项并运行</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="204" />
+        <location filename="../../gui/main_window.py" line="206" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="205" />
+        <location filename="../../gui/main_window.py" line="207" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="207" />
+        <location filename="../../gui/main_window.py" line="209" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="208" />
+        <location filename="../../gui/main_window.py" line="210" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="209" />
+        <location filename="../../gui/main_window.py" line="211" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="211" />
+        <location filename="../../gui/main_window.py" line="213" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="212" />
+        <location filename="../../gui/main_window.py" line="214" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="213" />
+        <location filename="../../gui/main_window.py" line="215" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="216" />
+        <location filename="../../gui/main_window.py" line="218" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="217" />
+        <location filename="../../gui/main_window.py" line="219" />
         <source>&amp;Edit</source>
         <translation>编辑(&amp;E)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="218" />
+        <location filename="../../gui/main_window.py" line="220" />
         <source>&amp;Undo review edit</source>
         <translation>撤销审核修改(&amp;U)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="219" />
+        <location filename="../../gui/main_window.py" line="221" />
         <source>&amp;Redo review edit</source>
         <translation>重做审核修改(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="222" />
+        <location filename="../../gui/main_window.py" line="224" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="223" />
+        <location filename="../../gui/main_window.py" line="225" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="224" />
+        <location filename="../../gui/main_window.py" line="226" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="225" />
+        <location filename="../../gui/main_window.py" line="227" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="226" />
+        <location filename="../../gui/main_window.py" line="228" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="227" />
+        <location filename="../../gui/main_window.py" line="229" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="229" />
+        <location filename="../../gui/main_window.py" line="231" />
         <source>Output C&amp;RS...</source>
         <translation>输出坐标系(&amp;R)...</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="230" />
+        <location filename="../../gui/main_window.py" line="232" />
         <source>Reviewer &amp;name…</source>
         <translation>审核人姓名(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="231" />
+        <location filename="../../gui/main_window.py" line="233" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="234" />
+        <location filename="../../gui/main_window.py" line="236" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="235" />
+        <location filename="../../gui/main_window.py" line="237" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="236" />
+        <location filename="../../gui/main_window.py" line="238" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="237" />
+        <location filename="../../gui/main_window.py" line="239" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="289" />
+        <location filename="../../gui/main_window.py" line="291" />
         <source>cannot write to the output folder: {0}</source>
         <translation>无法写入输出文件夹：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="318" />
+        <location filename="../../gui/main_window.py" line="320" />
         <source>Drop a project file, a run folder or the image folders of a flight.</source>
         <translation>请拖入项目文件、运行文件夹或航测影像文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="326" />
+        <location filename="../../gui/main_window.py" line="328" />
         <source>Open project</source>
         <translation>打开项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="326" />
-        <location filename="../../gui/main_window.py" line="355" />
+        <location filename="../../gui/main_window.py" line="328" />
+        <location filename="../../gui/main_window.py" line="364" />
         <source>Projects (*.wwi)</source>
         <translation>项目文件 (*.wwi)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="331" />
+        <location filename="../../gui/main_window.py" line="333" />
         <source>Open run folder</source>
         <translation>打开运行目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="354" />
+        <location filename="../../gui/main_window.py" line="342" />
+        <source>{0} is not a run folder (it has no run.json): open a run folder or a project file, or start File → New inspection</source>
+        <translation>{0} 不是运行文件夹（其中没有 run.json）：请打开运行文件夹或项目文件，或选择 文件 → 新建巡检</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="363" />
         <source>Save project</source>
         <translation>保存项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="365" />
+        <location filename="../../gui/main_window.py" line="374" />
         <source>cannot save the project: {0}</source>
         <translation>无法保存项目：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="379" />
+        <location filename="../../gui/main_window.py" line="388" />
         <source>Image folder of the {0} survey</source>
         <translation>{0}航测的影像目录</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="403" />
+        <location filename="../../gui/main_window.py" line="412" />
         <source>Reviewer name</source>
         <translation>审核人姓名</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="404" />
+        <location filename="../../gui/main_window.py" line="413" />
         <source>Name recorded with every review edit:</source>
         <translation>每次审核记录的姓名：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="419" />
+        <location filename="../../gui/main_window.py" line="428" />
         <source>A task is already running.</source>
         <translation>已有任务在运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="444" />
+        <location filename="../../gui/main_window.py" line="453" />
         <source>{0}: done</source>
         <translation>{0}：完成</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="453" />
+        <location filename="../../gui/main_window.py" line="462" />
         <source>{0}: failed</source>
         <translation>{0}：失败</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="460" />
+        <location filename="../../gui/main_window.py" line="469" />
         <source>{0}: cancelled</source>
         <translation>{0}：已取消</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="483" />
+        <location filename="../../gui/main_window.py" line="493" />
         <source>Start a new inspection or add the before survey first (File menu).</source>
         <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="908" />
+        <location filename="../../gui/main_window.py" line="663" />
+        <source>{0}: the reviews were not loaded; the file is kept and copied aside before the next save</source>
+        <translation>{0}：审核结果未载入；该文件会保留，并在下次保存前另存一份副本</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="743" />
+        <source>the unreadable review file was kept as {0}</source>
+        <translation>无法读取的审核文件已另存为 {0}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="941" />
         <source>Ctrl+N new inspection · F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
         <translation>Ctrl+N 新建巡检 · F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍距离）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="920" />
+        <location filename="../../gui/main_window.py" line="953" />
         <source>The project {0} has unsaved changes. Save them?</source>
         <translation>项目 {0} 有未保存的更改。是否保存？</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="494" />
+        <location filename="../../gui/main_window.py" line="504" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="495" />
+        <location filename="../../gui/main_window.py" line="505" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="497" />
+        <location filename="../../gui/main_window.py" line="507" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="509" />
+        <location filename="../../gui/main_window.py" line="519" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="510" />
+        <location filename="../../gui/main_window.py" line="520" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="528" />
+        <location filename="../../gui/main_window.py" line="538" />
         <source>Change detection needs an after survey: add it (File menu), then run again.</source>
         <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="542" />
+        <location filename="../../gui/main_window.py" line="552" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="680" />
+        <location filename="../../gui/main_window.py" line="700" />
         <source>Region {0} of {1} (id {2}, {3:.1f} m²)</source>
         <translation>第 {0} / {1} 个区域（编号 {2}，{3:.1f} m²）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="702" />
+        <location filename="../../gui/main_window.py" line="723" />
         <source>Could not save the review: {0}</source>
         <translation>无法保存审核结果：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="752" />
+        <location filename="../../gui/main_window.py" line="785" />
         <source>Choose the region to split first (Next/Previous or the table).</source>
         <translation>请先选择要拆分的区域（上一个/下一个或在表中选择）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="796" />
+        <location filename="../../gui/main_window.py" line="829" />
         <source>Only regions drawn, merged or split by the inspector can be deleted; mark a detected region as a false alarm instead.</source>
         <translation>只能删除巡检人员手绘、合并或拆分的区域；检测到的区域请标记为误报。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="861" />
+        <location filename="../../gui/main_window.py" line="894" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="871" />
-        <location filename="../../gui/main_window.py" line="887" />
+        <location filename="../../gui/main_window.py" line="904" />
+        <location filename="../../gui/main_window.py" line="920" />
         <source>Open a run with a change map first.</source>
         <translation>请先打开含有变化图的运行目录。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="873" />
+        <location filename="../../gui/main_window.py" line="906" />
         <source>Export change polygons and rasters to</source>
         <translation>导出变化多边形和栅格到</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="889" />
+        <location filename="../../gui/main_window.py" line="922" />
         <source>Export PDF report</source>
         <translation>导出 PDF 报告</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="903" />
+        <location filename="../../gui/main_window.py" line="936" />
         <source>&lt;b&gt;Waterway Inspector {0}&lt;/b&gt;&lt;br&gt;EKF POS refinement, orthophoto mosaics and multi-band difference change detection for low-overlap UAV river surveys.</source>
         <translation>&lt;b&gt;航道巡检 {0}&lt;/b&gt;&lt;br&gt;基于扩展卡尔曼滤波的 POS 优化、正射影像拼接与多波段差分变化检测，适用于低重叠度无人机河道航测。</translation>
     </message>
@@ -735,32 +750,32 @@
         <translation>北坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="409" />
+        <location filename="../../gui/mapview.py" line="410" />
         <source>Zoom to full extent</source>
         <translation>缩放至全图</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="409" />
+        <location filename="../../gui/mapview.py" line="410" />
         <source>Zoom to the before DOM</source>
         <translation>缩放至前期正射影像</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="410" />
+        <location filename="../../gui/mapview.py" line="411" />
         <source>Zoom to the after DOM</source>
         <translation>缩放至后期正射影像</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="410" />
+        <location filename="../../gui/mapview.py" line="411" />
         <source>Zoom to the change map</source>
         <translation>缩放至变化图</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="411" />
+        <location filename="../../gui/mapview.py" line="412" />
         <source>Zoom to the changed regions</source>
         <translation>缩放至变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="419" />
+        <location filename="../../gui/mapview.py" line="420" />
         <source>Copy coordinate</source>
         <translation>复制坐标</translation>
     </message>
@@ -768,297 +783,297 @@
 <context>
     <name>NewInspectionDialog</name>
     <message>
-        <location filename="../../gui/new_inspection.py" line="75" />
+        <location filename="../../gui/new_inspection.py" line="76" />
         <source>Images with a position</source>
         <translation>有定位的影像</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="76" />
+        <location filename="../../gui/new_inspection.py" line="77" />
         <source>Files left out</source>
         <translation>未使用的文件</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="77" />
+        <location filename="../../gui/new_inspection.py" line="78" />
         <source>Camera</source>
         <translation>相机</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="78" />
+        <location filename="../../gui/new_inspection.py" line="79" />
         <source>Image size (px)</source>
         <translation>影像尺寸 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="79" />
+        <location filename="../../gui/new_inspection.py" line="80" />
         <source>Focal length (px)</source>
         <translation>焦距 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="80" />
+        <location filename="../../gui/new_inspection.py" line="81" />
         <source>Intrinsics from</source>
         <translation>内参来源</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="81" />
+        <location filename="../../gui/new_inspection.py" line="82" />
         <source>Flight strips</source>
         <translation>航带数</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="82" />
+        <location filename="../../gui/new_inspection.py" line="83" />
         <source>First exposure</source>
         <translation>首次曝光</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="83" />
+        <location filename="../../gui/new_inspection.py" line="84" />
         <source>Last exposure</source>
         <translation>末次曝光</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="84" />
+        <location filename="../../gui/new_inspection.py" line="85" />
         <source>Height above ground (m)</source>
         <translation>相对地面高度 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="85" />
+        <location filename="../../gui/new_inspection.py" line="86" />
         <source>Native GSD (m)</source>
         <translation>原始地面分辨率 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="86" />
+        <location filename="../../gui/new_inspection.py" line="87" />
         <source>RTK fixed frames</source>
         <translation>RTK 固定解影像</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="87" />
+        <location filename="../../gui/new_inspection.py" line="88" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="88" />
+        <location filename="../../gui/new_inspection.py" line="89" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="92" />
+        <location filename="../../gui/new_inspection.py" line="93" />
         <source>New inspection</source>
         <translation>新建巡检</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="101" />
+        <location filename="../../gui/new_inspection.py" line="102" />
         <source>e.g. Jiayu reach, spur dikes 3–7</source>
         <translation>例如：嘉鱼河段，丁坝 3–7</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="102" />
+        <location filename="../../gui/new_inspection.py" line="103" />
         <source>Image folder of the {0} flight</source>
         <translation>{0}航测的影像文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="103" />
+        <location filename="../../gui/new_inspection.py" line="104" />
         <source>optional: a later flight of the same reach</source>
         <translation>可选：同一河段的后期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="104" />
+        <location filename="../../gui/new_inspection.py" line="105" />
         <source>Output (run) folder</source>
         <translation>输出（运行）文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="105" />
+        <location filename="../../gui/new_inspection.py" line="106" />
         <source>DEM</source>
         <translation>数字高程模型</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="105" />
+        <location filename="../../gui/new_inspection.py" line="106" />
         <source>GeoTIFF (*.tif *.tiff)</source>
         <translation>GeoTIFF 文件 (*.tif *.tiff)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="106" />
+        <location filename="../../gui/new_inspection.py" line="107" />
         <source>Ground / water elevation (m)</source>
         <translation>地面 / 水面高程 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="114" />
+        <location filename="../../gui/new_inspection.py" line="115" />
         <source>automatic (native)</source>
         <translation>自动（原始分辨率）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="116" />
+        <location filename="../../gui/new_inspection.py" line="117" />
         <source>EKF + RTS smoother (the paper's method)</source>
         <translation>EKF + RTS 平滑（论文方法）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="117" />
+        <location filename="../../gui/new_inspection.py" line="118" />
         <source>EKF, forward pass only</source>
         <translation>EKF，仅前向滤波</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="117" />
+        <location filename="../../gui/new_inspection.py" line="118" />
         <source>bundle adjustment</source>
         <translation>光束法平差</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="118" />
+        <location filename="../../gui/new_inspection.py" line="119" />
         <source>none: the recorded POS</source>
         <translation>不优化：使用记录的 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="122" />
+        <location filename="../../gui/new_inspection.py" line="123" />
         <source>automatic: the DJI wide camera (_W), else the most frames</source>
         <translation>自动：大疆广角相机（_W），否则取影像最多的相机</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="123" />
+        <location filename="../../gui/new_inspection.py" line="124" />
         <source>Area of interest</source>
         <translation>关注区域</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="123" />
+        <location filename="../../gui/new_inspection.py" line="124" />
         <source>GeoJSON (*.geojson *.json)</source>
         <translation>GeoJSON 文件 (*.geojson *.json)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="124" />
+        <location filename="../../gui/new_inspection.py" line="125" />
         <source>Water mask</source>
         <translation>水体掩膜</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="124" />
+        <location filename="../../gui/new_inspection.py" line="125" />
         <source>GeoJSON or raster (*.geojson *.json *.tif)</source>
         <translation>GeoJSON 或栅格文件 (*.geojson *.json *.tif)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="126" />
+        <location filename="../../gui/new_inspection.py" line="127" />
         <source>Before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="126" />
+        <location filename="../../gui/new_inspection.py" line="127" />
         <source>After</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="135" />
+        <location filename="../../gui/new_inspection.py" line="136" />
         <source>Run</source>
         <translation>运行</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="136" />
+        <location filename="../../gui/new_inspection.py" line="137" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="156" />
+        <location filename="../../gui/new_inspection.py" line="157" />
         <source>Flights</source>
         <translation>航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="158" />
+        <location filename="../../gui/new_inspection.py" line="159" />
         <source>Inspection name</source>
         <translation>巡检名称</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="159" />
+        <location filename="../../gui/new_inspection.py" line="160" />
         <source>Before flight</source>
         <translation>前期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="160" />
+        <location filename="../../gui/new_inspection.py" line="161" />
         <source>After flight</source>
         <translation>后期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="161" />
+        <location filename="../../gui/new_inspection.py" line="162" />
         <source>Camera (file name pattern)</source>
         <translation>相机（文件名模式）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="162" />
+        <location filename="../../gui/new_inspection.py" line="163" />
         <source>Processing</source>
         <translation>处理</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="164" />
+        <location filename="../../gui/new_inspection.py" line="165" />
         <source>Output folder</source>
         <translation>输出文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="165" />
+        <location filename="../../gui/new_inspection.py" line="166" />
         <source>DEM (optional)</source>
         <translation>数字高程模型（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="167" />
+        <location filename="../../gui/new_inspection.py" line="168" />
         <source>Output GSD (m)</source>
         <translation>输出地面分辨率 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="168" />
+        <location filename="../../gui/new_inspection.py" line="169" />
         <source>POS refinement</source>
         <translation>POS 优化</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="169" />
+        <location filename="../../gui/new_inspection.py" line="170" />
         <source>Area of interest (optional)</source>
         <translation>关注区域（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="170" />
+        <location filename="../../gui/new_inspection.py" line="171" />
         <source>Water mask (optional)</source>
         <translation>水体掩膜（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="175" />
+        <location filename="../../gui/new_inspection.py" line="176" />
         <source>Warnings and problems</source>
         <translation>警告与问题</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="230" />
+        <location filename="../../gui/new_inspection.py" line="233" />
         <source>Reading the {0} flight…</source>
         <translation>正在读取{0}航测…</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="262" />
+        <location filename="../../gui/new_inspection.py" line="265" />
         <source>{0}: cannot be used: {1}</source>
         <translation>{0}：无法使用：{1}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="265" />
+        <location filename="../../gui/new_inspection.py" line="268" />
         <source>{0}: {1} file(s) left out: {2}</source>
         <translation>{0}：{1} 个文件未使用：{2}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="268" />
+        <location filename="../../gui/new_inspection.py" line="271" />
         <source>No warning.</source>
         <translation>没有警告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="281" />
+        <location filename="../../gui/new_inspection.py" line="284" />
         <source>Ready: one flight gives its DOM, seams and report; add the after flight later to detect changes.</source>
         <translation>就绪：单次航测生成正射影像、接缝精度和报告；之后添加后期航测即可检测变化。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="284" />
+        <location filename="../../gui/new_inspection.py" line="287" />
         <source>Ready: both flights, their DOMs, the change map and the report.</source>
         <translation>就绪：两次航测、正射影像、变化图和报告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="290" />
+        <location filename="../../gui/new_inspection.py" line="293" />
         <source>Choose the folder of the before flight.</source>
         <translation>请选择前期航测的文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="294" />
+        <location filename="../../gui/new_inspection.py" line="297" />
         <source>The {0} flight cannot be used (see Warnings and problems).</source>
         <translation>{0}航测无法使用（见“警告与问题”）。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="298" />
+        <location filename="../../gui/new_inspection.py" line="301" />
         <source>Choose the output folder.</source>
         <translation>请选择输出文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="312" />
+        <location filename="../../gui/new_inspection.py" line="315" />
         <source>The output folder {0} is on removable media (a memory card or USB drive): outputs are slow to write there and lost with the card. Write there anyway?</source>
         <translation>输出文件夹 {0} 位于可移动存储（存储卡或 U 盘）上：写入缓慢，且会随存储卡丢失。仍要写入吗？</translation>
     </message>
@@ -1066,7 +1081,7 @@
 <context>
     <name>PathRow</name>
     <message>
-        <location filename="../../gui/new_inspection.py" line="51" />
+        <location filename="../../gui/new_inspection.py" line="52" />
         <source>Browse…</source>
         <translation>浏览…</translation>
     </message>
