@@ -682,3 +682,42 @@ def test_gui_batch_screenshot_never_hangs_on_a_bad_path(case, tiny_run, tmp_path
     p = subprocess.run([sys.executable, "-m", "waterway_gui.gui.app", str(target), "--screenshot", str(shot)],
                        capture_output=True, text=True, timeout=120, env=env)
     assert shot.exists() and p.returncode == 2, (p.returncode, p.stderr)
+
+
+def _run_outputs(folder: Path) -> dict[str, object]:
+    """What a run delivers, compared by content (pixels, table text), not by file bytes."""
+    import rasterio
+
+    out: dict[str, object] = {}
+    for name in ("before_dom.tif", "after_dom.tif", "change_magnitude.tif"):
+        with rasterio.open(folder / name) as ds:
+            out[name] = hashlib.sha256(ds.read().tobytes()).hexdigest()
+    out["changes.csv"] = (folder / "changes.csv").read_text()
+    figures = json.loads((folder / "run.json").read_text())["figures"]
+    out["figures"] = {k: figures.get(k) for k in ("threshold", "regions", "changed_area_m2")}
+    return out
+
+
+def test_a_run_killed_at_any_point_then_rerun_gives_the_same_result(tmp_path, tiny, tiny_run):
+    """SIGKILL early and late in a run (1.5 s: while it reads and matches; 4 s: while it builds
+    the DOMs or detects), then the same command again: the rerun, reusing what the killed run
+    finished, delivers what an uninterrupted run delivered and leaves no hidden temporary file."""
+    import signal
+    import subprocess
+    import time
+
+    def argv(out: Path) -> list[str]:
+        return [sys.executable, "-m", "waterway_gui.cli", "run", str(tiny / "before"), str(tiny / "after"),
+                "--out", str(out), "--refine", "none", "-q"]
+
+    want = _run_outputs(tiny_run)
+    for delay in (1.5, 4.0):
+        out = tmp_path / f"killed_{delay}"
+        p = subprocess.Popen(argv(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(delay)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        rerun = subprocess.run(argv(out), capture_output=True, text=True)
+        assert rerun.returncode == 0, rerun.stderr
+        assert _run_outputs(out) == want, delay
+        assert not [f.name for f in out.iterdir() if f.name.startswith(".") and "partial" in f.name]

@@ -240,8 +240,8 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
 
     At 10 % overlap on small or weakly textured frames SIFT can leave a pair with a handful of
     matches, and a frame whose only land neighbour is such a pair keeps its raw POS error. Area
-    matching uses every textured part of the overlap: templates three times longer along the
-    overlap band than across it (the band can be a few dozen pixels wide), a coarse search at
+    matching uses every textured part of the overlap band (not corner overlaps shorter than four
+    templates): templates three times longer along the band than across it (the band can be a few dozen pixels wide), a coarse search at
     half resolution (+-2 * ``area_search`` px), a fine one around it; templates that are flat,
     ambiguous (a second peak nearly as good: repeated rows, roofs) or weakly correlated are
     dropped, and the survivors must agree on one similarity transform (RANSAC).
@@ -261,6 +261,10 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
     ax, bx = np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
     rel = np.asarray(overlap.exterior.coords) - np.asarray(overlap.centroid.coords[0])
     along, across = rel @ ax, rel @ bx
+    if along.max() - along.min() < 4 * t * step:
+        # A corner overlap: a few templates in one spot pin only that corner, where a ground
+        # model a metre off errs most (10 % overlap bench: footprints 0.18 -> 0.20 px with them).
+        return empty
     sa, sb = 0.75 * tsize[1] * step, 0.75 * tsize[0] * step
     grow = float(np.sqrt(overlap.area / (sa * sb) / options.area_max_patches))
     sa, sb = sa * max(grow, 1.0), sb * max(grow, 1.0)
