@@ -62,6 +62,34 @@ def test_synthetic_pair_finds_the_changed_square(tmp_path):
     assert (tmp_path / "out" / "changes.geojson").exists()
 
 
+def test_after_dom_in_another_crs_is_reprojected_onto_the_before_grid(tmp_path):
+    """Two valid DOMs in different CRSs (UTM 49N and geographic WGS 84): the after DOM is warped
+    onto the before DOM's grid, and the changed square is found where it is, with its area."""
+    import cv2
+    from rasterio.warp import Resampling, calculate_default_transform, reproject
+
+    rng = np.random.default_rng(2)
+    base = np.stack([cv2.GaussianBlur(b, (0, 0), 3) for b in rng.normal(120, 40, (3, 400, 400))])
+    base = np.clip(base, 0, 255).astype(np.uint8)
+    after = base.copy()
+    after[:, 100:160, 200:280] = [[[230]], [[60]], [[40]]]
+    tr = from_origin(500000, 3300000, 0.1, 0.1)
+    _write(tmp_path / "b.tif", base, tr)
+    bounds = rasterio.transform.array_bounds(400, 400, tr)
+    dst_tr, w, h = calculate_default_transform("EPSG:32649", "EPSG:4326", 400, 400, *bounds)
+    geo = np.zeros((3, h, w), np.uint8)
+    reproject(after, geo, src_transform=tr, src_crs="EPSG:32649", dst_transform=dst_tr, dst_crs="EPSG:4326",
+              resampling=Resampling.bilinear)
+    _write(tmp_path / "a.tif", geo, dst_tr, crs="EPSG:4326")
+    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o",
+                         ChangeOptions(method="difference", auto_water=False, coregister=False,
+                                       threshold=40.0))
+    big = max(res.regions, key=lambda r: r.area_m2)
+    assert big.area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.15)
+    assert big.centroid_e == pytest.approx(500000 + 24.0, abs=0.5)
+    assert big.centroid_n == pytest.approx(3300000 - 13.0, abs=0.5)
+
+
 def test_non_overlapping_and_crs_less_rasters(tmp_path):
     arr = np.full((3, 50, 50), 100, np.uint8)
     _write(tmp_path / "b.tif", arr, from_origin(500000, 3300000, 0.1, 0.1))
