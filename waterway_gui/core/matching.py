@@ -153,6 +153,12 @@ def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centr
     return out.reshape(-1, rows, cols)
 
 
+def _ground_step(pose: Pose, camera: Camera, ground) -> float:
+    """Ground distance (m) of one pixel at the principal point: the frame's native GSD."""
+    xy = ground.intersect(pose, pose.rays(camera, np.array([camera.cx, camera.cx + 1]), np.array([camera.cy] * 2)))
+    return float(np.hypot(*np.diff(xy, axis=0)[0, :2]))
+
+
 def refine_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, camera: Camera,
                 ground, uv_i: np.ndarray, uv_j: np.ndarray, options: MatchOptions) -> tuple[np.ndarray, np.ndarray]:
     """Sub-pixel ties: phase correlation of ground-rectified patches around each SIFT match.
@@ -165,9 +171,7 @@ def refine_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose
         return uv_i, uv_j
     gi = ground.intersect(pose_i, pose_i.rays(camera, uv_i[:, 0], uv_i[:, 1]))
     gj = ground.intersect(pose_j, pose_j.rays(camera, uv_j[:, 0], uv_j[:, 1]))
-    step = float(np.median(np.hypot(*np.diff(ground.intersect(
-        pose_j, pose_j.rays(camera, np.array([camera.cx, camera.cx + 1]), np.array([camera.cy] * 2))),
-        axis=0)[0, :2])))
+    step = _ground_step(pose_j, camera, ground)
     pa = _ground_patches(img_i, pose_i, camera, ground, gi, step, size)
     pb = _ground_patches(img_j, pose_j, camera, ground, gj, step, size)
     win = cv2.createHanningWindow((size, size), cv2.CV_64F)
@@ -251,9 +255,7 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
     empty = np.zeros((0, 2)), np.zeros((0, 2))
     t = options.area_template
     tsize, csize = (t // 3 | 1, t), (max(t // 6, 2) | 1, t // 2 | 1)
-    step = float(np.median(np.hypot(*np.diff(ground.intersect(
-        pose_i, pose_i.rays(camera, np.array([camera.cx, camera.cx + 1]), np.array([camera.cy] * 2))),
-        axis=0)[0, :2])))
+    step = _ground_step(pose_i, camera, ground)
     overlap = footprint(pose_i, camera, ground).intersection(footprint(pose_j, camera, ground))
     if overlap.is_empty or overlap.area < tsize[0] * tsize[1] * step ** 2 * options.min_matches:
         return empty
