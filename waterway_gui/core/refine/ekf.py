@@ -9,11 +9,13 @@ constant over the flight (``tau_s`` infinite; ``bias_pos`` 1.5 m, ``bias_att`` 1
 by the exposure's own POS sigma) beside 0.35 m / 0.35° of per-exposure noise: a consumer drone's
 GNSS and compass/gimbal errors are mostly common to a flight, so neighbouring exposures agree far
 better than their absolute sigma says, and that is what holds the ends of a 10 %-overlap block
-(footprint error after the block's similarity 0.41 -> 0.20 px at 10 % overlap, 0.29 -> 0.17 px on
-imagery rendered from real photos; at 5 % overlap 0.41 -> 0.49 px, ``bench/ekf_vs_ba.py --indep``).
+(footprint error after the block's similarity, independent priors -> this model: 0.25 -> 0.18 px
+at 10 % overlap, 0.29 -> 0.17 px on imagery rendered from real photos, 0.72 -> 0.49 px over
+terrain; at 5 % overlap 0.41 -> 0.49 px; ``bench/ekf_vs_ba.py --indep``).
 The bundle adjustment solves the same model with six bias parameters. ``bias_pos = bias_att = 0``
 gives every exposure its own independent prior (the model before; a Gauss–Markov GNSS bias with
-a finite ``tau_s`` loses part of the constraint: 0.35 px instead of 0.20 px at 10 % overlap).
+a finite ``tau_s`` loses part of the constraint: 0.35 px instead of 0.20 px at 10 % overlap with
+τ = 900 s).
 
 State. Besides ``b_k`` the filter carries the correction of every exposure that still has a tie
 pair to a later exposure (on a serpentine flight about one strip: the side overlap ties a frame
