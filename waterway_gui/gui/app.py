@@ -25,10 +25,11 @@ def ensure_demo(progress, folder: Path) -> Path:
     from ..core.change import ChangeOptions
     from ..core.pipeline import RunConfig, run_pipeline
     from ..core.project import Project
+    from ..core.runfolder import RunFolder
     from ..core.simulate import SimConfig, simulate
 
     proj = folder / "demo.wwi"
-    if proj.exists() and (folder / "run" / "run.json").exists():
+    if proj.exists() and RunFolder(folder / "run").run_json.exists():
         return proj
     if not (folder / "survey" / "truth" / "scene.json").exists():
         simulate(folder / "survey", SimConfig(), progress.for_step("simulate"))
