@@ -39,12 +39,12 @@ import numpy as np
 from waterway_gui.core.check import check_block, split_ties
 from waterway_gui.core.matching import TiePair, load_ties, save_ties
 from waterway_gui.core.mosaic import default_gsd
-from waterway_gui.core.pose import GroundPlane, Pose
+from waterway_gui.core.pose import Pose
 from waterway_gui.core.refine.ba import bundle_adjust
 from waterway_gui.core.refine.ekf import EkfSettings, ekf_refine
 from waterway_gui.core.refine.model import PosBase, TieGeometry
 from waterway_gui.core.refine.robust import check_and_repair
-from waterway_gui.core.refine.run import fit_similarity, restore_datum
+from waterway_gui.core.refine.run import fit_similarity, gnss_datum
 from waterway_gui.core.simulate import SimConfig, simulate
 from waterway_gui.core.steps import image_loader, make_ground, survey_ties
 from waterway_gui.core.survey import read_survey
@@ -167,8 +167,7 @@ def solve(block: Block, method: str) -> tuple[np.ndarray, float, dict]:
     else:
         X, _, _ = ekf_refine(b.base, b.fit, b.ground, b.gsd, b.times, smooth=method == "ekf-rts",
                              settings=EkfSettings(bias_pos=bias[0], bias_att=bias[1]), stats=info)
-    if isinstance(b.ground, GroundPlane):      # as refine_survey: not over a DEM
-        X, _ = restore_datum(b.base, X, float(b.ground.z))
+    X, _ = gnss_datum(b.base, X, b.ground)
     return X, time.perf_counter() - t0, info
 
 

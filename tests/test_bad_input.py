@@ -699,9 +699,9 @@ def _run_outputs(folder: Path) -> dict[str, object]:
 
 
 def test_a_run_killed_at_any_point_then_rerun_gives_the_same_result(tmp_path, tiny, tiny_run):
-    """SIGKILL early and late in a run (1.5 s: while it reads and matches; 4 s: while it builds
-    the DOMs or detects), then the same command again: the rerun, reusing what the killed run
-    finished, delivers what an uninterrupted run delivered and leaves no hidden temporary file."""
+    """SIGKILL early and late in a run (1.5 s and 4 s after its start; the whole run takes
+    10-13 s here), then the same command again: the rerun, reusing what the killed run finished,
+    delivers what an uninterrupted run delivered and leaves no hidden temporary file."""
     import signal
     import subprocess
     import time

@@ -134,13 +134,18 @@ def match_pair(fi: FrameFeatures, fj: FrameFeatures, pose_i: Pose, pose_j: Pose,
     return a[keep], b[keep], len(pairs)
 
 
+def _patch_axes(angle: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ground (E, N) unit vectors of a patch's columns (along ``angle``) and rows (across it)."""
+    return np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
+
+
 def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centres: np.ndarray,
                     step: float, size: int | tuple[int, int], angle: float = 0.0) -> np.ndarray:
     """Grey ground-rectified patches (n, rows, cols) around ground points; columns run along
     the direction ``angle`` (radians from east, counter-clockwise), rows across it (angle 0:
     north up). Pixels outside the frame are -1."""
     rows, cols = (size, size) if isinstance(size, int) else size
-    ax, bx = np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
+    ax, bx = _patch_axes(angle)
     oc, orow = np.meshgrid((np.arange(cols) - (cols - 1) / 2) * step, (np.arange(rows) - (rows - 1) / 2) * step)
     e = centres[:, 0, None, None] + oc[None] * ax[0] + orow[None] * bx[0]
     n = centres[:, 1, None, None] + oc[None] * ax[1] + orow[None] * bx[1]
@@ -230,6 +235,23 @@ def _ncc_peak(template: np.ndarray, search: np.ndarray) -> tuple[float, float, f
             float(best), second)
 
 
+def _template_shifts(templates: np.ndarray, searches: np.ndarray, min_ncc: float, unique: bool = False,
+                     limit: float = np.inf) -> np.ndarray:
+    """Shift (columns, rows) of each template in its search window, NaN where the template is
+    partly outside its frame or flat, the correlation is weak, the shift reaches ``limit``, or
+    (``unique``) a second peak comes within 0.1 of the best."""
+    out = np.full((len(templates), 2), np.nan)
+    for k, (a, b) in enumerate(zip(templates, searches)):
+        if (a < 0).any() or a.std() < 2.0:
+            continue
+        peak = _ncc_peak(a, b)
+        if (peak is None or peak[2] < min_ncc or (unique and peak[3] >= peak[2] - 0.1)
+                or max(abs(peak[0]), abs(peak[1])) >= limit):
+            continue
+        out[k] = peak[:2]
+    return out
+
+
 def _band_axes(overlap: Polygon) -> float:
     """Direction (radians from east) of the long side of an overlap's minimum rectangle."""
     xy = np.asarray(overlap.minimum_rotated_rectangle.exterior.coords)[:3]
@@ -245,10 +267,11 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
     At 10 % overlap on small or weakly textured frames SIFT can leave a pair with a handful of
     matches, and a frame whose only land neighbour is such a pair keeps its raw POS error. Area
     matching uses every textured part of the overlap band (not corner overlaps shorter than four
-    templates): templates three times longer along the band than across it (the band can be a few dozen pixels wide), a coarse search at
-    half resolution (+-2 * ``area_search`` px), a fine one around it; templates that are flat,
-    ambiguous (a second peak nearly as good: repeated rows, roofs) or weakly correlated are
-    dropped, and the survivors must agree on one similarity transform (RANSAC).
+    templates): templates three times longer along the band than across it (the band can be a
+    few dozen pixels wide), a coarse search at half resolution (+-2 * ``area_search`` px), a fine
+    one around it; templates that are flat, ambiguous at the coarse level (a second peak nearly as
+    good: repeated rows, roofs) or weakly correlated are dropped, and the survivors must agree on
+    one similarity transform (RANSAC).
     """
     import shapely
 
@@ -260,7 +283,7 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
     if overlap.is_empty or overlap.area < tsize[0] * tsize[1] * step ** 2 * options.min_matches:
         return empty
     angle = _band_axes(overlap)
-    ax, bx = np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
+    ax, bx = _patch_axes(angle)
     rel = np.asarray(overlap.exterior.coords) - np.asarray(overlap.centroid.coords[0])
     along, across = rel @ ax, rel @ bx
     if along.max() - along.min() < 4 * t * step:
@@ -284,14 +307,7 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
     coarse_i = _ground_patches(img_i, pose_i, camera, ground, centres, 2 * step, csize, angle)
     coarse_j = _ground_patches(img_j, pose_j, camera, ground, centres, 2 * step,
                                (csize[0] + 2 * r, csize[1] + 2 * r), angle)
-    shift = np.full((len(centres), 2), np.nan)
-    for k in range(len(centres)):
-        a = coarse_i[k]
-        if (a < 0).any() or a.std() < 2.0:
-            continue
-        peak = _ncc_peak(a, coarse_j[k])
-        if peak is not None and peak[2] >= options.area_min_ncc and peak[3] < peak[2] - 0.1:
-            shift[k] = peak[:2]
+    shift = _template_shifts(coarse_i, coarse_j, options.area_min_ncc, unique=True)
     ok = np.isfinite(shift[:, 0])
     if ok.sum() < options.min_matches:
         return empty
@@ -300,19 +316,11 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
     fine_i = _ground_patches(img_i, pose_i, camera, ground, centres[ok], step, tsize, angle)
     fine_j = _ground_patches(img_j, pose_j, camera, ground, target, step,
                              (tsize[0] + 2 * fr, tsize[1] + 2 * fr), angle)
-    src, dst = [], []
-    for k, idx in enumerate(np.flatnonzero(ok)):
-        a = fine_i[k]
-        if (a < 0).any() or a.std() < 2.0:
-            continue
-        peak = _ncc_peak(a, fine_j[k])
-        if peak is None or peak[2] < options.area_min_ncc or max(abs(peak[0]), abs(peak[1])) >= fr:
-            continue
-        src.append(centres[idx])
-        dst.append(target[k] + to_ground(np.array([peak[:2]]), step)[0])
-    if len(src) < options.min_matches:
+    fine = _template_shifts(fine_i, fine_j, options.area_min_ncc, limit=fr)
+    good = np.isfinite(fine[:, 0])
+    if good.sum() < options.min_matches:
         return empty
-    src, dst = np.array(src), np.array(dst)
+    src, dst = centres[ok][good], target[good] + to_ground(fine[good], step)
     ui, vi, _ = pose_i.project(camera, np.column_stack([src, ground.elevation(src[:, 0], src[:, 1])]))
     uj, vj, _ = pose_j.project(camera, np.column_stack([dst, ground.elevation(dst[:, 0], dst[:, 1])]))
     a, b = np.column_stack([ui, vi]), np.column_stack([uj, vj])

@@ -70,13 +70,7 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
                                  progress=progress, stats=info)
     if datum == "gnss" and method != "none" and tg.count:
-        if isinstance(ground, GroundPlane):
-            X, info["datum"] = restore_datum(base, X, float(ground.z))
-        else:
-            # Over a DEM, ties across relief place the block on the terrain; moving it by a
-            # similarity afterwards would shift every frame against the DEM and open the seams
-            # (terrain survey: check p95 0.66 px as solved, 3.69 px after the move).
-            info["datum"] = {"note": "terrain: the block stays where the ties put it on the DEM"}
+        X, info["datum"] = gnss_datum(base, X, ground)
     return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
 
 
@@ -89,6 +83,16 @@ def fit_similarity(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, float,
     rot = (u @ np.diag([1.0, d]) @ vt).T
     scale = float((sv * [1.0, d]).sum() / max((a ** 2).sum(), 1e-9))
     return rot, scale, float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0])))
+
+
+def gnss_datum(base: PosBase, X: np.ndarray, ground) -> tuple[np.ndarray, dict]:
+    """The GNSS datum of a solved block: on a ground plane :func:`restore_datum`; over a DEM the
+    block stays as solved, because ties across relief place it on the terrain and moving it by a
+    similarity would shift every frame against the DEM and open the seams (terrain survey: check
+    p95 0.66 px as solved, 3.69 px after the move)."""
+    if isinstance(ground, GroundPlane):
+        return restore_datum(base, X, float(ground.z))
+    return X, {"note": "terrain: the block stays where the ties put it on the DEM"}
 
 
 def restore_datum(base: PosBase, X: np.ndarray, ground_z: float) -> tuple[np.ndarray, dict]:
