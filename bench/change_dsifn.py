@@ -1,7 +1,7 @@
 """Pooled pixel F1 of the detect step on the real DSIFN pairs, for several variants.
 
 Each 256x256 pair is written as a GeoTIFF pair on a nominal 0.5 m UTM grid and run through
-``detect_changes`` exactly as the CLI would; predictions and labels are pooled over all pairs.
+``actions.detect`` exactly as the CLI would; predictions and labels are pooled over all pairs.
 Usage: python bench/change_dsifn.py [DATA_DIR]
 """
 
@@ -16,8 +16,9 @@ import rasterio
 from PIL import Image
 from rasterio.transform import from_origin
 
-from waterway_gui.core.change import ChangeOptions, detect_changes
-from waterway_gui.core.evaluate import scores
+from waterway_gui.core.actions import detect
+from waterway_gui.core.change import ChangeOptions
+from waterway_gui.core.sim.evaluate import scores
 
 DATA = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared/data/real/change_pairs_dsifn"
 
@@ -51,7 +52,7 @@ def run(data: Path = DATA) -> dict[str, dict]:
         for name, kw in VARIANTS.items():
             preds, labels = [], []
             for p in pairs:
-                detect_changes(tmp / f"{p.stem}_a.tif", tmp / f"{p.stem}_b.tif", tmp / "o", ChangeOptions(**kw))
+                detect(tmp / f"{p.stem}_a.tif", tmp / f"{p.stem}_b.tif", tmp / "o", ChangeOptions(**kw))
                 with rasterio.open(tmp / "o" / "change_mask.tif") as m:
                     preds.append(m.read(1) == 1)
                 labels.append(np.asarray(Image.open(data / "label" / p.name).convert("L")) > 127)

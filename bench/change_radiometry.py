@@ -28,11 +28,12 @@ import rasterio
 from PIL import Image
 from rasterio.transform import from_origin
 
-from waterway_gui.core.change import ChangeOptions, detect_changes
-from waterway_gui.core.evaluate import evaluate_against_truth, scores
+from waterway_gui.core.actions import detect
+from waterway_gui.core.change import ChangeOptions
 from waterway_gui.core.pipeline import RunConfig, run_pipeline
 from waterway_gui.core.runfolder import RunFolder
-from waterway_gui.core.simulate import SimConfig, simulate
+from waterway_gui.core.sim.evaluate import evaluate_against_truth, scores
+from waterway_gui.core.sim.simulate import SimConfig, simulate
 
 PLAIN = dict(method="difference", threshold="otsu", normalize=False, smooth_sigma_px=0, morph_radius_px=0,
              min_area_m2=0, merge_m=0, hysteresis=1.0, coregister=False, auto_water=False, edge_px=0)
@@ -63,7 +64,7 @@ def dsifn_case(data: Path, tmp: Path, kw: dict) -> tuple[dict, int, int]:
         if not b.exists():
             _write(a, np.asarray(Image.open(p).convert("RGB")))
             _write(b, np.asarray(Image.open(d / "B" / p.name).convert("RGB")))
-        res = detect_changes(a, b, tmp / "o", ChangeOptions(**{**dict(coregister=False, auto_water=False,
+        res = detect(a, b, tmp / "o", ChangeOptions(**{**dict(coregister=False, auto_water=False,
                                                                       edge_px=0), **kw}))
         nreg += len(res.regions)
         with rasterio.open(RunFolder(tmp / "o").change_mask) as m:
@@ -112,7 +113,7 @@ def radiometric_copy(dom: Path, out: Path, seed: int = 0) -> Path:
 def survey_case(root: Path, kw: dict, after: Path | None = None) -> tuple[dict, int, int]:
     run = RunFolder(root / "run")
     out = root / "detect"
-    res = detect_changes(run.dom("before"), after or run.dom("after"), out, ChangeOptions(**kw))
+    res = detect(run.dom("before"), after or run.dom("after"), out, ChangeOptions(**kw))
     ev = evaluate_against_truth(RunFolder(out).change_mask, root / "survey" / "truth" / "change_mask.tif")
     with rasterio.open(root / "survey" / "truth" / "change_mask.tif") as t:
         ntrue = true_regions(t.read(1) > 0)

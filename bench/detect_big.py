@@ -18,7 +18,8 @@ import rasterio
 from rasterio.transform import from_origin
 from rasterio.windows import Window
 
-from waterway_gui.core.change import ChangeOptions, detect_changes
+from waterway_gui.core.actions import detect
+from waterway_gui.core.change import ChangeOptions
 
 TILE = 2048
 
@@ -65,7 +66,7 @@ def main(size: int = 20000) -> None:
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     t_np = numpy_pass(b, a)
     t0 = time.perf_counter()
-    res = detect_changes(b, a, tmp / "out", ChangeOptions())
+    res = detect(b, a, tmp / "out", ChangeOptions())
     t_det = time.perf_counter() - t0
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"plain numpy pass: {t_np:.1f} s; detect: {t_det:.1f} s ({t_det / t_np:.1f}x); "

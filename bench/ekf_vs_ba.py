@@ -36,18 +36,18 @@ from pathlib import Path
 
 import numpy as np
 
-from waterway_gui.core.check import check_block, split_ties
-from waterway_gui.core.matching import TiePair, load_ties, save_ties
-from waterway_gui.core.mosaic import default_gsd
-from waterway_gui.core.pose import Pose
+from waterway_gui.core.georef.blocks import image_loader, make_ground, survey_ties
+from waterway_gui.core.georef.check import check_block, split_ties
+from waterway_gui.core.georef.footprint import default_gsd
+from waterway_gui.core.georef.matching import TiePair, load_ties, save_ties
 from waterway_gui.core.refine.ba import bundle_adjust
 from waterway_gui.core.refine.ekf import EkfSettings, ekf_refine
 from waterway_gui.core.refine.model import PosBase, TieGeometry
 from waterway_gui.core.refine.robust import check_and_repair
 from waterway_gui.core.refine.run import fit_similarity, gnss_datum
-from waterway_gui.core.simulate import SimConfig, simulate
-from waterway_gui.core.steps import image_loader, make_ground, survey_ties
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.sim.simulate import SimConfig, simulate
+from waterway_gui.core.survey.pose import Pose
+from waterway_gui.core.survey.reader import read_survey
 
 REAL = Path(os.environ.get("WATERWAY_REAL_DATA", "/work/shared/data/real"))
 SIM = dict(n_strips=3, frames_per_strip=10, scale=0.15, seed=11)
@@ -201,8 +201,8 @@ def figures(block: Block, X: np.ndarray, dom_dir: Path | None = None) -> dict:
         out.update(shape_rms=float(np.sqrt(np.mean(d ** 2))), shape_p95=float(np.percentile(d, 95)),
                    foot_rms=float(np.sqrt(np.mean(f ** 2))), foot_p95=float(np.percentile(f, 95)))
     if dom_dir is not None and b.images and b.truth_ortho is not None:
-        from waterway_gui.core.evaluate import dom_geometry_error
-        from waterway_gui.core.mosaic import MosaicOptions, build_mosaic
+        from waterway_gui.core.ortho.mosaic import MosaicOptions, build_mosaic
+        from waterway_gui.core.sim.evaluate import dom_geometry_error
 
         path = dom_dir / f"dom_{time.perf_counter_ns()}.tif"
         build_mosaic(b.images, poses, b.camera, b.ground, b.epsg, path, MosaicOptions(gsd=b.gsd))

@@ -33,14 +33,15 @@ from pathlib import Path
 import numpy as np
 from shapely.ops import unary_union
 
-from waterway_gui.core.evaluate import dom_geometry_error, survey_with_true_pos
-from waterway_gui.core.mosaic import MosaicOptions, default_gsd
-from waterway_gui.core.ortho import Grid, footprint
+from waterway_gui.core.georef.blocks import image_loader, make_ground, survey_ties
+from waterway_gui.core.georef.footprint import default_gsd, footprint
+from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic
+from waterway_gui.core.ortho.rectify import Grid
 from waterway_gui.core.refine.robust import check_and_repair
 from waterway_gui.core.refine.run import refine_survey
-from waterway_gui.core.simulate import Faults, SimConfig, simulate
-from waterway_gui.core.steps import image_loader, make_ground, survey_mosaic, survey_ties
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.sim.evaluate import dom_geometry_error, survey_with_true_pos
+from waterway_gui.core.sim.simulate import Faults, SimConfig, simulate
+from waterway_gui.core.survey.reader import read_survey
 
 DATA = Path(os.environ.get("WATERWAY_REAL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data" / "real"))
 TEXTURES = ("dsifn", "mini", "mixed")

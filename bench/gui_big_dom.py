@@ -23,7 +23,7 @@ from rasterio.enums import Resampling
 sys.path.insert(0, str(Path(__file__).parent))
 from detect_big import make_pair  # noqa: E402
 
-from waterway_gui.core.overviews import build as build_overviews  # noqa: E402
+from waterway_gui.core.ortho.overviews import build as build_overviews  # noqa: E402
 from waterway_gui.gui.rundata import MAX_DISPLAY, load_run, read_view  # noqa: E402
 
 

@@ -52,7 +52,7 @@ def main() -> int:
     from PySide6.QtWidgets import QApplication
 
     from waterway_gui.core.project import Project
-    from waterway_gui.core.simulate import SimConfig, simulate
+    from waterway_gui.core.sim.simulate import SimConfig, simulate
     from waterway_gui.gui.main_window import MainWindow
 
     sys.setswitchinterval(0.002)  # as waterway-gui does

@@ -21,9 +21,9 @@ from pathlib import Path
 def child(survey: str, n: int, gsd: float, out: str) -> None:
     import cv2
 
-    from waterway_gui.core.mosaic import MosaicOptions
-    from waterway_gui.core.steps import make_ground, survey_mosaic
-    from waterway_gui.core.survey import read_survey
+    from waterway_gui.core.georef.blocks import make_ground
+    from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic
+    from waterway_gui.core.survey.reader import read_survey
 
     s = read_survey(survey)
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -47,7 +47,7 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp())
     survey = sys.argv[1] if len(sys.argv) > 1 else None
     if survey is None:
-        from waterway_gui.core.simulate import SimConfig, simulate
+        from waterway_gui.core.sim.simulate import SimConfig, simulate
 
         simulate(tmp / "sim", SimConfig(n_strips=3, frames_per_strip=10))
         survey = str(tmp / "sim" / "before")

@@ -20,11 +20,11 @@ import rasterio
 from rasterio.enums import Resampling
 from rasterio.vrt import WarpedVRT
 
-from waterway_gui.core.change import apply_threshold
-from waterway_gui.core.evaluate import evaluate_against_truth
+from waterway_gui.core.actions import rethreshold
+from waterway_gui.core.georef.registration import block_shifts
 from waterway_gui.core.pipeline import RunConfig, run_pipeline
-from waterway_gui.core.registration import block_shifts
-from waterway_gui.core.simulate import SimConfig, simulate
+from waterway_gui.core.sim.evaluate import evaluate_against_truth
+from waterway_gui.core.sim.simulate import SimConfig, simulate
 
 THRESHOLDS = (15.0, 25.0, 35.0, "otsu")
 
@@ -50,7 +50,7 @@ def one(tmp: Path, seed: int) -> None:
         dx, dy = dom_offset(out / "before_dom.tif", truth / "before_ortho.tif")
         cells = []
         for th in THRESHOLDS:
-            apply_threshold(out, th)
+            rethreshold(out, th)
             mask, want = out / "change_mask.tif", truth / "change_mask.tif"
             cells.append(f"{evaluate_against_truth(mask, want)['f1']:.3f}/"
                          f"{evaluate_against_truth(mask, want, (dx, dy))['f1']:.3f}")

@@ -8,12 +8,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from waterway_gui.core.mosaic import default_gsd
+from waterway_gui.core.georef.blocks import image_loader, make_ground, survey_seams, survey_ties
+from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.robust import check_and_repair
 from waterway_gui.core.refine.run import refine_survey
-from waterway_gui.core.simulate import SimConfig, simulate
-from waterway_gui.core.steps import image_loader, make_ground, survey_seams, survey_ties
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.sim.simulate import SimConfig, simulate
+from waterway_gui.core.survey.reader import read_survey
 
 
 def one(cfg: SimConfig) -> dict:

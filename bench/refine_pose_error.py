@@ -21,11 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from waterway_gui.core.mosaic import default_gsd
+from waterway_gui.core.georef.blocks import make_ground, survey_seams, survey_ties
+from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.run import fit_similarity, refine_survey
-from waterway_gui.core.simulate import SimConfig, simulate
-from waterway_gui.core.steps import make_ground, survey_seams, survey_ties
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.sim.simulate import SimConfig, simulate
+from waterway_gui.core.survey.reader import read_survey
 
 CASES = [("10 % overlap", {}), ("5 % overlap", {"overlap_forward": 0.05, "overlap_side": 0.05}),
          ("20 % overlap", {"overlap_forward": 0.2, "overlap_side": 0.2}),

@@ -13,14 +13,14 @@ import time
 
 import numpy as np
 
-from waterway_gui.core.camera import m3e_wide
-from waterway_gui.core.matching import TiePair, candidate_pairs
-from waterway_gui.core.pose import GroundPlane, Pose
+from waterway_gui.core.georef.matching import TiePair, candidate_pairs
+from waterway_gui.core.georef.seams import seam_error
 from waterway_gui.core.refine.ba import bundle_adjust
 from waterway_gui.core.refine.ekf import ekf_refine
 from waterway_gui.core.refine.model import PosBase, TieGeometry
-from waterway_gui.core.seams import seam_error
-from waterway_gui.core.simulate import PosErrorModel, SimConfig, _pos_errors, plan_flight
+from waterway_gui.core.sim.simulate import PosErrorModel, SimConfig, _pos_errors, plan_flight
+from waterway_gui.core.survey.camera import m3e_wide
+from waterway_gui.core.survey.pose import GroundPlane, Pose
 
 
 def synthetic(n_strips: int, per_strip: int, seed: int = 0):
@@ -39,13 +39,13 @@ def synthetic(n_strips: int, per_strip: int, seed: int = 0):
                                   heading + rng.normal(0, 2), -90 + rng.normal(0, 0.6), rng.normal(0, 0.6)))
     err = _pos_errors(rng, n, PosErrorModel())
     strips = [p[3] for p in plan]
-    from waterway_gui.core.pose import dji_from_rotation
+    from waterway_gui.core.survey.pose import dji_from_rotation
 
     enu = np.array([p.C for p in true]) + err["pos"]
     ypr = np.array([dji_from_rotation(p.R) for p in true]) + err["att"]
     base = PosBase(enu, ypr, np.zeros(n), np.tile([1.5, 1.5, 1.0, 1.0, 1.0, 1.0], (n, 1)))
     recorded = base.poses(np.zeros((n, 6)))
-    from waterway_gui.core.matching import MatchOptions
+    from waterway_gui.core.georef.matching import MatchOptions
 
     ties = []
     for i, j, kind, area in candidate_pairs(true, cam, ground, strips, MatchOptions(margin_m=0)):

@@ -2,7 +2,7 @@
 
 import sys
 
-from waterway_gui.core.overviews import run_child_if_requested
+from waterway_gui.core.ortho.jobs import run_child_if_requested
 
 if __name__ == "__main__":
     if run_child_if_requested(sys.argv):

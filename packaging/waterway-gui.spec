@@ -15,7 +15,8 @@ ICONS = ROOT / "resources" / "icons"
 # rasterio has no hook of its own: its Cython modules import each other at run time, and it
 # finds GDAL's and PROJ's data next to its package (rasterio/gdal_data, rasterio/proj_data).
 hiddenimports = collect_submodules("rasterio") + [
-    "waterway_gui.core.overviews",
+    "waterway_gui.core.ortho.overviews",
+    "waterway_gui.core.ortho.jobs",
     "pyproj.database",
     "reportlab.pdfbase._fontdata",
     "reportlab.graphics.barcode.common",

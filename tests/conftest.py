@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from waterway_gui.core.simulate import PosErrorModel, SimConfig, simulate
+from waterway_gui.core.sim.simulate import PosErrorModel, SimConfig, simulate
 
 REAL = Path(__file__).resolve().parents[2] / "shared" / "data" / "real"
 if not REAL.exists():

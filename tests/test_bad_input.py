@@ -24,7 +24,7 @@ from PIL import Image
 
 from waterway_gui.cli import main
 from waterway_gui.core.errors import SurveyError, WaterwayWarning
-from waterway_gui.core.simulate import SimConfig, simulate
+from waterway_gui.core.sim.simulate import SimConfig, simulate
 
 
 @dataclass
@@ -402,7 +402,7 @@ def tiny_run(tiny, tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def tiny_pos(tiny) -> list[dict[str, str]]:
     """The tiny before survey's POS as table rows."""
-    from waterway_gui.core.survey import read_survey
+    from waterway_gui.core.survey.reader import read_survey
 
     s = read_survey(tiny / "before")
     return [{"image": x.name, "lat": f"{x.lat:.9f}", "lon": f"{x.lon:.9f}", "alt": f"{x.alt:.3f}",
@@ -479,8 +479,8 @@ def test_truncated_frame_is_skipped_with_a_warning_naming_it(tiny, tmp_path, cap
 
 
 def test_image_loader_rejects_a_frame_truncated_after_reading(tiny, tmp_path):
-    from waterway_gui.core.steps import image_loader
-    from waterway_gui.core.survey import read_survey
+    from waterway_gui.core.georef.blocks import image_loader
+    from waterway_gui.core.survey.reader import read_survey
 
     folder = tmp_path / "s"
     shutil.copytree(tiny / "before", folder)
@@ -645,7 +645,7 @@ def test_valid_run_folder_with_an_inspector_review_still_reports(tiny_run, tmp_p
     """The run-folder checks accept what the pipeline and the review pane write."""
     from shapely.geometry import shape
 
-    from waterway_gui.core.review import ReviewSet, region_geometries
+    from waterway_gui.core.deliver.review import ReviewSet, region_geometries
 
     run = tmp_path / "run"
     shutil.copytree(tiny_run, run)

@@ -10,16 +10,16 @@ import cv2
 import numpy as np
 import pytest
 
-from waterway_gui.core.camera import Camera, focal_from_35mm, load_camera, m3e_wide
 from waterway_gui.core.errors import WaterwayWarning
-from waterway_gui.core.metadata import ImageMeta, read_image_meta
-from waterway_gui.core.mosaic import default_gsd
-from waterway_gui.core.pose import GroundPlane, ground_points
+from waterway_gui.core.georef.blocks import make_ground, survey_ties
+from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.run import refine_survey
-from waterway_gui.core.sensors import SENSORS, fit_to_image, sensor_camera
-from waterway_gui.core.simulate import SimConfig, simulate
-from waterway_gui.core.steps import make_ground, survey_ties
-from waterway_gui.core.survey import camera_from_meta, read_survey
+from waterway_gui.core.sim.simulate import SimConfig, simulate
+from waterway_gui.core.survey.camera import Camera, focal_from_35mm, load_camera, m3e_wide
+from waterway_gui.core.survey.metadata import ImageMeta, read_image_meta
+from waterway_gui.core.survey.pose import GroundPlane, ground_points
+from waterway_gui.core.survey.reader import camera_from_meta, read_survey
+from waterway_gui.core.survey.sensors import SENSORS, fit_to_image, sensor_camera
 
 
 def _meta(width: int, height: int, **exif) -> ImageMeta:

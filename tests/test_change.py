@@ -5,7 +5,8 @@ import pytest
 import rasterio
 from rasterio.transform import from_origin
 
-from waterway_gui.core.change import ChangeOptions, detect_changes, fuse_difference, otsu_threshold
+from waterway_gui.core.actions import detect
+from waterway_gui.core.change import ChangeOptions, fuse_difference, otsu_threshold
 from waterway_gui.core.errors import ChangeDetectionError
 
 
@@ -46,13 +47,13 @@ def test_synthetic_pair_finds_the_changed_square(tmp_path):
     tr = from_origin(500000, 3300000, 0.1, 0.1)
     _write(tmp_path / "b.tif", base.astype(np.uint8), tr)
     _write(tmp_path / "a.tif", np.clip(after, 0, 255).astype(np.uint8), tr)
-    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "diff",
+    res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "diff",
                          ChangeOptions(method="difference", auto_water=False, coregister=False))
     assert len(res.regions) == 1
     assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.1)
     # IR-MAD on this almost noise-free pair also flags the blurred rim of the square (about 2 px
     # at 0.1 m), which differs from the affine model far beyond the noise.
-    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "out",
+    res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "out",
                          ChangeOptions(auto_water=False, coregister=False))
     assert len(res.regions) == 1
     assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.3)
@@ -81,7 +82,7 @@ def test_after_dom_in_another_crs_is_reprojected_onto_the_before_grid(tmp_path):
     reproject(after, geo, src_transform=tr, src_crs="EPSG:32649", dst_transform=dst_tr, dst_crs="EPSG:4326",
               resampling=Resampling.bilinear)
     _write(tmp_path / "a.tif", geo, dst_tr, crs="EPSG:4326")
-    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o",
+    res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o",
                          ChangeOptions(method="difference", auto_water=False, coregister=False,
                                        threshold=40.0))
     big = max(res.regions, key=lambda r: r.area_m2)
@@ -95,18 +96,18 @@ def test_non_overlapping_and_crs_less_rasters(tmp_path):
     _write(tmp_path / "b.tif", arr, from_origin(500000, 3300000, 0.1, 0.1))
     _write(tmp_path / "a.tif", arr, from_origin(600000, 3300000, 0.1, 0.1))
     with pytest.raises(ChangeDetectionError, match="do not overlap"):
-        detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o")
+        detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o")
     with rasterio.open(tmp_path / "n.tif", "w", driver="GTiff", width=50, height=50, count=3, dtype="uint8") as ds:
         ds.write(arr)
     with pytest.raises(ChangeDetectionError, match="no CRS"):
-        detect_changes(tmp_path / "b.tif", tmp_path / "n.tif", tmp_path / "o")
+        detect(tmp_path / "b.tif", tmp_path / "n.tif", tmp_path / "o")
 
 
 def test_real_dsifn_pairs_plain_method(real_data):
     """Pooled pixel F1 of the paper's plain method (band differences, RSS, Otsu) on DSIFN."""
     from PIL import Image
 
-    from waterway_gui.core.evaluate import scores
+    from waterway_gui.core.sim.evaluate import scores
 
     d = real_data / "change_pairs_dsifn"
     preds, truths = [], []

@@ -14,11 +14,12 @@ import rasterio
 from rasterio.transform import from_origin
 from scipy.stats import chi2
 
-from waterway_gui.core.change import ChangeOptions, apply_threshold, detect_changes, fit_irmad
+from waterway_gui.core.actions import detect, rethreshold
+from waterway_gui.core.change import ChangeOptions, fit_irmad
 from waterway_gui.core.change.thresholds import chi2_level
 from waterway_gui.core.errors import ChangeDetectionError
-from waterway_gui.core.evaluate import scores
 from waterway_gui.core.runfolder import RunFolder
+from waterway_gui.core.sim.evaluate import scores
 
 PLAIN = dict(method="difference", threshold="otsu", normalize=False, smooth_sigma_px=0, morph_radius_px=0,
              min_area_m2=0, merge_m=0, hysteresis=1.0, coregister=False, auto_water=False, edge_px=0)
@@ -92,7 +93,7 @@ def test_irmad_is_blind_to_a_radiometric_change_that_fools_the_plain_difference(
     _write(tmp_path / "a.tif", np.clip(after, 0, 255).astype(np.uint8))
     res = {}
     for name, kw in (("irmad", dict(FAST, method="irmad")), ("plain", PLAIN)):
-        detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / name, ChangeOptions(**kw))
+        detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / name, ChangeOptions(**kw))
         with rasterio.open(RunFolder(tmp_path / name).change_mask) as m:
             res[name] = scores(m.read(1) == 1, truth)
     assert res["irmad"]["f1"] > 0.85, res
@@ -119,14 +120,14 @@ def _two_blobs(tmp_path):
 def test_hysteresis_grows_a_seeded_change_and_drops_an_unseeded_one(tmp_path):
     core, rim, weak = _two_blobs(tmp_path)
     opts = ChangeOptions(method="difference", threshold=50.0, hysteresis=0.3, **FAST)
-    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o", opts)
+    res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o", opts)
     with rasterio.open(RunFolder(tmp_path / "o").change_mask) as m:
         mask = m.read(1) == 1
     assert mask[core].mean() > 0.95 and mask[rim].mean() > 0.8  # grown from the seed
     assert mask[weak].mean() < 0.05                               # never reaches the seed level
     assert len(res.regions) == 1
     # Without hysteresis at the seed level, only the core is found.
-    detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "p",
+    detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "p",
                    ChangeOptions(method="difference", threshold=50.0, hysteresis=1.0, **FAST))
     with rasterio.open(RunFolder(tmp_path / "p").change_mask) as m:
         assert (m.read(1) == 1)[rim].mean() < 0.2
@@ -135,7 +136,7 @@ def test_hysteresis_grows_a_seeded_change_and_drops_an_unseeded_one(tmp_path):
 def test_regions_are_ranked_by_significance_and_the_rethreshold_keeps_the_method(tmp_path):
     _two_blobs(tmp_path)
     out = tmp_path / "o"
-    res = detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", out,
+    res = detect(tmp_path / "b.tif", tmp_path / "a.tif", out,
                          ChangeOptions(method="difference", threshold=15.0, hysteresis=1.0, **FAST))
     sig = [r.significance for r in res.regions]
     assert len(sig) == 2 and sig == sorted(sig, reverse=True)
@@ -146,7 +147,7 @@ def test_regions_are_ranked_by_significance_and_the_rethreshold_keeps_the_method
     assert r0.significance == pytest.approx(r0.area_m2 * r0.mean_d / 15.0, rel=1e-6)
     with rasterio.open(RunFolder(out).change_magnitude) as m:
         assert m.tags()["method"] == "difference" and m.tags()["unit"] == "DN"
-    again = apply_threshold(out, 40.0)
+    again = rethreshold(out, 40.0)
     assert again.method == "difference" and len(again.regions) == 1
 
 
@@ -156,7 +157,7 @@ def test_bad_change_options_are_clear_errors(tmp_path):
                      (dict(method="difference", threshold="chi2"), "needs the IR-MAD method"),
                      (dict(threshold="median"), "threshold must be")):
         with pytest.raises(ChangeDetectionError, match=text):
-            detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o", ChangeOptions(**{**FAST, **kw}))
+            detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o", ChangeOptions(**{**FAST, **kw}))
 
 
 def test_shadow_option_drops_a_cast_shadow(tmp_path):
@@ -171,7 +172,7 @@ def test_shadow_option_drops_a_cast_shadow(tmp_path):
     _write(tmp_path / "a.tif", np.clip(after, 0, 255).astype(np.uint8))
     found = {}
     for flag in (False, True):
-        detect_changes(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / str(flag),
+        detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / str(flag),
                        ChangeOptions(method="difference", threshold=30.0, ignore_shadows=flag, **FAST))
         with rasterio.open(RunFolder(tmp_path / str(flag)).change_mask) as m:
             found[flag] = float((m.read(1) == 1)[shadow].mean())
@@ -196,7 +197,7 @@ def test_real_dsifn_pairs_default_method_beats_the_paper(real_data, tmp_path):
     for name, kw in (("default", FAST), ("plain", PLAIN)):
         preds, n = [], 0
         for p in pairs:
-            res = detect_changes(tmp_path / f"{p.stem}_a.tif", tmp_path / f"{p.stem}_b.tif", tmp_path / name,
+            res = detect(tmp_path / f"{p.stem}_a.tif", tmp_path / f"{p.stem}_b.tif", tmp_path / name,
                                  ChangeOptions(**kw))
             n += len(res.regions)
             with rasterio.open(RunFolder(tmp_path / name).change_mask) as m:

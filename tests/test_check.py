@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from waterway_gui.core.check import split_ties
-from waterway_gui.core.pose import Pose
+from waterway_gui.core.georef.blocks import make_ground
+from waterway_gui.core.georef.check import split_ties
 from waterway_gui.core.refine.epoch import check_refinement, refine_epoch
-from waterway_gui.core.steps import make_ground
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.survey.pose import Pose
+from waterway_gui.core.survey.reader import read_survey
 
 
 def _turned(pose: Pose, deg: float) -> Pose:

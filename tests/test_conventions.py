@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from waterway_gui.core.camera import Camera
-from waterway_gui.core.geodesy import WorkingCRS, utm_epsg
-from waterway_gui.core.pose import (
+from waterway_gui.core.survey.camera import Camera
+from waterway_gui.core.survey.geodesy import WorkingCRS, utm_epsg
+from waterway_gui.core.survey.pose import (
     GroundPlane,
     Pose,
     dji_from_rotation,

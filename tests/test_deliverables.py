@@ -24,17 +24,23 @@ from rio_cogeo.cogeo import cog_validate
 from shapely.geometry import Polygon, shape
 
 from waterway_gui.cli import main
-from waterway_gui.core import cog
-from waterway_gui.core.change import apply_threshold
+from waterway_gui.core.actions import rethreshold
+from waterway_gui.core.deliver.review import (
+    REVIEW_FIELDS,
+    ReviewSet,
+    region_geometries,
+    save_review,
+)
 from waterway_gui.core.errors import Cancelled, MosaicError
-from waterway_gui.core.mosaic import (
+from waterway_gui.core.ortho.jobs import run_child_if_requested
+from waterway_gui.core.ortho.mosaic import (
     MosaicOptions,
     build_mosaic,
     footprints_in_crs,
     write_footprints,
 )
-from waterway_gui.core.overviews import CHILD_FLAG, run_child_if_requested
-from waterway_gui.core.review import REVIEW_FIELDS, ReviewSet, region_geometries, save_review
+from waterway_gui.core.ortho.overviews import CHILD_FLAG
+from waterway_gui.core.ortho import cog
 from waterway_gui.core.runfolder import RunFolder
 
 EPSG_OUT = 4490
@@ -235,7 +241,7 @@ def test_review_fields_in_both_exports_survive_a_rethreshold(run_dir, tmp_path):
     assert {f["id"]: f["class"] for f in feats}[1] == "erosion"
     assert next(f for f in feats if f["id"] == 3)["severity"] is None
     threshold = RunFolder(work).figures()["threshold"]
-    apply_threshold(work, threshold + 1.5)
+    rethreshold(work, threshold + 1.5)
     feats, rows = _exports(work)
     assert sorted(f["class"] for f in feats if f["class"]) == ["deposition", "erosion"]
     assert sorted(r["class"] for r in rows if r["class"]) == ["deposition", "erosion"]
@@ -308,7 +314,7 @@ def test_export_writes_the_reviewed_deliverables(run_dir, tmp_path):
 
 @pytest.mark.parametrize("in_child", [True, False], ids=["child-killed", "in-process"])
 def test_cancelled_conversion_leaves_the_target_untouched(run_dir, tmp_path, monkeypatch, in_child):
-    from waterway_gui.core import overviews
+    from waterway_gui.core.ortho import overviews
 
     monkeypatch.setattr(overviews, "IN_PROCESS_MAX_PX", 0 if in_child else 10**9)
     src = tmp_path / "dom.tif"
@@ -405,7 +411,7 @@ def test_run_with_cgcs2000_geographic_output(run_dir, tmp_path):
     assert "EPSG:4490" in text and "EPSG:4547" in text
     assert "EPSG:4490" in (run_dir.parent / "stdout.txt").read_text()
     before = (out / "changes_epsg4490.geojson").stat().st_mtime_ns
-    res = apply_threshold(out, doc["figures"]["threshold"] + 5)
+    res = rethreshold(out, doc["figures"]["threshold"] + 5)
     assert (out / "changes_epsg4490.geojson").stat().st_mtime_ns > before
     assert len(json.loads((out / "changes_epsg4490.geojson").read_text())["features"]) == len(res.regions)
 

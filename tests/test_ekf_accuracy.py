@@ -6,11 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from waterway_gui.core.check import check_block, split_ties
-from waterway_gui.core.mosaic import default_gsd
+from waterway_gui.core.georef.blocks import make_ground, survey_ties
+from waterway_gui.core.georef.check import check_block, split_ties
+from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.run import refine_survey
-from waterway_gui.core.steps import make_ground, survey_ties
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.survey.reader import read_survey
 
 RATIO = 1.15   # EKF-RTS may be this much worse than the bundle adjustment
 
@@ -66,7 +66,7 @@ def test_terrain_refinement_keeps_its_seams_on_the_dem(tmp_path):
     against the DEM and opened the check seams from p95 0.7 to 2-3.7 px. The after epoch is not
     worse than the before."""
     from tests.conftest import small_config
-    from waterway_gui.core.simulate import simulate
+    from waterway_gui.core.sim.simulate import simulate
 
     simulate(tmp_path, small_config(terrain=True))
     figures = {}

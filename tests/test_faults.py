@@ -6,12 +6,12 @@ import warnings
 import pytest
 
 from waterway_gui.core.errors import WaterwayWarning
-from waterway_gui.core.mosaic import default_gsd
+from waterway_gui.core.georef.blocks import image_loader, make_ground, survey_seams, survey_ties
+from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.robust import check_and_repair
 from waterway_gui.core.refine.run import refine_survey
-from waterway_gui.core.simulate import Faults, SimConfig, simulate
-from waterway_gui.core.steps import image_loader, make_ground, survey_seams, survey_ties
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.sim.simulate import Faults, SimConfig, simulate
+from waterway_gui.core.survey.reader import read_survey
 
 
 def _cfg(faults=None):
@@ -70,7 +70,7 @@ def test_fault_detected_repaired_and_seams_recover(tmp_path, baseline, faults, e
 def test_half_water_reach_without_faults_reports_no_repair(tmp_path):
     """Frames over water give a few false whole-frame matches (repeated texture, glint): one with a
     degenerate scale used to flip ten frames by 90° and fit an absurd altitude drift."""
-    from waterway_gui.core.simulate import SimConfig, simulate
+    from waterway_gui.core.sim.simulate import SimConfig, simulate
 
     simulate(tmp_path, SimConfig(n_strips=3, frames_per_strip=8, scale=0.15, seed=11, river_fraction=0.5,
                                  after_epoch=False))

@@ -12,9 +12,9 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from waterway_gui.core.errors import PosError, SurveyError, WaterwayError, WaterwayWarning
-from waterway_gui.core.metadata import parse_xmp
-from waterway_gui.core.pos import PosRecord, read_pos_csv
 from waterway_gui.core.project import Project, load_project
+from waterway_gui.core.survey.metadata import parse_xmp
+from waterway_gui.core.survey.pos import PosRecord, read_pos_csv
 
 FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 

@@ -5,8 +5,8 @@ import warnings
 import pytest
 
 from waterway_gui.core.errors import SurveyError, WaterwayWarning
-from waterway_gui.core.metadata import parse_xmp, read_image_meta
-from waterway_gui.core.survey import camera_from_meta, exposure_from_meta, read_survey
+from waterway_gui.core.survey.metadata import parse_xmp, read_image_meta
+from waterway_gui.core.survey.reader import camera_from_meta, exposure_from_meta, read_survey
 
 
 def test_mavic_mini_zero_gimbal_quirk(real_data):

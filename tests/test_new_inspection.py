@@ -15,9 +15,13 @@ import rasterio
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 
-from waterway_gui.core.intake import default_run_folder, on_removable_media, summarize_survey  # noqa: E402
+from waterway_gui.core.georef.intake import (  # noqa: E402
+    default_run_folder,
+    on_removable_media,
+    summarize_survey,
+)
 from waterway_gui.core.project import load_project  # noqa: E402
-from waterway_gui.core.survey import read_survey  # noqa: E402
+from waterway_gui.core.survey.reader import read_survey  # noqa: E402
 
 
 def _shots(tmp_path) -> Path:
@@ -136,7 +140,7 @@ def test_single_flight_goes_from_folder_to_dom_and_report(qtbot, window, tmp_pat
 
     copied = QGuiApplication.clipboard().text()
     assert f"EPSG:{doc['crs_epsg']}" in copied and f"{e:.2f}" in copied
-    from waterway_gui.core.geodesy import WorkingCRS
+    from waterway_gui.core.survey.geodesy import WorkingCRS
 
     lat, lon = WorkingCRS(doc["crs_epsg"]).to_geographic(e, n)
     assert f"{float(lat):.7f}" in copied

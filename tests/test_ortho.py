@@ -8,10 +8,10 @@ import rasterio
 from rasterio.vrt import WarpedVRT
 
 from waterway_gui.core.errors import MosaicError
-from waterway_gui.core.mosaic import MosaicOptions
-from waterway_gui.core.registration import block_shifts
-from waterway_gui.core.steps import make_ground, survey_mosaic, survey_seams
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.georef.blocks import make_ground, survey_seams
+from waterway_gui.core.georef.registration import block_shifts
+from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic
+from waterway_gui.core.survey.reader import read_survey
 
 
 def _dom_vs_truth(dom_path, truth_path):
@@ -77,7 +77,7 @@ def test_missing_dem_is_a_clear_error(sim_small, tmp_path):
 
 def test_dem_relief_displacement(tmp_path):
     """Over terrain the DEM-based DOM matches truth; a flat plane shows relief displacement."""
-    from waterway_gui.core.simulate import PosErrorModel, simulate
+    from waterway_gui.core.sim.simulate import PosErrorModel, simulate
 
     from .conftest import small_config
 
@@ -146,7 +146,7 @@ def test_unsupported_geographic_crs_is_refused_clearly(sim_small):
 def test_dom_reprojected_to_cgcs2000_geographic_lands_where_utm_lands(exact_dom, tmp_path):
     """The EPSG:4490 deliverable of a DOM: same place (block shifts against the UTM DOM), same
     coverage, tiled with a mask and overviews."""
-    from waterway_gui.core.deliver import reproject_raster
+    from waterway_gui.core.deliver.exports import reproject_raster
 
     _, _, utm_path, _ = exact_dom
     geo = tmp_path / "dom_epsg4490.tif"

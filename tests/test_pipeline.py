@@ -42,7 +42,7 @@ def test_run_takes_each_flights_pos_table_and_the_ground_elevation(sim_small, tm
     true poses, written as a POS CSV), ``--ground-elevation`` the water level: with true poses and
     no refinement the seams measured on the raw POS are already sub-pixel (the images' own
     metadata gives about 20 px), and run.json records both."""
-    from waterway_gui.core.pos import POS_COLUMNS
+    from waterway_gui.core.survey.pos import POS_COLUMNS
 
     tables = {}
     for epoch in ("before", "after"):

@@ -5,7 +5,7 @@ import warnings
 import pytest
 
 from waterway_gui.core.errors import PosError, WaterwayWarning
-from waterway_gui.core.pos import PosRecord, parse_angle, read_pos_csv, write_pos_csv
+from waterway_gui.core.survey.pos import PosRecord, parse_angle, read_pos_csv, write_pos_csv
 
 
 @pytest.mark.parametrize("text,value", [

@@ -11,13 +11,13 @@ import pytest
 import rasterio
 
 from waterway_gui.core.errors import WaterwayWarning
-from waterway_gui.core.evaluate import dom_geometry_error, survey_with_true_pos
-from waterway_gui.core.mosaic import MosaicOptions
-from waterway_gui.core.realscene import build_real_scene, recipe_sources
-from waterway_gui.core.scene import GRASS, TREE, WATER, SceneLayout, colourise, fractal_noise
-from waterway_gui.core.simulate import Faults, SimConfig, simulate
-from waterway_gui.core.steps import make_ground, survey_mosaic
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.georef.blocks import make_ground
+from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic
+from waterway_gui.core.sim.evaluate import dom_geometry_error, survey_with_true_pos
+from waterway_gui.core.sim.realscene import build_real_scene, recipe_sources
+from waterway_gui.core.sim.scene import GRASS, TREE, WATER, SceneLayout, colourise, fractal_noise
+from waterway_gui.core.sim.simulate import Faults, SimConfig, simulate
+from waterway_gui.core.survey.reader import read_survey
 
 CELL = 0.2
 SHAPE = (2000, 2000)   # 16 patch slots: room for all ten DSIFN tiles

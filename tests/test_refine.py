@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from waterway_gui.core.mosaic import default_gsd
+from waterway_gui.core.georef.blocks import make_ground, survey_seams, survey_ties
+from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.run import refine_survey, write_refined_pos, write_residual_table
-from waterway_gui.core.steps import make_ground, survey_seams, survey_ties
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.survey.reader import read_survey
 
 
 def _similarity(src: np.ndarray, dst: np.ndarray) -> tuple[float, float]:

@@ -5,8 +5,8 @@ import csv
 import pytest
 from pypdf import PdfReader
 
-from waterway_gui.core.change import apply_threshold
-from waterway_gui.core.report import build_report
+from waterway_gui.core.actions import rethreshold
+from waterway_gui.core.deliver.report import build_report
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_report_without_changes_says_so(run_dir, tmp_path):
 
     copy = tmp_path / "run"
     shutil.copytree(run_dir, copy)
-    res = apply_threshold(copy, 255.0)
+    res = rethreshold(copy, 255.0)
     assert res.regions == []
     out = build_report(copy, copy / "none.pdf")
     text = "\n".join(p.extract_text() for p in PdfReader(str(out)).pages)

@@ -10,9 +10,9 @@ import pytest  # noqa: E402
 from pypdf import PdfReader  # noqa: E402
 from PySide6.QtCore import QSettings  # noqa: E402
 
-from waterway_gui.core.change import apply_threshold  # noqa: E402
-from waterway_gui.core.report import build_report  # noqa: E402
-from waterway_gui.core.review import attach, export_reviewed, load_reviews  # noqa: E402
+from waterway_gui.core.actions import rethreshold  # noqa: E402
+from waterway_gui.core.deliver.report import build_report  # noqa: E402
+from waterway_gui.core.deliver.review import attach, export_reviewed, load_reviews  # noqa: E402
 from waterway_gui.gui.main_window import MainWindow  # noqa: E402
 
 
@@ -70,7 +70,7 @@ def test_review_three_regions_survives_reopen_and_rerun(qtbot, run_dir, tmp_path
         w2.open_path(work)
     assert {w2.attached[i].change_class for i in ids} == {"erosion", "deposition", "false alarm"}
     # Rerun detection with a slightly different threshold: regions get new ids and shapes.
-    apply_threshold(work, 21.5)
+    rethreshold(work, 21.5)
     attached = attach(work, load_reviews(work / "review.json"))
     assert sorted(r.change_class for r in attached.values() if r.reviewed)[:3] == \
         sorted(["deposition", "erosion", "false alarm"])
@@ -181,10 +181,10 @@ def test_draw_merge_split_survive_reopen_rerun_export_and_report(qtbot, run_dir,
     assert w2.attached[int(drawn["id"])].comment == "missed by the detector"
 
     # 5. Rerun detection with another threshold: the edits still replace what they cover.
-    apply_threshold(work, 21.5)
+    rethreshold(work, 21.5)
     from shapely.geometry import shape
 
-    from waterway_gui.core.review import reviewed_regions
+    from waterway_gui.core.deliver.review import reviewed_regions
 
     rows, attached = reviewed_regions(work, load_reviews(work / "review.json"))
     assert sorted(r["source"] for r in rows if r["source"] != "detected") == sources

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from waterway_gui.cli import main
-from waterway_gui.core.pose import GroundPlane, Pose, ground_points
-from waterway_gui.core.survey import read_survey
+from waterway_gui.core.survey.pose import GroundPlane, Pose, ground_points
+from waterway_gui.core.survey.reader import read_survey
 
 
 def test_info_reads_back_recorded_pos(sim_small, capsys):

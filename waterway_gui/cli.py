@@ -35,7 +35,7 @@ from .core.errors import Cancelled, WaterwayError, WaterwayWarning
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .core.simulate import PosErrorModel, SimConfig, simulate
+    from .core.sim.simulate import PosErrorModel, SimConfig, simulate
 
     cfg = SimConfig(seed=args.seed, overlap_forward=args.overlap, overlap_side=args.overlap,
                     altitude=args.altitude, scale=args.scale, n_strips=args.strips,
@@ -49,7 +49,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    from .core.survey import read_survey
+    from .core.survey.reader import read_survey
 
     survey = read_survey(args.survey, pos_csv=args.pos, camera=args.camera)
     rows = []

@@ -258,7 +258,7 @@ def epsg_arg(text: str) -> str:
     from pyproj import CRS
     from pyproj.exceptions import CRSError
 
-    from .core.geodesy import GEOGRAPHIC_OUTPUTS
+    from .core.survey.geodesy import GEOGRAPHIC_OUTPUTS
 
     code = int(t)
     try:
@@ -478,9 +478,9 @@ def check_survey_folder(folder: str | Path, crs: str | None = None, pos: str | N
                         ground: float | None = None, camera: str | None = None) -> None:
     """Read a survey (metadata, or the POS table given) and check its geometry. Its warnings are
     shown only when it fails: otherwise the step that reads it again shows them."""
-    from .core.intake import check_geometry
-    from .core.steps import make_ground
-    from .core.survey import read_survey
+    from .core.georef.blocks import make_ground
+    from .core.georef.intake import check_geometry
+    from .core.survey.reader import read_survey
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", WaterwayWarning)

@@ -20,7 +20,7 @@ from .cli_args import (
     weights_arg,
 )
 from .core.errors import InputError
-from .core.intake import check_geometry
+from .core.georef.intake import check_geometry
 from .core.refine import DATUM_HELP, DATUMS
 from .core.runfolder import RunFolder
 
@@ -47,8 +47,8 @@ def _epsg(text: str | None) -> int | None:
 
 
 def _survey_and_ground(args):
-    from .core.steps import make_ground
-    from .core.survey import read_survey
+    from .core.georef.blocks import make_ground
+    from .core.survey.reader import read_survey
 
     survey = read_survey(args.survey, pos_csv=args.pos, ground_z=getattr(args, "ground_elevation", None),
                          camera=getattr(args, "camera", None),
@@ -60,8 +60,7 @@ def _survey_and_ground(args):
 
 
 def cmd_ortho(args: argparse.Namespace) -> int:
-    from .core.mosaic import MosaicOptions
-    from .core.steps import survey_mosaic
+    from .core.ortho.mosaic import MosaicOptions, survey_mosaic
 
     survey, poses, ground = _survey_and_ground(args)
     out = Path(args.out)
@@ -74,7 +73,7 @@ def cmd_ortho(args: argparse.Namespace) -> int:
     if out_epsg is not None and out_epsg != g.epsg:
         from rasterio.enums import Resampling
 
-        from .core.deliver import output_name, reproject_raster
+        from .core.deliver.exports import output_name, reproject_raster
 
         geo = out.with_name(output_name(out.name, out_epsg))
         reproject_raster(out, geo, out_epsg, Resampling.bilinear)
@@ -83,7 +82,7 @@ def cmd_ortho(args: argparse.Namespace) -> int:
 
 
 def cmd_seams(args: argparse.Namespace) -> int:
-    from .core.steps import survey_seams
+    from .core.georef.blocks import survey_seams
 
     survey, poses, ground = _survey_and_ground(args)
     rep = survey_seams(survey, poses, ground, progress=_progress())
@@ -150,9 +149,9 @@ def _add_detect_options(s):
 
 
 def cmd_detect(args: argparse.Namespace) -> int:
-    from .core.change import detect_changes
+    from .core.actions import detect
 
-    res = detect_changes(args.before, args.after, args.out, _change_options(args), _progress())
+    res = detect(args.before, args.after, args.out, _change_options(args), _progress())
     print(f"threshold {res.threshold:.2f} ({res.threshold_method}), {len(res.regions)} regions, "
           f"{res.changed_area_m2:.1f} m2 changed of {res.common_area_m2:.0f} m2, co-registration shift "
           f"{res.coreg_shift_px[0]:+.2f},{res.coreg_shift_px[1]:+.2f} px (residual {res.coreg_residual_px}) -> {args.out}")
@@ -171,7 +170,7 @@ def _run_config(args, before, after):
 
 
 def _print_run(doc: dict, out) -> None:
-    from .core.check import check_line
+    from .core.georef.check import check_line
 
     f = doc["figures"]
     for name in ("before", "after"):
@@ -221,9 +220,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from .core.evaluate import evaluate_against_truth
     from .core.pipeline import run_pipeline
-    from .core.simulate import SimConfig, simulate
+    from .core.sim.evaluate import evaluate_against_truth
+    from .core.sim.simulate import SimConfig, simulate
 
     out = Path(args.out)
     data = out / "survey"
@@ -241,7 +240,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_refine(args: argparse.Namespace) -> int:
-    from .core.check import check_line
+    from .core.georef.check import check_line
     from .core.refine.epoch import refine_epoch, write_epoch
 
     survey, _, ground = _survey_and_ground(args)
@@ -329,7 +328,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .core.report import build_report
+    from .core.deliver.report import build_report
 
     path = build_report(args.run_dir, args.out, title=args.title, operator=args.operator,
                         max_regions=args.max_regions, progress=_progress(), lang=args.lang,
@@ -339,7 +338,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from .core.deliver import export_deliverables
+    from .core.deliver.exports import export_deliverables
 
     to = Path(args.to) if args.to else RunFolder(args.run_dir).export_dir
     written = export_deliverables(args.run_dir, to, _progress())

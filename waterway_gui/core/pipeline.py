@@ -14,17 +14,19 @@ from pathlib import Path
 
 from shapely.ops import unary_union
 
+from .actions import detect
 from .atomic import write_text_atomic
-from .change import ChangeOptions, detect_changes
+from .change import ChangeOptions
 from .errors import InputError, RefinementError
-from .geodesy import GEOGRAPHIC_OUTPUTS
-from .mosaic import MosaicOptions, default_gsd
-from .ortho import Grid, footprint
+from .georef.blocks import make_ground
+from .georef.footprint import default_gsd, footprint
+from .ortho.mosaic import MosaicOptions, survey_mosaic
+from .ortho.rectify import Grid
 from .progress import Progress
 from .refine.epoch import refine_epoch, write_epoch
 from .runfolder import RunFolder
-from .steps import make_ground, survey_mosaic
-from .survey import read_survey
+from .survey.geodesy import GEOGRAPHIC_OUTPUTS
+from .survey.reader import read_survey
 
 REFINE_METHODS = ("ekf-rts", "ekf", "ba", "none")
 log = logging.getLogger(__name__)
@@ -183,7 +185,7 @@ def step_detect(cfg: RunConfig, progress: Progress) -> dict:
     out = Path(cfg.out)
     t0 = time.perf_counter()
     run = RunFolder(out)
-    res = detect_changes(run.dom("before"), run.dom("after"), out, cfg.change,
+    res = detect(run.dom("before"), run.dom("after"), out, cfg.change,
                          progress.for_step("detect"))
     figures = {"change_method": res.method, "change_unit": res.unit, "irmad": res.irmad,
                "threshold": res.threshold, "threshold_method": res.threshold_method,
@@ -251,7 +253,7 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
            "crs_epsg": work_epsg, "output_crs_epsg": cfg.crs_epsg or work_epsg, "gsd": dom.get("gsd"),
            "grid": dom.get("grid"), "timings_s": timings, "figures": figures}
     if cfg.crs_epsg in GEOGRAPHIC_OUTPUTS and ({"dom", "detect"} & set(steps)):
-        from .deliver import export_output_crs
+        from .deliver.exports import export_output_crs
 
         t0 = time.perf_counter()
         written = export_output_crs(out, int(cfg.crs_epsg), progress=progress.for_step("export"))
@@ -260,11 +262,11 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
     run = RunFolder(out)
     run.save_run(doc)
     if run.dom("before").exists():
-        from .qgis_project import write_qgis_project
+        from .deliver.qgis_project import write_qgis_project
 
         write_qgis_project(out, cfg.title)
     if "report" in steps and (run.change_color.exists() or not cfg.after and run.dom("before").exists()):
-        from .report import build_report
+        from .deliver.report import build_report
 
         t0 = time.perf_counter()
         build_report(out, run.report_pdf, title=cfg.title, progress=progress.for_step("report"))

@@ -26,7 +26,7 @@ def ensure_demo(progress, folder: Path) -> Path:
     from ..core.pipeline import RunConfig, run_pipeline
     from ..core.project import Project
     from ..core.runfolder import RunFolder
-    from ..core.simulate import SimConfig, simulate
+    from ..core.sim.simulate import SimConfig, simulate
 
     proj = folder / "demo.wwi"
     if proj.exists() and RunFolder(folder / "run").run_json.exists():

@@ -23,13 +23,13 @@ from PySide6.QtWidgets import (
 )
 
 from .. import __version__
-from ..core.change import apply_threshold
-from ..core.check import check_line
-from ..core.geodesy import WorkingCRS
-from ..core.intake import default_run_folder
+from ..core.actions import rethreshold
+from ..core.georef.check import check_line
+from ..core.georef.intake import default_run_folder
 from ..core.pipeline import RunConfig, run_pipeline
 from ..core.project import Project, load_project, path_or_none
 from ..core.runfolder import RunFolder
+from ..core.survey.geodesy import WorkingCRS
 from .mapview import MapView
 from .new_inspection import NewInspectionDialog, project_file_for
 from .panes import ChangePane, FlightPathPane, LayersPane, LogPane, ResidualPane, quick_figures
@@ -619,7 +619,7 @@ class MainWindow(QMainWindow):
         run_dir = self.data.run_dir
         self.project.threshold = t
         # The run's own detect options (those D was computed with); only the threshold changes.
-        w = Worker("threshold", lambda progress: (apply_threshold(run_dir, t, None, progress),
+        w = Worker("threshold", lambda progress: (rethreshold(run_dir, t, None, progress),
                                                   load_regions(run_dir),
                                                   read_view(RunFolder(run_dir).change_mask, self.data.magnitude.bounds,
                                                             max_size=max(self.map.d8.shape))), self)
@@ -649,8 +649,8 @@ class MainWindow(QMainWindow):
 
     def load_review(self) -> None:
         """Read review.json and attach it to the current regions (by overlap)."""
+        from ..core.deliver.review import ReviewSet, load_reviews
         from ..core.errors import WaterwayError
-        from ..core.review import ReviewSet, load_reviews
 
         self._unreadable_review = None
         try:
@@ -672,7 +672,7 @@ class MainWindow(QMainWindow):
         """Recompute the reviewed region list (detected regions, minus those the inspector's own
         regions replace, plus those) and show it; optionally make the region of review ``select``
         the current one."""
-        from ..core.review import reviewed_regions
+        from ..core.deliver.review import reviewed_regions
 
         if self.data and self.reviews is not None and (self.data.regions or self.reviews.edits()):
             self.review_rows, self.attached = reviewed_regions(self.data.run_dir, self.reviews)
@@ -714,7 +714,7 @@ class MainWindow(QMainWindow):
     def _save_reviews(self, what: str, record: bool = True) -> bool:
         """Write review.json atomically (and the review fields of the exports); on failure say so
         and keep the window as it was."""
-        from ..core.review import save_review
+        from ..core.deliver.review import save_review
 
         try:
             self._keep_unreadable_review()
@@ -750,7 +750,7 @@ class MainWindow(QMainWindow):
         """Ctrl+Z / Ctrl+Shift+Z: go back to (or forward to) the review as it was saved before
         (after) the last edit; the restored review is saved again, so what is on disk is what
         is shown."""
-        from ..core.review import ReviewSet
+        from ..core.deliver.review import ReviewSet
 
         pos = self._history_pos + step
         if self.reviews is None or not 0 <= pos < len(self._history):
@@ -788,7 +788,7 @@ class MainWindow(QMainWindow):
 
     def _sketch_done(self, kind: str, points: list) -> None:
         """A drawn polygon becomes a new region; a cut line splits the current region."""
-        from ..core.review import ReviewError
+        from ..core.deliver.review import ReviewError
 
         user = self.reviewer()
         try:
@@ -809,7 +809,7 @@ class MainWindow(QMainWindow):
 
     def review_merge(self) -> None:
         """Merge the regions selected in the table into one."""
-        from ..core.review import ReviewError
+        from ..core.deliver.review import ReviewError
 
         ids = self.change.selected_ids()
         rows = {int(r["id"]): r for r in self.review_rows}
@@ -909,7 +909,7 @@ class MainWindow(QMainWindow):
 
     def export_changes_to(self, folder: Path) -> list[Path]:
         """The reviewed deliverables (region list with the review, COG rasters, report) into ``folder``."""
-        from ..core.deliver import export_deliverables
+        from ..core.deliver.exports import export_deliverables
 
         out = export_deliverables(self.data.run_dir, folder)
         self.log.log(f"exported {len(out)} files to {folder}")
@@ -925,7 +925,7 @@ class MainWindow(QMainWindow):
             self.export_report_to(Path(path))
 
     def export_report_to(self, path: Path) -> None:
-        from ..core.report import build_report
+        from ..core.deliver.report import build_report
 
         run_dir = self.data.run_dir
         self.start("report", lambda progress: build_report(run_dir, path, progress=progress),

@@ -397,7 +397,7 @@ class MapView(pg.GraphicsLayoutWidget):
     def coordinate_text(self, e: float, n: float) -> str:
         """A clicked point as text for the clipboard: easting, northing in the map CRS, and
         latitude, longitude (WGS 84)."""
-        from ..core.geodesy import WorkingCRS
+        from ..core.survey.geodesy import WorkingCRS
 
         if self.data is None:
             return f"{e:.2f}, {n:.2f}"

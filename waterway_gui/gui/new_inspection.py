@@ -1,6 +1,6 @@
 """The New inspection dialog: pick the flights, see what they hold and what is wrong with them
 at once, choose where the outputs go and how the ground is known, then run. A view over
-:mod:`waterway_gui.core.intake`; nothing here reads an image itself."""
+:mod:`waterway_gui.core.georef.intake`; nothing here reads an image itself."""
 
 from __future__ import annotations
 
@@ -31,7 +31,12 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ..core.intake import SurveySummary, default_run_folder, on_removable_media, summarize_survey
+from ..core.georef.intake import (
+    SurveySummary,
+    default_run_folder,
+    on_removable_media,
+    summarize_survey,
+)
 from ..core.pipeline import REFINE_METHODS
 from ..core.project import Project
 

@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ..core.review import CLASSES
+from ..core.deliver.review import CLASSES
 from .mapview import metre_axes
 from .rundata import RunData
 

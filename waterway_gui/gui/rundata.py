@@ -10,8 +10,8 @@ import numpy as np
 import rasterio
 from rasterio.enums import Resampling
 
-from ..core.geodesy import WorkingCRS
 from ..core.runfolder import RunFolder
+from ..core.survey.geodesy import WorkingCRS
 
 MAX_DISPLAY = 1600
 
@@ -108,7 +108,7 @@ def load_epoch(run_dir: Path, name: str, crs: WorkingCRS, survey_dir: str | None
     if survey_dir:
         import warnings
 
-        from ..core.survey import read_survey
+        from ..core.survey.reader import read_survey
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -121,7 +121,7 @@ def load_epoch(run_dir: Path, name: str, crs: WorkingCRS, survey_dir: str | None
     fps = []
     fp_path = folder.footprints(name)
     if fp_path.exists():
-        from ..core.mosaic import footprints_in_crs
+        from ..core.ortho.mosaic import footprints_in_crs
 
         by_name = footprints_in_crs(fp_path, crs.epsg)
         fps = [by_name.get(n, np.zeros((0, 2))) for n in names]
@@ -167,6 +167,6 @@ def survey_folder(run_dir: Path, stored: str | None, relative: str | None) -> st
 
 def load_regions(run_dir: Path) -> list[dict]:
     """Rows of ``changes.csv`` (the core's reader)."""
-    from ..core.review import load_region_rows
+    from ..core.deliver.review import load_region_rows
 
     return load_region_rows(run_dir)

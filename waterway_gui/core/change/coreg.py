@@ -11,7 +11,7 @@ import numpy as np
 from rasterio.enums import Resampling
 from rasterio.windows import Window
 
-from ..registration import block_shifts
+from ..georef.registration import block_shifts
 
 
 def colour_bands(vrt) -> list[int]:

@@ -16,12 +16,12 @@ from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
 from shapely.geometry import mapping, shape
 
-from .. import cog
 from ..atomic import atomic_path
 from ..errors import ChangeDetectionError, WaterwayError
-from ..geodesy import WorkingCRS
+from ..ortho import cog
 from ..progress import Progress
 from ..runfolder import RunFolder
+from ..survey.geodesy import WorkingCRS
 from . import masks as mk
 from . import regions as rg
 from .coreg import (
@@ -91,9 +91,6 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
             res = _detect(bef, vrt, outdir, opts, progress, gsd, before_path, field)
     res.coreg_shift_px = (float(shift[0]), float(shift[1]))
     res.coreg_residual_px = resid
-    from ..deliver import finalize_change_outputs
-
-    finalize_change_outputs(outdir, progress)
     return res
 
 
@@ -362,9 +359,6 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
             "changed_area_m2": res.changed_area_m2, "class_bounds": res.class_bounds})
         doc.setdefault("parameters", {}).setdefault("change", {})["threshold"] = res.threshold
         names.save_run(doc)
-    from ..deliver import refresh_change_outputs
-
-    refresh_change_outputs(names.root)
     return res
 
 

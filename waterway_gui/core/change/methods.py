@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ChangeDetectionError
-
-IRMAD_SCALE = 10.0
+from .options import IRMAD_SCALE
 
 
 def fuse_difference(before: np.ndarray, after: np.ndarray, weights) -> np.ndarray:

@@ -6,6 +6,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+# IR-MAD's D is stored as 10·sqrt(Z), tenths of a standard deviation, on the paper's 0-255 scale of D.
+IRMAD_SCALE = 10.0
+
 
 @dataclass
 class ChangeOptions:

@@ -8,7 +8,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import ChangeDetectionError
-from .methods import IRMAD_SCALE
+from .options import IRMAD_SCALE
 
 
 def otsu_threshold(hist: np.ndarray, edges: np.ndarray) -> float:

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
-from ..matching import TiePair
+from ..georef.matching import TiePair
 from ..progress import Progress
 from .model import PosBase, TieGeometry, ground_xy, split_prior
 

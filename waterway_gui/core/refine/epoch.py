@@ -7,14 +7,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..check import CheckReport, check_block, merge_check_ties, split_ties
-from ..matching import MatchOptions, TiePair, save_ties
-from ..mosaic import default_gsd
-from ..ortho import footprint
+from ..georef.blocks import image_loader, overlapping_pairs, survey_seams, survey_ties
+from ..georef.check import CheckReport, check_block, merge_check_ties, split_ties
+from ..georef.footprint import default_gsd, footprint
+from ..georef.matching import MatchOptions, TiePair, save_ties
+from ..georef.seams import SeamReport
 from ..progress import Progress
-from ..seams import SeamReport
-from ..steps import image_loader, overlapping_pairs, survey_seams, survey_ties
-from ..survey import Survey
+from ..survey.reader import Survey
 from .robust import Repair, check_and_repair
 from .run import Refinement, refine_survey, write_refined_pos, write_residual_table
 

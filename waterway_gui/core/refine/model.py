@@ -11,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..camera import Camera
-from ..matching import TiePair
-from ..pose import Pose, rotation_from_dji
-from ..survey import Survey
+from ..georef.matching import TiePair
+from ..survey.camera import Camera
+from ..survey.pose import Pose, rotation_from_dji
+from ..survey.reader import Survey
 
 
 @dataclass

@@ -12,10 +12,10 @@ from dataclasses import asdict, dataclass, replace
 import cv2
 import numpy as np
 
-from ..matching import MatchOptions, detect_features
-from ..pose import Pose
+from ..georef.matching import MatchOptions, detect_features
 from ..progress import Progress
-from ..survey import Survey
+from ..survey.pose import Pose
+from ..survey.reader import Survey
 
 
 @dataclass

@@ -13,11 +13,11 @@ import numpy as np
 
 from ..atomic import write_text_atomic
 from ..errors import RefinementError
-from ..matching import TiePair
-from ..pos import PosRecord, write_pos_csv
-from ..pose import GroundPlane, Pose
+from ..georef.matching import TiePair
 from ..progress import Progress
-from ..survey import Survey
+from ..survey.pos import PosRecord, write_pos_csv
+from ..survey.pose import GroundPlane, Pose
+from ..survey.reader import Survey
 from . import DATUMS
 from .ba import bundle_adjust
 from .ekf import EkfSettings, ExposureResidual, ekf_refine

@@ -8,16 +8,15 @@ import cv2
 import numpy as np
 from shapely.ops import unary_union
 
-from .errors import SurveyError
+from ..errors import SurveyError
+from ..progress import Progress
+from ..survey.metadata import check_complete
+from ..survey.pose import Pose
+from ..survey.reader import Survey
+from .footprint import default_gsd, footprint
 from .ground import DemGround, GroundPlane, load_dem
 from .matching import MatchOptions, TiePair, candidate_pairs, match_survey
-from .metadata import check_complete
-from .mosaic import MosaicOptions, MosaicResult, build_mosaic, default_gsd
-from .ortho import footprint
-from .pose import Pose
-from .progress import Progress
 from .seams import SeamReport, seam_error
-from .survey import Survey
 
 
 def make_ground(survey: Survey, ground_z: float | None = None, dem: str | Path | None = None,
@@ -69,12 +68,3 @@ def survey_seams(survey: Survey, poses: list[Pose], ground, ties: list[TiePair] 
     ties = ties if ties is not None else survey_ties(survey, poses, ground, progress=progress)
     gsd = gsd or default_gsd(poses, survey.camera, ground)
     return seam_error(ties, poses, survey.camera, ground, gsd)
-
-
-def survey_mosaic(survey: Survey, poses: list[Pose], ground, out: str | Path,
-                  options: MosaicOptions | None = None, grid=None, include: list[int] | None = None,
-                  progress: Progress | None = None, footprints: str | Path | None = None) -> MosaicResult:
-    """Build the DOM of a survey under ``poses``."""
-    return build_mosaic([x.path for x in survey.exposures], poses, survey.camera, ground,
-                        survey.crs.epsg, out, options, grid, include, progress,
-                        footprints_path=footprints)

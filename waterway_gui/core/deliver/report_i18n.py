@@ -107,7 +107,7 @@ def translator(lang: str):
     if lang == "en":
         return lambda text: text
     if lang != "zh":
-        from .errors import WaterwayError
+        from ..errors import WaterwayError
 
         raise WaterwayError(f"report language {lang!r} is not available (en, zh)")
     return lambda text: ZH.get(text, text)

@@ -11,10 +11,10 @@ import cv2
 import numpy as np
 from shapely.geometry import Polygon
 
-from .camera import Camera
-from .ortho import footprint
-from .pose import Pose
-from .progress import Progress
+from ..georef.footprint import footprint
+from ..progress import Progress
+from ..survey.camera import Camera
+from ..survey.pose import Pose
 
 
 @dataclass
@@ -372,7 +372,7 @@ def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: 
 
 def save_ties(path, ties: list[TiePair]) -> None:
     """Store tie points as a plain .npz (no pickle) so a later step can reuse them."""
-    from .atomic import atomic_path
+    from ..atomic import atomic_path
 
     rows = [np.column_stack([np.full(t.count, t.i), np.full(t.count, t.j),
                              np.full(t.count, 1 if t.kind == "side" else 0), t.uv_i, t.uv_j])

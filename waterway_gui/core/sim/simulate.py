@@ -18,11 +18,11 @@ import rasterio
 from PIL import Image
 from rasterio.transform import from_origin
 
-from .atomic import atomic_path
-from .camera import Camera, m3e_wide
-from .geodesy import WorkingCRS
-from .pose import Pose
-from .progress import Progress
+from ..atomic import atomic_path
+from ..progress import Progress
+from ..survey.camera import Camera, m3e_wide
+from ..survey.geodesy import WorkingCRS
+from ..survey.pose import Pose
 from .realscene import real_scene
 from .scene import WATER, SceneLayout, colourise, land_cover
 

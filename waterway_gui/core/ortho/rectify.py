@@ -7,10 +7,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from affine import Affine
-from shapely.geometry import Polygon
 
-from .camera import Camera
-from .pose import GroundPlane, Pose, ground_points
+from ..survey.camera import Camera
+from ..survey.pose import GroundPlane, Pose
 
 
 @dataclass(frozen=True)
@@ -56,24 +55,6 @@ class Grid:
         if c1 <= c0 or r1 <= r0:
             return None
         return c0, r0, c1 - c0, r1 - r0
-
-
-def footprint(pose: Pose, camera: Camera, ground, samples: int = 16) -> Polygon:
-    """Ground polygon of a frame from rays along its border."""
-    t = np.linspace(0.0, 1.0, samples, endpoint=False)
-    w, h = camera.width - 1.0, camera.height - 1.0
-    u = np.concatenate([t * w, np.full_like(t, w), (1 - t) * w, np.zeros_like(t)])
-    v = np.concatenate([np.zeros_like(t), t * h, np.full_like(t, h), (1 - t) * h])
-    pts = ground.intersect(pose, pose.rays(camera, u, v))
-    ok = np.isfinite(pts).all(axis=1)
-    return Polygon(pts[ok, :2]).buffer(0)
-
-
-def native_gsd(pose: Pose, camera: Camera, ground) -> float:
-    """Ground distance of one pixel at the principal point of a frame (metres)."""
-    c = np.array([camera.cx, camera.cx + 1.0]), np.array([camera.cy, camera.cy])
-    p = ground_points(pose, camera, ground, *c)
-    return float(np.hypot(*(p[1, :2] - p[0, :2])))
 
 
 def _interp_matrix(n: int, m: int, step: int) -> np.ndarray:

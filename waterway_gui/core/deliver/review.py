@@ -21,10 +21,10 @@ from shapely.geometry import LineString, Polygon, mapping, shape
 from shapely.ops import split as shp_split
 from shapely.ops import unary_union
 
-from .atomic import write_text_atomic
-from .change.options import significance_of
-from .errors import WaterwayError
-from .runfolder import RunFolder
+from ..atomic import write_text_atomic
+from ..change.options import significance_of
+from ..errors import WaterwayError
+from ..runfolder import RunFolder
 
 CLASSES = ("erosion", "scour", "deposition", "rockfall / collapse", "revetment or dike damage",
            "vegetation", "water-level effect", "false alarm", "other")

@@ -18,8 +18,8 @@ from pathlib import Path
 import rasterio
 from pyproj import CRS
 
-from .atomic import write_text_atomic
-from .runfolder import RunFolder
+from ..atomic import write_text_atomic
+from ..runfolder import RunFolder
 
 QGIS_VERSION = "3.22.0-Białowieża"   # the oldest QGIS this project file is tested in (Debian 12)
 REGION_FILL = "230,25,25,45"

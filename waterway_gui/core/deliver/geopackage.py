@@ -12,8 +12,8 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, shape
 
-from .atomic import atomic_path
-from .runfolder import EPOCHS, RunFolder
+from ..atomic import atomic_path
+from ..runfolder import EPOCHS, RunFolder
 
 
 def _columns(rows: list[dict]) -> tuple[list[str], list[np.ndarray]]:

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import write_text_atomic
-from .errors import PosError, WaterwayWarning
+from ..atomic import write_text_atomic
+from ..errors import PosError, WaterwayWarning
 
 MAX_POS_BYTES = 200 * 1024 * 1024
 

@@ -23,10 +23,10 @@ from xml.sax.saxutils import escape
 import rasterio
 import rasterio.shutil
 
+from ..atomic import atomic_path, temp_file, write_text_atomic
+from ..errors import MosaicError
+from ..runfolder import EPOCHS, RunFolder
 from . import overviews
-from .atomic import atomic_path, temp_file, write_text_atomic
-from .errors import MosaicError
-from .runfolder import EPOCHS, RunFolder
 
 COMPRESSIONS = ("deflate", "jpeg")
 RESAMPLINGS = ("average", "nearest")
@@ -97,7 +97,7 @@ def creation_options(spec: CogSpec) -> dict[str, str]:
 
 def software_tags() -> dict[str, str]:
     """The TIFF Software and DateTime tags: this program and version, now."""
-    from .. import __version__
+    from ... import __version__
 
     return {"TIFFTAG_SOFTWARE": f"waterway-inspector {__version__}",
             "TIFFTAG_DATETIME": dt.datetime.now().strftime("%Y:%m:%d %H:%M:%S")}
@@ -154,7 +154,7 @@ def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None) -> Path
         return dst
     with atomic_path(dst) as tmp:
         try:
-            overviews.run_job_for("cog", [str(src), str(tmp), spec.to_json()], src, dst,
+            overviews.run_job_for("cog", convert_here_argv, [str(src), str(tmp), spec.to_json()], src, dst,
                                   "writing the Cloud-Optimized GeoTIFF", check)
         finally:
             # What a killed (cancelled) child leaves: its VRT and the driver's overview files.

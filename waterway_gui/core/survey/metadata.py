@@ -16,7 +16,7 @@ import defusedxml.ElementTree as SafeET
 from defusedxml import DefusedXmlException
 from PIL import ExifTags, Image, UnidentifiedImageError
 
-from .errors import SurveyError
+from ..errors import SurveyError
 
 _XMP_NAMESPACES = {
     "http://www.dji.com/drone-dji/1.0/": "dji",

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import CameraError, PosError, SurveyError, WaterwayWarning
 from .camera import Camera, focal_from_35mm, load_camera
-from .errors import CameraError, PosError, SurveyError, WaterwayWarning
 from .geodesy import WorkingCRS
 from .metadata import ImageMeta, exif_datetime, gps_degrees, read_image_meta
 from .pos import PosRecord, read_pos_csv

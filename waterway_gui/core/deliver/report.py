@@ -36,11 +36,11 @@ from reportlab.platypus import (
     TableStyle,
 )
 
-from .atomic import atomic_path
-from .change import colour_lut
-from .errors import WaterwayError
-from .progress import Progress
-from .runfolder import RunFolder
+from ..atomic import atomic_path
+from ..change import colour_lut
+from ..errors import WaterwayError
+from ..progress import Progress
+from ..runfolder import RunFolder
 
 PAGE_W, PAGE_H = A4
 MARGIN = 16 * mm
@@ -295,7 +295,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
                  progress: Progress | None = None, lang: str = "en", review: str | Path | None = None,
                  include_false_alarms: bool = False) -> Path:
     """Write the PDF change report of a run folder (English, or Chinese with ``lang="zh"``)."""
-    from .. import __version__
+    from ... import __version__
     from .report_i18n import translator
 
     T = translator(lang)
@@ -460,7 +460,7 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
                    progress: Progress, T, face: str | None) -> Path:
     """The report of a single flight (the baseline survey of a reach): its DOM, how well its
     frames fit together, and what was refined; there is nothing to compare it with yet."""
-    from .. import __version__
+    from ... import __version__
 
     names = RunFolder(run_dir)
     if not names.dom("before").exists():

@@ -20,7 +20,7 @@ def cgcs2000_gk3_epsg(lon: float) -> int:
     EPSG:4534-4554, CM 75 E to 135 E) whose central meridian is nearest to ``lon``."""
     cm = int(round(lon / 3.0)) * 3
     if not 75 <= cm <= 135:
-        from .errors import WaterwayError
+        from ..errors import WaterwayError
 
         raise WaterwayError(f"longitude {lon:.3f} is outside the CGCS2000 3-degree zones (75-135 E)")
     return 4534 + (cm - 75) // 3

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CameraError
+from ..errors import CameraError
 
 
 @dataclass(frozen=True)

@@ -11,8 +11,8 @@ from rasterio.errors import RasterioIOError
 from rasterio.transform import from_origin
 from rasterio.warp import Resampling, reproject
 
-from .errors import MosaicError
-from .pose import GroundPlane, Pose
+from ..errors import MosaicError
+from ..survey.pose import GroundPlane, Pose
 
 __all__ = ["GroundPlane", "DemGround", "load_dem"]
 

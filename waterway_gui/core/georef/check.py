@@ -14,9 +14,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .camera import Camera
+from ..survey.camera import Camera
+from ..survey.pose import Pose
 from .matching import TiePair
-from .pose import Pose
 from .seams import tie_distances
 
 HOLDOUT_SHARE = 0.2       # share of each pair's ties held out of the refinement

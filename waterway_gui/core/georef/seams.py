@@ -6,9 +6,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .camera import Camera
+from ..survey.camera import Camera
+from ..survey.pose import Pose
 from .matching import TiePair
-from .pose import Pose
 
 
 @dataclass

@@ -18,13 +18,15 @@ from rasterio.windows import Window
 from shapely.geometry import box, mapping
 from shapely.ops import unary_union
 
+from ..atomic import write_text_atomic
+from ..errors import MosaicError, SurveyError
+from ..georef.footprint import default_gsd, footprint
+from ..progress import Progress
+from ..survey.camera import Camera
+from ..survey.pose import Pose
+from ..survey.reader import Survey
 from . import cog
-from .atomic import write_text_atomic
-from .camera import Camera
-from .errors import MosaicError, SurveyError
-from .ortho import Grid, footprint, native_gsd, warp_frame
-from .pose import Pose
-from .progress import Progress
+from .rectify import Grid, warp_frame
 
 TILE = 512
 
@@ -85,13 +87,6 @@ class MosaicResult:
     timings: dict[str, float] = field(default_factory=dict)
     frames_used: list[int] = field(default_factory=list)
     vignetting: tuple[float, float] | None = None
-
-
-def default_gsd(poses: list[Pose], camera: Camera, ground) -> float:
-    """Median native GSD of the frames, rounded to the centimetre (millimetres below 5 cm)."""
-    g = float(np.median([native_gsd(p, camera, ground) for p in poses]))
-    step = 0.01 if g >= 0.05 else 0.001
-    return max(round(g / step) * step, step)
 
 
 def estimate_vignetting(paths: list[Path], frames: list[int], camera: Camera,
@@ -299,7 +294,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
 
 def _acquisition(paths: list[Path]) -> str | None:
     """The time span of the frames from the EXIF of the first and last one (None if unknown)."""
-    from .metadata import exif_datetime, read_image_meta
+    from ..survey.metadata import exif_datetime, read_image_meta
 
     times = []
     for path in (paths[0], paths[-1]) if paths else ():
@@ -345,3 +340,12 @@ def footprints_in_crs(path: Path, epsg: int) -> dict[str, np.ndarray]:
             ring = np.column_stack(tr.transform(ring[:, 0], ring[:, 1]))
         out[f["properties"]["image"]] = ring
     return out
+
+
+def survey_mosaic(survey: Survey, poses: list[Pose], ground, out: str | Path,
+                  options: MosaicOptions | None = None, grid=None, include: list[int] | None = None,
+                  progress: Progress | None = None, footprints: str | Path | None = None) -> MosaicResult:
+    """Build the DOM of a survey under ``poses``."""
+    return build_mosaic([x.path for x in survey.exposures], poses, survey.camera, ground,
+                        survey.crs.epsg, out, options, grid, include, progress,
+                        footprints_path=footprints)

@@ -3,9 +3,9 @@ GeoTIFF, and the Cloud-Optimized GeoTIFF copy (:mod:`.cog`), whose driver builds
 
 GDAL's overview builder holds the interpreter lock for its whole run (rasterio does not release
 it), which would freeze a GUI for as long; a child process keeps the caller responsive and can be
-killed on cancel. Run as ``python -m waterway_gui.core.overviews JOB ARG...``; a frozen build
-(PyInstaller) has no ``-m``, so its executables start the child with ``CHILD_FLAG`` instead (see
-``run_child_if_requested``, called first thing by the frozen entry points).
+killed on cancel. The child runs :mod:`.jobs` (``python -m waterway_gui.core.ortho.jobs JOB ARG...``);
+a frozen build (PyInstaller) has no ``-m``, so its executables start the child with ``CHILD_FLAG``
+instead (see ``jobs.run_child_if_requested``, called first thing by the frozen entry points).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import rasterio
 import rasterio.errors
 from rasterio.enums import Resampling
 
-from .errors import MosaicError
+from ..errors import MosaicError
 
 CHILD_FLAG = "--waterway-build-overviews"
 # Below this size a job takes a few tens of milliseconds: done in this process, since starting
@@ -35,18 +35,9 @@ def build_here(path: str | Path, levels: list[int]) -> None:
             ds.update_tags(ns="rio_overview", resampling="average")
 
 
-def _overviews_job(args: list[str]) -> None:
+def overviews_job(args: list[str]) -> None:
+    """The child's side of :func:`build`: ``PATH LEVEL...``."""
     build_here(args[0], [int(v) for v in args[1:]])
-
-
-def _cog_job(args: list[str]) -> None:
-    from .cog import convert_here_argv
-
-    convert_here_argv(args)
-
-
-# The jobs a child can be asked for (the first argument after the module or the flag).
-JOBS: dict[str, Callable[[list[str]], None]] = {"overviews": _overviews_job, "cog": _cog_job}
 
 
 def _pixels(path: str | Path) -> int | None:
@@ -57,10 +48,11 @@ def _pixels(path: str | Path) -> int | None:
         return None
 
 
-def run_job_for(job: str, args: list[str], source: str | Path, path: str | Path, what: str,
-                check=None) -> None:
-    """Run ``job`` on the raster ``source``: in this process when it is small, else in a child
-    process (:func:`run_child`). A failure raises :class:`MosaicError` naming ``path``."""
+def run_job_for(job: str, here: Callable[[list[str]], None], args: list[str], source: str | Path,
+                path: str | Path, what: str, check=None) -> None:
+    """Run ``job`` on the raster ``source``: in this process (``here(args)``) when it is small,
+    else in a child process (:func:`run_child`). A failure raises :class:`MosaicError` naming
+    ``path``."""
     px = _pixels(source)
     if px is None or px > IN_PROCESS_MAX_PX:
         run_child(job, args, path, what, check)
@@ -68,7 +60,7 @@ def run_job_for(job: str, args: list[str], source: str | Path, path: str | Path,
     if check is not None:
         check()
     try:
-        JOBS[job]([str(a) for a in args])
+        here([str(a) for a in args])
     except (rasterio.errors.RasterioError, OSError, ValueError) as exc:
         raise MosaicError(f"{what} failed ({exc})", path) from exc
     if check is not None:
@@ -81,7 +73,7 @@ def run_child(job: str, args: list[str], path: str | Path, what: str, check=None
     if getattr(sys, "frozen", False):
         cmd = [sys.executable, CHILD_FLAG, job]
     else:
-        cmd = [sys.executable, "-m", "waterway_gui.core.overviews", job]
+        cmd = [sys.executable, "-m", "waterway_gui.core.ortho.jobs", job]
     proc = subprocess.Popen(cmd + [str(a) for a in args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     while True:
@@ -105,24 +97,4 @@ def build(path: str | Path, levels: list[int], check=None) -> None:
     """Build overviews (in a child process unless the raster is small); ``check`` (a
     cancellation check) is polled meanwhile."""
     if levels:
-        run_job_for("overviews", [str(path)] + [str(v) for v in levels], path, path, "building overviews", check)
-
-
-def run_job(argv: list[str]) -> None:
-    """Do the job ``argv[0]`` with arguments ``argv[1:]`` in this process."""
-    if not argv or argv[0] not in JOBS:
-        raise SystemExit(f"unknown job {argv[:1]} (one of: {', '.join(JOBS)})")
-    JOBS[argv[0]](argv[1:])
-
-
-def run_child_if_requested(argv: list[str]) -> bool:
-    """In a frozen executable: if started as a GDAL child (``CHILD_FLAG JOB ARG...``), do that
-    job and return True."""
-    if len(argv) > 2 and argv[1] == CHILD_FLAG:
-        run_job(argv[2:])
-        return True
-    return False
-
-
-if __name__ == "__main__":
-    run_job(sys.argv[1:])
+        run_job_for("overviews", overviews_job, [str(path)] + [str(v) for v in levels], path, path, "building overviews", check)

@@ -16,12 +16,12 @@ import rasterio
 from rasterio.enums import Resampling
 from rasterio.warp import calculate_default_transform
 
-from . import cog
-from .atomic import write_text_atomic
-from .errors import WaterwayError
-from .geodesy import GEOGRAPHIC_OUTPUTS
-from .progress import Progress
-from .runfolder import RunFolder
+from ..atomic import write_text_atomic
+from ..errors import WaterwayError
+from ..ortho import cog
+from ..progress import Progress
+from ..runfolder import RunFolder
+from ..survey.geodesy import GEOGRAPHIC_OUTPUTS
 
 _NAMES = RunFolder(".")
 # Deliverables by file name, with the resampling their values need.
@@ -190,7 +190,7 @@ def export_deliverables(run_dir: str | Path, to: str | Path | None = None,
     import re
     import shutil
 
-    from .atomic import atomic_path
+    from ..atomic import atomic_path
     from .review import export_reviewed, load_reviews
 
     folder = RunFolder(run_dir)

@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SurveyError, WaterwayError, WaterwayWarning
+from ..errors import SurveyError, WaterwayError, WaterwayWarning
 
 
 def check_geometry(survey, poses, ground) -> None:
     """Every camera is above the ground and looks at it; raises :class:`SurveyError` naming the
     frames otherwise (a ground elevation above the flight, a frame aimed at the horizon)."""
-    from .ortho import native_gsd
+    from .footprint import native_gsd
 
     z = float(getattr(ground, "z", survey.ground_z))
     names = [x.name for x in survey.exposures]
@@ -69,9 +69,9 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
 
     Never raises for a bad survey: the problem is the summary's ``error``, the survey's warnings
     its ``warnings`` (a dialog shows both at once, instead of failing later in a run)."""
-    from .mosaic import default_gsd
-    from .steps import make_ground
-    from .survey import read_survey
+    from ..survey.reader import read_survey
+    from .blocks import make_ground
+    from .footprint import default_gsd
 
     out = SurveySummary(str(folder))
     with warnings.catch_warnings(record=True) as caught:

@@ -12,8 +12,8 @@ import rasterio
 from rasterio.enums import Resampling
 from rasterio.vrt import WarpedVRT
 
-from .pos import PosRecord
-from .survey import Survey
+from ..survey.pos import PosRecord
+from ..survey.reader import Survey
 
 
 def scores(pred: np.ndarray, truth: np.ndarray, valid: np.ndarray | None = None) -> dict:

@@ -1,0 +1,30 @@
+"""The change actions that the CLI, the GUI and the pipeline call: the change package computes,
+the deliver package turns what it wrote into deliverables (COGs, review fields, geographic
+copies). Kept here so that neither package imports the other's layer above it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .change import ChangeOptions, ChangeResult, apply_threshold, detect_changes
+from .deliver.exports import finalize_change_outputs, refresh_change_outputs
+from .progress import Progress
+
+
+def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
+           options: ChangeOptions | None = None, progress: Progress | None = None) -> ChangeResult:
+    """Change detection of two DOMs into ``outdir``, its rasters as COGs and the review fields
+    of the region list written."""
+    progress = progress or Progress()
+    res = detect_changes(before_path, after_path, outdir, options, progress)
+    finalize_change_outputs(outdir, progress)
+    return res
+
+
+def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
+                progress: Progress | None = None) -> ChangeResult:
+    """A new threshold on an existing detection (the inspector's slider): new mask, regions and
+    figures, and every deliverable derived from them brought up to date."""
+    res = apply_threshold(run_dir, threshold, options, progress)
+    refresh_change_outputs(run_dir, progress)
+    return res

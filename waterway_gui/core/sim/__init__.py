@@ -1,0 +1,1 @@
+"""The simulator (synthetic and real-imagery scenes) and truth evaluation, kept apart from processing."""
