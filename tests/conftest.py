@@ -79,7 +79,7 @@ def window(qtbot, tmp_path):
     w.resize(1366, 768)
     w.show()
     yield w
-    for worker in (w.worker, w.threshold_worker):
+    for worker in (w.tasks.worker, w.thresholds.worker):
         if worker is not None and worker.isRunning():
             worker.cancel()
             worker.wait(10000)

@@ -32,6 +32,7 @@ from waterway_gui.core.deliver.review import (
     save_review,
 )
 from waterway_gui.core.errors import Cancelled, MosaicError
+from waterway_gui.core.ortho import cog
 from waterway_gui.core.ortho.jobs import run_child_if_requested
 from waterway_gui.core.ortho.mosaic import (
     MosaicOptions,
@@ -40,7 +41,6 @@ from waterway_gui.core.ortho.mosaic import (
     write_footprints,
 )
 from waterway_gui.core.ortho.overviews import CHILD_FLAG
-from waterway_gui.core.ortho import cog
 from waterway_gui.core.runfolder import RunFolder
 
 EPSG_OUT = 4490

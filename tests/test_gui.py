@@ -25,7 +25,7 @@ def run_dir(pair_run, tmp_path_factory):
 
 def _open(qtbot, window, run_dir):
     with qtbot.waitSignal(window.run_loaded, timeout=60000):
-        window.open_path(run_dir)
+        window.files.open_path(run_dir)
     return window.data
 
 
@@ -47,9 +47,9 @@ class BusyTicks:
     def tick(self):
         now = time.perf_counter()
         self.max_gap, self.last = max(self.max_gap, now - self.last), now
-        if self.window.busy():
+        if self.window.tasks.busy():
             self.busy_ticks += 1
-            self.worker_threads.add(self.window.worker)
+            self.worker_threads.add(self.window.tasks.worker)
 
 
 def test_run_pipeline_in_worker_keeps_the_window_handling_events(qtbot, window, sim_small, tmp_path):
@@ -82,7 +82,7 @@ def test_run_pipeline_in_worker_keeps_the_window_handling_events(qtbot, window, 
           f"({meter.busy_ticks} timer ticks handled while the worker ran)")
     assert meter.busy_ticks >= 10, "the GUI thread must keep running its event loop during the run"
     assert all(w is not None for w in meter.worker_threads)
-    assert not window.busy()
+    assert not window.tasks.busy()
 
 
 def test_threshold_slider_recolours_and_recounts(qtbot, window, run_dir):
@@ -134,10 +134,10 @@ def test_cancel_stops_and_leaves_no_partial_output(qtbot, window, sim_small, tmp
     window.project = Project(before=str(sim_small / "before"), after=str(sim_small / "after"), run_dir=str(out))
     started = []
     window.run_steps(("refine", "dom", "detect"))
-    window.worker.progressed.connect(lambda step, f, m: started.append(step))
+    window.tasks.worker.progressed.connect(lambda step, f, m: started.append(step))
     qtbot.waitUntil(lambda: any(s.startswith("ties") for s in started), timeout=60000)
     t0 = time.perf_counter()
-    with qtbot.waitSignal(window.worker.cancelled, timeout=30000):
+    with qtbot.waitSignal(window.tasks.worker.cancelled, timeout=30000):
         window.progress.button.click()
         assert window.progress.button.text().startswith("Cancelling")
     print(f"cancel took {time.perf_counter() - t0:.2f} s")
@@ -170,7 +170,7 @@ def test_screenshot_shows_the_map(qtbot, window, run_dir, tmp_path):
 
 def test_bad_run_folder_is_a_dialog_not_a_crash(qtbot, window, tmp_path):
     (tmp_path / "run.json").write_text("{not json")
-    window.open_path(tmp_path / "nope.wwi")
+    window.files.open_path(tmp_path / "nope.wwi")
     assert "nope.wwi" in window._last_error.text()
 
 
@@ -267,6 +267,6 @@ def test_a_task_started_when_the_previous_one_reports_is_not_refused(qtbot, wind
     monkeypatch.setattr(Worker, "run", slow_end)
     seen = []
     with qtbot.waitSignal(window.task_done, timeout=20000, check_params_cb=lambda n, ok: n == "second"):
-        window.start("first", lambda progress: 1,
-                     lambda _r: window.start("second", lambda progress: 2, seen.append))
+        window.tasks.start("first", lambda progress: 1,
+                     lambda _r: window.tasks.start("second", lambda progress: 2, seen.append))
     assert seen == [2]

@@ -147,7 +147,7 @@ def test_single_flight_goes_from_folder_to_dom_and_report(qtbot, window, tmp_pat
 
 
 def test_dropping_flight_folders_starts_a_new_inspection(qtbot, window, sim_small):
-    window.open_dropped([sim_small / "before", sim_small / "after"])
+    window.files.open_dropped([sim_small / "before", sim_small / "after"])
     dlg = window._new_dialog
     assert dlg.isVisible() and dlg.wait_ready()
     assert dlg.folders["after"].text() == str(sim_small / "after") and dlg.can_run()[0]
@@ -157,9 +157,9 @@ def test_dropping_flight_folders_starts_a_new_inspection(qtbot, window, sim_smal
 def test_reviewer_name_is_a_setting_with_the_login_name_as_default(window):
     import getpass
 
-    assert window.reviewer() == getpass.getuser()
-    window.set_reviewer(name="  L. Wei ")
-    assert window.reviewer() == "L. Wei"
+    assert window.review.reviewer() == getpass.getuser()
+    window.review.set_reviewer(name="  L. Wei ")
+    assert window.review.reviewer() == "L. Wei"
 
 
 def test_single_flight_command_and_a_pair_folder_is_refused(tmp_path, sim_small, capsys):
@@ -229,9 +229,9 @@ def test_closing_with_unsaved_changes_asks_and_cancel_keeps_the_window(qtbot, wi
     monkeypatch.setattr(QMessageBox, "question", staticmethod(lambda *a, **k: asked.append(a[2]) or QMessageBox.Cancel))
     window.project.path = str(tmp_path / "reach.wwi")
     window.choose_crs(code=4547)
-    assert window.dirty and not window.ask_to_save() and "unsaved changes" in asked[0]
+    assert window.dirty and not window.files.ask_to_save() and "unsaved changes" in asked[0]
     monkeypatch.setattr(QMessageBox, "question", staticmethod(lambda *a, **k: QMessageBox.Save))
-    assert window.ask_to_save() and not window.dirty
+    assert window.files.ask_to_save() and not window.dirty
     assert load_project(tmp_path / "reach.wwi").crs_epsg == 4547
 
 

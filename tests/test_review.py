@@ -43,18 +43,18 @@ def test_review_three_regions_survives_reopen_and_rerun(qtbot, run_dir, tmp_path
     shutil.copytree(run_dir, work)
     w = _window(qtbot, tmp_path)
     with qtbot.waitSignal(w.run_loaded, timeout=60000):
-        w.open_path(work)
+        w.files.open_path(work)
     assert len(w.data.regions) >= 3, "the test survey must give at least three regions"
     decisions = [("erosion", 3, "dike head gone"), ("deposition", 2, "new sand"), ("false alarm", 0, "wet rock shine")]
     for cls, sev, comment in decisions:
-        w.review_step(1)
+        w.review.step(1)
         c = w.change
         c.review_class.setCurrentIndex(c.review_class.findData(cls))
         c.review_severity.setValue(sev)
         c.review_comment.setText(comment)
         c.review_apply.click()
     assert (work / "review.json").exists()
-    ids = [int(r["id"]) for r in w.review_rows[:3]]
+    ids = [int(r["id"]) for r in w.review.rows[:3]]
     # Undo the last decision (on disk too), redo it.
     def on_disk():
         return sorted(r.change_class for r in load_reviews(work / "review.json").reviews if r.reviewed)
@@ -67,8 +67,8 @@ def test_review_three_regions_survives_reopen_and_rerun(qtbot, run_dir, tmp_path
     # Reopen in a new window: the reviews are back.
     w2 = _window(qtbot, tmp_path)
     with qtbot.waitSignal(w2.run_loaded, timeout=60000):
-        w2.open_path(work)
-    assert {w2.attached[i].change_class for i in ids} == {"erosion", "deposition", "false alarm"}
+        w2.files.open_path(work)
+    assert {w2.review.attached[i].change_class for i in ids} == {"erosion", "deposition", "false alarm"}
     # Rerun detection with a slightly different threshold: regions get new ids and shapes.
     rethreshold(work, 21.5)
     attached = attach(work, load_reviews(work / "review.json"))
@@ -100,7 +100,7 @@ def _free_square(w, half):
     import numpy as np
     from shapely.geometry import box, shape
 
-    regions = [shape(r["geometry"]) for r in w.review_rows]
+    regions = [shape(r["geometry"]) for r in w.review.rows]
     x0, y0, x1, y1 = w.data.after.bounds
     for fx in np.linspace(0.2, 0.8, 7):
         for fy in np.linspace(0.2, 0.8, 7):
@@ -119,10 +119,10 @@ def test_draw_merge_split_survive_reopen_rerun_export_and_report(qtbot, run_dir,
     w = _window(qtbot, tmp_path)
     w.resize(1366, 768)
     with qtbot.waitSignal(w.run_loaded, timeout=60000):
-        w.open_path(work)
-    detected = [r for r in w.review_rows if r["source"] == "detected"]
+        w.files.open_path(work)
+    detected = [r for r in w.review.rows if r["source"] == "detected"]
     assert len(detected) >= 4, "the test survey must give at least four regions"
-    n0 = len(w.review_rows)
+    n0 = len(w.review.rows)
 
     # 1. Draw a region the detector missed: four corners clicked on the map, Enter to finish.
     cx, cy = _free_square(w, 4.0)
@@ -133,8 +133,8 @@ def test_draw_merge_split_survive_reopen_rerun_export_and_report(qtbot, run_dir,
         _click_world(qtbot, w, cx + dx, cy + dy)
     assert len(w.map.sketch_points) == 4
     qtbot.keyClick(w.map, Qt.Key_Return)
-    assert len(w.review_rows) == n0 + 1
-    cur = w.review_rows[w.review_index]
+    assert len(w.review.rows) == n0 + 1
+    cur = w.review.rows[w.review.index]
     assert cur["source"] == "manual"
     assert abs(cur["area_m2"] - 64.0) < 64.0 * 0.1, "the drawn square is 8 m x 8 m"
     c = w.change
@@ -151,34 +151,34 @@ def test_draw_merge_split_survive_reopen_rerun_export_and_report(qtbot, run_dir,
         c.table.selectionModel().select(c.table.model().index(row, 0),
                                         QItemSelectionModel.Select | QItemSelectionModel.Rows)
     c.merge_button.click()
-    merged = w.review_rows[w.review_index]
+    merged = w.review.rows[w.review.index]
     assert merged["source"] == "merged"
     assert abs(merged["area_m2"] - (a["area_m2"] + b["area_m2"])) < 0.05 * (a["area_m2"] + b["area_m2"])
-    assert {a["id"], b["id"]}.isdisjoint(int(r["id"]) for r in w.review_rows)
-    assert len(w.review_rows) == n0
+    assert {a["id"], b["id"]}.isdisjoint(int(r["id"]) for r in w.review.rows)
+    assert len(w.review.rows) == n0
 
     # 3. Split the largest region along a vertical line through its centroid (double-click ends).
     big = detected[0]
-    w._zoom_region(int(big["id"]))
+    w.review.zoom_region(int(big["id"]))
     qtbot.wait(50)
     c.split_button.click()
     x = big["centroid_e"]
     _click_world(qtbot, w, x, big["bbox_ymax"] + 2)
     _click_world(qtbot, w, x, big["bbox_ymin"] - 2)
     _click_world(qtbot, w, x, big["bbox_ymin"] - 2, double=True)
-    parts = [r for r in w.review_rows if r["source"] == "split"]
+    parts = [r for r in w.review.rows if r["source"] == "split"]
     assert len(parts) >= 2
     assert abs(sum(p["area_m2"] for p in parts) - big["area_m2"]) < 0.05 * big["area_m2"]
-    assert int(big["id"]) not in [int(r["id"]) for r in w.review_rows]
-    sources = sorted(r["source"] for r in w.review_rows if r["source"] != "detected")
+    assert int(big["id"]) not in [int(r["id"]) for r in w.review.rows]
+    sources = sorted(r["source"] for r in w.review.rows if r["source"] != "detected")
 
     # 4. Reopen: the same edits come back from review.json.
     w2 = _window(qtbot, tmp_path)
     with qtbot.waitSignal(w2.run_loaded, timeout=60000):
-        w2.open_path(work)
-    assert sorted(r["source"] for r in w2.review_rows if r["source"] != "detected") == sources
-    drawn = next(r for r in w2.review_rows if r["source"] == "manual")
-    assert w2.attached[int(drawn["id"])].comment == "missed by the detector"
+        w2.files.open_path(work)
+    assert sorted(r["source"] for r in w2.review.rows if r["source"] != "detected") == sources
+    drawn = next(r for r in w2.review.rows if r["source"] == "manual")
+    assert w2.review.attached[int(drawn["id"])].comment == "missed by the detector"
 
     # 5. Rerun detection with another threshold: the edits still replace what they cover.
     rethreshold(work, 21.5)
@@ -219,10 +219,10 @@ def test_unreadable_review_file_is_kept_and_the_run_still_opens(qtbot, run_dir, 
     (work / "review.json").write_text(broken)
     w = _window(qtbot, tmp_path)
     with qtbot.waitSignal(w.run_loaded, timeout=60000):
-        w.open_path(work)
+        w.files.open_path(work)
     assert w.errors_shown == 1 and "review.json" in w.log.toPlainText()
-    assert w.data.regions and w.review_rows
-    w.review_step(1)
+    assert w.data.regions and w.review.rows
+    w.review.step(1)
     c = w.change
     c.review_class.setCurrentIndex(c.review_class.findData("scour"))
     c.review_apply.click()

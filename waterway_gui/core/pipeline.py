@@ -20,9 +20,11 @@ from .change import ChangeOptions
 from .errors import InputError, RefinementError
 from .georef.blocks import make_ground
 from .georef.footprint import default_gsd, footprint
+from .georef.intake import default_run_folder
 from .ortho.mosaic import MosaicOptions, survey_mosaic
 from .ortho.rectify import Grid
 from .progress import Progress
+from .project import Project, path_or_none
 from .refine.epoch import refine_epoch, write_epoch
 from .runfolder import RunFolder
 from .survey.geodesy import GEOGRAPHIC_OUTPUTS
@@ -56,6 +58,20 @@ class RunConfig:
 STEPS = ("refine", "dom", "detect", "report")
 RUN_SCHEMA_VERSION = 2   # 2: check figures, absolute and relative survey paths
 EPOCHS = ("before", "after")
+
+
+def run_config_for(project: Project) -> RunConfig:
+    """The run a project asks for (a single flight when it has no after survey); its run folder
+    is the project's, else the default one beside the before flight (and stored in the project)."""
+    p = project
+    if not p.before:
+        raise InputError("the project has no before survey: start a new inspection or add it first")
+    run_dir = p.resolve(p.run_dir) if p.run_dir else default_run_folder(p.resolve(p.before), p.path)
+    p.run_dir = str(run_dir)
+    return RunConfig(before=str(p.resolve(p.before)), after=path_or_none(p.resolve(p.after)), out=str(run_dir),
+                     refine=p.refine, gsd=p.gsd, dem=path_or_none(p.resolve(p.dem)),
+                     ground_elevation=p.ground_elevation, change=p.change_options(), crs_epsg=p.crs_epsg,
+                     camera=p.camera, title=p.name if p.name != Project.name else None)
 
 
 def epochs_of(cfg: RunConfig) -> tuple[str, ...]:

@@ -136,9 +136,9 @@ def main(argv: list[str] | None = None) -> int:
         win.task_done.connect(lambda name, ok: None if ok else shoot())
     if args.demo:
         folder = demo_dir()
-        win.start("demo", lambda progress: ensure_demo(progress, folder), win.open_path)
+        win.tasks.start("demo", lambda progress: ensure_demo(progress, folder), win.files.open_path)
     elif args.path:
-        if not win.open_path(args.path):
+        if not win.files.open_path(args.path):
             shoot()
     elif args.screenshot:
         shoot()

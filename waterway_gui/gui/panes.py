@@ -1,34 +1,24 @@
-"""Dockable panes: layers, flight path, EKF residuals, change (threshold, swipe, regions), log."""
+"""Dockable panes: layers, flight path, EKF residuals, log (the change pane: :mod:`.change_pane`)."""
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
-    QCheckBox,
     QComboBox,
-    QDoubleSpinBox,
-    QFormLayout,
-    QGroupBox,
     QHBoxLayout,
     QLabel,
-    QLineEdit,
     QListWidget,
     QListWidgetItem,
     QPlainTextEdit,
     QPushButton,
     QSlider,
-    QSpinBox,
-    QTableWidget,
-    QTableWidgetItem,
     QVBoxLayout,
     QWidget,
 )
 
-from ..core.deliver.review import CLASSES
 from .mapview import metre_axes
 from .rundata import RunData
 
@@ -261,257 +251,6 @@ class ResidualPane(QWidget):
         return self.lines[0].value()
 
 
-class ChangePane(QWidget):
-    """Threshold slider + spin box, swipe mode, band weights, legend, figures and region table."""
-
-    threshold_moved = Signal(float)
-    threshold_released = Signal(float)
-    mode_changed = Signal(str)
-    region_clicked = Signal(int)
-    weights_changed = Signal(tuple)
-    method_changed = Signal(dict)
-
-    def __init__(self, parent=None) -> None:
-        super().__init__(parent)
-        self.method = QComboBox()
-        self.method.addItem(self.tr("Difference (paper)"), "difference")
-        self.method.addItem(self.tr("IR-MAD (robust to lighting)"), "irmad")
-        self.shadows = QCheckBox(self.tr("Ignore moved shadows"))
-        self.vegetation = QCheckBox(self.tr("Ignore vegetation"))
-        self.detect_again = QPushButton(self.tr("Detect again"))
-        self.detect_again.clicked.connect(lambda: self.method_changed.emit(self.method_options()))
-        self.mode = QComboBox()
-        for key, text in (("before", self.tr("before")), ("swipe", self.tr("swipe")),
-                          ("after", self.tr("after")), ("difference", self.tr("difference"))):
-            self.mode.addItem(text, key)
-        self.mode.setCurrentIndex(2)
-        self.mode.currentIndexChanged.connect(lambda *_: self.mode_changed.emit(self.mode.currentData()))
-        self.slider = QSlider(Qt.Horizontal)
-        self.slider.setRange(1, 2550)
-        self.spin = QDoubleSpinBox()
-        self.spin.setRange(0.1, 255.0)
-        self.spin.setDecimals(1)
-        self.spin.setSingleStep(0.5)
-        self.auto = QCheckBox(self.tr("Auto"))
-        self.auto.setChecked(True)
-        self.weights = [QDoubleSpinBox() for _ in range(3)]
-        wrow = QHBoxLayout()
-        for w, name in zip(self.weights, ("R", "G", "B")):
-            w.setRange(0.0, 10.0)
-            w.setValue(1.0)
-            w.setSingleStep(0.1)
-            w.setPrefix(f"{name} ")  # band letters are the same in every language
-            wrow.addWidget(w)
-        self.apply_weights = QPushButton(self.tr("Apply weights"))
-        self.apply_weights.clicked.connect(lambda: self.weights_changed.emit(tuple(w.value() for w in self.weights)))
-        wrow.addWidget(self.apply_weights)
-        self.area = QLabel("—")
-        self.count = QLabel("—")
-        self.legend = QLabel()
-        self.legend.setWordWrap(True)
-        self.legend.setTextFormat(Qt.RichText)
-        self.table = QTableWidget(0, 6)
-        self.table.setHorizontalHeaderLabels([self.tr("id"), self.tr("area m²"), self.tr("E"), self.tr("N"),
-                                              self.tr("mean D"), self.tr("review")])
-        self.table.setEditTriggers(QAbstractItemView.NoEditTriggers)
-        self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
-        self.table.setSelectionMode(QAbstractItemView.ExtendedSelection)
-        self.table.verticalHeader().setVisible(False)
-        self.table.cellClicked.connect(lambda r, _c: self.region_clicked.emit(int(self.table.item(r, 0).text())))
-        form = QFormLayout()
-        form.addRow(self.tr("View"), self.mode)
-        trow = QHBoxLayout()
-        trow.addWidget(self.slider, 1)
-        trow.addWidget(self.spin)
-        trow.addWidget(self.auto)
-        form.addRow(self.tr("Threshold D"), trow)
-        form.addRow(self.tr("Band weights"), wrow)
-        # Two short rows: the pane must fit a 1366-px laptop screen beside the map.
-        mrow, orow = QHBoxLayout(), QHBoxLayout()
-        mrow.addWidget(self.method, 1)
-        mrow.addWidget(self.detect_again)
-        orow.addWidget(self.shadows)
-        orow.addWidget(self.vegetation)
-        form.addRow(self.tr("Change method"), mrow)
-        form.addRow("", orow)
-        form.addRow(self.tr("Changed area"), self.area)
-        form.addRow(self.tr("Regions"), self.count)
-        box = QGroupBox(self.tr("Legend"))
-        bl = QVBoxLayout(box)
-        bl.addWidget(self.legend)
-        self.review_box = QGroupBox(self.tr("Review"))
-        self.review_label = QLabel(self.tr("No region selected."))
-        self.prev_button = QPushButton(self.tr("Previous"))
-        self.next_button = QPushButton(self.tr("Next"))
-        self.review_class = QComboBox()
-        self.review_class.addItem(self.tr("(unreviewed)"), "")
-        for c in CLASSES:
-            self.review_class.addItem(self.class_label(c), c)
-        self.review_severity = QSpinBox()
-        self.review_severity.setRange(0, 3)
-        self.review_comment = QLineEdit()
-        self.review_comment.setPlaceholderText(self.tr("comment"))
-        self.review_apply = QPushButton(self.tr("Save review"))
-        self.draw_button = QPushButton(self.tr("Draw region"))
-        self.draw_button.setToolTip(self.tr("Draw a region the detector missed: click its corners on the map, "
-                                            "double-click or Enter to finish, Esc to cancel"))
-        self.split_button = QPushButton(self.tr("Split"))
-        self.split_button.setToolTip(self.tr("Cut the current region in parts along a line drawn across it"))
-        self.merge_button = QPushButton(self.tr("Merge selected"))
-        self.merge_button.setToolTip(self.tr("Merge the regions selected in the table (Ctrl+click) into one"))
-        self.delete_button = QPushButton(self.tr("Delete"))
-        self.delete_button.setToolTip(self.tr("Undo an edit: delete the current drawn, merged or split region"))
-        self.sketch_hint = QLabel()
-        self.sketch_hint.setWordWrap(True)
-        rl = QFormLayout(self.review_box)
-        nav = QHBoxLayout()
-        nav.addWidget(self.prev_button)
-        nav.addWidget(self.review_label, 1)
-        nav.addWidget(self.next_button)
-        rl.addRow(nav)
-        rl.addRow(self.tr("Class"), self.review_class)
-        rl.addRow(self.tr("Severity (1-3)"), self.review_severity)
-        rl.addRow(self.tr("Comment"), self.review_comment)
-        rl.addRow(self.review_apply)
-        edit_row = QHBoxLayout()
-        for b in (self.draw_button, self.split_button, self.merge_button, self.delete_button):
-            edit_row.addWidget(b)
-        rl.addRow(edit_row)
-        rl.addRow(self.sketch_hint)
-        lay = QVBoxLayout(self)
-        lay.addLayout(form)
-        lay.addWidget(box)
-        lay.addWidget(self.table, 1)
-        lay.addWidget(self.review_box)
-        self.slider.valueChanged.connect(self._slider)
-        self.slider.sliderReleased.connect(lambda: self.threshold_released.emit(self.value()))
-        self.spin.editingFinished.connect(self._spin)
-        self.auto.toggled.connect(self._auto)
-        self._auto_value = 30.0
-
-    def value(self) -> float:
-        return self.slider.value() / 10.0
-
-    def class_label(self, key: str) -> str:
-        """The translated name of a change class (literal tr() calls, so lupdate finds them)."""
-        labels = {"erosion": self.tr("erosion"), "scour": self.tr("scour"), "deposition": self.tr("deposition"),
-                  "rockfall / collapse": self.tr("rockfall / collapse"),
-                  "revetment or dike damage": self.tr("revetment or dike damage"),
-                  "vegetation": self.tr("vegetation"), "water-level effect": self.tr("water-level effect"),
-                  "false alarm": self.tr("false alarm"), "other": self.tr("other")}
-        return labels.get(key, key)
-
-    def set_mode(self, key: str) -> None:
-        """Select a view mode by its key (before | swipe | after | difference)."""
-        i = self.mode.findData(key)
-        if i >= 0:
-            self.mode.setCurrentIndex(i)
-
-    def set_threshold(self, t: float, auto_value: float | None = None) -> None:
-        if auto_value is not None:
-            self._auto_value = auto_value
-        for w in (self.slider, self.spin):
-            w.blockSignals(True)
-        self.slider.setValue(int(round(t * 10)))
-        self.spin.setValue(t)
-        for w in (self.slider, self.spin):
-            w.blockSignals(False)
-
-    def _slider(self, v: int) -> None:
-        self.spin.blockSignals(True)
-        self.spin.setValue(v / 10.0)
-        self.spin.blockSignals(False)
-        if self.auto.isChecked():
-            self.auto.blockSignals(True)
-            self.auto.setChecked(False)
-            self.auto.blockSignals(False)
-        self.threshold_moved.emit(v / 10.0)
-        if not self.slider.isSliderDown():
-            self.threshold_released.emit(v / 10.0)
-
-    def _spin(self) -> None:
-        self.slider.setValue(int(round(self.spin.value() * 10)))
-
-    def _auto(self, on: bool) -> None:
-        if on:
-            self.slider.setValue(int(round(self._auto_value * 10)))
-
-    def method_options(self) -> dict:
-        """The detect options chosen in the pane (method, shadow and vegetation handling)."""
-        return {"change_method": self.method.currentData(), "ignore_shadows": self.shadows.isChecked(),
-                "ignore_vegetation": self.vegetation.isChecked()}
-
-    def set_method_options(self, method: str, shadows: bool, vegetation: bool) -> None:
-        """Show the options a run was made with."""
-        k = self.method.findData(method)
-        if k >= 0:
-            self.method.setCurrentIndex(k)
-        self.shadows.setChecked(bool(shadows))
-        self.vegetation.setChecked(bool(vegetation))
-
-    def set_figures(self, area_m2: float, pct: float, regions: int, exact: bool) -> None:
-        mark = "" if exact else "≈ "
-        self.area.setText(mark + self.tr("{0:,.1f} m² ({1:.2f} % of the common coverage)").format(area_m2, pct))
-        self.count.setText(f"{mark}{regions}")
-
-    def set_legend(self, lut: np.ndarray, threshold: float, top: float) -> None:
-        steps = np.linspace(threshold, top, 6)
-        cells = []
-        for lo, hi in zip(steps[:-1], steps[1:]):
-            c = lut[min(int((lo + hi) / 2), 255)]
-            cells.append(f"<span style='background-color: rgb({c[0]},{c[1]},{c[2]});'>&nbsp;&nbsp;&nbsp;&nbsp;</span>"
-                         f" {lo:.0f}–{hi:.0f}")  # numbers only
-        # One line of swatches: the region table below needs the height more than the legend.
-        self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>"
-                            + "&nbsp;&nbsp;".join(cells))
-
-    def set_regions(self, rows: list[dict], classes: dict[int, str] | None = None) -> None:
-        """Fill the region table; inspector-made regions are marked (drawn, merged, split)."""
-        classes = classes or {}
-        made = {"manual": self.tr("drawn"), "merged": self.tr("merged"), "split": self.tr("split")}
-        self.table.setRowCount(len(rows))
-        for i, r in enumerate(rows):
-            review = self.class_label(classes.get(int(r["id"]), ""))
-            if r.get("source") in made:
-                review = f"{review} ({made[r['source']]})" if review else made[r["source"]]
-            mean_d = float(r["mean_d"])
-            for j, v in enumerate((str(r["id"]), f"{r['area_m2']:.1f}", f"{r['centroid_e']:.1f}",
-                                   f"{r['centroid_n']:.1f}", f"{mean_d:.1f}" if mean_d == mean_d else "—", review)):
-                self.table.setItem(i, j, QTableWidgetItem(v))
-        self.table.resizeColumnsToContents()
-
-    def selected_ids(self) -> list[int]:
-        """Ids of the regions selected in the table, in table order."""
-        rows = sorted({ix.row() for ix in self.table.selectionModel().selectedRows()})
-        return [int(self.table.item(r, 0).text()) for r in rows]
-
-    def show_sketch_state(self, kind: str | None, points: int) -> None:
-        """Tell the inspector what the map expects while a region or a cut line is drawn."""
-        if kind is None or points < 0:
-            self.sketch_hint.setText("")
-        elif kind == "polygon":
-            self.sketch_hint.setText(self.tr("Drawing a region: {0} point(s). Click the corners on the map; "
-                                             "double-click or Enter to finish, Backspace to undo, Esc to cancel.")
-                                     .format(points))
-        else:
-            self.sketch_hint.setText(self.tr("Cut line: {0} point(s). Click across the region; double-click or "
-                                             "Enter to cut, Esc to cancel.").format(points))
-
-
-def quick_figures(d8: np.ndarray, valid: np.ndarray, threshold: float, pixel_m: float,
-                  min_area_m2: float) -> tuple[float, float, int]:
-    """Changed area (m²), its share of the coverage (%) and the region count at display
-    resolution: instant feedback while the slider moves (the worker computes exact ones)."""
-    mask = (d8 > threshold) & valid
-    n, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    px_area = pixel_m * pixel_m
-    areas = stats[1:, cv2.CC_STAT_AREA] * px_area
-    keep = areas >= min_area_m2
-    total = float(areas[keep].sum())
-    cover = float(valid.sum() * px_area)
-    return total, 100.0 * total / cover if cover else 0.0, int(keep.sum())
-
-
 class LogPane(QPlainTextEdit):
     """Details of warnings and errors (the dialogs show one line)."""
 
@@ -524,5 +263,4 @@ class LogPane(QPlainTextEdit):
         self.appendPlainText(text)
 
 
-__all__ = ["LayersPane", "FlightPathPane", "ResidualPane", "ChangePane", "LogPane", "quick_figures",
-           "QSpinBox"]
+__all__ = ["LayersPane", "FlightPathPane", "ResidualPane", "LogPane"]

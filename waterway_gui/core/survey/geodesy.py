@@ -23,10 +23,21 @@ def cgcs2000_gk3_epsg(lon: float) -> int:
         from ..errors import WaterwayError
 
         raise WaterwayError(f"longitude {lon:.3f} is outside the CGCS2000 3-degree zones (75-135 E)")
-    return 4534 + (cm - 75) // 3
+    return GK3_FIRST + (cm - 75) // 3
+
+
+# The CGCS2000 3-degree Gauss-Krüger zones by central meridian, EPSG:4534 (75 E) to 4554 (135 E).
+GK3_FIRST, GK3_LAST = 4534, 4554
+
+
+def gk3_central_meridian(epsg: int) -> int:
+    """Central meridian (degrees east) of a CGCS2000 3-degree Gauss-Krüger zone code."""
+    return 75 + 3 * (epsg - GK3_FIRST)
 
 
 GEOGRAPHIC_OUTPUTS = {4490: "CGCS2000", 4326: "WGS 84"}
+# What a run can be written in: None (the survey's UTM zone), CGCS2000 geographic, its GK zones.
+OUTPUT_CRS_CHOICES: tuple[int | None, ...] = (None, 4490, *range(GK3_FIRST, GK3_LAST + 1))
 
 
 def processing_epsg(output_epsg: int, lat: float, lon: float) -> int:

@@ -1,0 +1,63 @@
+"""What the inspector sends on, from the window: the reviewed deliverables into a folder and the
+PDF report (built in a worker by the core's deliver package); the About and shortcut boxes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from PySide6.QtCore import QObject
+from PySide6.QtWidgets import QFileDialog, QMessageBox
+
+from .. import __version__
+from ..core.runfolder import RunFolder
+
+
+class Exports(QObject):
+    """File → Export PDF report / change polygons, and Help."""
+
+    def __init__(self, window) -> None:
+        super().__init__(window)
+        self.w = window
+
+    def export_changes(self) -> None:
+        if self.w.data is None:
+            self.w.error(self.tr("Open a run with a change map first."))
+            return
+        folder = QFileDialog.getExistingDirectory(self.w, self.tr("Export change polygons and rasters to"))
+        if folder:
+            self.export_changes_to(Path(folder))
+
+    def export_changes_to(self, folder: Path) -> list[Path]:
+        """The reviewed deliverables (region list with the review, COG rasters, report) into ``folder``."""
+        from ..core.deliver.exports import export_deliverables
+
+        out = export_deliverables(self.w.data.run_dir, folder)
+        self.w.log.log(f"exported {len(out)} files to {folder}")
+        return out
+
+    def export_report(self) -> None:
+        if self.w.data is None:
+            self.w.error(self.tr("Open a run with a change map first."))
+            return
+        path, _ = QFileDialog.getSaveFileName(self.w, self.tr("Export PDF report"),
+                                              str(RunFolder(self.w.data.run_dir).report_pdf), "PDF (*.pdf)")
+        if path:
+            self.export_report_to(Path(path))
+
+    def export_report_to(self, path: Path) -> None:
+        from ..core.deliver.report import build_report
+
+        run_dir = self.w.data.run_dir
+        self.w.tasks.start("report", lambda progress: build_report(run_dir, path, progress=progress),
+                   lambda p: self.w.log.log(f"report written: {p}"))
+
+    def about(self) -> None:
+        QMessageBox.about(self.w, self.w.app_name, self.tr(
+            "<b>Waterway Inspector {0}</b><br>EKF POS refinement, orthophoto mosaics and "
+            "multi-band difference change detection for low-overlap UAV river surveys.").format(__version__))
+
+    def shortcuts(self) -> None:
+        QMessageBox.information(self.w, self.w.app_name, self.tr(
+            "Ctrl+N new inspection · F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel<br>"
+            "Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes<br>"
+            "Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)"))

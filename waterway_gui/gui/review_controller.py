@@ -1,0 +1,282 @@
+"""The inspector's review of a run's regions: walking through them by significance, classing,
+drawing, splitting, merging and deleting, undo/redo; every edit saved atomically to the run
+folder's review file by the core's :mod:`~waterway_gui.core.deliver.review`."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+from PySide6.QtCore import QObject
+
+from ..core.deliver.review import (
+    ReviewError,
+    ReviewSet,
+    load_reviews,
+    reviewed_regions,
+    save_review,
+)
+from ..core.errors import WaterwayError
+from ..core.runfolder import RunFolder
+
+
+def shape_area(geometry: dict) -> float:
+    """Area of a GeoJSON geometry in its CRS units (m² in the working CRS)."""
+    from shapely.geometry import shape
+
+    return float(shape(geometry).area)
+
+
+def outline(geometry: dict) -> np.ndarray:
+    """Exterior rings of a polygon or multipolygon as one NaN-separated (N, 2) array."""
+    from shapely.geometry import shape
+
+    g = shape(geometry)
+    parts = list(g.geoms) if hasattr(g, "geoms") else [g]
+    rings = [np.vstack([np.asarray(p.exterior.coords), [[np.nan, np.nan]]]) for p in parts if not p.is_empty]
+    return np.vstack(rings) if rings else np.zeros((0, 2))
+
+
+class ReviewController(QObject):
+    """The review of the run shown in ``window``: its regions (``rows``, most significant
+    first), the current one (``index``), the reviews attached to them, the edit history."""
+
+    def __init__(self, window) -> None:
+        super().__init__(window)
+        self.w = window
+        self.reviews: ReviewSet | None = None
+        self.attached: dict = {}
+        self.rows: list[dict] = []
+        self.index = -1
+        self._history: list = []         # the review as saved after each edit (undo / redo)
+        self._history_pos = 0
+        self._unreadable: Path | None = None
+
+    # -- who reviews --------------------------------------------------------------------------
+    def reviewer(self) -> str:
+        """Who signs review edits: the name set in the settings, else the login name (getpass
+        works on Windows too, where $USER is not set)."""
+        name = self.w.settings.value("reviewer") or ""
+        if not name:
+            import getpass
+
+            try:
+                name = getpass.getuser()
+            except (OSError, KeyError, ImportError):   # no login name in this environment
+                name = ""
+        return str(name)
+
+    def set_reviewer(self, _checked: bool = False, name: str | None = None) -> None:
+        """Settings → Reviewer name (stored with QSettings)."""
+        if name is None:
+            from PySide6.QtWidgets import QInputDialog
+
+            name, ok = QInputDialog.getText(self.w, self.tr("Reviewer name"),
+                                            self.tr("Name recorded with every review edit:"), text=self.reviewer())
+            if not ok:
+                return
+        self.w.settings.setValue("reviewer", name.strip())
+
+    # -- loading and the region list ------------------------------------------------------------
+    def path(self) -> Path | None:
+        return RunFolder(self.w.data.run_dir).review_json if self.w.data else None
+
+    def load(self) -> None:
+        """Read review.json and attach it to the current regions (by overlap)."""
+        self._unreadable = None
+        try:
+            self.reviews = load_reviews(self.path()) if self.w.data else None
+        except WaterwayError as exc:
+            # Show the run without its reviews; the file is kept (copied aside before the first
+            # save would replace it), so nothing the inspector wrote is lost.
+            self._unreadable = self.path()
+            self.reviews = ReviewSet()
+            self.w.error(self.tr("{0}: the reviews were not loaded; the file is kept and copied aside "
+                                 "before the next save").format(exc))
+        self.index = -1
+        self._history = [copy.deepcopy(self.reviews.reviews)] if self.reviews is not None else []
+        self._history_pos = 0
+        self.refresh()
+        self._update_undo()
+
+    def refresh(self, select=None) -> None:
+        """Recompute the reviewed region list (detected regions, minus those the inspector's own
+        regions replace, plus those) and show it; optionally make the region of review ``select``
+        the current one."""
+        data = self.w.data
+        if data and self.reviews is not None and (data.regions or self.reviews.edits()):
+            self.rows, self.attached = reviewed_regions(data.run_dir, self.reviews)
+        else:
+            self.rows, self.attached = [], {}
+        self._show_classes()
+        if select is None:
+            return
+        select_id = next((rid for rid, rev in self.attached.items() if rev is select), None)
+        if select_id is not None:
+            ids = [int(r["id"]) for r in self.rows]
+            self.index = ids.index(select_id)
+            self.step(0)
+
+    def _show_classes(self) -> None:
+        self.w.change.set_regions(self.rows, {k: r.change_class for k, r in self.attached.items()})
+
+    def step(self, step: int) -> None:
+        """Go to the next/previous region (most significant first), show its review and outline it."""
+        if not self.rows:
+            return
+        n = len(self.rows)
+        if self.index < 0:
+            self.index = 0 if step >= 0 else n - 1
+        else:
+            self.index = (self.index + step) % n
+        r = self.rows[self.index]
+        c = self.w.change
+        c.review_label.setText(self.tr("Region {0} of {1} (id {2}, {3:.1f} m²)").format(
+            self.index + 1, n, r["id"], r["area_m2"]))
+        rev = self.attached.get(int(r["id"]))
+        c.review_class.setCurrentIndex(max(c.review_class.findData(rev.change_class if rev else ""), 0))
+        c.review_severity.setValue(rev.severity if rev else 0)
+        c.review_comment.setText(rev.comment if rev else "")
+        self.zoom_region(int(r["id"]))
+
+    def zoom_region(self, rid: int) -> None:
+        """Zoom the map to a region and outline it (and make it the current one)."""
+        data, view = self.w.data, self.w.map
+        if data is None:
+            return
+        for k, r in enumerate(self.rows):
+            if int(r["id"]) == rid:
+                view.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
+                view.highlight_polygon(outline(r["geometry"]))
+                if self.index != k:
+                    self.index = k
+                    self.step(0)
+                return
+        for r in data.regions:
+            if r["id"] == rid:
+                view.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
+                return
+
+    def current_row(self) -> dict | None:
+        if not self.w.data or self.reviews is None or not (0 <= self.index < len(self.rows)):
+            return None
+        return self.rows[self.index]
+
+    # -- saving and undo ------------------------------------------------------------------------
+    def _save(self, what: str, record: bool = True) -> bool:
+        """Write review.json atomically (and the review fields of the exports); on failure say so
+        and keep the window as it was."""
+        try:
+            self._keep_unreadable()
+            save_review(self.w.data.run_dir, self.reviews)
+        except Exception as exc:  # noqa: BLE001 - shown to the user
+            self.w.error(self.tr("Could not save the review: {0}").format(exc))
+            return False
+        self.w.log.log(what)
+        if record:
+            del self._history[self._history_pos + 1:]
+            self._history.append(copy.deepcopy(self.reviews.reviews))
+            self._history_pos = len(self._history) - 1
+            self._update_undo()
+        return True
+
+    def _keep_unreadable(self) -> None:
+        """Copy a review file that could not be read to ``review.unreadable-<time>.json`` before
+        the first save replaces it."""
+        path, self._unreadable = self._unreadable, None
+        if path is not None and Path(path).exists():
+            import shutil
+            import time
+
+            backup = Path(path).with_name(f"review.unreadable-{time.strftime('%Y%m%d-%H%M%S')}.json")
+            shutil.copy2(path, backup)
+            self.w.log.log(self.tr("the unreadable review file was kept as {0}").format(backup))
+
+    def _update_undo(self) -> None:
+        self.w.act_undo.setEnabled(self._history_pos > 0)
+        self.w.act_redo.setEnabled(self._history_pos < len(self._history) - 1)
+
+    def undo(self, step: int = -1) -> None:
+        """Ctrl+Z / Ctrl+Shift+Z: go back to (or forward to) the review as it was saved before
+        (after) the last edit; the restored review is saved again, so what is on disk is what
+        is shown."""
+        pos = self._history_pos + step
+        if self.reviews is None or not 0 <= pos < len(self._history):
+            return
+        self.reviews = ReviewSet(reviews=copy.deepcopy(self._history[pos]))
+        if self._save("undo" if step < 0 else "redo", record=False):
+            self._history_pos = pos
+        self.refresh()
+        self._update_undo()
+
+    # -- edits ------------------------------------------------------------------------------------
+    def save_current(self) -> None:
+        """Store the current region's class/severity/comment, atomically, in review.json."""
+        row = self.current_row()
+        if row is None:
+            return
+        c = self.w.change
+        try:
+            rev = self.reviews.set(row["geometry"], c.review_class.currentData(), c.review_severity.value(),
+                                   c.review_comment.text(), reviewer=self.reviewer(),
+                                   source=row["source"])
+        except Exception as exc:  # noqa: BLE001 - shown to the user
+            self.w.error(str(exc))
+            return
+        if self._save(f"review saved: region {row['id']}: {rev.change_class} severity {rev.severity}"):
+            self.attached[int(row["id"])] = rev
+            self._show_classes()
+
+    def start_sketch(self, kind: str) -> None:
+        """Start drawing a new region (``polygon``) or a cut line through the current one."""
+        if not self.w.data:
+            return
+        if kind == "line" and self.current_row() is None:
+            self.w.error(self.tr("Choose the region to split first (Next/Previous or the table)."))
+            return
+        self.w.map.start_sketch(kind)
+
+    def sketch_done(self, kind: str, points: list) -> None:
+        """A drawn polygon becomes a new region; a cut line splits the current region."""
+        user = self.reviewer()
+        try:
+            if kind == "polygon":
+                new = [self.reviews.add_manual(points, reviewer=user)]
+                what = f"region drawn by hand: {shape_area(new[0].geometry):.1f} m²"
+            else:
+                row = self.current_row()
+                if row is None:
+                    return
+                new = self.reviews.split(row["geometry"], points, reviewer=user)
+                what = f"region {row['id']} split in {len(new)} parts"
+        except ReviewError as exc:
+            self.w.error(exc.one_line())
+            return
+        if self._save(what):
+            self.refresh(new[0])
+
+    def merge(self) -> None:
+        """Merge the regions selected in the table into one."""
+        ids = self.w.change.selected_ids()
+        rows = {int(r["id"]): r for r in self.rows}
+        try:
+            merged = self.reviews.merge([rows[i]["geometry"] for i in ids if i in rows],
+                                        reviewer=self.reviewer())
+        except ReviewError as exc:
+            self.w.error(exc.one_line())
+            return
+        if self._save(f"regions {', '.join(map(str, ids))} merged"):
+            self.refresh(merged)
+
+    def delete(self) -> None:
+        """Delete the current region if the inspector made it (drawn, merged or split)."""
+        row = self.current_row()
+        if row is None or row["source"] == "detected":
+            self.w.error(self.tr("Only regions drawn, merged or split by the inspector can be deleted; "
+                                 "mark a detected region as a false alarm instead."))
+            return
+        if self.reviews.remove_edit(row["geometry"]) and self._save(f"region {row['id']} deleted"):
+            self.index = -1
+            self.w.map.highlight_polygon(None)
+            self.refresh()
