@@ -116,3 +116,12 @@ def test_load_project_deeply_nested_json(scratch):
     path.write_text("[" * 100_000)
     with pytest.raises(WaterwayError):
         load_project(path)
+
+
+@pytest.mark.parametrize("key, value", [("refine", "kalman"), ("datum", "wgs84"), ("change_method", "ratio")])
+def test_load_project_refuses_a_choice_the_core_does_not_offer(scratch, key, value):
+    path = scratch / "edited.wwi"
+    path.write_text(json.dumps({"format": 1, "before": "b", key: value}))
+    with pytest.raises(WaterwayError) as err:
+        load_project(path)
+    assert "edited.wwi" in str(err.value) and key in str(err.value) and value in str(err.value)

@@ -21,16 +21,14 @@ import warnings
 from . import __version__
 from .cli_args import (
     OneLineParser,
-    _progress,
     check_paths,
-    configure_output,
     image_scale,
     overlap_fraction,
     positive_float,
     positive_int,
-    say,
     write_crash_log,
 )
+from .cli_output import _progress, configure_output, say
 from .core.errors import Cancelled, WaterwayError, WaterwayWarning
 
 

@@ -8,7 +8,6 @@ from pathlib import Path
 
 from .cli_args import (
     THRESHOLD_METHODS,
-    check_survey_folder,
     epsg_arg,
     finite_float,
     fraction_arg,
@@ -19,14 +18,16 @@ from .cli_args import (
     threshold_arg,
     weights_arg,
 )
+from .cli_checks import check_survey_folder
 from .core.errors import InputError
 from .core.georef.intake import check_geometry
 from .core.refine import DATUM_HELP, DATUMS
+from .core.refine import METHODS as REFINE_METHODS
 from .core.runfolder import RunFolder
 
 
 def _progress():
-    from .cli_args import _progress as p
+    from .cli_output import _progress as p
 
     return p()
 
@@ -121,22 +122,23 @@ def _change_options(args):
 
 
 def _add_detect_options(s):
-    from .core.change import METHODS
+    from .core.change import METHODS, ChangeOptions
 
-    s.add_argument("--change-method", choices=list(METHODS), default="difference",
+    d = ChangeOptions()   # the defaults are the configuration's own
+    s.add_argument("--change-method", choices=list(METHODS), default=d.method,
                    help="difference: the paper's multi-band difference, normalised (default, the best "
                         "measured); irmad: IR-MAD with its chi-square statistic, insensitive to a global "
                         "change of brightness, contrast or colour balance")
-    s.add_argument("--threshold", type=threshold_arg, default="auto",
+    s.add_argument("--threshold", type=threshold_arg, default=d.threshold,
                    help="a value of D, 'auto' (the method's own: Otsu for difference, the chi-square "
                         "level for irmad), "
                         "or one of " + ", ".join(THRESHOLD_METHODS[1:]))
-    s.add_argument("--probability", type=probability_arg, default=0.999,
-                   help="irmad: change probability of the chi-square level (default 0.999)")
-    s.add_argument("--hysteresis", type=fraction_arg, default=0.6,
+    s.add_argument("--probability", type=probability_arg, default=d.probability,
+                   help=f"irmad: change probability of the chi-square level (default {d.probability:g})")
+    s.add_argument("--hysteresis", type=fraction_arg, default=d.hysteresis,
                    help="regions are seeded above the threshold and grown down to this fraction of it (1 = off)")
-    s.add_argument("--weights", type=weights_arg, default="1,1,1", help="band weights, e.g. 1,1,1 (normalised)")
-    s.add_argument("--min-area", type=nonnegative_float, default=4.0, help="minimum region area (m2)")
+    s.add_argument("--weights", type=weights_arg, default=",".join(f"{w:g}" for w in d.weights), help="band weights, e.g. 1,1,1 (normalised)")
+    s.add_argument("--min-area", type=nonnegative_float, default=d.min_area_m2, help="minimum region area (m2)")
     s.add_argument("--aoi", help="GeoJSON polygon(s) of the area of interest")
     s.add_argument("--water-mask", help="GeoJSON polygon(s) or raster of water to leave out")
     s.add_argument("--ignore-shadows", action="store_true",
@@ -268,12 +270,12 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("survey")
     s.add_argument("--out", required=True, help="refined POS CSV")
     s.add_argument("--residuals", help="per-exposure residual table CSV")
-    s.add_argument("--method", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"])
+    s.add_argument("--method", default=REFINE_METHODS[0], choices=list(REFINE_METHODS))
     s.add_argument("--pos", help="POS CSV instead of the image metadata")
     s.add_argument("--ground-elevation", type=finite_float)
     s.add_argument("--dem")
     s.add_argument("--crs", type=epsg_arg, help="working CRS, projected (default: UTM zone)")
-    s.add_argument("--datum", default="gnss", choices=list(DATUMS), help=DATUM_HELP)
+    s.add_argument("--datum", default=DATUMS[0], choices=list(DATUMS), help=DATUM_HELP)
     s.add_argument("--camera", help=CAMERA_HELP)
     s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
@@ -315,9 +317,9 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         else:
             s.add_argument("out")
             s.add_argument("--seed", type=int, default=7)
-        s.add_argument("--refine", default="ekf-rts", choices=["ekf-rts", "ekf", "ba", "none"],
+        s.add_argument("--refine", default=REFINE_METHODS[0], choices=list(REFINE_METHODS),
                        help="POS refinement method")
-        s.add_argument("--datum", default="gnss", choices=list(DATUMS), help=DATUM_HELP)
+        s.add_argument("--datum", default=DATUMS[0], choices=list(DATUMS), help=DATUM_HELP)
         s.add_argument("--gsd", type=positive_float)
         s.add_argument("--title", help="waterway / reach name for the report")
         s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)

@@ -25,12 +25,12 @@ from .ortho.mosaic import MosaicOptions, survey_mosaic
 from .ortho.rectify import Grid
 from .progress import Progress
 from .project import Project, path_or_none
+from .refine import METHODS
 from .refine.epoch import refine_epoch, write_epoch
 from .runfolder import RunFolder
 from .survey.geodesy import GEOGRAPHIC_OUTPUTS
 from .survey.reader import read_survey
 
-REFINE_METHODS = ("ekf-rts", "ekf", "ba", "none")
 log = logging.getLogger(__name__)
 
 
@@ -69,7 +69,7 @@ def run_config_for(project: Project) -> RunConfig:
     run_dir = p.resolve(p.run_dir) if p.run_dir else default_run_folder(p.resolve(p.before), p.path)
     p.run_dir = str(run_dir)
     return RunConfig(before=str(p.resolve(p.before)), after=path_or_none(p.resolve(p.after)), out=str(run_dir),
-                     refine=p.refine, gsd=p.gsd, dem=path_or_none(p.resolve(p.dem)),
+                     refine=p.refine, datum=p.datum, gsd=p.gsd, dem=path_or_none(p.resolve(p.dem)),
                      ground_elevation=p.ground_elevation, change=p.change_options(), crs_epsg=p.crs_epsg,
                      camera=p.camera, title=p.name if p.name != Project.name else None)
 
@@ -227,9 +227,9 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
                   before_pos=str(Path(cfg.before_pos).resolve()) if cfg.before_pos else None,
                   after_pos=str(Path(cfg.after_pos).resolve()) if cfg.after_pos else None)
     out = Path(cfg.out)
-    if cfg.refine not in REFINE_METHODS:
+    if cfg.refine not in METHODS:
         raise RefinementError(f"refinement method {cfg.refine!r} is not available (choose from "
-                              f"{', '.join(REFINE_METHODS)})")
+                              f"{', '.join(METHODS)})")
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder: give a run folder", out)
     out.mkdir(parents=True, exist_ok=True)

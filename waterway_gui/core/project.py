@@ -10,6 +10,7 @@ from pathlib import Path
 from .atomic import write_text_atomic
 from .change import ChangeOptions
 from .errors import WaterwayError
+from .refine import DATUMS, METHODS
 
 PROJECT_SUFFIX = ".wwi"
 FORMAT_VERSION = 1
@@ -27,21 +28,23 @@ class Project:
     before: str | None = None
     after: str | None = None
     run_dir: str | None = None
-    refine: str = "ekf-rts"
+    refine: str = METHODS[0]
+    datum: str = DATUMS[0]                  # block rotation/scale after refinement (refine.DATUMS)
     gsd: float | None = None
     dem: str | None = None
     ground_elevation: float | None = None   # where there is no DEM; None: from the images
     aoi: str | None = None                  # GeoJSON polygon(s) the change analysis keeps
     water_mask: str | None = None           # GeoJSON polygon(s) or raster it drops
     camera: str | None = None               # file name pattern of the camera to map (multi-sensor)
-    change_method: str = "difference"
-    threshold: float | str = "auto"
-    weights: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    min_area_m2: float = 4.0
-    normalize: bool = True
-    hysteresis: float = 0.6
-    ignore_shadows: bool = False
-    ignore_vegetation: bool = False
+    # The detect step's options the inspector can change, defaults from ChangeOptions.
+    change_method: str = ChangeOptions.method
+    threshold: float | str = ChangeOptions.threshold
+    weights: tuple[float, ...] = (1.0, 1.0, 1.0)
+    min_area_m2: float = ChangeOptions.min_area_m2
+    normalize: bool = ChangeOptions.normalize
+    hysteresis: float = ChangeOptions.hysteresis
+    ignore_shadows: bool = ChangeOptions.ignore_shadows
+    ignore_vegetation: bool = ChangeOptions.ignore_vegetation
     crs_epsg: int | None = None
     view: dict = field(default_factory=dict)
     path: str | None = None
@@ -96,5 +99,17 @@ def load_project(path: str | Path) -> Project:
         raise ProjectError(f"malformed project ({exc})", path) from exc
     if isinstance(proj.weights, list):
         proj.weights = tuple(proj.weights)
+    _validate(proj, path)
     proj.path = str(path)
     return proj
+
+
+def _validate(proj: Project, path: Path) -> None:
+    """The choices a project makes must be ones the core offers (tables checked up front, so a
+    hand-edited file fails on open, naming itself, not in the middle of a run)."""
+    from .change.methods import METHODS as CHANGE_METHODS
+
+    for key, value, allowed in (("refine", proj.refine, METHODS), ("datum", proj.datum, DATUMS),
+                                ("change_method", proj.change_method, tuple(CHANGE_METHODS))):
+        if value not in allowed:
+            raise ProjectError(f"{key} {value!r} is not one of {', '.join(allowed)}", path)

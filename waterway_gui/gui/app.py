@@ -54,7 +54,8 @@ def window_size(text: str) -> tuple[int, int]:
 
 def _excepthook(kind, exc, tb) -> None:
     """An exception no handler caught (e.g. in a Qt slot): one line, the traceback in a log."""
-    from ..cli_args import say, write_crash_log
+    from ..cli_args import write_crash_log
+    from ..cli_output import say
 
     if issubclass(kind, KeyboardInterrupt):
         say("interrupted")
@@ -77,7 +78,8 @@ def _check_arguments(args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the GUI."""
-    from ..cli_args import OneLineParser, say
+    from ..cli_args import OneLineParser
+    from ..cli_output import say
     from ..core.errors import WaterwayError
 
     p = OneLineParser(prog="waterway-gui", description="Waterway Inspector desktop application")

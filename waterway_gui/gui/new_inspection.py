@@ -37,8 +37,8 @@ from ..core.georef.intake import (
     on_removable_media,
     summarize_survey,
 )
-from ..core.pipeline import REFINE_METHODS
 from ..core.project import Project
+from ..core.refine import METHODS as REFINE_METHODS
 
 EPOCHS = ("before", "after")
 

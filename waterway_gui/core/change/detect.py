@@ -235,11 +235,11 @@ def _d_rows_fn(mag):
 
 def _regions_and_outputs(outdir: Path, mag, prof: dict, valid_rows, opts: ChangeOptions, gsd: float,
                          progress: Progress, source) -> ChangeResult:
-    """Histogram and threshold over the analysed pixels, then regions and outputs by strips."""
+    """Histogram and threshold over the analysed pixels, then regions and outputs by row blocks."""
     edges = np.linspace(0, 256, 1025)
     hist = np.zeros(1024)
     d_rows = _d_rows_fn(mag)
-    parts = rg.strips(mag.height, mag.width)
+    parts = rg.row_blocks(mag.height, mag.width)
     analysed = 0
     for r0, r1 in parts:
         v = valid_rows(r0, r1)

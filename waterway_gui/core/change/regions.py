@@ -1,9 +1,9 @@
-"""Changed regions from a thresholded change magnitude, in horizontal strips (bounded memory).
+"""Changed regions from a thresholded change magnitude, in horizontal row blocks (bounded memory).
 
-Each strip is labelled on its own; labels that touch across strip borders are joined with a
-graph connected-components pass, so a region spanning strips is one region. Then per-region
-statistics, the minimum-area filter, the mask/colour rasters and the polygons are produced strip
-by strip. Memory is bounded by one strip, whatever the size of the DOM.
+Each row block is labelled on its own; labels that touch across row block borders are joined with a
+graph connected-components pass, so a region spanning row blocks is one region. Then per-region
+statistics, the minimum-area filter, the mask/colour rasters and the polygons are produced row block
+by row block. Memory is bounded by one row block, whatever the size of the DOM.
 """
 
 from __future__ import annotations
@@ -28,8 +28,8 @@ from ..runfolder import RunFolder
 STRIP_PIXELS = 4_000_000
 
 
-def strips(height: int, width: int) -> list[tuple[int, int]]:
-    """Row ranges of the strips for a raster of this size."""
+def row_blocks(height: int, width: int) -> list[tuple[int, int]]:
+    """Row ranges of the row blocks for a raster of this size."""
     rows = max(128, int(STRIP_PIXELS // max(width, 1)))
     return [(r, min(r + rows, height)) for r in range(0, height, rows)]
 
@@ -46,7 +46,7 @@ def extract(mask_rows: Callable[[int, int], np.ndarray], valid_rows: Callable[[i
     noisy pixel above the seed level does not make a region).
     """
     height, width = profile["height"], profile["width"]
-    parts = strips(height, width)
+    parts = row_blocks(height, width)
     label_path = workdir / ".labels.tif"
     edges_a, edges_b = [], []
     next_label = 1
@@ -109,7 +109,7 @@ def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, out
     changed = 0
 
     def kept(lab_ds, k: int, r0: int, r1: int, what: str, start: float):
-        """Labels and the kept-region mask of one strip."""
+        """Labels and the kept-region mask of one row block."""
         progress.update(start + 0.07 * k / len(parts), what)
         win = Window(0, r0, width, r1 - r0)
         lab = lab_ds.read(1, window=win)

@@ -27,8 +27,8 @@ ZH = {
     "Parameter": "参数", "Value": "取值",
     "POS refinement": "POS 优化方法",
     "POS accuracy assumed (1σ)": "假定的 POS 精度 (1σ)",
-    "GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.5° (non-RTK defaults; RTK flags override)":
-        "GNSS 水平 1.5 m，高程 1.0 m，姿态 1.5°（非 RTK 默认值；有 RTK 标志时以其为准）",
+    "GNSS {0:g} m horizontal, {1:g} m vertical, attitude {2:g}° (non-RTK defaults; RTK flags override)":
+        "GNSS 水平 {0:g} m，高程 {1:g} m，姿态 {2:g}°（非 RTK 默认值；有 RTK 标志时以其为准）",
     "Band weights (R, G, B)": "波段权重 (R, G, B)",
     "Threshold": "阈值",
     "Minimum region area": "最小区域面积",

@@ -1,5 +1,9 @@
 """POS refinement from tie points: shared pose-correction model and the solvers."""
 
+# The refinement methods (``refine.run.refine_survey``): the EKF with RTS smoothing (default),
+# the forward EKF alone, the bundle adjustment baseline, or the POS as given.
+METHODS = ("ekf-rts", "ekf", "ba", "none")
+
 # What sets the refined block's rotation and scale, which no tie point sees (no import cost here:
 # the CLI builds its parser from this).
 DATUMS = ("gnss", "solver")

@@ -18,12 +18,10 @@ from ..progress import Progress
 from ..survey.pos import PosRecord, write_pos_csv
 from ..survey.pose import GroundPlane, Pose
 from ..survey.reader import Survey
-from . import DATUMS
+from . import DATUMS, METHODS
 from .ba import bundle_adjust
 from .ekf import EkfSettings, ExposureResidual, ekf_refine
 from .model import PosBase, TieGeometry
-
-METHODS = ("ekf-rts", "ekf", "ba", "none")
 
 
 @dataclass
