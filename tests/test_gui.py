@@ -270,3 +270,31 @@ def test_a_task_started_when_the_previous_one_reports_is_not_refused(qtbot, wind
         window.tasks.start("first", lambda progress: 1,
                      lambda _r: window.tasks.start("second", lambda progress: 2, seen.append))
     assert seen == [2]
+
+
+
+def test_export_menu_items_deliver_in_a_worker_and_report_a_failure(qtbot, window, run_dir, tmp_path):
+    """File → Export change polygons / PDF report run in the worker: the deliverables and the PDF
+    are written and readable; an export into a path that cannot be a folder is an error dialog."""
+    import rasterio
+
+    _open(qtbot, window, run_dir)
+    out = tmp_path / "delivered"
+    with qtbot.waitSignal(window.task_done, timeout=120000, check_params_cb=lambda n, ok: n == "export") as sig:
+        window.exports.export_changes_to(out)
+    assert sig.args[1] is True
+    tifs = sorted(out.glob("*.tif"))
+    assert (out / "changes_reviewed.geojson").exists() and tifs
+    for p in tifs:
+        with rasterio.open(p) as ds:
+            assert ds.width > 0 and ds.crs is not None
+    pdf = tmp_path / "report.pdf"
+    with qtbot.waitSignal(window.task_done, timeout=120000, check_params_cb=lambda n, ok: n == "report") as sig:
+        window.exports.export_report_to(pdf)
+    assert sig.args[1] is True and pdf.read_bytes()[:5] == b"%PDF-"
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    errors = window.errors_shown
+    with qtbot.waitSignal(window.task_done, timeout=60000, check_params_cb=lambda n, ok: n == "export") as sig:
+        window.exports.export_changes_to(blocker)
+    assert sig.args[1] is False and window.errors_shown == errors + 1

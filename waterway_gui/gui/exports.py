@@ -27,13 +27,14 @@ class Exports(QObject):
         if folder:
             self.export_changes_to(Path(folder))
 
-    def export_changes_to(self, folder: Path) -> list[Path]:
-        """The reviewed deliverables (region list with the review, COG rasters, report) into ``folder``."""
+    def export_changes_to(self, folder: Path) -> None:
+        """The reviewed deliverables (region list with the review, COG rasters, report) into
+        ``folder``, in a worker (COG copies of a large DOM take a while); errors become a dialog."""
         from ..core.deliver.exports import export_deliverables
 
-        out = export_deliverables(self.w.data.run_dir, folder)
-        self.w.log.log(f"exported {len(out)} files to {folder}")
-        return out
+        run_dir = self.w.data.run_dir
+        self.w.tasks.start("export", lambda progress: export_deliverables(run_dir, folder, progress),
+                           lambda out: self.w.log.log(f"exported {len(out)} files to {folder}"))
 
     def export_report(self) -> None:
         if self.w.data is None:
