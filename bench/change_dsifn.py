@@ -23,9 +23,9 @@ from waterway_gui.core.sim.evaluate import scores
 DATA = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().parents[2] / "shared/data/real/change_pairs_dsifn"
 
 VARIANTS = {
-    "plain (paper: no normalisation, Otsu)": dict(normalize=False, smooth_sigma_px=0, morph_radius_px=0,
+    "plain (paper: no normalisation, Otsu)": dict(normalize=False, smooth_sigma_px=0, morph_radius_px=0, close_radius_px=0,
                                                  min_area_m2=0, coregister=False, auto_water=False, edge_px=0),
-    "normalised, Otsu": dict(normalize=True, smooth_sigma_px=0, morph_radius_px=0, min_area_m2=0,
+    "normalised, Otsu": dict(normalize=True, smooth_sigma_px=0, morph_radius_px=0, close_radius_px=0, min_area_m2=0,
                              coregister=False, auto_water=False, edge_px=0),
     "normalised, smoothed, cleaned, Otsu": dict(coregister=False, auto_water=False, edge_px=0),
     "normalised, smoothed, cleaned, k-sigma": dict(threshold="ksigma", coregister=False, auto_water=False, edge_px=0),

@@ -36,7 +36,7 @@ from waterway_gui.core.sim.evaluate import evaluate_against_truth, scores
 from waterway_gui.core.sim.simulate import SimConfig, simulate
 
 PLAIN = dict(method="difference", threshold="otsu", normalize=False, smooth_sigma_px=0, morph_radius_px=0,
-             min_area_m2=0, merge_m=0, hysteresis=1.0, coregister=False, auto_water=False, edge_px=0)
+             close_radius_px=0, min_area_m2=0, merge_m=0, hysteresis=1.0, coregister=False, auto_water=False, edge_px=0)
 METHODS = {
     "paper plain (difference, Otsu)": PLAIN,
     "difference, Otsu, hysteresis 0.6": dict(method="difference", threshold="otsu"),

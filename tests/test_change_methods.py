@@ -22,7 +22,7 @@ from waterway_gui.core.runfolder import RunFolder
 from waterway_gui.core.sim.evaluate import scores
 
 PLAIN = dict(method="difference", threshold="otsu", normalize=False, smooth_sigma_px=0, morph_radius_px=0,
-             min_area_m2=0, merge_m=0, hysteresis=1.0, coregister=False, auto_water=False, edge_px=0)
+             close_radius_px=0, min_area_m2=0, merge_m=0, hysteresis=1.0, coregister=False, auto_water=False, edge_px=0)
 FAST = dict(coregister=False, auto_water=False, edge_px=0)
 
 
@@ -180,10 +180,10 @@ def test_shadow_option_drops_a_cast_shadow(tmp_path):
 
 
 def test_real_dsifn_pairs_default_method_beats_the_paper(real_data, tmp_path):
-    """Real pairs: the default (normalised difference, hysteresis regions) scores F1 1.14x the
-    paper's plain method here (bench/change_radiometry.py; 1.25x on surveys rendered from these
-    tiles). Regions: the plain method lists 111x the true changes; the default 4.2x here (16 px
-    minimum area on the nominal 0.5 m grid) and 1.2x on the rendered surveys."""
+    """Real pairs: the default (normalised difference, hysteresis regions, opening 4 px and
+    closing 8 px) scores F1 1.25x the paper's plain method here (bench/change_radiometry.py; 1.31x
+    on a survey rendered from these tiles). Regions: the plain method lists 111x the true
+    changes, the default 1.4x."""
     from PIL import Image
 
     d = real_data / "change_pairs_dsifn"
@@ -205,6 +205,6 @@ def test_real_dsifn_pairs_default_method_beats_the_paper(real_data, tmp_path):
         f1[name] = scores(np.concatenate([x.ravel() for x in preds]), np.concatenate([x.ravel() for x in labels]))["f1"]
         nreg[name] = n
     print(f"DSIFN F1 default {f1['default']:.3f} vs plain {f1['plain']:.3f}; regions {nreg} vs {ntrue} true")
-    assert f1["default"] >= 1.1 * f1["plain"]
-    assert ntrue / 2 <= nreg["default"] <= 5 * ntrue
+    assert f1["default"] >= 1.2 * f1["plain"]
+    assert ntrue / 2 <= nreg["default"] <= 2 * ntrue
     assert nreg["default"] <= nreg["plain"] / 20

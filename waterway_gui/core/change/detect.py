@@ -252,7 +252,7 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, valid_rows, opts: Change
     low = thr * opts.hysteresis
     progress.update(0.65, f"threshold {thr:.1f} ({how}), regions grown to {low:.1f}")
     r = opts.morph_radius_px
-    merge_r = max(r, int(round(opts.merge_m / (2 * gsd))))
+    merge_r = max(opts.close_radius_px, int(round(opts.merge_m / (2 * gsd))))
     open_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) if r > 0 else None
     close_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * merge_r + 1,) * 2) if merge_r > 0 else None
     halo = 2 * max(r, merge_r)

@@ -21,7 +21,8 @@ class ChangeOptions:
     hysteresis: float = 0.6             # regions grow down to this fraction of the threshold (1 = off)
     weights: tuple[float, ...] = (1.0, 1.0, 1.0)
     min_area_m2: float = 4.0
-    morph_radius_px: int = 2
+    morph_radius_px: int = 4            # opening: specks thinner than 2 r + 1 px are not changes
+    close_radius_px: int = 8            # closing: gaps up to 2 r px inside one change are bridged
     merge_m: float = 0.5                # fragments of one change closer than this are one region
     normalize: bool = True              # difference method: per-band gain/offset from invariant pixels
     coregister: bool = True
