@@ -123,3 +123,31 @@ def test_real_dsifn_pairs_plain_method(real_data):
     s = scores(np.concatenate([x.ravel() for x in preds]), np.concatenate([x.ravel() for x in truths]))
     print(f"DSIFN plain pooled F1 {s['f1']:.3f}")
     assert 0.3 < s["f1"] < 0.55
+
+
+def test_water_analysed_on_request_finds_a_sand_bar_on_calm_water(tmp_path):
+    """``auto_water=False`` (``--no-auto-water``, the pane's "Ignore calm water" unticked)
+    analyses surfaces smooth in both epochs: a sand bar laid on calm water is one region of its
+    own area. (On the demo the default leaves its 26 000 px sand deposit out as water and the
+    switch finds all of it, with false alarms on the water: bench figures in the README.)"""
+    import cv2
+
+    from waterway_gui.core.runfolder import RunFolder
+
+    rng = np.random.default_rng(3)
+    before = np.array([80.0, 110.0, 95.0])[:, None, None] + rng.normal(0, 0.8, (3, 400, 400))
+    before[:, :, :100] = rng.normal(120, 50, (3, 400, 100))
+    after = before.copy()
+    bar = np.zeros((400, 400), np.uint8)
+    cv2.ellipse(bar, (250, 200), (60, 40), 0, 0, 360, 1, -1)
+    sand = np.array([190.0, 185.0, 170.0])[:, None, None] + rng.normal(0, 0.8, (3, 400, 400))
+    after[:, bar > 0] = sand[:, bar > 0]
+    t = from_origin(500000, 3300000, 0.1, 0.1)
+    _write(tmp_path / "b.tif", np.clip(before, 0, 255).astype(np.uint8), t)
+    _write(tmp_path / "a.tif", np.clip(after, 0, 255).astype(np.uint8), t)
+    true_area = float(bar.sum()) * 0.01
+    res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o", ChangeOptions(auto_water=False, coregister=False))
+    bars = [r for r in res.regions if abs(r.centroid_e - 500025.0) < 1 and abs(r.centroid_n - 3299980.0) < 1]
+    assert len(bars) == 1 and abs(bars[0].area_m2 - true_area) < 0.15 * true_area
+    with rasterio.open(RunFolder(tmp_path / "o").change_mask) as m:
+        assert (m.read(1)[bar > 0] == 1).mean() > 0.9

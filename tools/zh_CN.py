@@ -149,6 +149,9 @@ ZH_CN = {
     'Difference (paper)': '差值法（论文方法）',
     'Ignore moved shadows': '忽略移动的阴影',
     'Ignore vegetation': '忽略植被',
+    'Ignore calm water': '忽略平静水面',
+    'Surfaces smooth in both epochs are left out as water; untick to find a sand bar deposited on calm water':
+        '两期都平滑的表面按水面排除；取消勾选可发现平静水面上新淤积的沙洲',
     'Detect again': '重新检测',
     'Change method': '变化检测方法',
     '&New inspection…': '新建巡检(&N)…',

@@ -118,7 +118,7 @@ def _change_options(args):
                          hysteresis=args.hysteresis, weights=weights, min_area_m2=args.min_area,
                          normalize=not args.no_normalize, aoi=args.aoi, water_mask=args.water_mask,
                          coregister=not args.no_coregister, ignore_shadows=args.ignore_shadows,
-                         ignore_vegetation=args.ignore_vegetation)
+                         ignore_vegetation=args.ignore_vegetation, auto_water=not args.no_auto_water)
 
 
 def _add_detect_options(s):
@@ -145,6 +145,9 @@ def _add_detect_options(s):
                    help="leave out brightness-only differences where one epoch is in shadow")
     s.add_argument("--ignore-vegetation", action="store_true",
                    help="leave out pixels that are vegetation in both epochs (seasonal colour)")
+    s.add_argument("--no-auto-water", action="store_true",
+                   help="analyse calm water too (by default surfaces smooth in both epochs are left out as "
+                        "water; a sand bar deposited on calm water is smooth as well and needs this)")
     s.add_argument("--no-normalize", action="store_true",
                    help="difference method: no radiometric normalisation (the paper's plain variant)")
     s.add_argument("--no-coregister", action="store_true", help="do not remove the misregistration between epochs")

@@ -45,6 +45,7 @@ class Project:
     hysteresis: float = ChangeOptions.hysteresis
     ignore_shadows: bool = ChangeOptions.ignore_shadows
     ignore_vegetation: bool = ChangeOptions.ignore_vegetation
+    auto_water: bool = ChangeOptions.auto_water
     crs_epsg: int | None = None
     view: dict = field(default_factory=dict)
     path: str | None = None
@@ -62,7 +63,7 @@ class Project:
         """The detect step's options this project asks for (the rest at their defaults)."""
         return ChangeOptions(method=self.change_method, threshold=self.threshold, weights=tuple(self.weights),
                              min_area_m2=self.min_area_m2, normalize=self.normalize, hysteresis=self.hysteresis,
-                             ignore_shadows=self.ignore_shadows, ignore_vegetation=self.ignore_vegetation,
+                             ignore_shadows=self.ignore_shadows, ignore_vegetation=self.ignore_vegetation, auto_water=self.auto_water,
                              aoi=path_or_none(self.resolve(self.aoi)), water_mask=path_or_none(self.resolve(self.water_mask)))
 
     def save(self, path: str | Path | None = None) -> Path:

@@ -45,6 +45,10 @@ class ChangePane(QWidget):
         self.method.addItem(self.tr("IR-MAD (robust to lighting)"), "irmad")
         self.shadows = QCheckBox(self.tr("Ignore moved shadows"))
         self.vegetation = QCheckBox(self.tr("Ignore vegetation"))
+        self.water = QCheckBox(self.tr("Ignore calm water"))
+        self.water.setChecked(True)
+        self.water.setToolTip(self.tr("Surfaces smooth in both epochs are left out as water; untick to "
+                                      "find a sand bar deposited on calm water"))
         self.detect_again = QPushButton(self.tr("Detect again"))
         self.detect_again.clicked.connect(lambda: self.method_changed.emit(self.method_options()))
         self.mode = QComboBox()
@@ -99,6 +103,7 @@ class ChangePane(QWidget):
         mrow.addWidget(self.detect_again)
         orow.addWidget(self.shadows)
         orow.addWidget(self.vegetation)
+        orow.addWidget(self.water)
         form.addRow(self.tr("Change method"), mrow)
         form.addRow("", orow)
         form.addRow(self.tr("Changed area"), self.area)
@@ -204,17 +209,18 @@ class ChangePane(QWidget):
             self.slider.setValue(int(round(self._auto_value * 10)))
 
     def method_options(self) -> dict:
-        """The detect options chosen in the pane (method, shadow and vegetation handling)."""
+        """The detect options chosen in the pane (method, shadow, vegetation and water handling)."""
         return {"change_method": self.method.currentData(), "ignore_shadows": self.shadows.isChecked(),
-                "ignore_vegetation": self.vegetation.isChecked()}
+                "ignore_vegetation": self.vegetation.isChecked(), "auto_water": self.water.isChecked()}
 
-    def set_method_options(self, method: str, shadows: bool, vegetation: bool) -> None:
+    def set_method_options(self, method: str, shadows: bool, vegetation: bool, water: bool = True) -> None:
         """Show the options a run was made with."""
         k = self.method.findData(method)
         if k >= 0:
             self.method.setCurrentIndex(k)
         self.shadows.setChecked(bool(shadows))
         self.vegetation.setChecked(bool(vegetation))
+        self.water.setChecked(bool(water))
 
     def set_figures(self, area_m2: float, pct: float, regions: int, exact: bool) -> None:
         mark = "" if exact else "≈ "

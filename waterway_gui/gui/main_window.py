@@ -344,7 +344,8 @@ class MainWindow(QMainWindow):
         thr = float(f.get("threshold") or 30.0)
         change = (data.run.get("parameters") or {}).get("change") or {}
         self.change.set_method_options(f.get("change_method", change.get("method", "difference")),
-                                       change.get("ignore_shadows", False), change.get("ignore_vegetation", False))
+                                       change.get("ignore_shadows", False), change.get("ignore_vegetation", False),
+                                       change.get("auto_water", True))
         view = self.project.view or {}
         shown = float(view.get("threshold", thr)) if not view.get("auto", True) else thr
         self.change.auto.setChecked(bool(view.get("auto", True)))

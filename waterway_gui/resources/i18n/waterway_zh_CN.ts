@@ -3,262 +3,262 @@
 <context>
     <name>ChangePane</name>
     <message>
-        <location filename="../../gui/change_pane.py" line="51" />
+        <location filename="../../gui/change_pane.py" line="55" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="51" />
+        <location filename="../../gui/change_pane.py" line="55" />
         <source>swipe</source>
         <translation>卷帘</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="52" />
+        <location filename="../../gui/change_pane.py" line="56" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="52" />
+        <location filename="../../gui/change_pane.py" line="56" />
         <source>difference</source>
         <translation>差值</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="62" />
+        <location filename="../../gui/change_pane.py" line="66" />
         <source>Auto</source>
         <translation>自动</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="72" />
+        <location filename="../../gui/change_pane.py" line="76" />
         <source>Apply weights</source>
         <translation>应用权重</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="81" />
+        <location filename="../../gui/change_pane.py" line="85" />
         <source>id</source>
         <translation>编号</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="81" />
+        <location filename="../../gui/change_pane.py" line="85" />
         <source>area m²</source>
         <translation>面积 m²</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="81" />
+        <location filename="../../gui/change_pane.py" line="85" />
         <source>E</source>
         <translation>东坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="81" />
+        <location filename="../../gui/change_pane.py" line="85" />
         <source>N</source>
         <translation>北坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="82" />
+        <location filename="../../gui/change_pane.py" line="86" />
         <source>mean D</source>
         <translation>平均 D</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="82" />
+        <location filename="../../gui/change_pane.py" line="86" />
         <source>review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="89" />
+        <location filename="../../gui/change_pane.py" line="93" />
         <source>View</source>
         <translation>视图</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="94" />
+        <location filename="../../gui/change_pane.py" line="98" />
         <source>Threshold D</source>
         <translation>阈值 D</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="95" />
+        <location filename="../../gui/change_pane.py" line="99" />
         <source>Band weights</source>
         <translation>波段权重</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="104" />
+        <location filename="../../gui/change_pane.py" line="109" />
         <source>Changed area</source>
         <translation>变化面积</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="105" />
+        <location filename="../../gui/change_pane.py" line="110" />
         <source>Regions</source>
         <translation>变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="106" />
+        <location filename="../../gui/change_pane.py" line="111" />
         <source>Legend</source>
         <translation>图例</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="109" />
+        <location filename="../../gui/change_pane.py" line="114" />
         <source>Review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="110" />
+        <location filename="../../gui/change_pane.py" line="115" />
         <source>No region selected.</source>
         <translation>未选择区域。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="111" />
+        <location filename="../../gui/change_pane.py" line="116" />
         <source>Previous</source>
         <translation>上一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="112" />
+        <location filename="../../gui/change_pane.py" line="117" />
         <source>Next</source>
         <translation>下一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="114" />
+        <location filename="../../gui/change_pane.py" line="119" />
         <source>(unreviewed)</source>
         <translation>（未核查）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="120" />
+        <location filename="../../gui/change_pane.py" line="125" />
         <source>comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="121" />
+        <location filename="../../gui/change_pane.py" line="126" />
         <source>Save review</source>
         <translation>保存核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="122" />
+        <location filename="../../gui/change_pane.py" line="127" />
         <source>Draw region</source>
         <translation>手绘区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="123" />
+        <location filename="../../gui/change_pane.py" line="128" />
         <source>Draw a region the detector missed: click its corners on the map, double-click or Enter to finish, Esc to cancel</source>
         <translation>手绘漏检区域：在地图上依次点击其角点，双击或按回车结束，按 Esc 取消</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="125" />
+        <location filename="../../gui/change_pane.py" line="130" />
         <source>Split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="126" />
+        <location filename="../../gui/change_pane.py" line="131" />
         <source>Cut the current region in parts along a line drawn across it</source>
         <translation>沿穿过当前区域绘制的线将其拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="127" />
+        <location filename="../../gui/change_pane.py" line="132" />
         <source>Merge selected</source>
         <translation>合并所选</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="128" />
+        <location filename="../../gui/change_pane.py" line="133" />
         <source>Merge the regions selected in the table (Ctrl+click) into one</source>
         <translation>将表中所选区域（Ctrl+单击）合并为一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="129" />
+        <location filename="../../gui/change_pane.py" line="134" />
         <source>Delete</source>
         <translation>删除</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="130" />
+        <location filename="../../gui/change_pane.py" line="135" />
         <source>Undo an edit: delete the current drawn, merged or split region</source>
         <translation>撤销编辑：删除当前手绘、合并或拆分的区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="139" />
+        <location filename="../../gui/change_pane.py" line="144" />
         <source>Class</source>
         <translation>类别</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="140" />
+        <location filename="../../gui/change_pane.py" line="145" />
         <source>Severity (1-3)</source>
         <translation>严重程度 (1-3)</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="141" />
+        <location filename="../../gui/change_pane.py" line="146" />
         <source>Comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="164" />
+        <location filename="../../gui/change_pane.py" line="169" />
         <source>erosion</source>
         <translation>冲刷侵蚀</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="164" />
+        <location filename="../../gui/change_pane.py" line="169" />
         <source>scour</source>
         <translation>淘刷</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="164" />
+        <location filename="../../gui/change_pane.py" line="169" />
         <source>deposition</source>
         <translation>淤积</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="165" />
+        <location filename="../../gui/change_pane.py" line="170" />
         <source>rockfall / collapse</source>
         <translation>落石 / 坍塌</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="166" />
+        <location filename="../../gui/change_pane.py" line="171" />
         <source>revetment or dike damage</source>
         <translation>护岸或丁坝损毁</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="167" />
+        <location filename="../../gui/change_pane.py" line="172" />
         <source>vegetation</source>
         <translation>植被</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="167" />
+        <location filename="../../gui/change_pane.py" line="172" />
         <source>water-level effect</source>
         <translation>水位影响</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="168" />
+        <location filename="../../gui/change_pane.py" line="173" />
         <source>false alarm</source>
         <translation>误报</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="168" />
+        <location filename="../../gui/change_pane.py" line="173" />
         <source>other</source>
         <translation>其他</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="221" />
+        <location filename="../../gui/change_pane.py" line="227" />
         <source>{0:,.1f} m² ({1:.2f} % of the common coverage)</source>
         <translation>{0:,.1f} m²（占共同覆盖区的 {1:.2f} %）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="232" />
+        <location filename="../../gui/change_pane.py" line="238" />
         <source>D above the threshold, light yellow to deep red:</source>
         <translation>高于阈值的 D，由浅黄到深红：</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="238" />
+        <location filename="../../gui/change_pane.py" line="244" />
         <source>drawn</source>
         <translation>手绘</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="238" />
+        <location filename="../../gui/change_pane.py" line="244" />
         <source>merged</source>
         <translation>合并</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="238" />
+        <location filename="../../gui/change_pane.py" line="244" />
         <source>split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="260" />
+        <location filename="../../gui/change_pane.py" line="266" />
         <source>Drawing a region: {0} point(s). Click the corners on the map; double-click or Enter to finish, Backspace to undo, Esc to cancel.</source>
         <translation>正在绘制区域：{0} 个点。在地图上点击角点；双击或按回车结束，退格键撤销，Esc 取消。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="264" />
+        <location filename="../../gui/change_pane.py" line="270" />
         <source>Cut line: {0} point(s). Click across the region; double-click or Enter to cut, Esc to cancel.</source>
         <translation>拆分线：{0} 个点。在区域上横穿点击；双击或按回车拆分，Esc 取消。</translation>
     </message>
@@ -284,11 +284,21 @@
     </message>
     <message>
         <location filename="../../gui/change_pane.py" line="48" />
+        <source>Ignore calm water</source>
+        <translation>忽略平静水面</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="50" />
+        <source>Surfaces smooth in both epochs are left out as water; untick to find a sand bar deposited on calm water</source>
+        <translation>两期都平滑的表面按水面排除；取消勾选可发现平静水面上新淤积的沙洲</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="52" />
         <source>Detect again</source>
         <translation>重新检测</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="102" />
+        <location filename="../../gui/change_pane.py" line="107" />
         <source>Change method</source>
         <translation>变化检测方法</translation>
     </message>
@@ -297,7 +307,7 @@
     <name>Exports</name>
     <message>
         <location filename="../../gui/exports.py" line="24" />
-        <location filename="../../gui/exports.py" line="40" />
+        <location filename="../../gui/exports.py" line="41" />
         <source>Open a run with a change map first.</source>
         <translation>请先打开含有变化图的运行目录。</translation>
     </message>
@@ -307,17 +317,17 @@
         <translation>导出变化多边形和栅格到</translation>
     </message>
     <message>
-        <location filename="../../gui/exports.py" line="42" />
+        <location filename="../../gui/exports.py" line="43" />
         <source>Export PDF report</source>
         <translation>导出 PDF 报告</translation>
     </message>
     <message>
-        <location filename="../../gui/exports.py" line="56" />
+        <location filename="../../gui/exports.py" line="57" />
         <source>&lt;b&gt;Waterway Inspector {0}&lt;/b&gt;&lt;br&gt;EKF POS refinement, orthophoto mosaics and multi-band difference change detection for low-overlap UAV river surveys.</source>
         <translation>&lt;b&gt;航道巡检 {0}&lt;/b&gt;&lt;br&gt;基于扩展卡尔曼滤波的 POS 优化、正射影像拼接与多波段差分变化检测，适用于低重叠度无人机河道航测。</translation>
     </message>
     <message>
-        <location filename="../../gui/exports.py" line="61" />
+        <location filename="../../gui/exports.py" line="62" />
         <source>Ctrl+N new inspection · F5 refine POS · F6 build DOMs · F7 detect changes · F9 run all · Esc cancel&lt;br&gt;Ctrl+O open · Ctrl+S save · Ctrl+P PDF report · Ctrl+E export changes&lt;br&gt;Swipe view: drag the divider, ← / → nudge it (Shift: ten times further)</source>
         <translation>Ctrl+N 新建巡检 · F5 优化 POS · F6 生成正射影像 · F7 变化检测 · F9 全部运行 · Esc 取消&lt;br&gt;Ctrl+O 打开 · Ctrl+S 保存 · Ctrl+P PDF 报告 · Ctrl+E 导出变化&lt;br&gt;卷帘视图：拖动分隔线，← / → 微调（Shift：十倍距离）</translation>
     </message>
@@ -629,7 +639,7 @@
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="408" />
+        <location filename="../../gui/main_window.py" line="409" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
