@@ -216,6 +216,16 @@ class RunFolder:
         """Write run.json atomically."""
         write_text_atomic(self.run_json, json.dumps(doc, indent=1, default=str))
 
+    def region_rows(self) -> list[dict[str, str]]:
+        """The rows of ``changes.csv`` as written (text values); empty when there is none. The
+        one reader of the region list: the report sorts it, the review converts its numbers."""
+        import csv
+
+        if not self.changes_csv.exists():
+            return []
+        with open(self.changes_csv, newline="") as fh:
+            return list(csv.DictReader(fh))
+
 
 def _lock_pid(path: Path) -> int | None:
     try:

@@ -9,7 +9,6 @@ the page layout in ``report_layout``, the single-flight survey report in ``repor
 
 from __future__ import annotations
 
-import csv
 import datetime as dt
 import json
 from pathlib import Path
@@ -56,11 +55,7 @@ def _radiometry_text(method: str, change: dict, f: dict, T) -> str:
 
 def load_regions_csv(run_dir: Path) -> list[dict[str, str]]:
     """The region list of ``changes.csv``, most significant first (larger first in older runs)."""
-    path = RunFolder(run_dir).changes_csv
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    rows = RunFolder(run_dir).region_rows()
     key = "significance" if rows and "significance" in rows[0] else "area_m2"
     return sorted(rows, key=lambda r: -float(r[key] or 0))
 

@@ -221,12 +221,8 @@ def attach(run_dir: Path, reviews: ReviewSet) -> dict[int, Review]:
 def load_region_rows(run_dir: Path) -> list[dict]:
     """Rows of ``changes.csv`` (numbers as floats, id as int), without the review fields (the
     review file is their source: :func:`reviewed_regions` attaches it)."""
-    path = RunFolder(run_dir).changes_csv
-    if not path.exists():
-        return []
-    with open(path, newline="") as fh:
-        return [{k: (float(v) if k != "id" else int(v)) for k, v in r.items() if k not in REVIEW_FIELDS}
-                for r in csv.DictReader(fh)]
+    return [{k: (float(v) if k != "id" else int(v)) for k, v in r.items() if k not in REVIEW_FIELDS}
+            for r in RunFolder(run_dir).region_rows()]
 
 
 def region_row(geometry: dict, rid: int, run_dir: Path) -> dict:
