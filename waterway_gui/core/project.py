@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .atomic import write_text_atomic
+from .change import METHODS as CHANGE_METHODS
 from .change import ChangeOptions
 from .errors import WaterwayError
 from .refine import DATUMS, METHODS
@@ -108,8 +109,6 @@ def load_project(path: str | Path) -> Project:
 def _validate(proj: Project, path: Path) -> None:
     """The choices a project makes must be ones the core offers (tables checked up front, so a
     hand-edited file fails on open, naming itself, not in the middle of a run)."""
-    from .change.methods import METHODS as CHANGE_METHODS
-
     for key, value, allowed in (("refine", proj.refine, METHODS), ("datum", proj.datum, DATUMS),
                                 ("change_method", proj.change_method, tuple(CHANGE_METHODS))):
         if value not in allowed:

@@ -7,6 +7,7 @@ paths and for run.json instead of joining strings, so a renamed output changes i
 from __future__ import annotations
 
 import contextlib
+import csv
 import json
 import os
 import sys
@@ -219,8 +220,6 @@ class RunFolder:
     def region_rows(self) -> list[dict[str, str]]:
         """The rows of ``changes.csv`` as written (text values); empty when there is none. The
         one reader of the region list: the report sorts it, the review converts its numbers."""
-        import csv
-
         if not self.changes_csv.exists():
             return []
         with open(self.changes_csv, newline="") as fh:

@@ -30,9 +30,9 @@ class ThresholdController(QObject):
     def recolour(self, t: float) -> None:
         """The colour table and legend for threshold ``t``."""
         view = self.w.map
-        lut = view.threshold_lut(t, self._class_bounds())
-        view.set_lut(lut)
         b = self._class_bounds()
+        lut = view.threshold_lut(t, b)
+        view.set_lut(lut)
         self.w.change.set_legend(lut, t, max(b[-1] if b else t + 60, t + 1))
 
     def moved(self, t: float) -> None:
