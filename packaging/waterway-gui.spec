@@ -17,6 +17,8 @@ ICONS = ROOT / "resources" / "icons"
 hiddenimports = collect_submodules("rasterio") + [
     "waterway_gui.core.ortho.overviews",
     "waterway_gui.core.ortho.jobs",
+    "waterway_gui.core.ortho.compose",   # worker-process tasks (imported by name in the workers)
+    "waterway_gui.core.change.tasks",
     "pyproj.database",
     "reportlab.pdfbase._fontdata",
     "reportlab.graphics.barcode.common",

@@ -14,6 +14,7 @@ from .cli_args import (
     nonnegative_float,
     nonnegative_int,
     positive_float,
+    positive_int,
     probability_arg,
     threshold_arg,
     weights_arg,
@@ -66,7 +67,8 @@ def cmd_ortho(args: argparse.Namespace) -> int:
     survey, poses, ground = _survey_and_ground(args)
     out = Path(args.out)
     res = survey_mosaic(survey, poses, ground, out, MosaicOptions(gsd=args.gsd, balance=not args.no_balance),
-                        progress=_progress(), footprints=out.with_suffix(".footprints.geojson"))
+                        progress=_progress(), footprints=out.with_suffix(".footprints.geojson"),
+                        compute=_compute(args))
     g = res.grid
     print(f"{out}: {g.width}x{g.height} px, GSD {g.gsd:.3f} m, EPSG:{g.epsg}, {len(res.frames_used)} frames, "
           f"{res.timings['total']:.1f} s")
@@ -156,7 +158,7 @@ def _add_detect_options(s):
 def cmd_detect(args: argparse.Namespace) -> int:
     from .core.actions import detect
 
-    res = detect(args.before, args.after, args.out, _change_options(args), _progress())
+    res = detect(args.before, args.after, args.out, _change_options(args), _progress(), _compute(args))
     print(f"threshold {res.threshold:.2f} ({res.threshold_method}), {len(res.regions)} regions, "
           f"{res.changed_area_m2:.1f} m2 changed of {res.common_area_m2:.0f} m2, co-registration shift "
           f"{res.coreg_shift_px[0]:+.2f},{res.coreg_shift_px[1]:+.2f} px (residual {res.coreg_residual_px}) -> {args.out}")
@@ -171,7 +173,8 @@ def _run_config(args, before, after):
                      before_pos=getattr(args, "before_pos", None), after_pos=getattr(args, "after_pos", None),
                      camera=getattr(args, "camera", None),
                      change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs),
-                     resume=not getattr(args, "force", False))
+                     resume=not getattr(args, "force", False), scheduler=getattr(args, "scheduler", None),
+                     workers=getattr(args, "workers", None))
 
 
 def _print_run(doc: dict, out) -> None:
@@ -267,6 +270,21 @@ def cmd_refine(args: argparse.Namespace) -> int:
     return 0
 
 
+def add_compute_options(s: argparse.ArgumentParser) -> None:
+    """Where the per-frame and per-tile tasks run (local worker processes, or a Dask cluster)."""
+    s.add_argument("--workers", type=positive_int,
+                   help="local worker processes (default: one per core; 1: all in this process)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="a Dask distributed scheduler (tcp://host:8786) to run the tasks on; its workers "
+                        "must see the surveys and the run folder under the same paths")
+
+
+def _compute(args: argparse.Namespace):
+    from .core.compute import Compute
+
+    return Compute(getattr(args, "scheduler", None), getattr(args, "workers", None))
+
+
 def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     """Register the processing-step sub-commands."""
     s = sub.add_parser("refine", help="refine the POS of a survey from tie points (EKF, BA)")
@@ -294,6 +312,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
             s.add_argument("--out", required=True)
             s.add_argument("--gsd", type=positive_float, help="output ground sampling distance (m)")
             s.add_argument("--no-balance", action="store_true", help="no exposure balancing")
+            add_compute_options(s)
         else:
             s.add_argument("--json", action="store_true")
         s.set_defaults(func=func)
@@ -302,6 +321,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("after")
     s.add_argument("--out", required=True)
     _add_detect_options(s)
+    add_compute_options(s)
     s.set_defaults(func=cmd_detect)
     for name, func, hlp in (("run", cmd_run, "the whole pipeline on two surveys"),
                             ("demo", cmd_demo, "simulate the built-in survey pair and run the pipeline")):
@@ -329,6 +349,7 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         s.add_argument("--force", action="store_true",
                        help="rerun every step (by default a step already done with the same inputs is reused)")
         _add_detect_options(s)
+        add_compute_options(s)
         s.set_defaults(func=func)
 
 

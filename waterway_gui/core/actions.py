@@ -7,16 +7,18 @@ from __future__ import annotations
 from pathlib import Path
 
 from .change import ChangeOptions, ChangeResult, apply_threshold, detect_changes
+from .compute import Compute
 from .deliver.exports import finalize_change_outputs, refresh_change_outputs
 from .progress import Progress
 
 
 def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
-           options: ChangeOptions | None = None, progress: Progress | None = None) -> ChangeResult:
-    """Change detection of two DOMs into ``outdir``, its rasters as COGs and the review fields
-    of the region list written."""
+           options: ChangeOptions | None = None, progress: Progress | None = None,
+           compute: Compute | None = None) -> ChangeResult:
+    """Change detection of two DOMs into ``outdir`` (its window tasks where ``compute`` says), its
+    rasters as COGs and the review fields of the region list written."""
     progress = progress or Progress()
-    res = detect_changes(before_path, after_path, outdir, options, progress)
+    res = detect_changes(before_path, after_path, outdir, options, progress, compute)
     finalize_change_outputs(outdir, progress)
     return res
 

@@ -17,6 +17,7 @@ from shapely.ops import unary_union
 from .actions import detect
 from .atomic import write_text_atomic
 from .change import ChangeOptions
+from .compute import Compute
 from .errors import InputError, RefinementError
 from .georef.blocks import make_ground
 from .georef.footprint import default_gsd, footprint
@@ -53,6 +54,14 @@ class RunConfig:
     resume: bool = True
     title: str | None = None
     crs_epsg: int | None = None
+    scheduler: str | None = None    # Dask scheduler address for the per-tile tasks (compute.Compute)
+    workers: int | None = None      # local worker processes (None: one per core)
+
+    @property
+    def compute(self) -> Compute:
+        """Where the run's per-frame and per-tile tasks run (not part of any step's inputs: a
+        step done on a cluster is reused by a local run and the other way round)."""
+        return Compute(self.scheduler, self.workers)
 
 
 STEPS = ("refine", "dom", "detect", "report")
@@ -187,7 +196,7 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
         res = survey_mosaic(s, poses, ground, run.dom(name), MosaicOptions(gsd=gsd), grid=grid,
                             include=include,
                             progress=progress.for_step(f"DOM {name}"),
-                            footprints=run.footprints(name))
+                            footprints=run.footprints(name), compute=cfg.compute)
         timings[f"dom_{name}"] = time.perf_counter() - t0
         vig[name] = res.vignetting
     return _finish(out, cfg, "dom", {"gsd": gsd, "grid": asdict(grid), "crs_epsg": sb.crs.epsg,
@@ -201,8 +210,8 @@ def step_detect(cfg: RunConfig, progress: Progress) -> dict:
     out = Path(cfg.out)
     t0 = time.perf_counter()
     run = RunFolder(out)
-    res = detect(run.dom("before"), run.dom("after"), out, cfg.change,
-                         progress.for_step("detect"))
+    res = detect(run.dom("before"), run.dom("after"), out, cfg.change, progress.for_step("detect"),
+                 cfg.compute)
     figures = {"change_method": res.method, "change_unit": res.unit, "irmad": res.irmad,
                "threshold": res.threshold, "threshold_method": res.threshold_method,
                "grow_threshold": res.grow_threshold,

@@ -5,6 +5,7 @@ have their own controllers (:mod:`.review_controller`, :mod:`.threshold`)."""
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -169,6 +170,7 @@ class MainWindow(QMainWindow):
         p.addSeparator()
         self.act_crs = self._action(p, self.tr("Output C&RS..."), self.choose_crs)
         self._action(p, self.tr("Reviewer &name…"), self.review.set_reviewer)
+        self._action(p, self.tr("Processing c&luster…"), self.choose_scheduler)
         v = mb.addMenu(self.tr("&View"))
         for dock in self.docks.values():
             v.addAction(dock.toggleViewAction())
@@ -268,7 +270,29 @@ class MainWindow(QMainWindow):
         """The run the project asks for (a single flight when it has no after survey)."""
         if not self.project.before:
             raise ValueError(self.tr("Start a new inspection or add the before survey first (File menu)."))
-        return run_config_for(self.project)
+        cfg = run_config_for(self.project)
+        return replace(cfg, scheduler=self.scheduler())
+
+    def scheduler(self) -> str | None:
+        """The Dask scheduler the runs use (Process → Processing cluster), None: this computer."""
+        return str(self.settings.value("scheduler") or "").strip() or None
+
+    def choose_scheduler(self, _checked: bool = False, address: str | None = None) -> None:
+        """Process → Processing cluster: a Dask scheduler address for the per-tile work of the
+        next runs (stored with QSettings); empty runs it on this computer's cores."""
+        if address is None:
+            from PySide6.QtWidgets import QInputDialog
+
+            address, ok = QInputDialog.getText(
+                self, self.tr("Processing cluster"),
+                self.tr("Dask scheduler address (tcp://host:8786); its workers must see the surveys and "
+                        "the run folder under the same paths. Empty: this computer's cores."),
+                text=self.scheduler() or "")
+            if not ok:
+                return
+        self.settings.setValue("scheduler", address.strip())
+        where = address.strip() or self.tr("this computer")
+        self.log.log(self.tr("Processing on: {0}").format(where))
 
     def crs_choices(self) -> list[tuple[int | None, str]]:
         """Output CRS offered (the core's list): UTM (automatic), CGCS2000 geographic, the

@@ -74,75 +74,160 @@ def residual_misregistration(before, after_vrt, samples: int = 64, block: int = 
     return float(np.median(shifts)) if shifts else None
 
 
-def shift_field(before, after_vrt, block: int, max_shift: float = 8.0) -> np.ndarray:
-    """Local misregistration field (gh, gw, 2) in pixels, one phase-correlation shift per block,
-    outliers against the neighbourhood removed and holes (water, no texture) filled."""
-    gh, gw = max(before.height // block, 1), max(before.width // block, 1)
-    field = np.full((gh, gw, 2), np.nan)
+def field_windows(height: int, width: int, block: int) -> list[tuple[int, int, int, int]]:
+    """The windows (col, row, w, h) the local shift field is measured in, whole blocks each."""
+    gh, gw = max(height // block, 1), max(width // block, 1)
     step = max(1, 1024 // block) * block
-    for r0 in range(0, gh * block, step):
-        for c0 in range(0, gw * block, step):
-            win = Window(c0, r0, min(step, gw * block - c0), min(step, gh * block - r0))
-            b = before.read(window=win).mean(axis=0)
-            a = after_vrt.read(colour_bands(after_vrt), window=win).mean(axis=0)
-            valid = (before.read_masks(1, window=win) > 0) & (after_vrt.read_masks(1, window=win) > 0)
-            for x, y, dx, dy, _ in block_shifts(b, a, valid, block=block, min_response=0.15, min_texture=4.0):
-                if np.hypot(dx, dy) <= max_shift:
-                    field[int((r0 + y) // block), int((c0 + x) // block)] = (dx, dy)
+    return [(c0, r0, min(step, gw * block - c0), min(step, gh * block - r0))
+            for r0 in range(0, gh * block, step) for c0 in range(0, gw * block, step)]
+
+
+def assemble_field(height: int, width: int, block: int, windows, shifts) -> np.ndarray:
+    """Local misregistration field (gh, gw, 2) in pixels from the (x, y, dx, dy) shifts found in
+    each window, outliers against the neighbourhood removed and holes (water, no texture) filled."""
+    gh, gw = max(height // block, 1), max(width // block, 1)
+    field = np.full((gh, gw, 2), np.nan)
+    for (c0, r0, _, _), found in zip(windows, shifts):
+        for x, y, dx, dy in found:
+            field[int((r0 + y) // block), int((c0 + x) // block)] = (dx, dy)
     return _clean_field(field)
 
 
-def _clean_field(field: np.ndarray) -> np.ndarray:
-    from scipy.ndimage import generic_filter
+def _neighbourhood(a: np.ndarray) -> np.ndarray:
+    """The 3 x 3 neighbourhood of every cell as a (9, h, w) stack, edges repeated."""
+    p = np.pad(a, 1, mode="edge")
+    h, w = a.shape
+    return np.stack([p[i:i + h, j:j + w] for i in range(3) for j in range(3)])
 
+
+def _clean_field(field: np.ndarray) -> np.ndarray:
     known = np.isfinite(field[..., 0])
     if known.sum() == 0:
         return np.zeros_like(field)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN neighbourhoods are expected
-        return _clean_field_inner(field, generic_filter)
-
-
-def _clean_field_inner(field: np.ndarray, generic_filter) -> np.ndarray:
-    for k in range(2):
-        med = generic_filter(field[..., k], np.nanmedian, size=3, mode="nearest")
-        bad = np.isfinite(field[..., k]) & (np.abs(field[..., k] - med) > 0.75)
-        field[bad] = np.nan
-    known = np.isfinite(field[..., 0])
-    # Fill holes by repeated neighbourhood means, then smooth lightly.
-    for _ in range(max(field.shape[:2])):
-        if known.all():
-            break
         for k in range(2):
-            fill = generic_filter(field[..., k], np.nanmean, size=3, mode="nearest")
-            field[~known, k] = fill[~known]
+            med = np.nanmedian(_neighbourhood(field[..., k]), axis=0)
+            bad = np.isfinite(field[..., k]) & (np.abs(field[..., k] - med) > 0.75)
+            field[bad] = np.nan
         known = np.isfinite(field[..., 0])
+        # Fill holes by repeated neighbourhood means, then smooth lightly.
+        for _ in range(max(field.shape[:2])):
+            if known.all():
+                break
+            for k in range(2):
+                fill = np.nanmean(_neighbourhood(field[..., k]), axis=0)
+                field[~known, k] = fill[~known]
+            known = np.isfinite(field[..., 0])
     field = np.nan_to_num(field)
     for k in range(2):
         field[..., k] = cv2.blur(field[..., k].astype(np.float32), (3, 3), borderType=cv2.BORDER_REPLICATE)
     return field
 
 
+def _field_at(component: np.ndarray, fy: np.ndarray, fx: np.ndarray) -> np.ndarray:
+    """Bilinear value of a field component at rows ``fy`` x columns ``fx`` (1-D, in field cells),
+    clamped at the edges: separable, so a window costs four gathers instead of a per-pixel
+    interpolation."""
+    gh, gw = component.shape
+    fy, fx = np.clip(fy, 0, gh - 1), np.clip(fx, 0, gw - 1)
+    i0 = np.minimum(np.floor(fy).astype(int), max(gh - 2, 0))
+    j0 = np.minimum(np.floor(fx).astype(int), max(gw - 2, 0))
+    i1, j1 = np.minimum(i0 + 1, gh - 1), np.minimum(j0 + 1, gw - 1)
+    ty, tx = (fy - i0).astype(np.float32)[:, None], (fx - j0).astype(np.float32)[None, :]
+    c = component.astype(np.float32)
+    top = c[i0][:, j0] * (1 - tx) + c[i0][:, j1] * tx
+    bottom = c[i1][:, j0] * (1 - tx) + c[i1][:, j1] * tx
+    return top * (1 - ty) + bottom * ty
+
+
+class AffineView:
+    """The after DOM seen on the before DOM's grid when both share a CRS: an affine map from
+    before-grid pixels to after pixels (the georeferencing correction included), sampled with
+    one bilinear remap from a window read of the after file. Offers what this package reads of a
+    ``WarpedVRT(add_alpha=True)`` (colour bands then an alpha band; ``read``, ``read_masks``),
+    at a fraction of the GDAL warper's cost, and with the local shift field folded into the same
+    remap (one resampling of the after DOM instead of two)."""
+
+    def __init__(self, src, dst_transform, width: int, height: int, src_transform=None) -> None:
+        self.src, self.width, self.height = src, width, height
+        self.A = ~(src_transform or src.transform) * dst_transform
+        self.count = src.count + 1
+        self.dtypes = tuple(src.dtypes) + ("uint8",)
+
+    def sample(self, win: Window, dx: np.ndarray | None = None,
+               dy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Colour bands (float32) and validity of the before-grid cells of ``win``, each shifted
+        by (dx, dy) before-grid pixels when given."""
+        h, w = int(win.height), int(win.width)
+        x = (np.arange(w, dtype=np.float64) + win.col_off + 0.5)[None, :]
+        y = (np.arange(h, dtype=np.float64) + win.row_off + 0.5)[:, None]
+        if dx is not None:
+            x, y = x + dx, y + dy
+        A = self.A
+        u = A.a * x + A.b * y + A.c - 0.5
+        v = A.d * x + A.e * y + A.f - 0.5
+        u, v = np.broadcast_to(u, (h, w)), np.broadcast_to(v, (h, w))
+        c0, r0 = max(int(np.floor(u.min())) - 1, 0), max(int(np.floor(v.min())) - 1, 0)
+        c1 = min(int(np.ceil(u.max())) + 2, self.src.width)
+        r1 = min(int(np.ceil(v.max())) + 2, self.src.height)
+        n = self.count - 1
+        if c1 <= c0 or r1 <= r0:
+            return np.zeros((n, h, w), np.float32), np.zeros((h, w), bool)
+        box = Window(c0, r0, c1 - c0, r1 - r0)
+        bands = self.src.read(window=box).astype(np.float32)
+        mask = (self.src.read_masks(1, window=box) > 0).astype(np.uint8)
+        mx, my = (u - c0).astype(np.float32), (v - r0).astype(np.float32)
+        out = np.stack([cv2.remap(b, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for b in bands])
+        ok = cv2.remap(mask, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0
+        ok &= (u >= -0.5) & (v >= -0.5) & (u <= self.src.width - 0.5) & (v <= self.src.height - 0.5)
+        return out, ok
+
+    def read(self, indexes=None, window: Window | None = None) -> np.ndarray:
+        bands, _ = self.sample(window or Window(0, 0, self.width, self.height))
+        return bands if indexes is None or isinstance(indexes, (list, tuple)) else bands[int(indexes) - 1]
+
+    def read_masks(self, index: int = 1, window: Window | None = None) -> np.ndarray:
+        _, ok = self.sample(window or Window(0, 0, self.width, self.height))
+        return ok.astype(np.uint8) * 255
+
+    def close(self) -> None:
+        """Nothing of its own to close (the after dataset is the caller's)."""
+
+
+def after_on_grid(aft, vrt_args: dict):
+    """The after DOM on the before grid: an :class:`AffineView` when both DOMs share a CRS, else
+    GDAL's warper (a reprojection). Close it after use."""
+    from rasterio.vrt import WarpedVRT
+
+    if aft.crs == vrt_args["crs"]:
+        return AffineView(aft, vrt_args["transform"], vrt_args["width"], vrt_args["height"],
+                          vrt_args.get("src_transform"))
+    return WarpedVRT(aft, **vrt_args)
+
+
 def read_warped(vrt, win: Window, field: np.ndarray | None, block: int, halo: int = 16):
     """After-DOM bands and validity for a window, resampled through the local shift field."""
+    if isinstance(vrt, AffineView):
+        if field is None:
+            return vrt.sample(win)
+        rows = np.arange(win.row_off, win.row_off + win.height, dtype=np.float64)
+        cols = np.arange(win.col_off, win.col_off + win.width, dtype=np.float64)
+        fy, fx = (rows + 0.5) / block - 0.5, (cols + 0.5) / block - 0.5
+        return vrt.sample(win, _field_at(field[..., 0], fy, fx), _field_at(field[..., 1], fy, fx))
     if field is None:
         return vrt.read(colour_bands(vrt), window=win).astype(np.float32), vrt.read_masks(1, window=win) > 0
-    from scipy.ndimage import map_coordinates
-
     c0, r0 = max(int(win.col_off) - halo, 0), max(int(win.row_off) - halo, 0)
     c1 = min(int(win.col_off + win.width) + halo, vrt.width)
     r1 = min(int(win.row_off + win.height) + halo, vrt.height)
     big = Window(c0, r0, c1 - c0, r1 - r0)
     bands = vrt.read(colour_bands(vrt), window=big).astype(np.float32)
-    valid = (vrt.read_masks(1, window=big) > 0).astype(np.float32)
-    rows, cols = np.mgrid[win.row_off:win.row_off + win.height, win.col_off:win.col_off + win.width]
+    valid = (vrt.read_masks(1, window=big) > 0).astype(np.uint8)
+    rows = np.arange(win.row_off, win.row_off + win.height, dtype=np.float64)
+    cols = np.arange(win.col_off, win.col_off + win.width, dtype=np.float64)
     fy, fx = (rows + 0.5) / block - 0.5, (cols + 0.5) / block - 0.5
-    dx = map_coordinates(field[..., 0], [fy, fx], order=1, mode="nearest")
-    dy = map_coordinates(field[..., 1], [fy, fx], order=1, mode="nearest")
-    mx = (cols - c0 + dx).astype(np.float32)
-    my = (rows - r0 + dy).astype(np.float32)
+    mx = _field_at(field[..., 0], fy, fx) + (cols - c0).astype(np.float32)[None, :]
+    my = _field_at(field[..., 1], fy, fx) + (rows - r0).astype(np.float32)[:, None]
     out = np.stack([cv2.remap(b, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for b in bands])
-    ok = cv2.remap(valid, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0.5
+    ok = cv2.remap(valid, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0
     return out, ok
-
-

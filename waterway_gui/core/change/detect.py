@@ -5,6 +5,7 @@ threshold, without recomputing D."""
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from rasterio.windows import Window
 from shapely.geometry import mapping, shape
 
 from ..atomic import atomic_path
+from ..compute import Compute, run_tasks
 from ..errors import ChangeDetectionError, WaterwayError
 from ..ortho import cog
 from ..progress import Progress
@@ -25,14 +27,16 @@ from ..survey.geodesy import WorkingCRS
 from . import masks as mk
 from . import regions as rg
 from .coreg import (
+    after_on_grid,
+    assemble_field,
     estimate_coregistration,
-    read_warped,
+    field_windows,
     residual_misregistration,
-    shift_field,
 )
-from .methods import METHODS, IrMad, fit_gains, fit_irmad, fuse_difference
+from .methods import METHODS, IrMad, fit_gains, fit_irmad
 from .options import ChangeOptions, ChangeResult, Region, significance_of
 from .outputs import palette, write_legend, write_regions
+from .tasks import DetectContext, Reader, close_all, difference_window, field_window
 from .thresholds import resolve
 
 WINDOW = 1024
@@ -54,8 +58,10 @@ def check_options(opts: ChangeOptions, bands: int | None = None, where: str | Pa
 
 
 def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str | Path,
-                   options: ChangeOptions | None = None, progress: Progress | None = None) -> ChangeResult:
-    """Run change detection of two DOMs into ``outdir`` (magnitude, mask, colour, polygons, CSV)."""
+                   options: ChangeOptions | None = None, progress: Progress | None = None,
+                   compute: Compute | None = None) -> ChangeResult:
+    """Run change detection of two DOMs into ``outdir`` (magnitude, mask, colour, polygons, CSV);
+    the shift field and the difference are computed window by window where ``compute`` says."""
     opts = options or ChangeOptions()
     progress = progress or Progress()
     check_options(opts)
@@ -82,13 +88,20 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
             centre = bef.transform @ (bef.width / 2, bef.height / 2)
             moved = corr @ centre
             shift = np.array([(centre[0] - moved[0]) / gsd, (moved[1] - centre[1]) / gsd])
-        with WarpedVRT(aft, **vrt_args) as vrt:
-            field = None
+        ctx = DetectContext(str(before_path), str(after_path), vrt_args, opts)
+        vrt = after_on_grid(aft, vrt_args)
+        try:
             if opts.coregister and opts.local_coregister:
                 progress.update(0.08, "local co-registration")
-                field = shift_field(bef, vrt, opts.field_block)
-            resid = residual_misregistration(bef, vrt, field=field, block=opts.field_block)
-            res = _detect(bef, vrt, outdir, opts, progress, gsd, before_path, field)
+                wins = field_windows(bef.height, bef.width, opts.field_block)
+                shifts = list(run_tasks(compute, field_window, ctx, [(w, opts.field_block, 8.0) for w in wins],
+                                        progress))
+                ctx = replace(ctx, field=assemble_field(bef.height, bef.width, opts.field_block, wins, shifts))
+            resid = residual_misregistration(bef, vrt, field=ctx.field, block=opts.field_block)
+            res = _detect(bef, vrt, outdir, ctx, progress, gsd, before_path, compute)
+        finally:
+            vrt.close()
+            close_all()
     res.coreg_shift_px = (float(shift[0]), float(shift[1]))
     res.coreg_residual_px = resid
     return res
@@ -111,41 +124,11 @@ def _windows(ds):
             yield Window(c, r, min(WINDOW, ds.width - c), min(WINDOW, ds.height - r))
 
 
-class _Reader:
-    """Both epochs of a window as the method sees them: after DOM resampled through the local
-    shift field, both low-passed, with their validity and the state bits."""
-
-    def __init__(self, bef, vrt, field, opts: ChangeOptions, keep) -> None:
-        self.bef, self.vrt, self.field, self.opts, self.keep = bef, vrt, field, opts, keep
-
-    def read(self, win: Window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Before and after bands (smoothed) and the state bits; the after DOM as resampled onto
-        the before grid, unsmoothed, and its validity stay in ``last_after``."""
-        opts = self.opts
-        b = self.bef.read(window=win).astype(np.float32)
-        a, va = read_warped(self.vrt, win, self.field, opts.field_block)
-        self.last_after = (a, va)
-        valid = (self.bef.read_masks(1, window=win) > 0) & va & self.keep(win)
-        st = valid.astype(np.uint8) * mk.STATE_VALID
-        if opts.auto_water:
-            water = mk.smooth_surface(b, opts.water_texture) & mk.smooth_surface(a, opts.water_texture)
-            st |= water.astype(np.uint8) * mk.STATE_WATER
-        if opts.smooth_sigma_px > 0:
-            b = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in b])
-            a = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in a])
-        # Only the bits an option excludes are computed (nothing else reads them).
-        if b.shape[0] >= 3 and opts.ignore_shadows:
-            st |= mk.shadow_only(b, a).astype(np.uint8) * mk.STATE_SHADOW
-        if b.shape[0] >= 3 and opts.ignore_vegetation:
-            st |= mk.vegetation_both(b, a).astype(np.uint8) * mk.STATE_VEGETATION
-        return b, a, st
-
-
 def _exclude_bits(opts: ChangeOptions) -> int:
     return (mk.STATE_SHADOW if opts.ignore_shadows else 0) | (mk.STATE_VEGETATION if opts.ignore_vegetation else 0)
 
 
-def _fit_sample(reader: _Reader, wins: list[Window], opts: ChangeOptions) -> tuple[np.ndarray, np.ndarray]:
+def _fit_sample(reader: Reader, wins: list[Window], opts: ChangeOptions) -> tuple[np.ndarray, np.ndarray]:
     """Valid pixels of up to ``FIT_WINDOWS`` windows spread over the DOM, at full resolution and
     smoothed exactly as the difference sees them, at most ``FIT_PIXELS`` in all, for fitting the
     radiometric model."""
@@ -165,10 +148,11 @@ def _fit_sample(reader: _Reader, wins: list[Window], opts: ChangeOptions) -> tup
     return np.concatenate(bs, axis=1), np.concatenate(as_, axis=1)
 
 
-def _detect(bef, vrt, outdir: Path, opts: ChangeOptions, progress: Progress, gsd: float, before_path,
-            field=None) -> ChangeResult:
+def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd: float, before_path,
+            compute: Compute | None) -> ChangeResult:
     names = RunFolder(outdir)
-    reader = _Reader(bef, vrt, field, opts, mk.keep_fn(opts.aoi, opts.water_mask, bef))
+    opts = ctx.opts
+    reader = Reader(bef, vrt, ctx.field, opts, mk.keep_fn(opts.aoi, opts.water_mask, bef))
     wins = list(_windows(bef))
     gains = np.array([[1.0, 0.0]] * bef.count)
     mad: IrMad | None = None
@@ -182,45 +166,43 @@ def _detect(bef, vrt, outdir: Path, opts: ChangeOptions, progress: Progress, gsd
             mad = fit_irmad(sb, sa)
         else:
             gains = fit_gains(sb, sa)
-    g = gains.astype(np.float32)
+    ctx = replace(ctx, gains=gains, mad=mad)
+    # Every raster written here is copied into a COG afterwards: the fastest DEFLATE level will do.
     prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
-                tiled=True, blockxsize=256, blockysize=256, compress="deflate")
+                tiled=True, blockxsize=256, blockysize=256, compress="deflate", zlevel=1)
     state_path = names.root / ".state.tif"
     dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
-    with atomic_path(names.change_magnitude) as tmp_mag, cog.scratch_path(names.after_dom_coreg) as tmp_dom, \
-            rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True):
-        with rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
+    with cog.scratch_path(names.after_dom_coreg) as tmp_dom, ThreadPoolExecutor(1) as bg:
+        with atomic_path(names.change_magnitude) as tmp_mag, rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), \
+                rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
                 rasterio.open(tmp_dom, "w", **{k: v for k, v in dom_prof.items() if v is not None}) as dom:
             mag.update_tags(method=opts.method, unit=UNITS[opts.method])
             mag.set_band_description(1, f"change magnitude D ({opts.method})")
-            for k, win in enumerate(wins):
+            items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
+            for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress)):
                 progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
-                b, a, st = reader.read(win)
-                if mad is not None:
-                    d = np.minimum(mad.magnitude(b, a), 255.0)
-                else:
-                    d = fuse_difference(b, a * g[:, 0, None, None] + g[:, 1, None, None], opts.weights)
-                d[(st & mk.STATE_VALID) == 0] = -1.0
-                mag.write(d.astype(np.float32), 1, window=win)
-                state.write(st, 1, window=win)
-                a_raw, va = reader.last_after
-                dtype = np.dtype(vrt.dtypes[0])
-                if np.issubdtype(dtype, np.integer):
-                    a_raw = np.clip(np.rint(a_raw), np.iinfo(dtype).min, np.iinfo(dtype).max)
-                dom.write(a_raw.astype(dtype), window=win)
-                dom.write_mask((va * 255).astype(np.uint8), window=win)
-        # The after DOM delivered on the before DOM's grid: the co-registration applied once, here.
+                win = Window(*r.window)
+                mag.write(r.d, 1, window=win)
+                state.write(r.state, 1, window=win)
+                dom.write(r.after, window=win)
+                dom.write_mask((r.after_valid * 255).astype(np.uint8), window=win)
+        # The after DOM delivered on the before DOM's grid (the co-registration applied once) is
+        # copied into its COG by a child process while the regions are found here.
         progress.update(0.62, "writing the co-registered after DOM")
-        cog.convert(tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check)
-    try:
-        water_small, factor = (mk.water_overview(state_path, opts.water_min_area_m2, gsd)
-                               if opts.auto_water else (None, 1))
-        with rasterio.open(names.change_magnitude) as mag, rasterio.open(state_path) as state:
-            valid_rows = mk.valid_rows_fn(state, water_small, factor, opts.edge_px, _exclude_bits(opts))
-            res = _regions_and_outputs(outdir, mag, prof, valid_rows, opts, gsd, progress, before_path)
-    finally:
-        state_path.unlink(missing_ok=True)
+        after_cog = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check)
+        try:
+            water_small, factor = (mk.water_overview(state_path, opts.water_min_area_m2, gsd)
+                                   if opts.auto_water else (None, 1))
+            with rasterio.open(names.change_magnitude) as mag, rasterio.open(state_path) as state:
+                valid_rows = mk.valid_rows_fn(state, water_small, factor, opts.edge_px, _exclude_bits(opts))
+                res = _regions_and_outputs(outdir, mag, prof, valid_rows, opts, gsd, progress, before_path)
+        except BaseException:
+            wait([after_cog])   # the scratch copy goes only once its child is done with it
+            raise
+        finally:
+            state_path.unlink(missing_ok=True)
+        after_cog.result()
     res.gains = gains.tolist()
     res.irmad = mad.summary() if mad is not None else None
     return res

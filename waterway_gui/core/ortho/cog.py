@@ -241,9 +241,12 @@ def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
 def finalize_change_rasters(run: RunFolder, check=None) -> list[Path]:
     """Turn the change rasters of a run folder (magnitude D, mask, colour classes) into COGs in
     place, with their descriptions, units, colour table and the mask's attribute table."""
-    done = []
-    for path, spec in change_specs(run).items():
-        done.append(convert(path, path, spec, check))
+    from concurrent.futures import ThreadPoolExecutor
+
+    specs = change_specs(run)
+    # One child process each, at the same time: the overview builders run on one core each.
+    with ThreadPoolExecutor(max(len(specs), 1)) as pool:
+        done = list(pool.map(lambda item: convert(item[0], item[0], item[1], check), specs.items()))
     if run.change_mask.exists():
         write_mask_rat(run.change_mask)
     return done

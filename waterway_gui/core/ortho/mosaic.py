@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import time
-from collections import OrderedDict
-from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -19,6 +17,7 @@ from shapely.geometry import box, mapping
 from shapely.ops import unary_union
 
 from ..atomic import write_text_atomic
+from ..compute import Compute, run_tasks
 from ..errors import MosaicError, SurveyError
 from ..georef.footprint import default_gsd, footprint
 from ..progress import Progress
@@ -26,38 +25,8 @@ from ..survey.camera import Camera
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 from . import cog
-from .rectify import Grid, warp_frame
-
-TILE = 512
-
-
-class FrameCache:
-    """Decoded frames, least recently used first out (bounded memory)."""
-
-    def __init__(self, paths: list[Path], capacity: int = 8, flat: np.ndarray | None = None) -> None:
-        self.paths, self.capacity, self.flat = paths, capacity, flat
-        self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
-        self.decode_s = 0.0
-
-    def get(self, i: int) -> np.ndarray:
-        """RGB uint8 pixels of frame ``i``."""
-        if i in self._cache:
-            self._cache.move_to_end(i)
-            return self._cache[i]
-        t0 = time.perf_counter()
-        img = cv2.imread(str(self.paths[i]), cv2.IMREAD_COLOR)
-        if img is None:
-            raise SurveyError("cannot decode image", self.paths[i])
-        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
-        if self.flat is not None:
-            if self.flat.shape != img.shape[:2]:
-                raise SurveyError(f"image size {img.shape[1]}x{img.shape[0]} differs from the survey's", self.paths[i])
-            img = np.clip(img.astype(np.float32) * self.flat[..., None] + 0.5, 0, 255).astype(np.uint8)
-        self.decode_s += time.perf_counter() - t0
-        self._cache[i] = img
-        while len(self._cache) > self.capacity:
-            self._cache.popitem(last=False)
-        return img
+from .compose import BLOCK_TILES, TILE, MosaicContext, coarse_frame, compose_block
+from .rectify import Grid
 
 
 @dataclass
@@ -72,8 +41,7 @@ class MosaicOptions:
     compression: str = "deflate"      # "deflate" (lossless) or "jpeg" (YCbCr, lossy, ~8x smaller)
     jpeg_quality: int = 90
     acquisition: str | None = None    # ISO time / interval; default: from the frames' EXIF
-    cache_frames: int = 8
-    workers: int = 2
+    block_tiles: int = BLOCK_TILES    # a task composes block_tiles x block_tiles tiles of 512 px
 
 
 @dataclass
@@ -90,9 +58,9 @@ class MosaicResult:
 
 
 def estimate_vignetting(paths: list[Path], frames: list[int], camera: Camera,
-                       size: int = 96) -> tuple[np.ndarray, tuple[float, float]] | None:
-    """Radial fall-off V(r) = 1 + a r^2 + b r^4 from the median of many frames (content averages
-    out); returns the full-size correction 1/V and (a, b), or None if not measurable."""
+                        size: int = 96) -> tuple[float, float] | None:
+    """Radial fall-off V(r) = exp(a r^2 + b r^4) from the median of many frames (content averages
+    out); returns (a, b), or None if not measurable (:func:`.compose.flat_field` corrects it)."""
     if len(frames) < 8:
         return None
     thumbs = []
@@ -115,23 +83,22 @@ def estimate_vignetting(paths: list[Path], frames: list[int], camera: Camera,
     vig = np.exp(a * r2 + b * r2 * r2)
     if not np.isfinite(vig).all() or vig.min() > 0.97 or vig.min() < 0.3:
         return None
-    V, U = np.mgrid[0:camera.height, 0:camera.width].astype(np.float32)
-    R2 = ((U - camera.cx) ** 2 + (V - camera.cy) ** 2) / (0.5 * np.hypot(camera.width, camera.height)) ** 2
-    return np.exp(-(a * R2 + b * R2 * R2)).astype(np.float32), (a, b)
+    return a, b
 
 
-def _coarse_gains(cache: FrameCache, poses: list[Pose], camera: Camera, ground, grid: Grid,
-                  frames: list[int], progress: Progress) -> np.ndarray:
-    """Per-frame, per-band gains that equalise brightness in the overlaps (log least squares)."""
+def _coarse_gains(ctx: MosaicContext, frames: list[int], compute: Compute | None,
+                  progress: Progress) -> np.ndarray:
+    """Per-frame, per-band gains that equalise brightness in the overlaps (log least squares),
+    from the frames warped onto a 2 m grid (each decoded at reduced size, as a task)."""
+    grid = ctx.grid
     factor = max(int(round(2.0 / grid.gsd)), 1)
     coarse = Grid(grid.epsg, grid.xmin, grid.ymax, grid.gsd * factor,
                   int(np.ceil(grid.width / factor)), int(np.ceil(grid.height / factor)))
     warped = {}
-    for k, i in enumerate(frames):
+    for k, (i, pix, valid) in enumerate(run_tasks(compute, coarse_frame, ctx, [(i, coarse) for i in frames],
+                                                  progress)):
         progress.update(0.1 * k / len(frames), "balancing exposure")
-        img = cv2.resize(cache.get(i), None, fx=1 / factor, fy=1 / factor, interpolation=cv2.INTER_AREA)
-        small = camera.scaled(img.shape[1], img.shape[0])
-        warped[i] = warp_frame(img, poses[i], small, ground, coarse, (0, 0, coarse.width, coarse.height))
+        warped[i] = (pix, valid)
     idx = {f: k for k, f in enumerate(frames)}
     rows, rhs = [], []
     for a in frames:
@@ -149,56 +116,44 @@ def _coarse_gains(cache: FrameCache, poses: list[Pose], camera: Camera, ground, 
             rhs.append((np.log(mb + 1) - np.log(ma + 1)) * np.sqrt(both.sum()))
     bands = warped[frames[0]][0].shape[2]
     if not rows:
-        return np.ones((len(poses), bands))
+        return np.ones((len(ctx.poses), bands))
     A = np.array(rows)
     lam = 0.05 * np.sqrt(np.mean(np.sum(A * A, axis=1)))
     A = np.vstack([A, lam * np.eye(len(frames))])
     B = np.vstack([np.array(rhs), np.zeros((len(frames), bands))])
     logg = np.linalg.lstsq(A, B, rcond=None)[0]
-    gains = np.ones((len(poses), bands))
+    gains = np.ones((len(ctx.poses), bands))
     gains[frames] = np.exp(logg)
     return gains
 
 
-def _compose_tile(window, frames_in, cache, poses, camera, ground, grid, gains, feather_m, timings):
-    """Blend the frames covering one window: most-nadir wins, linear feather across seams."""
-    col0, row0, w, h = window
-    e, n = grid.cell_centres(col0, row0, w, h)
-    warped, dists = [], []
-    for i in frames_in:
-        img = cache.get(i)
-        t0 = time.perf_counter()
-        pix, valid = warp_frame(img, poses[i], camera, ground, grid, window)
-        timings["warp"] += time.perf_counter() - t0
-        d = np.hypot(e - poses[i].C[0], n - poses[i].C[1])
-        warped.append((i, pix, valid))
-        dists.append(np.where(valid, d, np.inf))
-    t0 = time.perf_counter()
-    if not warped:
-        return np.zeros((h, w, 3), np.uint8), np.zeros((h, w), bool)
-    dmin = np.min(np.stack(dists), axis=0)
-    acc = np.zeros((h, w, warped[0][1].shape[2]), np.float32)
-    wsum = np.zeros((h, w), np.float32)
-    for (i, pix, valid), d in zip(warped, dists):
-        wgt = np.zeros((h, w), np.float32)
-        wgt[valid] = np.clip(1.0 - (d[valid] - dmin[valid]) / feather_m, 0.0, 1.0)
-        acc += pix * (wgt[..., None] * gains[i].astype(np.float32))
-        wsum += wgt
-    covered = wsum > 0
-    out = np.zeros_like(acc)
-    out[covered] = acc[covered] / wsum[covered, None]
-    timings["blend"] += time.perf_counter() - t0
-    return np.clip(out + 0.5, 0, 255).astype(np.uint8), covered
+def _blocks(grid: Grid, frames: list[int], fps: dict, block_tiles: int = BLOCK_TILES) -> list:
+    """The output in blocks of tiles, each tile with the frames whose footprint meets it."""
+    span = TILE * block_tiles
+    out = []
+    for r0 in range(0, grid.height, span):
+        for c0 in range(0, grid.width, span):
+            bw, bh = min(span, grid.width - c0), min(span, grid.height - r0)
+            tiles = []
+            for r in range(r0, r0 + bh, TILE):
+                for c in range(c0, c0 + bw, TILE):
+                    tile = (c, r, min(TILE, grid.width - c), min(TILE, grid.height - r))
+                    tb = grid.transform @ (c, r + tile[3]), grid.transform @ (c + tile[2], r)
+                    tbox = box(tb[0][0], tb[0][1], tb[1][0], tb[1][1])
+                    tiles.append((tile, [i for i in frames if fps[i].intersects(tbox)]))
+            out.append(((c0, r0, bw, bh), tiles))
+    return out
 
 
 def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, ground, epsg: int,
                  out_path: str | Path, options: MosaicOptions | None = None, grid: Grid | None = None,
                  include: list[int] | None = None, progress: Progress | None = None,
-                 executor: Executor | None = None, footprints_path: str | Path | None = None) -> MosaicResult:
+                 compute: Compute | None = None, footprints_path: str | Path | None = None) -> MosaicResult:
     """Orthorectify and mosaic frames into a Cloud-Optimized GeoTIFF with mask and overviews.
 
     ``grid`` fixes the output grid (e.g. shared by two epochs); otherwise it covers all
-    footprints at ``options.gsd``. The file is written to a temporary name and renamed.
+    footprints at ``options.gsd``. The blocks are composed where ``compute`` says (default: local
+    worker processes) and written here, to a temporary name renamed when complete.
     """
     opts = options or MosaicOptions()
     if opts.compression not in cog.COMPRESSIONS:
@@ -221,74 +176,55 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         raise MosaicError(f"mosaic grid too large ({grid.width}x{grid.height} cells)")
     t0 = time.perf_counter()
     vig = estimate_vignetting(image_paths, frames, camera) if opts.devignette else None
-    flat = vig[0] if vig else None
     timings["vignetting"] = time.perf_counter() - t0
-    cache = FrameCache(image_paths, opts.cache_frames, flat)
+    ctx = MosaicContext(list(image_paths), list(poses), camera, ground, grid, vig,
+                        feather_m=opts.feather_px * grid.gsd)
     t0 = time.perf_counter()
-    gains = (_coarse_gains(cache, poses, camera, ground, grid, frames, progress.for_step(progress.step))
-             if opts.balance and len(frames) > 1 else np.ones((len(poses), 3)))
+    ctx.gains = (_coarse_gains(ctx, frames, compute, progress.for_step(progress.step))
+                 if opts.balance and len(frames) > 1 else np.ones((len(poses), 3)))
     timings["balance"] = time.perf_counter() - t0
     levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
-    tiles = [(c, r, min(TILE, grid.width - c), min(TILE, grid.height - r))
-             for r in range(0, grid.height, TILE) for c in range(0, grid.width, TILE)]
+    blocks = _blocks(grid, frames, fps, max(int(opts.block_tiles), 1))
+    ntiles = sum(len(b[1]) for b in blocks)
     out_path = Path(out_path)
-    feather_m = opts.feather_px * grid.gsd
-    own_pool = executor is None
-    pool = executor or ThreadPoolExecutor(max_workers=opts.workers)
-    caches = {}
-
-    def job(tile):
-        import threading
-
-        key = threading.get_ident()
-        local = caches.setdefault(key, FrameCache(image_paths, opts.cache_frames, flat))
-        tb = grid.transform @ (tile[0], tile[1] + tile[3]), grid.transform @ (tile[0] + tile[2], tile[1])
-        tbox = box(tb[0][0], tb[0][1], tb[1][0], tb[1][1])
-        inside = [i for i in frames if fps[i].intersects(tbox)]
-        t = {"warp": 0.0, "blend": 0.0}
-        rgb, covered = _compose_tile(tile, inside, local, poses, camera, ground, grid, gains, feather_m, t)
-        return tile, rgb, covered, t
-
-    try:
-        spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
-                            opts.acquisition or _acquisition([image_paths[i] for i in frames]))
-        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), cog.scratch_path(out_path) as tmp:
-            # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
-            # fastest) unless that would take more than 0.5 GB of scratch disk.
-            squeeze = dict(compress="deflate", zlevel=1, predictor=2) if grid.width * grid.height > 170e6 else {}
-            profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
-                           crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
-                           blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)
-            with rasterio.open(tmp, "w", **profile) as dst:
-                cog.apply_metadata(dst, spec)
-                batch = max(2 * opts.workers, 2)
-                for b0 in range(0, len(tiles), batch):
-                    progress.update(0.1 + 0.8 * b0 / len(tiles), f"tile {b0 + 1}/{len(tiles)}")
-                    for tile, rgb, covered, t in pool.map(job, tiles[b0:b0 + batch]):
-                        timings["warp"] += t["warp"]
-                        timings["blend"] += t["blend"]
-                        t0 = time.perf_counter()
-                        win = Window(tile[0], tile[1], tile[2], tile[3])
-                        dst.write(np.moveaxis(rgb, 2, 0), window=win)
-                        dst.write_mask((covered * 255).astype(np.uint8), window=win)
-                        timings["write"] += time.perf_counter() - t0
-            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
-            t0 = time.perf_counter()
-            cog.convert(tmp, out_path, replace(spec, tags={}, descriptions=()), check=progress.check)
-            # The COG copy builds the overviews: its time is reported where theirs was.
-            timings["overviews"] = time.perf_counter() - t0
-    finally:
-        if own_pool:
-            pool.shutdown(wait=True)
-    timings["decode"] = cache.decode_s + sum(c.decode_s for c in caches.values())
+    decodes = 0
+    spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
+                        opts.acquisition or _acquisition([image_paths[i] for i in frames]))
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), cog.scratch_path(out_path) as tmp:
+        # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
+        # fastest) unless that would take more than 0.5 GB of scratch disk.
+        squeeze = dict(compress="deflate", zlevel=1, predictor=2) if grid.width * grid.height > 170e6 else {}
+        profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
+                       crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
+                       blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)
+        with rasterio.open(tmp, "w", **profile) as dst:
+            cog.apply_metadata(dst, spec)
+            done = 0
+            for res in run_tasks(compute, compose_block, ctx, blocks, progress):
+                done += 1
+                progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
+                for k in ("decode", "warp", "blend"):
+                    timings[k] += res.timings[k]
+                decodes += int(res.timings["decodes"])
+                t0 = time.perf_counter()
+                win = Window(*res.window)
+                dst.write(np.moveaxis(res.rgb, 2, 0), window=win)
+                dst.write_mask((res.covered * 255).astype(np.uint8), window=win)
+                timings["write"] += time.perf_counter() - t0
+        progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
+        t0 = time.perf_counter()
+        cog.convert(tmp, out_path, replace(spec, tags={}, descriptions=()), check=progress.check)
+        # The COG copy builds the overviews: its time is reported where theirs was.
+        timings["overviews"] = time.perf_counter() - t0
+    timings["decodes_per_frame"] = decodes / len(frames)
     timings["total"] = time.perf_counter() - t_start
     fp_path = None
     if footprints_path is not None:
         fp_path = Path(footprints_path)
         write_footprints(fp_path, {image_paths[i].name: fps[i] for i in frames}, epsg)
     progress.update(1.0, "mosaic written")
-    res = MosaicResult(out_path, grid, gains, fp_path, timings, frames)
-    res.vignetting = vig[1] if vig else None
+    res = MosaicResult(out_path, grid, ctx.gains, fp_path, timings, frames)
+    res.vignetting = vig
     return res
 
 
@@ -344,8 +280,9 @@ def footprints_in_crs(path: Path, epsg: int) -> dict[str, np.ndarray]:
 
 def survey_mosaic(survey: Survey, poses: list[Pose], ground, out: str | Path,
                   options: MosaicOptions | None = None, grid=None, include: list[int] | None = None,
-                  progress: Progress | None = None, footprints: str | Path | None = None) -> MosaicResult:
+                  progress: Progress | None = None, footprints: str | Path | None = None,
+                  compute: Compute | None = None) -> MosaicResult:
     """Build the DOM of a survey under ``poses``."""
     return build_mosaic([x.path for x in survey.exposures], poses, survey.camera, ground,
-                        survey.crs.epsg, out, options, grid, include, progress,
+                        survey.crs.epsg, out, options, grid, include, progress, compute,
                         footprints_path=footprints)

@@ -76,8 +76,9 @@ def _project_cells(pose: Pose, camera: Camera, ground, grid: Grid, window) -> tu
 
 
 def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground, grid: Grid,
-               window: tuple[int, int, int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Back-project a frame into a grid window: ``(pixels float32 HxWxC, valid mask HxW)``.
+               window: tuple[int, int, int, int], as_float: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Back-project a frame into a grid window: ``(pixels HxWxC, valid mask HxW)``, the pixels
+    float32, or the image's own type when not ``as_float``.
 
     Every output cell is projected into the image (camera model with distortion, ground from the
     plane or the DEM) and sampled bilinearly with OpenCV's remap.
@@ -105,4 +106,4 @@ def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground, grid: Grid
     out = cv2.remap(image, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     if out.ndim == 2:
         out = out[..., None]
-    return out.astype(np.float32), valid
+    return (out.astype(np.float32) if as_float else out), valid

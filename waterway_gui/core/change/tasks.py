@@ -1,0 +1,138 @@
+"""The per-window tasks of the detect step, as :mod:`..compute` runs them (worker processes or
+a Dask cluster): a task gets the paths of both DOMs and how the after DOM is warped onto the
+before grid, opens them once per worker, and returns the arrays of one window; the step writes
+them. Everything here is importable by name and picklable."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import rasterio
+from rasterio.windows import Window
+
+from ..georef.registration import block_shifts
+from . import masks as mk
+from .coreg import after_on_grid, colour_bands, read_warped
+from .methods import IrMad, fuse_difference
+from .options import ChangeOptions
+
+
+@dataclass
+class DetectContext:
+    """What every window task of a detection shares."""
+
+    before: str
+    after: str
+    vrt_args: dict                 # WarpedVRT arguments: the after DOM on the before grid
+    opts: ChangeOptions
+    field: np.ndarray | None = None
+    gains: np.ndarray | None = None   # (bands, 2) gain and offset of the after epoch
+    mad: IrMad | None = None
+
+
+@dataclass
+class WindowResult:
+    """One window of the difference: D, the state bits, the resampled after DOM and its mask."""
+
+    window: tuple[int, int, int, int]
+    d: np.ndarray
+    state: np.ndarray
+    after: np.ndarray
+    after_valid: np.ndarray
+
+
+class Reader:
+    """Both epochs of a window as the method sees them: after DOM resampled through the local
+    shift field, both low-passed, with their validity and the state bits."""
+
+    def __init__(self, bef, vrt, field, opts: ChangeOptions, keep) -> None:
+        self.bef, self.vrt, self.field, self.opts, self.keep = bef, vrt, field, opts, keep
+
+    def read(self, win: Window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Before and after bands (smoothed) and the state bits; the after DOM as resampled onto
+        the before grid, unsmoothed, and its validity stay in ``last_after``."""
+        import cv2
+
+        opts = self.opts
+        b = self.bef.read(window=win).astype(np.float32)
+        a, va = read_warped(self.vrt, win, self.field, opts.field_block)
+        self.last_after = (a, va)
+        valid = (self.bef.read_masks(1, window=win) > 0) & va & self.keep(win)
+        st = valid.astype(np.uint8) * mk.STATE_VALID
+        if opts.auto_water:
+            water = mk.smooth_surface(b, opts.water_texture) & mk.smooth_surface(a, opts.water_texture)
+            st |= water.astype(np.uint8) * mk.STATE_WATER
+        if opts.smooth_sigma_px > 0:
+            b = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in b])
+            a = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in a])
+        # Only the bits an option excludes are computed (nothing else reads them).
+        if b.shape[0] >= 3 and opts.ignore_shadows:
+            st |= mk.shadow_only(b, a).astype(np.uint8) * mk.STATE_SHADOW
+        if b.shape[0] >= 3 and opts.ignore_vegetation:
+            st |= mk.vegetation_both(b, a).astype(np.uint8) * mk.STATE_VEGETATION
+        return b, a, st
+
+
+class _Opened:
+    """The datasets of one context, open in this process."""
+
+    def __init__(self, ctx: DetectContext) -> None:
+        self.bef = mk.open_raster(Path(ctx.before))
+        self.aft = rasterio.open(ctx.after)
+        self.vrt = after_on_grid(self.aft, ctx.vrt_args)
+        self.reader = Reader(self.bef, self.vrt, ctx.field, ctx.opts,
+                             mk.keep_fn(ctx.opts.aoi, ctx.opts.water_mask, self.bef))
+
+    def close(self) -> None:
+        for ds in (self.vrt, self.aft, self.bef):
+            ds.close()
+
+
+_opened: dict[int, _Opened] = {}
+
+
+def _state(ctx: DetectContext) -> _Opened:
+    key = id(ctx)
+    if key not in _opened:
+        close_all()
+        _opened[key] = _Opened(ctx)
+    return _opened[key]
+
+
+def close_all() -> None:
+    """Close the datasets this process opened for window tasks."""
+    while _opened:
+        _opened.popitem()[1].close()
+
+
+def difference_window(ctx: DetectContext, window: tuple[int, int, int, int]) -> WindowResult:
+    """Task: D, state bits and the resampled after DOM of one window."""
+    st_ = _state(ctx)
+    win = Window(*window)
+    b, a, st = st_.reader.read(win)
+    if ctx.mad is not None:
+        d = np.minimum(ctx.mad.magnitude(b, a), 255.0)
+    else:
+        g = ctx.gains.astype(np.float32)
+        d = fuse_difference(b, a * g[:, 0, None, None] + g[:, 1, None, None], ctx.opts.weights)
+    d[(st & mk.STATE_VALID) == 0] = -1.0
+    a_raw, va = st_.reader.last_after
+    dtype = np.dtype(st_.vrt.dtypes[0])
+    if np.issubdtype(dtype, np.integer):
+        a_raw = np.clip(np.rint(a_raw), np.iinfo(dtype).min, np.iinfo(dtype).max)
+    return WindowResult(window, d.astype(np.float32), st, a_raw.astype(dtype), va)
+
+
+def field_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int, float]) -> list[tuple]:
+    """Task: the phase-correlation shifts (x, y, dx, dy) of the blocks of one window."""
+    window, block, max_shift = item
+    st_ = _state(ctx)
+    win = Window(*window)
+    b = st_.bef.read(window=win).mean(axis=0)
+    a = st_.vrt.read(colour_bands(st_.vrt), window=win).mean(axis=0)
+    valid = (st_.bef.read_masks(1, window=win) > 0) & (st_.vrt.read_masks(1, window=win) > 0)
+    return [(x, y, dx, dy) for x, y, dx, dy, _ in block_shifts(b, a, valid, block=block, min_response=0.15,
+                                                                min_texture=4.0)
+            if np.hypot(dx, dy) <= max_shift]

@@ -1,0 +1,227 @@
+"""Where the per-frame and per-tile tasks of a step run: the executor seam.
+
+A step hands :func:`run_tasks` a module-level function, the context every task shares (poses,
+camera, grid...) and the list of task items; the results come back in item order, with a bounded
+number in flight (memory stays a few tasks' worth) and the run's cancellation polled every 0.2 s.
+Three places can run them:
+
+- ``Compute()`` (default): local worker processes, one per core. The shared context is sent to
+  each worker once, when it starts; a worker that dies fails the step with a clear error and
+  leaves no half-written output (every output is written to a temporary name first).
+- ``Compute(workers=1)``: in this process, one task after another (small jobs, tests, debugging).
+- ``Compute(scheduler="tcp://host:8786")``: a Dask distributed cluster. The context is scattered
+  to every worker once; a worker lost mid-run has its tasks recomputed by the others. The
+  workers must see the survey images and the run folder under the same paths (a shared drive).
+
+A task function is called as ``fn(context, item)`` and must be importable by name (a worker
+process or a cluster worker imports it), as must everything in the context.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from typing import Any
+
+from .errors import WaterwayError
+from .progress import Progress
+
+log = logging.getLogger(__name__)
+
+POLL_S = 0.2
+CONNECT_TIMEOUT_S = 10
+
+_CONTEXT: dict[int, Any] = {}
+
+
+class ComputeError(WaterwayError):
+    """A worker process or the cluster failed (not the data)."""
+
+
+def default_workers() -> int:
+    """Worker processes by default: one per core this process may use."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except AttributeError:
+        return max(os.cpu_count() or 1, 1)
+
+
+@dataclass(frozen=True)
+class Compute:
+    """Where tasks run: ``scheduler`` a Dask scheduler address (``tcp://host:8786``), else
+    ``workers`` local processes (None: one per core; 1: in this process)."""
+
+    scheduler: str | None = None
+    workers: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.workers is not None and int(self.workers) < 1:
+            raise ComputeError(f"the number of workers must be at least 1, not {self.workers}")
+        if self.scheduler is not None and not str(self.scheduler).strip():
+            raise ComputeError("the Dask scheduler address is empty")
+
+    @property
+    def local_workers(self) -> int:
+        return int(self.workers) if self.workers else default_workers()
+
+    @property
+    def parallel(self) -> int:
+        """How many tasks run at once (a guess for a cluster: its reported threads)."""
+        if self.scheduler:
+            return max(_dask_threads(self.scheduler), 1)
+        return self.local_workers
+
+    def describe(self) -> str:
+        if self.scheduler:
+            return f"Dask cluster at {self.scheduler}"
+        n = self.local_workers
+        return "this process" if n == 1 else f"{n} local worker processes"
+
+
+_single_threaded = False
+
+
+def single_threaded() -> None:
+    """Make this worker process use one thread in OpenCV and BLAS: the workers are the
+    parallelism, and each library's own pool on top of them makes every one of them several
+    times slower (measured: 5x on the mosaic's warping with 2 workers on 2 cores)."""
+    global _single_threaded
+    if _single_threaded:
+        return
+    import cv2
+    from threadpoolctl import threadpool_limits
+
+    cv2.setNumThreads(1)
+    threadpool_limits(1)
+    _single_threaded = True
+
+
+def _install(key: int, context: Any) -> None:
+    """Worker process initialiser: one thread per worker, the shared context once."""
+    single_threaded()
+    _CONTEXT[key] = context
+
+
+def _call_local(fn: Callable, key: int, item: Any) -> Any:
+    return fn(_CONTEXT[key], item)
+
+
+def _call_dask(fn: Callable, context: Any, item: Any) -> Any:
+    single_threaded()
+    return fn(context, item)
+
+
+def _mp_context():
+    # Never fork: the GUI's worker thread (Qt, GDAL's caches) would be copied mid-state.
+    return multiprocessing.get_context("spawn")
+
+
+_dask_clients: dict[str, Any] = {}
+
+
+def _dask_client(address: str):
+    """One client per scheduler address for the life of the process."""
+    try:
+        from distributed import Client
+    except ImportError as e:
+        raise ComputeError("a Dask scheduler was given but the 'distributed' package is not installed "
+                           "(pip install 'waterway-gui[cluster]')") from e
+    client = _dask_clients.get(address)
+    if client is None or client.status in ("closed", "closing"):
+        try:
+            client = Client(address, timeout=f"{CONNECT_TIMEOUT_S}s", set_as_default=False)
+        except OSError as e:
+            raise ComputeError(f"cannot reach the Dask scheduler at {address}: {e}") from e
+        _dask_clients[address] = client
+    return client
+
+
+def _dask_threads(address: str) -> int:
+    info = _dask_client(address).scheduler_info()
+    return sum(int(w.get("nthreads", 1)) for w in info.get("workers", {}).values())
+
+
+def run_tasks(compute: Compute | None, fn: Callable[[Any, Any], Any], context: Any, items: Iterable[Any],
+              progress: Progress | None = None, in_flight: int | None = None) -> Iterator[Any]:
+    """``fn(context, item)`` for every item, where ``compute`` says; yields the results in item
+    order. At most ``in_flight`` tasks (default 2 per worker) are submitted ahead of the one the
+    caller waits for. Raises :class:`Cancelled` when the progress's token is set (pending tasks
+    are dropped), :class:`ComputeError` when a worker dies (local) or the cluster fails."""
+    compute = compute or Compute()
+    progress = progress or Progress()
+    items = list(items)
+    if not items:
+        return
+    if compute.scheduler is None and (compute.local_workers == 1 or len(items) == 1):
+        for item in items:
+            progress.check()
+            yield fn(context, item)
+        return
+    if compute.scheduler is not None:
+        yield from _run_dask(compute.scheduler, fn, context, items, progress, in_flight)
+    else:
+        yield from _run_local(compute.local_workers, fn, context, items, progress, in_flight)
+
+
+def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahead: int) -> Iterator[Future]:
+    """Submit ``items`` keeping ``ahead`` futures in flight; yield them, finished, in order."""
+    queue: deque[Future] = deque()
+    it = iter(items)
+    for item in it:
+        queue.append(submit(item))
+        if len(queue) >= ahead:
+            break
+    while queue:
+        progress.check()
+        head = queue[0]
+        while not head.done():
+            progress.check()
+            wait(list(queue), timeout=POLL_S, return_when=FIRST_COMPLETED)
+        queue.popleft()
+        for item in it:
+            queue.append(submit(item))
+            break
+        yield head
+
+
+def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterator[Any]:
+    key = id(context)
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=_mp_context(),
+                               initializer=_install, initargs=(key, context))
+    ok = False
+    try:
+        for fut in _drain(lambda item: pool.submit(_call_local, fn, key, item), items, progress,
+                          in_flight or 2 * workers):
+            yield fut.result()
+        ok = True
+    except BrokenProcessPool as e:
+        raise ComputeError("a worker process stopped before finishing its task (killed, or out of "
+                           "memory); nothing was written in its place: run the step again") from e
+    finally:
+        # Cancelled or failed: drop what has not started; the running tasks finish on their own.
+        pool.shutdown(wait=ok, cancel_futures=True)
+
+
+def _run_dask(address: str, fn, context, items, progress, in_flight) -> Iterator[Any]:
+    client = _dask_client(address)
+    shared = client.scatter(context, broadcast=True, hash=False)
+    pool = client.get_executor(pure=False)
+    try:
+        ahead = in_flight or 2 * max(_dask_threads(address), 1)
+        for fut in _drain(lambda item: pool.submit(_call_dask, fn, shared, item), items, progress, ahead):
+            try:
+                result = fut.result()
+            except WaterwayError:
+                raise
+            except Exception as e:
+                raise ComputeError(f"a task failed on the Dask cluster at {address}: {e}") from e
+            yield result
+    finally:
+        pool.shutdown(wait=False)
+        client.cancel([shared])
