@@ -37,6 +37,19 @@ t0=$EPOCHREALTIME
 clean timeout 1200 "$APP/waterway-inspect" demo "$TMP/cli-demo" | tee "$TMP/cli-demo.log"
 echo "== frozen CLI demo: $(elapsed "$t0") s"
 
+# The executor's worker processes are spawned from the frozen executable itself (the demo's DOMs
+# are small enough to be built in process): a DOM with two workers asked for.
+t0=$EPOCHREALTIME
+clean timeout 600 "$APP/waterway-inspect" ortho "$TMP/cli-demo/survey/before" --workers 2 \
+    --pos "$TMP/cli-demo/before_pos_refined.csv" --out "$TMP/workers-dom.tif"
+"$CHECK_PY" -c "
+import sys, rasterio
+with rasterio.open(sys.argv[1]) as ds:
+    cover = (ds.read_masks(1, out_shape=(ds.height // 8, ds.width // 8)) > 0).mean()
+assert cover > 0.3, cover
+print(f'DOM from 2 frozen worker processes: {cover:.0%} covered')" "$TMP/workers-dom.tif"
+echo "== frozen CLI ortho with 2 worker processes: $(elapsed "$t0") s"
+
 # The GUI opens the run folder the frozen CLI demo wrote (simulating and running the demo a
 # second time inside the GUI would double the smoke test's time; pytest covers that path).
 t0=$EPOCHREALTIME

@@ -67,6 +67,13 @@ def test_results_come_back_in_order_from_worker_processes():
     assert [p for _, p in inline] == [os.getpid()] * 5
 
 
+def test_small_jobs_stay_in_process_unless_workers_are_asked_for():
+    small = list(run_tasks(Compute(), square, 0, range(6), work_px=1e6))
+    assert {p for _, p in small} == {os.getpid()}
+    asked = list(run_tasks(Compute(workers=2), square, 0, range(6), work_px=1e6))
+    assert os.getpid() not in {p for _, p in asked}
+
+
 def test_a_worker_that_dies_fails_the_tasks_with_a_clear_error():
     with pytest.raises(ComputeError, match="worker process stopped"):
         list(run_tasks(Compute(workers=2), die_on_three, None, range(8)))

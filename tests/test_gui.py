@@ -298,3 +298,15 @@ def test_export_menu_items_deliver_in_a_worker_and_report_a_failure(qtbot, windo
     with qtbot.waitSignal(window.task_done, timeout=60000, check_params_cb=lambda n, ok: n == "export") as sig:
         window.exports.export_changes_to(blocker)
     assert sig.args[1] is False and window.errors_shown == errors + 1
+
+
+def test_processing_cluster_setting_reaches_the_runs(window, sim_small, tmp_path):
+    window.project = Project(before=str(sim_small / "before"), after=str(sim_small / "after"),
+                             run_dir=str(tmp_path / "run"))
+    assert window.run_config().scheduler is None   # this computer's cores by default
+    window.choose_scheduler(address=" tcp://10.0.0.5:8786 ")
+    cfg = window.run_config()
+    assert cfg.scheduler == "tcp://10.0.0.5:8786" and cfg.compute.scheduler == cfg.scheduler
+    assert window.settings.value("scheduler") == "tcp://10.0.0.5:8786"
+    window.choose_scheduler(address="")
+    assert window.run_config().scheduler is None

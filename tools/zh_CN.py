@@ -216,6 +216,13 @@ ZH_CN = {
     'Native GSD (m)': '原始地面分辨率 (m)',
     'RTK fixed frames': 'RTK 固定解影像',
     'Reviewer &name…': '审核人姓名(&N)…',
+    "Processing c&luster…": "处理集群(&L)…",
+    "Processing cluster": "处理集群",
+    "Dask scheduler address (tcp://host:8786); its workers must see the surveys and the run folder under "
+    "the same paths. Empty: this computer's cores.":
+        "Dask 调度器地址（tcp://host:8786）；其工作节点须能以相同路径访问航测影像和运行文件夹。留空：使用本机的处理器核心。",
+    "Processing on: {0}": "处理位置：{0}",
+    "this computer": "本机",
     'Drop a project file, a run folder or the image folders of a flight.': '请拖入项目文件、运行文件夹或航测影像文件夹。',
     'Reviewer name': '审核人姓名',
     'Name recorded with every review edit:': '每次审核记录的姓名：',

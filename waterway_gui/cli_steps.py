@@ -351,6 +351,37 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         _add_detect_options(s)
         add_compute_options(s)
         s.set_defaults(func=func)
+    s = sub.add_parser("campaign", help="several before/after reaches from a TOML file, each its own run "
+                                        "folder, resumable, with one summary table")
+    s.add_argument("campaign", help="campaign file (TOML: out, [[reach]] name/before/after, ...)")
+    s.add_argument("--force", action="store_true", help="rerun every step of every reach")
+    add_compute_options(s)
+    s.set_defaults(func=cmd_campaign)
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from .core.campaign import SUMMARY, load_campaign, run_campaign, summary_rows
+
+    campaign = load_campaign(args.campaign)
+    if args.scheduler or args.workers:
+        compute = _compute(args)
+        campaign.compute = compute
+        for reach in campaign.reaches:
+            reach.config = replace(reach.config, scheduler=compute.scheduler, workers=compute.workers)
+    print(f"{campaign.title or campaign.path.name}: {len(campaign.reaches)} reach(es) into {campaign.out}, "
+          f"on {campaign.compute.describe()}")
+    results = run_campaign(campaign, _progress(), force=args.force)
+    print(f"{'reach':<24} {'status':<7} {'frames':>9} {'check p95 px':>13} {'regions':>8} {'changed m2':>11} "
+          f"{'time s':>7}")
+    for row in summary_rows(results):
+        frames = f"{row['before_frames']}/{row['after_frames']}"
+        check = f"{row['before_check_p95_px']}/{row['after_check_p95_px']}"
+        print(f"{row['reach']:<24} {row['status']:<7} {frames:>9} {check:>13} {row['regions']!s:>8} "
+              f"{row['changed_area_m2']!s:>11} {row['seconds']:>7}" + (f"  {row['error']}" if row["error"] else ""))
+    print(f"summary: {campaign.out / SUMMARY}")
+    return 0 if all(r.status != "failed" for r in results) else 1
 
 
 def cmd_report(args: argparse.Namespace) -> int:

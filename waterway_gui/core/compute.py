@@ -36,6 +36,9 @@ log = logging.getLogger(__name__)
 
 POLL_S = 0.2
 CONNECT_TIMEOUT_S = 10
+# Below this much work (output pixels) the default runs tasks in this process: starting worker
+# processes (about 2 s each, mostly imports) would cost more than they save.
+INLINE_MAX_PX = 25_000_000
 
 _CONTEXT: dict[int, Any] = {}
 
@@ -148,17 +151,21 @@ def _dask_threads(address: str) -> int:
 
 
 def run_tasks(compute: Compute | None, fn: Callable[[Any, Any], Any], context: Any, items: Iterable[Any],
-              progress: Progress | None = None, in_flight: int | None = None) -> Iterator[Any]:
+              progress: Progress | None = None, in_flight: int | None = None,
+              work_px: float | None = None) -> Iterator[Any]:
     """``fn(context, item)`` for every item, where ``compute`` says; yields the results in item
     order. At most ``in_flight`` tasks (default 2 per worker) are submitted ahead of the one the
-    caller waits for. Raises :class:`Cancelled` when the progress's token is set (pending tasks
-    are dropped), :class:`ComputeError` when a worker dies (local) or the cluster fails."""
+    caller waits for. ``work_px`` (the output pixels of the whole job): under ``INLINE_MAX_PX``
+    the default compute runs the tasks here (an explicit worker count or scheduler is obeyed).
+    Raises :class:`Cancelled` when the progress's token is set (pending tasks are dropped),
+    :class:`ComputeError` when a worker dies (local) or the cluster fails."""
     compute = compute or Compute()
     progress = progress or Progress()
     items = list(items)
     if not items:
         return
-    if compute.scheduler is None and (compute.local_workers == 1 or len(items) == 1):
+    small = compute.workers is None and work_px is not None and work_px < INLINE_MAX_PX
+    if compute.scheduler is None and (compute.local_workers == 1 or len(items) == 1 or small):
         for item in items:
             progress.check()
             yield fn(context, item)

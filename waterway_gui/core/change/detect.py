@@ -95,7 +95,7 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
                 progress.update(0.08, "local co-registration")
                 wins = field_windows(bef.height, bef.width, opts.field_block)
                 shifts = list(run_tasks(compute, field_window, ctx, [(w, opts.field_block, 8.0) for w in wins],
-                                        progress))
+                                        progress, work_px=bef.width * bef.height))
                 ctx = replace(ctx, field=assemble_field(bef.height, bef.width, opts.field_block, wins, shifts))
             resid = residual_misregistration(bef, vrt, field=ctx.field, block=opts.field_block)
             res = _detect(bef, vrt, outdir, ctx, progress, gsd, before_path, compute)
@@ -180,7 +180,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             mag.update_tags(method=opts.method, unit=UNITS[opts.method])
             mag.set_band_description(1, f"change magnitude D ({opts.method})")
             items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
-            for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress)):
+            for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress,
+                                            work_px=bef.width * bef.height)):
                 progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
                 win = Window(*r.window)
                 mag.write(r.d, 1, window=win)

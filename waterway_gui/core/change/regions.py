@@ -137,12 +137,13 @@ def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, out
                                     rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
                 for k, (r0, r1) in enumerate(parts):
                     win, _, final = kept(lab_ds, k, r0, r1, "writing the colour map", 0.90)
-                    d = d_rows(r0, r1)
-                    cls = np.clip(np.searchsorted(bounds, d, side="right") - 1, 0, len(bounds) - 2)
-                    rgba = np.zeros((4,) + d.shape, np.uint8)
-                    for b in range(3):
-                        rgba[b] = np.where(final, palette[cls, b], 0)
-                    rgba[3] = np.where(final, 255, 0)
+                    rgba = np.zeros((4,) + final.shape, np.uint8)
+                    if final.any():   # classes only where a region is (most of a map is not)
+                        cls = np.clip(np.searchsorted(bounds, d_rows(r0, r1)[final], side="right") - 1, 0,
+                                      len(bounds) - 2)
+                        for b in range(3):
+                            rgba[b][final] = palette[cls, b]
+                        rgba[3][final] = 255
                     cdst.write(rgba, window=win)
     stats["label_path"].unlink(missing_ok=True)
     return bounds, {r: mapping(unary_union(g)) for r, g in geoms.items()}, changed

@@ -96,7 +96,7 @@ def _coarse_gains(ctx: MosaicContext, frames: list[int], compute: Compute | None
                   int(np.ceil(grid.width / factor)), int(np.ceil(grid.height / factor)))
     warped = {}
     for k, (i, pix, valid) in enumerate(run_tasks(compute, coarse_frame, ctx, [(i, coarse) for i in frames],
-                                                  progress)):
+                                                  progress, work_px=grid.width * grid.height)):
         progress.update(0.1 * k / len(frames), "balancing exposure")
         warped[i] = (pix, valid)
     idx = {f: k for k, f in enumerate(frames)}
@@ -200,7 +200,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         with rasterio.open(tmp, "w", **profile) as dst:
             cog.apply_metadata(dst, spec)
             done = 0
-            for res in run_tasks(compute, compose_block, ctx, blocks, progress):
+            for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height):
                 done += 1
                 progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
                 for k in ("decode", "warp", "blend"):

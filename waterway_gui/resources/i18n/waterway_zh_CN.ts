@@ -414,232 +414,257 @@
 <context>
     <name>MainWindow</name>
     <message>
-        <location filename="../../gui/main_window.py" line="50" />
+        <location filename="../../gui/main_window.py" line="51" />
         <source>Waterway Inspector</source>
         <translation>航道巡检 Waterway Inspector</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="67" />
+        <location filename="../../gui/main_window.py" line="68" />
         <source>Layers</source>
         <translation>图层</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="68" />
+        <location filename="../../gui/main_window.py" line="69" />
         <source>Flight path</source>
         <translation>航线</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="69" />
+        <location filename="../../gui/main_window.py" line="70" />
         <source>Change</source>
         <translation>变化</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="70" />
+        <location filename="../../gui/main_window.py" line="71" />
         <source>EKF residuals</source>
         <translation>EKF 残差</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="71" />
+        <location filename="../../gui/main_window.py" line="72" />
         <source>Log</source>
         <translation>日志</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="120" />
+        <location filename="../../gui/main_window.py" line="121" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="122" />
+        <location filename="../../gui/main_window.py" line="123" />
         <source>GSD —</source>
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="142" />
+        <location filename="../../gui/main_window.py" line="143" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="143" />
+        <location filename="../../gui/main_window.py" line="144" />
         <source>&amp;New inspection…</source>
         <translation>新建巡检(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="144" />
+        <location filename="../../gui/main_window.py" line="145" />
         <source>Pick the flights, check them, choose the options and run</source>
         <translation>选择航测、检查数据、设置选项并运行</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="145" />
+        <location filename="../../gui/main_window.py" line="146" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="146" />
+        <location filename="../../gui/main_window.py" line="147" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="148" />
+        <location filename="../../gui/main_window.py" line="149" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="149" />
+        <location filename="../../gui/main_window.py" line="150" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="150" />
+        <location filename="../../gui/main_window.py" line="151" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="152" />
+        <location filename="../../gui/main_window.py" line="153" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="153" />
+        <location filename="../../gui/main_window.py" line="154" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="154" />
+        <location filename="../../gui/main_window.py" line="155" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="157" />
+        <location filename="../../gui/main_window.py" line="158" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="158" />
+        <location filename="../../gui/main_window.py" line="159" />
         <source>&amp;Edit</source>
         <translation>编辑(&amp;E)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="159" />
+        <location filename="../../gui/main_window.py" line="160" />
         <source>&amp;Undo review edit</source>
         <translation>撤销审核修改(&amp;U)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="160" />
+        <location filename="../../gui/main_window.py" line="161" />
         <source>&amp;Redo review edit</source>
         <translation>重做审核修改(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="163" />
+        <location filename="../../gui/main_window.py" line="164" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="164" />
+        <location filename="../../gui/main_window.py" line="165" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="165" />
+        <location filename="../../gui/main_window.py" line="166" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="166" />
+        <location filename="../../gui/main_window.py" line="167" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="167" />
+        <location filename="../../gui/main_window.py" line="168" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="168" />
+        <location filename="../../gui/main_window.py" line="169" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="170" />
+        <location filename="../../gui/main_window.py" line="171" />
         <source>Output C&amp;RS...</source>
         <translation>输出坐标系(&amp;R)...</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="171" />
+        <location filename="../../gui/main_window.py" line="172" />
         <source>Reviewer &amp;name…</source>
         <translation>审核人姓名(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="172" />
+        <location filename="../../gui/main_window.py" line="173" />
+        <source>Processing c&amp;luster…</source>
+        <translation>处理集群(&amp;L)…</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="174" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="175" />
+        <location filename="../../gui/main_window.py" line="177" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="176" />
+        <location filename="../../gui/main_window.py" line="178" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="177" />
+        <location filename="../../gui/main_window.py" line="179" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="178" />
+        <location filename="../../gui/main_window.py" line="180" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="230" />
+        <location filename="../../gui/main_window.py" line="232" />
         <source>cannot write to the output folder: {0}</source>
         <translation>无法写入输出文件夹：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="270" />
+        <location filename="../../gui/main_window.py" line="272" />
         <source>Start a new inspection or add the before survey first (File menu).</source>
         <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="278" />
+        <location filename="../../gui/main_window.py" line="287" />
+        <source>Processing cluster</source>
+        <translation>处理集群</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="288" />
+        <source>Dask scheduler address (tcp://host:8786); its workers must see the surveys and the run folder under the same paths. Empty: this computer's cores.</source>
+        <translation>Dask 调度器地址（tcp://host:8786）；其工作节点须能以相同路径访问航测影像和运行文件夹。留空：使用本机的处理器核心。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="294" />
+        <source>this computer</source>
+        <translation>本机</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="295" />
+        <source>Processing on: {0}</source>
+        <translation>处理位置：{0}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="302" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="280" />
+        <location filename="../../gui/main_window.py" line="304" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="281" />
+        <location filename="../../gui/main_window.py" line="305" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="294" />
+        <location filename="../../gui/main_window.py" line="318" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="295" />
+        <location filename="../../gui/main_window.py" line="319" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="313" />
+        <location filename="../../gui/main_window.py" line="337" />
         <source>Change detection needs an after survey: add it (File menu), then run again.</source>
         <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="327" />
+        <location filename="../../gui/main_window.py" line="351" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="409" />
+        <location filename="../../gui/main_window.py" line="433" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>

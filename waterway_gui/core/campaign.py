@@ -1,0 +1,255 @@
+"""Campaigns: several before/after reaches, each its own run folder, through the same executor
+(local workers or a Dask cluster), resumable, with one summary table.
+
+A campaign file is TOML::
+
+    title = "Middle Yangtze, 2026 flood season"   # optional
+    out = "campaign-2026"          # run folders go here (relative to this file), one per reach
+    scheduler = "tcp://10.0.0.5:8786"   # optional: a Dask cluster for every reach
+    workers = 2                     # optional: local worker processes (without a scheduler)
+
+    [defaults]                      # optional: options for every reach (a reach may override)
+    refine = "ekf-rts"
+    gsd = 0.05
+
+    [[reach]]
+    name = "Jiayu"                  # the run folder's name (letters, digits, - _ . and spaces)
+    before = "jiayu/2026-05"        # survey folders, relative to this file
+    after = "jiayu/2026-09"
+    dem = "dem/jiayu.tif"           # optional, as every key below
+    ground_elevation = 22.0
+    before_pos = "jiayu/before_pos.csv"
+    after_pos = "jiayu/after_pos.csv"
+    camera = "*_W.JPG"
+    crs = 4547
+    title = "Jiayu reach"
+
+Rerunning a campaign reuses every step a reach already finished with the same inputs (the run
+folder's own resume), so an interrupted campaign continues where it stopped. A reach that fails
+is reported in the table with its error and the others still run.
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as dt
+import io
+import json
+import logging
+import re
+import time
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from .atomic import write_text_atomic
+from .change import ChangeOptions
+from .compute import Compute
+from .errors import Cancelled, InputError, WaterwayError
+from .pipeline import RunConfig, run_pipeline
+from .progress import Progress
+from .refine import DATUMS, METHODS
+from .runfolder import RunFolder
+
+log = logging.getLogger(__name__)
+
+SUMMARY = "campaign_summary.csv"
+_PATH_KEYS = ("before", "after", "dem", "before_pos", "after_pos")
+_REACH_KEYS = {"name", "before", "after", "dem", "ground_elevation", "before_pos", "after_pos", "camera",
+               "crs", "title", "refine", "datum", "gsd", "threshold", "min_area_m2"}
+_TOP_KEYS = {"title", "out", "scheduler", "workers", "defaults", "reach"}
+_NAME = re.compile(r"^[\w][\w .\-]*$")
+
+
+@dataclass
+class Reach:
+    """One before/after pair of a campaign and its run."""
+
+    name: str
+    config: RunConfig
+
+
+@dataclass
+class Campaign:
+    """A campaign file, read and checked."""
+
+    path: Path
+    title: str | None
+    out: Path
+    reaches: list[Reach]
+    compute: Compute = field(default_factory=Compute)
+
+
+@dataclass
+class ReachResult:
+    """How one reach went: its status, figures and time."""
+
+    name: str
+    status: str                  # "done", "reused" (nothing left to do) or "failed"
+    run_dir: Path
+    seconds: float = 0.0
+    error: str | None = None
+    figures: dict = field(default_factory=dict)
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """Read a campaign TOML file; a clear error names the file and the key at fault."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise InputError(f"cannot read the campaign file ({e.strerror or e})", path) from e
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise InputError(f"not a valid TOML campaign file ({e})", path) from e
+    unknown = set(doc) - _TOP_KEYS
+    if unknown:
+        raise InputError(f"unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(_TOP_KEYS))})", path)
+    base = path.parent
+    reaches_doc = doc.get("reach")
+    if not isinstance(reaches_doc, list) or not reaches_doc:
+        raise InputError("no [[reach]] table: a campaign needs at least one before/after reach", path)
+    defaults = doc.get("defaults", {})
+    if not isinstance(defaults, dict):
+        raise InputError("[defaults] must be a table", path)
+    out = base / str(doc.get("out", path.stem))
+    try:
+        compute = Compute(doc.get("scheduler"), doc.get("workers"))
+    except WaterwayError as e:
+        raise InputError(e.reason, path) from e
+    reaches, names = [], set()
+    for k, r in enumerate(reaches_doc, start=1):
+        if not isinstance(r, dict):
+            raise InputError(f"reach {k} is not a table", path)
+        item = {**defaults, **r}
+        reach = _reach(item, k, base, out, compute, path)
+        if reach.name.lower() in names:
+            raise InputError(f"reach {k}: the name {reach.name!r} is used twice (each reach has its own run "
+                             "folder)", path)
+        names.add(reach.name.lower())
+        reaches.append(reach)
+    return Campaign(path, doc.get("title"), out, reaches, compute)
+
+
+def _reach(item: dict, k: int, base: Path, out: Path, compute: Compute, path: Path) -> Reach:
+    where = f"reach {k}"
+    unknown = set(item) - _REACH_KEYS
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}", path)
+    name = str(item.get("name", "")).strip()
+    if not name or not _NAME.match(name):
+        raise InputError(f"{where}: 'name' must be a folder name (letters, digits, - _ . and spaces), "
+                         f"not {item.get('name')!r}", path)
+    where = f"reach {name!r}"
+    for key in ("before", "after"):
+        if not isinstance(item.get(key), str) or not item[key].strip():
+            raise InputError(f"{where}: '{key}' (the {key} survey folder) is missing", path)
+    paths = {key: str((base / item[key]).resolve()) if item.get(key) else None for key in _PATH_KEYS}
+    for key in ("before", "after"):
+        if not Path(paths[key]).is_dir():
+            raise InputError(f"{where}: the {key} survey folder does not exist", paths[key])
+    refine = item.get("refine", METHODS[0])
+    if refine not in METHODS:
+        raise InputError(f"{where}: refine = {refine!r} is not one of {', '.join(METHODS)}", path)
+    datum = item.get("datum", DATUMS[0])
+    if datum not in DATUMS:
+        raise InputError(f"{where}: datum = {datum!r} is not one of {', '.join(DATUMS)}", path)
+    numbers = {}
+    for key in ("gsd", "ground_elevation", "min_area_m2"):
+        v = item.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+            raise InputError(f"{where}: {key} must be a number, not {v!r}", path)
+        numbers[key] = None if v is None else float(v)
+    if numbers["gsd"] is not None and numbers["gsd"] <= 0:
+        raise InputError(f"{where}: gsd must be positive", path)
+    crs = item.get("crs")
+    if crs is not None and (isinstance(crs, bool) or not isinstance(crs, int)):
+        raise InputError(f"{where}: crs must be an EPSG code (a whole number), not {crs!r}", path)
+    change = ChangeOptions()
+    if item.get("threshold") is not None:
+        change = replace(change, threshold=item["threshold"])
+    if numbers["min_area_m2"] is not None:
+        change = replace(change, min_area_m2=numbers["min_area_m2"])
+    cfg = RunConfig(before=paths["before"], after=paths["after"], out=str(out / name), refine=refine,
+                    datum=datum, gsd=numbers["gsd"], dem=paths["dem"], ground_elevation=numbers["ground_elevation"],
+                    before_pos=paths["before_pos"], after_pos=paths["after_pos"], camera=item.get("camera"),
+                    change=change, title=item.get("title") or name, crs_epsg=crs,
+                    scheduler=compute.scheduler, workers=compute.workers)
+    return Reach(name, cfg)
+
+
+def run_campaign(campaign: Campaign, progress: Progress | None = None, force: bool = False) -> list[ReachResult]:
+    """Run every reach (resuming what is done), then write the summary table; returns it.
+    Cancellation stops the campaign (the reach being run keeps its finished steps)."""
+    progress = progress or Progress()
+    results = []
+    campaign.out.mkdir(parents=True, exist_ok=True)
+    for k, reach in enumerate(campaign.reaches):
+        progress.for_step(f"reach {reach.name}").update(k / len(campaign.reaches),
+                                                        f"reach {k + 1}/{len(campaign.reaches)}: {reach.name}",
+                                                        force=True)
+        cfg = replace(reach.config, resume=not force)
+        started = dt.datetime.now().astimezone().replace(microsecond=0)
+        t0 = time.perf_counter()
+
+        def note(name: str, fraction: float, message: str, _reach: str = reach.name) -> None:
+            progress.callback(f"{_reach}: {name}", fraction, message)
+
+        try:
+            doc = run_pipeline(cfg, Progress(note, progress.token, min_interval_s=progress.min_interval_s))
+        except Cancelled:
+            raise
+        except WaterwayError as e:
+            results.append(ReachResult(reach.name, "failed", Path(cfg.out), time.perf_counter() - t0, e.one_line()))
+            log.warning("reach %s failed: %s", reach.name, e.one_line())
+            continue
+        status = "reused" if _all_steps_before(Path(cfg.out), started) else "done"
+        results.append(ReachResult(reach.name, status, Path(cfg.out), time.perf_counter() - t0,
+                                   figures=doc.get("figures", {})))
+    write_summary(campaign, results)
+    return results
+
+
+def _all_steps_before(out: Path, started: dt.datetime) -> bool:
+    """Whether every step of the run finished before ``started`` (all reused)."""
+    run = RunFolder(out)
+    for step in ("refine", "dom", "detect"):
+        try:
+            finished = json.loads(run.step_doc(step).read_text(encoding="utf-8")).get("finished")
+            if finished is None or dt.datetime.fromisoformat(finished) >= started:
+                return False
+        except (OSError, ValueError):
+            return False
+    return True
+
+
+SUMMARY_FIELDS = ("reach", "status", "run_folder", "seconds", "before_frames", "after_frames",
+                  "before_check_p95_px", "after_check_p95_px", "regions", "changed_area_m2", "error")
+
+
+def summary_rows(results: list[ReachResult]) -> list[dict]:
+    """One row per reach: status, frames, check figures (ties the solver never saw), regions."""
+    rows = []
+    for r in results:
+        f = r.figures
+        row = {"reach": r.name, "status": r.status, "run_folder": str(r.run_dir), "seconds": round(r.seconds, 1),
+               "error": r.error or ""}
+        for e in ("before", "after"):
+            row[f"{e}_frames"] = f.get(f"{e}_frames", "")
+            p95 = (f.get(f"{e}_seam_check") or {}).get("p95_px")
+            row[f"{e}_check_p95_px"] = "" if p95 is None else round(float(p95), 2)
+        row["regions"] = f.get("regions", "")
+        area = f.get("changed_area_m2")
+        row["changed_area_m2"] = "" if area is None else round(float(area), 1)
+        rows.append(row)
+    return rows
+
+
+def write_summary(campaign: Campaign, results: list[ReachResult]) -> Path:
+    """``campaign_summary.csv`` in the campaign's output folder (written atomically)."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=SUMMARY_FIELDS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(summary_rows(results))
+    target = campaign.out / SUMMARY
+    write_text_atomic(target, buf.getvalue())
+    return target
