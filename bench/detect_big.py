@@ -6,7 +6,6 @@ Usage: python bench/detect_big.py [SIZE]
 
 from __future__ import annotations
 
-import resource
 import sys
 import tempfile
 import time
@@ -18,8 +17,12 @@ import rasterio
 from rasterio.transform import from_origin
 from rasterio.windows import Window
 
-from waterway_gui.core.actions import detect
-from waterway_gui.core.change import ChangeOptions
+sys.path.insert(0, str(Path(__file__).parent))
+
+from rss import PeakRss  # noqa: E402
+
+from waterway_gui.core.actions import detect  # noqa: E402
+from waterway_gui.core.change import ChangeOptions  # noqa: E402
 
 TILE = 2048
 
@@ -63,15 +66,15 @@ def main(size: int = 20000) -> None:
     t0 = time.perf_counter()
     b, a = make_pair(tmp, size)
     print(f"synthetic {size}x{size} pair written in {time.perf_counter() - t0:.0f} s")
-    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     t_np = numpy_pass(b, a)
-    t0 = time.perf_counter()
-    res = detect(b, a, tmp / "out", ChangeOptions())
-    t_det = time.perf_counter() - t0
-    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    with PeakRss() as peak:
+        t0 = time.perf_counter()
+        res = detect(b, a, tmp / "out", ChangeOptions())
+        t_det = time.perf_counter() - t0
     print(f"plain numpy pass: {t_np:.1f} s; detect: {t_det:.1f} s ({t_det / t_np:.1f}x); "
-          f"{len(res.regions)} regions; peak RSS {rss1:.0f} MB (before detect {rss0:.0f} MB, "
-          f"{(rss1 - rss0) * 2**20 / size**2:.1f} bytes per pixel)")
+          f"{len(res.regions)} regions; peak RSS {peak.mb:.0f} MB of the process and its workers and "
+          f"children (before detect {peak.base_mb:.0f} MB, {(peak.mb - peak.base_mb) * 2**20 / size**2:.1f} "
+          "bytes per pixel)")
 
 
 if __name__ == "__main__":

@@ -178,7 +178,6 @@ def test_a_worker_killed_mid_run_leaves_the_run_folder_whole(sim_small, tmp_path
     shutil.copytree(sim_small, src)
     cfg = RunConfig(before=str(src / "before"), after=str(src / "after"), out=str(tmp_path / "run"),
                     gsd=0.1, workers=2)   # 4 mosaic blocks: the DOM step runs in workers
-    run_pipeline(cfg, steps=("refine",))
     killed, others = [], set(_worker_pids())   # e.g. a Dask cluster's processes
 
     def kill_worker(step, fraction, message):
@@ -189,7 +188,7 @@ def test_a_worker_killed_mid_run_leaves_the_run_folder_whole(sim_small, tmp_path
             killed.append(pids[0])
 
     with pytest.raises(ComputeError):
-        run_pipeline(cfg, Progress(kill_worker, min_interval_s=0.0), steps=("refine", "dom"))
+        run_pipeline(cfg, Progress(kill_worker, min_interval_s=0.0), steps=("dom",))
     assert killed
     run = RunFolder(tmp_path / "run")
     assert not run.dom("after").exists(), "no half-written after DOM"
@@ -197,7 +196,7 @@ def test_a_worker_killed_mid_run_leaves_the_run_folder_whole(sim_small, tmp_path
     left = [p.name for p in run.root.iterdir() if ".partial" in p.name or ".tiles." in p.name]
     assert left == []
     # The rerun completes; the before DOM it made is a whole GeoTIFF.
-    doc = run_pipeline(cfg, steps=("refine", "dom"))
+    doc = run_pipeline(cfg, steps=("dom",))
     assert "dom_after" in doc["timings_s"]
     for epoch in ("before", "after"):
         with rasterio.open(run.dom(epoch)) as ds:

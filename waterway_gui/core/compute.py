@@ -19,7 +19,6 @@ process or a cluster worker imports it), as must everything in the context.
 
 from __future__ import annotations
 
-import logging
 import multiprocessing
 import os
 from collections import deque
@@ -31,8 +30,6 @@ from typing import Any
 
 from .errors import WaterwayError
 from .progress import Progress
-
-log = logging.getLogger(__name__)
 
 POLL_S = 0.2
 CONNECT_TIMEOUT_S = 10
@@ -71,16 +68,11 @@ class Compute:
 
     @property
     def local_workers(self) -> int:
+        """Local worker processes this compute uses (without a scheduler)."""
         return int(self.workers) if self.workers else default_workers()
 
-    @property
-    def parallel(self) -> int:
-        """How many tasks run at once (a guess for a cluster: its reported threads)."""
-        if self.scheduler:
-            return max(_dask_threads(self.scheduler), 1)
-        return self.local_workers
-
     def describe(self) -> str:
+        """Where the tasks run, for a log line."""
         if self.scheduler:
             return f"Dask cluster at {self.scheduler}"
         n = self.local_workers
@@ -102,6 +94,9 @@ def single_threaded() -> None:
 
     cv2.setNumThreads(1)
     threadpool_limits(1)
+    # GDAL's block cache defaults to 5 % of the machine's memory in every process; a worker
+    # reads each window once, so a small cache keeps N workers' memory bounded.
+    os.environ.setdefault("GDAL_CACHEMAX", "128")
     _single_threaded = True
 
 

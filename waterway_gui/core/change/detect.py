@@ -173,7 +173,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     state_path = names.root / ".state.tif"
     dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
     with cog.scratch_path(names.after_dom_coreg) as tmp_dom, ThreadPoolExecutor(1) as bg:
-        with atomic_path(names.change_magnitude) as tmp_mag, rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), \
+        with atomic_path(names.change_magnitude) as tmp_mag, \
+                rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
                 rasterio.open(tmp_dom, "w", **{k: v for k, v in dom_prof.items() if v is not None}) as dom:

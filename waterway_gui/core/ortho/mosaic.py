@@ -1,6 +1,7 @@
-"""Seamless DOM mosaics: most-nadir frame per cell, narrow feathering, gain balancing, tiled
-GeoTIFF written window by window (memory bounded by a few frames plus a few tiles), then copied
-into a Cloud-Optimized GeoTIFF (:mod:`.cog`)."""
+"""Seamless DOM mosaics: most-nadir frame per cell, narrow feathering, gain balancing. Blocks of
+tiles are composed as tasks where the run's :class:`~..compute.Compute` says (:mod:`.compose`),
+written here window by window into a tiled GeoTIFF (memory bounded by a few blocks here and
+each worker's frame cache), then copied into a Cloud-Optimized GeoTIFF (:mod:`.cog`)."""
 
 from __future__ import annotations
 
