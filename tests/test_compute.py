@@ -177,7 +177,7 @@ def test_a_worker_killed_mid_run_leaves_the_run_folder_whole(sim_small, tmp_path
     src = tmp_path / "survey"
     shutil.copytree(sim_small, src)
     cfg = RunConfig(before=str(src / "before"), after=str(src / "after"), out=str(tmp_path / "run"),
-                    gsd=0.1, workers=2)   # 4 mosaic blocks: the DOM step runs in workers
+                    gsd=0.13, workers=2)   # 4 mosaic blocks: the DOM step runs in workers
     killed, others = [], set(_worker_pids())   # e.g. a Dask cluster's processes
 
     def kill_worker(step, fraction, message):
