@@ -201,3 +201,14 @@ def test_a_worker_killed_mid_run_leaves_the_run_folder_whole(sim_small, tmp_path
     for epoch in ("before", "after"):
         with rasterio.open(run.dom(epoch)) as ds:
             assert ds.count == 3 and (ds.read_masks(1) > 0).mean() > 0.3
+
+
+def test_gdal_cache_is_capped_unless_the_user_set_it(monkeypatch):
+    from waterway_gui.core.compute import GDAL_CACHE_MB, bound_gdal_cache
+
+    monkeypatch.delenv("GDAL_CACHEMAX", raising=False)
+    bound_gdal_cache()
+    assert os.environ["GDAL_CACHEMAX"] == str(GDAL_CACHE_MB)
+    monkeypatch.setenv("GDAL_CACHEMAX", "2048")
+    bound_gdal_cache()
+    assert os.environ["GDAL_CACHEMAX"] == "2048"

@@ -29,6 +29,7 @@ from .cli_args import (
     write_crash_log,
 )
 from .cli_output import _progress, configure_output, say
+from .core.compute import bound_gdal_cache
 from .core.errors import Cancelled, WaterwayError, WaterwayWarning
 
 
@@ -151,6 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code. An argument error is one line on stderr and
     ``SystemExit(2)``, as argparse does (``--help`` and ``--version``: ``SystemExit(0)``)."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    bound_gdal_cache()
     try:
         args = build_parser().parse_args(argv)
     except KeyboardInterrupt:

@@ -80,8 +80,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the GUI."""
     from ..cli_args import OneLineParser
     from ..cli_output import say
+    from ..core.compute import bound_gdal_cache
     from ..core.errors import WaterwayError
 
+    bound_gdal_cache()
     p = OneLineParser(prog="waterway-gui", description="Waterway Inspector desktop application")
     p.add_argument("path", nargs="?", help="project file (.wwi) or run folder to open")
     p.add_argument("--demo", action="store_true", help="create (once) and open the demo project")
