@@ -144,10 +144,10 @@ def _field_at(component: np.ndarray, fy: np.ndarray, fx: np.ndarray) -> np.ndarr
 class AffineView:
     """The after DOM seen on the before DOM's grid when both share a CRS: an affine map from
     before-grid pixels to after pixels (the georeferencing correction included), sampled with
-    one bilinear remap from a window read of the after file. Offers what this package reads of a
-    ``WarpedVRT(add_alpha=True)`` (colour bands then an alpha band; ``read``, ``read_masks``),
-    at a fraction of the GDAL warper's cost, and with the local shift field folded into the same
-    remap (one resampling of the after DOM instead of two)."""
+    one bilinear remap from a window read of the after file, at a fraction of the GDAL warper's
+    cost, and with the local shift field folded into the same remap (one resampling of the after
+    DOM instead of two). Read through :func:`read_warped`, as a ``WarpedVRT(add_alpha=True)``
+    is; ``count`` and ``dtypes`` are a warped view's (colour bands, then an alpha band)."""
 
     def __init__(self, src, dst_transform, width: int, height: int, src_transform=None) -> None:
         self.src, self.width, self.height = src, width, height
@@ -183,14 +183,6 @@ class AffineView:
         ok &= (u >= -0.5) & (v >= -0.5) & (u <= self.src.width - 0.5) & (v <= self.src.height - 0.5)
         return out, ok
 
-    def read(self, indexes=None, window: Window | None = None) -> np.ndarray:
-        bands, _ = self.sample(window or Window(0, 0, self.width, self.height))
-        return bands if indexes is None or isinstance(indexes, (list, tuple)) else bands[int(indexes) - 1]
-
-    def read_masks(self, index: int = 1, window: Window | None = None) -> np.ndarray:
-        _, ok = self.sample(window or Window(0, 0, self.width, self.height))
-        return ok.astype(np.uint8) * 255
-
     def close(self) -> None:
         """Nothing of its own to close (the after dataset is the caller's)."""
 
@@ -206,15 +198,19 @@ def after_on_grid(aft, vrt_args: dict):
     return WarpedVRT(aft, **vrt_args)
 
 
+def _field_shift(field: np.ndarray, win: Window, block: int) -> tuple[np.ndarray, np.ndarray]:
+    """The local shift (dx, dy) of every cell of ``win``, interpolated from the block field."""
+    rows = np.arange(win.row_off, win.row_off + win.height, dtype=np.float64)
+    cols = np.arange(win.col_off, win.col_off + win.width, dtype=np.float64)
+    fy, fx = (rows + 0.5) / block - 0.5, (cols + 0.5) / block - 0.5
+    return _field_at(field[..., 0], fy, fx), _field_at(field[..., 1], fy, fx)
+
+
 def read_warped(vrt, win: Window, field: np.ndarray | None, block: int, halo: int = 16):
-    """After-DOM bands and validity for a window, resampled through the local shift field."""
+    """After-DOM bands (float32) and validity for a window, resampled through the local shift
+    field: from an :class:`AffineView` in one remap, from a GDAL warped view in a second one."""
     if isinstance(vrt, AffineView):
-        if field is None:
-            return vrt.sample(win)
-        rows = np.arange(win.row_off, win.row_off + win.height, dtype=np.float64)
-        cols = np.arange(win.col_off, win.col_off + win.width, dtype=np.float64)
-        fy, fx = (rows + 0.5) / block - 0.5, (cols + 0.5) / block - 0.5
-        return vrt.sample(win, _field_at(field[..., 0], fy, fx), _field_at(field[..., 1], fy, fx))
+        return vrt.sample(win) if field is None else vrt.sample(win, *_field_shift(field, win, block))
     if field is None:
         return vrt.read(colour_bands(vrt), window=win).astype(np.float32), vrt.read_masks(1, window=win) > 0
     c0, r0 = max(int(win.col_off) - halo, 0), max(int(win.row_off) - halo, 0)
@@ -223,11 +219,9 @@ def read_warped(vrt, win: Window, field: np.ndarray | None, block: int, halo: in
     big = Window(c0, r0, c1 - c0, r1 - r0)
     bands = vrt.read(colour_bands(vrt), window=big).astype(np.float32)
     valid = (vrt.read_masks(1, window=big) > 0).astype(np.uint8)
-    rows = np.arange(win.row_off, win.row_off + win.height, dtype=np.float64)
-    cols = np.arange(win.col_off, win.col_off + win.width, dtype=np.float64)
-    fy, fx = (rows + 0.5) / block - 0.5, (cols + 0.5) / block - 0.5
-    mx = _field_at(field[..., 0], fy, fx) + (cols - c0).astype(np.float32)[None, :]
-    my = _field_at(field[..., 1], fy, fx) + (rows - r0).astype(np.float32)[:, None]
+    dx, dy = _field_shift(field, win, block)
+    mx = dx + np.arange(win.col_off - c0, win.col_off - c0 + win.width, dtype=np.float32)[None, :]
+    my = dy + np.arange(win.row_off - r0, win.row_off - r0 + win.height, dtype=np.float32)[:, None]
     out = np.stack([cv2.remap(b, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for b in bands])
     ok = cv2.remap(valid, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0
     return out, ok

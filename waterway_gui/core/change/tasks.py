@@ -14,7 +14,7 @@ from rasterio.windows import Window
 
 from ..georef.registration import block_shifts
 from . import masks as mk
-from .coreg import after_on_grid, colour_bands, read_warped
+from .coreg import after_on_grid, read_warped
 from .methods import IrMad, fuse_difference
 from .options import ChangeOptions
 
@@ -131,8 +131,9 @@ def field_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int,
     st_ = _state(ctx)
     win = Window(*window)
     b = st_.bef.read(window=win).mean(axis=0)
-    a = st_.vrt.read(colour_bands(st_.vrt), window=win).mean(axis=0)
-    valid = (st_.bef.read_masks(1, window=win) > 0) & (st_.vrt.read_masks(1, window=win) > 0)
+    a, va = read_warped(st_.vrt, win, None, block)   # bands and validity in one read of the view
+    a = a.mean(axis=0)
+    valid = (st_.bef.read_masks(1, window=win) > 0) & va
     return [(x, y, dx, dy) for x, y, dx, dy, _ in block_shifts(b, a, valid, block=block, min_response=0.15,
                                                                 min_texture=4.0)
             if np.hypot(dx, dy) <= max_shift]
