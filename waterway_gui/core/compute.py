@@ -19,12 +19,16 @@ process or a cluster worker imports it), as must everything in the context.
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
 import os
+import pickle
+import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -112,6 +116,41 @@ def single_threaded() -> None:
     _single_threaded = True
 
 
+_keys = itertools.count(1)
+# Worker pools kept by :func:`hold` for the passes of one step: (thread, workers) -> pool.
+_held: dict[tuple[int, int], ProcessPoolExecutor] = {}
+
+
+@contextmanager
+def hold(compute: Compute | None) -> Iterator[None]:
+    """Keep one pool of local worker processes for every :func:`run_tasks` inside the block, so
+    that a step of several passes (detect: shift field, difference, three region passes) starts
+    its workers once, not once per pass (about 2 s each). Each task then carries its context
+    pickled once by this process; a worker unpickles it once per pass. Nothing is held for a
+    Dask cluster, in-process runs or when a pool is already held."""
+    compute = compute or Compute()
+    key = (threading.get_ident(), compute.local_workers)
+    if compute.scheduler is not None or key[1] == 1 or key in _held:
+        yield
+        return
+    # No process starts until a task is submitted: holding for a job run in process costs nothing.
+    pool = ProcessPoolExecutor(max_workers=key[1], mp_context=_mp_context(), initializer=single_threaded)
+    _held[key] = pool
+    try:
+        yield
+    finally:
+        del _held[key]
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _call_held(fn: Callable, key: int, blob: bytes, item: Any) -> Any:
+    context = _CONTEXT.get(key)
+    if context is None:
+        _CONTEXT.clear()   # one pass at a time: the previous pass's context is done
+        context = _CONTEXT[key] = pickle.loads(blob)
+    return fn(context, item)
+
+
 def _install(key: int, context: Any) -> None:
     """Worker process initialiser: one thread per worker, the shared context once."""
     single_threaded()
@@ -187,31 +226,46 @@ def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahe
     """Submit ``items`` keeping ``ahead`` futures in flight; yield them, finished, in order."""
     queue: deque[Future] = deque()
     it = iter(items)
-    for item in it:
-        queue.append(submit(item))
-        if len(queue) >= ahead:
-            break
-    while queue:
-        progress.check()
-        head = queue[0]
-        while not head.done():
-            progress.check()
-            wait(list(queue), timeout=POLL_S, return_when=FIRST_COMPLETED)
-        queue.popleft()
+    try:
         for item in it:
             queue.append(submit(item))
-            break
-        yield head
+            if len(queue) >= ahead:
+                break
+        while queue:
+            progress.check()
+            head = queue[0]
+            while not head.done():
+                progress.check()
+                wait(list(queue), timeout=POLL_S, return_when=FIRST_COMPLETED)
+            queue.popleft()
+            for item in it:
+                queue.append(submit(item))
+                break
+            yield head
+    finally:
+        # Cancelled, failed or abandoned: what has not started is not run (a held pool lives on).
+        for fut in queue:
+            fut.cancel()
 
 
 def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterator[Any]:
-    key = id(context)
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=_mp_context(),
-                               initializer=_install, initargs=(key, context))
+    key = next(_keys)
+    held = _held.get((threading.get_ident(), workers))
+    if held is not None:
+        pool = held
+        blob = pickle.dumps(context, protocol=pickle.HIGHEST_PROTOCOL)
+
+        def submit(item):
+            return pool.submit(_call_held, fn, key, blob, item)
+    else:
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=_mp_context(),
+                                   initializer=_install, initargs=(key, context))
+
+        def submit(item):
+            return pool.submit(_call_local, fn, key, item)
     ok = False
     try:
-        for fut in _drain(lambda item: pool.submit(_call_local, fn, key, item), items, progress,
-                          in_flight or 2 * workers):
+        for fut in _drain(submit, items, progress, in_flight or 2 * workers):
             yield fut.result()
         ok = True
     except BrokenProcessPool as e:
@@ -219,7 +273,9 @@ def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterato
                            "memory); nothing was written in its place: run the step again") from e
     finally:
         # Cancelled or failed: drop what has not started; the running tasks finish on their own.
-        pool.shutdown(wait=ok, cancel_futures=True)
+        # A held pool is its holder's to shut down (a broken one stays broken until then).
+        if held is None:
+            pool.shutdown(wait=ok, cancel_futures=True)
 
 
 def _run_dask(address: str, fn, context, items, progress, in_flight) -> Iterator[Any]:

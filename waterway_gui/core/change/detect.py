@@ -9,16 +9,15 @@ from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
 
-import cv2
 import numpy as np
 import rasterio
 from rasterio.enums import Resampling
 from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
-from shapely.geometry import mapping, shape
+from shapely.geometry import mapping
 
 from ..atomic import atomic_path
-from ..compute import Compute, run_tasks
+from ..compute import Compute, hold, run_tasks
 from ..errors import ChangeDetectionError, WaterwayError
 from ..ortho import cog
 from ..progress import Progress
@@ -37,7 +36,7 @@ from .methods import METHODS, IrMad, fit_gains, fit_irmad
 from .options import ChangeOptions, ChangeResult, Region, significance_of
 from .outputs import palette, write_legend, write_regions
 from .tasks import DetectContext, Reader, close_all, difference_window, field_window
-from .thresholds import resolve
+from .thresholds import is_manual, resolve
 
 WINDOW = 1024
 FIT_PIXELS = 1_000_000      # full-resolution pixels sampled to fit the radiometric model
@@ -61,7 +60,13 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
                    options: ChangeOptions | None = None, progress: Progress | None = None,
                    compute: Compute | None = None) -> ChangeResult:
     """Run change detection of two DOMs into ``outdir`` (magnitude, mask, colour, polygons, CSV);
-    the shift field and the difference are computed window by window where ``compute`` says."""
+    the shift field, the difference and the region passes are computed window by window (row
+    block by row block) where ``compute`` says, on one set of workers for the whole step."""
+    with hold(compute):
+        return _detect_changes(before_path, after_path, outdir, options, progress, compute)
+
+
+def _detect_changes(before_path, after_path, outdir, options, progress, compute) -> ChangeResult:
     opts = options or ChangeOptions()
     progress = progress or Progress()
     check_options(opts)
@@ -196,13 +201,14 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         try:
             water_small, factor = (mk.water_overview(state_path, opts.water_min_area_m2, gsd)
                                    if opts.auto_water else (None, 1))
-            with rasterio.open(names.change_magnitude) as mag, rasterio.open(state_path) as state:
-                valid_rows = mk.valid_rows_fn(state, water_small, factor, opts.edge_px, _exclude_bits(opts))
-                res = _regions_and_outputs(outdir, mag, prof, valid_rows, opts, gsd, progress, before_path)
+            with rasterio.open(names.change_magnitude) as mag:
+                rctx = region_context(mag, state_path, water_small, factor, opts.edge_px, _exclude_bits(opts))
+                res = _regions_and_outputs(outdir, mag, prof, rctx, opts, gsd, progress, before_path, compute)
         except BaseException:
             wait([after_cog])   # the scratch copy goes only once its child is done with it
             raise
         finally:
+            rg.close_all()
             state_path.unlink(missing_ok=True)
         after_cog.result()
     res.gains = gains.tolist()
@@ -210,50 +216,23 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     return res
 
 
-def _d_rows_fn(mag):
-    def rows(r0: int, r1: int) -> np.ndarray:
-        return mag.read(1, window=Window(0, r0, mag.width, r1 - r0))
-
-    return rows
-
-
-def _regions_and_outputs(outdir: Path, mag, prof: dict, valid_rows, opts: ChangeOptions, gsd: float,
-                         progress: Progress, source) -> ChangeResult:
-    """Histogram and threshold over the analysed pixels, then regions and outputs by row blocks."""
-    edges = np.linspace(0, 256, 1025)
-    hist = np.zeros(1024)
-    d_rows = _d_rows_fn(mag)
-    parts = rg.row_blocks(mag.height, mag.width)
-    analysed = 0
-    for r0, r1 in parts:
-        v = valid_rows(r0, r1)
-        analysed += int(v.sum())
-        hist += np.histogram(d_rows(r0, r1)[v], bins=edges)[0]
-    if hist.sum() == 0:
+def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, opts: ChangeOptions, gsd: float,
+                         progress: Progress, source, compute: Compute | None) -> ChangeResult:
+    """Histogram and threshold over the analysed pixels, then regions and outputs by row blocks
+    (``ctx`` names D and the state raster and says what is analysed)."""
+    edges = rg.hist_edges()
+    # A threshold given as a number needs only the analysed pixels counted, not D's histogram.
+    ctx = ctx.derived(histogram=not is_manual(opts.threshold))
+    hist, analysed = rg.threshold_histogram(ctx, compute, progress)
+    if analysed == 0:
         raise ChangeDetectionError("no valid pixel in the common coverage", source)
     # One weight per DOM band (checked by detect_changes): the chi-square degrees of freedom.
     thr, how = resolve(opts.threshold, opts.method, hist, edges, opts.k_sigma, opts.probability, len(opts.weights))
     low = thr * opts.hysteresis
     progress.update(0.65, f"threshold {thr:.1f} ({how}), regions grown to {low:.1f}")
-    r = opts.morph_radius_px
-    merge_r = max(opts.close_radius_px, int(round(opts.merge_m / (2 * gsd))))
-    open_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) if r > 0 else None
-    close_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * merge_r + 1,) * 2) if merge_r > 0 else None
-    halo = 2 * max(r, merge_r)
-
-    def mask_rows(r0: int, r1: int) -> np.ndarray:
-        h0, h1 = max(r0 - halo, 0), min(r1 + halo, mag.height)
-        valid = valid_rows(h0, h1)
-        m = ((d_rows(h0, h1) > low) & valid).astype(np.uint8)
-        if open_k is not None:
-            m = cv2.morphologyEx(m, cv2.MORPH_OPEN, open_k)
-        if close_k is not None:
-            m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, close_k)
-        return (m > 0)[r0 - h0: r0 - h0 + (r1 - r0)] & valid[r0 - h0: r0 - h0 + (r1 - r0)]
-
-    full = {**prof, "width": mag.width, "height": mag.height}
-    stats = rg.extract(mask_rows, valid_rows, d_rows, full, mag.transform, outdir,
-                       opts.min_area_m2 / (gsd * gsd), progress, seed=thr)
+    ctx = ctx.derived(low=float(low), seed=float(thr), open_r=opts.morph_radius_px,
+                      merge_r=max(opts.close_radius_px, int(round(opts.merge_m / (2 * gsd)))))
+    stats = rg.extract(ctx, compute, progress, opts.min_area_m2 / (gsd * gsd))
 
     def bounds_fn(h: np.ndarray) -> list[float]:
         if h.sum() == 0:
@@ -263,8 +242,8 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, valid_rows, opts: Change
             top = float(edges[min(np.searchsorted(c, 0.99) + 1, len(edges) - 1)])
         return [float(b) for b in np.linspace(low, max(top, low + 1e-3), opts.classes + 1)]
 
-    bounds, geoms, changed = rg.write_outputs(stats, valid_rows, d_rows, full, mag.transform, outdir, bounds_fn,
-                                              palette, progress)
+    full = {**prof, "width": mag.width, "height": mag.height}
+    bounds, geoms, changed = rg.write_outputs(ctx, stats, full, outdir, bounds_fn, palette, compute, progress)
     regions = _regions_from(stats, geoms, mag, thr)
     write_regions(outdir, regions, mag.crs.to_epsg())
     write_legend(outdir, bounds, UNITS[opts.method], opts.method)
@@ -274,6 +253,15 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, valid_rows, opts: Change
                         unit=UNITS[opts.method])
 
 
+def region_context(mag, state_path: Path, water_small: np.ndarray | None = None, factor: int = 1,
+                   edge_px: int = 0, exclude: int = 0) -> rg.RegionContext:
+    """The region tasks' shared context for D (open as ``mag``) and its state raster."""
+    packed = np.packbits(water_small.ravel()) if water_small is not None else None
+    shape_ = water_small.shape if water_small is not None else (0, 0)
+    return rg.RegionContext(str(mag.name), str(state_path), mag.width, mag.height, tuple(mag.transform)[:6],
+                            edge_px, exclude, packed, shape_, factor)
+
+
 def _regions_from(stats: dict, geoms: dict, ds, threshold: float) -> list[Region]:
     """Regions with their figures, most significant first (significance = area × mean D / threshold)."""
     wcrs = WorkingCRS(ds.crs.to_epsg() or 4326)
@@ -281,7 +269,9 @@ def _regions_from(stats: dict, geoms: dict, ds, threshold: float) -> list[Region
     out = []
     for rid, geom in geoms.items():
         # Pixel staircases simplified to about half a pixel (area and shape kept to that).
-        poly = shape(geom).simplify(half_px, preserve_topology=True)
+        # Normalised first: the same region gives the same polygon whatever order its parts
+        # were joined in (row blocks, workers).
+        poly = geom.normalize().simplify(half_px, preserve_topology=True)
         geom = mapping(poly)
         c = poly.centroid
         lat, lon = wcrs.to_geographic(c.x, c.y)
@@ -314,12 +304,15 @@ def run_options(names: RunFolder) -> ChangeOptions:
 
 
 def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
-                    progress: Progress | None = None) -> ChangeResult:
+                    progress: Progress | None = None, compute: Compute | None = None) -> ChangeResult:
     """Re-threshold an existing detect output (``change_magnitude.tif``) without recomputing D:
     new mask, colours, regions and polygons. Used when the inspector moves the threshold."""
-    names = RunFolder(outdir)
+    with hold(compute):
+        return _apply_threshold(RunFolder(outdir), threshold, options, progress or Progress(), compute)
+
+
+def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, compute) -> ChangeResult:
     opts = replace(options or run_options(names), threshold=threshold)
-    progress = progress or Progress()
     analysed = names.root / ".analysed.tif"
     with mk.open_raster(names.change_mask) as old:
         prof = dict(driver="GTiff", width=old.width, height=old.height, crs=old.crs, transform=old.transform,
@@ -328,11 +321,12 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
             for _, win in old.block_windows(1):
                 st.write(((old.read(1, window=win) != 255) * mk.STATE_VALID).astype(np.uint8), 1, window=win)
     try:
-        with mk.open_raster(names.change_magnitude) as mag, rasterio.open(analysed) as st:
+        with mk.open_raster(names.change_magnitude) as mag:
             opts = replace(opts, method=mag.tags().get("method", opts.method))
-            res = _regions_and_outputs(names.root, mag, prof, mk.valid_rows_fn(st, None, 1, 0), opts,
-                                       abs(mag.transform.a), progress, names.change_mask)
+            res = _regions_and_outputs(names.root, mag, prof, region_context(mag, analysed), opts,
+                                       abs(mag.transform.a), progress, names.change_mask, compute)
     finally:
+        rg.close_all()
         analysed.unlink(missing_ok=True)
     if names.run_json.exists():
         # Keep the run's figures in step with the outputs (the report reads them).

@@ -6,7 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import json
-from dataclasses import asdict
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +58,8 @@ def write_regions(outdir: Path, regions: list[Region], epsg: int) -> None:
     tr = Transformer.from_crs(epsg, 4326, always_xy=True)
     feats = []
     for r in regions:
-        props = {k: v for k, v in asdict(r).items() if k != "geometry"}
+        # Not dataclasses.asdict: it deep-copies every polygon's coordinates (4 s for 264 regions).
+        props = {f.name: getattr(r, f.name) for f in fields(r) if f.name != "geometry"}
         props["bbox"] = list(r.bbox)
         geom = _round_coords(mapping(shp_transform(tr.transform, shape(r.geometry)))) if r.geometry else None
         feats.append({"type": "Feature", "properties": props, "geometry": geom})

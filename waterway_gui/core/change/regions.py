@@ -1,14 +1,21 @@
-"""Changed regions from a thresholded change magnitude, in horizontal row blocks (bounded memory).
+"""Changed regions from a thresholded change magnitude, by horizontal row blocks: bounded memory,
+and every block's work a task that :mod:`..compute` runs where it says (worker processes or a
+Dask cluster), while this process only merges figures and writes the rasters.
 
-Each row block is labelled on its own; labels that touch across row block borders are joined with a
-graph connected-components pass, so a region spanning row blocks is one region. Then per-region
-statistics, the minimum-area filter, the mask/colour rasters and the polygons are produced row block
-by row block. Memory is bounded by one row block, whatever the size of the DOM.
+Three passes over the row blocks, each reading D and the state bits of one block (with a halo):
+1. the histogram of D over the analysed pixels (for the threshold);
+2. the cleaned mask at the grow level of the hysteresis, labelled per block, with each label's
+   area, D sum, D maximum, seed count and histogram of D (the labels of the block's first and
+   last rows join regions across block borders by a graph connected-components pass);
+3. the same labels again (labelling is deterministic, so nothing is stored between passes), the
+   regions kept, the final mask, the colour classes and the polygons of the block.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import cv2
@@ -18,14 +25,20 @@ from rasterio.features import shapes
 from rasterio.windows import Window
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
-from shapely.geometry import mapping, shape
+from shapely import from_wkb, to_wkb
+from shapely.geometry import shape
 from shapely.ops import unary_union
 
 from ..atomic import atomic_path
+from ..compute import Compute, run_tasks
 from ..progress import Progress
 from ..runfolder import RunFolder
+from . import masks as mk
 
 STRIP_PIXELS = 4_000_000
+BINS = 1024                      # histogram of D over [0, 256): quarter-DN bins
+D_RANGE = (0.0, 256.0)
+_token = itertools.count(1)
 
 
 def row_blocks(height: int, width: int) -> list[tuple[int, int]]:
@@ -34,116 +47,272 @@ def row_blocks(height: int, width: int) -> list[tuple[int, int]]:
     return [(r, min(r + rows, height)) for r in range(0, height, rows)]
 
 
-def extract(mask_rows: Callable[[int, int], np.ndarray], valid_rows: Callable[[int, int], np.ndarray],
-            d_rows: Callable[[int, int], np.ndarray], profile: dict, transform, workdir: Path,
-            min_px: float, progress: Progress, seed: float = 0.0) -> dict:
-    """Label, filter and measure the regions; return their pixel statistics and the label raster.
+def hist_edges() -> np.ndarray:
+    """The edges of the D histograms (the threshold and the colour classes are read off them)."""
+    return np.linspace(*D_RANGE, BINS + 1)
 
-    ``mask_rows(r0, r1)``, ``valid_rows(r0, r1)`` and ``d_rows(r0, r1)`` give the cleaned
-    change mask (at the grow level of the hysteresis), the analysed area and D for a range of
-    rows. A region is kept if it has ``min_px`` pixels of which a quarter (at least one) reach
-    ``seed`` (hysteresis thresholding: seeded at the high level, grown to the low one; a single
-    noisy pixel above the seed level does not make a region).
-    """
-    height, width = profile["height"], profile["width"]
-    parts = row_blocks(height, width)
-    label_path = workdir / ".labels.tif"
-    edges_a, edges_b = [], []
-    next_label = 1
-    prev = None
-    with rasterio.open(label_path, "w", driver="GTiff", width=width, height=height, count=1, dtype="int32",
-                       crs=profile.get("crs"), transform=transform, tiled=True, blockxsize=256,
-                       blockysize=256, compress="deflate") as lab_ds:
-        for k, (r0, r1) in enumerate(parts):
-            progress.update(0.70 + 0.08 * k / len(parts), "labelling regions")
-            n, lab = cv2.connectedComponents(mask_rows(r0, r1).astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-            lab = np.where(lab > 0, lab + (next_label - 1), 0).astype(np.int32)
-            next_label += n - 1
-            if prev is not None:
-                for dx in (-1, 0, 1):
-                    a = prev[max(0, -dx): width - max(0, dx)]
-                    b = lab[0, max(0, dx): width - max(0, -dx)]
-                    both = (a > 0) & (b > 0)
-                    edges_a.append(a[both])
-                    edges_b.append(b[both])
-            lab_ds.write(lab, 1, window=Window(0, r0, width, r1 - r0))
-            prev = lab[-1].copy()
-    n_lab = next_label
-    ea = np.concatenate(edges_a) if edges_a else np.zeros(0, np.int64)
-    eb = np.concatenate(edges_b) if edges_b else np.zeros(0, np.int64)
-    graph = coo_matrix((np.ones(len(ea)), (ea, eb)), shape=(n_lab, n_lab))
+
+def _bin_of(d: np.ndarray) -> np.ndarray:
+    """Histogram bin of each D (as ``np.histogram`` with :func:`hist_edges` puts it; the edges
+    are multiples of 1/4, so the product is exact)."""
+    return np.clip(np.floor(d * (BINS / D_RANGE[1])), 0, BINS - 1).astype(np.int64)
+
+
+@dataclass
+class RegionContext:
+    """What every row block task of one pass shares: the rasters, what is analysed, the levels."""
+
+    d_path: str
+    state_path: str
+    width: int
+    height: int
+    transform: tuple
+    edge_px: int = 0
+    exclude: int = 0
+    water_packed: np.ndarray | None = None     # calm water on a decimated grid (bits)
+    water_shape: tuple[int, int] = (0, 0)
+    factor: int = 1
+    low: float = 0.0            # grow level of the hysteresis
+    seed: float = 0.0           # seed level (the threshold)
+    open_r: int = 0
+    merge_r: int = 0
+    histogram: bool = True      # pass 1: D's histogram (False: count the analysed pixels only)
+    bounds: list[float] = field(default_factory=list)   # colour class bounds (pass 3)
+    palette: np.ndarray | None = None
+    token: int = field(default_factory=lambda: next(_token))
+
+    def derived(self, **changes) -> RegionContext:
+        """A copy with ``changes`` for the next pass (its own token: the workers see a new one)."""
+        return replace(self, token=next(_token), **changes)
+
+
+class _Opened:
+    def __init__(self, ctx: RegionContext) -> None:
+        self.d = rasterio.open(ctx.d_path)
+        self.state = rasterio.open(ctx.state_path)
+        water = None
+        if ctx.water_packed is not None:
+            n = ctx.water_shape[0] * ctx.water_shape[1]
+            water = np.unpackbits(ctx.water_packed, count=n).reshape(ctx.water_shape).astype(bool)
+        self.valid_rows = mk.valid_rows_fn(self.state, water, ctx.factor, ctx.edge_px, ctx.exclude)
+        r = ctx.open_r
+        self.open_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) if r > 0 else None
+        m = ctx.merge_r
+        self.close_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1,) * 2) if m > 0 else None
+
+    def d_rows(self, r0: int, r1: int) -> np.ndarray:
+        return self.d.read(1, window=Window(0, r0, self.d.width, r1 - r0))
+
+    def close(self) -> None:
+        self.d.close()
+        self.state.close()
+
+
+_opened: dict[int, _Opened] = {}
+
+
+def _open(ctx: RegionContext) -> _Opened:
+    if ctx.token not in _opened:
+        close_all()
+        _opened[ctx.token] = _Opened(ctx)
+    return _opened[ctx.token]
+
+
+def close_all() -> None:
+    """Close the rasters this process opened for region tasks."""
+    while _opened:
+        _opened.popitem()[1].close()
+
+
+def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, int]:
+    """Pass 1: histogram of D over the analysed pixels of a row block, and their count."""
+    o = _open(ctx)
+    v = o.valid_rows(*rows)
+    if not ctx.histogram:
+        return np.zeros(BINS, np.int64), int(v.sum())
+    return np.bincount(_bin_of(o.d_rows(*rows)[v]), minlength=BINS), int(v.sum())
+
+
+def _labels(ctx: RegionContext, o: _Opened, r0: int, r1: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """Cleaned grow-level mask of rows r0..r1 (opened, closed with a halo), labelled; with D and
+    the analysed pixels of the block."""
+    halo = 2 * max(ctx.open_r, ctx.merge_r)
+    h0, h1 = max(r0 - halo, 0), min(r1 + halo, ctx.height)
+    valid = o.valid_rows(h0, h1)
+    d = o.d_rows(h0, h1)
+    m = ((d > ctx.low) & valid).astype(np.uint8)
+    if o.open_k is not None:
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, o.open_k)
+    if o.close_k is not None:
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, o.close_k)
+    s = slice(r0 - h0, r0 - h0 + (r1 - r0))
+    mask = (m[s] > 0) & valid[s]
+    n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    return n - 1, lab, d[s], valid[s]
+
+
+@dataclass
+class BlockLabels:
+    """Pass 2's figures of one row block, per local label 1..n (index 0 is the background)."""
+
+    n: int
+    area: np.ndarray
+    dsum: np.ndarray
+    dmax: np.ndarray
+    seeds: np.ndarray
+    first: np.ndarray           # labels of the block's first and last rows
+    last: np.ndarray
+    hist_label: np.ndarray      # (label, bin, count) of D per label, occupied pairs only
+    hist_bin: np.ndarray
+    hist_count: np.ndarray
+
+
+def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
+    """Pass 2: the block's labels and each label's figures."""
+    o = _open(ctx)
+    n, lab, d, _ = _labels(ctx, o, *rows)
+    sel = lab > 0
+    ids = lab[sel]
+    dv = d[sel]
+    dmax = np.zeros(n + 1)
+    np.maximum.at(dmax, ids, dv)
+    pair, count = np.unique(ids.astype(np.int64) * BINS + _bin_of(dv), return_counts=True)
+    return BlockLabels(n, np.bincount(ids, minlength=n + 1).astype(float),
+                       np.bincount(ids, weights=dv, minlength=n + 1), dmax,
+                       np.bincount(ids, weights=(dv > ctx.seed), minlength=n + 1),
+                       lab[0].copy(), lab[-1].copy(), (pair // BINS).astype(np.int32),
+                       (pair % BINS).astype(np.int16), count)
+
+
+@dataclass
+class BlockOutput:
+    """Pass 3's output of one row block."""
+
+    rows: tuple[int, int]
+    mask: np.ndarray                     # 0 unchanged, 1 changed, 255 not analysed
+    rgba: np.ndarray | None              # colour classes (None: nothing changed in the block)
+    polygons: list[tuple[bytes, int]]    # (WKB of the region's part in this block, region id)
+    changed: int
+
+
+def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray]) -> BlockOutput:
+    """Pass 3: ``item`` = (rows, region id per local label, 0 where the region is not kept)."""
+    (r0, r1), gid = item
+    o = _open(ctx)
+    _, lab, d, valid = _labels(ctx, o, r0, r1)
+    ids = gid[lab]
+    final = ids > 0
+    mask = np.where(valid, final.astype(np.uint8), 255).astype(np.uint8)
+    if not final.any():
+        return BlockOutput((r0, r1), mask, None, [], 0)
+    bounds = ctx.bounds
+    cls = np.clip(np.searchsorted(bounds, d[final], side="right") - 1, 0, len(bounds) - 2)
+    rgba = np.zeros((4,) + final.shape, np.uint8)
+    for b in range(3):
+        rgba[b][final] = ctx.palette[cls, b]
+    rgba[3][final] = 255
+    wt = rasterio.windows.transform(Window(0, r0, ctx.width, r1 - r0), rasterio.Affine(*ctx.transform))
+    parts: dict[int, list] = {}
+    for g, v in shapes(ids.astype(np.int32), mask=final, transform=wt, connectivity=8):
+        parts.setdefault(int(v), []).append(shape(g))
+    # One geometry per region and block, as WKB (compact to send; the caller joins the blocks).
+    polys = [(to_wkb(p[0] if len(p) == 1 else unary_union(p)), v) for v, p in parts.items()]
+    return BlockOutput((r0, r1), mask, rgba, polys, int(final.sum()))
+
+
+def threshold_histogram(ctx: RegionContext, compute: Compute | None, progress: Progress) -> tuple[np.ndarray, int]:
+    """Pass 1 over every row block: the histogram of D over the analysed pixels and their count."""
+    hist = np.zeros(BINS)
+    analysed = 0
+    parts = row_blocks(ctx.height, ctx.width)
+    for k, (h, n) in enumerate(run_tasks(compute, hist_task, ctx, parts, progress,
+                                         work_px=ctx.width * ctx.height)):
+        progress.update(0.63 + 0.02 * k / len(parts), "histogram of the change magnitude")
+        hist += h
+        analysed += n
+    return hist, analysed
+
+
+def extract(ctx: RegionContext, compute: Compute | None, progress: Progress, min_px: float) -> dict:
+    """Pass 2: label, filter and measure the regions. A region is kept if it has ``min_px``
+    pixels of which a quarter (at least one) reach ``ctx.seed`` (hysteresis thresholding:
+    seeded at the high level, grown to the low one; one noisy pixel above the seed level does
+    not make a region). Returns per-region figures and each block's label-to-region table."""
+    parts = row_blocks(ctx.height, ctx.width)
+    width = ctx.width
+    blocks: list[BlockLabels] = []
+    for k, b in enumerate(run_tasks(compute, label_task, ctx, parts, progress, work_px=width * ctx.height)):
+        progress.update(0.70 + 0.12 * k / len(parts), "labelling regions")
+        blocks.append(b)
+    offsets = np.cumsum([0] + [b.n for b in blocks])   # global label = local + offset (0: none)
+    n_lab = int(offsets[-1]) + 1
+    ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    for k in range(1, len(blocks)):
+        prev = np.where(blocks[k - 1].last > 0, blocks[k - 1].last + offsets[k - 1], 0)
+        cur = np.where(blocks[k].first > 0, blocks[k].first + offsets[k], 0)
+        for dx in (-1, 0, 1):
+            a = prev[max(0, -dx): width - max(0, dx)]
+            b = cur[max(0, dx): width - max(0, -dx)]
+            both = (a > 0) & (b > 0)
+            ea.append(a[both].astype(np.int64))
+            eb.append(b[both].astype(np.int64))
+    ea_, eb_ = np.concatenate(ea), np.concatenate(eb)
+    graph = coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n_lab, n_lab))
     _, root = connected_components(graph, directed=False)
-    n_root = int(root.max()) + 1 if len(root) else 1
-    area = np.zeros(n_root)
-    dsum = np.zeros(n_root)
-    dmax = np.zeros(n_root)
-    seeds = np.zeros(n_root)
-    with rasterio.open(label_path) as lab_ds:
-        for k, (r0, r1) in enumerate(parts):
-            progress.update(0.78 + 0.05 * k / len(parts), "measuring regions")
-            lab = lab_ds.read(1, window=Window(0, r0, width, r1 - r0))
-            sel = lab > 0
-            rid = root[lab[sel]]
-            d = d_rows(r0, r1)[sel]
-            area += np.bincount(rid, minlength=n_root)
-            dsum += np.bincount(rid, weights=d, minlength=n_root)
-            seeds += np.bincount(rid, weights=(d > seed), minlength=n_root)
-            np.maximum.at(dmax, rid, d)
+    n_root = int(root.max()) + 1
+    area, dsum, dmax, seeds = (np.zeros(n_root) for _ in range(4))
+    hist_pairs = []
+    for b, off in zip(blocks, offsets[:-1]):
+        rid = root[np.arange(b.n + 1) + off]
+        area += np.bincount(rid[1:], weights=b.area[1:], minlength=n_root)
+        dsum += np.bincount(rid[1:], weights=b.dsum[1:], minlength=n_root)
+        seeds += np.bincount(rid[1:], weights=b.seeds[1:], minlength=n_root)
+        np.maximum.at(dmax, rid[1:], b.dmax[1:])
+        hist_pairs.append((rid[b.hist_label], b.hist_bin, b.hist_count))
     # Label 0 (background) has its own root: never a region.
     keep = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
     keep[root[0]] = False
-    return {"root": root, "keep": keep, "area_px": area, "dsum": dsum, "dmax": dmax,
-            "label_path": label_path, "parts": parts}
+    final_hist = np.zeros(BINS)
+    for rid, bins, count in hist_pairs:
+        k = keep[rid]
+        final_hist += np.bincount(bins[k], weights=count[k], minlength=BINS)
+    gid = [np.where(keep[root[np.arange(b.n + 1) + off]], root[np.arange(b.n + 1) + off], 0).astype(np.int32)
+           for b, off in zip(blocks, offsets[:-1])]
+    for g in gid:
+        g[0] = 0
+    return {"keep": keep, "area_px": area, "dsum": dsum, "dmax": dmax, "parts": parts, "gid": gid,
+            "final_hist": final_hist}
 
 
-def write_outputs(stats: dict, valid_rows, d_rows, profile: dict, transform, outdir: Path,
-                  bounds_fn: Callable[[np.ndarray], list[float]], palette_fn, progress: Progress) -> tuple[list[float], dict, float]:
-    """Final mask, colour raster and polygons per kept region; returns class bounds, the
-    geometries per region root and the changed pixel count."""
-    width = profile["width"]
-    root, keep, parts = stats["root"], stats["keep"], stats["parts"]
+def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
+                  bounds_fn: Callable[[np.ndarray], list[float]], palette_fn, compute: Compute | None,
+                  progress: Progress) -> tuple[list[float], dict, float]:
+    """Pass 3: final mask, colour raster and polygons of the kept regions; returns the class
+    bounds, the geometry (shapely) per region id and the changed pixel count."""
+    bounds = bounds_fn(stats["final_hist"])
+    ctx = ctx.derived(bounds=bounds, palette=palette_fn(len(bounds) - 1))
     prof = {k: v for k, v in profile.items() if k not in ("count", "dtype", "nodata")}
-    hist_edges = np.linspace(0, 256, 1025)
-    hist = np.zeros(1024)
+    parts = stats["parts"]
     geoms: dict[int, list] = {}
     changed = 0
-
-    def kept(lab_ds, k: int, r0: int, r1: int, what: str, start: float):
-        """Labels and the kept-region mask of one row block."""
-        progress.update(start + 0.07 * k / len(parts), what)
-        win = Window(0, r0, width, r1 - r0)
-        lab = lab_ds.read(1, window=win)
-        return win, lab, (lab > 0) & keep[root[lab]]
-
-    with rasterio.open(stats["label_path"]) as lab_ds:
-        with atomic_path(RunFolder(outdir).change_mask) as tmp:
-            with rasterio.open(tmp, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst:
-                for k, (r0, r1) in enumerate(parts):
-                    win, lab, final = kept(lab_ds, k, r0, r1, "writing the change mask", 0.83)
-                    valid = valid_rows(r0, r1)
-                    mdst.write(np.where(valid, final.astype(np.uint8), 255).astype(np.uint8), 1, window=win)
-                    changed += int(final.sum())
-                    if final.any():
-                        hist += np.histogram(d_rows(r0, r1)[final], bins=hist_edges)[0]
-                        ids = np.where(final, root[lab], 0).astype(np.int32)
-                        wt = rasterio.windows.transform(win, transform)
-                        for geom, val in shapes(ids, mask=final, transform=wt, connectivity=8):
-                            geoms.setdefault(int(val), []).append(shape(geom))
-        bounds = bounds_fn(hist)
-        palette = palette_fn(len(bounds) - 1)
-        with atomic_path(RunFolder(outdir).change_color) as tmp:
-            with rasterio.open(tmp, "w", count=4, dtype="uint8", photometric="RGB", **prof) as cdst:
-                cdst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
-                                    rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
-                for k, (r0, r1) in enumerate(parts):
-                    win, _, final = kept(lab_ds, k, r0, r1, "writing the colour map", 0.90)
-                    rgba = np.zeros((4,) + final.shape, np.uint8)
-                    if final.any():   # classes only where a region is (most of a map is not)
-                        cls = np.clip(np.searchsorted(bounds, d_rows(r0, r1)[final], side="right") - 1, 0,
-                                      len(bounds) - 2)
-                        for b in range(3):
-                            rgba[b][final] = palette[cls, b]
-                        rgba[3][final] = 255
-                    cdst.write(rgba, window=win)
-    stats["label_path"].unlink(missing_ok=True)
-    return bounds, {r: mapping(unary_union(g)) for r, g in geoms.items()}, changed
+    run = RunFolder(outdir)
+    with atomic_path(run.change_mask) as tmp_mask, atomic_path(run.change_color) as tmp_colour:
+        with rasterio.open(tmp_mask, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst, \
+                rasterio.open(tmp_colour, "w", count=4, dtype="uint8", photometric="RGB", **prof) as cdst:
+            cdst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
+                                rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
+            items = list(zip(parts, stats["gid"]))
+            for k, out in enumerate(run_tasks(compute, final_task, ctx, items, progress,
+                                              work_px=ctx.width * ctx.height)):
+                progress.update(0.83 + 0.14 * k / len(parts), "writing the change mask and colour map")
+                r0, r1 = out.rows
+                win = Window(0, r0, ctx.width, r1 - r0)
+                mdst.write(out.mask, 1, window=win)
+                # Blocks without a change are left to the driver, which fills them with zeros
+                # (transparent) when the file is closed.
+                if out.rgba is not None:
+                    cdst.write(out.rgba, window=win)
+                changed += out.changed
+                for g, v in out.polygons:
+                    geoms.setdefault(v, []).append(from_wkb(g))
+    return bounds, {r: g[0] if len(g) == 1 else unary_union(g) for r, g in geoms.items()}, changed

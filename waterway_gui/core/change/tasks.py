@@ -90,21 +90,22 @@ class _Opened:
             ds.close()
 
 
-_opened: dict[int, _Opened] = {}
+# The context the datasets were opened for is kept with them: its id is not reused meanwhile.
+_opened: dict[int, tuple[DetectContext, _Opened]] = {}
 
 
 def _state(ctx: DetectContext) -> _Opened:
-    key = id(ctx)
-    if key not in _opened:
+    entry = _opened.get(id(ctx))
+    if entry is None or entry[0] is not ctx:
         close_all()
-        _opened[key] = _Opened(ctx)
-    return _opened[key]
+        entry = _opened[id(ctx)] = (ctx, _Opened(ctx))
+    return entry[1]
 
 
 def close_all() -> None:
     """Close the datasets this process opened for window tasks."""
     while _opened:
-        _opened.popitem()[1].close()
+        _opened.popitem()[1][1].close()
 
 
 def difference_window(ctx: DetectContext, window: tuple[int, int, int, int]) -> WindowResult:

@@ -91,6 +91,17 @@ def threshold_name(spec: str, method: str) -> str:
     return name
 
 
+def is_manual(spec: float | str) -> bool:
+    """Whether a threshold spec is a number (a value of D) rather than a method's name."""
+    if isinstance(spec, bool):
+        return False
+    try:
+        float(spec)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
 def resolve(spec: float | str, method: str, hist: np.ndarray, edges: np.ndarray, k_sigma: float,
             probability: float, bands: int) -> tuple[float, str]:
     """The threshold value of D and how it was found."""

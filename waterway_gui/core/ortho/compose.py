@@ -98,18 +98,18 @@ def decode(path: Path, reduce: int = 1) -> np.ndarray:
     return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
 
 
-_worker_caches: dict[int, FrameCache] = {}
+# The context a cache was made for is kept with it: its id is not reused while it is held.
+_worker_caches: dict[int, tuple[MosaicContext, FrameCache]] = {}
 
 
 def _cache_for(ctx: MosaicContext) -> FrameCache:
     """This worker's frame cache for ``ctx`` (one mosaic at a time: an older one is dropped)."""
-    key = id(ctx)
-    cache = _worker_caches.get(key)
-    if cache is None:
+    entry = _worker_caches.get(id(ctx))
+    if entry is None or entry[0] is not ctx:
         _worker_caches.clear()
         flat = flat_field(ctx.camera, ctx.vignetting) if ctx.vignetting else None
-        cache = _worker_caches[key] = FrameCache(ctx.paths, flat, ctx.cache_bytes)
-    return cache
+        entry = _worker_caches[id(ctx)] = (ctx, FrameCache(ctx.paths, flat, ctx.cache_bytes))
+    return entry[1]
 
 
 def coarse_frame(ctx: MosaicContext, item: tuple[int, Grid]) -> tuple[int, np.ndarray, np.ndarray]:

@@ -1,0 +1,98 @@
+"""The region passes by row blocks (on worker processes or here) against a whole-image labelling
+by scipy: the same final mask and the same regions, whatever the blocks and the executor."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+import rasterio
+from rasterio.transform import from_origin
+from scipy import ndimage
+
+from waterway_gui.core.change import ChangeOptions
+from waterway_gui.core.change import regions as rg
+from waterway_gui.core.change.detect import apply_threshold
+from waterway_gui.core.compute import Compute
+
+H, W, GSD = 700, 500, 0.1
+
+
+def _magnitude():
+    """D with shapes across row block borders, a U joined only below the blocks it starts in,
+    a too-small blob, an unseeded blob (below the threshold but above the grow level) and an
+    unanalysed stripe."""
+    rng = np.random.default_rng(3)
+    d = rng.gamma(2.0, 2.0, (H, W)).astype(np.float32)          # background around 4 DN
+    yy, xx = np.mgrid[:H, :W]
+    d[(yy - 128) ** 2 + (xx - 100) ** 2 < 40 ** 2] = 60          # a disc across a block border
+    d[100:420, 300:320] = 45                                     # a bar over three blocks
+    d[150:400, 380:395] = 50                                     # a U: two legs ...
+    d[400:415, 380:470] = 50                                     # ... joined at the bottom
+    d[150:400, 455:470] = 50
+    d[560:566, 60:66] = 80                                       # too small (36 px < 100)
+    d[520:580, 200:260] = 14                                     # unseeded: grow level only
+    d[600:690, 100:180] = 70
+    d[:, 240:246] = -1.0                                         # not analysed
+    return d
+
+
+def _run(tmp_path, d):
+    run = tmp_path / "run"
+    run.mkdir()
+    prof = dict(driver="GTiff", width=W, height=H, count=1, crs="EPSG:32650",
+                transform=from_origin(600000, 3300000, GSD, GSD), tiled=True, blockxsize=256, blockysize=256)
+    with rasterio.open(run / "change_magnitude.tif", "w", dtype="float32", nodata=-1.0, **prof) as ds:
+        ds.write(d, 1)
+        ds.update_tags(method="difference", unit="DN")
+    with rasterio.open(run / "change_mask.tif", "w", dtype="uint8", nodata=255, **prof) as ds:
+        ds.write(np.where(d < 0, 255, 0).astype(np.uint8), 1)
+    return run
+
+
+def _whole_image(d, opts, thr):
+    """The same rule on the whole image at once: grow mask, opened and closed, labelled with
+    8-connectivity, regions with min area and a quarter of it seeded."""
+    valid = d >= 0
+    low = thr * opts.hysteresis
+    m = ((d > low) & valid).astype(np.uint8)
+    r, c = opts.morph_radius_px, max(opts.close_radius_px, int(round(opts.merge_m / (2 * GSD))))
+    m = cv2.morphologyEx(m, cv2.MORPH_OPEN, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2))
+    m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * c + 1,) * 2))
+    lab, n = ndimage.label((m > 0) & valid, structure=np.ones((3, 3)))
+    min_px = opts.min_area_m2 / GSD ** 2
+    final = np.zeros_like(valid)
+    areas = []
+    for k in range(1, n + 1):
+        sel = lab == k
+        if sel.sum() >= min_px and (d[sel] > thr).sum() >= max(1, min_px / 4):
+            final |= sel
+            areas.append(sel.sum() * GSD ** 2)
+    return final, sorted(areas)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_row_block_regions_match_a_whole_image_labelling(tmp_path, monkeypatch, workers):
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)        # 6 row blocks of 128 rows
+    assert len(rg.row_blocks(H, W)) == 6
+    d = _magnitude()
+    run = _run(tmp_path, d)
+    opts = ChangeOptions(method="difference", min_area_m2=1.0, morph_radius_px=2, close_radius_px=3,
+                         merge_m=0.2, hysteresis=0.5)
+    res = apply_threshold(run, 20.0, opts, compute=Compute(workers=workers))
+    final, areas = _whole_image(d, opts, 20.0)
+    with rasterio.open(run / "change_mask.tif") as ds:
+        mask = ds.read(1)
+    assert (mask == 255).sum() == (d < 0).sum()
+    assert ((mask == 1) == final).all()
+    # disc, bar, U (one region though its legs meet only three blocks down), the last block;
+    # not the small blob, not the unseeded one.
+    assert len(res.regions) == len(areas) == 4
+    assert sorted(r.area_m2 for r in res.regions) == pytest.approx(areas, rel=0.01)
+    assert res.common_area_m2 == pytest.approx((d >= 0).sum() * GSD ** 2)
+    with rasterio.open(run / "change_color.tif") as ds:
+        alpha = ds.read(4)
+    assert ((alpha == 255) == final).all()
+    doc = json.loads((run / "changes.geojson").read_text())
+    assert len(doc["features"]) == 4
+    assert res.changed_area_m2 == pytest.approx(final.sum() * GSD ** 2)
