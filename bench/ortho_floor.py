@@ -1,7 +1,8 @@
 """The orthophoto step against its floor, in one process: two epochs of 5 MP frames with their
 true POS into two DOMs on one grid, as the pipeline's DOM step builds them, against the least
 any implementation must do: decode each JPEG once and warp it once onto the grid (one core), and
-write each DOM once as a tiled DEFLATE GeoTIFF with overviews (GDAL compressing on every core).
+write each DOM once as a tiled DEFLATE GeoTIFF with overviews, at the DOM's DEFLATE level (GDAL
+compressing on every core).
 
 Usage: python bench/ortho_floor.py [--mp 5] [--strips 5] [--frames 7] [--workers N]
        [--scheduler ADDRESS] [--cache DIR]
@@ -30,6 +31,7 @@ from rss import PeakRss  # noqa: E402
 from waterway_gui.core.compute import Compute  # noqa: E402
 from waterway_gui.core.georef.blocks import make_ground  # noqa: E402
 from waterway_gui.core.georef.footprint import default_gsd, footprint  # noqa: E402
+from waterway_gui.core.ortho import cog  # noqa: E402
 from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic  # noqa: E402
 from waterway_gui.core.ortho.rectify import Grid, warp_frame  # noqa: E402
 from waterway_gui.core.sim.evaluate import survey_with_true_pos  # noqa: E402
@@ -57,7 +59,7 @@ def floor(surveys, grid: Grid, out: Path) -> dict[str, float]:
         t0 = time.perf_counter()
         prof = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
                     crs=f"EPSG:{grid.epsg}", transform=grid.transform, tiled=True, blockxsize=512,
-                    blockysize=512, compress="deflate", predictor=2, photometric="RGB", BIGTIFF="IF_SAFER",
+                    blockysize=512, compress="deflate", predictor=2, zlevel=cog.DOM_LEVEL, photometric="RGB", BIGTIFF="IF_SAFER",
                     num_threads="ALL_CPUS")
         with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS"), rasterio.open(out / f"floor_{name}.tif", "w", **prof) as dst:
             for r in range(0, grid.height, 2048):

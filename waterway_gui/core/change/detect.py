@@ -16,7 +16,6 @@ from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
 from shapely.geometry import mapping
 
-from ..atomic import atomic_path
 from ..compute import Compute, hold, run_tasks
 from ..errors import ChangeDetectionError, WaterwayError
 from ..ortho import cog
@@ -172,14 +171,14 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         else:
             gains = fit_gains(sb, sa)
     ctx = replace(ctx, gains=gains, mad=mad)
-    # Every raster written here is copied into a COG afterwards: the fastest DEFLATE level will do.
+    # Every raster written here is copied into a COG afterwards: scratch compression will do.
     prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
-                tiled=True, blockxsize=256, blockysize=256, compress="deflate", zlevel=1)
+                tiled=True, blockxsize=256, blockysize=256, **cog.SCRATCH)
     state_path = names.root / ".state.tif"
     dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
-    with cog.scratch_path(names.after_dom_coreg) as tmp_dom, ThreadPoolExecutor(1) as bg:
-        with atomic_path(names.change_magnitude) as tmp_mag, \
-                rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), \
+    with cog.scratch_path(names.after_dom_coreg) as tmp_dom, cog.scratch_path(names.change_magnitude) as tmp_mag, \
+            ThreadPoolExecutor(2) as bg:
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
                 rasterio.open(tmp_dom, "w", **{k: v for k, v in dom_prof.items() if v is not None}) as dom:
@@ -194,23 +193,25 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 state.write(r.state, 1, window=win)
                 dom.write(r.after, window=win)
                 dom.write_mask((r.after_valid * 255).astype(np.uint8), window=win)
-        # The after DOM delivered on the before DOM's grid (the co-registration applied once) is
-        # copied into its COG by a child process while the regions are found here.
-        progress.update(0.62, "writing the co-registered after DOM")
-        after_cog = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check)
+        # D and the after DOM on the before DOM's grid (the co-registration applied once) are
+        # final now: child processes copy them into their COGs while the regions are found.
+        progress.update(0.62, "writing the co-registered after DOM and D")
+        cogs = [bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check),
+                bg.submit(cog.convert, tmp_mag, names.change_magnitude,
+                          cog.magnitude_spec(names, UNITS[opts.method]), progress.check)]
         try:
             water_small, factor = (mk.water_overview(state_path, opts.water_min_area_m2, gsd)
                                    if opts.auto_water else (None, 1))
-            with rasterio.open(names.change_magnitude) as mag:
+            with rasterio.open(tmp_mag) as mag:
                 rctx = region_context(mag, state_path, water_small, factor, opts.edge_px, _exclude_bits(opts))
                 res = _regions_and_outputs(outdir, mag, prof, rctx, opts, gsd, progress, before_path, compute)
         except BaseException:
-            wait([after_cog])   # the scratch copy goes only once its child is done with it
+            wait(cogs)   # the scratch copies go only once their children are done with them
             raise
         finally:
-            rg.close_all()
             state_path.unlink(missing_ok=True)
-        after_cog.result()
+        for f in cogs:
+            f.result()
     res.gains = gains.tolist()
     res.irmad = mad.summary() if mad is not None else None
     return res
@@ -316,7 +317,7 @@ def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, c
     analysed = names.root / ".analysed.tif"
     with mk.open_raster(names.change_mask) as old:
         prof = dict(driver="GTiff", width=old.width, height=old.height, crs=old.crs, transform=old.transform,
-                    tiled=True, blockxsize=256, blockysize=256, compress="deflate")
+                    tiled=True, blockxsize=256, blockysize=256, **cog.SCRATCH)
         with rasterio.open(analysed, "w", count=1, dtype="uint8", **prof) as st:
             for _, win in old.block_windows(1):
                 st.write(((old.read(1, window=win) != 255) * mk.STATE_VALID).astype(np.uint8), 1, window=win)
@@ -326,7 +327,6 @@ def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, c
             res = _regions_and_outputs(names.root, mag, prof, region_context(mag, analysed), opts,
                                        abs(mag.transform.a), progress, names.change_mask, compute)
     finally:
-        rg.close_all()
         analysed.unlink(missing_ok=True)
     if names.run_json.exists():
         # Keep the run's figures in step with the outputs (the report reads them).

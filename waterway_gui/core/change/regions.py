@@ -13,7 +13,6 @@ Three passes over the row blocks, each reading D and the state bits of one block
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -38,7 +37,6 @@ from . import masks as mk
 STRIP_PIXELS = 4_000_000
 BINS = 1024                      # histogram of D over [0, 256): quarter-DN bins
 D_RANGE = (0.0, 256.0)
-_token = itertools.count(1)
 
 
 def row_blocks(height: int, width: int) -> list[tuple[int, int]]:
@@ -79,14 +77,16 @@ class RegionContext:
     histogram: bool = True      # pass 1: D's histogram (False: count the analysed pixels only)
     bounds: list[float] = field(default_factory=list)   # colour class bounds (pass 3)
     palette: np.ndarray | None = None
-    token: int = field(default_factory=lambda: next(_token))
 
     def derived(self, **changes) -> RegionContext:
-        """A copy with ``changes`` for the next pass (its own token: the workers see a new one)."""
-        return replace(self, token=next(_token), **changes)
+        """A copy with ``changes`` for the next pass."""
+        return replace(self, **changes)
 
 
 class _Opened:
+    """D and the state raster of a context, open for one task. Not kept between tasks: a worker
+    holding them open would keep the run's scratch files from being removed (on Windows)."""
+
     def __init__(self, ctx: RegionContext) -> None:
         self.d = rasterio.open(ctx.d_path)
         self.state = rasterio.open(ctx.state_path)
@@ -103,34 +103,21 @@ class _Opened:
     def d_rows(self, r0: int, r1: int) -> np.ndarray:
         return self.d.read(1, window=Window(0, r0, self.d.width, r1 - r0))
 
-    def close(self) -> None:
+    def __enter__(self) -> _Opened:
+        return self
+
+    def __exit__(self, *exc) -> None:
         self.d.close()
         self.state.close()
 
 
-_opened: dict[int, _Opened] = {}
-
-
-def _open(ctx: RegionContext) -> _Opened:
-    if ctx.token not in _opened:
-        close_all()
-        _opened[ctx.token] = _Opened(ctx)
-    return _opened[ctx.token]
-
-
-def close_all() -> None:
-    """Close the rasters this process opened for region tasks."""
-    while _opened:
-        _opened.popitem()[1].close()
-
-
 def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, int]:
     """Pass 1: histogram of D over the analysed pixels of a row block, and their count."""
-    o = _open(ctx)
-    v = o.valid_rows(*rows)
-    if not ctx.histogram:
-        return np.zeros(BINS, np.int64), int(v.sum())
-    return np.bincount(_bin_of(o.d_rows(*rows)[v]), minlength=BINS), int(v.sum())
+    with _Opened(ctx) as o:
+        v = o.valid_rows(*rows)
+        if not ctx.histogram:
+            return np.zeros(BINS, np.int64), int(v.sum())
+        return np.bincount(_bin_of(o.d_rows(*rows)[v]), minlength=BINS), int(v.sum())
 
 
 def _labels(ctx: RegionContext, o: _Opened, r0: int, r1: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
@@ -169,8 +156,8 @@ class BlockLabels:
 
 def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
     """Pass 2: the block's labels and each label's figures."""
-    o = _open(ctx)
-    n, lab, d, _ = _labels(ctx, o, *rows)
+    with _Opened(ctx) as o:
+        n, lab, d, _ = _labels(ctx, o, *rows)
     sel = lab > 0
     ids = lab[sel]
     dv = d[sel]
@@ -198,8 +185,8 @@ class BlockOutput:
 def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray]) -> BlockOutput:
     """Pass 3: ``item`` = (rows, region id per local label, 0 where the region is not kept)."""
     (r0, r1), gid = item
-    o = _open(ctx)
-    _, lab, d, valid = _labels(ctx, o, r0, r1)
+    with _Opened(ctx) as o:
+        _, lab, d, valid = _labels(ctx, o, r0, r1)
     ids = gid[lab]
     final = ids > 0
     mask = np.where(valid, final.astype(np.uint8), 255).astype(np.uint8)

@@ -58,7 +58,7 @@ def reproject_raster(src_path: Path, dst_path: Path, epsg: int, resampling: Resa
                                                                *src.bounds)
         profile = src.profile.copy()
         profile.update(driver="GTiff", crs=dst_crs, transform=transform, width=width, height=height,
-                       tiled=True, blockxsize=512, blockysize=512, compress="deflate", zlevel=1,
+                       tiled=True, blockxsize=512, blockysize=512, **cog.SCRATCH,
                        BIGTIFF="IF_SAFER")
         profile.pop("photometric", None)  # a JPEG source's YCbCr is not for the DEFLATE scratch copy
         if src.count in (3, 4) and src.colorinterp[0] == ColorInterp.red:

@@ -31,6 +31,14 @@ from . import overviews
 COMPRESSIONS = ("deflate", "jpeg")
 RESAMPLINGS = ("average", "nearest")
 BLOCK = 512
+# DEFLATE levels (GDAL's default is 6). Measured on this project's 5 MP DOMs, one core: a DOM's
+# COG at level 3 is 5 % larger than at 6 and takes 37 % less time; D (noisy floats, which DEFLATE
+# hardly shrinks) at level 1 is 2 % larger and takes 40 % less time.
+DOM_LEVEL = 3
+MAGNITUDE_LEVEL = 1
+# Scratch rasters (never delivered; read back once or a few times): Zstandard at level 1 writes
+# about 4x and reads 2x faster than DEFLATE level 1, at the same size for D.
+SCRATCH = {"compress": "zstd", "zstd_level": 1}
 
 # change_mask.tif: value -> (class name, RGBA). Unchanged ground is grey but fully transparent,
 # so the mask laid over a DOM shows the changes only.
@@ -46,6 +54,7 @@ class CogSpec:
     compress: str = "deflate"          # "deflate" (lossless) or "jpeg" (lossy, YCbCr for RGB)
     quality: int = 90                  # JPEG quality
     predictor: bool = True             # horizontal / floating-point predictor for DEFLATE
+    level: int = 6                     # DEFLATE level (1 fastest .. 9 smallest)
     overview_count: int | None = None  # None: down to one block; 0: none
     statistics: bool = False           # store band statistics (QGIS stretches floats with them)
     descriptions: tuple[str, ...] = ()
@@ -60,6 +69,8 @@ class CogSpec:
             raise MosaicError(f"unknown overview resampling {self.resampling!r}")
         if not 1 <= int(self.quality) <= 100:
             raise MosaicError(f"JPEG quality {self.quality} is not within 1..100")
+        if not 1 <= int(self.level) <= 9:
+            raise MosaicError(f"DEFLATE level {self.level} is not within 1..9")
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))
@@ -84,8 +95,10 @@ def creation_options(spec: CogSpec) -> dict[str, str]:
             "OVERVIEWS": "IGNORE_EXISTING", "OVERVIEW_RESAMPLING": spec.resampling.upper(), "COMPRESS": spec.compress.upper()}
     if spec.compress == "jpeg":
         opts["QUALITY"] = str(int(spec.quality))
-    elif spec.predictor:
-        opts["PREDICTOR"] = "YES"  # 2 for integers, 3 for floats
+    else:
+        opts["LEVEL"] = str(int(spec.level))
+        if spec.predictor:
+            opts["PREDICTOR"] = "YES"  # 2 for integers, 3 for floats
     if spec.overview_count == 0:
         opts["OVERVIEWS"] = "NONE"
     elif spec.overview_count is not None:
@@ -202,7 +215,7 @@ def dom_spec(compress: str = "deflate", quality: int = 90, overview_count: int |
     tags = software_tags()
     if acquisition:
         tags["ACQUISITION_TIME"] = acquisition
-    return CogSpec("average", compress, quality, overview_count=overview_count,
+    return CogSpec("average", compress, quality, level=DOM_LEVEL, overview_count=overview_count,
                    descriptions=("red", "green", "blue"), tags=tags)
 
 
@@ -219,6 +232,13 @@ def _epoch_tags(run: RunFolder) -> dict[str, str]:
     return out
 
 
+def magnitude_spec(run: RunFolder, unit: str, tags: dict[str, str] | None = None) -> CogSpec:
+    """The COG spec of ``change_magnitude.tif``: D in ``unit``, with statistics."""
+    tags = tags if tags is not None else {**software_tags(), **_epoch_tags(run)}
+    return CogSpec("average", level=MAGNITUDE_LEVEL, statistics=True, descriptions=("change magnitude D",),
+                   units=(unit,), tags=tags)
+
+
 def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
     """COG specs of the change rasters that exist in ``run``."""
     tags = {**software_tags(), **_epoch_tags(run)}
@@ -226,8 +246,7 @@ def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
     if run.change_magnitude.exists():
         with rasterio.open(run.change_magnitude) as ds:
             unit = ds.tags().get("unit") or ds.units[0] or "DN"
-        specs[run.change_magnitude] = CogSpec("average", statistics=True, descriptions=("change magnitude D",),
-                                              units=(unit,), tags=tags)
+        specs[run.change_magnitude] = magnitude_spec(run, unit, tags)
     if run.change_mask.exists():
         specs[run.change_mask] = CogSpec(
             "nearest", predictor=False, tags=tags,

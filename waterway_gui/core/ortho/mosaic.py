@@ -194,7 +194,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), cog.scratch_path(out_path) as tmp:
         # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
         # fastest) unless that would take more than 0.5 GB of scratch disk.
-        squeeze = dict(compress="deflate", zlevel=1, predictor=2) if grid.width * grid.height > 170e6 else {}
+        squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}
         profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
                        crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
                        blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)
