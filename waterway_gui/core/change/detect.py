@@ -185,12 +185,15 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             mag.update_tags(method=opts.method, unit=UNITS[opts.method])
             mag.set_band_description(1, f"change magnitude D ({opts.method})")
             items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
+            water = mk.WaterOverview(bef.height, bef.width) if opts.auto_water else None
             for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress,
                                             work_px=bef.width * bef.height)):
                 progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
                 win = Window(*r.window)
                 mag.write(r.d, 1, window=win)
                 state.write(r.state, 1, window=win)
+                if water is not None:
+                    water.add(r.state, r.window[0], r.window[1])
                 dom.write(r.after, window=win)
                 dom.write_mask((r.after_valid * 255).astype(np.uint8), window=win)
         # D and the after DOM on the before DOM's grid (the co-registration applied once) are
@@ -200,8 +203,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 bg.submit(cog.convert, tmp_mag, names.change_magnitude,
                           cog.magnitude_spec(names, UNITS[opts.method]), progress.check)]
         try:
-            water_small, factor = (mk.water_overview(state_path, opts.water_min_area_m2, gsd)
-                                   if opts.auto_water else (None, 1))
+            water_small, factor = ((water.cleaned(opts.water_min_area_m2, gsd), water.factor)
+                                   if water is not None else (None, 1))
             with rasterio.open(tmp_mag) as mag:
                 rctx = region_context(mag, state_path, water_small, factor, opts.edge_px, _exclude_bits(opts))
                 res = _regions_and_outputs(outdir, mag, prof, rctx, opts, gsd, progress, before_path, compute)

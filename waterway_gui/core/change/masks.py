@@ -125,14 +125,30 @@ def clean_water(water: np.ndarray, min_px: float) -> np.ndarray:
     return cv2.dilate(big[labels].astype(np.uint8), k).astype(bool)
 
 
-def water_overview(state_path: Path, min_area_m2: float, gsd: float) -> tuple[np.ndarray, int]:
-    """Calm water in both epochs, cleaned on a decimated copy (a road is not the river)."""
-    with rasterio.open(state_path) as st:
-        factor = max(1, int(np.ceil(np.sqrt(st.width * st.height / 16e6))))
-        h, w = max(st.height // factor, 1), max(st.width // factor, 1)
-        small = st.read(1, out_shape=(h, w), resampling=Resampling.nearest)
-    water = (small & STATE_WATER) > 0
-    return clean_water(water, min_area_m2 / (gsd * factor) ** 2), factor
+class WaterOverview:
+    """Calm water in both epochs on a decimated grid (at most 16 Mpx, nearest sampling), filled
+    window by window from the state bits as the difference is computed, then cleaned on that
+    grid (a road is not the river): the state raster is not read again for it."""
+
+    def __init__(self, height: int, width: int) -> None:
+        self.factor = max(1, int(np.ceil(np.sqrt(width * height / 16e6))))
+        h, w = max(height // self.factor, 1), max(width // self.factor, 1)
+        self.rows = np.minimum(((np.arange(h) + 0.5) * height / h).astype(np.int64), height - 1)
+        self.cols = np.minimum(((np.arange(w) + 0.5) * width / w).astype(np.int64), width - 1)
+        self.water = np.zeros((h, w), bool)
+
+    def add(self, state: np.ndarray, col_off: int, row_off: int) -> None:
+        """The state bits of one window at (``col_off``, ``row_off``)."""
+        hh, ww = state.shape
+        ri = np.flatnonzero((self.rows >= row_off) & (self.rows < row_off + hh))
+        ci = np.flatnonzero((self.cols >= col_off) & (self.cols < col_off + ww))
+        if len(ri) and len(ci):
+            sub = state[np.ix_(self.rows[ri] - row_off, self.cols[ci] - col_off)]
+            self.water[np.ix_(ri, ci)] = (sub & STATE_WATER) > 0
+
+    def cleaned(self, min_area_m2: float, gsd: float) -> np.ndarray:
+        """The large calm areas, slightly grown, on the decimated grid."""
+        return clean_water(self.water, min_area_m2 / (gsd * self.factor) ** 2)
 
 
 def valid_rows_fn(state, water_small, factor: int, edge_px: int, exclude: int = 0):

@@ -159,16 +159,17 @@ def convert_here_argv(argv: list[str]) -> None:
     convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]))
 
 
-def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None) -> Path:
+def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, background: bool = False) -> Path:
     """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) atomically, in a child process
-    unless it is small; ``check`` (a cancellation check) is polled meanwhile."""
+    unless it is small (``background``: at a lower priority, for a copy that overlaps other
+    work); ``check`` (a cancellation check) is polled meanwhile."""
     dst = Path(dst)
     if Path(src) == dst and is_finished(dst, spec):
         return dst
     with atomic_path(dst) as tmp:
         try:
             overviews.run_job_for("cog", convert_here_argv, [str(src), str(tmp), spec.to_json()], src, dst,
-                                  "writing the Cloud-Optimized GeoTIFF", check)
+                                  "writing the Cloud-Optimized GeoTIFF", check, background)
         finally:
             # What a killed (cancelled) child leaves: its VRT and the driver's overview files.
             for suffix in (".vrt", ".ovr.tmp", ".msk.ovr.tmp"):

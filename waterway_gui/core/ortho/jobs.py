@@ -6,11 +6,12 @@ Run as ``python -m waterway_gui.core.ortho.jobs JOB ARG...``, or in a frozen exe
 
 from __future__ import annotations
 
+import os
 import sys
 from collections.abc import Callable
 
 from .cog import convert_here_argv
-from .overviews import CHILD_FLAG, overviews_job
+from .overviews import CHILD_FLAG, NICE_ENV, overviews_job
 
 # The jobs a child can be asked for (the first argument after the module or the flag).
 JOBS: dict[str, Callable[[list[str]], None]] = {"overviews": overviews_job, "cog": convert_here_argv}
@@ -20,6 +21,9 @@ def run_job(argv: list[str]) -> None:
     """Do the job ``argv[0]`` with arguments ``argv[1:]`` in this process."""
     if not argv or argv[0] not in JOBS:
         raise SystemExit(f"unknown job {argv[:1]} (one of: {', '.join(JOBS)})")
+    nice = os.environ.pop(NICE_ENV, "")
+    if nice.isdigit() and hasattr(os, "nice"):
+        os.nice(int(nice))
     JOBS[argv[0]](argv[1:])
 
 

@@ -10,6 +10,7 @@ instead (see ``jobs.run_child_if_requested``, called first thing by the frozen e
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from collections.abc import Callable
@@ -22,6 +23,8 @@ from rasterio.enums import Resampling
 from ..errors import MosaicError
 
 CHILD_FLAG = "--waterway-build-overviews"
+NICE_ENV = "WATERWAY_CHILD_NICE"     # a background child lowers its own priority by this much
+BACKGROUND_NICE = 10
 # Below this size a job takes a few tens of milliseconds: done in this process, since starting
 # a child interpreter (about half a second) would cost far more than the lock is held.
 IN_PROCESS_MAX_PX = 4_000_000
@@ -49,13 +52,13 @@ def _pixels(path: str | Path) -> int | None:
 
 
 def run_job_for(job: str, here: Callable[[list[str]], None], args: list[str], source: str | Path,
-                path: str | Path, what: str, check=None) -> None:
+                path: str | Path, what: str, check=None, background: bool = False) -> None:
     """Run ``job`` on the raster ``source``: in this process (``here(args)``) when it is small,
-    else in a child process (:func:`run_child`). A failure raises :class:`MosaicError` naming
-    ``path``."""
+    else in a child process (:func:`run_child`; ``background``: at a lower priority). A failure
+    raises :class:`MosaicError` naming ``path``."""
     px = _pixels(source)
     if px is None or px > IN_PROCESS_MAX_PX:
-        run_child(job, args, path, what, check)
+        run_child(job, args, path, what, check, background)
         return
     if check is not None:
         check()
@@ -67,15 +70,23 @@ def run_job_for(job: str, here: Callable[[list[str]], None], args: list[str], so
         check()
 
 
-def run_child(job: str, args: list[str], path: str | Path, what: str, check=None) -> None:
+def run_child(job: str, args: list[str], path: str | Path, what: str, check=None, background: bool = False) -> None:
     """Run ``job`` in a child process; ``check`` (a cancellation check) is polled meanwhile and
-    kills the child when it raises. A failure raises :class:`MosaicError` naming ``path``."""
+    kills the child when it raises. A failure raises :class:`MosaicError` naming ``path``.
+    ``background``: the child runs at a lower priority, so that the work it overlaps (the step's
+    own, on the critical path) is not starved of the cores."""
     if getattr(sys, "frozen", False):
         cmd = [sys.executable, CHILD_FLAG, job]
     else:
         cmd = [sys.executable, "-m", "waterway_gui.core.ortho.jobs", job]
+    kw: dict = {}
+    if background:
+        if os.name == "nt":
+            kw["creationflags"] = subprocess.BELOW_NORMAL_PRIORITY_CLASS
+        else:
+            kw["env"] = {**os.environ, NICE_ENV: str(BACKGROUND_NICE)}
     proc = subprocess.Popen(cmd + [str(a) for a in args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, **kw)
     while True:
         try:
             _, err = proc.communicate(timeout=0.2)
