@@ -6,8 +6,9 @@ DEFLATE GeoTIFF at the level the step's D is delivered at (GDAL compressing on e
 
 Usage: python bench/detect_floor.py [--before B.tif --after A.tif] [--workers N] [--scheduler ADDR]
        [--cache DIR]
-Prints seconds per part of the step (from its progress messages), the floor ratio and the peak
-RSS of this process and its children (sampled every 50 ms).
+Prints seconds per part of the step (from its progress messages), the floor ratio, the peak RSS
+of this process and its children (sampled every 50 ms), and the time of a re-threshold (the
+inspector's slider) at a value of D and at the automatic threshold.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from rss import PeakRss  # noqa: E402
 
-from waterway_gui.core.actions import detect  # noqa: E402
+from waterway_gui.core.actions import detect, rethreshold  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
 from waterway_gui.core.compute import Compute  # noqa: E402
 from waterway_gui.core.ortho import cog  # noqa: E402
@@ -86,6 +87,12 @@ def main() -> None:
             print(f"  {v:6.1f} s  {k}")
     tf = floor(before, after, out / "floor_d.tif")
     print(f"floor (read both, D, write D): {tf:.1f} s; ratio detect / floor: {total / tf:.2f}x")
+    # The inspector's threshold slider: a value of D, and the automatic threshold again.
+    for thr in (1.25 * res.threshold, "auto"):
+        t0 = time.perf_counter()
+        again = rethreshold(out / "run", thr, progress=Progress(min_interval_s=0.0), compute=compute)
+        print(f"re-threshold at {thr if isinstance(thr, str) else f'{thr:.1f} DN'}: "
+              f"{time.perf_counter() - t0:.1f} s, {len(again.regions)} regions")
 
 
 if __name__ == "__main__":

@@ -24,9 +24,10 @@ def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
 
 
 def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
-                progress: Progress | None = None) -> ChangeResult:
+                progress: Progress | None = None, compute: Compute | None = None) -> ChangeResult:
     """A new threshold on an existing detection (the inspector's slider): new mask, regions and
-    figures, and every deliverable derived from them brought up to date."""
-    res = apply_threshold(run_dir, threshold, options, progress)
+    figures (its row blocks where ``compute`` says), and every deliverable derived from them
+    brought up to date."""
+    res = apply_threshold(run_dir, threshold, options, progress, compute)
     refresh_change_outputs(run_dir, progress)
     return res

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from pathlib import Path
 
 import cv2
@@ -31,19 +33,47 @@ def make_ground(survey: Survey, ground_z: float | None = None, dem: str | Path |
     return load_dem(dem, survey.crs.epsg, fps.bounds, z, res=1.0)
 
 
-def image_loader(survey: Survey):
-    """A function returning the RGB pixels of exposure ``k``; a file that is undecodable or cut
-    short (OpenCV would fill the missing part with grey) raises :class:`SurveyError` naming it."""
+LOADER_CACHE_BYTES = 512 * 2 ** 20
 
-    def load(k: int) -> np.ndarray:
-        path = survey.exposures[k].path
+
+class ImageLoader:
+    """``loader(k)``: the RGB pixels of exposure ``k``, the most recently used frames kept up to
+    ``capacity_bytes`` (tie matching reads a frame for its features and again for each of its
+    pairs: 7 reads per frame on a 35-frame survey without the cache). Thread-safe. A file that is
+    undecodable or cut short (OpenCV would fill the missing part with grey) raises
+    :class:`SurveyError` naming it."""
+
+    def __init__(self, survey: Survey, capacity_bytes: int = LOADER_CACHE_BYTES) -> None:
+        self.paths = [x.path for x in survey.exposures]
+        self.capacity = capacity_bytes
+        self.decodes = 0
+        self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def __call__(self, k: int) -> np.ndarray:
+        with self._lock:
+            if k in self._cache:
+                self._cache.move_to_end(k)
+                return self._cache[k]
+        path = self.paths[k]
         check_complete(path)
         img = cv2.imread(str(path), cv2.IMREAD_COLOR)
         if img is None:
             raise SurveyError("cannot decode image", path)
-        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+        img.flags.writeable = False      # shared between callers: nobody may draw on it
+        with self._lock:
+            self.decodes += 1
+            self._cache[k] = img
+            size = sum(x.nbytes for x in self._cache.values())
+            while len(self._cache) > 1 and size > self.capacity:
+                size -= self._cache.popitem(last=False)[1].nbytes
+        return img
 
-    return load
+
+def image_loader(survey: Survey) -> ImageLoader:
+    """A function returning the RGB pixels of exposure ``k`` (see :class:`ImageLoader`)."""
+    return ImageLoader(survey)
 
 
 def survey_ties(survey: Survey, poses: list[Pose], ground, options: MatchOptions | None = None,
