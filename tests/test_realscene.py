@@ -100,6 +100,18 @@ def test_dom_geometry_error_known_shift(truth_ortho, tmp_path):
     assert same["raw"]["p95"] < 0.05, "no bias at zero shift"
 
 
+def test_dom_geometry_error_half_pixel_offset(truth_ortho, tmp_path):
+    """A DOM half a pixel off the truth both ways (where phase correlation's sub-pixel peak errs
+    most): the refined block shifts read the offset and no spurious local or shape error."""
+    path, rgb, transform = truth_ortho
+    dom = cv2.warpAffine(rgb, np.float32([[1, 0, 0.5], [0, 1, 0.5]]), rgb.shape[1::-1],
+                         flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+    _write(tmp_path / "dom.tif", dom, transform)
+    e = dom_geometry_error(tmp_path / "dom.tif", path)
+    assert e["offset_px"] == pytest.approx([0.5, 0.5], abs=0.02)
+    assert e["shape"]["p95"] < 0.05 and e["local"]["p95"] < 0.05, e
+
+
 def test_dom_geometry_error_sees_a_shifted_quadrant(truth_ortho, tmp_path):
     path, rgb, transform = truth_ortho
     dom = rgb.copy()

@@ -60,6 +60,55 @@ def _phase_shift(ref: np.ndarray, mov: np.ndarray, win: np.ndarray) -> tuple[flo
     return float(dx), float(dy), float(resp)
 
 
+def _shifted_block(img: np.ndarray, x: int, y: int, size: int, s: np.ndarray, margin: int = 8) -> np.ndarray:
+    """``img(x' - s)`` over the ``size`` square block at (x, y): a cut at the nearest whole offset,
+    the remainder (at most half a pixel) applied exactly, as a Fourier phase ramp, on a region
+    ``margin`` wider (edge cells repeated outside the raster)."""
+    h, w = img.shape
+    n = np.rint(s).astype(int)
+    f = s - n
+    full = size + 2 * margin
+    xs = np.clip(np.arange(x - n[0] - margin, x - n[0] - margin + full), 0, w - 1)
+    ys = np.clip(np.arange(y - n[1] - margin, y - n[1] - margin + full), 0, h - 1)
+    region = img[np.ix_(ys, xs)].astype(np.float64)
+    fy, fx = np.fft.fftfreq(full)[:, None], np.fft.fftfreq(full)[None, :]
+    out = np.fft.ifft2(np.fft.fft2(region) * np.exp(-2j * np.pi * (fx * f[0] + fy * f[1]))).real
+    return out[margin:margin + size, margin:margin + size]
+
+
+def _ls_shift(ref: np.ndarray, mov: np.ndarray, win: np.ndarray) -> tuple[float, float]:
+    """The small shift of ``mov`` against ``ref`` (``mov(x) = g ref(x - d) + c``) by windowed
+    least squares on the gradient (one Gauss-Newton step; gain and offset solved with it)."""
+    gy, gx = np.gradient(ref)
+    w = np.sqrt(win).ravel()
+    A = np.column_stack([ref.ravel(), np.ones(ref.size), -gx.ravel(), -gy.ravel()]) * w[:, None]
+    p = np.linalg.lstsq(A, mov.ravel() * w, rcond=None)[0]
+    return float(p[2] / p[0]), float(p[3] / p[0])
+
+
+def _refine_shift(ref: np.ndarray, x: int, y: int, mov: np.ndarray, win: np.ndarray, s: np.ndarray,
+                  iters: int = 10, tol: float = 0.002, max_move: float = 1.0) -> np.ndarray:
+    """The shift of ``mov`` (the block at (x, y)) against ``ref``, refined from the phase
+    correlation's ``s``: the reference is moved by the estimate (exactly, :func:`_shifted_block`)
+    and the residual measured by windowed least squares (:func:`_ls_shift`), until under ``tol``.
+
+    ``cv2.phaseCorrelate``'s sub-pixel peak is exact at whole-pixel shifts only: it weights every
+    frequency alike (the blur before it does not low-pass a whitened spectrum) and takes a
+    centroid, and errs by a content-dependent 0.1-0.3 px per block in between. Least squares
+    weights the frequencies by the blocks' own energy. A block that does not converge, or moves
+    more than ``max_move`` from ``s`` (an unstable match: water, no texture), keeps ``s``."""
+    s0 = np.asarray(s, float)
+    est = s0.copy()
+    for _ in range(iters):
+        dx, dy = _ls_shift(_shifted_block(ref, x, y, mov.shape[0], est), mov, win)
+        est = est + (dx, dy)
+        if not np.isfinite(est).all() or np.hypot(*(est - s0)) > max_move:
+            return s0
+        if np.hypot(dx, dy) < tol:
+            return est
+    return s0
+
+
 def _stats(v: np.ndarray) -> dict:
     if not len(v):
         return {"median": float("nan"), "p95": float("nan"), "rms": float("nan")}
@@ -81,14 +130,23 @@ def _similarity_residuals(p: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, flo
 
 def dom_geometry_error(dom_path: str | Path, truth_ortho_path: str | Path, block_m: float = 12.0,
                        min_response: float = 0.15, min_texture: float = 4.0,
-                       min_valid: float = 0.95) -> dict:
+                       min_valid: float = 0.95, refine: bool = True) -> dict:
     """Geometric error of a DOM against the true orthophoto, in DOM pixels, by block phase
-    correlation (Hanning window), independent of the pipeline's tie matching.
+    correlation (Hanning window) refined by least squares, independent of the pipeline's tie
+    matching.
 
     The truth is resampled onto the DOM grid; blocks of about ``block_m`` metres valid in both
     and textured in both are correlated, those answering above ``min_response`` kept. A first
     pass on blocks four times larger gives the DOM's overall offset, from which each block
-    searches (twice, re-centred), so offsets beyond a quarter block are still measured. Figures:
+    searches (twice, re-centred), so offsets beyond a quarter block are still measured. With
+    ``refine`` (default) each block's sub-pixel shift is then iterated to the point where the
+    reference moved by it matches the block (:func:`_refine_shift`). Without it (the figures of
+    earlier versions) the sub-pixel part is phase correlation's, whose error away from whole-pixel
+    shifts reached 0.14-0.28 px per block and axis on a DOM without ground control (a few pixels
+    off the truth): the bundle adjustment's DOM of the rendered real-imagery survey of
+    ``bench/ekf_vs_ba.py`` read local p95 0.65 px, refined 0.20 px, and on its blocks off the
+    water the refined shifts agree with the displacement its poses predict to 0.02 px RMS
+    (0.2 px unrefined). Figures:
     ``raw`` shift magnitudes (with the GNSS offset of a block without ground control), ``shape``
     the residual after the best 2D similarity of block centres to shifted centres (the DOM's
     internal distortion), ``local`` the shift difference between 4-neighbour blocks (what a
@@ -148,7 +206,10 @@ def dom_geometry_error(dom_path: str | Path, truth_ortho_path: str | Path, block
                 off = off + np.rint(res[:2]).astype(int)
                 res = None
             if res is not None and res[2] >= min_response:
-                rows.append((i, j, x + b / 2, y + b / 2, off[0] + res[0], off[1] + res[1]))
+                s = off + np.array(res[:2])
+                if refine:
+                    s = _refine_shift(ref, x, y, m, win, s)
+                rows.append((i, j, x + b / 2, y + b / 2, s[0], s[1]))
     r = np.array(rows).reshape(-1, 6)
     d = r[:, 4:6]
     out = {"blocks": len(r), "tested": tested, "matched_fraction": len(r) / tested if tested else 0.0,
