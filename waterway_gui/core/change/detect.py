@@ -177,7 +177,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     state_path = names.root / ".state.tif"
     dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
     with cog.scratch_path(names.after_dom_coreg) as tmp_dom, cog.scratch_path(names.change_magnitude) as tmp_mag, \
-            ThreadPoolExecutor(2) as bg:
+            ThreadPoolExecutor(1) as bg:
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
@@ -197,7 +197,9 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 dom.write(r.after, window=win)
                 dom.write_mask((r.after_valid * 255).astype(np.uint8), window=win)
         # D and the after DOM on the before DOM's grid (the co-registration applied once) are
-        # final now: child processes copy them into their COGs while the regions are found.
+        # final now: a child process copies them into their COGs, one after the other (two at
+        # once beside the workers took the peak RSS from 1.7 to 2.1 GB), while the regions are
+        # found.
         progress.update(0.62, "writing the co-registered after DOM and D")
         cogs = [bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check),
                 bg.submit(cog.convert, tmp_mag, names.change_magnitude,
