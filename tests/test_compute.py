@@ -16,7 +16,7 @@ import pytest
 import rasterio
 
 from waterway_gui.core.actions import detect
-from waterway_gui.core.compute import Compute, ComputeError, run_tasks
+from waterway_gui.core.compute import Compute, ComputeError, hold, run_tasks
 from waterway_gui.core.errors import Cancelled
 from waterway_gui.core.georef.blocks import make_ground
 from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic
@@ -90,6 +90,30 @@ def test_cancel_stops_worker_tasks_within_a_second():
                 token.cancel()
     assert time.perf_counter() - when["cancel"] < 1.0
     assert len(got) == 3
+
+
+def test_a_held_pool_serves_every_pass_with_its_own_context_and_still_cancels():
+    compute = Compute(workers=2)
+    with hold(compute):
+        first = list(run_tasks(compute, square, 10, range(8)))
+        second = list(run_tasks(compute, square, 1000, range(8)))   # a new context for the next pass
+        token = CancelToken()
+        got, when = [], {}
+        with pytest.raises(Cancelled):
+            for v in run_tasks(compute, slow, 0.3, range(100), Progress(token=token)):
+                got.append(v)
+                if len(got) == 2:
+                    when["cancel"] = time.perf_counter()
+                    token.cancel()
+        assert time.perf_counter() - when["cancel"] < 1.0
+        after_cancel = list(run_tasks(compute, square, 7, range(4)))   # the pool lives on
+    assert [v for v, _ in first] == [k * k + 10 for k in range(8)]
+    assert [v for v, _ in second] == [k * k + 1000 for k in range(8)]
+    assert [v for v, _ in after_cancel] == [k * k + 7 for k in range(4)]
+    pids = {pid for _, pid in first + second + after_cancel}
+    assert len(pids) <= 2 and os.getpid() not in pids       # the same two workers throughout
+    outside = {pid for _, pid in run_tasks(compute, square, 0, range(8))}
+    assert not outside & pids                                # released: a new pool without the hold
 
 
 def test_bad_compute_settings_are_refused():

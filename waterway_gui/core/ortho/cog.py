@@ -39,6 +39,9 @@ MAGNITUDE_LEVEL = 1
 # Scratch rasters (never delivered; read back once or a few times): Zstandard at level 1 writes
 # about 4x and reads 2x faster than DEFLATE level 1, at the same size for D.
 SCRATCH = {"compress": "zstd", "zstd_level": 1}
+# GDAL's block cache in a COG copy's process: the copy reads its source once, in order; a child
+# copying beside the step's workers adds this much to the run's memory.
+COPY_CACHE_MB = 128
 
 # change_mask.tif: value -> (class name, RGBA). Unchanged ground is grey but fully transparent,
 # so the mask laid over a DOM shows the changes only.
@@ -141,7 +144,7 @@ def convert_here(src: str | Path, dst: str | Path, spec: CogSpec) -> None:
     copy (a VRT beside ``dst``) that the driver reads, so ``src`` is never modified. Nodata and an
     internal mask are kept."""
     vrt = Path(f"{dst}.vrt")
-    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256):
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=COPY_CACHE_MB):
         try:
             source = str(src)
             if spec.has_metadata:
