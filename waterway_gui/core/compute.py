@@ -23,6 +23,7 @@ import itertools
 import multiprocessing
 import os
 import pickle
+import sys
 import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
@@ -147,8 +148,23 @@ def _call_held(fn: Callable, key: int, blob: bytes, item: Any) -> Any:
     context = _CONTEXT.get(key)
     if context is None:
         _CONTEXT.clear()   # one pass at a time: the previous pass's context is done
+        _release_heap()
         context = _CONTEXT[key] = pickle.loads(blob)
     return fn(context, item)
+
+
+def _release_heap() -> None:
+    """Give the C heap's free memory back to the system (glibc keeps freed blocks of up to 32 MB
+    for reuse): a held worker starts each pass at its working size, not at the previous pass's
+    peak. Nothing to do elsewhere."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def _install(key: int, context: Any) -> None:
