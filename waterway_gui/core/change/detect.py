@@ -228,7 +228,7 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, o
     (``ctx`` names D and the state raster and says what is analysed)."""
     edges = rg.hist_edges()
     # A threshold given as a number needs only the analysed pixels counted, not D's histogram.
-    ctx = ctx.derived(histogram=not is_manual(opts.threshold))
+    ctx = replace(ctx, histogram=not is_manual(opts.threshold))
     hist, analysed = rg.threshold_histogram(ctx, compute, progress)
     if analysed == 0:
         raise ChangeDetectionError("no valid pixel in the common coverage", source)
@@ -236,8 +236,8 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, o
     thr, how = resolve(opts.threshold, opts.method, hist, edges, opts.k_sigma, opts.probability, len(opts.weights))
     low = thr * opts.hysteresis
     progress.update(0.65, f"threshold {thr:.1f} ({how}), regions grown to {low:.1f}")
-    ctx = ctx.derived(low=float(low), seed=float(thr), open_r=opts.morph_radius_px,
-                      merge_r=max(opts.close_radius_px, int(round(opts.merge_m / (2 * gsd)))))
+    ctx = replace(ctx, low=float(low), seed=float(thr), open_r=opts.morph_radius_px,
+                  merge_r=max(opts.close_radius_px, int(round(opts.merge_m / (2 * gsd)))))
     stats = rg.extract(ctx, compute, progress, opts.min_area_m2 / (gsd * gsd))
 
     def bounds_fn(h: np.ndarray) -> list[float]:

@@ -78,10 +78,6 @@ class RegionContext:
     bounds: list[float] = field(default_factory=list)   # colour class bounds (pass 3)
     palette: np.ndarray | None = None
 
-    def derived(self, **changes) -> RegionContext:
-        """A copy with ``changes`` for the next pass."""
-        return replace(self, **changes)
-
 
 class _Opened:
     """D and the state raster of a context, open for one task. Not kept between tasks: a worker
@@ -247,26 +243,22 @@ def extract(ctx: RegionContext, compute: Compute | None, progress: Progress, min
     graph = coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n_lab, n_lab))
     _, root = connected_components(graph, directed=False)
     n_root = int(root.max()) + 1
+    # Each block's local label -> region (root); its local 0 is the background's root.
+    rids = [root[np.concatenate([[0], np.arange(1, b.n + 1) + off])] for b, off in zip(blocks, offsets[:-1])]
     area, dsum, dmax, seeds = (np.zeros(n_root) for _ in range(4))
-    hist_pairs = []
-    for b, off in zip(blocks, offsets[:-1]):
-        rid = root[np.arange(b.n + 1) + off]
+    for b, rid in zip(blocks, rids):
         area += np.bincount(rid[1:], weights=b.area[1:], minlength=n_root)
         dsum += np.bincount(rid[1:], weights=b.dsum[1:], minlength=n_root)
         seeds += np.bincount(rid[1:], weights=b.seeds[1:], minlength=n_root)
         np.maximum.at(dmax, rid[1:], b.dmax[1:])
-        hist_pairs.append((rid[b.hist_label], b.hist_bin, b.hist_count))
     # Label 0 (background) has its own root: never a region.
     keep = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
     keep[root[0]] = False
     final_hist = np.zeros(BINS)
-    for rid, bins, count in hist_pairs:
-        k = keep[rid]
-        final_hist += np.bincount(bins[k], weights=count[k], minlength=BINS)
-    gid = [np.where(keep[root[np.arange(b.n + 1) + off]], root[np.arange(b.n + 1) + off], 0).astype(np.int32)
-           for b, off in zip(blocks, offsets[:-1])]
-    for g in gid:
-        g[0] = 0
+    for b, rid in zip(blocks, rids):
+        k = keep[rid[b.hist_label]]
+        final_hist += np.bincount(b.hist_bin[k], weights=b.hist_count[k], minlength=BINS)
+    gid = [np.where(keep[rid], rid, 0).astype(np.int32) for rid in rids]
     return {"keep": keep, "area_px": area, "dsum": dsum, "dmax": dmax, "parts": parts, "gid": gid,
             "final_hist": final_hist}
 
@@ -277,7 +269,7 @@ def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
     """Pass 3: final mask, colour raster and polygons of the kept regions; returns the class
     bounds, the geometry (shapely) per region id and the changed pixel count."""
     bounds = bounds_fn(stats["final_hist"])
-    ctx = ctx.derived(bounds=bounds, palette=palette_fn(len(bounds) - 1))
+    ctx = replace(ctx, bounds=bounds, palette=palette_fn(len(bounds) - 1))
     prof = {k: v for k, v in profile.items() if k not in ("count", "dtype", "nodata")}
     parts = stats["parts"]
     geoms: dict[int, list] = {}
