@@ -2,7 +2,7 @@
 bench/ortho_floor.py builds) through ``actions.detect`` (co-registration, difference, threshold,
 regions, every deliverable as a COG), against the least any implementation must do: read both
 DOMs once, compute the paper's D = sqrt(sum w_i (I2_i - I1_i)^2) and write D once as a tiled
-DEFLATE GeoTIFF at the level the step's D is delivered at (GDAL compressing on every core).
+GeoTIFF stored as the step delivers it (on D's quantum, LERC; GDAL compressing on every core).
 
 Usage: python bench/detect_floor.py [--before B.tif --after A.tif] [--workers N] [--scheduler ADDR]
        [--cache DIR]
@@ -28,6 +28,7 @@ from rss import PeakRss  # noqa: E402
 
 from waterway_gui.core.actions import detect, rethreshold  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
+from waterway_gui.core.change.methods import quantize  # noqa: E402
 from waterway_gui.core.compute import Compute  # noqa: E402
 from waterway_gui.core.ortho import cog  # noqa: E402
 from waterway_gui.core.progress import Progress  # noqa: E402
@@ -38,14 +39,14 @@ def floor(before: Path, after: Path, out: Path) -> float:
     w = np.array(ChangeOptions().weights, np.float32)[:, None, None]
     with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS"), rasterio.open(before) as b, rasterio.open(after) as a:
         prof = dict(driver="GTiff", width=b.width, height=b.height, count=1, dtype="float32", crs=b.crs,
-                    transform=b.transform, tiled=True, blockxsize=512, blockysize=512, compress="deflate",
-                    predictor=3, zlevel=cog.MAGNITUDE_LEVEL, num_threads="ALL_CPUS", BIGTIFF="IF_SAFER")
+                    transform=b.transform, tiled=True, blockxsize=512, blockysize=512, compress="lerc",
+                    max_z_error=cog.MAGNITUDE_MAX_ERROR, num_threads="ALL_CPUS", BIGTIFF="IF_SAFER")
         with rasterio.open(out, "w", **prof) as dst:
             for r in range(0, b.height, 1024):
                 win = rasterio.windows.Window(0, r, b.width, min(1024, b.height - r))
                 x = b.read(window=win).astype(np.float32)
                 y = a.read(window=win).astype(np.float32)
-                dst.write(np.sqrt((w * (y - x) ** 2).sum(axis=0)), 1, window=win)
+                dst.write(quantize(np.sqrt((w * (y - x) ** 2).sum(axis=0))), 1, window=win)
     return time.perf_counter() - t0
 
 

@@ -25,6 +25,7 @@ from shapely.geometry import Polygon, shape
 
 from waterway_gui.cli import main
 from waterway_gui.core.actions import rethreshold
+from waterway_gui.core.change.methods import D_QUANTUM
 from waterway_gui.core.deliver.review import (
     REVIEW_FIELDS,
     ReviewSet,
@@ -177,6 +178,10 @@ def test_change_rasters_carry_colours_classes_and_units(run_dir, tmp_path):
         unit = ds.tags().get("unit") or "DN"  # the detection method's unit of D, if it says
         assert ds.descriptions == ("change magnitude D",) and ds.units == (unit,) and ds.nodata == -1
         assert "STATISTICS_MAXIMUM" in ds.tags(1)
+        # Stored on D's quantum, which LERC (max error half of it) keeps exactly.
+        assert ds.compression == rasterio.enums.Compression.lerc
+        d = ds.read(1)
+        assert (d >= 0).any() and np.array_equal(d, np.rint(d / D_QUANTUM) * D_QUANTUM)
         assert ds.tags()["BEFORE_ACQUISITION_TIME"] < ds.tags()["AFTER_ACQUISITION_TIME"]
     with rasterio.open(run.change_color) as ds:
         assert ds.colorinterp[3] == rasterio.enums.ColorInterp.alpha

@@ -24,6 +24,19 @@ import numpy as np
 from ..errors import ChangeDetectionError
 from .options import IRMAD_SCALE
 
+# D is stored on a grid of 1/128 of its unit (DN, or a tenth of a sigma): 50x finer than a DN
+# of either DOM, so no threshold can tell the difference, and it makes D compressible (a float's
+# low mantissa bits are noise otherwise: 2.4x smaller in LERC, which keeps these values exactly,
+# and read 2-3x faster than DEFLATE). A power of two, so the grid is exact in float32.
+D_QUANTUM = 1.0 / 128
+
+
+def quantize(d: np.ndarray) -> np.ndarray:
+    """``d`` (float32) rounded to the nearest multiple of :data:`D_QUANTUM`, in place."""
+    np.multiply(d, np.float32(1 / D_QUANTUM), out=d)
+    np.rint(d, out=d)
+    return np.multiply(d, np.float32(D_QUANTUM), out=d)
+
 
 def fuse_difference(before: np.ndarray, after: np.ndarray, weights) -> np.ndarray:
     """D = sqrt(Σ w_i (I2_i − I1_i)²) over bands (eq. 9-10); weights are normalised to sum 1."""

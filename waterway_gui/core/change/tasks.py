@@ -15,7 +15,7 @@ from rasterio.windows import Window
 from ..georef.registration import block_shifts
 from . import masks as mk
 from .coreg import after_on_grid, read_warped
-from .methods import IrMad, fuse_difference
+from .methods import IrMad, fuse_difference, quantize
 from .options import ChangeOptions
 
 
@@ -118,12 +118,13 @@ def difference_window(ctx: DetectContext, window: tuple[int, int, int, int]) -> 
     else:
         g = ctx.gains.astype(np.float32)
         d = fuse_difference(b, a * g[:, 0, None, None] + g[:, 1, None, None], ctx.opts.weights)
+    d = quantize(d.astype(np.float32, copy=False))
     d[(st & mk.STATE_VALID) == 0] = -1.0
     a_raw, va = st_.reader.last_after
     dtype = np.dtype(st_.vrt.dtypes[0])
     if np.issubdtype(dtype, np.integer):
         a_raw = np.clip(np.rint(a_raw), np.iinfo(dtype).min, np.iinfo(dtype).max)
-    return WindowResult(window, d.astype(np.float32), st, a_raw.astype(dtype), va)
+    return WindowResult(window, d, st, a_raw.astype(dtype), va)
 
 
 def field_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int, float]) -> list[tuple]:

@@ -28,14 +28,17 @@ from ..errors import MosaicError
 from ..runfolder import EPOCHS, RunFolder
 from . import overviews
 
-COMPRESSIONS = ("deflate", "jpeg")
+COMPRESSIONS = ("deflate", "jpeg", "lerc")
 RESAMPLINGS = ("average", "nearest")
 BLOCK = 512
-# DEFLATE levels (GDAL's default is 6). Measured on this project's 5 MP DOMs, one core: a DOM's
-# COG at level 3 is 5 % larger than at 6 and takes 37 % less time; D (noisy floats, which DEFLATE
-# hardly shrinks) at level 1 is 2 % larger and takes 40 % less time.
+# DEFLATE level of a DOM (GDAL's default is 6). Measured on this project's 5 MP DOMs, one core: a
+# DOM's COG at level 3 is 5 % larger than at 6 and takes 37 % less time.
 DOM_LEVEL = 3
-MAGNITUDE_LEVEL = 1
+# D is LERC (Esri's Limited Error Raster Compression, read by GDAL >= 2.4, QGIS, ArcGIS) with a
+# maximum error of half D's quantum: D is stored on that grid (change.methods.quantize), so LERC
+# keeps its values exactly. Measured on the 5 MP bench pair's D against DEFLATE 1 with the
+# floating-point predictor: 2.4x smaller, written 1.8x and read 2.4x faster.
+MAGNITUDE_MAX_ERROR = 1.0 / 256
 # Scratch rasters (never delivered; read back once or a few times): Zstandard at level 1 writes
 # about 4x and reads 2x faster than DEFLATE level 1, at the same size for D.
 SCRATCH = {"compress": "zstd", "zstd_level": 1}
@@ -54,10 +57,11 @@ class CogSpec:
     """How one raster is written as a COG, and the metadata it is given."""
 
     resampling: str = "average"        # overviews: "average" continuous values, "nearest" classes
-    compress: str = "deflate"          # "deflate" (lossless) or "jpeg" (lossy, YCbCr for RGB)
+    compress: str = "deflate"          # "deflate" (lossless), "jpeg" (lossy, YCbCr for RGB) or "lerc"
     quality: int = 90                  # JPEG quality
     predictor: bool = True             # horizontal / floating-point predictor for DEFLATE
     level: int = 6                     # DEFLATE level (1 fastest .. 9 smallest)
+    max_error: float = 0.0             # LERC: the largest change of a value (0 lossless)
     overview_count: int | None = None  # None: down to one block; 0: none
     statistics: bool = False           # store band statistics (QGIS stretches floats with them)
     descriptions: tuple[str, ...] = ()
@@ -74,6 +78,8 @@ class CogSpec:
             raise MosaicError(f"JPEG quality {self.quality} is not within 1..100")
         if not 1 <= int(self.level) <= 9:
             raise MosaicError(f"DEFLATE level {self.level} is not within 1..9")
+        if not self.max_error >= 0:
+            raise MosaicError(f"LERC maximum error {self.max_error} is negative")
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))
@@ -98,6 +104,8 @@ def creation_options(spec: CogSpec) -> dict[str, str]:
             "OVERVIEWS": "IGNORE_EXISTING", "OVERVIEW_RESAMPLING": spec.resampling.upper(), "COMPRESS": spec.compress.upper()}
     if spec.compress == "jpeg":
         opts["QUALITY"] = str(int(spec.quality))
+    elif spec.compress == "lerc":
+        opts["MAX_Z_ERROR"] = repr(float(spec.max_error))
     else:
         opts["LEVEL"] = str(int(spec.level))
         if spec.predictor:
@@ -237,10 +245,11 @@ def _epoch_tags(run: RunFolder) -> dict[str, str]:
 
 
 def magnitude_spec(run: RunFolder, unit: str, tags: dict[str, str] | None = None) -> CogSpec:
-    """The COG spec of ``change_magnitude.tif``: D in ``unit``, with statistics."""
+    """The COG spec of ``change_magnitude.tif``: D in ``unit``, with statistics, LERC holding
+    D's quantised values exactly (its overviews, averages, within half a quantum)."""
     tags = tags if tags is not None else {**software_tags(), **_epoch_tags(run)}
-    return CogSpec("average", level=MAGNITUDE_LEVEL, statistics=True, descriptions=("change magnitude D",),
-                   units=(unit,), tags=tags)
+    return CogSpec("average", "lerc", max_error=MAGNITUDE_MAX_ERROR, predictor=False, statistics=True,
+                   descriptions=("change magnitude D",), units=(unit,), tags=tags)
 
 
 def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
