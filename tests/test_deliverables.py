@@ -57,10 +57,10 @@ def run_dir(sim_small, tmp_path_factory):
     tiled.mkdir()
     real_convert = cog.convert
 
-    def keep_source(src, dst, spec, check=None):
+    def keep_source(src, dst, spec, *args, **kwargs):
         if Path(dst).name.endswith("_dom.tif"):
             shutil.copyfile(src, tiled / Path(dst).name)
-        return real_convert(src, dst, spec, check)
+        return real_convert(src, dst, spec, *args, **kwargs)
 
     old = os.umask(0o022)
     cog.convert = keep_source
@@ -161,6 +161,65 @@ def _rat_classes(path: Path) -> list[str]:
         return [lib.GDALRATGetValueAsString(rat, r, 1).decode() for r in range(lib.GDALRATGetRowCount(rat))]
     finally:
         lib.GDALClose(ds)
+
+
+def _scratch(path: Path, data: np.ndarray, valid: np.ndarray | None, **kw) -> Path:
+    prof = dict(driver="GTiff", width=data.shape[2], height=data.shape[1], count=data.shape[0], dtype=data.dtype,
+                crs="EPSG:32650", transform=rasterio.Affine(0.05, 0, 500000, 0, -0.05, 3400000), tiled=True,
+                blockxsize=256, blockysize=256, **cog.SCRATCH, **kw)
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(path, "w", **prof) as ds:
+        ds.write(data)
+        if valid is not None:
+            ds.write_mask(valid.astype(np.uint8) * 255)
+    return path
+
+
+def _mean2(a: np.ndarray) -> np.ndarray:
+    return a.reshape(a.shape[0], a.shape[1] // 2, 2, a.shape[2] // 2, 2).astype(np.float64).mean(axis=(2, 4))
+
+
+def test_overviews_built_in_the_scratch_are_the_averages_and_compressed(tmp_path):
+    """A scratch raster's overviews built before the COG copy (the fast path): the same levels as
+    the driver's own, each pixel the mean of its 2 x 2 source pixels (numpy), masked where its
+    source is, compressed like the full resolution; a source that is not scratch is not touched."""
+    rng = np.random.default_rng(3)
+    h, w = 1536, 2048
+    base = _smooth_image(rng, h, w)
+    rgb = np.stack([base, 255 - base, base // 2]).astype(np.uint8)
+    valid = np.ones((h, w), bool)
+    valid[:, :300] = False                     # an even-aligned band outside the coverage
+    d = np.rint(base.astype(np.float32) / 3 * 128) / 128
+    d[:, :300] = -1.0
+    spec_d = cog.magnitude_spec(RunFolder(tmp_path), "DN", {})
+    for data, mask, spec, kw, tol in ((rgb, valid, cog.dom_spec(), {"photometric": "RGB"}, 1.0),
+                                      (d[None].astype(np.float32), None, spec_d, {"nodata": -1.0},
+                                       cog.MAGNITUDE_MAX_ERROR + 1e-6)):
+        fast = _scratch(tmp_path / "fast.tif", data, mask, **kw)
+        plain = _scratch(tmp_path / "plain.tif", data, mask, **kw)
+        a = cog.convert(fast, tmp_path / "a.tif", spec, scratch=True)
+        b = cog.convert(plain, tmp_path / "b.tif", spec)
+        with rasterio.open(plain) as ds:
+            assert not ds.overviews(1)          # not scratch: left as it was
+        _assert_cog(a)
+        with rasterio.open(a) as ra, rasterio.open(b) as rb:
+            assert ra.overviews(1) == rb.overviews(1) == [2, 4]
+            assert np.array_equal(ra.read(), rb.read())
+            assert np.array_equal(ra.read_masks(1), rb.read_masks(1))
+        with rasterio.open(a, overview_level=0) as ov:
+            assert ov.compression == rasterio.enums.Compression(spec.compress.upper())
+            got, m = ov.read().astype(np.float64), ov.read_masks(1)
+        inside = np.ones((h // 2, w // 2), bool)
+        inside[:, :150] = False
+        assert (m[:, :150] == 0).all() and (m[inside] == 255).all()
+        assert np.abs(got - _mean2(data))[:, inside].max() <= tol
+        assert abs(a.stat().st_size / b.stat().st_size - 1) < 0.05
+
+
+def _smooth_image(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
+    """A smooth 0-255 test image with some texture (no OpenCV)."""
+    y, x = np.mgrid[0:h, 0:w]
+    img = 127 + 80 * np.sin(x / 37.0) * np.cos(y / 53.0) + rng.normal(0, 12, (h, w))
+    return np.clip(img, 0, 255).astype(np.uint8)
 
 
 def test_change_rasters_carry_colours_classes_and_units(run_dir, tmp_path):

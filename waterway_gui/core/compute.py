@@ -140,7 +140,16 @@ def hold(compute: Compute | None) -> Iterator[None]:
     try:
         yield
     finally:
-        del _held[key]
+        release(compute)
+
+
+def release(compute: Compute | None) -> None:
+    """End the pool :func:`hold` keeps for this thread now (its workers exit and give their memory
+    back), for a step whose remaining work runs elsewhere; a later task inside the block runs as
+    if nothing were held."""
+    compute = compute or Compute()
+    pool = _held.pop((threading.get_ident(), compute.local_workers), None)
+    if pool is not None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 

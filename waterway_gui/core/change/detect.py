@@ -5,6 +5,7 @@ threshold, without recomputing D."""
 
 from __future__ import annotations
 
+import threading
 from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
@@ -16,7 +17,7 @@ from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
 from shapely.geometry import mapping
 
-from ..compute import Compute, hold, run_tasks
+from ..compute import Compute, hold, release, run_tasks
 from ..errors import ChangeDetectionError, WaterwayError
 from ..ortho import cog
 from ..progress import Progress
@@ -177,7 +178,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     state_path = names.root / ".state.tif"
     dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
     with cog.scratch_path(names.after_dom_coreg) as tmp_dom, cog.scratch_path(names.change_magnitude) as tmp_mag, \
-            ThreadPoolExecutor(1) as bg:
+            ThreadPoolExecutor(2) as bg:
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
@@ -197,20 +198,33 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 dom.write(r.after, window=win)
                 dom.write_mask((r.after_valid * 255).astype(np.uint8), window=win)
         # D and the after DOM on the before DOM's grid (the co-registration applied once) are
-        # final now: a child process copies them into their COGs, one after the other (two at
-        # once beside the workers took the peak RSS from 1.7 to 2.1 GB), while the regions are
-        # found.
+        # final now: child processes copy them into their COGs at a low priority while the
+        # regions are found, the after DOM at once and D once that copy or the regions are done
+        # (two copies beside the workers took the peak RSS from 1.7 to 2.1 GB); the workers
+        # exit when the regions are done.
         progress.update(0.62, "writing the co-registered after DOM and D")
-        cogs = [bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check),
-                bg.submit(cog.convert, tmp_mag, names.change_magnitude,
-                          cog.magnitude_spec(names, UNITS[opts.method]), progress.check)]
+        regions_done, abort = threading.Event(), threading.Event()
+        first = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check, True, True)
+
+        def copy_d() -> Path | None:
+            while not (first.done() or regions_done.wait(0.2) or abort.is_set()):
+                pass
+            if abort.is_set():
+                return None
+            return cog.convert(tmp_mag, names.change_magnitude, cog.magnitude_spec(names, UNITS[opts.method]),
+                               progress.check, not regions_done.is_set(), True)
+
+        cogs = [first, bg.submit(copy_d)]
         try:
             water_small, factor = ((water.cleaned(opts.water_min_area_m2, gsd), water.factor)
                                    if water is not None else (None, 1))
             with rasterio.open(tmp_mag) as mag:
                 rctx = region_context(mag, state_path, water_small, factor, opts.edge_px, _exclude_bits(opts))
                 res = _regions_and_outputs(outdir, mag, prof, rctx, opts, gsd, progress, before_path, compute)
+            release(compute)
+            regions_done.set()
         except BaseException:
+            abort.set()
             wait(cogs)   # the scratch copies go only once their children are done with them
             raise
         finally:

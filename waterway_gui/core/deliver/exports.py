@@ -93,7 +93,7 @@ def reproject_raster(src_path: Path, dst_path: Path, epsg: int, resampling: Resa
         jpeg = src.compression == Compression.jpeg
         spec = cog.CogSpec("nearest" if resampling == Resampling.nearest else "average",
                            "jpeg" if jpeg else "deflate", statistics=src.dtypes[0].startswith("float"))
-        cog.convert(tmp, dst_path, spec, check)
+        cog.convert(tmp, dst_path, spec, check, scratch=True)
     if Path(src_path).name == _NAMES.change_mask.name:
         cog.write_mask_rat(dst_path)
 

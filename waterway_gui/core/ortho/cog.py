@@ -22,6 +22,7 @@ from xml.sax.saxutils import escape
 
 import rasterio
 import rasterio.shutil
+from rasterio.enums import Resampling
 
 from ..atomic import atomic_path, temp_file, write_text_atomic
 from ..errors import MosaicError
@@ -97,8 +98,9 @@ class CogSpec:
         return bool(self.descriptions or self.units or self.tags or self.colormap)
 
 
-def creation_options(spec: CogSpec) -> dict[str, str]:
-    """GDAL COG creation options for ``spec``."""
+def creation_options(spec: CogSpec, existing_overviews: bool = False) -> dict[str, str]:
+    """GDAL COG creation options for ``spec`` (``existing_overviews``: the source's overviews,
+    made for this spec, are copied and compressed like the full resolution)."""
     # IGNORE_EXISTING: overviews a source may have are rebuilt with this spec's resampling.
     opts = {"BLOCKSIZE": str(BLOCK), "BIGTIFF": "IF_SAFER", "NUM_THREADS": "ALL_CPUS",
             "OVERVIEWS": "IGNORE_EXISTING", "OVERVIEW_RESAMPLING": spec.resampling.upper(), "COMPRESS": spec.compress.upper()}
@@ -112,6 +114,13 @@ def creation_options(spec: CogSpec) -> dict[str, str]:
             opts["PREDICTOR"] = "YES"  # 2 for integers, 3 for floats
     if spec.overview_count == 0:
         opts["OVERVIEWS"] = "NONE"
+    elif existing_overviews:
+        # Without OVERVIEW_* the driver would keep the source overviews' own (no) compression.
+        opts["OVERVIEWS"] = "FORCE_USE_EXISTING"
+        opts["OVERVIEW_COMPRESS"] = opts["COMPRESS"]
+        for key in ("QUALITY", "PREDICTOR"):
+            if key in opts:
+                opts[f"OVERVIEW_{key}"] = opts[key]
     elif spec.overview_count is not None:
         opts["OVERVIEW_COUNT"] = str(int(spec.overview_count))
     if spec.statistics:
@@ -147,39 +156,70 @@ def apply_metadata(ds, spec: CogSpec) -> None:
         ds.write_colormap(1, spec.colormap)
 
 
-def convert_here(src: str | Path, dst: str | Path, spec: CogSpec) -> None:
+def overview_factors(width: int, height: int, count: int | None = None) -> list[int]:
+    """The overview factors the COG driver would make: ``count`` halvings, or (None) halvings
+    until the raster fits one block."""
+    if count is not None:
+        return [2 ** k for k in range(1, int(count) + 1)]
+    out, f = [], 1
+    while max(-(-width // f), -(-height // f)) > BLOCK:
+        f *= 2
+        out.append(f)
+    return out
+
+
+def build_scratch_overviews(path: str | Path, spec: CogSpec) -> bool:
+    """Build ``spec``'s overviews inside the scratch raster ``path``, uncompressed (the COG copy
+    compresses them on every core; the driver's own overview pass compresses on one and took
+    16 of the 21 s of a 128 Mpx RGB DOM's copy). Internal masks get their overviews too."""
+    with rasterio.open(path) as ds:
+        factors = overview_factors(ds.width, ds.height, spec.overview_count)
+    if not factors:
+        return False
+    with rasterio.Env(COMPRESS_OVERVIEW="NONE", GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(path, "r+") as ds:
+        ds.build_overviews(factors, Resampling[spec.resampling])
+    return True
+
+
+def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool = False) -> None:
     """Copy ``src`` to ``dst`` as a COG in this process. ``spec``'s metadata is set on a virtual
-    copy (a VRT beside ``dst``) that the driver reads, so ``src`` is never modified. Nodata and an
-    internal mask are kept."""
+    copy (a VRT beside ``dst``) that the driver reads, so ``src`` is never modified, unless it is
+    a ``scratch`` raster, which gets its overviews built in it first. Nodata and an internal mask
+    are kept."""
     vrt = Path(f"{dst}.vrt")
     with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=COPY_CACHE_MB):
         try:
+            existing = scratch and spec.overview_count != 0 and build_scratch_overviews(src, spec)
             source = str(src)
             if spec.has_metadata:
                 rasterio.shutil.copy(source, str(vrt), driver="VRT")
                 with rasterio.open(vrt, "r+") as ds:
                     apply_metadata(ds, spec)
                 source = str(vrt)
-            rasterio.shutil.copy(source, str(dst), driver="COG", **creation_options(spec))
+            rasterio.shutil.copy(source, str(dst), driver="COG", **creation_options(spec, existing))
         finally:
             vrt.unlink(missing_ok=True)
 
 
 def convert_here_argv(argv: list[str]) -> None:
-    """The child's side: ``SRC DST SPEC_JSON``."""
-    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]))
+    """The child's side: ``SRC DST SPEC_JSON [scratch]``."""
+    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]), argv[3:4] == ["scratch"])
 
 
-def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, background: bool = False) -> Path:
+def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, background: bool = False,
+            scratch: bool = False) -> Path:
     """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) atomically, in a child process
     unless it is small (``background``: at a lower priority, for a copy that overlaps other
-    work); ``check`` (a cancellation check) is polled meanwhile."""
+    work; ``scratch``: ``src`` is a scratch raster of this run, which may get its overviews
+    built in it); ``check`` (a cancellation check) is polled meanwhile."""
     dst = Path(dst)
     if Path(src) == dst and is_finished(dst, spec):
         return dst
+    scratch = scratch and Path(src) != dst
     with atomic_path(dst) as tmp:
         try:
-            overviews.run_job_for("cog", convert_here_argv, [str(src), str(tmp), spec.to_json()], src, dst,
+            overviews.run_job_for("cog", convert_here_argv,
+                                  [str(src), str(tmp), spec.to_json()] + (["scratch"] if scratch else []), src, dst,
                                   "writing the Cloud-Optimized GeoTIFF", check, background)
         finally:
             # What a killed (cancelled) child leaves: its VRT and the driver's overview files.

@@ -214,7 +214,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
                 timings["write"] += time.perf_counter() - t0
         progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
         t0 = time.perf_counter()
-        cog.convert(tmp, out_path, replace(spec, tags={}, descriptions=()), check=progress.check)
+        cog.convert(tmp, out_path, replace(spec, tags={}, descriptions=()), check=progress.check, scratch=True)
         # The COG copy builds the overviews: its time is reported where theirs was.
         timings["overviews"] = time.perf_counter() - t0
     timings["decodes_per_frame"] = decodes / len(frames)
