@@ -16,7 +16,7 @@ import pytest
 import rasterio
 
 from waterway_gui.core.actions import detect
-from waterway_gui.core.compute import Compute, ComputeError, hold, run_tasks
+from waterway_gui.core.compute import Compute, ComputeError, hold, release, run_tasks
 from waterway_gui.core.errors import Cancelled
 from waterway_gui.core.georef.blocks import make_ground
 from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic
@@ -107,11 +107,17 @@ def test_a_held_pool_serves_every_pass_with_its_own_context_and_still_cancels():
                     token.cancel()
         assert time.perf_counter() - when["cancel"] < 1.0
         after_cancel = list(run_tasks(compute, square, 7, range(4)))   # the pool lives on
+        release(compute)                                              # ended early: its workers exit
+        after_release = {pid for _, pid in run_tasks(compute, square, 0, range(4))}
     assert [v for v, _ in first] == [k * k + 10 for k in range(8)]
     assert [v for v, _ in second] == [k * k + 1000 for k in range(8)]
     assert [v for v, _ in after_cancel] == [k * k + 7 for k in range(4)]
     pids = {pid for _, pid in first + second + after_cancel}
     assert len(pids) <= 2 and os.getpid() not in pids       # the same two workers throughout
+    assert not after_release & pids
+    for pid in pids:
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
     outside = {pid for _, pid in run_tasks(compute, square, 0, range(8))}
     assert not outside & pids                                # released: a new pool without the hold
 
