@@ -36,13 +36,28 @@ class MapImage:
 
 
 def _read(path: Path, bounds=None, max_px: int = 1400, resampling=Resampling.average):
+    """``path`` over ``bounds`` (None: all of it) at most ``max_px`` wide and high, with its
+    validity; outside the raster is empty. The part inside the raster is read through its
+    overviews: a boundless read goes through a warped VRT which, inside a ``rasterio.Env``,
+    read a 285 Mpx DOM at full resolution (35 s instead of 0.3 s in the pipeline's report)."""
     with rasterio.open(path) as ds:
-        win = (rasterio.windows.Window(0, 0, ds.width, ds.height) if bounds is None else
+        full = rasterio.windows.Window(0, 0, ds.width, ds.height)
+        win = (full if bounds is None else
                rasterio.windows.from_bounds(*bounds, transform=ds.transform).round_offsets().round_lengths())
         scale = max(win.width / max_px, win.height / max_px, 1.0)
         h, w = max(int(win.height / scale), 1), max(int(win.width / scale), 1)
-        data = ds.read(window=win, out_shape=(ds.count, h, w), resampling=resampling, boundless=True)
-        mask = ds.read_masks(1, window=win, out_shape=(h, w), boundless=True) > 0
+        data = np.zeros((ds.count, h, w), ds.dtypes[0])
+        mask = np.zeros((h, w), bool)
+        c0, r0 = max(win.col_off, 0), max(win.row_off, 0)
+        c1, r1 = min(win.col_off + win.width, ds.width), min(win.row_off + win.height, ds.height)
+        # The output pixels the inside covers (rounded to whole output pixels).
+        oc0, oc1 = (int(round((c - win.col_off) * w / win.width)) for c in (c0, c1))
+        or0, or1 = (int(round((r - win.row_off) * h / win.height)) for r in (r0, r1))
+        if oc1 > oc0 and or1 > or0:
+            inner = rasterio.windows.Window(c0, r0, c1 - c0, r1 - r0)
+            data[:, or0:or1, oc0:oc1] = ds.read(window=inner, out_shape=(ds.count, or1 - or0, oc1 - oc0),
+                                                resampling=resampling)
+            mask[or0:or1, oc0:oc1] = ds.read_masks(1, window=inner, out_shape=(or1 - or0, oc1 - oc0)) > 0
         b = rasterio.windows.bounds(win, ds.transform)
     return data, mask, (b[0], b[1], b[2], b[3])
 
