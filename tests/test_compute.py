@@ -242,3 +242,16 @@ def test_gdal_cache_is_capped_unless_the_user_set_it(monkeypatch):
     monkeypatch.setenv("GDAL_CACHEMAX", "2048")
     bound_gdal_cache()
     assert os.environ["GDAL_CACHEMAX"] == "2048"
+
+
+def test_a_cache_env_gives_gdal_that_many_megabytes():
+    """GDAL's own cache size (``GDALGetCacheMax64``, in bytes, as rasterio reports it) inside the
+    Env the steps use: megabytes, not the bytes a bare integer would give."""
+    from rasterio._env import get_gdal_config
+
+    from waterway_gui.core.compute import cache_env
+
+    with rasterio.Env(**cache_env(64)):
+        assert get_gdal_config("GDAL_CACHEMAX") == 64 * 1024 * 1024
+    with rasterio.Env(GDAL_CACHEMAX=64):
+        assert get_gdal_config("GDAL_CACHEMAX") == 64     # the trap: 64 bytes

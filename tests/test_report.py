@@ -57,6 +57,7 @@ def test_map_read_of_a_window_beyond_the_raster_uses_its_overviews(tmp_path):
     import numpy as np
     import rasterio
 
+    from waterway_gui.core.compute import cache_env
     from waterway_gui.core.deliver.report_maps import _read
     from waterway_gui.core.ortho import cog
 
@@ -70,7 +71,7 @@ def test_map_read_of_a_window_beyond_the_raster_uses_its_overviews(tmp_path):
         ds.write(rgb)
     dom = cog.convert(src, tmp_path / "dom.tif", cog.dom_spec(), scratch=True)
     bounds = (1000.0 - 512, 5000.0 - 2048 + 256, 1000.0 + 1536, 5000.0 + 256)   # 512 px west, 256 north
-    with rasterio.Env(GDAL_CACHEMAX=64):
+    with rasterio.Env(**cache_env(64)):
         data, mask, b = _read(dom, bounds, max_px=1024)
     assert data.shape == (3, 1024, 1024) and b == pytest.approx(bounds)
     ref = rgb[:, :1792, :1536].reshape(3, 896, 2, 768, 2).astype(float).mean(axis=(2, 4))

@@ -87,6 +87,14 @@ class Compute:
 GDAL_CACHE_MB = 256
 
 
+def cache_env(mb: int) -> dict[str, int]:
+    """``rasterio.Env`` options for a GDAL block cache of ``mb`` megabytes. rasterio hands an
+    integer ``GDAL_CACHEMAX`` to ``GDALSetCacheMax64``, which counts bytes (the environment
+    variable and GDAL's config option count megabytes below 100000): ``GDAL_CACHEMAX=256`` in an
+    Env left a 256-byte cache, every block decoded again for each read that touched it."""
+    return {"GDAL_CACHEMAX": int(mb) * 1024 * 1024}
+
+
 def bound_gdal_cache(mb: int = GDAL_CACHE_MB) -> None:
     """Cap GDAL's block cache for this process (and the workers it spawns) unless the user set
     ``GDAL_CACHEMAX``: GDAL's default, 5 % of the machine's memory, is taken by every process and

@@ -25,6 +25,7 @@ import rasterio.shutil
 from rasterio.enums import Resampling
 
 from ..atomic import atomic_path, temp_file, write_text_atomic
+from ..compute import cache_env
 from ..errors import MosaicError
 from ..runfolder import EPOCHS, RunFolder
 from . import overviews
@@ -43,9 +44,10 @@ MAGNITUDE_MAX_ERROR = 1.0 / 256
 # Scratch rasters (never delivered; read back once or a few times): Zstandard at level 1 writes
 # about 4x and reads 2x faster than DEFLATE level 1, at the same size for D.
 SCRATCH = {"compress": "zstd", "zstd_level": 1}
-# GDAL's block cache in a COG copy's process: the copy reads its source once, in order; a child
-# copying beside the step's workers adds this much to the run's memory.
-COPY_CACHE_MB = 128
+# GDAL's block cache in a COG copy's process, in MB (through compute.cache_env): the copy reads
+# its source once, in order; a child copying beside the step's workers adds this much to the
+# run's memory.
+COPY_CACHE_MB = 64
 
 # change_mask.tif: value -> (class name, RGBA). Unchanged ground is grey but fully transparent,
 # so the mask laid over a DOM shows the changes only.
@@ -187,7 +189,7 @@ def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool 
     a ``scratch`` raster, which gets its overviews built in it first. Nodata and an internal mask
     are kept."""
     vrt = Path(f"{dst}.vrt")
-    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=COPY_CACHE_MB):
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(COPY_CACHE_MB)):
         try:
             existing = scratch and spec.overview_count != 0 and build_scratch_overviews(src, spec)
             source = str(src)

@@ -20,6 +20,7 @@ import rasterio
 import rasterio.errors
 from rasterio.enums import Resampling
 
+from ..compute import cache_env
 from ..errors import MosaicError
 
 CHILD_FLAG = "--waterway-build-overviews"
@@ -32,7 +33,7 @@ IN_PROCESS_MAX_PX = 4_000_000
 
 def build_here(path: str | Path, levels: list[int]) -> None:
     """Build average-resampled internal overviews in this process."""
-    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, GDAL_CACHEMAX=256):
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(64)):
         with rasterio.open(path, "r+") as ds:
             ds.build_overviews(levels, Resampling.average)
             ds.update_tags(ns="rio_overview", resampling="average")
