@@ -204,7 +204,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         # exit when the regions are done.
         progress.update(0.62, "writing the co-registered after DOM and D")
         regions_done, abort = threading.Event(), threading.Event()
-        first = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check, True, True)
+        first = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(), progress.check,
+                          background=True, scratch=True)
 
         def copy_d() -> Path | None:
             while not (first.done() or regions_done.wait(0.2) or abort.is_set()):
@@ -212,7 +213,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             if abort.is_set():
                 return None
             return cog.convert(tmp_mag, names.change_magnitude, cog.magnitude_spec(names, UNITS[opts.method]),
-                               progress.check, not regions_done.is_set(), True)
+                               progress.check, background=not regions_done.is_set(), scratch=True)
 
         cogs = [first, bg.submit(copy_d)]
         try:

@@ -39,7 +39,7 @@ DOM_LEVEL = 3
 # D is LERC (Esri's Limited Error Raster Compression, read by GDAL >= 2.4, QGIS, ArcGIS) with a
 # maximum error of half D's quantum: D is stored on that grid (change.methods.quantize), so LERC
 # keeps its values exactly. Measured on the 5 MP bench pair's D against DEFLATE 1 with the
-# floating-point predictor: 2.4x smaller, written 1.8x and read 2.4x faster.
+# floating-point predictor: 2.4x smaller, written 2.3x and read 2.4x faster.
 MAGNITUDE_MAX_ERROR = 1.0 / 256
 # Scratch rasters (never delivered; read back once or a few times): Zstandard at level 1 writes
 # about 4x and reads 2x faster than DEFLATE level 1, at the same size for D.
