@@ -87,7 +87,12 @@ class Compute:
 GDAL_CACHE_MB = 256
 
 
-def cache_env(mb: int) -> dict[str, int]:
+# GDAL's block cache of a step's own rasterio.Env (the mosaic's and detect's writes, overview
+# builds): 256 MB took the detect bench's peak RSS from 1868 to 1962 MB for no measurable speed.
+STEP_CACHE_MB = 64
+
+
+def cache_env(mb: int = STEP_CACHE_MB) -> dict[str, int]:
     """``rasterio.Env`` options for a GDAL block cache of ``mb`` megabytes. rasterio hands an
     integer ``GDAL_CACHEMAX`` to ``GDALSetCacheMax64``, which counts bytes (the environment
     variable and GDAL's config option count megabytes below 100000): ``GDAL_CACHEMAX=256`` in an

@@ -179,7 +179,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
     with cog.scratch_path(names.after_dom_coreg) as tmp_dom, cog.scratch_path(names.change_magnitude) as tmp_mag, \
             ThreadPoolExecutor(2) as bg:
-        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(64)), \
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
                 rasterio.open(tmp_dom, "w", **{k: v for k, v in dom_prof.items() if v is not None}) as dom:

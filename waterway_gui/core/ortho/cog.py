@@ -191,7 +191,7 @@ def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool 
     vrt = Path(f"{dst}.vrt")
     with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(COPY_CACHE_MB)):
         try:
-            existing = scratch and spec.overview_count != 0 and build_scratch_overviews(src, spec)
+            existing = scratch and build_scratch_overviews(src, spec)
             source = str(src)
             if spec.has_metadata:
                 rasterio.shutil.copy(source, str(vrt), driver="VRT")

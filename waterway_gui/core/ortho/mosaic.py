@@ -191,7 +191,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     decodes = 0
     spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
                         opts.acquisition or _acquisition([image_paths[i] for i in frames]))
-    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(64)), cog.scratch_path(out_path) as tmp:
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), cog.scratch_path(out_path) as tmp:
         # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
         # fastest) unless that would take more than 0.5 GB of scratch disk.
         squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}

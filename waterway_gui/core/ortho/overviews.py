@@ -33,7 +33,7 @@ IN_PROCESS_MAX_PX = 4_000_000
 
 def build_here(path: str | Path, levels: list[int]) -> None:
     """Build average-resampled internal overviews in this process."""
-    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(64)):
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()):
         with rasterio.open(path, "r+") as ds:
             ds.build_overviews(levels, Resampling.average)
             ds.update_tags(ns="rio_overview", resampling="average")
