@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import shutil
 import signal
+import threading
 import time
 from pathlib import Path
 
@@ -45,6 +46,11 @@ def die_on_three(context: None, item: int) -> int:
     return item
 
 
+def nap(context: float, item: int) -> int:
+    time.sleep(context)
+    return os.getpid()
+
+
 def _read(path: Path) -> tuple[np.ndarray, np.ndarray]:
     with rasterio.open(path) as ds:
         return ds.read(), ds.read_masks(1)
@@ -77,6 +83,45 @@ def test_small_jobs_stay_in_process_unless_workers_are_asked_for():
 def test_a_worker_that_dies_fails_the_tasks_with_a_clear_error():
     with pytest.raises(ComputeError, match="worker process stopped"):
         list(run_tasks(Compute(workers=2), die_on_three, None, range(8)))
+
+
+def test_a_worker_death_the_pool_misses_still_fails_the_tasks(monkeypatch):
+    """CPython's pool notices a dead worker through the sentinels its manager thread waits on; a
+    death it misses leaves that worker's task unfinished for ever (a CI run once hung in a step
+    waiting so). Here the manager is made blind to deaths: the seam's own check must still
+    fail the tasks with the clear error, within a second, and stop the other worker."""
+    import concurrent.futures.process as cfp
+    from multiprocessing.connection import wait as wait_ready
+
+    blind = [True]
+    original = cfp._ExecutorManagerThread.wait_result_broken_or_wakeup
+
+    def blind_wait(self):
+        while blind:
+            if wait_ready([self.result_queue._reader, self.thread_wakeup._reader], timeout=0.05):
+                return original(self)      # a result or a wakeup: never reported as broken
+        return original(self)
+
+    monkeypatch.setattr(cfp._ExecutorManagerThread, "wait_result_broken_or_wakeup", blind_wait)
+    token = CancelToken()
+    guard = threading.Timer(10.0, token.cancel)     # without the check: Cancelled, not a hang
+    pids, when = [], {}
+    try:
+        with pytest.raises(ComputeError, match="worker process stopped"):
+            for pid in run_tasks(Compute(workers=2), nap, 0.3, range(12), Progress(token=token)):
+                pids.append(pid)
+                if len(pids) == 2:
+                    os.kill(pid, signal.SIGKILL)
+                    when["kill"] = time.perf_counter()
+                    guard.start()
+        assert time.perf_counter() - when["kill"] < 1.0
+    finally:
+        guard.cancel()
+        blind.clear()
+    time.sleep(0.3)
+    for pid in set(pids):
+        with pytest.raises(ProcessLookupError):
+            os.kill(pid, 0)
 
 
 def test_cancel_stops_worker_tasks_within_a_second():

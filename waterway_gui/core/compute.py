@@ -260,8 +260,10 @@ def run_tasks(compute: Compute | None, fn: Callable[[Any, Any], Any], context: A
         yield from _run_local(compute.local_workers, fn, context, items, progress, in_flight)
 
 
-def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahead: int) -> Iterator[Future]:
-    """Submit ``items`` keeping ``ahead`` futures in flight; yield them, finished, in order."""
+def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahead: int,
+           check: Callable[[], None] | None = None) -> Iterator[Future]:
+    """Submit ``items`` keeping ``ahead`` futures in flight; yield them, finished, in order.
+    ``check`` (e.g. a dead-worker check) is called with the cancellation every poll."""
     queue: deque[Future] = deque()
     it = iter(items)
     try:
@@ -274,6 +276,8 @@ def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahe
             head = queue[0]
             while not head.done():
                 progress.check()
+                if check is not None:
+                    check()
                 wait(list(queue), timeout=POLL_S, return_when=FIRST_COMPLETED)
             queue.popleft()
             for item in it:
@@ -284,6 +288,31 @@ def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahe
         # Cancelled, failed or abandoned: what has not started is not run (a held pool lives on).
         for fut in queue:
             fut.cancel()
+
+
+_DIED = ("a worker process stopped before finishing its task (killed, or out of memory); "
+         "nothing was written in its place: run the step again")
+
+
+def _watch_workers(pool: ProcessPoolExecutor) -> Callable[[], None]:
+    """A check that raises :class:`ComputeError` once a worker of ``pool`` has exited, after
+    stopping the others. The pool's manager thread should notice a dead worker by its sentinel
+    and fail the tasks; once on CI it did not (the killed-worker test waited for ever in the DOM
+    step; not reproduced here in 15 runs under load), so the seam looks for itself. A worker
+    exits only when the pool shuts down, so an exit while tasks are waited for is a death. The
+    sentinels are only looked at, never reaped (the pool's own join stays valid)."""
+    from multiprocessing.connection import wait as wait_ready
+
+    def check() -> None:
+        workers = list((getattr(pool, "_processes", None) or {}).values())
+        if not workers or not wait_ready([p.sentinel for p in workers], timeout=0):
+            return
+        for p in workers:
+            if p.is_alive():
+                p.terminate()
+        raise ComputeError(_DIED)
+
+    return check
 
 
 def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterator[Any]:
@@ -303,12 +332,11 @@ def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterato
             return pool.submit(_call_local, fn, key, item)
     ok = False
     try:
-        for fut in _drain(submit, items, progress, in_flight or 2 * workers):
+        for fut in _drain(submit, items, progress, in_flight or 2 * workers, _watch_workers(pool)):
             yield fut.result()
         ok = True
     except BrokenProcessPool as e:
-        raise ComputeError("a worker process stopped before finishing its task (killed, or out of "
-                           "memory); nothing was written in its place: run the step again") from e
+        raise ComputeError(_DIED) from e
     finally:
         # Cancelled or failed: drop what has not started; the running tasks finish on their own.
         # A held pool is its holder's to shut down (a broken one stays broken until then).
