@@ -5,39 +5,43 @@ from __future__ import annotations
 
 import os
 import threading
-from pathlib import Path
+
+_PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
 
 
-def _rss_kb(pid: int) -> int:
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    except OSError:
-        pass
-    return 0
-
-
-def _children() -> dict[int, list[int]]:
-    kids: dict[int, list[int]] = {}
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
+def _stat_all() -> dict[int, tuple[int, int]]:
+    """pid -> (parent pid, resident kB) of every process, from one read of ``/proc/PID/stat``
+    each (fields 4 and 24), with plain ``os`` calls: the sampler runs beside the code it
+    measures, in its process, so it must cost little (5.6 ms a sample through pathlib and
+    ``status``, 11 % of a core at 50 ms)."""
+    out: dict[int, tuple[int, int]] = {}
+    for name in os.listdir("/proc"):
+        if not name.isdigit():
+            continue
+        try:
+            fd = os.open(f"/proc/{name}/stat", os.O_RDONLY)
             try:
-                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            kids.setdefault(ppid, []).append(int(d.name))
-    return kids
+                raw = os.read(fd, 1024)
+            finally:
+                os.close(fd)
+            fields = raw.rsplit(b")", 1)[1].split()
+            out[int(name)] = (int(fields[1]), int(fields[21]) * _PAGE_KB)
+        except (OSError, IndexError, ValueError):
+            continue
+    return out
 
 
 def tree_rss_mb(root: int | None = None) -> float:
     """RSS of ``root`` (default: this process) and its descendants, MB."""
     root = root or os.getpid()
-    kids = _children()
+    procs = _stat_all()
+    kids: dict[int, list[int]] = {}
+    for pid, (ppid, _) in procs.items():
+        kids.setdefault(ppid, []).append(pid)
     total, todo = 0, [root]
     while todo:
         pid = todo.pop()
-        total += _rss_kb(pid)
+        total += procs.get(pid, (0, 0))[1]
         todo += kids.get(pid, [])
     return total / 1024.0
 

@@ -27,7 +27,7 @@ import sys
 import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -278,7 +278,9 @@ def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahe
                 progress.check()
                 if check is not None:
                     check()
-                wait(list(queue), timeout=POLL_S, return_when=FIRST_COMPLETED)
+                # The head only: waiting on the whole queue returned at once whenever a later
+                # task was done first, and the loop spun (3 % of the detect bench's samples).
+                wait((head,), timeout=POLL_S)
             queue.popleft()
             for item in it:
                 queue.append(submit(item))
