@@ -34,6 +34,10 @@ def make_ground(survey: Survey, ground_z: float | None = None, dem: str | Path |
 
 
 LOADER_CACHE_BYTES = 512 * 2 ** 20
+# OpenCV's reduced decodes: a JPEG decoded at 1/2, 1/4 or 1/8 of its size by libjpeg's DCT
+# scaling (a fraction of a full decode's work; other formats are decoded, then reduced).
+_REDUCED_GREY = {1: cv2.IMREAD_GRAYSCALE, 2: cv2.IMREAD_REDUCED_GRAYSCALE_2,
+                 4: cv2.IMREAD_REDUCED_GRAYSCALE_4, 8: cv2.IMREAD_REDUCED_GRAYSCALE_8}
 
 
 class ImageLoader:
@@ -45,6 +49,7 @@ class ImageLoader:
 
     def __init__(self, survey: Survey, capacity_bytes: int = LOADER_CACHE_BYTES) -> None:
         self.paths = [x.path for x in survey.exposures]
+        self.size = (survey.camera.width, survey.camera.height)
         self.capacity = capacity_bytes
         self.decodes = 0
         self._cache: OrderedDict[int, np.ndarray] = OrderedDict()
@@ -69,6 +74,26 @@ class ImageLoader:
             while len(self._cache) > 1 and size > self.capacity:
                 size -= self._cache.popitem(last=False)[1].nbytes
         return img
+
+    def grey(self, k: int, max_dim: int) -> tuple[np.ndarray, tuple[int, int]]:
+        """Exposure ``k`` in grey at the least resolution that still has ``max_dim`` pixels
+        along its longer side, and the frame's full size (width, height): feature detection
+        works on a frame downscaled to ``max_dim``, and a reduced decode of a 20 MP JPEG costs
+        a fraction of a full one. Not cached (a stage asks once per frame); the same pixels
+        whatever the cache holds, so results never depend on the order frames were read in."""
+        w, h = self.size
+        r = max([f for f in _REDUCED_GREY if max(w, h) / f >= max_dim] or [1])
+        path = self.paths[k]
+        check_complete(path)
+        img = cv2.imread(str(path), _REDUCED_GREY[r])
+        if img is None:
+            raise SurveyError("cannot decode image", path)
+        if img.shape != (-(-h // r), -(-w // r)):
+            # Not the camera's size (turned by its EXIF orientation, or another camera): the
+            # full pixels, as they are.
+            full = cv2.cvtColor(self(k), cv2.COLOR_RGB2GRAY)
+            return full, (full.shape[1], full.shape[0])
+        return img, (w, h)
 
 
 def image_loader(survey: Survey) -> ImageLoader:

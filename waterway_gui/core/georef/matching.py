@@ -61,11 +61,22 @@ class MatchOptions:
     area_max_patches: int = 400
 
 
-def detect_features(image: np.ndarray, options: MatchOptions) -> FrameFeatures:
-    """SIFT on a downscaled grey frame; coordinates returned in full-resolution pixels."""
+def detect_features(image: np.ndarray, options: MatchOptions,
+                    full_size: tuple[int, int] | None = None) -> FrameFeatures:
+    """SIFT on a downscaled grey frame; coordinates returned in full-resolution pixels.
+    ``image`` may be a reduced decode of a frame of ``full_size`` (width, height) pixels."""
     grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
-    s = min(1.0, options.max_dim / max(grey.shape))
-    small = cv2.resize(grey, None, fx=s, fy=s, interpolation=cv2.INTER_AREA) if s < 1 else grey
+    if full_size is None:
+        s = min(1.0, options.max_dim / max(grey.shape))
+        small = cv2.resize(grey, None, fx=s, fy=s, interpolation=cv2.INTER_AREA) if s < 1 else grey
+    else:
+        # A reduced decode holds the means of r x r blocks (r = full width / its width): scaled
+        # by exactly s r, a feature pixel is where the full frame downscaled by s puts it (a size
+        # rounded to whole pixels instead would shift the features by up to half a pixel).
+        w, h = full_size
+        s = min(1.0, options.max_dim / max(w, h))
+        f = s * round(w / grey.shape[1])
+        small = cv2.resize(grey, None, fx=f, fy=f, interpolation=cv2.INTER_AREA) if f < 1 else grey
     sift = cv2.SIFT_create(nfeatures=options.n_features)
     kps, desc = sift.detectAndCompute(small, None)
     if desc is None or not kps:
@@ -103,6 +114,16 @@ def candidate_pairs(poses: list[Pose], camera: Camera, ground, strips: list[int]
             kind = "forward" if strips[i] == strips[j] else "side"
             out.append((i, j, kind, area))
     return out
+
+
+def frame_features(load_image, k: int, options: MatchOptions) -> FrameFeatures:
+    """The features of exposure ``k``: from a reduced grey decode where the loader has one
+    (:meth:`~waterway_gui.core.georef.blocks.ImageLoader.grey`), else from its full pixels."""
+    grey = getattr(load_image, "grey", None)
+    if grey is None:
+        return detect_features(load_image(k), options)
+    image, size = grey(k, options.max_dim)
+    return detect_features(image, options, size)
 
 
 def match_pair(fi: FrameFeatures, fj: FrameFeatures, pose_i: Pose, pose_j: Pose, camera: Camera,
@@ -346,7 +367,7 @@ def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: 
     pool = executor or ThreadPoolExecutor(max_workers=2)
     feats: dict[int, FrameFeatures] = {}
     try:
-        for n, (k, f) in enumerate(zip(needed, pool.map(lambda k: detect_features(load_image(k), opts), needed))):
+        for n, (k, f) in enumerate(zip(needed, pool.map(lambda k: frame_features(load_image, k, opts), needed))):
             feats[k] = f
             progress.update(0.6 * (n + 1) / max(len(needed), 1), f"features {n + 1}/{len(needed)}")
 

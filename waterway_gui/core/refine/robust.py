@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, replace
 import cv2
 import numpy as np
 
-from ..georef.matching import MatchOptions, detect_features
+from ..georef.matching import MatchOptions, detect_features, frame_features
 from ..progress import Progress
 from ..survey.pose import Pose
 from ..survey.reader import Survey
@@ -188,7 +188,7 @@ def check_and_repair(survey: Survey, load_image, ground, settings: RobustSetting
     needed = sorted({k for p in pairs for k in p})
     for n, k in enumerate(needed):
         progress.update(0.6 * (n + 1) / max(len(needed), 1), f"checking POS against images {n + 1}/{len(needed)}")
-        feats[k] = detect_features(load_image(k), opts)
+        feats[k] = frame_features(load_image, k, opts)
     evidence = []
     for n, (i, j) in enumerate(pairs):
         progress.update(0.6 + 0.3 * (n + 1) / max(len(pairs), 1), "relative motion from the images")

@@ -1,0 +1,71 @@
+"""Features from a reduced decode: a real DJI frame (Mavic Mini, 4000 x 2250, the camera's own
+JPEG) decoded at 1/2, 1/4 or 1/8 by libjpeg's DCT scaling holds the means of the full decode's
+r x r blocks (computed here with numpy), and gives SIFT features at the positions the full
+decode downscaled (the way before) gives them, without an offset between the two chains'
+pixel-centre conventions (a resize to a rounded size shifted them by 0.3 feature pixels)."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import cv2
+import numpy as np
+import pytest
+
+from waterway_gui.core.errors import SurveyError
+from waterway_gui.core.georef.blocks import ImageLoader
+from waterway_gui.core.georef.matching import MatchOptions, detect_features, frame_features
+
+FRAME = "dji_mavic_mini_ilkeston/DJI_0753.JPG"
+
+
+def _loader(path, width: int, height: int) -> ImageLoader:
+    survey = SimpleNamespace(exposures=[SimpleNamespace(path=path)],
+                             camera=SimpleNamespace(width=width, height=height))
+    return ImageLoader(survey)
+
+
+@pytest.mark.parametrize("max_dim,factor", [(1400, 2), (900, 4), (450, 8), (4000, 1)])
+def test_reduced_grey_decode_is_the_area_reduction_of_the_full_frame(real_data, max_dim, factor):
+    path = real_data / FRAME
+    loader = _loader(path, 4000, 2250)
+    grey, size = loader.grey(0, max_dim)
+    assert size == (4000, 2250)
+    assert grey.shape == (-(-2250 // factor), -(-4000 // factor))
+    full = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY).astype(float)
+    h, w = 2250 // factor, 4000 // factor                 # the whole blocks
+    ref = full[:h * factor, :w * factor].reshape(h, factor, w, factor).mean(axis=(1, 3))
+    diff = np.abs(grey[:h, :w] - ref)
+    assert diff.mean() < 0.5 and np.percentile(diff, 99) < 1.5
+    assert loader.decodes == 0          # nothing decoded at full size, nothing cached
+
+
+@pytest.mark.parametrize("options", [MatchOptions(), MatchOptions(max_dim=900, n_features=4000)])
+def test_features_of_a_reduced_decode_sit_where_the_full_decode_puts_them(real_data, options):
+    loader = _loader(real_data / FRAME, 4000, 2250)
+    full = detect_features(loader(0), options)          # the full decode, downscaled (as before)
+    reduced = frame_features(loader, 0, options)
+    assert len(reduced.uv) > 0.95 * len(full.uv) > 1000
+    knn = cv2.BFMatcher(cv2.NORM_L2).knnMatch(full.desc, reduced.desc, k=2)
+    good = [m[0] for m in knn if len(m) == 2 and m[0].distance < 0.7 * m[1].distance]
+    assert len(good) > 0.6 * len(full.uv)
+    d = np.array([reduced.uv[m.trainIdx] - full.uv[m.queryIdx] for m in good])
+    near = d[np.hypot(*d.T) < 8]                        # the same feature, not a repeated texture
+    assert len(near) > 0.95 * len(good)
+    scale = 4000 / options.max_dim                      # full-frame pixels per feature pixel
+    # Measured: median 0.05 / 0.08 feature px, mean offset 0.002 (0.3 with a rounded size).
+    assert np.median(np.hypot(*near.T)) < 0.15 * scale
+    assert np.all(np.abs(near.mean(axis=0)) < 0.02 * scale), "no offset between the conventions"
+
+
+def test_a_frame_not_of_the_cameras_size_falls_back_to_its_full_pixels(real_data):
+    loader = _loader(real_data / FRAME, 5472, 3078)     # the survey says another camera
+    grey, size = loader.grey(0, 1400)
+    assert size == (4000, 2250) and grey.shape == (2250, 4000)
+
+
+def test_a_truncated_frame_is_refused_by_name(real_data, tmp_path):
+    cut = tmp_path / "cut.JPG"
+    cut.write_bytes((real_data / FRAME).read_bytes()[:200_000])
+    with pytest.raises(SurveyError, match="cut.JPG"):
+        _loader(cut, 4000, 2250).grey(0, 1400)
