@@ -120,7 +120,8 @@ class EpochResult:
     seed: int
     faults: str
     epoch: str
-    repairs: list[tuple[str, str]] = field(default_factory=list)
+    repairs: list[tuple[str, str]] = field(default_factory=list)    # POS changed
+    suspects: list[tuple[str, str]] = field(default_factory=list)   # reported, left as recorded
     frames: list[str] = field(default_factory=list)
     hits: int = 0
     expected: int = 0
@@ -129,10 +130,13 @@ class EpochResult:
     seconds: float = 0.0
 
     def repair_text(self) -> str:
-        """Count, then kind@frames (frame numbers from 0; a count beyond three frames), hits."""
+        """Count of repairs, then kind@frames (frame numbers from 0; a count beyond three frames;
+        ``kind?`` a suspect, reported and left as recorded), hits."""
         kinds: dict[str, list[int]] = {}
-        for image, problem in self.repairs:
-            kinds.setdefault(_kind(problem), []).append(self.frames.index(image) if image in self.frames else -1)
+        for mark, found in (("", self.repairs), ("?", self.suspects)):
+            for image, problem in found:
+                kinds.setdefault(_kind(problem) + mark, []).append(
+                    self.frames.index(image) if image in self.frames else -1)
         names = " ".join(f"{k}@{','.join(map(str, v))}" if len(v) <= 3 else f"{k}x{len(v)}"
                          for k, v in sorted(kinds.items())) or "-"
         return f"{len(self.repairs):2d} {names:<14} {self.hits:2d}/{self.expected:<2d} {self.false:2d}"
@@ -162,7 +166,9 @@ def run_epoch(src: Path, epoch: str, faults: Faults, work: Path,
     res = EpochResult(*label, epoch)
     poses = {"true": true_poses, "raw": s.poses()}
     rs, repairs, excluded = check_and_repair(s, image_loader(s), g)
-    res.repairs = [(r.image, r.problem) for r in repairs]
+    # Only what changed the POS is a repair: a suspect (left as recorded) repairs nothing.
+    res.repairs = [(r.image, r.problem) for r in repairs if r.kind == "repair"]
+    res.suspects = [(r.image, r.problem) for r in repairs if r.kind == "suspect"]
     res.frames = [t["recorded"]["image"] for t in truth]
     want = injected(faults if epoch == "before" else Faults(), truth)
     res.hits, res.expected, res.false = score_repairs(res.repairs, want)
@@ -229,7 +235,8 @@ def summary(results: list[EpochResult]) -> None:
     faulty = [r for r in results if r.faults != "none" and r.epoch == "before"]
     if faulty:
         print(f"faulty epochs: {sum(r.hits for r in faulty)} of {sum(r.expected for r in faulty)} injected "
-              f"frames repaired, {sum(r.false for r in faulty)} false repairs")
+              f"frames repaired, {sum(r.false for r in faulty)} false repairs, "
+              f"{sum(len(r.suspects) for r in faulty)} suspects left as recorded")
 
 
 def main(argv: list[str]) -> None:

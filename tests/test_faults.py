@@ -63,6 +63,9 @@ def test_fault_detected_repaired_and_seams_recover(tmp_path, baseline, faults, e
         assert {x.strip for x in s.exposures if any(r.image == x.name for r in hits)} == {1}
     if faults.gps_jump is not None:
         assert len(hits) == 1
+    if faults.altitude_drift_m:
+        # Repaired, not only suspected: a suspect names the last frame and changes nothing.
+        assert {r.kind for r in hits} == {"repair"} and len(hits) >= len(s.exposures) // 2, hits
     print(f"{expect}: refined seam p95 {p95:.2f} px (no fault {baseline[0]:.2f} px)")
     assert p95 <= 1.5 * baseline[0] + 0.1
 
