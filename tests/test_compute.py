@@ -89,9 +89,12 @@ def test_a_worker_death_the_pool_misses_still_fails_the_tasks(monkeypatch):
     """CPython's pool notices a dead worker through the sentinels its manager thread waits on; a
     death it misses leaves that worker's task unfinished for ever (a CI run once hung in a step
     waiting so). Here the manager is made blind to deaths: the seam's own check must still
-    fail the tasks with the clear error, within a second, and stop the other worker."""
+    fail the tasks with the clear error, within two seconds, and stop the other worker."""
     import concurrent.futures.process as cfp
+    import multiprocessing
     from multiprocessing.connection import wait as wait_ready
+
+    from waterway_gui.core.compute import DEATH_GRACE_S
 
     blind = [True]
     original = cfp._ExecutorManagerThread.wait_result_broken_or_wakeup
@@ -105,23 +108,25 @@ def test_a_worker_death_the_pool_misses_still_fails_the_tasks(monkeypatch):
     monkeypatch.setattr(cfp._ExecutorManagerThread, "wait_result_broken_or_wakeup", blind_wait)
     token = CancelToken()
     guard = threading.Timer(10.0, token.cancel)     # without the check: Cancelled, not a hang
-    pids, when = [], {}
+    before = set(multiprocessing.active_children())
+    workers, when = [], {}
     try:
         with pytest.raises(ComputeError, match="worker process stopped"):
             for pid in run_tasks(Compute(workers=2), nap, 0.3, range(12), Progress(token=token)):
-                pids.append(pid)
-                if len(pids) == 2:
+                if not workers:
+                    workers = [p for p in multiprocessing.active_children() if p not in before]
                     os.kill(pid, signal.SIGKILL)
                     when["kill"] = time.perf_counter()
                     guard.start()
-        assert time.perf_counter() - when["kill"] < 1.0
+        assert time.perf_counter() - when["kill"] < DEATH_GRACE_S + 1.5
     finally:
         guard.cancel()
         blind.clear()
-    time.sleep(0.3)
-    for pid in set(pids):
-        with pytest.raises(ProcessLookupError):
-            os.kill(pid, 0)
+    assert len(workers) == 2
+    deadline = time.perf_counter() + 5.0
+    while any(p.is_alive() for p in workers) and time.perf_counter() < deadline:
+        time.sleep(0.05)
+    assert not any(p.is_alive() for p in workers), "the other worker was stopped"
 
 
 def test_cancel_stops_worker_tasks_within_a_second():

@@ -69,3 +69,34 @@ def test_a_truncated_frame_is_refused_by_name(real_data, tmp_path):
     cut.write_bytes((real_data / FRAME).read_bytes()[:200_000])
     with pytest.raises(SurveyError, match="cut.JPG"):
         _loader(cut, 4000, 2250).grey(0, 1400)
+
+
+def _texture(width: int, height: int) -> np.ndarray:
+    rng = np.random.default_rng(5)
+    small = rng.integers(0, 255, (height // 8 + 1, width // 8 + 1), dtype=np.uint8)
+    grey = cv2.resize(small, (width, height), interpolation=cv2.INTER_CUBIC)
+    return cv2.merge([grey, np.flipud(grey), np.fliplr(grey)])
+
+
+def test_frames_a_reduced_decode_would_misplace_are_read_whole(tmp_path):
+    """An odd-sized JPEG turned by its EXIF orientation (OpenCV turns it after reducing, so its
+    blocks leave the full decode's), and a PNG (reduced by bilinear resampling, not the DCT):
+    both are read at full size, as they are."""
+    from PIL import Image
+
+    rgb = _texture(1001, 563)
+    turned = tmp_path / "turned.jpg"
+    exif = Image.Exif()
+    exif[0x0112] = 3
+    Image.fromarray(rgb).save(turned, quality=95, exif=exif)
+    png = tmp_path / "frame.png"
+    cv2.imwrite(str(png), cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR))
+    upright = tmp_path / "upright.jpg"
+    Image.fromarray(rgb).save(upright, quality=95)
+    for path in (turned, png):
+        grey, size = _loader(path, 1001, 563).grey(0, 250)
+        assert grey.shape == (563, 1001) and size == (1001, 563), path.name
+        full = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)
+        assert np.array_equal(grey, full), path.name
+    grey, size = _loader(upright, 1001, 563).grey(0, 250)
+    assert grey.shape == (141, 251) and size == (1001, 563)      # 1/4, rounded up

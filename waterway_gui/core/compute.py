@@ -25,6 +25,7 @@ import os
 import pickle
 import sys
 import threading
+import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor, wait
@@ -37,6 +38,8 @@ from .errors import WaterwayError
 from .progress import Progress
 
 POLL_S = 0.2
+# How long the pool's manager is given to fail the tasks of a dead worker before the seam does.
+DEATH_GRACE_S = 0.5
 CONNECT_TIMEOUT_S = 10
 # Below this much work (output pixels) the default runs tasks in this process: starting worker
 # processes (about 2 s each, mostly imports) would cost more than they save.
@@ -297,20 +300,34 @@ _DIED = ("a worker process stopped before finishing its task (killed, or out of 
 
 
 def _watch_workers(pool: ProcessPoolExecutor) -> Callable[[], None]:
-    """A check that raises :class:`ComputeError` once a worker of ``pool`` has exited, after
-    stopping the others. The pool's manager thread should notice a dead worker by its sentinel
-    and fail the tasks; once on CI it did not (the killed-worker test waited for ever in the DOM
-    step; not reproduced here in 15 runs under load), so the seam looks for itself. A worker
-    exits only when the pool shuts down, so an exit while tasks are waited for is a death. The
-    sentinels are only looked at, never reaped (the pool's own join stays valid)."""
+    """A check that makes a dead worker of ``pool`` fail the tasks. The pool's manager thread
+    notices a death by the worker's sentinel, but only of the workers it knew when it began to
+    wait (``submit`` wakes it before starting a new worker); once on CI a killed worker's task
+    never finished and the step waited for 80 minutes (the cause was not established; not
+    reproduced in 15 runs here). On a dead sentinel the check wakes the manager, which then sees
+    the death, fails the tasks and stops the other workers itself; if it has not within
+    ``DEATH_GRACE_S`` the check stops them and raises :class:`ComputeError`. A worker exits only when the pool shuts down
+    (``max_tasks_per_child`` is never set here), so an exit while tasks are waited for is a death.
+    Sentinels are only looked at: nothing is reaped behind the pool's back."""
     from multiprocessing.connection import wait as wait_ready
+
+    seen: list[float] = []
 
     def check() -> None:
         workers = list((getattr(pool, "_processes", None) or {}).values())
-        if not workers or not wait_ready([p.sentinel for p in workers], timeout=0):
+        ready = set(wait_ready([p.sentinel for p in workers], timeout=0)) if workers else set()
+        if not ready or getattr(pool, "_broken", False):
+            return
+        if not seen:
+            seen.append(time.monotonic())
+            wakeup = getattr(pool, "_executor_manager_thread_wakeup", None)
+            if wakeup is not None:
+                wakeup.wakeup()
+            return
+        if time.monotonic() - seen[0] < DEATH_GRACE_S:
             return
         for p in workers:
-            if p.is_alive():
+            if p.sentinel not in ready:
                 p.terminate()
         raise ComputeError(_DIED)
 

@@ -85,15 +85,30 @@ class ImageLoader:
         r = max([f for f in _REDUCED_GREY if max(w, h) / f >= max_dim] or [1])
         path = self.paths[k]
         check_complete(path)
-        img = cv2.imread(str(path), _REDUCED_GREY[r])
-        if img is None:
-            raise SurveyError("cannot decode image", path)
-        if img.shape != (-(-h // r), -(-w // r)):
-            # Not the camera's size (turned by its EXIF orientation, or another camera): the
-            # full pixels, as they are.
+        img = None
+        # Only a JPEG is reduced by its DCT (OpenCV resamples other formats bilinearly, which
+        # aliases), and only one stored upright: OpenCV turns a frame by its EXIF orientation
+        # after reducing it, which moves the blocks of an odd size off the full decode's.
+        if path.suffix.lower() in (".jpg", ".jpeg") and _upright(path):
+            img = cv2.imread(str(path), _REDUCED_GREY[r])
+            if img is None:
+                raise SurveyError("cannot decode image", path)
+        if img is None or img.shape != (-(-h // r), -(-w // r)):
+            # Not reducible, or not the camera's size: the full pixels, as they are.
             full = cv2.cvtColor(self(k), cv2.COLOR_RGB2GRAY)
             return full, (full.shape[1], full.shape[0])
         return img, (w, h)
+
+
+def _upright(path: Path) -> bool:
+    """Whether a JPEG's EXIF orientation is 1 (or absent): its header only, through Pillow."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            return im.getexif().get(0x0112, 1) in (1, 0)
+    except (OSError, ValueError, SyntaxError):
+        return False
 
 
 def image_loader(survey: Survey) -> ImageLoader:
