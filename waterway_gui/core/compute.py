@@ -304,7 +304,7 @@ def _watch_workers(pool: ProcessPoolExecutor) -> Callable[[], None]:
     notices a death by the worker's sentinel, but only of the workers it knew when it began to
     wait (``submit`` wakes it before starting a new worker); once on CI a killed worker's task
     never finished and the step waited for 80 minutes (the cause was not established; not
-    reproduced in 15 runs here). On a dead sentinel the check wakes the manager, which then sees
+    reproduced in 6 runs here). On a dead sentinel the check wakes the manager, which then sees
     the death, fails the tasks and stops the other workers itself; if it has not within
     ``DEATH_GRACE_S`` the check stops them and raises :class:`ComputeError`. A worker exits only when the pool shuts down
     (``max_tasks_per_child`` is never set here), so an exit while tasks are waited for is a death.
