@@ -1,7 +1,7 @@
 """The orthophoto step against its floor, in one process: two epochs of 5 MP frames with their
 true POS into two DOMs on one grid, as the pipeline's DOM step builds them, against the least
-any implementation must do: decode each JPEG once and warp it once onto the grid (one core), and
-write each DOM once as a tiled DEFLATE GeoTIFF with overviews, at the DOM's DEFLATE level (GDAL
+any implementation must do: decode each JPEG once and warp it once onto the grid (two
+single-threaded worker processes, as the step's), and write each DOM once as a tiled DEFLATE GeoTIFF with overviews, at the DOM's DEFLATE level (GDAL
 compressing on every core).
 
 Usage: python bench/ortho_floor.py [--mp 5] [--strips 5] [--frames 7] [--workers N]
@@ -12,6 +12,7 @@ Prints seconds per part, frames per second, the floor ratio and the peak RSS of 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import sys
 import tempfile
 import time
@@ -28,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from bigframes import big_survey  # noqa: E402
 from rss import PeakRss  # noqa: E402
 
-from waterway_gui.core.compute import Compute  # noqa: E402
+from waterway_gui.core.compute import Compute, single_threaded  # noqa: E402
 from waterway_gui.core.georef.blocks import make_ground  # noqa: E402
 from waterway_gui.core.georef.footprint import default_gsd, footprint  # noqa: E402
 from waterway_gui.core.ortho import cog  # noqa: E402
@@ -38,37 +39,54 @@ from waterway_gui.core.sim.evaluate import survey_with_true_pos  # noqa: E402
 from waterway_gui.core.survey.reader import read_survey  # noqa: E402
 
 
-def floor(surveys, grid: Grid, out: Path) -> dict[str, float]:
-    """Decode + warp each frame once into a canvas (one core), then write it once."""
-    t = {"decode": 0.0, "warp": 0.0, "write": 0.0}
-    for name, (s, poses, ground) in surveys.items():
-        canvas = np.zeros((3, grid.height, grid.width), np.uint8)
-        for x, pose in zip(s.exposures, poses):
+def _decode_warp(item) -> tuple[tuple[int, int, int, int] | None, np.ndarray | None, np.ndarray | None, float, float]:
+    """One frame decoded and warped onto the grid (a worker's task): window, pixels, validity
+    and the seconds of each."""
+    path, pose, camera, ground, grid = item
+    t0 = time.perf_counter()
+    img = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+    t1 = time.perf_counter()
+    win = grid.window_of(footprint(pose, camera, ground).bounds)
+    if win is None:
+        return None, None, None, t1 - t0, 0.0
+    pix, valid = warp_frame(img, pose, camera, ground, grid, win)
+    return win, pix.astype(np.uint8), valid, t1 - t0, time.perf_counter() - t1
+
+
+def floor(surveys, grid: Grid, out: Path, workers: int = 2) -> dict[str, float]:
+    """Decode + warp each frame once into a canvas (``workers`` single-threaded processes, as
+    the product's, so the floor uses the cores the step does), then write it once."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    t = {"decode": 0.0, "warp": 0.0, "decode+warp wall": 0.0, "write": 0.0}
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=single_threaded) as pool:
+        list(pool.map(int, range(workers)))           # started before the clock: the step's are too
+        for name, (s, poses, ground) in surveys.items():
+            canvas = np.zeros((3, grid.height, grid.width), np.uint8)
             t0 = time.perf_counter()
-            img = cv2.cvtColor(cv2.imread(str(x.path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-            t1 = time.perf_counter()
-            win = grid.window_of(footprint(pose, s.camera, ground).bounds)
-            if win is not None:
-                pix, valid = warp_frame(img, pose, s.camera, ground, grid, win)
-                c0, r0, w, h = win
-                sub = canvas[:, r0:r0 + h, c0:c0 + w]
-                px = np.moveaxis(pix.astype(np.uint8), 2, 0)
-                sub[:, valid] = px[:, valid]
-            t["decode"] += t1 - t0
-            t["warp"] += time.perf_counter() - t1
-        t0 = time.perf_counter()
-        prof = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
-                    crs=f"EPSG:{grid.epsg}", transform=grid.transform, tiled=True, blockxsize=512,
-                    blockysize=512, compress="deflate", predictor=2, zlevel=cog.DOM_LEVEL, photometric="RGB", BIGTIFF="IF_SAFER",
-                    num_threads="ALL_CPUS")
-        with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS"), rasterio.open(out / f"floor_{name}.tif", "w", **prof) as dst:
-            for r in range(0, grid.height, 2048):
-                h = min(2048, grid.height - r)
-                dst.write(canvas[:, r:r + h], window=Window(0, r, grid.width, h))
-            levels = [f for f in (2, 4, 8, 16, 32) if max(grid.width, grid.height) / f >= 64]
-            dst.build_overviews(levels, rasterio.enums.Resampling.average)
-        t["write"] += time.perf_counter() - t0
-        del canvas
+            items = [(x.path, pose, s.camera, ground, grid) for x, pose in zip(s.exposures, poses)]
+            for win, pix, valid, td, tw in pool.map(_decode_warp, items):
+                t["decode"] += td
+                t["warp"] += tw
+                if win is not None:
+                    c0, r0, w, h = win
+                    sub = canvas[:, r0:r0 + h, c0:c0 + w]
+                    sub[:, valid] = np.moveaxis(pix, 2, 0)[:, valid]
+            t["decode+warp wall"] += time.perf_counter() - t0
+            t0 = time.perf_counter()
+            prof = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
+                        crs=f"EPSG:{grid.epsg}", transform=grid.transform, tiled=True, blockxsize=512,
+                        blockysize=512, compress="deflate", predictor=2, zlevel=cog.DOM_LEVEL, photometric="RGB",
+                        BIGTIFF="IF_SAFER", num_threads="ALL_CPUS")
+            with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS"), rasterio.open(out / f"floor_{name}.tif", "w", **prof) as dst:
+                for r in range(0, grid.height, 2048):
+                    h = min(2048, grid.height - r)
+                    dst.write(canvas[:, r:r + h], window=Window(0, r, grid.width, h))
+                levels = [f for f in (2, 4, 8, 16, 32) if max(grid.width, grid.height) / f >= 64]
+                dst.build_overviews(levels, rasterio.enums.Resampling.average)
+            t["write"] += time.perf_counter() - t0
+            del canvas
     return t
 
 
@@ -142,7 +160,8 @@ def main() -> None:
     t0 = time.perf_counter()
     ft = floor(surveys, grid, out)
     ftotal = time.perf_counter() - t0
-    print(f"floor: {ftotal:.1f} s (decode {ft['decode']:.1f}, warp {ft['warp']:.1f}, write {ft['write']:.1f})")
+    print(f"floor: {ftotal:.1f} s (decode + warp {ft['decode+warp wall']:.1f} on 2 workers: decode {ft['decode']:.1f}, "
+          f"warp {ft['warp']:.1f} summed; write {ft['write']:.1f})")
     print(f"ratio DOM step / floor: {total / ftotal:.2f}x")
 
 

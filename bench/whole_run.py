@@ -3,7 +3,7 @@ upsampled keeping each file's EXIF/XMP, bench/bigframes.py) through ``run_pipeli
 seconds per step, frames per second, the peak RSS of the process and its workers, and the floor
 ratio of each step measured in the same process on the same data:
 - refine: decoding every frame once (the least any tie matcher reads);
-- dom: decoding and warping every frame once on one core, writing each DOM once (ortho_floor);
+- dom: decoding and warping every frame once (two worker processes), writing each DOM once (ortho_floor);
 - detect: reading both DOMs, computing D, writing D once (detect_floor).
 
 Usage: python bench/whole_run.py [--mp 20] [--strips 3] [--frames 5] [--workers N]
