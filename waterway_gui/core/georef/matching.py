@@ -66,17 +66,14 @@ def detect_features(image: np.ndarray, options: MatchOptions,
     """SIFT on a downscaled grey frame; coordinates returned in full-resolution pixels.
     ``image`` may be a reduced decode of a frame of ``full_size`` (width, height) pixels."""
     grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
-    if full_size is None:
-        s = min(1.0, options.max_dim / max(grey.shape))
-        small = cv2.resize(grey, None, fx=s, fy=s, interpolation=cv2.INTER_AREA) if s < 1 else grey
-    else:
-        # A reduced decode holds the means of r x r blocks (r = full width / its width): scaled
-        # by exactly s r, a feature pixel is where the full frame downscaled by s puts it (a size
-        # rounded to whole pixels instead would shift the features by up to half a pixel).
-        w, h = full_size
-        s = min(1.0, options.max_dim / max(w, h))
-        f = s * round(w / grey.shape[1])
-        small = cv2.resize(grey, None, fx=f, fy=f, interpolation=cv2.INTER_AREA) if f < 1 else grey
+    w, h = full_size or (grey.shape[1], grey.shape[0])
+    s = min(1.0, options.max_dim / max(w, h))
+    # A reduced decode holds the means of r x r blocks (r = full width / its width, 1 for the
+    # full frame): scaled by exactly s r, a feature pixel is where the full frame downscaled by s
+    # puts it (a size rounded to whole pixels instead would shift the features by up to half a
+    # pixel).
+    f = s * round(w / grey.shape[1])
+    small = cv2.resize(grey, None, fx=f, fy=f, interpolation=cv2.INTER_AREA) if f < 1 else grey
     sift = cv2.SIFT_create(nfeatures=options.n_features)
     kps, desc = sift.detectAndCompute(small, None)
     if desc is None or not kps:
