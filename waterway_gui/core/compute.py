@@ -299,39 +299,55 @@ _DIED = ("a worker process stopped before finishing its task (killed, or out of 
          "nothing was written in its place: run the step again")
 
 
-def _watch_workers(pool: ProcessPoolExecutor) -> Callable[[], None]:
-    """A check that makes a dead worker of ``pool`` fail the tasks. The pool's manager thread
-    notices a death by the worker's sentinel, but only of the workers it knew when it began to
-    wait (``submit`` wakes it before starting a new worker); once on CI a killed worker's task
-    never finished and the step waited for 80 minutes (the cause was not established; not
-    reproduced in 6 runs here). On a dead sentinel the check wakes the manager, which then sees
-    the death, fails the tasks and stops the other workers itself; if it has not within
-    ``DEATH_GRACE_S`` the check stops them and raises :class:`ComputeError`. A worker exits only when the pool shuts down
-    (``max_tasks_per_child`` is never set here), so an exit while tasks are waited for is a death.
-    Sentinels are only looked at: nothing is reaped behind the pool's back."""
-    from multiprocessing.connection import wait as wait_ready
+class _WorkerWatch:
+    """Makes a dead worker of ``pool`` fail the step. The pool's manager thread notices a death
+    by the worker's sentinel, but only of the workers it knew when it began to wait (``submit``
+    wakes it before starting a new worker); once on CI a killed worker's task never finished and
+    the step waited for 80 minutes (the cause was not established; not reproduced in 6 runs
+    here), and a death it misses after the dead worker's last task leaves the step to finish as
+    if nothing happened. :meth:`check`, every poll while a task is waited for: on a dead sentinel
+    it wakes the manager, which then sees the death, fails the tasks and stops the other workers
+    itself; if it has not within ``DEATH_GRACE_S`` the check stops them and raises
+    :class:`ComputeError`. :meth:`finish`, after the last result: a worker found dead then
+    fails the step too. A worker exits only when the pool shuts down (``max_tasks_per_child`` is
+    never set here), so an exit while tasks are run is a death. Sentinels are only looked at:
+    nothing is reaped behind the pool's back."""
 
-    seen: list[float] = []
+    def __init__(self, pool: ProcessPoolExecutor) -> None:
+        self.pool = pool
+        self.first_seen: float | None = None
 
-    def check() -> None:
-        workers = list((getattr(pool, "_processes", None) or {}).values())
+    def _dead(self) -> tuple[list, set]:
+        from multiprocessing.connection import wait as wait_ready
+
+        workers = list((getattr(self.pool, "_processes", None) or {}).values())
         ready = set(wait_ready([p.sentinel for p in workers], timeout=0)) if workers else set()
-        if not ready or getattr(pool, "_broken", False):
-            return
-        if not seen:
-            seen.append(time.monotonic())
-            wakeup = getattr(pool, "_executor_manager_thread_wakeup", None)
-            if wakeup is not None:
-                wakeup.wakeup()
-            return
-        if time.monotonic() - seen[0] < DEATH_GRACE_S:
-            return
+        return workers, ready
+
+    def _fail(self, workers: list, ready: set) -> None:
         for p in workers:
             if p.sentinel not in ready:
                 p.terminate()
         raise ComputeError(_DIED)
 
-    return check
+    def check(self) -> None:
+        workers, ready = self._dead()
+        if not ready or getattr(self.pool, "_broken", False):
+            return
+        if self.first_seen is None:
+            self.first_seen = time.monotonic()
+            wakeup = getattr(self.pool, "_executor_manager_thread_wakeup", None)
+            if wakeup is not None:
+                wakeup.wakeup()
+            return
+        if time.monotonic() - self.first_seen >= DEATH_GRACE_S:
+            self._fail(workers, ready)
+
+    def finish(self) -> None:
+        """No task is outstanding now: the survivors can be stopped at once."""
+        workers, ready = self._dead()
+        if ready:
+            self._fail(workers, ready)
 
 
 def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterator[Any]:
@@ -351,8 +367,10 @@ def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterato
             return pool.submit(_call_local, fn, key, item)
     ok = False
     try:
-        for fut in _drain(submit, items, progress, in_flight or 2 * workers, _watch_workers(pool)):
+        watch = _WorkerWatch(pool)
+        for fut in _drain(submit, items, progress, in_flight or 2 * workers, watch.check):
             yield fut.result()
+        watch.finish()
         ok = True
     except BrokenProcessPool as e:
         raise ComputeError(_DIED) from e
