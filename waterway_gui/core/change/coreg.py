@@ -125,20 +125,30 @@ def _clean_field(field: np.ndarray) -> np.ndarray:
     return field
 
 
+def _interp_weights(f: np.ndarray, n: int) -> tuple[int, np.ndarray]:
+    """Bilinear weights of positions ``f`` (1-D, in cells, clamped to [0, n-1]) over the cells
+    they touch: the first cell touched and a (cells, len(f)) float32 matrix."""
+    f = np.clip(f, 0, n - 1)
+    i0 = np.minimum(np.floor(f).astype(int), max(n - 2, 0))
+    i1 = np.minimum(i0 + 1, n - 1)
+    t = (f - i0).astype(np.float32)
+    lo = int(i0.min())
+    W = np.zeros((int(i1.max()) - lo + 1, len(f)), np.float32)
+    k = np.arange(len(f))
+    W[i0 - lo, k] = 1 - t
+    W[i1 - lo, k] += t
+    return lo, W
+
+
 def _field_at(component: np.ndarray, fy: np.ndarray, fx: np.ndarray) -> np.ndarray:
     """Bilinear value of a field component at rows ``fy`` x columns ``fx`` (1-D, in field cells),
-    clamped at the edges: separable, so a window costs four gathers instead of a per-pixel
-    interpolation."""
+    clamped at the edges. Separable: the few cells a window touches, weighted along rows and
+    columns by two small matrix products, instead of a per-pixel interpolation."""
     gh, gw = component.shape
-    fy, fx = np.clip(fy, 0, gh - 1), np.clip(fx, 0, gw - 1)
-    i0 = np.minimum(np.floor(fy).astype(int), max(gh - 2, 0))
-    j0 = np.minimum(np.floor(fx).astype(int), max(gw - 2, 0))
-    i1, j1 = np.minimum(i0 + 1, gh - 1), np.minimum(j0 + 1, gw - 1)
-    ty, tx = (fy - i0).astype(np.float32)[:, None], (fx - j0).astype(np.float32)[None, :]
-    c = component.astype(np.float32)
-    top = c[i0][:, j0] * (1 - tx) + c[i0][:, j1] * tx
-    bottom = c[i1][:, j0] * (1 - tx) + c[i1][:, j1] * tx
-    return top * (1 - ty) + bottom * ty
+    r0, Wy = _interp_weights(fy, gh)
+    c0, Wx = _interp_weights(fx, gw)
+    cells = component[r0:r0 + Wy.shape[0], c0:c0 + Wx.shape[0]].astype(np.float32)
+    return Wy.T @ cells @ Wx
 
 
 class AffineView:
@@ -160,27 +170,47 @@ class AffineView:
         """Colour bands (float32) and validity of the before-grid cells of ``win``, each shifted
         by (dx, dy) before-grid pixels when given."""
         h, w = int(win.height), int(win.width)
-        x = (np.arange(w, dtype=np.float64) + win.col_off + 0.5)[None, :]
-        y = (np.arange(h, dtype=np.float64) + win.row_off + 0.5)[:, None]
-        if dx is not None:
-            x, y = x + dx, y + dy
         A = self.A
-        u = A.a * x + A.b * y + A.c - 0.5
-        v = A.d * x + A.e * y + A.f - 0.5
-        u, v = np.broadcast_to(u, (h, w)), np.broadcast_to(v, (h, w))
-        c0, r0 = max(int(np.floor(u.min())) - 1, 0), max(int(np.floor(v.min())) - 1, 0)
-        c1 = min(int(np.ceil(u.max())) + 2, self.src.width)
-        r1 = min(int(np.ceil(v.max())) + 2, self.src.height)
+        # u = A.a x + A.b y + A.c - 0.5 (v alike): separable in x and y, plus the shift's part.
+        x = np.arange(w, dtype=np.float64) + win.col_off + 0.5
+        y = np.arange(h, dtype=np.float64) + win.row_off + 0.5
+        ux, uy = A.a * x + A.c - 0.5, A.b * y
+        vx, vy = A.d * x, A.e * y + A.f - 0.5
+        if dx is not None:
+            du = A.a * dx + A.b * dy
+            dv = A.d * dx + A.e * dy
+            du_lo, du_hi, dv_lo, dv_hi = du.min(), du.max(), dv.min(), dv.max()
+        else:
+            du = dv = None
+            du_lo = du_hi = dv_lo = dv_hi = 0.0
+        u_lo, u_hi = ux.min() + uy.min() + du_lo, ux.max() + uy.max() + du_hi
+        v_lo, v_hi = vx.min() + vy.min() + dv_lo, vx.max() + vy.max() + dv_hi
+        c0, r0 = max(int(np.floor(u_lo)) - 1, 0), max(int(np.floor(v_lo)) - 1, 0)
+        c1 = min(int(np.ceil(u_hi)) + 2, self.src.width)
+        r1 = min(int(np.ceil(v_hi)) + 2, self.src.height)
         n = self.count - 1
         if c1 <= c0 or r1 <= r0:
             return np.zeros((n, h, w), np.float32), np.zeros((h, w), bool)
+        # Map coordinates relative to the box read, in float32 (exact to 1e-4 px there).
+        mx = (ux - c0).astype(np.float32)[None, :] + uy.astype(np.float32)[:, None]
+        my = vx.astype(np.float32)[None, :] + (vy - r0).astype(np.float32)[:, None]
+        if du is not None:
+            mx += du
+            my += dv
         box = Window(c0, r0, c1 - c0, r1 - r0)
         bands = self.src.read(window=box).astype(np.float32)
         mask = (self.src.read_masks(1, window=box) > 0).astype(np.uint8)
-        mx, my = (u - c0).astype(np.float32), (v - r0).astype(np.float32)
         out = np.stack([cv2.remap(b, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for b in bands])
         ok = cv2.remap(mask, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0
-        ok &= (u >= -0.5) & (v >= -0.5) & (u <= self.src.width - 0.5) & (v <= self.src.height - 0.5)
+        # Cells whose source lies beyond the after raster's edge (only where the box met it).
+        if c0 == 0:
+            ok &= mx >= -0.5
+        if r0 == 0:
+            ok &= my >= -0.5
+        if c1 == self.src.width:
+            ok &= mx <= self.src.width - 0.5 - c0
+        if r1 == self.src.height:
+            ok &= my <= self.src.height - 0.5 - r0
         return out, ok
 
     def close(self) -> None:

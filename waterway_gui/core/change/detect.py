@@ -175,13 +175,16 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     # Every raster written here is copied into a COG afterwards: scratch compression will do.
     prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
                 tiled=True, blockxsize=256, blockysize=256, **cog.SCRATCH)
+    # D and the state bits are read back by row blocks with a halo: tiles of a window's width
+    # and 32 rows decode little beyond the rows asked for (256 x 256 tiles decoded twice as much).
+    rows_prof = {**prof, "blockxsize": WINDOW, "blockysize": 32}
     state_path = names.root / ".state.tif"
     dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
     with cog.scratch_path(names.after_dom_coreg) as tmp_dom, cog.scratch_path(names.change_magnitude) as tmp_mag, \
             ThreadPoolExecutor(2) as bg:
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), \
-                rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **prof) as mag, \
-                rasterio.open(state_path, "w", count=1, dtype="uint8", **prof) as state, \
+                rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **rows_prof) as mag, \
+                rasterio.open(state_path, "w", count=1, dtype="uint8", **rows_prof) as state, \
                 rasterio.open(tmp_dom, "w", **{k: v for k, v in dom_prof.items() if v is not None}) as dom:
             mag.update_tags(method=opts.method, unit=UNITS[opts.method])
             mag.set_band_description(1, f"change magnitude D ({opts.method})")
