@@ -7,7 +7,7 @@ ratio of each step measured in the same process on the same data:
 - detect: reading both DOMs, computing D, writing D once (detect_floor).
 
 Usage: python bench/whole_run.py [--mp 20] [--strips 3] [--frames 5] [--workers N]
-       [--scheduler ADDRESS] [--cache DIR]
+       [--scheduler ADDRESS] [--cache DIR] [--dom-compression deflate|jpeg]
 """
 
 from __future__ import annotations
@@ -43,6 +43,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--cache", default="/tmp/waterway_bench_whole")
+    ap.add_argument("--dom-compression", default="deflate", choices=("deflate", "jpeg"))
     a = ap.parse_args()
     root = Path(a.cache)
     t0 = time.perf_counter()
@@ -54,7 +55,7 @@ def main() -> None:
           f" (survey made/reused in {made:.0f} s)")
     out = Path(tempfile.mkdtemp(dir=root)) / "run"
     cfg = RunConfig(before=str(folder / "before"), after=str(folder / "after"), out=str(out),
-                    scheduler=a.scheduler, workers=a.workers, resume=False)
+                    scheduler=a.scheduler, workers=a.workers, resume=False, dom_compression=a.dom_compression)
     with PeakRss() as peak:
         t0 = time.perf_counter()
         doc = run_pipeline(cfg, Progress())
@@ -82,6 +83,8 @@ def main() -> None:
     ortho_floor(surveys, grid, out.parent)
     floors["dom"] = time.perf_counter() - t0
     floors["detect"] = detect_floor(run.dom("before"), run.dom("after"), out.parent / "floor_d.tif")
+    print(f"DOMs stored as {a.dom_compression}: {run.dom('before').stat().st_size / 1e6:.0f} + "
+          f"{run.dom('after').stat().st_size / 1e6:.0f} MB")
     print(f"whole run: {total:.0f} s ({total / 60:.1f} min), {frames / total:.2f} frames/s, DOM grid "
           f"{grid.width}x{grid.height} at {grid.gsd * 100:.1f} cm, peak RSS {peak.mb:.0f} MB "
           f"(process and workers; {peak.base_mb:.0f} MB before)")

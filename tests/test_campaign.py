@@ -67,6 +67,7 @@ after = "empty_after"
     ('[[reach]]\nname = "../up"\nbefore = "b"\nafter = "b"\n', "'name'"),
     ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\nrefine = "magic"\n', "refine"),
     ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\ngsd = "fine"\n', "gsd must be a number"),
+    ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\ndom_compression = "webp"\n', "dom_compression"),
     ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\n[[reach]]\nname = "A"\nbefore = "b"\nafter = "b"\n',
      "used twice"),
     ('workers = 0\n[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\n', "at least 1"),
@@ -91,6 +92,7 @@ scheduler = "tcp://127.0.0.1:8786"
 [defaults]
 refine = "ba"
 gsd = 0.3
+dom_compression = "jpeg"
 [[reach]]
 name = "One"
 before = "flights/b"
@@ -108,4 +110,5 @@ gsd = 0.5
     assert one.config.out == str(tmp_path / "runs" / "One")
     assert one.config.refine == two.config.refine == "ba"
     assert (one.config.gsd, two.config.gsd) == (0.3, 0.5)
+    assert one.config.dom_compression == two.config.dom_compression == "jpeg"
     assert one.config.scheduler == "tcp://127.0.0.1:8786" and c.compute.scheduler == one.config.scheduler

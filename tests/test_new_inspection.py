@@ -93,7 +93,8 @@ def test_dialog_shows_a_bad_flight_and_refuses_to_run(qtbot, window, tmp_path, s
 
 def test_single_flight_goes_from_folder_to_dom_and_report(qtbot, window, tmp_path, sim_small):
     """Steps: the dialog with the flight read, then the window with the DOM; the run folder holds
-    the DOM (a georeferenced GeoTIFF), the survey report and the project file."""
+    the DOM (a georeferenced GeoTIFF, stored as JPEG as the dialog was told), the survey report
+    and the project file."""
     shots = _shots(tmp_path)
     before = tmp_path / "flights" / "reach7"
     shutil.copytree(sim_small / "before", before)
@@ -105,6 +106,8 @@ def test_single_flight_goes_from_folder_to_dom_and_report(qtbot, window, tmp_pat
     assert dlg.out.text() == str(tmp_path / "flights" / "reach7_run")
     assert dlg.can_run() == (True, "")
     assert "DJI" in dlg.table.item(2, 0).text()
+    assert dlg.dom_compression.currentData() == "deflate"
+    dlg.dom_compression.setCurrentIndex(dlg.dom_compression.findData("jpeg"))
     _save(dlg, shots / "new-inspection-1-single-flight.png")
     with qtbot.waitSignal(window.run_loaded, timeout=300000):
         dlg.accept()
@@ -115,13 +118,16 @@ def test_single_flight_goes_from_folder_to_dom_and_report(qtbot, window, tmp_pat
     with rasterio.open(run / "before_dom.tif") as ds:
         assert ds.crs.to_epsg() == doc["crs_epsg"] and ds.count >= 3
         assert (ds.read_masks(1) > 0).mean() > 0.3
+        assert ds.tags(ns="IMAGE_STRUCTURE")["COMPRESSION"] == "YCbCr JPEG"
     assert not (run / "after_dom.tif").exists() and not (run / "change_mask.tif").exists()
     from pypdf import PdfReader
 
     text = " ".join(p.extract_text() for p in PdfReader(run / "report.pdf").pages)
     assert "Survey report: Reach 7 baseline" in text and "check points" in text
+    assert "JPEG (YCbCr, lossy)" in text
     proj = load_project(run / "Reach 7 baseline.wwi")
     assert proj.before == str(before) and not proj.after and proj.run_dir == str(run)
+    assert proj.dom_compression == "jpeg"
     assert window.data.before is not None and window.data.after is None
     shot = _save(window, shots / "new-inspection-2-single-flight-dom.png")
     assert _not_blank(shot) > 10

@@ -68,3 +68,54 @@ def test_run_takes_each_flights_pos_table_and_the_ground_elevation(sim_small, tm
     # A missing table is one clear line, exit 2, before any work.
     assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(tmp_path / "r2"),
                  "--before-pos", str(tmp_path / "missing.csv")]) == 2
+
+
+def test_run_with_jpeg_doms_reuses_the_refinement_and_finds_the_same_changes(pair_run, sim_small, tmp_path):
+    """``--dom-compression jpeg`` on a finished lossless run: the refinement is reused, the DOMs
+    and the co-registered after DOM are redone as JPEG (YCbCr) COGs with the same masks, a
+    fraction of the size and within a few DN of the lossless ones, and the changes found on
+    them are the lossless run's."""
+    import shutil
+
+    from pypdf import PdfReader
+
+    from waterway_gui.core.runfolder import RunFolder
+
+    run = tmp_path / "run"
+    shutil.copytree(pair_run, run)
+    names = RunFolder(run)
+    refined = names.step_doc("refine").read_text()
+    dom_key = json.loads(names.step_doc("dom").read_text())["key"]
+    assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(run),
+                 "--title", "Test reach", "--dom-compression", "jpeg"]) == 0
+    assert names.step_doc("refine").read_text() == refined, "the refinement does not depend on the DOM storage"
+    assert json.loads(names.step_doc("dom").read_text())["key"] != dom_key
+    lossless = RunFolder(pair_run)
+    for name in ("before_dom.tif", "after_dom.tif", "after_dom_coreg.tif"):
+        with rasterio.open(run / name) as j, rasterio.open(pair_run / name) as d:
+            assert j.tags(ns="IMAGE_STRUCTURE")["COMPRESSION"] == "YCbCr JPEG", name
+            assert d.compression == rasterio.enums.Compression.deflate, name
+            assert j.tags(ns="IMAGE_STRUCTURE").get("LAYOUT") == "COG", name
+            valid, jvalid = d.read_masks(1) > 0, j.read_masks(1) > 0
+            if name == "after_dom_coreg.tif":
+                # Resampled through a shift field measured on the JPEG DOMs: edges move a little.
+                assert (jvalid != valid).mean() < 0.005, name
+                valid &= jvalid
+            else:
+                assert np.array_equal(jvalid, valid), name
+            err = np.abs(j.read().astype(int) - d.read().astype(int))[:, valid]
+            assert err.mean() < 2.0 and np.percentile(err, 99) < 12, (name, err.mean(), np.percentile(err, 99))
+            print(name, f"mean |JPEG - lossless| {err.mean():.2f} DN, p99 {np.percentile(err, 99):.0f}, "
+                  f"size {(run / name).stat().st_size / (pair_run / name).stat().st_size:.2f}")
+        assert (run / name).stat().st_size < (pair_run / name).stat().st_size / 2, name
+    with rasterio.open(names.change_mask) as j, rasterio.open(lossless.change_mask) as d:
+        a, b = j.read(1) == 1, d.read(1) == 1
+    assert b.sum() > 100
+    print(f"changed pixels IoU JPEG vs lossless {(a & b).sum() / (a | b).sum():.3f}")
+    assert (a & b).sum() / (a | b).sum() > 0.8, "JPEG DOMs changed what was found"
+    doc = json.loads(names.run_json.read_text())
+    assert doc["parameters"]["dom_compression"] == "jpeg"
+    text = "\n".join(p.extract_text() for p in PdfReader(str(names.report_pdf)).pages)
+    assert "JPEG (YCbCr, lossy)" in text
+    text = "\n".join(p.extract_text() for p in PdfReader(str(lossless.report_pdf)).pages)
+    assert "lossless (DEFLATE)" in text

@@ -22,6 +22,7 @@ from .cli_args import (
 from .cli_checks import check_survey_folder
 from .core.errors import InputError
 from .core.georef.intake import check_geometry
+from .core.ortho.mosaic import DOM_COMPRESSIONS
 from .core.refine import DATUM_HELP, DATUMS
 from .core.refine import METHODS as REFINE_METHODS
 from .core.runfolder import RunFolder
@@ -35,6 +36,8 @@ def _progress():
 
 CAMERA_HELP = ("the camera to map in a multi-sensor folder, as a file name pattern (*_W.JPG) or part "
                "(_W); default: the DJI wide camera (_W), else the camera with the most frames")
+DOM_COMPRESSION_HELP = ("how the DOMs are stored: deflate (lossless, the default) or jpeg (YCbCr, "
+                        "lossy, about a seventh of the size; for sending and viewing)")
 CRS_HELP = ("output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or geographic EPSG:4490 "
             "(CGCS2000) / EPSG:4326, computed in the matching GK / UTM zone and reprojected (default: UTM zone)")
 
@@ -66,7 +69,8 @@ def cmd_ortho(args: argparse.Namespace) -> int:
 
     survey, poses, ground = _survey_and_ground(args)
     out = Path(args.out)
-    res = survey_mosaic(survey, poses, ground, out, MosaicOptions(gsd=args.gsd, balance=not args.no_balance),
+    res = survey_mosaic(survey, poses, ground, out, MosaicOptions(gsd=args.gsd, balance=not args.no_balance,
+                                                                     compression=args.dom_compression),
                         progress=_progress(), footprints=out.with_suffix(".footprints.geojson"),
                         compute=_compute(args))
     g = res.grid
@@ -169,7 +173,8 @@ def _run_config(args, before, after):
     from .core.pipeline import RunConfig
 
     return RunConfig(before=str(before), after=str(after) if after is not None else None, out=str(args.out), refine=args.refine, datum=args.datum,
-                     gsd=args.gsd, dem=args.dem, ground_elevation=getattr(args, "ground_elevation", None),
+                     gsd=args.gsd, dom_compression=args.dom_compression, dem=args.dem,
+                     ground_elevation=getattr(args, "ground_elevation", None),
                      before_pos=getattr(args, "before_pos", None), after_pos=getattr(args, "after_pos", None),
                      camera=getattr(args, "camera", None),
                      change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs),
@@ -312,6 +317,8 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
             s.add_argument("--out", required=True)
             s.add_argument("--gsd", type=positive_float, help="output ground sampling distance (m)")
             s.add_argument("--no-balance", action="store_true", help="no exposure balancing")
+            s.add_argument("--dom-compression", default=DOM_COMPRESSIONS[0], choices=list(DOM_COMPRESSIONS),
+                           help=DOM_COMPRESSION_HELP)
             add_compute_options(s)
         else:
             s.add_argument("--json", action="store_true")
@@ -344,6 +351,8 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
                        help="POS refinement method")
         s.add_argument("--datum", default=DATUMS[0], choices=list(DATUMS), help=DATUM_HELP)
         s.add_argument("--gsd", type=positive_float)
+        s.add_argument("--dom-compression", default=DOM_COMPRESSIONS[0], choices=list(DOM_COMPRESSIONS),
+                       help=DOM_COMPRESSION_HELP)
         s.add_argument("--title", help="waterway / reach name for the report")
         s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)
         s.add_argument("--force", action="store_true",

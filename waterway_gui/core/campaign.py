@@ -11,6 +11,7 @@ A campaign file is TOML::
     [defaults]                      # optional: options for every reach (a reach may override)
     refine = "ekf-rts"
     gsd = 0.05
+    dom_compression = "jpeg"        # "deflate" (lossless, the default) or "jpeg" (~7x smaller)
 
     [[reach]]
     name = "Jiayu"                  # the run folder's name (letters, digits, - _ . and spaces)
@@ -46,6 +47,7 @@ from .atomic import write_text_atomic
 from .change import ChangeOptions
 from .compute import Compute
 from .errors import Cancelled, InputError, WaterwayError
+from .ortho.mosaic import DOM_COMPRESSIONS
 from .pipeline import RunConfig, run_pipeline
 from .progress import Progress
 from .refine import DATUMS, METHODS
@@ -56,7 +58,7 @@ log = logging.getLogger(__name__)
 SUMMARY = "campaign_summary.csv"
 _PATH_KEYS = ("before", "after", "dem", "before_pos", "after_pos")
 _REACH_KEYS = {"name", "before", "after", "dem", "ground_elevation", "before_pos", "after_pos", "camera",
-               "crs", "title", "refine", "datum", "gsd", "threshold", "min_area_m2"}
+               "crs", "title", "refine", "datum", "gsd", "dom_compression", "threshold", "min_area_m2"}
 _TOP_KEYS = {"title", "out", "scheduler", "workers", "defaults", "reach"}
 _NAME = re.compile(r"^[\w][\w .\-]*$")
 
@@ -153,6 +155,10 @@ def _reach(item: dict, k: int, base: Path, out: Path, compute: Compute, path: Pa
     datum = item.get("datum", DATUMS[0])
     if datum not in DATUMS:
         raise InputError(f"{where}: datum = {datum!r} is not one of {', '.join(DATUMS)}", path)
+    dom_compression = item.get("dom_compression", DOM_COMPRESSIONS[0])
+    if dom_compression not in DOM_COMPRESSIONS:
+        raise InputError(f"{where}: dom_compression = {dom_compression!r} is not one of "
+                         f"{', '.join(DOM_COMPRESSIONS)}", path)
     numbers = {}
     for key in ("gsd", "ground_elevation", "min_area_m2"):
         v = item.get(key)
@@ -170,7 +176,7 @@ def _reach(item: dict, k: int, base: Path, out: Path, compute: Compute, path: Pa
     if numbers["min_area_m2"] is not None:
         change = replace(change, min_area_m2=numbers["min_area_m2"])
     cfg = RunConfig(before=paths["before"], after=paths["after"], out=str(out / name), refine=refine,
-                    datum=datum, gsd=numbers["gsd"], dem=paths["dem"], ground_elevation=numbers["ground_elevation"],
+                    datum=datum, gsd=numbers["gsd"], dom_compression=dom_compression, dem=paths["dem"], ground_elevation=numbers["ground_elevation"],
                     before_pos=paths["before_pos"], after_pos=paths["after_pos"], camera=item.get("camera"),
                     change=change, title=item.get("title") or name, crs_epsg=crs,
                     scheduler=compute.scheduler, workers=compute.workers)

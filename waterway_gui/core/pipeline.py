@@ -22,7 +22,7 @@ from .errors import InputError, RefinementError
 from .georef.blocks import make_ground
 from .georef.footprint import default_gsd, footprint
 from .georef.intake import default_run_folder
-from .ortho.mosaic import MosaicOptions, survey_mosaic
+from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, survey_mosaic
 from .ortho.rectify import Grid
 from .progress import Progress
 from .project import Project, path_or_none
@@ -45,6 +45,7 @@ class RunConfig:
     refine: str = "ekf-rts"
     datum: str = "gnss"         # block rotation/scale after refinement (refine.DATUMS)
     gsd: float | None = None
+    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (YCbCr, ~7x smaller)
     dem: str | None = None
     ground_elevation: float | None = None
     before_pos: str | None = None   # POS table (CSV) instead of the before images' metadata
@@ -78,7 +79,7 @@ def run_config_for(project: Project) -> RunConfig:
     run_dir = p.resolve(p.run_dir) if p.run_dir else default_run_folder(p.resolve(p.before), p.path)
     p.run_dir = str(run_dir)
     return RunConfig(before=str(p.resolve(p.before)), after=path_or_none(p.resolve(p.after)), out=str(run_dir),
-                     refine=p.refine, datum=p.datum, gsd=p.gsd, dem=path_or_none(p.resolve(p.dem)),
+                     refine=p.refine, datum=p.datum, gsd=p.gsd, dom_compression=p.dom_compression, dem=path_or_none(p.resolve(p.dem)),
                      ground_elevation=p.ground_elevation, change=p.change_options(), crs_epsg=p.crs_epsg,
                      camera=p.camera, title=p.name if p.name != Project.name else None)
 
@@ -112,6 +113,8 @@ def _step_key(cfg: RunConfig, step: str) -> str:
         d["datum"] = cfg.datum
     if step in ("dom", "detect"):
         d["gsd"] = cfg.gsd
+    if step == "dom" and cfg.dom_compression != DOM_COMPRESSIONS[0]:
+        d["dom_compression"] = cfg.dom_compression   # absent when lossless: older run folders resume
     if step == "detect":
         d["change"] = asdict(cfg.change)
     return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
@@ -193,7 +196,7 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
         t0 = time.perf_counter()
         left_out = set(refine_doc.get("figures", {}).get(f"{name}_excluded", []))
         include = [k for k, x in enumerate(s.exposures) if x.name not in left_out]
-        res = survey_mosaic(s, poses, ground, run.dom(name), MosaicOptions(gsd=gsd), grid=grid,
+        res = survey_mosaic(s, poses, ground, run.dom(name), MosaicOptions(gsd=gsd, compression=cfg.dom_compression), grid=grid,
                             include=include,
                             progress=progress.for_step(f"DOM {name}"),
                             footprints=run.footprints(name), compute=cfg.compute)
@@ -239,6 +242,8 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
     if cfg.refine not in METHODS:
         raise RefinementError(f"refinement method {cfg.refine!r} is not available (choose from "
                               f"{', '.join(METHODS)})")
+    if cfg.dom_compression not in DOM_COMPRESSIONS:
+        raise InputError(f"DOM compression {cfg.dom_compression!r} is not one of {', '.join(DOM_COMPRESSIONS)}")
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder: give a run folder", out)
     out.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,7 @@ from .atomic import write_text_atomic
 from .change import METHODS as CHANGE_METHODS
 from .change import ChangeOptions
 from .errors import WaterwayError
+from .ortho.mosaic import DOM_COMPRESSIONS
 from .refine import DATUMS, METHODS
 
 PROJECT_SUFFIX = ".wwi"
@@ -32,6 +33,7 @@ class Project:
     refine: str = METHODS[0]
     datum: str = DATUMS[0]                  # block rotation/scale after refinement (refine.DATUMS)
     gsd: float | None = None
+    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (lossy, ~7x smaller)
     dem: str | None = None
     ground_elevation: float | None = None   # where there is no DEM; None: from the images
     aoi: str | None = None                  # GeoJSON polygon(s) the change analysis keeps
@@ -110,6 +112,7 @@ def _validate(proj: Project, path: Path) -> None:
     """The choices a project makes must be ones the core offers (tables checked up front, so a
     hand-edited file fails on open, naming itself, not in the middle of a run)."""
     for key, value, allowed in (("refine", proj.refine, METHODS), ("datum", proj.datum, DATUMS),
+                                ("dom_compression", proj.dom_compression, DOM_COMPRESSIONS),
                                 ("change_method", proj.change_method, tuple(CHANGE_METHODS))):
         if value not in allowed:
             raise ProjectError(f"{key} {value!r} is not one of {', '.join(allowed)}", path)

@@ -118,6 +118,9 @@ class NewInspectionDialog(QDialog):
         self.gsd.setDecimals(3)
         self.gsd.setSingleStep(0.01)
         self.gsd.setSpecialValueText(self.tr("automatic (native)"))
+        self.dom_compression = QComboBox()
+        self.dom_compression.addItem(self.tr("lossless (DEFLATE)"), "deflate")
+        self.dom_compression.addItem(self.tr("JPEG: about a seventh of the size, for sending"), "jpeg")
         self.method = QComboBox()
         labels = {"ekf-rts": self.tr("EKF + RTS smoother (the paper's method)"),
                   "ekf": self.tr("EKF, forward pass only"), "ba": self.tr("bundle adjustment"),
@@ -171,6 +174,7 @@ class NewInspectionDialog(QDialog):
         o.addRow(self.tr("DEM (optional)"), self.dem)
         o.addRow(self.use_ground, self.ground)
         o.addRow(self.tr("Output GSD (m)"), self.gsd)
+        o.addRow(self.tr("DOM storage"), self.dom_compression)
         o.addRow(self.tr("POS refinement"), self.method)
         o.addRow(self.tr("Area of interest (optional)"), self.aoi)
         o.addRow(self.tr("Water mask (optional)"), self.water)
@@ -207,6 +211,7 @@ class NewInspectionDialog(QDialog):
         self.ground.setEnabled(p.ground_elevation is not None)
         self.ground.setValue(p.ground_elevation or 0.0)
         self.gsd.setValue(p.gsd or 0.0)
+        self.dom_compression.setCurrentIndex(max(0, self.dom_compression.findData(p.dom_compression)))
         self.method.setCurrentIndex(max(0, self.method.findData(p.refine)))
         self.aoi.edit.setText(str(p.resolve(p.aoi)) if p.aoi else "")
         self.water.edit.setText(str(p.resolve(p.water_mask)) if p.water_mask else "")
@@ -334,7 +339,7 @@ class NewInspectionDialog(QDialog):
         name = self.name.text().strip() or Path(self.folders["before"].text() or "inspection").name
         return Project(name=name, before=self.folders["before"].text(), after=self.folders["after"].text(),
                        run_dir=self.out.text(), refine=self.method.currentData(), gsd=self.gsd.value() or None,
-                       dem=self.dem.text(),
+                       dom_compression=self.dom_compression.currentData(), dem=self.dem.text(),
                        ground_elevation=self.ground.value() if self.use_ground.isChecked() else None,
                        aoi=self.aoi.text(), water_mask=self.water.text(),
                        camera=self.camera.text().strip() or None)

@@ -37,6 +37,9 @@ ZH = {
     "Co-registration of the epochs": "两期影像配准",
     "affine + local shift field": "仿射 + 局部位移场", "off": "关闭",
     "Ground sampling distance": "地面分辨率",
+    "DOM storage": "DOM 存储方式",
+    "lossless (DEFLATE)": "无损 (DEFLATE)",
+    "JPEG (YCbCr, lossy)": "JPEG (YCbCr，有损)",
     "Accuracy": "精度",
     "Seam error at check points (median / p95 px)": "检查点接缝误差（中位数 / p95 像素）",
     "Check points: a share of every pair's tie points held out of the refinement, and a fresh matching pass under the refined POS; the solver never saw them, so a wrong solution that the fitted ties agree with shows here.":

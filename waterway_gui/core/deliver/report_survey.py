@@ -64,6 +64,9 @@ def _accuracy_rows(f: dict, epochs: tuple[str, ...], T) -> list[list[str]]:
     return rows
 
 
+# How run.json's parameters.dom_compression reads in the reports.
+DOM_STORAGE_TEXT = {"deflate": "lossless (DEFLATE)", "jpeg": "JPEG (YCbCr, lossy)"}
+
 CHECK_TEXT = ("Check points: a share of every pair's tie points held out of the refinement, and a "
               "fresh matching pass under the refined POS; the solver never saw them, so a wrong "
               "solution that the fitted ties agree with shows here.")
@@ -103,7 +106,8 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
     rows = [[T("Parameter"), T("Value")],
             [T("POS refinement"), str(params.get("refine", "n/a"))],
             [T("POS accuracy assumed (1σ)"), P(T("GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.5° (non-RTK defaults; RTK flags override)"))],
-            [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"]]
+            [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"],
+            [T("DOM storage"), T(DOM_STORAGE_TEXT.get(params.get("dom_compression", "deflate"), "n/a"))]]
     story += [_table(rows, [55 * mm, PAGE_W - 2 * MARGIN - 55 * mm], face=face)]
     progress.update(0.6, "accuracy")
     story += [Paragraph(T("Accuracy"), S["h2"]),

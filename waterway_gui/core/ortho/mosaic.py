@@ -29,6 +29,11 @@ from . import cog
 from .compose import BLOCK_TILES, TILE, MosaicContext, coarse_frame, compose_block
 from .rectify import Grid
 
+# What a DOM may be stored as: lossless DEFLATE (the default), or JPEG in YCbCr (lossy, about a
+# seventh of the size: a 5 MP survey's DOM 186 -> 27 MB at 47.5 dB PSNR, the way ODM's
+# --orthophoto-compression offers it).
+DOM_COMPRESSIONS = ("deflate", "jpeg")
+
 
 @dataclass
 class MosaicOptions:
@@ -157,8 +162,8 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     worker processes) and written here, to a temporary name renamed when complete.
     """
     opts = options or MosaicOptions()
-    if opts.compression not in cog.COMPRESSIONS:
-        raise MosaicError(f"unknown DOM compression {opts.compression!r} (one of: {', '.join(cog.COMPRESSIONS)})")
+    if opts.compression not in DOM_COMPRESSIONS:
+        raise MosaicError(f"unknown DOM compression {opts.compression!r} (one of: {', '.join(DOM_COMPRESSIONS)})")
     progress = progress or Progress()
     frames = list(range(len(poses))) if include is None else list(include)
     if not frames:

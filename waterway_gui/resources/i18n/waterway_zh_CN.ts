@@ -831,181 +831,196 @@
     </message>
     <message>
         <location filename="../../gui/new_inspection.py" line="122" />
+        <source>lossless (DEFLATE)</source>
+        <translation>无损 (DEFLATE)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="123" />
+        <source>JPEG: about a seventh of the size, for sending</source>
+        <translation>JPEG：约七分之一大小，便于发送</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="125" />
         <source>EKF + RTS smoother (the paper's method)</source>
         <translation>EKF + RTS 平滑（论文方法）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="123" />
+        <location filename="../../gui/new_inspection.py" line="126" />
         <source>EKF, forward pass only</source>
         <translation>EKF，仅前向滤波</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="123" />
+        <location filename="../../gui/new_inspection.py" line="126" />
         <source>bundle adjustment</source>
         <translation>光束法平差</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="124" />
+        <location filename="../../gui/new_inspection.py" line="127" />
         <source>none: the recorded POS</source>
         <translation>不优化：使用记录的 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="128" />
+        <location filename="../../gui/new_inspection.py" line="131" />
         <source>automatic: the DJI wide camera (_W), else the most frames</source>
         <translation>自动：大疆广角相机（_W），否则取影像最多的相机</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="129" />
+        <location filename="../../gui/new_inspection.py" line="132" />
         <source>Area of interest</source>
         <translation>关注区域</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="129" />
+        <location filename="../../gui/new_inspection.py" line="132" />
         <source>GeoJSON (*.geojson *.json)</source>
         <translation>GeoJSON 文件 (*.geojson *.json)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="130" />
+        <location filename="../../gui/new_inspection.py" line="133" />
         <source>Water mask</source>
         <translation>水体掩膜</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="130" />
+        <location filename="../../gui/new_inspection.py" line="133" />
         <source>GeoJSON or raster (*.geojson *.json *.tif)</source>
         <translation>GeoJSON 或栅格文件 (*.geojson *.json *.tif)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="132" />
+        <location filename="../../gui/new_inspection.py" line="135" />
         <source>Before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="132" />
+        <location filename="../../gui/new_inspection.py" line="135" />
         <source>After</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="141" />
+        <location filename="../../gui/new_inspection.py" line="144" />
         <source>Run</source>
         <translation>运行</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="142" />
+        <location filename="../../gui/new_inspection.py" line="145" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="162" />
+        <location filename="../../gui/new_inspection.py" line="165" />
         <source>Flights</source>
         <translation>航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="164" />
+        <location filename="../../gui/new_inspection.py" line="167" />
         <source>Inspection name</source>
         <translation>巡检名称</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="165" />
+        <location filename="../../gui/new_inspection.py" line="168" />
         <source>Before flight</source>
         <translation>前期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="166" />
+        <location filename="../../gui/new_inspection.py" line="169" />
         <source>After flight</source>
         <translation>后期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="167" />
+        <location filename="../../gui/new_inspection.py" line="170" />
         <source>Camera (file name pattern)</source>
         <translation>相机（文件名模式）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="168" />
+        <location filename="../../gui/new_inspection.py" line="171" />
         <source>Processing</source>
         <translation>处理</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="170" />
+        <location filename="../../gui/new_inspection.py" line="173" />
         <source>Output folder</source>
         <translation>输出文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="171" />
+        <location filename="../../gui/new_inspection.py" line="174" />
         <source>DEM (optional)</source>
         <translation>数字高程模型（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="173" />
+        <location filename="../../gui/new_inspection.py" line="176" />
         <source>Output GSD (m)</source>
         <translation>输出地面分辨率 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="174" />
+        <location filename="../../gui/new_inspection.py" line="177" />
+        <source>DOM storage</source>
+        <translation>DOM 存储方式</translation>
+    </message>
+    <message>
+        <location filename="../../gui/new_inspection.py" line="178" />
         <source>POS refinement</source>
         <translation>POS 优化</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="175" />
+        <location filename="../../gui/new_inspection.py" line="179" />
         <source>Area of interest (optional)</source>
         <translation>关注区域（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="176" />
+        <location filename="../../gui/new_inspection.py" line="180" />
         <source>Water mask (optional)</source>
         <translation>水体掩膜（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="181" />
+        <location filename="../../gui/new_inspection.py" line="185" />
         <source>Warnings and problems</source>
         <translation>警告与问题</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="238" />
+        <location filename="../../gui/new_inspection.py" line="243" />
         <source>Reading the {0} flight…</source>
         <translation>正在读取{0}航测…</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="270" />
+        <location filename="../../gui/new_inspection.py" line="275" />
         <source>{0}: cannot be used: {1}</source>
         <translation>{0}：无法使用：{1}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="273" />
+        <location filename="../../gui/new_inspection.py" line="278" />
         <source>{0}: {1} file(s) left out: {2}</source>
         <translation>{0}：{1} 个文件未使用：{2}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="276" />
+        <location filename="../../gui/new_inspection.py" line="281" />
         <source>No warning.</source>
         <translation>没有警告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="289" />
+        <location filename="../../gui/new_inspection.py" line="294" />
         <source>Ready: one flight gives its DOM, seams and report; add the after flight later to detect changes.</source>
         <translation>就绪：单次航测生成正射影像、接缝精度和报告；之后添加后期航测即可检测变化。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="292" />
+        <location filename="../../gui/new_inspection.py" line="297" />
         <source>Ready: both flights, their DOMs, the change map and the report.</source>
         <translation>就绪：两次航测、正射影像、变化图和报告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="298" />
+        <location filename="../../gui/new_inspection.py" line="303" />
         <source>Choose the folder of the before flight.</source>
         <translation>请选择前期航测的文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="302" />
+        <location filename="../../gui/new_inspection.py" line="307" />
         <source>The {0} flight cannot be used (see Warnings and problems).</source>
         <translation>{0}航测无法使用（见“警告与问题”）。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="306" />
+        <location filename="../../gui/new_inspection.py" line="311" />
         <source>Choose the output folder.</source>
         <translation>请选择输出文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="320" />
+        <location filename="../../gui/new_inspection.py" line="325" />
         <source>The output folder {0} is on removable media (a memory card or USB drive): outputs are slow to write there and lost with the card. Write there anyway?</source>
         <translation>输出文件夹 {0} 位于可移动存储（存储卡或 U 盘）上：写入缓慢，且会随存储卡丢失。仍要写入吗？</translation>
     </message>
