@@ -1,0 +1,93 @@
+"""The after DOM on the before grid, against second implementations: GDAL's warper for the
+affine view, scipy's grid interpolator for the local shift field."""
+
+import numpy as np
+import pytest
+import rasterio
+from rasterio.enums import Resampling
+from rasterio.transform import from_origin
+from rasterio.vrt import WarpedVRT
+from rasterio.windows import Window
+from scipy.interpolate import RegularGridInterpolator
+
+from waterway_gui.core.change.coreg import AffineView, _field_shift, read_warped
+
+GSD = 0.1
+
+
+@pytest.fixture(scope="module")
+def after(tmp_path_factory):
+    """A smooth textured 3-band DOM (so that bilinear resampling is well defined) with a nodata
+    border, and the before grid it is seen on: shifted and slightly rotated."""
+    import cv2
+
+    rng = np.random.default_rng(5)
+    h, w = 700, 900
+    bands = np.stack([cv2.resize(rng.uniform(0, 255, (h // 16, w // 16)).astype(np.float32), (w, h),
+                                 interpolation=cv2.INTER_CUBIC) for _ in range(3)])
+    path = tmp_path_factory.mktemp("coreg") / "after.tif"
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(
+            path, "w", driver="GTiff", width=w, height=h, count=3, dtype="uint8", crs="EPSG:32649",
+            transform=from_origin(500000, 3400000, GSD, GSD), tiled=True, blockxsize=256, blockysize=256) as ds:
+        ds.write(np.clip(bands, 0, 255).astype(np.uint8))
+        mask = np.zeros((h, w), np.uint8)
+        mask[20:-30, 25:-15] = 255
+        ds.write_mask(mask)
+    before_transform = (from_origin(500000 + 3.33, 3400000 - 2.71, GSD, GSD)
+                        * rasterio.Affine.rotation(0.4))
+    return path, before_transform
+
+
+def test_affine_view_samples_what_gdal_warps(after):
+    path, dst_transform = after
+    with rasterio.open(path) as src:
+        view = AffineView(src, dst_transform, 800, 600)
+        with WarpedVRT(src, crs=src.crs, transform=dst_transform, width=800, height=600,
+                       resampling=Resampling.bilinear, add_alpha=True) as vrt:
+            for win in (Window(0, 0, 800, 600), Window(100, 50, 300, 200), Window(700, 500, 100, 100)):
+                a, ok = view.sample(win)
+                ref = vrt.read([1, 2, 3], window=win).astype(np.float32)
+                ref_ok = vrt.read(4, window=win) > 0
+                # Validity: the same cells, but for those whose source lies within a pixel of
+                # the mask's edge (GDAL and the view round the edge differently).
+                import cv2
+
+                inner = cv2.erode(ref_ok.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+                outer = cv2.dilate(ref_ok.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+                assert ok[inner].all() and not ok[~outer].any()
+                assert inner.sum() > 0.3 * inner.size
+                err = np.abs(a - ref)[:, inner]
+                assert err.mean() < 0.6 and err.max() <= 2.0, (win, err.mean(), err.max())
+
+
+def test_local_shift_field_is_bilinear_and_clamped_as_scipy_interpolates_it(after):
+    path, dst_transform = after
+    block = 64
+    rng = np.random.default_rng(2)
+    field = rng.normal(0, 1.5, (600 // block, 800 // block, 2))
+    gh, gw = field.shape[:2]
+    centres_y, centres_x = (np.arange(gh) + 0.5) * block, (np.arange(gw) + 0.5) * block
+    win = Window(40, 30, 700, 520)
+    rows = np.arange(30, 550) + 0.5
+    cols = np.arange(40, 740) + 0.5
+    yy, xx = np.meshgrid(np.clip(rows, centres_y[0], centres_y[-1]), np.clip(cols, centres_x[0], centres_x[-1]),
+                         indexing="ij")
+    for k, got in enumerate(_field_shift(field, win, block)):
+        ref = RegularGridInterpolator((centres_y, centres_x), field[..., k])((yy, xx))
+        assert np.abs(got - ref).max() < 1e-4
+    with rasterio.open(path) as src:
+        view = AffineView(src, dst_transform, 800, 600)
+        a, ok = read_warped(view, win, field, block)
+        # The same cells sampled at the shifted positions one by one through the affine map.
+        dx, dy = (RegularGridInterpolator((centres_y, centres_x), field[..., k])((yy, xx)) for k in range(2))
+        x, y = np.meshgrid(cols, rows)
+        u, v = ~src.transform * dst_transform * (x + dx, y + dy)
+        data = src.read().astype(np.float64)
+        sel = ok & (u > 1) & (v > 1) & (u < src.width - 2) & (v < src.height - 2)
+        uu, vv = u[sel] - 0.5, v[sel] - 0.5
+        i0, j0 = np.floor(vv).astype(int), np.floor(uu).astype(int)
+        ty, tx = vv - i0, uu - j0
+        ref = (data[:, i0, j0] * (1 - ty) * (1 - tx) + data[:, i0, j0 + 1] * (1 - ty) * tx
+               + data[:, i0 + 1, j0] * ty * (1 - tx) + data[:, i0 + 1, j0 + 1] * ty * tx)
+        assert sel.sum() > 0.5 * sel.size
+        assert np.abs(a[:, sel] - ref).max() < 0.05
