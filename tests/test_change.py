@@ -8,6 +8,7 @@ from rasterio.transform import from_origin
 from waterway_gui.core.actions import detect
 from waterway_gui.core.change import ChangeOptions, fuse_difference, otsu_threshold
 from waterway_gui.core.errors import ChangeDetectionError
+from waterway_gui.core.progress import Progress
 
 
 def test_fuse_difference_is_weighted_root_sum_square():
@@ -53,9 +54,14 @@ def test_synthetic_pair_finds_the_changed_square(tmp_path):
     assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.1)
     # IR-MAD on this almost noise-free pair also flags the blurred rim of the square (about 2 px
     # at 0.1 m), which differs from the affine model far beyond the noise.
+    reported = []
     res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "out",
-                         ChangeOptions(auto_water=False, coregister=False))
+                 ChangeOptions(auto_water=False, coregister=False),
+                 Progress(lambda step, f, m: reported.append((f, m)), min_interval_s=0.0))
     assert len(res.regions) == 1
+    # The progress bar only moves forward, and ends full, on the outcome.
+    fractions = [f for f, _ in reported]
+    assert fractions == sorted(fractions) and reported[-1] == (1.0, "1 changed region")
     assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.3)
     with rasterio.open(tmp_path / "out" / "change_mask.tif") as m:
         mask = m.read(1)

@@ -20,6 +20,7 @@ def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
     progress = progress or Progress()
     res = detect_changes(before_path, after_path, outdir, options, progress, compute)
     finalize_change_outputs(outdir, progress)
+    progress.update(1.0, _outcome(res))
     return res
 
 
@@ -30,4 +31,11 @@ def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOpti
     brought up to date."""
     res = apply_threshold(run_dir, threshold, options, progress, compute)
     refresh_change_outputs(run_dir, progress)
+    progress.update(1.0, _outcome(res))
     return res
+
+
+def _outcome(res: ChangeResult) -> str:
+    """The last progress message of a detection: what it found."""
+    n = len(res.regions)
+    return f"{n} changed region{'' if n == 1 else 's'}"

@@ -240,6 +240,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             raise
         finally:
             state_path.unlink(missing_ok=True)
+        progress.update(0.96, "finishing the co-registered after DOM and D", force=True)
         for f in cogs:
             f.result()
     res.gains = gains.tolist()
@@ -278,7 +279,7 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, o
     regions = _regions_from(stats, geoms, mag, thr)
     write_regions(outdir, regions, mag.crs.to_epsg())
     write_legend(outdir, bounds, UNITS[opts.method], opts.method)
-    progress.update(1.0, f"{len(regions)} changed regions")
+    progress.update(0.95, f"{len(regions)} changed regions", force=True)
     return ChangeResult(float(thr), how, bounds, (0.0, 0.0), None, [], float(changed * gsd * gsd),
                         float(analysed * gsd * gsd), regions, method=opts.method, grow_threshold=float(low),
                         unit=UNITS[opts.method])
