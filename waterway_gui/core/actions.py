@@ -29,6 +29,7 @@ def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOpti
     """A new threshold on an existing detection (the inspector's slider): new mask, regions and
     figures (its row blocks where ``compute`` says), and every deliverable derived from them
     brought up to date."""
+    progress = progress or Progress()
     res = apply_threshold(run_dir, threshold, options, progress, compute)
     refresh_change_outputs(run_dir, progress)
     progress.update(1.0, _outcome(res))
