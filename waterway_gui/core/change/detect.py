@@ -35,7 +35,14 @@ from .coreg import (
 from .methods import METHODS, IrMad, fit_gains, fit_irmad
 from .options import ChangeOptions, ChangeResult, Region, significance_of
 from .outputs import palette, write_legend, write_regions
-from .tasks import DetectContext, Reader, close_all, difference_window, field_window
+from .tasks import (
+    DetectContext,
+    close_all,
+    difference_window,
+    exclude_bits,
+    field_window,
+    fit_window,
+)
 from .thresholds import is_manual, resolve
 
 WINDOW = 1024
@@ -136,42 +143,30 @@ def _windows(ds):
             yield Window(c, r, min(WINDOW, ds.width - c), min(WINDOW, ds.height - r))
 
 
-def _exclude_bits(opts: ChangeOptions) -> int:
-    return (mk.STATE_SHADOW if opts.ignore_shadows else 0) | (mk.STATE_VEGETATION if opts.ignore_vegetation else 0)
-
-
-def _fit_sample(reader: Reader, wins: list[Window], opts: ChangeOptions) -> tuple[np.ndarray, np.ndarray]:
+def _fit_sample(ctx: DetectContext, wins: list[Window], compute: Compute | None, progress: Progress,
+                work_px: int) -> tuple[np.ndarray, np.ndarray]:
     """Valid pixels of up to ``FIT_WINDOWS`` windows spread over the DOM, at full resolution and
     smoothed exactly as the difference sees them, at most ``FIT_PIXELS`` in all, for fitting the
-    radiometric model."""
-    rng = np.random.default_rng(0)
+    radiometric model (the windows read where ``compute`` says)."""
     picks = np.unique(np.linspace(0, len(wins) - 1, min(len(wins), FIT_WINDOWS)).round().astype(int))
     per_window = FIT_PIXELS // len(picks)
-    bs, as_ = [], []
-    excl = mk.STATE_WATER | _exclude_bits(opts)
-    for k in picks:
-        b, a, st = reader.read(wins[k])
-        sel = ((st & mk.STATE_VALID) > 0) & ((st & excl) == 0)
-        idx = np.flatnonzero(sel)
-        if len(idx) > per_window:
-            idx = rng.choice(idx, per_window, replace=False)
-        bs.append(b.reshape(b.shape[0], -1)[:, idx])
-        as_.append(a.reshape(a.shape[0], -1)[:, idx])
-    return np.concatenate(bs, axis=1), np.concatenate(as_, axis=1)
+    items = [((int(wins[k].col_off), int(wins[k].row_off), int(wins[k].width), int(wins[k].height)), per_window,
+              int(k)) for k in picks]
+    parts = list(run_tasks(compute, fit_window, ctx, items, progress, work_px=work_px))
+    return np.concatenate([b for b, _ in parts], axis=1), np.concatenate([a for _, a in parts], axis=1)
 
 
 def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd: float, before_path,
             compute: Compute | None) -> ChangeResult:
     names = RunFolder(outdir)
     opts = ctx.opts
-    reader = Reader(bef, vrt, ctx.field, opts, mk.keep_fn(opts.aoi, opts.water_mask, bef))
     wins = list(_windows(bef))
     gains = np.array([[1.0, 0.0]] * bef.count)
     mad: IrMad | None = None
     if opts.method == "irmad" or opts.normalize:
         # The paper's plain variant fits nothing: no sample is read for it.
         progress.update(0.09, f"fitting the radiometric model ({opts.method})")
-        sb, sa = _fit_sample(reader, wins, opts)
+        sb, sa = _fit_sample(ctx, wins, compute, progress, bef.width * bef.height)
         if sb.shape[1] == 0:
             raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
         if opts.method == "irmad":
@@ -230,7 +225,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             water_small, factor = ((water.cleaned(opts.water_min_area_m2, gsd), water.factor)
                                    if water is not None else (None, 1))
             with rasterio.open(tmp_mag) as mag:
-                rctx = region_context(mag, state_path, water_small, factor, opts.edge_px, _exclude_bits(opts))
+                rctx = region_context(mag, state_path, water_small, factor, opts.edge_px, exclude_bits(opts))
                 res = _regions_and_outputs(outdir, mag, prof, rctx, opts, gsd, progress, before_path, compute)
             release(compute)
             regions_done.set()

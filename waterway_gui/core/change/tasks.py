@@ -127,6 +127,24 @@ def difference_window(ctx: DetectContext, window: tuple[int, int, int, int]) -> 
     return WindowResult(window, d, st, a_raw.astype(dtype), va)
 
 
+def exclude_bits(opts: ChangeOptions) -> int:
+    """The state bits the options leave out of the analysis (shadows, vegetation)."""
+    return (mk.STATE_SHADOW if opts.ignore_shadows else 0) | (mk.STATE_VEGETATION if opts.ignore_vegetation else 0)
+
+
+def fit_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Task: up to ``n`` valid pixels (neither water nor excluded) of one window, before and
+    after, smoothed as the difference sees them, drawn at random with the window's own seed
+    ``k`` (the sample does not depend on which worker read which window)."""
+    window, n, k = item
+    b, a, st = _state(ctx).reader.read(Window(*window))
+    excl = mk.STATE_WATER | exclude_bits(ctx.opts)
+    idx = np.flatnonzero(((st & mk.STATE_VALID) > 0) & ((st & excl) == 0))
+    if len(idx) > n:
+        idx = np.random.default_rng(k).choice(idx, n, replace=False)
+    return b.reshape(b.shape[0], -1)[:, idx], a.reshape(a.shape[0], -1)[:, idx]
+
+
 def field_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int, float]) -> list[tuple]:
     """Task: the phase-correlation shifts (x, y, dx, dy) of the blocks of one window."""
     window, block, max_shift = item
