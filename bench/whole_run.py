@@ -7,7 +7,7 @@ ratio of each step measured in the same process on the same data:
 - detect: reading both DOMs, computing D, writing D once (detect_floor).
 
 Usage: python bench/whole_run.py [--mp 20] [--strips 3] [--frames 5] [--workers N]
-       [--scheduler ADDRESS] [--cache DIR] [--dom-compression deflate|jpeg]
+       [--scheduler ADDRESS] [--cache DIR] [--dom-compression deflate|jpeg] [--gsd M]
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ def main() -> None:
     ap.add_argument("--scheduler", default=None)
     ap.add_argument("--cache", default="/tmp/waterway_bench_whole")
     ap.add_argument("--dom-compression", default="deflate", choices=("deflate", "jpeg"))
+    ap.add_argument("--gsd", type=float, default=None, help="DOM GSD in metres (default: native)")
     a = ap.parse_args()
     root = Path(a.cache)
     t0 = time.perf_counter()
@@ -55,7 +56,8 @@ def main() -> None:
           f" (survey made/reused in {made:.0f} s)")
     out = Path(tempfile.mkdtemp(dir=root)) / "run"
     cfg = RunConfig(before=str(folder / "before"), after=str(folder / "after"), out=str(out),
-                    scheduler=a.scheduler, workers=a.workers, resume=False, dom_compression=a.dom_compression)
+                    scheduler=a.scheduler, workers=a.workers, resume=False, dom_compression=a.dom_compression,
+                    gsd=a.gsd)
     with PeakRss() as peak:
         t0 = time.perf_counter()
         doc = run_pipeline(cfg, Progress())
