@@ -247,6 +247,8 @@ CASES = [
     Case("gsd-nan", "option", lambda c: ["ortho", c.before, "--out", c.out("dom.tif"), "--gsd", "nan"], "--gsd"),
     Case("gsd-inf", "option", lambda c: ["ortho", c.before, "--out", c.out("dom.tif"), "--gsd", "inf"], "--gsd"),
     Case("gsd-zero", "option", lambda c: ["ortho", c.before, "--out", c.out("dom.tif"), "--gsd", "0"], "--gsd"),
+    Case("dom-compression-unknown", "option",
+         lambda c: ["ortho", c.before, "--out", c.out("dom.tif"), "--dom-compression", "webp"], "--dom-compression"),
     Case("gsd-negative-run", "option",
          lambda c: ["run", c.before, c.before, "--out", str(c.tmp / "r"), "--gsd", "-0.1"], "--gsd"),
     Case("ground-elevation-nan", "option",

@@ -119,3 +119,23 @@ def test_run_with_jpeg_doms_reuses_the_refinement_and_finds_the_same_changes(pai
     assert "JPEG (YCbCr, lossy)" in text
     text = "\n".join(p.extract_text() for p in PdfReader(str(lossless.report_pdf)).pages)
     assert "lossless (DEFLATE)" in text
+
+
+def test_an_unknown_dom_compression_is_refused_before_any_work(sim_small, tmp_path):
+    """From a project file (naming the file and the key) and from a run configuration (before
+    the run folder is made)."""
+    import pytest
+
+    from waterway_gui.core.errors import InputError
+    from waterway_gui.core.pipeline import RunConfig, run_pipeline
+    from waterway_gui.core.project import ProjectError, load_project
+
+    path = tmp_path / "p.wwi"
+    path.write_text(json.dumps({"format": 1, "before": str(sim_small / "before"), "dom_compression": "webp"}))
+    with pytest.raises(ProjectError) as e:
+        load_project(path)
+    assert "dom_compression" in str(e.value) and str(path) in e.value.one_line()
+    out = tmp_path / "run"
+    with pytest.raises(InputError, match="DOM compression 'webp'"):
+        run_pipeline(RunConfig(before=str(sim_small / "before"), after=None, out=str(out), dom_compression="webp"))
+    assert not out.exists()
