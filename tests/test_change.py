@@ -54,14 +54,9 @@ def test_synthetic_pair_finds_the_changed_square(tmp_path):
     assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.1)
     # IR-MAD on this almost noise-free pair also flags the blurred rim of the square (about 2 px
     # at 0.1 m), which differs from the affine model far beyond the noise.
-    reported = []
     res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "out",
-                 ChangeOptions(auto_water=False, coregister=False),
-                 Progress(lambda step, f, m: reported.append((f, m)), min_interval_s=0.0))
+                 ChangeOptions(auto_water=False, coregister=False))
     assert len(res.regions) == 1
-    # The progress bar only moves forward, and ends full, on the outcome.
-    fractions = [f for f, _ in reported]
-    assert fractions == sorted(fractions) and reported[-1] == (1.0, "1 changed region")
     assert res.regions[0].area_m2 == pytest.approx(60 * 80 * 0.01, rel=0.3)
     with rasterio.open(tmp_path / "out" / "change_mask.tif") as m:
         mask = m.read(1)
@@ -157,3 +152,34 @@ def test_water_analysed_on_request_finds_a_sand_bar_on_calm_water(tmp_path):
     assert len(bars) == 1 and abs(bars[0].area_m2 - true_area) < 0.15 * true_area
     with rasterio.open(RunFolder(tmp_path / "o").change_mask) as m:
         assert (m.read(1)[bar > 0] == 1).mean() > 0.9
+
+
+def test_progress_only_moves_forward_over_many_row_blocks(tmp_path, monkeypatch):
+    """The GUI's bar through a detection and a re-threshold of a pair in 9 row blocks of the
+    region passes: never back, ending full on what was found."""
+    import cv2
+
+    from waterway_gui.core.actions import rethreshold
+    from waterway_gui.core.change import regions
+
+    monkeypatch.setattr(regions, "STRIP_PIXELS", 1000)      # 128-row blocks
+    rng = np.random.default_rng(4)
+    base = np.stack([cv2.GaussianBlur(b, (0, 0), 2) for b in np.clip(rng.normal(120, 25, (3, 1100, 300)), 0, 255)])
+    after = base.copy()
+    after[:, 500:580, 100:180] = [[[230]], [[60]], [[40]]]
+    tr = from_origin(500000, 3300000, 0.1, 0.1)
+    _write(tmp_path / "b.tif", base.astype(np.uint8), tr)
+    _write(tmp_path / "a.tif", after.astype(np.uint8), tr)
+    assert len(regions.row_blocks(1100, 300)) == 9
+    for run in ("detect", "rethreshold"):
+        reported: list = []
+        progress = Progress(lambda step, f, m, into=reported: into.append((f, m)), min_interval_s=0.0)
+        if run == "detect":
+            res = detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "out",
+                         ChangeOptions(method="difference", auto_water=False, coregister=False), progress)
+        else:
+            res = rethreshold(tmp_path / "out", res.threshold + 1.0, progress=progress)
+        fractions = [f for f, _ in reported]
+        assert fractions == sorted(fractions), (run, reported)
+        assert len(res.regions) == 1 and reported[-1] == (1.0, "1 changed region"), run
+

@@ -42,6 +42,7 @@ from waterway_gui.core.ortho.mosaic import (
     write_footprints,
 )
 from waterway_gui.core.ortho.overviews import CHILD_FLAG
+from waterway_gui.core.progress import Progress
 from waterway_gui.core.runfolder import RunFolder
 
 EPSG_OUT = 4490
@@ -305,7 +306,13 @@ def test_review_fields_in_both_exports_survive_a_rethreshold(run_dir, tmp_path):
     assert {f["id"]: f["class"] for f in feats}[1] == "erosion"
     assert next(f for f in feats if f["id"] == 3)["severity"] is None
     threshold = RunFolder(work).figures()["threshold"]
-    rethreshold(work, threshold + 1.5)
+    reported = []
+    rethreshold(work, threshold + 1.5, progress=Progress(lambda step, f, m: reported.append((step, f)),
+                                                         min_interval_s=0.0))
+    # The slider's progress only moves forward; the geographic copies report as their own step.
+    own = [f for step, f in reported if step != "export"]
+    assert own == sorted(own) and own[-1] == 1.0
+    assert [f for step, f in reported if step == "export"], "the EPSG:4490 copies were redone"
     feats, rows = _exports(work)
     assert sorted(f["class"] for f in feats if f["class"]) == ["deposition", "erosion"]
     assert sorted(r["class"] for r in rows if r["class"]) == ["deposition", "erosion"]

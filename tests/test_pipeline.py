@@ -139,3 +139,17 @@ def test_an_unknown_dom_compression_is_refused_before_any_work(sim_small, tmp_pa
     with pytest.raises(InputError, match="DOM compression 'webp'"):
         run_pipeline(RunConfig(before=str(sim_small / "before"), after=None, out=str(out), dom_compression="webp"))
     assert not out.exists()
+
+
+def test_a_lossless_run_keeps_the_step_keys_of_run_folders_made_before_dom_storage_was_an_option():
+    """The keys the previous version wrote for this configuration (7b0c628): a run folder made
+    then is resumed, not redone, by this version."""
+    from waterway_gui.core.pipeline import RunConfig, _step_key
+
+    cfg = RunConfig(before="/surveys/reach7/2026-05", after="/surveys/reach7/2026-09", out="/runs/reach7", gsd=0.05)
+    assert (_step_key(cfg, "refine"), _step_key(cfg, "dom")) == ("8366fc4bcb064a3e", "2ca60b0c6f1d7168")
+    from dataclasses import replace
+
+    assert _step_key(replace(cfg, dom_compression="jpeg"), "dom") != "2ca60b0c6f1d7168"
+    assert _step_key(replace(cfg, dom_compression="jpeg"), "refine") == "8366fc4bcb064a3e"
+

@@ -190,7 +190,7 @@ ZH_CN = {
     'Output GSD (m)': '输出地面分辨率 (m)',
     'DOM storage': 'DOM 存储方式',
     'lossless (DEFLATE)': '无损 (DEFLATE)',
-    'JPEG: about a seventh of the size, for sending': 'JPEG：约七分之一大小，便于发送',
+    'JPEG: about a sixth of the size, for sending': 'JPEG：约六分之一大小，便于发送',
     'POS refinement': 'POS 优化',
     'Area of interest (optional)': '关注区域（可选）',
     'Water mask (optional)': '水体掩膜（可选）',

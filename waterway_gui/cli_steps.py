@@ -37,7 +37,7 @@ def _progress():
 CAMERA_HELP = ("the camera to map in a multi-sensor folder, as a file name pattern (*_W.JPG) or part "
                "(_W); default: the DJI wide camera (_W), else the camera with the most frames")
 DOM_COMPRESSION_HELP = ("how the DOMs are stored: deflate (lossless, the default) or jpeg (YCbCr, "
-                        "lossy, about a seventh of the size; for sending and viewing)")
+                        "lossy, about a sixth of the size; for sending and viewing)")
 CRS_HELP = ("output CRS: projected, e.g. EPSG:4547 (CGCS2000 GK CM 114E), or geographic EPSG:4490 "
             "(CGCS2000) / EPSG:4326, computed in the matching GK / UTM zone and reprojected (default: UTM zone)")
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .change import ChangeOptions, ChangeResult, apply_threshold, detect_changes
+from .change.detect import regions_message
 from .compute import Compute
 from .deliver.exports import finalize_change_outputs, refresh_change_outputs
 from .progress import Progress
@@ -20,7 +21,7 @@ def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
     progress = progress or Progress()
     res = detect_changes(before_path, after_path, outdir, options, progress, compute)
     finalize_change_outputs(outdir, progress)
-    progress.update(1.0, _outcome(res))
+    progress.update(1.0, regions_message(len(res.regions)))
     return res
 
 
@@ -32,11 +33,6 @@ def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOpti
     progress = progress or Progress()
     res = apply_threshold(run_dir, threshold, options, progress, compute)
     refresh_change_outputs(run_dir, progress)
-    progress.update(1.0, _outcome(res))
+    progress.update(1.0, regions_message(len(res.regions)))
     return res
 
-
-def _outcome(res: ChangeResult) -> str:
-    """The last progress message of a detection: what it found."""
-    n = len(res.regions)
-    return f"{n} changed region{'' if n == 1 else 's'}"

@@ -11,7 +11,7 @@ A campaign file is TOML::
     [defaults]                      # optional: options for every reach (a reach may override)
     refine = "ekf-rts"
     gsd = 0.05
-    dom_compression = "jpeg"        # "deflate" (lossless, the default) or "jpeg" (~7x smaller)
+    dom_compression = "jpeg"        # "deflate" (lossless, the default) or "jpeg" (~6x smaller)
 
     [[reach]]
     name = "Jiayu"                  # the run folder's name (letters, digits, - _ . and spaces)

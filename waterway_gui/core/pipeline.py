@@ -45,7 +45,7 @@ class RunConfig:
     refine: str = "ekf-rts"
     datum: str = "gnss"         # block rotation/scale after refinement (refine.DATUMS)
     gsd: float | None = None
-    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (YCbCr, ~7x smaller)
+    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (YCbCr, ~6x smaller)
     dem: str | None = None
     ground_elevation: float | None = None
     before_pos: str | None = None   # POS table (CSV) instead of the before images' metadata

@@ -33,7 +33,7 @@ class Project:
     refine: str = METHODS[0]
     datum: str = DATUMS[0]                  # block rotation/scale after refinement (refine.DATUMS)
     gsd: float | None = None
-    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (lossy, ~7x smaller)
+    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (lossy, ~6x smaller)
     dem: str | None = None
     ground_elevation: float | None = None   # where there is no DEM; None: from the images
     aoi: str | None = None                  # GeoJSON polygon(s) the change analysis keeps

@@ -120,7 +120,7 @@ class NewInspectionDialog(QDialog):
         self.gsd.setSpecialValueText(self.tr("automatic (native)"))
         self.dom_compression = QComboBox()
         self.dom_compression.addItem(self.tr("lossless (DEFLATE)"), "deflate")
-        self.dom_compression.addItem(self.tr("JPEG: about a seventh of the size, for sending"), "jpeg")
+        self.dom_compression.addItem(self.tr("JPEG: about a sixth of the size, for sending"), "jpeg")
         self.method = QComboBox()
         labels = {"ekf-rts": self.tr("EKF + RTS smoother (the paper's method)"),
                   "ekf": self.tr("EKF, forward pass only"), "ba": self.tr("bundle adjustment"),

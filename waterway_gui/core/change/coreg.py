@@ -191,9 +191,10 @@ class AffineView:
         n = self.count - 1
         if c1 <= c0 or r1 <= r0:
             return np.zeros((n, h, w), np.float32), np.zeros((h, w), bool)
-        # Map coordinates relative to the box read, in float32 (exact to 1e-4 px there).
-        mx = (ux - c0).astype(np.float32)[None, :] + uy.astype(np.float32)[:, None]
-        my = vx.astype(np.float32)[None, :] + (vy - r0).astype(np.float32)[:, None]
+        # Map coordinates relative to the box read, in float32: each 1-D part is within a
+        # window's size of zero (exact to 1e-4 px), whatever the rotation and the offset.
+        mx = (ux - c0 + uy[0]).astype(np.float32)[None, :] + (uy - uy[0]).astype(np.float32)[:, None]
+        my = (vx - vx[0]).astype(np.float32)[None, :] + (vy - r0 + vx[0]).astype(np.float32)[:, None]
         if du is not None:
             mx += du
             my += dv

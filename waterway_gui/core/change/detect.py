@@ -274,10 +274,15 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, o
     regions = _regions_from(stats, geoms, mag, thr)
     write_regions(outdir, regions, mag.crs.to_epsg())
     write_legend(outdir, bounds, UNITS[opts.method], opts.method)
-    progress.update(0.95, f"{len(regions)} changed regions", force=True)
+    progress.update(0.95, regions_message(len(regions)), force=True)
     return ChangeResult(float(thr), how, bounds, (0.0, 0.0), None, [], float(changed * gsd * gsd),
                         float(analysed * gsd * gsd), regions, method=opts.method, grow_threshold=float(low),
                         unit=UNITS[opts.method])
+
+
+def regions_message(n: int) -> str:
+    """What a detection found, as its progress says it."""
+    return f"{n} changed region{'' if n == 1 else 's'}"
 
 
 def region_context(mag, state_path: Path, water_small: np.ndarray | None = None, factor: int = 1,

@@ -283,7 +283,7 @@ def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
             items = list(zip(parts, stats["gid"]))
             for k, out in enumerate(run_tasks(compute, final_task, ctx, items, progress,
                                               work_px=ctx.width * ctx.height)):
-                progress.update(0.83 + 0.14 * k / len(parts), "writing the change mask and colour map")
+                progress.update(0.83 + 0.11 * k / len(parts), "writing the change mask and colour map")
                 r0, r1 = out.rows
                 win = Window(0, r0, ctx.width, r1 - r0)
                 mdst.write(out.mask, 1, window=win)

@@ -178,7 +178,8 @@ def refresh_change_outputs(run_dir: str | Path, progress: Progress | None = None
         return []
     if epsg not in GEOGRAPHIC_OUTPUTS:
         return []
-    return export_output_crs(run_dir, int(epsg), CHANGE_RASTERS + (POLYGONS,), progress)
+    # Its own step, as in a run: its fractions start again at 0.
+    return export_output_crs(run_dir, int(epsg), CHANGE_RASTERS + (POLYGONS,), (progress or Progress()).for_step("export"))
 
 
 def export_deliverables(run_dir: str | Path, to: str | Path | None = None,

@@ -34,10 +34,10 @@ from .report_layout import (
 from .report_maps import MapFlowable, _legend, _residual_chart, render_map
 from .report_survey import (
     CHECK_TEXT,
-    DOM_STORAGE_TEXT,
     _accuracy_rows,
     _geometry_warnings,
     _survey_report,
+    dom_storage,
 )
 
 METHOD_TEXT = {
@@ -158,7 +158,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
             [T("Radiometric normalisation"), P(_radiometry_text(method, change, f, T))],
             [T("Co-registration of the epochs"), T("affine + local shift field") if change.get("coregister", True) else T("off")],
             [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"],
-            [T("DOM storage"), T(DOM_STORAGE_TEXT.get(params.get("dom_compression", "deflate"), "n/a"))]]
+            [T("DOM storage"), dom_storage(run_dir, T)]]
     story += [_table(rows, [55 * mm, PAGE_W - 2 * MARGIN - 55 * mm], face=face)]
     story += [Paragraph(T("Accuracy"), S["h2"])]
     acc = _accuracy_rows(f, ("before", "after"), T)

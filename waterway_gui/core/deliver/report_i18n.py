@@ -38,7 +38,7 @@ ZH = {
     "affine + local shift field": "仿射 + 局部位移场", "off": "关闭",
     "Ground sampling distance": "地面分辨率",
     "DOM storage": "DOM 存储方式",
-    "lossless (DEFLATE)": "无损 (DEFLATE)",
+    "lossless ({0})": "无损 ({0})",
     "JPEG (YCbCr, lossy)": "JPEG (YCbCr，有损)",
     "Accuracy": "精度",
     "Seam error at check points (median / p95 px)": "检查点接缝误差（中位数 / p95 像素）",

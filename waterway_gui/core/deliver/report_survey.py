@@ -64,8 +64,17 @@ def _accuracy_rows(f: dict, epochs: tuple[str, ...], T) -> list[list[str]]:
     return rows
 
 
-# How run.json's parameters.dom_compression reads in the reports.
-DOM_STORAGE_TEXT = {"deflate": "lossless (DEFLATE)", "jpeg": "JPEG (YCbCr, lossy)"}
+def dom_storage(run_dir: Path, T) -> str:
+    """How the run's DOMs are stored, read off the before DOM itself (not the parameters: a
+    report made without redoing the DOMs still says what the files are)."""
+    path = RunFolder(run_dir).dom("before")
+    if not path.exists():
+        return "n/a"
+    with rasterio.open(path) as ds:
+        c = ds.compression
+    if c == rasterio.enums.Compression.jpeg:
+        return T("JPEG (YCbCr, lossy)")
+    return T("lossless ({0})").format(c.name.upper() if c else "uncompressed")
 
 CHECK_TEXT = ("Check points: a share of every pair's tie points held out of the refinement, and a "
               "fresh matching pass under the refined POS; the solver never saw them, so a wrong "
@@ -107,7 +116,7 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
             [T("POS refinement"), str(params.get("refine", "n/a"))],
             [T("POS accuracy assumed (1σ)"), P(T("GNSS 1.5 m horizontal, 1.0 m vertical, attitude 1.5° (non-RTK defaults; RTK flags override)"))],
             [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"],
-            [T("DOM storage"), T(DOM_STORAGE_TEXT.get(params.get("dom_compression", "deflate"), "n/a"))]]
+            [T("DOM storage"), dom_storage(run_dir, T)]]
     story += [_table(rows, [55 * mm, PAGE_W - 2 * MARGIN - 55 * mm], face=face)]
     progress.update(0.6, "accuracy")
     story += [Paragraph(T("Accuracy"), S["h2"]),

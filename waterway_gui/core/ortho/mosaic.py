@@ -29,9 +29,9 @@ from . import cog
 from .compose import BLOCK_TILES, TILE, MosaicContext, coarse_frame, compose_block
 from .rectify import Grid
 
-# What a DOM may be stored as: lossless DEFLATE (the default), or JPEG in YCbCr (lossy, about a
-# seventh of the size: a 5 MP survey's DOM 186 -> 27 MB at 47.5 dB PSNR, the way ODM's
-# --orthophoto-compression offers it).
+# What a DOM may be stored as: lossless DEFLATE (the default), or JPEG in YCbCr (lossy, a sixth
+# to an eighth of the size: the test survey's DOMs 0.17-0.18, a 5 MP survey's 186 -> 27 MB at
+# 47.5 dB PSNR; offered as ODM's --orthophoto-compression offers it).
 DOM_COMPRESSIONS = ("deflate", "jpeg")
 
 

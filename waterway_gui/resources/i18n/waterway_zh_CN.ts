@@ -836,8 +836,8 @@
     </message>
     <message>
         <location filename="../../gui/new_inspection.py" line="123" />
-        <source>JPEG: about a seventh of the size, for sending</source>
-        <translation>JPEG：约七分之一大小，便于发送</translation>
+        <source>JPEG: about a sixth of the size, for sending</source>
+        <translation>JPEG：约六分之一大小，便于发送</translation>
     </message>
     <message>
         <location filename="../../gui/new_inspection.py" line="125" />
