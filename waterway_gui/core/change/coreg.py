@@ -63,11 +63,11 @@ def residual_misregistration(before, after_vrt, samples: int = 64, block: int = 
             break
         c, r = int(rng.integers(0, before.width - block)), int(rng.integers(0, before.height - block))
         win = Window(c, r, block, block)
-        a, va = read_warped(after_vrt, win, field, block)
+        a, va = read_warped(after_vrt, win, field, block, grey=True)
         valid = (before.read_masks(1, window=win) > 0) & va
         if valid.mean() < 0.99:
             continue
-        sh = block_shifts(before.read(window=win).mean(axis=0), a.mean(axis=0),
+        sh = block_shifts(before.read(window=win).mean(axis=0), a[0],
                           valid, block=block, min_response=0.2, min_texture=5.0)
         if len(sh):
             shifts.append(np.hypot(sh[0, 2], sh[0, 3]))
@@ -166,9 +166,10 @@ class AffineView:
         self.dtypes = tuple(src.dtypes) + ("uint8",)
 
     def sample(self, win: Window, dx: np.ndarray | None = None,
-               dy: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+               dy: np.ndarray | None = None, grey: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Colour bands (float32) and validity of the before-grid cells of ``win``, each shifted
-        by (dx, dy) before-grid pixels when given."""
+        by (dx, dy) before-grid pixels when given; ``grey``: the bands' mean alone (1, h, w),
+        averaged before the remap, which is linear: one remap instead of one per band)."""
         h, w = int(win.height), int(win.width)
         A = self.A
         # u = A.a x + A.b y + A.c - 0.5 (v alike): separable in x and y, plus the shift's part.
@@ -200,6 +201,8 @@ class AffineView:
             my += dv
         box = Window(c0, r0, c1 - c0, r1 - r0)
         bands = self.src.read(window=box).astype(np.float32)
+        if grey:
+            bands = bands.mean(axis=0, keepdims=True)
         mask = (self.src.read_masks(1, window=box) > 0).astype(np.uint8)
         out = np.stack([cv2.remap(b, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) for b in bands])
         ok = cv2.remap(mask, mx, my, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0) > 0
@@ -237,18 +240,23 @@ def _field_shift(field: np.ndarray, win: Window, block: int) -> tuple[np.ndarray
     return _field_at(field[..., 0], fy, fx), _field_at(field[..., 1], fy, fx)
 
 
-def read_warped(vrt, win: Window, field: np.ndarray | None, block: int, halo: int = 16):
+def read_warped(vrt, win: Window, field: np.ndarray | None, block: int, halo: int = 16, grey: bool = False):
     """After-DOM bands (float32) and validity for a window, resampled through the local shift
-    field: from an :class:`AffineView` in one remap, from a GDAL warped view in a second one."""
+    field: from an :class:`AffineView` in one remap, from a GDAL warped view in a second one
+    (``grey``: the bands' mean alone, as a (1, h, w) array)."""
     if isinstance(vrt, AffineView):
-        return vrt.sample(win) if field is None else vrt.sample(win, *_field_shift(field, win, block))
+        shift = (None, None) if field is None else _field_shift(field, win, block)
+        return vrt.sample(win, *shift, grey=grey)
     if field is None:
-        return vrt.read(colour_bands(vrt), window=win).astype(np.float32), vrt.read_masks(1, window=win) > 0
+        bands = vrt.read(colour_bands(vrt), window=win).astype(np.float32)
+        return (bands.mean(axis=0, keepdims=True) if grey else bands), vrt.read_masks(1, window=win) > 0
     c0, r0 = max(int(win.col_off) - halo, 0), max(int(win.row_off) - halo, 0)
     c1 = min(int(win.col_off + win.width) + halo, vrt.width)
     r1 = min(int(win.row_off + win.height) + halo, vrt.height)
     big = Window(c0, r0, c1 - c0, r1 - r0)
     bands = vrt.read(colour_bands(vrt), window=big).astype(np.float32)
+    if grey:
+        bands = bands.mean(axis=0, keepdims=True)
     valid = (vrt.read_masks(1, window=big) > 0).astype(np.uint8)
     dx, dy = _field_shift(field, win, block)
     mx = dx + np.arange(win.col_off - c0, win.col_off - c0 + win.width, dtype=np.float32)[None, :]

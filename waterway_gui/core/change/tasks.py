@@ -150,9 +150,9 @@ def field_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int,
     window, block, max_shift = item
     st_ = _state(ctx)
     win = Window(*window)
-    b = st_.bef.read(window=win).mean(axis=0)
-    a, va = read_warped(st_.vrt, win, None, block)   # bands and validity in one read of the view
-    a = a.mean(axis=0)
+    b = st_.bef.read(window=win).mean(axis=0, dtype=np.float32)
+    a, va = read_warped(st_.vrt, win, None, block, grey=True)   # the bands' mean and validity, one read
+    a = a[0]
     valid = (st_.bef.read_masks(1, window=win) > 0) & va
     return [(x, y, dx, dy) for x, y, dx, dy, _ in block_shifts(b, a, valid, block=block, min_response=0.15,
                                                                 min_texture=4.0)
