@@ -88,10 +88,15 @@ def keep_fn(aoi: str | None, water_mask: str | None, ds) -> Callable[[Window], n
 
 def smooth_surface(bands: np.ndarray, texture: float) -> np.ndarray:
     """Pixels whose 7x7 grey standard deviation is below ``texture`` (calm water looks so)."""
-    grey = bands.mean(axis=0).astype(np.float32)
+    if texture <= 0:
+        return np.zeros(bands.shape[1:], bool)
+    grey = bands.mean(axis=0, dtype=np.float32)
     m = cv2.blur(grey, (7, 7))
     m2 = cv2.blur(grey * grey, (7, 7))
-    return np.sqrt(np.clip(m2 - m * m, 0, None)) < texture
+    # The variance against texture², without the square root (a negative rounding is calm too).
+    m *= m
+    m2 -= m
+    return m2 < np.float32(texture) ** 2
 
 
 def _chromaticity(bands: np.ndarray) -> np.ndarray:

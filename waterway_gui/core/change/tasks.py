@@ -65,14 +65,23 @@ class Reader:
             water = mk.smooth_surface(b, opts.water_texture) & mk.smooth_surface(a, opts.water_texture)
             st |= water.astype(np.uint8) * mk.STATE_WATER
         if opts.smooth_sigma_px > 0:
-            b = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in b])
-            a = np.stack([cv2.GaussianBlur(x, (0, 0), opts.smooth_sigma_px) for x in a])
+            b, a = _blurred(b, opts.smooth_sigma_px), _blurred(a, opts.smooth_sigma_px)
         # Only the bits an option excludes are computed (nothing else reads them).
         if b.shape[0] >= 3 and opts.ignore_shadows:
             st |= mk.shadow_only(b, a).astype(np.uint8) * mk.STATE_SHADOW
         if b.shape[0] >= 3 and opts.ignore_vegetation:
             st |= mk.vegetation_both(b, a).astype(np.uint8) * mk.STATE_VEGETATION
         return b, a, st
+
+
+def _blurred(bands: np.ndarray, sigma: float) -> np.ndarray:
+    """Every band Gaussian-blurred into one new array (no per-band copies stacked)."""
+    import cv2
+
+    out = np.empty_like(bands)
+    for x, y in zip(bands, out):
+        cv2.GaussianBlur(x, (0, 0), sigma, dst=y)
+    return out
 
 
 class _Opened:
