@@ -53,7 +53,6 @@ class Reader:
     def read(self, win: Window) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Before and after bands (smoothed) and the state bits; the after DOM as resampled onto
         the before grid, unsmoothed, and its validity stay in ``last_after``."""
-        import cv2
 
         opts = self.opts
         b = self.bef.read(window=win).astype(np.float32)
