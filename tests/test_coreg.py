@@ -91,3 +91,27 @@ def test_local_shift_field_is_bilinear_and_clamped_as_scipy_interpolates_it(afte
                + data[:, i0 + 1, j0] * ty * (1 - tx) + data[:, i0 + 1, j0 + 1] * ty * tx)
         assert sel.sum() > 0.5 * sel.size
         assert np.abs(a[:, sel] - ref).max() < 0.05
+
+
+def test_cells_beyond_the_after_rasters_edge_are_invalid(tmp_path):
+    """An after DOM valid everywhere, seen on a grid that reaches past all four of its edges:
+    the cells GDAL's warper leaves empty are invalid in the view too."""
+    import cv2
+
+    rng = np.random.default_rng(8)
+    h, w = 300, 400
+    path = tmp_path / "full.tif"
+    with rasterio.open(path, "w", driver="GTiff", width=w, height=h, count=3, dtype="uint8", crs="EPSG:32649",
+                       transform=from_origin(500000, 3400000, GSD, GSD)) as ds:
+        ds.write(rng.integers(0, 255, (3, h, w), dtype=np.uint8))
+    grid = from_origin(500000 - 5.05, 3400000 + 4.95, GSD, GSD) * rasterio.Affine.rotation(0.3)
+    with rasterio.open(path) as src:
+        view = AffineView(src, grid, 520, 420)
+        with WarpedVRT(src, crs=src.crs, transform=grid, width=520, height=420, resampling=Resampling.bilinear,
+                       add_alpha=True) as vrt:
+            ref_ok = vrt.read(4) > 0
+        _, ok = view.sample(Window(0, 0, 520, 420))
+    inner = cv2.erode(ref_ok.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    outer = cv2.dilate(ref_ok.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    assert ok[inner].all() and not ok[~outer].any()
+    assert (~ref_ok).sum() > 0.2 * ref_ok.size and ok.sum() == pytest.approx(ref_ok.sum(), rel=0.01)
