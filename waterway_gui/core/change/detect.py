@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import rasterio
-from rasterio.enums import Compression, Resampling
+from rasterio.enums import Resampling
 from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
 from shapely.geometry import mapping
@@ -130,13 +130,6 @@ def _check_overlap(bef, aft, vrt0, after_path) -> None:
         raise ChangeDetectionError("the two DOMs do not overlap", after_path)
 
 
-def _dom_compression(path: str | Path) -> str:
-    """How the co-registered after DOM is stored: as the after DOM is (JPEG stays JPEG, the rest
-    lossless)."""
-    with rasterio.open(path) as ds:
-        return "jpeg" if ds.compression == Compression.jpeg else "deflate"
-
-
 def _windows(ds):
     for r in range(0, ds.height, WINDOW):
         for c in range(0, ds.width, WINDOW):
@@ -209,8 +202,10 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         # exit when the regions are done.
         progress.update(0.62, "writing the co-registered after DOM and D")
         regions_done, abort = threading.Event(), threading.Event()
-        first = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, cog.dom_spec(_dom_compression(ctx.after)),
-                          progress.check, background=True, scratch=True)
+        # Stored as the after DOM is: JPEG stays JPEG, the rest lossless.
+        spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
+        first = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, spec, progress.check,
+                          background=True, scratch=True)
 
         def copy_d() -> Path | None:
             while not (first.done() or regions_done.wait(0.2) or abort.is_set()):

@@ -15,6 +15,7 @@ import rasterio
 from reportlab.lib.units import mm
 from reportlab.platypus import PageBreak, Paragraph, Spacer
 
+from ..ortho import cog
 from ..progress import Progress
 from ..runfolder import RunFolder
 from .report_layout import (
@@ -70,11 +71,10 @@ def dom_storage(run_dir: Path, T) -> str:
     path = RunFolder(run_dir).dom("before")
     if not path.exists():
         return "n/a"
-    with rasterio.open(path) as ds:
-        c = ds.compression
-    if c == rasterio.enums.Compression.jpeg:
+    c = cog.compression_of(path)
+    if c == "jpeg":
         return T("JPEG (YCbCr, lossy)")
-    return T("lossless ({0})").format(c.name.upper() if c else "uncompressed")
+    return T("lossless ({0})").format(c.upper() or "uncompressed")
 
 CHECK_TEXT = ("Check points: a share of every pair's tie points held out of the refinement, and a "
               "fresh matching pass under the refined POS; the solver never saw them, so a wrong "

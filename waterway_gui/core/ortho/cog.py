@@ -230,6 +230,13 @@ def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, backgro
     return dst
 
 
+def compression_of(path: str | Path) -> str:
+    """How ``path`` is compressed, as GDAL names it in lower case ("jpeg", "deflate", ...; ""
+    when it is not): the one place that tells a JPEG DOM from a lossless one."""
+    with rasterio.open(path) as ds:
+        return ds.compression.value.lower() if ds.compression else ""
+
+
 def is_cog(path: str | Path) -> bool:
     """Whether GDAL's COG driver wrote ``path`` (GDAL reads that from the file's header)."""
     with rasterio.open(path) as ds:
