@@ -175,3 +175,51 @@ def test_cli_ortho_with_cgcs2000_geographic_output(sim_small, tmp_path, capsys):
         lon, lat = geo.xy(geo.height // 2, geo.width // 2)
         assert 113.5 < lon < 114.5 and 29.5 < lat < 30.5
     assert "EPSG:4490" in capsys.readouterr().out
+
+
+def test_plane_warp_lattice_matches_per_cell_projection():
+    """Over a plane, warp_frame interpolates the image coordinates from a lattice every 8 cells:
+    on a tilted, yawed, distorted 20 MP-class pose its pixels match a remap through the camera
+    model evaluated at every cell (within 1 DN on a smooth image), and so does its validity."""
+    import cv2
+
+    from waterway_gui.core.ortho.rectify import Grid, warp_frame
+    from waterway_gui.core.survey.camera import Camera
+    from waterway_gui.core.survey.pose import GroundPlane, Pose
+
+    cam = Camera(1600, 1200, 1350.0, 1350.0, 803.5, 597.0, k1=-0.08, k2=0.03, p1=1e-4, p2=-2e-4)
+    pose = Pose.from_dji(500.0, 800.0, 120.0, yaw=33.0, pitch=-82.0, roll=2.5)
+    ground = GroundPlane(0.0)
+    yy, xx = np.mgrid[0:cam.height, 0:cam.width].astype(np.float32)
+    img = np.dstack([127 + 100 * np.sin(xx / 37.0 + k) * np.cos(yy / 23.0 - k) for k in (0.0, 1.0, 2.0)])
+    img = img.astype(np.uint8)
+    grid = Grid(32650, 380.0, 920.0, 0.08, 3000, 3000)
+    window = (317, 241, 1733, 1519)
+    pix, valid = warp_frame(img, pose, cam, ground, grid, window, as_float=False)
+
+    col0, row0, w, h = window
+    e, n = grid.cell_centres(col0, row0, w, h)
+    u, v, front = pose.project(cam, np.stack([e, n, np.zeros_like(e)], axis=-1))
+    ok = front & (u >= -0.5) & (v >= -0.5) & (u <= cam.width - 0.5) & (v <= cam.height - 0.5)
+    ref = cv2.remap(img, u.astype(np.float32), v.astype(np.float32), cv2.INTER_LINEAR,
+                    borderMode=cv2.BORDER_REPLICATE)
+    assert 0.3 < ok.mean() < 0.95                      # the window holds both frame and outside
+    assert (valid != ok).sum() <= 0.0005 * ok.sum()    # the edge, within a lattice's rounding
+    both = valid & ok
+    assert np.abs(pix[both].astype(int) - ref[both]).max() <= 1
+
+
+def test_devignette_is_the_float_product_rounded():
+    """The flat-field correction by OpenCV strips equals convertScaleAbs(img * flat) in float32
+    (rounded, saturated at 255) on every pixel of a frame whose height is no multiple of a strip."""
+    import cv2
+
+    from waterway_gui.core.ortho.compose import devignette, flat_field
+    from waterway_gui.core.survey.camera import Camera
+
+    cam = Camera(997, 701, 900.0, 900.0, 498.0, 350.0)
+    flat = flat_field(cam, (-0.35, -0.1))
+    assert flat.max() > 1.3                            # corners brightened: some saturate
+    img = np.random.default_rng(3).integers(0, 256, (701, 997, 3), dtype=np.uint8)
+    expected = cv2.convertScaleAbs(img.astype(np.float32) * flat[..., None])
+    assert np.array_equal(devignette(img, flat), expected)
