@@ -223,3 +223,37 @@ def test_devignette_is_the_float_product_rounded():
     img = np.random.default_rng(3).integers(0, 256, (701, 997, 3), dtype=np.uint8)
     expected = cv2.convertScaleAbs(img.astype(np.float32) * flat[..., None])
     assert np.array_equal(devignette(img, flat), expected)
+
+
+def test_dom_copied_beside_the_next_work_is_the_same_cog(exact_dom, tmp_path):
+    """A DOM whose COG copy is left to an executor (the DOM step composes the next epoch
+    meanwhile) is, once the copy is done, the same COG as one copied at once, and no scratch
+    raster is left; cancelled before its copy ran, it leaves neither DOM nor scratch."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from waterway_gui.core.errors import Cancelled
+    from waterway_gui.core.progress import Progress
+
+    s, poses, ref_path, _ = exact_dom
+    ground = make_ground(s)
+    with ThreadPoolExecutor(1) as ex:
+        res = survey_mosaic(s, poses, ground, tmp_path / "later.tif", cog_executor=ex)
+        assert res.pending is not None
+        assert res.pending.result() > 0
+    with rasterio.open(ref_path) as a, rasterio.open(res.path) as b:
+        assert b.tags(ns="IMAGE_STRUCTURE").get("LAYOUT") == "COG"
+        assert b.overviews(1) == a.overviews(1) and b.compression == a.compression
+        assert np.array_equal(a.read(), b.read()) and np.array_equal(a.read_masks(1), b.read_masks(1))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["later.tif"]
+
+    gate = threading.Event()
+    progress = Progress()
+    with ThreadPoolExecutor(1) as ex:
+        ex.submit(gate.wait, 60)                     # the copy queues behind this
+        res = survey_mosaic(s, poses, ground, tmp_path / "cancelled.tif", progress=progress, cog_executor=ex)
+        progress.token.cancel()
+        gate.set()
+        with pytest.raises(Cancelled):
+            res.pending.result()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["later.tif"]

@@ -170,28 +170,31 @@ def overview_factors(width: int, height: int, count: int | None = None) -> list[
     return out
 
 
-def build_scratch_overviews(path: str | Path, spec: CogSpec) -> bool:
+def build_scratch_overviews(path: str | Path, spec: CogSpec, threads: bool = False) -> bool:
     """Build ``spec``'s overviews inside the scratch raster ``path``, uncompressed (the COG copy
     compresses them on every core; the driver's own overview pass compresses on one and took
-    16 of the 21 s of a 128 Mpx RGB DOM's copy). Internal masks get their overviews too."""
+    16 of the 21 s of a 128 Mpx RGB DOM's copy). Internal masks get their overviews too.
+    ``threads``: GDAL computes them on every core (a 128 Mpx DOM's 4.8 s -> 3.9 s for 45 % more
+    CPU: for a copy on the critical path, not one beside other work)."""
     with rasterio.open(path) as ds:
         factors = overview_factors(ds.width, ds.height, spec.overview_count)
     if not factors:
         return False
-    with rasterio.Env(COMPRESS_OVERVIEW="NONE", GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(path, "r+") as ds:
+    with rasterio.Env(COMPRESS_OVERVIEW="NONE", GDAL_TIFF_INTERNAL_MASK=True,
+                      GDAL_NUM_THREADS="ALL_CPUS" if threads else "1"), rasterio.open(path, "r+") as ds:
         ds.build_overviews(factors, Resampling[spec.resampling])
     return True
 
 
-def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool = False) -> None:
+def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool = False, threads: bool = False) -> None:
     """Copy ``src`` to ``dst`` as a COG in this process. ``spec``'s metadata is set on a virtual
     copy (a VRT beside ``dst``) that the driver reads, so ``src`` is never modified, unless it is
-    a ``scratch`` raster, which gets its overviews built in it first. Nodata and an internal mask
-    are kept."""
+    a ``scratch`` raster, which gets its overviews built in it first (on every core if
+    ``threads``). Nodata and an internal mask are kept."""
     vrt = Path(f"{dst}.vrt")
     with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(COPY_CACHE_MB)):
         try:
-            existing = scratch and build_scratch_overviews(src, spec)
+            existing = scratch and build_scratch_overviews(src, spec, threads)
             source = str(src)
             if spec.has_metadata:
                 rasterio.shutil.copy(source, str(vrt), driver="VRT")
@@ -204,15 +207,15 @@ def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool 
 
 
 def convert_here_argv(argv: list[str]) -> None:
-    """The child's side: ``SRC DST SPEC_JSON [scratch]``."""
-    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]), argv[3:4] == ["scratch"])
+    """The child's side: ``SRC DST SPEC_JSON [scratch] [threads]``."""
+    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]), "scratch" in argv[3:], "threads" in argv[3:])
 
 
 def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, background: bool = False,
             scratch: bool = False) -> Path:
     """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) atomically, in a child process
     unless it is small (``background``: at a lower priority, for a copy that overlaps other
-    work; ``scratch``: ``src`` is a scratch raster of this run, which may get its overviews
+    work; otherwise a scratch raster's overviews are computed on every core; ``scratch``: ``src`` is a scratch raster of this run, which may get its overviews
     built in it); ``check`` (a cancellation check) is polled meanwhile."""
     dst = Path(dst)
     if Path(src) == dst and is_finished(dst, spec):
@@ -220,8 +223,8 @@ def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, backgro
     scratch = scratch and Path(src) != dst
     with atomic_path(dst) as tmp:
         try:
-            overviews.run_job_for("cog", convert_here_argv,
-                                  [str(src), str(tmp), spec.to_json()] + (["scratch"] if scratch else []), src, dst,
+            flags = (["scratch"] if scratch else []) + ([] if background else ["threads"])
+            overviews.run_job_for("cog", convert_here_argv, [str(src), str(tmp), spec.to_json()] + flags, src, dst,
                                   "writing the Cloud-Optimized GeoTIFF", check, background)
         finally:
             # What a killed (cancelled) child leaves: its VRT and the driver's overview files.

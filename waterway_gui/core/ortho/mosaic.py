@@ -5,8 +5,10 @@ each worker's frame cache), then copied into a Cloud-Optimized GeoTIFF (:mod:`.c
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -61,6 +63,9 @@ class MosaicResult:
     timings: dict[str, float] = field(default_factory=dict)
     frames_used: list[int] = field(default_factory=list)
     vignetting: tuple[float, float] | None = None
+    # The COG copy still being written (build_mosaic's ``cog_executor``): ``path`` exists once
+    # it is done; its result is the copy's seconds, and it raises what the copy raised.
+    pending: Future | None = None
 
 
 def estimate_vignetting(paths: list[Path], frames: list[int], camera: Camera,
@@ -154,12 +159,16 @@ def _blocks(grid: Grid, frames: list[int], fps: dict, block_tiles: int = BLOCK_T
 def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, ground, epsg: int,
                  out_path: str | Path, options: MosaicOptions | None = None, grid: Grid | None = None,
                  include: list[int] | None = None, progress: Progress | None = None,
-                 compute: Compute | None = None, footprints_path: str | Path | None = None) -> MosaicResult:
+                 compute: Compute | None = None, footprints_path: str | Path | None = None,
+                 cog_executor: Executor | None = None) -> MosaicResult:
     """Orthorectify and mosaic frames into a Cloud-Optimized GeoTIFF with mask and overviews.
 
     ``grid`` fixes the output grid (e.g. shared by two epochs); otherwise it covers all
     footprints at ``options.gsd``. The blocks are composed where ``compute`` says (default: local
-    worker processes) and written here, to a temporary name renamed when complete.
+    worker processes) and written here, to a temporary name renamed when complete. With a
+    ``cog_executor`` the COG copy is left to it, at a low priority, and returned as the result's
+    ``pending`` future: the caller composes the next mosaic meanwhile (the copy's overview pass
+    uses one core) and waits for it.
     """
     opts = options or MosaicOptions()
     if opts.compression not in DOM_COMPRESSIONS:
@@ -196,42 +205,66 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     decodes = 0
     spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
                         opts.acquisition or _acquisition([image_paths[i] for i in frames]))
-    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), cog.scratch_path(out_path) as tmp:
-        # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
-        # fastest) unless that would take more than 0.5 GB of scratch disk.
-        squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}
-        profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
-                       crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
-                       blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)
-        with rasterio.open(tmp, "w", **profile) as dst:
-            cog.apply_metadata(dst, spec)
-            done = 0
-            for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height):
-                done += 1
-                progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
-                for k in ("decode", "warp", "blend"):
-                    timings[k] += res.timings[k]
-                decodes += int(res.timings["decodes"])
-                t0 = time.perf_counter()
-                win = Window(*res.window)
-                dst.write(np.moveaxis(res.rgb, 2, 0), window=win)
-                dst.write_mask((res.covered * 255).astype(np.uint8), window=win)
-                timings["write"] += time.perf_counter() - t0
-        progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
-        t0 = time.perf_counter()
-        cog.convert(tmp, out_path, replace(spec, tags={}, descriptions=()), check=progress.check, scratch=True)
-        # The COG copy builds the overviews: its time is reported where theirs was.
-        timings["overviews"] = time.perf_counter() - t0
+    with contextlib.ExitStack() as scratch:
+        tmp = scratch.enter_context(cog.scratch_path(out_path))
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()):
+            # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
+            # fastest) unless that would take more than 0.5 GB of scratch disk.
+            squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}
+            profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
+                           crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
+                           blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)
+            with rasterio.open(tmp, "w", **profile) as dst:
+                cog.apply_metadata(dst, spec)
+                done = 0
+                for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height):
+                    done += 1
+                    progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
+                    for k in ("decode", "warp", "blend"):
+                        timings[k] += res.timings[k]
+                    decodes += int(res.timings["decodes"])
+                    t0 = time.perf_counter()
+                    win = Window(*res.window)
+                    dst.write(np.moveaxis(res.rgb, 2, 0), window=win)
+                    dst.write_mask((res.covered * 255).astype(np.uint8), window=win)
+                    timings["write"] += time.perf_counter() - t0
+        cog_spec = replace(spec, tags={}, descriptions=())
+        if cog_executor is None:
+            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
+            # The COG copy builds the overviews: its time is reported where theirs was.
+            timings["overviews"] = _copy_cog(tmp, out_path, cog_spec, progress.check, background=False)
+        else:
+            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF beside the next work")
+            cleanup = scratch.pop_all()
+            try:
+                pending = cog_executor.submit(_copy_cog, tmp, out_path, cog_spec, progress.check, True, cleanup)
+            except BaseException:
+                cleanup.close()
+                raise
     timings["decodes_per_frame"] = decodes / len(frames)
     timings["total"] = time.perf_counter() - t_start
     fp_path = None
     if footprints_path is not None:
         fp_path = Path(footprints_path)
         write_footprints(fp_path, {image_paths[i].name: fps[i] for i in frames}, epsg)
-    progress.update(1.0, "mosaic written")
     res = MosaicResult(out_path, grid, ctx.gains, fp_path, timings, frames)
     res.vignetting = vig
+    if cog_executor is None:
+        progress.update(1.0, "mosaic written")
+    else:
+        res.pending = pending
+        progress.update(0.95, "mosaic composed; its Cloud-Optimized GeoTIFF is being written")
     return res
+
+
+def _copy_cog(tmp: Path, out_path: Path, spec: cog.CogSpec, check, background: bool,
+              cleanup: contextlib.ExitStack | None = None) -> float:
+    """The scratch mosaic ``tmp`` copied into the COG ``out_path``; returns the seconds taken.
+    ``cleanup`` (the scratch's removal, when the copy outlives build_mosaic) runs after it."""
+    with cleanup or contextlib.nullcontext():
+        t0 = time.perf_counter()
+        cog.convert(tmp, out_path, spec, check=check, background=background, scratch=True)
+        return time.perf_counter() - t0
 
 
 def _acquisition(paths: list[Path]) -> str | None:
@@ -287,8 +320,8 @@ def footprints_in_crs(path: Path, epsg: int) -> dict[str, np.ndarray]:
 def survey_mosaic(survey: Survey, poses: list[Pose], ground, out: str | Path,
                   options: MosaicOptions | None = None, grid=None, include: list[int] | None = None,
                   progress: Progress | None = None, footprints: str | Path | None = None,
-                  compute: Compute | None = None) -> MosaicResult:
-    """Build the DOM of a survey under ``poses``."""
+                  compute: Compute | None = None, cog_executor: Executor | None = None) -> MosaicResult:
+    """Build the DOM of a survey under ``poses`` (``cog_executor``: see :func:`build_mosaic`)."""
     return build_mosaic([x.path for x in survey.exposures], poses, survey.camera, ground,
                         survey.crs.epsg, out, options, grid, include, progress, compute,
-                        footprints_path=footprints)
+                        footprints_path=footprints, cog_executor=cog_executor)
