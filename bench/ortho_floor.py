@@ -1,8 +1,9 @@
 """The orthophoto step against its floor, in one process: two epochs of 5 MP frames with their
 true POS into two DOMs on one grid, as the pipeline's DOM step builds them, against the least
-any implementation must do: decode each JPEG once and warp it once onto the grid (two
-single-threaded worker processes, as the step's), and write each DOM once as a tiled DEFLATE GeoTIFF with overviews, at the DOM's DEFLATE level (GDAL
-compressing on every core).
+any implementation must do: decode each JPEG once and warp it once onto the grid (timed in two
+single-threaded worker processes, as the step's, and counted as if spread perfectly over them),
+and write each DOM once as a tiled DEFLATE GeoTIFF with overviews, at the DOM's DEFLATE level
+(GDAL compressing on every core).
 
 Usage: python bench/ortho_floor.py [--mp 5] [--strips 5] [--frames 7] [--workers N]
        [--scheduler ADDRESS] [--cache DIR]
@@ -87,6 +88,9 @@ def floor(surveys, grid: Grid, out: Path, workers: int = 2) -> dict[str, float]:
                 dst.build_overviews(levels, rasterio.enums.Resampling.average)
             t["write"] += time.perf_counter() - t0
             del canvas
+    # The floor itself: the decoding and warping spread perfectly over the workers, then the
+    # writes (the canvas's assembly here, one core, is this measurement's cost, not a floor's).
+    t["floor"] = (t["decode"] + t["warp"]) / workers + t["write"]
     return t
 
 
@@ -108,13 +112,26 @@ def common_grid(surveys: dict) -> Grid:
 
 
 def build(surveys: dict, grid: Grid, out: Path, compute: Compute | None = None) -> dict[str, float]:
-    """The DOMs of both epochs into ``out``; the parts' seconds summed over the epochs."""
+    """The DOMs of both epochs into ``out``, as the pipeline's DOM step makes them (each DOM but
+    the last copied into its COG while the next is composed); the parts' seconds summed over
+    the epochs ("overviews": the copies on the critical path, "copy wait": waiting for the rest)."""
+    from concurrent.futures import ThreadPoolExecutor
+
     parts: dict[str, float] = {}
-    for name, (s, poses, ground) in surveys.items():
-        res = survey_mosaic(s, poses, ground, out / f"dom_{name}.tif", MosaicOptions(gsd=grid.gsd), grid=grid,
-                            compute=compute)
-        for k, v in res.timings.items():
-            parts[k] = parts.get(k, 0.0) + v
+    names = list(surveys)
+    with ThreadPoolExecutor(1) as copies:
+        pending = []
+        for name, (s, poses, ground) in surveys.items():
+            res = survey_mosaic(s, poses, ground, out / f"dom_{name}.tif", MosaicOptions(gsd=grid.gsd), grid=grid,
+                                compute=compute, cog_executor=copies if name != names[-1] else None)
+            for k, v in res.timings.items():
+                parts[k] = parts.get(k, 0.0) + v
+            if res.pending is not None:
+                pending.append(res.pending)
+        t0 = time.perf_counter()
+        for copy in pending:
+            copy.result()
+        parts["copy wait"] = time.perf_counter() - t0
     return parts
 
 
@@ -157,11 +174,10 @@ def main() -> None:
     print(f"peak RSS {peak.mb:.0f} MB (this process and its workers; {peak.base_mb:.0f} MB before the step)")
     if a.no_floor:
         return
-    t0 = time.perf_counter()
     ft = floor(surveys, grid, out)
-    ftotal = time.perf_counter() - t0
-    print(f"floor: {ftotal:.1f} s (decode + warp {ft['decode+warp wall']:.1f} on 2 workers: decode {ft['decode']:.1f}, "
-          f"warp {ft['warp']:.1f} summed; write {ft['write']:.1f})")
+    ftotal = ft["floor"]
+    print(f"floor: {ftotal:.1f} s = (decode {ft['decode']:.1f} + warp {ft['warp']:.1f} summed) / 2 workers + write "
+          f"{ft['write']:.1f} (measured with its canvas: decode + warp {ft['decode+warp wall']:.1f} s wall)")
     print(f"ratio DOM step / floor: {total / ftotal:.2f}x")
 
 

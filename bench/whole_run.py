@@ -3,7 +3,8 @@ upsampled keeping each file's EXIF/XMP, bench/bigframes.py) through ``run_pipeli
 seconds per step, frames per second, the peak RSS of the process and its workers, and the floor
 ratio of each step measured in the same process on the same data:
 - refine: decoding every frame once (the least any tie matcher reads);
-- dom: decoding and warping every frame once (two worker processes), writing each DOM once (ortho_floor);
+- dom: decoding and warping every frame once (spread perfectly over two workers), writing each DOM once
+  (ortho_floor);
 - detect: reading both DOMs, computing D, writing D once (detect_floor).
 
 Usage: python bench/whole_run.py [--mp 20] [--strips 3] [--frames 5] [--workers N]
@@ -81,9 +82,7 @@ def main() -> None:
         surveys[e] = (se, poses, make_ground(se, None, None, poses))
     g = doc["grid"]
     grid = Grid(g["epsg"], g["xmin"], g["ymax"], g["gsd"], g["width"], g["height"])
-    t0 = time.perf_counter()
-    ortho_floor(surveys, grid, out.parent)
-    floors["dom"] = time.perf_counter() - t0
+    floors["dom"] = ortho_floor(surveys, grid, out.parent)["floor"]
     floors["detect"] = detect_floor(run.dom("before"), run.dom("after"), out.parent / "floor_d.tif")
     print(f"DOMs stored as {a.dom_compression}: {run.dom('before').stat().st_size / 1e6:.0f} + "
           f"{run.dom('after').stat().st_size / 1e6:.0f} MB")
