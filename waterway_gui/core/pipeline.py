@@ -195,8 +195,8 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     refine_doc = _step_doc(out, "refine") or {}
     names = list(data)
     # Each DOM but the last is copied into its COG at a low priority while the next is composed
-    # (the copy's overview pass uses one core): the 20 MP whole-run pair's two DOMs in 69.9 and 77.3 s
-    # instead of 80.1 and 91.0 s (alternating in one process).
+    # (the copy's overview pass uses one core): the 20 MP whole-run pair's two DOMs in 69.9 and
+    # 77.3 s instead of 80.1 and 91.0 s (alternating in one process).
     with ThreadPoolExecutor(1) as copies:
         pending = {}
         for name, (s, poses, ground) in data.items():

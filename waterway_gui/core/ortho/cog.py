@@ -215,8 +215,9 @@ def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, backgro
             scratch: bool = False) -> Path:
     """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) atomically, in a child process
     unless it is small (``background``: at a lower priority, for a copy that overlaps other
-    work; otherwise a scratch raster's overviews are computed on every core; ``scratch``: ``src`` is a scratch raster of this run, which may get its overviews
-    built in it); ``check`` (a cancellation check) is polled meanwhile."""
+    work, else a scratch raster's overviews are computed on every core; ``scratch``: ``src`` is
+    a scratch raster of this run, which may get its overviews built in it); ``check`` (a
+    cancellation check) is polled meanwhile."""
     dst = Path(dst)
     if Path(src) == dst and is_finished(dst, spec):
         return dst
