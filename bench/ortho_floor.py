@@ -174,9 +174,10 @@ def main() -> None:
     print(f"peak RSS {peak.mb:.0f} MB (this process and its workers; {peak.base_mb:.0f} MB before the step)")
     if a.no_floor:
         return
-    ft = floor(surveys, grid, out)
+    workers = a.workers or 2
+    ft = floor(surveys, grid, out, workers)
     ftotal = ft["floor"]
-    print(f"floor: {ftotal:.1f} s = (decode {ft['decode']:.1f} + warp {ft['warp']:.1f} summed) / 2 workers + write "
+    print(f"floor: {ftotal:.1f} s = (decode {ft['decode']:.1f} + warp {ft['warp']:.1f} summed) / {workers} workers + write "
           f"{ft['write']:.1f} (measured with its canvas: decode + warp {ft['decode+warp wall']:.1f} s wall)")
     print(f"ratio DOM step / floor: {total / ftotal:.2f}x")
 

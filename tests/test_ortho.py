@@ -225,16 +225,21 @@ def test_devignette_is_the_float_product_rounded():
     assert np.array_equal(devignette(img, flat), expected)
 
 
-def test_dom_copied_beside_the_next_work_is_the_same_cog(exact_dom, tmp_path):
+@pytest.mark.parametrize("child", [False, True], ids=["in-process", "child-process"])
+def test_dom_copied_beside_the_next_work_is_the_same_cog(exact_dom, tmp_path, monkeypatch, child):
     """A DOM whose COG copy is left to an executor (the DOM step composes the next epoch
     meanwhile) is, once the copy is done, the same COG as one copied at once, and no scratch
-    raster is left; cancelled before its copy ran, it leaves neither DOM nor scratch."""
+    raster is left; cancelled, or aborted (the step failed), before its copy ran, it leaves
+    neither DOM nor scratch. Both ways a copy runs: in this process, and in a low-priority child."""
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
     from waterway_gui.core.errors import Cancelled
+    from waterway_gui.core.ortho import overviews
     from waterway_gui.core.progress import Progress
 
+    if child:
+        monkeypatch.setattr(overviews, "IN_PROCESS_MAX_PX", 0)
     s, poses, ref_path, _ = exact_dom
     ground = make_ground(s)
     with ThreadPoolExecutor(1) as ex:
@@ -245,15 +250,19 @@ def test_dom_copied_beside_the_next_work_is_the_same_cog(exact_dom, tmp_path):
         assert b.tags(ns="IMAGE_STRUCTURE").get("LAYOUT") == "COG"
         assert b.overviews(1) == a.overviews(1) and b.compression == a.compression
         assert np.array_equal(a.read(), b.read()) and np.array_equal(a.read_masks(1), b.read_masks(1))
+        for k in range(len(a.overviews(1))):
+            with rasterio.open(ref_path, overview_level=k) as ao, rasterio.open(res.path, overview_level=k) as bo:
+                assert np.array_equal(ao.read(), bo.read())
     assert sorted(p.name for p in tmp_path.iterdir()) == ["later.tif"]
 
-    gate = threading.Event()
-    progress = Progress()
-    with ThreadPoolExecutor(1) as ex:
-        ex.submit(gate.wait, 60)                     # the copy queues behind this
-        res = survey_mosaic(s, poses, ground, tmp_path / "cancelled.tif", progress=progress, cog_executor=ex)
-        progress.token.cancel()
-        gate.set()
-        with pytest.raises(Cancelled):
-            res.pending.result()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["later.tif"]
+    for stop in ("cancel", "abort"):
+        gate = threading.Event()
+        progress = Progress()
+        with ThreadPoolExecutor(1) as ex:
+            ex.submit(gate.wait, 60)                     # the copy queues behind this
+            res = survey_mosaic(s, poses, ground, tmp_path / f"{stop}.tif", progress=progress, cog_executor=ex)
+            progress.token.cancel() if stop == "cancel" else res.pending.abort()
+            gate.set()
+            with pytest.raises(Cancelled):
+                res.pending.result()
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["later.tif"]

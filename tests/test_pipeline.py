@@ -153,3 +153,21 @@ def test_a_lossless_run_keeps_the_step_keys_of_run_folders_made_before_dom_stora
     assert _step_key(replace(cfg, dom_compression="jpeg"), "dom") != "2ca60b0c6f1d7168"
     assert _step_key(replace(cfg, dom_compression="jpeg"), "refine") == "8366fc4bcb064a3e"
 
+
+
+def test_cli_log_prints_the_end_of_a_step_reported_again_after_another(monkeypatch, capsys):
+    """The DOM step reports its first DOM done after the second one: in a log (no terminal) that
+    step's 100 % line is printed, not taken for a step just begun and too short to show."""
+    from waterway_gui import cli_output
+
+    clock = [0.0]
+    monkeypatch.setattr(cli_output.time, "monotonic", lambda: clock[0])
+    printer = cli_output.ProgressPrinter(tty=False, interval_s=10.0, quiet_start_s=1.0)
+    for t, step, f, msg in [(0, "DOM before", 0.1, "blocks"), (30, "DOM before", 0.95, "composed"),
+                            (31, "DOM after", 0.1, "blocks"), (70, "DOM after", 1.0, "mosaic written"),
+                            (70.2, "DOM before", 0.97, "waiting"), (70.5, "DOM before", 1.0, "mosaic written")]:
+        clock[0] = t
+        printer(step, f, msg)
+    lines = capsys.readouterr().err.splitlines()
+    assert any("DOM after: 100% mosaic written" in x for x in lines)
+    assert lines[-1].endswith("DOM before: 100% mosaic written")

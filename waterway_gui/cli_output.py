@@ -46,6 +46,7 @@ class ProgressPrinter:
         self.tty = tty
         self._step = None
         self._t0 = 0.0
+        self._starts: dict[str, float] = {}   # when each step was first reported
         self._last_line = 0.0
 
     def _eta_s(self, now: float, fraction: float) -> float | None:
@@ -57,9 +58,10 @@ class ProgressPrinter:
         if self.quiet:
             return
         now = time.monotonic()
-        started = step != self._step
-        if started:
-            self._step, self._t0 = step, now
+        if step != self._step:
+            # A step reported again later (the DOM step finishing its first DOM's copy after the
+            # second DOM) keeps its start: its last line is not taken for a step just begun.
+            self._step, self._t0 = step, self._starts.setdefault(step, now)
         eta = _eta(self._eta_s(now, fraction)) if fraction < 1.0 else ""
         tty = sys.stderr.isatty() if self.tty is None else self.tty
         if tty:

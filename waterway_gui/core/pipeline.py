@@ -199,23 +199,32 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     # 77.3 s instead of 80.1 and 91.0 s (alternating in one process).
     with ThreadPoolExecutor(1) as copies:
         pending = {}
-        for name, (s, poses, ground) in data.items():
+        try:
+            for name, (s, poses, ground) in data.items():
+                t0 = time.perf_counter()
+                left_out = set(refine_doc.get("figures", {}).get(f"{name}_excluded", []))
+                include = [k for k, x in enumerate(s.exposures) if x.name not in left_out]
+                res = survey_mosaic(s, poses, ground, run.dom(name),
+                                    MosaicOptions(gsd=gsd, compression=cfg.dom_compression), grid=grid,
+                                    include=include, progress=progress.for_step(f"DOM {name}"),
+                                    footprints=run.footprints(name), compute=cfg.compute,
+                                    cog_executor=copies if name != names[-1] else None)
+                timings[f"dom_{name}"] = time.perf_counter() - t0
+                vig[name] = res.vignetting
+                if res.pending is not None:
+                    pending[name] = res.pending
             t0 = time.perf_counter()
-            left_out = set(refine_doc.get("figures", {}).get(f"{name}_excluded", []))
-            include = [k for k, x in enumerate(s.exposures) if x.name not in left_out]
-            res = survey_mosaic(s, poses, ground, run.dom(name), MosaicOptions(gsd=gsd, compression=cfg.dom_compression),
-                                grid=grid, include=include, progress=progress.for_step(f"DOM {name}"),
-                                footprints=run.footprints(name), compute=cfg.compute,
-                                cog_executor=copies if name != names[-1] else None)
-            timings[f"dom_{name}"] = time.perf_counter() - t0
-            vig[name] = res.vignetting
-            if res.pending is not None:
-                pending[name] = res.pending
-        t0 = time.perf_counter()
-        for name, copy in pending.items():
-            copy.result()
-            progress.for_step(f"DOM {name}").update(1.0, "mosaic written")
-        timings["dom_copy_wait"] = time.perf_counter() - t0
+            for name, copy in pending.items():
+                step = progress.for_step(f"DOM {name}")
+                step.update(0.97, "waiting for its Cloud-Optimized GeoTIFF", force=True)
+                timings[f"dom_{name}_copy"] = copy.result()
+                step.update(1.0, "mosaic written")
+            timings["dom_copy_wait"] = time.perf_counter() - t0
+        except BaseException:
+            # The step failed: a copy still running stops now rather than finish for nothing.
+            for copy in pending.values():
+                copy.abort()
+            raise
     return _finish(out, cfg, "dom", {"gsd": gsd, "grid": asdict(grid), "crs_epsg": sb.crs.epsg,
                                      "timings_s": timings, "figures": {"vignetting": vig}})
 

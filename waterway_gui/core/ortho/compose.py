@@ -35,7 +35,7 @@ def flat_field(camera: Camera, coeffs: tuple[float, float]) -> np.ndarray:
 
 
 def devignette(img: np.ndarray, flat: np.ndarray, rows: int = 64) -> np.ndarray:
-    """``img`` (H x W x 3 uint8) times the flat field ``flat`` (H x W), rounded and saturated.
+    """``img`` (H x W x C uint8) times the flat field ``flat`` (H x W), rounded and saturated.
 
     OpenCV's multiply by row strips: the same values as ``convertScaleAbs(img * flat)`` in
     float32, 5x faster on a 20 MP frame (no full-size float copy), which a worker pays per decode.
@@ -43,7 +43,7 @@ def devignette(img: np.ndarray, flat: np.ndarray, rows: int = 64) -> np.ndarray:
     out = np.empty_like(img)
     for r in range(0, img.shape[0], rows):
         f = flat[r:r + rows]
-        out[r:r + rows] = cv2.multiply(img[r:r + rows], cv2.merge([f, f, f]), dtype=cv2.CV_8U)
+        out[r:r + rows] = cv2.multiply(img[r:r + rows], cv2.merge([f] * img.shape[2]), dtype=cv2.CV_8U)
     return out
 
 

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import contextlib
 import json
+import threading
 import time
+from collections.abc import Callable
 from concurrent.futures import Executor, Future
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -21,7 +23,7 @@ from shapely.ops import unary_union
 
 from ..atomic import write_text_atomic
 from ..compute import Compute, cache_env, run_tasks
-from ..errors import MosaicError, SurveyError
+from ..errors import Cancelled, MosaicError, SurveyError
 from ..georef.footprint import default_gsd, footprint
 from ..progress import Progress
 from ..survey.camera import Camera
@@ -63,9 +65,21 @@ class MosaicResult:
     timings: dict[str, float] = field(default_factory=dict)
     frames_used: list[int] = field(default_factory=list)
     vignetting: tuple[float, float] | None = None
-    # The COG copy still being written (build_mosaic's ``cog_executor``): ``path`` exists once
-    # it is done; its result is the copy's seconds, and it raises what the copy raised.
-    pending: Future | None = None
+    # The COG copy still being written (build_mosaic's ``cog_executor``); ``path`` holds the
+    # new COG once it is done.
+    pending: PendingCopy | None = None
+
+
+@dataclass
+class PendingCopy:
+    """A mosaic's COG copy running beside other work: ``result()`` waits for it (its seconds,
+    or what it raised); ``abort()`` makes it stop at its next check (the caller failed)."""
+
+    future: Future
+    abort: Callable[[], None]
+
+    def result(self) -> float:
+        return self.future.result()
 
 
 def estimate_vignetting(paths: list[Path], frames: list[int], camera: Camera,
@@ -234,13 +248,23 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
             # The COG copy builds the overviews: its time is reported where theirs was.
             timings["overviews"] = _copy_cog(tmp, out_path, cog_spec, progress.check, background=False)
         else:
-            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF beside the next work")
+            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF beside the next work", force=True)
+            aborted = threading.Event()
+
+            def check() -> None:
+                progress.check()
+                if aborted.is_set():
+                    raise Cancelled()
+
             cleanup = scratch.pop_all()
             try:
-                pending = cog_executor.submit(_copy_cog, tmp, out_path, cog_spec, progress.check, True, cleanup)
+                future = cog_executor.submit(_copy_cog, tmp, out_path, cog_spec, check, True, cleanup)
             except BaseException:
                 cleanup.close()
                 raise
+            # A copy cancelled before it ran never enters its cleanup: the scratch goes here.
+            future.add_done_callback(lambda f: f.cancelled() and cleanup.close())
+            pending = PendingCopy(future, aborted.set)
     timings["decodes_per_frame"] = decodes / len(frames)
     timings["total"] = time.perf_counter() - t_start
     fp_path = None
@@ -253,7 +277,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         progress.update(1.0, "mosaic written")
     else:
         res.pending = pending
-        progress.update(0.95, "mosaic composed; its Cloud-Optimized GeoTIFF is being written")
+        progress.update(0.95, "mosaic composed; its Cloud-Optimized GeoTIFF is being written", force=True)
     return res
 
 

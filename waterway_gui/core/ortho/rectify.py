@@ -72,9 +72,10 @@ def _lerp_rows(a: np.ndarray, n: int, step: int) -> np.ndarray:
 
 
 def _upsample(lattice: np.ndarray, h: int, w: int, step: int) -> np.ndarray:
-    """(h, w) float32 bilinear interpolation of a lattice of samples every ``step`` cells (within
-    0.001 px of the dense interpolation matrices it replaces, 5x faster on a 512 px tile and 20x
-    on a 20 MP frame's window)."""
+    """(h, w) float32 bilinear interpolation of a lattice of samples every ``step`` cells: image
+    coordinates within two float32 steps of the dense interpolation matrices it replaces (3e-4
+    px at 5500 px, 1.4e-3 px at 20000), 5x faster on a 512 px tile and 20x on a 20 MP frame's
+    window."""
     cols = np.ascontiguousarray(_lerp_rows(np.asarray(lattice).T, w, step).T)
     return _lerp_rows(cols, h, step)
 
