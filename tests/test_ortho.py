@@ -266,3 +266,45 @@ def test_dom_copied_beside_the_next_work_is_the_same_cog(exact_dom, tmp_path, mo
             with pytest.raises(Cancelled):
                 res.pending.result()
         assert sorted(p.name for p in tmp_path.iterdir()) == ["later.tif"]
+
+
+def test_blends_are_the_plain_float_formulas():
+    """The tile blends (OpenCV products, reused buffers) give exactly the values of the plain
+    numpy formulas: one frame times its gains, rounded and saturated, 0 outside it; several
+    frames feathered by their distance to nadir, divided by the weights where covered, with
+    cells outside every frame (inf - inf) left at 0."""
+    import cv2
+
+    from waterway_gui.core.ortho.compose import feathered, gained
+
+    rng = np.random.default_rng(11)
+    h, w = 301, 257
+    xx = np.mgrid[0:h, 0:w][1].astype(np.float32)
+    for _ in range(20):
+        pix = [rng.integers(0, 256, (h, w, 3), dtype=np.uint8) for _ in range(3)]
+        gains = [rng.uniform(0.6, 1.7, 3) for _ in range(3)]
+        valid = [xx < 120, (xx > 90) & (xx < 200), xx > 180]
+        valid[1][:40] = False                          # a strip inside frame 1 only
+        valid[0][:40] = valid[2][:40] = False          # ... and cells outside every frame
+        expected = cv2.convertScaleAbs(pix[0].astype(np.float32) * gains[0].astype(np.float32))
+        expected[~valid[0]] = 0
+        assert np.array_equal(gained(pix[0], valid[0], gains[0]), expected)
+
+        dists = []
+        for k, c in enumerate((60.0, 150.0, 230.0)):
+            d = np.abs(xx - c) * np.float32(0.05) + np.float32(rng.uniform(0, 0.1))
+            d[~valid[k]] = np.inf
+            dists.append(d)
+        dmin = np.minimum.reduce(dists)
+        acc, wsum = np.zeros((h, w, 3), np.float32), np.zeros((h, w), np.float32)
+        for p, v, g, d in zip(pix, valid, gains, dists):
+            with np.errstate(invalid="ignore"):
+                wgt = np.clip(1.0 - (d - dmin) / np.float32(0.3), 0.0, 1.0)
+            wgt[~v] = 0.0
+            acc += p * (wgt[..., None] * g.astype(np.float32))
+            wsum += wgt
+        cov = wsum > 0
+        np.divide(acc, wsum[..., None], out=acc, where=cov[..., None])
+        out, covered = feathered(list(zip(pix, valid, gains)), dists, 0.3)
+        assert np.array_equal(covered, cov) and not cov[:40].any() and cov[40:].all()
+        assert np.array_equal(out, cv2.convertScaleAbs(acc))
