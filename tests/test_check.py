@@ -57,3 +57,26 @@ def test_check_figure_names_a_frame_turned_after_refinement(refined, k, deg):
     assert c.p95_px > 20 * res.check.p95_px
     bad = [p for p in c.pairs if p.bad]
     assert bad and all(k in (p.i, p.j) for p in bad)
+
+
+def test_check_pass_reuses_the_tie_pass_features_and_finds_the_same(refined, monkeypatch):
+    """Given the tie pass's frame features, the check's fresh matching pass runs no SIFT for a
+    frame seen there and gives the check figure it gives computing them afresh (a frame's
+    features do not depend on the poses); even with a frame turned, which changes the pairs."""
+    from waterway_gui.core.georef import blocks, matching
+
+    res, g = refined
+    _, held = split_ties(res.ties)
+    poses = list(res.refinement.poses)
+    poses[5] = _turned(poses[5], 90.0)
+    fresh = check_refinement(res.survey, poses, g, res.gsd, res.ties, held)
+
+    features: dict = {}
+    blocks.survey_ties(res.survey, res.survey.poses(), g, features=features)
+    assert len(features) == len(res.survey.exposures)
+    calls = []
+    real = matching.detect_features
+    monkeypatch.setattr(matching, "detect_features", lambda *a, **k: calls.append(1) or real(*a, **k))
+    reused = check_refinement(res.survey, poses, g, res.gsd, res.ties, held, features=features)
+    assert calls == []
+    assert reused.summary() == fresh.summary() and reused.flagged == [res.survey.names[5]]

@@ -117,11 +117,13 @@ def image_loader(survey: Survey) -> ImageLoader:
 
 
 def survey_ties(survey: Survey, poses: list[Pose], ground, options: MatchOptions | None = None,
-                progress: Progress | None = None, skip: set[tuple[int, int]] | None = None) -> list[TiePair]:
-    """Tie points of all overlapping pairs predicted by ``poses`` (but those in ``skip``)."""
+                progress: Progress | None = None, skip: set[tuple[int, int]] | None = None,
+                features: dict | None = None) -> list[TiePair]:
+    """Tie points of all overlapping pairs predicted by ``poses`` (but those in ``skip``;
+    ``features``: see :func:`~.matching.match_survey`)."""
     strips = [x.strip for x in survey.exposures]
     return match_survey(image_loader(survey), poses, survey.camera, ground, strips, options, progress,
-                        skip=skip)
+                        skip=skip, features=features)
 
 
 def overlapping_pairs(survey: Survey, poses: list[Pose], ground,

@@ -353,20 +353,26 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
 def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: list[int],
                  options: MatchOptions | None = None, progress: Progress | None = None,
                  executor: Executor | None = None,
-                 skip: set[tuple[int, int]] | None = None) -> list[TiePair]:
+                 skip: set[tuple[int, int]] | None = None,
+                 features: dict[tuple[int, int, int], FrameFeatures] | None = None) -> list[TiePair]:
     """Tie points for every overlapping pair of a survey (features once per frame), leaving
-    out the pairs in ``skip``."""
+    out the pairs in ``skip``. ``features``: frame features kept between passes over the same
+    images (keyed by frame and the options they depend on), read and filled here; a frame's
+    features do not depend on the poses, so a second pass finds the same ones."""
     opts = options or MatchOptions()
     progress = progress or Progress()
     pairs = [p for p in candidate_pairs(poses, camera, ground, strips, opts) if (p[0], p[1]) not in (skip or ())]
     needed = sorted({k for p in pairs for k in p[:2]})
     own = executor is None
     pool = executor or ThreadPoolExecutor(max_workers=2)
-    feats: dict[int, FrameFeatures] = {}
+    known = features if features is not None else {}
+    key = lambda k: (k, opts.max_dim, opts.n_features)  # noqa: E731
+    todo = [k for k in needed if key(k) not in known]
     try:
-        for n, (k, f) in enumerate(zip(needed, pool.map(lambda k: frame_features(load_image, k, opts), needed))):
-            feats[k] = f
-            progress.update(0.6 * (n + 1) / max(len(needed), 1), f"features {n + 1}/{len(needed)}")
+        for n, (k, f) in enumerate(zip(todo, pool.map(lambda k: frame_features(load_image, k, opts), todo))):
+            known[key(k)] = f
+            progress.update(0.6 * (n + 1) / max(len(todo), 1), f"features {n + 1}/{len(todo)}")
+        feats = {k: known[key(k)] for k in needed}
 
         def job(p):
             i, j, kind, area = p

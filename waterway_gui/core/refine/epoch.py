@@ -62,23 +62,28 @@ def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "
                                             progress=step("check"))
     poses = s.poses()
     gsd = gsd or default_gsd(poses, s.camera, ground)
-    ties = survey_ties(s, poses, ground, progress=step("ties"))
+    # The check's fresh matching pass reuses the tie pass's frame features (the same images and
+    # options): half the SIFT of an epoch, the same ties.
+    features: dict = {}
+    ties = survey_ties(s, poses, ground, progress=step("ties"), features=features)
     fit, held = split_ties(ties)
     raw = survey_seams(s, poses, ground, fit, gsd)
     ref = refine_survey(s, fit, ground, gsd, method, progress=step("refine"), datum=datum)
     refined = survey_seams(s, ref.poses, ground, fit, gsd)
-    check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"))
+    check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features)
+    features.clear()
     return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
 
 
 def check_refinement(survey: Survey, poses, ground, gsd: float, ties: list[TiePair],
-                     held_out: list[TiePair], progress: Progress | None = None) -> CheckReport:
+                     held_out: list[TiePair], progress: Progress | None = None,
+                     features: dict | None = None) -> CheckReport:
     """Check figure of ``poses``: held-out points plus a fresh matching pass over the pairs that
     overlap under ``poses`` and gave no usable tie (water, a false repair, a pair the raw POS
-    did not predict)."""
+    did not predict); ``features``: the tie pass's frame features, reused."""
     opts = MatchOptions()
     have = {(t.i, t.j) for t in ties if t.count >= opts.min_matches}
-    fresh = survey_ties(survey, poses, ground, progress=progress, skip=have)
+    fresh = survey_ties(survey, poses, ground, progress=progress, skip=have, features=features)
     area = min(footprint(p, survey.camera, ground).area for p in poses)
     expected = overlapping_pairs(survey, poses, ground,
                                  MatchOptions(margin_m=0.0, min_overlap_m2=EXPECTED_OVERLAP * area))
