@@ -171,3 +171,9 @@ def test_cli_log_prints_the_end_of_a_step_reported_again_after_another(monkeypat
     lines = capsys.readouterr().err.splitlines()
     assert any("DOM after: 100% mosaic written" in x for x in lines)
     assert lines[-1].endswith("DOM before: 100% mosaic written")
+    # The same step begun anew (a campaign's next reach) starts its clock again: a short one
+    # prints nothing, as any step shorter than quiet_start_s.
+    for t, f in [(200, 0.1), (200.4, 1.0)]:
+        clock[0] = t
+        printer("DOM before", f, "again")
+    assert capsys.readouterr().err == ""

@@ -44,13 +44,15 @@ class ProgressPrinter:
         self.interval_s = interval_s
         self.quiet_start_s = quiet_start_s
         self.tty = tty
-        self._step = None
-        self._t0 = 0.0
-        self._starts: dict[str, float] = {}   # when each step was first reported
+        # Step -> (when it began, its last fraction). A step reported again later at a fraction
+        # no lower (the DOM step finishing its first DOM's copy after the second DOM) keeps its
+        # start; one that falls back (begun anew: a campaign's next reach) starts again.
+        self._steps: dict[str, tuple[float, float]] = {}
         self._last_line = 0.0
 
-    def _eta_s(self, now: float, fraction: float) -> float | None:
-        elapsed = now - self._t0
+    @staticmethod
+    def _eta_s(now: float, t0: float, fraction: float) -> float | None:
+        elapsed = now - t0
         return elapsed * (1 - fraction) / fraction if fraction > 0.02 and elapsed > 1.0 else None
 
     def __call__(self, step: str, fraction: float, message: str) -> None:
@@ -58,11 +60,11 @@ class ProgressPrinter:
         if self.quiet:
             return
         now = time.monotonic()
-        if step != self._step:
-            # A step reported again later (the DOM step finishing its first DOM's copy after the
-            # second DOM) keeps its start: its last line is not taken for a step just begun.
-            self._step, self._t0 = step, self._starts.setdefault(step, now)
-        eta = _eta(self._eta_s(now, fraction)) if fraction < 1.0 else ""
+        t0, last = self._steps.get(step, (now, -1.0))
+        if fraction < last:
+            t0 = now
+        self._steps[step] = (t0, fraction)
+        eta = _eta(self._eta_s(now, t0, fraction)) if fraction < 1.0 else ""
         tty = sys.stderr.isatty() if self.tty is None else self.tty
         if tty:
             bar = "#" * int(30 * fraction)
@@ -71,7 +73,7 @@ class ProgressPrinter:
                 sys.stderr.write("\n")
             _bar_open = fraction < 1.0
             sys.stderr.flush()
-        elif now - self._t0 >= self.quiet_start_s and (
+        elif now - t0 >= self.quiet_start_s and (
                 fraction >= 1.0 or now - self._last_line >= self.interval_s):
             # A step shorter than quiet_start_s prints nothing: a log shows the work that takes time.
             self._last_line = now
