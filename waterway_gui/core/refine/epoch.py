@@ -71,7 +71,6 @@ def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "
     ref = refine_survey(s, fit, ground, gsd, method, progress=step("refine"), datum=datum)
     refined = survey_seams(s, ref.poses, ground, fit, gsd)
     check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features)
-    features.clear()
     return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
 
 
