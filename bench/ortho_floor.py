@@ -34,7 +34,7 @@ from waterway_gui.core.compute import Compute, single_threaded  # noqa: E402
 from waterway_gui.core.georef.blocks import make_ground  # noqa: E402
 from waterway_gui.core.georef.footprint import default_gsd, footprint  # noqa: E402
 from waterway_gui.core.ortho import cog  # noqa: E402
-from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaic  # noqa: E402
+from waterway_gui.core.ortho.mosaic import MosaicOptions, survey_mosaics  # noqa: E402
 from waterway_gui.core.ortho.rectify import Grid, warp_frame  # noqa: E402
 from waterway_gui.core.sim.evaluate import survey_with_true_pos  # noqa: E402
 from waterway_gui.core.survey.reader import read_survey  # noqa: E402
@@ -112,26 +112,18 @@ def common_grid(surveys: dict) -> Grid:
 
 
 def build(surveys: dict, grid: Grid, out: Path, compute: Compute | None = None) -> dict[str, float]:
-    """The DOMs of both epochs into ``out``, as the pipeline's DOM step makes them (each DOM but
-    the last copied into its COG while the next is composed); the parts' seconds summed over
-    the epochs ("overviews": the copies on the critical path, "copy wait": waiting for the rest)."""
-    from concurrent.futures import ThreadPoolExecutor
-
+    """The DOMs of both epochs into ``out``, as the pipeline's DOM step makes them
+    (``survey_mosaics``: each DOM but the last copied into its COG while the next is composed);
+    the parts' seconds summed over the epochs ("overviews": the copies on the critical path,
+    "copy_wait": waiting for the others)."""
+    jobs = {name: dict(survey=s, poses=poses, ground=ground, out=out / f"dom_{name}.tif",
+                       options=MosaicOptions(gsd=grid.gsd), grid=grid, compute=compute)
+            for name, (s, poses, ground) in surveys.items()}
     parts: dict[str, float] = {}
-    names = list(surveys)
-    with ThreadPoolExecutor(1) as copies:
-        pending = []
-        for name, (s, poses, ground) in surveys.items():
-            res = survey_mosaic(s, poses, ground, out / f"dom_{name}.tif", MosaicOptions(gsd=grid.gsd), grid=grid,
-                                compute=compute, cog_executor=copies if name != names[-1] else None)
-            for k, v in res.timings.items():
+    for res in survey_mosaics(jobs).values():
+        for k, v in res.timings.items():
+            if k not in ("seconds", "copy"):
                 parts[k] = parts.get(k, 0.0) + v
-            if res.pending is not None:
-                pending.append(res.pending)
-        t0 = time.perf_counter()
-        for copy in pending:
-            copy.result()
-        parts["copy wait"] = time.perf_counter() - t0
     return parts
 
 

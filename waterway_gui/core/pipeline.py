@@ -9,7 +9,6 @@ import json
 import logging
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -23,7 +22,7 @@ from .errors import InputError, RefinementError
 from .georef.blocks import make_ground
 from .georef.footprint import default_gsd, footprint
 from .georef.intake import default_run_folder
-from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, survey_mosaic
+from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, survey_mosaics
 from .ortho.rectify import Grid
 from .progress import Progress
 from .project import Project, path_or_none
@@ -193,38 +192,23 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     grid = Grid.from_bounds(sb.crs.epsg, unary_union(fps).bounds, gsd)
     timings, vig = {}, {}
     refine_doc = _step_doc(out, "refine") or {}
-    names = list(data)
-    # Each DOM but the last is copied into its COG at a low priority while the next is composed
-    # (the copy's overview pass uses one core): the 20 MP whole-run pair's two DOMs in 69.9 and
-    # 77.3 s instead of 80.1 and 91.0 s (alternating in one process).
-    with ThreadPoolExecutor(1) as copies:
-        pending = {}
-        try:
-            for name, (s, poses, ground) in data.items():
-                t0 = time.perf_counter()
-                left_out = set(refine_doc.get("figures", {}).get(f"{name}_excluded", []))
-                include = [k for k, x in enumerate(s.exposures) if x.name not in left_out]
-                res = survey_mosaic(s, poses, ground, run.dom(name),
-                                    MosaicOptions(gsd=gsd, compression=cfg.dom_compression), grid=grid,
-                                    include=include, progress=progress.for_step(f"DOM {name}"),
-                                    footprints=run.footprints(name), compute=cfg.compute,
-                                    cog_executor=copies if name != names[-1] else None)
-                timings[f"dom_{name}"] = time.perf_counter() - t0
-                vig[name] = res.vignetting
-                if res.pending is not None:
-                    pending[name] = res.pending
-            t0 = time.perf_counter()
-            for name, copy in pending.items():
-                step = progress.for_step(f"DOM {name}")
-                step.update(0.97, "waiting for its Cloud-Optimized GeoTIFF", force=True)
-                timings[f"dom_{name}_copy"] = copy.result()
-                step.update(1.0, "mosaic written")
-            timings["dom_copy_wait"] = time.perf_counter() - t0
-        except BaseException:
-            # The step failed: a copy still running stops now rather than finish for nothing.
-            for copy in pending.values():
-                copy.abort()
-            raise
+    jobs = {}
+    for name, (s, poses, ground) in data.items():
+        left_out = set(refine_doc.get("figures", {}).get(f"{name}_excluded", []))
+        jobs[name] = dict(survey=s, poses=poses, ground=ground, out=run.dom(name),
+                          options=MosaicOptions(gsd=gsd, compression=cfg.dom_compression), grid=grid,
+                          include=[k for k, x in enumerate(s.exposures) if x.name not in left_out],
+                          progress=progress.for_step(f"DOM {name}"), footprints=run.footprints(name),
+                          compute=cfg.compute)
+    # Each DOM but the last is copied into its COG beside the next one's composition: the 20 MP
+    # whole-run pair's two DOMs in 69.9 and 77.3 s instead of 80.1 and 91.0 s (alternating).
+    results = survey_mosaics(jobs)
+    for name, res in results.items():
+        timings[f"dom_{name}"] = res.timings["seconds"]
+        vig[name] = res.vignetting
+        if "copy" in res.timings:
+            timings[f"dom_{name}_copy"] = res.timings["copy"]
+    timings["dom_copy_wait"] = sum(res.timings.get("copy_wait", 0.0) for res in results.values())
     return _finish(out, cfg, "dom", {"gsd": gsd, "grid": asdict(grid), "crs_epsg": sb.crs.epsg,
                                      "timings_s": timings, "figures": {"vignetting": vig}})
 

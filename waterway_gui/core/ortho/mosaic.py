@@ -10,7 +10,7 @@ import json
 import threading
 import time
 from collections.abc import Callable
-from concurrent.futures import Executor, Future
+from concurrent.futures import Executor, Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -338,6 +338,38 @@ def footprints_in_crs(path: Path, epsg: int) -> dict[str, np.ndarray]:
         if tr is not None and len(ring):
             ring = np.column_stack(tr.transform(ring[:, 0], ring[:, 1]))
         out[f["properties"]["image"]] = ring
+    return out
+
+
+def survey_mosaics(jobs: dict[str, dict]) -> dict[str, MosaicResult]:
+    """``survey_mosaic(**job)`` for each job in turn, each DOM but the last copied into its COG
+    at a low priority while the next is composed (the copy's overview pass uses one core), then
+    waited for; a failure aborts the copies still running. Each result's timings get
+    ``seconds`` (its composition, and its copy where that was not deferred) and, for a deferred
+    copy, ``copy`` (its seconds) and ``copy_wait`` (how long it was waited for)."""
+    names = list(jobs)
+    out: dict[str, MosaicResult] = {}
+    deferred: dict[str, MosaicResult] = {}
+    with ThreadPoolExecutor(1) as copies:
+        try:
+            for name, job in jobs.items():
+                t0 = time.perf_counter()
+                res = survey_mosaic(**job, cog_executor=copies if name != names[-1] else None)
+                res.timings["seconds"] = time.perf_counter() - t0
+                out[name] = res
+                if res.pending is not None:
+                    deferred[name] = res
+            for name, res in deferred.items():
+                progress = jobs[name].get("progress") or Progress()
+                progress.update(0.97, "waiting for its Cloud-Optimized GeoTIFF", force=True)
+                t0 = time.perf_counter()
+                res.timings["copy"] = res.pending.result()
+                res.timings["copy_wait"] = time.perf_counter() - t0
+                progress.update(1.0, "mosaic written")
+        except BaseException:
+            for res in deferred.values():
+                res.pending.abort()
+            raise
     return out
 
 
