@@ -7,7 +7,6 @@ Usage: python bench/detect_big.py [SIZE]
 from __future__ import annotations
 
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from rasterio.windows import Window
 sys.path.insert(0, str(Path(__file__).parent))
 
 from rss import PeakRss  # noqa: E402
+from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.actions import detect  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
@@ -62,7 +62,7 @@ def numpy_pass(b_path: Path, a_path: Path) -> float:
 
 
 def main(size: int = 20000) -> None:
-    tmp = Path(tempfile.mkdtemp(dir="/tmp"))
+    tmp = scratch_dir()
     t0 = time.perf_counter()
     b, a = make_pair(tmp, size)
     print(f"synthetic {size}x{size} pair written in {time.perf_counter() - t0:.0f} s")

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -25,6 +24,7 @@ import rasterio
 sys.path.insert(0, str(Path(__file__).parent))
 
 from rss import PeakRss  # noqa: E402
+from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.actions import detect, rethreshold  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
@@ -64,7 +64,7 @@ def main() -> None:
         from ortho_floor import build_doms
 
         before, after = build_doms(Path(a.cache))
-    out = Path(tempfile.mkdtemp(dir=before.parent))
+    out = scratch_dir(before.parent)
     with rasterio.open(before) as ds:
         print(f"DOM pair {ds.width}x{ds.height} ({ds.width * ds.height / 1e6:.0f} Mpx)")
     parts: dict[str, float] = {}

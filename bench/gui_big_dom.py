@@ -13,7 +13,6 @@ from __future__ import annotations
 import json
 import resource
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -21,14 +20,16 @@ import rasterio
 from rasterio.enums import Resampling
 
 sys.path.insert(0, str(Path(__file__).parent))
+
 from detect_big import make_pair  # noqa: E402
+from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.ortho.overviews import build as build_overviews  # noqa: E402
 from waterway_gui.gui.rundata import MAX_DISPLAY, load_run, read_view  # noqa: E402
 
 
 def main(size: int = 20000) -> None:
-    run = Path(tempfile.mkdtemp()) / "run"
+    run = scratch_dir() / "run"
     run.mkdir()
     t0 = time.perf_counter()
     b, a = make_pair(run, size)

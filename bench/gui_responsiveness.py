@@ -11,11 +11,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from scratch import scratch_dir  # noqa: E402
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
@@ -57,7 +59,7 @@ def main() -> int:
 
     sys.setswitchinterval(0.002)  # as waterway-gui does
     _app = QApplication.instance() or QApplication(sys.argv[:1])  # kept alive for the run
-    tmp = Path(tempfile.mkdtemp())
+    tmp = scratch_dir()
     simulate(tmp / "sim", SimConfig(n_strips=3, frames_per_strip=args.frames_per_strip, scale=0.1, seed=3))
     win = MainWindow(QSettings(str(tmp / "s.ini"), QSettings.IniFormat))
     win.resize(1366, 768)

@@ -13,9 +13,11 @@ import json
 import resource
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from scratch import scratch_dir  # noqa: E402
 
 
 def child(survey: str, n: int, gsd: float, out: str) -> None:
@@ -44,7 +46,7 @@ def main() -> None:
     if len(sys.argv) > 2 and sys.argv[1] == "--child":
         child(sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), sys.argv[5])
         return
-    tmp = Path(tempfile.mkdtemp())
+    tmp = scratch_dir()
     survey = sys.argv[1] if len(sys.argv) > 1 else None
     if survey is None:
         from waterway_gui.core.sim.simulate import SimConfig, simulate

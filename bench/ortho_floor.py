@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -29,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from bigframes import big_survey  # noqa: E402
 from rss import PeakRss  # noqa: E402
+from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.compute import Compute, single_threaded  # noqa: E402
 from waterway_gui.core.georef.blocks import make_ground  # noqa: E402
@@ -153,7 +153,7 @@ def main() -> None:
     grid = common_grid(surveys)
     s0 = surveys["before"][0]
     n = sum(len(s.exposures) for s, _, _ in surveys.values())
-    out = Path(tempfile.mkdtemp(dir=root))
+    out = scratch_dir(root)
     print(f"{n} frames of {s0.camera.width}x{s0.camera.height} ({s0.camera.width * s0.camera.height / 1e6:.1f} MP) "
           f"-> two DOMs of {grid.width}x{grid.height} at {grid.gsd * 100:.2f} cm")
     compute = Compute(a.scheduler, a.workers)

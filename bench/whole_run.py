@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from bigframes import big_survey  # noqa: E402
 from detect_floor import floor as detect_floor  # noqa: E402
 from ortho_floor import floor as ortho_floor  # noqa: E402
 from rss import PeakRss  # noqa: E402
+from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.georef.blocks import make_ground  # noqa: E402
 from waterway_gui.core.ortho.rectify import Grid  # noqa: E402
@@ -55,7 +55,7 @@ def main() -> None:
     s = read_survey(folder / "before")
     print(f"2 x {n['before']} frames of {s.camera.width}x{s.camera.height} ({s.camera.width * s.camera.height / 1e6:.1f} MP)"
           f" (survey made/reused in {made:.0f} s)")
-    out = Path(tempfile.mkdtemp(dir=root)) / "run"
+    out = scratch_dir(root) / "run"
     cfg = RunConfig(before=str(folder / "before"), after=str(folder / "after"), out=str(out),
                     scheduler=a.scheduler, workers=a.workers, resume=False, dom_compression=a.dom_compression,
                     gsd=a.gsd)
