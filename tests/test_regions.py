@@ -96,3 +96,39 @@ def test_row_block_regions_match_a_whole_image_labelling(tmp_path, monkeypatch, 
     doc = json.loads((run / "changes.geojson").read_text())
     assert len(doc["features"]) == 4
     assert res.changed_area_m2 == pytest.approx(final.sum() * GSD ** 2)
+
+
+def test_component_polygons_equal_tracing_the_whole_block():
+    """Tracing each kept component on its bounding box gives, bit for bit, the polygons of
+    tracing the whole block (GDAL's polygonize over the region ids), on a block with a ring
+    around another region, a ring around a piece of its own region, diagonal contacts, a
+    dropped component and a tilted transform."""
+    from rasterio.features import shapes
+    from shapely import unary_union
+    from shapely.geometry import shape
+
+    m = np.zeros((90, 300), np.uint8)
+    m[10:60, 10:60] = 1
+    m[20:50, 20:50] = 0
+    m[30:40, 30:40] = 1                     # inside the ring: another region ...
+    m[10:60, 100:150] = 1
+    m[20:50, 110:140] = 0
+    m[30:40, 120:130] = 1                   # ... and a piece of the ring's own region
+    m[70, 200] = m[71, 201] = m[72, 202] = 1  # touching at corners only: one component
+    m[5:15, 250:290] = 1                    # dropped (not kept)
+    m[80:90, 0:300] = 1                     # across the block
+    n, lab = cv2.connectedComponents(m, connectivity=8, ltype=cv2.CV_32S)
+    gid = np.zeros(n, np.int32)
+    for label in range(1, n):
+        ys, xs = np.nonzero(lab == label)
+        gid[label] = 0 if xs.min() == 250 else (7 if 100 <= xs.min() < 150 else 10 + label)
+    transform = rasterio.Affine(0.0537, 0.0011, 612345.678, 0.0009, -0.0541, 3298765.4321)
+    ids = gid[lab]
+    want: dict = {}
+    for g, v in shapes(ids, mask=ids > 0, transform=transform, connectivity=8):
+        want.setdefault(int(v), []).append(shape(g))
+    got = rg.component_polygons(lab, gid, transform)
+    assert sorted(got) == sorted(want) and len(want) == 5
+    assert 7 in got and len(got[7]) == 2
+    for v in want:
+        assert unary_union(got[v]).normalize().wkb == unary_union(want[v]).normalize().wkb, v

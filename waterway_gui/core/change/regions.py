@@ -20,8 +20,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rasterio
+import shapely
 from rasterio.features import shapes
 from rasterio.windows import Window
+from scipy.ndimage import find_objects
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from shapely import from_wkb, to_wkb
@@ -195,12 +197,34 @@ def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray]) -> 
         rgba[b][final] = ctx.palette[cls, b]
     rgba[3][final] = 255
     wt = rasterio.windows.transform(Window(0, r0, ctx.width, r1 - r0), rasterio.Affine(*ctx.transform))
-    parts: dict[int, list] = {}
-    for g, v in shapes(ids.astype(np.int32), mask=final, transform=wt, connectivity=8):
-        parts.setdefault(int(v), []).append(shape(g))
+    parts = component_polygons(lab, gid, wt)
     # One geometry per region and block, as WKB (compact to send; the caller joins the blocks).
     polys = [(to_wkb(p[0] if len(p) == 1 else unary_union(p)), v) for v, p in parts.items()]
     return BlockOutput((r0, r1), mask, rgba, polys, int(final.sum()))
+
+
+def component_polygons(lab: np.ndarray, gid: np.ndarray, transform: rasterio.Affine) -> dict[int, list]:
+    """The polygons of a block's kept components (``lab``: 8-connected labels, ``gid``: region
+    id per label, 0 where not kept) by region id, on the ground through the block's
+    ``transform``. Each component is traced on its bounding box only: GDAL's polygonize scans
+    every pixel it is given, and a 4 Mpx row block with a few regions took twice as long traced
+    whole. The traced pixel corners are put on the ground as GDAL would put them
+    (x = c + col * a + row * b), so the polygons are the same as tracing the block at once."""
+    t = transform
+    parts: dict[int, list] = {}
+    for label, box in enumerate(find_objects(lab), start=1):
+        if box is None or gid[label] == 0:
+            continue
+        rows, cols = box
+        inside = lab[box] == label
+
+        def to_ground(xy: np.ndarray, c0: int = cols.start, r0: int = rows.start) -> np.ndarray:
+            col, row = xy[:, 0] + c0, xy[:, 1] + r0
+            return np.column_stack([t.c + col * t.a + row * t.b, t.f + col * t.d + row * t.e])
+
+        for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8):
+            parts.setdefault(int(gid[label]), []).append(shapely.transform(shape(g), to_ground))
+    return parts
 
 
 def threshold_histogram(ctx: RegionContext, compute: Compute | None, progress: Progress) -> tuple[np.ndarray, int]:
