@@ -168,9 +168,12 @@ def test_reviewer_name_is_a_setting_with_the_login_name_as_default(window):
     assert window.review.reviewer() == "L. Wei"
 
 
-def test_single_flight_command_and_a_pair_folder_is_refused(tmp_path, sim_small, capsys):
+def test_single_flight_command_and_a_pair_folder_is_refused(tmp_path, sim_small, capsys, monkeypatch):
     from waterway_gui.cli import main
+    from waterway_gui.cli_output import PRINTER
 
+    # The log leaves out steps shorter than a second; this small survey's DOM step can be one.
+    monkeypatch.setattr(PRINTER, "quiet_start_s", 0.0)
     out = tmp_path / "run"
     assert main(["run", str(sim_small / "before"), "--out", str(out), "--title", "Baseline"]) == 0
     assert (out / "before_dom.tif").exists() and (out / "report.pdf").exists()
