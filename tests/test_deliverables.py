@@ -244,7 +244,12 @@ def test_change_rasters_carry_colours_classes_and_units(run_dir, tmp_path):
         assert (d >= 0).any() and np.array_equal(d, np.rint(d / D_QUANTUM) * D_QUANTUM)
         assert ds.tags()["BEFORE_ACQUISITION_TIME"] < ds.tags()["AFTER_ACQUISITION_TIME"]
     with rasterio.open(run.change_color) as ds:
-        assert ds.colorinterp[3] == rasterio.enums.ColorInterp.alpha
+        # One band of class numbers with its colour table: the legend's colours, 0 transparent.
+        assert ds.count == 1 and ds.colorinterp[0] == rasterio.enums.ColorInterp.palette
+        table = ds.colormap(1)
+        colours = json.loads(run.change_legend.read_text())["colours"]
+        assert ds.nodata == 0 and [list(table[k][:3]) for k in range(1, len(colours) + 1)] == colours
+        assert set(np.unique(ds.read(1))) <= set(range(len(colours) + 1))
     for p in (run.change_magnitude, run.change_mask, run.change_color):
         _assert_cog(p)
 
@@ -545,6 +550,22 @@ def test_qgis_opens_the_project_and_renders_what_rasterio_reads(run_dir, tmp_pat
     diff = np.abs(shot[inner] - np.moveaxis(dom, 0, 2)[inner]).mean()
     print(f"QGIS vs rasterio, before DOM: mean abs difference {diff:.1f} DN over {inner.sum()} px")
     assert diff < 12
+    # The change classes as QGIS draws them: each class in its colour from the raster's table,
+    # no change left clear (white background), on pixels whose neighbours have the same class.
+    with rasterio.open(run_dir / "change_color.tif") as ds:
+        classes = ds.read(1, out_shape=(h, w), resampling=rasterio.enums.Resampling.nearest)
+        table = ds.colormap(1)
+    same = np.ones_like(classes, bool)
+    for axis in (0, 1):
+        for step in (2, -2):
+            same &= np.roll(classes, step, axis) == classes
+    shot = np.asarray(Image.open(tmp_path / f"{layers['Change classes']['id']}.png").convert("RGB"), dtype=int)
+    lut = np.array([table[v][:3] for v in range(256)], int)
+    lut[0] = 255
+    assert (same & (classes > 0)).sum() > 50
+    assert np.abs(shot[same] - lut[classes[same]]).max() <= 3
+    legend = json.loads((run_dir / "change_legend.json").read_text())
+    assert f'label="{legend["bounds"][0]:.1f} - {legend["bounds"][1]:.1f} {legend["unit"]}"' in proj.read_text()
     allp = np.asarray(Image.open(tmp_path / "all.png").convert("RGB"), dtype=int)
     red = (allp[..., 0] > 150) & (allp[..., 1] < 90) & (allp[..., 2] < 90)
     with open(run_dir / "changes.csv", newline="") as fh:

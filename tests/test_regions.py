@@ -91,8 +91,14 @@ def test_row_block_regions_match_a_whole_image_labelling(tmp_path, monkeypatch, 
     assert sorted(r.area_m2 for r in res.regions) == pytest.approx(areas, rel=0.01)
     assert res.common_area_m2 == pytest.approx((d >= 0).sum() * GSD ** 2)
     with rasterio.open(run / "change_color.tif") as ds:
-        alpha = ds.read(4)
-    assert ((alpha == 255) == final).all()
+        classes, table, nodata = ds.read(1), ds.colormap(1), ds.nodata
+    # Class numbers 1..n exactly on the final mask, each the class of its D between the bounds.
+    assert ((classes > 0) == final).all()
+    bounds = json.loads((run / "change_legend.json").read_text())["bounds"]
+    want = np.clip(np.digitize(d[final], bounds), 1, len(bounds) - 1)
+    assert np.array_equal(classes[final], want)
+    # No change is the nodata value (a TIFF colour table has no alpha): clear in every viewer.
+    assert nodata == 0 and all(table[k][3] == 255 for k in range(1, len(bounds)))
     doc = json.loads((run / "changes.geojson").read_text())
     assert len(doc["features"]) == 4
     assert res.changed_area_m2 == pytest.approx(final.sum() * GSD ** 2)

@@ -57,6 +57,8 @@ def check_options(opts: ChangeOptions, bands: int | None = None, where: str | Pa
         raise ChangeDetectionError(f"unknown change method {opts.method!r} (choose from {', '.join(METHODS)})")
     if not 0.5 < opts.probability < 1.0:
         raise ChangeDetectionError(f"change probability must lie in (0.5, 1), not {opts.probability}")
+    if not 1 <= opts.classes <= 250:
+        raise ChangeDetectionError(f"the change map has 1 to 250 colour classes, not {opts.classes}")
     if not 0.0 < opts.hysteresis <= 1.0:
         raise ChangeDetectionError(f"hysteresis fraction must lie in (0, 1], not {opts.hysteresis}")
     if bands is not None and len(opts.weights) != bands:

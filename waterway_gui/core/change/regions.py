@@ -78,7 +78,6 @@ class RegionContext:
     merge_r: int = 0
     histogram: bool = True      # pass 1: D's histogram (False: count the analysed pixels only)
     bounds: list[float] = field(default_factory=list)   # colour class bounds (pass 3)
-    palette: np.ndarray | None = None
 
 
 class _Opened:
@@ -175,7 +174,7 @@ class BlockOutput:
 
     rows: tuple[int, int]
     mask: np.ndarray                     # 0 unchanged, 1 changed, 255 not analysed
-    rgba: np.ndarray | None              # colour classes (None: nothing changed in the block)
+    classes: np.ndarray | None           # colour class 1..n, 0 unchanged (None: nothing changed)
     polygons: list[tuple[bytes, int]]    # (WKB of the region's part in this block, region id)
     changed: int
 
@@ -191,16 +190,13 @@ def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray]) -> 
     if not final.any():
         return BlockOutput((r0, r1), mask, None, [], 0)
     bounds = ctx.bounds
-    cls = np.clip(np.searchsorted(bounds, d[final], side="right") - 1, 0, len(bounds) - 2)
-    rgba = np.zeros((4,) + final.shape, np.uint8)
-    for b in range(3):
-        rgba[b][final] = ctx.palette[cls, b]
-    rgba[3][final] = 255
+    classes = np.zeros(final.shape, np.uint8)
+    classes[final] = np.clip(np.searchsorted(bounds, d[final], side="right"), 1, len(bounds) - 1)
     wt = rasterio.windows.transform(Window(0, r0, ctx.width, r1 - r0), rasterio.Affine(*ctx.transform))
     parts = component_polygons(lab, gid, wt)
     # One geometry per region and block, as WKB (compact to send; the caller joins the blocks).
     polys = [(to_wkb(p[0] if len(p) == 1 else unary_union(p)), v) for v, p in parts.items()]
-    return BlockOutput((r0, r1), mask, rgba, polys, int(final.sum()))
+    return BlockOutput((r0, r1), mask, classes, polys, int(final.sum()))
 
 
 def component_polygons(lab: np.ndarray, gid: np.ndarray, transform: rasterio.Affine) -> dict[int, list]:
@@ -287,13 +283,27 @@ def extract(ctx: RegionContext, compute: Compute | None, progress: Progress, min
             "final_hist": final_hist}
 
 
+def class_colormap(colours: np.ndarray) -> dict[int, tuple[int, int, int, int]]:
+    """The colour table of ``change_color.tif``: class k (1..n) in ``colours[k - 1]``, opaque;
+    0 (no change) and every unused value transparent (alpha kept by GDAL's own formats; a TIFF
+    has no alpha in its table and the raster's nodata, 0, is what makes no change clear)."""
+    table = {v: (0, 0, 0, 0) for v in range(256)}
+    for k, rgb in enumerate(colours, start=1):
+        table[k] = (int(rgb[0]), int(rgb[1]), int(rgb[2]), 255)
+    return table
+
+
 def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
                   bounds_fn: Callable[[np.ndarray], list[float]], palette_fn, compute: Compute | None,
                   progress: Progress) -> tuple[list[float], dict, float]:
-    """Pass 3: final mask, colour raster and polygons of the kept regions; returns the class
-    bounds, the geometry (shapely) per region id and the changed pixel count."""
+    """Pass 3: final mask, colour classes and polygons of the kept regions; returns the class
+    bounds, the geometry (shapely) per region id and the changed pixel count. The classes are
+    one band of class numbers with a colour table (``palette_fn(n)``'s colours) and 0 (no
+    change) as nodata, so that every viewer leaves it transparent (a TIFF colour table holds no
+    alpha): a quarter of the RGBA raster it replaces to write and compress."""
     bounds = bounds_fn(stats["final_hist"])
-    ctx = replace(ctx, bounds=bounds, palette=palette_fn(len(bounds) - 1))
+    ctx = replace(ctx, bounds=bounds)
+    colours = palette_fn(len(bounds) - 1)
     prof = {k: v for k, v in profile.items() if k not in ("count", "dtype", "nodata")}
     parts = stats["parts"]
     geoms: dict[int, list] = {}
@@ -301,9 +311,8 @@ def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
     run = RunFolder(outdir)
     with atomic_path(run.change_mask) as tmp_mask, atomic_path(run.change_color) as tmp_colour:
         with rasterio.open(tmp_mask, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst, \
-                rasterio.open(tmp_colour, "w", count=4, dtype="uint8", photometric="RGB", **prof) as cdst:
-            cdst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
-                                rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
+                rasterio.open(tmp_colour, "w", count=1, dtype="uint8", nodata=0, **prof) as cdst:
+            cdst.write_colormap(1, class_colormap(colours))
             items = list(zip(parts, stats["gid"]))
             for k, out in enumerate(run_tasks(compute, final_task, ctx, items, progress,
                                               work_px=ctx.width * ctx.height)):
@@ -313,8 +322,8 @@ def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
                 mdst.write(out.mask, 1, window=win)
                 # Blocks without a change are left to the driver, which fills them with zeros
                 # (transparent) when the file is closed.
-                if out.rgba is not None:
-                    cdst.write(out.rgba, window=win)
+                if out.classes is not None:
+                    cdst.write(out.classes, 1, window=win)
                 changed += out.changed
                 for g, v in out.polygons:
                     geoms.setdefault(v, []).append(from_wkb(g))

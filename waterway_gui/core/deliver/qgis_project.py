@@ -4,11 +4,12 @@ did, DOMs, change classes and the reviewed regions on top, in the run's CRS.
 
 Paths in the project are relative (``./before_dom.tif``), so the run folder, or the export
 folder that holds the same files, can be moved or shared as a whole. Written with the standard
-library's ElementTree (writing XML needs no hardening; nothing here parses a user's file).
+library's ElementTree (writing XML needs no hardening; nothing here parses a user's XML).
 """
 
 from __future__ import annotations
 
+import json
 import uuid
 import warnings
 import xml.etree.ElementTree as ET
@@ -32,7 +33,7 @@ class Layer:
 
     path: Path
     name: str
-    kind: str                 # "rgb", "rgba", "paletted", "gray", "polygons"
+    kind: str                 # "rgb", "rgba", "paletted", "classes", "gray", "polygons"
     visible: bool = True
 
 
@@ -47,13 +48,46 @@ def run_layers(run: RunFolder, root: Path | None = None) -> list[Layer]:
         Layer(after, "After DOM (co-registered)" if after == here.after_dom_coreg else "After DOM", "rgb"),
         Layer(here.change_magnitude, "Change magnitude D", "gray", visible=False),
         Layer(here.change_mask, "Change mask", "paletted", visible=False),
-        Layer(here.change_color, "Change classes", "rgba"),
+        Layer(here.change_color, "Change classes", _classes_kind(here.change_color)),
         Layer(here.footprints("before"), "Before frame footprints", "polygons", visible=False),
         Layer(here.footprints("after"), "After frame footprints", "polygons", visible=False),
         Layer(here.changes_reviewed_geojson if here.changes_reviewed_geojson.exists() else here.changes_geojson,
               "Changed regions", "polygons"),
     ]
     return [c for c in candidates if c.path.exists()]
+
+
+def _classes_kind(path: Path) -> str:
+    """How the change classes raster is drawn: its class numbers through their colours
+    ("classes"), or an RGBA raster of an earlier version ("rgba")."""
+    if not path.exists():
+        return "classes"
+    with rasterio.open(path) as ds:
+        return "rgba" if ds.count == 4 else "classes"
+
+
+def _class_entries(path: Path) -> list[tuple[int, str, str]]:
+    """(value, label, colour) of each change class: the colour from the raster's colour table,
+    the label from the class bounds in ``change_legend.json`` beside it ("12.5 - 20.0 DN")."""
+    with rasterio.open(path) as ds:
+        table = ds.colormap(1)
+    legend = RunFolder(path.parent).change_legend
+    bounds, unit = [], ""
+    if legend.exists():
+        try:
+            doc = json.loads(legend.read_text(encoding="utf-8"))
+            bounds, unit = [float(b) for b in doc.get("bounds", [])], str(doc.get("unit", ""))
+        except (ValueError, TypeError, OSError):
+            bounds = []
+    # The classes: as many as the bounds make, else the coloured entries (a TIFF table has 256).
+    values = (range(1, len(bounds)) if len(bounds) > 1 else
+              sorted(v for v, rgba in table.items() if v > 0 and any(rgba[:3])))
+    out = []
+    for value in values:
+        label = (f"{bounds[value - 1]:.1f} - {bounds[value]:.1f} {unit}".strip()
+                 if value < len(bounds) else f"class {value}")
+        out.append((value, label, "#{:02x}{:02x}{:02x}".format(*table[value][:3])))
+    return out
 
 
 def _spatialrefsys(parent: ET.Element, epsg: int) -> None:
@@ -108,6 +142,13 @@ def _raster_pipe(parent: ET.Element, layer: Layer) -> None:
         pal = ET.SubElement(r, "colorPalette")
         ET.SubElement(pal, "paletteEntry", value="0", label="no change", alpha="0", color="#ffffff")
         ET.SubElement(pal, "paletteEntry", value="1", label="change", alpha="255", color="#d7191c")
+    elif layer.kind == "classes":
+        r = ET.SubElement(pipe, "rasterrenderer", type="paletted", opacity="1", band="1", alphaBand="-1")
+        ET.SubElement(r, "rasterTransparency")
+        pal = ET.SubElement(r, "colorPalette")
+        ET.SubElement(pal, "paletteEntry", value="0", label="no change", alpha="0", color="#ffffff")
+        for value, label, colour in _class_entries(layer.path):
+            ET.SubElement(pal, "paletteEntry", value=str(value), label=label, alpha="255", color=colour)
     else:
         with rasterio.open(layer.path) as ds:
             stats = ds.tags(1)

@@ -70,11 +70,26 @@ def render_map(run_dir: Path, layer: str, bounds=None, max_px: int = 1400, alpha
     rgb = np.moveaxis(data[:3], 0, 2).astype(np.float32)
     rgb[~mask] = 255.0
     if layer == "change":
-        col, cmask, _ = _read(names.change_color, b, max_px, Resampling.nearest)
-        col = np.asarray(Image.fromarray(np.moveaxis(col, 0, 2)).resize((rgb.shape[1], rgb.shape[0]), Image.NEAREST))
+        col = class_colours(names.change_color, _read(names.change_color, b, max_px, Resampling.nearest)[0])
+        col = np.asarray(Image.fromarray(col).resize((rgb.shape[1], rgb.shape[0]), Image.NEAREST))
         a = (col[..., 3:4] / 255.0) * alpha
         rgb = rgb * (1 - a) + col[..., :3] * a
     return MapImage(np.clip(rgb, 0, 255).astype(np.uint8), b)
+
+
+def class_colours(path: Path, data: np.ndarray) -> np.ndarray:
+    """The (h, w, 4) RGBA colours of the change classes read from ``path``: its class numbers
+    through its colour table, no change (its nodata) clear; an RGBA raster of an earlier
+    version as it is."""
+    if data.shape[0] == 4:
+        return np.moveaxis(data, 0, 2)
+    with rasterio.open(path) as ds:
+        table, nodata = ds.colormap(1), ds.nodata
+    lut = np.zeros((256, 4), np.uint8)
+    for value, rgba in table.items():
+        lut[value] = rgba
+    lut[0 if nodata is None else int(nodata), 3] = 0   # no change: clear (TIFF tables hold no alpha)
+    return lut[data[0]]
 
 
 def _nice(x: float) -> float:

@@ -319,7 +319,15 @@ def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
             descriptions=("change mask (0 unchanged, 1 changed, 255 no data)",),
             colormap={v: rgba for v, (_, rgba) in MASK_CLASSES.items()} | {MASK_NODATA: (0, 0, 0, 0)})
     if run.change_color.exists():
-        specs[run.change_color] = CogSpec("nearest", tags=tags, descriptions=("red", "green", "blue", "alpha"))
+        table = None
+        with rasterio.open(run.change_color) as ds:
+            try:
+                table = ds.colormap(1) if ds.count == 1 else None
+            except ValueError:   # no colour table (a file not written by this program)
+                pass
+        specs[run.change_color] = CogSpec(
+            "nearest", predictor=False, tags=tags, colormap=table,
+            descriptions=("change class (0 none, 1 .. n by D as change_legend.json bounds them)",))
     return specs
 
 
