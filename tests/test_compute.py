@@ -118,7 +118,8 @@ def test_a_worker_death_the_pool_misses_still_fails_the_tasks(monkeypatch):
                     os.kill(pid, signal.SIGKILL)
                     when["kill"] = time.perf_counter()
                     guard.start()
-        assert time.perf_counter() - when["kill"] < DEATH_GRACE_S + 1.5
+        # About 1 s normally; the 10 s guard turns a missed death into Cancelled, not this.
+        assert time.perf_counter() - when["kill"] < DEATH_GRACE_S + 4.0
     finally:
         guard.cancel()
         blind.clear()

@@ -16,7 +16,9 @@ from waterway_gui.core.project import Project, load_project
 from waterway_gui.core.survey.metadata import parse_xmp
 from waterway_gui.core.survey.pos import PosRecord, read_pos_csv
 
-FUZZ = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Derandomized: the same 200 inputs on every run, so a failure found once is found again (a CI
+# clone has no example database to replay it from).
+FUZZ = settings(max_examples=200, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 _XMP_PARTS = [
     '<?xml version="1.0"?>', '<?xml version="1.0" encoding="EUC-JP"?>', '<?xml version="1.0" encoding="bogus"?>',

@@ -207,9 +207,11 @@ def test_zoomed_in_view_reads_the_visible_window_at_full_resolution(qtbot, windo
     assert not m.detail.isVisible()
     x0, y0, x1, y1 = data.after.bounds
     cx, cy, half = (x0 + x1) / 2, (y0 + y1) / 2, 50 * data.gsd
-    with qtbot.waitSignal(m.detail_ready, timeout=10000):
-        m.zoom_to((cx - half, cy - half, cx + half, cy + half), pad=0)
-    qtbot.waitUntil(lambda: m.detail.isVisible(), timeout=5000)
+    m.zoom_to((cx - half, cy - half, cx + half, cy + half), pad=0)
+    # Waited for by what it shows: a full-view read that the opening's timer started on a busy
+    # machine may be the first detail to arrive, at screen resolution.
+    qtbot.waitUntil(lambda: m.detail.isVisible() and m.detail_views is not None
+                    and abs(m.detail_views[1].pixel - data.gsd) < 0.01 * data.gsd, timeout=10000)
     b, a, mag, mask = m.detail_views
     assert abs(a.pixel - data.gsd) < 0.01 * data.gsd, "the detail is read at native resolution"
     # The map shows the after DOM co-registered onto the before DOM (what the swipe compares).

@@ -33,9 +33,7 @@ is reported in the table with its error and the others still run.
 from __future__ import annotations
 
 import csv
-import datetime as dt
 import io
-import json
 import logging
 import re
 import time
@@ -51,7 +49,6 @@ from .ortho.mosaic import DOM_COMPRESSIONS
 from .pipeline import RunConfig, run_pipeline
 from .progress import Progress
 from .refine import DATUMS, METHODS
-from .runfolder import RunFolder
 
 log = logging.getLogger(__name__)
 
@@ -194,7 +191,6 @@ def run_campaign(campaign: Campaign, progress: Progress | None = None, force: bo
                                                         f"reach {k + 1}/{len(campaign.reaches)}: {reach.name}",
                                                         force=True)
         cfg = replace(reach.config, resume=not force)
-        started = dt.datetime.now().astimezone().replace(microsecond=0)
         t0 = time.perf_counter()
 
         def note(name: str, fraction: float, message: str, _reach: str = reach.name) -> None:
@@ -208,24 +204,13 @@ def run_campaign(campaign: Campaign, progress: Progress | None = None, force: bo
             results.append(ReachResult(reach.name, "failed", Path(cfg.out), time.perf_counter() - t0, e.one_line()))
             log.warning("reach %s failed: %s", reach.name, e.one_line())
             continue
-        status = "reused" if _all_steps_before(Path(cfg.out), started) else "done"
+        # Reused: the run recomputed nothing (a step's own record says so, not the clock).
+        steps = {"refine", "dom", "detect"} if cfg.after else {"refine", "dom"}
+        status = "reused" if steps <= set(doc.get("reused_steps", [])) else "done"
         results.append(ReachResult(reach.name, status, Path(cfg.out), time.perf_counter() - t0,
                                    figures=doc.get("figures", {})))
     write_summary(campaign, results)
     return results
-
-
-def _all_steps_before(out: Path, started: dt.datetime) -> bool:
-    """Whether every step of the run finished before ``started`` (all reused)."""
-    run = RunFolder(out)
-    for step in ("refine", "dom", "detect"):
-        try:
-            finished = json.loads(run.step_doc(step).read_text(encoding="utf-8")).get("finished")
-            if finished is None or dt.datetime.fromisoformat(finished) >= started:
-                return False
-        except (OSError, ValueError):
-            return False
-    return True
 
 
 SUMMARY_FIELDS = ("reach", "status", "run_folder", "seconds", "before_frames", "after_frames",

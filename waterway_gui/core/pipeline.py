@@ -263,6 +263,7 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
     from .. import __version__
 
     docs = {}
+    reused = []
     rerun = False
     if not cfg.after:
         steps = tuple(s for s in steps if s != "detect")
@@ -275,6 +276,7 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
             if done is not None:
                 log.info("reusing step %s (finished %s with the same inputs and parameters; --force reruns it)",
                          step, _finished(out, step, done))
+                reused.append(step)
             docs[step] = done or STEP_FUNCS[step](cfg, progress)
         elif (doc := _step_doc(out, step)) is not None:
             docs[step] = doc
@@ -288,7 +290,7 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
            "parameters": _jsonable(asdict(cfg)),
            "surveys_relative": {e: os.path.relpath(getattr(cfg, e), out.resolve()) for e in epochs_of(cfg)},
            "crs_epsg": work_epsg, "output_crs_epsg": cfg.crs_epsg or work_epsg, "gsd": dom.get("gsd"),
-           "grid": dom.get("grid"), "timings_s": timings, "figures": figures}
+           "grid": dom.get("grid"), "timings_s": timings, "figures": figures, "reused_steps": reused}
     if cfg.crs_epsg in GEOGRAPHIC_OUTPUTS and ({"dom", "detect"} & set(steps)):
         from .deliver.exports import export_output_crs
 
