@@ -723,3 +723,35 @@ def test_a_run_killed_at_any_point_then_rerun_gives_the_same_result(tmp_path, ti
         assert rerun.returncode == 0, rerun.stderr
         assert _run_outputs(out) == want, delay
         assert not [f.name for f in out.iterdir() if f.name.startswith(".") and "partial" in f.name]
+
+
+@pytest.mark.parametrize("command", ["ortho", "detect"])
+def test_a_step_that_cannot_fit_on_the_disk_stops_before_writing(command, tmp_path, tiny, tiny_run, capsys,
+                                                                  monkeypatch):
+    """A DOM or a detection larger than the free space stops before it writes anything: one line
+    naming the output folder and the space needed and free, exit 3 (the environment), the folder
+    as it was; with the space there, the same command completes."""
+    import shutil as sh
+    from collections import namedtuple
+
+    from waterway_gui.core import diskspace
+
+    real = sh.disk_usage
+    usage = namedtuple("usage", "total used free")
+    monkeypatch.setattr(diskspace.shutil, "disk_usage", lambda p: usage(10**9, 10**9 - 200_000, 200_000))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "kept.txt").write_text("an earlier file")
+    if command == "ortho":
+        argv = ["ortho", str(tiny / "before"), "--out", str(out / "dom.tif")]
+    else:
+        argv = ["detect", str(tiny_run / "before_dom.tif"), str(tiny_run / "after_dom.tif"), "--out", str(out)]
+    before = _snapshot(out)
+    code, _, err = _call(argv, capsys)
+    errors, _ = _error_lines(err)
+    assert code == 3 and len(errors) == 1, err
+    assert "not enough free disk space" in errors[0] and str(out) in errors[0] and "0.2 MB is free" in errors[0]
+    assert _snapshot(out) == before and sorted(p.name for p in out.iterdir()) == ["kept.txt"]
+    monkeypatch.setattr(diskspace.shutil, "disk_usage", real)
+    code, _, err = _call(argv, capsys)
+    assert code == 0, err

@@ -18,6 +18,7 @@ from rasterio.windows import Window
 from shapely.geometry import mapping
 
 from ..compute import Compute, cache_env, hold, release, run_tasks
+from ..diskspace import detect_peak_bytes, require_free_space
 from ..errors import ChangeDetectionError, WaterwayError
 from ..ortho import cog
 from ..progress import Progress
@@ -85,6 +86,8 @@ def _detect_changes(before_path, after_path, outdir, options, progress, compute)
         if bef.count != aft.count:
             raise ChangeDetectionError(f"band counts differ ({bef.count} vs {aft.count})", after_path)
         check_options(opts, bef.count)
+        require_free_space(outdir, detect_peak_bytes(bef.width, bef.height),
+                           f"the change detection ({bef.width} x {bef.height} px)")
         gsd = abs(bef.transform.a)
         # add_alpha: the warped view carries the after DOM's nodata mask as its last band.
         vrt_args = dict(crs=bef.crs, transform=bef.transform, width=bef.width, height=bef.height,

@@ -23,6 +23,7 @@ from shapely.ops import unary_union
 
 from ..atomic import write_text_atomic
 from ..compute import Compute, cache_env, run_tasks
+from ..diskspace import dom_peak_bytes, require_free_space
 from ..errors import Cancelled, MosaicError, SurveyError
 from ..georef.footprint import default_gsd, footprint
 from ..progress import Progress
@@ -219,12 +220,14 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     decodes = 0
     spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
                         opts.acquisition or _acquisition([image_paths[i] for i in frames]))
+    # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
+    # fastest) unless that would take more than 0.5 GB of scratch disk.
+    squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}
+    require_free_space(out_path.parent, dom_peak_bytes(grid.width, grid.height, bool(squeeze)),
+                       f"the DOM {out_path.name} ({grid.width} x {grid.height} px)")
     with contextlib.ExitStack() as scratch:
         tmp = scratch.enter_context(cog.scratch_path(out_path))
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()):
-            # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
-            # fastest) unless that would take more than 0.5 GB of scratch disk.
-            squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}
             profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
                            crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
                            blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)

@@ -1,0 +1,64 @@
+"""Free disk space, checked before the steps that write the most: a DOM step or a detection on
+a 20 MP reach writes several gigabytes of scratch rasters and COGs, and one that finds the disk
+full only at its end has spent up to half an hour for nothing (and then fails in GDAL's words).
+
+The estimates are the peak a step adds to its folder, per pixel of its grid, measured by
+sampling the folder's size during the steps on the 5 MP benchmark pair (2 x 128 Mpx; for the DOM
+also at 201 Mpx, where the scratch is compressed) and rounded down: a step is refused only when
+it clearly cannot fit, never for a pessimistic guess (one within the rounding may still meet a
+full disk, as it would without the check).
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+from .errors import EnvironmentProblem
+
+# Peak bytes a DOM adds to its folder per pixel of its grid while it is written: its plain
+# tiled scratch (uncompressed up to 170 Mpx, Zstandard above; overviews uncompressed in it),
+# then the COG beside it. Measured: a pair of DOMs 9.0-10.2 B/px at 128 Mpx (4.5-5.1 a DOM), 7.0 at
+# 201 Mpx; a DOM alone 5.7 and 4.3 (its scratch and COG at once, none of a first DOM's copy).
+DOM_PEAK_BYTES_PER_PX = {"raw": 4.5, "zstd": 3.3}
+# Peak bytes of a detection per pixel of the before DOM's grid: the scratch co-registered after
+# DOM, D and state rasters with their overviews, then their COGs, the mask and the classes.
+# Measured: 9.0 B/px at 128 Mpx (final outputs 3.1).
+DETECT_PEAK_BYTES_PER_PX = 8.5
+
+
+def _existing(folder: Path) -> Path:
+    """``folder`` or its nearest existing parent (the output folder may not exist yet)."""
+    folder = Path(folder).absolute()
+    while not folder.exists() and folder.parent != folder:
+        folder = folder.parent
+    return folder
+
+
+def human_bytes(n: float) -> str:
+    """``1.4 GB``, ``350 MB``, ``0.2 MB``: a size as a message says it."""
+    if n >= 1e9:
+        return f"{n / 1e9:.1f} GB"
+    return f"{n / 1e6:.0f} MB" if n >= 1e7 else f"{n / 1e6:.1f} MB"
+
+
+def require_free_space(folder: str | Path, need_bytes: float, what: str) -> None:
+    """Raise :class:`EnvironmentProblem` naming ``folder`` when its file system has less than
+    ``need_bytes`` free for ``what`` (e.g. "the before DOM (285 Mpx)")."""
+    where = _existing(Path(folder))
+    free = shutil.disk_usage(where).free
+    if free < need_bytes:
+        raise EnvironmentProblem(
+            f"not enough free disk space for {what}: it needs about {human_bytes(need_bytes)} while it is "
+            f"written and {human_bytes(free)} is free; free some space or choose an output folder on "
+            "another disk", folder)
+
+
+def dom_peak_bytes(width: int, height: int, compressed_scratch: bool) -> float:
+    """The peak bytes a DOM of ``width`` x ``height`` adds to its folder while it is written."""
+    return width * height * DOM_PEAK_BYTES_PER_PX["zstd" if compressed_scratch else "raw"]
+
+
+def detect_peak_bytes(width: int, height: int) -> float:
+    """The peak bytes a detection on a ``width`` x ``height`` grid adds to its folder."""
+    return width * height * DETECT_PEAK_BYTES_PER_PX
