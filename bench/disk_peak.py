@@ -74,8 +74,8 @@ def main() -> None:
         out = scratch_dir(root)
         with FolderPeak(out) as p:
             build(surveys, grid, out)
-        print(f"DOM step, 2 x {px / 1e6:.0f} Mpx: peak {p.peak / 1e6:.0f} MB = {p.peak / px / 2:.2f} B/px a DOM "
-              f"(estimate {est:.2f}, ratio {p.peak / px / 2 / est:.2f}); outputs {p.size() / px / 2:.2f} B/px a DOM")
+        print(f"DOM step, 2 x {px / 1e6:.0f} Mpx: peak {p.peak / 1e6:.0f} MB = {p.peak / px / 2:.2f} B/px a DOM of the pair "
+              f"(estimate {est:.2f} a DOM, ratio {p.peak / px / 2 / est:.2f}); outputs {p.size() / px / 2:.2f} B/px a DOM")
         if scale == 1.0:
             run = out / "run"
             est = diskspace.detect_peak_bytes(grid.width, grid.height) / px

@@ -755,3 +755,40 @@ def test_a_step_that_cannot_fit_on_the_disk_stops_before_writing(command, tmp_pa
     monkeypatch.setattr(diskspace.shutil, "disk_usage", real)
     code, _, err = _call(argv, capsys)
     assert code == 0, err
+
+
+def test_a_pair_of_doms_that_cannot_fit_is_refused_before_the_first(tmp_path, tiny, capsys, monkeypatch):
+    """The DOM step checks the space for both epochs' DOMs before it begins the first: free
+    space for one DOM of the pair but not for two stops the run with no DOM begun."""
+    from collections import namedtuple
+
+    from waterway_gui.core import diskspace
+    from waterway_gui.core.ortho import mosaic
+
+    grids = []
+    real = mosaic.require_dom_space
+
+    def spy(folder, grid, count=1, name=""):
+        grids.append((grid.width * grid.height, count))
+        return real(folder, grid, count, name)
+
+    monkeypatch.setattr("waterway_gui.core.pipeline.require_dom_space", spy)
+    usage = namedtuple("usage", "total used free")
+    free = {"bytes": 10**12}
+    monkeypatch.setattr(diskspace.shutil, "disk_usage", lambda p: usage(10**13, 0, free["bytes"]))
+    out = tmp_path / "run"
+    argv = ["run", str(tiny / "before"), str(tiny / "after"), "--out", str(out), "--refine", "none", "-q"]
+    # One DOM's peak and a half: enough for the first DOM, not for the pair.
+    monkeypatch.setattr(mosaic, "build_mosaic", lambda *a, **k: pytest.fail("a DOM was begun"))
+    probe = diskspace.dom_peak_bytes(1, 1, False)
+    free["bytes"] = 1
+    code, _, err = _call(argv, capsys)
+    errors, _ = _error_lines(err)
+    assert code == 3 and len(errors) == 1 and "2 DOMs" in errors[0] and str(out) in errors[0], err
+    px, count = grids[-1]
+    assert count == 2 and px > 0
+    free["bytes"] = int(1.5 * px * probe)
+    grids.clear()
+    code, _, err = _call(argv, capsys)
+    assert code == 3 and "2 DOMs" in err and grids == [(px, 2)]
+    assert not list(out.glob("*dom*"))

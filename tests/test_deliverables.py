@@ -575,3 +575,78 @@ def test_qgis_opens_the_project_and_renders_what_rasterio_reads(run_dir, tmp_pat
     near = red[max(row - 15, 0):row + 15, max(col - 15, 0):col + 15]
     assert near.any(), "the most significant region is drawn where changes.csv puts it"
     assert red.mean() < 0.2, "regions are outlined and lightly filled, not painted over the map"
+
+
+def _palette_entries(project: Path, layer: str) -> list[tuple[str, str, str]]:
+    """(value, label, colour) of the paletted renderer of ``layer`` in a QGIS project file."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(project).getroot()
+    for ml in root.iter("maplayer"):
+        if ml.findtext("layername") == layer:
+            rend = ml.find("pipe/rasterrenderer")
+            if rend is None or rend.get("type") != "paletted":
+                return []
+            return [(e.get("value"), e.get("label"), e.get("color")) for e in rend.iter("paletteEntry")]
+    raise AssertionError(f"no layer {layer!r} in {project}")
+
+
+def test_project_labels_the_change_classes_with_their_bounds_and_follows_a_rethreshold(run_dir, tmp_path):
+    """The project draws the change classes as paletted classes: each class in its colour of the
+    raster's table, labelled with its bounds of D from the legend; after a re-threshold (new
+    bounds) the project says the new ones, and an export's project says them too."""
+    work = tmp_path / "run"
+    shutil.copytree(run_dir, work)
+    run = RunFolder(work)
+
+    def expected() -> list[tuple[str, str, str]]:
+        legend = json.loads(run.change_legend.read_text())
+        b, unit = legend["bounds"], legend["unit"]
+        return [("0", "no change", "#ffffff")] + [
+            (str(k), f"{b[k - 1]:.1f} - {b[k]:.1f} {unit}", "#{:02x}{:02x}{:02x}".format(*c))
+            for k, c in enumerate(legend["colours"], start=1)]
+
+    assert _palette_entries(run.qgis_project, "Change classes") == expected()
+    first = json.loads(run.change_legend.read_text())["bounds"]
+    rethreshold(work, 1.3 * first[0] / 0.5 if first[0] else 25.0)
+    assert json.loads(run.change_legend.read_text())["bounds"] != first
+    assert _palette_entries(run.qgis_project, "Change classes") == expected()
+    assert main(["export", str(work), "--to", str(tmp_path / "out"), "-q"]) == 0
+    out = RunFolder(tmp_path / "out")
+    assert out.change_legend.exists()
+    assert _palette_entries(out.qgis_project, "Change classes") == expected()
+
+
+def test_a_run_folder_with_rgba_change_classes_of_an_earlier_version(run_dir, tmp_path):
+    """change_color.tif as an earlier version wrote it (RGBA): the report map overlays it as
+    before and the project draws it as RGBA; a re-threshold rewrites it as classes and the
+    project as paletted classes."""
+    from waterway_gui.core.deliver.qgis_project import write_qgis_project
+    from waterway_gui.core.deliver.report_maps import render_map
+
+    work = tmp_path / "run"
+    shutil.copytree(run_dir, work)
+    run = RunFolder(work)
+    new = render_map(work, "change", max_px=100_000).rgb   # full resolution: no overview resampling
+    with rasterio.open(run.change_color) as ds:
+        classes, table, prof = ds.read(1), ds.colormap(1), ds.profile
+    rgba = np.zeros((4,) + classes.shape, np.uint8)
+    for k in range(1, int(classes.max()) + 1):
+        for b in range(3):
+            rgba[b][classes == k] = table[k][b]
+    rgba[3][classes > 0] = 255
+    prof.update(count=4, nodata=None, photometric="RGB")
+    run.change_color.unlink()
+    with rasterio.open(run.change_color, "w", **prof) as dst:
+        dst.write(rgba)
+        dst.colorinterp = [rasterio.enums.ColorInterp.red, rasterio.enums.ColorInterp.green,
+                           rasterio.enums.ColorInterp.blue, rasterio.enums.ColorInterp.alpha]
+    old = render_map(work, "change", max_px=100_000).rgb
+    assert new.shape == old.shape and np.abs(new.astype(int) - old.astype(int)).max() <= 1
+    write_qgis_project(work)
+    assert _palette_entries(run.qgis_project, "Change classes") == []
+    assert 'type="multibandcolor"' in run.qgis_project.read_text()
+    rethreshold(work, "auto")
+    with rasterio.open(run.change_color) as ds:
+        assert ds.count == 1 and ds.nodata == 0
+    assert len(_palette_entries(run.qgis_project, "Change classes")) > 1

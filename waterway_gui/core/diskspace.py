@@ -45,8 +45,8 @@ def human_bytes(n: float) -> str:
 def require_free_space(folder: str | Path, need_bytes: float, what: str) -> None:
     """Raise :class:`EnvironmentProblem` naming ``folder`` when its file system has less than
     ``need_bytes`` free for ``what`` (e.g. "the before DOM (285 Mpx)")."""
-    where = _existing(Path(folder))
-    free = shutil.disk_usage(where).free
+    folder = Path(folder).absolute()
+    free = shutil.disk_usage(_existing(folder)).free
     if free < need_bytes:
         raise EnvironmentProblem(
             f"not enough free disk space for {what}: it needs about {human_bytes(need_bytes)} while it is "

@@ -22,7 +22,7 @@ from .errors import InputError, RefinementError
 from .georef.blocks import make_ground
 from .georef.footprint import default_gsd, footprint
 from .georef.intake import default_run_folder
-from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, survey_mosaics
+from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, require_dom_space, survey_mosaics
 from .ortho.rectify import Grid
 from .progress import Progress
 from .project import Project, path_or_none
@@ -190,6 +190,8 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     gsd = cfg.gsd or default_gsd(pb, sb.camera, gb)
     fps = [footprint(p, s.camera, g) for s, poses, g in data.values() for p in poses]
     grid = Grid.from_bounds(sb.crs.epsg, unary_union(fps).bounds, gsd)
+    # All the step's DOMs, before the first is begun (each is checked again when it begins).
+    require_dom_space(out, grid, len(data))
     timings, vig = {}, {}
     refine_doc = _step_doc(out, "refine") or {}
     jobs = {}

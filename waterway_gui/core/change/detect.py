@@ -81,13 +81,13 @@ def _detect_changes(before_path, after_path, outdir, options, progress, compute)
     progress = progress or Progress()
     check_options(opts)
     outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
     with mk.open_raster(before_path) as bef, mk.open_raster(after_path) as aft:
         if bef.count != aft.count:
             raise ChangeDetectionError(f"band counts differ ({bef.count} vs {aft.count})", after_path)
         check_options(opts, bef.count)
         require_free_space(outdir, detect_peak_bytes(bef.width, bef.height),
                            f"the change detection ({bef.width} x {bef.height} px)")
+        outdir.mkdir(parents=True, exist_ok=True)
         gsd = abs(bef.transform.a)
         # add_alpha: the warped view carries the after DOM's nodata mask as its last band.
         vrt_args = dict(crs=bef.crs, transform=bef.transform, width=bef.width, height=bef.height,
@@ -345,6 +345,7 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
 
 def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, compute) -> ChangeResult:
     opts = replace(options or run_options(names), threshold=threshold)
+    check_options(opts)
     analysed = names.root / ".analysed.tif"
     with mk.open_raster(names.change_mask) as old:
         prof = dict(driver="GTiff", width=old.width, height=old.height, crs=old.crs, transform=old.transform,

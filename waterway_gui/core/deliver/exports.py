@@ -221,10 +221,12 @@ def export_deliverables(run_dir: str | Path, to: str | Path | None = None,
         written.append(dst)
         if src.name.startswith(_NAMES.change_mask.stem):
             written.append(cog.write_mask_rat(dst))
-    if folder.report_pdf.exists():
-        with atomic_path(out.report_pdf) as tmp:
-            shutil.copyfile(folder.report_pdf, tmp)
-        written.append(out.report_pdf)
+    # The legend: the change classes' bounds of D (the project labels the classes with them).
+    for src, dst in ((folder.report_pdf, out.report_pdf), (folder.change_legend, out.change_legend)):
+        if src.exists():
+            with atomic_path(dst) as tmp:
+                shutil.copyfile(src, tmp)
+            written.append(dst)
     from .geopackage import write_geopackage
     from .qgis_project import write_qgis_project
 

@@ -321,13 +321,17 @@ def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
     if run.change_color.exists():
         table = None
         with rasterio.open(run.change_color) as ds:
+            bands = ds.count
             try:
-                table = ds.colormap(1) if ds.count == 1 else None
+                table = ds.colormap(1) if bands == 1 else None
             except ValueError:   # no colour table (a file not written by this program)
                 pass
-        specs[run.change_color] = CogSpec(
-            "nearest", predictor=False, tags=tags, colormap=table,
-            descriptions=("change class (0 none, 1 .. n by D as change_legend.json bounds them)",))
+        if bands == 1:
+            specs[run.change_color] = CogSpec(
+                "nearest", predictor=False, tags=tags, colormap=table,
+                descriptions=("change class (0 none, 1 .. n by D as change_legend.json bounds them)",))
+        else:   # the RGBA classes of an earlier version
+            specs[run.change_color] = CogSpec("nearest", tags=tags, descriptions=("red", "green", "blue", "alpha"))
     return specs
 
 

@@ -171,6 +171,14 @@ def _blocks(grid: Grid, frames: list[int], fps: dict, block_tiles: int = BLOCK_T
     return out
 
 
+def require_dom_space(folder: str | Path, grid: Grid, count: int = 1, name: str = "") -> None:
+    """Refuse (:class:`EnvironmentProblem` naming ``folder``) ``count`` DOMs on ``grid`` that
+    cannot fit in the free disk space there, before any is begun."""
+    need = count * dom_peak_bytes(grid.width, grid.height, grid.width * grid.height > 170e6)
+    what = f"the DOM {name}" if count == 1 and name else f"{count} DOM{'s' if count > 1 else ''}"
+    require_free_space(folder, need, f"{what} ({grid.width} x {grid.height} px)")
+
+
 def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, ground, epsg: int,
                  out_path: str | Path, options: MosaicOptions | None = None, grid: Grid | None = None,
                  include: list[int] | None = None, progress: Progress | None = None,
@@ -204,6 +212,8 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         grid = Grid.from_bounds(epsg, unary_union(list(fps.values())).bounds, gsd)
     if grid.width * grid.height > 2_000_000_000:
         raise MosaicError(f"mosaic grid too large ({grid.width}x{grid.height} cells)")
+    out_path = Path(out_path)
+    require_dom_space(out_path.parent, grid, 1, out_path.name)
     t0 = time.perf_counter()
     vig = estimate_vignetting(image_paths, frames, camera) if opts.devignette else None
     timings["vignetting"] = time.perf_counter() - t0
@@ -216,15 +226,12 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
     blocks = _blocks(grid, frames, fps, max(int(opts.block_tiles), 1))
     ntiles = sum(len(b[1]) for b in blocks)
-    out_path = Path(out_path)
     decodes = 0
     spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
                         opts.acquisition or _acquisition([image_paths[i] for i in frames]))
     # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
     # fastest) unless that would take more than 0.5 GB of scratch disk.
     squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}
-    require_free_space(out_path.parent, dom_peak_bytes(grid.width, grid.height, bool(squeeze)),
-                       f"the DOM {out_path.name} ({grid.width} x {grid.height} px)")
     with contextlib.ExitStack() as scratch:
         tmp = scratch.enter_context(cog.scratch_path(out_path))
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()):
