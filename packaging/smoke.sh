@@ -11,6 +11,7 @@ fi
 APP="$BUILD/dist/waterway-inspector"
 CHECK_PY="$BUILD/venv/bin/python"
 TMP="$(mktemp -d)"
+trap 'rm -rf "$TMP"' EXIT
 mkdir -p "$TMP/home"
 clean() {
     env -i HOME="$TMP/home" PATH=/usr/bin:/bin LANG=C.UTF-8 QT_QPA_PLATFORM=offscreen \
