@@ -23,6 +23,7 @@ from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.actions import detect  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
+from waterway_gui.core.compute import bound_gdal_cache  # noqa: E402
 
 TILE = 2048
 
@@ -62,6 +63,9 @@ def numpy_pass(b_path: Path, a_path: Path) -> float:
 
 
 def main(size: int = 20000) -> None:
+    # GDAL's block cache as waterway-inspect and waterway-gui set it (unless GDAL_CACHEMAX is
+    # given): the default, 5 % of the machine's memory, fills while the pair is written.
+    bound_gdal_cache()
     tmp = scratch_dir()
     t0 = time.perf_counter()
     b, a = make_pair(tmp, size)
