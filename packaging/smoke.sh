@@ -11,7 +11,10 @@ fi
 APP="$BUILD/dist/waterway-inspector"
 CHECK_PY="$BUILD/venv/bin/python"
 TMP="$(mktemp -d)"
-trap 'rm -rf "$TMP"' EXIT
+# Removed on exit (a CI machine keeps every run's otherwise); WATERWAY_SMOKE_KEEP=1 keeps them.
+if [ -z "${WATERWAY_SMOKE_KEEP:-}" ]; then
+    trap 'rm -rf "$TMP"' EXIT
+fi
 mkdir -p "$TMP/home"
 clean() {
     env -i HOME="$TMP/home" PATH=/usr/bin:/bin LANG=C.UTF-8 QT_QPA_PLATFORM=offscreen \
@@ -69,4 +72,8 @@ echo "== frozen GUI start-up with the demo run in swipe mode (+0.4 s screenshot 
 if command -v desktop-file-validate >/dev/null 2>&1; then
     desktop-file-validate resources/linux/waterway-inspector.desktop && echo "desktop file valid"
 fi
-echo "smoke outputs in $TMP"
+if [ -n "${WATERWAY_SMOKE_KEEP:-}" ]; then
+    echo "smoke outputs kept in $TMP"
+else
+    echo "smoke outputs in $TMP (removed on exit; WATERWAY_SMOKE_KEEP=1 keeps them)"
+fi
