@@ -10,10 +10,7 @@ from .change import ChangeOptions, ChangeResult, apply_threshold, detect_changes
 from .change.detect import regions_message
 from .compute import Compute
 from .deliver.exports import finalize_change_outputs, refresh_change_outputs
-from .deliver.qgis_project import write_qgis_project
-from .errors import WaterwayError
 from .progress import Progress
-from .runfolder import RunFolder
 
 
 def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
@@ -36,14 +33,6 @@ def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOpti
     progress = progress or Progress()
     res = apply_threshold(run_dir, threshold, options, progress, compute)
     refresh_change_outputs(run_dir, progress)
-    run = RunFolder(run_dir)
-    if run.qgis_project.exists():
-        # Its class labels are the new bounds (and a project of an earlier version drew RGBA).
-        try:
-            title = (run.load_run().get("parameters") or {}).get("title") if run.run_json.exists() else None
-        except WaterwayError:
-            title = None
-        write_qgis_project(run_dir, title)
     progress.update(1.0, regions_message(len(res.regions)))
     return res
 

@@ -167,15 +167,24 @@ def finalize_change_outputs(run_dir: str | Path, progress: Progress | None = Non
 
 
 def refresh_change_outputs(run_dir: str | Path, progress: Progress | None = None) -> list[Path]:
-    """After a re-threshold: change rasters as COGs, review fields in the polygon exports, and
-    the geographic copies of the change products up to date (none when the run's output CRS is
-    projected). Returns the geographic copies written."""
+    """After a re-threshold: change rasters as COGs, review fields in the polygon exports, the
+    QGIS project (its class labels are the new bounds; a project of an earlier version drew the
+    classes as RGBA) and the geographic copies of the change products up to date (none when the
+    run's output CRS is projected). Returns the geographic copies written."""
+    from .qgis_project import write_qgis_project
+
     run_dir = Path(run_dir)
+    run = RunFolder(run_dir)
     finalize_change_outputs(run_dir, progress)
     try:
-        epsg = RunFolder(run_dir).load_run().get("output_crs_epsg")
+        doc = run.load_run() if run.run_json.exists() else {}
     except WaterwayError:
+        doc = None
+    if run.qgis_project.exists():
+        write_qgis_project(run_dir, ((doc or {}).get("parameters") or {}).get("title"))
+    if doc is None:
         return []
+    epsg = doc.get("output_crs_epsg")
     if epsg not in GEOGRAPHIC_OUTPUTS:
         return []
     # Its own step, as in a run: its fractions start again at 0.

@@ -136,18 +136,14 @@ def _raster_pipe(parent: ET.Element, layer: Layer) -> None:
             ET.SubElement(ce, "minValue").text = "0"
             ET.SubElement(ce, "maxValue").text = "255"
             ET.SubElement(ce, "algorithm").text = "NoEnhancement"
-    elif layer.kind == "paletted":
+    elif layer.kind in ("paletted", "classes"):
+        # The mask's one class, or the change classes with their colours and bounds of D.
+        entries = [(1, "change", "#d7191c")] if layer.kind == "paletted" else _class_entries(layer.path)
         r = ET.SubElement(pipe, "rasterrenderer", type="paletted", opacity="1", band="1", alphaBand="-1")
         ET.SubElement(r, "rasterTransparency")
         pal = ET.SubElement(r, "colorPalette")
         ET.SubElement(pal, "paletteEntry", value="0", label="no change", alpha="0", color="#ffffff")
-        ET.SubElement(pal, "paletteEntry", value="1", label="change", alpha="255", color="#d7191c")
-    elif layer.kind == "classes":
-        r = ET.SubElement(pipe, "rasterrenderer", type="paletted", opacity="1", band="1", alphaBand="-1")
-        ET.SubElement(r, "rasterTransparency")
-        pal = ET.SubElement(r, "colorPalette")
-        ET.SubElement(pal, "paletteEntry", value="0", label="no change", alpha="0", color="#ffffff")
-        for value, label, colour in _class_entries(layer.path):
+        for value, label, colour in entries:
             ET.SubElement(pal, "paletteEntry", value=str(value), label=label, alpha="255", color=colour)
     else:
         with rasterio.open(layer.path) as ds:

@@ -171,10 +171,16 @@ def _blocks(grid: Grid, frames: list[int], fps: dict, block_tiles: int = BLOCK_T
     return out
 
 
+def compressed_scratch(grid: Grid) -> bool:
+    """Whether a DOM's scratch copy on ``grid`` is compressed: it is uncompressed (the fastest)
+    unless that would take more than 0.5 GB of scratch disk."""
+    return grid.width * grid.height > 170e6
+
+
 def require_dom_space(folder: str | Path, grid: Grid, count: int = 1, name: str = "") -> None:
     """Refuse (:class:`EnvironmentProblem` naming ``folder``) ``count`` DOMs on ``grid`` that
     cannot fit in the free disk space there, before any is begun."""
-    need = count * dom_peak_bytes(grid.width, grid.height, grid.width * grid.height > 170e6)
+    need = count * dom_peak_bytes(grid.width, grid.height, compressed_scratch(grid))
     what = f"the DOM {name}" if count == 1 and name else f"{count} DOM{'s' if count > 1 else ''}"
     require_free_space(folder, need, f"{what} ({grid.width} x {grid.height} px)")
 
@@ -229,9 +235,8 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     decodes = 0
     spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
                         opts.acquisition or _acquisition([image_paths[i] for i in frames]))
-    # A plain tiled GeoTIFF first, which the COG copy below re-encodes: uncompressed (the
-    # fastest) unless that would take more than 0.5 GB of scratch disk.
-    squeeze = cog.SCRATCH if grid.width * grid.height > 170e6 else {}
+    # A plain tiled GeoTIFF first, which the COG copy below re-encodes.
+    squeeze = cog.SCRATCH if compressed_scratch(grid) else {}
     with contextlib.ExitStack() as scratch:
         tmp = scratch.enter_context(cog.scratch_path(out_path))
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()):
