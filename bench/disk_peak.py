@@ -12,52 +12,37 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import threading
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
 from bigframes import big_survey  # noqa: E402
 from ortho_floor import build, common_grid, load  # noqa: E402
+from rss import PeakSampler  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core import diskspace  # noqa: E402
 from waterway_gui.core.actions import detect  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
+from waterway_gui.core.ortho.mosaic import compressed_scratch  # noqa: E402
 from waterway_gui.core.ortho.rectify import Grid  # noqa: E402
 
 
-class FolderPeak:
-    """The largest size (allocated blocks) a folder reached while the block ran."""
+def folder_size(folder: Path) -> int:
+    """Bytes allocated to the files under ``folder``."""
+    total = 0
+    for root, _, files in os.walk(folder):
+        for f in files:
+            try:
+                total += os.stat(os.path.join(root, f)).st_blocks * 512
+            except OSError:
+                pass
+    return total
 
-    def __init__(self, folder: Path) -> None:
-        self.folder, self.peak, self._stop = folder, 0, threading.Event()
 
-    def size(self) -> int:
-        total = 0
-        for root, _, files in os.walk(self.folder):
-            for f in files:
-                try:
-                    total += os.stat(os.path.join(root, f)).st_blocks * 512
-                except OSError:
-                    pass
-        return total
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            self.peak = max(self.peak, self.size())
-            time.sleep(0.05)
-
-    def __enter__(self) -> FolderPeak:
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self._stop.set()
-        self._thread.join()
-        self.peak = max(self.peak, self.size())
+def folder_peak(folder: Path) -> PeakSampler:
+    """The largest size ``folder`` reaches while the ``with`` block runs (``.peak``, bytes)."""
+    return PeakSampler(lambda: folder_size(folder))
 
 
 def main() -> None:
@@ -70,19 +55,19 @@ def main() -> None:
         grid = g0 if scale == 1.0 else Grid.from_bounds(
             g0.epsg, (g0.xmin, g0.ymax - g0.height * g0.gsd, g0.xmin + g0.width * g0.gsd, g0.ymax), g0.gsd * scale)
         px = grid.width * grid.height
-        est = diskspace.dom_peak_bytes(grid.width, grid.height, px > 170e6) / px
+        est = diskspace.dom_peak_bytes(grid.width, grid.height, compressed_scratch(grid)) / px
         out = scratch_dir(root)
-        with FolderPeak(out) as p:
+        with folder_peak(out) as p:
             build(surveys, grid, out)
         print(f"DOM step, 2 x {px / 1e6:.0f} Mpx: peak {p.peak / 1e6:.0f} MB = {p.peak / px / 2:.2f} B/px a DOM of the pair "
-              f"(estimate {est:.2f} a DOM, ratio {p.peak / px / 2 / est:.2f}); outputs {p.size() / px / 2:.2f} B/px a DOM")
+              f"(estimate {est:.2f} a DOM, ratio {p.peak / px / 2 / est:.2f}); outputs {folder_size(out) / px / 2:.2f} B/px a DOM")
         if scale == 1.0:
             run = out / "run"
             est = diskspace.detect_peak_bytes(grid.width, grid.height) / px
-            with FolderPeak(run) as q:
+            with folder_peak(run) as q:
                 detect(out / "dom_before.tif", out / "dom_after.tif", run, ChangeOptions())
             print(f"detect, {px / 1e6:.0f} Mpx: peak {q.peak / 1e6:.0f} MB = {q.peak / px:.2f} B/px (estimate "
-                  f"{est:.2f}, ratio {q.peak / px / est:.2f}); outputs {q.size() / px:.2f} B/px")
+                  f"{est:.2f}, ratio {q.peak / px / est:.2f}); outputs {folder_size(run) / px:.2f} B/px")
 
 
 if __name__ == "__main__":

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import threading
+from collections.abc import Callable
 
 _PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
 
@@ -46,22 +47,24 @@ def tree_rss_mb(root: int | None = None) -> float:
     return total / 1024.0
 
 
-class PeakRss:
-    """``with PeakRss() as p: ...`` then ``p.mb`` (peak of the tree) and ``p.base_mb`` (before)."""
+class PeakSampler:
+    """``with PeakSampler(measure) as p: ...`` then ``p.peak``: the largest value ``measure()``
+    returned, sampled every ``interval_s`` by a thread while the block ran (and at its ends)."""
 
-    def __init__(self, interval_s: float = 0.05) -> None:
+    def __init__(self, measure: Callable[[], float], interval_s: float = 0.05) -> None:
+        self.measure = measure
         self.interval = interval_s
-        self.mb = 0.0
-        self.base_mb = 0.0
+        self.peak = 0.0
+        self.base = 0.0
         self._stop = threading.Event()
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            self.mb = max(self.mb, tree_rss_mb())
+            self.peak = max(self.peak, self.measure())
             self._stop.wait(self.interval)
 
-    def __enter__(self) -> PeakRss:
-        self.base_mb = tree_rss_mb()
+    def __enter__(self):
+        self.base = self.measure()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
         return self
@@ -69,4 +72,19 @@ class PeakRss:
     def __exit__(self, *exc) -> None:
         self._stop.set()
         self._thread.join()
-        self.mb = max(self.mb, tree_rss_mb())
+        self.peak = max(self.peak, self.measure())
+
+
+class PeakRss(PeakSampler):
+    """``with PeakRss() as p: ...`` then ``p.mb`` (peak of the tree) and ``p.base_mb`` (before)."""
+
+    def __init__(self, interval_s: float = 0.05) -> None:
+        super().__init__(tree_rss_mb, interval_s)
+
+    @property
+    def mb(self) -> float:
+        return self.peak
+
+    @property
+    def base_mb(self) -> float:
+        return self.base
