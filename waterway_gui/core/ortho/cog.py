@@ -36,6 +36,10 @@ BLOCK = 512
 # DEFLATE level of a DOM (GDAL's default is 6). Measured on this project's 5 MP DOMs, one core: a
 # DOM's COG at level 3 is 5 % larger than at 6 and takes 37 % less time.
 DOM_LEVEL = 3
+# DEFLATE level of the co-registered after DOM, a view that every detection derives again from
+# the after DOM (which is the archive): on the 5 MP bench's 128 Mpx after DOM, level 1 copies in
+# 7.1 CPU-s against 11.5 at level 3, for a file 6.5 % larger (both lossless).
+DERIVED_DOM_LEVEL = 1
 # D is LERC (Esri's Limited Error Raster Compression, read by GDAL >= 2.4, QGIS, ArcGIS) with a
 # maximum error of half D's quantum: D is stored on that grid (change.methods.quantize), so LERC
 # keeps its values exactly. Measured on the 5 MP bench pair's D against DEFLATE 1 with the
@@ -275,12 +279,12 @@ def scratch_path(beside: str | Path) -> AbstractContextManager[Path]:
 
 
 def dom_spec(compress: str = "deflate", quality: int = 90, overview_count: int | None = None,
-             acquisition: str | None = None) -> CogSpec:
-    """An RGB DOM: average overviews, lossless DEFLATE or JPEG (YCbCr)."""
+             acquisition: str | None = None, level: int = DOM_LEVEL) -> CogSpec:
+    """An RGB DOM: average overviews, lossless DEFLATE (at ``level``) or JPEG (YCbCr)."""
     tags = software_tags()
     if acquisition:
         tags["ACQUISITION_TIME"] = acquisition
-    return CogSpec("average", compress, quality, level=DOM_LEVEL, overview_count=overview_count,
+    return CogSpec("average", compress, quality, level=level, overview_count=overview_count,
                    descriptions=("red", "green", "blue"), tags=tags)
 
 
