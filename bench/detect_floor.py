@@ -4,6 +4,12 @@ regions, every deliverable as a COG), against the least any implementation must 
 DOMs once, compute the paper's D = sqrt(sum w_i (I2_i - I1_i)^2) and write D once as a tiled
 GeoTIFF stored as the step delivers it (on D's quantum, LERC; GDAL compressing on every core).
 
+A second floor adds what the deliverables issue (#18) asks the step to write: the same pass also
+writes the after DOM on the before grid and the step's own mask and classes (their pixels read
+from its outputs), and the four are then made the step's COGs as the step makes them (the after DOM and D copied
+from scratch rasters in children side by side, the mask and classes converted in place); it
+leaves out co-registration, the radiometric model, the state bits and the regions.
+
 Usage: python bench/detect_floor.py [--before B.tif --after A.tif] [--workers N] [--scheduler ADDR]
        [--cache DIR]
 Prints seconds per part of the step (from its progress messages), the floor ratio, the peak RSS
@@ -23,7 +29,7 @@ import rasterio
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from rss import PeakRss  # noqa: E402
+from rss import PeakRss, tree_cpu_s  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.actions import detect, rethreshold  # noqa: E402
@@ -32,6 +38,7 @@ from waterway_gui.core.change.methods import quantize  # noqa: E402
 from waterway_gui.core.compute import Compute  # noqa: E402
 from waterway_gui.core.ortho import cog  # noqa: E402
 from waterway_gui.core.progress import Progress  # noqa: E402
+from waterway_gui.core.runfolder import RunFolder  # noqa: E402
 
 
 def floor(before: Path, after: Path, out: Path) -> float:
@@ -47,6 +54,50 @@ def floor(before: Path, after: Path, out: Path) -> float:
                 x = b.read(window=win).astype(np.float32)
                 y = a.read(window=win).astype(np.float32)
                 dst.write(quantize(np.sqrt((w * (y - x) ** 2).sum(axis=0))), 1, window=win)
+    return time.perf_counter() - t0
+
+
+def floor_deliverables(before: Path, after: Path, out: Path, step_run: Path) -> float:
+    """The floor's pass writing also the after DOM (RGB and mask) and, as scratch rasters, the
+    mask and classes the step delivered in ``step_run`` (the same pixels, so that they compress
+    as the step's do: a threshold of the floor's unsmoothed D is speckle that DEFLATE takes
+    several times longer over), then the four COGs of the step (seconds)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    t0 = time.perf_counter()
+    run, step = RunFolder(out), RunFolder(step_run)
+    out.mkdir(parents=True, exist_ok=True)
+    w = np.array(ChangeOptions().weights, np.float32)[:, None, None]
+    with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS", GDAL_TIFF_INTERNAL_MASK=True), \
+            rasterio.open(before) as b, rasterio.open(after) as a, \
+            rasterio.open(step.change_mask) as step_mask, rasterio.open(step.change_color) as step_classes, \
+            cog.scratch_path(run.after_dom_coreg) as tmp_dom, cog.scratch_path(run.change_magnitude) as tmp_d:
+        prof = dict(driver="GTiff", width=b.width, height=b.height, crs=b.crs, transform=b.transform, tiled=True,
+                    blockxsize=256, blockysize=256, BIGTIFF="IF_SAFER", **cog.SCRATCH)
+        with rasterio.open(tmp_d, "w", count=1, dtype="float32", nodata=-1.0, **prof) as dd, \
+                rasterio.open(tmp_dom, "w", count=3, dtype="uint8", photometric="RGB", **prof) as dom, \
+                rasterio.open(run.change_mask, "w", count=1, dtype="uint8", nodata=255, **prof) as mask, \
+                rasterio.open(run.change_color, "w", count=1, dtype="uint8", nodata=0, **prof) as classes:
+            classes.write_colormap(1, step_classes.colormap(1))
+            for r in range(0, b.height, 1024):
+                win = rasterio.windows.Window(0, r, b.width, min(1024, b.height - r))
+                x, y = b.read(window=win), a.read(window=win)
+                ok = (b.read_masks(1, window=win) > 0) & (a.read_masks(1, window=win) > 0)
+                d = quantize(np.sqrt((w * (y.astype(np.float32) - x) ** 2).sum(axis=0)))
+                d[~ok] = -1.0
+                dd.write(d, 1, window=win)
+                dom.write(y, window=win)
+                dom.write_mask((ok * 255).astype(np.uint8), window=win)
+                mask.write(step_mask.read(1, window=win), 1, window=win)
+                classes.write(step_classes.read(1, window=win), 1, window=win)
+        with ThreadPoolExecutor(2) as pool:
+            jobs = [pool.submit(cog.convert, tmp_dom, run.after_dom_coreg,
+                                cog.dom_spec(level=cog.DERIVED_DOM_LEVEL), None, True, True),
+                    pool.submit(cog.convert, tmp_d, run.change_magnitude, cog.magnitude_spec(run, "DN"), None, False,
+                                True)]
+            for j in jobs:
+                j.result()
+        cog.finalize_change_rasters(run)
     return time.perf_counter() - t0
 
 
@@ -77,17 +128,25 @@ def main() -> None:
 
     compute = Compute(a.scheduler, a.workers)
     with PeakRss() as peak:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), tree_cpu_s()
         res = detect(before, after, out / "run", ChangeOptions(), Progress(cb, min_interval_s=0.0), compute=compute)
-        total = time.perf_counter() - t0
+        total, cpu = time.perf_counter() - t0, tree_cpu_s() - c0
     parts[last[1]] = parts.get(last[1], 0.0) + time.perf_counter() - last[0]
-    print(f"detect ({compute.describe()}): {total:.1f} s, {len(res.regions)} regions; peak RSS "
+    print(f"detect ({compute.describe()}): {total:.1f} s ({cpu:.1f} CPU-s), {len(res.regions)} regions; peak RSS "
           f"{peak.mb:.0f} MB (process and children; {peak.base_mb:.0f} MB before)")
     for k, v in sorted(parts.items(), key=lambda kv: -kv[1]):
         if v >= 0.5:
             print(f"  {v:6.1f} s  {k}")
+    c0 = tree_cpu_s()
     tf = floor(before, after, out / "floor_d.tif")
-    print(f"floor (read both, D, write D): {tf:.1f} s; ratio detect / floor: {total / tf:.2f}x")
+    cf = tree_cpu_s() - c0
+    print(f"floor (read both, D, write D): {tf:.1f} s ({cf:.1f} CPU-s); ratio detect / floor: {total / tf:.2f}x "
+          f"({cpu / cf:.2f}x in CPU-s)")
+    c0 = tree_cpu_s()
+    tdf = floor_deliverables(before, after, out / "floor_deliverables", out / "run")
+    cdf = tree_cpu_s() - c0
+    print(f"floor with the deliverables (+ after DOM on the grid, mask, classes; the four COGs): {tdf:.1f} s "
+          f"({cdf:.1f} CPU-s); ratio detect / this floor: {total / tdf:.2f}x ({cpu / cdf:.2f}x in CPU-s)")
     # The inspector's threshold slider: a value of D, and the automatic threshold again.
     for thr in (1.25 * res.threshold, "auto"):
         t0 = time.perf_counter()

@@ -10,12 +10,16 @@ from collections.abc import Callable
 _PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
 
 
-def _stat_all() -> dict[int, tuple[int, int]]:
+_TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
+
+
+def _stat_all(cpu: bool = False) -> dict[int, tuple[int, float]]:
     """pid -> (parent pid, resident kB) of every process, from one read of ``/proc/PID/stat``
     each (fields 4 and 24), with plain ``os`` calls: the sampler runs beside the code it
     measures, in its process, so it must cost little (5.6 ms a sample through pathlib and
-    ``status``, 11 % of a core at 50 ms)."""
-    out: dict[int, tuple[int, int]] = {}
+    ``status``, 11 % of a core at 50 ms). ``cpu``: (parent pid, user + system CPU seconds of
+    the process and of its children it has waited for) instead (fields 14 to 17)."""
+    out: dict[int, tuple[int, float]] = {}
     for name in os.listdir("/proc"):
         if not name.isdigit():
             continue
@@ -26,25 +30,38 @@ def _stat_all() -> dict[int, tuple[int, int]]:
             finally:
                 os.close(fd)
             fields = raw.rsplit(b")", 1)[1].split()
-            out[int(name)] = (int(fields[1]), int(fields[21]) * _PAGE_KB)
+            if cpu:
+                out[int(name)] = (int(fields[1]), sum(int(f) for f in fields[11:15]) * _TICK_S)
+            else:
+                out[int(name)] = (int(fields[1]), int(fields[21]) * _PAGE_KB)
         except (OSError, IndexError, ValueError):
             continue
     return out
 
 
-def tree_rss_mb(root: int | None = None) -> float:
-    """RSS of ``root`` (default: this process) and its descendants, MB."""
-    root = root or os.getpid()
-    procs = _stat_all()
+def _tree_sum(procs: dict[int, tuple[int, float]], root: int | None) -> float:
+    """The sum of ``procs``' values over ``root`` (default: this process) and its descendants."""
     kids: dict[int, list[int]] = {}
     for pid, (ppid, _) in procs.items():
         kids.setdefault(ppid, []).append(pid)
-    total, todo = 0, [root]
+    total, todo = 0.0, [root or os.getpid()]
     while todo:
         pid = todo.pop()
         total += procs.get(pid, (0, 0))[1]
         todo += kids.get(pid, [])
-    return total / 1024.0
+    return total
+
+
+def tree_rss_mb(root: int | None = None) -> float:
+    """RSS of ``root`` (default: this process) and its descendants, MB."""
+    return _tree_sum(_stat_all(), root) / 1024.0
+
+
+def tree_cpu_s(root: int | None = None) -> float:
+    """CPU seconds (user + system) used so far by ``root`` (default: this process), its live
+    descendants and the children they have waited for: a difference of two calls is the CPU a
+    step took on every core, worker processes and GDAL's children included."""
+    return _tree_sum(_stat_all(cpu=True), root)
 
 
 class PeakSampler:

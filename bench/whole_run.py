@@ -5,7 +5,8 @@ ratio of each step measured in the same process on the same data:
 - refine: decoding every frame once (the least any tie matcher reads);
 - dom: decoding and warping every frame once (spread perfectly over two workers), writing each DOM once
   (ortho_floor);
-- detect: reading both DOMs, computing D, writing D once (detect_floor).
+- detect: reading both DOMs, computing D, writing D once (detect_floor); and that pass writing
+  also the rasters the deliverables issue asks for, then their COGs (detect_floor's second floor).
 
 Usage: python bench/whole_run.py [--mp 20] [--strips 3] [--frames 5] [--workers N]
        [--scheduler ADDRESS] [--cache DIR] [--dom-compression deflate|jpeg] [--gsd M]
@@ -24,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from bigframes import big_survey  # noqa: E402
 from detect_floor import floor as detect_floor  # noqa: E402
+from detect_floor import floor_deliverables  # noqa: E402
 from ortho_floor import floor as ortho_floor  # noqa: E402
 from rss import PeakRss  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
@@ -84,6 +86,7 @@ def main() -> None:
     grid = Grid(g["epsg"], g["xmin"], g["ymax"], g["gsd"], g["width"], g["height"])
     floors["dom"] = ortho_floor(surveys, grid, out.parent)["floor"]
     floors["detect"] = detect_floor(run.dom("before"), run.dom("after"), out.parent / "floor_d.tif")
+    with_outputs = floor_deliverables(run.dom("before"), run.dom("after"), out.parent / "floor_deliverables", out)
     print(f"DOMs stored as {a.dom_compression}: {run.dom('before').stat().st_size / 1e6:.0f} + "
           f"{run.dom('after').stat().st_size / 1e6:.0f} MB")
     print(f"whole run: {total:.0f} s ({total / 60:.1f} min), {frames / total:.2f} frames/s, DOM grid "
@@ -94,6 +97,8 @@ def main() -> None:
         fl = floors.get(k)
         print(f"{k:<8} {v:8.1f} {frames / v if v else float('nan'):9.2f} "
               f"{'' if fl is None else f'{fl:8.1f}'} {'' if fl is None else f'{v / fl:8.2f}'}")
+    print(f"detect against the floor that also writes the deliverables (after DOM on the grid, mask, "
+          f"classes; four COGs): {with_outputs:.1f} s, {steps['detect'] / with_outputs:.2f}x")
     per_frame = total / frames
     print(f"extrapolated to 2 x 300 frames at the same cost per frame: {per_frame * 600 / 60:.0f} min")
 
