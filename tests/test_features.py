@@ -100,3 +100,46 @@ def test_frames_a_reduced_decode_would_misplace_are_read_whole(tmp_path):
         assert np.array_equal(grey, full), path.name
     grey, size = _loader(upright, 1001, 563).grey(0, 250)
     assert grey.shape == (141, 251) and size == (1001, 563)      # 1/4, rounded up
+
+
+def test_ground_patches_sample_only_the_box_they_need_as_the_whole_frame_would(real_data):
+    """Tie patches are sampled from the part of the frame they cover (grey and float made of
+    that box only): on a real frame and its own POS, patches inside, across and beyond the
+    frame's edges equal those sampled from the whole frame (the previous way) within 0.01 DN,
+    -1 beyond the frame."""
+    import warnings
+
+    from waterway_gui.core.errors import WaterwayWarning
+    from waterway_gui.core.georef.blocks import make_ground
+    from waterway_gui.core.georef.matching import _ground_patches, _patch_axes
+    from waterway_gui.core.survey.pose import ground_points
+    from waterway_gui.core.survey.reader import read_survey
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        s = read_survey(real_data / "dji_mavic_mini_ilkeston")
+    pose, ground = s.poses()[0], make_ground(s)
+    image = ImageLoader(s)(0)
+    # Ground points of a grid over the frame, spread about its centre to 1.8 times: patches
+    # inside the frame, across its edges and beyond them.
+    uu, vv = np.meshgrid(np.linspace(0.1, 0.9, 7) * s.camera.width, np.linspace(0.1, 0.9, 5) * s.camera.height)
+    pts = ground_points(pose, s.camera, ground, uu.ravel(), vv.ravel())[:, :2]
+    middle = ground_points(pose, s.camera, ground, np.array([s.camera.width / 2]), np.array([s.camera.height / 2]))
+    centres = middle[:, :2] + 1.8 * (pts - middle[:, :2])
+    for step, size, angle in ((0.05, 31, 0.0), (0.1, (21, 41), 0.7)):
+        got = _ground_patches(image, pose, s.camera, ground, centres, step, size, angle)
+        rows, cols = (size, size) if isinstance(size, int) else size
+        ax, bx = _patch_axes(angle)
+        oc, orow = np.meshgrid((np.arange(cols) - (cols - 1) / 2) * step, (np.arange(rows) - (rows - 1) / 2) * step)
+        e = centres[:, 0, None, None] + oc[None] * ax[0] + orow[None] * bx[0]
+        n = centres[:, 1, None, None] + oc[None] * ax[1] + orow[None] * bx[1]
+        zz = ground.elevation(e.reshape(-1, cols), n.reshape(-1, cols)).reshape(e.shape)
+        pu, pv, _ = pose.project(s.camera, np.stack([e, n, zz], axis=-1))
+        whole = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY).astype(np.float32)
+        ref = cv2.remap(whole, np.nan_to_num(pu, nan=-1e4).reshape(-1, cols).astype(np.float32),
+                        np.nan_to_num(pv, nan=-1e4).reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(got.shape)
+        inside = (ref >= 0).mean()
+        assert 0.1 < inside < 0.9                  # patches within, across and beyond the frame
+        assert np.abs(got - ref).max() < 0.01
+        assert np.array_equal(got == -1.0, ref == -1.0)

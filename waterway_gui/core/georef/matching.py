@@ -169,9 +169,20 @@ def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centr
     n = centres[:, 1, None, None] + oc[None] * ax[1] + orow[None] * bx[1]
     z = ground.elevation(e.reshape(-1, cols), n.reshape(-1, cols)).reshape(e.shape)
     u, v, _ = pose.project(camera, np.stack([e, n, z], axis=-1))
-    grey = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY) if image.ndim == 3 else image
-    out = cv2.remap(grey.astype(np.float32), np.nan_to_num(u, nan=-1e4).reshape(-1, cols).astype(np.float32),
-                    np.nan_to_num(v, nan=-1e4).reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
+    u, v = np.nan_to_num(u, nan=-1e4), np.nan_to_num(v, nan=-1e4)
+    # Only the part of the frame the patches sample is made grey and float (a 20 MP frame whole
+    # took most of the call, six calls a pair): the box of every bilinear tap inside the frame;
+    # samples beyond the frame fall beyond the box too and stay -1.
+    h, w = image.shape[:2]
+    near = (u > -2) & (u < w + 1) & (v > -2) & (v < h + 1)
+    if not near.any():
+        return np.full((len(centres), rows, cols), -1.0, np.float32)
+    c0, c1 = max(int(np.floor(u[near].min())) - 1, 0), min(int(np.ceil(u[near].max())) + 2, w)
+    r0, r1 = max(int(np.floor(v[near].min())) - 1, 0), min(int(np.ceil(v[near].max())) + 2, h)
+    crop = image[r0:r1, c0:c1]
+    grey = cv2.cvtColor(crop, cv2.COLOR_RGB2GRAY) if crop.ndim == 3 else crop
+    out = cv2.remap(grey.astype(np.float32), (u - c0).reshape(-1, cols).astype(np.float32),
+                    (v - r0).reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
                     borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
     return out.reshape(-1, rows, cols)
 
