@@ -489,7 +489,7 @@ def test_image_loader_rejects_a_frame_truncated_after_reading(tiny, tmp_path):
     s = read_survey(folder)
     s.exposures[0].path.write_bytes(_truncated(s.exposures[0].path, 0.7))
     load = image_loader(s)
-    assert load(1).shape == (s.camera.height, s.camera.width, 3)
+    assert load(1).shape == (s.camera.height, s.camera.width)
     with pytest.raises(SurveyError, match=s.exposures[0].name):
         load(0)
 

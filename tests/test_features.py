@@ -96,8 +96,16 @@ def test_frames_a_reduced_decode_would_misplace_are_read_whole(tmp_path):
     for path in (turned, png):
         grey, size = _loader(path, 1001, 563).grey(0, 250)
         assert grey.shape == (563, 1001) and size == (1001, 563), path.name
-        full = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)
+        full = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         assert np.array_equal(grey, full), path.name
+        # Turned by the EXIF orientation as the colour decode is (3: half a turn), and nearly the
+        # colour decode made grey (JPEG's luma, or libpng's, against the luma of the colours).
+        colour = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2GRAY)
+        d = np.abs(grey.astype(int) - colour)
+        assert d.mean() < 0.6 and (d > 1).mean() < 0.01, (path.name, d.mean(), (d > 1).mean())
+        upright_grey = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY).astype(int)
+        expected = np.rot90(upright_grey, 2) if path == turned else upright_grey
+        assert np.abs(grey - expected).mean() < 3, path.name
     grey, size = _loader(upright, 1001, 563).grey(0, 250)
     assert grey.shape == (141, 251) and size == (1001, 563)      # 1/4, rounded up
 
@@ -135,7 +143,7 @@ def test_ground_patches_sample_only_the_box_they_need_as_the_whole_frame_would(r
         n = centres[:, 1, None, None] + oc[None] * ax[1] + orow[None] * bx[1]
         zz = ground.elevation(e.reshape(-1, cols), n.reshape(-1, cols)).reshape(e.shape)
         pu, pv, _ = pose.project(s.camera, np.stack([e, n, zz], axis=-1))
-        whole = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY).astype(np.float32)
+        whole = image.astype(np.float32)
         ref = cv2.remap(whole, np.nan_to_num(pu, nan=-1e4).reshape(-1, cols).astype(np.float32),
                         np.nan_to_num(pv, nan=-1e4).reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
                         borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(got.shape)

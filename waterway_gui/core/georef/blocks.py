@@ -41,11 +41,14 @@ _REDUCED_GREY = {1: cv2.IMREAD_GRAYSCALE, 2: cv2.IMREAD_REDUCED_GRAYSCALE_2,
 
 
 class ImageLoader:
-    """``loader(k)``: the RGB pixels of exposure ``k``, the most recently used frames kept up to
-    ``capacity_bytes`` (tie matching reads a frame for its features and again for each of its
-    pairs: 7 reads per frame on a 35-frame survey without the cache). Thread-safe. A file that is
-    undecodable or cut short (OpenCV would fill the missing part with grey) raises
-    :class:`SurveyError` naming it."""
+    """``loader(k)``: the grey pixels of exposure ``k`` at full size (all that tie matching and
+    the robust stage read of a frame: JPEG's own luma, decoded 2.5-3.5x faster than colour on a
+    20 MP frame, in a third of its memory; on real Mavic Mini frames it differs from the colour
+    decode made grey by more than 1 DN in 1 pixel in 10 000, by 9 DN at most), the most
+    recently used frames kept up to ``capacity_bytes`` (tie matching reads a frame for its
+    features and again for each of its pairs: 7 reads per frame on a 35-frame survey without the
+    cache). Thread-safe. A file that is undecodable or cut short (OpenCV would fill the missing
+    part with grey) raises :class:`SurveyError` naming it."""
 
     def __init__(self, survey: Survey, capacity_bytes: int = LOADER_CACHE_BYTES) -> None:
         self.paths = [x.path for x in survey.exposures]
@@ -62,10 +65,9 @@ class ImageLoader:
                 return self._cache[k]
         path = self.paths[k]
         check_complete(path)
-        img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+        img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         if img is None:
             raise SurveyError("cannot decode image", path)
-        img = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
         img.flags.writeable = False      # shared between callers: nobody may draw on it
         with self._lock:
             self.decodes += 1
@@ -95,7 +97,7 @@ class ImageLoader:
                 raise SurveyError("cannot decode image", path)
         if img is None or img.shape != (-(-h // r), -(-w // r)):
             # Not reducible, or not the camera's size: the full pixels, as they are.
-            full = cv2.cvtColor(self(k), cv2.COLOR_RGB2GRAY)
+            full = self(k)
             return full, (full.shape[1], full.shape[0])
         return img, (w, h)
 
@@ -112,7 +114,7 @@ def _upright(path: Path) -> bool:
 
 
 def image_loader(survey: Survey) -> ImageLoader:
-    """A function returning the RGB pixels of exposure ``k`` (see :class:`ImageLoader`)."""
+    """A function returning the grey pixels of exposure ``k`` (see :class:`ImageLoader`)."""
     return ImageLoader(survey)
 
 
