@@ -492,6 +492,32 @@ def test_run_with_cgcs2000_geographic_output(run_dir, tmp_path):
     assert len(json.loads((out / "changes_epsg4490.geojson").read_text())["features"]) == len(res.regions)
 
 
+
+def test_geographic_copies_up_to_date_are_not_written_again(run_dir, tmp_path):
+    """A rerun that reuses every step reprojected every raster again: a copy written after its
+    source is kept as it is, a copy older than its source (a DOM made again) is redone."""
+    import os
+
+    from waterway_gui.core.deliver.exports import export_output_crs
+
+    out = tmp_path / "run"
+    shutil.copytree(run_dir, out)
+    copies = sorted(p for p in out.glob(f"*_epsg{EPSG_OUT}.*") if p.suffix in (".tif", ".geojson"))
+    assert len(copies) >= 6
+    stamps = {p: p.stat().st_mtime_ns for p in copies}
+    again = export_output_crs(out, EPSG_OUT)
+    assert sorted(again) == copies
+    assert {p: p.stat().st_mtime_ns for p in copies} == stamps
+    dom = out / "after_dom.tif"
+    copy = out / f"after_dom_epsg{EPSG_OUT}.tif"
+    newer = stamps[copy] + 10**9
+    os.utime(dom, ns=(newer, newer))
+    export_output_crs(out, EPSG_OUT)
+    assert copy.stat().st_mtime_ns > newer
+    assert all(p.stat().st_mtime_ns == t for p, t in stamps.items() if p != copy)
+    with rasterio.open(copy) as g:
+        assert g.crs.to_epsg() == EPSG_OUT
+
 QGIS_SCRIPT = Path(__file__).with_name("qgis_render.py")
 
 

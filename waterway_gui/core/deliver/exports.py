@@ -133,7 +133,9 @@ def reproject_polygons(src_path: Path, dst_path: Path, epsg: int) -> None:
 
 def export_output_crs(run_dir: str | Path, epsg: int, names: tuple[str, ...] | None = None,
                       progress: Progress | None = None) -> list[Path]:
-    """Reproject the run's deliverables (or only ``names``) into the geographic output CRS."""
+    """Reproject the run's deliverables (or only ``names``) into the geographic output CRS; a
+    copy written after its source was is up to date and left as it is (a rerun that reuses
+    every step reprojected every raster again). Returns the copies, written now or before."""
     if epsg not in GEOGRAPHIC_OUTPUTS:
         raise WaterwayError(f"EPSG:{epsg} is not a geographic output CRS (supported: "
                             f"{', '.join(f'EPSG:{k}' for k in GEOGRAPHIC_OUTPUTS)})")
@@ -144,6 +146,9 @@ def export_output_crs(run_dir: str | Path, epsg: int, names: tuple[str, ...] | N
     for k, name in enumerate(todo):
         progress.update(k / max(1, len(todo)), f"reprojecting {name} to EPSG:{epsg}")
         dst = run_dir / output_name(name, epsg)
+        if _up_to_date(run_dir / name, dst):
+            written.append(dst)
+            continue
         if name.endswith(".geojson"):
             reproject_polygons(run_dir / name, dst, epsg)
         else:
@@ -151,6 +156,15 @@ def export_output_crs(run_dir: str | Path, epsg: int, names: tuple[str, ...] | N
         written.append(dst)
     progress.update(1.0, f"{len(written)} deliverable(s) in EPSG:{epsg}")
     return written
+
+
+def _up_to_date(source: Path, copy: Path) -> bool:
+    """Whether ``copy`` exists and was written after ``source`` (both are renamed into place
+    when complete, so a modification time is when a whole file arrived)."""
+    try:
+        return copy.stat().st_mtime_ns > source.stat().st_mtime_ns
+    except FileNotFoundError:
+        return False
 
 
 def finalize_change_outputs(run_dir: str | Path, progress: Progress | None = None) -> list[Path]:
