@@ -115,3 +115,64 @@ def test_cells_beyond_the_after_rasters_edge_are_invalid(tmp_path):
     outer = cv2.dilate(ref_ok.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     assert ok[inner].all() and not ok[~outer].any()
     assert (~ref_ok).sum() > 0.2 * ref_ok.size and ok.sum() == pytest.approx(ref_ok.sum(), rel=0.01)
+
+
+def _pair_with_a_known_field(real_data, folder, overviews: bool):
+    """A real frame's pixels as the before DOM, and the after DOM its content moved by a known
+    smooth field (sx, sy) (px); with the DOMs' 2x and 4x overviews or none."""
+    import cv2
+
+    img = cv2.cvtColor(cv2.imread(str(real_data / "dji_mavic_mini_ilkeston/DJI_0753.JPG")), cv2.COLOR_BGR2RGB)
+    before = img[100:2148, 1000:3048]
+    h, w = before.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+
+    def field(x, y):
+        return 1.5 * np.sin(2 * np.pi * x / 1600) + 0.5, 1.0 * np.cos(2 * np.pi * y / 1300) - 0.3
+
+    sx, sy = field(xx, yy)
+    after = cv2.remap(before, xx - sx, yy - sy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REFLECT)
+    paths = []
+    for name, rgb in (("before", before), ("after", after)):
+        path = folder / f"{name}.tif"
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(
+                path, "w", driver="GTiff", width=w, height=h, count=3, dtype="uint8", crs="EPSG:32630",
+                transform=from_origin(600000, 5870000, 0.05, 0.05), tiled=True, blockxsize=256, blockysize=256,
+                compress="deflate", photometric="RGB") as ds:
+            ds.write(np.moveaxis(rgb, 2, 0))
+            ds.write_mask(np.full((h, w), 255, np.uint8))
+        if overviews:
+            with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(path, "r+") as ds:
+                ds.build_overviews([2, 4], Resampling.average)
+        paths.append(path)
+    return paths, field
+
+
+@pytest.mark.parametrize("overviews", [True, False])
+def test_local_shift_field_recovers_a_known_field_on_real_imagery(real_data, tmp_path, overviews):
+    """The local field as detect measures it (on both DOMs' half-resolution overviews where they
+    have them, else at full resolution) against the field the after DOM was made with, at
+    every cell centre. Measured: median / p95 error 0.147 / 0.29 px from the overviews, 0.124 /
+    0.22 px at full resolution (there the shifts before the field's clean-up are within 0.058
+    px, from the overviews within 0.154 px)."""
+    from waterway_gui.core.change import ChangeOptions
+    from waterway_gui.core.change.coreg import assemble_field, field_windows
+    from waterway_gui.core.change.tasks import DetectContext, _state, close_all, field_window
+
+    (before, after), field = _pair_with_a_known_field(real_data, tmp_path, overviews)
+    with rasterio.open(before) as ds:
+        vrt_args = dict(crs=ds.crs, transform=ds.transform, width=ds.width, height=ds.height,
+                        resampling=Resampling.bilinear, add_alpha=True)
+        h, w = ds.height, ds.width
+    ctx = DetectContext(str(before), str(after), vrt_args, ChangeOptions())
+    block = ChangeOptions().field_block
+    try:
+        assert (_state(ctx).half() is not None) == overviews
+        wins = field_windows(h, w, block)
+        got = assemble_field(h, w, block, wins, [field_window(ctx, (win, block, 8.0)) for win in wins])
+    finally:
+        close_all()
+    cy, cx = np.mgrid[0:got.shape[0], 0:got.shape[1]]
+    tx, ty = field((cx + 0.5) * block, (cy + 0.5) * block)
+    err = np.hypot(got[..., 0] - tx, got[..., 1] - ty)
+    assert np.median(err) < 0.2 and np.percentile(err, 95) < 0.35, (np.median(err), np.percentile(err, 95))

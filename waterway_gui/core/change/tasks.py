@@ -10,11 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import rasterio
+from rasterio import Affine
 from rasterio.windows import Window
 
 from ..georef.registration import block_shifts
 from . import masks as mk
-from .coreg import after_on_grid, read_warped
+from .coreg import AffineView, after_on_grid, read_warped
 from .methods import IrMad, fuse_difference, quantize
 from .options import ChangeOptions
 
@@ -87,14 +88,34 @@ class _Opened:
     """The datasets of one context, open in this process."""
 
     def __init__(self, ctx: DetectContext) -> None:
+        self.ctx = ctx
         self.bef = mk.open_raster(Path(ctx.before))
         self.aft = rasterio.open(ctx.after)
         self.vrt = after_on_grid(self.aft, ctx.vrt_args)
         self.reader = Reader(self.bef, self.vrt, ctx.field, ctx.opts,
                              mk.keep_fn(ctx.opts.aoi, ctx.opts.water_mask, self.bef))
+        self._half: list | None = None
+
+    def half(self) -> tuple | None:
+        """Both DOMs at half resolution: (the before DOM's first overview, the after DOM's seen
+        on that grid, the overview's pixel size in before pixels (x, y)), when both DOMs have a
+        first overview of factor 2 and share a CRS (an :class:`AffineView`); None otherwise."""
+        if self._half is None:
+            self._half = [None]
+            if isinstance(self.vrt, AffineView) and self.bef.overviews(1)[:1] == [2] \
+                    and self.aft.overviews(1)[:1] == [2]:
+                bo = rasterio.open(self.ctx.before, overview_level=0)
+                ao = rasterio.open(self.ctx.after, overview_level=0)
+                sx, sy = self.bef.width / bo.width, self.bef.height / bo.height
+                src = self.ctx.vrt_args.get("src_transform") or self.aft.transform
+                view = AffineView(ao, self.bef.transform * Affine.scale(sx, sy), bo.width, bo.height,
+                                  src * Affine.scale(self.aft.width / ao.width, self.aft.height / ao.height))
+                self._half = [(bo, view, (sx, sy)), ao]
+        return self._half[0]
 
     def close(self) -> None:
-        for ds in (self.vrt, self.aft, self.bef):
+        extra = [self._half[0][0], self._half[1]] if self._half and self._half[0] is not None else []
+        for ds in (self.vrt, self.aft, self.bef, *extra):
             ds.close()
 
 
@@ -154,9 +175,25 @@ def fit_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int, i
 
 
 def field_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int, float]) -> list[tuple]:
-    """Task: the phase-correlation shifts (x, y, dx, dy) of the blocks of one window."""
+    """Task: the phase-correlation shifts (x, y, dx, dy) of the blocks of one window, in before
+    pixels. Measured on both DOMs' half-resolution overviews where they have them (blocks of
+    half the size, the same ground): on the 5 MP bench pair (128 Mpx) 11.1 -> 3.8 s in one
+    process, and the misregistration the field leaves (400 random blocks, full-resolution phase
+    correlation) median 0.42 -> 0.31 px, p90 2.16 -> 2.06 px; against a known field on a real
+    frame (tests/test_coreg.py) median / p95 error 0.124 / 0.22 -> 0.147 / 0.29 px."""
     window, block, max_shift = item
     st_ = _state(ctx)
+    half = st_.half() if block % 2 == 0 else None
+    if half is not None:
+        bo, view, (sx, sy) = half
+        c, r, w, h = window
+        win = Window(c // 2, r // 2, w // 2, h // 2)
+        b = bo.read(window=win).mean(axis=0, dtype=np.float32)
+        a, va = view.sample(win, grey=True)
+        valid = (bo.read_masks(1, window=win) > 0) & va
+        found = block_shifts(b, a[0], valid, block=block // 2, min_response=0.15, min_texture=4.0)
+        return [(x * sx, y * sy, dx * sx, dy * sy) for x, y, dx, dy, _ in found
+                if np.hypot(dx * sx, dy * sy) <= max_shift]
     win = Window(*window)
     b = st_.bef.read(window=win).mean(axis=0, dtype=np.float32)
     a, va = read_warped(st_.vrt, win, None, block, grey=True)   # the bands' mean and validity, one read
