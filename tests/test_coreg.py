@@ -167,7 +167,7 @@ def test_local_shift_field_recovers_a_known_field_on_real_imagery(real_data, tmp
     ctx = DetectContext(str(before), str(after), vrt_args, ChangeOptions())
     block = ChangeOptions().field_block
     try:
-        assert (_state(ctx).half() is not None) == overviews
+        assert (_state(ctx).half is not None) == overviews
         wins = field_windows(h, w, block)
         got = assemble_field(h, w, block, wins, [field_window(ctx, (win, block, 8.0)) for win in wins])
     finally:

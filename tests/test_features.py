@@ -119,7 +119,7 @@ def test_ground_patches_sample_only_the_box_they_need_as_the_whole_frame_would(r
 
     from waterway_gui.core.errors import WaterwayWarning
     from waterway_gui.core.georef.blocks import make_ground
-    from waterway_gui.core.georef.matching import _ground_patches, _patch_axes
+    from waterway_gui.core.georef.matching import _ground_patches, _patch_pixels
     from waterway_gui.core.survey.pose import ground_points
     from waterway_gui.core.survey.reader import read_survey
 
@@ -136,16 +136,11 @@ def test_ground_patches_sample_only_the_box_they_need_as_the_whole_frame_would(r
     centres = middle[:, :2] + 1.8 * (pts - middle[:, :2])
     for step, size, angle in ((0.05, 31, 0.0), (0.1, (21, 41), 0.7)):
         got = _ground_patches(image, pose, s.camera, ground, centres, step, size, angle)
-        rows, cols = (size, size) if isinstance(size, int) else size
-        ax, bx = _patch_axes(angle)
-        oc, orow = np.meshgrid((np.arange(cols) - (cols - 1) / 2) * step, (np.arange(rows) - (rows - 1) / 2) * step)
-        e = centres[:, 0, None, None] + oc[None] * ax[0] + orow[None] * bx[0]
-        n = centres[:, 1, None, None] + oc[None] * ax[1] + orow[None] * bx[1]
-        zz = ground.elevation(e.reshape(-1, cols), n.reshape(-1, cols)).reshape(e.shape)
-        pu, pv, _ = pose.project(s.camera, np.stack([e, n, zz], axis=-1))
-        whole = image.astype(np.float32)
-        ref = cv2.remap(whole, np.nan_to_num(pu, nan=-1e4).reshape(-1, cols).astype(np.float32),
-                        np.nan_to_num(pv, nan=-1e4).reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
+        # The same pixels sampled from the whole frame (the previous way).
+        pu, pv = _patch_pixels(pose, s.camera, ground, centres, step, size, angle)
+        cols = pu.shape[-1]
+        ref = cv2.remap(image.astype(np.float32), pu.reshape(-1, cols).astype(np.float32),
+                        pv.reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
                         borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(got.shape)
         inside = (ref >= 0).mean()
         assert 0.1 < inside < 0.9                  # patches within, across and beyond the frame

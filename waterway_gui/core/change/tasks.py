@@ -6,6 +6,7 @@ them. Everything here is importable by name and picklable."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -94,28 +95,27 @@ class _Opened:
         self.vrt = after_on_grid(self.aft, ctx.vrt_args)
         self.reader = Reader(self.bef, self.vrt, ctx.field, ctx.opts,
                              mk.keep_fn(ctx.opts.aoi, ctx.opts.water_mask, self.bef))
-        self._half: list | None = None
 
+    @cached_property
     def half(self) -> tuple | None:
-        """Both DOMs at half resolution: (the before DOM's first overview, the after DOM's seen
-        on that grid, the overview's pixel size in before pixels (x, y)), when both DOMs have a
-        first overview of factor 2 and share a CRS (an :class:`AffineView`); None otherwise."""
-        if self._half is None:
-            self._half = [None]
-            if isinstance(self.vrt, AffineView) and self.bef.overviews(1)[:1] == [2] \
-                    and self.aft.overviews(1)[:1] == [2]:
-                bo = rasterio.open(self.ctx.before, overview_level=0)
-                ao = rasterio.open(self.ctx.after, overview_level=0)
-                sx, sy = self.bef.width / bo.width, self.bef.height / bo.height
-                src = self.ctx.vrt_args.get("src_transform") or self.aft.transform
-                view = AffineView(ao, self.bef.transform * Affine.scale(sx, sy), bo.width, bo.height,
-                                  src * Affine.scale(self.aft.width / ao.width, self.aft.height / ao.height))
-                self._half = [(bo, view, (sx, sy)), ao]
-        return self._half[0]
+        """Both DOMs at half resolution: (the before DOM's first overview, the after DOM's, the
+        after DOM seen on the former's grid, the overview's pixel size in before pixels (x, y)),
+        when both DOMs have a first overview of factor 2 and share a CRS (an
+        :class:`AffineView`); None otherwise."""
+        if not (isinstance(self.vrt, AffineView) and self.bef.overviews(1)[:1] == [2]
+                and self.aft.overviews(1)[:1] == [2]):
+            return None
+        bo = rasterio.open(self.ctx.before, overview_level=0)
+        ao = rasterio.open(self.ctx.after, overview_level=0)
+        sx, sy = self.bef.width / bo.width, self.bef.height / bo.height
+        src = self.ctx.vrt_args.get("src_transform") or self.aft.transform
+        view = AffineView(ao, self.bef.transform * Affine.scale(sx, sy), bo.width, bo.height,
+                          src * Affine.scale(self.aft.width / ao.width, self.aft.height / ao.height))
+        return bo, ao, view, (sx, sy)
 
     def close(self) -> None:
-        extra = [self._half[0][0], self._half[1]] if self._half and self._half[0] is not None else []
-        for ds in (self.vrt, self.aft, self.bef, *extra):
+        half = self.__dict__.get("half")     # only when it was opened
+        for ds in (self.vrt, self.aft, self.bef, *(half[:2] if half else ())):
             ds.close()
 
 
@@ -183,22 +183,16 @@ def field_window(ctx: DetectContext, item: tuple[tuple[int, int, int, int], int,
     frame (tests/test_coreg.py) median / p95 error 0.124 / 0.22 -> 0.147 / 0.29 px."""
     window, block, max_shift = item
     st_ = _state(ctx)
-    half = st_.half() if block % 2 == 0 else None
+    half = st_.half if block % 2 == 0 else None
     if half is not None:
-        bo, view, (sx, sy) = half
+        bef, _, view, (sx, sy) = half
         c, r, w, h = window
-        win = Window(c // 2, r // 2, w // 2, h // 2)
-        b = bo.read(window=win).mean(axis=0, dtype=np.float32)
-        a, va = view.sample(win, grey=True)
-        valid = (bo.read_masks(1, window=win) > 0) & va
-        found = block_shifts(b, a[0], valid, block=block // 2, min_response=0.15, min_texture=4.0)
-        return [(x * sx, y * sy, dx * sx, dy * sy) for x, y, dx, dy, _ in found
-                if np.hypot(dx * sx, dy * sy) <= max_shift]
-    win = Window(*window)
-    b = st_.bef.read(window=win).mean(axis=0, dtype=np.float32)
-    a, va = read_warped(st_.vrt, win, None, block, grey=True)   # the bands' mean and validity, one read
-    a = a[0]
-    valid = (st_.bef.read_masks(1, window=win) > 0) & va
-    return [(x, y, dx, dy) for x, y, dx, dy, _ in block_shifts(b, a, valid, block=block, min_response=0.15,
-                                                                min_texture=4.0)
-            if np.hypot(dx, dy) <= max_shift]
+        win, blk = Window(c // 2, r // 2, w // 2, h // 2), block // 2
+    else:
+        bef, view, (sx, sy), win, blk = st_.bef, st_.vrt, (1.0, 1.0), Window(*window), block
+    b = bef.read(window=win).mean(axis=0, dtype=np.float32)
+    a, va = read_warped(view, win, None, blk, grey=True)   # the bands' mean and validity, one read
+    valid = (bef.read_masks(1, window=win) > 0) & va
+    return [(x * sx, y * sy, dx * sx, dy * sy)
+            for x, y, dx, dy, _ in block_shifts(b, a[0], valid, block=blk, min_response=0.15, min_texture=4.0)
+            if np.hypot(dx * sx, dy * sy) <= max_shift]

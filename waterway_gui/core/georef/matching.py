@@ -157,11 +157,10 @@ def _patch_axes(angle: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
 
 
-def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centres: np.ndarray,
-                    step: float, size: int | tuple[int, int], angle: float = 0.0) -> np.ndarray:
-    """Grey ground-rectified patches (n, rows, cols) around ground points; columns run along
-    the direction ``angle`` (radians from east, counter-clockwise), rows across it (angle 0:
-    north up). Pixels outside the frame are -1."""
+def _patch_pixels(pose: Pose, camera: Camera, ground, centres: np.ndarray, step: float,
+                  size: int | tuple[int, int], angle: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Frame pixels (u, v), each (n, rows, cols), of the ground-rectified patches around ground
+    points (see :func:`_ground_patches`); -1e4 where a ground point does not project."""
     rows, cols = (size, size) if isinstance(size, int) else size
     ax, bx = _patch_axes(angle)
     oc, orow = np.meshgrid((np.arange(cols) - (cols - 1) / 2) * step, (np.arange(rows) - (rows - 1) / 2) * step)
@@ -169,7 +168,16 @@ def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centr
     n = centres[:, 1, None, None] + oc[None] * ax[1] + orow[None] * bx[1]
     z = ground.elevation(e.reshape(-1, cols), n.reshape(-1, cols)).reshape(e.shape)
     u, v, _ = pose.project(camera, np.stack([e, n, z], axis=-1))
-    u, v = np.nan_to_num(u, nan=-1e4), np.nan_to_num(v, nan=-1e4)
+    return np.nan_to_num(u, nan=-1e4), np.nan_to_num(v, nan=-1e4)
+
+
+def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centres: np.ndarray,
+                    step: float, size: int | tuple[int, int], angle: float = 0.0) -> np.ndarray:
+    """Grey ground-rectified patches (n, rows, cols) around ground points; columns run along
+    the direction ``angle`` (radians from east, counter-clockwise), rows across it (angle 0:
+    north up). Pixels outside the frame are -1."""
+    rows, cols = (size, size) if isinstance(size, int) else size
+    u, v = _patch_pixels(pose, camera, ground, centres, step, size, angle)
     # Only the part of the frame the patches sample is made grey and float (a 20 MP frame whole
     # took most of the call, six calls a pair): the box of every bilinear tap inside the frame;
     # samples beyond the frame fall beyond the box too and stay -1.
