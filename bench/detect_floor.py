@@ -92,7 +92,7 @@ def floor_deliverables(before: Path, after: Path, out: Path, step_run: Path) -> 
                 classes.write(step_classes.read(1, window=win), 1, window=win)
         with ThreadPoolExecutor(2) as pool:
             jobs = [pool.submit(cog.convert, tmp_dom, run.after_dom_coreg,
-                                cog.dom_spec(level=cog.DERIVED_DOM_LEVEL), None, True, True),
+                                cog.dom_spec(), None, True, True),
                     pool.submit(cog.convert, tmp_d, run.change_magnitude, cog.magnitude_spec(run, "DN"), None, False,
                                 True)]
             for j in jobs:

@@ -207,9 +207,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         # exit when the regions are done.
         progress.update(0.62, "writing the co-registered after DOM and D")
         regions_done, abort = threading.Event(), threading.Event()
-        # Stored as the after DOM is: JPEG stays JPEG, the rest lossless (at the derived level).
-        spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate",
-                            level=cog.DERIVED_DOM_LEVEL)
+        # Stored as the after DOM is: JPEG stays JPEG, the rest lossless.
+        spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
         first = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, spec, progress.check,
                           background=True, scratch=True)
 

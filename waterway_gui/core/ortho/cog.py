@@ -33,13 +33,12 @@ from . import overviews
 COMPRESSIONS = ("deflate", "jpeg", "lerc")
 RESAMPLINGS = ("average", "nearest")
 BLOCK = 512
-# DEFLATE level of a DOM (GDAL's default is 6). Measured on this project's 5 MP DOMs, one core: a
-# DOM's COG at level 3 is 5 % larger than at 6 and takes 37 % less time.
-DOM_LEVEL = 3
-# DEFLATE level of the co-registered after DOM, a view that every detection derives again from
-# the after DOM (which is the archive): on the 5 MP bench's 128 Mpx after DOM, level 1 copies in
-# 7.1 CPU-s against 11.5 at level 3, for a file 6.5 % larger (both lossless).
-DERIVED_DOM_LEVEL = 1
+# DEFLATE level of a DOM and of the co-registered after DOM (GDAL's default is 6), lossless at
+# every level. Measured, one core, the full resolution of a 5 MP bench DOM (128 Mpx): level 1
+# 6.8-7.1 CPU-s and 132.9 MB, level 2 9.3-9.5 CPU-s and 128.1 MB, level 3 9.9-10.9 CPU-s and
+# 125.6 MB (level 3 was itself 37 % faster than 6 for 5 % more); reading is as fast at each.
+# The COG copies of the DOMs took a third of the 20 MP whole run's DOM step.
+DOM_LEVEL = 1
 # D is LERC (Esri's Limited Error Raster Compression, read by GDAL >= 2.4, QGIS, ArcGIS) with a
 # maximum error of half D's quantum: D is stored on that grid (change.methods.quantize), so LERC
 # keeps its values exactly. Measured on the 5 MP bench pair's D against DEFLATE 1 with the

@@ -40,10 +40,11 @@ class Grid:
     def bounds(self) -> tuple[float, float, float, float]:
         return (self.xmin, self.ymax - self.height * self.gsd, self.xmin + self.width * self.gsd, self.ymax)
 
-    def cell_centres(self, col0: int, row0: int, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
-        """Grid coordinates (E, N) of the cell centres of a window."""
-        e = self.xmin + (col0 + np.arange(w) + 0.5) * self.gsd
-        n = self.ymax - (row0 + np.arange(h) + 0.5) * self.gsd
+    def cell_centres(self, col0: int, row0: int, w: int, h: int, step: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Grid coordinates (E, N) of the cell centres of a window, of every ``step``-th cell
+        along each axis (a lattice: the same values as the window's every ``step``-th)."""
+        e = self.xmin + (col0 + np.arange(0, w, step) + 0.5) * self.gsd
+        n = self.ymax - (row0 + np.arange(0, h, step) + 0.5) * self.gsd
         return np.meshgrid(e, n)
 
     def window_of(self, bounds: tuple[float, float, float, float]) -> tuple[int, int, int, int] | None:
@@ -101,8 +102,7 @@ def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground, grid: Grid
         # Over a plane the image coordinates vary smoothly: project a coarse lattice of cells and
         # interpolate (error well below 0.01 px for lens-like distortion), 50x fewer projections.
         cw, ch = (w - 1) // step + 2, (h - 1) // step + 2
-        e, n = grid.cell_centres(col0, row0, cw * step, ch * step)
-        e, n = e[::step, ::step], n[::step, ::step]
+        e, n = grid.cell_centres(col0, row0, cw * step, ch * step, step)
         u, v, front = pose.project(camera, np.stack([e, n, np.full_like(e, ground.z)], axis=-1))
         if not front.all():
             u, v, front = _project_cells(pose, camera, ground, grid, window)
