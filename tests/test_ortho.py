@@ -242,21 +242,6 @@ def test_flat_field_is_the_radial_model_at_every_pixel():
     assert flat[round(cam.cy), round(cam.cx)] == pytest.approx(1.0, abs=1e-5) and flat[0, 0] > 1.3
 
 
-def test_blocks_interleaved_give_each_worker_its_own_run():
-    """The mosaic's blocks, cut into one run per worker and taken in turn: every block once, and
-    with two workers taking every other task each works through one half of the grid."""
-    from waterway_gui.core.ortho.mosaic import interleaved
-
-    items = list(range(11))
-    two = interleaved(items, 2)
-    assert sorted(two) == items
-    assert two[0::2] == list(range(6)) and two[1::2] == list(range(6, 11))
-    assert interleaved(items, 1) == items
-    three = interleaved(items, 3)
-    assert sorted(three) == items and three[:3] == [0, 4, 8]
-    assert interleaved([], 2) == [] and interleaved([5], 4) == [5]
-
-
 @pytest.mark.parametrize("child", [False, True], ids=["in-process", "child-process"])
 def test_dom_copied_beside_the_next_work_is_the_same_cog(exact_dom, tmp_path, monkeypatch, child):
     """A DOM whose COG copy is left to an executor (the DOM step composes the next epoch

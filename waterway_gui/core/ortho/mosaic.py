@@ -171,14 +171,6 @@ def _blocks(grid: Grid, frames: list[int], fps: dict, block_tiles: int = BLOCK_T
     return out
 
 
-def interleaved(items: list, parts: int) -> list:
-    """``items`` cut into ``parts`` contiguous runs, then taken one from each run in turn: with
-    ``parts`` workers taking tasks as they come free, each works mostly through one run."""
-    size = -(-len(items) // max(parts, 1))
-    runs = [items[k * size:(k + 1) * size] for k in range(max(parts, 1))]
-    return [run[k] for k in range(size) for run in runs if k < len(run)]
-
-
 def compressed_scratch(grid: Grid) -> bool:
     """Whether a DOM's scratch copy on ``grid`` is compressed: it is uncompressed (the fastest)
     unless that would take more than 0.5 GB of scratch disk."""
@@ -239,10 +231,6 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     timings["balance"] = time.perf_counter() - t0
     levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
     blocks = _blocks(grid, frames, fps, max(int(opts.block_tiles), 1))
-    # Local workers take blocks in turn: each gets its own part of the grid and decodes the
-    # frames there (20 MP epoch of 15 frames, 80 blocks: 30 decodes in row order, 18 so).
-    if compute is None or compute.scheduler is None:
-        blocks = interleaved(blocks, (compute or Compute()).local_workers)
     ntiles = sum(len(b[1]) for b in blocks)
     decodes = 0
     spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
