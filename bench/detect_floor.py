@@ -13,7 +13,7 @@ leaves out co-registration, the radiometric model, the state bits and the region
 Usage: python bench/detect_floor.py [--before B.tif --after A.tif] [--workers N] [--scheduler ADDR]
        [--cache DIR]
 Prints seconds per part of the step (from its progress messages), the floor ratio, the peak RSS
-of this process and its children (sampled every 50 ms), and the time of a re-threshold (the
+of this process and its children (sampled every 0.25 s), and the time of a re-threshold (the
 inspector's slider) at a value of D and at the automatic threshold.
 """
 

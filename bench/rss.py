@@ -1,5 +1,5 @@
 """Peak resident memory of this process and all its descendants (worker processes, GDAL
-children), sampled from Linux /proc every 50 ms by a thread."""
+children), sampled from Linux /proc every 0.25 s by a thread."""
 
 from __future__ import annotations
 
@@ -93,9 +93,12 @@ class PeakSampler:
 
 
 class PeakRss(PeakSampler):
-    """``with PeakRss() as p: ...`` then ``p.mb`` (peak of the tree) and ``p.base_mb`` (before)."""
+    """``with PeakRss() as p: ...`` then ``p.mb`` (peak of the tree) and ``p.base_mb`` (before).
+    Every 0.25 s: a sample reads every /proc/PID/stat, 4.2 ms with 77 processes in a slow hour,
+    which at 50 ms took 8 % of a core from the step it measured (and not from the floors the
+    benches measure after it, outside the sampler)."""
 
-    def __init__(self, interval_s: float = 0.05) -> None:
+    def __init__(self, interval_s: float = 0.25) -> None:
         super().__init__(tree_rss_mb, interval_s)
 
     @property

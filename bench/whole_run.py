@@ -61,9 +61,7 @@ def main() -> None:
     cfg = RunConfig(before=str(folder / "before"), after=str(folder / "after"), out=str(out),
                     scheduler=a.scheduler, workers=a.workers, resume=False, dom_compression=a.dom_compression,
                     gsd=a.gsd)
-    # Sampled every 0.25 s: a sample reads every /proc/PID/stat (4.2 ms each with 77 processes
-    # in a slow hour), 8 % of a core at the default 50 ms, taken from the run it measures.
-    with PeakRss(0.25) as peak:
+    with PeakRss() as peak:
         t0 = time.perf_counter()
         doc = run_pipeline(cfg, Progress())
         total = time.perf_counter() - t0

@@ -37,7 +37,8 @@ BLOCK = 512
 # every level. Measured, one core, the full resolution of a 5 MP bench DOM (128 Mpx): level 1
 # 6.8-7.1 CPU-s and 132.9 MB, level 2 9.3-9.5 CPU-s and 128.1 MB, level 3 9.9-10.9 CPU-s and
 # 125.6 MB (level 3 was itself 37 % faster than 6 for 5 % more); reading is as fast at each.
-# The COG copies of the DOMs took a third of the 20 MP whole run's DOM step.
+# In py-spy over the 20 MP whole run the two DOMs' COG copies took about 98 CPU-s, as much as
+# composing them (94).
 DOM_LEVEL = 1
 # D is LERC (Esri's Limited Error Raster Compression, read by GDAL >= 2.4, QGIS, ArcGIS) with a
 # maximum error of half D's quantum: D is stored on that grid (change.methods.quantize), so LERC

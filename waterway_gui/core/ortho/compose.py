@@ -30,7 +30,7 @@ def flat_field(camera: Camera, coeffs: tuple[float, float]) -> np.ndarray:
     """The correction 1/V(r) of the radial fall-off V = exp(a r^2 + b r^4), full frame size."""
     a, b = coeffs
     # The squared offsets along each axis, summed by broadcasting: the values of a full float32
-    # pixel grid, without making one (a worker makes this per mosaic: 20 MP 1.4 -> 0.3 s).
+    # pixel grid, without making one (a worker makes this per mosaic: 20 MP 1.25-2.0 -> 0.46 s).
     du2 = (np.arange(camera.width, dtype=np.float32) - camera.cx) ** 2
     dv2 = (np.arange(camera.height, dtype=np.float32) - camera.cy) ** 2
     R2 = (dv2[:, None] + du2[None, :]) / (0.5 * np.hypot(camera.width, camera.height)) ** 2
