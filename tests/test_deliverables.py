@@ -34,6 +34,7 @@ from waterway_gui.core.deliver.review import (
 )
 from waterway_gui.core.errors import Cancelled, MosaicError
 from waterway_gui.core.ortho import cog
+from waterway_gui.core.ortho.cogwriter import DirectCog
 from waterway_gui.core.ortho.jobs import run_child_if_requested
 from waterway_gui.core.ortho.mosaic import (
     MosaicOptions,
@@ -51,35 +52,48 @@ EPSG_OUT = 4490
 @pytest.fixture(scope="module")
 def run_dir(sim_small, tmp_path_factory):
     """One ``run`` with a geographic output CRS (CGCS2000, EPSG:4490), under umask 022; the DOMs
-    as the mosaicker wrote them before their COG copy are kept in ``../tiled``, what the command
-    printed in ``../stdout.txt``."""
+    as the mosaicker composed them (every block it gave the COG writer) are kept as plain
+    GeoTIFFs in ``../tiled``, what the command printed in ``../stdout.txt``."""
     out = tmp_path_factory.mktemp("deliverables") / "run"
     tiled = out.parent / "tiled"
     tiled.mkdir()
-    real_convert = cog.convert
+    real_write = DirectCog.write
+    kept: dict[str, tuple] = {}
 
-    def keep_source(src, dst, spec, *args, **kwargs):
-        if Path(dst).name.endswith("_dom.tif"):
-            shutil.copyfile(src, tiled / Path(dst).name)
-        return real_convert(src, dst, spec, *args, **kwargs)
+    def keep_blocks(self, rgb, valid, col_off, row_off):
+        if self.path.name.endswith("_dom.tif"):
+            if self.path.name not in kept:
+                kept[self.path.name] = (np.zeros((self.height, self.width, self.count), np.uint8),
+                                        np.zeros((self.height, self.width), bool))
+            h, w = valid.shape
+            kept[self.path.name][0][row_off:row_off + h, col_off:col_off + w] = rgb
+            kept[self.path.name][1][row_off:row_off + h, col_off:col_off + w] = valid
+        return real_write(self, rgb, valid, col_off, row_off)
 
     old = os.umask(0o022)
-    cog.convert = keep_source
+    DirectCog.write = keep_blocks
     printed = io.StringIO()
     try:
         with contextlib.redirect_stdout(printed):
             assert main(["run", str(sim_small / "before"), str(sim_small / "after"), "--out", str(out),
                          "--crs", f"EPSG:{EPSG_OUT}", "--threshold", "20", "-q"]) == 0
     finally:
-        cog.convert = real_convert
+        DirectCog.write = real_write
         os.umask(old)
+    for name, (rgb, valid) in kept.items():
+        with rasterio.open(out / name) as ref:
+            prof = dict(driver="GTiff", width=ref.width, height=ref.height, count=3, dtype="uint8", crs=ref.crs,
+                        transform=ref.transform, tiled=True, photometric="RGB")
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(tiled / name, "w", **prof) as ds:
+            ds.write(np.moveaxis(rgb, 2, 0))
+            ds.write_mask(valid.astype(np.uint8) * 255)
     (out.parent / "stdout.txt").write_text(printed.getvalue())
     return out
 
 
 @pytest.fixture(scope="module")
 def dom_pair(run_dir):
-    """A DOM as the mosaicker wrote it before the COG copy, and the COG it delivered."""
+    """A DOM as the mosaicker composed it, and the COG it delivered."""
     return run_dir.parent / "tiled" / "before_dom.tif", run_dir / "before_dom.tif"
 
 

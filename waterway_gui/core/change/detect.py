@@ -21,6 +21,7 @@ from ..compute import Compute, cache_env, hold, release, run_tasks
 from ..diskspace import detect_peak_bytes, require_free_space
 from ..errors import ChangeDetectionError, WaterwayError
 from ..ortho import cog
+from ..ortho.cogwriter import CogSink
 from ..progress import Progress
 from ..runfolder import RunFolder
 from ..survey.geodesy import WorkingCRS
@@ -179,13 +180,15 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     # and 32 rows decode little beyond the rows asked for (256 x 256 tiles decoded twice as much).
     rows_prof = {**prof, "blockxsize": WINDOW, "blockysize": 32}
     state_path = names.root / ".state.tif"
-    dom_prof = {**prof, "count": vrt.count - 1, "dtype": vrt.dtypes[0], "photometric": "RGB" if vrt.count == 4 else None}
-    with cog.scratch_path(names.after_dom_coreg) as tmp_dom, cog.scratch_path(names.change_magnitude) as tmp_mag, \
-            ThreadPoolExecutor(2) as bg:
+    # Stored as the after DOM is: JPEG stays JPEG, the rest lossless (RGB bytes written
+    # straight into their COG as the windows come, the rest through a scratch GeoTIFF).
+    spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
+    with cog.scratch_path(names.change_magnitude) as tmp_mag, ThreadPoolExecutor(2) as bg, \
+            CogSink(names.after_dom_coreg, bef.width, bef.height, vrt.count - 1, vrt.dtypes[0], bef.crs,
+                    bef.transform, spec) as dom:
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **rows_prof) as mag, \
-                rasterio.open(state_path, "w", count=1, dtype="uint8", **rows_prof) as state, \
-                rasterio.open(tmp_dom, "w", **{k: v for k, v in dom_prof.items() if v is not None}) as dom:
+                rasterio.open(state_path, "w", count=1, dtype="uint8", **rows_prof) as state:
             mag.update_tags(method=opts.method, unit=UNITS[opts.method])
             mag.set_band_description(1, f"change magnitude D ({opts.method})")
             items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
@@ -198,8 +201,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 state.write(r.state, 1, window=win)
                 if water is not None:
                     water.add(r.state, r.window[0], r.window[1])
-                dom.write(r.after, window=win)
-                dom.write_mask((r.after_valid * 255).astype(np.uint8), window=win)
+                dom.write(np.moveaxis(r.after, 0, 2), r.after_valid, r.window[0], r.window[1])
+        dom.close_blocks()
         # D and the after DOM on the before DOM's grid (the co-registration applied once) are
         # final now: child processes copy them into their COGs at a low priority while the
         # regions are found, the after DOM at once and D once that copy or the regions are done
@@ -207,10 +210,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         # exit when the regions are done.
         progress.update(0.62, "writing the co-registered after DOM and D")
         regions_done, abort = threading.Event(), threading.Event()
-        # Stored as the after DOM is: JPEG stays JPEG, the rest lossless.
-        spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
-        first = bg.submit(cog.convert, tmp_dom, names.after_dom_coreg, spec, progress.check,
-                          background=True, scratch=True)
+        first = bg.submit(dom.finish, progress.check, True)
 
         def copy_d() -> Path | None:
             while not (first.done() or regions_done.wait(0.2) or abort.is_set()):

@@ -1,7 +1,8 @@
 """Seamless DOM mosaics: most-nadir frame per cell, narrow feathering, gain balancing. Blocks of
 tiles are composed as tasks where the run's :class:`~..compute.Compute` says (:mod:`.compose`),
-written here window by window into a tiled GeoTIFF (memory bounded by a few blocks here and
-each worker's frame cache), then copied into a Cloud-Optimized GeoTIFF (:mod:`.cog`)."""
+written here block by block straight into a Cloud-Optimized GeoTIFF (:mod:`.cogwriter`; a JPEG
+DOM through a scratch GeoTIFF that GDAL copies, :mod:`.cog`), memory bounded by a row of blocks
+here and each worker's frame cache."""
 
 from __future__ import annotations
 
@@ -11,18 +12,16 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
 import numpy as np
-import rasterio
-from rasterio.windows import Window
 from shapely.geometry import box, mapping
 from shapely.ops import unary_union
 
 from ..atomic import write_text_atomic
-from ..compute import Compute, cache_env, run_tasks
+from ..compute import Compute, run_tasks
 from ..diskspace import dom_peak_bytes, require_free_space
 from ..errors import Cancelled, MosaicError, SurveyError
 from ..georef.footprint import default_gsd, footprint
@@ -31,6 +30,7 @@ from ..survey.camera import Camera
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 from . import cog
+from .cogwriter import CogSink
 from .compose import BLOCK_TILES, TILE, MosaicContext, coarse_frame, compose_block
 from .rectify import Grid
 
@@ -235,33 +235,24 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     decodes = 0
     spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
                         opts.acquisition or _acquisition([image_paths[i] for i in frames]))
-    # A plain tiled GeoTIFF first, which the COG copy below re-encodes.
-    squeeze = cog.SCRATCH if compressed_scratch(grid) else {}
     with contextlib.ExitStack() as scratch:
-        tmp = scratch.enter_context(cog.scratch_path(out_path))
-        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()):
-            profile = dict(driver="GTiff", width=grid.width, height=grid.height, count=3, dtype="uint8",
-                           crs=f"EPSG:{epsg}", transform=grid.transform, tiled=True, blockxsize=TILE,
-                           blockysize=TILE, photometric="RGB", BIGTIFF="IF_SAFER", **squeeze)
-            with rasterio.open(tmp, "w", **profile) as dst:
-                cog.apply_metadata(dst, spec)
-                done = 0
-                for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height):
-                    done += 1
-                    progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
-                    for k in ("decode", "warp", "blend"):
-                        timings[k] += res.timings[k]
-                    decodes += int(res.timings["decodes"])
-                    t0 = time.perf_counter()
-                    win = Window(*res.window)
-                    dst.write(np.moveaxis(res.rgb, 2, 0), window=win)
-                    dst.write_mask((res.covered * 255).astype(np.uint8), window=win)
-                    timings["write"] += time.perf_counter() - t0
-        cog_spec = replace(spec, tags={}, descriptions=())
+        sink = scratch.enter_context(CogSink(out_path, grid.width, grid.height, 3, "uint8", f"EPSG:{epsg}",
+                                             grid.transform, spec, len(levels), compressed_scratch(grid)))
+        done = 0
+        for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height):
+            done += 1
+            progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
+            for k in ("decode", "warp", "blend"):
+                timings[k] += res.timings[k]
+            decodes += int(res.timings["decodes"])
+            t0 = time.perf_counter()
+            sink.write(res.rgb, res.covered, res.window[0], res.window[1])
+            timings["write"] += time.perf_counter() - t0
+        sink.close_blocks()
         if cog_executor is None:
             progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
-            # The COG copy builds the overviews: its time is reported where theirs was.
-            timings["overviews"] = _copy_cog(tmp, out_path, cog_spec, progress.check, background=False)
+            # The overviews and the file's layout are reported where the overviews were.
+            timings["overviews"] = _finish(sink, progress.check)
         else:
             progress.update(0.92, "writing the Cloud-Optimized GeoTIFF beside the next work", force=True)
             aborted = threading.Event()
@@ -273,7 +264,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
 
             cleanup = scratch.pop_all()
             try:
-                future = cog_executor.submit(_copy_cog, tmp, out_path, cog_spec, check, True, cleanup)
+                future = cog_executor.submit(_finish, sink, check, True, cleanup)
             except BaseException:
                 cleanup.close()
                 raise
@@ -296,13 +287,12 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     return res
 
 
-def _copy_cog(tmp: Path, out_path: Path, spec: cog.CogSpec, check, background: bool,
-              cleanup: contextlib.ExitStack | None = None) -> float:
-    """The scratch mosaic ``tmp`` copied into the COG ``out_path``; returns the seconds taken.
-    ``cleanup`` (the scratch's removal, when the copy outlives build_mosaic) runs after it."""
+def _finish(sink: CogSink, check, background: bool = False, cleanup: contextlib.ExitStack | None = None) -> float:
+    """``sink``'s COG finished; returns the seconds taken. ``cleanup`` (the scratch's removal,
+    when the work outlives build_mosaic) runs after it."""
     with cleanup or contextlib.nullcontext():
         t0 = time.perf_counter()
-        cog.convert(tmp, out_path, spec, check=check, background=background, scratch=True)
+        sink.finish(check, background)
         return time.perf_counter() - t0
 
 
