@@ -1,0 +1,170 @@
+"""The direct COG writer, checked by readers that share none of its code: GDAL through rasterio
+(pixels, mask, overviews, CRS, tags), rio-cogeo's validator, and GDAL's own COG validator under
+Debian's GDAL when it is installed (the QGIS test's interpreter)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rasterio
+from rasterio.transform import from_origin
+from rio_cogeo.cogeo import cog_validate
+
+from waterway_gui.core.errors import Cancelled, MosaicError
+from waterway_gui.core.ortho import cog
+from waterway_gui.core.ortho.cogwriter import DirectCog, write_cog
+
+SYSTEM_PY = os.environ.get("WATERWAY_QGIS_PYTHON", "/usr/bin/python3")
+
+
+def _image(h: int, w: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Texture with noise (compressible but not trivially) and a ragged coverage."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:h, 0:w]
+    rgb = np.stack([(xx // 7) % 256, (yy // 5) % 256, ((xx + yy) // 3) % 256], -1).astype(np.uint8)
+    rgb = (rgb + rng.integers(0, 9, rgb.shape)).astype(np.uint8)
+    valid = (np.hypot(yy - h / 2, xx - w / 2) < 0.45 * min(h, w) + 20 * np.sin(xx / 37.0)) | (xx < 3)
+    rgb[~valid] = 0
+    return rgb, valid
+
+
+def _reference_halve(rgb: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each 2 x 2 cell's rounded mean over its valid pixels, in integers (the definition)."""
+    h, w, c = rgb.shape
+    h2, w2 = -(-h // 2), -(-w // 2)
+    r = np.zeros((2 * h2, 2 * w2, c), np.int64)
+    v = np.zeros((2 * h2, 2 * w2), np.int64)
+    r[:h, :w], v[:h, :w] = rgb, valid
+    s = sum(r[dy::2, dx::2] * v[dy::2, dx::2, None] for dy in (0, 1) for dx in (0, 1))
+    n = sum(v[dy::2, dx::2] for dy in (0, 1) for dx in (0, 1))[..., None]
+    out = np.where(n > 0, (s + n // 2) // np.maximum(n, 1), 0)
+    return out.astype(np.uint8), n[..., 0] > 0
+
+
+def _gdal_validates(path: Path) -> tuple[bool, str]:
+    """GDAL's own COG validator (osgeo_utils, every block's leader and trailer checked), run by
+    Debian's interpreter; (False, why) when that GDAL is not installed."""
+    code = ("import sys\nfrom osgeo_utils.samples import validate_cloud_optimized_geotiff as v\n"
+            "e, w, _ = v.validate(sys.argv[1], full_check=True)\nprint('ERRORS', e, 'WARNINGS', w)\n"
+            "sys.exit(1 if e or w else 0)\n")
+    if not Path(SYSTEM_PY).exists():
+        return False, "no system Python"
+    probe = subprocess.run([SYSTEM_PY, "-c", "import osgeo_utils.samples.validate_cloud_optimized_geotiff"],
+                           capture_output=True)
+    if probe.returncode:
+        return False, "no osgeo_utils"
+    p = subprocess.run([SYSTEM_PY, "-c", code, str(path)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return True, p.stdout
+
+
+@pytest.mark.parametrize("bigtiff", [False, True])
+def test_direct_cog_reads_back_exactly_and_validates(tmp_path, bigtiff):
+    h, w = 1300, 1537   # edge tiles on both sides, odd width
+    rgb, valid = _image(h, w)
+    spec = cog.dom_spec(acquisition="2026-05-01T10:00:00/2026-05-01T10:20:00")
+    path = write_cog(tmp_path / "dom.tif", rgb, valid, "EPSG:32650", from_origin(500000, 3400000, 0.05, 0.05),
+                     spec, bigtiff=bigtiff)
+    with open(path, "rb") as f:
+        assert f.read(4) == (b"II+\x00" if bigtiff else b"II*\x00")
+    ok, errors, warnings = cog_validate(str(path), quiet=True)
+    assert ok and not errors and not warnings, (errors, warnings)
+    gdal_ran, why = _gdal_validates(path)
+    with rasterio.open(path) as ds:
+        assert ds.tags(ns="IMAGE_STRUCTURE")["LAYOUT"] == "COG"
+        assert ds.tags(ns="IMAGE_STRUCTURE")["COMPRESSION"] == "DEFLATE"
+        assert ds.crs.to_epsg() == 32650 and ds.transform == from_origin(500000, 3400000, 0.05, 0.05)
+        assert ds.descriptions == ("red", "green", "blue")
+        assert ds.tags()["ACQUISITION_TIME"] == "2026-05-01T10:00:00/2026-05-01T10:20:00"
+        assert ds.tags()["TIFFTAG_SOFTWARE"].startswith("waterway-inspector ")
+        assert ds.mask_flag_enums[0] == [rasterio.enums.MaskFlags.per_dataset]
+        assert np.array_equal(np.moveaxis(ds.read(), 0, 2), rgb)
+        assert np.array_equal(ds.read_masks(1) > 0, valid)
+        assert ds.overviews(1) == [2, 4]
+        level, level_valid = rgb, valid
+        for k, f in enumerate(ds.overviews(1)):
+            level, level_valid = _reference_halve(level, level_valid)
+            with rasterio.open(path, overview_level=k) as ov:
+                assert (ov.height, ov.width) == (-(-h // f), -(-w // f))
+                assert np.array_equal(np.moveaxis(ov.read(), 0, 2), level), f
+                assert np.array_equal(ov.read_masks(1) > 0, level_valid), f
+    print("GDAL validator:", why)
+
+
+def test_geographic_crs_comes_through_as_gdal_writes_it(tmp_path):
+    rgb, valid = _image(600, 700, 1)
+    transform = from_origin(117.0, 30.0, 4e-7, 4e-7)
+    path = write_cog(tmp_path / "geo.tif", rgb, valid, "EPSG:4490", transform, cog.dom_spec())
+    with rasterio.open(path) as ds:
+        assert ds.crs.to_epsg() == 4490
+        assert ds.transform.almost_equals(transform)
+        assert np.array_equal(np.moveaxis(ds.read(), 0, 2), rgb)
+
+
+def test_blocks_in_any_order_give_the_same_file_content(tmp_path):
+    h, w = 1100, 1600
+    rgb, valid = _image(h, w, 2)
+    spec = cog.dom_spec()
+    blocks = [(c, r) for r in range(0, h, 512) for c in range(0, w, 512)]
+    outs = []
+    for name, order in (("rows", blocks), ("reversed", blocks[::-1])):
+        with DirectCog(tmp_path / f"{name}.tif", w, h, 3, "EPSG:32650", from_origin(500000, 3400000, 1, 1), spec) as d:
+            for c, r in order:
+                d.write(rgb[r:r + 512, c:c + 512], valid[r:r + 512, c:c + 512], c, r)
+            outs.append(d.finish())
+        assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "scratch files left"
+    with rasterio.open(outs[0]) as a, rasterio.open(outs[1]) as b:
+        assert np.array_equal(a.read(), b.read()) and np.array_equal(a.read_masks(1), b.read_masks(1))
+        assert np.array_equal(a.read(out_shape=(3, 275, 400)), b.read(out_shape=(3, 275, 400)))
+
+
+def test_misplaced_missing_or_cancelled_blocks_leave_no_file(tmp_path):
+    rgb, valid = _image(1024, 1024, 3)
+    spec = cog.dom_spec()
+    target = tmp_path / "x.tif"
+    with DirectCog(target, 1024, 1024, 3, "EPSG:32650", from_origin(500000, 3400000, 1, 1), spec) as d:
+        with pytest.raises(MosaicError, match="not on the COG's tiles"):
+            d.write(rgb[:512, :512], valid[:512, :512], 100, 0)
+        with pytest.raises(MosaicError, match="does not end on a tile"):
+            d.write(rgb[:300, :512], valid[:300, :512], 0, 0)
+        d.write(rgb[:512], valid[:512], 0, 0)
+        with pytest.raises(MosaicError, match="1 of 2 rows"):
+            d.finish()
+    assert list(tmp_path.iterdir()) == []
+
+    def cancel() -> None:
+        raise Cancelled()
+
+    with DirectCog(target, 1024, 1024, 3, "EPSG:32650", from_origin(500000, 3400000, 1, 1), spec) as d:
+        d.write(rgb, valid, 0, 0)
+        with pytest.raises(Cancelled):
+            d.finish(cancel)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_direct_cog_is_no_larger_than_a_tenth_over_gdals_own(tmp_path):
+    """The same pixels through GDAL's COG driver (libdeflate at level 1): the direct file holds
+    them identically, its overviews are the exact means (GDAL's may round differently), and
+    ISA-L's level 1 costs at most a tenth in size."""
+    h, w = 1536, 2048
+    rgb, valid = _image(h, w, 4)
+    spec = cog.dom_spec(overview_count=2)
+    transform = from_origin(500000, 3400000, 0.05, 0.05)
+    direct = write_cog(tmp_path / "direct.tif", rgb, valid, "EPSG:32650", transform, spec)
+    src = tmp_path / "plain.tif"
+    prof = dict(driver="GTiff", width=w, height=h, count=3, dtype="uint8", crs="EPSG:32650", transform=transform,
+                tiled=True, photometric="RGB")
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(src, "w", **prof) as ds:
+        ds.write(np.moveaxis(rgb, 2, 0))
+        ds.write_mask(valid.astype(np.uint8) * 255)
+    gdal = cog.convert(src, tmp_path / "gdal.tif", spec)
+    with rasterio.open(direct) as a, rasterio.open(gdal) as b:
+        assert np.array_equal(a.read(), b.read()) and np.array_equal(a.read_masks(1), b.read_masks(1))
+        sa, sb = a.read(out_shape=(3, h // 2, w // 2)).astype(int), b.read(out_shape=(3, h // 2, w // 2)).astype(int)
+        both = (a.read_masks(1, out_shape=(h // 2, w // 2)) > 0) & (b.read_masks(1, out_shape=(h // 2, w // 2)) > 0)
+        assert np.abs(sa - sb)[:, both].mean() < 1.0
+    assert direct.stat().st_size < 1.1 * gdal.stat().st_size
