@@ -24,7 +24,7 @@ from scratch import scratch_dir  # noqa: E402
 from waterway_gui.core import diskspace  # noqa: E402
 from waterway_gui.core.actions import detect  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
-from waterway_gui.core.ortho.mosaic import compressed_scratch  # noqa: E402
+from waterway_gui.core.ortho.mosaic import dom_writing  # noqa: E402
 from waterway_gui.core.ortho.rectify import Grid  # noqa: E402
 
 
@@ -55,7 +55,7 @@ def main() -> None:
         grid = g0 if scale == 1.0 else Grid.from_bounds(
             g0.epsg, (g0.xmin, g0.ymax - g0.height * g0.gsd, g0.xmin + g0.width * g0.gsd, g0.ymax), g0.gsd * scale)
         px = grid.width * grid.height
-        est = diskspace.dom_peak_bytes(grid.width, grid.height, compressed_scratch(grid)) / px
+        est = diskspace.dom_peak_bytes(grid.width, grid.height, dom_writing(grid, "deflate")) / px
         out = scratch_dir(root)
         with folder_peak(out) as p:
             build(surveys, grid, out)

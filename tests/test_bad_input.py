@@ -768,9 +768,9 @@ def test_a_pair_of_doms_that_cannot_fit_is_refused_before_the_first(tmp_path, ti
     grids = []
     real = mosaic.require_dom_space
 
-    def spy(folder, grid, count=1, name=""):
+    def spy(folder, grid, count=1, name="", compression="deflate"):
         grids.append((grid.width * grid.height, count))
-        return real(folder, grid, count, name)
+        return real(folder, grid, count, name, compression)
 
     monkeypatch.setattr("waterway_gui.core.pipeline.require_dom_space", spy)
     usage = namedtuple("usage", "total used free")
@@ -780,7 +780,7 @@ def test_a_pair_of_doms_that_cannot_fit_is_refused_before_the_first(tmp_path, ti
     argv = ["run", str(tiny / "before"), str(tiny / "after"), "--out", str(out), "--refine", "none", "-q"]
     # One DOM's peak and a half: enough for the first DOM, not for the pair.
     monkeypatch.setattr(mosaic, "build_mosaic", lambda *a, **k: pytest.fail("a DOM was begun"))
-    probe = diskspace.dom_peak_bytes(1, 1, False)
+    probe = diskspace.dom_peak_bytes(1, 1, "direct")
     free["bytes"] = 1
     code, _, err = _call(argv, capsys)
     errors, _ = _error_lines(err)

@@ -20,7 +20,7 @@ from .errors import EnvironmentProblem
 # tiled scratch (uncompressed up to 170 Mpx, Zstandard above; overviews uncompressed in it),
 # then the COG beside it. Measured: a pair of DOMs 9.0-10.2 B/px at 128 Mpx (4.5-5.1 a DOM), 7.0 at
 # 201 Mpx; a DOM alone 5.7 and 4.3 (its scratch and COG at once, none of a first DOM's copy).
-DOM_PEAK_BYTES_PER_PX = {"raw": 4.5, "zstd": 3.3}
+DOM_PEAK_BYTES_PER_PX = {"direct": 3.0, "raw": 4.5, "zstd": 3.3}
 # Peak bytes of a detection per pixel of the before DOM's grid: the scratch co-registered after
 # DOM, D and state rasters with their overviews, then their COGs, the mask and the classes.
 # Measured: 9.0 B/px at 128 Mpx (final outputs 3.1).
@@ -54,9 +54,10 @@ def require_free_space(folder: str | Path, need_bytes: float, what: str) -> None
             "another disk", folder)
 
 
-def dom_peak_bytes(width: int, height: int, compressed_scratch: bool) -> float:
-    """The peak bytes a DOM of ``width`` x ``height`` adds to its folder while it is written."""
-    return width * height * DOM_PEAK_BYTES_PER_PX["zstd" if compressed_scratch else "raw"]
+def dom_peak_bytes(width: int, height: int, writing: str) -> float:
+    """The peak bytes a DOM of ``width`` x ``height`` adds to its folder while it is written
+    ``writing`` so ("direct", "raw" or "zstd": :func:`.ortho.mosaic.dom_writing`)."""
+    return width * height * DOM_PEAK_BYTES_PER_PX[writing]
 
 
 def detect_peak_bytes(width: int, height: int) -> float:

@@ -191,7 +191,7 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     fps = [footprint(p, s.camera, g) for s, poses, g in data.values() for p in poses]
     grid = Grid.from_bounds(sb.crs.epsg, unary_union(fps).bounds, gsd)
     # All the step's DOMs, before the first is begun (each is checked again when it begins).
-    require_dom_space(out, grid, len(data))
+    require_dom_space(out, grid, len(data), compression=cfg.dom_compression)
     timings, vig = {}, {}
     refine_doc = _step_doc(out, "refine") or {}
     jobs = {}

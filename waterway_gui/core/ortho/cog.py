@@ -1,4 +1,6 @@
-"""Cloud-Optimized GeoTIFFs: every raster a run delivers, as GDAL's ``COG`` driver writes it.
+"""Cloud-Optimized GeoTIFFs: every raster a run delivers, laid out as GDAL's ``COG`` driver
+lays it out (lossless RGB DOMs are written straight into that layout by :mod:`.cogwriter`; the
+rest are GDAL's copies made here).
 
 A COG keeps its header and the overviews (smallest first) ahead of the full-resolution tiles, so
 QGIS, ArcGIS or a map server read a screenful from a shared drive or over HTTP without reading
@@ -34,11 +36,11 @@ COMPRESSIONS = ("deflate", "jpeg", "lerc")
 RESAMPLINGS = ("average", "nearest")
 BLOCK = 512
 # DEFLATE level of a DOM and of the co-registered after DOM (GDAL's default is 6), lossless at
-# every level. Measured, one core, the full resolution of a 5 MP bench DOM (128 Mpx): level 1
-# 6.8-7.1 CPU-s and 132.9 MB, level 2 9.3-9.5 CPU-s and 128.1 MB, level 3 9.9-10.9 CPU-s and
-# 125.6 MB (level 3 was itself 37 % faster than 6 for 5 % more); reading is as fast at each.
-# In py-spy over the 20 MP whole run the two DOMs' COG copies took about 98 CPU-s, as much as
-# composing them (94).
+# every level. Written by :mod:`.cogwriter` with ISA-L at this level (GDAL's copies, JPEG aside,
+# no longer make DOMs). Measured through GDAL's copy, one core, the full resolution of a 5 MP
+# bench DOM (128 Mpx): level 1 6.8-7.1 CPU-s and 132.9 MB, level 2 9.3-9.5 CPU-s and 128.1 MB,
+# level 3 9.9-10.9 CPU-s and 125.6 MB; ISA-L level 1 writes the whole COG (overviews too) in
+# 3.4-4.1 CPU-s, 4.6 % larger than GDAL's level 1.
 DOM_LEVEL = 1
 # D is LERC (Esri's Limited Error Raster Compression, read by GDAL >= 2.4, QGIS, ArcGIS) with a
 # maximum error of half D's quantum: D is stored on that grid (change.methods.quantize), so LERC

@@ -172,15 +172,24 @@ def _blocks(grid: Grid, frames: list[int], fps: dict, block_tiles: int = BLOCK_T
 
 
 def compressed_scratch(grid: Grid) -> bool:
-    """Whether a DOM's scratch copy on ``grid`` is compressed: it is uncompressed (the fastest)
-    unless that would take more than 0.5 GB of scratch disk."""
+    """Whether a JPEG DOM's scratch copy on ``grid`` is compressed: it is uncompressed (the
+    fastest) unless that would take more than 0.5 GB of scratch disk."""
     return grid.width * grid.height > 170e6
 
 
-def require_dom_space(folder: str | Path, grid: Grid, count: int = 1, name: str = "") -> None:
+def dom_writing(grid: Grid, compression: str) -> str:
+    """How a DOM on ``grid`` is written, as :func:`~..diskspace.dom_peak_bytes` names it:
+    "direct" (lossless, straight into its COG), else a "raw" or "zstd" scratch GDAL copies."""
+    if compression == "deflate":
+        return "direct"
+    return "zstd" if compressed_scratch(grid) else "raw"
+
+
+def require_dom_space(folder: str | Path, grid: Grid, count: int = 1, name: str = "",
+                      compression: str = "deflate") -> None:
     """Refuse (:class:`EnvironmentProblem` naming ``folder``) ``count`` DOMs on ``grid`` that
     cannot fit in the free disk space there, before any is begun."""
-    need = count * dom_peak_bytes(grid.width, grid.height, compressed_scratch(grid))
+    need = count * dom_peak_bytes(grid.width, grid.height, dom_writing(grid, compression))
     what = f"the DOM {name}" if count == 1 and name else f"{count} DOM{'s' if count > 1 else ''}"
     require_free_space(folder, need, f"{what} ({grid.width} x {grid.height} px)")
 
@@ -219,7 +228,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     if grid.width * grid.height > 2_000_000_000:
         raise MosaicError(f"mosaic grid too large ({grid.width}x{grid.height} cells)")
     out_path = Path(out_path)
-    require_dom_space(out_path.parent, grid, 1, out_path.name)
+    require_dom_space(out_path.parent, grid, 1, out_path.name, opts.compression)
     t0 = time.perf_counter()
     vig = estimate_vignetting(image_paths, frames, camera) if opts.devignette else None
     timings["vignetting"] = time.perf_counter() - t0
