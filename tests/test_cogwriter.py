@@ -168,3 +168,58 @@ def test_direct_cog_is_no_larger_than_a_tenth_over_gdals_own(tmp_path):
         both = (a.read_masks(1, out_shape=(h // 2, w // 2)) > 0) & (b.read_masks(1, out_shape=(h // 2, w // 2)) > 0)
         assert np.abs(sa - sb)[:, both].mean() < 1.0
     assert direct.stat().st_size < 1.1 * gdal.stat().st_size
+
+
+def _reference_halve_nodata(d: np.ndarray, nodata: float) -> np.ndarray:
+    """Each 2 x 2 cell's mean over its values other than ``nodata``, in float64."""
+    h, w = d.shape
+    h2, w2 = -(-h // 2), -(-w // 2)
+    p = np.full((2 * h2, 2 * w2), nodata, np.float64)
+    p[:h, :w] = d
+    v = p != nodata
+    s = sum(np.where(v, p, 0)[dy::2, dx::2] for dy in (0, 1) for dx in (0, 1))
+    n = sum(v[dy::2, dx::2].astype(int) for dy in (0, 1) for dx in (0, 1))
+    return np.where(n > 0, s / np.maximum(n, 1), nodata)
+
+
+def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
+    """D's average overviews made from its windows (as detect makes them) and handed to GDAL's
+    COG copy: every level is the mean of the valid cells of the level below, nodata where none
+    is, within LERC's error bound."""
+    from waterway_gui.core.ortho.cogwriter import NodataOverviews, halve_nodata
+    from waterway_gui.core.runfolder import RunFolder
+
+    h, w, win = 2100, 2500, 1024
+    rng = np.random.default_rng(5)
+    d = np.round(rng.gamma(2.0, 6.0, (h, w)) * 128) / 128
+    d[:300] = -1.0
+    d[rng.random((h, w)) < 0.05] = -1.0
+    d = d.astype(np.float32)
+    assert np.allclose(halve_nodata(d[:301, :777], -1.0), _reference_halve_nodata(d[:301, :777], -1.0), atol=1e-4)
+    transform = from_origin(500000, 3400000, 0.05, 0.05)
+    src = tmp_path / "d.tif"
+    with rasterio.open(src, "w", driver="GTiff", width=w, height=h, count=1, dtype="float32", nodata=-1.0,
+                       crs="EPSG:32650", transform=transform, tiled=True) as ds:
+        ds.write(d, 1)
+    spec = cog.magnitude_spec(RunFolder(tmp_path), "DN", tags={})
+    factors = cog.overview_factors(w, h, spec.overview_count)
+    with NodataOverviews(tmp_path / "d_cog.tif", w, h, "EPSG:32650", transform, -1.0, factors) as ov:
+        for r in range(0, h, win):
+            for c in range(0, w, win):
+                ov.add(d[r:r + win, c:c + win], c, r)
+        files = ov.finish()
+        out = cog.convert(src, tmp_path / "d_cog.tif", spec, overview_files=files)
+    assert not [p for p in tmp_path.iterdir() if ".ovr" in p.name], "overview files left"
+    ok, errors, warnings = cog_validate(str(out), quiet=True)
+    assert ok and not errors, errors
+    level = d.astype(np.float64)
+    with rasterio.open(out) as ds:
+        assert ds.overviews(1) == factors and ds.nodata == -1.0
+        assert np.abs(ds.read(1) - d).max() <= cog.MAGNITUDE_MAX_ERROR
+    for k, f in enumerate(factors):
+        level = _reference_halve_nodata(level.astype(np.float32), -1.0)
+        with rasterio.open(out, overview_level=k) as o:
+            got = o.read(1)
+        assert got.shape == level.shape
+        assert np.array_equal(got == -1.0, level == -1.0), f
+        assert np.abs(got - level)[level != -1.0].max() <= cog.MAGNITUDE_MAX_ERROR + 1e-4, f

@@ -21,7 +21,7 @@ from ..compute import Compute, cache_env, hold, release, run_tasks
 from ..diskspace import detect_peak_bytes, require_free_space
 from ..errors import ChangeDetectionError, WaterwayError
 from ..ortho import cog
-from ..ortho.cogwriter import CogSink
+from ..ortho.cogwriter import CogSink, NodataOverviews
 from ..progress import Progress
 from ..runfolder import RunFolder
 from ..survey.geodesy import WorkingCRS
@@ -183,9 +183,12 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     # Stored as the after DOM is: JPEG stays JPEG, the rest lossless (RGB bytes written
     # straight into their COG as the windows come, the rest through a scratch GeoTIFF).
     spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
+    mag_spec = cog.magnitude_spec(names, UNITS[opts.method])
     with cog.scratch_path(names.change_magnitude) as tmp_mag, ThreadPoolExecutor(2) as bg, \
             CogSink(names.after_dom_coreg, bef.width, bef.height, vrt.count - 1, vrt.dtypes[0], bef.crs,
-                    bef.transform, spec) as dom:
+                    bef.transform, spec) as dom, \
+            NodataOverviews(names.change_magnitude, bef.width, bef.height, bef.crs, bef.transform, -1.0,
+                            cog.overview_factors(bef.width, bef.height, mag_spec.overview_count)) as d_overviews:
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **rows_prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **rows_prof) as state:
@@ -198,11 +201,13 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
                 win = Window(*r.window)
                 mag.write(r.d, 1, window=win)
+                d_overviews.add(r.d, r.window[0], r.window[1])
                 state.write(r.state, 1, window=win)
                 if water is not None:
                     water.add(r.state, r.window[0], r.window[1])
                 dom.write(np.moveaxis(r.after, 0, 2), r.after_valid, r.window[0], r.window[1])
         dom.close_blocks()
+        d_levels = d_overviews.finish(progress.check)
         # D and the after DOM on the before DOM's grid (the co-registration applied once) are
         # final now: child processes copy them into their COGs at a low priority while the
         # regions are found, the after DOM at once and D once that copy or the regions are done
@@ -217,8 +222,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 pass
             if abort.is_set():
                 return None
-            return cog.convert(tmp_mag, names.change_magnitude, cog.magnitude_spec(names, UNITS[opts.method]),
-                               progress.check, background=not regions_done.is_set(), scratch=True)
+            return cog.convert(tmp_mag, names.change_magnitude, mag_spec, progress.check,
+                               background=not regions_done.is_set(), overview_files=d_levels)
 
         cogs = [first, bg.submit(copy_d)]
         try:

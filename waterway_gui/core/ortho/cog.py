@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import os
 from contextlib import AbstractContextManager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -192,18 +193,22 @@ def build_scratch_overviews(path: str | Path, spec: CogSpec, threads: bool = Fal
     return True
 
 
-def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool = False, threads: bool = False) -> None:
+def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool = False, threads: bool = False,
+                 overview_files: list[str] | None = None) -> None:
     """Copy ``src`` to ``dst`` as a COG in this process. ``spec``'s metadata is set on a virtual
     copy (a VRT beside ``dst``) that the driver reads, so ``src`` is never modified, unless it is
     a ``scratch`` raster, which gets its overviews built in it first (on every core if
-    ``threads``). Nodata and an internal mask are kept."""
+    ``threads``). ``overview_files``: files holding them already, largest first, which the VRT names
+    as its overviews. Nodata and an internal mask are kept."""
     vrt = Path(f"{dst}.vrt")
     with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env(COPY_CACHE_MB)):
         try:
-            existing = scratch and build_scratch_overviews(src, spec, threads)
+            existing = bool(overview_files) or (scratch and build_scratch_overviews(src, spec, threads))
             source = str(src)
-            if spec.has_metadata:
+            if spec.has_metadata or overview_files:
                 rasterio.shutil.copy(source, str(vrt), driver="VRT")
+                if overview_files:
+                    _name_overviews(vrt, overview_files)
                 with rasterio.open(vrt, "r+") as ds:
                     apply_metadata(ds, spec)
                 source = str(vrt)
@@ -212,18 +217,35 @@ def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool 
             vrt.unlink(missing_ok=True)
 
 
+def _name_overviews(vrt: Path, overviews: list[str]) -> None:
+    """Give every band of ``vrt`` the same band of each file in ``overviews`` as an overview."""
+    text = vrt.read_text(encoding="utf-8")
+    parts = text.split("</VRTRasterBand>")
+    for i in range(len(parts) - 1):
+        band = parts[i][parts[i].rindex("<VRTRasterBand"):]
+        number = band.split('band="', 1)[1].split('"', 1)[0]
+        parts[i] += "".join(
+            f'<Overview><SourceFilename relativeToVRT="0">{escape(str(Path(p).absolute()))}</SourceFilename>'
+            f"<SourceBand>{number}</SourceBand></Overview>" for p in overviews)
+    vrt.write_text("</VRTRasterBand>".join(parts), encoding="utf-8")
+
+
 def convert_here_argv(argv: list[str]) -> None:
-    """The child's side: ``SRC DST SPEC_JSON [scratch] [threads]``."""
-    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]), "scratch" in argv[3:], "threads" in argv[3:])
+    """The child's side: ``SRC DST SPEC_JSON [scratch] [threads] [overviews=PATH...]``."""
+    flags = argv[3:]
+    given = [f.split("=", 1)[1] for f in flags if f.startswith("overviews=")]
+    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]), "scratch" in flags, "threads" in flags,
+                 given[0].split(os.pathsep) if given else None)
 
 
 def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, background: bool = False,
-            scratch: bool = False) -> Path:
+            scratch: bool = False, overview_files: list[Path] | None = None) -> Path:
     """Write ``src`` as a COG at ``dst`` (may be ``src`` itself) atomically, in a child process
     unless it is small (``background``: at a lower priority, for a copy that overlaps other
     work, else a scratch raster's overviews are computed on every core; ``scratch``: ``src`` is
-    a scratch raster of this run, which may get its overviews built in it); ``check`` (a
-    cancellation check) is polled meanwhile."""
+    a scratch raster of this run, which may get its overviews built in it; ``overview_files``:
+    files that hold them already, largest first); ``check`` (a cancellation check) is polled
+    meanwhile."""
     dst = Path(dst)
     if Path(src) == dst and is_finished(dst, spec):
         return dst
@@ -231,6 +253,8 @@ def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, backgro
     with atomic_path(dst) as tmp:
         try:
             flags = (["scratch"] if scratch else []) + ([] if background else ["threads"])
+            if overview_files:
+                flags.append("overviews=" + os.pathsep.join(str(p) for p in overview_files))
             overviews.run_job_for("cog", convert_here_argv, [str(src), str(tmp), spec.to_json()] + flags, src, dst,
                                   "writing the Cloud-Optimized GeoTIFF", check, background)
         finally:

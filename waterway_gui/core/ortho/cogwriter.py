@@ -479,3 +479,81 @@ def write_cog(path: str | Path, rgb: np.ndarray, valid: np.ndarray, crs, transfo
     with DirectCog(path, w, h, c, crs, transform, spec, bigtiff=bigtiff) as cog_:
         cog_.write(rgb, valid, 0, 0)
         return cog_.finish()
+
+
+def halve_nodata(d: np.ndarray, nodata: float) -> np.ndarray:
+    """The next average overview of a one-band float block: each 2 x 2 cell the mean of its
+    values other than ``nodata``, ``nodata`` where it has none."""
+    h, w = d.shape
+    h2, w2 = -(-h // 2), -(-w // 2)
+    if h % 2 or w % 2:
+        d = np.pad(d, ((0, 2 * h2 - h), (0, 2 * w2 - w)), constant_values=nodata)
+    valid = d != nodata
+    s = cv2.resize(np.where(valid, d, 0).astype(np.float32), (w2, h2), interpolation=cv2.INTER_AREA)
+    n = cv2.resize(valid.astype(np.float32), (w2, h2), interpolation=cv2.INTER_AREA)
+    out = np.full((h2, w2), nodata, np.float32)
+    np.divide(s, n, out=out, where=n > 0)
+    return out
+
+
+class NodataOverviews:
+    """The average overviews of a one-band float raster with a ``nodata`` value (D), made from
+    its windows as they arrive and the rest from the level below, into plain tiled GeoTIFFs
+    beside ``beside`` that GDAL's COG copy takes as they are (:func:`.cog.convert`'s
+    ``overviews``): GDAL's own average pass over a 285 Mpx D took 9.5 CPU-s on one core, this
+    one about a tenth. The files go with :meth:`close`."""
+
+    def __init__(self, beside: str | Path, width: int, height: int, crs, transform, nodata: float,
+                 factors: list[int]) -> None:
+        self.nodata, self.factors = float(nodata), list(factors)
+        self._stack = contextlib.ExitStack()
+        self.paths: list[Path] = []
+        self._profiles = []
+        for f in self.factors:
+            self.paths.append(self._stack.enter_context(temp_file(beside, f".ovr{f}.tif")))
+            self._profiles.append(dict(driver="GTiff", width=-(-width // f), height=-(-height // f), count=1,
+                                       dtype="float32", nodata=self.nodata, crs=crs,
+                                       transform=transform * rasterio.Affine.scale(f), tiled=True,
+                                       blockxsize=BLOCK, blockysize=BLOCK, BIGTIFF="IF_SAFER"))
+        self._first = None
+        if self.factors:
+            self._first = rasterio.open(self.paths[0], "w", **self._profiles[0])
+            self._stack.callback(self._close_first)
+
+    def _close_first(self) -> None:
+        if self._first is not None:
+            self._first.close()
+            self._first = None
+
+    def __enter__(self) -> NodataOverviews:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Remove the overview files."""
+        self._stack.close()
+
+    def add(self, d: np.ndarray, col_off: int, row_off: int) -> None:
+        """One window of the raster at even offsets."""
+        if self._first is None:
+            return
+        if col_off % 2 or row_off % 2:
+            raise MosaicError(f"an overview window at odd offsets ({col_off}, {row_off})")
+        small = halve_nodata(d, self.nodata)
+        self._first.write(small, 1, window=Window(col_off // 2, row_off // 2, small.shape[1], small.shape[0]))
+
+    def finish(self, check: Callable[[], None] | None = None) -> list[Path]:
+        """The remaining levels from the first; the files, largest first."""
+        self._close_first()
+        rows = 2 * BLOCK
+        for k in range(1, len(self.factors)):
+            with rasterio.open(self.paths[k - 1]) as src, rasterio.open(self.paths[k], "w", **self._profiles[k]) as dst:
+                for r in range(0, src.height, rows):
+                    if check is not None:
+                        check()
+                    band = src.read(1, window=Window(0, r, src.width, min(rows, src.height - r)))
+                    small = halve_nodata(band, self.nodata)
+                    dst.write(small, 1, window=Window(0, r // 2, small.shape[1], small.shape[0]))
+        return list(self.paths)
