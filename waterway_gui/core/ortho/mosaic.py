@@ -66,14 +66,14 @@ class MosaicResult:
     timings: dict[str, float] = field(default_factory=dict)
     frames_used: list[int] = field(default_factory=list)
     vignetting: tuple[float, float] | None = None
-    # The COG copy still being written (build_mosaic's ``cog_executor``); ``path`` holds the
+    # The COG still being finished (build_mosaic's ``cog_executor``); ``path`` holds the
     # new COG once it is done.
     pending: PendingCopy | None = None
 
 
 @dataclass
 class PendingCopy:
-    """A mosaic's COG copy running beside other work: ``result()`` waits for it (its seconds,
+    """A mosaic's COG being finished beside other work: ``result()`` waits for it (its seconds,
     or what it raised); ``abort()`` makes it stop at its next check (the caller failed)."""
 
     future: Future
@@ -204,9 +204,9 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     ``grid`` fixes the output grid (e.g. shared by two epochs); otherwise it covers all
     footprints at ``options.gsd``. The blocks are composed where ``compute`` says (default: local
     worker processes) and written here, to a temporary name renamed when complete. With a
-    ``cog_executor`` the COG copy is left to it, at a low priority, and returned as the result's
-    ``pending`` future: the caller composes the next mosaic meanwhile (the copy's overview pass
-    uses one core) and waits for it.
+    ``cog_executor`` the COG's last part (the direct COG's overviews and layout; a JPEG DOM's
+    GDAL copy, at a low priority) is left to it and returned as the result's ``pending`` future:
+    the caller composes the next mosaic meanwhile and waits for it.
     """
     opts = options or MosaicOptions()
     if opts.compression not in DOM_COMPRESSIONS:
@@ -356,8 +356,8 @@ def footprints_in_crs(path: Path, epsg: int) -> dict[str, np.ndarray]:
 
 
 def survey_mosaics(jobs: dict[str, dict]) -> dict[str, MosaicResult]:
-    """``survey_mosaic(**job)`` for each job in turn, each DOM but the last copied into its COG
-    at a low priority while the next is composed (the copy's overview pass uses one core), then
+    """``survey_mosaic(**job)`` for each job in turn, each DOM but the last finished into its
+    COG (overviews and layout; a JPEG DOM's GDAL copy) while the next is composed, then
     waited for; a failure aborts the copies still running. Each result's timings get
     ``seconds`` (its composition, and its copy where that was not deferred) and, for a deferred
     copy, ``copy`` (its seconds) and ``copy_wait`` (how long it was waited for)."""
