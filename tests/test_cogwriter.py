@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rasterio
+import rasterio.shutil
 from rasterio.transform import from_origin
 from rio_cogeo.cogeo import cog_validate
 
@@ -223,3 +224,61 @@ def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
         assert got.shape == level.shape
         assert np.array_equal(got == -1.0, level == -1.0), f
         assert np.abs(got - level)[level != -1.0].max() <= cog.MAGNITUDE_MAX_ERROR + 1e-4, f
+
+
+def test_a_cog_past_the_classic_limit_becomes_a_bigtiff_unless_forced_classic(tmp_path, monkeypatch):
+    """The BigTIFF choice from the sizes alone (a classic header packed with offsets past
+    4 GiB would overflow): the limit lowered below this file's size stands in for 4 GiB."""
+    from waterway_gui.core.ortho import cogwriter
+
+    rgb, valid = _image(1024, 1024, 6)
+    monkeypatch.setattr(cogwriter, "_CLASSIC_LIMIT", 10_000)
+    auto = write_cog(tmp_path / "auto.tif", rgb, valid, "EPSG:32650", from_origin(500000, 3400000, 1, 1),
+                     cog.dom_spec())
+    with open(auto, "rb") as f:
+        assert f.read(4) == b"II+\x00"
+    with rasterio.open(auto) as ds:
+        assert np.array_equal(np.moveaxis(ds.read(), 0, 2), rgb)
+    with pytest.raises(MosaicError, match="too large for a classic TIFF"):
+        write_cog(tmp_path / "classic.tif", rgb, valid, "EPSG:32650", from_origin(500000, 3400000, 1, 1),
+                  cog.dom_spec(), bigtiff=False)
+    assert not (tmp_path / "classic.tif").exists()
+    # Offsets past 4 GiB pack in a BigTIFF header.
+    with DirectCog(tmp_path / "big.tif", 1024, 1024, 3, "EPSG:32650", from_origin(500000, 3400000, 1, 1),
+                   cog.dom_spec()) as d:
+        head = d._ifds(True, 5 * 2 ** 30, [0] * len(d.levels))
+        assert head[:4] == b"II+\x00"
+
+
+def test_blocks_off_the_grid_or_repeated_are_refused(tmp_path):
+    rgb, valid = _image(1024, 1024, 7)
+    with DirectCog(tmp_path / "x.tif", 1000, 1000, 3, "EPSG:32650", from_origin(500000, 3400000, 1, 1),
+                   cog.dom_spec()) as d:
+        with pytest.raises(MosaicError, match="not on the COG's tiles"):
+            d.write(rgb, valid, 0, 0)   # 1024 px past a 1000 px raster
+        d.write(rgb[:512, :512], valid[:512, :512], 0, 0)
+        with pytest.raises(MosaicError, match="repeats tiles"):
+            d.write(rgb[:512, :512], valid[:512, :512], 0, 0)
+        with pytest.raises(MosaicError, match="bytes"):
+            d.write(rgb[:512, :512].astype(np.float32), valid[:512, :512], 512, 0)
+
+
+def test_vrt_overviews_go_to_every_band_and_not_to_a_mask(tmp_path):
+    from waterway_gui.core.ortho.cog import _name_overviews
+
+    src = tmp_path / "m.tif"
+    prof = dict(driver="GTiff", width=64, height=64, count=3, dtype="uint8", crs="EPSG:32650",
+                transform=from_origin(500000, 3400000, 1, 1))
+    with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(src, "w", **prof) as ds:
+        ds.write(np.ones((3, 64, 64), np.uint8))
+        ds.write_mask(np.full((64, 64), 255, np.uint8))
+    ovr = tmp_path / "o.tif"
+    with rasterio.open(ovr, "w", **{**prof, "width": 32, "height": 32,
+                                    "transform": from_origin(500000, 3400000, 2, 2)}) as ds:
+        ds.write(np.full((3, 32, 32), 7, np.uint8))
+    vrt = tmp_path / "m.vrt"
+    rasterio.shutil.copy(str(src), str(vrt), driver="VRT")
+    _name_overviews(vrt, [str(ovr)])
+    with rasterio.open(vrt) as ds:
+        assert ds.overviews(1) == ds.overviews(3) == [2]
+        assert (ds.read(2, out_shape=(32, 32)) == 7).all()

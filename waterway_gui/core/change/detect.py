@@ -19,7 +19,7 @@ from shapely.geometry import mapping
 
 from ..compute import Compute, cache_env, hold, release, run_tasks
 from ..diskspace import detect_peak_bytes, require_free_space
-from ..errors import ChangeDetectionError, WaterwayError
+from ..errors import Cancelled, ChangeDetectionError, WaterwayError
 from ..ortho import cog
 from ..ortho.cogwriter import CogSink, NodataOverviews
 from ..progress import Progress
@@ -184,11 +184,13 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     # straight into their COG as the windows come, the rest through a scratch GeoTIFF).
     spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
     mag_spec = cog.magnitude_spec(names, UNITS[opts.method])
-    with cog.scratch_path(names.change_magnitude) as tmp_mag, ThreadPoolExecutor(2) as bg, \
+    # The thread pool last: its copies are waited for before the files they read go.
+    with cog.scratch_path(names.change_magnitude) as tmp_mag, \
             CogSink(names.after_dom_coreg, bef.width, bef.height, vrt.count - 1, vrt.dtypes[0], bef.crs,
                     bef.transform, spec) as dom, \
             NodataOverviews(names.change_magnitude, bef.width, bef.height, bef.crs, bef.transform, -1.0,
-                            cog.overview_factors(bef.width, bef.height, mag_spec.overview_count)) as d_overviews:
+                            cog.overview_factors(bef.width, bef.height, mag_spec.overview_count)) as d_overviews, \
+            ThreadPoolExecutor(2) as bg:
         with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), \
                 rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **rows_prof) as mag, \
                 rasterio.open(state_path, "w", count=1, dtype="uint8", **rows_prof) as state:
@@ -215,7 +217,13 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         # exit when the regions are done.
         progress.update(0.62, "writing the co-registered after DOM and D")
         regions_done, abort = threading.Event(), threading.Event()
-        first = bg.submit(dom.finish, progress.check, True)
+
+        def check() -> None:
+            progress.check()
+            if abort.is_set():
+                raise Cancelled()
+
+        first = bg.submit(dom.finish, check, True)
 
         def copy_d() -> Path | None:
             while not (first.done() or regions_done.wait(0.2) or abort.is_set()):
@@ -241,8 +249,13 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         finally:
             state_path.unlink(missing_ok=True)
         progress.update(0.96, "finishing the co-registered after DOM and D", force=True)
-        for f in cogs:
-            f.result()
+        try:
+            for f in cogs:
+                f.result()
+        except BaseException:
+            abort.set()
+            wait(cogs)
+            raise
     res.gains = gains.tolist()
     res.irmad = mad.summary() if mad is not None else None
     return res

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import datetime as dt
 import json
-import os
 from contextlib import AbstractContextManager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -217,25 +216,27 @@ def convert_here(src: str | Path, dst: str | Path, spec: CogSpec, scratch: bool 
             vrt.unlink(missing_ok=True)
 
 
-def _name_overviews(vrt: Path, overviews: list[str]) -> None:
-    """Give every band of ``vrt`` the same band of each file in ``overviews`` as an overview."""
-    text = vrt.read_text(encoding="utf-8")
-    parts = text.split("</VRTRasterBand>")
-    for i in range(len(parts) - 1):
-        band = parts[i][parts[i].rindex("<VRTRasterBand"):]
-        number = band.split('band="', 1)[1].split('"', 1)[0]
-        parts[i] += "".join(
-            f'<Overview><SourceFilename relativeToVRT="0">{escape(str(Path(p).absolute()))}</SourceFilename>'
-            f"<SourceBand>{number}</SourceBand></Overview>" for p in overviews)
-    vrt.write_text("</VRTRasterBand>".join(parts), encoding="utf-8")
+def _name_overviews(vrt: Path, overview_files: list[str]) -> None:
+    """Give every band of ``vrt`` (GDAL's own VRT of a scratch raster) the same band of each of
+    ``overview_files`` as an overview; a band's mask keeps none of them."""
+    from xml.etree.ElementTree import SubElement
+
+    from defusedxml.ElementTree import parse
+
+    tree = parse(vrt)
+    for band in tree.getroot().findall("./VRTRasterBand[@band]"):
+        for path in overview_files:
+            ov = SubElement(band, "Overview")
+            SubElement(ov, "SourceFilename", relativeToVRT="0").text = str(Path(path).absolute())
+            SubElement(ov, "SourceBand").text = band.get("band")
+    tree.write(vrt, encoding="utf-8")
 
 
 def convert_here_argv(argv: list[str]) -> None:
-    """The child's side: ``SRC DST SPEC_JSON [scratch] [threads] [overviews=PATH...]``."""
+    """The child's side: ``SRC DST SPEC_JSON [scratch] [threads] [overview=PATH ...]``."""
     flags = argv[3:]
-    given = [f.split("=", 1)[1] for f in flags if f.startswith("overviews=")]
-    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]), "scratch" in flags, "threads" in flags,
-                 given[0].split(os.pathsep) if given else None)
+    given = [f.split("=", 1)[1] for f in flags if f.startswith("overview=")]
+    convert_here(argv[0], argv[1], CogSpec.from_json(argv[2]), "scratch" in flags, "threads" in flags, given or None)
 
 
 def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, background: bool = False,
@@ -253,8 +254,7 @@ def convert(src: str | Path, dst: str | Path, spec: CogSpec, check=None, backgro
     with atomic_path(dst) as tmp:
         try:
             flags = (["scratch"] if scratch else []) + ([] if background else ["threads"])
-            if overview_files:
-                flags.append("overviews=" + os.pathsep.join(str(p) for p in overview_files))
+            flags += [f"overview={p}" for p in overview_files or []]
             overviews.run_job_for("cog", convert_here_argv, [str(src), str(tmp), spec.to_json()] + flags, src, dst,
                                   "writing the Cloud-Optimized GeoTIFF", check, background)
         finally:

@@ -1,9 +1,10 @@
 """A lossless Cloud-Optimized GeoTIFF written as its blocks arrive, compressed once.
 
 GDAL's COG driver only copies: a DOM went to a scratch GeoTIFF, and the copy decoded it and
-encoded every tile again with zlib, on about as much CPU as composing the DOM had taken. Here
-each 512 px tile is predicted (horizontal differencing) and DEFLATE-compressed once, with
-ISA-L (``isal``: 271 MB/s against zlib's 57 MB/s at level 1 on DOM tiles, and 4 % smaller),
+encoded every tile again, on about as much CPU as composing the DOM had taken. Here each 512 px
+tile is predicted (horizontal differencing) and DEFLATE-compressed once, with ISA-L (``isal``:
+271 MB/s against Python's zlib's 57 MB/s and libdeflate's 170 MB/s at level 1 on DOM tiles;
+its files 4 % smaller than zlib's, 4.6 % larger than GDAL's libdeflate level 1),
 the overviews are averaged from the valid pixels as the blocks arrive, and the file is laid out
 at the end exactly as GDAL's COG driver lays it out (IFDs first, the smallest overview's tiles
 first, each tile with its size before it and its last 4 bytes repeated after it, each mask tile
@@ -15,23 +16,26 @@ same CRS, transform and metadata: this module never encodes a CRS itself.
 from __future__ import annotations
 
 import contextlib
-import shutil
 import struct
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import BinaryIO
 
 import cv2
 import numpy as np
 import rasterio
+from affine import Affine
 from isal import isal_zlib
+from rasterio.crs import CRS
 from rasterio.io import MemoryFile
 from rasterio.windows import Window
 
 from ..atomic import atomic_path, temp_file
 from ..compute import cache_env
 from ..errors import MosaicError
-from .cog import BLOCK, SCRATCH, CogSpec, apply_metadata, convert, scratch_path
+from .cog import BLOCK, SCRATCH, CogSpec, apply_metadata, convert, overview_factors, scratch_path
 
 # The ghost area GDAL's COG driver writes after the header; GDAL reads LAYOUT=COG from it.
 _GHOST_BODY = ("LAYOUT=IFDS_BEFORE_DATA\nBLOCK_ORDER=ROW_MAJOR\nBLOCK_LEADER=SIZE_AS_UINT4\n"
@@ -44,11 +48,24 @@ _SIZES = {1: 1, 2: 1, 3: 2, 4: 4, 5: 8, 6: 1, 7: 1, 8: 2, 9: 4, 10: 8, 11: 4, 12
 SHORT, LONG, LONG8 = 3, 4, 16
 # A classic TIFF addresses 4 GiB; past this many bytes the file is a BigTIFF.
 _CLASSIC_LIMIT = 2 ** 32 - 2 ** 20
+Check = Callable[[], None] | None
 
 
 def isal_level(level: int) -> int:
-    """ISA-L's level (0..3) for a DEFLATE level 1..9: 1 and 2 as they are, 3 for the rest."""
-    return max(0, min(int(level), 3))
+    """ISA-L's level (1..3) for a DEFLATE level 1..9: 1 and 2 as they are, 3 for the rest."""
+    return min(int(level), 3)
+
+
+def _ceil(n: int, d: int) -> int:
+    return -(-n // d)
+
+
+def writes_direct(spec: CogSpec, dtype, count: int) -> bool:
+    """Whether a raster of ``count`` bands of ``dtype`` with ``spec`` is written by
+    :class:`DirectCog` (lossless RGB bytes, averaged overviews, predictor, no statistics); the
+    rest go through a scratch GeoTIFF and GDAL's copy."""
+    return (spec.compress == "deflate" and spec.resampling == "average" and spec.predictor
+            and not spec.statistics and not spec.colormap and np.dtype(dtype) == np.uint8 and count == 3)
 
 
 @dataclass
@@ -69,14 +86,14 @@ class _Level:
 
     @property
     def tiles_x(self) -> int:
-        return -(-self.width // BLOCK)
+        return _ceil(self.width, BLOCK)
 
     @property
     def tiles_y(self) -> int:
-        return -(-self.height // BLOCK)
+        return _ceil(self.height, BLOCK)
 
 
-def _template_tags(width: int, height: int, count: int, crs, transform, spec: CogSpec,
+def _template_tags(count: int, crs: CRS | str, transform: Affine, spec: CogSpec,
                    nodata: float | None) -> dict[int, tuple[int, int, bytes]]:
     """The tags GDAL itself writes for this CRS, transform and metadata, from a one-pixel
     uncompressed GeoTIFF (``(type, count, value bytes)`` per tag)."""
@@ -105,10 +122,18 @@ def _read_first_ifd(raw: bytes) -> dict[int, tuple[int, int, bytes]]:
     return out
 
 
-def _pack(typ: int, values) -> tuple[int, int, bytes]:
+def _pack(typ: int, values: list[int] | np.ndarray) -> tuple[int, int, bytes]:
     fmt = {SHORT: "H", LONG: "I", LONG8: "Q"}[typ]
     values = [int(v) for v in values]
     return typ, len(values), struct.pack(f"<{len(values)}{fmt}", *values)
+
+
+def _pad_even(a: np.ndarray, value) -> np.ndarray:
+    """``a`` padded with ``value`` to an even number of rows and columns."""
+    h, w = a.shape[:2]
+    if not (h % 2 or w % 2):
+        return a
+    return np.pad(a, ((0, h % 2), (0, w % 2)) + ((0, 0),) * (a.ndim - 2), constant_values=value)
 
 
 def _halve(rgb: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -117,10 +142,8 @@ def _halve(rgb: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     resampling at exactly half is that rounded mean (checked bit for bit, 45x faster than
     numpy's); only the cells of the coverage's edge are averaged here."""
     h, w, c = rgb.shape
-    h2, w2 = -(-h // 2), -(-w // 2)
-    if h % 2 or w % 2:
-        rgb = np.pad(rgb, ((0, 2 * h2 - h), (0, 2 * w2 - w), (0, 0)))
-        valid = np.pad(valid, ((0, 2 * h2 - h), (0, 2 * w2 - w)))
+    h2, w2 = _ceil(h, 2), _ceil(w, 2)
+    rgb, valid = _pad_even(rgb, 0), _pad_even(valid, False)
     out = cv2.resize(rgb, (w2, h2), interpolation=cv2.INTER_AREA).reshape(h2, w2, c)
     if valid.all():
         return out, np.ones((h2, w2), np.bool_)
@@ -139,38 +162,81 @@ def _halve(rgb: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return out, n > 0
 
 
+class _Plane:
+    """One overview level's pixels and validity (one byte more a pixel) in a plain scratch
+    file, read and written by rows with ordinary file calls: no memory map outlives a call."""
+
+    def __init__(self, path: Path, height: int, width: int, count: int) -> None:
+        self.path, self.height, self.width, self.count = path, height, width, count
+        self._f = open(path, "w+b")
+        self._f.truncate(height * width * (count + 1))
+
+    def write(self, rgb: np.ndarray, valid: np.ndarray, row: int, col: int) -> None:
+        px = np.concatenate([rgb, valid[..., None].astype(np.uint8)], axis=2)
+        stride = self.width * (self.count + 1)
+        for i in range(px.shape[0]):
+            self._f.seek((row + i) * stride + col * (self.count + 1))
+            self._f.write(px[i].tobytes())
+
+    def rows(self, r0: int, r1: int) -> tuple[np.ndarray, np.ndarray]:
+        self._f.seek(r0 * self.width * (self.count + 1))
+        n = (r1 - r0) * self.width * (self.count + 1)
+        px = np.frombuffer(self._f.read(n), np.uint8).reshape(r1 - r0, self.width, self.count + 1)
+        return px[..., :self.count], px[..., self.count] > 0
+
+    def close(self) -> None:
+        self._f.close()
+
+
 class DirectCog:
     """A lossless (predictor 2, DEFLATE) COG of ``count`` uint8 bands with an internal mask,
     given in blocks of whole 512 px tiles (any order; the row-major order keeps the least in
     memory) and laid out by :meth:`finish`. Scratch files live beside ``path`` and go with
     :meth:`close`; ``path`` appears only when complete."""
 
-    def __init__(self, path: str | Path, width: int, height: int, count: int, crs, transform,
+    def __init__(self, path: str | Path, width: int, height: int, count: int, crs: CRS | str, transform: Affine,
                  spec: CogSpec, overview_count: int | None = None, bigtiff: bool | None = None) -> None:
         if spec.compress != "deflate":
             raise MosaicError(f"the direct COG writer writes DEFLATE, not {spec.compress}")
+        if count not in (1, 3):
+            raise MosaicError(f"the direct COG writer writes 1 or 3 bands, not {count}")
         self.path = Path(path)
         self.width, self.height, self.count = int(width), int(height), int(count)
-        self.spec, self.bigtiff = spec, bigtiff
+        self.bigtiff = bigtiff
         self.level_isal = isal_level(spec.level)
-        self._tags = _template_tags(width, height, count, crs, transform, spec, None)
+        self._tags = _template_tags(count, crs, transform, spec, None)
         n_ovr = overview_count if overview_count is not None else spec.overview_count
-        factors = _factors(self.width, self.height, n_ovr)
         self.levels = [_Level(self.width, self.height)] + [
-            _Level(-(-self.width // f), -(-self.height // f)) for f in factors]
-        self._stack = contextlib.ExitStack()
-        self._spill_path = self._stack.enter_context(temp_file(self.path, ".tiles"))
-        self._spill = open(self._spill_path, "wb")
-        self._stack.callback(self._spill.close)
+            _Level(_ceil(self.width, f), _ceil(self.height, f)) for f in overview_factors(self.width, self.height, n_ovr)]
         self._pending: dict[tuple[int, int], tuple[bytes, bytes]] = {}
+        self._written: set[tuple[int, int]] = set()
         self._next_row = 0
-        self._pyramid: list[tuple[np.memmap, np.memmap]] = []
-        if len(self.levels) > 1:
-            first = self.levels[1]
-            rgb_path = self._stack.enter_context(temp_file(self.path, ".ovr1"))
-            valid_path = self._stack.enter_context(temp_file(self.path, ".ovr1m"))
-            self._pyramid.append((np.memmap(rgb_path, np.uint8, "w+", shape=(first.height, first.width, count)),
-                                  np.memmap(valid_path, np.bool_, "w+", shape=(first.height, first.width))))
+        self._planes: dict[int, _Plane] = {}
+        self._stack = contextlib.ExitStack()
+        try:
+            self._spill_path = self._stack.enter_context(temp_file(self.path, ".tiles"))
+            self._spill = self._stack.enter_context(open(self._spill_path, "wb"))
+            if len(self.levels) > 1:
+                self._plane(1)
+        except BaseException:
+            self._stack.close()
+            raise
+
+    def _plane(self, k: int) -> _Plane:
+        """Overview level ``k``'s scratch plane, made on first use."""
+        if k not in self._planes:
+            lev = self.levels[k]
+            path = self._stack.enter_context(temp_file(self.path, f".ovr{k}"))
+            self._planes[k] = _Plane(path, lev.height, lev.width, self.count)
+            self._stack.callback(self._planes[k].close)
+        return self._planes[k]
+
+    def _drop_plane(self, k: int) -> None:
+        """Level ``k``'s plane is encoded and its next level made: its file goes now."""
+        plane = self._planes.pop(k, None)
+        if plane is not None:
+            plane.close()
+            plane.path.unlink(missing_ok=True)
 
     def __enter__(self) -> DirectCog:
         return self
@@ -180,31 +246,34 @@ class DirectCog:
 
     def close(self) -> None:
         """Remove the scratch files (the COG, once finished, stays)."""
-        self._pyramid.clear()
         self._stack.close()
+        self._planes.clear()
 
     # -- blocks --------------------------------------------------------------------------------
     def write(self, rgb: np.ndarray, valid: np.ndarray, col_off: int, row_off: int) -> None:
         """Add the block ``rgb`` (rows x columns x bands, uint8) with its ``valid`` pixels at
         (``col_off``, ``row_off``), both multiples of 512; its size is whole tiles except at
-        the raster's right and bottom edges."""
+        the raster's right and bottom edges, and each tile is given once."""
+        if np.asarray(rgb).dtype != np.uint8:
+            raise MosaicError(f"the direct COG writer writes bytes, not {np.asarray(rgb).dtype}", self.path)
         rgb, valid = np.ascontiguousarray(rgb), np.asarray(valid, np.bool_)
         h, w = valid.shape
-        if col_off % BLOCK or row_off % BLOCK or rgb.shape != (h, w, self.count):
-            raise MosaicError(f"a block at ({col_off}, {row_off}) of {rgb.shape} is not on the COG's tiles")
+        if col_off % BLOCK or row_off % BLOCK or rgb.shape != (h, w, self.count) \
+                or col_off + w > self.width or row_off + h > self.height:
+            raise MosaicError(f"a block at ({col_off}, {row_off}) of {rgb.shape} is not on the COG's tiles", self.path)
         if (w % BLOCK and col_off + w != self.width) or (h % BLOCK and row_off + h != self.height):
-            raise MosaicError(f"a block at ({col_off}, {row_off}) of {w} x {h} px does not end on a tile")
-        for y in range(0, h, BLOCK):
-            for x in range(0, w, BLOCK):
-                key = ((row_off + y) // BLOCK, (col_off + x) // BLOCK)
-                self._pending[key] = (self._encode(rgb[y:y + BLOCK, x:x + BLOCK]),
-                                      self._encode_mask(valid[y:y + BLOCK, x:x + BLOCK]))
-        if self._pyramid:
+            raise MosaicError(f"a block at ({col_off}, {row_off}) of {w} x {h} px does not end on a tile", self.path)
+        keys = [((row_off + y) // BLOCK, (col_off + x) // BLOCK) for y in range(0, h, BLOCK) for x in range(0, w, BLOCK)]
+        if self._written.intersection(keys):
+            raise MosaicError(f"a block at ({col_off}, {row_off}) repeats tiles already given", self.path)
+        self._written.update(keys)
+        for ty, tx in keys:
+            y, x = ty * BLOCK - row_off, tx * BLOCK - col_off
+            self._pending[(ty, tx)] = (self._encode(rgb[y:y + BLOCK, x:x + BLOCK]),
+                                       self._encode_mask(valid[y:y + BLOCK, x:x + BLOCK]))
+        if len(self.levels) > 1:
             small, small_valid = _halve(rgb, valid)
-            prgb, pvalid = self._pyramid[0]
-            r, c = row_off // 2, col_off // 2
-            prgb[r:r + small.shape[0], c:c + small.shape[1]] = small
-            pvalid[r:r + small.shape[0], c:c + small.shape[1]] = small_valid
+            self._plane(1).write(small, small_valid, row_off // 2, col_off // 2)
         self._flush_rows()
 
     def _encode(self, tile: np.ndarray) -> bytes:
@@ -232,51 +301,48 @@ class DirectCog:
             self._next_row += 1
 
     # -- the file ------------------------------------------------------------------------------
-    def finish(self, check: Callable[[], None] | None = None) -> Path:
+    def finish(self, check: Check = None) -> Path:
         """Make the overviews, lay the COG out and rename it into place (``check``, a
-        cancellation check, is polled between tile rows); the scratch files then go."""
+        cancellation check, is polled between tile rows and copied chunks); the scratch files
+        then go, whatever happens."""
         try:
             main = self.levels[0]
-            if self._next_row != main.tiles_y:
+            if self._next_row != main.tiles_y or self._pending:
                 raise MosaicError(f"the COG has {self._next_row} of {main.tiles_y} rows of tiles", self.path)
             self._spill.close()
             with temp_file(self.path, ".ovrtiles") as ovr_path:
                 with open(ovr_path, "wb") as ovr:
                     segments = self._overviews(ovr, check)
                 self._assemble(ovr_path, segments, check)
+        except BaseException as exc:
+            # Nothing of this call may keep a scratch file open while it is removed.
+            traceback.clear_frames(exc.__traceback__)
+            raise
         finally:
             self.close()
         return self.path
 
-    def _overviews(self, out, check) -> list[tuple[int, int]]:
-        """Encode every overview level into ``out``; each level's (start, end) there."""
+    def _overviews(self, out: BinaryIO, check: Check) -> list[tuple[int, int]]:
+        """Encode every overview level into ``out``, making the next from it on the way (each
+        plane removed once done); each level's (start, end) there."""
         segments = []
         for k in range(1, len(self.levels)):
-            lev = self.levels[k]
-            rgb, valid = self._pyramid[k - 1]
-            if k + 1 < len(self.levels):
-                nxt = self.levels[k + 1]
-                rgb_path = self._stack.enter_context(temp_file(self.path, f".ovr{k + 1}"))
-                valid_path = self._stack.enter_context(temp_file(self.path, f".ovr{k + 1}m"))
-                self._pyramid.append((np.memmap(rgb_path, np.uint8, "w+", shape=(nxt.height, nxt.width, self.count)),
-                                      np.memmap(valid_path, np.bool_, "w+", shape=(nxt.height, nxt.width))))
+            lev, plane = self.levels[k], self._plane(k)
+            nxt = self._plane(k + 1) if k + 1 < len(self.levels) else None
             start = out.tell()
             for ty in range(lev.tiles_y):
                 if check is not None:
                     check()
-                rows = slice(ty * BLOCK, (ty + 1) * BLOCK)
-                band, band_valid = np.asarray(rgb[rows]), np.asarray(valid[rows])
+                band, band_valid = plane.rows(ty * BLOCK, min((ty + 1) * BLOCK, lev.height))
                 for tx in range(lev.tiles_x):
                     cols = slice(tx * BLOCK, (tx + 1) * BLOCK)
                     _put(out, lev, ty * lev.tiles_x + tx, self._encode(band[:, cols]),
                          self._encode_mask(band_valid[:, cols]), base=start)
-                if k + 1 < len(self.levels):
+                if nxt is not None:
                     small, small_valid = _halve(band, band_valid)
-                    nrgb, nvalid = self._pyramid[k]
-                    r = ty * BLOCK // 2
-                    nrgb[r:r + small.shape[0]] = small
-                    nvalid[r:r + small.shape[0]] = small_valid
+                    nxt.write(small, small_valid, ty * BLOCK // 2, 0)
             segments.append((start, out.tell()))
+            self._drop_plane(k)
         return segments
 
     def _ifds(self, big: bool, data_start: int, seg_starts: list[int]) -> bytes:
@@ -350,7 +416,7 @@ class DirectCog:
             tags.update(self._tags)
         return tags
 
-    def _assemble(self, ovr_path: Path, segments: list[tuple[int, int]], check) -> None:
+    def _assemble(self, ovr_path: Path, segments: list[tuple[int, int]], check: Check) -> None:
         """Header and IFDs, then the overviews smallest first, then the full resolution."""
         main_bytes = self._spill_path.stat().st_size
         ovr_bytes = sum(b - a for a, b in segments)
@@ -361,64 +427,62 @@ class DirectCog:
             seg_starts[k] = at
             at += segments[k - 1][1] - segments[k - 1][0]
         seg_starts[0] = at
-        big = self.bigtiff
-        if big is None:
-            header = len(self._ifds(False, 0, seg_starts))
-            big = header + ovr_bytes + main_bytes > _CLASSIC_LIMIT
+        # A BigTIFF's header is the longer one: the file fits a classic TIFF when it does.
+        fits_classic = len(self._ifds(True, 0, seg_starts)) + ovr_bytes + main_bytes <= _CLASSIC_LIMIT
+        big = not fits_classic if self.bigtiff is None else self.bigtiff
+        if not big and not fits_classic:
+            raise MosaicError("the COG is too large for a classic TIFF (over 4 GiB)", self.path)
         header = len(self._ifds(big, 0, seg_starts))
         head = self._ifds(big, header, seg_starts)
         with atomic_path(self.path) as tmp:
             with open(tmp, "wb") as out, open(ovr_path, "rb") as ovr, open(self._spill_path, "rb") as main:
                 out.write(head)
                 for a, b in reversed(segments):
-                    if check is not None:
-                        check()
                     ovr.seek(a)
-                    _copy(ovr, out, b - a)
-                if check is not None:
-                    check()
-                shutil.copyfileobj(main, out, 16 << 20)
+                    _copy(ovr, out, b - a, check)
+                _copy(main, out, main_bytes, check)
 
 
 class CogSink:
     """Where an image raster's blocks go (a DOM, the co-registered after DOM). Lossless RGB
-    bytes: straight into its COG (:class:`DirectCog`, each tile compressed once, here). JPEG
-    or other samples: a tiled scratch GeoTIFF (Zstandard when ``compressed``) that GDAL's COG
-    driver copies. ``finish`` makes the COG at ``out_path``; leaving the context removes every
-    scratch file."""
+    bytes (:func:`writes_direct`): straight into its COG (:class:`DirectCog`, each tile
+    compressed once, here). JPEG or other samples: a tiled scratch GeoTIFF (Zstandard when
+    ``compressed``) that GDAL's COG driver copies. ``finish`` makes the COG at ``out_path``;
+    leaving the context removes every scratch file."""
 
-    def __init__(self, out_path: Path, width: int, height: int, count: int, dtype: str, crs, transform,
-                 spec: CogSpec, overview_count: int | None = None, compressed: bool = True) -> None:
-        self.out_path, self.spec = Path(out_path), spec
-        self._stack = contextlib.ExitStack()
-        self._direct: DirectCog | None = None
-        self._dst = None
-        if spec.compress == "deflate" and np.dtype(dtype) == np.uint8 and count == 3:
-            self._direct = self._stack.enter_context(
-                DirectCog(out_path, width, height, count, crs, transform, spec, overview_count))
-            return
-        self._tmp = self._stack.enter_context(scratch_path(self.out_path))
-        profile = dict(driver="GTiff", width=width, height=height, count=count, dtype=dtype, crs=crs,
-                       transform=transform, tiled=True, blockxsize=BLOCK, blockysize=BLOCK, BIGTIFF="IF_SAFER",
-                       **(SCRATCH if compressed else {}), **({"photometric": "RGB"} if count == 3 else {}))
+    def __init__(self, out_path: str | Path, width: int, height: int, count: int, dtype: str, crs: CRS | str,
+                 transform: Affine, spec: CogSpec, overview_count: int | None = None, compressed: bool = True) -> None:
         if overview_count is not None:
             spec = replace(spec, overview_count=overview_count)
-            self.spec = spec
-        self._env = rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env())
-        self._env.__enter__()
+        self.out_path, self.spec = Path(out_path), spec
+        self._files = contextlib.ExitStack()    # the scratch file or the direct writer
+        self._open = contextlib.ExitStack()     # the scratch GeoTIFF open for writing, its Env
+        self._direct: DirectCog | None = None
+        self._dst = None
         try:
-            self._dst = rasterio.open(self._tmp, "w", **profile)
+            if writes_direct(spec, dtype, count):
+                self._direct = self._files.enter_context(DirectCog(out_path, width, height, count, crs, transform, spec))
+                return
+            self._tmp = self._files.enter_context(scratch_path(self.out_path))
+            profile = dict(driver="GTiff", width=width, height=height, count=count, dtype=dtype, crs=crs,
+                           transform=transform, tiled=True, blockxsize=BLOCK, blockysize=BLOCK, BIGTIFF="IF_SAFER",
+                           **(SCRATCH if compressed else {}), **({"photometric": "RGB"} if count == 3 else {}))
+            self._open.enter_context(rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()))
+            self._dst = self._open.enter_context(rasterio.open(self._tmp, "w", **profile))
+            apply_metadata(self._dst, spec)
         except BaseException:
-            self._env.__exit__(None, None, None)
+            self._open.close()
+            self._files.close()
             raise
-        apply_metadata(self._dst, spec)
 
     def __enter__(self) -> CogSink:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close_blocks()
-        self._stack.close()
+        try:
+            self.close_blocks()
+        finally:
+            self._files.close()
 
     def write(self, rgb: np.ndarray, covered: np.ndarray, col_off: int, row_off: int) -> None:
         """One block (rows x columns x bands) and where it is valid."""
@@ -431,28 +495,22 @@ class CogSink:
 
     def close_blocks(self) -> None:
         """No more blocks: the scratch GeoTIFF is closed (the direct COG needs nothing)."""
-        if self._dst is not None:
-            self._dst.close()
-            self._dst = None
-            self._env.__exit__(None, None, None)
+        self._dst = None
+        self._open.close()
 
-    def finish(self, check, background: bool) -> None:
-        """Make the COG at ``out_path``: the direct COG's overviews and layout, or GDAL's copy
-        of the scratch (in a child process, at a low priority when ``background``)."""
+    def finish(self, check: Check, background: bool) -> None:
+        """Make the COG at ``out_path``: the direct COG's overviews and layout (here, where
+        this is called), or GDAL's copy of the scratch (in a child process, at a low priority
+        when ``background``)."""
         if self._direct is not None:
             self._direct.finish(check)
         else:
+            self.close_blocks()
             convert(self._tmp, self.out_path, replace(self.spec, tags={}, descriptions=()), check=check,
                     background=background, scratch=True)
 
 
-def _factors(width: int, height: int, count: int | None) -> list[int]:
-    from .cog import overview_factors
-
-    return overview_factors(width, height, count)
-
-
-def _put(out, lev: _Level, k: int, img: bytes, msk: bytes, base: int = 0) -> None:
+def _put(out: BinaryIO, lev: _Level, k: int, img: bytes, msk: bytes, base: int = 0) -> None:
     """Append image tile ``k`` of ``lev`` and its mask tile to ``out`` with their size before
     and their last 4 bytes after them, and record where they are (from ``base``)."""
     at = out.tell() - base
@@ -462,16 +520,19 @@ def _put(out, lev: _Level, k: int, img: bytes, msk: bytes, base: int = 0) -> Non
     lev.mask_offsets[k], lev.mask_counts[k] = at + 4 + len(img) + 8, len(msk)
 
 
-def _copy(src, dst, n: int) -> None:
+def _copy(src: BinaryIO, dst: BinaryIO, n: int, check: Check = None) -> None:
+    """``n`` bytes from ``src`` to ``dst`` in 16 MB chunks, ``check`` polled between them."""
     while n > 0:
+        if check is not None:
+            check()
         chunk = src.read(min(n, 16 << 20))
         if not chunk:
-            raise MosaicError("the overview scratch file ended early")
+            raise MosaicError("a scratch file of the COG ended early")
         dst.write(chunk)
         n -= len(chunk)
 
 
-def write_cog(path: str | Path, rgb: np.ndarray, valid: np.ndarray, crs, transform, spec: CogSpec,
+def write_cog(path: str | Path, rgb: np.ndarray, valid: np.ndarray, crs: CRS | str, transform: Affine, spec: CogSpec,
               bigtiff: bool | None = None) -> Path:
     """Write a whole in-memory raster (rows x columns x bands) as a direct COG (tests, small
     rasters)."""
@@ -484,10 +545,8 @@ def write_cog(path: str | Path, rgb: np.ndarray, valid: np.ndarray, crs, transfo
 def halve_nodata(d: np.ndarray, nodata: float) -> np.ndarray:
     """The next average overview of a one-band float block: each 2 x 2 cell the mean of its
     values other than ``nodata``, ``nodata`` where it has none."""
-    h, w = d.shape
-    h2, w2 = -(-h // 2), -(-w // 2)
-    if h % 2 or w % 2:
-        d = np.pad(d, ((0, 2 * h2 - h), (0, 2 * w2 - w)), constant_values=nodata)
+    h2, w2 = _ceil(d.shape[0], 2), _ceil(d.shape[1], 2)
+    d = _pad_even(d, nodata)
     valid = d != nodata
     s = cv2.resize(np.where(valid, d, 0).astype(np.float32), (w2, h2), interpolation=cv2.INTER_AREA)
     n = cv2.resize(valid.astype(np.float32), (w2, h2), interpolation=cv2.INTER_AREA)
@@ -503,22 +562,26 @@ class NodataOverviews:
     ``overviews``): GDAL's own average pass over a 285 Mpx D took 9.5 CPU-s on one core, this
     one about a tenth. The files go with :meth:`close`."""
 
-    def __init__(self, beside: str | Path, width: int, height: int, crs, transform, nodata: float,
-                 factors: list[int]) -> None:
+    def __init__(self, beside: str | Path, width: int, height: int, crs: CRS | str, transform: Affine,
+                 nodata: float, factors: list[int]) -> None:
         self.nodata, self.factors = float(nodata), list(factors)
         self._stack = contextlib.ExitStack()
         self.paths: list[Path] = []
         self._profiles = []
-        for f in self.factors:
-            self.paths.append(self._stack.enter_context(temp_file(beside, f".ovr{f}.tif")))
-            self._profiles.append(dict(driver="GTiff", width=-(-width // f), height=-(-height // f), count=1,
-                                       dtype="float32", nodata=self.nodata, crs=crs,
-                                       transform=transform * rasterio.Affine.scale(f), tiled=True,
-                                       blockxsize=BLOCK, blockysize=BLOCK, BIGTIFF="IF_SAFER"))
         self._first = None
-        if self.factors:
-            self._first = rasterio.open(self.paths[0], "w", **self._profiles[0])
-            self._stack.callback(self._close_first)
+        try:
+            for f in self.factors:
+                self.paths.append(self._stack.enter_context(temp_file(beside, f".ovr{f}.tif")))
+                self._profiles.append(dict(driver="GTiff", width=_ceil(width, f), height=_ceil(height, f), count=1,
+                                           dtype="float32", nodata=self.nodata, crs=crs,
+                                           transform=transform * Affine.scale(f), tiled=True,
+                                           blockxsize=BLOCK, blockysize=BLOCK, BIGTIFF="IF_SAFER"))
+            if self.factors:
+                self._stack.callback(self._close_first)
+                self._first = rasterio.open(self.paths[0], "w", **self._profiles[0])
+        except BaseException:
+            self._stack.close()
+            raise
 
     def _close_first(self) -> None:
         if self._first is not None:
@@ -544,7 +607,7 @@ class NodataOverviews:
         small = halve_nodata(d, self.nodata)
         self._first.write(small, 1, window=Window(col_off // 2, row_off // 2, small.shape[1], small.shape[0]))
 
-    def finish(self, check: Callable[[], None] | None = None) -> list[Path]:
+    def finish(self, check: Check = None) -> list[Path]:
         """The remaining levels from the first; the files, largest first."""
         self._close_first()
         rows = 2 * BLOCK

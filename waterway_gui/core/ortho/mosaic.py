@@ -30,7 +30,7 @@ from ..survey.camera import Camera
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 from . import cog
-from .cogwriter import CogSink
+from .cogwriter import CogSink, writes_direct
 from .compose import BLOCK_TILES, TILE, MosaicContext, coarse_frame, compose_block
 from .rectify import Grid
 
@@ -180,7 +180,7 @@ def compressed_scratch(grid: Grid) -> bool:
 def dom_writing(grid: Grid, compression: str) -> str:
     """How a DOM on ``grid`` is written, as :func:`~..diskspace.dom_peak_bytes` names it:
     "direct" (lossless, straight into its COG), else a "raw" or "zstd" scratch GDAL copies."""
-    if compression == "deflate":
+    if writes_direct(cog.dom_spec(compression), "uint8", 3):
         return "direct"
     return "zstd" if compressed_scratch(grid) else "raw"
 
