@@ -16,15 +16,18 @@ from pathlib import Path
 
 from .errors import EnvironmentProblem
 
-# Peak bytes a DOM adds to its folder per pixel of its grid while it is written: its plain
-# tiled scratch (uncompressed up to 170 Mpx, Zstandard above; overviews uncompressed in it),
-# then the COG beside it. Measured: a pair of DOMs 9.0-10.2 B/px at 128 Mpx (4.5-5.1 a DOM), 7.0 at
-# 201 Mpx; a DOM alone 5.7 and 4.3 (its scratch and COG at once, none of a first DOM's copy).
-DOM_PEAK_BYTES_PER_PX = {"direct": 3.0, "raw": 4.5, "zstd": 3.3}
-# Peak bytes of a detection per pixel of the before DOM's grid: the scratch co-registered after
-# DOM, D and state rasters with their overviews, then their COGs, the mask and the classes.
-# Measured: 9.0 B/px at 128 Mpx (final outputs 3.1).
-DETECT_PEAK_BYTES_PER_PX = 8.5
+# Peak bytes a DOM adds to its folder per pixel of its grid while it is written. "direct" (a
+# lossless DOM, :mod:`.ortho.cogwriter`): its compressed tiles, its overview planes (4 B a pixel
+# of the first level, each removed once encoded), then the COG beside the tiles. Measured with
+# bench/disk_peak.py: a pair of DOMs 2.24 B/px a DOM at 128 Mpx, 2.04 at 201 Mpx (a DOM alone,
+# the first one's COG subtracted, 2.96 and 2.70). "raw" and "zstd" (a JPEG DOM: its plain tiled
+# scratch, uncompressed up to 170 Mpx, with uncompressed overviews, then GDAL's COG beside it),
+# measured before the direct writer: a pair 4.5-5.1 B/px a DOM at 128 Mpx, 3.5 at 201 Mpx.
+DOM_PEAK_BYTES_PER_PX = {"direct": 2.0, "raw": 4.5, "zstd": 3.3}
+# Peak bytes of a detection per pixel of the before DOM's grid: the co-registered after DOM's
+# tiles and overview planes, D and the state bits in scratch rasters, D's overviews, then their
+# COGs, the mask and the classes. Measured: 6.45 B/px at 128 Mpx (final outputs 3.21).
+DETECT_PEAK_BYTES_PER_PX = 6.0
 
 
 def _existing(folder: Path) -> Path:
