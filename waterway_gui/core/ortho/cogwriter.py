@@ -163,29 +163,24 @@ def _halve(rgb: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class _Plane:
-    """One overview level's pixels and validity (one byte more a pixel) in a plain scratch
-    file, read and written by rows with ordinary file calls: no memory map outlives a call."""
+    """One overview level's pixels and validity in a scratch file, mapped into memory; the
+    mapping goes with :meth:`close` (before the file is removed: Windows refuses otherwise)."""
 
     def __init__(self, path: Path, height: int, width: int, count: int) -> None:
-        self.path, self.height, self.width, self.count = path, height, width, count
-        self._f = open(path, "w+b")
-        self._f.truncate(height * width * (count + 1))
+        self.path = path
+        self.rgb: np.memmap | None = np.memmap(path, np.uint8, "w+", shape=(height * width * (count + 1),))
+        self.valid = self.rgb[height * width * count:].reshape(height, width).view(np.bool_)
+        self.rgb = self.rgb[:height * width * count].reshape(height, width, count)
 
     def write(self, rgb: np.ndarray, valid: np.ndarray, row: int, col: int) -> None:
-        px = np.concatenate([rgb, valid[..., None].astype(np.uint8)], axis=2)
-        stride = self.width * (self.count + 1)
-        for i in range(px.shape[0]):
-            self._f.seek((row + i) * stride + col * (self.count + 1))
-            self._f.write(px[i].tobytes())
+        self.rgb[row:row + rgb.shape[0], col:col + rgb.shape[1]] = rgb
+        self.valid[row:row + rgb.shape[0], col:col + rgb.shape[1]] = valid
 
     def rows(self, r0: int, r1: int) -> tuple[np.ndarray, np.ndarray]:
-        self._f.seek(r0 * self.width * (self.count + 1))
-        n = (r1 - r0) * self.width * (self.count + 1)
-        px = np.frombuffer(self._f.read(n), np.uint8).reshape(r1 - r0, self.width, self.count + 1)
-        return px[..., :self.count], px[..., self.count] > 0
+        return np.array(self.rgb[r0:r1]), np.array(self.valid[r0:r1])
 
     def close(self) -> None:
-        self._f.close()
+        self.rgb = self.valid = None
 
 
 class DirectCog:
