@@ -14,7 +14,8 @@ ICONS = ROOT / "resources" / "icons"
 
 # rasterio has no hook of its own: its Cython modules import each other at run time, and it
 # finds GDAL's and PROJ's data next to its package (rasterio/gdal_data, rasterio/proj_data).
-hiddenimports = collect_submodules("rasterio") + [
+# isal's C modules import each other (isal_zlib needs igzip_lib) where PyInstaller cannot see it.
+hiddenimports = collect_submodules("rasterio") + collect_submodules("isal") + [
     "waterway_gui.core.ortho.overviews",
     "waterway_gui.core.ortho.jobs",
     "waterway_gui.core.ortho.compose",   # worker-process tasks (imported by name in the workers)
