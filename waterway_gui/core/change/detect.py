@@ -211,10 +211,10 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         dom.close_blocks()
         d_levels = d_overviews.finish(progress.check)
         # D and the after DOM on the before DOM's grid (the co-registration applied once) are
-        # final now: child processes copy them into their COGs at a low priority while the
-        # regions are found, the after DOM at once and D once that copy or the regions are done
-        # (two copies beside the workers took the peak RSS from 1.7 to 2.1 GB); the workers
-        # exit when the regions are done.
+        # final now and become COGs while the regions are found: the after DOM's overviews and
+        # layout at once on a thread here, then D's copy by a low-priority child once that is done
+        # or the regions are (two copies beside the workers took the peak RSS from 1.7 to
+        # 2.1 GB); the workers exit when the regions are done.
         progress.update(0.62, "writing the co-registered after DOM and D")
         regions_done, abort = threading.Event(), threading.Event()
 

@@ -21,7 +21,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import BinaryIO
+from typing import BinaryIO, Self
 
 import cv2
 import numpy as np
@@ -162,6 +162,22 @@ def _halve(rgb: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return out, n > 0
 
 
+class _ScratchOwner:
+    """What owns scratch files in ``_stack``: a context manager that removes them on exit."""
+
+    _stack: contextlib.ExitStack
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Remove the scratch files (what was finished stays)."""
+        self._stack.close()
+
+
 class _Plane:
     """One overview level's pixels and validity in a scratch file, mapped into memory; the
     mapping goes with :meth:`close` (before the file is removed: Windows refuses otherwise)."""
@@ -183,14 +199,14 @@ class _Plane:
         self.rgb = self.valid = None
 
 
-class DirectCog:
+class DirectCog(_ScratchOwner):
     """A lossless (predictor 2, DEFLATE) COG of ``count`` uint8 bands with an internal mask,
     given in blocks of whole 512 px tiles (any order; the row-major order keeps the least in
     memory) and laid out by :meth:`finish`. Scratch files live beside ``path`` and go with
     :meth:`close`; ``path`` appears only when complete."""
 
     def __init__(self, path: str | Path, width: int, height: int, count: int, crs: CRS | str, transform: Affine,
-                 spec: CogSpec, overview_count: int | None = None, bigtiff: bool | None = None) -> None:
+                 spec: CogSpec, bigtiff: bool | None = None) -> None:
         if spec.compress != "deflate":
             raise MosaicError(f"the direct COG writer writes DEFLATE, not {spec.compress}")
         if count not in (1, 3):
@@ -200,11 +216,10 @@ class DirectCog:
         self.bigtiff = bigtiff
         self.level_isal = isal_level(spec.level)
         self._tags = _template_tags(count, crs, transform, spec, None)
-        n_ovr = overview_count if overview_count is not None else spec.overview_count
         self.levels = [_Level(self.width, self.height)] + [
-            _Level(_ceil(self.width, f), _ceil(self.height, f)) for f in overview_factors(self.width, self.height, n_ovr)]
+            _Level(_ceil(self.width, f), _ceil(self.height, f))
+            for f in overview_factors(self.width, self.height, spec.overview_count)]
         self._pending: dict[tuple[int, int], tuple[bytes, bytes]] = {}
-        self._written: set[tuple[int, int]] = set()
         self._next_row = 0
         self._planes: dict[int, _Plane] = {}
         self._stack = contextlib.ExitStack()
@@ -233,15 +248,9 @@ class DirectCog:
             plane.close()
             plane.path.unlink(missing_ok=True)
 
-    def __enter__(self) -> DirectCog:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
     def close(self) -> None:
         """Remove the scratch files (the COG, once finished, stays)."""
-        self._stack.close()
+        super().close()
         self._planes.clear()
 
     # -- blocks --------------------------------------------------------------------------------
@@ -259,9 +268,8 @@ class DirectCog:
         if (w % BLOCK and col_off + w != self.width) or (h % BLOCK and row_off + h != self.height):
             raise MosaicError(f"a block at ({col_off}, {row_off}) of {w} x {h} px does not end on a tile", self.path)
         keys = [((row_off + y) // BLOCK, (col_off + x) // BLOCK) for y in range(0, h, BLOCK) for x in range(0, w, BLOCK)]
-        if self._written.intersection(keys):
+        if any(ty < self._next_row or (ty, tx) in self._pending for ty, tx in keys):
             raise MosaicError(f"a block at ({col_off}, {row_off}) repeats tiles already given", self.path)
-        self._written.update(keys)
         for ty, tx in keys:
             y, x = ty * BLOCK - row_off, tx * BLOCK - col_off
             self._pending[(ty, tx)] = (self._encode(rgb[y:y + BLOCK, x:x + BLOCK]),
@@ -446,9 +454,7 @@ class CogSink:
     leaving the context removes every scratch file."""
 
     def __init__(self, out_path: str | Path, width: int, height: int, count: int, dtype: str, crs: CRS | str,
-                 transform: Affine, spec: CogSpec, overview_count: int | None = None, compressed: bool = True) -> None:
-        if overview_count is not None:
-            spec = replace(spec, overview_count=overview_count)
+                 transform: Affine, spec: CogSpec, compressed: bool = True) -> None:
         self.out_path, self.spec = Path(out_path), spec
         self._files = contextlib.ExitStack()    # the scratch file or the direct writer
         self._open = contextlib.ExitStack()     # the scratch GeoTIFF open for writing, its Env
@@ -550,11 +556,11 @@ def halve_nodata(d: np.ndarray, nodata: float) -> np.ndarray:
     return out
 
 
-class NodataOverviews:
+class NodataOverviews(_ScratchOwner):
     """The average overviews of a one-band float raster with a ``nodata`` value (D), made from
     its windows as they arrive and the rest from the level below, into plain tiled GeoTIFFs
     beside ``beside`` that GDAL's COG copy takes as they are (:func:`.cog.convert`'s
-    ``overviews``): GDAL's own average pass over a 285 Mpx D took 9.5 CPU-s on one core, this
+    ``overview_files``): GDAL's own average pass over a 285 Mpx D took 9.5 CPU-s on one core, this
     one about a tenth. The files go with :meth:`close`."""
 
     def __init__(self, beside: str | Path, width: int, height: int, crs: CRS | str, transform: Affine,
@@ -582,16 +588,6 @@ class NodataOverviews:
         if self._first is not None:
             self._first.close()
             self._first = None
-
-    def __enter__(self) -> NodataOverviews:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def close(self) -> None:
-        """Remove the overview files."""
-        self._stack.close()
 
     def add(self, d: np.ndarray, col_off: int, row_off: int) -> None:
         """One window of the raster at even offsets."""

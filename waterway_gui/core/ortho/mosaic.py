@@ -246,7 +246,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
                         opts.acquisition or _acquisition([image_paths[i] for i in frames]))
     with contextlib.ExitStack() as scratch:
         sink = scratch.enter_context(CogSink(out_path, grid.width, grid.height, 3, "uint8", f"EPSG:{epsg}",
-                                             grid.transform, spec, len(levels), compressed_scratch(grid)))
+                                             grid.transform, spec, compressed_scratch(grid)))
         done = 0
         for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height):
             done += 1
