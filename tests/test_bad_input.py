@@ -20,10 +20,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+import rasterio
 from PIL import Image
 
 from waterway_gui.cli import main
 from waterway_gui.core.errors import SurveyError, WaterwayWarning
+from waterway_gui.core.ortho.cog import RawScratch
 from waterway_gui.core.sim.simulate import SimConfig, simulate
 
 
@@ -600,6 +602,13 @@ def test_a_killed_runs_leftovers_are_cleaned_and_a_live_run_is_not_disturbed(tmp
     leftovers = [out / ".change_magnitude.tif.abc123.partial", out / ".before_dom.tif.x9.partial.aux.xml"]
     for p in leftovers:
         p.write_bytes(b"half written")
+    # Detect's raw scratch rasters (several GB at 20 MP) as a killed step leaves them: named by the class itself.
+    with rasterio.open(tiny_run / "before_dom.tif") as ds:
+        for beside in (out / "change_magnitude.tif", out / "change_state"):
+            raw = RawScratch(beside, 8, 4, "float32", ds.crs, ds.transform, -1.0)
+            raw.close()
+            leftovers += [raw.path, raw.path.with_suffix("")]
+    assert all(p.exists() for p in leftovers)
     outputs = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     assert main(argv) == 0     # the lock's process is gone: a killed run
     assert not any(p.exists() for p in leftovers) and not (out / ".run.lock").exists()
@@ -688,8 +697,6 @@ def test_gui_batch_screenshot_never_hangs_on_a_bad_path(case, tiny_run, tmp_path
 
 def _run_outputs(folder: Path) -> dict[str, object]:
     """What a run delivers, compared by content (pixels, table text), not by file bytes."""
-    import rasterio
-
     out: dict[str, object] = {}
     for name in ("before_dom.tif", "after_dom.tif", "change_magnitude.tif"):
         with rasterio.open(folder / name) as ds:

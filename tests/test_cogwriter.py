@@ -282,3 +282,43 @@ def test_vrt_overviews_go_to_every_band_and_not_to_a_mask(tmp_path):
     with rasterio.open(vrt) as ds:
         assert ds.overviews(1) == ds.overviews(3) == [2]
         assert (ds.read(2, out_shape=(32, 32)) == 7).all()
+
+
+def test_raw_scratch_keeps_pixels_crs_and_statistics_through_a_cog_copy(tmp_path, monkeypatch):
+    """Detect's raw scratch (D and the state bits): windows written in any order read back
+    exactly through GDAL, the CGCS2000 CRS keeps its EPSG code (no ENVI or ESRI round trip),
+    the statistics the step sets are the ones numpy computes and survive GDAL's COG copy made
+    in a child process, and nothing is left once it is removed."""
+    from waterway_gui.core.ortho import overviews
+
+    monkeypatch.setattr(overviews, "IN_PROCESS_MAX_PX", 1)     # the copy in a child, as at full size
+    h, w = 700, 1100
+    d = np.round(np.random.default_rng(4).gamma(2.0, 6.0, (h, w)).astype(np.float32) * 128) / 128
+    d[:40, :300] = -1.0
+    transform = from_origin(38_500_000.0, 3_300_000.0, 0.05, 0.05)
+    target = tmp_path / "change_magnitude.tif"
+    with cog.RawScratch(target, w, h, "float32", "EPSG:4547", transform, -1.0) as raw:
+        for r0, c0 in [(512, 1024), (512, 512), (0, 0), (0, 1024), (512, 0), (0, 512)]:
+            raw.write(d[r0:r0 + 512, c0:c0 + 512], c0, r0)
+        with pytest.raises(ValueError):
+            raw.write(d[:10, :10], w - 5, 0)
+        raw.close()
+        v = d[d >= 0].astype(np.float64)
+        raw.set_statistics(v.size, v.sum(), v @ v, v.min(), v.max())
+        with rasterio.open(raw.path) as ds:
+            assert ds.crs.to_epsg() == 4547 and ds.transform == transform and ds.nodata == -1.0
+            assert np.array_equal(ds.read(1), d)
+        spec = cog.CogSpec("average", "lerc", max_error=cog.MAGNITUDE_MAX_ERROR, predictor=False)
+        cog.convert(raw.path, target, spec)
+        # The copy leaves nothing of its own (VRT, overview files) beside the scratch.
+        assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+            [target.name, raw.path.name, raw.path.with_suffix("").name])
+    assert [p.name for p in tmp_path.iterdir()] == [target.name]
+    with rasterio.open(target) as ds:
+        assert ds.crs.to_epsg() == 4547 and ds.tags(ns="IMAGE_STRUCTURE")["LAYOUT"] == "COG"
+        assert np.array_equal(ds.read(1), d)
+        tags = ds.tags(1)
+    assert float(tags["STATISTICS_MEAN"]) == pytest.approx(v.mean(), rel=1e-12)
+    assert float(tags["STATISTICS_STDDEV"]) == pytest.approx(v.std(), rel=1e-9)
+    assert float(tags["STATISTICS_MINIMUM"]) == v.min() and float(tags["STATISTICS_MAXIMUM"]) == v.max()
+    assert float(tags["STATISTICS_VALID_PERCENT"]) == pytest.approx(100 * v.size / d.size)

@@ -18,8 +18,11 @@ from pathlib import Path
 from .atomic import write_text_atomic
 from .errors import InputError, WaterwayError
 
-# What an interrupted write leaves in the folder (atomic.temp_file's names and GDAL's sidecars).
-TEMP_PATTERNS = (".*.partial", ".*.partial.*")
+# What an interrupted write leaves in the folder: atomic.temp_file's names (".OUTPUT.RANDOM"
+# and a suffix: partial outputs, the COG writers' tile spills and overview planes, detect's raw
+# scratch rasters and their VRTs) and GDAL's sidecars of them. No output's name starts with ".".
+TEMP_PATTERNS = (".*.partial", ".*.partial.*", ".*.tiles", ".*.tiles.tif", ".*.ovr*", ".*.raw", ".*.raw.vrt",
+                 ".*.aux.xml")
 
 EPOCHS = ("before", "after")
 

@@ -17,7 +17,7 @@ from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
 from shapely.geometry import mapping
 
-from ..compute import Compute, cache_env, hold, release, run_tasks
+from ..compute import Compute, hold, release, run_tasks
 from ..diskspace import detect_peak_bytes, require_free_space
 from ..errors import Cancelled, ChangeDetectionError, WaterwayError
 from ..ortho import cog
@@ -50,6 +50,7 @@ from .thresholds import is_manual, resolve
 WINDOW = 1024
 FIT_PIXELS = 1_000_000      # full-resolution pixels sampled to fit the radiometric model
 FIT_WINDOWS = 16
+FIT_SIDE = 512             # the part of each sampled window read for the fit
 UNITS = {"difference": "DN", "irmad": "0.1 sigma (IR-MAD)"}
 
 
@@ -144,13 +145,18 @@ def _windows(ds):
 
 def _fit_sample(ctx: DetectContext, wins: list[Window], compute: Compute | None, progress: Progress,
                 work_px: int) -> tuple[np.ndarray, np.ndarray]:
-    """Valid pixels of up to ``FIT_WINDOWS`` windows spread over the DOM, at full resolution and
+    """Valid pixels of the centres of up to ``FIT_WINDOWS`` windows spread over the DOM, at full resolution and
     smoothed exactly as the difference sees them, at most ``FIT_PIXELS`` in all, for fitting the
     radiometric model (the windows read where ``compute`` says)."""
     picks = np.unique(np.linspace(0, len(wins) - 1, min(len(wins), FIT_WINDOWS)).round().astype(int))
     per_window = FIT_PIXELS // len(picks)
-    items = [((int(wins[k].col_off), int(wins[k].row_off), int(wins[k].width), int(wins[k].height)), per_window,
-              int(k)) for k in picks]
+    items = []
+    for k in picks:
+        # The window's central FIT_SIDE x FIT_SIDE px: a quarter of its reading and warping for
+        # a sample of a quarter of those pixels.
+        w, h = min(int(wins[k].width), FIT_SIDE), min(int(wins[k].height), FIT_SIDE)
+        c, r = int(wins[k].col_off) + (int(wins[k].width) - w) // 2, int(wins[k].row_off) + (int(wins[k].height) - h) // 2
+        items.append(((c, r, w, h), per_window, int(k)))
     parts = list(run_tasks(compute, fit_window, ctx, items, progress, work_px=work_px))
     return np.concatenate([b for b, _ in parts], axis=1), np.concatenate([a for _, a in parts], axis=1)
 
@@ -173,41 +179,41 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         else:
             gains = fit_gains(sb, sa)
     ctx = replace(ctx, gains=gains, mad=mad)
-    # Every raster written here is copied into a COG afterwards: scratch compression will do.
+    # The mask and classes are scratch GeoTIFFs copied into COGs afterwards: scratch compression will do.
     prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
                 tiled=True, blockxsize=256, blockysize=256, **cog.SCRATCH)
-    # D and the state bits are read back by row blocks with a halo: tiles of a window's width
-    # and 32 rows decode little beyond the rows asked for (256 x 256 tiles decoded twice as much).
-    rows_prof = {**prof, "blockxsize": WINDOW, "blockysize": 32}
-    state_path = names.root / ".state.tif"
+    # D and the state bits are written once and read back by row blocks with a halo, three
+    # times: kept as raw pixels, neither compressed on this thread nor decoded by the passes.
+    raw = dict(width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform)
     # Stored as the after DOM is: JPEG stays JPEG, the rest lossless (RGB bytes written
     # straight into their COG as the windows come, the rest through a scratch GeoTIFF).
     spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
-    mag_spec = cog.magnitude_spec(names, UNITS[opts.method])
+    mag_spec = cog.magnitude_spec(names, UNITS[opts.method], method=opts.method)
     # The thread pool last: its copies are waited for before the files they read go.
-    with cog.scratch_path(names.change_magnitude) as tmp_mag, \
+    with cog.RawScratch(names.change_magnitude, dtype="float32", nodata=-1.0, **raw) as mag, \
+            cog.RawScratch(names.root / "change_state", dtype="uint8", **raw) as state, \
             CogSink(names.after_dom_coreg, bef.width, bef.height, vrt.count - 1, vrt.dtypes[0], bef.crs,
                     bef.transform, spec) as dom, \
             NodataOverviews(names.change_magnitude, bef.width, bef.height, bef.crs, bef.transform, -1.0,
                             cog.overview_factors(bef.width, bef.height, mag_spec.overview_count)) as d_overviews, \
             ThreadPoolExecutor(2) as bg:
-        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True, **cache_env()), \
-                rasterio.open(tmp_mag, "w", count=1, dtype="float32", nodata=-1.0, **rows_prof) as mag, \
-                rasterio.open(state_path, "w", count=1, dtype="uint8", **rows_prof) as state:
-            mag.update_tags(method=opts.method, unit=UNITS[opts.method])
-            mag.set_band_description(1, f"change magnitude D ({opts.method})")
-            items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
-            water = mk.WaterOverview(bef.height, bef.width) if opts.auto_water else None
-            for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress,
-                                            work_px=bef.width * bef.height)):
-                progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
-                win = Window(*r.window)
-                mag.write(r.d, 1, window=win)
-                d_overviews.add(r.d, r.window[0], r.window[1])
-                state.write(r.state, 1, window=win)
-                if water is not None:
-                    water.add(r.state, r.window[0], r.window[1])
-                dom.write(np.moveaxis(r.after, 0, 2), r.after_valid, r.window[0], r.window[1])
+        items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
+        water = mk.WaterOverview(bef.height, bef.width) if opts.auto_water else None
+        stats = [0, 0.0, 0.0, float("inf"), float("-inf")]
+        for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress,
+                                        work_px=bef.width * bef.height)):
+            progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
+            mag.write(r.d, r.window[0], r.window[1])
+            d_overviews.add(r.d, r.window[0], r.window[1])
+            state.write(r.state, r.window[0], r.window[1])
+            if water is not None:
+                water.add(r.state, r.window[0], r.window[1])
+            dom.write(np.moveaxis(r.after, 0, 2), r.after_valid, r.window[0], r.window[1])
+            stats = [a + b for a, b in zip(stats[:3], r.d_stats[:3])] + [min(stats[3], r.d_stats[3]),
+                                                                         max(stats[4], r.d_stats[4])]
+        mag.close()
+        mag.set_statistics(*stats)
+        state.close()
         dom.close_blocks()
         d_levels = d_overviews.finish(progress.check)
         # D and the after DOM on the before DOM's grid (the co-registration applied once) are
@@ -230,16 +236,17 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                 pass
             if abort.is_set():
                 return None
-            return cog.convert(tmp_mag, names.change_magnitude, mag_spec, progress.check,
+            # The statistics are the step's own (RawScratch.set_statistics), not computed again.
+            return cog.convert(mag.path, names.change_magnitude, replace(mag_spec, statistics=False), progress.check,
                                background=not regions_done.is_set(), overview_files=d_levels)
 
         cogs = [first, bg.submit(copy_d)]
         try:
             water_small, factor = ((water.cleaned(opts.water_min_area_m2, gsd), water.factor)
                                    if water is not None else (None, 1))
-            with rasterio.open(tmp_mag) as mag:
-                rctx = region_context(mag, state_path, water_small, factor, opts.edge_px, exclude_bits(opts))
-                res = _regions_and_outputs(outdir, mag, prof, rctx, opts, gsd, progress, before_path, compute)
+            with rasterio.open(mag.path) as d:
+                rctx = region_context(d, state.path, water_small, factor, opts.edge_px, exclude_bits(opts))
+                res = _regions_and_outputs(outdir, d, prof, rctx, opts, gsd, progress, before_path, compute)
             release(compute)
             regions_done.set()
         except BaseException:
@@ -247,7 +254,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             wait(cogs)   # the scratch copies go only once their children are done with them
             raise
         finally:
-            state_path.unlink(missing_ok=True)
+            state.remove()
         progress.update(0.96, "finishing the co-registered after DOM and D", force=True)
         try:
             for f in cogs:

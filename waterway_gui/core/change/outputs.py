@@ -10,6 +10,7 @@ from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
+import shapely
 from shapely.geometry import mapping, shape
 
 from ..atomic import write_text_atomic
@@ -42,26 +43,23 @@ def colour_lut(bounds: list[float], dmax: float = 256.0, size: int = 256) -> np.
     return lut
 
 
-def _round_coords(geom: dict, digits: int = 7) -> dict:
-    def rnd(c):
-        return [rnd(x) for x in c] if isinstance(c[0], (list, tuple)) else [round(float(v), digits) for v in c]
-
-    return {**geom, "coordinates": rnd(geom["coordinates"])}
-
-
 def write_regions(outdir: Path, regions: list[Region], epsg: int) -> None:
     """``changes.geojson`` (EPSG:4326, 7 decimals) and ``changes.csv`` of the changed regions."""
     from pyproj import Transformer
-    from shapely.ops import transform as shp_transform
 
     names = RunFolder(outdir)
     tr = Transformer.from_crs(epsg, 4326, always_xy=True)
+
+    def to_wgs84(xy: np.ndarray) -> np.ndarray:
+        # Every vertex of a polygon at once, rounded to 7 decimals (about 1 cm).
+        return np.round(np.column_stack(tr.transform(xy[:, 0], xy[:, 1])), 7)
+
     feats = []
     for r in regions:
         # Not dataclasses.asdict: it deep-copies every polygon's coordinates (4 s for 264 regions).
         props = {f.name: getattr(r, f.name) for f in fields(r) if f.name != "geometry"}
         props["bbox"] = list(r.bbox)
-        geom = _round_coords(mapping(shp_transform(tr.transform, shape(r.geometry)))) if r.geometry else None
+        geom = mapping(shapely.transform(shape(r.geometry), to_wgs84)) if r.geometry else None
         feats.append({"type": "Feature", "properties": props, "geometry": geom})
     write_text_atomic(names.changes_geojson, json.dumps({"type": "FeatureCollection", "features": feats}))
     buf = io.StringIO()

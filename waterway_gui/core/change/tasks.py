@@ -43,6 +43,7 @@ class WindowResult:
     state: np.ndarray
     after: np.ndarray
     after_valid: np.ndarray
+    d_stats: tuple[int, float, float, float, float]   # valid D's count, sum, sum of squares, min, max
 
 
 class Reader:
@@ -153,7 +154,10 @@ def difference_window(ctx: DetectContext, window: tuple[int, int, int, int]) -> 
     dtype = np.dtype(st_.vrt.dtypes[0])
     if np.issubdtype(dtype, np.integer):
         a_raw = np.clip(np.rint(a_raw), np.iinfo(dtype).min, np.iinfo(dtype).max)
-    return WindowResult(window, d, st, a_raw.astype(dtype), va)
+    v = d[d >= 0].astype(np.float64)
+    stats = (int(v.size), float(v.sum()), float(v @ v), float(v.min()), float(v.max())) if v.size else \
+        (0, 0.0, 0.0, float("inf"), float("-inf"))
+    return WindowResult(window, d, st, a_raw.astype(dtype), va, stats)
 
 
 def exclude_bits(opts: ChangeOptions) -> int:

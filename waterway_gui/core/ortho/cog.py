@@ -17,13 +17,18 @@ from __future__ import annotations
 
 import datetime as dt
 import json
+import os
+import tempfile
 from contextlib import AbstractContextManager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import BinaryIO
 from xml.sax.saxutils import escape
 
+import numpy as np
 import rasterio
 import rasterio.shutil
+from rasterio.crs import CRS
 from rasterio.enums import Resampling
 
 from ..atomic import atomic_path, temp_file, write_text_atomic
@@ -304,6 +309,101 @@ def scratch_path(beside: str | Path) -> AbstractContextManager[Path]:
     return temp_file(beside, ".tiles.tif")
 
 
+class RawScratch:
+    """A scratch raster kept as raw pixels, row after row (``NAME.raw``), described by a VRT
+    (``NAME.raw.vrt``, what readers open) holding the CRS as WKT, the transform and the nodata:
+    written window by window with plain writes and read back by rasterio without decoding. For
+    rasters a step writes once and reads back whole rows at a time (detect's D and state bits):
+    on the 5 MP bench pair (128 Mpx of float32 D) writing D took 0.75 s against 2.6 s as a
+    Zstandard tiled GeoTIFF on the step's main thread, and one pass reading it back 0.6-0.7 s
+    against about 1.3 s, for 4 bytes a pixel on disk where Zstandard kept about 1.2. Removed on
+    exit."""
+
+    _GDAL_TYPES = {"uint8": "Byte", "uint16": "UInt16", "int16": "Int16", "uint32": "UInt32", "int32": "Int32",
+                   "float32": "Float32", "float64": "Float64"}
+
+    def __init__(self, beside: str | Path, width: int, height: int, dtype: str, crs, transform,
+                 nodata: float | None = None) -> None:
+        beside = Path(beside)
+        self.width, self.height, self.dtype = width, height, np.dtype(dtype).newbyteorder("<")
+        fd, name = tempfile.mkstemp(prefix=f".{beside.name}.", suffix=".raw", dir=beside.parent)
+        os.close(fd)
+        self._raw = Path(name)
+        self.path = Path(f"{name}.vrt")
+        self._file: BinaryIO | None = None
+        self._crs, self._transform, self._nodata = crs, transform, nodata
+        try:
+            self._write_vrt({})
+            # Unbuffered: a row is one seek and one write of its bytes (Windows has no pwrite).
+            self._file = open(self._raw, "r+b", buffering=0)
+            self._file.truncate(self.dtype.itemsize * width * height)
+        except BaseException:
+            self.remove()
+            raise
+
+    def _write_vrt(self, metadata: dict[str, str]) -> None:
+        size, t, nodata = self.dtype.itemsize, self._transform, self._nodata
+        nd = f"    <NoDataValue>{nodata!r}</NoDataValue>\n" if nodata is not None else ""
+        srs = (f'  <SRS dataAxisToSRSAxisMapping="1,2">{escape(CRS.from_user_input(self._crs).to_wkt())}</SRS>\n'
+               if self._crs is not None else "")
+        md = "".join(f'      <MDI key="{escape(k)}">{escape(v)}</MDI>\n' for k, v in metadata.items())
+        md = f"    <Metadata>\n{md}    </Metadata>\n" if md else ""
+        write_text_atomic(self.path, (
+            f'<VRTDataset rasterXSize="{self.width}" rasterYSize="{self.height}">\n{srs}'
+            f"  <GeoTransform>{t.c!r}, {t.a!r}, {t.b!r}, {t.f!r}, {t.d!r}, {t.e!r}</GeoTransform>\n"
+            f'  <VRTRasterBand dataType="{self._GDAL_TYPES[self.dtype.name]}" band="1" '
+            f'subClass="VRTRawRasterBand">\n{nd}{md}'
+            f'    <SourceFilename relativeToVRT="1">{escape(self._raw.name)}</SourceFilename>\n'
+            f"    <ImageOffset>0</ImageOffset>\n    <PixelOffset>{size}</PixelOffset>\n"
+            f"    <LineOffset>{size * self.width}</LineOffset>\n    <ByteOrder>LSB</ByteOrder>\n"
+            "  </VRTRasterBand>\n</VRTDataset>\n"))
+
+    def set_statistics(self, count: int, total: float, total_sq: float, low: float, high: float) -> None:
+        """Store the band's statistics (GDAL's STATISTICS_* items) from the valid pixels'
+        ``count``, sum, sum of squares, minimum and maximum, as a COG copy then keeps them. GDAL's
+        COG driver cannot compute them itself from a raw band of this size ("Image file is too
+        small"), and the step has every value in hand anyway."""
+        n = max(int(count), 1)
+        mean = total / n
+        std = float(np.sqrt(max(total_sq / n - mean * mean, 0.0)))
+        self._write_vrt({"STATISTICS_MINIMUM": repr(float(low)), "STATISTICS_MAXIMUM": repr(float(high)),
+                         "STATISTICS_MEAN": repr(float(mean)), "STATISTICS_STDDEV": repr(std),
+                         "STATISTICS_VALID_PERCENT": repr(100.0 * count / (self.width * self.height))})
+
+    def write(self, a: np.ndarray, col_off: int, row_off: int) -> None:
+        """Pixels ``a`` (rows x cols, this raster's dtype) at (``col_off``, ``row_off``)."""
+        a = np.ascontiguousarray(a, self.dtype)
+        h, w = a.shape
+        if col_off < 0 or row_off < 0 or col_off + w > self.width or row_off + h > self.height:
+            raise ValueError(f"window {w} x {h} at ({col_off}, {row_off}) outside {self.width} x {self.height}")
+        f, size = self._file, self.dtype.itemsize
+        if w == self.width:
+            f.seek(row_off * self.width * size)
+            f.write(a.data)
+            return
+        for i in range(h):
+            f.seek(((row_off + i) * self.width + col_off) * size)
+            f.write(a[i].data)
+
+    def close(self) -> None:
+        """Close for writing (readers open ``path`` with rasterio)."""
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+
+    def remove(self) -> None:
+        """Close and delete the pixels, their VRT and what GDAL wrote beside it."""
+        self.close()
+        for p in (self.path, self._raw, Path(f"{self.path}.aux.xml")):
+            p.unlink(missing_ok=True)
+
+    def __enter__(self) -> RawScratch:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.remove()
+
+
 def dom_spec(compress: str = "deflate", quality: int = 90, overview_count: int | None = None,
              acquisition: str | None = None, level: int = DOM_LEVEL) -> CogSpec:
     """An RGB DOM: average overviews, lossless DEFLATE (at ``level``) or JPEG (YCbCr)."""
@@ -327,10 +427,14 @@ def _epoch_tags(run: RunFolder) -> dict[str, str]:
     return out
 
 
-def magnitude_spec(run: RunFolder, unit: str, tags: dict[str, str] | None = None) -> CogSpec:
+def magnitude_spec(run: RunFolder, unit: str, tags: dict[str, str] | None = None,
+                   method: str | None = None) -> CogSpec:
     """The COG spec of ``change_magnitude.tif``: D in ``unit``, with statistics, LERC holding
-    D's quantised values exactly (its overviews, averages, within half a quantum)."""
-    tags = tags if tags is not None else {**software_tags(), **_epoch_tags(run)}
+    D's quantised values exactly (its overviews, averages, within half a quantum); ``method``
+    (the change method that made D) is tagged with the unit, as a re-threshold reads it."""
+    tags = dict(tags) if tags is not None else {**software_tags(), **_epoch_tags(run)}
+    if method is not None:
+        tags.update(method=method, unit=unit)
     return CogSpec("average", "lerc", max_error=MAGNITUDE_MAX_ERROR, predictor=False, statistics=True,
                    descriptions=("change magnitude D",), units=(unit,), tags=tags)
 
