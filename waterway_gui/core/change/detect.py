@@ -371,20 +371,21 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
 def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, compute) -> ChangeResult:
     opts = replace(options or run_options(names), threshold=threshold)
     check_options(opts)
-    analysed = names.root / ".analysed.tif"
     with mk.open_raster(names.change_mask) as old:
         prof = dict(driver="GTiff", width=old.width, height=old.height, crs=old.crs, transform=old.transform,
                     tiled=True, blockxsize=256, blockysize=256, **cog.SCRATCH)
-        with rasterio.open(analysed, "w", count=1, dtype="uint8", **prof) as st:
-            for _, win in old.block_windows(1):
-                st.write(((old.read(1, window=win) != 255) * mk.STATE_VALID).astype(np.uint8), 1, window=win)
-    try:
+        crs, transform, windows = old.crs, old.transform, [w for _, w in old.block_windows(1)]
+    with cog.RawScratch(names.root / "analysed", prof["width"], prof["height"], "uint8", crs, transform) as analysed:
+        # Read off the mask being replaced, closed again before its new version is renamed onto it.
+        with mk.open_raster(names.change_mask) as old:
+            for win in windows:
+                analysed.write(((old.read(1, window=win) != 255) * mk.STATE_VALID).astype(np.uint8),
+                               int(win.col_off), int(win.row_off))
+        analysed.close()
         with mk.open_raster(names.change_magnitude) as mag:
             opts = replace(opts, method=mag.tags().get("method", opts.method))
-            res = _regions_and_outputs(names.root, mag, prof, region_context(mag, analysed), opts,
+            res = _regions_and_outputs(names.root, mag, prof, region_context(mag, analysed.path), opts,
                                        abs(mag.transform.a), progress, names.change_mask, compute)
-    finally:
-        analysed.unlink(missing_ok=True)
     if names.run_json.exists():
         # Keep the run's figures in step with the outputs (the report reads them).
         doc = names.load_run()

@@ -24,6 +24,9 @@ from shapely.geometry import mapping, shape
 from ..errors import ChangeDetectionError
 
 STATE_VALID, STATE_WATER, STATE_SHADOW, STATE_VEGETATION = 1, 2, 4, 8
+# Set by the region passes' first pass where a pixel is analysed (valid, away from the coverage's
+# edge, neither calm water nor excluded), so that the later passes read it instead of redoing it.
+STATE_ANALYSED = 16
 
 
 def open_raster(path: str | Path):

@@ -2,13 +2,16 @@
 and every block's work a task that :mod:`..compute` runs where it says (worker processes or a
 Dask cluster), while this process only merges figures and writes the rasters.
 
-Three passes over the row blocks, each reading D and the state bits of one block (with a halo):
-1. the histogram of D over the analysed pixels (for the threshold);
+Three passes over the row blocks:
+1. the analysed pixels of the block (from the state bits, with a halo), marked in the state
+   raster (a raw scratch each worker writes its own rows of), and the histogram of D over them
+   (for the threshold);
 2. the cleaned mask at the grow level of the hysteresis, labelled per block, with each label's
    area, D sum, D maximum, seed count and histogram of D (the labels of the block's first and
-   last rows join regions across block borders by a graph connected-components pass);
-3. the same labels again (labelling is deterministic, so nothing is stored between passes), the
-   regions kept, the final mask, the colour classes and the polygons of the block.
+   last rows join regions across block borders by a graph connected-components pass), and the
+   block's labels themselves, compressed (mostly background: a few hundred kB a 4 Mpx block);
+3. from those labels, the regions kept, the final mask, the colour classes and the polygons of
+   the block (nothing labelled or opened again).
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import cv2
 import numpy as np
 import rasterio
 import shapely
+from isal import isal_zlib
 from rasterio.features import shapes
 from rasterio.windows import Window
 from scipy.ndimage import find_objects
@@ -32,6 +36,7 @@ from shapely.ops import unary_union
 
 from ..atomic import atomic_path
 from ..compute import Compute, run_tasks
+from ..ortho.cog import RawScratch
 from ..progress import Progress
 from ..runfolder import RunFolder
 from . import masks as mk
@@ -63,7 +68,7 @@ class RegionContext:
     """What every row block task of one pass shares: the rasters, what is analysed, the levels."""
 
     d_path: str
-    state_path: str
+    state_path: str             # a RawScratch's VRT: pass 1 marks the analysed pixels in it
     width: int
     height: int
     transform: tuple
@@ -85,17 +90,26 @@ class _Opened:
     holding them open would keep the run's scratch files from being removed (on Windows)."""
 
     def __init__(self, ctx: RegionContext) -> None:
+        self.ctx = ctx
         self.d = rasterio.open(ctx.d_path)
         self.state = rasterio.open(ctx.state_path)
-        water = None
-        if ctx.water_packed is not None:
-            n = ctx.water_shape[0] * ctx.water_shape[1]
-            water = np.unpackbits(ctx.water_packed, count=n).reshape(ctx.water_shape).astype(bool)
-        self.valid_rows = mk.valid_rows_fn(self.state, water, ctx.factor, ctx.edge_px, ctx.exclude)
         r = ctx.open_r
         self.open_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1,) * 2) if r > 0 else None
         m = ctx.merge_r
         self.close_k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * m + 1,) * 2) if m > 0 else None
+
+    def valid_rows(self, r0: int, r1: int) -> np.ndarray:
+        """The analysed pixels of rows r0..r1, worked out from the state bits (pass 1)."""
+        ctx, water = self.ctx, None
+        if ctx.water_packed is not None:
+            n = ctx.water_shape[0] * ctx.water_shape[1]
+            water = np.unpackbits(ctx.water_packed, count=n).reshape(ctx.water_shape).astype(bool)
+        return mk.valid_rows_fn(self.state, water, ctx.factor, ctx.edge_px, ctx.exclude)(r0, r1)
+
+    def analysed_rows(self, r0: int, r1: int) -> np.ndarray:
+        """The analysed pixels of rows r0..r1 as pass 1 marked them."""
+        st = self.state.read(1, window=Window(0, r0, self.state.width, r1 - r0))
+        return (st & mk.STATE_ANALYSED) > 0
 
     def d_rows(self, r0: int, r1: int) -> np.ndarray:
         return self.d.read(1, window=Window(0, r0, self.d.width, r1 - r0))
@@ -109,12 +123,17 @@ class _Opened:
 
 
 def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, int]:
-    """Pass 1: histogram of D over the analysed pixels of a row block, and their count."""
+    """Pass 1: the analysed pixels of a row block, marked in the state raster (its rows are this
+    task's alone), their count and the histogram of D over them."""
+    r0, r1 = rows
     with _Opened(ctx) as o:
-        v = o.valid_rows(*rows)
-        if not ctx.histogram:
-            return np.zeros(BINS, np.int64), int(v.sum())
-        return np.bincount(_bin_of(o.d_rows(*rows)[v]), minlength=BINS), int(v.sum())
+        v = o.valid_rows(r0, r1)
+        st = o.state.read(1, window=Window(0, r0, ctx.width, r1 - r0))
+        d = o.d_rows(r0, r1) if ctx.histogram else None
+    RawScratch.write_rows(ctx.state_path, (st & ~np.uint8(mk.STATE_ANALYSED)) | (v * np.uint8(mk.STATE_ANALYSED)), r0)
+    if d is None:
+        return np.zeros(BINS, np.int64), int(v.sum())
+    return np.bincount(_bin_of(d[v]), minlength=BINS), int(v.sum())
 
 
 def _labels(ctx: RegionContext, o: _Opened, r0: int, r1: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
@@ -122,7 +141,7 @@ def _labels(ctx: RegionContext, o: _Opened, r0: int, r1: int) -> tuple[int, np.n
     the analysed pixels of the block."""
     halo = 2 * max(ctx.open_r, ctx.merge_r)
     h0, h1 = max(r0 - halo, 0), min(r1 + halo, ctx.height)
-    valid = o.valid_rows(h0, h1)
+    valid = o.analysed_rows(h0, h1)
     d = o.d_rows(h0, h1)
     m = ((d > ctx.low) & valid).astype(np.uint8)
     if o.open_k is not None:
@@ -149,12 +168,13 @@ class BlockLabels:
     hist_label: np.ndarray      # (label, bin, count) of D per label, occupied pairs only
     hist_bin: np.ndarray
     hist_count: np.ndarray
+    labels: bytes               # the block's labels (int32, -1 where not analysed), compressed
 
 
 def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
     """Pass 2: the block's labels and each label's figures."""
     with _Opened(ctx) as o:
-        n, lab, d, _ = _labels(ctx, o, *rows)
+        n, lab, d, valid = _labels(ctx, o, *rows)
     sel = lab > 0
     ids = lab[sel]
     dv = d[sel]
@@ -165,7 +185,8 @@ def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
                        np.bincount(ids, weights=dv, minlength=n + 1), dmax,
                        np.bincount(ids, weights=(dv > ctx.seed), minlength=n + 1),
                        lab[0].copy(), lab[-1].copy(), (pair // BINS).astype(np.int32),
-                       (pair % BINS).astype(np.int16), count)
+                       (pair % BINS).astype(np.int16), count,
+                       isal_zlib.compress(np.where(valid, lab, -1).astype("<i4").data, 1))
 
 
 @dataclass
@@ -179,16 +200,20 @@ class BlockOutput:
     changed: int
 
 
-def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray]) -> BlockOutput:
-    """Pass 3: ``item`` = (rows, region id per local label, 0 where the region is not kept)."""
-    (r0, r1), gid = item
-    with _Opened(ctx) as o:
-        _, lab, d, valid = _labels(ctx, o, r0, r1)
+def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray, bytes]) -> BlockOutput:
+    """Pass 3: ``item`` = (rows, region id per local label, 0 where the region is not kept, the
+    block's labels as pass 2 compressed them)."""
+    (r0, r1), gid, packed = item
+    lab = np.frombuffer(isal_zlib.decompress(packed), "<i4").reshape(r1 - r0, ctx.width)
+    valid = lab >= 0
+    lab = np.maximum(lab, 0)
     ids = gid[lab]
     final = ids > 0
     mask = np.where(valid, final.astype(np.uint8), 255).astype(np.uint8)
     if not final.any():
         return BlockOutput((r0, r1), mask, None, [], 0)
+    with rasterio.open(ctx.d_path) as ds:
+        d = ds.read(1, window=Window(0, r0, ctx.width, r1 - r0))
     bounds = ctx.bounds
     classes = np.zeros(final.shape, np.uint8)
     classes[final] = np.clip(np.searchsorted(bounds, d[final], side="right"), 1, len(bounds) - 1)
@@ -280,7 +305,7 @@ def extract(ctx: RegionContext, compute: Compute | None, progress: Progress, min
         final_hist += np.bincount(b.hist_bin[k], weights=b.hist_count[k], minlength=BINS)
     gid = [np.where(keep[rid], rid, 0).astype(np.int32) for rid in rids]
     return {"keep": keep, "area_px": area, "dsum": dsum, "dmax": dmax, "parts": parts, "gid": gid,
-            "final_hist": final_hist}
+            "labels": [b.labels for b in blocks], "final_hist": final_hist}
 
 
 def class_colormap(colours: np.ndarray) -> dict[int, tuple[int, int, int, int]]:
@@ -313,7 +338,7 @@ def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
         with rasterio.open(tmp_mask, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst, \
                 rasterio.open(tmp_colour, "w", count=1, dtype="uint8", nodata=0, **prof) as cdst:
             cdst.write_colormap(1, class_colormap(colours))
-            items = list(zip(parts, stats["gid"]))
+            items = list(zip(parts, stats["gid"], stats["labels"]))
             for k, out in enumerate(run_tasks(compute, final_task, ctx, items, progress,
                                               work_px=ctx.width * ctx.height)):
                 progress.update(0.83 + 0.11 * k / len(parts), "writing the change mask and colour map")

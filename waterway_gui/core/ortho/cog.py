@@ -385,6 +385,16 @@ class RawScratch:
             f.seek(((row_off + i) * self.width + col_off) * size)
             f.write(a[i].data)
 
+    @staticmethod
+    def write_rows(path: str | Path, rows: np.ndarray, row_off: int) -> None:
+        """Whole rows ``rows`` (its width the raster's, its dtype the raster's) at ``row_off`` of
+        the raw scratch whose VRT is ``path``, from any process that sees the file (a worker
+        writing the rows of its own block: one positioned write)."""
+        rows = np.ascontiguousarray(rows, rows.dtype.newbyteorder("<"))
+        with open(str(path).removesuffix(".vrt"), "r+b", buffering=0) as f:
+            f.seek(row_off * rows.shape[1] * rows.dtype.itemsize)
+            f.write(rows.data)
+
     def close(self) -> None:
         """Close for writing (readers open ``path`` with rasterio)."""
         if self._file is not None:
