@@ -322,3 +322,64 @@ def test_raw_scratch_keeps_pixels_crs_and_statistics_through_a_cog_copy(tmp_path
     assert float(tags["STATISTICS_STDDEV"]) == pytest.approx(v.std(), rel=1e-9)
     assert float(tags["STATISTICS_MINIMUM"]) == v.min() and float(tags["STATISTICS_MAXIMUM"]) == v.max()
     assert float(tags["STATISTICS_VALID_PERCENT"]) == pytest.approx(100 * v.size / d.size)
+
+
+@pytest.mark.parametrize("spec_of", ["mask", "classes"])
+def test_a_class_raster_written_directly_is_gdals_cog_of_the_same_pixels(tmp_path, spec_of):
+    """The change mask and colour classes, given as row blocks of any height (TileRows) to the
+    direct writer: the same pixels, overviews (nearest, as GDAL picks them), colour table,
+    nodata and tags as GDAL's COG driver makes of the same pixels, no mask, and valid for
+    rio-cogeo and GDAL's own validator."""
+    from waterway_gui.core.ortho.cogwriter import TileRows
+
+    h, w = 1400, 1290
+    rng = np.random.default_rng(7)
+    yy, xx = np.mgrid[0:h, 0:w]
+    classes = ((np.hypot(yy - 700, xx - 600) // 90) % 6).astype(np.uint8)
+    classes[rng.random((h, w)) < 0.01] = 3
+    tags = {"TIFFTAG_SOFTWARE": "waterway-inspector test", "BEFORE_ACQUISITION_TIME": "2026-05-01T10:00:00"}
+    if spec_of == "mask":
+        data = np.where(classes > 3, cog.MASK_NODATA, classes % 2).astype(np.uint8)
+        spec, nodata = cog.mask_spec(tags), cog.MASK_NODATA
+    else:
+        data = classes
+        table = {k: (0, 0, 0, 0) for k in range(256)} | {k: (40 * k, 255 - 40 * k, 60, 255) for k in range(1, 6)}
+        spec, nodata = cog.classes_spec(tags, table), 0
+    transform = from_origin(38_500_000.0, 3_300_000.0, 0.05, 0.05)
+    direct = tmp_path / "direct.tif"
+    with DirectCog(direct, w, h, 1, "EPSG:4547", transform, spec, nodata=nodata) as d:
+        rows = TileRows(d)
+        for r in range(0, h, 137):
+            rows.add(data[r:r + 137])
+        rows.finish()
+    src = tmp_path / "src.tif"
+    with rasterio.open(src, "w", driver="GTiff", width=w, height=h, count=1, dtype="uint8", nodata=nodata,
+                       crs="EPSG:4547", transform=transform) as ds:
+        ds.write(data, 1)
+    gdal = tmp_path / "gdal.tif"
+    cog.convert_here(src, gdal, spec)
+    ok, errors, warnings = cog_validate(str(direct), quiet=True)
+    assert ok and not errors and not warnings, (errors, warnings)
+    gdal_ran, why = _gdal_validates(direct)
+    assert cog.is_finished(direct, spec)
+    with rasterio.open(direct) as a, rasterio.open(gdal) as b:
+        assert a.tags(ns="IMAGE_STRUCTURE")["LAYOUT"] == "COG" and a.compression == b.compression
+        assert a.nodata == b.nodata == nodata and a.crs == b.crs and a.transform == b.transform
+        assert a.mask_flag_enums == b.mask_flag_enums      # nodata, no internal mask
+        assert a.colormap(1) == b.colormap(1) and a.descriptions == b.descriptions
+        assert a.tags() | {"TIFFTAG_DATETIME": ""} == b.tags() | {"TIFFTAG_DATETIME": ""}
+        assert np.array_equal(a.read(1), data) and a.overviews(1) == b.overviews(1) == [2, 4]
+        for k, f in enumerate((2, 4)):
+            with rasterio.open(direct, overview_level=k) as oa, rasterio.open(gdal, overview_level=k) as ob:
+                # Every level is every f-th pixel. GDAL rounds a level's size down and samples it
+                # on the stretched grid that gives (1290 px / 322: 4.006 px a pixel at factor
+                # 4); the direct writer rounds up, as in its DOMs. At factor 2 the grids agree.
+                assert (oa.height, oa.width) == (-(-h // f), -(-w // f)) and (ob.height, ob.width) == (h // f, w // f)
+                assert np.array_equal(oa.read(1), data[::f, ::f]), k
+                if f == 2:
+                    assert np.array_equal(oa.read(1)[:ob.height, :ob.width], ob.read(1))
+                assert oa.colormap(1) == a.colormap(1)
+    # ISA-L against GDAL's libdeflate at the same level 1 (a mask of 128 Mpx: 7.3 against 4.0 MB).
+    assert direct.stat().st_size <= 2.0 * gdal.stat().st_size
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["direct.tif", "gdal.tif", "src.tif"]
+    print("GDAL validator:", why)

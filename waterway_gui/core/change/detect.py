@@ -179,9 +179,6 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         else:
             gains = fit_gains(sb, sa)
     ctx = replace(ctx, gains=gains, mad=mad)
-    # The mask and classes are scratch GeoTIFFs copied into COGs afterwards: scratch compression will do.
-    prof = dict(driver="GTiff", width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform,
-                tiled=True, blockxsize=256, blockysize=256, **cog.SCRATCH)
     # D and the state bits are written once and read back by row blocks with a halo, three
     # times: kept as raw pixels, neither compressed on this thread nor decoded by the passes.
     raw = dict(width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform)
@@ -246,7 +243,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
                                    if water is not None else (None, 1))
             with rasterio.open(mag.path) as d:
                 rctx = region_context(d, state.path, water_small, factor, opts.edge_px, exclude_bits(opts))
-                res = _regions_and_outputs(outdir, d, prof, rctx, opts, gsd, progress, before_path, compute)
+                res = _regions_and_outputs(outdir, d, rctx, opts, gsd, progress, before_path, compute)
             release(compute)
             regions_done.set()
         except BaseException:
@@ -268,7 +265,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     return res
 
 
-def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, opts: ChangeOptions, gsd: float,
+def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeOptions, gsd: float,
                          progress: Progress, source, compute: Compute | None) -> ChangeResult:
     """Histogram and threshold over the analysed pixels, then regions and outputs by row blocks
     (``ctx`` names D and the state raster and says what is analysed)."""
@@ -276,6 +273,8 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, o
     # A threshold given as a number needs only the analysed pixels counted, not D's histogram.
     ctx = replace(ctx, histogram=not is_manual(opts.threshold))
     hist, analysed = rg.threshold_histogram(ctx, compute, progress)
+    if ctx.d_copy:
+        ctx = replace(ctx, d_path=ctx.d_copy, d_copy=None)
     if analysed == 0:
         raise ChangeDetectionError("no valid pixel in the common coverage", source)
     # One weight per DOM band (checked by detect_changes): the chi-square degrees of freedom.
@@ -294,8 +293,7 @@ def _regions_and_outputs(outdir: Path, mag, prof: dict, ctx: rg.RegionContext, o
             top = float(edges[min(np.searchsorted(c, 0.99) + 1, len(edges) - 1)])
         return [float(b) for b in np.linspace(low, max(top, low + 1e-3), opts.classes + 1)]
 
-    full = {**prof, "width": mag.width, "height": mag.height}
-    bounds, geoms, changed = rg.write_outputs(ctx, stats, full, outdir, bounds_fn, palette, compute, progress)
+    bounds, geoms, changed = rg.write_outputs(ctx, stats, mag.crs, outdir, bounds_fn, palette, compute, progress)
     regions = _regions_from(stats, geoms, mag, thr)
     write_regions(outdir, regions, mag.crs.to_epsg())
     write_legend(outdir, bounds, UNITS[opts.method], opts.method)
@@ -311,12 +309,13 @@ def regions_message(n: int) -> str:
 
 
 def region_context(mag, state_path: Path, water_small: np.ndarray | None = None, factor: int = 1,
-                   edge_px: int = 0, exclude: int = 0) -> rg.RegionContext:
-    """The region tasks' shared context for D (open as ``mag``) and its state raster."""
+                   edge_px: int = 0, exclude: int = 0, d_copy: Path | None = None) -> rg.RegionContext:
+    """The region tasks' shared context for D (open as ``mag``; ``d_copy``: a raw scratch the
+    first pass copies it into) and its state raster."""
     packed = np.packbits(water_small.ravel()) if water_small is not None else None
     shape_ = water_small.shape if water_small is not None else (0, 0)
     return rg.RegionContext(str(mag.name), str(state_path), mag.width, mag.height, tuple(mag.transform)[:6],
-                            edge_px, exclude, packed, shape_, factor)
+                            edge_px, exclude, packed, shape_, factor, d_copy=str(d_copy) if d_copy else None)
 
 
 def _regions_from(stats: dict, geoms: dict, ds, threshold: float) -> list[Region]:
@@ -372,20 +371,22 @@ def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, c
     opts = replace(options or run_options(names), threshold=threshold)
     check_options(opts)
     with mk.open_raster(names.change_mask) as old:
-        prof = dict(driver="GTiff", width=old.width, height=old.height, crs=old.crs, transform=old.transform,
-                    tiled=True, blockxsize=256, blockysize=256, **cog.SCRATCH)
-        crs, transform, windows = old.crs, old.transform, [w for _, w in old.block_windows(1)]
-    with cog.RawScratch(names.root / "analysed", prof["width"], prof["height"], "uint8", crs, transform) as analysed:
+        size, crs, transform = (old.width, old.height), old.crs, old.transform
+        windows = [w for _, w in old.block_windows(1)]
+    with cog.RawScratch(names.root / "analysed", *size, "uint8", crs, transform) as analysed:
         # Read off the mask being replaced, closed again before its new version is renamed onto it.
         with mk.open_raster(names.change_mask) as old:
             for win in windows:
                 analysed.write(((old.read(1, window=win) != 255) * mk.STATE_VALID).astype(np.uint8),
                                int(win.col_off), int(win.row_off))
         analysed.close()
-        with mk.open_raster(names.change_magnitude) as mag:
+        # D's COG is decoded once, by the first pass, into a raw copy the other two read.
+        with mk.open_raster(names.change_magnitude) as mag, \
+                cog.RawScratch(names.change_magnitude, *size, "float32", crs, transform, -1.0) as d_copy:
+            d_copy.close()
             opts = replace(opts, method=mag.tags().get("method", opts.method))
-            res = _regions_and_outputs(names.root, mag, prof, region_context(mag, analysed.path), opts,
-                                       abs(mag.transform.a), progress, names.change_mask, compute)
+            res = _regions_and_outputs(names.root, mag, region_context(mag, analysed.path, d_copy=d_copy.path),
+                                       opts, abs(mag.transform.a), progress, names.change_mask, compute)
     if names.run_json.exists():
         # Keep the run's figures in step with the outputs (the report reads them).
         doc = names.load_run()

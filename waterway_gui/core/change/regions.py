@@ -34,9 +34,9 @@ from shapely import from_wkb, to_wkb
 from shapely.geometry import shape
 from shapely.ops import unary_union
 
-from ..atomic import atomic_path
 from ..compute import Compute, run_tasks
-from ..ortho.cog import RawScratch
+from ..ortho.cog import MASK_NODATA, RawScratch, change_tags, classes_spec, mask_spec
+from ..ortho.cogwriter import DirectCog, TileRows
 from ..progress import Progress
 from ..runfolder import RunFolder
 from . import masks as mk
@@ -47,8 +47,13 @@ D_RANGE = (0.0, 256.0)
 
 
 def row_blocks(height: int, width: int) -> list[tuple[int, int]]:
-    """Row ranges of the row blocks for a raster of this size."""
+    """Row ranges of the row blocks for a raster of this size: about ``STRIP_PIXELS`` each, in
+    whole rows of a COG's 512 px tiles (a pass over D's COG, as a re-threshold makes, decodes
+    each tile once, where a 361-row block of a 5 MP bench DOM's width decodes one or two), except
+    the 128-row blocks of a raster too wide for that."""
     rows = max(128, int(STRIP_PIXELS // max(width, 1)))
+    if rows > 128:
+        rows = -(-rows // 512) * 512
     return [(r, min(r + rows, height)) for r in range(0, height, rows)]
 
 
@@ -83,6 +88,7 @@ class RegionContext:
     merge_r: int = 0
     histogram: bool = True      # pass 1: D's histogram (False: count the analysed pixels only)
     bounds: list[float] = field(default_factory=list)   # colour class bounds (pass 3)
+    d_copy: str | None = None   # a RawScratch's VRT pass 1 copies D into for the later passes
 
 
 class _Opened:
@@ -124,13 +130,18 @@ class _Opened:
 
 def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, int]:
     """Pass 1: the analysed pixels of a row block, marked in the state raster (its rows are this
-    task's alone), their count and the histogram of D over them."""
+    task's alone), their count and the histogram of D over them; D's rows copied into
+    ``ctx.d_copy`` when given."""
     r0, r1 = rows
     with _Opened(ctx) as o:
         v = o.valid_rows(r0, r1)
         st = o.state.read(1, window=Window(0, r0, ctx.width, r1 - r0))
-        d = o.d_rows(r0, r1) if ctx.histogram else None
+        d = o.d_rows(r0, r1) if ctx.histogram or ctx.d_copy else None
     RawScratch.write_rows(ctx.state_path, (st & ~np.uint8(mk.STATE_ANALYSED)) | (v * np.uint8(mk.STATE_ANALYSED)), r0)
+    if ctx.d_copy:
+        RawScratch.write_rows(ctx.d_copy, d, r0)
+    if not ctx.histogram:
+        d = None
     if d is None:
         return np.zeros(BINS, np.int64), int(v.sum())
     return np.bincount(_bin_of(d[v]), minlength=BINS), int(v.sum())
@@ -249,7 +260,8 @@ def component_polygons(lab: np.ndarray, gid: np.ndarray, transform: rasterio.Aff
 
 
 def threshold_histogram(ctx: RegionContext, compute: Compute | None, progress: Progress) -> tuple[np.ndarray, int]:
-    """Pass 1 over every row block: the histogram of D over the analysed pixels and their count."""
+    """Pass 1 over every row block: the histogram of D over the analysed pixels and their count
+    (and D copied into ``ctx.d_copy``, when given, which the later passes read instead)."""
     hist = np.zeros(BINS)
     analysed = 0
     parts = row_blocks(ctx.height, ctx.width)
@@ -318,7 +330,7 @@ def class_colormap(colours: np.ndarray) -> dict[int, tuple[int, int, int, int]]:
     return table
 
 
-def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
+def write_outputs(ctx: RegionContext, stats: dict, crs, outdir: Path,
                   bounds_fn: Callable[[np.ndarray], list[float]], palette_fn, compute: Compute | None,
                   progress: Progress) -> tuple[list[float], dict, float]:
     """Pass 3: final mask, colour classes and polygons of the kept regions; returns the class
@@ -329,27 +341,27 @@ def write_outputs(ctx: RegionContext, stats: dict, profile: dict, outdir: Path,
     bounds = bounds_fn(stats["final_hist"])
     ctx = replace(ctx, bounds=bounds)
     colours = palette_fn(len(bounds) - 1)
-    prof = {k: v for k, v in profile.items() if k not in ("count", "dtype", "nodata")}
     parts = stats["parts"]
     geoms: dict[int, list] = {}
     changed = 0
     run = RunFolder(outdir)
-    with atomic_path(run.change_mask) as tmp_mask, atomic_path(run.change_color) as tmp_colour:
-        with rasterio.open(tmp_mask, "w", count=1, dtype="uint8", nodata=255, **prof) as mdst, \
-                rasterio.open(tmp_colour, "w", count=1, dtype="uint8", nodata=0, **prof) as cdst:
-            cdst.write_colormap(1, class_colormap(colours))
-            items = list(zip(parts, stats["gid"], stats["labels"]))
-            for k, out in enumerate(run_tasks(compute, final_task, ctx, items, progress,
-                                              work_px=ctx.width * ctx.height)):
-                progress.update(0.83 + 0.11 * k / len(parts), "writing the change mask and colour map")
-                r0, r1 = out.rows
-                win = Window(0, r0, ctx.width, r1 - r0)
-                mdst.write(out.mask, 1, window=win)
-                # Blocks without a change are left to the driver, which fills them with zeros
-                # (transparent) when the file is closed.
-                if out.classes is not None:
-                    cdst.write(out.classes, 1, window=win)
-                changed += out.changed
-                for g, v in out.polygons:
-                    geoms.setdefault(v, []).append(from_wkb(g))
+    tags = change_tags(run)
+    transform = rasterio.Affine(*ctx.transform)
+    # Both straight into their COGs as the blocks come (each tile compressed once, here).
+    with DirectCog(run.change_mask, ctx.width, ctx.height, 1, crs, transform, mask_spec(tags),
+                   nodata=MASK_NODATA) as mask_cog, \
+            DirectCog(run.change_color, ctx.width, ctx.height, 1, crs, transform,
+                      classes_spec(tags, class_colormap(colours)), nodata=0) as class_cog:
+        masks, classes = TileRows(mask_cog), TileRows(class_cog)
+        items = list(zip(parts, stats["gid"], stats["labels"]))
+        for k, out in enumerate(run_tasks(compute, final_task, ctx, items, progress,
+                                          work_px=ctx.width * ctx.height)):
+            progress.update(0.83 + 0.11 * k / len(parts), "writing the change mask and colour map")
+            masks.add(out.mask)
+            classes.add(out.classes if out.classes is not None else np.zeros_like(out.mask))
+            changed += out.changed
+            for g, v in out.polygons:
+                geoms.setdefault(v, []).append(from_wkb(g))
+        masks.finish(progress.check)
+        classes.finish(progress.check)
     return bounds, {r: g[0] if len(g) == 1 else unary_union(g) for r, g in geoms.items()}, changed

@@ -449,19 +449,40 @@ def magnitude_spec(run: RunFolder, unit: str, tags: dict[str, str] | None = None
                    descriptions=("change magnitude D",), units=(unit,), tags=tags)
 
 
+def change_tags(run: RunFolder) -> dict[str, str]:
+    """The tags every change raster of ``run`` carries: the software, the epochs' times."""
+    return {**software_tags(), **_epoch_tags(run)}
+
+
+# DEFLATE level of the change mask and classes, written by the direct COG writer (ISA-L). On the
+# 5 MP bench pair's mask (128 Mpx): level 1 0.48 s and 7.3 MB, ISA-L's level 3 0.98 s and 9.3 MB,
+# zlib's level 6 2.2 s and 4.3 MB; GDAL's copy (libdeflate level 6, in a child) 1.6 s and 4.0 MB.
+CLASS_LEVEL = 1
+
+
+def mask_spec(tags: dict[str, str]) -> CogSpec:
+    """The COG spec of ``change_mask.tif``: 0 unchanged, 1 changed, 255 not analysed."""
+    return CogSpec("nearest", predictor=False, level=CLASS_LEVEL, tags=tags,
+                   descriptions=("change mask (0 unchanged, 1 changed, 255 no data)",),
+                   colormap={v: rgba for v, (_, rgba) in MASK_CLASSES.items()} | {MASK_NODATA: (0, 0, 0, 0)})
+
+
+def classes_spec(tags: dict[str, str], colormap: dict | None) -> CogSpec:
+    """The COG spec of ``change_color.tif``: one band of colour classes with their table."""
+    return CogSpec("nearest", predictor=False, level=CLASS_LEVEL, tags=tags, colormap=colormap,
+                   descriptions=("change class (0 none, 1 .. n by D as change_legend.json bounds them)",))
+
+
 def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
     """COG specs of the change rasters that exist in ``run``."""
-    tags = {**software_tags(), **_epoch_tags(run)}
+    tags = change_tags(run)
     specs = {}
     if run.change_magnitude.exists():
         with rasterio.open(run.change_magnitude) as ds:
             unit = ds.tags().get("unit") or ds.units[0] or "DN"
         specs[run.change_magnitude] = magnitude_spec(run, unit, tags)
     if run.change_mask.exists():
-        specs[run.change_mask] = CogSpec(
-            "nearest", predictor=False, tags=tags,
-            descriptions=("change mask (0 unchanged, 1 changed, 255 no data)",),
-            colormap={v: rgba for v, (_, rgba) in MASK_CLASSES.items()} | {MASK_NODATA: (0, 0, 0, 0)})
+        specs[run.change_mask] = mask_spec(tags)
     if run.change_color.exists():
         table = None
         with rasterio.open(run.change_color) as ds:
@@ -471,9 +492,7 @@ def change_specs(run: RunFolder) -> dict[Path, CogSpec]:
             except ValueError:   # no colour table (a file not written by this program)
                 pass
         if bands == 1:
-            specs[run.change_color] = CogSpec(
-                "nearest", predictor=False, tags=tags, colormap=table,
-                descriptions=("change class (0 none, 1 .. n by D as change_legend.json bounds them)",))
+            specs[run.change_color] = classes_spec(tags, table)
         else:   # the RGBA classes of an earlier version
             specs[run.change_color] = CogSpec("nearest", tags=tags, descriptions=("red", "green", "blue", "alpha"))
     return specs

@@ -37,13 +37,16 @@ from ..compute import cache_env
 from ..errors import MosaicError
 from .cog import BLOCK, SCRATCH, CogSpec, apply_metadata, convert, overview_factors, scratch_path
 
-# The ghost area GDAL's COG driver writes after the header; GDAL reads LAYOUT=COG from it.
+# The ghost area GDAL's COG driver writes after the header (GDAL reads LAYOUT=COG from it),
+# with an internal mask and without one.
 _GHOST_BODY = ("LAYOUT=IFDS_BEFORE_DATA\nBLOCK_ORDER=ROW_MAJOR\nBLOCK_LEADER=SIZE_AS_UINT4\n"
                "BLOCK_TRAILER=LAST_4_BYTES_REPEATED\nKNOWN_INCOMPATIBLE_EDITION=NO\n"
                " MASK_INTERLEAVED_WITH_IMAGERY=YES\n")
-# Tags taken as they are from GDAL's one-pixel template: Software, DateTime, the GeoTIFF keys
-# and tie points, GDAL_METADATA and GDAL_NODATA.
-_TEMPLATE_TAGS = (305, 306, 33550, 33922, 34264, 34735, 34736, 34737, 42112, 42113)
+_GHOST_BODY_UNMASKED = _GHOST_BODY.removesuffix("MASK_INTERLEAVED_WITH_IMAGERY=YES\n")
+# Tags taken as they are from GDAL's one-pixel template: Software, DateTime, the colour table,
+# the GeoTIFF keys and tie points, GDAL_METADATA and GDAL_NODATA; those every overview repeats.
+_TEMPLATE_TAGS = (305, 306, 320, 33550, 33922, 34264, 34735, 34736, 34737, 42112, 42113)
+_OVERVIEW_TAGS = (320, 42113)
 _SIZES = {1: 1, 2: 1, 3: 2, 4: 4, 5: 8, 6: 1, 7: 1, 8: 2, 9: 4, 10: 8, 11: 4, 12: 8, 16: 8, 17: 8, 18: 8}
 SHORT, LONG, LONG8 = 3, 4, 16
 # A classic TIFF addresses 4 GiB; past this many bytes the file is a BigTIFF.
@@ -136,6 +139,12 @@ def _pad_even(a: np.ndarray, value) -> np.ndarray:
     return np.pad(a, ((0, h % 2), (0, w % 2)) + ((0, 0),) * (a.ndim - 2), constant_values=value)
 
 
+def _pick(data: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The next overview of a block of classes: every other pixel of every other row, from the
+    first (what GDAL's COG driver picks with nearest resampling)."""
+    return np.ascontiguousarray(data[0::2, 0::2]), np.ascontiguousarray(valid[0::2, 0::2])
+
+
 def _halve(rgb: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The next overview of a block: each 2 x 2 cell the rounded mean of its valid pixels,
     valid where any of them is (an odd last row or column is averaged alone). OpenCV's area
@@ -200,22 +209,29 @@ class _Plane:
 
 
 class DirectCog(_ScratchOwner):
-    """A lossless (predictor 2, DEFLATE) COG of ``count`` uint8 bands with an internal mask,
-    given in blocks of whole 512 px tiles (any order; the row-major order keeps the least in
-    memory) and laid out by :meth:`finish`. Scratch files live beside ``path`` and go with
-    :meth:`close`; ``path`` appears only when complete."""
+    """A lossless DEFLATE COG of ``count`` uint8 bands, given in blocks of whole 512 px tiles
+    (any order; the row-major order keeps the least in memory) and laid out by :meth:`finish`.
+    Without ``nodata``: an image with an internal mask and averaged overviews (a DOM). With
+    ``nodata``: one band of classes (a change mask, colour classes; ``spec``'s colour table,
+    overviews by nearest resampling as GDAL's driver picks them), no mask. ``spec``'s predictor
+    says whether tiles are predicted (horizontal differencing). Scratch files live beside
+    ``path`` and go with :meth:`close`; ``path`` appears only when complete."""
 
     def __init__(self, path: str | Path, width: int, height: int, count: int, crs: CRS | str, transform: Affine,
-                 spec: CogSpec, bigtiff: bool | None = None) -> None:
+                 spec: CogSpec, bigtiff: bool | None = None, nodata: int | None = None) -> None:
         if spec.compress != "deflate":
             raise MosaicError(f"the direct COG writer writes DEFLATE, not {spec.compress}")
-        if count not in (1, 3):
-            raise MosaicError(f"the direct COG writer writes 1 or 3 bands, not {count}")
+        if count not in (1, 3) or (nodata is not None and count != 1):
+            raise MosaicError(f"the direct COG writer writes 3 bands, or 1 with or without nodata, not {count}")
+        if (nodata is None) != (spec.resampling == "average"):
+            raise MosaicError("the direct COG writer averages a masked image and picks the classes of a nodata band")
         self.path = Path(path)
         self.width, self.height, self.count = int(width), int(height), int(count)
         self.bigtiff = bigtiff
         self.level_isal = isal_level(spec.level)
-        self._tags = _template_tags(count, crs, transform, spec, None)
+        self.masked, self.predict, self.palette = nodata is None, spec.predictor, bool(spec.colormap)
+        self._reduce = _halve if self.masked else _pick
+        self._tags = _template_tags(count, crs, transform, spec, nodata)
         self.levels = [_Level(self.width, self.height)] + [
             _Level(_ceil(self.width, f), _ceil(self.height, f))
             for f in overview_factors(self.width, self.height, spec.overview_count)]
@@ -255,12 +271,13 @@ class DirectCog(_ScratchOwner):
 
     # -- blocks --------------------------------------------------------------------------------
     def write(self, rgb: np.ndarray, valid: np.ndarray, col_off: int, row_off: int) -> None:
-        """Add the block ``rgb`` (rows x columns x bands, uint8) with its ``valid`` pixels at
-        (``col_off``, ``row_off``), both multiples of 512; its size is whole tiles except at
-        the raster's right and bottom edges, and each tile is given once."""
+        """Add the block ``rgb`` (rows x columns x bands, uint8) with its ``valid`` pixels (None
+        for a nodata band) at (``col_off``, ``row_off``), both multiples of 512; its size is
+        whole tiles except at the raster's right and bottom edges, and each tile is given once."""
         if np.asarray(rgb).dtype != np.uint8:
             raise MosaicError(f"the direct COG writer writes bytes, not {np.asarray(rgb).dtype}", self.path)
-        rgb, valid = np.ascontiguousarray(rgb), np.asarray(valid, np.bool_)
+        rgb = np.ascontiguousarray(rgb)
+        valid = np.asarray(valid, np.bool_) if valid is not None else np.ones(rgb.shape[:2], np.bool_)
         h, w = valid.shape
         if col_off % BLOCK or row_off % BLOCK or rgb.shape != (h, w, self.count) \
                 or col_off + w > self.width or row_off + h > self.height:
@@ -275,20 +292,26 @@ class DirectCog(_ScratchOwner):
             self._pending[(ty, tx)] = (self._encode(rgb[y:y + BLOCK, x:x + BLOCK]),
                                        self._encode_mask(valid[y:y + BLOCK, x:x + BLOCK]))
         if len(self.levels) > 1:
-            small, small_valid = _halve(rgb, valid)
+            small, small_valid = self._reduce(rgb, valid)
             self._plane(1).write(small, small_valid, row_off // 2, col_off // 2)
         self._flush_rows()
 
     def _encode(self, tile: np.ndarray) -> bytes:
-        """One image tile padded to 512 x 512, predicted and compressed."""
+        """One image tile padded to 512 x 512, predicted (when the spec says) and compressed."""
         th, tw = tile.shape[:2]
         d = np.zeros((BLOCK, BLOCK, self.count), np.uint8)
-        d[:th, 0] = tile[:, 0]
-        np.subtract(tile[:, 1:], tile[:, :-1], out=d[:th, 1:tw])
+        if self.predict:
+            d[:th, 0] = tile[:, 0]
+            np.subtract(tile[:, 1:], tile[:, :-1], out=d[:th, 1:tw])
+        else:
+            d[:th, :tw] = tile
         return isal_zlib.compress(d.data, self.level_isal)
 
-    def _encode_mask(self, valid: np.ndarray) -> bytes:
-        """One mask tile: 1 bit a pixel, rows of 64 bytes, most significant bit first."""
+    def _encode_mask(self, valid: np.ndarray) -> bytes | None:
+        """One mask tile: 1 bit a pixel, rows of 64 bytes, most significant bit first (None
+        without a mask)."""
+        if not self.masked:
+            return None
         m = np.zeros((BLOCK, BLOCK), np.bool_)
         m[:valid.shape[0], :valid.shape[1]] = valid
         return isal_zlib.compress(np.packbits(m, axis=1).data, self.level_isal)
@@ -342,7 +365,7 @@ class DirectCog(_ScratchOwner):
                     _put(out, lev, ty * lev.tiles_x + tx, self._encode(band[:, cols]),
                          self._encode_mask(band_valid[:, cols]), base=start)
                 if nxt is not None:
-                    small, small_valid = _halve(band, band_valid)
+                    small, small_valid = self._reduce(band, band_valid)
                     nxt.write(small, small_valid, ty * BLOCK // 2, 0)
             segments.append((start, out.tell()))
             self._drop_plane(k)
@@ -351,15 +374,15 @@ class DirectCog(_ScratchOwner):
     def _ifds(self, big: bool, data_start: int, seg_starts: list[int]) -> bytes:
         """The header, ghost area, IFDs and tile arrays, for the data starting at ``data_start``
         with level ``k``'s tiles at ``seg_starts[k]`` from there."""
-        ghost = f"GDAL_STRUCTURAL_METADATA_SIZE={len(_GHOST_BODY):06d} bytes\n{_GHOST_BODY}".encode("ascii")
+        body = _GHOST_BODY if self.masked else _GHOST_BODY_UNMASKED
+        ghost = f"GDAL_STRUCTURAL_METADATA_SIZE={len(body):06d} bytes\n{body}".encode("ascii")
         head = (b"II+\x00" + struct.pack("<HHQ", 8, 0, 0)) if big else (b"II*\x00" + struct.pack("<I", 0))
         buf = bytearray(head + ghost)
         if len(buf) % 2:
             buf += b"\x00"
-        ifds = []   # (level, mask)
-        ifds += [(0, False), (0, True)]
+        ifds = [(0, False)] + [(0, True)] * self.masked   # (level, mask)
         ifds += [(k, False) for k in range(1, len(self.levels))]
-        ifds += [(k, True) for k in range(1, len(self.levels))]
+        ifds += [(k, True) for k in range(1, len(self.levels)) if self.masked]
         entry, nfmt, ofmt = (20, "<Q", "<Q") if big else (12, "<H", "<I")
         inline = 8 if big else 4
         arrays: list[tuple[int, bytes]] = []   # (where the offset goes in buf, array bytes)
@@ -409,14 +432,17 @@ class DirectCog(_ScratchOwner):
         bands = 1 if mask else self.count
         tags = {256: _pack(dim, [lev.width]), 257: _pack(dim, [lev.height]),
                 258: _pack(SHORT, [1 if mask else 8] * bands), 259: _pack(SHORT, [8]),
-                262: _pack(SHORT, [4 if mask else (2 if self.count == 3 else 1)]), 277: _pack(SHORT, [bands]),
-                284: _pack(SHORT, [1]), 317: _pack(SHORT, [1 if mask else 2]), 322: _pack(SHORT, [BLOCK]),
+                262: _pack(SHORT, [4 if mask else (2 if self.count == 3 else (3 if self.palette else 1))]),
+                277: _pack(SHORT, [bands]), 284: _pack(SHORT, [1]),
+                317: _pack(SHORT, [2 if self.predict and not mask else 1]), 322: _pack(SHORT, [BLOCK]),
                 323: _pack(SHORT, [BLOCK]), 339: _pack(SHORT, [1] * bands)}
         subfile = (4 if mask else 0) | (1 if level else 0)
         if subfile:
             tags[254] = _pack(LONG, [subfile])
         if level == 0 and not mask:
             tags.update(self._tags)
+        elif not mask:
+            tags.update({t: v for t, v in self._tags.items() if t in _OVERVIEW_TAGS})
         return tags
 
     def _assemble(self, ovr_path: Path, segments: list[tuple[int, int]], check: Check) -> None:
@@ -511,12 +537,50 @@ class CogSink:
                     background=background, scratch=True)
 
 
-def _put(out: BinaryIO, lev: _Level, k: int, img: bytes, msk: bytes, base: int = 0) -> None:
-    """Append image tile ``k`` of ``lev`` and its mask tile to ``out`` with their size before
-    and their last 4 bytes after them, and record where they are (from ``base``)."""
+class TileRows:
+    """Whole-width row blocks of any height, given top to bottom, handed to a :class:`DirectCog`
+    as rows of whole tiles (at most one row of tiles held back)."""
+
+    def __init__(self, cog_: DirectCog) -> None:
+        self.cog = cog_
+        self._parts: list[np.ndarray] = []
+        self._held = 0
+        self._row = 0
+
+    def add(self, rows: np.ndarray, valid: np.ndarray | None = None) -> None:
+        """The next ``rows`` (rows x width x bands, or rows x width for one band); ``valid``
+        only for a masked image."""
+        rows = rows[..., None] if rows.ndim == 2 else rows
+        self._parts.append((rows, valid))
+        self._held += rows.shape[0]
+        if self._held >= BLOCK:
+            self._write((self._held // BLOCK) * BLOCK)
+
+    def _write(self, n: int) -> None:
+        data = np.concatenate([p for p, _ in self._parts]) if len(self._parts) > 1 else self._parts[0][0]
+        valid = None
+        if self._parts[0][1] is not None:
+            valid = np.concatenate([v for _, v in self._parts]) if len(self._parts) > 1 else self._parts[0][1]
+        self.cog.write(data[:n], None if valid is None else valid[:n], 0, self._row)
+        self._row += n
+        self._held -= n
+        self._parts = [(data[n:], None if valid is None else valid[n:])] if self._held else []
+
+    def finish(self, check: Check = None) -> Path:
+        """The last rows, then the COG (:meth:`DirectCog.finish`)."""
+        if self._held:
+            self._write(self._held)
+        return self.cog.finish(check)
+
+
+def _put(out: BinaryIO, lev: _Level, k: int, img: bytes, msk: bytes | None, base: int = 0) -> None:
+    """Append image tile ``k`` of ``lev`` and its mask tile (if any) to ``out`` with their size
+    before and their last 4 bytes after them, and record where they are (from ``base``)."""
     at = out.tell() - base
     out.write(struct.pack("<I", len(img)) + img + img[-4:])
     lev.offsets[k], lev.counts[k] = at + 4, len(img)
+    if msk is None:
+        return
     out.write(struct.pack("<I", len(msk)) + msk + msk[-4:])
     lev.mask_offsets[k], lev.mask_counts[k] = at + 4 + len(img) + 8, len(msk)
 
