@@ -25,9 +25,11 @@ from .errors import EnvironmentProblem
 # measured before the direct writer: a pair 4.5-5.1 B/px a DOM at 128 Mpx, 3.5 at 201 Mpx.
 DOM_PEAK_BYTES_PER_PX = {"direct": 2.0, "raw": 4.5, "zstd": 3.3}
 # Peak bytes of a detection per pixel of the before DOM's grid: the co-registered after DOM's
-# tiles and overview planes, D and the state bits in scratch rasters, D's overviews, then their
-# COGs, the mask and the classes. Measured: 6.45 B/px at 128 Mpx (final outputs 3.21).
-DETECT_PEAK_BYTES_PER_PX = 6.0
+# tiles and overview planes, D (4 B) and the state bits (1 B) as raw scratch rasters, D's
+# overviews, then their COGs, the mask and the classes. Measured: 9.69 B/px at 128 Mpx (final
+# outputs 3.24); 6.45 when D and the state were Zstandard scratch GeoTIFFs, which cost the
+# step's main thread 2.6 s to write at that size and every region pass about 1.3 s to read.
+DETECT_PEAK_BYTES_PER_PX = 9.5
 
 
 def _existing(folder: Path) -> Path:
