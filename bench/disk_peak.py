@@ -1,4 +1,4 @@
-"""Peak disk use of the DOM step and of a detection, per pixel of their grid, against the
+"""Peak disk use of the DOM step, of a detection and of a re-threshold of it, per pixel of their grid, against the
 estimates that ``core.diskspace`` refuses a step by (it must not ask for more than a step
 takes). The folder's size is sampled every 50 ms by a thread while the step runs, on the 5 MP
 benchmark survey (bench/ortho_floor.py), at its GSD and at 0.8 of it (a grid above 170 Mpx, whose
@@ -22,7 +22,7 @@ from rss import PeakSampler  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core import diskspace  # noqa: E402
-from waterway_gui.core.actions import detect  # noqa: E402
+from waterway_gui.core.actions import detect, rethreshold  # noqa: E402
 from waterway_gui.core.change import ChangeOptions  # noqa: E402
 from waterway_gui.core.ortho.mosaic import dom_writing  # noqa: E402
 from waterway_gui.core.ortho.rectify import Grid  # noqa: E402
@@ -68,6 +68,13 @@ def main() -> None:
                 detect(out / "dom_before.tif", out / "dom_after.tif", run, ChangeOptions())
             print(f"detect, {px / 1e6:.0f} Mpx: peak {q.peak / 1e6:.0f} MB = {q.peak / px:.2f} B/px (estimate "
                   f"{est:.2f}, ratio {q.peak / px / est:.2f}); outputs {folder_size(run) / px:.2f} B/px")
+            before = folder_size(run)
+            est = diskspace.rethreshold_peak_bytes(grid.width, grid.height) / px
+            with folder_peak(run) as q:
+                rethreshold(run, "auto")
+            added = q.peak - before
+            print(f"re-threshold, {px / 1e6:.0f} Mpx: peak {added / 1e6:.0f} MB above the detection's outputs = "
+                  f"{added / px:.2f} B/px (estimate {est:.2f}, ratio {added / px / est:.2f})")
 
 
 if __name__ == "__main__":

@@ -599,7 +599,11 @@ def test_a_killed_runs_leftovers_are_cleaned_and_a_live_run_is_not_disturbed(tmp
     finally:
         live.kill()
         live.wait()
-    leftovers = [out / ".change_magnitude.tif.abc123.partial", out / ".before_dom.tif.x9.partial.aux.xml"]
+    leftovers = [out / ".change_magnitude.tif.abc123.partial", out / ".before_dom.tif.x9.partial.aux.xml",
+                 # the direct COG writer's tile spill and overview planes, a scratch GeoTIFF, a sidecar
+                 out / ".after_dom_coreg.tif.k2.tiles", out / ".before_dom.tif.q7.ovr1",
+                 out / ".before_dom.tif.z3.ovrtiles", out / ".change_magnitude.tif.w1.ovr2.tif",
+                 out / ".after_dom_coreg.tif.p0.tiles.tif", out / ".change_state.r5.raw.vrt.aux.xml"]
     for p in leftovers:
         p.write_bytes(b"half written")
     # Detect's raw scratch rasters (several GB at 20 MP) as a killed step leaves them: named by the class itself.
@@ -613,6 +617,27 @@ def test_a_killed_runs_leftovers_are_cleaned_and_a_live_run_is_not_disturbed(tmp
     assert main(argv) == 0     # the lock's process is gone: a killed run
     assert not any(p.exists() for p in leftovers) and not (out / ".run.lock").exists()
     assert set(outputs) <= {p.name for p in out.iterdir()}
+
+
+def test_a_second_job_of_this_process_is_refused_and_a_reused_id_is_not_a_live_run(tmp_path):
+    """Two jobs of one process (the desktop application's run and its threshold slider) never
+    write one run folder at once; a lock with this process's id that no job of it holds is what
+    a killed run left (its id reused, as in a container): cleaned up like any stale lock."""
+    from waterway_gui.core.errors import InputError
+    from waterway_gui.core.runfolder import RunFolder
+
+    run = RunFolder(tmp_path / "run")
+    with run.lock():
+        with pytest.raises(InputError, match="another job of this program"):
+            with run.lock():
+                pass
+        assert run.lock_file.exists()
+    assert not run.lock_file.exists()
+    run.lock_file.write_text(str(os.getpid()))
+    scratch = run.root / ".change_magnitude.tif.ab12.raw"
+    scratch.write_bytes(b"half")
+    with run.lock():
+        assert not scratch.exists()
 
 
 def test_outputs_take_their_mode_from_the_umask(tmp_path, tiny_run):

@@ -308,7 +308,9 @@ def test_raw_scratch_keeps_pixels_crs_and_statistics_through_a_cog_copy(tmp_path
         with rasterio.open(raw.path) as ds:
             assert ds.crs.to_epsg() == 4547 and ds.transform == transform and ds.nodata == -1.0
             assert np.array_equal(ds.read(1), d)
-        spec = cog.CogSpec("average", "lerc", max_error=cog.MAGNITUDE_MAX_ERROR, predictor=False)
+        # As detect makes it: descriptions, units and tags set on a VRT of the raw scratch's VRT.
+        spec = cog.CogSpec("average", "lerc", max_error=cog.MAGNITUDE_MAX_ERROR, predictor=False,
+                           descriptions=("change magnitude D",), units=("DN",), tags={"method": "difference"})
         cog.convert(raw.path, target, spec)
         # The copy leaves nothing of its own (VRT, overview files) beside the scratch.
         assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
@@ -317,6 +319,7 @@ def test_raw_scratch_keeps_pixels_crs_and_statistics_through_a_cog_copy(tmp_path
     with rasterio.open(target) as ds:
         assert ds.crs.to_epsg() == 4547 and ds.tags(ns="IMAGE_STRUCTURE")["LAYOUT"] == "COG"
         assert np.array_equal(ds.read(1), d)
+        assert ds.descriptions == ("change magnitude D",) and ds.units == ("DN",) and ds.tags()["method"] == "difference"
         tags = ds.tags(1)
     assert float(tags["STATISTICS_MEAN"]) == pytest.approx(v.mean(), rel=1e-12)
     assert float(tags["STATISTICS_STDDEV"]) == pytest.approx(v.std(), rel=1e-9)
@@ -378,8 +381,23 @@ def test_a_class_raster_written_directly_is_gdals_cog_of_the_same_pixels(tmp_pat
                 assert np.array_equal(oa.read(1), data[::f, ::f]), k
                 if f == 2:
                     assert np.array_equal(oa.read(1)[:ob.height, :ob.width], ob.read(1))
-                assert oa.colormap(1) == a.colormap(1)
+                assert oa.colormap(1) == a.colormap(1) and oa.nodata == nodata
     # ISA-L against GDAL's libdeflate at the same level 1 (a mask of 128 Mpx: 7.3 against 4.0 MB).
     assert direct.stat().st_size <= 2.0 * gdal.stat().st_size
     assert sorted(p.name for p in tmp_path.iterdir()) == ["direct.tif", "gdal.tif", "src.tif"]
     print("GDAL validator:", why)
+
+
+def test_raw_scratch_rows_from_a_worker_are_checked(tmp_path):
+    """A worker's whole rows land where they belong; rows of another width, dtype or beyond the
+    raster are refused, not written at a wrong offset."""
+    with cog.RawScratch(tmp_path / "state", 300, 40, "uint8", "EPSG:32650", from_origin(0, 40, 1, 1)) as raw:
+        raw.close()
+        rows = np.arange(300 * 10, dtype=np.uint8).reshape(10, 300)
+        cog.RawScratch.write_rows(raw.path, rows, 30, 300, "uint8")
+        for bad, off in ((rows[:, :299], 0), (rows.astype(np.uint16), 0), (rows, 31)):
+            with pytest.raises(ValueError):
+                cog.RawScratch.write_rows(raw.path, bad, off, 300, "uint8")
+        with rasterio.open(raw.path) as ds:
+            got = ds.read(1)
+    assert np.array_equal(got[30:], rows) and not got[:30].any()

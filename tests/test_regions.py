@@ -138,3 +138,19 @@ def test_component_polygons_equal_tracing_the_whole_block():
     assert 7 in got and len(got[7]) == 2
     for v in want:
         assert unary_union(got[v]).normalize().wkb == unary_union(want[v]).normalize().wkb, v
+
+
+def test_row_blocks_are_whole_rows_of_tiles_where_that_keeps_them_small():
+    """Row blocks cover the raster once, in order; 512-row multiples (a COG's tile rows, each
+    decoded once by a pass over D's COG) where that stays within twice STRIP_PIXELS, else about
+    STRIP_PIXELS each, never under 128 rows."""
+    for width, height in ((11075, 11598), (15260, 18661), (31000, 2000), (60000, 700), (500, 700)):
+        blocks = rg.row_blocks(height, width)
+        assert blocks[0][0] == 0 and blocks[-1][1] == height
+        assert all(a[1] == b[0] for a, b in zip(blocks, blocks[1:]))
+        rows = blocks[0][1] - blocks[0][0]
+        assert rows >= min(128, height) and (rows * width <= 2 * rg.STRIP_PIXELS or rows == 128 or rows == height)
+    assert rg.row_blocks(11598, 11075)[0] == (0, 512)          # a 5 MP bench DOM: tile rows
+    assert rg.row_blocks(18661, 15260)[0] == (0, 512)          # the 20 MP whole-run DOM
+    assert rg.row_blocks(2000, 31000)[0] == (0, 129)           # 512 rows would be 16 Mpx
+    assert rg.row_blocks(700, 60000)[0] == (0, 128)

@@ -11,6 +11,7 @@ from .change.detect import regions_message
 from .compute import Compute
 from .deliver.exports import finalize_change_outputs, refresh_change_outputs
 from .progress import Progress
+from .runfolder import RunFolder
 
 
 def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
@@ -31,8 +32,10 @@ def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOpti
     figures (its row blocks where ``compute`` says), and every deliverable derived from them
     brought up to date."""
     progress = progress or Progress()
-    res = apply_threshold(run_dir, threshold, options, progress, compute)
-    refresh_change_outputs(run_dir, progress)
+    # A writer of the run folder like a run: one at a time, and a killed one's scratch cleaned.
+    with RunFolder(run_dir).lock():
+        res = apply_threshold(run_dir, threshold, options, progress, compute)
+        refresh_change_outputs(run_dir, progress)
     progress.update(1.0, regions_message(len(res.regions)))
     return res
 

@@ -27,9 +27,13 @@ DOM_PEAK_BYTES_PER_PX = {"direct": 2.0, "raw": 4.5, "zstd": 3.3}
 # Peak bytes of a detection per pixel of the before DOM's grid: the co-registered after DOM's
 # tiles and overview planes, D (4 B) and the state bits (1 B) as raw scratch rasters, D's
 # overviews, then their COGs, the mask and the classes. Measured: 9.69 B/px at 128 Mpx (final
-# outputs 3.24); 6.45 when D and the state were Zstandard scratch GeoTIFFs, which cost the
+# outputs 3.24; 9.63 in a second run); 6.45 when D and the state were Zstandard scratch GeoTIFFs, which cost the
 # step's main thread 2.6 s to write at that size and every region pass about 1.3 s to read.
 DETECT_PEAK_BYTES_PER_PX = 9.5
+# Peak bytes of a re-threshold (the slider) per pixel, above the detection's outputs: the
+# analysed pixels (1 B) and D's copy (4 B) as raw scratch rasters, the new mask and classes
+# beside the old ones. Measured: 6.14 B/px at 128 Mpx.
+RETHRESHOLD_PEAK_BYTES_PER_PX = 6.0
 
 
 def _existing(folder: Path) -> Path:
@@ -68,3 +72,8 @@ def dom_peak_bytes(width: int, height: int, writing: str) -> float:
 def detect_peak_bytes(width: int, height: int) -> float:
     """The peak bytes a detection on a ``width`` x ``height`` grid adds to its folder."""
     return width * height * DETECT_PEAK_BYTES_PER_PX
+
+
+def rethreshold_peak_bytes(width: int, height: int) -> float:
+    """The peak bytes a re-threshold of a detection on a ``width`` x ``height`` grid adds."""
+    return width * height * RETHRESHOLD_PEAK_BYTES_PER_PX

@@ -25,6 +25,9 @@ TEMP_PATTERNS = (".*.partial", ".*.partial.*", ".*.tiles", ".*.tiles.tif", ".*.o
                  ".*.aux.xml")
 
 EPOCHS = ("before", "after")
+# The run folders' locks this process holds now (a lock file with this process's own id is a
+# live job of it when listed here, else what a killed run left: its id reused, in a container).
+_HELD_LOCKS: set[Path] = set()
 
 
 @dataclass(frozen=True)
@@ -183,6 +186,9 @@ class RunFolder:
                 fd = os.open(self.lock_file, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             except FileExistsError:
                 pid = _lock_pid(self.lock_file)
+                if pid == os.getpid() and self.lock_file.absolute() in _HELD_LOCKS:
+                    raise InputError("another job of this program is writing this run folder; wait for it to "
+                                     "end", self.root) from None
                 if pid is not None and pid != os.getpid() and _alive(pid):
                     raise InputError(f"another run (process {pid}) is writing this run folder; wait for it "
                                      f"to end, or delete {self.lock_file.name} if that process is gone",
@@ -194,9 +200,12 @@ class RunFolder:
             with os.fdopen(fd, "w") as fh:
                 fh.write(str(os.getpid()))
             break
+        held = self.lock_file.absolute()
+        _HELD_LOCKS.add(held)
         try:
             yield
         finally:
+            _HELD_LOCKS.discard(held)
             self.lock_file.unlink(missing_ok=True)
 
     def load_run(self) -> dict:

@@ -18,7 +18,7 @@ from rasterio.windows import Window
 from shapely.geometry import mapping
 
 from ..compute import Compute, hold, release, run_tasks
-from ..diskspace import detect_peak_bytes, require_free_space
+from ..diskspace import detect_peak_bytes, require_free_space, rethreshold_peak_bytes
 from ..errors import Cancelled, ChangeDetectionError, WaterwayError
 from ..ortho import cog
 from ..ortho.cogwriter import CogSink, NodataOverviews
@@ -179,8 +179,9 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
         else:
             gains = fit_gains(sb, sa)
     ctx = replace(ctx, gains=gains, mad=mad)
-    # D and the state bits are written once and read back by row blocks with a halo, three
-    # times: kept as raw pixels, neither compressed on this thread nor decoded by the passes.
+    # D and the state bits are read back by the region passes' row blocks, with a halo (the
+    # first pass also marks the analysed pixels in the state): kept as raw pixels, neither
+    # compressed on this thread nor decoded by the passes.
     raw = dict(width=bef.width, height=bef.height, crs=bef.crs, transform=bef.transform)
     # Stored as the after DOM is: JPEG stays JPEG, the rest lossless (RGB bytes written
     # straight into their COG as the windows come, the rest through a scratch GeoTIFF).
@@ -373,6 +374,7 @@ def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, c
     with mk.open_raster(names.change_mask) as old:
         size, crs, transform = (old.width, old.height), old.crs, old.transform
         windows = [w for _, w in old.block_windows(1)]
+    require_free_space(names.root, rethreshold_peak_bytes(*size), f"the new threshold ({size[0]} x {size[1]} px)")
     with cog.RawScratch(names.root / "analysed", *size, "uint8", crs, transform) as analysed:
         # Read off the mask being replaced, closed again before its new version is renamed onto it.
         with mk.open_raster(names.change_mask) as old:

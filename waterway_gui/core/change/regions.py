@@ -34,6 +34,7 @@ from shapely import from_wkb, to_wkb
 from shapely.geometry import shape
 from shapely.ops import unary_union
 
+from ..atomic import atomic_path
 from ..compute import Compute, run_tasks
 from ..ortho.cog import MASK_NODATA, RawScratch, change_tags, classes_spec, mask_spec
 from ..ortho.cogwriter import DirectCog, TileRows
@@ -47,13 +48,14 @@ D_RANGE = (0.0, 256.0)
 
 
 def row_blocks(height: int, width: int) -> list[tuple[int, int]]:
-    """Row ranges of the row blocks for a raster of this size: about ``STRIP_PIXELS`` each, in
-    whole rows of a COG's 512 px tiles (a pass over D's COG, as a re-threshold makes, decodes
-    each tile once, where a 361-row block of a 5 MP bench DOM's width decodes one or two), except
-    the 128-row blocks of a raster too wide for that."""
+    """Row ranges of the row blocks for a raster of this size: about ``STRIP_PIXELS`` each (at
+    least 128 rows), in whole rows of a COG's 512 px tiles where that keeps a block within twice
+    ``STRIP_PIXELS`` (a pass over D's COG, as a re-threshold makes, then decodes each tile once,
+    where a 361-row block of a 5 MP bench DOM's width decodes one or two rows of tiles)."""
     rows = max(128, int(STRIP_PIXELS // max(width, 1)))
-    if rows > 128:
-        rows = -(-rows // 512) * 512
+    aligned = max(512, int(round(rows / 512)) * 512)
+    if rows > 128 and aligned * width <= 2 * STRIP_PIXELS:
+        rows = aligned
     return [(r, min(r + rows, height)) for r in range(0, height, rows)]
 
 
@@ -137,9 +139,10 @@ def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, in
         v = o.valid_rows(r0, r1)
         st = o.state.read(1, window=Window(0, r0, ctx.width, r1 - r0))
         d = o.d_rows(r0, r1) if ctx.histogram or ctx.d_copy else None
-    RawScratch.write_rows(ctx.state_path, (st & ~np.uint8(mk.STATE_ANALYSED)) | (v * np.uint8(mk.STATE_ANALYSED)), r0)
+    marked = (st & ~np.uint8(mk.STATE_ANALYSED)) | (v * np.uint8(mk.STATE_ANALYSED))
+    RawScratch.write_rows(ctx.state_path, marked, r0, ctx.width, "uint8")
     if ctx.d_copy:
-        RawScratch.write_rows(ctx.d_copy, d, r0)
+        RawScratch.write_rows(ctx.d_copy, d.astype(np.float32, copy=False), r0, ctx.width, "float32")
     if not ctx.histogram:
         d = None
     if d is None:
@@ -330,7 +333,7 @@ def class_colormap(colours: np.ndarray) -> dict[int, tuple[int, int, int, int]]:
     return table
 
 
-def write_outputs(ctx: RegionContext, stats: dict, crs, outdir: Path,
+def write_outputs(ctx: RegionContext, stats: dict, crs: rasterio.crs.CRS, outdir: Path,
                   bounds_fn: Callable[[np.ndarray], list[float]], palette_fn, compute: Compute | None,
                   progress: Progress) -> tuple[list[float], dict, float]:
     """Pass 3: final mask, colour classes and polygons of the kept regions; returns the class
@@ -347,10 +350,12 @@ def write_outputs(ctx: RegionContext, stats: dict, crs, outdir: Path,
     run = RunFolder(outdir)
     tags = change_tags(run)
     transform = rasterio.Affine(*ctx.transform)
-    # Both straight into their COGs as the blocks come (each tile compressed once, here).
-    with DirectCog(run.change_mask, ctx.width, ctx.height, 1, crs, transform, mask_spec(tags),
-                   nodata=MASK_NODATA) as mask_cog, \
-            DirectCog(run.change_color, ctx.width, ctx.height, 1, crs, transform,
+    # Both straight into their COGs as the blocks come (each tile compressed once, here), each
+    # under a temporary name: both are renamed into place together, once both are complete.
+    with atomic_path(run.change_mask) as tmp_mask, atomic_path(run.change_color) as tmp_classes, \
+            DirectCog(tmp_mask, ctx.width, ctx.height, 1, crs, transform, mask_spec(tags),
+                      nodata=MASK_NODATA) as mask_cog, \
+            DirectCog(tmp_classes, ctx.width, ctx.height, 1, crs, transform,
                       classes_spec(tags, class_colormap(colours)), nodata=0) as class_cog:
         masks, classes = TileRows(mask_cog), TileRows(class_cog)
         items = list(zip(parts, stats["gid"], stats["labels"]))

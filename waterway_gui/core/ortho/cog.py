@@ -15,6 +15,7 @@ table (GDAL PAM ``.aux.xml``) naming its classes.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as dt
 import json
 import os
@@ -28,6 +29,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 import rasterio
 import rasterio.shutil
+from affine import Affine
 from rasterio.crs import CRS
 from rasterio.enums import Resampling
 
@@ -312,8 +314,9 @@ def scratch_path(beside: str | Path) -> AbstractContextManager[Path]:
 class RawScratch:
     """A scratch raster kept as raw pixels, row after row (``NAME.raw``), described by a VRT
     (``NAME.raw.vrt``, what readers open) holding the CRS as WKT, the transform and the nodata:
-    written window by window with plain writes and read back by rasterio without decoding. For
-    rasters a step writes once and reads back whole rows at a time (detect's D and state bits):
+    written window by window with plain writes (or whole rows from a worker, :meth:`write_rows`)
+    and read back by rasterio without decoding. For rasters a step reads back whole rows at a time,
+    several times (detect's D and state bits, a re-threshold's analysed pixels and D's copy):
     on the 5 MP bench pair (128 Mpx of float32 D) writing D took 0.75 s against 2.6 s as a
     Zstandard tiled GeoTIFF on the step's main thread, and one pass reading it back 0.6-0.7 s
     against about 1.3 s, for 4 bytes a pixel on disk where Zstandard kept about 1.2. Removed on
@@ -322,8 +325,8 @@ class RawScratch:
     _GDAL_TYPES = {"uint8": "Byte", "uint16": "UInt16", "int16": "Int16", "uint32": "UInt32", "int32": "Int32",
                    "float32": "Float32", "float64": "Float64"}
 
-    def __init__(self, beside: str | Path, width: int, height: int, dtype: str, crs, transform,
-                 nodata: float | None = None) -> None:
+    def __init__(self, beside: str | Path, width: int, height: int, dtype: str, crs: CRS | str | None,
+                 transform: Affine, nodata: float | None = None) -> None:
         beside = Path(beside)
         self.width, self.height, self.dtype = width, height, np.dtype(dtype).newbyteorder("<")
         fd, name = tempfile.mkstemp(prefix=f".{beside.name}.", suffix=".raw", dir=beside.parent)
@@ -362,8 +365,11 @@ class RawScratch:
         """Store the band's statistics (GDAL's STATISTICS_* items) from the valid pixels'
         ``count``, sum, sum of squares, minimum and maximum, as a COG copy then keeps them. GDAL's
         COG driver cannot compute them itself from a raw band of this size ("Image file is too
-        small"), and the step has every value in hand anyway."""
-        n = max(int(count), 1)
+        small"), and the step has every value in hand anyway. Nothing is stored without a valid
+        pixel (the step then fails on its own)."""
+        if count <= 0:
+            return
+        n = int(count)
         mean = total / n
         std = float(np.sqrt(max(total_sq / n - mean * mean, 0.0)))
         self._write_vrt({"STATISTICS_MINIMUM": repr(float(low)), "STATISTICS_MAXIMUM": repr(float(high)),
@@ -386,14 +392,20 @@ class RawScratch:
             f.write(a[i].data)
 
     @staticmethod
-    def write_rows(path: str | Path, rows: np.ndarray, row_off: int) -> None:
-        """Whole rows ``rows`` (its width the raster's, its dtype the raster's) at ``row_off`` of
-        the raw scratch whose VRT is ``path``, from any process that sees the file (a worker
-        writing the rows of its own block: one positioned write)."""
-        rows = np.ascontiguousarray(rows, rows.dtype.newbyteorder("<"))
-        with open(str(path).removesuffix(".vrt"), "r+b", buffering=0) as f:
-            f.seek(row_off * rows.shape[1] * rows.dtype.itemsize)
-            f.write(rows.data)
+    def write_rows(path: str | Path, rows: np.ndarray, row_off: int, width: int, dtype: str) -> None:
+        """Whole rows ``rows`` at ``row_off`` of the raw scratch of ``width`` px and ``dtype``
+        whose VRT is ``path``, from any process that sees the file (a worker writing the rows of
+        its own block: one positioned write)."""
+        dtype_ = np.dtype(dtype)
+        if rows.ndim != 2 or rows.shape[1] != width or rows.dtype != dtype_:
+            raise ValueError(f"rows of {rows.shape} {rows.dtype} for a raster {width} px wide of {dtype_}")
+        raw = str(path).removesuffix(".vrt")
+        start = row_off * width * dtype_.itemsize
+        if row_off < 0 or start + rows.nbytes > os.path.getsize(raw):
+            raise ValueError(f"rows {row_off}..{row_off + rows.shape[0]} beyond the raster {raw}")
+        with open(raw, "r+b", buffering=0) as f:
+            f.seek(start)
+            f.write(np.ascontiguousarray(rows, dtype_.newbyteorder("<")).data)
 
     def close(self) -> None:
         """Close for writing (readers open ``path`` with rasterio)."""
@@ -402,10 +414,14 @@ class RawScratch:
             self._file = None
 
     def remove(self) -> None:
-        """Close and delete the pixels, their VRT and what GDAL wrote beside it."""
+        """Close and delete the pixels, their VRT and what GDAL wrote beside it. A file another
+        process still holds open (Windows refuses to delete it; a worker's task outliving a
+        cancelled step) is left for the next run into the folder to remove (its name is one of
+        runfolder.TEMP_PATTERNS'), so that the step's own error is the one reported."""
         self.close()
         for p in (self.path, self._raw, Path(f"{self.path}.aux.xml")):
-            p.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                p.unlink(missing_ok=True)
 
     def __enter__(self) -> RawScratch:
         return self

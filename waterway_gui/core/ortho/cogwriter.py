@@ -1,8 +1,10 @@
-"""A lossless Cloud-Optimized GeoTIFF written as its blocks arrive, compressed once.
+"""A lossless Cloud-Optimized GeoTIFF written as its blocks arrive, compressed once: the DOMs,
+the co-registered after DOM, and (one band of classes with nodata, no mask, overviews picked by
+nearest) the change mask and colour classes.
 
 GDAL's COG driver only copies: a DOM went to a scratch GeoTIFF, and the copy decoded it and
 encoded every tile again, on about as much CPU as composing the DOM had taken. Here each 512 px
-tile is predicted (horizontal differencing) and DEFLATE-compressed once, with ISA-L (``isal``:
+tile of a DOM is predicted (horizontal differencing) and DEFLATE-compressed once, with ISA-L (``isal``:
 271 MB/s against Python's zlib's 57 MB/s and libdeflate's 170 MB/s at level 1 on DOM tiles;
 its files 4 % smaller than zlib's, 4.6 % larger than GDAL's libdeflate level 1),
 the overviews are averaged from the valid pixels as the blocks arrive, and the file is laid out
@@ -543,7 +545,7 @@ class TileRows:
 
     def __init__(self, cog_: DirectCog) -> None:
         self.cog = cog_
-        self._parts: list[np.ndarray] = []
+        self._parts: list[tuple[np.ndarray, np.ndarray | None]] = []
         self._held = 0
         self._row = 0
 
