@@ -190,24 +190,43 @@ class _ScratchOwner:
 
 
 class _Plane:
-    """One overview level's pixels and validity in a scratch file, mapped into memory; the
-    mapping goes with :meth:`close` (before the file is removed: Windows refuses otherwise)."""
+    """One overview level's pixels and validity in a scratch file (the pixels, then the validity,
+    row-major). Only the rows of the blocks being written are mapped, until a block of other rows
+    comes: the written pages stay in the system's file cache, not in this process's resident
+    memory (the whole file mapped, a 400 Mpx after DOM's first level held 400 MB of resident
+    memory until it was encoded, which took a 20000 x 20000 detection past 2 GB). :meth:`close`
+    drops the mapping (Windows refuses to delete a mapped file)."""
 
     def __init__(self, path: Path, height: int, width: int, count: int) -> None:
-        self.path = path
-        self.rgb: np.memmap | None = np.memmap(path, np.uint8, "w+", shape=(height * width * (count + 1),))
-        self.valid = self.rgb[height * width * count:].reshape(height, width).view(np.bool_)
-        self.rgb = self.rgb[:height * width * count].reshape(height, width, count)
+        self.path, self.height, self.width, self.count = path, height, width, count
+        self._band: tuple[int, int, np.memmap, np.memmap] | None = None
+        with open(path, "r+b") as f:
+            f.truncate(height * width * (count + 1))
 
     def write(self, rgb: np.ndarray, valid: np.ndarray, row: int, col: int) -> None:
-        self.rgb[row:row + rgb.shape[0], col:col + rgb.shape[1]] = rgb
-        self.valid[row:row + rgb.shape[0], col:col + rgb.shape[1]] = valid
+        h, w = valid.shape
+        if self._band is None or self._band[:2] != (row, h):
+            self.close()
+            self._band = (row, h, np.memmap(self.path, np.uint8, "r+", offset=row * self.width * self.count,
+                                            shape=(h, self.width, self.count)),
+                          np.memmap(self.path, np.bool_, "r+", shape=(h, self.width),
+                                    offset=self.height * self.width * self.count + row * self.width))
+        self._band[2][:, col:col + w] = rgb
+        self._band[3][:, col:col + w] = valid
 
     def rows(self, r0: int, r1: int) -> tuple[np.ndarray, np.ndarray]:
-        return np.array(self.rgb[r0:r1]), np.array(self.valid[r0:r1])
+        self.close()
+        n = (r1 - r0) * self.width
+        with open(self.path, "rb") as f:
+            f.seek(r0 * self.width * self.count)
+            rgb = np.fromfile(f, np.uint8, n * self.count).reshape(r1 - r0, self.width, self.count)
+            f.seek(self.height * self.width * self.count + r0 * self.width)
+            valid = np.fromfile(f, np.bool_, n).reshape(r1 - r0, self.width)
+        return rgb, valid
 
     def close(self) -> None:
-        self.rgb = self.valid = None
+        """Drop the mapping of the rows last written (their pages are the file's)."""
+        self._band = None
 
 
 class DirectCog(_ScratchOwner):
