@@ -5,6 +5,7 @@ threshold, without recomputing D."""
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
@@ -197,7 +198,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             ThreadPoolExecutor(2) as bg:
         items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
         water = mk.WaterOverview(bef.height, bef.width) if opts.auto_water else None
-        stats = [0, 0.0, 0.0, float("inf"), float("-inf")]
+        d_stats = []
         for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress,
                                         work_px=bef.width * bef.height)):
             progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
@@ -207,10 +208,10 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             if water is not None:
                 water.add(r.state, r.window[0], r.window[1])
             dom.write(np.moveaxis(r.after, 0, 2), r.after_valid, r.window[0], r.window[1])
-            stats = [a + b for a, b in zip(stats[:3], r.d_stats[:3])] + [min(stats[3], r.d_stats[3]),
-                                                                         max(stats[4], r.d_stats[4])]
+            d_stats.append(r.d_stats)
         mag.close()
-        mag.set_statistics(*stats)
+        count, total, total_sq, low, high = zip(*d_stats)
+        mag.set_statistics(sum(count), sum(total), sum(total_sq), min(low), max(high))
         state.close()
         dom.close_blocks()
         d_levels = d_overviews.finish(progress.check)
@@ -371,14 +372,14 @@ def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeO
 def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, compute) -> ChangeResult:
     opts = replace(options or run_options(names), threshold=threshold)
     check_options(opts)
-    with mk.open_raster(names.change_mask) as old:
-        size, crs, transform = (old.width, old.height), old.crs, old.transform
-        windows = [w for _, w in old.block_windows(1)]
-    require_free_space(names.root, rethreshold_peak_bytes(*size), f"the new threshold ({size[0]} x {size[1]} px)")
-    with cog.RawScratch(names.root / "analysed", *size, "uint8", crs, transform) as analysed:
+    with contextlib.ExitStack() as scratch:
         # Read off the mask being replaced, closed again before its new version is renamed onto it.
         with mk.open_raster(names.change_mask) as old:
-            for win in windows:
+            size, crs, transform = (old.width, old.height), old.crs, old.transform
+            require_free_space(names.root, rethreshold_peak_bytes(*size),
+                               f"the new threshold ({size[0]} x {size[1]} px)")
+            analysed = scratch.enter_context(cog.RawScratch(names.root / "analysed", *size, "uint8", crs, transform))
+            for _, win in old.block_windows(1):
                 analysed.write(((old.read(1, window=win) != 255) * mk.STATE_VALID).astype(np.uint8),
                                int(win.col_off), int(win.row_off))
         analysed.close()

@@ -144,8 +144,6 @@ def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, in
     if ctx.d_copy:
         RawScratch.write_rows(ctx.d_copy, d.astype(np.float32, copy=False), r0, ctx.width, "float32")
     if not ctx.histogram:
-        d = None
-    if d is None:
         return np.zeros(BINS, np.int64), int(v.sum())
     return np.bincount(_bin_of(d[v]), minlength=BINS), int(v.sum())
 

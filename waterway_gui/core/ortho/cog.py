@@ -458,7 +458,7 @@ def magnitude_spec(run: RunFolder, unit: str, tags: dict[str, str] | None = None
     """The COG spec of ``change_magnitude.tif``: D in ``unit``, with statistics, LERC holding
     D's quantised values exactly (its overviews, averages, within half a quantum); ``method``
     (the change method that made D) is tagged with the unit, as a re-threshold reads it."""
-    tags = dict(tags) if tags is not None else {**software_tags(), **_epoch_tags(run)}
+    tags = dict(tags) if tags is not None else change_tags(run)
     if method is not None:
         tags.update(method=method, unit=unit)
     return CogSpec("average", "lerc", max_error=MAGNITUDE_MAX_ERROR, predictor=False, statistics=True,

@@ -578,10 +578,8 @@ class TileRows:
             self._write((self._held // BLOCK) * BLOCK)
 
     def _write(self, n: int) -> None:
-        data = np.concatenate([p for p, _ in self._parts]) if len(self._parts) > 1 else self._parts[0][0]
-        valid = None
-        if self._parts[0][1] is not None:
-            valid = np.concatenate([v for _, v in self._parts]) if len(self._parts) > 1 else self._parts[0][1]
+        data = np.concatenate([p for p, _ in self._parts])
+        valid = None if self._parts[0][1] is None else np.concatenate([v for _, v in self._parts])
         self.cog.write(data[:n], None if valid is None else valid[:n], 0, self._row)
         self._row += n
         self._held -= n
