@@ -14,6 +14,7 @@ from ..georef.matching import MatchOptions, TiePair, save_ties
 from ..georef.seams import SeamReport
 from ..progress import Progress
 from ..survey.reader import Survey
+from .ekf import EkfSettings
 from .robust import Repair, check_and_repair
 from .run import Refinement, refine_survey, write_refined_pos, write_residual_table
 
@@ -52,10 +53,10 @@ class EpochRefinement:
 
 def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "gnss",
                  gsd: float | None = None, progress: Progress | None = None,
-                 label: str = "") -> EpochRefinement:
+                 label: str = "", settings: EkfSettings | None = None) -> EpochRefinement:
     """Check the POS for gross errors, match ties, hold a share out, refine, and check the
     refined block on the held-out points and a fresh matching pass (``label`` names the epoch
-    in progress messages)."""
+    in progress messages; ``settings``: the refinement's noise model and iteration)."""
     progress = progress or Progress()
     step = lambda name: progress.for_step(f"{name} {label}".strip())  # noqa: E731
     s, repairs, excluded = check_and_repair(survey, image_loader(survey), ground,
@@ -68,7 +69,7 @@ def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "
     ties = survey_ties(s, poses, ground, progress=step("ties"), features=features)
     fit, held = split_ties(ties)
     raw = survey_seams(s, poses, ground, fit, gsd)
-    ref = refine_survey(s, fit, ground, gsd, method, progress=step("refine"), datum=datum)
+    ref = refine_survey(s, fit, ground, gsd, method, settings, progress=step("refine"), datum=datum)
     refined = survey_seams(s, ref.poses, ground, fit, gsd)
     check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features)
     return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
