@@ -141,18 +141,19 @@ def test_an_unknown_dom_compression_is_refused_before_any_work(sim_small, tmp_pa
     assert not out.exists()
 
 
-def test_a_lossless_run_keeps_the_step_keys_of_run_folders_made_before_dom_storage_was_an_option():
-    """The keys the previous version wrote for this configuration (7b0c628): a run folder made
-    then is resumed, not redone, by this version."""
+def test_the_dom_storage_changes_the_dom_key_not_the_refinement_key():
+    """Keys are stable for one configuration; the DOMs' compression is the DOM step's input
+    alone. (Keys of run folders made before issue 39 held the survey paths, not their content:
+    such a folder is redone once.)"""
+    from dataclasses import replace
+
     from waterway_gui.core.pipeline import RunConfig, _step_key
 
     cfg = RunConfig(before="/surveys/reach7/2026-05", after="/surveys/reach7/2026-09", out="/runs/reach7", gsd=0.05)
-    assert (_step_key(cfg, "refine"), _step_key(cfg, "dom")) == ("8366fc4bcb064a3e", "2ca60b0c6f1d7168")
-    from dataclasses import replace
-
-    assert _step_key(replace(cfg, dom_compression="jpeg"), "dom") != "2ca60b0c6f1d7168"
-    assert _step_key(replace(cfg, dom_compression="jpeg"), "refine") == "8366fc4bcb064a3e"
-
+    refine, dom = _step_key(cfg, "refine"), _step_key(cfg, "dom")
+    assert (_step_key(replace(cfg), "refine"), _step_key(replace(cfg), "dom")) == (refine, dom)
+    assert _step_key(replace(cfg, dom_compression="jpeg"), "dom") != dom
+    assert _step_key(replace(cfg, dom_compression="jpeg"), "refine") == refine
 
 
 def test_cli_log_prints_the_end_of_a_step_reported_again_after_another(monkeypatch, capsys):

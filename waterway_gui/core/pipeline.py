@@ -22,15 +22,19 @@ from .errors import InputError, RefinementError
 from .georef.blocks import make_ground
 from .georef.footprint import default_gsd, footprint
 from .georef.intake import default_run_folder
+from .georef.matching import MatchOptions
 from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, require_dom_space, survey_mosaics
 from .ortho.rectify import Grid
 from .progress import Progress
 from .project import Project, path_or_none
 from .refine import METHODS
+from .refine.ekf import EkfSettings
 from .refine.epoch import refine_epoch, write_epoch
+from .refine.robust import RobustSettings
 from .runfolder import RunFolder
+from .settings import from_dict
 from .survey.geodesy import GEOGRAPHIC_OUTPUTS
-from .survey.reader import read_survey
+from .survey.reader import list_images, matches_camera, read_survey
 
 log = logging.getLogger(__name__)
 
@@ -51,12 +55,29 @@ class RunConfig:
     before_pos: str | None = None   # POS table (CSV) instead of the before images' metadata
     after_pos: str | None = None    # POS table (CSV) instead of the after images' metadata
     camera: str | None = None       # file name pattern of the camera to map (multi-sensor folders)
+    ekf: EkfSettings = field(default_factory=EkfSettings)    # the refinement's noise model and iteration
+    # The DOMs' mosaicking; its gsd and compression are always this configuration's gsd and
+    # dom_compression (the flags and project fields users set).
+    mosaic: MosaicOptions = field(default_factory=MosaicOptions)
     change: ChangeOptions = field(default_factory=ChangeOptions)
     resume: bool = True
     title: str | None = None
     crs_epsg: int | None = None
     scheduler: str | None = None    # Dask scheduler address for the per-tile tasks (compute.Compute)
     workers: int | None = None      # local worker processes (None: one per core)
+
+    def __post_init__(self) -> None:
+        self.mosaic = replace(self.mosaic, gsd=self.gsd, compression=self.dom_compression)
+
+    @classmethod
+    def from_dict(cls, data: dict, strict: bool = False) -> RunConfig:
+        """The configuration a run.json's "parameters" (or a file of the same shape) records;
+        settings it lacks (an older run folder) take their defaults, and the library settings
+        a run cannot set yet (:func:`fixed_settings`) are left out."""
+        fixed = sorted(set(data) & set(FIXED_SETTINGS))
+        if strict and fixed:
+            raise InputError(f"the {' and '.join(fixed)} settings cannot be set yet (run.json records their defaults)")
+        return from_dict(cls, {k: v for k, v in data.items() if k not in FIXED_SETTINGS}, strict=strict)
 
     @property
     def compute(self) -> Compute:
@@ -66,8 +87,19 @@ class RunConfig:
 
 
 STEPS = ("refine", "dom", "detect", "report")
-RUN_SCHEMA_VERSION = 2   # 2: check figures, absolute and relative survey paths
+RUN_SCHEMA_VERSION = 3   # 2: check figures, absolute and relative survey paths; 3: the whole settings tree
 EPOCHS = ("before", "after")
+# Bumped when a step's code changes what it computes (within one package version, whose change
+# reruns every step anyway): a run folder's steps done by the older code are then redone.
+STEP_CODE_VERSIONS = {"refine": 1, "dom": 1, "detect": 1}
+# Library settings refine_epoch builds with their defaults inside (not settable from a run
+# yet): recorded in run.json and fingerprinted, so a changed default reruns the refinement.
+FIXED_SETTINGS = {"robust": RobustSettings, "match": MatchOptions}
+
+
+def fixed_settings() -> dict:
+    """The library settings a run uses at their defaults, as run.json records them."""
+    return {name: asdict(cls()) for name, cls in FIXED_SETTINGS.items()}
 
 
 def run_config_for(project: Project) -> RunConfig:
@@ -90,7 +122,8 @@ def epochs_of(cfg: RunConfig) -> tuple[str, ...]:
 
 
 def _file_key(path: str | None) -> list | None:
-    """A POS table by path, size and modification time (an edited table reruns the steps)."""
+    """A file (POS table, DEM, mask) by path, size and modification time: an edited file reruns
+    the steps that read it."""
     if not path:
         return None
     try:
@@ -100,24 +133,60 @@ def _file_key(path: str | None) -> list | None:
     return [path, st.st_size, st.st_mtime_ns]
 
 
-def _step_key(cfg: RunConfig, step: str) -> str:
-    """Fingerprint of the parameters a step depends on (a changed parameter reruns it)."""
+def _survey_key(folder: str | None, camera: str | None) -> list | None:
+    """A survey folder by the name, size and modification time of each image the reader lists
+    (a frame deleted, added or replaced reruns the steps; the pixels are not read)."""
+    if not folder:
+        return None
+    try:
+        files = list_images(Path(folder))
+    except OSError:
+        return [folder]
+    if camera:
+        files = [f for f in files if matches_camera(f.name, camera)]
+    out: list = [folder]
+    for f in files:
+        st = f.stat()
+        out.append([f.name, st.st_size, st.st_mtime_ns])
+    return out
+
+
+def step_inputs(cfg: RunConfig, step: str) -> dict:
+    """What a step's outputs depend on, part by part: the content it reads, the settings it
+    uses, the code that computes it, and (``upstream``) the key of the step whose outputs it
+    reads."""
+    from .. import __version__
+
+    d: dict = {"code": [__version__, STEP_CODE_VERSIONS[step]]}
+    if step == "refine":
+        epochs = epochs_of(cfg)
+        d.update(surveys={e: _survey_key(getattr(cfg, e), cfg.camera) for e in epochs},
+                 pos={e: _file_key(getattr(cfg, f"{e}_pos")) for e in epochs}, dem=_file_key(cfg.dem),
+                 ground=cfg.ground_elevation, crs=cfg.crs_epsg, camera=cfg.camera,
+                 method=[cfg.refine, cfg.datum, cfg.gsd], ekf=asdict(cfg.ekf), **fixed_settings())
+    elif step == "dom":
+        d.update(upstream=_step_key(cfg, "refine"), mosaic=asdict(cfg.mosaic))
+    elif step == "detect":
+        d.update(upstream=_step_key(cfg, "dom"), change=asdict(cfg.change),
+                 aoi=_file_key(cfg.change.aoi), water_mask=_file_key(cfg.change.water_mask))
+    return d
+
+
+def _digest(value) -> str:
+    """A short hash of a JSON-like value (keys sorted; inf as JSON's Infinity)."""
     import hashlib
 
-    d = {"before": cfg.before, "after": cfg.after, "ground": cfg.ground_elevation, "dem": cfg.dem,
-         "crs": cfg.crs_epsg, "before_pos": _file_key(cfg.before_pos), "after_pos": _file_key(cfg.after_pos)}
-    if cfg.camera:
-        d["camera"] = cfg.camera
-    if step in ("refine", "dom"):
-        d["refine"] = cfg.refine
-        d["datum"] = cfg.datum
-    if step in ("dom", "detect"):
-        d["gsd"] = cfg.gsd
-    if step == "dom" and cfg.dom_compression != DOM_COMPRESSIONS[0]:
-        d["dom_compression"] = cfg.dom_compression   # absent when lossless: older run folders resume
-    if step == "detect":
-        d["change"] = asdict(cfg.change)
-    return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+    return hashlib.sha256(json.dumps(value, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _step_key(cfg: RunConfig, step: str) -> str:
+    """Fingerprint of everything a step depends on (:func:`step_inputs`): a change reruns it."""
+    return _digest(step_inputs(cfg, step))
+
+
+def _part_keys(cfg: RunConfig, step: str) -> dict[str, str]:
+    """The fingerprint of each part of a step's inputs, kept in its record to say what changed."""
+    return {part: _digest(value) for part, value in step_inputs(cfg, step).items()}
 
 
 def _step_doc(out: Path, step: str) -> dict | None:
@@ -133,16 +202,25 @@ def _step_doc(out: Path, step: str) -> dict | None:
 
 
 def _done(out: Path, cfg: RunConfig, step: str) -> dict | None:
-    """The record of ``step`` if it finished with the same parameters (a malformed one: rerun)."""
+    """The record of ``step`` if it finished with the same inputs (a malformed one: rerun)."""
     if not cfg.resume:
         return None
     doc = _step_doc(out, step)
-    return doc if doc is not None and doc.get("key") == _step_key(cfg, step) else None
+    if doc is None:
+        return None
+    if doc.get("key") == _step_key(cfg, step):
+        return doc
+    old = doc.get("inputs")
+    if isinstance(old, dict):
+        changed = [k for k, v in _part_keys(cfg, step).items() if old.get(k) != v]
+        log.info("rerunning step %s: its %s changed", step, ", ".join(changed) or "inputs")
+    return None
 
 
 def _finish(out: Path, cfg: RunConfig, step: str, doc: dict) -> dict:
     """Record ``step`` as done; written last, after all the step's outputs."""
     doc["key"] = _step_key(cfg, step)
+    doc["inputs"] = _part_keys(cfg, step)
     doc["finished"] = dt.datetime.now().astimezone().isoformat(timespec="seconds")
     log.info("step %s finished", step)
     write_text_atomic(RunFolder(out).step_doc(step), json.dumps(doc, indent=1, default=str))
@@ -170,7 +248,7 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
         t0 = time.perf_counter()
         progress.for_step(f"read {name}").update(0.0, f"reading the {name} survey", force=True)
         s, _, ground = _read(cfg, name)
-        res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name)
+        res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name, settings=cfg.ekf)
         timings[f"refine_{name}"] = res.refinement.seconds
         timings[f"ties_{name}"] = time.perf_counter() - t0 - res.refinement.seconds
         write_epoch(res, run.pos_refined(name), run.residuals(name), run.ties(name))
@@ -198,7 +276,7 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     for name, (s, poses, ground) in data.items():
         left_out = set(refine_doc.get("figures", {}).get(f"{name}_excluded", []))
         jobs[name] = dict(survey=s, poses=poses, ground=ground, out=run.dom(name),
-                          options=MosaicOptions(gsd=gsd, compression=cfg.dom_compression), grid=grid,
+                          options=replace(cfg.mosaic, gsd=gsd), grid=grid,
                           include=[k for k, x in enumerate(s.exposures) if x.name not in left_out],
                           progress=progress.for_step(f"DOM {name}"), footprints=run.footprints(name),
                           compute=cfg.compute)
@@ -279,7 +357,7 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
                 log.info("reusing step %s (finished %s with the same inputs and parameters; --force reruns it)",
                          step, _finished(out, step, done))
                 reused.append(step)
-            docs[step] = done or STEP_FUNCS[step](cfg, progress)
+            docs[step] = done or _run_step(out, cfg, step, progress)
         elif (doc := _step_doc(out, step)) is not None:
             docs[step] = doc
     figures, timings = {}, {}
@@ -289,7 +367,7 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
     dom = docs.get("dom", {})
     work_epsg = dom.get("crs_epsg", figures.get("before_crs_epsg"))
     doc = {"schema_version": RUN_SCHEMA_VERSION, "software": f"waterway-inspector {__version__}",
-           "parameters": _jsonable(asdict(cfg)),
+           "parameters": _jsonable({**asdict(cfg), **fixed_settings()}),
            "surveys_relative": {e: os.path.relpath(getattr(cfg, e), out.resolve()) for e in epochs_of(cfg)},
            "crs_epsg": work_epsg, "output_crs_epsg": cfg.crs_epsg or work_epsg, "gsd": dom.get("gsd"),
            "grid": dom.get("grid"), "timings_s": timings, "figures": figures, "reused_steps": reused}
@@ -314,6 +392,19 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
         doc["timings_s"]["report"] = time.perf_counter() - t0
         run.save_run(doc)
     progress.for_step("done").update(1.0, "run complete", force=True)
+    return doc
+
+
+def _run_step(out: Path, cfg: RunConfig, step: str, progress: Progress) -> dict:
+    """Run one step; its record keeps the fingerprint of the inputs it began with, so an input
+    changed while it ran (a frame copied in late) reruns it next time."""
+    inputs = _part_keys(cfg, step)
+    key = _step_key(cfg, step)
+    doc = STEP_FUNCS[step](cfg, progress)
+    if doc.get("key") != key:
+        log.warning("the inputs of step %s changed while it ran: it will be rerun", step)
+        doc.update(key=key, inputs=inputs)
+        write_text_atomic(RunFolder(out).step_doc(step), json.dumps(doc, indent=1, default=str))
     return doc
 
 
