@@ -172,3 +172,23 @@ def test_a_settings_file_of_the_same_shape_is_checked_key_by_key():
     with pytest.raises(InputError, match="robust"):
         RunConfig.from_dict({**data, "robust": {"max_dim": 800}}, strict=True)
     assert RunConfig.from_dict({**data, "ekf": {"sweep": 4}}).ekf.sweeps == 12
+
+
+def test_config_command_prints_the_effective_tree_and_where_each_value_came_from(base_run, tmp_path, capsys):
+    from waterway_gui.cli import main
+
+    run = tmp_path / "run"
+    shutil.copytree(base_run, run)
+    assert main(["config", str(run)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert any(ln.startswith("ekf.tau_s = inf") and ln.endswith("# run.json") for ln in lines)
+    assert any(ln.startswith("workers = 1") for ln in lines)
+    doc = json.loads((run / "run.json").read_text())
+    del doc["parameters"]["ekf"]   # as an older version wrote it
+    (run / "run.json").write_text(json.dumps(doc))
+    assert main(["config", str(run), "--json"]) == 0
+    rows = {r["key"]: r for r in map(json.loads, capsys.readouterr().out.splitlines())}
+    assert rows["ekf.sweeps"] == {"key": "ekf.sweeps", "value": 12, "source": "default"}
+    assert rows["refine"]["source"] == "run.json"
+    assert main(["config"]) == 0
+    assert "# default" in capsys.readouterr().out

@@ -78,6 +78,37 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_config(args: argparse.Namespace) -> int:
+    """Print the effective settings tree, each value with where it came from."""
+    from .core.pipeline import RunConfig, fixed_settings
+    from .core.runfolder import RunFolder
+    from .core.settings import holds, leaves
+
+    recorded: dict = {}
+    if args.run_dir:
+        recorded = RunFolder(args.run_dir).load_run().get("parameters") or {}
+    cfg = RunConfig.from_dict({"before": None, "after": None, "out": None, **recorded})
+    rows = [(k, v, "run.json" if holds(recorded, k) else "default") for k, v in leaves(cfg)]
+    for name, values in fixed_settings().items():
+        rows += [(f"{name}.{k}", recorded[name][k], "run.json") if holds(recorded, f"{name}.{k}")
+                 else (f"{name}.{k}", v, "default (not settable yet)") for k, v in values.items()]
+    if args.json:
+        for key, value, source in rows:
+            print(json.dumps({"key": key, "value": value, "source": source}, default=str))
+        return 0
+    width = max(len(f"{k} = {_toml_value(v)}") for k, v, _ in rows)
+    for key, value, source in rows:
+        print(f"{f'{key} = {_toml_value(value)}':<{width}}  # {source}")
+    return 0
+
+
+def _toml_value(value) -> str:
+    """A value as a TOML-like line shows it (inf as TOML writes it; null where unset)."""
+    if isinstance(value, float) and value in (float("inf"), float("-inf")):
+        return "inf" if value > 0 else "-inf"
+    return json.dumps(list(value) if isinstance(value, tuple) else value, default=str)
+
+
 # --- argument types: a value outside its domain is an argparse error (one line, exit 2) ---
 
 def build_parser() -> argparse.ArgumentParser:
@@ -104,6 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--camera", help="the camera of a multi-sensor folder, as a file name pattern (*_W.JPG)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_info)
+
+    s = sub.add_parser("config", help="the effective settings of a run folder (or the defaults), each with "
+                                      "where it came from")
+    s.add_argument("run_dir", nargs="?", help="a run folder (default: show the defaults)")
+    s.add_argument("--json", action="store_true", help="one JSON object per line: key, value, source")
+    s.set_defaults(func=cmd_config)
 
     from .cli_steps import add_report_parser, add_step_parsers
 

@@ -57,3 +57,24 @@ def _value(hint: Any, value: Any, strict: bool, where: str) -> Any:
     if float in members and str not in members and isinstance(value, str) and value.lower() in _NON_FINITE:
         return float(value)
     return value
+
+
+def leaves(obj: Any, prefix: str = "") -> list[tuple[str, Any]]:
+    """Every setting of a dataclass tree as (dotted name, value), nested dataclasses flattened
+    (``ekf.tau_s``), in the order the dataclasses declare them."""
+    out: list[tuple[str, Any]] = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            out += leaves(value, f"{prefix}{f.name}.")
+        else:
+            out.append((prefix + f.name, value))
+    return out
+
+
+def holds(data: Mapping[str, Any], dotted: str) -> bool:
+    """Whether the nested dict ``data`` sets the dotted name (``ekf.tau_s``)."""
+    head, _, rest = dotted.partition(".")
+    if not isinstance(data, Mapping) or head not in data:
+        return False
+    return holds(data[head], rest) if rest else True
