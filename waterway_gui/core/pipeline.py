@@ -146,7 +146,10 @@ def _survey_key(folder: str | None, camera: str | None) -> list | None:
         files = [f for f in files if matches_camera(f.name, camera)]
     out: list = [folder]
     for f in files:
-        st = f.stat()
+        try:
+            st = f.stat()
+        except OSError:   # gone since it was listed: the reader will not see it either
+            continue
         out.append([f.name, st.st_size, st.st_mtime_ns])
     return out
 
@@ -163,7 +166,7 @@ def step_inputs(cfg: RunConfig, step: str) -> dict:
         d.update(surveys={e: _survey_key(getattr(cfg, e), cfg.camera) for e in epochs},
                  pos={e: _file_key(getattr(cfg, f"{e}_pos")) for e in epochs}, dem=_file_key(cfg.dem),
                  ground=cfg.ground_elevation, crs=cfg.crs_epsg, camera=cfg.camera,
-                 method=[cfg.refine, cfg.datum, cfg.gsd], ekf=asdict(cfg.ekf), **fixed_settings())
+                 method=cfg.refine, datum=cfg.datum, gsd=cfg.gsd, ekf=asdict(cfg.ekf), **fixed_settings())
     elif step == "dom":
         d.update(upstream=_step_key(cfg, "refine"), mosaic=asdict(cfg.mosaic))
     elif step == "detect":
