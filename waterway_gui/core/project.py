@@ -10,15 +10,25 @@ from pathlib import Path
 from .atomic import write_text_atomic
 from .change import METHODS as CHANGE_METHODS
 from .change import ChangeOptions
-from .errors import WaterwayError
+from .errors import InputError
 from .ortho.mosaic import DOM_COMPRESSIONS
 from .refine import DATUMS, METHODS
+from .runfiles import (
+    check_fields,
+    is_bool,
+    is_epsg,
+    is_finite,
+    is_object,
+    is_text,
+    list_of,
+    read_json,
+)
 
 PROJECT_SUFFIX = ".wwi"
 FORMAT_VERSION = 1
 
 
-class ProjectError(WaterwayError):
+class ProjectError(InputError):
     """A project file cannot be read."""
 
 
@@ -87,22 +97,53 @@ def path_or_none(p: Path | None) -> str | None:
     return None if p is None else str(p)
 
 
+def _threshold(v) -> bool:
+    return (is_finite(v) and v >= 0) or isinstance(v, str)
+
+
+def _weights(v) -> bool:
+    return list_of(is_finite)(v) and len(v) == 3 and all(w >= 0 for w in v) and any(w > 0 for w in v)
+
+
+# The kind of every field of a project file (null is allowed where the field may be unset).
+_PROJECT_FIELDS = {
+    "name": is_text, "before": is_text, "after": is_text, "run_dir": is_text, "refine": is_text, "datum": is_text,
+    "gsd": lambda v: is_finite(v) and v > 0, "dom_compression": is_text, "dem": is_text,
+    "ground_elevation": is_finite, "aoi": is_text, "water_mask": is_text, "camera": is_text,
+    "change_method": is_text, "threshold": _threshold, "weights": _weights,
+    "min_area_m2": lambda v: is_finite(v) and v >= 0, "normalize": is_bool,
+    "hysteresis": lambda v: is_finite(v) and 0 < v <= 1, "ignore_shadows": is_bool, "ignore_vegetation": is_bool,
+    "auto_water": is_bool, "crs_epsg": is_epsg, "view": is_object, "view.mode": is_text,
+    "view.threshold": is_finite, "view.auto": is_bool,
+}
+_PROJECT_EXPECTED = {"gsd": "a number > 0 (metres)", "threshold": "a value of D >= 0 or a method name",
+                     "weights": "three weights >= 0, not all zero", "min_area_m2": "a number >= 0 (m²)",
+                     "hysteresis": "a number in (0, 1]"}
+# Fields that are never null in a project (the dataclass has a value for them, not None).
+_NOT_NULL = ("name", "refine", "datum", "dom_compression", "change_method", "threshold", "weights", "min_area_m2",
+             "normalize", "hysteresis", "ignore_shadows", "ignore_vegetation", "auto_water", "view")
+
+
 def load_project(path: str | Path) -> Project:
-    """Read a project file; raise :class:`ProjectError` naming the file on any problem."""
+    """Read a project file, every field checked for its kind; raise :class:`ProjectError` naming
+    the file and the field on any problem."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise ProjectError(f"not a readable project file ({exc})", path) from exc
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT_VERSION:
+        doc = read_json(path)
+    except InputError as exc:
+        raise ProjectError(f"not a readable project file ({exc.reason})", path) from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT_VERSION or isinstance(doc.get("format"), bool):
         raise ProjectError("not a Waterway Inspector project (format missing or newer)", path)
     known = {k: v for k, v in doc.items() if k in Project.__dataclass_fields__ and k != "path"}
+    for key in _NOT_NULL:
+        if key in known and known[key] is None:
+            raise ProjectError(f"field {key!r} is null", path)
     try:
-        proj = Project(**known)
-    except TypeError as exc:
-        raise ProjectError(f"malformed project ({exc})", path) from exc
-    if isinstance(proj.weights, list):
-        proj.weights = tuple(proj.weights)
+        check_fields(known, _PROJECT_FIELDS, path, expected=_PROJECT_EXPECTED)
+    except InputError as exc:
+        raise ProjectError(exc.reason, path) from None
+    proj = Project(**known)
+    proj.weights = tuple(proj.weights)
     _validate(proj, path)
     proj.path = str(path)
     return proj

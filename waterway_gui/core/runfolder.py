@@ -7,7 +7,6 @@ paths and for run.json instead of joining strings, so a renamed output changes i
 from __future__ import annotations
 
 import contextlib
-import csv
 import json
 import os
 import sys
@@ -16,7 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .atomic import write_text_atomic
-from .errors import InputError, WaterwayError
+from .errors import InputError
+from .runfiles import read_region_rows, read_run_doc, read_step_doc
 
 # What an interrupted write leaves in the folder: atomic.temp_file's names (".OUTPUT.RANDOM"
 # and a suffix: partial outputs, the COG writers' tile spills and overview planes, detect's raw
@@ -209,33 +209,31 @@ class RunFolder:
             self.lock_file.unlink(missing_ok=True)
 
     def load_run(self) -> dict:
-        """run.json as a dict; a clear error when it is missing, unreadable or not an object."""
-        try:
-            doc = json.loads(self.run_json.read_text())
-        except FileNotFoundError as exc:
-            raise WaterwayError("not a run folder (no run.json)", self.root) from exc
-        except (OSError, ValueError) as exc:
-            raise WaterwayError(f"run.json is not readable JSON ({exc})", self.run_json) from exc
-        if not isinstance(doc, dict):
-            raise WaterwayError("run.json does not hold a JSON object", self.run_json)
-        return doc
+        """run.json as a dict, checked field by field (:func:`.runfiles.read_run_doc`); an error
+        naming the file and the field when it is missing, unreadable or of another shape."""
+        if not self.run_json.exists() and not self.root.is_dir():
+            raise InputError("not a run folder (no such folder)", self.root)
+        return read_run_doc(self.run_json)
 
     def figures(self) -> dict:
         """The figures of run.json (empty when the run has none)."""
-        f = self.load_run().get("figures", {})
-        return f if isinstance(f, dict) else {}
+        return self.load_run()["figures"]
+
+    def load_step(self, step: str) -> dict:
+        """What a finished step recorded (:func:`.runfiles.read_step_doc`)."""
+        return read_step_doc(self.step_doc(step))
 
     def save_run(self, doc: dict) -> None:
         """Write run.json atomically."""
         write_text_atomic(self.run_json, json.dumps(doc, indent=1, default=str))
 
     def region_rows(self) -> list[dict[str, str]]:
-        """The rows of ``changes.csv`` as written (text values); empty when there is none. The
-        one reader of the region list: the report sorts it, the review converts its numbers."""
+        """The rows of ``changes.csv`` as written (text values), checked; empty when there is
+        none. The one reader of the region list: the report sorts it, the review converts its
+        numbers."""
         if not self.changes_csv.exists():
             return []
-        with open(self.changes_csv, newline="") as fh:
-            return list(csv.DictReader(fh))
+        return read_region_rows(self.changes_csv)
 
 
 def _lock_pid(path: Path) -> int | None:

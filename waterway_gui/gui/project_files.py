@@ -49,23 +49,29 @@ class ProjectFiles(QObject):
         """Open a project file or a run folder (errors become a dialog, never a crash); True when
         a run is being loaded (``run_loaded`` or a failed ``task_done`` follows)."""
         path = Path(path)
+        try:
+            return self._open(path)
+        except Exception as exc:  # noqa: BLE001 - shown to the user, the window stays as it was
+            from ..core.errors import WaterwayError
+
+            self.w.error(exc.one_line() if isinstance(exc, WaterwayError) else
+                         self.tr("{0} could not be opened: {1}: {2}").format(path, type(exc).__name__, exc))
+            return False
+
+    def _open(self, path: Path) -> bool:
         if path.is_dir() and not RunFolder(path).run_json.exists():
             self.w.error(self.tr("{0} is not a run folder (it has no run.json): open a run folder or a "
                                "project file, or start File → New inspection").format(path))
             return False
-        try:
-            if path.is_dir():
-                self.w.project = Project(name=path.name, run_dir=str(path))
-            else:
-                self.w.project = load_project(path)
-                self.remember(path)
-        except Exception as exc:  # noqa: BLE001 - shown to the user
-            self.w.error(str(exc))
-            return False
+        project = Project(name=path.name, run_dir=str(path)) if path.is_dir() else load_project(path)
+        self.w.project = project
+        if not path.is_dir():
+            self.remember(path)
         self.w.dirty = False
-        self.w.setWindowTitle(f"{self.w.project.name} — {self.w.app_name}")
-        if self.w.project.run_dir and RunFolder(self.w.project.resolve(self.w.project.run_dir)).run_json.exists():
-            self.w.load_run_folder(self.w.project.resolve(self.w.project.run_dir))
+        self.w.setWindowTitle(f"{project.name} — {self.w.app_name}")
+        run_dir = project.resolve(project.run_dir)
+        if run_dir is not None and RunFolder(run_dir).run_json.exists():
+            self.w.load_run_folder(run_dir)
             return True
         return False
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -10,6 +9,8 @@ import numpy as np
 import rasterio
 from rasterio.enums import Resampling
 
+from ..core.errors import InputError
+from ..core.runfiles import read_refined_pos, read_region_features, read_residual_rows
 from ..core.runfolder import RunFolder
 from ..core.survey.geodesy import WorkingCRS
 
@@ -79,31 +80,28 @@ class RunData:
     regions: list[dict] = field(default_factory=list)
 
 
-def _pos_table(path: Path) -> dict[str, tuple[float, float]]:
-    with open(path, newline="") as fh:
-        return {r["image"]: (float(r["lat"]), float(r["lon"])) for r in csv.DictReader(fh)}
-
-
 def load_epoch(run_dir: Path, name: str, crs: WorkingCRS, survey_dir: str | None) -> EpochData | None:
     """Raw and refined positions, residual table and footprints of one epoch, if present."""
     folder = RunFolder(run_dir)
     ref_csv = folder.pos_refined(name)
     if not ref_csv.exists():
         return None
-    refined = _pos_table(ref_csv)
+    refined = read_refined_pos(ref_csv)
     names = list(refined)
     res_path = folder.residuals(name)
     residuals: dict[str, np.ndarray] = {}
     strips = np.zeros(len(names), int)
     check_status: list[str] = []
     if res_path.exists():
-        with open(res_path, newline="") as fh:
-            rows = list(csv.DictReader(fh))
+        rows = read_residual_rows(res_path)
+        if [r["image"] for r in rows] != names:
+            raise InputError(f"its {len(rows)} rows are not the {len(names)} frames of {ref_csv.name}, in "
+                             "their order", res_path)
         for key in ("innovation_px", "nis", "nis_bound", "ties_used", "ties_rejected", "d_e", "d_n", "d_yaw",
                     "check_px"):
             residuals[key] = np.array([float(r.get(key) or "nan") for r in rows])
         check_status = [r.get("check") or "" for r in rows]
-        strips = np.array([int(r["strip"]) for r in rows])
+        strips = np.array([int(float(r["strip"])) for r in rows])
     raw_latlon = dict(refined)
     if survey_dir:
         import warnings
@@ -129,7 +127,9 @@ def load_epoch(run_dir: Path, name: str, crs: WorkingCRS, survey_dir: str | None
 
 
 def load_run(run_dir: str | Path, max_size: int = MAX_DISPLAY) -> RunData:
-    """Read a run folder for display."""
+    """Read a run folder for display: every file the window shows is read (and checked by the
+    core's readers) here, in the worker, so a malformed one fails the load with an error naming
+    it instead of failing on the GUI thread."""
     run_dir = Path(run_dir)
     folder = RunFolder(run_dir)
     run = folder.load_run()
@@ -153,6 +153,8 @@ def load_run(run_dir: str | Path, max_size: int = MAX_DISPLAY) -> RunData:
         if ep is not None:
             data.epochs[name] = ep
     data.regions = load_regions(run_dir)
+    if data.regions:
+        read_region_features(folder.changes_geojson)   # checked here: the review reads it on the GUI thread
     return data
 
 

@@ -104,13 +104,25 @@ class TaskRunner(QObject):
             w.wait(10000)
 
     def _done(self, name: str, on_done: Callable[[Any], None], result: Any) -> None:
+        """The task succeeded: ``on_done`` shows its result; if that fails, the failure is shown
+        like the task's own and ``finished(name, False)`` still follows (nothing waits forever)."""
         self._release_worker()
         self.progress.idle(self.tr("{0}: done").format(name))
         self.log(f"finished: {name}")
         try:
             on_done(result)
-        finally:
-            self.finished.emit(name, True)
+        except Exception as exc:  # noqa: BLE001 - the window must stay usable: show it instead
+            import traceback
+
+            from ..core.errors import WaterwayError
+
+            line = exc.one_line() if isinstance(exc, WaterwayError) else f"{type(exc).__name__}: {exc}"
+            self.progress.idle(self.tr("{0}: failed").format(name))
+            self.log(traceback.format_exc())
+            self.error(self.tr("{0} could not be shown: {1}").format(name, line))
+            self.finished.emit(name, False)
+            return
+        self.finished.emit(name, True)
 
     def _failed(self, name: str, line: str, details: str) -> None:
         self._release_worker()

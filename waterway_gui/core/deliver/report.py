@@ -10,7 +10,6 @@ the page layout in ``report_layout``, the single-flight survey report in ``repor
 from __future__ import annotations
 
 import datetime as dt
-import json
 from pathlib import Path
 
 from reportlab.lib.units import mm
@@ -87,13 +86,10 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     progress = progress or Progress()
     out = Path(out) if out else run_dir / "report.pdf"
     names = RunFolder(run_dir)
-    try:
-        run = json.loads(names.run_json.read_text())
-    except (OSError, ValueError) as exc:
-        raise ReportError(f"no readable run.json ({exc})", run_dir) from exc
-    f = run.get("figures", {})
-    params = run.get("parameters", {})
-    if isinstance(params, dict) and "after" in params and not params["after"]:
+    run = names.load_run()
+    f = run["figures"]
+    params = run["parameters"]
+    if "after" in params and not params["after"]:
         return _survey_report(run_dir, run, out, title, operator, progress, T, face)
     for need in (names.dom("after"), names.dom("before"), names.change_color):
         if not need.exists():

@@ -8,8 +8,8 @@ module imports neither of them.
 
 from __future__ import annotations
 
-import csv
 import io
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +24,7 @@ from reportlab.lib.units import mm
 from reportlab.platypus import Flowable, Table, TableStyle
 
 from ..change import colour_lut
+from ..runfiles import read_residual_rows
 from ..runfolder import RunFolder
 
 
@@ -198,11 +199,10 @@ def _residual_chart(run_dir: Path, width: float, T=lambda t: t, font: str = "Hel
     """EKF innovation per exposure of both epochs, side by side in one drawing (one line of the page)."""
     series = []
     for name in ("before", "after"):
-        path = run_dir / f"{name}_ekf.csv"
+        path = RunFolder(run_dir).residuals(name)
         if path.exists():
-            with open(path, newline="") as fh:
-                vals = [float(r["innovation_px"]) if r["innovation_px"] not in ("", "nan") else 0.0
-                        for r in csv.DictReader(fh)]
+            vals = [v if math.isfinite(v := float(r["innovation_px"] or "nan")) else 0.0
+                    for r in read_residual_rows(path)]
             if vals:
                 series.append((name, vals))
     if not series:

@@ -23,7 +23,8 @@ from shapely.ops import unary_union
 
 from ..atomic import write_text_atomic
 from ..change.options import significance_of
-from ..errors import WaterwayError
+from ..errors import InputError, WaterwayError
+from ..runfiles import read_region_collection, read_region_features, read_review_doc
 from ..runfolder import RunFolder
 
 CLASSES = ("erosion", "scour", "deposition", "rockfall / collapse", "revetment or dike damage",
@@ -35,7 +36,7 @@ COVERED = 0.5  # a detected region more than half covered by inspector-made regi
 REVIEW_FIELDS = ("class", "severity", "comment", "reviewer", "reviewed_at", "source")
 
 
-class ReviewError(WaterwayError):
+class ReviewError(InputError):
     """A review file cannot be read."""
 
 
@@ -183,16 +184,17 @@ def _now() -> str:
 
 
 def load_reviews(path: str | Path) -> ReviewSet:
-    """Read a review file (an empty set if it does not exist)."""
+    """Read a review file (an empty set if it does not exist), checked by
+    :func:`~..runfiles.read_review_doc`; a :class:`ReviewError` names the file and the field."""
     path = Path(path)
     if not path.exists():
         return ReviewSet()
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        return ReviewSet([Review(**{k: v for k, v in r.items() if k in Review.__dataclass_fields__})
-                          for r in doc.get("reviews", [])])
-    except (OSError, ValueError, TypeError) as exc:
-        raise ReviewError(f"not a readable review file ({exc})", path) from exc
+        reviews = read_review_doc(path)
+    except InputError as exc:
+        raise ReviewError(exc.reason, path) from None
+    return ReviewSet([Review(**{k: v for k, v in r.items() if k in Review.__dataclass_fields__})
+                      for r in reviews])
 
 
 def region_geometries(run_dir: Path) -> dict[int, dict]:
@@ -202,9 +204,8 @@ def region_geometries(run_dir: Path) -> dict[int, dict]:
     folder = RunFolder(run_dir)
     run = folder.load_run()
     tr = Transformer.from_crs(4326, int(run.get("crs_epsg") or 4326), always_xy=True)
-    doc = json.loads(folder.changes_geojson.read_text())
     return {int(f["properties"]["id"]): mapping(_reproject(shape(f["geometry"]), tr))
-            for f in doc["features"] if f.get("geometry")}
+            for f in read_region_features(folder.changes_geojson) if f.get("geometry")}
 
 
 def _reproject(geom, transformer):
@@ -221,8 +222,19 @@ def attach(run_dir: Path, reviews: ReviewSet) -> dict[int, Review]:
 def load_region_rows(run_dir: Path) -> list[dict]:
     """Rows of ``changes.csv`` (numbers as floats, id as int), without the review fields (the
     review file is their source: :func:`reviewed_regions` attaches it)."""
-    return [{k: (float(v) if k != "id" else int(v)) for k, v in r.items() if k not in REVIEW_FIELDS}
+    return [{k: _region_value(k, v) for k, v in r.items() if k not in REVIEW_FIELDS}
             for r in RunFolder(run_dir).region_rows()]
+
+
+def _region_value(column: str, text: str) -> int | float | str:
+    """A ``changes.csv`` value as the review uses it: the id whole, numbers as floats (empty: NaN),
+    a column of another version's text kept as text."""
+    if column == "id":
+        return int(float(text))
+    try:
+        return float(text) if text.strip() else float("nan")
+    except ValueError:
+        return text
 
 
 def region_row(geometry: dict, rid: int, run_dir: Path) -> dict:
@@ -381,7 +393,7 @@ def write_review_fields(run_dir: str | Path, reviews: ReviewSet | None = None) -
     if not folder.changes_geojson.exists():
         return
     reviews = load_reviews(folder.review_json) if reviews is None else reviews
-    doc = json.loads(folder.changes_geojson.read_text(encoding="utf-8"))
+    doc = read_region_collection(folder.changes_geojson)
     by_id = {}
     if reviews.reviews:
         from pyproj import Transformer

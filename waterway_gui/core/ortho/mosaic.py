@@ -341,7 +341,9 @@ def footprints_in_crs(path: Path, epsg: int) -> dict[str, np.ndarray]:
     lon/lat, or the coordinates as they are in a file of older versions that names its CRS."""
     from pyproj import Transformer
 
-    doc = json.loads(Path(path).read_text())
+    from ..runfiles import read_footprint_collection
+
+    doc = read_footprint_collection(path)
     tr = None if "crs" in doc else Transformer.from_crs(4326, epsg, always_xy=True)
     out = {}
     for f in doc.get("features", []):
