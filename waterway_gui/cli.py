@@ -3,8 +3,9 @@
 Each sub-command is a thin layer: parse arguments, call one core function, print a summary.
 Arguments and paths are validated before any work. Every failure is one line on stderr naming
 the file or option and what is wrong: exit 2 for bad input, 3 for the environment (permissions,
-disk full, memory), 130 when interrupted, and 1 only for a bug, whose traceback goes to a log
-file (``$XDG_CACHE_HOME/waterway-inspector/``) that the line names. Warnings about the input
+disk full, memory), 130 when interrupted, 143 when terminated (SIGTERM is handled like Ctrl+C: the
+same cleanup runs), and 1 only for a bug, whose traceback goes to a log file
+(``$XDG_CACHE_HOME/waterway-inspector/``) that the line names. Warnings about the input
 are ``warning:`` lines; other libraries' warnings are shown only with ``-W`` / ``PYTHONWARNINGS``.
 """
 
@@ -15,7 +16,9 @@ import contextlib
 import errno
 import json
 import os
+import signal
 import sys
+import threading
 import warnings
 
 from . import __version__
@@ -185,13 +188,37 @@ def _run(args: argparse.Namespace) -> int:
     return int(args.func(args) or 0)
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread where Ctrl+C raises KeyboardInterrupt: every cleanup
+    that an interruption runs (the run folder's lock, temporary files, worker pools) runs too."""
+
+
+def _terminate(signum: int, frame) -> None:
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)   # once: the cleanup is not interrupted again
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code. An argument error is one line on stderr and
-    ``SystemExit(2)``, as argparse does (``--help`` and ``--version``: ``SystemExit(0)``)."""
+    ``SystemExit(2)``, as argparse does (``--help`` and ``--version``: ``SystemExit(0)``).
+    SIGTERM is handled like SIGINT while it runs (exit 143)."""
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     bound_gdal_cache()
     try:
         args = build_parser().parse_args(argv)
+    except Terminated:
+        say("terminated")
+        return 143
     except KeyboardInterrupt:
         say("interrupted")
         return 130
@@ -211,6 +238,9 @@ def main(argv: list[str] | None = None) -> int:
     except Cancelled:
         say("cancelled")
         return 130
+    except Terminated:
+        say("terminated")
+        return 143
     except KeyboardInterrupt:
         say("interrupted")
         return 130

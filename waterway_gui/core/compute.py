@@ -133,6 +133,56 @@ def single_threaded() -> None:
     _single_threaded = True
 
 
+# prctl(2) option: the signal the kernel sends this process when its parent (thread) ends.
+PR_SET_PDEATHSIG = 1
+# What a child is told its parent's process id is (a child of a frozen executable or of
+# ``subprocess`` checks it after asking for the signal: the parent may be gone already).
+PARENT_PID_ENV = "WATERWAY_PARENT_PID"
+
+
+def die_with_parent(parent_pid: int | None = None) -> bool:
+    """Make this (child) process end when the process that started it ends, however it ends
+    (SIGKILL included): on Linux the kernel sends SIGKILL at the parent's death
+    (``PR_SET_PDEATHSIG``). ``parent_pid``: the parent it was started by; if that parent is
+    already gone (it died before this call), exit now. Elsewhere nothing is done (False).
+
+    The signal comes when the *thread* that started the child ends: the pools and the GDAL
+    children are started and waited for by the thread that runs the step."""
+    if not sys.platform.startswith("linux"):
+        return False
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) != 0:
+            return False
+    except (OSError, AttributeError):
+        return False
+    if parent_pid is not None and os.getppid() != parent_pid:
+        os._exit(1)
+    return True
+
+
+def die_with_parent_from_env() -> None:
+    """:func:`die_with_parent` for a child whose parent put its process id in
+    :data:`PARENT_PID_ENV` (the GDAL children of :mod:`.ortho.overviews`)."""
+    text = os.environ.pop(PARENT_PID_ENV, "")
+    if text.isdigit():
+        die_with_parent(int(text))
+
+
+def child_env(env: dict[str, str] | None = None) -> dict[str, str]:
+    """The environment of a child process that is to end with this one (:func:`die_with_parent_from_env`)."""
+    return {**(os.environ if env is None else env), PARENT_PID_ENV: str(os.getpid())}
+
+
+def _held_worker(parent_pid: int) -> None:
+    """Initialiser of a held pool's worker: ends with its parent, one thread."""
+    die_with_parent(parent_pid)
+    single_threaded()
+
+
 _keys = itertools.count(1)
 # Worker pools kept by :func:`hold` for the passes of one step: (thread, workers) -> pool.
 _held: dict[tuple[int, int], ProcessPoolExecutor] = {}
@@ -151,7 +201,8 @@ def hold(compute: Compute | None) -> Iterator[None]:
         yield
         return
     # No process starts until a task is submitted: holding for a job run in process costs nothing.
-    pool = ProcessPoolExecutor(max_workers=key[1], mp_context=_mp_context(), initializer=single_threaded)
+    pool = ProcessPoolExecutor(max_workers=key[1], mp_context=_mp_context(), initializer=_held_worker,
+                               initargs=(os.getpid(),))
     _held[key] = pool
     try:
         yield
@@ -192,8 +243,10 @@ def _release_heap() -> None:
         pass
 
 
-def _install(key: int, context: Any) -> None:
-    """Worker process initialiser: one thread per worker, the shared context once."""
+def _install(key: int, context: Any, parent_pid: int | None = None) -> None:
+    """Worker process initialiser: ends with its parent, one thread per worker, the shared
+    context once."""
+    die_with_parent(parent_pid)
     single_threaded()
     _CONTEXT[key] = context
 
@@ -361,7 +414,7 @@ def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterato
             return pool.submit(_call_held, fn, key, blob, item)
     else:
         pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=_mp_context(),
-                                   initializer=_install, initargs=(key, context))
+                                   initializer=_install, initargs=(key, context, os.getpid()))
 
         def submit(item):
             return pool.submit(_call_local, fn, key, item)

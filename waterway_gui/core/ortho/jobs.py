@@ -10,6 +10,7 @@ import os
 import sys
 from collections.abc import Callable
 
+from ..compute import die_with_parent_from_env
 from .cog import convert_here_argv
 from .overviews import CHILD_FLAG, NICE_ENV, overviews_job
 
@@ -21,6 +22,7 @@ def run_job(argv: list[str]) -> None:
     """Do the job ``argv[0]`` with arguments ``argv[1:]`` in this process."""
     if not argv or argv[0] not in JOBS:
         raise SystemExit(f"unknown job {argv[:1]} (one of: {', '.join(JOBS)})")
+    die_with_parent_from_env()
     nice = os.environ.pop(NICE_ENV, "")
     if nice.isdigit() and hasattr(os, "nice"):
         os.nice(int(nice))

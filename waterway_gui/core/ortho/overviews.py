@@ -20,7 +20,7 @@ import rasterio
 import rasterio.errors
 from rasterio.enums import Resampling
 
-from ..compute import cache_env
+from ..compute import cache_env, child_env
 from ..errors import MosaicError
 
 CHILD_FLAG = "--waterway-build-overviews"
@@ -80,12 +80,13 @@ def run_child(job: str, args: list[str], path: str | Path, what: str, check=None
         cmd = [sys.executable, CHILD_FLAG, job]
     else:
         cmd = [sys.executable, "-m", "waterway_gui.core.ortho.jobs", job]
-    kw: dict = {}
+    # The child ends with this process however it ends (it asks for that first thing).
+    kw: dict = {"env": child_env()}
     if background:
         if os.name == "nt":
             kw["creationflags"] = subprocess.BELOW_NORMAL_PRIORITY_CLASS
         else:
-            kw["env"] = {**os.environ, NICE_ENV: str(BACKGROUND_NICE)}
+            kw["env"][NICE_ENV] = str(BACKGROUND_NICE)
     proc = subprocess.Popen(cmd + [str(a) for a in args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kw)
     while True:

@@ -1,0 +1,180 @@
+"""No process outlives its command, and no command leaves another's scratch behind: worker
+processes and GDAL children end with the command however it ends (SIGKILL included: Linux's
+``PR_SET_PDEATHSIG``), SIGTERM is handled like Ctrl+C, and every command's start removes the
+staging and scratch files a killed command left in its output folder."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+import warnings
+from pathlib import Path
+
+import pytest
+
+from waterway_gui.core.errors import WaterwayWarning
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+TAG = "WATERWAY_TEST_TAG"
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> Path:
+    """A 2 x 2 frame simulated pair."""
+    from waterway_gui.core.sim.simulate import SimConfig, simulate
+
+    out = tmp_path_factory.mktemp("orphan_sim")
+    simulate(out, SimConfig(n_strips=2, frames_per_strip=2, scale=0.08))
+    return out
+
+
+def _state(pid: int) -> tuple[str, int] | None:
+    """State letter and parent id of a process (None: gone)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    fields = stat.rsplit(")", 1)[1].split()
+    return fields[0], int(fields[1])
+
+
+def _tagged(tag: str) -> list[int]:
+    """Live processes (not zombies) whose environment carries ``TAG=tag``: the command's
+    process and everything it started, wherever they were reparented to."""
+    mark = f"{TAG}={tag}".encode()
+    found = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            env = (d / "environ").read_bytes()
+        except OSError:
+            continue
+        st = _state(int(d.name))
+        if mark in env.split(b"\0") and st is not None and st[0] != "Z":
+            found.append(int(d.name))
+    return found
+
+
+def _children(pid: int, tag: str) -> list[int]:
+    return [p for p in _tagged(tag) if (st := _state(p)) is not None and st[1] == pid]
+
+
+def _start(argv: list[str], tag: str) -> subprocess.Popen:
+    env = dict(os.environ, **{TAG: tag})
+    return subprocess.Popen([sys.executable, "-m", "waterway_gui.cli", *argv], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_workers(p: subprocess.Popen, tag: str, timeout: float = 60.0) -> list[int]:
+    """The command's worker processes once it has started one (and it is still running)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        assert p.poll() is None, f"the command ended before it started a worker: {p.communicate()}"
+        kids = _children(p.pid, tag)
+        if kids:
+            return kids
+        time.sleep(0.05)
+    raise AssertionError("no worker process started")
+
+
+def _none_left(tag: str, timeout: float = 5.0) -> list[int]:
+    end = time.monotonic() + timeout
+    left = _tagged(tag)
+    while left and time.monotonic() < end:
+        time.sleep(0.1)
+        left = _tagged(tag)
+    return left
+
+
+def _ortho_argv(tiny: Path, out: Path) -> list[str]:
+    return ["ortho", str(tiny / "before"), "--out", str(out), "--workers", "2"]
+
+
+@pytest.mark.parametrize("delay", [0.0, 1.0])
+def test_sigkill_mid_run_leaves_no_worker_process(tiny, tmp_path, delay):
+    """SIGKILL of ``ortho`` while its workers start (0 s) or run (1 s later): a couple of seconds
+    later none of its processes is left."""
+    tag = uuid.uuid4().hex
+    p = _start(_ortho_argv(tiny, tmp_path / "dom.tif"), tag)
+    try:
+        workers = _wait_for_workers(p, tag)
+        time.sleep(delay)
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+        left = _none_left(tag)
+        assert not left, f"left running after SIGKILL: {left} (workers were {workers})"
+    finally:
+        for pid in _tagged(tag):
+            os.kill(pid, signal.SIGKILL)
+        p.communicate()
+
+
+def test_sigterm_is_handled_like_ctrl_c(tiny, tmp_path):
+    """SIGTERM mid-run: one line, exit 143, its workers gone and no scratch or partial output
+    left beside the output."""
+    tag = uuid.uuid4().hex
+    out = tmp_path / "ortho" / "dom.tif"
+    out.parent.mkdir()
+    p = _start(_ortho_argv(tiny, out), tag)
+    try:
+        _wait_for_workers(p, tag)
+        time.sleep(0.5)
+        p.send_signal(signal.SIGTERM)
+        _stdout, err = p.communicate(timeout=60)
+    finally:
+        for pid in _tagged(tag):
+            os.kill(pid, signal.SIGKILL)
+    assert p.returncode == 143, err
+    assert err.strip().splitlines()[-1] == "terminated" and "Traceback" not in err, err
+    assert not _none_left(tag)
+    assert sorted(q.name for q in out.parent.iterdir() if q.name.startswith(".")) == []
+
+
+def test_a_gdal_child_ends_with_its_parent(tmp_path):
+    """The GDAL children (overviews, COG copies) ask for the signal first thing: a child started
+    as :func:`~waterway_gui.core.ortho.overviews.run_child` starts one, by a parent that is
+    then SIGKILLed, is gone within a second or two."""
+    tag = uuid.uuid4().hex
+    child = ("from waterway_gui.core.compute import die_with_parent_from_env; die_with_parent_from_env(); "
+             "import time; time.sleep(60)")
+    parent = ("import subprocess, sys, time\n"
+              "from waterway_gui.core.compute import child_env\n"
+              f"c = subprocess.Popen([sys.executable, '-c', {child!r}], env=child_env())\n"
+              "print(c.pid, flush=True)\n"
+              "time.sleep(60)\n")
+    p = subprocess.Popen([sys.executable, "-c", parent], env=dict(os.environ, **{TAG: tag}), stdout=subprocess.PIPE,
+                         text=True)
+    try:
+        kid = int(p.stdout.readline())
+        time.sleep(1.0)          # the child is in its sleep, the signal asked for
+        assert _state(kid) is not None
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+        assert not _none_left(tag), "the child outlived its parent"
+    finally:
+        for pid in _tagged(tag):
+            os.kill(pid, signal.SIGKILL)
+        p.communicate()
+
+
+def test_a_child_whose_parent_is_already_gone_exits(tmp_path):
+    """The parent may die between the child's start and its request: the child checks."""
+    code = ("import os; from waterway_gui.core.compute import die_with_parent; "
+            "die_with_parent(os.getppid() + 1_000_000); print('still here')")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 1 and "still here" not in p.stdout, (p.returncode, p.stdout, p.stderr)
+
+
+def test_main_restores_the_previous_sigterm_handler(tmp_path, capsys):
+    from waterway_gui.cli import main
+
+    before = signal.getsignal(signal.SIGTERM)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        main(["info", str(tmp_path / "nope")])
+    assert signal.getsignal(signal.SIGTERM) is before
