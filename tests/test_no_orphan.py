@@ -178,3 +178,122 @@ def test_main_restores_the_previous_sigterm_handler(tmp_path, capsys):
         warnings.simplefilter("ignore", WaterwayWarning)
         main(["info", str(tmp_path / "nope")])
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+# --- scratch left by killed commands ----------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def tiny_run(tiny, tmp_path_factory) -> Path:
+    """A complete run folder of the tiny pair (no refinement, to be quick)."""
+    from waterway_gui.cli import main
+
+    out = tmp_path_factory.mktemp("orphan_run") / "run"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        assert main(["run", str(tiny / "before"), str(tiny / "after"), "--out", str(out), "--refine", "none",
+                     "-q"]) == 0
+    return out
+
+
+def _leftovers(folder: Path, *names: str) -> list[Path]:
+    """What a killed command leaves beside its outputs ``names``: atomic partials and their GDAL
+    sidecars, the COG writer's tile spill and overview planes, detect's raw scratch."""
+    folder.mkdir(parents=True, exist_ok=True)
+    made = []
+    for k, name in enumerate(names):
+        for suffix in (".partial", ".partial.aux.xml", ".tiles", ".ovr1", ".ovrtiles", ".raw", ".raw.vrt"):
+            p = folder / f".{name}.k{k}x{suffix}"
+            p.write_bytes(b"half written")
+            made.append(p)
+    return made
+
+
+def _main(argv: list[str], capsys) -> tuple[int, str]:
+    from waterway_gui.cli import main
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        code = main(argv)
+    return code, capsys.readouterr().err
+
+
+def _commands(tiny: Path, run: Path, tmp: Path) -> dict[str, tuple[list[str], Path, tuple[str, ...]]]:
+    """Each command writing outputs: its arguments, its output folder and the outputs' names."""
+    dom = tmp / "ortho" / "dom.tif"
+    return {
+        "ortho": (["ortho", str(tiny / "before"), "--out", str(dom)], dom.parent, ("dom.tif", "dom.footprints.geojson")),
+        "refine": (["refine", str(tiny / "before"), "--method", "none", "--out", str(tmp / "refine" / "pos.csv"),
+                    "--residuals", str(tmp / "refine" / "res.csv")], tmp / "refine", ("pos.csv", "res.csv")),
+        "detect": (["detect", str(run / "before_dom.tif"), str(run / "after_dom.tif"), "--out", str(tmp / "det")],
+                   tmp / "det", ("change_magnitude.tif", "change_mask.tif", "change_state", "changes.geojson")),
+        "report": (["report", str(run), "--out", str(tmp / "rep" / "r.pdf"), "--max-regions", "1"], tmp / "rep",
+                   ("r.pdf",)),
+        "export": (["export", str(run), "--to", str(tmp / "exp")], tmp / "exp",
+                   ("before_dom.tif", "changes_reviewed.geojson", "inspection.gpkg")),
+    }
+
+
+COMMANDS = ["ortho", "refine", "detect", "report", "export"]
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_removes_the_scratch_a_killed_one_left(command, tiny, tiny_run, tmp_path, capsys):
+    """Each command's start removes the staging and scratch an earlier killed command left beside
+    its outputs; another program's hidden files in the folder stay."""
+    run = tmp_path / "run"
+    import shutil
+
+    shutil.copytree(tiny_run, run)
+    argv, folder, names = _commands(tiny, run, tmp_path)[command]
+    left = _leftovers(folder, *names)
+    other = folder / ".holiday.jpg.partial"
+    other.write_bytes(b"not ours")
+    code, err = _main(argv, capsys)
+    assert code == 0, err
+    assert [p.name for p in left if p.exists()] == []
+    assert other.exists() and not (folder / ".run.lock").exists()
+
+
+@pytest.mark.parametrize("command", ["ortho", "detect"])
+def test_a_folder_a_live_process_holds_keeps_its_scratch(command, tiny, tiny_run, tmp_path, capsys):
+    """While the process holding the folder's lock is alive, its files are not stale: a command
+    writing a single file there leaves them alone, one writing the folder is refused."""
+    argv, folder, names = _commands(tiny, tiny_run, tmp_path)[command]
+    left = _leftovers(folder, *names)
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (folder / ".run.lock").write_text(str(live.pid))
+        code, err = _main(argv, capsys)
+    finally:
+        live.kill()
+        live.wait()
+    assert all(p.exists() for p in left)
+    if command == "detect":
+        assert code == 2 and f"another run (process {live.pid})" in err, err
+    else:
+        assert code == 0, err
+
+
+def test_a_killed_ortho_leaves_nothing_after_the_next_one(tiny, tmp_path):
+    """The issue's case end to end: ortho SIGKILLed while it writes, then ortho again into the
+    same place: no hidden scratch file is left and no process of either."""
+    tag = uuid.uuid4().hex
+    out = tmp_path / "o" / "dom.tif"
+    out.parent.mkdir()
+    argv = ["ortho", str(tiny / "before"), "--out", str(out), "--workers", "2"]
+    p = _start(argv, tag)
+    try:
+        end = time.monotonic() + 60
+        while not any(q.name.startswith(".dom.tif.") for q in out.parent.iterdir()):
+            assert p.poll() is None and time.monotonic() < end, "ortho never wrote its scratch"
+            time.sleep(0.02)
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+    finally:
+        p.communicate()
+    assert any(q.name.startswith(".") for q in out.parent.iterdir()), "the kill left no scratch to clean"
+    again = _start(argv, tag)
+    _out, err = again.communicate(timeout=120)
+    assert again.returncode == 0, err
+    assert [q.name for q in out.parent.iterdir() if q.name.startswith(".")] == []
+    assert not _none_left(tag)

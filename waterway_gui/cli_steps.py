@@ -34,6 +34,18 @@ def _progress():
     return p()
 
 
+def clean_before_writing(*outputs: str | Path | None) -> None:
+    """What a command writing single files does at its start: the staging and scratch files a
+    killed command left beside each output are removed, those named after the outputs only
+    (unless a live job holds the folder's lock: then they are not stale)."""
+    by_folder: dict[Path, list[str]] = {}
+    for out in outputs:
+        if out:
+            by_folder.setdefault(Path(out).parent, []).append(Path(out).name)
+    for folder, names in by_folder.items():
+        RunFolder(folder).clean_stale(names)
+
+
 CAMERA_HELP = ("the camera to map in a multi-sensor folder, as a file name pattern (*_W.JPG) or part "
                "(_W); default: the DJI wide camera (_W), else the camera with the most frames")
 DOM_COMPRESSION_HELP = ("how the DOMs are stored: deflate (lossless, the default) or jpeg (YCbCr, "
@@ -69,6 +81,8 @@ def cmd_ortho(args: argparse.Namespace) -> int:
 
     survey, poses, ground = _survey_and_ground(args)
     out = Path(args.out)
+    out_epsg = _epsg(args.crs)
+    clean_before_writing(out, out.with_suffix(".footprints.geojson"), _in_crs_name(out, out_epsg))
     res = survey_mosaic(survey, poses, ground, out, MosaicOptions(gsd=args.gsd, balance=not args.no_balance,
                                                                      compression=args.dom_compression),
                         progress=_progress(), footprints=out.with_suffix(".footprints.geojson"),
@@ -76,16 +90,24 @@ def cmd_ortho(args: argparse.Namespace) -> int:
     g = res.grid
     print(f"{out}: {g.width}x{g.height} px, GSD {g.gsd:.3f} m, EPSG:{g.epsg}, {len(res.frames_used)} frames, "
           f"{res.timings['total']:.1f} s")
-    out_epsg = _epsg(args.crs)
     if out_epsg is not None and out_epsg != g.epsg:
         from rasterio.enums import Resampling
 
-        from .core.deliver.exports import output_name, reproject_raster
+        from .core.deliver.exports import reproject_raster
 
-        geo = out.with_name(output_name(out.name, out_epsg))
+        geo = _in_crs_name(out, out_epsg)
         reproject_raster(out, geo, out_epsg, Resampling.bilinear)
         print(f"{geo}: the DOM in the output CRS EPSG:{out_epsg}")
     return 0
+
+
+def _in_crs_name(out: Path, epsg: int | None) -> Path | None:
+    """Where ``ortho --crs`` writes its copy of the DOM in another CRS."""
+    if epsg is None:
+        return None
+    from .core.deliver.exports import output_name
+
+    return out.with_name(output_name(out.name, epsg))
 
 
 def cmd_seams(args: argparse.Namespace) -> int:
@@ -162,7 +184,10 @@ def _add_detect_options(s):
 def cmd_detect(args: argparse.Namespace) -> int:
     from .core.actions import detect
 
-    res = detect(args.before, args.after, args.out, _change_options(args), _progress(), _compute(args))
+    # The detect folder's lock, with the scratch of a killed detect removed: one writer at a time.
+    folder = RunFolder(args.out)
+    with folder.lock(outputs=folder.change_names()):
+        res = detect(args.before, args.after, args.out, _change_options(args), _progress(), _compute(args))
     print(f"threshold {res.threshold:.2f} ({res.threshold_method}), {len(res.regions)} regions, "
           f"{res.changed_area_m2:.1f} m2 changed of {res.common_area_m2:.0f} m2, co-registration shift "
           f"{res.coreg_shift_px[0]:+.2f},{res.coreg_shift_px[1]:+.2f} px (residual {res.coreg_residual_px}) -> {args.out}")
@@ -257,6 +282,7 @@ def cmd_refine(args: argparse.Namespace) -> int:
     from .core.refine.epoch import refine_epoch, write_epoch
 
     survey, _, ground = _survey_and_ground(args)
+    clean_before_writing(args.out, args.residuals)
     res = refine_epoch(survey, ground, args.method, args.datum, progress=_progress())
     for r in res.repairs:
         print(f"repair: {r.image}: {r.problem} -> {r.action}")
@@ -396,6 +422,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from .core.deliver.report import build_report
 
+    clean_before_writing(args.out or RunFolder(args.run_dir).report_pdf)
     path = build_report(args.run_dir, args.out, title=args.title, operator=args.operator,
                         max_regions=args.max_regions, progress=_progress(), lang=args.lang,
                         review=args.review, include_false_alarms=args.include_false_alarms)
@@ -406,10 +433,21 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_export(args: argparse.Namespace) -> int:
     from .core.deliver.exports import export_deliverables
 
-    to = Path(args.to) if args.to else RunFolder(args.run_dir).export_dir
-    written = export_deliverables(args.run_dir, to, _progress())
+    run = RunFolder(args.run_dir)
+    to = Path(args.to) if args.to else run.export_dir
+    # The export folder's lock, with the scratch of the files an export writes removed.
+    with RunFolder(to).lock(outputs=export_names(run)):
+        written = export_deliverables(args.run_dir, to, _progress())
     print(f"{len(written)} file(s) exported to {to}: {' '.join(p.name for p in written)}")
     return 0
+
+
+def export_names(run: RunFolder) -> list[str]:
+    """The names of the files an export of ``run`` may write (those of the run's own files,
+    the reviewed region list, the GeoPackage and the QGIS project)."""
+    names = {p.name for p in run.root.iterdir() if not p.name.startswith(".")}
+    return sorted(names | {p.name for p in (run.changes_reviewed_geojson, run.changes_reviewed_csv, run.geopackage,
+                                            run.qgis_project, run.changes_reviewed_geojson.with_suffix(".qml"))})
 
 
 def add_report_parser(sub: argparse._SubParsersAction) -> None:

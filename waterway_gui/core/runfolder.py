@@ -10,7 +10,7 @@ import contextlib
 import json
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,6 +25,8 @@ TEMP_PATTERNS = (".*.partial", ".*.partial.*", ".*.tiles", ".*.tiles.tif", ".*.o
                  ".*.aux.xml")
 
 EPOCHS = ("before", "after")
+# The bases of the detect step's raw scratch rasters (``.change_state.RANDOM.raw``).
+CHANGE_SCRATCH = ("change_state", "analysed")
 # The run folders' locks this process holds now (a lock file with this process's own id is a
 # live job of it when listed here, else what a killed run left: its id reused, in a container).
 _HELD_LOCKS: set[Path] = set()
@@ -149,6 +151,13 @@ class RunFolder:
         return rasters + [self.raster_attributes(r) for r in rasters] + [
             self.change_legend, self.changes_geojson, self.changes_csv]
 
+    def change_names(self) -> list[str]:
+        """The names of the files the detect step writes here and of its scratch rasters' bases
+        (``change_state``, ``analysed``: detect's and a re-threshold's): what a killed detect's
+        leftovers are named after."""
+        return [p.name for p in self.change_outputs()] + list(CHANGE_SCRATCH) + [
+            self.run_json.name, self.region_style.name, self.qgis_project.name]
+
     @property
     def geopackage(self) -> Path:
         """Every vector layer of the run (regions, footprints, exposures, flight paths)."""
@@ -169,17 +178,42 @@ class RunFolder:
         """Held by the process that is running steps in this folder (its PID inside)."""
         return self.root / ".run.lock"
 
-    def stale_temporaries(self) -> list[Path]:
-        """Temporary files a killed run left behind (never the outputs themselves)."""
+    def stale_temporaries(self, outputs: Iterable[str] | None = None) -> list[Path]:
+        """Temporary files a killed command left behind (never the outputs themselves): all of
+        the folder's, or only those of the files named ``outputs`` (in a folder that is not a run
+        folder, another program's hidden files are left alone)."""
         found: set[Path] = set()
         for pattern in TEMP_PATTERNS:
             found.update(p for p in self.root.glob(pattern) if p.is_file())
+        if outputs is not None:
+            prefixes = tuple(f".{name}." for name in outputs)
+            found = {p for p in found if p.name.startswith(prefixes)}
         return sorted(found)
 
+    def held_by_a_live_job(self) -> bool:
+        """Whether the folder's lock is held now: by another live process, or by a job of this
+        one (a lock file whose id cannot be read yet, being written, counts as held)."""
+        if not self.lock_file.exists():
+            return False
+        pid = _lock_pid(self.lock_file)
+        if pid is None or pid != os.getpid():
+            return pid is None or _alive(pid)
+        return self.lock_file.absolute() in _HELD_LOCKS
+
+    def clean_stale(self, outputs: Iterable[str] | None = None) -> list[Path]:
+        """Remove the staging and scratch files an earlier, killed command left here (all of
+        them, or those of ``outputs``: :meth:`stale_temporaries`), unless a live job holds the
+        folder's lock (its files are not stale). What every command does at its start; returns
+        the files removed."""
+        if not self.root.is_dir() or self.held_by_a_live_job():
+            return []
+        return _remove(self.stale_temporaries(outputs))
+
     @contextlib.contextmanager
-    def lock(self) -> Iterator[None]:
-        """One writer at a time: a second run into this folder while the first is alive is
-        refused; the lock and the temporary files of a run that was killed are cleaned up."""
+    def lock(self, outputs: Iterable[str] | None = None) -> Iterator[None]:
+        """One writer at a time: a second job writing this folder while the first is alive is
+        refused; the lock of a killed one is taken over. Once the lock is held, the staging and
+        scratch files earlier commands left are removed (all of them, or those of ``outputs``)."""
         self.root.mkdir(parents=True, exist_ok=True)
         for _attempt in range(2):
             try:
@@ -194,8 +228,6 @@ class RunFolder:
                                      f"to end, or delete {self.lock_file.name} if that process is gone",
                                      self.root) from None
                 self.lock_file.unlink(missing_ok=True)
-                for p in self.stale_temporaries():
-                    p.unlink(missing_ok=True)
                 continue
             with os.fdopen(fd, "w") as fh:
                 fh.write(str(os.getpid()))
@@ -203,6 +235,7 @@ class RunFolder:
         held = self.lock_file.absolute()
         _HELD_LOCKS.add(held)
         try:
+            _remove(self.stale_temporaries(outputs))
             yield
         finally:
             _HELD_LOCKS.discard(held)
@@ -234,6 +267,18 @@ class RunFolder:
         if not self.changes_csv.exists():
             return []
         return read_region_rows(self.changes_csv)
+
+
+def _remove(paths: list[Path]) -> list[Path]:
+    """Delete ``paths`` (those already gone, or that cannot be deleted now, are left out)."""
+    removed = []
+    for p in paths:
+        try:
+            p.unlink()
+        except OSError:
+            continue
+        removed.append(p)
+    return removed
 
 
 def _lock_pid(path: Path) -> int | None:
