@@ -51,17 +51,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    from .core.georef.intake import image_rows
     from .core.survey.reader import read_survey
 
     survey = read_survey(args.survey, pos_csv=args.pos, camera=args.camera)
-    rows = []
-    for x in survey.exposures:
-        rows.append({"image": x.name, "time": x.time.isoformat() if x.time else None,
-                     "lat": x.lat, "lon": x.lon, "alt": x.alt,
-                     "height_above_ground": x.alt - survey.ground_z, "yaw": x.yaw,
-                     "pitch": x.pitch, "roll": x.roll, "camera": f"{x.make} {x.model}".strip(),
-                     "strip": x.strip, "std_h": x.std_h, "rtk_flag": x.rtk_flag,
-                     "warnings": x.warnings})
+    rows = image_rows(survey)
     if args.json:
         print(json.dumps({"survey": str(survey.folder), "crs_epsg": survey.crs.epsg,
                           "ground_z": survey.ground_z, "camera": survey.camera.__dict__,

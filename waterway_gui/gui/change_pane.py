@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QItemSelectionModel, Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QCheckBox,
@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from ..core.change.outputs import legend_classes
 from ..core.deliver.review import CLASSES
 
 
@@ -33,6 +34,7 @@ class ChangePane(QWidget):
 
     threshold_moved = Signal(float)
     threshold_released = Signal(float)
+    auto_chosen = Signal()          # Auto ticked: the method's own threshold again
     mode_changed = Signal(str)
     region_clicked = Signal(int)
     weights_changed = Signal(tuple)
@@ -120,7 +122,7 @@ class ChangePane(QWidget):
         for c in CLASSES:
             self.review_class.addItem(self.class_label(c), c)
         self.review_severity = QSpinBox()
-        self.review_severity.setRange(0, 3)
+        self.review_severity.setRange(1, 3)
         self.review_comment = QLineEdit()
         self.review_comment.setPlaceholderText(self.tr("comment"))
         self.review_apply = QPushButton(self.tr("Save review"))
@@ -142,7 +144,7 @@ class ChangePane(QWidget):
         nav.addWidget(self.next_button)
         rl.addRow(nav)
         rl.addRow(self.tr("Class"), self.review_class)
-        rl.addRow(self.tr("Severity (1-3)"), self.review_severity)
+        rl.addRow(self.tr("Severity (1–3, 3 most severe)"), self.review_severity)
         rl.addRow(self.tr("Comment"), self.review_comment)
         rl.addRow(self.review_apply)
         edit_row = QHBoxLayout()
@@ -159,7 +161,6 @@ class ChangePane(QWidget):
         self.slider.sliderReleased.connect(lambda: self.threshold_released.emit(self.value()))
         self.spin.editingFinished.connect(self._spin)
         self.auto.toggled.connect(self._auto)
-        self._auto_value = 30.0
 
     def value(self) -> float:
         return self.slider.value() / 10.0
@@ -179,14 +180,16 @@ class ChangePane(QWidget):
         if i >= 0:
             self.mode.setCurrentIndex(i)
 
-    def set_threshold(self, t: float, auto_value: float | None = None) -> None:
-        if auto_value is not None:
-            self._auto_value = auto_value
-        for w in (self.slider, self.spin):
+    def set_threshold(self, t: float, auto: bool | None = None) -> None:
+        """Show threshold ``t`` (and whether it is the automatic one) without signalling a change."""
+        widgets = (self.slider, self.spin, self.auto)
+        for w in widgets:
             w.blockSignals(True)
         self.slider.setValue(int(round(t * 10)))
         self.spin.setValue(t)
-        for w in (self.slider, self.spin):
+        if auto is not None:
+            self.auto.setChecked(auto)
+        for w in widgets:
             w.blockSignals(False)
 
     def _slider(self, v: int) -> None:
@@ -205,8 +208,11 @@ class ChangePane(QWidget):
         self.slider.setValue(int(round(self.spin.value() * 10)))
 
     def _auto(self, on: bool) -> None:
+        """Ticked: back to the automatic threshold; unticked: the value shown becomes a manual one."""
         if on:
-            self.slider.setValue(int(round(self._auto_value * 10)))
+            self.auto_chosen.emit()
+        else:
+            self.threshold_released.emit(self.value())
 
     def method_options(self) -> dict:
         """The detect options chosen in the pane (method, shadow, vegetation and water handling)."""
@@ -227,16 +233,17 @@ class ChangePane(QWidget):
         self.area.setText(mark + self.tr("{0:,.1f} m² ({1:.2f} % of the common coverage)").format(area_m2, pct))
         self.count.setText(f"{mark}{regions}")
 
-    def set_legend(self, lut: np.ndarray, threshold: float, top: float) -> None:
-        steps = np.linspace(threshold, top, 6)
-        cells = []
-        for lo, hi in zip(steps[:-1], steps[1:]):
-            c = lut[min(int((lo + hi) / 2), 255)]
-            cells.append(f"<span style='background-color: rgb({c[0]},{c[1]},{c[2]});'>&nbsp;&nbsp;&nbsp;&nbsp;</span>"
-                         f" {lo:.0f}–{hi:.0f}")  # numbers only
+    def set_region_count(self, regions: int) -> None:
+        """The number of regions in the review list (after the inspector's edits)."""
+        self.count.setText(str(regions))
+
+    def set_legend(self, bounds: list[float], threshold: float) -> None:
+        """The change classes as the report's legend gives them (same bounds, same labels)."""
+        cells = [f"<span style='background-color: rgb({c[0]},{c[1]},{c[2]});'>&nbsp;&nbsp;&nbsp;&nbsp;</span>"
+                 f" {label}" for label, c in legend_classes(bounds)]
         # One line of swatches: the region table below needs the height more than the legend.
-        self.legend.setText(self.tr("D above the threshold, light yellow to deep red:") + "<br>"
-                            + "&nbsp;&nbsp;".join(cells))
+        self.legend.setText(self.tr("Change classes of D, regions seeded above {0:.1f}:").format(threshold)
+                            + "<br>" + "&nbsp;&nbsp;".join(cells))
 
     def set_regions(self, rows: list[dict], classes: dict[int, str] | None = None) -> None:
         """Fill the region table; inspector-made regions are marked (drawn, merged, split)."""
@@ -252,6 +259,17 @@ class ChangePane(QWidget):
                                    f"{r['centroid_n']:.1f}", f"{mean_d:.1f}" if mean_d == mean_d else "—", review)):
                 self.table.setItem(i, j, QTableWidgetItem(v))
         self.table.resizeColumnsToContents()
+        # The rows are other regions now: a selection made before would name the wrong ones.
+        self.table.clearSelection()
+
+    def show_row(self, row: int) -> None:
+        """Highlight row ``row`` (the current region) alone, and scroll it into view."""
+        if not 0 <= row < self.table.rowCount():
+            self.table.clearSelection()
+            return
+        self.table.selectionModel().setCurrentIndex(
+            self.table.model().index(row, 0), QItemSelectionModel.ClearAndSelect | QItemSelectionModel.Rows)
+        self.table.scrollToItem(self.table.item(row, 0))
 
     def selected_ids(self) -> list[int]:
         """Ids of the regions selected in the table, in table order."""

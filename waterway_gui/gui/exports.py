@@ -11,6 +11,8 @@ from PySide6.QtWidgets import QFileDialog, QMessageBox
 from .. import __version__
 from ..core.runfolder import RunFolder
 
+REPORT_LANGUAGES = ("en", "zh")     # the languages build_report writes
+
 
 class Exports(QObject):
     """File → Export PDF report / change polygons, and Help."""
@@ -45,12 +47,18 @@ class Exports(QObject):
         if path:
             self.export_report_to(Path(path))
 
+    def report_language(self) -> str:
+        """The PDF report's language: the interface's (its translation names it), else English."""
+        code = self.tr("en", "the language code of the PDF report (one of: en, zh)")
+        return code if code in REPORT_LANGUAGES else "en"
+
     def export_report_to(self, path: Path) -> None:
+        """The PDF report of the run shown, in the interface's language, written in a worker."""
         from ..core.deliver.report import build_report
 
-        run_dir = self.w.data.run_dir
-        self.w.tasks.start("report", lambda progress: build_report(run_dir, path, progress=progress),
-                   lambda p: self.w.log.log(f"report written: {p}"))
+        run_dir, lang = self.w.data.run_dir, self.report_language()
+        self.w.tasks.start("report", lambda progress: build_report(run_dir, path, progress=progress, lang=lang),
+                           lambda p: self.w.log.log(f"report written: {p}"))
 
     def about(self) -> None:
         QMessageBox.about(self.w, self.w.app_name, self.tr(

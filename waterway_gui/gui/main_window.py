@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
 from ..core.georef.check import check_line
 from ..core.pipeline import RunConfig, run_config_for, run_pipeline
 from ..core.project import Project
+from ..core.runfolder import RunFolder
 from ..core.survey.geodesy import OUTPUT_CRS_CHOICES, WorkingCRS, gk3_central_meridian
 from .change_pane import ChangePane
 from .exports import Exports
@@ -189,6 +190,7 @@ class MainWindow(QMainWindow):
         self.change.mode_changed.connect(self.map.set_mode)
         self.change.threshold_moved.connect(self.thresholds.moved)
         self.change.threshold_released.connect(self.thresholds.released)
+        self.change.auto_chosen.connect(self.thresholds.auto)
         self.change.region_clicked.connect(self.review.zoom_region)
         self.change.weights_changed.connect(self._weights)
         self.change.method_changed.connect(self._method)
@@ -234,6 +236,8 @@ class MainWindow(QMainWindow):
         self.project = project
         self.dirty = False
         self.data = None
+        self.crs = None
+        self.clear_cursor_readout()
         self.setWindowTitle(f"{project.name} — {self.app_name}")
         self.log.log(f"new inspection {project.name!r}: before {project.before}, "
                      f"after {project.after or '(none yet)'}, outputs in {project.run_dir}")
@@ -338,9 +342,20 @@ class MainWindow(QMainWindow):
             return
         if steps == ("detect",):
             cfg.resume = False   # asked for again: detect even if nothing changed
-        self.tasks.start("run" if len(steps) > 1 else steps[0],
-                   lambda progress: run_pipeline(cfg, progress, steps),
-                   lambda _doc: self.load_run_folder(Path(cfg.out)))
+        lang = self.exports.report_language()
+
+        def work(progress):
+            doc = run_pipeline(cfg, progress, steps)
+            report = RunFolder(cfg.out).report_pdf
+            if lang != "en" and "report" in steps and report.exists():
+                # The run writes its report in English; the interface's language replaces it.
+                from ..core.deliver.report import build_report
+
+                build_report(cfg.out, report, title=cfg.title, lang=lang)
+            return doc
+
+        self.tasks.start("run" if len(steps) > 1 else steps[0], work,
+                         lambda _doc: self.load_run_folder(Path(cfg.out)))
 
     def load_run_folder(self, run_dir: Path) -> None:
         self.tasks.start("load", lambda progress: load_run(run_dir, self.display_size), self._show_run)
@@ -348,6 +363,7 @@ class MainWindow(QMainWindow):
     def _show_run(self, data: RunData) -> None:
         self.data = data
         self.crs = WorkingCRS(data.epsg)
+        self.clear_cursor_readout()
         self.gsd_label.setText(self.tr("GSD {0:.3f} m").format(data.gsd))
         out_epsg = data.run.get("output_crs_epsg") or data.epsg
         self.epsg_label.setText(f"EPSG:{data.epsg}" + (f" → EPSG:{out_epsg}" if out_epsg != data.epsg else ""))
@@ -365,23 +381,20 @@ class MainWindow(QMainWindow):
             self.log.log(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
             for r in reps:
                 self.log.log(f"  {r['image']}: {r['problem']} -> {r['action']}")
-        thr = float(f.get("threshold") or 30.0)
         change = (data.run.get("parameters") or {}).get("change") or {}
         self.change.set_method_options(f.get("change_method", change.get("method", "difference")),
                                        change.get("ignore_shadows", False), change.get("ignore_vegetation", False),
                                        change.get("auto_water", True))
         view = self.project.view or {}
-        shown = float(view.get("threshold", thr)) if not view.get("auto", True) else thr
-        self.change.auto.setChecked(bool(view.get("auto", True)))
-        self.change.set_threshold(shown, auto_value=thr)
+        # The threshold in force is the run folder's (its regions are those shown), auto or manual.
+        self.thresholds.show_run()
         if view.get("mode"):
             self.change.set_mode(view["mode"])
-        self.thresholds.recolour(shown)
-        self.review.load()
         if data.regions or f:
             area = f.get("changed_area_m2", 0.0)
             cover = f.get("common_area_m2", 1.0) or 1.0
             self.change.set_figures(area, 100 * area / cover, int(f.get("regions", len(data.regions))), True)
+        self.review.load()
         self._apply_layers()
         ref = data.before or data.after
         if ref is not None:
@@ -428,6 +441,12 @@ class MainWindow(QMainWindow):
         if ep is not None and k < len(ep.footprints):
             self.map.highlight_polygon(ep.footprints[k])
         self.docks["residuals"].raise_()
+
+    def clear_cursor_readout(self) -> None:
+        """No coordinate or value under the cursor until it moves over the run now shown (a
+        previous run's figures would read as this run's CRS)."""
+        self.coord_label.setText(self.tr("E — N —"))
+        self.value_label.setText("")
 
     def _cursor(self, e: float, n: float) -> None:
         text = self.tr("E {0:,.1f}  N {1:,.1f}").format(e, n)

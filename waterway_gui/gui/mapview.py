@@ -299,13 +299,13 @@ class MapView(pg.GraphicsLayoutWidget):
         self.overlay.setRect(_rect(self.data.magnitude.bounds))
 
     def threshold_lut(self, threshold: float, bounds: list[float] | None = None) -> np.ndarray:
-        """LUT for a threshold: the run's class layout stretched from the new threshold."""
-        if bounds and len(bounds) > 1:
-            top = max(bounds[-1], threshold + 1)
-            b = list(np.linspace(threshold, top, len(bounds)))
-        else:
-            b = list(np.linspace(threshold, threshold + 60, 6))
-        return colour_lut(b)
+        """LUT for a threshold: the colours of the change classes ``bounds`` (those of the
+        legend), clear at and below the threshold (the pixels a region is grown to below it are
+        coloured in the change classes raster only)."""
+        b = list(bounds) if bounds and len(bounds) > 1 else list(np.linspace(threshold, threshold + 60, 6))
+        lut = colour_lut(b)
+        lut[(np.arange(len(lut)) + 0.5) <= threshold, 3] = 0
+        return lut
 
     def highlight_polygon(self, poly: np.ndarray | None) -> None:
         if poly is None or not len(poly):

@@ -7,7 +7,7 @@ from __future__ import annotations
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
-from PySide6.QtCore import QT_TRANSLATE_NOOP, QSettings, QStandardPaths, QTimer
+from PySide6.QtCore import QT_TRANSLATE_NOOP, QSettings, QStandardPaths, QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -48,7 +48,10 @@ def _fmt(v, spec: str = ".1f") -> str:
 
 
 class PathRow(QWidget):
-    """A line edit with a Browse… button for a folder or a file."""
+    """A line edit with a Browse… button for a folder or a file; ``chosen`` is emitted when a
+    path is picked with Browse… (the edit's ``textChanged`` follows every other change)."""
+
+    chosen = Signal(str)
 
     def __init__(self, kind: str, caption: str, filters: str = "", parent=None) -> None:
         super().__init__(parent)
@@ -69,6 +72,7 @@ class PathRow(QWidget):
             path, _ = QFileDialog.getOpenFileName(self, self.caption, start, self.filters)
         if path:
             self.edit.setText(path)
+            self.chosen.emit(path)
 
     def text(self) -> str | None:
         t = self.edit.text().strip()
@@ -92,6 +96,7 @@ class NewInspectionDialog(QDialog):
             ("rtk", QT_TRANSLATE_NOOP("NewInspectionDialog", "RTK fixed frames")))
     EPOCH_NAMES = (QT_TRANSLATE_NOOP("NewInspectionDialog", "before"),
                    QT_TRANSLATE_NOOP("NewInspectionDialog", "after"))
+    TYPING_PAUSE_MS = 700   # a folder typed or pasted is read once the text stops changing this long
 
     def __init__(self, project: Project | None = None, settings: QSettings | None = None, parent=None) -> None:
         super().__init__(parent)
@@ -100,6 +105,8 @@ class NewInspectionDialog(QDialog):
         self.summaries: dict[str, SurveySummary | None] = {e: None for e in EPOCHS}
         self._pool = ThreadPoolExecutor(max_workers=1)
         self._pending: dict[str, Future] = {}
+        self._read_keys: dict[str, tuple] = {}      # what each summary (or pending read) is of
+        self._debounce = {e: QTimer(self) for e in EPOCHS}   # a read after typing stops
         self._asked_removable: str | None = None
         self._out_edited = False
         p = project or Project()
@@ -145,20 +152,24 @@ class NewInspectionDialog(QDialog):
         self.buttons.addButton(self.tr("Cancel"), QDialogButtonBox.RejectRole)
         self.buttons.accepted.connect(self.accept)
         self.buttons.rejected.connect(self.reject)
+        self._timer = QTimer(self)
+        self._timer.setInterval(100)
+        self._timer.timeout.connect(self._collect)
         self._layout()
         self._fill(p)
         for e in EPOCHS:
+            self._debounce[e].setSingleShot(True)
+            self._debounce[e].setInterval(self.TYPING_PAUSE_MS)
+            self._debounce[e].timeout.connect(lambda e=e: self.inspect(e))
             self.folders[e].edit.editingFinished.connect(lambda e=e: self.inspect(e))
             self.folders[e].edit.textChanged.connect(lambda _t, e=e: self._folder_changed(e))
+            self.folders[e].chosen.connect(lambda _p, e=e: self.inspect(e))
         for w in (self.dem.edit, self.camera):
             w.editingFinished.connect(lambda: [self.inspect(e) for e in EPOCHS])
         self.use_ground.toggled.connect(self.ground.setEnabled)
         self.use_ground.toggled.connect(lambda _on: [self.inspect(e) for e in EPOCHS])
         self.ground.editingFinished.connect(lambda: [self.inspect(e) for e in EPOCHS])
         self.out.edit.textEdited.connect(lambda _t: setattr(self, "_out_edited", True))
-        self._timer = QTimer(self)
-        self._timer.setInterval(100)
-        self._timer.timeout.connect(self._collect)
         self._update_state()
 
     def _layout(self) -> None:
@@ -221,25 +232,44 @@ class NewInspectionDialog(QDialog):
 
     # -- reading the flights (in a thread: a large card takes seconds) ---------------------------
     def _folder_changed(self, epoch: str) -> None:
+        """The folder's text changed (typed, pasted, picked, set): what was read of the previous
+        text is dropped and the new text is read once it stops changing."""
         self.summaries[epoch] = None
+        self._pending.pop(epoch, None)
+        self._read_keys.pop(epoch, None)
         if epoch == "before" and not self._out_edited:
             before = self.folders["before"].text()
             self.out.edit.setText(str(default_run_folder(before, None, self._documents())) if before else "")
+        if self.folders[epoch].text():
+            self._debounce[epoch].start()
+        else:
+            self._debounce[epoch].stop()
         self._show()
 
     def _documents(self) -> str:
         return QStandardPaths.writableLocation(QStandardPaths.DocumentsLocation)
 
+    def _read_key(self, epoch: str) -> tuple:
+        """What a read of ``epoch`` depends on: its folder, the ground, the DEM and the camera."""
+        ground = self.ground.value() if self.use_ground.isChecked() else None
+        return (self.folders[epoch].text(), ground, self.dem.text(), self.camera.text().strip() or None)
+
     def inspect(self, epoch: str) -> None:
-        """Read the flight's folder in the background; the table fills when it is done."""
+        """Read the flight's folder in the background; the table fills when it is done. A read of
+        the same folder with the same options, done or under way, is not started again."""
+        self._debounce[epoch].stop()
         folder = self.folders[epoch].text()
         if not folder:
             self.summaries[epoch] = None
+            self._read_keys.pop(epoch, None)
             self._show()
             return
-        ground = self.ground.value() if self.use_ground.isChecked() else None
-        self._pending[epoch] = self._pool.submit(summarize_survey, folder, None, ground, self.dem.text(),
-                                                 self.camera.text().strip() or None)
+        key = self._read_key(epoch)
+        if self._read_keys.get(epoch) == key and (epoch in self._pending or self.summaries[epoch] is not None):
+            return
+        self._read_keys[epoch] = key
+        self.summaries[epoch] = None
+        self._pending[epoch] = self._pool.submit(summarize_survey, folder, None, *key[1:])
         self.status.setText(self.tr("Reading the {0} flight…").format(self.tr(epoch)))
         self._timer.start()
         self._update_state()
@@ -254,7 +284,11 @@ class NewInspectionDialog(QDialog):
         self._show()
 
     def wait_ready(self, timeout_ms: int = 60000) -> bool:
-        """Block until every folder is read (tests, and Run pressed while reading)."""
+        """Block until every folder is read (tests, and Run pressed while reading); a folder still
+        being typed is read now."""
+        for e in EPOCHS:
+            if self._debounce[e].isActive():
+                self.inspect(e)
         for fut in list(self._pending.values()):
             fut.result(timeout=timeout_ms / 1000)
         self._collect()
@@ -287,10 +321,17 @@ class NewInspectionDialog(QDialog):
                 "start": s.start or "—", "end": s.end or "—", "height": _fmt(s.height_above_ground_m),
                 "gsd": _fmt(s.gsd_m, ".3f"), "rtk": str(s.rtk)}
 
+    def _reading(self) -> bool:
+        """A folder is being read, or is to be read once its text stops changing."""
+        return bool(self._pending) or any(t.isActive() for t in self._debounce.values())
+
     def _update_state(self) -> None:
         ok, why = self.can_run()
-        self.run_button.setEnabled(ok or bool(self._pending))
-        if not self._pending:
+        self.run_button.setEnabled(ok or self._reading())
+        if self._reading():
+            epoch = next((e for e in EPOCHS if e in self._pending or self._debounce[e].isActive()), "before")
+            self.status.setText(self.tr("Reading the {0} flight…").format(self.tr(epoch)))
+        else:
             self.status.setText(why or (self.tr("Ready: one flight gives its DOM, seams and report; add the "
                                                 "after flight later to detect changes.")
                                         if not self.folders["after"].text() else
@@ -305,6 +346,9 @@ class NewInspectionDialog(QDialog):
             s = self.summaries[e]
             if self.folders[e].text() and s is not None and not s.usable:
                 return False, self.tr("The {0} flight cannot be used (see Warnings and problems).").format(self.tr(e))
+        for e in EPOCHS:
+            if self.folders[e].text() and self.summaries[e] is None:
+                return False, self.tr("The {0} flight is not read yet.").format(self.tr(e))
         if before is None:
             return False, ""
         if not self.out.text():
@@ -327,12 +371,19 @@ class NewInspectionDialog(QDialog):
             if answer != QMessageBox.Yes:
                 return
             self._asked_removable = out
+        self._stop_reading()
         self._pool.shutdown(wait=False)
         super().accept()
 
     def reject(self) -> None:
+        self._stop_reading()
         self._pool.shutdown(wait=False, cancel_futures=True)
         super().reject()
+
+    def _stop_reading(self) -> None:
+        """No read starts once the dialog is closed (its pool is shut down)."""
+        for t in (*self._debounce.values(), self._timer):
+            t.stop()
 
     def project(self) -> Project:
         """The project the dialog describes (absolute paths; saved by the caller)."""

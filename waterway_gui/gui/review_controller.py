@@ -11,6 +11,7 @@ import numpy as np
 from PySide6.QtCore import QObject
 
 from ..core.deliver.review import (
+    Review,
     ReviewError,
     ReviewSet,
     load_reviews,
@@ -100,62 +101,86 @@ class ReviewController(QObject):
         self.refresh()
         self._update_undo()
 
-    def refresh(self, select=None) -> None:
-        """Recompute the reviewed region list (detected regions, minus those the inspector's own
-        regions replace, plus those) and show it; optionally make the region of review ``select``
-        the current one."""
+    def region_list(self, reviews: ReviewSet | None) -> tuple[list[dict], dict]:
+        """The reviewed region list with ``reviews`` (detected regions, minus those the
+        inspector's own regions replace, plus those) and region id -> review."""
         data = self.w.data
-        if data and self.reviews is not None and (data.regions or self.reviews.edits()):
-            self.rows, self.attached = reviewed_regions(data.run_dir, self.reviews)
-        else:
-            self.rows, self.attached = [], {}
+        if data and reviews is not None and (data.regions or reviews.edits()):
+            return reviewed_regions(data.run_dir, reviews)
+        return [], {}
+
+    def refresh(self, select: Review | None = None, computed: tuple[list[dict], dict] | None = None) -> None:
+        """Recompute the reviewed region list (or take it ``computed``) and show it: the table,
+        the region count, and the current region, which is the one of review ``select``, else
+        the current one if it is still in the list (the same outline), else none."""
+        current = self.current_row()
+        self.rows, self.attached = computed if computed is not None else self.region_list(self.reviews)
         self._show_classes()
-        if select is None:
+        if self.rows or (self.w.data is not None and self.w.data.magnitude is not None):
+            self.w.change.set_region_count(len(self.rows))
+        target = None
+        if select is not None:
+            target = next((rid for rid, rev in self.attached.items() if rev is select), None)
+        elif current is not None:
+            target = next((int(r["id"]) for r in self.rows if r["geometry"] == current["geometry"]), None)
+        if target is None:
+            self._clear_current()
             return
-        select_id = next((rid for rid, rev in self.attached.items() if rev is select), None)
-        if select_id is not None:
-            ids = [int(r["id"]) for r in self.rows]
-            self.index = ids.index(select_id)
-            self.step(0)
+        self.index = [int(r["id"]) for r in self.rows].index(target)
+        self._show_current(zoom=select is not None)
 
     def _show_classes(self) -> None:
         self.w.change.set_regions(self.rows, {k: r.change_class for k, r in self.attached.items()})
 
+    def _clear_current(self) -> None:
+        """No current region: the label, the form, the outline and the table say so."""
+        self.index = -1
+        c = self.w.change
+        c.review_label.setText(self.tr("No region selected."))
+        c.review_class.setCurrentIndex(0)
+        c.review_severity.setValue(c.review_severity.minimum())
+        c.review_comment.setText("")
+        c.table.clearSelection()
+        self.w.map.highlight_polygon(None)
+
     def step(self, step: int) -> None:
         """Go to the next/previous region (most significant first), show its review and outline it."""
         if not self.rows:
+            self._clear_current()
             return
         n = len(self.rows)
         if self.index < 0:
             self.index = 0 if step >= 0 else n - 1
         else:
             self.index = (self.index + step) % n
+        self._show_current()
+
+    def _show_current(self, zoom: bool = True, table: bool = True) -> None:
+        """Show the current region: its label and review in the form, its outline on the map
+        (zoomed to it), and its row highlighted in the table (unless the table chose it)."""
         r = self.rows[self.index]
         c = self.w.change
         c.review_label.setText(self.tr("Region {0} of {1} (id {2}, {3:.1f} m²)").format(
-            self.index + 1, n, r["id"], r["area_m2"]))
+            self.index + 1, len(self.rows), r["id"], r["area_m2"]))
         rev = self.attached.get(int(r["id"]))
         c.review_class.setCurrentIndex(max(c.review_class.findData(rev.change_class if rev else ""), 0))
-        c.review_severity.setValue(rev.severity if rev else 0)
+        c.review_severity.setValue(rev.severity if rev and rev.severity else c.review_severity.minimum())
         c.review_comment.setText(rev.comment if rev else "")
-        self.zoom_region(int(r["id"]))
+        if table:
+            c.show_row(self.index)
+        if zoom:
+            self.w.map.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
+        self.w.map.highlight_polygon(outline(r["geometry"]))
 
     def zoom_region(self, rid: int) -> None:
-        """Zoom the map to a region and outline it (and make it the current one)."""
-        data, view = self.w.data, self.w.map
-        if data is None:
+        """A region clicked in the table: zoom the map to it, outline it, make it the current one
+        (the table's selection is the inspector's, for a merge)."""
+        if self.w.data is None:
             return
         for k, r in enumerate(self.rows):
             if int(r["id"]) == rid:
-                view.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
-                view.highlight_polygon(outline(r["geometry"]))
-                if self.index != k:
-                    self.index = k
-                    self.step(0)
-                return
-        for r in data.regions:
-            if r["id"] == rid:
-                view.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
+                self.index = k
+                self._show_current(table=False)
                 return
 
     def current_row(self) -> dict | None:
@@ -200,15 +225,37 @@ class ReviewController(QObject):
     def undo(self, step: int = -1) -> None:
         """Ctrl+Z / Ctrl+Shift+Z: go back to (or forward to) the review as it was saved before
         (after) the last edit; the restored review is saved again, so what is on disk is what
-        is shown."""
+        is shown (a current region the step removed is no longer current)."""
         pos = self._history_pos + step
         if self.reviews is None or not 0 <= pos < len(self._history):
             return
         self.reviews = ReviewSet(reviews=copy.deepcopy(self._history[pos]))
         if self._save("undo" if step < 0 else "redo", record=False):
             self._history_pos = pos
+        else:
+            self._restore()
         self.refresh()
         self._update_undo()
+
+    def _restore(self) -> None:
+        """The review as last saved (an edit that could not be shown or saved is dropped)."""
+        saved = self._history[self._history_pos] if self._history else []
+        self.reviews = ReviewSet(reviews=copy.deepcopy(saved))
+
+    def _commit(self, what: str, select: Review) -> bool:
+        """Show and save an edit of the region list: the new list is computed first; if it
+        cannot be, or the save fails, the edit is dropped and the inspector told why."""
+        try:
+            computed = self.region_list(self.reviews)
+        except Exception as exc:  # noqa: BLE001 - shown to the user, nothing saved
+            self._restore()
+            self.w.error(self.tr("The edit was not made: {0}").format(exc))
+            return False
+        if not self._save(what):
+            self._restore()
+            return False
+        self.refresh(select, computed)
+        return True
 
     # -- edits ------------------------------------------------------------------------------------
     def save_current(self) -> None:
@@ -227,6 +274,9 @@ class ReviewController(QObject):
         if self._save(f"review saved: region {row['id']}: {rev.change_class} severity {rev.severity}"):
             self.attached[int(row["id"])] = rev
             self._show_classes()
+            c.show_row(self.index)
+        else:
+            self._restore()
 
     def start_sketch(self, kind: str) -> None:
         """Start drawing a new region (``polygon``) or a cut line through the current one."""
@@ -238,7 +288,10 @@ class ReviewController(QObject):
         self.w.map.start_sketch(kind)
 
     def sketch_done(self, kind: str, points: list) -> None:
-        """A drawn polygon becomes a new region; a cut line splits the current region."""
+        """A drawn polygon becomes a new region; a cut line splits the current region (or the
+        inspector is told why not: nothing is saved then)."""
+        if self.reviews is None:
+            return
         user = self.reviewer()
         try:
             if kind == "polygon":
@@ -251,23 +304,32 @@ class ReviewController(QObject):
                 new = self.reviews.split(row["geometry"], points, reviewer=user)
                 what = f"region {row['id']} split in {len(new)} parts"
         except ReviewError as exc:
+            self._restore()
             self.w.error(exc.one_line())
             return
-        if self._save(what):
-            self.refresh(new[0])
+        except Exception as exc:  # noqa: BLE001 - a geometry the cut cannot handle: shown, not saved
+            self._restore()
+            self.w.error(self.tr("The region could not be cut along this line: {0}").format(exc))
+            return
+        self._commit(what, new[0])
 
     def merge(self) -> None:
-        """Merge the regions selected in the table into one."""
+        """Merge the regions selected in the table (since it last changed) into one."""
+        if self.reviews is None:
+            return
         ids = self.w.change.selected_ids()
         rows = {int(r["id"]): r for r in self.rows}
+        geoms = [rows[i]["geometry"] for i in ids if i in rows]
+        if len(geoms) < 2:
+            self.w.error(self.tr("Select the regions to merge in the table first (at least two, Ctrl+click)."))
+            return
         try:
-            merged = self.reviews.merge([rows[i]["geometry"] for i in ids if i in rows],
-                                        reviewer=self.reviewer())
+            merged = self.reviews.merge(geoms, reviewer=self.reviewer())
         except ReviewError as exc:
+            self._restore()
             self.w.error(exc.one_line())
             return
-        if self._save(f"regions {', '.join(map(str, ids))} merged"):
-            self.refresh(merged)
+        self._commit(f"regions {', '.join(map(str, ids))} merged", merged)
 
     def delete(self) -> None:
         """Delete the current region if the inspector made it (drawn, merged or split)."""
@@ -276,7 +338,9 @@ class ReviewController(QObject):
             self.w.error(self.tr("Only regions drawn, merged or split by the inspector can be deleted; "
                                  "mark a detected region as a false alarm instead."))
             return
-        if self.reviews.remove_edit(row["geometry"]) and self._save(f"region {row['id']} deleted"):
-            self.index = -1
-            self.w.map.highlight_polygon(None)
-            self.refresh()
+        if self.reviews.remove_edit(row["geometry"]):
+            if self._save(f"region {row['id']} deleted"):
+                self._clear_current()
+                self.refresh()
+            else:
+                self._restore()

@@ -43,6 +43,14 @@ def colour_lut(bounds: list[float], dmax: float = 256.0, size: int = 256) -> np.
     return lut
 
 
+def legend_classes(bounds: list[float]) -> list[tuple[str, tuple[int, int, int]]]:
+    """The change classes' legend, the same in the GUI and the report: each class's range of D
+    ("42.0 – 66.5") and its colour."""
+    pal = palette(len(bounds) - 1)
+    return [(f"{lo:.1f} – {hi:.1f}", (int(c[0]), int(c[1]), int(c[2])))
+            for lo, hi, c in zip(bounds[:-1], bounds[1:], pal)]
+
+
 def write_regions(outdir: Path, regions: list[Region], epsg: int) -> None:
     """``changes.geojson`` (EPSG:4326, 7 decimals) and ``changes.csv`` of the changed regions."""
     from pyproj import Transformer

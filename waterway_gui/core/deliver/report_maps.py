@@ -23,7 +23,7 @@ from reportlab.lib import colors
 from reportlab.lib.units import mm
 from reportlab.platypus import Flowable, Table, TableStyle
 
-from ..change import colour_lut
+from ..change.outputs import legend_classes
 from ..runfiles import read_residual_rows
 from ..runfolder import RunFolder
 
@@ -183,11 +183,10 @@ class MapFlowable(Flowable):
 
 
 def _legend(bounds: list[float], T=lambda t: t, font: str = "Helvetica") -> Table:
-    lut = colour_lut(bounds)
+    """The change classes (:func:`~..change.outputs.legend_classes`, as the GUI shows them)."""
     cells, styles = [], []
-    for k, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
-        c = lut[min(int((lo + hi) / 2), 255)]
-        cells.append(["", f"D {lo:.1f} – {hi:.1f}" + (T(" and above") if k == len(bounds) - 2 else "")])
+    for k, (label, c) in enumerate(legend_classes(bounds)):
+        cells.append(["", f"D {label}" + (T(" and above") if k == len(bounds) - 2 else "")])
         styles.append(("BACKGROUND", (0, k), (0, k), colors.Color(c[0] / 255, c[1] / 255, c[2] / 255)))
     t = Table(cells, colWidths=[6 * mm, 52 * mm], rowHeights=4.5 * mm)
     t.setStyle(TableStyle(styles + [("FONTSIZE", (0, 0), (-1, -1), 7), ("FONTNAME", (0, 0), (-1, -1), font),

@@ -32,6 +32,13 @@ CLASSES = ("erosion", "scour", "deposition", "rockfall / collapse", "revetment o
 FALSE_ALARM = "false alarm"
 EDIT_SOURCES = ("manual", "merged", "split")
 COVERED = 0.5  # a detected region more than half covered by inspector-made regions is replaced
+# A part of a split smaller than this (m², or this share of the region) is a sliver the cut line
+# left at a corner of the pixel outline: it joins the neighbouring part instead of standing alone.
+SLIVER_M2 = 0.25
+SLIVER_SHARE = 0.005
+# Decimals of the reviewed deliverables' figures: areas to 0.1 m², coordinates to 0.01 m.
+DECIMALS = {"significance": 1, "area_m2": 1, "perimeter_m": 1, "centroid_e": 2, "centroid_n": 2, "lat": 8,
+            "lon": 8, "mean_d": 2, "max_d": 2, "bbox_xmin": 2, "bbox_ymin": 2, "bbox_xmax": 2, "bbox_ymax": 2}
 # What every feature of changes.geojson and row of changes.csv says of the inspector's review.
 REVIEW_FIELDS = ("class", "severity", "comment", "reviewer", "reviewed_at", "source")
 
@@ -142,10 +149,13 @@ class ReviewSet:
         return r
 
     def split(self, geometry: dict, line: list[tuple[float, float]], reviewer: str = "") -> list[Review]:
-        """Cut a region along a polyline drawn across it; each part keeps the region's review."""
+        """Cut a region along a polyline drawn across it; each part keeps the region's review.
+        Slivers the line cuts off the outline's corners join their neighbour (:data:`SLIVER_M2`)."""
         if len(line) < 2:
             raise ReviewError("a cut line needs at least two points")
-        parts = [p for p in shp_split(shape(geometry), LineString(line)).geoms if p.area > 0]
+        whole = shape(geometry)
+        pieces = [p for p in shp_split(whole, LineString(line)).geoms if p.area > 0]
+        parts = absorb_slivers(pieces, max(SLIVER_M2, SLIVER_SHARE * whole.area))
         if len(parts) < 2:
             raise ReviewError("the cut line must cross the region from one side to the other")
         own = self._own_review(geometry)
@@ -177,6 +187,19 @@ class ReviewSet:
             if g.symmetric_difference(h).area <= 1e-6 * max(g.area, 1e-9):
                 return r
         return self.match(geometry, sources=("detected",))
+
+
+def absorb_slivers(pieces: list, min_area: float) -> list:
+    """The pieces of at least ``min_area``, each sliver (a smaller piece) joined to the large piece
+    it shares the longest edge with (else the nearest); every part valid. No large piece: []."""
+    big = [p for p in pieces if p.area >= min_area]
+    if not big:
+        return []
+    for s in (p for p in pieces if p.area < min_area):
+        shared = [s.boundary.intersection(b.boundary).length for b in big]
+        k = int(np.argmax(shared)) if max(shared) > 0 else int(np.argmin([s.distance(b) for b in big]))
+        big[k] = unary_union([big[k], s])
+    return [p if p.is_valid else p.buffer(0) for p in big]
 
 
 def _now() -> str:
@@ -255,6 +278,8 @@ def region_row(geometry: dict, rid: int, run_dir: Path) -> dict:
     if mag.exists():
         with rasterio.open(mag) as ds:
             win = from_bounds(*g.bounds, transform=ds.transform).round_offsets().round_lengths()
+            # A region narrower than a pixel still reads the pixel it lies in.
+            win = Window(win.col_off, win.row_off, max(win.width, 1), max(win.height, 1))
             win = win.intersection(Window(0, 0, ds.width, ds.height)) if _overlaps(win, ds) else None
             if win is not None and win.width > 0 and win.height > 0:
                 d = ds.read(1, window=win, masked=True).astype(np.float64).filled(np.nan)
@@ -330,8 +355,9 @@ def export_reviewed(run_dir: Path, reviews: ReviewSet, out_dir: Path) -> tuple[P
     for row in rows:
         rid = int(row["id"])
         r = attached.get(rid)
-        props = {k: v for k, v in row.items() if k != "geometry" and not (isinstance(v, float) and v != v)}
-        props.update({"class": r.change_class if r else "", "severity": r.severity if r else 0,
+        props = {k: rounded(k, v) for k, v in row.items() if k != "geometry" and not (isinstance(v, float) and v != v)}
+        done = r is not None and r.reviewed
+        props.update({"class": r.change_class if r else "", "severity": r.severity if done else None,
                       "comment": r.comment if r else "", "reviewer": r.reviewer if r else "",
                       "reviewed_at": r.time if r else "", "reviewed": bool(r and r.reviewed)})
         geom = mapping(_reproject(shape(row["geometry"]), to_ll))
@@ -350,6 +376,13 @@ def export_reviewed(run_dir: Path, reviews: ReviewSet, out_dir: Path) -> tuple[P
     cp = names.changes_reviewed_csv
     write_text_atomic(cp, buf.getvalue())
     return gj, cp
+
+
+def rounded(key: str, value):
+    """A region figure rounded to the decimals of :data:`DECIMALS` (other values as they are)."""
+    if key in DECIMALS and isinstance(value, float):
+        return round(value, DECIMALS[key])
+    return value
 
 
 def review_properties(review: Review | None, source: str = "detected") -> dict:

@@ -74,6 +74,7 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
     from .footprint import default_gsd
 
     out = SurveySummary(str(folder))
+    image_notes: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", WaterwayWarning)
         try:
@@ -81,6 +82,7 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
             poses = survey.poses()
             ground = make_ground(survey, ground_elevation, str(dem) if dem else None, poses)
             _describe(out, survey)
+            image_notes = image_warning_lines(image_rows(survey))
             check_geometry(survey, poses, ground)
             out.gsd_m = float(default_gsd(poses, survey.camera, ground))
         except WaterwayError as exc:
@@ -88,7 +90,34 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
         except (OSError, ValueError) as exc:   # a file the readers did not expect
             out.error = f"{folder}: {exc}"
     out.warnings = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, WaterwayWarning)))
+    out.warnings += image_notes
     return out
+
+
+def image_rows(survey) -> list[dict]:
+    """One row per exposure of a survey as ``waterway-inspect info`` lists it: time, position,
+    height above ground, attitude, camera, strip, RTK and the reader's warnings (the metadata
+    repairs a run applies, e.g. gimbal angles recorded as all zeros)."""
+    return [{"image": x.name, "time": x.time.isoformat() if x.time else None,
+             "lat": x.lat, "lon": x.lon, "alt": x.alt,
+             "height_above_ground": x.alt - survey.ground_z, "yaw": x.yaw,
+             "pitch": x.pitch, "roll": x.roll, "camera": f"{x.make} {x.model}".strip(),
+             "strip": x.strip, "std_h": x.std_h, "rtk_flag": x.rtk_flag,
+             "warnings": list(x.warnings)} for x in survey.exposures]
+
+
+def image_warning_lines(rows: list[dict], shown: int = 3) -> list[str]:
+    """The per-image warnings of :func:`image_rows`, one line per kind: the warning, how many
+    images it concerns and the first few of their names."""
+    by_text: dict[str, list[str]] = {}
+    for r in rows:
+        for w in r["warnings"]:
+            by_text.setdefault(w, []).append(r["image"])
+    lines = []
+    for text, names in by_text.items():
+        more = ", …" if len(names) > shown else ""
+        lines.append(f"{text}: {len(names)} of {len(rows)} images ({', '.join(names[:shown])}{more})")
+    return lines
 
 
 def _describe(out: SurveySummary, survey) -> None:
