@@ -159,7 +159,7 @@ def solve(block: Block, method: str) -> tuple[np.ndarray, float, dict]:
     bias = (0.0, 0.0) if method.endswith("-indep") else (default.bias_pos, default.bias_att)
     method = method.removesuffix("-indep")
     if method == "ba":
-        X, _, info = bundle_adjust(b.base, b.fit, b.ground, 0.5 * b.gsd, bias=bias)
+        X, _, info, _ = bundle_adjust(b.base, b.fit, b.ground, 0.5 * b.gsd, bias=bias)
     elif method == "old":
         from ekf_vs_ba_legacy import ekf_refine as legacy_refine
 

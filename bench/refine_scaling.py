@@ -78,7 +78,7 @@ def main(max_frames: int = 520) -> None:
         t_ekf = time.perf_counter() - t0
         ekf = seam_error(ties, base.poses(X), cam, ground, gsd)
         t0 = time.perf_counter()
-        Xb, _, _ = bundle_adjust(base, tg, ground, 0.5 * gsd)
+        Xb, _, _, _ = bundle_adjust(base, tg, ground, 0.5 * gsd)
         t_ba = time.perf_counter() - t0
         ba = seam_error(ties, base.poses(Xb), cam, ground, gsd)
         print(f"{strips * per:6d} {tg.count:7d} {raw.p95_px:8.2f} {t_ekf:10.2f} {ekf.p95_px:8.2f} {t_ba:8.2f} "

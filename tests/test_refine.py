@@ -89,7 +89,9 @@ def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):
     has the GNSS positions' rotation and scale, and frame positions stay as near the truth. (With
     independent POS priors the filter's block wandered and the GNSS datum brought the positions
     nearer; with the flight-wide bias model the solver's own block already has the GNSS rotation
-    to 0.001 deg, and either is within 10 % of the other.)"""
+    to 0.001 deg, and either was within 10 % of the other. With the error model estimated from
+    the ties (#37) the solver's block is nearer the truth than the GNSS datum puts it: 0.154 m
+    against 0.201 m after the common offset, both well below the raw POS.)"""
     s, g, ties, gsd, _, truth = setup
     true_en = {t["recorded"]["image"]: (t["true"]["e"], t["true"]["n"]) for t in truth}
     true = np.array([true_en[x.name] for x in s.exposures])
@@ -108,7 +110,7 @@ def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):
         d = np.array([p.C[:2] for p in poses]) - true
         return float(np.sqrt(((d - d.mean(0)) ** 2).sum(1).mean()))
 
-    assert offset_removed(fixed.poses) <= 1.1 * offset_removed(plain.poses)
+    assert offset_removed(fixed.poses) <= 1.5 * offset_removed(plain.poses)
     assert offset_removed(fixed.poses) < 0.6 * offset_removed(s.poses())
 
 

@@ -20,6 +20,7 @@ from .cli_args import (
     weights_arg,
 )
 from .cli_checks import check_survey_folder
+from .cli_output import say
 from .core.errors import InputError
 from .core.georef.intake import check_geometry
 from .core.ortho.mosaic import DOM_COMPRESSIONS
@@ -224,6 +225,7 @@ def _print_run(doc: dict, out) -> None:
               f" refined median {rmed} px / p95 {rp95} px")
         if f.get(f"{name}_seam_check"):
             print(check_line(name, f[f"{name}_seam_check"]))
+        _print_model(name, f)
         reps = f.get(f"{name}_repairs", [])
         print(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
         for r in reps[:20]:
@@ -236,6 +238,27 @@ def _print_run(doc: dict, out) -> None:
     print(f"outputs in {out} (EPSG:{doc['crs_epsg']}): {' '.join(names)}")
     if doc.get("deliverables"):
         print(f"in the output CRS EPSG:{doc['output_crs_epsg']}: {' '.join(doc['deliverables'])}")
+
+
+def _print_model(name: str, f: dict) -> None:
+    """The estimated error model and the map's verdict (a ``warning:`` line unless fit)."""
+    from .core.georef.verdict import verdict_line
+
+    key = f"{name}_" if name else "_"
+    em = f.get(f"{key}error_model")
+    if em:
+        e = em["estimated"]
+        chi = em.get("chi2", {})
+        print(f"{name + ': ' if name else ''}error model from the ties ({em['rounds']} rounds): yaw "
+              f"{e['noise_yaw_deg']:.2f}°, tilt {e['noise_tilt_deg']:.2f}°, height {e['noise_v_m']:.2f} m "
+              f"per exposure, ties {e['tie_px']:.2f} px; ground {em['ground_offset_m']:+.2f} m against the "
+              f"take-off point" + (f"; chi2/dof {chi['ratio']:.2f}" if chi else ""))
+    v = f.get(f"{key}verdict")
+    line = verdict_line(name, v) if v else None
+    if line:
+        say(f"warning: {line}")
+    elif v:
+        print(f"{name + ': ' if name else ''}map {v['text']}: {v['reason']}")
 
 
 def _print_detection(f: dict) -> None:
@@ -298,6 +321,7 @@ def cmd_refine(args: argparse.Namespace) -> int:
           f"{res.refinement.seconds:.1f} s; seam error median {fmt(raw.median_px)} -> {fmt(new.median_px)} px, "
           f"p95 {fmt(raw.p95_px)} -> {fmt(new.p95_px)} px -> {args.out}")
     print(check_line("", chk.summary()))
+    _print_model("", res.figures(""))
     return 0
 
 
@@ -422,6 +446,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 def cmd_report(args: argparse.Namespace) -> int:
     from .core.deliver.report import build_report
 
+    RunFolder(args.run_dir).clean_stale()   # a killed step's switch completed before reading
     clean_before_writing(args.out or RunFolder(args.run_dir).report_pdf)
     path = build_report(args.run_dir, args.out, title=args.title, operator=args.operator,
                         max_regions=args.max_regions, progress=_progress(), lang=args.lang,
@@ -434,6 +459,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from .core.deliver.exports import export_deliverables
 
     run = RunFolder(args.run_dir)
+    run.clean_stale()   # a killed step's switch completed before reading
     to = Path(args.to) if args.to else run.export_dir
     # The export folder's lock, with the scratch of the files an export writes removed.
     with RunFolder(to).lock(outputs=export_names(run)):

@@ -13,19 +13,54 @@ from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
 
 from ..progress import Progress
+from .errormodel import MIN_HEIGHT_RATIO, Prior, height_ratio, linearise_pairs, model_report, starting_prior, variance_components
 from .model import PosBase, TieGeometry, split_prior, tie_residual
+
+
+def adaptive_bundle_adjust(base: PosBase, ties: TieGeometry, ground, gsd: float, settings,
+                           progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
+    """The adjustment with the error model estimated from the survey (``settings``:
+    ``EkfSettings``): solved, Förstner's variance components at the solution, solved again from
+    there until no sigma changes by more than ``settings.adapt_tol`` (errormodel)."""
+    s = settings
+    assumed = starting_prior(base, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att),
+                             s.tie_sigma_px, gsd, s.ground_sigma)
+    prior, comp, x0, note = assumed, None, None, ""
+    rounds = s.adapt_rounds if s.adapt else 1
+    for rnd in range(rounds):
+        sol = bundle_adjust(base, ties, ground, prior.tie_sigma, progress, prior=prior, x0=x0)
+        if rnd and height_ratio(base, sol[0], ground) < MIN_HEIGHT_RATIO:
+            prior, note = previous, "stopped: the next model pulled the block onto its ground"
+            break
+        X, std, info, x0 = sol
+        if rnd + 1 == rounds:
+            break
+        comp = variance_components(linearise_pairs(base, ties, ground, X, prior.tie_sigma),
+                                   X, x0[6 * len(X):], prior, s.robust_scale)
+        if comp.largest_change() < s.adapt_tol:
+            break
+        previous, prior = prior, prior.scaled(comp.noise, comp.bias, comp.tie)
+    info["error_model"] = model_report(assumed, prior, gsd, rnd + 1, comp, float(x0[6 * len(X) + 2]),
+                                       note, height_ratio(base, X, ground))
+    return X, std, info
 
 
 def bundle_adjust(base: PosBase, ties: TieGeometry, ground, tie_sigma_m: float,
                   progress: Progress | None = None, max_nfev: int = 60,
-                  bias: tuple[float, float] = (0.0, 0.0), noise: tuple[float, float] = (0.35, 0.35)
-                  ) -> tuple[np.ndarray, np.ndarray, dict]:
-    """Corrections (N, 6), their sigmas (N, 6) and solver figures; ``bias``/``noise`` split
-    the POS prior as :func:`split_prior` does (no bias: independent per exposure)."""
+                  bias: tuple[float, float] = (0.0, 0.0), noise: tuple[float, float] = (0.35, 0.35),
+                  prior: Prior | None = None, x0: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, dict, np.ndarray]:
+    """Corrections (N, 6), their sigmas (N, 6), solver figures and the whole solution vector
+    (corrections, then the bias; a warm start for the next call); ``bias``/``noise`` split the
+    POS prior as :func:`split_prior` does (no bias: independent per exposure), or ``prior``
+    gives the model (with a flight-wide bias)."""
     progress = progress or Progress()
     n = len(base.enu)
-    with_bias = max(bias) > 0
-    sig_b, sig_n = split_prior(base.std, bias, noise) if with_bias else (np.zeros(6), base.std)
+    with_bias = max(bias) > 0 or prior is not None
+    if prior is not None:
+        sig_b, sig_n = prior.sig_b, prior.sig_n
+    else:
+        sig_b, sig_n = split_prior(base.std, bias, noise) if with_bias else (np.zeros(6), base.std)
     nb = 6 if with_bias else 0
     counts = [t.count for t in ties.pairs]
     n_tie = 2 * sum(counts)
@@ -56,8 +91,8 @@ def bundle_adjust(base: PosBase, ties: TieGeometry, ground, tie_sigma_m: float,
             parts.append(b / sig_b)
         return np.concatenate(parts)
 
-    x0 = np.zeros(6 * n + nb)
-    scale = np.concatenate([base.std.ravel(), sig_b if with_bias else []])
+    x0 = np.zeros(6 * n + nb) if x0 is None else x0
+    scale = np.concatenate([sig_n.ravel() if prior is not None else base.std.ravel(), sig_b if with_bias else []])
     res = least_squares(residuals, x0, jac_sparsity=sparsity, loss="soft_l1", f_scale=3.0,
                         x_scale=scale, max_nfev=max_nfev, method="trf", diff_step=1e-4)
     J = res.jac.toarray() if hasattr(res.jac, "toarray") else res.jac
@@ -67,4 +102,5 @@ def bundle_adjust(base: PosBase, ties: TieGeometry, ground, tie_sigma_m: float,
     except np.linalg.LinAlgError:
         std = np.tile(base.std[0], (n, 1))
     progress.update(1.0, "bundle adjustment done")
-    return res.x[:6 * n].reshape(n, 6), std, {"nfev": res.nfev, "cost": float(res.cost), "status": int(res.status)}
+    return (res.x[:6 * n].reshape(n, 6), std, {"nfev": res.nfev, "cost": float(res.cost), "status": int(res.status)},
+            res.x)

@@ -53,7 +53,8 @@ from scipy.stats import chi2
 
 from ..georef.matching import TiePair
 from ..progress import Progress
-from .model import PosBase, TieGeometry, ground_xy, split_prior
+from .errormodel import MIN_HEIGHT_RATIO, Prior, height_ratio, linearise_pairs, model_report, starting_prior, variance_components
+from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
 GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong match set
 
@@ -79,6 +80,13 @@ class EkfSettings:
     lag: int | None = None         # without smoothing: exposures stay this many exposures in
     # the state after their last pair (fixed-lag smoothing) and report the estimate they have
     # then; None: twice the longest span of a tie pair (a strip and back on a serpentine flight)
+    adapt: bool = True             # the sigmas above are starting values: the error model is
+    # estimated from the survey's ties (errormodel: variance components at each smoothed
+    # solution, solved again until they agree); False: the model as assumed
+    adapt_tol: float = 1.1         # converged when no sigma changes by more than this ratio
+    adapt_rounds: int = 8          # at most this many solutions while the model is estimated
+    ground_sigma: float = 5.0      # m, the ground's height against the take-off point the
+    # heights refer to (an unknown common height error, not the exposures' few-cm height noise)
 
 
 @dataclass
@@ -91,18 +99,6 @@ class ExposureResidual:
     nis_bound: float = float("nan")
     ties_used: int = 0
     ties_rejected: int = 0
-
-
-def _jacobian(base: PosBase, k: int, c: np.ndarray, rays: np.ndarray, ground, eps: np.ndarray) -> np.ndarray:
-    """d(ground xy)/d(c) by central differences, shape (2n, 6)."""
-    cols = []
-    for m in range(6):
-        d = np.zeros(6)
-        d[m] = eps[m]
-        gp = ground_xy(base.pose(k, c + d), rays, ground)
-        gm = ground_xy(base.pose(k, c - d), rays, ground)
-        cols.append(((gp - gm) / (2 * eps[m])).ravel())
-    return np.stack(cols, axis=1)
 
 
 class _Window:
@@ -226,18 +222,7 @@ def _pair_obs(base: PosBase, ground, t: TiePair, ri: np.ndarray, rj: np.ndarray,
     the soft-L1 loss of its residual there (otherwise the pair's scatter joins its noise)."""
     gi = ground_xy(base.pose(t.i, xi), ri, ground)
     gj = ground_xy(base.pose(t.j, xj), rj, ground)
-    ok = np.isfinite(gi).all(1) & np.isfinite(gj).all(1)
-    # A pose error moves the ties of a pair together, almost affinely on the ground; a false
-    # match does not. Two passes, so that the outliers do not set the fit.
-    for _ in range(2):
-        if ok.sum() < 4:
-            return None
-        A = np.column_stack([gi[ok], np.ones(ok.sum())])
-        coef = np.linalg.lstsq(A, gj[ok], rcond=None)[0]
-        dev = np.full(len(gi), np.inf)
-        dev[ok] = np.hypot(*(gj[ok] - A @ coef).T)
-        ok = dev < max(4.0 * 1.4826 * np.median(dev[ok]), 3 * tie_sigma)
-    idx = np.nonzero(ok)[0]
+    idx, dev = consistent_ties(gi, gj, tie_sigma)
     if len(idx) < 4:
         return None
     n_ok = len(idx)
@@ -253,8 +238,8 @@ def _pair_obs(base: PosBase, ground, t: TiePair, ri: np.ndarray, rj: np.ndarray,
         # scatter about the affine fit: it joins the noise, so such pairs are down-weighted.
         model = 1.4826 * float(np.median(dev[idx]) / np.sqrt(2))
         var = np.full(len(r), var0 + (model ** 2 if model > 3 * tie_sigma else 0.0))
-    H = np.hstack([_jacobian(base, t.i, xi, ri[idx], ground, eps),
-                   -_jacobian(base, t.j, xj, rj[idx], ground, eps)])
+    H = np.hstack([ground_jacobian(base, t.i, xi, ri[idx], ground, eps),
+                   -ground_jacobian(base, t.j, xj, rj[idx], ground, eps)])
     w = 1.0 / np.sqrt(var)
     z = H @ np.concatenate([xi, xj]) - r
     return _PairObs((t.i, t.j), H * w[:, None], z * w, 1.0 / w, len(idx), len(gi) - n_ok)
@@ -279,8 +264,10 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     progress = progress or Progress()
     n = len(base.enu)
     # Per-exposure POS accuracy (RTK flags, assumed attitudes) splits into a systematic part
-    # (no larger than the exposure's own sigma) and a per-exposure noise part.
-    sig_b, sig_n_k = split_prior(base.std, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att))
+    # (no larger than the exposure's own sigma) and a per-exposure noise part; with ``adapt``
+    assumed = starting_prior(base, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att),
+                             s.tie_sigma_px, gsd, s.ground_sigma)
+    prior = assumed
     at: dict[int, list[int]] = {k: [] for k in range(n)}   # pairs whose later frame is k
     last = np.arange(n)
     by_frame: dict[int, list[np.ndarray]] = {k: [] for k in range(n)}
@@ -293,36 +280,71 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     probe = {k: np.vstack(r) for k, r in by_frame.items() if r}
     X = np.zeros((n, 6))
     moves: list[float] = []
-    sweeps = max(1, s.sweeps)
-    for sweep in range(sweeps):
-        ref = X.copy() if sweep else None
-        X_new, P_new, residuals = _sweep(base, ties, ground, gsd, times, s, sig_b, sig_n_k, at, last,
-                                         ref, smooth, progress, (sweep, sweeps))
-        moves.append(_relative_move(base, X, X_new, probe, ground) / gsd)
-        X, Pc = X_new, P_new
-        if sweep + 1 >= s.min_sweeps and moves[-1] < s.converged_px:
+    comp, adapt_note = None, ""
+    rounds = s.adapt_rounds if s.adapt and smooth else 1
+    for rnd in range(rounds):
+        # Each round solves with the current model (a warm round relinearises at the last
+        # solution: no gate, the ties weighted by their residuals), then Förstner's variance
+        # components at that solution give the next round's model.
+        sol = _solve(base, ties, ground, gsd, times, s, prior, at, last, probe, X if rnd else None,
+                     smooth, progress, (rnd, rounds))
+        if rnd and height_ratio(base, sol[0], ground) < MIN_HEIGHT_RATIO:
+            prior, adapt_note = previous, "stopped: the next model pulled the block onto its ground"
             break
+        X, Pc, residuals, bias, m = sol
+        moves += m
+        if rnd + 1 == rounds:
+            break
+        comp = variance_components(linearise_pairs(base, ties, ground, X, prior.tie_sigma),
+                                   X, bias, prior, s.robust_scale)
+        if comp.largest_change() < s.adapt_tol:
+            break
+        previous, prior = prior, prior.scaled(comp.noise, comp.bias, comp.tie)
     if stats is not None:
-        stats.update(sweeps=len(moves), moved_px=moves)
+        stats.update(sweeps=len(moves), moved_px=moves,
+                     error_model=model_report(assumed, prior, gsd, rnd + 1, comp,
+                                              float(np.median(bias[:, 2])), adapt_note,
+                                              height_ratio(base, X, ground)))
     std = np.sqrt(np.clip(np.diagonal(Pc, axis1=1, axis2=2), 0, None))
     progress.update(1.0, "EKF done")
     return X, std, residuals
 
 
+def _solve(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray, s: EkfSettings,
+           prior: Prior, at: dict[int, list[int]], last: np.ndarray, probe: dict,
+           start: np.ndarray | None, smooth: bool, progress: Progress, rnd: tuple[int, int]
+           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray, list[float]]:
+    """Sweeps under one error model until the frames stop moving (relative to the flight);
+    from ``start`` (a previous solution) or, without it, from the POS with the gated sweep."""
+    X = np.zeros((len(base.enu), 6)) if start is None else start
+    moves: list[float] = []
+    sweeps = max(1, s.sweeps)
+    for sweep in range(sweeps):
+        ref = X.copy() if sweep or start is not None else None
+        X_new, P_new, residuals, bias = _sweep(base, ties, ground, gsd, times, s, prior, at, last,
+                                               ref, smooth, progress, ((rnd[0] * sweeps + sweep), rnd[1] * sweeps))
+        moves.append(_relative_move(base, X, X_new, probe, ground) / gsd)
+        X, Pc = X_new, P_new
+        if sweep + 1 >= s.min_sweeps and moves[-1] < s.converged_px:
+            break
+    return X, Pc, residuals, bias, moves
+
+
 def _sweep(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray, s: EkfSettings,
-           sig_b: np.ndarray, sig_n_k: np.ndarray, at: dict[int, list[int]], last: np.ndarray,
-           ref: np.ndarray | None, smooth: bool, progress: Progress, sweep: tuple[int, int]
-           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual]]:
+           prior: Prior, at: dict[int, list[int]], last: np.ndarray, ref: np.ndarray | None,
+           smooth: bool, progress: Progress, sweep: tuple[int, int]
+           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray]:
     """One forward pass (and the RTS pass if ``smooth``), linearised at ``ref`` (the previous
-    sweep's trajectory) or, without it, at the filter's running estimate."""
+    sweep's trajectory) or, without it, at the filter's running estimate; also returns the
+    flight-wide bias at each exposure (smoothed, or as filtered when it moved on)."""
     n = len(base.enu)
     eps = np.full(6, 0.01)
-    tie_sigma = s.tie_sigma_px * gsd
+    sig_b, sig_n_k, tie_sigma = prior.sig_b, prior.sig_n, prior.tie_sigma
     span = max((abs(t.i - t.j) for t in ties.pairs), default=0)
     lag = 0 if smooth else (2 * span if s.lag is None else s.lag)
     win = _Window()
     residuals = [ExposureResidual() for _ in range(n)]
-    X, P = np.zeros((n, 6)), np.zeros((n, 6, 6))
+    X, P, B = np.zeros((n, 6)), np.zeros((n, 6, 6)), np.zeros((n, 6))
     for k in range(n):
         progress.update((sweep[0] + k / n) / sweep[1],
                         f"EKF sweep {sweep[0] + 1}, exposure {k + 1}/{n}")
@@ -334,6 +356,7 @@ def _sweep(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarr
             phi = np.exp(-dt / np.repeat([s.tau_s, s.tau_att_s], 3))
             q = sig_b ** 2 * np.maximum(1.0 - phi ** 2, 1e-6)
             win.add(n + k, {n + k - 1: np.diag(phi)}, np.diag(q))
+            B[k - 1] = win.mu[win.rows([n + k - 1])]
             win.eliminate(n + k - 1)
         win.add(k, {n + k: np.eye(6)}, np.diag(sig_n_k[k] ** 2))
         if at[k]:
@@ -345,11 +368,15 @@ def _sweep(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarr
                 X[j], P[j] = win.mu[r], win.P[np.ix_(r, r)]
         for j in done:
             win.eliminate(j)
+    B[n - 1] = win.mu[win.rows([2 * n - 1])]
     if smooth:
         for j, (m, c) in win.smooth().items():
             if j < n:
                 X[j], P[j] = m, c
-    return X, P, residuals
+            else:
+                B[j - n] = m
+        B[n - 1] = win.mu[win.rows([2 * n - 1])]
+    return X, P, residuals, B
 
 
 def _update(win: _Window, base: PosBase, ties: TieGeometry, ground, gsd: float, k: int,

@@ -12,6 +12,7 @@ from ..georef.check import CheckReport, check_block, merge_check_ties, split_tie
 from ..georef.footprint import default_gsd, footprint
 from ..georef.matching import MatchOptions, TiePair, save_ties
 from ..georef.seams import SeamReport
+from ..georef.verdict import map_verdict
 from ..progress import Progress
 from ..survey.reader import Survey
 from .ekf import EkfSettings
@@ -35,6 +36,11 @@ class EpochRefinement:
     check: CheckReport
     refinement: Refinement
 
+    @property
+    def verdict(self) -> dict:
+        """The map's verdict from the check points and the refinement (georef.verdict)."""
+        return map_verdict(self.check, self.refinement.info.get("error_model"))
+
     def figures(self, name: str) -> dict:
         """The epoch's figures as run.json stores them (``name`` is the epoch)."""
         s = self.survey
@@ -42,12 +48,15 @@ class EpochRefinement:
                f"{name}_excluded": [s.exposures[k].name for k in self.excluded],
                f"{name}_seam_check": self.check.summary(),
                f"{name}_check": self.check.to_dict(),
+               f"{name}_verdict": self.verdict,
                f"{name}_frames": len(s.exposures), f"{name}_skipped": s.skipped,
                f"{name}_start": str(s.exposures[0].time), f"{name}_crs_epsg": s.crs.epsg}
         for tag, rep in (("raw", self.raw), ("refined", self.refined)):
             out[f"{name}_seam_{tag}"] = {"median_px": rep.median_px, "p95_px": rep.p95_px,
                                          "count": rep.count, "pairs": rep.pairs_measured,
                                          "pairs_too_few": rep.pairs_too_few}
+        if "error_model" in self.refinement.info:
+            out[f"{name}_error_model"] = self.refinement.info["error_model"]
         return out
 
 

@@ -81,3 +81,36 @@ def ground_xy(pose: Pose, cam_rays: np.ndarray, ground) -> np.ndarray:
 def tie_residual(base: PosBase, ground, rays_i, rays_j, i, j, xi, xj) -> np.ndarray:
     """Ground disagreement (n, 2) in metres of one pair under corrections ``xi``, ``xj``."""
     return ground_xy(base.pose(i, xi), rays_i, ground) - ground_xy(base.pose(j, xj), rays_j, ground)
+
+
+def ground_jacobian(base: PosBase, k: int, c: np.ndarray, rays: np.ndarray, ground,
+                    eps: np.ndarray) -> np.ndarray:
+    """d(ground xy)/d(c) of exposure ``k``'s rays at correction ``c``, by central differences,
+    shape (2n, 6)."""
+    cols = []
+    for m in range(6):
+        d = np.zeros(6)
+        d[m] = eps[m]
+        gp = ground_xy(base.pose(k, c + d), rays, ground)
+        gm = ground_xy(base.pose(k, c - d), rays, ground)
+        cols.append(((gp - gm) / (2 * eps[m])).ravel())
+    return np.stack(cols, axis=1)
+
+
+def consistent_ties(gi: np.ndarray, gj: np.ndarray, tie_sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Ties of a pair that a pose change can explain: a pose error moves the ties of a pair
+    together, almost affinely on the ground, a false match does not. Returns the indices kept
+    (empty below 4) and every tie's deviation from the affine fit (m); two passes, so that the
+    outliers do not set the fit."""
+    ok = np.isfinite(gi).all(1) & np.isfinite(gj).all(1)
+    dev = np.full(len(gi), np.inf)
+    for _ in range(2):
+        if ok.sum() < 4:
+            return np.zeros(0, int), dev
+        A = np.column_stack([gi[ok], np.ones(ok.sum())])
+        coef = np.linalg.lstsq(A, gj[ok], rcond=None)[0]
+        dev = np.full(len(gi), np.inf)
+        dev[ok] = np.hypot(*(gj[ok] - A @ coef).T)
+        ok = dev < max(4.0 * 1.4826 * np.median(dev[ok]), 3 * tie_sigma)
+    idx = np.nonzero(ok)[0]
+    return (idx if len(idx) >= 4 else np.zeros(0, int)), dev

@@ -19,7 +19,7 @@ from ..survey.pos import PosRecord, write_pos_csv
 from ..survey.pose import GroundPlane, Pose
 from ..survey.reader import Survey
 from . import DATUMS, METHODS
-from .ba import bundle_adjust
+from .ba import adaptive_bundle_adjust
 from .ekf import EkfSettings, ExposureResidual, ekf_refine
 from .model import PosBase, TieGeometry
 
@@ -57,8 +57,7 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, metho
         res = [ExposureResidual() for _ in range(n)]
         info = {"note": "no ties" if method != "none" else "raw POS"}
     elif method == "ba":
-        X, std, info = bundle_adjust(base, tg, ground, s.tie_sigma_px * gsd, progress,
-                                     bias=(s.bias_pos, s.bias_att), noise=(s.noise_pos, s.noise_att))
+        X, std, info = adaptive_bundle_adjust(base, tg, ground, gsd, s, progress)
         res = _ba_residuals(tg, n)
     else:
         t_first = survey.exposures[0].time

@@ -41,10 +41,23 @@ class PosErrorModel:
     att_noise: float = 0.3        # degrees per exposure
     baro_bias: float = 0.3        # metres, magnitude of the barometric RelativeAltitude bias
     baro_noise: float = 0.1       # metres per exposure
+    yaw_noise: float | None = None   # degrees per exposure in yaw (None: att_noise)
+    yaw_outlier_share: float = 0.0   # share of frames whose yaw is a further 10-15° off
+    takeoff_below_ground: float = 0.0  # metres the ground lies above the take-off point that
+    # RelativeAltitude is referenced to (real flights: 3-4.5 m)
 
     @classmethod
     def zero(cls) -> PosErrorModel:
         return cls(0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+
+    @classmethod
+    def consumer(cls) -> PosErrorModel:
+        """The errors measured on a real consumer DJI flight (../shared/FINDINGS.md): image
+        content rotated 3-10° (up to 14°) between neighbours while the recorded yaws agree to 3°,
+        the ground 4 m above take-off, a flight-wide GNSS and compass bias."""
+        return cls(gnss_bias_h=2.0, gnss_bias_v=1.0, gnss_noise=0.5, gnss_noise_v=0.3, yaw_bias=3.0,
+                   tilt_bias=1.0, att_noise=1.5, yaw_noise=5.0, yaw_outlier_share=0.12,
+                   takeoff_below_ground=4.0)
 
 
 @dataclass
@@ -307,6 +320,11 @@ def _pos_errors(rng: np.random.Generator, n: int, m: PosErrorModel) -> dict[str,
     att_bias = np.array([m.yaw_bias * rng.choice([-1, 1]), m.tilt_bias * rng.standard_normal(),
                          m.tilt_bias * rng.standard_normal()])
     att = att_bias + rng.standard_normal((n, 3)) * m.att_noise
+    if m.yaw_noise is not None:
+        att[:, 0] = att_bias[0] + rng.standard_normal(n) * m.yaw_noise
+    if m.yaw_outlier_share > 0:
+        out = rng.random(n) < m.yaw_outlier_share
+        att[out, 0] += rng.choice([-1, 1], out.sum()) * rng.uniform(10.0, 15.0, out.sum())
     return {"pos": bias + walk + noise, "att": att}
 
 
@@ -405,7 +423,8 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
             rlat, rlon = crs.to_geographic(e + de, n + dn)
             rec = {"image": f"DJI_{t:%Y%m%d%H%M%S}_{i + 1:04d}_W.JPG", "lat": float(rlat),
                    "lon": float(rlon), "alt": float(z + dz),
-                   "rel_alt": float(z - cfg.ground_z + _baro_error(cfg.errors, cfg.seed, epoch, i)),
+                   "rel_alt": float(z - cfg.ground_z + cfg.errors.takeoff_below_ground
+                                    + _baro_error(cfg.errors, cfg.seed, epoch, i)),
                    "yaw": float((pos_yaw + errs["att"][i, 0] + 180) % 360 - 180),
                    "pitch": float(true_pitch + errs["att"][i, 1]),
                    "roll": float(true_roll + errs["att"][i, 2])}

@@ -1,0 +1,105 @@
+"""POS refinement under the errors of a REAL consumer flight (issue #37), on surveys rendered from
+real imagery (../shared/data/real): per-exposure yaw scatter of 5° with a share of frames 10-15°
+off, the ground 4 m above take-off, flight-wide GNSS and compass biases, one strip whose recorded
+yaw is 180° off (``PosErrorModel.consumer``). Nothing the solvers assume: the rendered scatter is
+15x the default prior.
+
+Per survey, both solvers with default settings and with the error model fixed at its starting
+values (``--fixed``, the product before #37): the held-out check figure (median / p95 in camera
+pixels), the estimated sigmas against the rendered ones, the ground offset found, and the
+verdict. Ratios: EKF-RTS / BA check median, adaptive / fixed.
+Usage: python bench/real_flight.py [--seeds 1 2 3] [--textures mini dsifn] [--fixed] [--json FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from waterway_gui.core.georef.blocks import make_ground
+from waterway_gui.core.refine.ekf import EkfSettings
+from waterway_gui.core.refine.epoch import refine_epoch
+from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
+from waterway_gui.core.survey.reader import read_survey
+
+DATA = Path(os.environ.get("WATERWAY_REAL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data" / "real"))
+
+
+def consumer_config(texture: str, seed: int, strips: int = 3, frames: int = 6, scale: float = 0.3) -> SimConfig:
+    """A rendered survey with the errors of a real consumer flight and a reversed strip."""
+    return SimConfig(n_strips=strips, frames_per_strip=frames, scale=scale, seed=seed, texture=texture,
+                     texture_dir=str(DATA), errors=PosErrorModel.consumer(),
+                     faults=Faults(reversed_yaw_strip=1), after_epoch=False)
+
+
+def run_case(src: Path, method: str, settings: EkfSettings) -> dict:
+    """Refine the before epoch of ``src``; the figures the bench prints."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = read_survey(src / "before")
+    g = make_ground(s)
+    t0 = time.perf_counter()
+    res = refine_epoch(s, g, method, settings=settings)
+    info = res.refinement.info
+    return {"method": method, "check_median_px": res.check.median_px, "check_p95_px": res.check.p95_px,
+            "check_count": res.check.count, "seconds": time.perf_counter() - t0,
+            "model": info.get("error_model"), "verdict": info.get("verdict"),
+            "repairs": len(res.repairs), "gsd": res.gsd}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    ap.add_argument("--textures", nargs="+", default=["mini", "dsifn"])
+    ap.add_argument("--methods", nargs="+", default=["ekf-rts", "ba"])
+    ap.add_argument("--fixed", action="store_true", help="also run with the error model fixed")
+    ap.add_argument("--json")
+    a = ap.parse_args()
+    if not DATA.is_dir():
+        print(f"no real data at {DATA}", file=sys.stderr)
+        return 2
+    rows = []
+    variants = [("adaptive", EkfSettings())]
+    if a.fixed:
+        variants.append(("fixed", EkfSettings(adapt=False)))
+    with tempfile.TemporaryDirectory() as tmp:
+        for texture in a.textures:
+            for seed in a.seeds:
+                src = Path(tmp) / f"{texture}{seed}"
+                simulate(src, consumer_config(texture, seed))
+                for label, st in variants:
+                    for method in a.methods:
+                        r = run_case(src, method, st) | {"texture": texture, "seed": seed, "model_mode": label}
+                        rows.append(r)
+                        m = r["model"] or {}
+                        print(f"{texture:6s} seed {seed} {label:8s} {method:7s} check median "
+                              f"{r['check_median_px'] or float('nan'):7.2f} p95 {r['check_p95_px'] or float('nan'):7.2f} px "
+                              f"({r['check_count']} pts)  sigma yaw {m.get('noise_yaw_deg', float('nan')):5.2f}° "
+                              f"tilt {m.get('noise_tilt_deg', float('nan')):5.2f}° h {m.get('noise_h_m', float('nan')):5.2f} m "
+                              f"tie {m.get('tie_px', float('nan')):5.2f} px ground {m.get('ground_offset_m', float('nan')):+5.2f} m "
+                              f"rounds {m.get('rounds', '-')}  {(r['verdict'] or {}).get('verdict', '-')}  "
+                              f"repairs {r['repairs']} {r['seconds']:.1f} s", flush=True)
+    med = {}
+    for r in rows:
+        med.setdefault((r["model_mode"], r["method"]), []).append(r["check_median_px"] or np.nan)
+    print("\nmedian over surveys of the check median (px):")
+    for k, v in med.items():
+        print(f"  {k[0]:8s} {k[1]:7s} {np.nanmedian(v):7.2f}")
+    if ("adaptive", "ba") in med and ("adaptive", "ekf-rts") in med:
+        ratio = np.array(med[("adaptive", "ekf-rts")]) / np.array(med[("adaptive", "ba")])
+        print(f"  EKF-RTS / BA per survey: {', '.join(f'{x:.2f}' for x in ratio)}")
+    if a.json:
+        Path(a.json).write_text(json.dumps(rows, indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,143 @@
+"""The POS error model learnt from the survey (issue #37), on surveys rendered from REAL imagery
+with the errors of a real consumer flight (per-exposure yaw scatter of 5° with a share of frames
+10-15° off, the ground 4 m above take-off, flight-wide biases, a reversed strip), judged against
+the errors the renderer drew (truth/), not against the model the solvers assume; and the map's
+verdict on every run."""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from waterway_gui.core.georef.blocks import make_ground
+from waterway_gui.core.georef.check import CheckReport, FrameCheck
+from waterway_gui.core.georef.verdict import FIT, NOT_USABLE, SEAMS, map_verdict
+from waterway_gui.core.refine.ekf import EkfSettings
+from waterway_gui.core.refine.epoch import refine_epoch
+from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
+from waterway_gui.core.survey.reader import read_survey
+
+DATA = Path(os.environ.get("WATERWAY_REAL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data" / "real"))
+needs_real = pytest.mark.skipif(not DATA.is_dir() and not os.environ.get("CI"),
+                                reason=f"real data not found at {DATA}")
+
+
+def _consumer(texture: str, seed: int) -> SimConfig:
+    return SimConfig(n_strips=3, frames_per_strip=6, scale=0.15, seed=seed, texture=texture,
+                     texture_dir=str(DATA), errors=PosErrorModel.consumer(),
+                     faults=Faults(reversed_yaw_strip=1), after_epoch=False)
+
+
+def _true_errors(src: Path, survey) -> np.ndarray:
+    """The corrections the renderer's truth asks of the recorded POS (E, N, height above the
+    assumed ground, yaw, pitch, roll), computed here from truth/, not by the solver's model."""
+    truth = {t["recorded"]["image"]: t["true"] for t in json.loads((src / "truth" / "before_poses.json").read_text())}
+    ground_true = json.loads((src / "truth" / "scene.json").read_text())["ground_z"]
+    enu = survey.grid_positions()
+    out = []
+    for k, x in enumerate(survey.exposures):
+        t = truth[x.name]
+        e, n = survey.crs.to_grid(t["lat"], t["lon"])
+        att = (np.array([t["yaw"], t["pitch"], t["roll"]]) - np.array([x.yaw, x.pitch, x.roll]) + 180) % 360 - 180
+        out.append([e - enu[k, 0], n - enu[k, 1], (t["z"] - ground_true) - (enu[k, 2] - survey.ground_z), *att])
+    return np.array(out)
+
+
+@pytest.fixture(scope="module", params=[("mini", 1), ("dsifn", 2)], ids=["mini-1", "dsifn-2"])
+def consumer(request, tmp_path_factory):
+    """A rendered consumer-class survey, its truth, and both solvers with default settings
+    and with the error model fixed at its starting values."""
+    texture, seed = request.param
+    src = tmp_path_factory.mktemp(f"consumer_{texture}{seed}")
+    simulate(src, _consumer(texture, seed))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = read_survey(src / "before")
+    g = make_ground(s)
+    runs = {(m, mode): refine_epoch(s, g, m, settings=st)
+            for m in ("ekf-rts", "ba") for mode, st in (("adaptive", EkfSettings()), ("fixed", EkfSettings(adapt=False)))}
+    return src, s, g, runs
+
+
+@needs_real
+def test_estimated_sigmas_recover_the_rendered_errors(consumer):
+    """The per-exposure yaw scatter and the ground's height against the take-off point, as the
+    ties estimate them, within 30 % of what the renderer drew (after the robust stage's
+    repairs); the starting model said 0.35° and 0 m."""
+    src, s, g, runs = consumer
+    for method in ("ekf-rts", "ba"):
+        res = runs[(method, "adaptive")]
+        em = res.refinement.info["error_model"]
+        true = _true_errors(src, res.survey)
+        yaw_true = float(np.std(true[:, 3]))
+        ground_true = -float(np.mean(true[:, 2]))
+        assert em["assumed"]["noise_yaw_deg"] == pytest.approx(0.35)
+        assert abs(em["estimated"]["noise_yaw_deg"] / yaw_true - 1) < 0.3, (method, em["estimated"], yaw_true)
+        assert abs(em["ground_offset_m"] / ground_true - 1) < 0.3, (method, em["ground_offset_m"], ground_true)
+        assert em["chi2"]["ratio"] == pytest.approx(1.0, abs=0.3)
+
+
+@needs_real
+def test_learnt_model_keeps_the_check_seams_and_the_solvers_agree(consumer):
+    """Held-out check points: the learnt model is no worse than the fixed one (within 10 %),
+    EKF-RTS within 1.2x of the adjustment, and the map is fit for measurement."""
+    _, _, _, runs = consumer
+    med = {k: r.check.median_px for k, r in runs.items()}
+    for method in ("ekf-rts", "ba"):
+        assert med[(method, "adaptive")] <= 1.1 * med[(method, "fixed")], med
+    assert med[("ekf-rts", "adaptive")] <= 1.2 * med[("ba", "adaptive")], med
+    assert runs[("ekf-rts", "adaptive")].verdict["verdict"] == FIT
+
+
+@needs_real
+def test_a_wrong_starting_model_gives_the_same_result(consumer):
+    """Starting sigmas 10x too loose give the same check figure within 5 % and the same yaw
+    scatter within 30 %."""
+    _, s, g, runs = consumer
+    base = runs[("ba", "adaptive")]
+    loose = refine_epoch(s, g, "ba", settings=EkfSettings(noise_pos=3.5, noise_att=3.5, tie_sigma_px=5.0))
+    assert loose.check.median_px == pytest.approx(base.check.median_px, rel=0.05)
+    y0 = base.refinement.info["error_model"]["estimated"]["noise_yaw_deg"]
+    y1 = loose.refinement.info["error_model"]["estimated"]["noise_yaw_deg"]
+    assert y1 == pytest.approx(y0, rel=0.3)
+
+
+def test_raw_pos_is_not_usable_and_a_refined_map_is_fit(sim_small, capsys):
+    """A raw-POS refinement of a simulated survey is "not usable" and says so on a warning line
+    naming the figure and the frames; the refined one is "fit" without a warning."""
+    from waterway_gui.cli import main
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = read_survey(sim_small / "before")
+    g = make_ground(s)
+    raw = refine_epoch(s, g, "none")
+    assert raw.verdict["verdict"] == NOT_USABLE and raw.verdict["frames"]
+    assert refine_epoch(s, g, "ekf-rts").verdict["verdict"] == FIT
+    out = sim_small.parent / "verdict_raw.csv"
+    assert main(["refine", str(sim_small / "before"), "--out", str(out), "--method", "none"]) == 0
+    err = capsys.readouterr()
+    lines = [ln for ln in (err.out + err.err).splitlines() if ln.startswith("warning:") and "not usable" in ln]
+    assert lines and "check points median" in lines[0] and "frames to blame" in lines[0], err
+
+
+def _check(median: float | None, p95: float | None, frames=()) -> CheckReport:
+    return CheckReport(gsd=0.05, median_px=median, p95_px=p95, count=0 if median is None else 200,
+                       frames=[FrameCheck(n, 2, 2, 0, m, "ok") for n, m in frames])
+
+
+def test_verdict_thresholds_and_frames_to_blame():
+    """Fit, visible seams, not usable by the stated thresholds; the worst frames first; a block
+    pulled onto its ground is not usable whatever its seams; no check point is no verdict."""
+    assert map_verdict(_check(0.4, 1.2))["verdict"] == FIT
+    v = map_verdict(_check(2.0, 9.0, [("a", 1.0), ("b", 12.0), ("c", 5.0)]))
+    assert v["verdict"] == SEAMS and v["frames"] == ["b", "c"]
+    assert "0.10 m" in v["reason"]      # 2 px at 5 cm
+    assert map_verdict(_check(20.0, 60.0))["verdict"] == NOT_USABLE
+    assert map_verdict(_check(0.1, 0.2), {"height_ratio": 0.05})["verdict"] == NOT_USABLE
+    assert map_verdict(_check(None, None))["verdict"] == "unverified"

@@ -1,0 +1,241 @@
+"""The POS and tie error model of one flight, estimated from the survey's own ties.
+
+The assumed sigmas (``EkfSettings``, the exposures' POS accuracies) are starting values only: a
+real consumer flight's image content is rotated 3-14° between neighbours while its recorded yaws
+agree to 3°, and its ground lies metres above the take-off point its heights refer to
+(``../shared/FINDINGS.md``). A solver that gates and weights by the starting model throws the
+evidence away. Two estimators, one model:
+
+A warm solution relinearises at the last one without the first sweep's chi-square gate (the
+ties weighted by the soft-L1 loss of their residuals), so ties a too-tight starting model gated
+out come back once the model has grown. Covariance matching of the raw innovations (Mehra) was
+tried as the start and rejected: one residual draw per pair, with position, tilt and yaw nearly
+collinear within a pair's overlap, gave factors 100x off on a survey whose errors are known.
+Widening the first sweep's model instead, with the components re-estimated at every sweep,
+oscillated and let the block collapse onto its ground plane.
+* :func:`variance_components` — Förstner's variance component estimation at a solution (the
+  adjustment's, or the smoothed EKF trajectory, which is the same linearised batch solution):
+  ``λ_g = v_g' P_g v_g / r_g`` with the group redundancies ``r_g = n_g - tr(N_g N⁻¹)`` from the
+  normal matrix, at each converged solution, solved again until the factors are 1; the global test
+  ``Σ v'Pv ~ χ²(r)`` is reported. Ties enter with their soft-L1 weights (robust to a minority of
+  bad ties).
+
+The flight-wide biases keep their assumed sigmas (their redundancies are reported): a flight
+draws one bias, and a variance from one draw is no estimate (left free, the vertical one ran to
+100 m and the block collapsed onto its ground plane). Their values are estimated — the vertical
+one is the ground's height against the take-off point. The horizontal per-exposure noise keeps
+its sigma as well: without control the ties do not fix the block's rotation and scale, a
+flight-wide yaw error turns the block and shows as position residuals of metres, and a sigma
+grown from them let the frames slide together (on a rendered survey, 0.56 m of GNSS noise was
+"estimated" at 20 m and the block collapsed onto its ground). A noise group whose redundancy is
+below :data:`MIN_REDUNDANCY` keeps its sigma too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.stats import chi2
+
+from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
+
+NOISE_GROUPS = {"h": [0, 1], "v": [2], "yaw": [3], "tilt": [4, 5]}
+ESTIMATED = ("v", "yaw", "tilt")   # the horizontal noise keeps its sigma (see below)
+BIAS_GROUPS = {"v": [2], "yaw": [3], "tilt": [4, 5]}   # redundancy reported, sigma kept
+TIE_FLOOR_PX = 0.1         # the tie sigma is not estimated below this (px): a tighter one
+# let the ties pull a block onto its ground plane (Mavic Mini frames: 0.003 px, cameras at 0 m)
+MIN_HEIGHT_RATIO = 0.7     # a round whose cameras end below this share of their height is refused
+MIN_REDUNDANCY = 0.5       # a group with less redundancy keeps its sigma
+FACTOR_RANGE = (1e-2, 1e2)   # variance factors per step are clipped to this range
+MAX_TIES = 60              # ties per pair used by the estimators (spread evenly)
+SIGMA_FLOOR = np.array([0.005, 0.005, 0.005, 0.002, 0.002, 0.002])   # m, m, m, deg, deg, deg
+SIGMA_CEIL = np.array([20.0, 20.0, 10.0, 30.0, 30.0, 30.0])   # beyond: no POS, not an error model
+
+
+@dataclass
+class PairLinear:
+    """One pair linearised at a point: residual (2n,) and ground Jacobians (2n, 6) of both."""
+
+    i: int
+    j: int
+    r: np.ndarray
+    Hi: np.ndarray
+    Hj: np.ndarray
+
+
+def linearise_pairs(base: PosBase, ties: TieGeometry, ground, X: np.ndarray, tie_sigma: float,
+                    max_ties: int = MAX_TIES) -> list[PairLinear]:
+    """Every pair's consistent ties (see :func:`model.consistent_ties`) linearised at ``X``."""
+    eps = np.full(6, 0.01)
+    out = []
+    for t, ri, rj in zip(ties.pairs, ties.rays_i, ties.rays_j):
+        gi = ground_xy(base.pose(t.i, X[t.i]), ri, ground)
+        gj = ground_xy(base.pose(t.j, X[t.j]), rj, ground)
+        idx, _ = consistent_ties(gi, gj, tie_sigma)
+        if len(idx) < 4:
+            continue
+        if len(idx) > max_ties:
+            idx = idx[np.linspace(0, len(idx) - 1, max_ties).round().astype(int)]
+        out.append(PairLinear(t.i, t.j, (gi[idx] - gj[idx]).ravel(),
+                              ground_jacobian(base, t.i, X[t.i], ri[idx], ground, eps),
+                              ground_jacobian(base, t.j, X[t.j], rj[idx], ground, eps)))
+    return out
+
+
+@dataclass
+class Prior:
+    """The error model the solvers use: flight-wide bias sigma (6,), per-exposure noise sigma
+    (N, 6) and the tie sigma on the ground (m)."""
+
+    sig_b: np.ndarray
+    sig_n: np.ndarray
+    tie_sigma: float
+    tie_floor: float = 0.0     # m: no tie is more precise than a tenth of a pixel
+
+    def scaled(self, noise: dict[str, float], bias: dict[str, float], tie: float) -> Prior:
+        """This model with its variances multiplied by the factors given (per group)."""
+        sig_b, sig_n = self.sig_b.copy(), self.sig_n.copy()
+        for g, f in noise.items():
+            sig_n[:, NOISE_GROUPS[g]] *= np.sqrt(np.clip(f, *FACTOR_RANGE))
+        for g, f in bias.items():
+            sig_b[BIAS_GROUPS[g]] *= np.sqrt(np.clip(f, *FACTOR_RANGE))
+        return Prior(np.maximum(sig_b, SIGMA_FLOOR), np.clip(sig_n, SIGMA_FLOOR, SIGMA_CEIL),
+                     max(self.tie_sigma * float(np.sqrt(np.clip(tie, *FACTOR_RANGE))), self.tie_floor, 1e-4),
+                     self.tie_floor)
+
+    def summary(self, gsd: float) -> dict:
+        """Median sigmas per group, as run.json, the report and the GUI show them."""
+        n = np.median(self.sig_n, axis=0)
+        return {"noise_h_m": float(n[0]), "noise_v_m": float(n[2]), "noise_yaw_deg": float(n[3]),
+                "noise_tilt_deg": float(n[4]), "bias_h_m": float(self.sig_b[0]),
+                "bias_v_m": float(self.sig_b[2]), "bias_yaw_deg": float(self.sig_b[3]),
+                "bias_tilt_deg": float(self.sig_b[4]), "tie_px": float(self.tie_sigma / gsd)}
+
+
+@dataclass
+class Components:
+    """One variance component estimate: factors per group, their redundancies, the χ² test."""
+
+    noise: dict[str, float] = field(default_factory=dict)
+    bias: dict[str, float] = field(default_factory=dict)
+    tie: float = 1.0
+    redundancy: dict[str, float] = field(default_factory=dict)
+    chi2: float = float("nan")          # Σ v'Pv
+    dof: float = float("nan")           # total redundancy
+    p_value: float = float("nan")
+
+    def largest_change(self) -> float:
+        """The largest factor away from 1, as a ratio of sigmas (1.0: converged)."""
+        f = [*self.noise.values(), *self.bias.values(), self.tie]
+        return float(max(np.sqrt(max(x, 1 / x)) for x in f)) if f else 1.0
+
+
+def variance_components(pairs: list[PairLinear], X: np.ndarray, B: np.ndarray, prior: Prior,
+                        robust_scale: float) -> Components:
+    """Förstner's variance components at the solution ``X`` (N, 6) with flight-wide bias ``B``
+    ((N, 6) per exposure or (6,)), the pairs linearised there."""
+    n = len(X)
+    B = np.broadcast_to(B, X.shape)
+    b_mean = B.mean(axis=0)
+    dim = 6 * n + 6
+    N = np.zeros((dim, dim))
+    st = prior.tie_sigma
+    omega_t, n_t = 0.0, 0
+    for p in pairs:
+        w = (1.0 + (p.r / (robust_scale * st)) ** 2) ** -0.25 / st     # sqrt of the IRLS weight
+        J = np.hstack([p.Hi, -p.Hj]) * w[:, None]
+        cols = np.r_[6 * p.i:6 * p.i + 6, 6 * p.j:6 * p.j + 6]
+        N[np.ix_(cols, cols)] += J.T @ J
+        omega_t += float(np.sum((p.r * w) ** 2))
+        n_t += len(p.r)
+    pn = 1.0 / prior.sig_n ** 2                       # (N, 6)
+    bi = np.arange(6 * n, dim)
+    for k in range(n):
+        r = np.arange(6 * k, 6 * k + 6)
+        N[r, r] += pn[k]
+        N[bi, bi] += pn[k]
+        N[r, bi] -= pn[k]
+        N[bi, r] -= pn[k]
+    pb = 1.0 / prior.sig_b ** 2
+    N[bi, bi] += pb
+    try:
+        Q = np.linalg.inv(N)
+    except np.linalg.LinAlgError:
+        return Components()
+    dq = np.diagonal(Q)
+    qc = dq[:6 * n].reshape(n, 6)
+    qb = dq[bi]
+    qcb = np.array([Q[6 * k + np.arange(6), bi] for k in range(n)])      # (N, 6)
+    red_n = 1.0 - (qc + qb[None] - 2 * qcb) * pn                        # per exposure, component
+    v = X - B
+    om_n = v ** 2 * pn
+    red_b = 1.0 - qb * pb
+    om_b = b_mean ** 2 * pb
+    out = Components()
+    for g, cols in NOISE_GROUPS.items():
+        r_g = float(red_n[:, cols].sum())
+        out.redundancy[f"noise_{g}"] = r_g
+        if g in ESTIMATED and r_g >= MIN_REDUNDANCY:
+            out.noise[g] = float(np.clip(om_n[:, cols].sum() / r_g, *FACTOR_RANGE))
+    for g, cols in BIAS_GROUPS.items():
+        r_g = float(red_b[cols].sum())
+        out.redundancy[f"bias_{g}"] = r_g
+    r_t = n_t - (dim - float(((qc + qb[None] - 2 * qcb) * pn).sum()) - float((qb * pb).sum()))
+    out.redundancy["tie"] = r_t
+    if r_t >= MIN_REDUNDANCY:
+        out.tie = float(np.clip(omega_t / r_t, *FACTOR_RANGE))
+    total = omega_t + float(om_n.sum()) + float(om_b.sum())
+    dof = float(sum(out.redundancy.values())) + float(red_b[[0, 1]].sum())
+    out.chi2, out.dof = total, dof
+    out.p_value = float(chi2.sf(total, dof)) if dof > 0 else float("nan")
+    return out
+
+
+def chi2_summary(c: Components) -> dict:
+    """The global test of the normalised residuals, as reported."""
+    ratio = c.chi2 / c.dof if c.dof and c.dof > 0 else float("nan")
+    lo, hi = (chi2.ppf([0.025, 0.975], c.dof) / c.dof) if c.dof and c.dof > 0 else (np.nan, np.nan)
+    return {"chi2": c.chi2, "dof": c.dof, "ratio": float(ratio), "p_value": c.p_value,
+            "bounds": [float(lo), float(hi)], "consistent": bool(lo <= ratio <= hi)}
+
+
+def starting_prior(base: PosBase, bias: tuple[float, float], noise: tuple[float, float],
+                   tie_sigma_px: float, gsd: float, ground_sigma: float) -> Prior:
+    """The assumed model: the exposures' POS sigmas split into bias and noise
+    (:func:`model.split_prior`); the common height error (the ground against the take-off point
+    the heights refer to) at least ``ground_sigma`` metres."""
+    from .model import split_prior
+
+    sig_b, sig_n = split_prior(base.std, bias, noise)
+    sig_b = sig_b.copy()
+    sig_b[2] = max(sig_b[2], ground_sigma)
+    return Prior(sig_b, sig_n, tie_sigma_px * gsd, TIE_FLOOR_PX * gsd)
+
+
+def model_report(assumed: Prior, estimated: Prior, gsd: float, rounds: int,
+                 last: Components | None, bias_z: float, note: str = "",
+                 heights: float = 1.0) -> dict:
+    """What run.json, the report and the GUI show of the error model."""
+    out = {"assumed": assumed.summary(gsd), "estimated": estimated.summary(gsd), "rounds": rounds,
+           "ground_offset_m": float(-bias_z), "height_ratio": float(heights)}
+    if note:
+        out["note"] = note
+    if last is not None and np.isfinite(last.dof):
+        out["chi2"] = chi2_summary(last)
+        out["redundancy"] = {k: float(v) for k, v in last.redundancy.items()}
+    return out
+
+
+def height_ratio(base: PosBase, X: np.ndarray, ground) -> float:
+    """Median height above the ground plane after the corrections, as a share of the recorded
+    one (1.0 over a DEM, where no single plane applies). A solution far below 1 has let the
+    ties pull the block onto its ground (a degenerate fit with no seam left to see)."""
+    z0 = getattr(ground, "z", None)
+    if z0 is None:
+        return 1.0
+    h0 = base.enu[:, 2] - float(z0)
+    ok = h0 > 0
+    if not ok.any():
+        return 1.0
+    return float(np.median((h0[ok] + X[ok, 2]) / h0[ok]))
