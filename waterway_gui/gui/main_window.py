@@ -18,7 +18,9 @@ from PySide6.QtWidgets import (
     QMessageBox,
 )
 
+from ..core.deliver.report_survey import VERDICT_COLOURS
 from ..core.georef.check import check_line
+from ..core.georef.verdict import verdict_line
 from ..core.pipeline import RunConfig, run_config_for, run_pipeline
 from ..core.project import Project
 from ..core.runfolder import RunFolder
@@ -360,6 +362,20 @@ class MainWindow(QMainWindow):
     def load_run_folder(self, run_dir: Path) -> None:
         self.tasks.start("load", lambda progress: load_run(run_dir, self.display_size), self._show_run)
 
+    def _show_verdict(self, f: dict) -> None:
+        """The maps' verdicts in the status bar, in colour (the worst decides the colour)."""
+        order = ("not usable", "unverified", "visible seams", "fit")
+        verdicts = {e: f[f"{e}_verdict"] for e in ("before", "after")
+                    if isinstance(f.get(f"{e}_verdict"), dict) and f[f"{e}_verdict"].get("verdict") in order}
+        if not verdicts:
+            self.verdict_label.setText("")
+            self.verdict_label.setToolTip("")
+            return
+        worst = min((v["verdict"] for v in verdicts.values()), key=order.index)
+        self.verdict_label.setText(" · ".join(f"{self.tr(e)}: {self.tr(v['text'])}" for e, v in verdicts.items()))
+        self.verdict_label.setStyleSheet(f"QLabel {{ color: white; background: {VERDICT_COLOURS[worst]}; padding: 0 6px; }}")
+        self.verdict_label.setToolTip("\n".join(f"{e}: {v['reason']}" for e, v in verdicts.items()))
+
     def _show_run(self, data: RunData) -> None:
         self.data = data
         self.crs = WorkingCRS(data.epsg)
@@ -371,12 +387,16 @@ class MainWindow(QMainWindow):
         self.flight.set_data(data)
         self.residuals.set_data(data, "before")
         f = data.run.get("figures", {})
+        self._show_verdict(f)
         for name in ("before", "after"):
             if f"{name}_frames" not in f:
                 continue
             c = f.get(f"{name}_seam_check")
             if c:
                 self.log.log(check_line(name, c))
+            line = verdict_line(name, f.get(f"{name}_verdict") or {})
+            if line:
+                self.log.log(f"warning: {line}")
             reps = f.get(f"{name}_repairs", [])
             self.log.log(f"{name}: {len(reps)} POS repair(s)" + ("" if reps else " (no gross error found)"))
             for r in reps:

@@ -35,6 +35,7 @@ from .report_survey import (
     CHECK_TEXT,
     _accuracy_rows,
     _geometry_warnings,
+    verdict_paragraphs,
     _survey_report,
     dom_storage,
 )
@@ -117,6 +118,7 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
                + (T(" ({0:.2f} % of the {1:.0f} m² common coverage).").format(100 * area / cover, cover) if cover else ".")
                if n_reg else T("<b>No change was detected</b> above the threshold in the common coverage."))
     story += [Paragraph(summary, S["body"]), Spacer(1, 3 * mm)]
+    story += verdict_paragraphs(f, S, T)
     if review_note:
         story += [Paragraph(review_note, S["body"]), Spacer(1, 2 * mm)]
     progress.update(0.15, "overview map")

@@ -102,6 +102,18 @@ ZH = {
     "digital numbers (0-255) of the weighted band difference": "加权波段差分的灰度值（0-255）",
     "The {0} most significant of {1} regions are listed (significance = area × mean D / threshold); {2} more are in changes.csv and changes.geojson in the run folder.":
         "列出了 {1} 个区域中最显著的 {0} 个（显著性 = 面积 × 平均 D / 阈值）；其余 {2} 个见运行文件夹中的 changes.csv 和 changes.geojson。",
+    "fit for measurement": "可用于量测",
+    "usable with visible seams": "可用，但接缝可见",
+    "not usable": "不可用",
+    "unverified (no check point)": "未验证（无检查点）",
+    "Frames to blame: {0}.": "问题影像：{0}。",
+    "map <font color='{0}'><b>{1}</b></font> ({2}).": "地图<font color='{0}'><b>{1}</b></font>（{2}）。",
+    "Yaw noise per exposure, estimated / assumed": "每张影像航向角噪声，估计值 / 假定值",
+    "Tilt noise per exposure, estimated / assumed": "每张影像倾角噪声，估计值 / 假定值",
+    "Height noise per exposure, estimated / assumed": "每张影像高程噪声，估计值 / 假定值",
+    "Tie point noise, estimated / assumed": "连接点噪声，估计值 / 假定值",
+    "Ground against the take-off point (m)": "地面相对起飞点高差（米）",
+    "Normalised residuals, chi-square / dof": "归一化残差，卡方 / 自由度",
 }
 
 

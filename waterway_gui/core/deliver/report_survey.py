@@ -50,6 +50,45 @@ def _geometry_warnings(f: dict, S, T) -> list:
     return out
 
 
+VERDICT_COLOURS = {"fit": "#1a7f37", "visible seams": "#b35900", "not usable": "#c00000",
+                   "unverified": "#b35900"}
+
+
+def verdict_paragraphs(f: dict, S, T) -> list:
+    """The map's verdict per epoch (georef.verdict), in colour, for the report's first page."""
+    out = []
+    for e in ("before", "after"):
+        v = f.get(f"{e}_verdict")
+        if not v:
+            continue
+        blame = (" " + T("Frames to blame: {0}.").format(", ".join(v["frames"][:12]))) if v.get("frames") else ""
+        colour = VERDICT_COLOURS.get(v["verdict"], "#000000")
+        out.append(Paragraph(f"<b>{T(e.capitalize())}</b>: " + T("map <font color='{0}'><b>{1}</b></font> ({2}).").format(
+            colour, T(v["text"]), v["reason"]) + blame, S["body"]))
+    return out
+
+
+def _model_rows(f: dict, epochs: tuple[str, ...], T) -> list[list[str]]:
+    """The error model the refinement estimated from the ties, beside the assumed one."""
+    rows = []
+    for key, label, unit in (("noise_yaw_deg", "Yaw noise per exposure, estimated / assumed", "°"),
+                             ("noise_tilt_deg", "Tilt noise per exposure, estimated / assumed", "°"),
+                             ("noise_v_m", "Height noise per exposure, estimated / assumed", " m"),
+                             ("tie_px", "Tie point noise, estimated / assumed", " px")):
+        cells = []
+        for e in epochs:
+            em = f.get(f"{e}_error_model")
+            cells.append(f"{em['estimated'][key]:.2f} / {em['assumed'][key]:.2f}{unit}" if em else "n/a")
+        rows.append([T(label)] + cells)
+    rows.append([T("Ground against the take-off point (m)")] +
+                [_fmt(f[f"{e}_error_model"]["ground_offset_m"], "+.2f") if f.get(f"{e}_error_model") else "n/a"
+                 for e in epochs])
+    rows.append([T("Normalised residuals, chi-square / dof")] +
+                [_fmt(f[f"{e}_error_model"].get("chi2", {}).get("ratio")) if f.get(f"{e}_error_model") else "n/a"
+                 for e in epochs])
+    return rows
+
+
 def _accuracy_rows(f: dict, epochs: tuple[str, ...], T) -> list[list[str]]:
     """Seam errors (raw, refined, at check points) and frame counts, one column per epoch."""
     def pair(key: str, e: str) -> str:
@@ -62,7 +101,7 @@ def _accuracy_rows(f: dict, epochs: tuple[str, ...], T) -> list[list[str]]:
                        ("check", "Seam error at check points (median / p95 px)")):
         rows.append([T(label)] + [pair(key, e) for e in epochs])
     rows.append([T("Frames")] + [str(f.get(f"{e}_frames", "n/a")) for e in epochs])
-    return rows
+    return rows + _model_rows(f, epochs, T)
 
 
 def dom_storage(run_dir: Path, T) -> str:
@@ -107,6 +146,7 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
     story += [Paragraph(T("Orthophoto (DOM) of {0} frames, {1} ({2:.0f} m × {3:.0f} m) at {4} m per pixel. "
                           "A single flight: add a later flight of the same reach to detect changes.").format(
         f.get("before_frames", "n/a"), size, w_m, h_m, _fmt(run.get("gsd"), ".3f")), S["body"]), Spacer(1, 3 * mm)]
+    story += verdict_paragraphs(f, S, T)
     progress.update(0.2, "overview map")
     story += [MapFlowable(render_map(run_dir, "before", max_px=1600), PAGE_W - 2 * MARGIN, epsg,
                           title=T("Overview: DOM of the survey"), font=face, max_height=PAGE_H - 2 * MARGIN - 75 * mm)]

@@ -14,6 +14,10 @@ FIT_MEDIAN_PX = 1.0      # fit for measurement: check median at most this ...
 FIT_P95_PX = 3.0         # ... and p95 at most this
 SEAMS_MEDIAN_PX = 4.0    # usable with visible seams: median at most this; beyond: not usable
 MIN_HEIGHT_RATIO = 0.7   # the refinement kept the cameras at least this share of their height
+MAX_DOUBTFUL_SHARE = 0.1  # frames the check points contradict or cannot verify: beyond this
+# share of the frames the map is not usable, below it at best usable with visible seams (a
+# frame whose recorded yaw is 180° off and was not repaired ties to no neighbour: its check
+# figure is empty while the rest of the block measures 0.3 px)
 
 FIT, SEAMS, NOT_USABLE, UNVERIFIED = "fit", "visible seams", "not usable", "unverified"
 TEXT = {FIT: "fit for measurement", SEAMS: "usable with visible seams", NOT_USABLE: "not usable",
@@ -25,7 +29,8 @@ def map_verdict(check: CheckReport, error_model: dict | None = None) -> dict:
     it and the CLI, the report and the GUI show it."""
     gsd = check.gsd
     med, p95 = check.median_px, check.p95_px
-    frames = list(check.flagged)
+    frames = list(check.flagged) + [f for f in check.unverified if f not in check.flagged]
+    doubtful = len(frames) / max(len(check.frames), 1)
     heights = (error_model or {}).get("height_ratio", 1.0)
     if heights < MIN_HEIGHT_RATIO:
         verdict = NOT_USABLE
@@ -34,14 +39,17 @@ def map_verdict(check: CheckReport, error_model: dict | None = None) -> dict:
     elif med is None or check.count == 0:
         verdict, reason = UNVERIFIED, "no check point: the seams between frames could not be measured"
     else:
-        if med <= FIT_MEDIAN_PX and (p95 or 0.0) <= FIT_P95_PX:
+        if med <= FIT_MEDIAN_PX and (p95 or 0.0) <= FIT_P95_PX and not frames:
             verdict = FIT
-        elif med <= SEAMS_MEDIAN_PX:
+        elif med <= SEAMS_MEDIAN_PX and doubtful <= MAX_DOUBTFUL_SHARE:
             verdict = SEAMS
         else:
             verdict = NOT_USABLE
         reason = (f"check points median {med:.2f} px ({med * gsd:.2f} m), p95 {p95:.2f} px "
                   f"({p95 * gsd:.2f} m) over {check.count} points")
+        if frames:
+            reason += (f"; {len(frames)} of {len(check.frames)} frames contradicted by or without "
+                       "check points")
         worst = sorted((f for f in check.frames if f.median_px is not None and f.median_px > FIT_P95_PX
                         and f.image not in frames), key=lambda f: -f.median_px)
         frames += [f.image for f in worst]
