@@ -35,9 +35,11 @@ _ALIASES = {
     "ground_z": ("ground_z", "ground_elevation"),
 }
 
+# Seconds take the letter ``s`` as their mark only after minutes marked ``m`` (``8d 17m 39.3s``):
+# elsewhere (``8 deg 17' 39.30 s``) a bare ``s`` may be South, and the angle is refused.
 _DMS = re.compile(
-    r"^\s*([-+]?\d+(?:\.\d+)?)\s*(?:deg|°|d)?\s*(?:(\d+(?:\.\d+)?)\s*(?:'|′|m)\s*)?"
-    r"(?:(\d+(?:\.\d+)?)\s*(?:\"|″|''|s)\s*)?([NSEWnsew])?\s*$")
+    r"^\s*([-+]?\d+(?:\.\d+)?)\s*(?:deg|°|d)?\s*(?:(\d+(?:\.\d+)?)\s*(?:'|′|(m))\s*)?"
+    r"(?:(\d+(?:\.\d+)?)\s*(?:\"|″|''|(?(3)s|(?!)))\s*)?([NSEWnsew])?\s*$")
 
 
 @dataclass
@@ -68,7 +70,7 @@ def parse_angle(text: str) -> float:
         m = _DMS.match(s)
         if not m:
             raise ValueError(f"not an angle: {s!r}") from None
-        deg, mins, secs, hemi = m.groups()
+        deg, mins, _, secs, hemi = m.groups()
         if float(mins or 0) >= 60 or float(secs or 0) >= 60:
             raise ValueError(f"minutes and seconds must be below 60: {s!r}") from None
         v = abs(float(deg)) + float(mins or 0) / 60 + float(secs or 0) / 3600
@@ -129,7 +131,7 @@ def _read_rows(text: str, path: Path) -> list[tuple[int, list[str]]]:
         for row in reader:
             rows.append((reader.line_num, row))
     except csv.Error as exc:
-        raise PosError(f"malformed CSV at line {reader.line_num + 1} ({exc})", path) from None
+        raise PosError(f"malformed CSV at line {reader.line_num} ({exc})", path) from None
     return rows
 
 

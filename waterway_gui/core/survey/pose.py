@@ -47,11 +47,17 @@ def rotation_from_dji(yaw: float, pitch: float, roll: float, convergence: float 
 
 
 def dji_from_rotation(r_world_cam: np.ndarray, convergence: float = 0.0) -> tuple[float, float, float]:
-    """Inverse of :func:`rotation_from_dji` (yaw, pitch, roll in degrees; singular at pitch ±90)."""
+    """Inverse of :func:`rotation_from_dji` (yaw, pitch, roll in degrees). At pitch ±90 (nadir)
+    yaw and roll turn the image about the same axis: the turn is given to the yaw, roll 0."""
     ned_from_body = _ENU_FROM_NED.T @ r_world_cam @ _BODY_FROM_CAM.T
     pitch = np.degrees(np.arcsin(-np.clip(ned_from_body[2, 0], -1, 1)))
-    yaw = np.degrees(np.arctan2(ned_from_body[1, 0], ned_from_body[0, 0])) + convergence
-    roll = np.degrees(np.arctan2(ned_from_body[2, 1], ned_from_body[2, 2]))
+    if np.hypot(ned_from_body[0, 0], ned_from_body[1, 0]) < 1e-9:
+        # Rz(yaw) Ry(±90): the second column is (-sin yaw, cos yaw, 0)
+        yaw = np.degrees(np.arctan2(-ned_from_body[0, 1], ned_from_body[1, 1])) + convergence
+        roll = 0.0
+    else:
+        yaw = np.degrees(np.arctan2(ned_from_body[1, 0], ned_from_body[0, 0])) + convergence
+        roll = np.degrees(np.arctan2(ned_from_body[2, 1], ned_from_body[2, 2]))
     return float((yaw + 180) % 360 - 180), float(pitch), float(roll)
 
 
