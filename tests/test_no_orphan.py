@@ -1,7 +1,8 @@
-"""No process outlives its command, and no command leaves another's scratch behind: worker
-processes and GDAL children end with the command however it ends (SIGKILL included: Linux's
-``PR_SET_PDEATHSIG``), SIGTERM is handled like Ctrl+C, and every command's start removes the
-staging and scratch files a killed command left in its output folder."""
+"""No process outlives its command, no command leaves another's scratch behind, and a step's
+outputs change all at once: worker processes and GDAL children end with the command however it
+ends (SIGKILL included: Linux's ``PR_SET_PDEATHSIG``), SIGTERM is handled like Ctrl+C, every
+command's start removes the staging and scratch files a killed command left in its output folder,
+and a re-detect killed at any point leaves the old outputs or the new ones, never a mix."""
 
 from __future__ import annotations
 
@@ -209,12 +210,13 @@ def _leftovers(folder: Path, *names: str) -> list[Path]:
 
 
 def _main(argv: list[str], capsys) -> tuple[int, str]:
+    """The command run in this process: its exit code and what it wrote on stderr (with capsys)."""
     from waterway_gui.cli import main
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", WaterwayWarning)
         code = main(argv)
-    return code, capsys.readouterr().err
+    return code, capsys.readouterr().err if capsys is not None else ""
 
 
 def _commands(tiny: Path, run: Path, tmp: Path) -> dict[str, tuple[list[str], Path, tuple[str, ...]]]:
@@ -297,3 +299,133 @@ def test_a_killed_ortho_leaves_nothing_after_the_next_one(tiny, tmp_path):
     assert again.returncode == 0, err
     assert [q.name for q in out.parent.iterdir() if q.name.startswith(".")] == []
     assert not _none_left(tag)
+
+
+# --- a re-detect switches its outputs at once ------------------------------------------------------
+
+def _change_set(run: Path) -> dict[str, str]:
+    """The detect step's outputs in ``run`` by content (pixels of the rasters, bytes of the rest)."""
+    import hashlib
+
+    import rasterio
+
+    from waterway_gui.core.runfolder import RunFolder
+
+    out = {}
+    for p in RunFolder(run).change_outputs():
+        if not p.exists():
+            continue
+        if p.suffix == ".tif":
+            with rasterio.open(p) as ds:
+                out[p.name] = hashlib.sha256(ds.read().tobytes()).hexdigest()
+        else:
+            out[p.name] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return out
+
+
+REDETECT = ["--weights", "1,2,1", "--min-area", "2"]
+
+
+def _redetect_argv(run: Path) -> list[str]:
+    return ["detect", str(run / "before_dom.tif"), str(run / "after_dom.tif"), "--out", str(run), *REDETECT]
+
+
+@pytest.fixture(scope="module")
+def change_sets(tiny_run, tmp_path_factory) -> tuple[dict[str, str], dict[str, str]]:
+    """The detect outputs of the run (old) and of the re-detect with other weights (new)."""
+    import shutil
+
+    run = tmp_path_factory.mktemp("redetect") / "run"
+    shutil.copytree(tiny_run, run)
+    from waterway_gui.cli import main
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        assert main([*_redetect_argv(run), "-q"]) == 0
+    old, new = _change_set(tiny_run), _change_set(run)
+    assert old != new and set(old) == set(new)
+    return old, new
+
+
+@pytest.mark.parametrize("staged", [0, 3, 6, 99])
+def test_a_killed_redetect_leaves_the_old_set_or_the_new_one(staged, tiny_run, change_sets, tmp_path):
+    """SIGKILL of a re-detect (other band weights) when its staging folder holds ``staged``
+    files (99: at its end, the switch included), then a command's start: the change outputs are
+    all the old ones or all the new ones, never a mix; no staging folder is left."""
+    import shutil
+
+    from waterway_gui.core.runfolder import STAGING_PREFIX, RunFolder
+
+    old, new = change_sets
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    tag = uuid.uuid4().hex
+    p = _start(_redetect_argv(run), tag)
+    try:
+        while p.poll() is None:
+            stages = [d for d in run.glob(f"{STAGING_PREFIX}*") if d.is_dir()]
+            if stages and len(list(stages[0].iterdir())) >= staged:
+                break
+            time.sleep(0.005)
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+    finally:
+        p.communicate()
+    RunFolder(run).clean_stale()      # what the next command does first
+    got = _change_set(run)
+    print(f"killed with {staged} staged: {'old' if got == old else 'new' if got == new else 'MIXED'} set")
+    assert got in (old, new), sorted(k for k in got if got[k] != old.get(k) and got[k] != new.get(k)) or \
+        f"mixed: old {sorted(k for k in got if got[k] == old[k])}, new {sorted(k for k in got if got[k] == new[k])}"
+    assert not list(run.glob(f"{STAGING_PREFIX}*")) and not list(run.glob(".*.commit.json"))
+
+
+def test_a_switch_killed_half_way_is_completed_by_the_next_command(tiny_run, change_sets, tmp_path):
+    """The one window where the folder holds a mix on disk: the switch itself, killed after a
+    few files moved. Its journal was written first: the next command completes it (all new)."""
+    import shutil
+
+    old, new = change_sets
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    code = ("import os, signal, sys\n"
+            "from waterway_gui.core import runfolder\n"
+            "real = runfolder._switch\n"
+            "def dying(root, doc):\n"
+            "    real(root, dict(doc, moves=doc['moves'][:3], drops=[]))\n"
+            "    os.kill(os.getpid(), signal.SIGKILL)\n"
+            "runfolder._switch = dying\n"
+            "from waterway_gui.cli import main\n"
+            f"sys.exit(main({_redetect_argv(run) + ['-q']!r}))\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == -signal.SIGKILL, p.stderr
+    mixed = _change_set(run)
+    assert mixed not in (old, new), "the kill came before or after the switch"
+    code, err = _main(["report", str(run), "--out", str(tmp_path / "r.pdf"), "--max-regions", "1"], None)
+    assert code == 0, err
+    assert _change_set(run) == new
+
+
+def test_an_interrupted_switch_in_process_is_completed_on_the_way_out(tiny_run, change_sets, tmp_path,
+                                                                      monkeypatch, capsys):
+    """Ctrl+C (or SIGTERM) in the middle of the switch: the switch is completed before the
+    command ends (exit 130), all new."""
+    import shutil
+
+    from waterway_gui.core import runfolder
+
+    old, new = change_sets
+    run = tmp_path / "run"
+    shutil.copytree(tiny_run, run)
+    real, calls = runfolder._switch, []
+
+    def interrupted(root, doc):
+        calls.append(1)
+        if len(calls) == 1:
+            real(root, dict(doc, moves=doc["moves"][:3], drops=[]))
+            raise KeyboardInterrupt
+        return real(root, doc)
+
+    monkeypatch.setattr(runfolder, "_switch", interrupted)
+    code, err = _main([*_redetect_argv(run), "-q"], capsys)
+    assert code == 130 and len(calls) == 2, err
+    assert _change_set(run) == new and not list(run.glob(".staging-*"))

@@ -4,6 +4,8 @@ copies). Kept here so that neither package imports the other's layer above it.""
 
 from __future__ import annotations
 
+import os
+import shutil
 from pathlib import Path
 
 from .change import ChangeOptions, ChangeResult, apply_threshold, detect_changes
@@ -18,12 +20,40 @@ def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
            options: ChangeOptions | None = None, progress: Progress | None = None,
            compute: Compute | None = None) -> ChangeResult:
     """Change detection of two DOMs into ``outdir`` (its window tasks where ``compute`` says), its
-    rasters as COGs and the review fields of the region list written."""
+    rasters as COGs and the review fields of the region list written. The whole set is written in
+    a staging folder and made current at once: an interruption at any point leaves the previous
+    set or the new one (completed by the next command's start), never a mix of the two. The
+    caller holds ``outdir``'s lock."""
     progress = progress or Progress()
-    res = detect_changes(before_path, after_path, outdir, options, progress, compute)
-    finalize_change_outputs(outdir, progress)
+    folder = RunFolder(outdir)
+    folder.root.mkdir(parents=True, exist_ok=True)
+    with folder.staging("detect") as stage:
+        _show_inputs(folder, stage.run)
+        res = detect_changes(before_path, after_path, stage.root, options, progress, compute)
+        finalize_change_outputs(stage.root, progress)
+        progress.check()
+        stage.commit(p.name for p in folder.change_outputs())
     progress.update(1.0, regions_message(len(res.regions)))
     return res
+
+
+def _show_inputs(folder: RunFolder, stage: RunFolder) -> None:
+    """What the detect step's writers read beside their outputs, seen in the staging folder too:
+    the DOMs (their acquisition times tag the change rasters) linked, the review file (the
+    review fields' source) copied. None of them is committed back."""
+    for epoch in ("before", "after"):
+        src, dst = folder.dom(epoch), stage.dom(epoch)
+        if not src.exists():
+            continue
+        try:
+            os.link(src, dst)
+        except OSError:
+            try:
+                os.symlink(src.resolve(), dst)
+            except OSError:
+                shutil.copy2(src, dst)
+    if folder.review_json.exists():
+        shutil.copy2(folder.review_json, stage.review_json)
 
 
 def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOptions | None = None,

@@ -9,7 +9,9 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import sys
+import tempfile
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +29,10 @@ TEMP_PATTERNS = (".*.partial", ".*.partial.*", ".*.tiles", ".*.tiles.tif", ".*.o
 EPOCHS = ("before", "after")
 # The bases of the detect step's raw scratch rasters (``.change_state.RANDOM.raw``).
 CHANGE_SCRATCH = ("change_state", "analysed")
+# A step's staging folder inside the run folder (``.staging-detect.RANDOM``) and the journal of
+# its switch (``.detect.commit.json``): written at once, it makes the staged set the current one.
+STAGING_PREFIX = ".staging-"
+COMMIT_SUFFIX = ".commit.json"
 # The run folders' locks this process holds now (a lock file with this process's own id is a
 # live job of it when listed here, else what a killed run left: its id reused, in a container).
 _HELD_LOCKS: set[Path] = set()
@@ -207,7 +213,47 @@ class RunFolder:
         the files removed."""
         if not self.root.is_dir() or self.held_by_a_live_job():
             return []
+        self.recover()
         return _remove(self.stale_temporaries(outputs))
+
+    @contextlib.contextmanager
+    def staging(self, step: str) -> Iterator[Staging]:
+        """A staging folder inside this folder for ``step`` to write all its outputs into; its
+        :meth:`Staging.commit` makes them current at once. On exit what was not committed is
+        dropped (the previous outputs stand); a switch that was begun is completed."""
+        stage = Staging(self, step)
+        try:
+            yield stage
+        finally:
+            if stage.journal.exists():
+                with contextlib.suppress(OSError):
+                    self.recover()
+            else:
+                shutil.rmtree(stage.root, ignore_errors=True)
+
+    def recover(self) -> list[str]:
+        """After an interruption: a switch whose journal was written is completed (its new set
+        becomes current), staging folders no journal names are removed (the previous set
+        stands). Returns the names moved into place. Only for the holder of the lock, or when
+        no live job holds it. A switch that fails again (the disk) is left for the next time."""
+        moved: list[str] = []
+        pending: set[str] = set()
+        for journal in sorted(self.root.glob(f".*{COMMIT_SUFFIX}")):
+            try:
+                doc = _journal(json.loads(journal.read_text(encoding="utf-8")))
+            except (OSError, ValueError):
+                doc = None
+            if doc is not None:
+                try:
+                    moved += _switch(self.root, doc)
+                except OSError:
+                    pending.add(doc["staging"])
+                    continue
+            journal.unlink(missing_ok=True)
+        for d in self.root.glob(f"{STAGING_PREFIX}*"):
+            if d.is_dir() and d.name not in pending:
+                shutil.rmtree(d, ignore_errors=True)
+        return moved
 
     @contextlib.contextmanager
     def lock(self, outputs: Iterable[str] | None = None) -> Iterator[None]:
@@ -235,6 +281,7 @@ class RunFolder:
         held = self.lock_file.absolute()
         _HELD_LOCKS.add(held)
         try:
+            self.recover()
             _remove(self.stale_temporaries(outputs))
             yield
         finally:
@@ -267,6 +314,63 @@ class RunFolder:
         if not self.changes_csv.exists():
             return []
         return read_region_rows(self.changes_csv)
+
+
+class Staging:
+    """Where a step writes its whole output set before the switch (:meth:`RunFolder.staging`):
+    ``run`` names its files as the run folder does; :meth:`commit` makes the set current."""
+
+    def __init__(self, folder: RunFolder, step: str) -> None:
+        self.folder = folder
+        self.step = step
+        self.root = Path(tempfile.mkdtemp(prefix=f"{STAGING_PREFIX}{step}.", dir=folder.root))
+        self.run = RunFolder(self.root)
+
+    @property
+    def journal(self) -> Path:
+        return self.folder.root / f".{self.step}{COMMIT_SUFFIX}"
+
+    def commit(self, outputs: Iterable[str]) -> list[str]:
+        """Make the staged files among ``outputs`` (names) current, and remove those of the
+        previous set the step did not write this time: one switch, recorded in the journal before
+        any file moves, so that an interruption is completed by the next :meth:`RunFolder.recover`.
+        Returns the names moved into place."""
+        names = list(dict.fromkeys(outputs))
+        moves = [n for n in names if (self.root / n).is_file()]
+        drops = [n for n in names if n not in moves and (self.folder.root / n).exists()]
+        doc = {"staging": self.root.name, "moves": moves, "drops": drops}
+        write_text_atomic(self.journal, json.dumps(doc))
+        moved = _switch(self.folder.root, doc)
+        self.journal.unlink(missing_ok=True)
+        shutil.rmtree(self.root, ignore_errors=True)
+        return moved
+
+
+def _journal(doc) -> dict | None:
+    """A commit journal if it is one (plain file names only), else None."""
+    def plain(v) -> bool:
+        return isinstance(v, str) and v not in ("", ".", "..") and "/" not in v and "\\" not in v
+
+    if not (isinstance(doc, dict) and plain(doc.get("staging")) and str(doc["staging"]).startswith(STAGING_PREFIX)):
+        return None
+    if not all(isinstance(doc.get(k), list) and all(plain(n) for n in doc[k]) for k in ("moves", "drops")):
+        return None
+    return doc
+
+
+def _switch(root: Path, doc: dict) -> list[str]:
+    """Move a journal's staged files into place and remove the dropped ones (again after an
+    interruption: what was moved already is not there to move twice)."""
+    stage = root / doc["staging"]
+    moved = []
+    for name in doc["moves"]:
+        src = stage / name
+        if src.is_file():
+            os.replace(src, root / name)
+            moved.append(name)
+    for name in doc["drops"]:
+        (root / name).unlink(missing_ok=True)
+    return moved
 
 
 def _remove(paths: list[Path]) -> list[Path]:

@@ -132,6 +132,8 @@ def load_run(run_dir: str | Path, max_size: int = MAX_DISPLAY) -> RunData:
     it instead of failing on the GUI thread."""
     run_dir = Path(run_dir)
     folder = RunFolder(run_dir)
+    if not folder.held_by_a_live_job():
+        folder.recover()   # a step's switch that was interrupted is completed before reading
     run = folder.load_run()
     epsg = int(run.get("crs_epsg") or 4326)
     data = RunData(run_dir, run, epsg, float(run.get("gsd") or 0.0))

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Callable
 from typing import Any
 
@@ -78,6 +79,10 @@ class TaskRunner(QObject):
             self.notify(self.tr("A task is already running."))
             self.log(f"refused: {name} (a task is already running)")
             return None
+        # Cyclic garbage is collected here, on the GUI thread: collected by the worker's thread
+        # instead, a Qt object in it is deleted there, and PySide6 deadlocks when the GUI thread
+        # deletes another at the same time (seen: a window's actions against a worker's GC).
+        gc.collect()
         w = Worker(name, task, self.parent())
         w.progressed.connect(self.progress.busy)
         w.finished_ok.connect(lambda res: self._done(name, on_done, res))
