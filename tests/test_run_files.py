@@ -446,7 +446,8 @@ def _open_and_wait(qtbot, window, path: Path, timeout_ms: int = 20000) -> str:
 def _usable(qtbot, window, good: Path) -> None:
     """The window still opens and shows a good run folder after the failure."""
     before = window.errors_shown
-    assert _open_and_wait(qtbot, window, good) == "loaded"
+    assert _open_and_wait(qtbot, window, good) == "loaded", getattr(window, "_last_error", None) and \
+        window._last_error.text()
     assert window.errors_shown == before and window.data is not None and window.data.run_dir == good
 
 
