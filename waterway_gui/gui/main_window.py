@@ -125,10 +125,12 @@ class MainWindow(QMainWindow):
         self.value_label = QLabel("")
         self.gsd_label = QLabel(self.tr("GSD —"))
         self.epsg_label = QLabel("EPSG —")
+        self.verdict_label = QLabel("")
+        self.verdict_label.setObjectName("verdict")
         self.progress = ProgressWidget()
         for w in (self.coord_label, self.value_label):
             sb.addWidget(w)
-        for w in (self.gsd_label, self.epsg_label, self.progress):
+        for w in (self.verdict_label, self.gsd_label, self.epsg_label, self.progress):
             sb.addPermanentWidget(w)
 
     def _action(self, menu, text, slot, shortcut=None, tip=None) -> QAction:
