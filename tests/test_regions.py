@@ -37,11 +37,11 @@ def _magnitude():
     return d
 
 
-def _run(tmp_path, d):
+def _run(tmp_path, d, gsd=GSD):
     run = tmp_path / "run"
     run.mkdir()
     prof = dict(driver="GTiff", width=W, height=H, count=1, crs="EPSG:32650",
-                transform=from_origin(600000, 3300000, GSD, GSD), tiled=True, blockxsize=256, blockysize=256)
+                transform=from_origin(600000, 3300000, gsd, gsd), tiled=True, blockxsize=256, blockysize=256)
     with rasterio.open(run / "change_magnitude.tif", "w", dtype="float32", nodata=-1.0, **prof) as ds:
         ds.write(d, 1)
         ds.update_tags(method="difference", unit="DN")
@@ -154,3 +154,58 @@ def test_row_blocks_are_whole_rows_of_tiles_where_that_keeps_them_small():
     assert rg.row_blocks(18661, 15260)[0] == (0, 512)          # the 20 MP whole-run DOM
     assert rg.row_blocks(2000, 31000)[0] == (0, 129)           # 512 rows would be 16 Mpx
     assert rg.row_blocks(700, 60000)[0] == (0, 128)
+
+
+def test_regions_across_block_borders_without_morphology(tmp_path, monkeypatch):
+    """Exact shapes on a flat background, no opening or closing, blocks of 128 rows, 0.5 m
+    pixels (the 25 m2 minimum is 100 px exactly): pieces that touch only diagonally across a
+    block border are one region (either diagonal), the area and seed rules keep a region at
+    exactly their limits and drop one below, each region's area, mean and max D are the whole
+    image's though it spans blocks of different D, a one-pixel stem joins across a border, the top class bound is the 99th percentile
+    of D over the final mask (to its quarter-DN bin) from every block, and the colour table is
+    the legend's colours, opaque, everything else clear (bench/mutation.py found these
+    unguarded)."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    gsd = 0.5
+    d = np.full((H, W), 2.0, np.float32)
+    # two pieces meeting at a single corner pixel on each side of a block border, falling right ...
+    d[80:120, 20:40], d[120:128, 39] = 90, 90
+    d[128:136, 40], d[136:160, 40:60] = 90, 90
+    # ... and falling left
+    d[200:250, 121:141], d[240:256, 120] = 30, 30
+    d[256:262, 119], d[262:290, 100:120] = 30, 30
+    # and a one-pixel stem straight down across a border
+    d[600:620, 400:420], d[620:660, 410], d[660:690, 400:420] = 30, 30, 30
+    d[300:310, 300:310] = 14                   # 100 px (the minimum) with 25 seeds: kept
+    d[300:305, 300:305] = 30
+    d[330:340, 300:310] = 14                   # 100 px with 24 seeds: dropped
+    d[330:334, 300:306] = 30
+    d[360:369, 300:311] = 30                   # 99 px, all seeded: dropped
+    d[500:512, 200:260] = 40                   # one region over a border, D 40 above it ...
+    d[512:530, 200:260] = 60                   # ... and 60 below
+    d[511, 230] = 95                           # its maximum, in the upper block
+    run = _run(tmp_path, d, gsd)
+    opts = ChangeOptions(method="difference", min_area_m2=25.0, morph_radius_px=0, close_radius_px=0,
+                         merge_m=0.0, hysteresis=0.4)
+    res = apply_threshold(run, 20.0, opts, compute=Compute(workers=1))
+    lab, n = ndimage.label(d > 8.0, structure=np.ones((3, 3)))
+    kept = [k for k in range(1, n + 1) if (lab == k).sum() >= 100 and (d[lab == k] > 20.0).sum() >= 25]
+    assert len(kept) == 5                      # two corner pairs, the 100 px one, the two-level one, the stem
+    want = sorted((float((lab == k).sum() * gsd ** 2), float(d[lab == k].mean()), float(d[lab == k].max()))
+                  for k in kept)
+    got = sorted((r.area_m2, r.mean_d, r.max_d) for r in res.regions)
+    assert [g[0] for g in got] == pytest.approx([w[0] for w in want], abs=1e-9)
+    assert np.allclose([g[1:] for g in got], [w[1:] for w in want], rtol=1e-5)
+    final = np.isin(lab, kept)
+    with rasterio.open(run / "change_mask.tif") as ds:
+        assert ((ds.read(1) == 1) == final).all()
+    legend = json.loads((run / "change_legend.json").read_text())
+    vals = np.sort(d[final])
+    p99 = vals[int(np.ceil(0.99 * len(vals))) - 1]
+    assert legend["bounds"][0] == pytest.approx(8.0)
+    assert legend["bounds"][-1] == pytest.approx(np.floor(p99 * 4) / 4 + 0.25)
+    colours = legend["colours"]
+    table = rg.class_colormap(np.array(colours))
+    assert set(table) == set(range(256))
+    assert [table[k] for k in range(1, len(colours) + 1)] == [(c[0], c[1], c[2], 255) for c in colours]
+    assert all(table[v] == (0, 0, 0, 0) for v in range(256) if not 1 <= v <= len(colours))
