@@ -17,6 +17,7 @@ from PySide6.QtWidgets import QApplication, QFileDialog  # noqa: E402
 from shapely.geometry import LineString, shape  # noqa: E402
 from shapely.ops import split as shp_split  # noqa: E402
 
+from tests.test_review import _free_square  # noqa: E402
 from waterway_gui.core.deliver.review import SLIVER_M2, load_reviews, region_row  # noqa: E402
 from waterway_gui.core.runfolder import RunFolder  # noqa: E402
 
@@ -138,19 +139,6 @@ def test_intake_shows_the_per_image_repairs_that_info_lists(qtbot, window, monke
 def _click_world(qtbot, w, x, y, double=False):
     vp = w.map.mapFromScene(w.map.vb.mapViewToScene(QPointF(x, y)))
     (qtbot.mouseDClick if double else qtbot.mouseClick)(w.map.viewport(), Qt.LeftButton, pos=vp)
-
-
-def _free_square(w, half):
-    from shapely.geometry import box
-
-    regions = [shape(r["geometry"]) for r in w.review.rows]
-    x0, y0, x1, y1 = w.data.after.bounds
-    for fx in np.linspace(0.2, 0.8, 7):
-        for fy in np.linspace(0.2, 0.8, 7):
-            cx, cy = x0 + fx * (x1 - x0), y0 + fy * (y1 - y0)
-            if not any(box(cx - half, cy - half, cx + half, cy + half).buffer(2).intersects(g) for g in regions):
-                return cx, cy
-    raise AssertionError("no free square on the test DOM")
 
 
 def _on_disk_parts(work):

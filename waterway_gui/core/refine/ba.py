@@ -13,7 +13,7 @@ from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
 
 from ..progress import Progress
-from .errormodel import MIN_HEIGHT_RATIO, Prior, height_ratio, linearise_pairs, model_report, starting_prior, variance_components
+from .errormodel import Prior, Solution, adapt, starting_prior
 from .model import PosBase, TieGeometry, split_prior, tie_residual
 
 
@@ -25,24 +25,17 @@ def adaptive_bundle_adjust(base: PosBase, ties: TieGeometry, ground, gsd: float,
     s = settings
     assumed = starting_prior(base, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att),
                              s.tie_sigma_px, gsd, s.ground_sigma)
-    prior, comp, x0, note = assumed, None, None, ""
-    rounds = s.adapt_rounds if s.adapt else 1
-    for rnd in range(rounds):
-        sol = bundle_adjust(base, ties, ground, prior.tie_sigma, progress, prior=prior, x0=x0)
-        if rnd and height_ratio(base, sol[0], ground) < MIN_HEIGHT_RATIO:
-            prior, note = previous, "stopped: the next model pulled the block onto its ground"
-            break
-        X, std, info, x0 = sol
-        if rnd + 1 == rounds:
-            break
-        comp = variance_components(linearise_pairs(base, ties, ground, X, prior.tie_sigma),
-                                   X, x0[6 * len(X):], prior, s.robust_scale)
-        if comp.largest_change() < s.adapt_tol:
-            break
-        previous, prior = prior, prior.scaled(comp.noise, comp.bias, comp.tie)
-    info["error_model"] = model_report(assumed, prior, gsd, rnd + 1, comp, float(x0[6 * len(X) + 2]),
-                                       note, height_ratio(base, X, ground))
-    return X, std, info
+
+    def solve(prior: Prior, x0: np.ndarray | None, _round: tuple[int, int]) -> Solution:
+        X, std, info, x = bundle_adjust(base, ties, ground, prior.tie_sigma, progress, prior=prior, x0=x0)
+        return Solution(X, x[6 * len(X):], x, (std, info))
+
+    accepted, report = adapt(solve, base, ties, ground, assumed, gsd, s.adapt_rounds if s.adapt else 1,
+                             s.adapt_tol, s.robust_scale)
+    best = accepted[-1]
+    std, info = best.extra
+    info["error_model"] = report
+    return best.X, std, info
 
 
 def bundle_adjust(base: PosBase, ties: TieGeometry, ground, tie_sigma_m: float,

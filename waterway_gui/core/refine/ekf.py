@@ -53,7 +53,7 @@ from scipy.stats import chi2
 
 from ..georef.matching import TiePair
 from ..progress import Progress
-from .errormodel import MIN_HEIGHT_RATIO, Prior, height_ratio, linearise_pairs, model_report, starting_prior, variance_components
+from .errormodel import Prior, Solution, adapt, starting_prior
 from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
 GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong match set
@@ -264,10 +264,10 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     progress = progress or Progress()
     n = len(base.enu)
     # Per-exposure POS accuracy (RTK flags, assumed attitudes) splits into a systematic part
-    # (no larger than the exposure's own sigma) and a per-exposure noise part; with ``adapt``
+    # (no larger than the exposure's own sigma) and a per-exposure noise part: the starting
+    # values of the error model the rounds estimate (errormodel.adapt).
     assumed = starting_prior(base, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att),
                              s.tie_sigma_px, gsd, s.ground_sigma)
-    prior = assumed
     at: dict[int, list[int]] = {k: [] for k in range(n)}   # pairs whose later frame is k
     last = np.arange(n)
     by_frame: dict[int, list[np.ndarray]] = {k: [] for k in range(n)}
@@ -278,33 +278,20 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
         by_frame[t.i].append(ri[:4])
         by_frame[t.j].append(rj[:4])
     probe = {k: np.vstack(r) for k, r in by_frame.items() if r}
-    X = np.zeros((n, 6))
-    moves: list[float] = []
-    comp, adapt_note = None, ""
-    rounds = s.adapt_rounds if s.adapt and smooth else 1
-    for rnd in range(rounds):
-        # Each round solves with the current model (a warm round relinearises at the last
-        # solution: no gate, the ties weighted by their residuals), then Förstner's variance
-        # components at that solution give the next round's model.
-        sol = _solve(base, ties, ground, gsd, times, s, prior, at, last, probe, X if rnd else None,
-                     smooth, progress, (rnd, rounds))
-        if rnd and height_ratio(base, sol[0], ground) < MIN_HEIGHT_RATIO:
-            prior, adapt_note = previous, "stopped: the next model pulled the block onto its ground"
-            break
-        X, Pc, residuals, bias, m = sol
-        moves += m
-        if rnd + 1 == rounds:
-            break
-        comp = variance_components(linearise_pairs(base, ties, ground, X, prior.tie_sigma),
-                                   X, bias, prior, s.robust_scale)
-        if comp.largest_change() < s.adapt_tol:
-            break
-        previous, prior = prior, prior.scaled(comp.noise, comp.bias, comp.tie)
+
+    def solve(prior: Prior, start: np.ndarray | None, rnd: tuple[int, int]) -> Solution:
+        # A warm round relinearises at the last solution: no gate, the ties weighted by their
+        # residuals.
+        X, Pc, residuals, bias, moves = _solve(base, ties, ground, gsd, times, s, prior,
+                                               at, last, probe, start, smooth, progress, rnd)
+        return Solution(X, bias, X, (Pc, residuals, moves))
+
+    accepted, report = adapt(solve, base, ties, ground, assumed, gsd,
+                             s.adapt_rounds if s.adapt and smooth else 1, s.adapt_tol, s.robust_scale)
+    X, (Pc, residuals, _) = accepted[-1].X, accepted[-1].extra
     if stats is not None:
-        stats.update(sweeps=len(moves), moved_px=moves,
-                     error_model=model_report(assumed, prior, gsd, rnd + 1, comp,
-                                              float(np.median(bias[:, 2])), adapt_note,
-                                              height_ratio(base, X, ground)))
+        moves = [m for sol in accepted for m in sol.extra[2]]
+        stats.update(sweeps=len(moves), moved_px=moves, error_model=report)
     std = np.sqrt(np.clip(np.diagonal(Pc, axis1=1, axis2=2), 0, None))
     progress.update(1.0, "EKF done")
     return X, std, residuals
@@ -375,7 +362,6 @@ def _sweep(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarr
                 X[j], P[j] = m, c
             else:
                 B[j - n] = m
-        B[n - 1] = win.mu[win.rows([2 * n - 1])]
     return X, P, residuals, B
 
 

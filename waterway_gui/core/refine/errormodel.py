@@ -4,7 +4,16 @@ The assumed sigmas (``EkfSettings``, the exposures' POS accuracies) are starting
 real consumer flight's image content is rotated 3-14° between neighbours while its recorded yaws
 agree to 3°, and its ground lies metres above the take-off point its heights refer to
 (``../shared/FINDINGS.md``). A solver that gates and weights by the starting model throws the
-evidence away. Two estimators, one model:
+evidence away.
+
+* :func:`adapt` — the rounds: solve with the current model, estimate its components at the
+  solution, solve again from there until no sigma changes by more than ``adapt_tol``; a round
+  that pulls the cameras onto the ground is refused and the previous model kept.
+* :func:`variance_components` — Förstner's variance component estimation at a solution (the
+  adjustment's, or the smoothed EKF trajectory, which is the same linearised batch solution):
+  ``λ_g = v_g' P_g v_g / r_g`` with the group redundancies ``r_g = n_g - tr(N_g N⁻¹)`` from the
+  normal matrix; the global test ``Σ v'Pv ~ χ²(r)`` is reported. Ties enter with their soft-L1
+  weights (robust to a minority of bad ties).
 
 A warm solution relinearises at the last one without the first sweep's chi-square gate (the
 ties weighted by the soft-L1 loss of their residuals), so ties a too-tight starting model gated
@@ -13,12 +22,6 @@ tried as the start and rejected: one residual draw per pair, with position, tilt
 collinear within a pair's overlap, gave factors 100x off on a survey whose errors are known.
 Widening the first sweep's model instead, with the components re-estimated at every sweep,
 oscillated and let the block collapse onto its ground plane.
-* :func:`variance_components` — Förstner's variance component estimation at a solution (the
-  adjustment's, or the smoothed EKF trajectory, which is the same linearised batch solution):
-  ``λ_g = v_g' P_g v_g / r_g`` with the group redundancies ``r_g = n_g - tr(N_g N⁻¹)`` from the
-  normal matrix, at each converged solution, solved again until the factors are 1; the global test
-  ``Σ v'Pv ~ χ²(r)`` is reported. Ties enter with their soft-L1 weights (robust to a minority of
-  bad ties).
 
 The flight-wide biases keep their assumed sigmas (their redundancies are reported): a flight
 draws one bias, and a variance from one draw is no estimate (left free, the vertical one ran to
@@ -33,11 +36,14 @@ below :data:`MIN_REDUNDANCY` keeps its sigma too.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.stats import chi2
 
+from ..georef.verdict import MIN_HEIGHT_RATIO
 from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
 NOISE_GROUPS = {"h": [0, 1], "v": [2], "yaw": [3], "tilt": [4, 5]}
@@ -45,7 +51,6 @@ ESTIMATED = ("v", "yaw", "tilt")   # the horizontal noise keeps its sigma (see b
 BIAS_GROUPS = {"v": [2], "yaw": [3], "tilt": [4, 5]}   # redundancy reported, sigma kept
 TIE_FLOOR_PX = 0.1         # the tie sigma is not estimated below this (px): a tighter one
 # let the ties pull a block onto its ground plane (Mavic Mini frames: 0.003 px, cameras at 0 m)
-MIN_HEIGHT_RATIO = 0.7     # a round whose cameras end below this share of their height is refused
 MIN_REDUNDANCY = 0.5       # a group with less redundancy keeps its sigma
 FACTOR_RANGE = (1e-2, 1e2)   # variance factors per step are clipped to this range
 MAX_TIES = 60              # ties per pair used by the estimators (spread evenly)
@@ -93,14 +98,13 @@ class Prior:
     tie_sigma: float
     tie_floor: float = 0.0     # m: no tie is more precise than a tenth of a pixel
 
-    def scaled(self, noise: dict[str, float], bias: dict[str, float], tie: float) -> Prior:
-        """This model with its variances multiplied by the factors given (per group)."""
-        sig_b, sig_n = self.sig_b.copy(), self.sig_n.copy()
+    def scaled(self, noise: dict[str, float], tie: float) -> Prior:
+        """This model with its per-exposure noise and tie variances multiplied by the factors
+        given (per group; the biases keep their sigmas)."""
+        sig_n = self.sig_n.copy()
         for g, f in noise.items():
             sig_n[:, NOISE_GROUPS[g]] *= np.sqrt(np.clip(f, *FACTOR_RANGE))
-        for g, f in bias.items():
-            sig_b[BIAS_GROUPS[g]] *= np.sqrt(np.clip(f, *FACTOR_RANGE))
-        return Prior(np.maximum(sig_b, SIGMA_FLOOR), np.clip(sig_n, SIGMA_FLOOR, SIGMA_CEIL),
+        return Prior(np.maximum(self.sig_b, SIGMA_FLOOR), np.clip(sig_n, SIGMA_FLOOR, SIGMA_CEIL),
                      max(self.tie_sigma * float(np.sqrt(np.clip(tie, *FACTOR_RANGE))), self.tie_floor, 1e-4),
                      self.tie_floor)
 
@@ -118,7 +122,6 @@ class Components:
     """One variance component estimate: factors per group, their redundancies, the χ² test."""
 
     noise: dict[str, float] = field(default_factory=dict)
-    bias: dict[str, float] = field(default_factory=dict)
     tie: float = 1.0
     redundancy: dict[str, float] = field(default_factory=dict)
     chi2: float = float("nan")          # Σ v'Pv
@@ -127,7 +130,7 @@ class Components:
 
     def largest_change(self) -> float:
         """The largest factor away from 1, as a ratio of sigmas (1.0: converged)."""
-        f = [*self.noise.values(), *self.bias.values(), self.tie]
+        f = [*self.noise.values(), self.tie]
         return float(max(np.sqrt(max(x, 1 / x)) for x in f)) if f else 1.0
 
 
@@ -211,6 +214,46 @@ def starting_prior(base: PosBase, bias: tuple[float, float], noise: tuple[float,
     sig_b = sig_b.copy()
     sig_b[2] = max(sig_b[2], ground_sigma)
     return Prior(sig_b, sig_n, tie_sigma_px * gsd, TIE_FLOOR_PX * gsd)
+
+
+@dataclass
+class Solution:
+    """One round's solution: corrections (N, 6), the flight-wide bias ((N, 6) per exposure or
+    (6,)), the warm start of the next round and whatever else the solver returns."""
+
+    X: np.ndarray
+    bias: np.ndarray
+    warm: Any
+    extra: Any = None
+
+
+def adapt(solve: Callable[[Prior, Any, tuple[int, int]], Solution], base: PosBase, ties: TieGeometry,
+          ground, assumed: Prior, gsd: float, rounds: int, tol: float, robust_scale: float
+          ) -> tuple[list[Solution], dict]:
+    """Solve under ``assumed``, then under the model the variance components at each solution
+    give, warm-started, for at most ``rounds`` rounds or until no sigma changes by more than
+    ``tol``; a round that pulls the cameras below :data:`MIN_HEIGHT_RATIO` of their height is
+    refused and the previous model kept. ``solve(prior, warm, (round, rounds))``; returns the
+    accepted solutions (the last is the result) and the error model's report."""
+    prior, previous, comp, note = assumed, assumed, None, ""
+    accepted: list[Solution] = []
+    for rnd in range(rounds):
+        sol = solve(prior, accepted[-1].warm if accepted else None, (rnd, rounds))
+        if accepted and height_ratio(base, sol.X, ground) < MIN_HEIGHT_RATIO:
+            prior, note = previous, "stopped: the next model pulled the block onto its ground"
+            break
+        accepted.append(sol)
+        if rnd + 1 == rounds:
+            break
+        comp = variance_components(linearise_pairs(base, ties, ground, sol.X, prior.tie_sigma),
+                                   sol.X, sol.bias, prior, robust_scale)
+        if comp.largest_change() < tol:
+            break
+        previous, prior = prior, prior.scaled(comp.noise, comp.tie)
+    best = accepted[-1]
+    bias_z = float(np.median(np.atleast_2d(best.bias)[:, 2]))
+    return accepted, model_report(assumed, prior, gsd, rnd + 1, comp, bias_z, note,
+                                  height_ratio(base, best.X, ground))
 
 
 def model_report(assumed: Prior, estimated: Prior, gsd: float, rounds: int,
