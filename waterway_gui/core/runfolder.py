@@ -108,6 +108,11 @@ class RunFolder:
         return self.root / "change_legend.json"
 
     @property
+    def change_levels(self) -> Path:
+        """The threshold index of the detection (:mod:`.change.levels`): the slider's exact figures."""
+        return self.root / "change_levels.npz"
+
+    @property
     def changes_geojson(self) -> Path:
         return self.root / "changes.geojson"
 
@@ -155,7 +160,7 @@ class RunFolder:
         """Every file the detect step writes (rasters, their attribute tables, regions)."""
         rasters = [self.after_dom_coreg, self.change_magnitude, self.change_mask, self.change_color]
         return rasters + [self.raster_attributes(r) for r in rasters] + [
-            self.change_legend, self.changes_geojson, self.changes_csv]
+            self.change_legend, self.changes_geojson, self.changes_csv, self.change_levels]
 
     def change_names(self) -> list[str]:
         """The names of the files the detect step writes here and of its scratch rasters' bases
@@ -310,8 +315,13 @@ class RunFolder:
     def region_rows(self) -> list[dict[str, str]]:
         """The rows of ``changes.csv`` as written (text values), checked; empty when there is
         none. The one reader of the region list: the report sorts it, the review converts its
-        numbers."""
+        numbers. Missing beside the detection's other outputs it is an error: a report or a
+        review of such a folder would state the detection's figures over no region."""
         if not self.changes_csv.exists():
+            others = [p.name for p in (self.change_mask, self.change_color, self.changes_geojson) if p.exists()]
+            if others:
+                raise InputError(f"missing, while the change detection's {', '.join(others)} are here: "
+                                 "rerun the detection (waterway-inspect detect, or Run all)", self.changes_csv)
             return []
         return read_region_rows(self.changes_csv)
 

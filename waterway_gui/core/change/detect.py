@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import replace
 from pathlib import Path
@@ -16,7 +17,6 @@ import rasterio
 from rasterio.enums import Resampling
 from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
-from shapely.geometry import mapping
 
 from ..compute import Compute, hold, release, run_tasks
 from ..diskspace import detect_peak_bytes, require_free_space, rethreshold_peak_bytes
@@ -26,6 +26,7 @@ from ..ortho.cogwriter import CogSink, NodataOverviews
 from ..progress import Progress
 from ..runfolder import RunFolder
 from ..survey.geodesy import WorkingCRS
+from . import levels as lv
 from . import masks as mk
 from . import regions as rg
 from .coreg import (
@@ -36,7 +37,7 @@ from .coreg import (
     residual_misregistration,
 )
 from .methods import METHODS, IrMad, fit_gains, fit_irmad
-from .options import ChangeOptions, ChangeResult, Region, significance_of
+from .options import ChangeOptions, ChangeResult, Region
 from .outputs import palette, write_legend, write_regions
 from .tasks import (
     DetectContext,
@@ -46,7 +47,7 @@ from .tasks import (
     field_window,
     fit_window,
 )
-from .thresholds import is_manual, resolve
+from .thresholds import resolve
 
 WINDOW = 1024
 FIT_PIXELS = 1_000_000      # full-resolution pixels sampled to fit the radiometric model
@@ -270,10 +271,11 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
 def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeOptions, gsd: float,
                          progress: Progress, source, compute: Compute | None) -> ChangeResult:
     """Histogram and threshold over the analysed pixels, then regions and outputs by row blocks
-    (``ctx`` names D and the state raster and says what is analysed)."""
+    (``ctx`` names D and the state raster and says what is analysed), and the threshold index
+    the slider's figures are read from (:mod:`.levels`)."""
     edges = rg.hist_edges()
-    # A threshold given as a number needs only the analysed pixels counted, not D's histogram.
-    ctx = replace(ctx, histogram=not is_manual(opts.threshold))
+    # D's histogram whatever the threshold: the index's floor and a later "auto" are read off it.
+    ctx = replace(ctx, histogram=True)
     hist, analysed = rg.threshold_histogram(ctx, compute, progress)
     if ctx.d_copy:
         ctx = replace(ctx, d_path=ctx.d_copy, d_copy=None)
@@ -283,26 +285,33 @@ def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeO
     thr, how = resolve(opts.threshold, opts.method, hist, edges, opts.k_sigma, opts.probability, len(opts.weights))
     low = thr * opts.hysteresis
     progress.update(0.65, f"threshold {thr:.1f} ({how}), regions grown to {low:.1f}")
-    ctx = replace(ctx, low=float(low), seed=float(thr), open_r=opts.morph_radius_px,
-                  merge_r=max(opts.close_radius_px, int(round(opts.merge_m / (2 * gsd)))))
-    stats = rg.extract(ctx, compute, progress, opts.min_area_m2 / (gsd * gsd))
+    settings = lv.settings_of(opts, gsd)
+    floor = lv.choose_floor(hist, thr, opts.hysteresis)
+    ctx = replace(ctx, low=float(low), seed=float(thr), open_r=settings["open_r"], merge_r=settings["merge_r"],
+                  floor=floor, floor_low=float(floor * opts.hysteresis), min_px=settings["min_px"])
+    stats = rg.extract(ctx, compute, progress, settings["min_px"])
+    started = time.perf_counter()
+    index = lv.build(stats["pieces"], stats["parts"], mag, hist, analysed, floor, settings, opts.method, started)
+    del stats["pieces"]
+    index.save(RunFolder(outdir).change_levels)
 
     def bounds_fn(h: np.ndarray) -> list[float]:
-        if h.sum() == 0:
-            top = low + 1
-        else:
-            c = np.cumsum(h) / h.sum()
-            top = float(edges[min(np.searchsorted(c, 0.99) + 1, len(edges) - 1)])
-        return [float(b) for b in np.linspace(low, max(top, low + 1e-3), opts.classes + 1)]
+        return rg.class_bounds(h, low, opts.classes)
 
     bounds, geoms, changed = rg.write_outputs(ctx, stats, mag.crs, outdir, bounds_fn, palette, compute, progress)
     regions = _regions_from(stats, geoms, mag, thr)
-    write_regions(outdir, regions, mag.crs.to_epsg())
+    return _written(outdir, regions, bounds, mag.crs, opts, thr, how, low, changed * gsd * gsd,
+                    analysed * gsd * gsd, progress)
+
+
+def _written(outdir: Path, regions: list[Region], bounds: list[float], crs, opts: ChangeOptions, thr: float,
+             how: str, low: float, changed_m2: float, analysed_m2: float, progress: Progress) -> ChangeResult:
+    """The region list and legend written beside the rasters; the step's figures."""
+    write_regions(outdir, regions, crs.to_epsg())
     write_legend(outdir, bounds, UNITS[opts.method], opts.method)
     progress.update(0.95, regions_message(len(regions)), force=True)
-    return ChangeResult(float(thr), how, bounds, (0.0, 0.0), None, [], float(changed * gsd * gsd),
-                        float(analysed * gsd * gsd), regions, method=opts.method, grow_threshold=float(low),
-                        unit=UNITS[opts.method])
+    return ChangeResult(float(thr), how, bounds, (0.0, 0.0), None, [], float(changed_m2), float(analysed_m2),
+                        regions, method=opts.method, grow_threshold=float(low), unit=UNITS[opts.method])
 
 
 def regions_message(n: int) -> str:
@@ -324,25 +333,9 @@ def _regions_from(stats: dict, geoms: dict, ds, threshold: float) -> list[Region
     """Regions with their figures, most significant first (significance = area × mean D / threshold)."""
     wcrs = WorkingCRS(ds.crs.to_epsg() or 4326)
     half_px = 0.5 * abs(ds.transform.a)
-    out = []
-    for rid, geom in geoms.items():
-        # Pixel staircases simplified to about half a pixel (area and shape kept to that).
-        # Normalised first: the same region gives the same polygon whatever order its parts
-        # were joined in (row blocks, workers).
-        poly = geom.normalize().simplify(half_px, preserve_topology=True)
-        geom = mapping(poly)
-        c = poly.centroid
-        lat, lon = wcrs.to_geographic(c.x, c.y)
-        n = stats["area_px"][rid]
-        mean_d = float(stats["dsum"][rid] / n)
-        out.append(Region(0, float(poly.area), float(poly.length), float(c.x), float(c.y), float(lat),
-                          float(lon), mean_d, float(stats["dmax"][rid]),
-                          tuple(float(v) for v in poly.bounds), geom,
-                          significance=significance_of(poly.area, mean_d, threshold)))
-    out.sort(key=lambda r: -r.significance)
-    for k, r in enumerate(out, start=1):
-        r.id = k
-    return out
+    return lv.order_regions([lv.make_region(lv.region_shape(geom, wcrs, half_px), stats["area_px"][rid],
+                                            stats["dsum"][rid], stats["dmax"][rid], threshold)
+                             for rid, geom in geoms.items()])
 
 
 def run_options(names: RunFolder) -> ChangeOptions:
@@ -362,16 +355,73 @@ def run_options(names: RunFolder) -> ChangeOptions:
 
 
 def apply_threshold(outdir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
-                    progress: Progress | None = None, compute: Compute | None = None) -> ChangeResult:
-    """Re-threshold an existing detect output (``change_magnitude.tif``) without recomputing D:
-    new mask, colours, regions and polygons. Used when the inspector moves the threshold."""
-    with hold(compute):
-        return _apply_threshold(RunFolder(outdir), threshold, options, progress or Progress(), compute)
-
-
-def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, compute) -> ChangeResult:
+                    progress: Progress | None = None, compute: Compute | None = None,
+                    index: lv.ThresholdIndex | None = None) -> ChangeResult:
+    """Re-threshold an existing detect output without recomputing D: new mask, colours, regions
+    and polygons. Used when the inspector moves the threshold. Read from the run's threshold
+    index (``index``, else the run folder's) when it answers the threshold, else by the row block
+    passes over D (which build the index again, from a floor at or below the new threshold)."""
+    names = RunFolder(outdir)
+    progress = progress or Progress()
     opts = replace(options or run_options(names), threshold=threshold)
     check_options(opts)
+    index = index or load_index(names)
+    if index is not None:
+        res = _from_index(names, index, opts, progress)
+        if res is not None:
+            _record(names, res)
+            return res
+    with hold(compute):
+        res = _apply_threshold(names, opts, progress, compute)
+    _record(names, res)
+    return res
+
+
+def load_index(names: RunFolder) -> lv.ThresholdIndex | None:
+    """The run folder's threshold index, if it has one."""
+    return lv.ThresholdIndex.load(names.change_levels) if names.change_levels.exists() else None
+
+
+def threshold_of(index: lv.ThresholdIndex, opts: ChangeOptions) -> tuple[float, str]:
+    """The threshold ``opts`` asks for (a value, or a method's, from D's histogram in the index)."""
+    return resolve(opts.threshold, index.meta["method"], index.hist, rg.hist_edges(), opts.k_sigma,
+                   opts.probability, len(opts.weights))
+
+
+def _from_index(names: RunFolder, index: lv.ThresholdIndex, opts: ChangeOptions,
+                progress: Progress) -> ChangeResult | None:
+    """The re-threshold read from the index: None when it does not answer this threshold or was
+    built for another rule of the regions."""
+    opts = replace(opts, method=index.meta["method"])
+    gsd = abs(index.meta["transform"][0])
+    thr, how = threshold_of(index, opts)
+    if not (index.covers(thr) and index.holds_for(opts, gsd)):
+        return None
+    progress.update(0.2, f"threshold {thr:.1f} ({how}) from the threshold index")
+    fig, level = index.figures(thr)
+    m = index.meta
+    crs = lv.crs_of(index)
+    outs = index.block_outputs(level, fig.class_bounds)
+    _, changed = rg.write_rasters(names.root, m["width"], m["height"], crs, tuple(m["transform"]),
+                                  palette(len(fig.class_bounds) - 1), outs, len(index.blocks), progress)
+    return _written(names.root, fig.regions, fig.class_bounds, crs, opts, thr, how, fig.grow_threshold,
+                    changed * gsd * gsd, fig.common_area_m2, progress)
+
+
+def _record(names: RunFolder, res: ChangeResult) -> None:
+    """Keep the run's figures in step with the outputs (the report reads them)."""
+    if not names.run_json.exists():
+        return
+    doc = names.load_run()
+    doc.setdefault("figures", {}).update({
+        "threshold": res.threshold, "threshold_method": res.threshold_method,
+        "grow_threshold": res.grow_threshold, "regions": len(res.regions),
+        "changed_area_m2": res.changed_area_m2, "class_bounds": res.class_bounds})
+    doc.setdefault("parameters", {}).setdefault("change", {})["threshold"] = res.threshold
+    names.save_run(doc)
+
+
+def _apply_threshold(names: RunFolder, opts: ChangeOptions, progress: Progress, compute) -> ChangeResult:
     with contextlib.ExitStack() as scratch:
         # Read off the mask being replaced, closed again before its new version is renamed onto it.
         with mk.open_raster(names.change_mask) as old:
@@ -388,17 +438,5 @@ def _apply_threshold(names: RunFolder, threshold, options, progress: Progress, c
                 cog.RawScratch(names.change_magnitude, *size, "float32", crs, transform, -1.0) as d_copy:
             d_copy.close()
             opts = replace(opts, method=mag.tags().get("method", opts.method))
-            res = _regions_and_outputs(names.root, mag, region_context(mag, analysed.path, d_copy=d_copy.path),
-                                       opts, abs(mag.transform.a), progress, names.change_mask, compute)
-    if names.run_json.exists():
-        # Keep the run's figures in step with the outputs (the report reads them).
-        doc = names.load_run()
-        doc.setdefault("figures", {}).update({
-            "threshold": res.threshold, "threshold_method": res.threshold_method,
-            "grow_threshold": res.grow_threshold, "regions": len(res.regions),
-            "changed_area_m2": res.changed_area_m2, "class_bounds": res.class_bounds})
-        doc.setdefault("parameters", {}).setdefault("change", {})["threshold"] = res.threshold
-        names.save_run(doc)
-    return res
-
-
+            return _regions_and_outputs(names.root, mag, region_context(mag, analysed.path, d_copy=d_copy.path),
+                                        opts, abs(mag.transform.a), progress, names.change_mask, compute)

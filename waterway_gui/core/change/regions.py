@@ -12,11 +12,17 @@ Three passes over the row blocks:
    block's labels themselves, compressed (mostly background: a few hundred kB a 4 Mpx block);
 3. from those labels, the regions kept, the final mask, the colour classes and the polygons of
    the block (nothing labelled or opened again).
+
+Pass 2 cleans the mask in grey levels: flat erosion and dilation commute with a threshold, so the
+opened and closed mask at any grow level is ``F > level`` for the cleaned magnitude F (D opened
+and closed as a grey image, -1 where not analysed). Its connected pieces above a floor level are
+what :mod:`.levels` keeps to answer every threshold at or above the floor without a pass.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -91,6 +97,9 @@ class RegionContext:
     histogram: bool = True      # pass 1: D's histogram (False: count the analysed pixels only)
     bounds: list[float] = field(default_factory=list)   # colour class bounds (pass 3)
     d_copy: str | None = None   # a RawScratch's VRT pass 1 copies D into for the later passes
+    floor: float | None = None  # pass 2: the threshold index's lowest seed level (None: no index)
+    floor_low: float = 0.0      # and its grow level
+    min_px: float = 0.0         # regions' least area (pass 2 drops smaller pieces of the index)
 
 
 class _Opened:
@@ -148,22 +157,78 @@ def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, in
     return np.bincount(_bin_of(d[v]), minlength=BINS), int(v.sum())
 
 
-def _labels(ctx: RegionContext, o: _Opened, r0: int, r1: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
-    """Cleaned grow-level mask of rows r0..r1 (opened, closed with a halo), labelled; with D and
-    the analysed pixels of the block."""
+def cleaned(d: np.ndarray, valid: np.ndarray, open_k: np.ndarray | None,
+            close_k: np.ndarray | None) -> np.ndarray:
+    """F: D on the analysed pixels (-1 elsewhere) opened and closed as a grey image (cv2's default
+    borders). ``(F > level) & valid`` is the binary opening and closing of ``(D > level) & valid``
+    for every level >= 0, as flat erosion and dilation commute with thresholding."""
+    f = np.where(valid, d, np.float32(-1.0)).astype(np.float32, copy=False)
+    if open_k is not None:
+        f = cv2.morphologyEx(f, cv2.MORPH_OPEN, open_k)
+    if close_k is not None:
+        f = cv2.morphologyEx(f, cv2.MORPH_CLOSE, close_k)
+    return f
+
+
+def _labels(ctx: RegionContext, o: _Opened, r0: int, r1: int
+            ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Cleaned grow-level mask of rows r0..r1 (opened, closed with a halo), labelled; with D, the
+    analysed pixels and the cleaned magnitude F of the block."""
     halo = 2 * max(ctx.open_r, ctx.merge_r)
     h0, h1 = max(r0 - halo, 0), min(r1 + halo, ctx.height)
     valid = o.analysed_rows(h0, h1)
     d = o.d_rows(h0, h1)
-    m = ((d > ctx.low) & valid).astype(np.uint8)
-    if o.open_k is not None:
-        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, o.open_k)
-    if o.close_k is not None:
-        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, o.close_k)
     s = slice(r0 - h0, r0 - h0 + (r1 - r0))
-    mask = (m[s] > 0) & valid[s]
+    f = cleaned(d, valid, o.open_k, o.close_k)[s]
+    mask = (f > ctx.low) & valid[s]
     n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-    return n - 1, lab, d[s], valid[s]
+    return n - 1, lab, d[s], valid[s], f
+
+
+@dataclass
+class BlockPieces:
+    """The threshold index's part of one row block: the 8-connected pieces of ``F > floor_low``
+    that may belong to a region at a threshold at or above the floor (a piece inside the block
+    too small or too weakly seeded at the floor is left out), each in its box with F (-1 outside
+    the piece) and D."""
+
+    box: np.ndarray             # (m, 4) int64: row and column in the block, height, width
+    area: np.ndarray            # pixels per piece
+    seeds: np.ndarray           # pixels per piece with D above the floor
+    first: np.ndarray           # piece (1..m, 0 none) of each pixel of the block's first and last rows
+    last: np.ndarray
+    f: np.ndarray               # every piece's box of F, raveled one after the other (float32)
+    d: np.ndarray               # and of D
+    analysed: bytes             # the block's analysed pixels, packed bits, compressed
+    seconds: float = 0.0        # what finding them took (the index's build time)
+
+
+def block_pieces(ctx: RegionContext, f: np.ndarray, d: np.ndarray, valid: np.ndarray) -> BlockPieces:
+    """The index's pieces of one block from its F, D and analysed pixels."""
+    started = time.perf_counter()
+    pm = ((f > ctx.floor_low) & valid).astype(np.uint8)
+    n, plab, st, _ = cv2.connectedComponentsWithStats(pm, connectivity=8, ltype=cv2.CV_32S)
+    seeds = np.bincount(plab.ravel(), weights=(d > ctx.floor).ravel(), minlength=n)
+    area = st[:, cv2.CC_STAT_AREA].astype(float)
+    top, left = st[:, cv2.CC_STAT_TOP], st[:, cv2.CC_STAT_LEFT]
+    h, w = st[:, cv2.CC_STAT_HEIGHT], st[:, cv2.CC_STAT_WIDTH]
+    border = (top == 0) | (top + h == f.shape[0])
+    strong = (area >= max(ctx.min_px, 1)) & (seeds >= max(1.0, ctx.min_px / 4))
+    keep = border | strong
+    keep[0] = False
+    kept = np.flatnonzero(keep)
+    new = np.zeros(n, np.int32)
+    new[kept] = np.arange(1, len(kept) + 1)
+    fs, ds = [], []
+    for k in kept:
+        box = (slice(top[k], top[k] + h[k]), slice(left[k], left[k] + w[k]))
+        fs.append(np.where(plab[box] == k, f[box], np.float32(-1.0)).ravel())
+        ds.append(d[box].ravel())
+    boxes = np.column_stack([top[kept], left[kept], h[kept], w[kept]]).astype(np.int64)
+    empty = np.zeros(0, np.float32)
+    return BlockPieces(boxes, area[kept], seeds[kept], new[plab[0]], new[plab[-1]],
+                       np.concatenate(fs) if fs else empty, np.concatenate(ds) if ds else empty,
+                       isal_zlib.compress(np.packbits(valid).data, 1), time.perf_counter() - started)
 
 
 @dataclass
@@ -181,12 +246,16 @@ class BlockLabels:
     hist_bin: np.ndarray
     hist_count: np.ndarray
     labels: bytes               # the block's labels (int32, -1 where not analysed), compressed
+    pieces: BlockPieces | None = None
 
 
 def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
-    """Pass 2: the block's labels and each label's figures."""
+    """Pass 2: the block's labels and each label's figures (and its part of the threshold index
+    when ``ctx.floor`` is set)."""
     with _Opened(ctx) as o:
-        n, lab, d, valid = _labels(ctx, o, *rows)
+        n, lab, d, valid, f = _labels(ctx, o, *rows)
+    pieces = block_pieces(ctx, f, d, valid) if ctx.floor is not None else None
+    del f
     sel = lab > 0
     ids = lab[sel]
     dv = d[sel]
@@ -198,7 +267,7 @@ def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
                        np.bincount(ids, weights=(dv > ctx.seed), minlength=n + 1),
                        lab[0].copy(), lab[-1].copy(), (pair // BINS).astype(np.int32),
                        (pair % BINS).astype(np.int16), count,
-                       isal_zlib.compress(np.where(valid, lab, -1).astype("<i4").data, 1))
+                       isal_zlib.compress(np.where(valid, lab, -1).astype("<i4").data, 1), pieces)
 
 
 @dataclass
@@ -229,8 +298,7 @@ def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray, byte
     bounds = ctx.bounds
     classes = np.zeros(final.shape, np.uint8)
     classes[final] = np.clip(np.searchsorted(bounds, d[final], side="right"), 1, len(bounds) - 1)
-    wt = rasterio.windows.transform(Window(0, r0, ctx.width, r1 - r0), rasterio.Affine(*ctx.transform))
-    parts = component_polygons(lab, gid, wt)
+    parts = component_polygons(lab, gid, block_transform(ctx.transform, ctx.width, (r0, r1)))
     # One geometry per region and block, as WKB (compact to send; the caller joins the blocks).
     polys = [(to_wkb(p[0] if len(p) == 1 else unary_union(p)), v) for v, p in parts.items()]
     return BlockOutput((r0, r1), mask, classes, polys, int(final.sum()))
@@ -241,23 +309,53 @@ def component_polygons(lab: np.ndarray, gid: np.ndarray, transform: rasterio.Aff
     id per label, 0 where not kept) by region id, on the ground through the block's
     ``transform``. Each component is traced on its bounding box only: GDAL's polygonize scans
     every pixel it is given, and a 4 Mpx row block with a few regions took twice as long traced
-    whole. The traced pixel corners are put on the ground as GDAL would put them
-    (x = c + col * a + row * b), so the polygons are the same as tracing the block at once."""
-    t = transform
+    whole."""
     parts: dict[int, list] = {}
     for label, box in enumerate(find_objects(lab), start=1):
         if box is None or gid[label] == 0:
             continue
         rows, cols = box
-        inside = lab[box] == label
-
-        def to_ground(xy: np.ndarray, c0: int = cols.start, r0: int = rows.start) -> np.ndarray:
-            col, row = xy[:, 0] + c0, xy[:, 1] + r0
-            return np.column_stack([t.c + col * t.a + row * t.b, t.f + col * t.d + row * t.e])
-
-        for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8):
-            parts.setdefault(int(gid[label]), []).append(shapely.transform(shape(g), to_ground))
+        parts.setdefault(int(gid[label]), []).extend(
+            trace_component(lab[box] == label, cols.start, rows.start, transform))
     return parts
+
+
+def trace_component(inside: np.ndarray, c0: int, r0: int, transform: rasterio.Affine) -> list:
+    """The polygons of one component, ``inside`` its bounding box at column ``c0`` and row ``r0``
+    of a block whose ``transform`` is given. The traced pixel corners are put on the ground as
+    GDAL would put them (x = c + col * a + row * b), so the polygons are the same as tracing the
+    block at once."""
+    t = transform
+
+    def to_ground(xy: np.ndarray) -> np.ndarray:
+        col, row = xy[:, 0] + c0, xy[:, 1] + r0
+        return np.column_stack([t.c + col * t.a + row * t.b, t.f + col * t.d + row * t.e])
+
+    return [shapely.transform(shape(g), to_ground)
+            for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8)]
+
+
+def block_transform(ctx_transform: tuple, width: int, rows: tuple[int, int]) -> rasterio.Affine:
+    """The transform of a row block (as pass 3 traces its polygons with)."""
+    r0, r1 = rows
+    return rasterio.windows.transform(Window(0, r0, width, r1 - r0), rasterio.Affine(*ctx_transform))
+
+
+def class_bounds(final_hist: np.ndarray, low: float, classes: int) -> list[float]:
+    """The colour classes' bounds of D: from the grow level ``low`` to the 99th percentile of D
+    over the final mask (``final_hist``: its histogram over :func:`hist_edges`)."""
+    edges = hist_edges()
+    if final_hist.sum() == 0:
+        top = low + 1
+    else:
+        c = np.cumsum(final_hist) / final_hist.sum()
+        top = float(edges[min(np.searchsorted(c, 0.99) + 1, len(edges) - 1)])
+    return [float(b) for b in np.linspace(low, max(top, low + 1e-3), classes + 1)]
+
+
+def final_histogram(d: np.ndarray) -> np.ndarray:
+    """The histogram of the final mask's D (the class bounds are read off it)."""
+    return np.bincount(_bin_of(d), minlength=BINS).astype(float)
 
 
 def threshold_histogram(ctx: RegionContext, compute: Compute | None, progress: Progress) -> tuple[np.ndarray, int]:
@@ -318,7 +416,8 @@ def extract(ctx: RegionContext, compute: Compute | None, progress: Progress, min
         final_hist += np.bincount(b.hist_bin[k], weights=b.hist_count[k], minlength=BINS)
     gid = [np.where(keep[rid], rid, 0).astype(np.int32) for rid in rids]
     return {"keep": keep, "area_px": area, "dsum": dsum, "dmax": dmax, "parts": parts, "gid": gid,
-            "labels": [b.labels for b in blocks], "final_hist": final_hist}
+            "labels": [b.labels for b in blocks], "final_hist": final_hist,
+            "pieces": [b.pieces for b in blocks]}
 
 
 def class_colormap(colours: np.ndarray) -> dict[int, tuple[int, int, int, int]]:
@@ -335,31 +434,40 @@ def write_outputs(ctx: RegionContext, stats: dict, crs: rasterio.crs.CRS, outdir
                   bounds_fn: Callable[[np.ndarray], list[float]], palette_fn, compute: Compute | None,
                   progress: Progress) -> tuple[list[float], dict, float]:
     """Pass 3: final mask, colour classes and polygons of the kept regions; returns the class
-    bounds, the geometry (shapely) per region id and the changed pixel count. The classes are
-    one band of class numbers with a colour table (``palette_fn(n)``'s colours) and 0 (no
-    change) as nodata, so that every viewer leaves it transparent (a TIFF colour table holds no
-    alpha): a quarter of the RGBA raster it replaces to write and compress."""
+    bounds, the geometry (shapely) per region id and the changed pixel count."""
     bounds = bounds_fn(stats["final_hist"])
     ctx = replace(ctx, bounds=bounds)
-    colours = palette_fn(len(bounds) - 1)
     parts = stats["parts"]
+    items = list(zip(parts, stats["gid"], stats["labels"]))
+    outs = run_tasks(compute, final_task, ctx, items, progress, work_px=ctx.width * ctx.height)
+    geoms, changed = write_rasters(outdir, ctx.width, ctx.height, crs, ctx.transform, palette_fn(len(bounds) - 1),
+                                   outs, len(parts), progress)
+    return bounds, geoms, changed
+
+
+def write_rasters(outdir: Path, width: int, height: int, crs: rasterio.crs.CRS, transform: tuple,
+                  colours: np.ndarray, outputs: Iterable[BlockOutput], blocks: int,
+                  progress: Progress) -> tuple[dict, int]:
+    """The final mask and the colour classes from every block's output, in row order; returns the
+    geometry (shapely) per region id of the blocks' polygons and the changed pixel count. The
+    classes are one band of class numbers with a colour table (``colours``) and 0 (no change) as
+    nodata, so that every viewer leaves it transparent (a TIFF colour table holds no alpha): a
+    quarter of the RGBA raster it replaces to write and compress."""
     geoms: dict[int, list] = {}
     changed = 0
     run = RunFolder(outdir)
     tags = change_tags(run)
-    transform = rasterio.Affine(*ctx.transform)
+    affine = rasterio.Affine(*transform)
     # Both straight into their COGs as the blocks come (each tile compressed once, here), each
     # under a temporary name: both are renamed into place together, once both are complete.
     with atomic_path(run.change_mask) as tmp_mask, atomic_path(run.change_color) as tmp_classes, \
-            DirectCog(tmp_mask, ctx.width, ctx.height, 1, crs, transform, mask_spec(tags),
+            DirectCog(tmp_mask, width, height, 1, crs, affine, mask_spec(tags),
                       nodata=MASK_NODATA) as mask_cog, \
-            DirectCog(tmp_classes, ctx.width, ctx.height, 1, crs, transform,
+            DirectCog(tmp_classes, width, height, 1, crs, affine,
                       classes_spec(tags, class_colormap(colours)), nodata=0) as class_cog:
         masks, classes = TileRows(mask_cog), TileRows(class_cog)
-        items = list(zip(parts, stats["gid"], stats["labels"]))
-        for k, out in enumerate(run_tasks(compute, final_task, ctx, items, progress,
-                                          work_px=ctx.width * ctx.height)):
-            progress.update(0.83 + 0.11 * k / len(parts), "writing the change mask and colour map")
+        for k, out in enumerate(outputs):
+            progress.update(0.83 + 0.11 * k / blocks, "writing the change mask and colour map")
             masks.add(out.mask)
             classes.add(out.classes if out.classes is not None else np.zeros_like(out.mask))
             changed += out.changed
@@ -367,4 +475,4 @@ def write_outputs(ctx: RegionContext, stats: dict, crs: rasterio.crs.CRS, outdir
                 geoms.setdefault(v, []).append(from_wkb(g))
         masks.finish(progress.check)
         classes.finish(progress.check)
-    return bounds, {r: g[0] if len(g) == 1 else unary_union(g) for r, g in geoms.items()}, changed
+    return {r: g[0] if len(g) == 1 else unary_union(g) for r, g in geoms.items()}, changed

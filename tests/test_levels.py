@@ -1,0 +1,155 @@
+"""The threshold index (change/levels.py): its figures, region list and rasters at a threshold
+equal a full re-detection at that threshold, over a sweep of thresholds, with hysteresis and the
+morphological clean-up, across row blocks."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+import rasterio
+from rasterio.transform import from_origin
+
+from waterway_gui.core.actions import detect, rethreshold
+from waterway_gui.core.change import ChangeOptions
+from waterway_gui.core.change import regions as rg
+from waterway_gui.core.change.detect import apply_threshold, load_index
+from waterway_gui.core.runfolder import RunFolder
+
+H, W, GSD = 384, 320, 0.1
+OPTS = dict(method="difference", auto_water=False, coregister=False, min_area_m2=1.0, morph_radius_px=2,
+            close_radius_px=3, merge_m=0.2, hysteresis=0.6)
+
+
+def _write(path, arr):
+    with rasterio.open(path, "w", driver="GTiff", width=W, height=H, count=3, dtype="uint8", crs="EPSG:32649",
+                       transform=from_origin(500000, 3300000, GSD, GSD)) as ds:
+        ds.write(arr)
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    """A textured pair with changes of several strengths (some across the 128-row blocks, one
+    joined to another only through a weak bridge the hysteresis grows into, small ones the
+    opening removes) and a nodata corner."""
+    folder = tmp_path_factory.mktemp("levels")
+    rng = np.random.default_rng(5)
+    base = np.stack([cv2.GaussianBlur(b, (0, 0), 2) for b in rng.normal(120, 25, (3, H, W))])
+    after = base + rng.normal(0, 4, base.shape)
+    for (r0, r1, c0, c1), dv in [((100, 160, 40, 120), 70), ((120, 140, 120, 200), 18), ((110, 170, 200, 260), 45),
+                                 ((240, 300, 30, 90), 30), ((250, 262, 150, 300), 24), ((320, 340, 200, 230), 55),
+                                 ((20, 24, 20, 24), 90), ((60, 75, 250, 265), 38), ((200, 260, 180, 186), 60)]:
+        after[:, r0:r1, c0:c1] += dv * np.array([1.0, -0.6, 0.4])[:, None, None]
+    before = np.clip(base, 0, 255).astype(np.uint8)
+    after = np.clip(after, 0, 255).astype(np.uint8)
+    before[:, 340:, 280:] = 0
+    _write(folder / "b.tif", before)
+    _write(folder / "a.tif", after)
+    return folder
+
+
+def _region_rows(res):
+    return [(r.id, r.area_m2, r.perimeter_m, r.centroid_e, r.centroid_n, r.lat, r.lon, r.mean_d, r.max_d, r.bbox,
+             r.significance, json.dumps(r.geometry, sort_keys=True)) for r in res.regions]
+
+
+def _read(path):
+    with rasterio.open(path) as ds:
+        return ds.read(1)
+
+
+@pytest.fixture(scope="module")
+def run(pair, tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    mp.setattr(rg, "STRIP_PIXELS", 128 * W)
+    out = tmp_path_factory.mktemp("run") / "run"
+    detect(pair / "b.tif", pair / "a.tif", out, ChangeOptions(threshold=12.0, **OPTS))
+    yield out
+    mp.undo()
+
+
+def test_cleaning_in_grey_levels_is_the_binary_clean_up_at_every_level():
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        h, w = rng.integers(3, 50, 2)
+        d = rng.gamma(2.0, 4.0, (h, w)).astype(np.float32)
+        valid = rng.random((h, w)) > 0.1
+        ro, rm = rng.integers(0, 5, 2)
+        ko = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ro + 1,) * 2) if ro else None
+        km = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rm + 1,) * 2) if rm else None
+        f = rg.cleaned(d, valid, ko, km)
+        for low in rng.uniform(0, 20, 4):
+            m = ((d > low) & valid).astype(np.uint8)
+            if ko is not None:
+                m = cv2.morphologyEx(m, cv2.MORPH_OPEN, ko)
+            if km is not None:
+                m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, km)
+            assert np.array_equal((m > 0) & valid, (f > low) & valid)
+
+
+@pytest.mark.parametrize("t", [12.0, 13.3, 16.0, 21.7, 28.0, 40.5])
+def test_index_figures_equal_a_full_detection_at_that_threshold(run, pair, tmp_path, monkeypatch, t):
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    index = load_index(RunFolder(run))
+    assert index is not None and len(index.blocks) == 3 and index.covers(t)
+    fig, _ = index.figures(t)
+    full = detect(pair / "b.tif", pair / "a.tif", tmp_path / "full", ChangeOptions(threshold=t, **OPTS))
+    assert fig.changed_area_m2 == pytest.approx(full.changed_area_m2, rel=1e-12)
+    assert fig.common_area_m2 == pytest.approx(full.common_area_m2, rel=1e-12)
+    assert fig.class_bounds == full.class_bounds and fig.grow_threshold == full.grow_threshold
+    assert len(fig.regions) == len(full.regions)
+    assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full)
+
+
+def test_the_sweep_finds_different_regions_and_the_release_writes_the_full_outputs(run, pair, tmp_path, monkeypatch):
+    """Over a sweep of the slider's values the index's figures change (regions appear, merge
+    and vanish) and each equals the row block passes over D at that threshold; the release
+    written from the index is, file for file, the full re-detection's."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    index = load_index(RunFolder(run))
+    counts = set()
+    slow = tmp_path / "slow"
+    slow.mkdir()
+    for name in ("change_magnitude.tif", "change_mask.tif"):
+        (slow / name).write_bytes((run / name).read_bytes())
+    for t in np.arange(index.floor if index.floor > 9.0 else 9.0, 60.0, 2.35):
+        t = float(round(t, 1))
+        fig, _ = index.figures(t)
+        (slow / "change_levels.npz").unlink(missing_ok=True)
+        full = apply_threshold(slow, t, ChangeOptions(**OPTS))
+        counts.add(len(fig.regions))
+        assert fig.changed_area_m2 == pytest.approx(full.changed_area_m2, rel=1e-12), t
+        assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full), t
+    assert len(counts) >= 3
+    t = 21.7
+    fast = rethreshold(run, t, ChangeOptions(**OPTS))
+    full = detect(pair / "b.tif", pair / "a.tif", tmp_path / "full", ChangeOptions(threshold=t, **OPTS))
+    assert fast.changed_area_m2 == pytest.approx(full.changed_area_m2, rel=1e-12)
+    for name in ("change_mask.tif", "change_color.tif"):
+        assert np.array_equal(_read(run / name), _read(tmp_path / "full" / name)), name
+    for name in ("changes.csv", "change_legend.json"):
+        assert (run / name).read_text() == (tmp_path / "full" / name).read_text(), name
+    doc = json.loads((run / "changes.geojson").read_text())
+    want = json.loads((tmp_path / "full" / "changes.geojson").read_text())
+    assert doc == want
+
+
+def test_below_the_floor_the_release_passes_over_d_and_lowers_the_floor(run, monkeypatch):
+    """An index of a few pixels (a high floor) answers only the thresholds above its floor; a
+    release below it passes over D, with the same result, and leaves an index from a floor at or
+    below the new threshold."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    monkeypatch.setattr("waterway_gui.core.change.levels.INDEX_PX", 2000)
+    RunFolder(run).change_levels.unlink()
+    apply_threshold(run, 30.0, ChangeOptions(**OPTS))
+    high = load_index(RunFolder(run))
+    assert 12.0 < high.floor <= 30.0 and high.covers(30.0) and not high.covers(12.0)
+    assert high.meta["pixels"] < RunFolder(run).change_levels.stat().st_size
+    with pytest.raises(ValueError):
+        high.figures(12.0)
+    monkeypatch.setattr("waterway_gui.core.change.levels.INDEX_PX", 8_000_000)
+    low = apply_threshold(run, 12.0, ChangeOptions(**OPTS), index=high)
+    again = load_index(RunFolder(run))
+    assert again.covers(12.0)
+    assert again.figures(12.0)[0].changed_area_m2 == pytest.approx(low.changed_area_m2, rel=1e-12)
+    assert again.figures(30.0)[0].regions == high.figures(30.0)[0].regions

@@ -1,0 +1,368 @@
+"""The threshold index: what every threshold at or above a floor needs, built once per detection
+by the labelling pass, so that the exact figures, regions and deliverables of a new threshold
+come without another pass over D.
+
+The regions at threshold t are the 8-connected components of ``F > h t`` (F: D opened and closed
+as a grey image, :func:`.regions.cleaned`; h: the hysteresis) with at least ``min_px`` pixels of
+which a quarter reach t. These sets are nested: every region at a threshold at or above the
+floor lies in one piece of ``F > h floor`` (per row block, as the labelling pass sees them). The
+index keeps those pieces that can hold a region (enough pixels, enough above the floor), each as
+its box of F and D: a few per cent of the pixels at the usual thresholds, at most about
+``INDEX_PX`` by the choice of the floor. A threshold is then answered from the pieces alone:
+each piece thresholded and labelled, the labels joined across the block borders, the regions
+kept and measured, and traced block by block as the labelling pass traces them, so that the
+figures, the region list and the rasters are those of a full re-detection at that threshold.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rasterio
+from isal import isal_zlib
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from shapely.geometry import mapping
+from shapely.ops import unary_union
+
+from ..atomic import atomic_path
+from ..survey.geodesy import WorkingCRS
+from . import regions as rg
+from .options import ChangeOptions, Region, significance_of
+
+# Pixels of D above the floor's grow level the index holds at most (F and D as float32: 8 bytes
+# each), unless the run's own threshold needs more.
+INDEX_PX = 8_000_000
+FORMAT = 1
+
+
+def choose_floor(hist: np.ndarray, threshold: float, hysteresis: float) -> float:
+    """The index's floor: the lowest threshold whose grow level leaves at most ``INDEX_PX``
+    analysed pixels above it by D's histogram (quarter-DN bins), never above ``threshold``."""
+    edges = rg.hist_edges()
+    above = np.cumsum(hist[::-1])[::-1]          # above[i]: pixels with D at or above edges[i]
+    fits = np.flatnonzero(above <= INDEX_PX)
+    if len(fits) == 0:
+        return float(threshold)
+    return min(float(edges[fits[0]]) / hysteresis, float(threshold))
+
+
+def settings_of(opts: ChangeOptions, gsd: float) -> dict:
+    """The detect options a threshold index holds for (its regions' rule)."""
+    return {"hysteresis": float(opts.hysteresis), "min_px": float(opts.min_area_m2 / (gsd * gsd)),
+            "open_r": int(opts.morph_radius_px), "merge_r": max(opts.close_radius_px, int(round(opts.merge_m / (2 * gsd)))),
+            "classes": int(opts.classes)}
+
+
+@dataclass
+class RegionShape:
+    """What a region's polygon gives (the same for the same pixels, whatever the threshold)."""
+
+    geometry: dict
+    area_m2: float
+    perimeter_m: float
+    centroid: tuple[float, float]
+    latlon: tuple[float, float]
+    bbox: tuple[float, float, float, float]
+    max_d: float = float("nan")
+
+
+def region_shape(geom, wcrs: WorkingCRS, half_px: float) -> RegionShape:
+    """A region's polygon simplified to about half a pixel (area and shape kept to that), and
+    its figures. Normalised first: the same region gives the same polygon whatever order its
+    parts were joined in (row blocks, workers)."""
+    poly = geom.normalize().simplify(half_px, preserve_topology=True)
+    c = poly.centroid
+    lat, lon = wcrs.to_geographic(c.x, c.y)
+    return RegionShape(mapping(poly), float(poly.area), float(poly.length), (float(c.x), float(c.y)),
+                       (float(lat), float(lon)), tuple(float(v) for v in poly.bounds))
+
+
+def make_region(s: RegionShape, n_px: float, dsum: float, dmax: float, threshold: float) -> Region:
+    """A region of the list (id 0 until the list is ordered) from its shape and D's figures."""
+    mean_d = float(dsum / n_px)
+    return Region(0, s.area_m2, s.perimeter_m, s.centroid[0], s.centroid[1], s.latlon[0], s.latlon[1], mean_d,
+                  float(dmax), s.bbox, s.geometry, significance=significance_of(s.area_m2, mean_d, threshold))
+
+
+def order_regions(regions: list[Region]) -> list[Region]:
+    """Most significant first (a stable sort: equal ones in raster order), numbered from 1."""
+    regions.sort(key=lambda r: -r.significance)
+    for k, r in enumerate(regions, start=1):
+        r.id = k
+    return regions
+
+
+@dataclass
+class Figures:
+    """The exact figures of one threshold, as a full re-detection would give them."""
+
+    threshold: float
+    grow_threshold: float
+    changed_area_m2: float
+    common_area_m2: float
+    regions: list[Region]
+    class_bounds: list[float]
+
+
+@dataclass
+class _Level:
+    """The pieces labelled at one threshold: every stored pixel's label (0: none), each label's
+    piece and box in it, its region (a root of the join) and whether the region is kept."""
+
+    t: float
+    low: float
+    sub: np.ndarray
+    piece: np.ndarray
+    box: np.ndarray             # (n + 1, 4): top, left, height, width in the piece
+    root: np.ndarray
+    kept: np.ndarray            # per label
+    area: np.ndarray            # per root
+    dsum: np.ndarray
+    keep: np.ndarray            # per root
+
+
+@dataclass
+class ThresholdIndex:
+    """The pieces of one detection and what its figures need besides (see the module)."""
+
+    meta: dict
+    blocks: np.ndarray          # (n, 2) row ranges of the row blocks
+    pieces: np.ndarray          # (m, 6): block, row, column, height, width, offset into f and d
+    f: np.ndarray
+    d: np.ndarray
+    hist: np.ndarray            # D's histogram over the analysed pixels
+    bits: np.ndarray            # every block's analysed pixels (packed, compressed), one after the other
+    bit_offsets: np.ndarray
+    _shapes: dict = field(default_factory=dict, repr=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    @property
+    def floor(self) -> float:
+        """The lowest threshold the index answers."""
+        return float(self.meta["floor"])
+
+    def covers(self, t: float) -> bool:
+        """Whether threshold ``t`` is answered here (else a full re-threshold is needed)."""
+        return float(t) >= self.floor
+
+    def holds_for(self, opts: ChangeOptions, gsd: float) -> bool:
+        """Whether the index was built with the regions' rule of these options."""
+        return self.meta["settings"] == settings_of(opts, gsd)
+
+    def save(self, path: Path) -> None:
+        """Written whole under a temporary name, then renamed into place."""
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, meta=np.array(json.dumps(self.meta)), blocks=self.blocks, pieces=self.pieces, f=self.f,
+                     d=self.d, hist=self.hist, bits=self.bits, bit_offsets=self.bit_offsets)
+
+    @classmethod
+    def load(cls, path: Path) -> ThresholdIndex | None:
+        """The index in ``path``; None when there is none or it is of another format."""
+        try:
+            with np.load(path) as z:
+                meta = json.loads(str(z["meta"]))
+                if meta.get("format") != FORMAT:
+                    return None
+                return cls(meta, z["blocks"], z["pieces"], z["f"], z["d"], z["hist"], z["bits"], z["bit_offsets"])
+        except (OSError, ValueError, KeyError):
+            return None
+
+    # -- one threshold ---------------------------------------------------------------------
+
+    def _label(self, t: float) -> _Level:
+        t = float(t)
+        low = t * self.meta["settings"]["hysteresis"]     # as the detect step computes it
+        m = self.meta
+        sub = np.zeros(len(self.f), np.int32)
+        piece_of, boxes = [np.zeros(1, np.int64)], [np.zeros((1, 4), np.int64)]
+        n = 0
+        for p, (_, _, _, h, w, off) in enumerate(self.pieces):
+            fp = self.f[off:off + h * w].reshape(h, w)
+            mask = fp > low
+            if not mask.any():
+                continue
+            k, lab, st, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+            sub[off:off + h * w] = np.where(lab > 0, lab + n, 0).ravel()
+            piece_of.append(np.full(k - 1, p, np.int64))
+            boxes.append(st[1:, [cv2.CC_STAT_TOP, cv2.CC_STAT_LEFT, cv2.CC_STAT_HEIGHT, cv2.CC_STAT_WIDTH]])
+            n += k - 1
+        piece, box = np.concatenate(piece_of), np.concatenate(boxes).astype(np.int64)
+        root = self._join(sub, n, m["width"])
+        n_root = int(root.max()) + 1
+        area = np.bincount(root[sub], minlength=n_root).astype(float)
+        dsum = np.bincount(root[sub], weights=self.d, minlength=n_root)
+        seeds = np.bincount(root[sub], weights=self.d > t, minlength=n_root)
+        min_px = m["settings"]["min_px"]
+        keep = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
+        keep[root[0]] = False
+        return _Level(t, low, sub, piece, box, root, keep[root], area, dsum, keep)
+
+    def _join(self, sub: np.ndarray, n: int, width: int) -> np.ndarray:
+        """The region (a root) of every label: labels of consecutive blocks joined where they
+        touch across the border (8-connected), as the labelling pass joins its blocks'."""
+        rows = [[np.zeros(width, np.int64), np.zeros(width, np.int64)] for _ in self.blocks]
+        for b, r, c, h, w, off in self.pieces:
+            r0, r1 = self.blocks[b]
+            view = sub[off:off + h * w].reshape(h, w)
+            if r == r0:
+                rows[b][0][c:c + w] = np.maximum(rows[b][0][c:c + w], view[0])
+            if r + h == r1:
+                rows[b][1][c:c + w] = np.maximum(rows[b][1][c:c + w], view[-1])
+        ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+        for k in range(1, len(self.blocks)):
+            prev, cur = rows[k - 1][1], rows[k][0]
+            for dx in (-1, 0, 1):
+                a = prev[max(0, -dx): width - max(0, dx)]
+                b = cur[max(0, dx): width - max(0, -dx)]
+                both = (a > 0) & (b > 0)
+                ea.append(a[both])
+                eb.append(b[both])
+        ea_, eb_ = np.concatenate(ea), np.concatenate(eb)
+        graph = coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n + 1, n + 1))
+        return connected_components(graph, directed=False)[1]
+
+    def _first_pixel(self, lv: _Level, s: int) -> int:
+        """The raster index of label ``s``'s first pixel (row by row)."""
+        _, r, c, h, w, off = self.pieces[lv.piece[s]]
+        top, left, _, bw = lv.box[s]
+        row = lv.sub[off:off + h * w].reshape(h, w)[top, left:left + bw]
+        return int((r + top) * self.meta["width"] + c + left + int(np.argmax(row == s)))
+
+    def _inside(self, lv: _Level, s: int) -> tuple[np.ndarray, np.ndarray]:
+        """Label ``s`` on its box, and D there."""
+        _, _, _, h, w, off = self.pieces[lv.piece[s]]
+        top, left, bh, bw = lv.box[s]
+        sl = (slice(top, top + bh), slice(left, left + bw))
+        return lv.sub[off:off + h * w].reshape(h, w)[sl] == s, self.d[off:off + h * w].reshape(h, w)[sl]
+
+    def _shape(self, lv: _Level, subs: list[int], wcrs: WorkingCRS) -> RegionShape:
+        """A kept region's polygon, traced block by block and joined as the writing pass does."""
+        m = self.meta
+        per_block: dict[int, list] = {}
+        dmax = -np.inf
+        for s in subs:
+            b, r, c, _, _, _ = self.pieces[lv.piece[s]]
+            top, left, _, _ = lv.box[s]
+            inside, dv = self._inside(lv, s)
+            dmax = max(dmax, float(dv[inside].max()))
+            r0, r1 = self.blocks[b]
+            t = rg.block_transform(tuple(m["transform"]), m["width"], (int(r0), int(r1)))
+            per_block.setdefault(int(b), []).extend(rg.trace_component(inside, int(c + left), int(r - r0 + top), t))
+        geoms = [p[0] if len(p) == 1 else unary_union(p) for _, p in sorted(per_block.items())]
+        s_ = region_shape(geoms[0] if len(geoms) == 1 else unary_union(geoms), wcrs, 0.5 * abs(m["transform"][0]))
+        s_.max_d = dmax
+        return s_
+
+    def _regions(self, lv: _Level) -> list[Region]:
+        """The kept regions with their figures, most significant first."""
+        wcrs = WorkingCRS(self.meta["epsg"] or 4326)
+        subs = np.flatnonzero(lv.kept)
+        firsts = {int(s): self._first_pixel(lv, int(s)) for s in subs}
+        by_root: dict[int, list[int]] = {}
+        for s in sorted(firsts, key=firsts.get):       # raster order: the writing pass's order
+            by_root.setdefault(int(lv.root[s]), []).append(s)
+        out = []
+        for r, ss in by_root.items():
+            key = (firsts[ss[0]], int(lv.area[r]))      # nested sets: same first pixel and size, same pixels
+            shape_ = self._shapes.get(key)
+            if shape_ is None:
+                shape_ = self._shapes[key] = self._shape(lv, ss, wcrs)
+            out.append(make_region(shape_, lv.area[r], lv.dsum[r], shape_.max_d, lv.t))
+        return order_regions(out)
+
+    def _bounds(self, lv: _Level) -> list[float]:
+        return rg.class_bounds(rg.final_histogram(self.d[lv.kept[lv.sub]]), lv.low, self.meta["settings"]["classes"])
+
+    def figures(self, t: float) -> tuple[Figures, _Level]:
+        """The exact figures at threshold ``t`` (at or above the floor) and the labelling behind them."""
+        if not self.covers(t):
+            raise ValueError(f"threshold {t} is below the index's floor {self.floor}")
+        with self._lock:
+            lv = self._label(t)
+            gsd2 = self.meta["transform"][0] ** 2
+            changed = float(lv.area[lv.keep].sum())
+            return Figures(lv.t, lv.low, changed * gsd2, self.meta["analysed"] * gsd2, self._regions(lv),
+                           self._bounds(lv)), lv
+
+    def block_outputs(self, lv: _Level, bounds: list[float]) -> Iterator[rg.BlockOutput]:
+        """Every row block's final mask and colour classes at ``lv``'s threshold, in row order."""
+        width = self.meta["width"]
+        by_block: dict[int, list[int]] = {}
+        for p, b in enumerate(self.pieces[:, 0]):
+            by_block.setdefault(int(b), []).append(p)
+        for k, (r0, r1) in enumerate(self.blocks):
+            packed = isal_zlib.decompress(self.bits[self.bit_offsets[k]:self.bit_offsets[k + 1]].tobytes())
+            n = int(r1 - r0) * width
+            valid = np.unpackbits(np.frombuffer(packed, np.uint8), count=n).reshape(int(r1 - r0), width).astype(bool)
+            final = np.zeros(valid.shape, bool)
+            classes = np.zeros(valid.shape, np.uint8)
+            for p in by_block.get(k, []):
+                _, r, c, h, w, off = self.pieces[p]
+                kept = lv.kept[lv.sub[off:off + h * w].reshape(h, w)]
+                box = (slice(r - r0, r - r0 + h), slice(c, c + w))
+                final[box] |= kept
+                dv = self.d[off:off + h * w].reshape(h, w)[kept]
+                classes[box][kept] = np.clip(np.searchsorted(bounds, dv, side="right"), 1, len(bounds) - 1)
+            mask = np.where(valid, final.astype(np.uint8), 255).astype(np.uint8)
+            yield rg.BlockOutput((int(r0), int(r1)), mask, classes if final.any() else None, [], int(final.sum()))
+
+
+def build(pieces: list[rg.BlockPieces], blocks: list[tuple[int, int]], mag, hist: np.ndarray, analysed: int,
+          floor: float, settings: dict, method: str, started: float) -> ThresholdIndex:
+    """The index from the labelling pass's pieces of every block: pieces joined across the block
+    borders, those of a whole too small or too weakly seeded at the floor left out."""
+    width = mag.width
+    offsets = np.cumsum([0] + [len(p.area) for p in pieces])
+    n = int(offsets[-1])
+    ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    for k in range(1, len(pieces)):
+        prev = np.where(pieces[k - 1].last > 0, pieces[k - 1].last + offsets[k - 1], 0)
+        cur = np.where(pieces[k].first > 0, pieces[k].first + offsets[k], 0)
+        for dx in (-1, 0, 1):
+            a = prev[max(0, -dx): width - max(0, dx)]
+            b = cur[max(0, dx): width - max(0, -dx)]
+            both = (a > 0) & (b > 0)
+            ea.append(a[both].astype(np.int64))
+            eb.append(b[both].astype(np.int64))
+    ea_, eb_ = np.concatenate(ea), np.concatenate(eb)
+    root = connected_components(coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n + 1, n + 1)),
+                                directed=False)[1][1:]
+    area = np.bincount(root, weights=np.concatenate([p.area for p in pieces]), minlength=n + 1)
+    seeds = np.bincount(root, weights=np.concatenate([p.seeds for p in pieces]), minlength=n + 1)
+    min_px = settings["min_px"]
+    whole = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
+    rows, fs, ds, at = [], [], [], 0
+    for k, (p, (r0, _)) in enumerate(zip(pieces, blocks)):
+        sizes = p.box[:, 2] * p.box[:, 3]
+        starts = np.concatenate([[0], np.cumsum(sizes)])
+        for j in np.flatnonzero(whole[root[offsets[k]:offsets[k + 1]]]):
+            top, left, h, w = p.box[j]
+            rows.append((k, r0 + top, left, h, w, at))
+            fs.append(p.f[starts[j]:starts[j + 1]])
+            ds.append(p.d[starts[j]:starts[j + 1]])
+            at += int(sizes[j])
+    bits = [np.frombuffer(p.analysed, np.uint8) for p in pieces]
+    meta = {"format": FORMAT, "floor": float(floor), "settings": settings, "method": method,
+            "width": int(mag.width), "height": int(mag.height), "transform": list(mag.transform)[:6],
+            "epsg": mag.crs.to_epsg(), "crs": mag.crs.to_wkt(), "analysed": int(analysed), "pixels": at}
+    empty = np.zeros(0, np.float32)
+    index = ThresholdIndex(meta, np.array(blocks, np.int64).reshape(-1, 2),
+                           np.array(rows, np.int64).reshape(-1, 6), np.concatenate(fs) if fs else empty,
+                           np.concatenate(ds) if ds else empty, np.asarray(hist, float),
+                           np.concatenate(bits) if bits else np.zeros(0, np.uint8),
+                           np.cumsum([0] + [len(b) for b in bits]).astype(np.int64))
+    meta["build_s"] = round(time.perf_counter() - started + sum(p.seconds for p in pieces), 3)
+    return index
+
+
+def crs_of(index: ThresholdIndex) -> rasterio.crs.CRS:
+    """The CRS of the detection the index belongs to."""
+    return rasterio.crs.CRS.from_wkt(index.meta["crs"])
