@@ -8,6 +8,7 @@ import argparse
 import math
 import os
 import platform
+import re
 import sys
 import tempfile
 import time
@@ -172,8 +173,19 @@ def epsg_arg(text: str) -> str:
     return f"EPSG:{code}"
 
 
+NEGATIVE_VALUE = re.compile(r"^-\.?\d[\d.,eE+-]*$")
+
+
 class OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr (no usage block), exit 2."""
+    """An argument parser whose errors are one line on stderr (no usage block), exit 2.
+
+    A value that begins with a minus and a digit is a value, not an option, also as a list
+    (``--weights -1,1,1`` reaches the option's check, which says what is wrong with it, instead
+    of argparse's "expected one argument"): no option of this program looks like a number."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_VALUE
 
     def error(self, message: str) -> NoReturn:
         say(f"error: {self.prog}: {message}")

@@ -22,6 +22,7 @@ from .cli_args import (
 from .cli_checks import check_survey_folder
 from .cli_output import say
 from .core.errors import InputError
+from .core.georef.crosscheck import check_epochs
 from .core.georef.intake import check_geometry
 from .core.ortho.mosaic import DOM_COMPRESSIONS
 from .core.refine import DATUM_HELP, DATUMS
@@ -74,6 +75,7 @@ def _survey_and_ground(args):
     poses = survey.poses()
     ground = make_ground(survey, getattr(args, "ground_elevation", None), getattr(args, "dem", None), poses)
     check_geometry(survey, poses, ground)
+    check_epochs({"survey": (survey, poses, ground)}, getattr(args, "gsd", None))
     return survey, poses, ground
 
 

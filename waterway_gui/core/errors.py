@@ -67,3 +67,17 @@ class ChangeDetectionError(WaterwayError):
 
 class Cancelled(Exception):
     """Raised inside a step when its cancellation token was set."""
+
+
+GDAL_GENERIC = ("Read failed. See previous exception for details.",
+                "Write failed. See previous exception for details.")
+
+
+def gdal_reason(exc: BaseException) -> str:
+    """The reason GDAL gave for a rasterio error: rasterio's own line ("Read failed. See
+    previous exception for details.") names neither the file nor the cause, which GDAL's error
+    chained to it holds."""
+    seen = exc
+    while str(seen) in GDAL_GENERIC and seen.__cause__ is not None:
+        seen = seen.__cause__
+    return str(seen).strip() or type(exc).__name__

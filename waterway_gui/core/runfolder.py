@@ -315,8 +315,13 @@ class RunFolder:
     def region_rows(self) -> list[dict[str, str]]:
         """The rows of ``changes.csv`` as written (text values), checked; empty when there is
         none. The one reader of the region list: the report sorts it, the review converts its
-        numbers."""
+        numbers. Missing beside the detection's other outputs it is an error: a report or a
+        review of such a folder would state the detection's figures over no region."""
         if not self.changes_csv.exists():
+            others = [p.name for p in (self.change_mask, self.change_color, self.changes_geojson) if p.exists()]
+            if others:
+                raise InputError(f"missing, while the change detection's {', '.join(others)} are here: "
+                                 "rerun the detection (waterway-inspect detect, or Run all)", self.changes_csv)
             return []
         return read_region_rows(self.changes_csv)
 

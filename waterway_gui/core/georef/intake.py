@@ -16,10 +16,14 @@ from ..errors import SurveyError, WaterwayError, WaterwayWarning
 
 
 def check_geometry(survey, poses, ground) -> None:
-    """Every camera is above the ground and looks at it; raises :class:`SurveyError` naming the
-    frames otherwise (a ground elevation above the flight, a frame aimed at the horizon)."""
+    """Every pose is finite, no frame is a copy of another, every camera is above the ground and
+    looks at it; raises :class:`SurveyError` naming the frames otherwise (a ground elevation
+    above the flight, a frame aimed at the horizon)."""
+    from .crosscheck import check_duplicates, check_finite_poses
     from .footprint import native_gsd
 
+    check_finite_poses(survey, poses)
+    check_duplicates(survey)
     z = float(getattr(ground, "z", survey.ground_z))
     names = [x.name for x in survey.exposures]
     low = [n for n, p in zip(names, poses) if not p.C[2] > z]

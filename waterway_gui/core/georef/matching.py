@@ -171,6 +171,9 @@ def _patch_pixels(pose: Pose, camera: Camera, ground, centres: np.ndarray, step:
     return np.nan_to_num(u, nan=-1e4), np.nan_to_num(v, nan=-1e4)
 
 
+REMAP_MAX_ROWS = 32766
+
+
 def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centres: np.ndarray,
                     step: float, size: int | tuple[int, int], angle: float = 0.0) -> np.ndarray:
     """Grey ground-rectified patches (n, rows, cols) around ground points; columns run along
@@ -189,9 +192,13 @@ def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centr
     r0, r1 = max(int(np.floor(v[near].min())) - 1, 0), min(int(np.ceil(v[near].max())) + 2, h)
     crop = image[r0:r1, c0:c1]
     grey = cv2.cvtColor(crop, cv2.COLOR_RGB2GRAY) if crop.ndim == 3 else crop
-    out = cv2.remap(grey.astype(np.float32), (u - c0).reshape(-1, cols).astype(np.float32),
-                    (v - r0).reshape(-1, cols).astype(np.float32), cv2.INTER_LINEAR,
-                    borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+    src = grey.astype(np.float32)
+    mu, mv = (u - c0).reshape(-1, cols).astype(np.float32), (v - r0).reshape(-1, cols).astype(np.float32)
+    # OpenCV's remap takes fewer than 32767 rows: the patches stacked in chunks of whole patches.
+    chunk = (REMAP_MAX_ROWS // rows) * rows
+    out = np.concatenate([cv2.remap(src, mu[k:k + chunk], mv[k:k + chunk], cv2.INTER_LINEAR,
+                                    borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+                          for k in range(0, len(mu), chunk)])
     return out.reshape(-1, rows, cols)
 
 

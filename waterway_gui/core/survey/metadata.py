@@ -5,6 +5,7 @@ XMP is untrusted input: it is parsed with defusedxml, which rejects DTDs and ent
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from dataclasses import dataclass, field
@@ -207,6 +208,28 @@ def read_image_meta(path: str | Path) -> ImageMeta:
             packet = _find_xmp_packet(fh.read(1 << 20))
     xmp = parse_xmp(packet, path) if packet else {}
     return ImageMeta(path, width, height, exif, gps, xmp)
+
+
+GPS_NUMBERS = ("GPSLatitude", "GPSLongitude", "GPSAltitude")
+
+
+def check_finite(meta: ImageMeta) -> None:
+    """Raise :class:`SurveyError` naming the file and the tag when an XMP or GPS number is not
+    finite (``GimbalYawDegree="inf"``): damaged metadata, which read as it is gives a NaN
+    attitude listed as ``nan`` and refused later for a reason that is not the cause."""
+    numbers = [(f"XMP {k}", v) for k, v in meta.xmp.items()]
+    numbers += [(f"EXIF {k}", v) for k, value in meta.gps.items() if k in GPS_NUMBERS
+                for v in (value if isinstance(value, tuple) else (value,))]
+    for tag, v in numbers:
+        if isinstance(v, bytes):
+            continue
+        try:
+            f = float(v)
+        except (TypeError, ValueError, OverflowError):
+            continue
+        if not math.isfinite(f):
+            raise SurveyError(f"{tag} is {str(v)!r}, not a finite number (damaged metadata): repair the "
+                              "metadata or leave the frame out", meta.path)
 
 
 def gps_degrees(value: Any, ref: Any) -> float | None:

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import CameraError, PosError, SurveyError, WaterwayWarning
 from .camera import Camera, focal_from_35mm, load_camera
 from .geodesy import WorkingCRS
-from .metadata import ImageMeta, exif_datetime, gps_degrees, read_image_meta
+from .metadata import ImageMeta, check_finite, exif_datetime, gps_degrees, read_image_meta
 from .pos import PosRecord, read_pos_csv
 from .pose import Pose
 from .sensors import assumed_native_frame, fit_to_image, sensor_camera
@@ -336,6 +336,7 @@ def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
     for f in files:
         try:
             meta = read_image_meta(f)
+            check_finite(meta)
             x = exposure_from_meta(meta) if pos_csv is None else _exposure_no_gps(meta)
             cameras.setdefault((meta.width, meta.height), meta)
         except (PosError, SurveyError) as exc:
