@@ -20,6 +20,7 @@ from .change import ChangeOptions
 from .compute import Compute
 from .errors import InputError, RefinementError
 from .georef.blocks import make_ground
+from .georef.crosscheck import check_epochs
 from .georef.footprint import default_gsd, footprint
 from .georef.intake import default_run_folder
 from .georef.matching import MatchOptions
@@ -247,10 +248,14 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
     run = RunFolder(out)
     figures: dict = {}
     timings: dict = {}
+    epochs = {}
     for name in epochs_of(cfg):
-        t0 = time.perf_counter()
         progress.for_step(f"read {name}").update(0.0, f"reading the {name} survey", force=True)
-        s, _, ground = _read(cfg, name)
+        epochs[name] = _read(cfg, name)
+    # The epochs checked against each other (and their frames decoded) before any tie is matched.
+    check_epochs(epochs, cfg.gsd)
+    for name, (s, _, ground) in epochs.items():
+        t0 = time.perf_counter()
         res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name, settings=cfg.ekf)
         timings[f"refine_{name}"] = res.refinement.seconds
         timings[f"ties_{name}"] = time.perf_counter() - t0 - res.refinement.seconds
@@ -267,6 +272,7 @@ def step_dom(cfg: RunConfig, progress: Progress) -> dict:
     for name in epochs_of(cfg):
         pos = run.pos_refined(name)
         data[name] = _read(cfg, name, pos if pos.exists() else None)
+    check_epochs(data, cfg.gsd, decode=False)   # the refined POS checked again, before any DOM
     sb, pb, gb = data["before"]
     gsd = cfg.gsd or default_gsd(pb, sb.camera, gb)
     fps = [footprint(p, s.camera, g) for s, poses, g in data.values() for p in poses]
