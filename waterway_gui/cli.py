@@ -33,7 +33,7 @@ from .cli_args import (
 )
 from .cli_output import _progress, configure_output, say
 from .core.compute import bound_gdal_cache
-from .core.errors import Cancelled, WaterwayError, WaterwayWarning
+from .core.errors import Cancelled, WaterwayError, WaterwayWarning, naming
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -176,10 +176,19 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     say(f"warning: {message}")
 
 
+# The arguments naming the files a command reads, and those naming what it writes.
+INPUT_ARGS = ("pos", "before_pos", "after_pos", "dem", "aoi", "water_mask", "review", "campaign", "before",
+              "after", "survey", "run_dir")
+OUTPUT_ARGS = ("out", "to", "outdir", "run_dir")
+
+
 def _run(args: argparse.Namespace) -> int:
     configure_output(args.quiet, args.verbose)
     check_paths(args)
-    return int(args.func(args) or 0)
+    output = next((getattr(args, k) for k in OUTPUT_ARGS if getattr(args, k, None)), None)
+    # A GDAL or OS error naming no file names the one it concerns.
+    with naming(output, *(getattr(args, k, None) for k in INPUT_ARGS)):
+        return int(args.func(args) or 0)
 
 
 class Terminated(KeyboardInterrupt):

@@ -12,6 +12,7 @@ from .change import ChangeOptions, ChangeResult, apply_threshold, detect_changes
 from .change.detect import regions_message
 from .compute import Compute
 from .deliver.exports import finalize_change_outputs, refresh_change_outputs
+from .errors import naming
 from .progress import Progress
 from .runfolder import RunFolder
 
@@ -27,7 +28,7 @@ def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
     progress = progress or Progress()
     folder = RunFolder(outdir)
     folder.root.mkdir(parents=True, exist_ok=True)
-    with folder.staging("detect") as stage:
+    with naming(outdir, before_path, after_path), folder.staging("detect") as stage:
         _show_inputs(folder, stage.run)
         res = detect_changes(before_path, after_path, stage.root, options, progress, compute)
         finalize_change_outputs(stage.root, progress)

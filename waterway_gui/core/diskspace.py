@@ -12,6 +12,7 @@ full disk, as it would without the check).
 from __future__ import annotations
 
 import shutil
+from collections.abc import Iterable
 from pathlib import Path
 
 from .errors import EnvironmentProblem
@@ -77,3 +78,25 @@ def detect_peak_bytes(width: int, height: int) -> float:
 def rethreshold_peak_bytes(width: int, height: int) -> float:
     """The peak bytes a re-threshold of a detection on a ``width`` x ``height`` grid adds."""
     return width * height * RETHRESHOLD_PEAK_BYTES_PER_PX
+
+
+def replacing_bytes(files: Iterable[tuple[float, float, Path]]) -> float:
+    """The peak bytes that writing ``files`` one after another adds to their file system, each
+    as (peak bytes while it is written, its final size, the path it replaces): each is written
+    beside the file it replaces and renamed over it, so an old file frees its space only once
+    its new one is in place, and what the earlier ones freed counts for the later ones."""
+    peak = added = 0.0
+    for while_written, final, path in files:
+        old = path.stat().st_size if path.exists() else 0
+        peak = max(peak, added + while_written)
+        added += final - old
+    return max(peak, added)
+
+
+def raw_bytes(path: Path) -> float:
+    """The uncompressed size of a raster's pixels (what a plain scratch copy of it takes)."""
+    import numpy as np
+    import rasterio
+
+    with rasterio.open(path) as ds:
+        return float(ds.width * ds.height * sum(np.dtype(t).itemsize for t in ds.dtypes))

@@ -6,6 +6,10 @@ show one clear line instead of a traceback.
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import re
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 
@@ -81,3 +85,45 @@ def gdal_reason(exc: BaseException) -> str:
     while str(seen) in GDAL_GENERIC and seen.__cause__ is not None:
         seen = seen.__cause__
     return str(seen).strip() or type(exc).__name__
+
+
+# errno values that say the machine, not the input, stopped the work.
+ENVIRONMENT_ERRNOS = {errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EROFS, errno.EDQUOT, errno.ENOMEM,
+                      errno.EMFILE, errno.ENFILE, errno.EIO, errno.EFBIG}
+_FULL_DISK = ("No space left on device", "Disk quota exceeded", "Free disk space available is")
+
+
+def named(exc: BaseException, output: str | Path | None, inputs: Iterable[str | Path | None] = ()) -> WaterwayError:
+    """A GDAL or OS error that names no file as a :class:`WaterwayError` naming the one it
+    concerns: the input whose name GDAL's reason holds, else ``output`` (what was being written).
+    A full disk or a denied write is an :class:`EnvironmentProblem`, the rest an :class:`InputError`."""
+    reason = gdal_reason(exc) if type(exc).__module__.startswith("rasterio") else (
+        getattr(exc, "strerror", None) or str(exc) or type(exc).__name__)
+    code = getattr(exc, "errno", None)
+    environment = code in ENVIRONMENT_ERRNOS or any(t in reason for t in _FULL_DISK)
+    path = next((Path(p) for p in inputs if p and _mentions(reason, Path(p).name)), None)
+    cls = EnvironmentProblem if environment else InputError
+    return cls(reason, output if environment or path is None else path)
+
+
+def _mentions(text: str, name: str) -> bool:
+    """Whether ``text`` names the file ``name`` as a whole (``before`` is not in ``before_dom.tif``)."""
+    return bool(name) and re.search(rf"(?:^|[\s/\\'\"(]){re.escape(name)}(?:$|[\s,:;'\")])", text) is not None
+
+
+@contextlib.contextmanager
+def naming(output: str | Path | None, *inputs: str | Path | None) -> Iterator[None]:
+    """Inside, an OS error without a file name, or a GDAL error (rasterio's "Read failed. See
+    previous exception for details." names none), is raised as :func:`named` makes it."""
+    try:
+        yield
+    except WaterwayError:
+        raise
+    except OSError as exc:   # rasterio's I/O errors are OSErrors too
+        if exc.filename and not type(exc).__module__.startswith("rasterio"):
+            raise
+        raise named(exc, output, inputs) from exc
+    except Exception as exc:
+        if not type(exc).__module__.startswith("rasterio"):
+            raise
+        raise named(exc, output, inputs) from exc

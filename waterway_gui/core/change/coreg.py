@@ -8,7 +8,7 @@ import warnings
 
 import cv2
 import numpy as np
-from rasterio.enums import Resampling
+from rasterio.enums import ColorInterp, Resampling
 from rasterio.windows import Window
 
 from ..georef.registration import block_shifts
@@ -162,7 +162,7 @@ class AffineView:
     def __init__(self, src, dst_transform, width: int, height: int, src_transform=None) -> None:
         self.src, self.width, self.height = src, width, height
         self.A = ~(src_transform or src.transform) * dst_transform
-        self.count = src.count + 1
+        self.count = src.count + 1      # a DomBands' count: its colour bands
         self.dtypes = tuple(src.dtypes) + ("uint8",)
 
     def sample(self, win: Window, dx: np.ndarray | None = None,
@@ -221,15 +221,25 @@ class AffineView:
         """Nothing of its own to close (the after dataset is the caller's)."""
 
 
-def after_on_grid(aft, vrt_args: dict):
-    """The after DOM on the before grid: an :class:`AffineView` when both DOMs share a CRS, else
-    GDAL's warper (a reprojection). Close it after use."""
+def warped_view(aft, vrt_args: dict):
+    """GDAL's warped view of the after DOM (``aft``: a dataset or a :class:`~.masks.DomBands`)
+    on the before grid, its colour bands then an alpha band: one added, or the DOM's own."""
     from rasterio.vrt import WarpedVRT
 
+    from .masks import dataset_of
+
+    ds = dataset_of(aft)
+    own_alpha = ColorInterp.alpha in ds.colorinterp
+    return WarpedVRT(ds, **{**vrt_args, "add_alpha": vrt_args.get("add_alpha", False) and not own_alpha})
+
+
+def after_on_grid(aft, vrt_args: dict):
+    """The after DOM on the before grid: an :class:`AffineView` when both DOMs share a CRS, else
+    GDAL's warper (a reprojection, :func:`warped_view`). Close it after use."""
     if aft.crs == vrt_args["crs"]:
         return AffineView(aft, vrt_args["transform"], vrt_args["width"], vrt_args["height"],
                           vrt_args.get("src_transform"))
-    return WarpedVRT(aft, **vrt_args)
+    return warped_view(aft, vrt_args)
 
 
 def _field_shift(field: np.ndarray, win: Window, block: int) -> tuple[np.ndarray, np.ndarray]:

@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import rasterio
 from rasterio.enums import Resampling
-from rasterio.vrt import WarpedVRT
 from rasterio.windows import Window
 
 from ..compute import Compute, hold, release, run_tasks
@@ -35,6 +34,7 @@ from .coreg import (
     estimate_coregistration,
     field_windows,
     residual_misregistration,
+    warped_view,
 )
 from .methods import METHODS, IrMad, fit_gains, fit_irmad
 from .options import ChangeOptions, ChangeResult, Region
@@ -85,9 +85,8 @@ def _detect_changes(before_path, after_path, outdir, options, progress, compute)
     progress = progress or Progress()
     check_options(opts)
     outdir = Path(outdir)
-    with mk.open_raster(before_path) as bef, mk.open_raster(after_path) as aft:
-        if bef.count != aft.count:
-            raise ChangeDetectionError(f"band counts differ ({bef.count} vs {aft.count})", after_path)
+    with mk.open_dom(before_path) as bef, mk.open_dom(after_path) as aft:
+        mk.check_dom_pair(bef, aft, before_path, after_path)
         check_options(opts, bef.count)
         require_free_space(outdir, detect_peak_bytes(bef.width, bef.height),
                            f"the change detection ({bef.width} x {bef.height} px)")
@@ -97,7 +96,7 @@ def _detect_changes(before_path, after_path, outdir, options, progress, compute)
         vrt_args = dict(crs=bef.crs, transform=bef.transform, width=bef.width, height=bef.height,
                         resampling=Resampling.bilinear, add_alpha=True)
         M = None
-        with WarpedVRT(aft, **vrt_args) as vrt0:
+        with warped_view(aft, vrt_args) as vrt0:
             _check_overlap(bef, aft, vrt0, after_path)
             if opts.coregister:
                 progress.update(0.05, "co-registering the epochs")

@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rasterio
-from rasterio.enums import Resampling
+from rasterio.enums import ColorInterp, Resampling
 from rasterio.errors import RasterioIOError
 from rasterio.features import geometry_mask
 from rasterio.vrt import WarpedVRT
@@ -42,6 +42,64 @@ def open_raster(path: str | Path):
         ds.close()
         raise ChangeDetectionError("raster has no band", path)
     return ds
+
+
+class DomBands:
+    """A DOM as the change detection reads it: its colour bands alone (an alpha band is its
+    validity mask, which ``read_masks`` gives as GDAL derives it), and in a float DOM every
+    non-finite value read as 0 (NaN as nodata, masked out by GDAL but spread by every blur and
+    bilinear tap into its valid neighbours otherwise). Everything else is the dataset's."""
+
+    def __init__(self, ds) -> None:
+        self.dataset = ds
+        self.indexes = [i + 1 for i, c in enumerate(ds.colorinterp) if c != ColorInterp.alpha] or [1]
+        self.count = len(self.indexes)
+        self.dtypes = tuple(ds.dtypes[i - 1] for i in self.indexes)
+        self.has_alpha = self.count < ds.count
+        self._float = any(np.dtype(t).kind == "f" for t in self.dtypes)
+
+    def __getattr__(self, name: str):
+        return getattr(self.dataset, name)
+
+    def __enter__(self) -> DomBands:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.dataset.close()
+
+    def read(self, indexes=None, **kwargs) -> np.ndarray:
+        """The colour bands (or ``indexes``) as ``DatasetReader.read`` reads them, finite."""
+        out = self.dataset.read(self.indexes if indexes is None else indexes, **kwargs)
+        if self._float:
+            np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+        return out
+
+
+def dataset_of(ds):
+    """The rasterio dataset under a :class:`DomBands` (GDAL's warper takes only that)."""
+    return ds.dataset if isinstance(ds, DomBands) else ds
+
+
+def open_dom(path: str | Path, **kwargs) -> DomBands:
+    """A DOM opened for the change detection (:func:`open_raster`'s checks, then
+    :class:`DomBands`); ``kwargs`` go to ``rasterio.open`` (an overview level)."""
+    if kwargs:
+        return DomBands(rasterio.open(path, **kwargs))
+    return DomBands(open_raster(path))
+
+
+def check_dom_pair(bef: DomBands, aft: DomBands, before_path: str | Path, after_path: str | Path) -> None:
+    """Two DOMs the detection can compare: the before DOM on a grid in metres (its grid is the
+    change map's: areas in m2, the GSD in m) and as many colour bands in each (an alpha band is
+    a mask, not a colour); the after DOM may be in any CRS (warped onto the before grid)."""
+    crs = bef.crs
+    if not crs.is_projected or (crs.linear_units or "").lower() not in ("metre", "meter", "m"):
+        raise ChangeDetectionError(f"the before DOM is in {crs.to_string()}, not a projected CRS in metres: the "
+                                   "change map is made on its grid (areas in m2); give it in its projected CRS "
+                                   "(the run's before_dom.tif) and the after DOM in any", before_path)
+    if bef.count != aft.count:
+        raise ChangeDetectionError(f"colour band counts differ ({bef.count} in the before DOM, {aft.count} here)",
+                                   after_path)
 
 
 def load_polygons(path: str, ds) -> list[dict]:

@@ -10,7 +10,6 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-import rasterio
 from rasterio import Affine
 from rasterio.windows import Window
 
@@ -91,8 +90,8 @@ class _Opened:
 
     def __init__(self, ctx: DetectContext) -> None:
         self.ctx = ctx
-        self.bef = mk.open_raster(Path(ctx.before))
-        self.aft = rasterio.open(ctx.after)
+        self.bef = mk.open_dom(Path(ctx.before))
+        self.aft = mk.open_dom(ctx.after)
         self.vrt = after_on_grid(self.aft, ctx.vrt_args)
         self.reader = Reader(self.bef, self.vrt, ctx.field, ctx.opts,
                              mk.keep_fn(ctx.opts.aoi, ctx.opts.water_mask, self.bef))
@@ -106,8 +105,8 @@ class _Opened:
         if not (isinstance(self.vrt, AffineView) and self.bef.overviews(1)[:1] == [2]
                 and self.aft.overviews(1)[:1] == [2]):
             return None
-        bo = rasterio.open(self.ctx.before, overview_level=0)
-        ao = rasterio.open(self.ctx.after, overview_level=0)
+        bo = mk.open_dom(self.ctx.before, overview_level=0)
+        ao = mk.open_dom(self.ctx.after, overview_level=0)
         sx, sy = self.bef.width / bo.width, self.bef.height / bo.height
         src = self.ctx.vrt_args.get("src_transform") or self.aft.transform
         view = AffineView(ao, self.bef.transform * Affine.scale(sx, sy), bo.width, bo.height,

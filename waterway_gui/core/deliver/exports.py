@@ -17,6 +17,7 @@ from rasterio.enums import Resampling
 from rasterio.warp import calculate_default_transform
 
 from ..atomic import write_text_atomic
+from ..diskspace import raw_bytes, replacing_bytes, require_free_space
 from ..errors import WaterwayError
 from ..ortho import cog
 from ..progress import Progress
@@ -142,6 +143,11 @@ def export_output_crs(run_dir: str | Path, epsg: int, names: tuple[str, ...] | N
     run_dir = Path(run_dir)
     progress = progress or Progress()
     todo = [n for n in (names or tuple(RASTERS) + (POLYGONS,)) if (run_dir / n).exists()]
+    # Each raster's plain scratch copy, then its COG the size of its source (an estimate).
+    plan = [(raw_bytes(run_dir / n) + (run_dir / n).stat().st_size, (run_dir / n).stat().st_size,
+             run_dir / output_name(n, epsg)) for n in todo
+            if n.endswith(".tif") and not _up_to_date(run_dir / n, run_dir / output_name(n, epsg))]
+    require_free_space(run_dir, replacing_bytes(plan), f"the deliverables in EPSG:{epsg} ({len(plan)} rasters)")
     written = []
     for k, name in enumerate(todo):
         progress.update(k / max(1, len(todo)), f"reprojecting {name} to EPSG:{epsg}")
@@ -230,6 +236,12 @@ def export_deliverables(run_dir: str | Path, to: str | Path | None = None,
     if epsg in GEOGRAPHIC_OUTPUTS:
         rasters += [folder.in_crs(p, int(epsg)) for p in rasters if folder.in_crs(p, int(epsg)).exists()]
     specs = {**{folder.dom(e): cog.dom_spec() for e in ("before", "after")}, **cog.change_specs(folder)}
+    copies = [(src, out.root / src.name) for src in rasters] + [
+        (src, dst) for src, dst in ((folder.report_pdf, out.report_pdf), (folder.change_legend, out.change_legend))
+        if src.exists()]
+    # Every copy the size of its source, each replacing an older export's file once it is whole.
+    need = replacing_bytes((src.stat().st_size, src.stat().st_size, dst) for src, dst in copies)
+    require_free_space(out.root, need, f"the export of {len(copies)} files")
     for k, src in enumerate(rasters):
         progress.update(0.1 + 0.85 * k / max(len(rasters), 1), f"exporting {src.name}")
         dst = out.root / src.name

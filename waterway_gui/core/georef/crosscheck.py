@@ -7,6 +7,7 @@ tie is matched or DOM pixel written (each of these failed late, or not at all, b
 from __future__ import annotations
 
 import os
+import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -63,11 +64,13 @@ def corrupt_decode(path: Path) -> str | None:
     fraction of a full decode's cost) with GDAL, which turns libjpeg's warnings into errors;
     OpenCV and Pillow only print them and fill the rest of the frame with grey."""
     import rasterio
-    from rasterio.errors import RasterioError
+    from rasterio.errors import NotGeoreferencedWarning, RasterioError
 
     try:
-        with rasterio.Env(GDAL_ERROR_ON_LIBJPEG_WARNING=True), rasterio.open(path, driver="JPEG") as ds:
-            ds.read(1, out_shape=(max(ds.height // 8, 1), max(ds.width // 8, 1)))
+        with warnings.catch_warnings(), rasterio.Env(GDAL_ERROR_ON_LIBJPEG_WARNING=True):
+            warnings.simplefilter("ignore", NotGeoreferencedWarning)   # a frame has no georeferencing
+            with rasterio.open(path, driver="JPEG") as ds:
+                ds.read(1, out_shape=(max(ds.height // 8, 1), max(ds.width // 8, 1)))
     except RasterioError as exc:
         from ..errors import gdal_reason
 
