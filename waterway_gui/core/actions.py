@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .change import ChangeOptions, ChangeResult, apply_threshold, detect_changes
 from .change.detect import regions_message
+from .change.levels import ThresholdIndex
 from .compute import Compute
 from .deliver.exports import finalize_change_outputs, refresh_change_outputs
 from .errors import naming
@@ -58,14 +59,16 @@ def _show_inputs(folder: RunFolder, stage: RunFolder) -> None:
 
 
 def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOptions | None = None,
-                progress: Progress | None = None, compute: Compute | None = None) -> ChangeResult:
+                progress: Progress | None = None, compute: Compute | None = None,
+                index: ThresholdIndex | None = None) -> ChangeResult:
     """A new threshold on an existing detection (the inspector's slider): new mask, regions and
-    figures (its row blocks where ``compute`` says), and every deliverable derived from them
+    figures (read from the run's threshold index, ``index`` if given, where it answers the
+    threshold, else by row blocks where ``compute`` says), and every deliverable derived from them
     brought up to date."""
     progress = progress or Progress()
     # A writer of the run folder like a run: one at a time, and a killed one's scratch cleaned.
     with RunFolder(run_dir).lock():
-        res = apply_threshold(run_dir, threshold, options, progress, compute)
+        res = apply_threshold(run_dir, threshold, options, progress, compute, index)
         refresh_change_outputs(run_dir, progress)
     progress.update(1.0, regions_message(len(res.regions)))
     return res

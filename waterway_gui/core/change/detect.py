@@ -290,7 +290,8 @@ def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeO
                   floor=floor, floor_low=float(floor * opts.hysteresis), min_px=settings["min_px"])
     stats = rg.extract(ctx, compute, progress, settings["min_px"])
     started = time.perf_counter()
-    index = lv.build(stats["pieces"], stats["parts"], mag, hist, analysed, floor, settings, opts.method, started)
+    index = lv.build(stats["pieces"], stats["parts"], mag, hist, analysed, floor, float(thr), settings, opts.method,
+                     started)
     del stats["pieces"]
     index.save(RunFolder(outdir).change_levels)
 

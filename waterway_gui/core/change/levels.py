@@ -21,6 +21,7 @@ import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import cv2
@@ -43,12 +44,13 @@ INDEX_PX = 8_000_000
 FORMAT = 1
 
 
-def choose_floor(hist: np.ndarray, threshold: float, hysteresis: float) -> float:
-    """The index's floor: the lowest threshold whose grow level leaves at most ``INDEX_PX``
-    analysed pixels above it by D's histogram (quarter-DN bins), never above ``threshold``."""
+def choose_floor(hist: np.ndarray, threshold: float, hysteresis: float, pixels: float | None = None) -> float:
+    """The index's floor: the lowest threshold whose grow level leaves at most ``pixels``
+    (default half ``INDEX_PX``: a piece's box holds more than its pixels) analysed pixels above it
+    by D's histogram (quarter-DN bins), never above ``threshold``."""
     edges = rg.hist_edges()
     above = np.cumsum(hist[::-1])[::-1]          # above[i]: pixels with D at or above edges[i]
-    fits = np.flatnonzero(above <= INDEX_PX)
+    fits = np.flatnonzero(above <= (INDEX_PX / 2 if pixels is None else pixels))
     if len(fits) == 0:
         return float(threshold)
     return min(float(edges[fits[0]]) / hysteresis, float(threshold))
@@ -110,16 +112,17 @@ class Figures:
     common_area_m2: float
     regions: list[Region]
     class_bounds: list[float]
+    count: int = 0              # the number of regions (also when the list is not asked for)
 
 
 @dataclass
 class _Level:
-    """The pieces labelled at one threshold: every stored pixel's label (0: none), each label's
-    piece and box in it, its region (a root of the join) and whether the region is kept."""
+    """The pieces labelled at one threshold: the labels of every piece above the grow level,
+    each label's piece and box in it, its region (a root of the join) and whether that is kept."""
 
     t: float
     low: float
-    sub: np.ndarray
+    labels: dict[int, np.ndarray]   # piece -> its labels (global numbers, 0 none)
     piece: np.ndarray
     box: np.ndarray             # (n + 1, 4): top, left, height, width in the piece
     root: np.ndarray
@@ -127,6 +130,7 @@ class _Level:
     area: np.ndarray            # per root
     dsum: np.ndarray
     keep: np.ndarray            # per root
+    pixels: np.ndarray          # stored pixels of the kept regions (indices into f and d)
 
 
 @dataclass
@@ -181,41 +185,49 @@ class ThresholdIndex:
         t = float(t)
         low = t * self.meta["settings"]["hysteresis"]     # as the detect step computes it
         m = self.meta
-        sub = np.zeros(len(self.f), np.int32)
-        piece_of, boxes = [np.zeros(1, np.int64)], [np.zeros((1, 4), np.int64)]
+        labels: dict[int, np.ndarray] = {}
+        piece_of, boxes, areas = [np.zeros(1, np.int64)], [np.zeros((1, 4), np.int32)], [np.zeros(1, np.int32)]
+        at, sub = [], []
         n = 0
-        for p, (_, _, _, h, w, off) in enumerate(self.pieces):
-            fp = self.f[off:off + h * w].reshape(h, w)
-            mask = fp > low
-            if not mask.any():
-                continue
+        for p in np.flatnonzero(self.fmax > low):
+            _, _, _, h, w, off = self.pieces[p]
+            mask = self.f[off:off + h * w].reshape(h, w) > low
             k, lab, st, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-            sub[off:off + h * w] = np.where(lab > 0, lab + n, 0).ravel()
+            lab[mask] += n
+            labels[int(p)] = lab
+            flat = lab.ravel()
+            nz = np.flatnonzero(flat)
+            at.append(nz + off)
+            sub.append(flat[nz])
             piece_of.append(np.full(k - 1, p, np.int64))
-            boxes.append(st[1:, [cv2.CC_STAT_TOP, cv2.CC_STAT_LEFT, cv2.CC_STAT_HEIGHT, cv2.CC_STAT_WIDTH]])
+            boxes.append(st[1:, :4][:, [1, 0, 3, 2]])
+            areas.append(st[1:, cv2.CC_STAT_AREA])
             n += k - 1
         piece, box = np.concatenate(piece_of), np.concatenate(boxes).astype(np.int64)
-        root = self._join(sub, n, m["width"])
+        at_, sub_ = (np.concatenate(at), np.concatenate(sub)) if at else (np.zeros(0, np.int64), np.zeros(0, np.int32))
+        d = self.d[at_]
+        root = self._join(labels, n, m["width"])
         n_root = int(root.max()) + 1
-        area = np.bincount(root[sub], minlength=n_root).astype(float)
-        dsum = np.bincount(root[sub], weights=self.d, minlength=n_root)
-        seeds = np.bincount(root[sub], weights=self.d > t, minlength=n_root)
+        area = np.bincount(root, weights=np.concatenate(areas), minlength=n_root)
+        dsum = np.bincount(root[sub_], weights=d, minlength=n_root)
+        seeds = np.bincount(root[sub_], weights=d > t, minlength=n_root)
         min_px = m["settings"]["min_px"]
         keep = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
         keep[root[0]] = False
-        return _Level(t, low, sub, piece, box, root, keep[root], area, dsum, keep)
+        kept = keep[root]
+        return _Level(t, low, labels, piece, box, root, kept, area, dsum, keep, at_[kept[sub_]])
 
-    def _join(self, sub: np.ndarray, n: int, width: int) -> np.ndarray:
+    def _join(self, labels: dict[int, np.ndarray], n: int, width: int) -> np.ndarray:
         """The region (a root) of every label: labels of consecutive blocks joined where they
         touch across the border (8-connected), as the labelling pass joins its blocks'."""
         rows = [[np.zeros(width, np.int64), np.zeros(width, np.int64)] for _ in self.blocks]
-        for b, r, c, h, w, off in self.pieces:
+        for p, lab in labels.items():
+            b, r, c, h, w, _ = self.pieces[p]
             r0, r1 = self.blocks[b]
-            view = sub[off:off + h * w].reshape(h, w)
             if r == r0:
-                rows[b][0][c:c + w] = np.maximum(rows[b][0][c:c + w], view[0])
+                rows[b][0][c:c + w] = np.maximum(rows[b][0][c:c + w], lab[0])
             if r + h == r1:
-                rows[b][1][c:c + w] = np.maximum(rows[b][1][c:c + w], view[-1])
+                rows[b][1][c:c + w] = np.maximum(rows[b][1][c:c + w], lab[-1])
         ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
         for k in range(1, len(self.blocks)):
             prev, cur = rows[k - 1][1], rows[k][0]
@@ -231,17 +243,19 @@ class ThresholdIndex:
 
     def _first_pixel(self, lv: _Level, s: int) -> int:
         """The raster index of label ``s``'s first pixel (row by row)."""
-        _, r, c, h, w, off = self.pieces[lv.piece[s]]
+        p = int(lv.piece[s])
+        _, r, c, _, _, _ = self.pieces[p]
         top, left, _, bw = lv.box[s]
-        row = lv.sub[off:off + h * w].reshape(h, w)[top, left:left + bw]
+        row = lv.labels[p][top, left:left + bw]
         return int((r + top) * self.meta["width"] + c + left + int(np.argmax(row == s)))
 
     def _inside(self, lv: _Level, s: int) -> tuple[np.ndarray, np.ndarray]:
         """Label ``s`` on its box, and D there."""
-        _, _, _, h, w, off = self.pieces[lv.piece[s]]
+        p = int(lv.piece[s])
+        _, _, _, h, w, off = self.pieces[p]
         top, left, bh, bw = lv.box[s]
         sl = (slice(top, top + bh), slice(left, left + bw))
-        return lv.sub[off:off + h * w].reshape(h, w)[sl] == s, self.d[off:off + h * w].reshape(h, w)[sl]
+        return lv.labels[p][sl] == s, self.d[off:off + h * w].reshape(h, w)[sl]
 
     def _shape(self, lv: _Level, subs: list[int], wcrs: WorkingCRS) -> RegionShape:
         """A kept region's polygon, traced block by block and joined as the writing pass does."""
@@ -279,18 +293,49 @@ class ThresholdIndex:
         return order_regions(out)
 
     def _bounds(self, lv: _Level) -> list[float]:
-        return rg.class_bounds(rg.final_histogram(self.d[lv.kept[lv.sub]]), lv.low, self.meta["settings"]["classes"])
+        hist = np.bincount(rg.bin_of(self.d[lv.pixels]), minlength=rg.BINS).astype(float)
+        return rg.class_bounds(hist, lv.low, self.meta["settings"]["classes"])
 
-    def figures(self, t: float) -> tuple[Figures, _Level]:
-        """The exact figures at threshold ``t`` (at or above the floor) and the labelling behind them."""
+    @cached_property
+    def fmax(self) -> np.ndarray:
+        """The highest F of every piece (a piece below the grow level holds no region)."""
+        if len(self.pieces) == 0:
+            return np.zeros(0, np.float32)
+        return np.maximum.reduceat(self.f, self.pieces[:, 5])
+
+    def figures(self, t: float, regions: bool = True) -> tuple[Figures, _Level]:
+        """The exact figures at threshold ``t`` (at or above the floor) and the labelling behind
+        them; without ``regions`` the region list is left empty (its polygons are most of the
+        work) and ``count`` says how many there are."""
         if not self.covers(t):
             raise ValueError(f"threshold {t} is below the index's floor {self.floor}")
         with self._lock:
             lv = self._label(t)
             gsd2 = self.meta["transform"][0] ** 2
             changed = float(lv.area[lv.keep].sum())
-            return Figures(lv.t, lv.low, changed * gsd2, self.meta["analysed"] * gsd2, self._regions(lv),
-                           self._bounds(lv)), lv
+            return Figures(lv.t, lv.low, changed * gsd2, self.meta["analysed"] * gsd2,
+                           self._regions(lv) if regions else [], self._bounds(lv), int(lv.keep.sum())), lv
+
+    def raised(self, floor: float) -> ThresholdIndex:
+        """The index from a higher floor (``floor`` at or above this one's): the pieces of ``F
+        above the new floor's grow level`` within these, each in its own box, those of a whole
+        too small or too weakly seeded at the new floor left out."""
+        lv = self._label(floor)
+        rows, fs, ds, at = [], [], [], 0
+        for s_ in np.flatnonzero(lv.kept):
+            p = int(lv.piece[s_])
+            b, r, c, h, w, off = self.pieces[p]
+            top, left, bh, bw = lv.box[s_]
+            box = (slice(top, top + bh), slice(left, left + bw))
+            fs.append(np.where(lv.labels[p][box] == s_, self.f[off:off + h * w].reshape(h, w)[box], np.float32(-1)).ravel())
+            ds.append(self.d[off:off + h * w].reshape(h, w)[box].ravel())
+            rows.append((b, r + top, c + left, bh, bw, at))
+            at += int(bh * bw)
+        meta = {**self.meta, "floor": float(floor), "pixels": at}
+        empty = np.zeros(0, np.float32)
+        return ThresholdIndex(meta, self.blocks, np.array(rows, np.int64).reshape(-1, 6),
+                              np.concatenate(fs) if fs else empty, np.concatenate(ds) if ds else empty, self.hist,
+                              self.bits, self.bit_offsets)
 
     def block_outputs(self, lv: _Level, bounds: list[float]) -> Iterator[rg.BlockOutput]:
         """Every row block's final mask and colour classes at ``lv``'s threshold, in row order."""
@@ -305,8 +350,10 @@ class ThresholdIndex:
             final = np.zeros(valid.shape, bool)
             classes = np.zeros(valid.shape, np.uint8)
             for p in by_block.get(k, []):
+                if p not in lv.labels:
+                    continue
                 _, r, c, h, w, off = self.pieces[p]
-                kept = lv.kept[lv.sub[off:off + h * w].reshape(h, w)]
+                kept = lv.kept[lv.labels[p]]
                 box = (slice(r - r0, r - r0 + h), slice(c, c + w))
                 final[box] |= kept
                 dv = self.d[off:off + h * w].reshape(h, w)[kept]
@@ -316,7 +363,7 @@ class ThresholdIndex:
 
 
 def build(pieces: list[rg.BlockPieces], blocks: list[tuple[int, int]], mag, hist: np.ndarray, analysed: int,
-          floor: float, settings: dict, method: str, started: float) -> ThresholdIndex:
+          floor: float, threshold: float, settings: dict, method: str, started: float) -> ThresholdIndex:
     """The index from the labelling pass's pieces of every block: pieces joined across the block
     borders, those of a whole too small or too weakly seeded at the floor left out."""
     width = mag.width
@@ -359,7 +406,15 @@ def build(pieces: list[rg.BlockPieces], blocks: list[tuple[int, int]], mag, hist
                            np.concatenate(ds) if ds else empty, np.asarray(hist, float),
                            np.concatenate(bits) if bits else np.zeros(0, np.uint8),
                            np.cumsum([0] + [len(b) for b in bits]).astype(np.int64))
-    meta["build_s"] = round(time.perf_counter() - started + sum(p.seconds for p in pieces), 3)
+    # Raised until the pieces' boxes fit INDEX_PX (or the floor is the run's threshold).
+    for k in range(1, 8):
+        if at <= INDEX_PX or floor >= threshold:
+            break
+        floor = threshold if k == 7 else choose_floor(hist, threshold, settings["hysteresis"], INDEX_PX / 2 ** (k + 1))
+        if floor > index.floor:
+            index = index.raised(floor)
+            at = index.meta["pixels"]
+    index.meta["build_s"] = round(time.perf_counter() - started + sum(p.seconds for p in pieces), 3)
     return index
 
 

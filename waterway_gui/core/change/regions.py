@@ -70,7 +70,7 @@ def hist_edges() -> np.ndarray:
     return np.linspace(*D_RANGE, BINS + 1)
 
 
-def _bin_of(d: np.ndarray) -> np.ndarray:
+def bin_of(d: np.ndarray) -> np.ndarray:
     """Histogram bin of each D (as ``np.histogram`` with :func:`hist_edges` puts it; the edges
     are multiples of 1/4, so the product is exact)."""
     return np.clip(np.floor(d * (BINS / D_RANGE[1])), 0, BINS - 1).astype(np.int64)
@@ -154,7 +154,7 @@ def hist_task(ctx: RegionContext, rows: tuple[int, int]) -> tuple[np.ndarray, in
         RawScratch.write_rows(ctx.d_copy, d.astype(np.float32, copy=False), r0, ctx.width, "float32")
     if not ctx.histogram:
         return np.zeros(BINS, np.int64), int(v.sum())
-    return np.bincount(_bin_of(d[v]), minlength=BINS), int(v.sum())
+    return np.bincount(bin_of(d[v]), minlength=BINS), int(v.sum())
 
 
 def cleaned(d: np.ndarray, valid: np.ndarray, open_k: np.ndarray | None,
@@ -261,7 +261,7 @@ def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
     dv = d[sel]
     dmax = np.zeros(n + 1)
     np.maximum.at(dmax, ids, dv)
-    pair, count = np.unique(ids.astype(np.int64) * BINS + _bin_of(dv), return_counts=True)
+    pair, count = np.unique(ids.astype(np.int64) * BINS + bin_of(dv), return_counts=True)
     return BlockLabels(n, np.bincount(ids, minlength=n + 1).astype(float),
                        np.bincount(ids, weights=dv, minlength=n + 1), dmax,
                        np.bincount(ids, weights=(dv > ctx.seed), minlength=n + 1),
@@ -351,11 +351,6 @@ def class_bounds(final_hist: np.ndarray, low: float, classes: int) -> list[float
         c = np.cumsum(final_hist) / final_hist.sum()
         top = float(edges[min(np.searchsorted(c, 0.99) + 1, len(edges) - 1)])
     return [float(b) for b in np.linspace(low, max(top, low + 1e-3), classes + 1)]
-
-
-def final_histogram(d: np.ndarray) -> np.ndarray:
-    """The histogram of the final mask's D (the class bounds are read off it)."""
-    return np.bincount(_bin_of(d), minlength=BINS).astype(float)
 
 
 def threshold_histogram(ctx: RegionContext, compute: Compute | None, progress: Progress) -> tuple[np.ndarray, int]:
