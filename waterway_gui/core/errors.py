@@ -117,7 +117,7 @@ def naming(output: str | Path | None, *inputs: str | Path | None) -> Iterator[No
     previous exception for details." names none), is raised as :func:`named` makes it."""
     try:
         yield
-    except WaterwayError:
+    except (WaterwayError, BrokenPipeError):   # a closed output pipe is no file's fault
         raise
     except OSError as exc:   # rasterio's I/O errors are OSErrors too
         if exc.filename and not type(exc).__module__.startswith("rasterio"):

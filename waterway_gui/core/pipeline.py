@@ -18,7 +18,7 @@ from .actions import detect
 from .atomic import write_text_atomic
 from .change import ChangeOptions
 from .compute import Compute
-from .errors import InputError, RefinementError
+from .errors import InputError, RefinementError, naming
 from .georef.blocks import make_ground
 from .georef.crosscheck import check_epochs
 from .georef.footprint import default_gsd, footprint
@@ -343,7 +343,9 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder: give a run folder", out)
     out.mkdir(parents=True, exist_ok=True)
-    with RunFolder(out).lock():
+    # A GDAL or OS error naming no file names the input it names, else the run folder.
+    with RunFolder(out).lock(), naming(out, cfg.before_pos, cfg.after_pos, cfg.dem, cfg.change.aoi,
+                                       cfg.change.water_mask, cfg.before, cfg.after):
         return _run_steps(cfg, out, progress, steps)
 
 
