@@ -152,7 +152,7 @@ def test_selecting_an_exposure_highlights_it(qtbot, window, run_dir):
     assert window.residuals.highlighted() == 3
     xs, ys = window.map.highlight.getData()
     assert xs is not None and len(xs) > 3
-    assert "#3" in window.residuals.info.text()
+    assert "#4" in window.residuals.info.text()  # exposures numbered from 1, as flown
 
 
 def test_screenshot_shows_the_map(qtbot, window, run_dir, tmp_path):

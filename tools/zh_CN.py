@@ -254,4 +254,82 @@ ZH_CN = {
     '{0}: the reviews were not loaded; the file is kept and copied aside before the next save':
         '{0}：审核结果未载入；该文件会保留，并在下次保存前另存一份副本',
     'the unreadable review file was kept as {0}': '无法读取的审核文件已另存为 {0}',
+    # Map quality pane, residual plots, single flight, swipe, region filters (issue 41)
+    "new construction": "新建构筑物",
+    "encroachment on the waterway": "侵占航道",
+    "all regions": "全部区域",
+    "unreviewed": "未审核",
+    "reviewed": "已审核",
+    "any class": "任意类别",
+    "any size": "任意面积",
+    "0 (all)": "0（全部）",
+    "Reporting minimum area: smaller regions are left out of the review list (slivers of a few m² are rarely "
+    "worth a report line)": "报告最小面积：更小的区域不列入审核列表（几平方米的碎片很少值得写进报告）",
+    "Show only the unreviewed (or the reviewed) regions": "只显示未审核（或已审核）的区域",
+    "Show only the regions reviewed as this class": "只显示审核为该类别的区域",
+    "Show only the regions at least this large": "只显示不小于该面积的区域",
+    "Report ≥": "报告 ≥",
+    "{0} of {1} regions shown": "显示 {0} / {1} 个区域",
+    "; {0} smaller than the reporting minimum not reported": "；{0} 个小于报告最小面积的区域不报告",
+    "One flight: there is no second epoch to compare it with, so no change map. Add the after flight (File → "
+    "Add after survey…) and Run all (F9).":
+        "单次航飞：没有第二个时相可供比较，因此没有变化图。请添加后期航飞（文件 → 添加后期航测…）并全部运行（F9）。",
+    "No change map yet: Detect changes (F7).": "尚无变化图：请检测变化（F7）。",
+    "exposure (order flown)": "曝光（按飞行顺序）",
+    "No verdict: this run folder was made before the map verdict existed.": "无结论：该运行文件夹生成于地图结论功能之前。",
+    "check points (never used by the solver)": "检查点（解算从未使用）",
+    "fitted ties, refined POS": "参与拟合的连接点，优化后 POS",
+    "fitted ties, raw POS": "参与拟合的连接点，原始 POS",
+    "Seams between frames (camera pixels, metres on the ground at {0:.3f} m GSD)":
+        "影像间接缝（相机像素；地面米数，GSD {0:.3f} m）",
+    "Error model: estimated from the ties / assumed": "误差模型：由连接点估计 / 假定",
+    "not estimated: the POS was not refined (method none)": "未估计：POS 未优化（方法 none）",
+    "not estimated in this run": "本次运行未估计",
+    "yaw noise per exposure": "每次曝光的偏航噪声",
+    "tilt noise per exposure": "每次曝光的倾斜噪声",
+    "horizontal noise per exposure": "每次曝光的水平噪声",
+    "height noise per exposure": "每次曝光的高程噪声",
+    "tie point noise": "连接点噪声",
+    "ground against the take-off point: {0:+.2f} m": "地面相对起飞点：{0:+.2f} m",
+    "consistent": "一致",
+    "not within the bounds": "超出界限",
+    "normalised residuals χ²/dof {0:.2f} (bounds {1:.2f}–{2:.2f}: {3}), {4} round(s)":
+        "归一化残差 χ²/自由度 {0:.2f}（界限 {1:.2f}–{2:.2f}：{3}），{4} 轮",
+    "<b>NIS</b>: none (the filter did not run: the POS was not refined)": "<b>NIS</b>：无（滤波未运行：POS 未优化）",
+    "<b>NIS</b> above its bound at {0} of {1} exposures (median NIS/dof {2:.2f}, bound {3:.2f}–{4:.2f})":
+        "<b>NIS</b> 超出界限：{1} 次曝光中 {0} 次（NIS/自由度 中位数 {2:.2f}，界限 {3:.2f}–{4:.2f}）",
+    "<b>POS check</b>: {0} repair(s), {1} suspect(s) left as recorded": "<b>POS 检查</b>：修复 {0} 处，可疑 {1} 处（保持原记录）",
+    "<b>Frames to blame</b> ({0}), worst first; click one to select it in the flight path":
+        "<b>问题影像</b>（{0}），最差在前；单击可在航迹中选中",
+    "<b>Frames to blame</b>: none": "<b>问题影像</b>：无",
+    "disagrees with its neighbours": "与相邻影像不一致",
+    "check median {0}": "检查点中位数 {0}",
+    "Map quality": "地图质量",
+    "◀ before": "◀ 前期",
+    "after ▶": "后期 ▶",
+    "NIS/dof: how far each exposure's ties disagree with the POS the filter predicted, in units of the assumed "
+    "error model (about 1: as assumed). Dashed: its {0:g} % chi-square bound; above it the flight's errors "
+    "exceed the assumed model there. Many above: the assumed model is too tight for this flight and the "
+    "refinement estimates its own; the check points, not the NIS, decide the verdict.":
+        "NIS/自由度：每次曝光的连接点与滤波预测 POS 的不符程度，以假定误差模型为单位（约为 1：与假定相符）。"
+        "虚线：其 {0:g} % 卡方界限；高于界限表示该处航飞误差超出假定模型。多数高于界限：假定模型对本次航飞过紧，"
+        "优化会自行估计误差模型；地图结论由检查点决定，而非 NIS。",
+    "NIS / dof, within the bound": "NIS/自由度，界限内",
+    "NIS / dof, above the bound": "NIS/自由度，超出界限",
+    "bound: chi-square {0:g} %": "界限：卡方 {0:g} %",
+    "Open a run folder or run an inspection: how well its maps fit together is shown here.":
+        "打开运行文件夹或运行一次巡检：此处显示其地图的拼接质量。",
+    "fit for measurement": "可用于量测",
+    "usable with visible seams": "可用，但有可见接缝",
+    "not usable": "不可用",
+    "unverified (no check point)": "未验证（无检查点）",
+    "not judged (the run folder predates the verdict)": "未评定（该运行文件夹早于地图结论功能）",
+    "{0}: map {1}": "{0}：地图{1}",
+    "innovation: tie residual before the update (px)": "新息：更新前的连接点残差 (px)",
+    "check points, median (px)": "检查点，中位数 (px)",
+    "yaw": "偏航",
+    "tilt": "倾斜",
+    "height": "高程",
+    "ties": "连接点",
+    "Error model estimated (assumed): {0}": "估计的误差模型（假定值）：{0}",
 }

@@ -17,6 +17,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QLineEdit,
     QPushButton,
+    QSizePolicy,
     QSlider,
     QSpinBox,
     QTableWidget,
@@ -39,6 +40,7 @@ class ChangePane(QWidget):
     region_clicked = Signal(int)
     weights_changed = Signal(tuple)
     method_changed = Signal(dict)
+    filters_changed = Signal()      # the region table's filters or the reporting minimum changed
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
@@ -90,7 +92,16 @@ class ChangePane(QWidget):
         self.table.setSelectionBehavior(QAbstractItemView.SelectRows)
         self.table.setSelectionMode(QAbstractItemView.ExtendedSelection)
         self.table.verticalHeader().setVisible(False)
+        # Compact rows: a reach's regions are read down the table, as many as fit.
+        self.table.verticalHeader().setDefaultSectionSize(self.fontMetrics().height() + 6)
         self.table.cellClicked.connect(lambda r, _c: self.region_clicked.emit(int(self.table.item(r, 0).text())))
+        self._build_filters()
+        self.no_change = QLabel()
+        self.no_change.setWordWrap(True)
+        self.no_change.setObjectName("no_change")
+        self.no_change.setStyleSheet("QLabel { background: #fff3cd; color: #5c4400; padding: 6px; }")
+        self.no_change.setVisible(False)
+        self.no_change.setSizePolicy(QSizePolicy.Preferred, QSizePolicy.Maximum)
         form = QFormLayout()
         form.addRow(self.tr("View"), self.mode)
         trow = QHBoxLayout()
@@ -113,6 +124,7 @@ class ChangePane(QWidget):
         box = QGroupBox(self.tr("Legend"))
         bl = QVBoxLayout(box)
         bl.addWidget(self.legend)
+        self.legend_box = box
         self.review_box = QGroupBox(self.tr("Review"))
         self.review_label = QLabel(self.tr("No region selected."))
         self.prev_button = QPushButton(self.tr("Previous"))
@@ -137,25 +149,35 @@ class ChangePane(QWidget):
         self.delete_button.setToolTip(self.tr("Undo an edit: delete the current drawn, merged or split region"))
         self.sketch_hint = QLabel()
         self.sketch_hint.setWordWrap(True)
+        self.sketch_hint.setVisible(False)
         rl = QFormLayout(self.review_box)
         nav = QHBoxLayout()
         nav.addWidget(self.prev_button)
         nav.addWidget(self.review_label, 1)
         nav.addWidget(self.next_button)
         rl.addRow(nav)
-        rl.addRow(self.tr("Class"), self.review_class)
-        rl.addRow(self.tr("Severity (1–3, 3 most severe)"), self.review_severity)
-        rl.addRow(self.tr("Comment"), self.review_comment)
-        rl.addRow(self.review_apply)
+        # Class and severity on one row: the region table above needs the height.
+        srow = QHBoxLayout()
+        srow.addWidget(self.review_class, 1)
+        srow.addWidget(QLabel(self.tr("Severity (1–3, 3 most severe)")))
+        srow.addWidget(self.review_severity)
+        rl.addRow(self.tr("Class"), srow)
+        crow = QHBoxLayout()
+        crow.addWidget(self.review_comment, 1)
+        crow.addWidget(self.review_apply)
+        rl.addRow(self.tr("Comment"), crow)
         edit_row = QHBoxLayout()
         for b in (self.draw_button, self.split_button, self.merge_button, self.delete_button):
             edit_row.addWidget(b)
         rl.addRow(edit_row)
         rl.addRow(self.sketch_hint)
         lay = QVBoxLayout(self)
+        lay.addWidget(self.no_change)
         lay.addLayout(form)
         lay.addWidget(box)
+        lay.addLayout(self.filter_row)
         lay.addWidget(self.table, 1)
+        lay.addWidget(self.shown)
         lay.addWidget(self.review_box)
         self.slider.valueChanged.connect(self._slider)
         self.slider.sliderReleased.connect(lambda: self.threshold_released.emit(self.value()))
@@ -170,9 +192,93 @@ class ChangePane(QWidget):
         labels = {"erosion": self.tr("erosion"), "scour": self.tr("scour"), "deposition": self.tr("deposition"),
                   "rockfall / collapse": self.tr("rockfall / collapse"),
                   "revetment or dike damage": self.tr("revetment or dike damage"),
+                  "new construction": self.tr("new construction"),
+                  "encroachment": self.tr("encroachment on the waterway"),
                   "vegetation": self.tr("vegetation"), "water-level effect": self.tr("water-level effect"),
                   "false alarm": self.tr("false alarm"), "other": self.tr("other")}
         return labels.get(key, key)
+
+    def _build_filters(self) -> None:
+        """The region table's filters (review status, class, size) and the reporting minimum area."""
+        self.filter_status = QComboBox()
+        for key, text in (("all", self.tr("all regions")), ("unreviewed", self.tr("unreviewed")),
+                          ("reviewed", self.tr("reviewed"))):
+            self.filter_status.addItem(text, key)
+        self.filter_class = QComboBox()
+        self.filter_class.addItem(self.tr("any class"), "")
+        for c in CLASSES:
+            self.filter_class.addItem(self.class_label(c), c)
+        self.filter_size = QComboBox()
+        self.filter_size.addItem(self.tr("any size"), 0.0)
+        for m2 in (10, 50, 100, 500, 1000):
+            self.filter_size.addItem(f"≥ {m2} m²", float(m2))
+        self.report_min = QDoubleSpinBox()
+        self.report_min.setRange(0.0, 100000.0)
+        self.report_min.setDecimals(1)
+        self.report_min.setSingleStep(5.0)
+        self.report_min.setSuffix(" m²")
+        self.report_min.setSpecialValueText(self.tr("0 (all)"))
+        self.report_min.setToolTip(self.tr("Reporting minimum area: smaller regions are left out of the review "
+                                           "list (slivers of a few m² are rarely worth a report line)"))
+        self.filter_status.setToolTip(self.tr("Show only the unreviewed (or the reviewed) regions"))
+        self.filter_class.setToolTip(self.tr("Show only the regions reviewed as this class"))
+        self.filter_size.setToolTip(self.tr("Show only the regions at least this large"))
+        self.shown = QLabel()
+        self.shown.setStyleSheet("QLabel { color: #555; }")
+        # One short row: the pane must still fit a 1366 x 768 laptop screen beside the map.
+        self.filter_row = QHBoxLayout()
+        self.report_label = QLabel(self.tr("Report ≥"))
+        self.filter_row.addWidget(self.report_label)
+        self.filter_row.addWidget(self.report_min)
+        for w in (self.filter_status, self.filter_class, self.filter_size):
+            w.setSizeAdjustPolicy(QComboBox.AdjustToMinimumContentsLengthWithIcon)
+            w.setMinimumContentsLength(7)
+            self.filter_row.addWidget(w, 1)
+            w.currentIndexChanged.connect(lambda *_: self.filters_changed.emit())
+        self.report_min.editingFinished.connect(self.filters_changed.emit)
+
+    def filters(self) -> dict:
+        """The region table's filters: review status, class, smallest area shown (m²) and the
+        reporting minimum area (m²)."""
+        return {"status": self.filter_status.currentData(), "class": self.filter_class.currentData(),
+                "min_area_m2": float(self.filter_size.currentData()), "report_min_m2": self.report_min.value()}
+
+    def set_report_minimum(self, m2: float) -> None:
+        """Show the project's reporting minimum area without signalling a change."""
+        self.report_min.blockSignals(True)
+        self.report_min.setValue(float(m2))
+        self.report_min.blockSignals(False)
+
+    def show_filtered(self, shown: int, reported: int, below: int) -> None:
+        """How many regions the table shows of those reported, and how many fall below the
+        reporting minimum."""
+        text = self.tr("{0} of {1} regions shown").format(shown, reported)
+        if below:
+            text += self.tr("; {0} smaller than the reporting minimum not reported").format(below)
+        self.shown.setText(text)
+
+    def show_comparison(self, two_epochs: bool, change_map: bool) -> None:
+        """Say plainly when there is nothing to compare (a single flight) or no change map yet,
+        instead of figures of nothing; the change controls are off then."""
+        if not two_epochs:
+            text = self.tr("One flight: there is no second epoch to compare it with, so no change map. Add the "
+                           "after flight (File → Add after survey…) and Run all (F9).")
+        elif not change_map:
+            text = self.tr("No change map yet: Detect changes (F7).")
+        else:
+            text = ""
+        self.no_change.setText(text)
+        self.no_change.setVisible(bool(text))
+        for w in (self.slider, self.spin, self.auto, self.method, self.detect_again, self.apply_weights,
+                  self.shadows, self.vegetation, self.water, *self.weights):
+            w.setEnabled(change_map)
+        # Nothing to review without a change map: the region table and the review form go.
+        for w in (self.legend_box, self.table, self.shown, self.review_box, self.report_min, self.filter_status,
+                  self.filter_class, self.filter_size, self.report_label):
+            w.setVisible(change_map)
+        if not change_map:
+            self.area.setText("—")
+            self.count.setText("—")
 
     def set_mode(self, key: str) -> None:
         """Select a view mode by its key (before | swipe | after | difference)."""
@@ -278,6 +384,7 @@ class ChangePane(QWidget):
 
     def show_sketch_state(self, kind: str | None, points: int) -> None:
         """Tell the inspector what the map expects while a region or a cut line is drawn."""
+        self.sketch_hint.setVisible(kind is not None and points >= 0)
         if kind is None or points < 0:
             self.sketch_hint.setText("")
         elif kind == "polygon":

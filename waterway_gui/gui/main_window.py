@@ -31,6 +31,7 @@ from .mapview import MapView
 from .new_inspection import NewInspectionDialog, project_file_for
 from .panes import FlightPathPane, LayersPane, LogPane, ResidualPane
 from .project_files import ProjectFiles
+from .quality_pane import QualityPane, worst_verdict
 from .review_controller import ReviewController
 from .rundata import MAX_DISPLAY, RunData, load_run
 from .tasks import ProgressWidget, TaskRunner
@@ -65,12 +66,14 @@ class MainWindow(QMainWindow):
         self.flight = FlightPathPane()
         self.residuals = ResidualPane()
         self.change = ChangePane()
+        self.quality = QualityPane()
         self.log = LogPane()
         self.docks = {}
         for key, title, widget, area in (
                 ("layers", self.tr("Layers"), self.layers, Qt.LeftDockWidgetArea),
                 ("flight", self.tr("Flight path"), self.flight, Qt.LeftDockWidgetArea),
                 ("change", self.tr("Change"), self.change, Qt.RightDockWidgetArea),
+                ("quality", self.tr("Map quality"), self.quality, Qt.RightDockWidgetArea),
                 ("residuals", self.tr("EKF residuals"), self.residuals, Qt.RightDockWidgetArea),
                 ("log", self.tr("Log"), self.log, Qt.BottomDockWidgetArea)):
             dock = QDockWidget(title, self)
@@ -78,7 +81,8 @@ class MainWindow(QMainWindow):
             dock.setWidget(widget)
             self.addDockWidget(area, dock)
             self.docks[key] = dock
-        self.tabifyDockWidget(self.docks["change"], self.docks["residuals"])
+        self.tabifyDockWidget(self.docks["change"], self.docks["quality"])
+        self.tabifyDockWidget(self.docks["quality"], self.docks["residuals"])
         self.docks["change"].raise_()
         self.map.setMinimumWidth(480)
         self.log.setMinimumHeight(60)
@@ -191,6 +195,7 @@ class MainWindow(QMainWindow):
         self.map.cursor_moved.connect(self._cursor)
         self.map.detail_failed.connect(lambda why: self.log.log(f"map detail could not be read: {why}"))
         self.flight.selected.connect(self.select_exposure)
+        self.quality.frame_chosen.connect(self.select_frame_to_blame)
         self.change.mode_changed.connect(self.map.set_mode)
         self.change.threshold_moved.connect(self.thresholds.moved)
         self.change.threshold_released.connect(self.thresholds.released)
@@ -204,6 +209,7 @@ class MainWindow(QMainWindow):
         self.change.draw_button.clicked.connect(lambda: self.review.start_sketch("polygon"))
         self.change.split_button.clicked.connect(lambda: self.review.start_sketch("line"))
         self.change.merge_button.clicked.connect(self.review.merge)
+        self.change.filters_changed.connect(self.review.refilter)
         self.change.delete_button.clicked.connect(self.review.delete)
         self.map.sketch_finished.connect(self.review.sketch_done)
         self.map.sketch_changed.connect(lambda n: self.change.show_sketch_state(self.map.sketch_kind, n))
@@ -241,6 +247,7 @@ class MainWindow(QMainWindow):
         self.dirty = False
         self.data = None
         self.crs = None
+        self.quality.clear()
         self.clear_cursor_readout()
         self.setWindowTitle(f"{project.name} — {self.app_name}")
         self.log.log(f"new inspection {project.name!r}: before {project.before}, "
@@ -366,15 +373,14 @@ class MainWindow(QMainWindow):
 
     def _show_verdict(self, f: dict) -> None:
         """The maps' verdicts in the status bar, in colour (the worst decides the colour)."""
-        order = ("not usable", "unverified", "visible seams", "fit")
-        verdicts = {e: f[f"{e}_verdict"] for e in ("before", "after")
-                    if isinstance(f.get(f"{e}_verdict"), dict) and f[f"{e}_verdict"].get("verdict") in order}
-        if not verdicts:
+        worst = worst_verdict(f)
+        if worst is None:
             self.verdict_label.setText("")
             self.verdict_label.setToolTip("")
             return
-        worst = min((v["verdict"] for v in verdicts.values()), key=order.index)
-        self.verdict_label.setText(" · ".join(f"{self.tr(e)}: {self.tr(v['text'])}" for e, v in verdicts.items()))
+        verdicts = {e: f[f"{e}_verdict"] for e in self.quality.verdicts if isinstance(f.get(f"{e}_verdict"), dict)}
+        self.verdict_label.setText(" · ".join(f"{self.quality.epoch_label(e)}: {self.quality.verdict_text(v['verdict'])}"
+                                              for e, v in verdicts.items()))
         self.verdict_label.setStyleSheet(f"QLabel {{ color: white; background: {VERDICT_COLOURS[worst]}; padding: 0 6px; }}")
         self.verdict_label.setToolTip("\n".join(f"{e}: {v['reason']}" for e, v in verdicts.items()))
 
@@ -386,9 +392,11 @@ class MainWindow(QMainWindow):
         out_epsg = data.run.get("output_crs_epsg") or data.epsg
         self.epsg_label.setText(f"EPSG:{data.epsg}" + (f" → EPSG:{out_epsg}" if out_epsg != data.epsg else ""))
         self.map.set_data(data)
+        self.change.show_comparison("after" in data.epochs or data.after is not None, data.magnitude is not None)
         self.flight.set_data(data)
         self.residuals.set_data(data, "before")
         f = data.run.get("figures", {})
+        self.quality.set_data(data)
         self._show_verdict(f)
         for name in ("before", "after"):
             if f"{name}_frames" not in f:
@@ -412,10 +420,15 @@ class MainWindow(QMainWindow):
         self.thresholds.show_run()
         if view.get("mode"):
             self.change.set_mode(view["mode"])
-        if data.regions or f:
+        self.change.set_report_minimum(float(view.get("report_min_m2", 0.0)))
+        if data.magnitude is not None:
             area = f.get("changed_area_m2", 0.0)
             cover = f.get("common_area_m2", 1.0) or 1.0
             self.change.set_figures(area, 100 * area / cover, int(f.get("regions", len(data.regions))), True)
+        else:
+            self.change.show_comparison("after" in data.epochs or data.after is not None, False)
+        if data.magnitude is None or worst_verdict(f) not in (None, "fit"):
+            self.docks["quality"].raise_()
         self.review.load()
         self._apply_layers()
         ref = data.before or data.after
@@ -455,14 +468,23 @@ class MainWindow(QMainWindow):
         self.map.sync_detail()
 
     # -- selection and status -----------------------------------------------------------------------
-    def select_exposure(self, epoch: str, k: int) -> None:
-        """Select an exposure everywhere: flight path, residual pane, footprint on the map."""
+    def select_exposure(self, epoch: str, k: int, show_residuals: bool = True) -> None:
+        """Select an exposure everywhere: flight path, residual pane, footprint on the map (and
+        bring the residual pane forward unless told not to)."""
+        self.flight.show_epoch(epoch)
         self.flight.highlight(k)
         self.residuals.highlight(epoch, k)
         ep = self.data.epochs.get(epoch) if self.data else None
         if ep is not None and k < len(ep.footprints):
             self.map.highlight_polygon(ep.footprints[k])
-        self.docks["residuals"].raise_()
+        if show_residuals:
+            self.docks["residuals"].raise_()
+
+    def select_frame_to_blame(self, epoch: str, k: int) -> None:
+        """A frame clicked in the quality pane: selected in the flight path and on the map, the
+        quality pane kept in front."""
+        self.select_exposure(epoch, k, show_residuals=False)
+        self.docks["flight"].raise_()
 
     def clear_cursor_readout(self) -> None:
         """No coordinate or value under the cursor until it moves over the run now shown (a

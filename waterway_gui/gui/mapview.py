@@ -84,6 +84,16 @@ class MapView(pg.GraphicsLayoutWidget):
         self.divider.setZValue(30)
         self.divider.setVisible(False)
         self.plot.addItem(self.divider)
+        # The swipe's sides, named at the top of the view on either side of the divider.
+        self.side_labels = {
+            "before": pg.TextItem(self.tr("◀ before"), color="w", fill=pg.mkBrush(0, 0, 0, 170), anchor=(1, 0)),
+            "after": pg.TextItem(self.tr("after ▶"), color="w", fill=pg.mkBrush(0, 0, 0, 170), anchor=(0, 0))}
+        for label in self.side_labels.values():
+            label.setZValue(35)
+            label.setVisible(False)
+            self.plot.addItem(label)
+        self.divider.sigPositionChanged.connect(self._place_side_labels)
+        self.vb.sigRangeChanged.connect(self._keep_divider_in_view)
         self.footprint_items: list[pg.PlotDataItem] = []
         self.highlight = pg.PlotDataItem(pen=pg.mkPen((0, 230, 255), width=3), connect="finite")
         self.highlight.setZValue(40)
@@ -150,7 +160,31 @@ class MapView(pg.GraphicsLayoutWidget):
         """before | swipe | after | difference."""
         self.mode = mode
         self.divider.setVisible(mode == "swipe")
+        for label in self.side_labels.values():
+            label.setVisible(mode == "swipe")
+        self._keep_divider_in_view()
+        self._place_side_labels()
         self.compose()
+
+    def _keep_divider_in_view(self, *_args) -> None:
+        """In swipe mode the divider is never left outside the view: after a zoom or pan that
+        loses it, it comes back to the middle of what is shown."""
+        if self.mode != "swipe" or self.data is None:
+            return
+        r = self.vb.viewRect()
+        if not r.left() < self.divider.value() < r.right():
+            self.divider.setValue(r.center().x())
+        else:
+            self._place_side_labels()
+
+    def _place_side_labels(self, *_args) -> None:
+        """The before/after names at the top of the view, either side of the divider."""
+        if self.mode != "swipe":
+            return
+        r = self.vb.viewRect()
+        x, top = self.divider.value(), max(r.top(), r.bottom())
+        for label in self.side_labels.values():
+            label.setPos(x, top)
 
     def divider_column(self, view: RasterView) -> int:
         """Column of ``view`` at the divider's easting."""
@@ -314,8 +348,12 @@ class MapView(pg.GraphicsLayoutWidget):
             self.highlight.setData(poly[:, 0], poly[:, 1])
 
     def zoom_to(self, bounds, pad: float = 0.5) -> None:
+        """Show a region's bounding box with a margin; in swipe mode the divider goes through
+        the region's middle, before on its left, after on its right."""
         w, h = bounds[2] - bounds[0], bounds[3] - bounds[1]
         m = max(w, h) * pad + 5
+        if self.mode == "swipe":
+            self.divider.setValue((bounds[0] + bounds[2]) / 2)
         self.vb.setRange(QRectF(bounds[0] - m, bounds[1] - m, w + 2 * m, h + 2 * m), padding=0)
 
     # -- sketching: a polygon (a region drawn by hand) or a polyline (a cut line) ---------------

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QCoreApplication, Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QComboBox,
@@ -156,6 +156,12 @@ class FlightPathPane(QWidget):
         if self.current >= 0:
             self.highlight(self.current)
 
+    def show_epoch(self, epoch: str) -> None:
+        """Show the flight path of ``epoch`` (before | after)."""
+        i = self.epoch.findData(epoch)
+        if i >= 0 and i != self.epoch.currentIndex():
+            self.epoch.setCurrentIndex(i)
+
     def _clicked(self, item, points, *args) -> None:
         if len(points):
             self.selected.emit(self.epoch.currentData(), int(points[0].data()))
@@ -168,39 +174,114 @@ class FlightPathPane(QWidget):
                 self.sel.setData([ep.refined[k, 0]], [ep.refined[k, 1]])
 
 
+class ExposureAxis(pg.AxisItem):
+    """Exposure numbers as the inspector counts them (from 1, in the order flown), integers only."""
+
+    def tickStrings(self, values, scale, spacing):
+        return [f"{v + 1:.0f}" if abs(v - round(v)) < 1e-6 else "" for v in values]
+
+    def tickSpacing(self, minVal, maxVal, size):
+        return [(s, 0) for s, _ in super().tickSpacing(minVal, maxVal, size) if s >= 1] or [(1.0, 0)]
+
+
+NIS_BELOW, NIS_ABOVE, NIS_BOUND = (40, 110, 200), (210, 40, 40), (220, 60, 60)
+
+
+def nis_explanation(gate: float) -> str:
+    """What the NIS and its bound mean, in one line."""
+    return QCoreApplication.translate(
+        "NIS", "NIS/dof: how far each exposure's ties disagree with the POS the filter predicted, in units of "
+        "the assumed error model (about 1: as assumed). Dashed: its {0:g} % chi-square bound; above it the "
+        "flight's errors exceed the assumed model there. Many above: the assumed model is too tight for this "
+        "flight and the refinement estimates its own; the check points, not the NIS, decide the verdict."
+    ).format(100 * gate)
+
+
+def draw_nis(plot: pg.PlotWidget, nis: np.ndarray, bound: np.ndarray, gate: float) -> None:
+    """NIS/dof per exposure against its chi-square bound: below it blue, above it red, the
+    bound dashed; with a legend."""
+    x = np.arange(len(nis))
+    ok = np.isfinite(nis)
+    above = ok & np.isfinite(bound) & (nis > bound)
+    plot.plot(x[ok & ~above], nis[ok & ~above], pen=None, symbol="o", symbolSize=7, symbolPen=None,
+              symbolBrush=NIS_BELOW, name=QCoreApplication.translate("NIS", "NIS / dof, within the bound"))
+    if above.any():
+        plot.plot(x[above], nis[above], pen=None, symbol="t", symbolSize=9, symbolPen=NIS_ABOVE,
+                  symbolBrush=NIS_ABOVE, name=QCoreApplication.translate("NIS", "NIS / dof, above the bound"))
+    plot.plot(x, bound, pen=pg.mkPen(NIS_BOUND, width=2, style=Qt.DashLine), connect="finite",
+              name=QCoreApplication.translate("NIS", "bound: chi-square {0:g} %").format(100 * gate))
+    top = np.nanmax(np.r_[nis[ok], bound[np.isfinite(bound)], 1.0])
+    plot.setYRange(0.0, 1.55 * top, padding=0)   # room for the legend above the points
+    plot.setXRange(-0.5, len(nis) - 0.5, padding=0.02)
+
+
 class ResidualPane(QWidget):
-    """Per exposure: innovation, NIS against its chi-square bound, ties used/rejected."""
+    """Per exposure: innovation and check-point seam (px), NIS against its chi-square bound, ties
+    used/rejected; the estimated error model beside the assumed one."""
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
-        self.innov = pg.PlotWidget()
+        self.epoch_box = QComboBox()
+        self.epoch_box.addItem(self.tr("before"), "before")
+        self.epoch_box.addItem(self.tr("after"), "after")
+        self.epoch_box.currentIndexChanged.connect(self._epoch_chosen)
+        self.innov = pg.PlotWidget(axisItems={"bottom": ExposureAxis("bottom")})
         self.innov.setLabel("left", self.tr("innovation (px)"))
-        self.nis = pg.PlotWidget()
+        self.innov.setLabel("bottom", self.tr("exposure (order flown)"))
+        self.innov.addLegend(offset=(5, 1), colCount=2)
+        self.nis = pg.PlotWidget(axisItems={"bottom": ExposureAxis("bottom")})
         self.nis.setLabel("left", self.tr("NIS / dof"))
-        self.nis.setLabel("bottom", self.tr("exposure"))
+        self.nis.setLabel("bottom", self.tr("exposure (order flown)"))
+        self.nis.addLegend(offset=(5, 1), colCount=2)
         self.nis.setXLink(self.innov)
+        self.model = QLabel()
+        self.model.setWordWrap(True)
+        self.help = QLabel()
+        self.help.setWordWrap(True)
         self.info = QLabel(self.tr("Select an exposure in the flight path."))
         self.info.setWordWrap(True)
+        top = QHBoxLayout()
+        top.addWidget(QLabel(self.tr("Epoch")))
+        top.addWidget(self.epoch_box)
+        top.addStretch(1)
         lay = QVBoxLayout(self)
+        lay.addLayout(top)
         lay.addWidget(self.innov, 1)
         lay.addWidget(self.nis, 1)
+        lay.addWidget(self.help)
+        lay.addWidget(self.model)
         lay.addWidget(self.info)
         self.lines = [pg.InfiniteLine(angle=90, pen=pg.mkPen((0, 200, 255), width=2)) for _ in range(2)]
         self.data: RunData | None = None
         self.epoch = "before"
         self.selected = -1
 
+    def _epoch_chosen(self, *_args) -> None:
+        if self.data is not None and self.epoch_box.currentData() != self.epoch:
+            self.set_data(self.data, self.epoch_box.currentData())
+
     def set_data(self, data: RunData, epoch: str = "before") -> None:
         self.data, self.epoch = data, epoch
+        self.epoch_box.blockSignals(True)
+        self.epoch_box.setCurrentIndex(max(self.epoch_box.findData(epoch), 0))
+        self.epoch_box.blockSignals(False)
         self.innov.clear()
         self.nis.clear()
+        f = data.run.get("figures", {})
+        self.model.setText(self.model_text(f.get(f"{epoch}_error_model")))
         ep = data.epochs.get(epoch)
         if ep is None or not ep.residuals:
+            self.help.setText("")
             return
+        gate = float(((data.run.get("parameters") or {}).get("ekf") or {}).get("gate") or 0.999)
+        self.help.setText(nis_explanation(gate))
         x = np.arange(len(ep.names))
         r = ep.residuals
-        self.innov.addItem(pg.BarGraphItem(x=x, height=np.nan_to_num(r["innovation_px"]), width=0.7,
-                                           brush=(90, 160, 220)))
+        bars = pg.BarGraphItem(x=x, height=np.nan_to_num(r["innovation_px"]), width=0.7, brush=(90, 160, 220))
+        self.innov.addItem(bars)
+        top = np.nanmax(np.r_[r["innovation_px"][np.isfinite(r["innovation_px"])], r.get("check_px", [np.nan]), 1.0])
+        self.innov.setYRange(0.0, 1.35 * top, padding=0)   # room for the legend above the bars
+        self.innov.plotItem.legend.addItem(bars, self.tr("innovation: tie residual before the update (px)"))
         check = r.get("check_px")
         if check is not None and np.isfinite(check).any():
             # The independent figure: seam error at check points the solver never saw; frames the
@@ -208,16 +289,28 @@ class ResidualPane(QWidget):
             bad = np.array([st == "disagrees" for st in ep.check_status] or [False] * len(x), bool)
             ok = np.isfinite(check)
             self.innov.plot(x[ok & ~bad], check[ok & ~bad], pen=None, symbol="d", symbolSize=7,
-                            symbolBrush=(240, 150, 40))
+                            symbolBrush=(240, 150, 40), name=self.tr("check points, median (px)"))
             if (ok & bad).any():
                 self.innov.plot(x[ok & bad], check[ok & bad], pen=None, symbol="x", symbolSize=14,
-                                symbolBrush=(220, 30, 30), symbolPen=pg.mkPen((220, 30, 30), width=2))
-        self.nis.plot(x, np.nan_to_num(r["nis"]), pen=None, symbol="o", symbolSize=6, name="NIS")
-        self.nis.plot(x, np.nan_to_num(r["nis_bound"]), pen=pg.mkPen((220, 60, 60), width=2, style=Qt.DashLine))
+                                symbolBrush=(220, 30, 30), symbolPen=pg.mkPen((220, 30, 30), width=2),
+                                name=self.tr("check: disagrees"))
+        draw_nis(self.nis, r["nis"], r["nis_bound"], gate)
         self.innov.addItem(self.lines[0])
         self.nis.addItem(self.lines[1])
         if self.selected >= 0:
             self.highlight(epoch, self.selected)
+
+    def model_text(self, em: dict | None) -> str:
+        """The error model the refinement estimated, beside the assumed one, in one line."""
+        if not em:
+            return ""
+        est, ass = em.get("estimated", {}), em.get("assumed", {})
+        parts = [f"{label} {est[k]:.2f}{unit} ({ass[k]:.2f})" for k, label, unit in (
+            ("noise_yaw_deg", self.tr("yaw"), "°"), ("noise_tilt_deg", self.tr("tilt"), "°"),
+            ("noise_v_m", self.tr("height"), " m"), ("tie_px", self.tr("ties"), " px")) if k in est and k in ass]
+        ratio = (em.get("chi2") or {}).get("ratio")
+        chi = f"; χ²/dof {ratio:.2f}" if ratio is not None else ""
+        return self.tr("Error model estimated (assumed): {0}").format(", ".join(parts)) + chi
 
     def highlight(self, epoch: str, k: int) -> None:
         self.selected = k
@@ -233,7 +326,7 @@ class ResidualPane(QWidget):
             self.info.setText(self.tr("{0} #{1} {2}: innovation {3:.2f} px, NIS {4:.2f} (bound {5:.2f}), "
                                       "ties {6:.0f} used / {7:.0f} rejected, correction dE {8:+.2f} m dN {9:+.2f} m "
                                       "dyaw {10:+.2f}°").format(
-                epoch, k, ep.names[k], r["innovation_px"][k], r["nis"][k], r["nis_bound"][k],
+                epoch, k + 1, ep.names[k], r["innovation_px"][k], r["nis"][k], r["nis_bound"][k],
                 r["ties_used"][k], r["ties_rejected"][k], r["d_e"][k], r["d_n"][k], r["d_yaw"][k])
                 + self._check_text(ep, k))
 
@@ -263,4 +356,5 @@ class LogPane(QPlainTextEdit):
         self.appendPlainText(text)
 
 
-__all__ = ["LayersPane", "FlightPathPane", "ResidualPane", "LogPane"]
+__all__ = ["LayersPane", "FlightPathPane", "ResidualPane", "LogPane", "ExposureAxis", "draw_nis",
+           "nis_explanation"]

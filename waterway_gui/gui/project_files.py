@@ -83,7 +83,8 @@ class ProjectFiles(QObject):
                 return
             self.w.project.path = path
         self.w.project.view = {"mode": self.w.map.mode, "threshold": self.w.change.value(),
-                             "auto": self.w.change.auto.isChecked()}
+                               "auto": self.w.change.auto.isChecked(),
+                               "report_min_m2": self.w.change.report_min.value()}
         try:
             self.remember(self.w.project.save())
             self.w.dirty = False

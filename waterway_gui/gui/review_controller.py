@@ -48,7 +48,8 @@ class ReviewController(QObject):
         self.w = window
         self.reviews: ReviewSet | None = None
         self.attached: dict = {}
-        self.rows: list[dict] = []
+        self.all_rows: list[dict] = []    # the reviewed region list, unfiltered
+        self.rows: list[dict] = []        # those the table shows (filters, reporting minimum)
         self.index = -1
         self._history: list = []         # the review as saved after each edit (undo / redo)
         self._history_pos = 0
@@ -114,10 +115,11 @@ class ReviewController(QObject):
         the region count, and the current region, which is the one of review ``select``, else
         the current one if it is still in the list (the same outline), else none."""
         current = self.current_row()
-        self.rows, self.attached = computed if computed is not None else self.region_list(self.reviews)
+        self.all_rows, self.attached = computed if computed is not None else self.region_list(self.reviews)
+        self.rows, reported = self.filtered(self.all_rows)
         self._show_classes()
-        if self.rows or (self.w.data is not None and self.w.data.magnitude is not None):
-            self.w.change.set_region_count(len(self.rows))
+        if self.all_rows or (self.w.data is not None and self.w.data.magnitude is not None):
+            self.w.change.set_region_count(reported)
         target = None
         if select is not None:
             target = next((rid for rid, rev in self.attached.items() if rev is select), None)
@@ -128,6 +130,33 @@ class ReviewController(QObject):
             return
         self.index = [int(r["id"]) for r in self.rows].index(target)
         self._show_current(zoom=select is not None)
+
+    def filtered(self, rows: list[dict]) -> tuple[list[dict], int]:
+        """The rows the table's filters show, and how many are reported: detected regions below
+        the reporting minimum area are left out (the inspector's own regions never are)."""
+        f = self.w.change.filters()
+        reported = [r for r in rows if r.get("source") != "detected" or float(r["area_m2"]) >= f["report_min_m2"]]
+
+        def shown(r: dict) -> bool:
+            rev = self.attached.get(int(r["id"]))
+            cls = rev.change_class if rev is not None else ""
+            if (f["status"] == "unreviewed" and cls) or (f["status"] == "reviewed" and not cls):
+                return False
+            return (not f["class"] or cls == f["class"]) and float(r["area_m2"]) >= f["min_area_m2"]
+
+        out = [r for r in reported if shown(r)]
+        self.w.change.show_filtered(len(out), len(reported), len(rows) - len(reported))
+        return out, len(reported)
+
+    def refilter(self) -> None:
+        """The table's filters or the reporting minimum changed: show the rows they keep (the
+        current region stays current if it is still shown); the minimum is the project's."""
+        m2 = self.w.change.report_min.value()
+        view = self.w.project.view or {}
+        if m2 != float(view.get("report_min_m2", 0.0)):
+            self.w.project.view = dict(view, report_min_m2=m2)
+            self.w.dirty = True
+        self.refresh(computed=(self.all_rows, self.attached))
 
     def _show_classes(self) -> None:
         self.w.change.set_regions(self.rows, {k: r.change_class for k, r in self.attached.items()})

@@ -28,7 +28,7 @@ from ..runfiles import read_region_collection, read_region_features, read_review
 from ..runfolder import RunFolder
 
 CLASSES = ("erosion", "scour", "deposition", "rockfall / collapse", "revetment or dike damage",
-           "vegetation", "water-level effect", "false alarm", "other")
+           "new construction", "encroachment", "vegetation", "water-level effect", "false alarm", "other")
 FALSE_ALARM = "false alarm"
 EDIT_SOURCES = ("manual", "merged", "split")
 COVERED = 0.5  # a detected region more than half covered by inspector-made regions is replaced

@@ -3,304 +3,527 @@
 <context>
     <name>ChangePane</name>
     <message>
-        <location filename="../../gui/change_pane.py" line="57" />
+        <location filename="../../gui/change_pane.py" line="59" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="57" />
+        <location filename="../../gui/change_pane.py" line="59" />
         <source>swipe</source>
         <translation>卷帘</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="58" />
+        <location filename="../../gui/change_pane.py" line="60" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="58" />
+        <location filename="../../gui/change_pane.py" line="60" />
         <source>difference</source>
         <translation>差值</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="68" />
+        <location filename="../../gui/change_pane.py" line="70" />
         <source>Auto</source>
         <translation>自动</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="78" />
+        <location filename="../../gui/change_pane.py" line="80" />
         <source>Apply weights</source>
         <translation>应用权重</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="87" />
+        <location filename="../../gui/change_pane.py" line="89" />
         <source>id</source>
         <translation>编号</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="87" />
+        <location filename="../../gui/change_pane.py" line="89" />
         <source>area m²</source>
         <translation>面积 m²</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="87" />
+        <location filename="../../gui/change_pane.py" line="89" />
         <source>E</source>
         <translation>东坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="87" />
+        <location filename="../../gui/change_pane.py" line="89" />
         <source>N</source>
         <translation>北坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="88" />
+        <location filename="../../gui/change_pane.py" line="90" />
         <source>mean D</source>
         <translation>平均 D</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="88" />
+        <location filename="../../gui/change_pane.py" line="90" />
         <source>review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="95" />
+        <location filename="../../gui/change_pane.py" line="106" />
         <source>View</source>
         <translation>视图</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="100" />
+        <location filename="../../gui/change_pane.py" line="111" />
         <source>Threshold D</source>
         <translation>阈值 D</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="101" />
+        <location filename="../../gui/change_pane.py" line="112" />
         <source>Band weights</source>
         <translation>波段权重</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="111" />
+        <location filename="../../gui/change_pane.py" line="122" />
         <source>Changed area</source>
         <translation>变化面积</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="112" />
+        <location filename="../../gui/change_pane.py" line="123" />
         <source>Regions</source>
         <translation>变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="113" />
+        <location filename="../../gui/change_pane.py" line="124" />
         <source>Legend</source>
         <translation>图例</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="116" />
+        <location filename="../../gui/change_pane.py" line="128" />
         <source>Review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="117" />
+        <location filename="../../gui/change_pane.py" line="129" />
         <source>No region selected.</source>
         <translation>未选择区域。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="118" />
+        <location filename="../../gui/change_pane.py" line="130" />
         <source>Previous</source>
         <translation>上一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="119" />
+        <location filename="../../gui/change_pane.py" line="131" />
         <source>Next</source>
         <translation>下一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="121" />
+        <location filename="../../gui/change_pane.py" line="133" />
         <source>(unreviewed)</source>
         <translation>（未核查）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="127" />
+        <location filename="../../gui/change_pane.py" line="139" />
         <source>comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="128" />
+        <location filename="../../gui/change_pane.py" line="140" />
         <source>Save review</source>
         <translation>保存核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="129" />
+        <location filename="../../gui/change_pane.py" line="141" />
         <source>Draw region</source>
         <translation>手绘区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="130" />
+        <location filename="../../gui/change_pane.py" line="142" />
         <source>Draw a region the detector missed: click its corners on the map, double-click or Enter to finish, Esc to cancel</source>
         <translation>手绘漏检区域：在地图上依次点击其角点，双击或按回车结束，按 Esc 取消</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="132" />
+        <location filename="../../gui/change_pane.py" line="144" />
         <source>Split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="133" />
+        <location filename="../../gui/change_pane.py" line="145" />
         <source>Cut the current region in parts along a line drawn across it</source>
         <translation>沿穿过当前区域绘制的线将其拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="134" />
+        <location filename="../../gui/change_pane.py" line="146" />
         <source>Merge selected</source>
         <translation>合并所选</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="135" />
+        <location filename="../../gui/change_pane.py" line="147" />
         <source>Merge the regions selected in the table (Ctrl+click) into one</source>
         <translation>将表中所选区域（Ctrl+单击）合并为一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="136" />
+        <location filename="../../gui/change_pane.py" line="148" />
         <source>Delete</source>
         <translation>删除</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="137" />
+        <location filename="../../gui/change_pane.py" line="149" />
         <source>Undo an edit: delete the current drawn, merged or split region</source>
         <translation>撤销编辑：删除当前手绘、合并或拆分的区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="146" />
+        <location filename="../../gui/change_pane.py" line="164" />
         <source>Class</source>
         <translation>类别</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="147" />
+        <location filename="../../gui/change_pane.py" line="162" />
         <source>Severity (1–3, 3 most severe)</source>
         <translation>严重程度（1–3，3 为最严重）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="245" />
+        <location filename="../../gui/change_pane.py" line="351" />
         <source>Change classes of D, regions seeded above {0:.1f}:</source>
         <translation>D 的变化等级（区域种子阈值 {0:.1f} 以上）：</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="148" />
+        <location filename="../../gui/change_pane.py" line="168" />
         <source>Comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="170" />
+        <location filename="../../gui/change_pane.py" line="192" />
         <source>erosion</source>
         <translation>冲刷侵蚀</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="170" />
+        <location filename="../../gui/change_pane.py" line="192" />
         <source>scour</source>
         <translation>淘刷</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="170" />
+        <location filename="../../gui/change_pane.py" line="192" />
         <source>deposition</source>
         <translation>淤积</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="171" />
+        <location filename="../../gui/change_pane.py" line="193" />
         <source>rockfall / collapse</source>
         <translation>落石 / 坍塌</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="172" />
+        <location filename="../../gui/change_pane.py" line="194" />
         <source>revetment or dike damage</source>
         <translation>护岸或丁坝损毁</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="173" />
+        <location filename="../../gui/change_pane.py" line="195" />
+        <source>new construction</source>
+        <translation>新建构筑物</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="196" />
+        <source>encroachment on the waterway</source>
+        <translation>侵占航道</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="197" />
         <source>vegetation</source>
         <translation>植被</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="173" />
+        <location filename="../../gui/change_pane.py" line="197" />
         <source>water-level effect</source>
         <translation>水位影响</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="174" />
+        <location filename="../../gui/change_pane.py" line="198" />
         <source>false alarm</source>
         <translation>误报</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="174" />
+        <location filename="../../gui/change_pane.py" line="198" />
         <source>other</source>
         <translation>其他</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="233" />
+        <location filename="../../gui/change_pane.py" line="204" />
+        <source>all regions</source>
+        <translation>全部区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="204" />
+        <source>unreviewed</source>
+        <translation>未审核</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="205" />
+        <source>reviewed</source>
+        <translation>已审核</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="208" />
+        <source>any class</source>
+        <translation>任意类别</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="212" />
+        <source>any size</source>
+        <translation>任意面积</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="220" />
+        <source>0 (all)</source>
+        <translation>0（全部）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="221" />
+        <source>Reporting minimum area: smaller regions are left out of the review list (slivers of a few m² are rarely worth a report line)</source>
+        <translation>报告最小面积：更小的区域不列入审核列表（几平方米的碎片很少值得写进报告）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="223" />
+        <source>Show only the unreviewed (or the reviewed) regions</source>
+        <translation>只显示未审核（或已审核）的区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="224" />
+        <source>Show only the regions reviewed as this class</source>
+        <translation>只显示审核为该类别的区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="225" />
+        <source>Show only the regions at least this large</source>
+        <translation>只显示不小于该面积的区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="230" />
+        <source>Report ≥</source>
+        <translation>报告 ≥</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="255" />
+        <source>{0} of {1} regions shown</source>
+        <translation>显示 {0} / {1} 个区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="257" />
+        <source>; {0} smaller than the reporting minimum not reported</source>
+        <translation>；{0} 个小于报告最小面积的区域不报告</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="264" />
+        <source>One flight: there is no second epoch to compare it with, so no change map. Add the after flight (File → Add after survey…) and Run all (F9).</source>
+        <translation>单次航飞：没有第二个时相可供比较，因此没有变化图。请添加后期航飞（文件 → 添加后期航测…）并全部运行（F9）。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="267" />
+        <source>No change map yet: Detect changes (F7).</source>
+        <translation>尚无变化图：请检测变化（F7）。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/change_pane.py" line="339" />
         <source>{0:,.1f} m² ({1:.2f} % of the common coverage)</source>
         <translation>{0:,.1f} m²（占共同覆盖区的 {1:.2f} %）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="251" />
+        <location filename="../../gui/change_pane.py" line="357" />
         <source>drawn</source>
         <translation>手绘</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="251" />
+        <location filename="../../gui/change_pane.py" line="357" />
         <source>merged</source>
         <translation>合并</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="251" />
+        <location filename="../../gui/change_pane.py" line="357" />
         <source>split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="284" />
+        <location filename="../../gui/change_pane.py" line="391" />
         <source>Drawing a region: {0} point(s). Click the corners on the map; double-click or Enter to finish, Backspace to undo, Esc to cancel.</source>
         <translation>正在绘制区域：{0} 个点。在地图上点击角点；双击或按回车结束，退格键撤销，Esc 取消。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="288" />
+        <location filename="../../gui/change_pane.py" line="395" />
         <source>Cut line: {0} point(s). Click across the region; double-click or Enter to cut, Esc to cancel.</source>
         <translation>拆分线：{0} 个点。在区域上横穿点击；双击或按回车拆分，Esc 取消。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="47" />
+        <location filename="../../gui/change_pane.py" line="49" />
         <source>IR-MAD (robust to lighting)</source>
         <translation>IR-MAD（对光照稳健）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="46" />
+        <location filename="../../gui/change_pane.py" line="48" />
         <source>Difference (paper)</source>
         <translation>差值法（论文方法）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="48" />
+        <location filename="../../gui/change_pane.py" line="50" />
         <source>Ignore moved shadows</source>
         <translation>忽略移动的阴影</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="49" />
+        <location filename="../../gui/change_pane.py" line="51" />
         <source>Ignore vegetation</source>
         <translation>忽略植被</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="50" />
+        <location filename="../../gui/change_pane.py" line="52" />
         <source>Ignore calm water</source>
         <translation>忽略平静水面</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="52" />
+        <location filename="../../gui/change_pane.py" line="54" />
         <source>Surfaces smooth in both epochs are left out as water; untick to find a sand bar deposited on calm water</source>
         <translation>两期都平滑的表面按水面排除；取消勾选可发现平静水面上新淤积的沙洲</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="54" />
+        <location filename="../../gui/change_pane.py" line="56" />
         <source>Detect again</source>
         <translation>重新检测</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="109" />
+        <location filename="../../gui/change_pane.py" line="120" />
         <source>Change method</source>
         <translation>变化检测方法</translation>
+    </message>
+</context>
+<context>
+    <name>EpochQuality</name>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="71" />
+        <source>NIS / dof</source>
+        <translation>NIS / 自由度</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="72" />
+        <source>exposure (order flown)</source>
+        <translation>曝光（按飞行顺序）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="90" />
+        <source>No verdict: this run folder was made before the map verdict existed.</source>
+        <translation>无结论：该运行文件夹生成于地图结论功能之前。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="103" />
+        <source>check points (never used by the solver)</source>
+        <translation>检查点（解算从未使用）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="104" />
+        <source>fitted ties, refined POS</source>
+        <translation>参与拟合的连接点，优化后 POS</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="105" />
+        <source>fitted ties, raw POS</source>
+        <translation>参与拟合的连接点，原始 POS</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="111" />
+        <source>Seams between frames (camera pixels, metres on the ground at {0:.3f} m GSD)</source>
+        <translation>影像间接缝（相机像素；地面米数，GSD {0:.3f} m）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="115" />
+        <source>Error model: estimated from the ties / assumed</source>
+        <translation>误差模型：由连接点估计 / 假定</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="117" />
+        <source>not estimated: the POS was not refined (method none)</source>
+        <translation>未估计：POS 未优化（方法 none）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="118" />
+        <source>not estimated in this run</source>
+        <translation>本次运行未估计</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="123" />
+        <source>yaw noise per exposure</source>
+        <translation>每次曝光的偏航噪声</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="124" />
+        <source>tilt noise per exposure</source>
+        <translation>每次曝光的倾斜噪声</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="125" />
+        <source>horizontal noise per exposure</source>
+        <translation>每次曝光的水平噪声</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="126" />
+        <source>height noise per exposure</source>
+        <translation>每次曝光的高程噪声</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="127" />
+        <source>tie point noise</source>
+        <translation>连接点噪声</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="136" />
+        <source>ground against the take-off point: {0:+.2f} m</source>
+        <translation>地面相对起飞点：{0:+.2f} m</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="139" />
+        <source>consistent</source>
+        <translation>一致</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="139" />
+        <source>not within the bounds</source>
+        <translation>超出界限</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="140" />
+        <source>normalised residuals χ²/dof {0:.2f} (bounds {1:.2f}–{2:.2f}: {3}), {4} round(s)</source>
+        <translation>归一化残差 χ²/自由度 {0:.2f}（界限 {1:.2f}–{2:.2f}：{3}），{4} 轮</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="153" />
+        <source>&lt;b&gt;NIS&lt;/b&gt;: none (the filter did not run: the POS was not refined)</source>
+        <translation>&lt;b&gt;NIS&lt;/b&gt;：无（滤波未运行：POS 未优化）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="160" />
+        <source>&lt;b&gt;NIS&lt;/b&gt; above its bound at {0} of {1} exposures (median NIS/dof {2:.2f}, bound {3:.2f}–{4:.2f})</source>
+        <translation>&lt;b&gt;NIS&lt;/b&gt; 超出界限：{1} 次曝光中 {0} 次（NIS/自由度 中位数 {2:.2f}，界限 {3:.2f}–{4:.2f}）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="168" />
+        <source>&lt;b&gt;POS check&lt;/b&gt;: {0} repair(s), {1} suspect(s) left as recorded</source>
+        <translation>&lt;b&gt;POS 检查&lt;/b&gt;：修复 {0} 处，可疑 {1} 处（保持原记录）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="176" />
+        <source>&lt;b&gt;Frames to blame&lt;/b&gt; ({0}), worst first; click one to select it in the flight path</source>
+        <translation>&lt;b&gt;问题影像&lt;/b&gt;（{0}），最差在前；单击可在航迹中选中</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="178" />
+        <source>&lt;b&gt;Frames to blame&lt;/b&gt;: none</source>
+        <translation>&lt;b&gt;问题影像&lt;/b&gt;：无</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="182" />
+        <source>disagrees with its neighbours</source>
+        <translation>与相邻影像不一致</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="183" />
+        <source>no check point with a neighbour</source>
+        <translation>与相邻影像无检查点</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="186" />
+        <source>check median {0}</source>
+        <translation>检查点中位数 {0}</translation>
     </message>
 </context>
 <context>
@@ -420,258 +643,263 @@
 <context>
     <name>MainWindow</name>
     <message>
-        <location filename="../../gui/main_window.py" line="52" />
+        <location filename="../../gui/main_window.py" line="55" />
         <source>Waterway Inspector</source>
         <translation>航道巡检 Waterway Inspector</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="69" />
+        <location filename="../../gui/main_window.py" line="73" />
         <source>Layers</source>
         <translation>图层</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="70" />
+        <location filename="../../gui/main_window.py" line="74" />
         <source>Flight path</source>
         <translation>航线</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="71" />
+        <location filename="../../gui/main_window.py" line="75" />
         <source>Change</source>
         <translation>变化</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="72" />
+        <location filename="../../gui/main_window.py" line="76" />
+        <source>Map quality</source>
+        <translation>地图质量</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="77" />
         <source>EKF residuals</source>
         <translation>EKF 残差</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="73" />
+        <location filename="../../gui/main_window.py" line="78" />
         <source>Log</source>
         <translation>日志</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="122" />
-        <location filename="../../gui/main_window.py" line="448" />
+        <location filename="../../gui/main_window.py" line="128" />
+        <location filename="../../gui/main_window.py" line="492" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="124" />
+        <location filename="../../gui/main_window.py" line="130" />
         <source>GSD —</source>
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="144" />
+        <location filename="../../gui/main_window.py" line="152" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="145" />
+        <location filename="../../gui/main_window.py" line="153" />
         <source>&amp;New inspection…</source>
         <translation>新建巡检(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="146" />
+        <location filename="../../gui/main_window.py" line="154" />
         <source>Pick the flights, check them, choose the options and run</source>
         <translation>选择航测、检查数据、设置选项并运行</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="147" />
+        <location filename="../../gui/main_window.py" line="155" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="148" />
+        <location filename="../../gui/main_window.py" line="156" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="150" />
+        <location filename="../../gui/main_window.py" line="158" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="151" />
+        <location filename="../../gui/main_window.py" line="159" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="152" />
+        <location filename="../../gui/main_window.py" line="160" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="154" />
+        <location filename="../../gui/main_window.py" line="162" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="155" />
+        <location filename="../../gui/main_window.py" line="163" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="156" />
+        <location filename="../../gui/main_window.py" line="164" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="159" />
+        <location filename="../../gui/main_window.py" line="167" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="160" />
+        <location filename="../../gui/main_window.py" line="168" />
         <source>&amp;Edit</source>
         <translation>编辑(&amp;E)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="161" />
+        <location filename="../../gui/main_window.py" line="169" />
         <source>&amp;Undo review edit</source>
         <translation>撤销审核修改(&amp;U)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="162" />
+        <location filename="../../gui/main_window.py" line="170" />
         <source>&amp;Redo review edit</source>
         <translation>重做审核修改(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="165" />
+        <location filename="../../gui/main_window.py" line="173" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="166" />
+        <location filename="../../gui/main_window.py" line="174" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="167" />
+        <location filename="../../gui/main_window.py" line="175" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="168" />
+        <location filename="../../gui/main_window.py" line="176" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="169" />
+        <location filename="../../gui/main_window.py" line="177" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="170" />
+        <location filename="../../gui/main_window.py" line="178" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="172" />
+        <location filename="../../gui/main_window.py" line="180" />
         <source>Output C&amp;RS...</source>
         <translation>输出坐标系(&amp;R)...</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="173" />
+        <location filename="../../gui/main_window.py" line="181" />
         <source>Reviewer &amp;name…</source>
         <translation>审核人姓名(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="174" />
+        <location filename="../../gui/main_window.py" line="182" />
         <source>Processing c&amp;luster…</source>
         <translation>处理集群(&amp;L)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="175" />
+        <location filename="../../gui/main_window.py" line="183" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="178" />
+        <location filename="../../gui/main_window.py" line="186" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="179" />
+        <location filename="../../gui/main_window.py" line="187" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="180" />
+        <location filename="../../gui/main_window.py" line="188" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="181" />
+        <location filename="../../gui/main_window.py" line="189" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="234" />
+        <location filename="../../gui/main_window.py" line="244" />
         <source>cannot write to the output folder: {0}</source>
         <translation>无法写入输出文件夹：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="276" />
+        <location filename="../../gui/main_window.py" line="287" />
         <source>Start a new inspection or add the before survey first (File menu).</source>
         <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="291" />
+        <location filename="../../gui/main_window.py" line="302" />
         <source>Processing cluster</source>
         <translation>处理集群</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="292" />
+        <location filename="../../gui/main_window.py" line="303" />
         <source>Dask scheduler address (tcp://host:8786); its workers must see the surveys and the run folder under the same paths. Empty: this computer's cores.</source>
         <translation>Dask 调度器地址（tcp://host:8786）；其工作节点须能以相同路径访问航测影像和运行文件夹。留空：使用本机的处理器核心。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="298" />
+        <location filename="../../gui/main_window.py" line="309" />
         <source>this computer</source>
         <translation>本机</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="299" />
+        <location filename="../../gui/main_window.py" line="310" />
         <source>Processing on: {0}</source>
         <translation>处理位置：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="306" />
+        <location filename="../../gui/main_window.py" line="317" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="308" />
+        <location filename="../../gui/main_window.py" line="319" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="309" />
+        <location filename="../../gui/main_window.py" line="320" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="322" />
+        <location filename="../../gui/main_window.py" line="333" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="323" />
+        <location filename="../../gui/main_window.py" line="334" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="341" />
+        <location filename="../../gui/main_window.py" line="352" />
         <source>Change detection needs an after survey: add it (File menu), then run again.</source>
         <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="367" />
+        <location filename="../../gui/main_window.py" line="391" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="452" />
+        <location filename="../../gui/main_window.py" line="496" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
@@ -689,34 +917,67 @@
         <translation>北坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="410" />
+        <location filename="../../gui/mapview.py" line="89" />
+        <source>◀ before</source>
+        <translation>◀ 前期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="90" />
+        <source>after ▶</source>
+        <translation>后期 ▶</translation>
+    </message>
+    <message>
+        <location filename="../../gui/mapview.py" line="448" />
         <source>Zoom to full extent</source>
         <translation>缩放至全图</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="410" />
+        <location filename="../../gui/mapview.py" line="448" />
         <source>Zoom to the before DOM</source>
         <translation>缩放至前期正射影像</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="411" />
+        <location filename="../../gui/mapview.py" line="449" />
         <source>Zoom to the after DOM</source>
         <translation>缩放至后期正射影像</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="411" />
+        <location filename="../../gui/mapview.py" line="449" />
         <source>Zoom to the change map</source>
         <translation>缩放至变化图</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="412" />
+        <location filename="../../gui/mapview.py" line="450" />
         <source>Zoom to the changed regions</source>
         <translation>缩放至变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/mapview.py" line="420" />
+        <location filename="../../gui/mapview.py" line="458" />
         <source>Copy coordinate</source>
         <translation>复制坐标</translation>
+    </message>
+</context>
+<context>
+    <name>NIS</name>
+    <message>
+        <location filename="../../gui/panes.py" line="192" />
+        <source>NIS/dof: how far each exposure's ties disagree with the POS the filter predicted, in units of the assumed error model (about 1: as assumed). Dashed: its {0:g} % chi-square bound; above it the flight's errors exceed the assumed model there. Many above: the assumed model is too tight for this flight and the refinement estimates its own; the check points, not the NIS, decide the verdict.</source>
+        <translation>NIS/自由度：每次曝光的连接点与滤波预测 POS 的不符程度，以假定误差模型为单位（约为 1：与假定相符）。虚线：其 {0:g} % 卡方界限；高于界限表示该处航飞误差超出假定模型。多数高于界限：假定模型对本次航飞过紧，优化会自行估计误差模型；地图结论由检查点决定，而非 NIS。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="207" />
+        <source>NIS / dof, within the bound</source>
+        <translation>NIS/自由度，界限内</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="210" />
+        <source>NIS / dof, above the bound</source>
+        <translation>NIS/自由度，超出界限</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="212" />
+        <source>bound: chi-square {0:g} %</source>
+        <translation>界限：卡方 {0:g} %</translation>
     </message>
 </context>
 <context>
@@ -1049,19 +1310,19 @@
 <context>
     <name>ProgressWidget</name>
     <message>
-        <location filename="../../gui/tasks.py" line="22" />
+        <location filename="../../gui/tasks.py" line="23" />
         <source>Ready</source>
         <translation>就绪</translation>
     </message>
     <message>
-        <location filename="../../gui/tasks.py" line="26" />
-        <location filename="../../gui/tasks.py" line="43" />
-        <location filename="../../gui/tasks.py" line="49" />
+        <location filename="../../gui/tasks.py" line="27" />
+        <location filename="../../gui/tasks.py" line="44" />
+        <location filename="../../gui/tasks.py" line="50" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/tasks.py" line="36" />
+        <location filename="../../gui/tasks.py" line="37" />
         <source>Cancelling…</source>
         <translation>正在取消…</translation>
     </message>
@@ -1105,70 +1366,178 @@
         <translation>保存项目</translation>
     </message>
     <message>
-        <location filename="../../gui/project_files.py" line="91" />
+        <location filename="../../gui/project_files.py" line="92" />
         <source>cannot save the project: {0}</source>
         <translation>无法保存项目：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/project_files.py" line="105" />
+        <location filename="../../gui/project_files.py" line="106" />
         <source>Image folder of the {0} survey</source>
         <translation>{0}航测的影像目录</translation>
     </message>
     <message>
-        <location filename="../../gui/project_files.py" line="119" />
+        <location filename="../../gui/project_files.py" line="120" />
         <source>The project {0} has unsaved changes. Save them?</source>
         <translation>项目 {0} 有未保存的更改。是否保存？</translation>
     </message>
 </context>
 <context>
+    <name>QualityPane</name>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="206" />
+        <source>Open a run folder or run an inspection: how well its maps fit together is shown here.</source>
+        <translation>打开运行文件夹或运行一次巡检：此处显示其地图的拼接质量。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="231" />
+        <source>Before</source>
+        <translation>前期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="231" />
+        <source>After</source>
+        <translation>后期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="235" />
+        <source>fit for measurement</source>
+        <translation>可用于量测</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="235" />
+        <source>usable with visible seams</source>
+        <translation>可用，但有可见接缝</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="236" />
+        <source>not usable</source>
+        <translation>不可用</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="236" />
+        <source>unverified (no check point)</source>
+        <translation>未验证（无检查点）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="237" />
+        <source>not judged (the run folder predates the verdict)</source>
+        <translation>未评定（该运行文件夹早于地图结论功能）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="254" />
+        <source>{0}: map {1}</source>
+        <translation>{0}：地图{1}</translation>
+    </message>
+</context>
+<context>
     <name>ResidualPane</name>
     <message>
-        <location filename="../../gui/panes.py" line="177" />
+        <location filename="../../gui/panes.py" line="229" />
         <source>innovation (px)</source>
         <translation>新息 (像素)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="179" />
+        <location filename="../../gui/panes.py" line="233" />
         <source>NIS / dof</source>
         <translation>NIS / 自由度</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="180" />
         <source>exposure</source>
         <translation>曝光点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="182" />
+        <location filename="../../gui/panes.py" line="225" />
+        <source>before</source>
+        <translation>前期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="226" />
+        <source>after</source>
+        <translation>后期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="230" />
+        <location filename="../../gui/panes.py" line="234" />
+        <source>exposure (order flown)</source>
+        <translation>曝光（按飞行顺序）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="241" />
         <source>Select an exposure in the flight path.</source>
         <translation>请在航线中选择一个曝光点。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="233" />
+        <location filename="../../gui/panes.py" line="244" />
+        <source>Epoch</source>
+        <translation>时相</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="284" />
+        <source>innovation: tie residual before the update (px)</source>
+        <translation>新息：更新前的连接点残差 (px)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="292" />
+        <source>check points, median (px)</source>
+        <translation>检查点，中位数 (px)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="296" />
+        <source>check: disagrees</source>
+        <translation>检查：不一致</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="309" />
+        <source>yaw</source>
+        <translation>偏航</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="309" />
+        <source>tilt</source>
+        <translation>倾斜</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="310" />
+        <source>height</source>
+        <translation>高程</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="310" />
+        <source>ties</source>
+        <translation>连接点</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="313" />
+        <source>Error model estimated (assumed): {0}</source>
+        <translation>估计的误差模型（假定值）：{0}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="326" />
         <source>{0} #{1} {2}: innovation {3:.2f} px, NIS {4:.2f} (bound {5:.2f}), ties {6:.0f} used / {7:.0f} rejected, correction dE {8:+.2f} m dN {9:+.2f} m dyaw {10:+.2f}°</source>
         <translation>{0} #{1} {2}：新息 {3:.2f} 像素，NIS {4:.2f}（界限 {5:.2f}），连接点 使用 {6:.0f} / 剔除 {7:.0f}，改正 dE {8:+.2f} m dN {9:+.2f} m d偏航 {10:+.2f}°</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="245" />
+        <location filename="../../gui/panes.py" line="338" />
         <source>agrees with its neighbours</source>
         <translation>与相邻影像一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="245" />
+        <location filename="../../gui/panes.py" line="338" />
         <source>DISAGREES with its neighbours</source>
         <translation>与相邻影像不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="246" />
+        <location filename="../../gui/panes.py" line="339" />
         <source>no check point with a neighbour</source>
         <translation>与相邻影像无检查点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="247" />
+        <location filename="../../gui/panes.py" line="340" />
         <source>n/a</source>
         <translation>无</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="248" />
+        <location filename="../../gui/panes.py" line="341" />
         <source>; check points {0}: {1}</source>
         <translation>；检查点 {0}：{1}</translation>
     </message>
@@ -1176,62 +1545,62 @@
 <context>
     <name>ReviewController</name>
     <message>
-        <location filename="../../gui/review_controller.py" line="76" />
+        <location filename="../../gui/review_controller.py" line="77" />
         <source>Reviewer name</source>
         <translation>审核人姓名</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="77" />
+        <location filename="../../gui/review_controller.py" line="78" />
         <source>Name recorded with every review edit:</source>
         <translation>每次审核记录的姓名：</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="96" />
+        <location filename="../../gui/review_controller.py" line="97" />
         <source>{0}: the reviews were not loaded; the file is kept and copied aside before the next save</source>
         <translation>{0}：审核结果未载入；该文件会保留，并在下次保存前另存一份副本</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="139" />
+        <location filename="../../gui/review_controller.py" line="168" />
         <source>No region selected.</source>
         <translation>未选择区域。</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="163" />
+        <location filename="../../gui/review_controller.py" line="192" />
         <source>Region {0} of {1} (id {2}, {3:.1f} m²)</source>
         <translation>第 {0} / {1} 个区域（编号 {2}，{3:.1f} m²）</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="199" />
+        <location filename="../../gui/review_controller.py" line="228" />
         <source>Could not save the review: {0}</source>
         <translation>无法保存审核结果：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="219" />
+        <location filename="../../gui/review_controller.py" line="248" />
         <source>the unreadable review file was kept as {0}</source>
         <translation>无法读取的审核文件已另存为 {0}</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="252" />
+        <location filename="../../gui/review_controller.py" line="281" />
         <source>The edit was not made: {0}</source>
         <translation>未完成编辑：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="286" />
+        <location filename="../../gui/review_controller.py" line="315" />
         <source>Choose the region to split first (Next/Previous or the table).</source>
         <translation>请先选择要拆分的区域（上一个/下一个或在表中选择）。</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="312" />
+        <location filename="../../gui/review_controller.py" line="341" />
         <source>The region could not be cut along this line: {0}</source>
         <translation>无法沿此线分割该区域：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="324" />
+        <location filename="../../gui/review_controller.py" line="353" />
         <source>Select the regions to merge in the table first (at least two, Ctrl+click).</source>
         <translation>请先在表格中选择要合并的区域（至少两个，Ctrl+单击）。</translation>
     </message>
     <message>
-        <location filename="../../gui/review_controller.py" line="338" />
+        <location filename="../../gui/review_controller.py" line="367" />
         <source>Only regions drawn, merged or split by the inspector can be deleted; mark a detected region as a false alarm instead.</source>
         <translation>只能删除巡检人员手绘、合并或拆分的区域；检测到的区域请标记为误报。</translation>
     </message>
@@ -1239,28 +1608,28 @@
 <context>
     <name>TaskRunner</name>
     <message>
-        <location filename="../../gui/tasks.py" line="78" />
+        <location filename="../../gui/tasks.py" line="79" />
         <source>A task is already running.</source>
         <translation>已有任务在运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/tasks.py" line="110" />
+        <location filename="../../gui/tasks.py" line="115" />
         <source>{0}: done</source>
         <translation>{0}：完成</translation>
     </message>
     <message>
-        <location filename="../../gui/tasks.py" line="120" />
-        <location filename="../../gui/tasks.py" line="129" />
+        <location filename="../../gui/tasks.py" line="125" />
+        <location filename="../../gui/tasks.py" line="134" />
         <source>{0}: failed</source>
         <translation>{0}：失败</translation>
     </message>
     <message>
-        <location filename="../../gui/tasks.py" line="122" />
+        <location filename="../../gui/tasks.py" line="127" />
         <source>{0} could not be shown: {1}</source>
         <translation>{0} 无法显示：{1}</translation>
     </message>
     <message>
-        <location filename="../../gui/tasks.py" line="136" />
+        <location filename="../../gui/tasks.py" line="141" />
         <source>{0}: cancelled</source>
         <translation>{0}：已取消</translation>
     </message>
