@@ -361,8 +361,11 @@ def test_report_accuracy_table_states_run_json_figures(report_text):
 
 
 def test_report_region_table_has_every_region_of_run_json(report_text, pair_run):
-    """As many rows as run.json counts regions, and their areas add up to its changed area."""
+    """As many rows as run.json counts regions, and their areas add up to its changed area: those
+    of the reporting minimum area or more listed, the others counted with their total area."""
     import csv
+
+    from waterway_gui.core.deliver.report import REPORT_MIN_AREA_M2
 
     pages, run = report_text
     rows = list(csv.DictReader(open(pair_run / "changes.csv")))
@@ -370,5 +373,10 @@ def test_report_region_table_has_every_region_of_run_json(report_text, pair_run)
     assert sum(float(r["area_m2"]) for r in rows) == pytest.approx(run["figures"]["changed_area_m2"], abs=0.01 * len(rows))
     table = next(p for p in pages if "Statistics and changed regions" in p)
     listed = re.findall(r"(?:^| )(\d+) [\d.]+ ([\d.]+) \d{5,}\.\d\d \d{6,}\.\d\d", table)
-    assert sorted(int(i) for i, _ in listed) == sorted(int(r["id"]) for r in rows)
-    assert {a for _, a in listed} == {r["area_m2"] for r in rows}
+    big = [r for r in rows if float(r["area_m2"]) >= REPORT_MIN_AREA_M2]
+    small = [r for r in rows if r not in big]
+    assert sorted(int(i) for i, _ in listed) == sorted(int(r["id"]) for r in big)
+    assert {a for _, a in listed} == {r["area_m2"] for r in big}
+    if small:
+        assert (f"{len(small)} regions below {REPORT_MIN_AREA_M2:g} m² not listed, total "
+                f"{sum(float(r['area_m2']) for r in small):.2f} m².") in table

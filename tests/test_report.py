@@ -6,7 +6,7 @@ import pytest
 from pypdf import PdfReader
 
 from waterway_gui.core.actions import rethreshold
-from waterway_gui.core.deliver.report import build_report
+from waterway_gui.core.deliver.report import REPORT_MIN_AREA_M2, build_report
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,8 @@ def test_report_text_matches_changes_csv(run_dir):
     assert len(reader.pages) >= 4
     assert f"{len(rows)} changed regions" in text
     for r in rows:
-        assert r["area_m2"] in text
+        if float(r["area_m2"]) >= REPORT_MIN_AREA_M2:     # the smaller ones are counted, not listed
+            assert r["area_m2"] in text
     assert "Test reach" in text and "EPSG:32649" in text and "Limitations" in text
 
 
@@ -47,7 +48,7 @@ def test_chinese_report_text(run_dir, tmp_path):
     text = "\n".join(p.extract_text() for p in reader.pages)
     assert f"{len(rows)} 个变化区域" in text and "局限性" in text and "嘉鱼河段" in text
     fonts = {str(f.get("/BaseFont")) for p in reader.pages for f in (p["/Resources"].get("/Font") or {}).values()}
-    assert any("STSong" in f for f in fonts)
+    assert any("WenQuanYiMicroHei" in f for f in fonts)
 
 
 def test_map_read_of_a_window_beyond_the_raster_uses_its_overviews(tmp_path):

@@ -1,10 +1,12 @@
 """PDF change report, built section by section with reportlab (no display, no Qt).
 
-Sections: title block, overview map, before/after/change thumbnails, method and parameters,
-accuracy, statistics, region table, atlas pages of the largest regions, limitations.
-Maps are raster images with vector overlays (frame, coordinate ticks, scale bar, north arrow,
-legend, EPSG) drawn by reportlab, so text stays text. The maps and figures are in ``report_maps``,
-the page layout in ``report_layout``, the single-flight survey report in ``report_survey``.
+Sections: title block, overview map with the region numbers, before/after/change thumbnails,
+method and parameters, accuracy, statistics, region table, atlas pages of the most significant
+regions (outlined), limitations. Regions smaller than the reporting minimum area are counted, not
+listed. Maps are JPEG images with vector overlays (frame, coordinate ticks, scale bar, north
+arrow, region outlines and numbers, EPSG) drawn by reportlab, so text stays text. The maps and
+figures are in ``report_maps``, the page layout in ``report_layout``, the Chinese font and line
+breaking in ``report_fonts``, the single-flight survey report in ``report_survey``.
 """
 
 from __future__ import annotations
@@ -13,11 +15,14 @@ import datetime as dt
 from pathlib import Path
 
 from reportlab.lib.units import mm
-from reportlab.platypus import KeepTogether, PageBreak, Paragraph, Spacer, Table
+from reportlab.platypus import KeepInFrame, KeepTogether, PageBreak, Spacer, Table
+from shapely.geometry import shape
 
 from ..progress import Progress
 from ..runfolder import RunFolder
 from ..survey.reader import DEFAULT_STD_ATT, DEFAULT_STD_H, DEFAULT_STD_V
+from .report_fonts import KinsokuParagraph as Paragraph
+from .report_fonts import register_zh_font
 from .report_layout import (
     MARGIN,
     PAGE_H,
@@ -30,14 +35,14 @@ from .report_layout import (
     _table,
     _write_pdf,
 )
-from .report_maps import MapFlowable, _legend, _residual_chart, render_map
+from .report_maps import MapFlowable, Outline, _legend, _residual_chart, render_map
 from .report_survey import (
     CHECK_TEXT,
     _accuracy_rows,
     _geometry_warnings,
-    verdict_paragraphs,
     _survey_report,
     dom_storage,
+    verdict_paragraphs,
 )
 
 METHOD_TEXT = {
@@ -50,6 +55,9 @@ UNIT_TEXT = {
              "deviation)",
     "difference": "digital numbers (0-255) of the weighted band difference",
 }
+# Regions smaller than this are counted in the report's totals but neither listed nor mapped by
+# number: the fragments a threshold leaves along seams and banks would fill pages of the table.
+REPORT_MIN_AREA_M2 = 10.0
 
 
 def _radiometry_text(method: str, change: dict, f: dict, T) -> str:
@@ -69,19 +77,17 @@ def load_regions_csv(run_dir: Path) -> list[dict[str, str]]:
 def build_report(run_dir: str | Path, out: str | Path | None = None, title: str | None = None,
                  operator: str | None = None, max_regions: int = 6, max_table_rows: int = 60,
                  progress: Progress | None = None, lang: str = "en", review: str | Path | None = None,
-                 include_false_alarms: bool = False) -> Path:
-    """Write the PDF change report of a run folder (English, or Chinese with ``lang="zh"``)."""
+                 include_false_alarms: bool = False, min_report_area_m2: float = REPORT_MIN_AREA_M2) -> Path:
+    """Write the PDF change report of a run folder (English, or Chinese with ``lang="zh"``).
+
+    Detected regions below ``min_report_area_m2`` that the inspector has not classified are
+    counted in one sentence instead of listed, numbered on the map and given atlas pages.
+    """
     from ... import __version__
     from .report_i18n import translator
 
     T = translator(lang)
-    face = None
-    if lang == "zh":
-        from reportlab.pdfbase import pdfmetrics
-        from reportlab.pdfbase.cidfonts import UnicodeCIDFont
-
-        face = "STSong-Light"
-        pdfmetrics.registerFont(UnicodeCIDFont(face))
+    face = register_zh_font() if lang == "zh" else None
 
     run_dir = Path(run_dir)
     progress = progress or Progress()
@@ -103,6 +109,11 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     if review is not None or names.review_json.exists():
         regions, review_note = _apply_review(run_dir, review or names.review_json,
                                              include_false_alarms, T)
+    else:
+        regions = _with_geometry(run_dir, regions)
+    regions, small = split_by_area(regions, min_report_area_m2)
+    small_note = (T("{0} regions below {1:g} m² not listed, total {2:.2f} m².").format(
+        len(small), min_report_area_m2, sum(float(r["area_m2"]) for r in small)) if small else None)
     story = []
     reach = _reach_name(run_dir, params, title)
     progress.update(0.05, "title")
@@ -118,19 +129,13 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
                + (T(" ({0:.2f} % of the {1:.0f} m² common coverage).").format(100 * area / cover, cover) if cover else ".")
                if n_reg else T("<b>No change was detected</b> above the threshold in the common coverage."))
     story += [Paragraph(summary, S["body"]), Spacer(1, 3 * mm)]
+    if small_note:
+        story += [Paragraph(small_note, S["body"]), Spacer(1, 3 * mm)]
     story += verdict_paragraphs(f, S, T)
     if review_note:
         story += [Paragraph(review_note, S["body"]), Spacer(1, 2 * mm)]
     progress.update(0.15, "overview map")
-    overview = render_map(run_dir, "change", max_px=1600)
-    bounds = f.get("class_bounds")
-    ov = MapFlowable(overview, PAGE_W - 2 * MARGIN - 70 * mm, epsg, title=T("Overview: after DOM with the change classes"), font=face,
-                     max_height=PAGE_H - 2 * MARGIN - 75 * mm)
-    side = [Paragraph(f"<b>{T('Legend')}</b>", S["small"]), _legend(bounds, T, face or "Helvetica")] if bounds else []
-    side += [Spacer(1, 3 * mm), Paragraph(T("Coordinates in metres, EPSG:{0}. Transparent: below the "
-                                            "threshold; white: outside the coverage.").format(epsg), S["small"])]
-    story += [Table([[ov, side]], colWidths=[PAGE_W - 2 * MARGIN - 62 * mm, 62 * mm],
-                    style=[("VALIGN", (0, 0), (-1, -1), "TOP")])]
+    story += [_overview(run_dir, regions[:max_table_rows], f.get("class_bounds"), epsg, S, T, face)]
     story += [PageBreak(), Paragraph(T("Before, after and change"), S["h2"])]
     progress.update(0.35, "thumbnails")
     thumbs = [MapFlowable(render_map(run_dir, k, max_px=700), (PAGE_W - 2 * MARGIN) / 3 - 4 * mm, None,
@@ -153,6 +158,8 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
              if method == "difference" else T("not used by IR-MAD")],
             [T("Threshold"), P(thr_text)],
             [T("Minimum region area"), f"{change.get('min_area_m2', 'n/a')} " + T("m²")],
+            [T("Reporting minimum area"), P(T("{0:g} m² (smaller regions are counted in the totals, not listed)")
+                                            .format(min_report_area_m2))],
             [T("Radiometric normalisation"), P(_radiometry_text(method, change, f, T))],
             [T("Co-registration of the epochs"), T("affine + local shift field") if change.get("coregister", True) else T("off")],
             [T("Ground sampling distance"), f"{_fmt(run.get('gsd'), '.3f')} m"],
@@ -175,12 +182,14 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
         rows += [[r["id"], T(r.get("class") or "unreviewed") + (f" ({made[r['source']]})" if r.get("source") in made else ""),
                   r.get("severity") or "", _num(r["area_m2"]), _num(r["centroid_e"]), _num(r["centroid_n"]),
                   _num(r["mean_d"]), Paragraph(r.get("comment", ""), S["small"])] for r in regions]
-        story += [_table(rows, [10 * mm, 33 * mm, 9 * mm, 18 * mm, 23 * mm, 25 * mm, 14 * mm, 46 * mm], face=face)]
+        story += [_table(rows, [10 * mm, 33 * mm, 9 * mm, 18 * mm, 23 * mm, 25 * mm, 14 * mm, 46 * mm], face=face,
+                         compact=True)]
     elif regions:
         rows = [[T(h) for h in ("id", "signif.", "area m²", "centroid E", "centroid N", "lat", "lon", "mean D")]]
         rows += [[r["id"], _num(r.get("significance", "")), r["area_m2"], r["centroid_e"], r["centroid_n"],
                   f"{float(r['lat']):.6f}", f"{float(r['lon']):.6f}", r["mean_d"]] for r in regions[:max_table_rows]]
-        story += [_table(rows, [10 * mm, 17 * mm, 18 * mm, 25 * mm, 27 * mm, 22 * mm, 24 * mm, 17 * mm], face=face)]
+        story += [_table(rows, [10 * mm, 17 * mm, 18 * mm, 25 * mm, 27 * mm, 22 * mm, 24 * mm, 17 * mm], face=face,
+                         compact=True)]
         if len(regions) > max_table_rows:
             story += [Paragraph(T("The {0} most significant of {1} regions are listed (significance = area × "
                                   "mean D / threshold); {2} more are in changes.csv and changes.geojson in the "
@@ -188,9 +197,12 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
                                 S["small"])]
     else:
         story += [Paragraph(T("No region to list."), S["body"])]
+    if small_note:
+        story += [Paragraph(small_note, S["small"])]
+    outlines = [Outline(shape(r["geometry"]), str(r["id"])) for r in regions if r.get("geometry")]
     for k, r in enumerate(regions[:max_regions]):
         progress.update(0.6 + 0.35 * k / max(1, min(max_regions, len(regions))), f"atlas {k + 1}")
-        story += _atlas_page(run_dir, r, epsg, S, T, face)
+        story += _atlas_page(run_dir, r, epsg, S, T, face, outlines)
     story += [PageBreak(), Paragraph(T("Limitations"), S["h2"])]
     for text in (
             "Absolute accuracy: without ground control points the position, height (scale) and heading of a "
@@ -210,6 +222,53 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     _write_pdf(out, story, T("Waterway Inspector change report — {0}").format(reach), f"Change report {reach}", T, face)
     progress.update(1.0, "report written")
     return out
+
+
+def _overview(run_dir: Path, regions: list[dict], bounds: list[float] | None, epsg, S, T, face) -> KeepInFrame:
+    """The overview map with the regions numbered, its legend and notes beside it (below it when
+    the map is wider than tall), shrunk to the rest of the first page rather than pushed to the
+    next one, which would leave the first empty."""
+    overview = render_map(run_dir, "change", max_px=1600)
+    h, w = overview.rgb.shape[:2]
+    wide = w > 0.8 * h
+    numbered = [Outline(shape(r["geometry"]), str(r["id"])) for r in regions if r.get("geometry")]
+    ov = MapFlowable(overview, PAGE_W - 2 * MARGIN - (12 if wide else 74) * mm, epsg, font=face,
+                     title=T("Overview: after DOM with the change classes"),
+                     max_height=PAGE_H - 2 * MARGIN - 75 * mm, outlines=numbered)
+    legend = ([Paragraph(f"<b>{T('Legend')}</b>", S["small"]), Spacer(1, 1 * mm), _legend(bounds, T, face or "Helvetica")]
+              if bounds else [])
+    notes = [Paragraph(T("Coordinates in metres, EPSG:{0}. Transparent: below the "
+                         "threshold; white: outside the coverage.").format(epsg), S["small"])]
+    if numbered:
+        notes += [Spacer(1, 2 * mm), Paragraph(T("Outlined in blue: the regions of the table, with their numbers."),
+                                               S["small"])]
+    top = [("VALIGN", (0, 0), (-1, -1), "TOP")]
+    if wide:
+        block = [ov, Spacer(1, 2 * mm), Table([[legend, notes]], colWidths=[66 * mm, PAGE_W - 2 * MARGIN - 66 * mm], style=top)]
+    else:
+        block = [Table([[ov, legend + [Spacer(1, 3 * mm)] + notes]], colWidths=[PAGE_W - 2 * MARGIN - 62 * mm, 62 * mm],
+                       style=top)]
+    return KeepInFrame(0, 0, block, mode="shrink")
+
+
+def split_by_area(regions: list[dict], min_area_m2: float) -> tuple[list[dict], list[dict]]:
+    """The regions to list and those below ``min_area_m2`` to count only; a region the inspector
+    drew, merged, split or gave a class is listed whatever its size (their judgement is never
+    dropped from the report)."""
+    keep, small = [], []
+    for r in regions:
+        chosen = r.get("class") or r.get("source", "detected") != "detected"
+        (keep if chosen or float(r["area_m2"]) >= min_area_m2 else small).append(r)
+    return keep, small
+
+
+def _with_geometry(run_dir: Path, regions: list[dict]) -> list[dict]:
+    """``changes.csv``'s rows with their polygons in the working CRS (``geometry``) from
+    ``changes.geojson``; a row without one is kept without."""
+    from .review import region_geometries
+
+    geoms = region_geometries(run_dir) if regions else {}
+    return [dict(r, geometry=geoms.get(int(float(r["id"])))) for r in regions]
 
 
 def _num(v) -> str:
@@ -253,14 +312,18 @@ def _apply_review(run_dir: Path, review_path, include_false_alarms: bool,
     return out, note
 
 
-def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None) -> list:
+def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None, outlines: list[Outline] = ()) -> list:
+    """A page of one region: its figures, and the before, after and change maps around it with
+    the region outlined (heavier) among its numbered neighbours."""
     xmin, ymin, xmax, ymax = (float(r[k]) for k in ("bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax"))
     side = max(xmax - xmin, ymax - ymin) * 1.6 + 10
     cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
     b = (cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2)
     width = (PAGE_W - 2 * MARGIN) / 2 - 12 * mm
+    here = [Outline(o.geometry, o.label, emphasis=o.label == str(r["id"])) for o in outlines]
     chips = [MapFlowable(render_map(run_dir, k, b, max_px=600), width, epsg if k == "change" else None,
-                         ticks=True, title=T(k), max_height=110 * mm, font=face) for k in ("before", "after", "change")]
+                         ticks=True, title=T(k), max_height=110 * mm, font=face, outlines=here)
+             for k in ("before", "after", "change")]
     text = T("Region {0}: {1:.2f} m², centroid E {2} N {3} ({4:.6f}°, {5:.6f}°), mean D {6}, max D {7}").format(
         r["id"], float(r["area_m2"]), _num(r["centroid_e"]), _num(r["centroid_n"]), float(r["lat"]), float(r["lon"]),
         _num(r["mean_d"]), _num(r["max_d"]))

@@ -1,7 +1,7 @@
 """Report texts in Chinese (``--lang zh``); English is the source language.
 
-Chinese text is set in reportlab's built-in Adobe CID font STSong-Light, so no font file is
-assumed on the system or shipped with the project.
+Chinese text is set in WenQuanYi Micro Hei, shipped in ``resources/fonts`` and embedded in the PDF
+(``report_fonts``): it holds both scripts, so Latin runs are spaced by their own glyphs.
 """
 
 from __future__ import annotations
@@ -73,6 +73,7 @@ ZH = {
     "erosion": "侵蚀", "scour": "冲刷", "deposition": "淤积", "rockfall / collapse": "落石 / 坍塌",
     "revetment or dike damage": "护岸或坝体损坏", "vegetation": "植被", "water-level effect": "水位影响",
     "false alarm": "误报", "other": "其他",
+    "new construction": "新建工程", "encroachment": "侵占",
     "; computed in EPSG:{0}, deliverables *_epsg{1}.tif": "；在 EPSG:{0} 中计算，成果为 *_epsg{1}.tif",
     "drawn": "手绘", "merged": "合并", "split": "拆分",
     "(drawn by the inspector)": "（巡检人员手绘）", "(merged by the inspector)": "（巡检人员合并）",
@@ -114,6 +115,10 @@ ZH = {
     "Tie point noise, estimated / assumed": "连接点噪声，估计值 / 假定值",
     "Ground against the take-off point (m)": "地面相对起飞点高差（米）",
     "Normalised residuals, chi-square / dof": "归一化残差，卡方 / 自由度",
+    "{0} regions below {1:g} m² not listed, total {2:.2f} m².": "{0} 个面积小于 {1:g} 平方米的区域未列出，合计 {2:.2f} 平方米。",
+    "Outlined in blue: the regions of the table, with their numbers.": "蓝色轮廓：表中所列区域及其编号。",
+    "Reporting minimum area": "报告最小面积",
+    "{0:g} m² (smaller regions are counted in the totals, not listed)": "{0:g} 平方米（更小的区域计入总数，但不列出）",
 }
 
 

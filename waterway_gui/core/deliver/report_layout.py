@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from reportlab import rl_config
 from reportlab.lib import colors
 from reportlab.lib.pagesizes import A4
 from reportlab.lib.styles import ParagraphStyle, getSampleStyleSheet
@@ -39,10 +40,15 @@ def _styles(font: str | None = None):
     return st
 
 
-def _table(rows, widths, header=True, font=7.5, face: str | None = None) -> Table:
+def _table(rows, widths, header=True, font=7.5, face: str | None = None, compact: bool = False) -> Table:
+    """A grid table (first row a header unless ``header`` is false); ``compact``: rows one
+    point apart from their text, for long lists."""
     t = Table(rows, colWidths=widths, repeatRows=1 if header else 0)
     st = [("FONTSIZE", (0, 0), (-1, -1), font), ("GRID", (0, 0), (-1, -1), 0.25, colors.grey),
           ("VALIGN", (0, 0), (-1, -1), "MIDDLE")]
+    if compact:
+        st += [("TOPPADDING", (0, 0), (-1, -1), 1), ("BOTTOMPADDING", (0, 0), (-1, -1), 1.5),
+               ("LEADING", (0, 0), (-1, -1), font + 1.5)]
     if face:
         st.append(("FONTNAME", (0, 0), (-1, -1), face))
     if header:
@@ -64,10 +70,16 @@ def _write_pdf(out: Path, story: list, footer_text: str, title: str, T, face: st
         canv.drawString(MARGIN, 9 * mm, footer_text)
         canv.drawRightString(PAGE_W - MARGIN, 9 * mm, T("page {0}").format(doc.page))
 
-    with atomic_path(out) as tmp:
-        doc = SimpleDocTemplate(str(tmp), pagesize=A4, leftMargin=MARGIN, rightMargin=MARGIN,
-                                topMargin=MARGIN, bottomMargin=MARGIN, title=title, author="Waterway Inspector")
-        doc.build(story, onFirstPage=footer, onLaterPages=footer)
+    saved = rl_config.useA85
+    # Binary streams: reportlab's default ASCII85 text encoding makes every image a quarter larger.
+    rl_config.useA85 = 0
+    try:
+        with atomic_path(out) as tmp:
+            doc = SimpleDocTemplate(str(tmp), pagesize=A4, leftMargin=MARGIN, rightMargin=MARGIN,
+                                    topMargin=MARGIN, bottomMargin=MARGIN, title=title, author="Waterway Inspector")
+            doc.build(story, onFirstPage=footer, onLaterPages=footer)
+    finally:
+        rl_config.useA85 = saved
 
 
 def _crs_text(run: dict, T) -> str:

@@ -1,6 +1,10 @@
 """Maps and figures of the PDF reports: a DOM (with the change overlay) rendered for a world
-rectangle, the map flowable with its vector frame, ticks, scale bar and north arrow, the change
-legend and the EKF innovation chart.
+rectangle, the map flowable with its vector frame, ticks, scale bar, north arrow and region
+outlines with their numbers, the change legend and the EKF innovation chart.
+
+Map images go into the PDF as JPEG at print resolution (:data:`PRINT_DPI`): a lossless image of
+a textured DOM costs about 1 MB per 500 x 500 px, and a report of a large reach would not fit in
+an e-mail.
 
 Kept apart from the report texts so the change and survey reports share one map renderer; this
 module imports neither of them.
@@ -10,6 +14,7 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,11 +26,28 @@ from reportlab.graphics.charts.barcharts import VerticalBarChart
 from reportlab.graphics.shapes import Drawing, String
 from reportlab.lib import colors
 from reportlab.lib.units import mm
+from reportlab.lib.utils import ImageReader
 from reportlab.platypus import Flowable, Table, TableStyle
+from shapely.geometry import box
+from shapely.geometry.base import BaseGeometry
 
 from ..change.outputs import legend_classes
 from ..runfiles import read_residual_rows
 from ..runfolder import RunFolder
+
+PRINT_DPI = 250       # map images are resampled to at most this many pixels per inch on the page
+JPEG_QUALITY = 85
+OUTLINE_COLOUR = colors.Color(0.0, 0.35, 1.0)
+
+
+@dataclass
+class Outline:
+    """A region drawn on a map: its polygon (map coordinates), its number, and whether it is the
+    region the map is about (a heavier line)."""
+
+    geometry: BaseGeometry
+    label: str | None = None
+    emphasis: bool = False
 
 
 @dataclass
@@ -105,10 +127,12 @@ class MapFlowable(Flowable):
     """A map image with a frame, coordinate ticks, scale bar and north arrow in vector."""
 
     def __init__(self, img: MapImage, width: float, epsg: int | None = None, ticks: bool = True,
-                 title: str | None = None, max_height: float | None = None, font: str | None = None) -> None:
+                 title: str | None = None, max_height: float | None = None, font: str | None = None,
+                 outlines: Sequence[Outline] = ()) -> None:
         super().__init__()
         self.font = font
         self.img = img
+        self.outlines = outlines
         h, w = img.rgb.shape[:2]
         if max_height is not None and width * h / w > max_height:
             width = max_height * w / h
@@ -123,17 +147,14 @@ class MapFlowable(Flowable):
     def draw(self) -> None:
         c = self.canv
         x0, y0 = self.pad, self.pad
-        buf = io.BytesIO()
-        Image.fromarray(self.img.rgb).save(buf, "PNG")
-        buf.seek(0)
-        from reportlab.lib.utils import ImageReader
-
-        c.drawImage(ImageReader(buf), x0, y0, self.width, self.height)
+        c.drawImage(ImageReader(print_jpeg(self.img.rgb, self.width)), x0, y0, self.width, self.height)
+        xmin, ymin, xmax, ymax = self.img.bounds
+        sx = self.width / (xmax - xmin)
+        if self.outlines:
+            self._draw_outlines(x0, y0, sx)
         c.setStrokeColor(colors.black)
         c.setLineWidth(0.6)
         c.rect(x0, y0, self.width, self.height)
-        xmin, ymin, xmax, ymax = self.img.bounds
-        sx = self.width / (xmax - xmin)
         if self.title:
             c.setFont(self.font or "Helvetica-Bold", 8)
             c.drawString(x0, y0 + self.height + 1.5 * mm, self.title)
@@ -180,6 +201,84 @@ class MapFlowable(Flowable):
         if self.epsg:
             c.setFont("Helvetica", 6)
             c.drawRightString(x0 + self.width - 1 * mm, y0 + 1.2 * mm, f"EPSG:{self.epsg}")
+
+
+    def _draw_outlines(self, x0: float, y0: float, sx: float) -> None:
+        """The regions' outlines, clipped to the map, and their numbers in white boxes (a number
+        with no free corner is left out: the table lists every region)."""
+        c = self.canv
+        xmin, ymin, xmax, ymax = self.img.bounds
+        sy = self.height / (ymax - ymin)
+        view = box(xmin, ymin, xmax, ymax)
+
+        def page(x: float, y: float) -> tuple[float, float]:
+            return x0 + (x - xmin) * sx, y0 + (y - ymin) * sy
+
+        c.saveState()
+        clip = c.beginPath()
+        clip.rect(x0, y0, self.width, self.height)
+        c.clipPath(clip, stroke=0, fill=0)
+        c.setStrokeColor(OUTLINE_COLOUR)
+        shown = [o for o in self.outlines if o.geometry.intersects(view)]
+        for o in shown:
+            c.setLineWidth(1.4 if o.emphasis else 0.7)
+            for ring in _rings(o.geometry):
+                p = c.beginPath()
+                for k, (x, y) in enumerate(ring):
+                    (p.moveTo if k == 0 else p.lineTo)(*page(x, y))
+                p.close()
+                c.drawPath(p, stroke=1, fill=0)
+        c.restoreState()
+        placed: list[tuple[float, float, float, float]] = []
+        c.setFont("Helvetica-Bold", 6.5)
+        for o in shown:
+            if not o.label:
+                continue
+            w, h = c.stringWidth(o.label, "Helvetica-Bold", 6.5) + 2, 8.0
+            rect = self._label_place(o.geometry.bounds, w, h, page, placed)
+            if rect is None:
+                continue
+            placed.append(rect)
+            px, py = rect[:2]
+            c.setFillColor(colors.white)
+            c.setStrokeColor(OUTLINE_COLOUR)
+            c.setLineWidth(0.5)
+            c.rect(px, py, w, h, stroke=1, fill=1)
+            c.setFillColor(colors.black)
+            c.drawCentredString(px + w / 2, py + 2, o.label)
+
+    def _label_place(self, bounds, w: float, h: float, page, placed) -> tuple[float, float, float, float] | None:
+        """Where a region's number goes: beside a corner of its box (up right first), inside the
+        map and clear of the numbers already placed; None if every corner is taken."""
+        gx0, gy0, gx1, gy1 = bounds
+        (left, bottom), (right, top) = page(gx0, gy0), page(gx1, gy1)
+        x_lo, y_lo = self.pad + 1, self.pad + 1
+        x_hi, y_hi = self.pad + self.width - w - 1, self.pad + self.height - h - 1
+        for px, py in ((right + 1, top + 1), (right + 1, bottom - h - 1), (left - w - 1, top + 1),
+                       (left - w - 1, bottom - h - 1)):
+            px, py = min(max(px, x_lo), x_hi), min(max(py, y_lo), y_hi)
+            rect = (px, py, px + w, py + h)
+            if not any(rect[0] < r[2] and r[0] < rect[2] and rect[1] < r[3] and r[1] < rect[3] for r in placed):
+                return rect
+        return None
+
+
+def _rings(geom: BaseGeometry) -> list[list[tuple[float, float]]]:
+    """The exterior and interior rings of a polygon or multipolygon."""
+    polys = getattr(geom, "geoms", [geom])
+    return [list(r.coords) for p in polys if p.geom_type == "Polygon" for r in (p.exterior, *p.interiors)]
+
+
+def print_jpeg(rgb: np.ndarray, width_pt: float, dpi: float = PRINT_DPI) -> io.BytesIO:
+    """``rgb`` as a JPEG of at most ``dpi`` pixels per inch when drawn ``width_pt`` points wide."""
+    img = Image.fromarray(rgb)
+    most = max(1, int(round(width_pt / 72.0 * dpi)))
+    if img.width > most:
+        img = img.resize((most, max(1, round(img.height * most / img.width))), Image.LANCZOS)
+    buf = io.BytesIO()
+    img.save(buf, "JPEG", quality=JPEG_QUALITY, optimize=True)
+    buf.seek(0)
+    return buf
 
 
 def _legend(bounds: list[float], T=lambda t: t, font: str = "Helvetica") -> Table:

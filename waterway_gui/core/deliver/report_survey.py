@@ -13,11 +13,12 @@ from pathlib import Path
 
 import rasterio
 from reportlab.lib.units import mm
-from reportlab.platypus import PageBreak, Paragraph, Spacer
+from reportlab.platypus import PageBreak, Spacer
 
 from ..ortho import cog
 from ..progress import Progress
 from ..runfolder import RunFolder
+from .report_fonts import KinsokuParagraph as Paragraph
 from .report_layout import (
     MARGIN,
     PAGE_H,
