@@ -137,7 +137,7 @@ def main() -> None:
     print(f"re-threshold by passes over D (this version, below the floor; builds the index): {full_s:.2f} s, "
           f"peak RSS of the process tree {rss.mb:.0f} MB")
     print(f"threshold index: floor {index.floor:.2f}, {m['pixels'] / 1e6:.2f} Mpx in {len(index.pieces)} pieces "
-          f"({names.change_levels.stat().st_size / 1e6:.0f} MB on disk), built in {m['build_s']:.2f} s "
+          f"({names.change_levels.stat().st_size / 1e6:.0f} MB on disk), built in {res.index['build_s']:.2f} s "
           "(pieces and join; the grey clean-up replaces the binary one in the labelling pass)")
     t0 = time.perf_counter()
     index = load_index(names)
@@ -146,17 +146,17 @@ def main() -> None:
     rng = np.random.default_rng(1)
     lo = max(index.floor, 0.5 * thr)
     walk = np.clip(thr + np.cumsum(rng.choice([-0.5, -0.2, -0.1, 0.1, 0.2, 0.5], args.moves)), lo, 2.5 * thr)
-    times, counts = [], []
-    for t in np.round(walk, 1):
-        t0 = time.perf_counter()
-        fig, _ = index.figures(float(t))
-        times.append(time.perf_counter() - t0)
-        counts.append(len(fig.regions))
-    times = np.array(times)
-    print(f"figures per slider move ({args.moves} moves of 0.1-0.5 DN from {lo:.1f} to {2.5 * thr:.1f}, "
-          f"{min(counts)}-{max(counts)} regions): median {1000 * np.median(times):.0f} ms, "
-          f"p90 {1000 * np.percentile(times, 90):.0f} ms, max {1000 * times.max():.0f} ms")
-
+    for regions, what in ((False, "changed area, region count and legend"), (True, "and the region table")):
+        times, counts = [], []
+        for t in np.round(walk, 1):
+            t0 = time.perf_counter()
+            fig, _ = index.figures(float(t), regions)
+            times.append(time.perf_counter() - t0)
+            counts.append(fig.count)
+        times = np.array(times)
+        print(f"figures per slider move, {what} ({args.moves} moves of 0.1-0.5 DN between {lo:.1f} and "
+              f"{2.5 * thr:.1f}, {min(counts)}-{max(counts)} regions): median {1000 * np.median(times):.0f} ms, "
+              f"p90 {1000 * np.percentile(times, 90):.0f} ms, max {1000 * times.max():.0f} ms")
     t = float(np.round(thr + 2.3, 1))
     fast_t = []
     for k in range(2):

@@ -153,3 +153,48 @@ def test_below_the_floor_the_release_passes_over_d_and_lowers_the_floor(run, mon
     assert again.covers(12.0)
     assert again.figures(12.0)[0].changed_area_m2 == pytest.approx(low.changed_area_m2, rel=1e-12)
     assert again.figures(30.0)[0].regions == high.figures(30.0)[0].regions
+
+
+def _pid(_context, _item):
+    import os
+
+    return os.getpid()
+
+
+def test_one_worker_pool_serves_every_job_of_the_job_thread():
+    """Jobs on the job thread run their tasks on the same worker processes (started once), not
+    on a pool per job; close ends them."""
+    import os
+
+    from waterway_gui.core.change.session import JobThread
+    from waterway_gui.core.compute import Compute, run_tasks
+
+    compute = Compute(workers=2)
+    jobs = JobThread(compute)
+    try:
+        first = jobs.run(lambda: set(run_tasks(compute, _pid, None, range(8))))
+        second = jobs.run(lambda: set(run_tasks(compute, _pid, None, range(8))))
+        assert first and os.getpid() not in first and second <= first
+        with pytest.raises(ZeroDivisionError):
+            jobs.run(lambda: 1 / 0)
+        assert jobs.run(lambda: set(run_tasks(compute, _pid, None, range(8)))) <= first
+    finally:
+        jobs.close()
+    assert not jobs._thread.is_alive()
+
+
+def test_slider_index_follows_the_run_folder(run, monkeypatch):
+    """The slider's index is the run folder's, read again when its file changes; None where the
+    folder has none or it does not answer the threshold."""
+    from waterway_gui.core.change.session import SliderIndex
+
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    monkeypatch.setattr("waterway_gui.core.change.session.run_options", lambda names: ChangeOptions(**OPTS))
+    slider = SliderIndex(run)
+    index = slider.index()
+    assert index is not None and slider.index() is index
+    fig = slider.figures(25.0)
+    assert fig.regions == [] and fig.count == len(index.figures(25.0)[0].regions)
+    monkeypatch.setattr("waterway_gui.core.change.session.run_options", lambda names: ChangeOptions())
+    RunFolder(run).change_levels.touch()
+    assert slider.index() is None and slider.figures(25.0) is None

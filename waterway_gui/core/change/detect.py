@@ -300,8 +300,11 @@ def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeO
 
     bounds, geoms, changed = rg.write_outputs(ctx, stats, mag.crs, outdir, bounds_fn, palette, compute, progress)
     regions = _regions_from(stats, geoms, mag, thr)
-    return _written(outdir, regions, bounds, mag.crs, opts, thr, how, low, changed * gsd * gsd,
-                    analysed * gsd * gsd, progress)
+    res = _written(outdir, regions, bounds, mag.crs, opts, thr, how, low, changed * gsd * gsd,
+                   analysed * gsd * gsd, progress)
+    res.index = {"floor": index.floor, "pixels": int(index.meta["pixels"]), "pieces": len(index.pieces),
+                 "build_s": round(index.build_s, 3)}
+    return res
 
 
 def _written(outdir: Path, regions: list[Region], bounds: list[float], crs, opts: ChangeOptions, thr: float,

@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import threading
 import time
+import zipfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -145,6 +146,7 @@ class ThresholdIndex:
     hist: np.ndarray            # D's histogram over the analysed pixels
     bits: np.ndarray            # every block's analysed pixels (packed, compressed), one after the other
     bit_offsets: np.ndarray
+    build_s: float = 0.0        # what building it took (finding the pieces in the blocks, joining, raising)
     _shapes: dict = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
@@ -162,10 +164,16 @@ class ThresholdIndex:
         return self.meta["settings"] == settings_of(opts, gsd)
 
     def save(self, path: Path) -> None:
-        """Written whole under a temporary name, then renamed into place."""
-        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, meta=np.array(json.dumps(self.meta)), blocks=self.blocks, pieces=self.pieces, f=self.f,
-                     d=self.d, hist=self.hist, bits=self.bits, bit_offsets=self.bit_offsets)
+        """Written whole under a temporary name, then renamed into place; the same bytes for the
+        same index (an .npz whose members carry no time: a re-detect's outputs compare by content)."""
+        arrays = {"meta": np.array(json.dumps(self.meta, sort_keys=True)), "blocks": self.blocks,
+                  "pieces": self.pieces, "f": self.f, "d": self.d, "hist": self.hist, "bits": self.bits,
+                  "bit_offsets": self.bit_offsets}
+        with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_STORED, allowZip64=True) as z:
+            for name, a in arrays.items():
+                with z.open(zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0)), "w",
+                            force_zip64=True) as fh:
+                    np.lib.format.write_array(fh, np.asanyarray(a), allow_pickle=False)
 
     @classmethod
     def load(cls, path: Path) -> ThresholdIndex | None:
@@ -176,7 +184,7 @@ class ThresholdIndex:
                 if meta.get("format") != FORMAT:
                     return None
                 return cls(meta, z["blocks"], z["pieces"], z["f"], z["d"], z["hist"], z["bits"], z["bit_offsets"])
-        except (OSError, ValueError, KeyError):
+        except (OSError, ValueError, KeyError, zipfile.BadZipFile):
             return None
 
     # -- one threshold ---------------------------------------------------------------------
@@ -406,15 +414,17 @@ def build(pieces: list[rg.BlockPieces], blocks: list[tuple[int, int]], mag, hist
                            np.concatenate(ds) if ds else empty, np.asarray(hist, float),
                            np.concatenate(bits) if bits else np.zeros(0, np.uint8),
                            np.cumsum([0] + [len(b) for b in bits]).astype(np.int64))
-    # Raised until the pieces' boxes fit INDEX_PX (or the floor is the run's threshold).
-    for k in range(1, 8):
+    # Raised until the pieces' boxes fit INDEX_PX (or the floor is the run's threshold), in steps
+    # of 0.7 in the pixels above the grow level: each a labelling of the pieces kept.
+    for k in range(1, 13):
         if at <= INDEX_PX or floor >= threshold:
             break
-        floor = threshold if k == 7 else choose_floor(hist, threshold, settings["hysteresis"], INDEX_PX / 2 ** (k + 1))
+        floor = threshold if k == 12 else choose_floor(hist, threshold, settings["hysteresis"],
+                                                       INDEX_PX / 2 * 0.7 ** k)
         if floor > index.floor:
             index = index.raised(floor)
             at = index.meta["pixels"]
-    index.meta["build_s"] = round(time.perf_counter() - started + sum(p.seconds for p in pieces), 3)
+    index.build_s = time.perf_counter() - started + sum(p.seconds for p in pieces)
     return index
 
 

@@ -82,6 +82,7 @@ class ChangeResult:
     grow_threshold: float | None = None
     irmad: dict | None = None
     unit: str = "DN"
+    index: dict | None = None           # the threshold index built: floor, pixels, pieces, build time (s)
 
     def summary(self) -> dict:
         d = asdict(self)
