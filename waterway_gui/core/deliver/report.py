@@ -12,6 +12,7 @@ breaking in ``report_fonts``, the single-flight survey report in ``report_survey
 from __future__ import annotations
 
 import datetime as dt
+from collections.abc import Sequence
 from pathlib import Path
 
 from reportlab.lib.units import mm
@@ -312,7 +313,7 @@ def _apply_review(run_dir: Path, review_path, include_false_alarms: bool,
     return out, note
 
 
-def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None, outlines: list[Outline] = ()) -> list:
+def _atlas_page(run_dir: Path, r: dict, epsg, S, T=lambda t: t, face=None, outlines: Sequence[Outline] = ()) -> list:
     """A page of one region: its figures, and the before, after and change maps around it with
     the region outlined (heavier) among its numbered neighbours."""
     xmin, ymin, xmax, ymax = (float(r[k]) for k in ("bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax"))

@@ -118,6 +118,7 @@ ZH = {
     "{0} regions below {1:g} m² not listed, total {2:.2f} m².": "{0} 个面积小于 {1:g} 平方米的区域未列出，合计 {2:.2f} 平方米。",
     "Outlined in blue: the regions of the table, with their numbers.": "蓝色轮廓：表中所列区域及其编号。",
     "Reporting minimum area": "报告最小面积",
+    ": ": "：",
     "{0:g} m² (smaller regions are counted in the totals, not listed)": "{0:g} 平方米（更小的区域计入总数，但不列出）",
 }
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -247,7 +247,9 @@ class MapFlowable(Flowable):
             c.setFillColor(colors.black)
             c.drawCentredString(px + w / 2, py + 2, o.label)
 
-    def _label_place(self, bounds, w: float, h: float, page, placed) -> tuple[float, float, float, float] | None:
+    def _label_place(self, bounds: tuple[float, float, float, float], w: float, h: float,
+                     page: Callable[[float, float], tuple[float, float]],
+                     placed: list[tuple[float, float, float, float]]) -> tuple[float, float, float, float] | None:
         """Where a region's number goes: beside a corner of its box (up right first), inside the
         map and clear of the numbers already placed; None if every corner is taken."""
         gx0, gy0, gx1, gy1 = bounds

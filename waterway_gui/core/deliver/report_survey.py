@@ -46,7 +46,7 @@ def _geometry_warnings(f: dict, S, T) -> list:
                   [r["image"] for r in f.get(f"{e}_repairs", []) if r.get("kind") == "suspect"])]
         for text, names in named:
             if names:
-                out.append(Paragraph(f"<b>{T(e)}</b>: " + T("{0} frame(s) {1}: {2}").format(
+                out.append(Paragraph(f"<b>{T(e)}</b>" + T(": ") + T("{0} frame(s) {1}: {2}").format(
                     len(names), text, ", ".join(names[:12]) + (" …" if len(names) > 12 else "")), S["small"]))
     return out
 
@@ -64,7 +64,7 @@ def verdict_paragraphs(f: dict, S, T) -> list:
             continue
         blame = (" " + T("Frames to blame: {0}.").format(", ".join(v["frames"][:12]))) if v.get("frames") else ""
         colour = VERDICT_COLOURS.get(v["verdict"], "#000000")
-        out.append(Paragraph(f"<b>{T(e.capitalize())}</b>: " + T("map <font color='{0}'><b>{1}</b></font> ({2}).").format(
+        out.append(Paragraph(f"<b>{T(e.capitalize())}</b>" + T(": ") + T("map <font color='{0}'><b>{1}</b></font> ({2}).").format(
             colour, T(v["text"]), v["reason"]) + blame, S["body"]))
     return out
 
