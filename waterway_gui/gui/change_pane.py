@@ -1,10 +1,8 @@
 """The change pane: method, threshold slider and legend, swipe, the region table and the review
-form; and the instant figures the slider shows while it moves."""
+form."""
 
 from __future__ import annotations
 
-import cv2
-import numpy as np
 from PySide6.QtCore import QItemSelectionModel, Qt, Signal
 from PySide6.QtWidgets import (
     QAbstractItemView,
@@ -395,16 +393,3 @@ class ChangePane(QWidget):
             self.sketch_hint.setText(self.tr("Cut line: {0} point(s). Click across the region; double-click or "
                                              "Enter to cut, Esc to cancel.").format(points))
 
-
-def quick_figures(d8: np.ndarray, valid: np.ndarray, threshold: float, pixel_m: float,
-                  min_area_m2: float) -> tuple[float, float, int]:
-    """Changed area (m²), its share of the coverage (%) and the region count at display
-    resolution: instant feedback while the slider moves (the worker computes exact ones)."""
-    mask = (d8 > threshold) & valid
-    n, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    px_area = pixel_m * pixel_m
-    areas = stats[1:, cv2.CC_STAT_AREA] * px_area
-    keep = areas >= min_area_m2
-    total = float(areas[keep].sum())
-    cover = float(valid.sum() * px_area)
-    return total, 100.0 * total / cover if cover else 0.0, int(keep.sum())
