@@ -16,7 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from reportlab.lib.units import mm
-from reportlab.platypus import KeepInFrame, KeepTogether, PageBreak, Spacer, Table
+from reportlab.platypus import CondPageBreak, KeepInFrame, KeepTogether, PageBreak, Spacer, Table
 from shapely.geometry import shape
 
 from ..progress import Progress
@@ -176,7 +176,8 @@ def build_report(run_dir: str | Path, out: str | Path | None = None, title: str 
     if chart is not None:
         story += [chart]
     progress.update(0.55, "region table")
-    story += [PageBreak(), Paragraph(T("Statistics and changed regions"), S["h2"]), Paragraph(summary, S["body"])]
+    # The table follows the accuracy section when a header and a few rows fit under it.
+    story += [CondPageBreak(50 * mm), Paragraph(T("Statistics and changed regions"), S["h2"]), Paragraph(summary, S["body"])]
     if regions and review_note:
         rows = [[T(h) for h in ("id", "class", "sev.", "area m²", "centroid E", "centroid N", "mean D", "comment")]]
         made = {"manual": T("drawn"), "merged": T("merged"), "split": T("split")}
