@@ -79,6 +79,7 @@ def test_quality_panel_on_a_good_run(qtbot, window, good_run, tmp_path):
     w = window
     _open(qtbot, w, good_run)
     f = json.loads((good_run / "run.json").read_text())["figures"]
+    w.resize(1366, 1000)   # the whole panel in the screenshot
     _raise(qtbot, w, "quality")
     q = w.quality
     assert q.verdicts == {"before": "fit", "after": "fit"}
@@ -104,7 +105,7 @@ def test_quality_panel_on_a_good_run(qtbot, window, good_run, tmp_path):
     assert r.nis.getPlotItem().getAxis("bottom").labelText == "exposure (order flown)"
     names = [label.text for _sample, label in r.nis.getPlotItem().legend.items]
     assert "NIS / dof, within the bound" in names and "bound: chi-square 99.9 %" in names
-    assert any("check points" in label.text for _s, label in r.innov.getPlotItem().legend.items)
+    assert any("check-point seam" in label.text for _s, label in r.innov.getPlotItem().legend.items)
     assert r.nis.getPlotItem().getAxis("bottom").tickStrings([0.0, 1.0, 2.5], 1, 1) == ["1", "2", ""]
     assert "Error model estimated" in r.model.text()
     _shot(r, "residuals-good.png", tmp_path)

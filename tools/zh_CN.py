@@ -332,4 +332,13 @@ ZH_CN = {
     "height": "高程",
     "ties": "连接点",
     "Error model estimated (assumed): {0}": "估计的误差模型（假定值）：{0}",
+    "median": "中位数",
+    "p95": "p95",
+    "points": "点数",
+    "estimated": "估计值",
+    "assumed": "假定值",
+    "The filter did not run (POS refinement: none): no innovation and no NIS; the check points still measure "
+    "the seams.": "滤波未运行（POS 优化：无）：没有新息和 NIS；检查点仍然测量接缝。",
+    "tie innovation (px)": "连接点新息 (px)",
+    "check-point seam (px)": "检查点接缝 (px)",
 }

@@ -252,6 +252,8 @@ class ResidualPane(QWidget):
         lay.addWidget(self.model)
         lay.addWidget(self.info)
         self.lines = [pg.InfiniteLine(angle=90, pen=pg.mkPen((0, 200, 255), width=2)) for _ in range(2)]
+        for ln in self.lines:
+            ln.setVisible(False)   # until an exposure is selected
         self.data: RunData | None = None
         self.epoch = "before"
         self.selected = -1
@@ -274,14 +276,17 @@ class ResidualPane(QWidget):
             self.help.setText("")
             return
         gate = float(((data.run.get("parameters") or {}).get("ekf") or {}).get("gate") or 0.999)
-        self.help.setText(nis_explanation(gate))
+        filtered = bool(np.isfinite(ep.residuals["nis"]).any())
+        self.help.setText(nis_explanation(gate) if filtered else self.tr(
+            "The filter did not run (POS refinement: none): no innovation and no NIS; the check points still "
+            "measure the seams."))
         x = np.arange(len(ep.names))
         r = ep.residuals
         bars = pg.BarGraphItem(x=x, height=np.nan_to_num(r["innovation_px"]), width=0.7, brush=(90, 160, 220))
         self.innov.addItem(bars)
         top = np.nanmax(np.r_[r["innovation_px"][np.isfinite(r["innovation_px"])], r.get("check_px", [np.nan]), 1.0])
         self.innov.setYRange(0.0, 1.35 * top, padding=0)   # room for the legend above the bars
-        self.innov.plotItem.legend.addItem(bars, self.tr("innovation: tie residual before the update (px)"))
+        self.innov.plotItem.legend.addItem(bars, self.tr("tie innovation (px)"))
         check = r.get("check_px")
         if check is not None and np.isfinite(check).any():
             # The independent figure: seam error at check points the solver never saw; frames the
@@ -289,12 +294,13 @@ class ResidualPane(QWidget):
             bad = np.array([st == "disagrees" for st in ep.check_status] or [False] * len(x), bool)
             ok = np.isfinite(check)
             self.innov.plot(x[ok & ~bad], check[ok & ~bad], pen=None, symbol="d", symbolSize=7,
-                            symbolBrush=(240, 150, 40), name=self.tr("check points, median (px)"))
+                            symbolBrush=(240, 150, 40), name=self.tr("check-point seam (px)"))
             if (ok & bad).any():
                 self.innov.plot(x[ok & bad], check[ok & bad], pen=None, symbol="x", symbolSize=14,
                                 symbolBrush=(220, 30, 30), symbolPen=pg.mkPen((220, 30, 30), width=2),
                                 name=self.tr("check: disagrees"))
-        draw_nis(self.nis, r["nis"], r["nis_bound"], gate)
+        if filtered:
+            draw_nis(self.nis, r["nis"], r["nis_bound"], gate)
         self.innov.addItem(self.lines[0])
         self.nis.addItem(self.lines[1])
         if self.selected >= 0:
@@ -320,6 +326,7 @@ class ResidualPane(QWidget):
             self.set_data(self.data, epoch)
         for ln in self.lines:
             ln.setValue(k)
+            ln.setVisible(True)
         ep = self.data.epochs.get(epoch)
         if ep is not None and ep.residuals and 0 <= k < len(ep.names):
             r = ep.residuals

@@ -97,8 +97,8 @@ class EpochQuality(QWidget):
 
     def _seams(self, f: dict, gsd: float, refined: bool) -> None:
         e = self.epoch
-        head = (f"<tr><th></th><th>{self.tr('median')}</th><th>{self.tr('p95')}</th>"
-                f"<th>{self.tr('points')}</th></tr>")
+        head = "<tr><th></th>" + "".join(f"<th>{t}</th>" for t in (
+            self.tr("median"), self.tr("p95"), self.tr("points"))) + "</tr>"
         rows = []
         for key, label in (("check", self.tr("check points (never used by the solver)")),
                            ("refined", self.tr("fitted ties, refined POS")),
@@ -139,7 +139,8 @@ class EpochQuality(QWidget):
             verdict = self.tr("consistent") if c.get("consistent") else self.tr("not within the bounds")
             lines.append(self.tr("normalised residuals χ²/dof {0:.2f} (bounds {1:.2f}–{2:.2f}: {3}), {4} round(s)")
                          .format(c["ratio"], lo, hi, verdict, em.get("rounds", 0)))
-        head = (f"<tr><th></th><th>{self.tr('estimated')}</th><th>{self.tr('assumed')}</th><th></th></tr>")
+        head = "<tr><th></th>" + "".join(f"<th>{t}</th>" for t in (
+            self.tr("estimated"), self.tr("assumed"), "")) + "</tr>"
         self.model.setText(f"<b>{title}</b><table cellspacing='4'>{head}{''.join(rows)}</table>"
                            + "<br>".join(lines))
 

@@ -406,6 +406,21 @@
         <translation>无结论：该运行文件夹生成于地图结论功能之前。</translation>
     </message>
     <message>
+        <location filename="../../gui/quality_pane.py" line="101" />
+        <source>median</source>
+        <translation>中位数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="101" />
+        <source>p95</source>
+        <translation>p95</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="101" />
+        <source>points</source>
+        <translation>点数</translation>
+    </message>
+    <message>
         <location filename="../../gui/quality_pane.py" line="103" />
         <source>check points (never used by the solver)</source>
         <translation>检查点（解算从未使用）</translation>
@@ -486,42 +501,52 @@
         <translation>归一化残差 χ²/自由度 {0:.2f}（界限 {1:.2f}–{2:.2f}：{3}），{4} 轮</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="153" />
+        <location filename="../../gui/quality_pane.py" line="143" />
+        <source>estimated</source>
+        <translation>估计值</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="143" />
+        <source>assumed</source>
+        <translation>假定值</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="154" />
         <source>&lt;b&gt;NIS&lt;/b&gt;: none (the filter did not run: the POS was not refined)</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt;：无（滤波未运行：POS 未优化）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="160" />
+        <location filename="../../gui/quality_pane.py" line="161" />
         <source>&lt;b&gt;NIS&lt;/b&gt; above its bound at {0} of {1} exposures (median NIS/dof {2:.2f}, bound {3:.2f}–{4:.2f})</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt; 超出界限：{1} 次曝光中 {0} 次（NIS/自由度 中位数 {2:.2f}，界限 {3:.2f}–{4:.2f}）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="168" />
+        <location filename="../../gui/quality_pane.py" line="169" />
         <source>&lt;b&gt;POS check&lt;/b&gt;: {0} repair(s), {1} suspect(s) left as recorded</source>
         <translation>&lt;b&gt;POS 检查&lt;/b&gt;：修复 {0} 处，可疑 {1} 处（保持原记录）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="176" />
+        <location filename="../../gui/quality_pane.py" line="177" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt; ({0}), worst first; click one to select it in the flight path</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;（{0}），最差在前；单击可在航迹中选中</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="178" />
+        <location filename="../../gui/quality_pane.py" line="179" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt;: none</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;：无</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="182" />
+        <location filename="../../gui/quality_pane.py" line="183" />
         <source>disagrees with its neighbours</source>
         <translation>与相邻影像不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="183" />
+        <location filename="../../gui/quality_pane.py" line="184" />
         <source>no check point with a neighbour</source>
         <translation>与相邻影像无检查点</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="186" />
+        <location filename="../../gui/quality_pane.py" line="187" />
         <source>check median {0}</source>
         <translation>检查点中位数 {0}</translation>
     </message>
@@ -1384,47 +1409,47 @@
 <context>
     <name>QualityPane</name>
     <message>
-        <location filename="../../gui/quality_pane.py" line="206" />
+        <location filename="../../gui/quality_pane.py" line="207" />
         <source>Open a run folder or run an inspection: how well its maps fit together is shown here.</source>
         <translation>打开运行文件夹或运行一次巡检：此处显示其地图的拼接质量。</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="231" />
+        <location filename="../../gui/quality_pane.py" line="232" />
         <source>Before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="231" />
+        <location filename="../../gui/quality_pane.py" line="232" />
         <source>After</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="235" />
+        <location filename="../../gui/quality_pane.py" line="236" />
         <source>fit for measurement</source>
         <translation>可用于量测</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="235" />
+        <location filename="../../gui/quality_pane.py" line="236" />
         <source>usable with visible seams</source>
         <translation>可用，但有可见接缝</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="236" />
+        <location filename="../../gui/quality_pane.py" line="237" />
         <source>not usable</source>
         <translation>不可用</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="236" />
+        <location filename="../../gui/quality_pane.py" line="237" />
         <source>unverified (no check point)</source>
         <translation>未验证（无检查点）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="237" />
+        <location filename="../../gui/quality_pane.py" line="238" />
         <source>not judged (the run folder predates the verdict)</source>
         <translation>未评定（该运行文件夹早于地图结论功能）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="254" />
+        <location filename="../../gui/quality_pane.py" line="255" />
         <source>{0}: map {1}</source>
         <translation>{0}：地图{1}</translation>
     </message>
@@ -1472,72 +1497,85 @@
         <translation>时相</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="284" />
         <source>innovation: tie residual before the update (px)</source>
         <translation>新息：更新前的连接点残差 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="292" />
         <source>check points, median (px)</source>
         <translation>检查点，中位数 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="296" />
+        <location filename="../../gui/panes.py" line="281" />
+        <source>The filter did not run (POS refinement: none): no innovation and no NIS; the check points still measure the seams.</source>
+        <translation>滤波未运行（POS 优化：无）：没有新息和 NIS；检查点仍然测量接缝。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="289" />
+        <source>tie innovation (px)</source>
+        <translation>连接点新息 (px)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="297" />
+        <source>check-point seam (px)</source>
+        <translation>检查点接缝 (px)</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="301" />
         <source>check: disagrees</source>
         <translation>检查：不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="309" />
+        <location filename="../../gui/panes.py" line="315" />
         <source>yaw</source>
         <translation>偏航</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="309" />
+        <location filename="../../gui/panes.py" line="315" />
         <source>tilt</source>
         <translation>倾斜</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="310" />
+        <location filename="../../gui/panes.py" line="316" />
         <source>height</source>
         <translation>高程</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="310" />
+        <location filename="../../gui/panes.py" line="316" />
         <source>ties</source>
         <translation>连接点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="313" />
+        <location filename="../../gui/panes.py" line="319" />
         <source>Error model estimated (assumed): {0}</source>
         <translation>估计的误差模型（假定值）：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="326" />
+        <location filename="../../gui/panes.py" line="333" />
         <source>{0} #{1} {2}: innovation {3:.2f} px, NIS {4:.2f} (bound {5:.2f}), ties {6:.0f} used / {7:.0f} rejected, correction dE {8:+.2f} m dN {9:+.2f} m dyaw {10:+.2f}°</source>
         <translation>{0} #{1} {2}：新息 {3:.2f} 像素，NIS {4:.2f}（界限 {5:.2f}），连接点 使用 {6:.0f} / 剔除 {7:.0f}，改正 dE {8:+.2f} m dN {9:+.2f} m d偏航 {10:+.2f}°</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="338" />
+        <location filename="../../gui/panes.py" line="345" />
         <source>agrees with its neighbours</source>
         <translation>与相邻影像一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="338" />
+        <location filename="../../gui/panes.py" line="345" />
         <source>DISAGREES with its neighbours</source>
         <translation>与相邻影像不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="339" />
+        <location filename="../../gui/panes.py" line="346" />
         <source>no check point with a neighbour</source>
         <translation>与相邻影像无检查点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="340" />
+        <location filename="../../gui/panes.py" line="347" />
         <source>n/a</source>
         <translation>无</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="341" />
+        <location filename="../../gui/panes.py" line="348" />
         <source>; check points {0}: {1}</source>
         <translation>；检查点 {0}：{1}</translation>
     </message>
@@ -1632,6 +1670,14 @@
         <location filename="../../gui/tasks.py" line="141" />
         <source>{0}: cancelled</source>
         <translation>{0}：已取消</translation>
+    </message>
+</context>
+<context>
+    <name>ThresholdController</name>
+    <message>
+        <location filename="../../gui/threshold.py" line="139" />
+        <source>exact figures on release (below the precomputed range)</source>
+        <translation type="unfinished" />
     </message>
 </context>
 </TS>
