@@ -67,7 +67,7 @@ def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOpti
     brought up to date."""
     progress = progress or Progress()
     # A writer of the run folder like a run: one at a time, and a killed one's scratch cleaned.
-    with RunFolder(run_dir).lock():
+    with RunFolder(run_dir).lock(), naming(run_dir):
         res = apply_threshold(run_dir, threshold, options, progress, compute, index)
         refresh_change_outputs(run_dir, progress)
     progress.update(1.0, regions_message(len(res.regions)))

@@ -10,7 +10,7 @@ from typing import Any
 
 from PySide6.QtCore import QObject, QThread, Signal
 
-from ..core.errors import Cancelled, WaterwayError
+from ..core.errors import Cancelled, WaterwayError, naming
 from ..core.progress import CancelToken, Progress
 
 
@@ -35,7 +35,8 @@ class Worker(QThread):
     def run(self) -> None:  # noqa: D401 - Qt override
         progress = Progress(self.progressed.emit, self.token, self.name, min_interval_s=0.1)
         try:
-            result = self.task(progress)
+            with naming(None):   # GDAL's "Read failed" as the reason it chained, naming the file
+                result = self.task(progress)
         except Cancelled:
             self.cancelled.emit()
         except WaterwayError as exc:
