@@ -47,11 +47,12 @@ FORMAT = 1
 
 def choose_floor(hist: np.ndarray, threshold: float, hysteresis: float, pixels: float | None = None) -> float:
     """The index's floor: the lowest threshold whose grow level leaves at most ``pixels``
-    (default half ``INDEX_PX``: a piece's box holds more than its pixels) analysed pixels above it
-    by D's histogram (quarter-DN bins), never above ``threshold``."""
+    (default ``INDEX_PX``) analysed pixels above it by D's histogram (quarter-DN bins), never
+    above ``threshold``. The clean-up and the pieces' boxes change the count: the index is raised
+    from its pieces until they fit (:func:`build`)."""
     edges = rg.hist_edges()
     above = np.cumsum(hist[::-1])[::-1]          # above[i]: pixels with D at or above edges[i]
-    fits = np.flatnonzero(above <= (INDEX_PX / 2 if pixels is None else pixels))
+    fits = np.flatnonzero(above <= (INDEX_PX if pixels is None else pixels))
     if len(fits) == 0:
         return float(threshold)
     return min(float(edges[fits[0]]) / hysteresis, float(threshold))
@@ -217,8 +218,9 @@ class ThresholdIndex:
         root = self._join(labels, n, m["width"])
         n_root = int(root.max()) + 1
         area = np.bincount(root, weights=np.concatenate(areas), minlength=n_root)
-        dsum = np.bincount(root[sub_], weights=d, minlength=n_root)
-        seeds = np.bincount(root[sub_], weights=d > t, minlength=n_root)
+        of = root[sub_]
+        dsum = np.bincount(of, weights=d, minlength=n_root)
+        seeds = np.bincount(of, weights=d > t, minlength=n_root)
         min_px = m["settings"]["min_px"]
         keep = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
         keep[root[0]] = False
@@ -291,13 +293,17 @@ class ThresholdIndex:
         by_root: dict[int, list[int]] = {}
         for s in sorted(firsts, key=firsts.get):       # raster order: the writing pass's order
             by_root.setdefault(int(lv.root[s]), []).append(s)
-        out = []
+        out, used = [], {}
         for r, ss in by_root.items():
             key = (firsts[ss[0]], int(lv.area[r]))      # nested sets: same first pixel and size, same pixels
             shape_ = self._shapes.get(key)
             if shape_ is None:
-                shape_ = self._shapes[key] = self._shape(lv, ss, wcrs)
+                shape_ = self._shape(lv, ss, wcrs)
+            used[key] = shape_
             out.append(make_region(shape_, lv.area[r], lv.dsum[r], shape_.max_d, lv.t))
+        # The shapes of this threshold's regions kept for the next (a region a move leaves as it
+        # was is not traced again; a release at the value shown traces none), not every value's.
+        self._shapes = used
         return order_regions(out)
 
     def _bounds(self, lv: _Level) -> list[float]:
@@ -415,12 +421,11 @@ def build(pieces: list[rg.BlockPieces], blocks: list[tuple[int, int]], mag, hist
                            np.concatenate(bits) if bits else np.zeros(0, np.uint8),
                            np.cumsum([0] + [len(b) for b in bits]).astype(np.int64))
     # Raised until the pieces' boxes fit INDEX_PX (or the floor is the run's threshold), in steps
-    # of 0.7 in the pixels above the grow level: each a labelling of the pieces kept.
-    for k in range(1, 13):
+    # of 0.85 in the pixels above the grow level: each a labelling of the pieces kept.
+    for k in range(1, 21):
         if at <= INDEX_PX or floor >= threshold:
             break
-        floor = threshold if k == 12 else choose_floor(hist, threshold, settings["hysteresis"],
-                                                       INDEX_PX / 2 * 0.7 ** k)
+        floor = threshold if k == 20 else choose_floor(hist, threshold, settings["hysteresis"], INDEX_PX * 0.85 ** k)
         if floor > index.floor:
             index = index.raised(floor)
             at = index.meta["pixels"]
