@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from shapely.ops import unary_union
 
-from ..errors import SurveyError
+from ..errors import SurveyError, gdal_reason
 from ..survey.pose import Pose
 from .footprint import footprint, native_gsd
 
@@ -72,8 +72,6 @@ def corrupt_decode(path: Path) -> str | None:
             with rasterio.open(path, driver="JPEG") as ds:
                 ds.read(1, out_shape=(max(ds.height // 8, 1), max(ds.width // 8, 1)))
     except RasterioError as exc:
-        from ..errors import gdal_reason
-
         why = gdal_reason(exc)
         # GDAL's line names the file and the block before libjpeg's words: the words alone.
         return why[why.find("libjpeg"):] if "libjpeg" in why else why
