@@ -108,6 +108,7 @@ def test_quality_panel_on_a_good_run(qtbot, window, good_run, tmp_path):
     assert any("check-point seam" in label.text for _s, label in r.innov.getPlotItem().legend.items)
     assert r.nis.getPlotItem().getAxis("bottom").tickStrings([0.0, 1.0, 2.5], 1, 1) == ["1", "2", ""]
     assert "Error model estimated" in r.model.text()
+    assert r.verdict.text() == "map fit for measurement" and VERDICT_COLOURS["fit"] in r.verdict.styleSheet()
     _shot(r, "residuals-good.png", tmp_path)
 
 

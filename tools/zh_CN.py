@@ -341,4 +341,5 @@ ZH_CN = {
     "the seams.": "滤波未运行（POS 优化：无）：没有新息和 NIS；检查点仍然测量接缝。",
     "tie innovation (px)": "连接点新息 (px)",
     "check-point seam (px)": "检查点接缝 (px)",
+    "map {0}": "地图{0}",
 }

@@ -18,7 +18,6 @@ from PySide6.QtWidgets import (
     QMessageBox,
 )
 
-from ..core.deliver.report_survey import VERDICT_COLOURS
 from ..core.georef.check import check_line
 from ..core.georef.verdict import verdict_line
 from ..core.pipeline import RunConfig, run_config_for, run_pipeline
@@ -29,7 +28,15 @@ from .change_pane import ChangePane
 from .exports import Exports
 from .mapview import MapView
 from .new_inspection import NewInspectionDialog, project_file_for
-from .panes import FlightPathPane, LayersPane, LogPane, ResidualPane
+from .panes import (
+    FlightPathPane,
+    LayersPane,
+    LogPane,
+    ResidualPane,
+    epoch_label,
+    verdict_style,
+    verdict_text,
+)
 from .project_files import ProjectFiles
 from .quality_pane import QualityPane, worst_verdict
 from .review_controller import ReviewController
@@ -379,9 +386,9 @@ class MainWindow(QMainWindow):
             self.verdict_label.setToolTip("")
             return
         verdicts = {e: f[f"{e}_verdict"] for e in self.quality.verdicts if isinstance(f.get(f"{e}_verdict"), dict)}
-        self.verdict_label.setText(" · ".join(f"{self.quality.epoch_label(e)}: {self.quality.verdict_text(v['verdict'])}"
+        self.verdict_label.setText(" · ".join(f"{epoch_label(e)}: {verdict_text(v['verdict'])}"
                                               for e, v in verdicts.items()))
-        self.verdict_label.setStyleSheet(f"QLabel {{ color: white; background: {VERDICT_COLOURS[worst]}; padding: 0 6px; }}")
+        self.verdict_label.setStyleSheet(verdict_style(worst) + "QLabel { padding: 0 6px; }")
         self.verdict_label.setToolTip("\n".join(f"{e}: {v['reason']}" for e, v in verdicts.items()))
 
     def _show_run(self, data: RunData) -> None:

@@ -19,6 +19,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from ..core.deliver.report_survey import VERDICT_COLOURS
 from .mapview import metre_axes
 from .rundata import RunData
 
@@ -187,6 +188,27 @@ class ExposureAxis(pg.AxisItem):
 NIS_BELOW, NIS_ABOVE, NIS_BOUND = (40, 110, 200), (210, 40, 40), (220, 60, 60)
 
 
+def epoch_label(epoch: str) -> str:
+    """The translated name of an epoch, capitalised."""
+    return {"before": QCoreApplication.translate("Verdict", "Before"),
+            "after": QCoreApplication.translate("Verdict", "After")}.get(epoch, epoch)
+
+
+def verdict_text(key: str) -> str:
+    """The translated verdict of a map (the core's keys, georef.verdict.TEXT)."""
+    return {"fit": QCoreApplication.translate("Verdict", "fit for measurement"),
+            "visible seams": QCoreApplication.translate("Verdict", "usable with visible seams"),
+            "not usable": QCoreApplication.translate("Verdict", "not usable"),
+            "unverified": QCoreApplication.translate("Verdict", "unverified (no check point)"),
+            "none": QCoreApplication.translate("Verdict", "not judged (the run folder predates the verdict)"),
+            }.get(key, key)
+
+
+def verdict_style(key: str) -> str:
+    """The style sheet of a label showing a verdict: white on the report's verdict colour."""
+    return f"QLabel {{ color: white; background: {VERDICT_COLOURS.get(key, '#555555')}; }}"
+
+
 def nis_explanation(gate: float) -> str:
     """What the NIS and its bound mean, in one line."""
     return QCoreApplication.translate(
@@ -234,6 +256,8 @@ class ResidualPane(QWidget):
         self.nis.setLabel("bottom", self.tr("exposure (order flown)"))
         self.nis.addLegend(offset=(5, 1), colCount=2)
         self.nis.setXLink(self.innov)
+        self.verdict = QLabel()
+        self.verdict.setVisible(False)
         self.model = QLabel()
         self.model.setWordWrap(True)
         self.help = QLabel()
@@ -243,7 +267,7 @@ class ResidualPane(QWidget):
         top = QHBoxLayout()
         top.addWidget(QLabel(self.tr("Epoch")))
         top.addWidget(self.epoch_box)
-        top.addStretch(1)
+        top.addWidget(self.verdict, 1)
         lay = QVBoxLayout(self)
         lay.addLayout(top)
         lay.addWidget(self.innov, 1)
@@ -271,6 +295,11 @@ class ResidualPane(QWidget):
         self.nis.clear()
         f = data.run.get("figures", {})
         self.model.setText(self.model_text(f.get(f"{epoch}_error_model")))
+        v = (f.get(f"{epoch}_verdict") or {}).get("verdict")
+        self.verdict.setVisible(v is not None)
+        if v is not None:
+            self.verdict.setText(self.tr("map {0}").format(verdict_text(v)))
+            self.verdict.setStyleSheet(verdict_style(v) + "QLabel { padding: 2px 6px; }")
         ep = data.epochs.get(epoch)
         if ep is None or not ep.residuals:
             self.help.setText("")

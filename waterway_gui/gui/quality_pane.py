@@ -22,8 +22,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ..core.deliver.report_survey import VERDICT_COLOURS
-from .panes import ExposureAxis, draw_nis, nis_explanation
+from .panes import ExposureAxis, draw_nis, epoch_label, nis_explanation, verdict_style, verdict_text
 from .rundata import EpochData, RunData
 
 WORST_FIRST = ("not usable", "unverified", "visible seams", "fit")
@@ -215,7 +214,7 @@ class QualityPane(QWidget):
             scroll = QScrollArea()
             scroll.setWidgetResizable(True)
             scroll.setWidget(w)
-            self.tabs.addTab(scroll, self.epoch_label(e))
+            self.tabs.addTab(scroll, epoch_label(e))
         lay = QVBoxLayout(self)
         lay.addWidget(self.placeholder)
         for e, b in self.banners.items():
@@ -226,16 +225,6 @@ class QualityPane(QWidget):
         lay.addWidget(self.tabs, 1)
         self.tabs.setVisible(False)
         self.verdicts: dict[str, str] = {}
-
-    def epoch_label(self, epoch: str) -> str:
-        """The translated name of an epoch (literal tr() calls, so lupdate finds them)."""
-        return {"before": self.tr("Before"), "after": self.tr("After")}.get(epoch, epoch)
-
-    def verdict_text(self, key: str) -> str:
-        """The translated verdict (the core's keys, georef.verdict.TEXT)."""
-        return {"fit": self.tr("fit for measurement"), "visible seams": self.tr("usable with visible seams"),
-                "not usable": self.tr("not usable"), "unverified": self.tr("unverified (no check point)"),
-                "none": self.tr("not judged (the run folder predates the verdict)")}.get(key, key)
 
     def set_data(self, data: RunData) -> None:
         """Show the quality of every epoch the run refined."""
@@ -252,9 +241,8 @@ class QualityPane(QWidget):
             v = f.get(f"{e}_verdict") or {}
             key = v.get("verdict", "none")
             self.verdicts[e] = key
-            self.banners[e].setText(self.tr("{0}: map {1}").format(self.epoch_label(e), self.verdict_text(key)))
-            self.banners[e].setStyleSheet(f"QLabel {{ color: white; background: {VERDICT_COLOURS.get(key, '#555')}; "
-                                          "font-weight: bold; padding: 6px; }")
+            self.banners[e].setText(self.tr("{0}: map {1}").format(epoch_label(e), verdict_text(key)))
+            self.banners[e].setStyleSheet(verdict_style(key) + "QLabel { font-weight: bold; padding: 6px; }")
             self.epochs[e].set_figures(f, params, data.epochs.get(e), data.gsd)
         self.placeholder.setVisible(not shown)
         self.tabs.setVisible(bool(shown))

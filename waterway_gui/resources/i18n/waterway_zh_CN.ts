@@ -3,387 +3,387 @@
 <context>
     <name>ChangePane</name>
     <message>
-        <location filename="../../gui/change_pane.py" line="59" />
+        <location filename="../../gui/change_pane.py" line="57" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="59" />
+        <location filename="../../gui/change_pane.py" line="57" />
         <source>swipe</source>
         <translation>卷帘</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="60" />
+        <location filename="../../gui/change_pane.py" line="58" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="60" />
+        <location filename="../../gui/change_pane.py" line="58" />
         <source>difference</source>
         <translation>差值</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="70" />
+        <location filename="../../gui/change_pane.py" line="68" />
         <source>Auto</source>
         <translation>自动</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="80" />
+        <location filename="../../gui/change_pane.py" line="78" />
         <source>Apply weights</source>
         <translation>应用权重</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="89" />
+        <location filename="../../gui/change_pane.py" line="87" />
         <source>id</source>
         <translation>编号</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="89" />
+        <location filename="../../gui/change_pane.py" line="87" />
         <source>area m²</source>
         <translation>面积 m²</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="89" />
+        <location filename="../../gui/change_pane.py" line="87" />
         <source>E</source>
         <translation>东坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="89" />
+        <location filename="../../gui/change_pane.py" line="87" />
         <source>N</source>
         <translation>北坐标</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="90" />
+        <location filename="../../gui/change_pane.py" line="88" />
         <source>mean D</source>
         <translation>平均 D</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="90" />
+        <location filename="../../gui/change_pane.py" line="88" />
         <source>review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="106" />
+        <location filename="../../gui/change_pane.py" line="104" />
         <source>View</source>
         <translation>视图</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="111" />
+        <location filename="../../gui/change_pane.py" line="109" />
         <source>Threshold D</source>
         <translation>阈值 D</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="112" />
+        <location filename="../../gui/change_pane.py" line="110" />
         <source>Band weights</source>
         <translation>波段权重</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="122" />
+        <location filename="../../gui/change_pane.py" line="120" />
         <source>Changed area</source>
         <translation>变化面积</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="123" />
+        <location filename="../../gui/change_pane.py" line="121" />
         <source>Regions</source>
         <translation>变化区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="124" />
+        <location filename="../../gui/change_pane.py" line="122" />
         <source>Legend</source>
         <translation>图例</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="128" />
+        <location filename="../../gui/change_pane.py" line="126" />
         <source>Review</source>
         <translation>核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="129" />
+        <location filename="../../gui/change_pane.py" line="127" />
         <source>No region selected.</source>
         <translation>未选择区域。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="130" />
+        <location filename="../../gui/change_pane.py" line="128" />
         <source>Previous</source>
         <translation>上一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="131" />
+        <location filename="../../gui/change_pane.py" line="129" />
         <source>Next</source>
         <translation>下一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="133" />
+        <location filename="../../gui/change_pane.py" line="131" />
         <source>(unreviewed)</source>
         <translation>（未核查）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="139" />
+        <location filename="../../gui/change_pane.py" line="137" />
         <source>comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="140" />
+        <location filename="../../gui/change_pane.py" line="138" />
         <source>Save review</source>
         <translation>保存核查</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="141" />
+        <location filename="../../gui/change_pane.py" line="139" />
         <source>Draw region</source>
         <translation>手绘区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="142" />
+        <location filename="../../gui/change_pane.py" line="140" />
         <source>Draw a region the detector missed: click its corners on the map, double-click or Enter to finish, Esc to cancel</source>
         <translation>手绘漏检区域：在地图上依次点击其角点，双击或按回车结束，按 Esc 取消</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="144" />
+        <location filename="../../gui/change_pane.py" line="142" />
         <source>Split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="145" />
+        <location filename="../../gui/change_pane.py" line="143" />
         <source>Cut the current region in parts along a line drawn across it</source>
         <translation>沿穿过当前区域绘制的线将其拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="146" />
+        <location filename="../../gui/change_pane.py" line="144" />
         <source>Merge selected</source>
         <translation>合并所选</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="147" />
+        <location filename="../../gui/change_pane.py" line="145" />
         <source>Merge the regions selected in the table (Ctrl+click) into one</source>
         <translation>将表中所选区域（Ctrl+单击）合并为一个</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="148" />
+        <location filename="../../gui/change_pane.py" line="146" />
         <source>Delete</source>
         <translation>删除</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="149" />
+        <location filename="../../gui/change_pane.py" line="147" />
         <source>Undo an edit: delete the current drawn, merged or split region</source>
         <translation>撤销编辑：删除当前手绘、合并或拆分的区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="164" />
+        <location filename="../../gui/change_pane.py" line="162" />
         <source>Class</source>
         <translation>类别</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="162" />
+        <location filename="../../gui/change_pane.py" line="160" />
         <source>Severity (1–3, 3 most severe)</source>
         <translation>严重程度（1–3，3 为最严重）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="351" />
+        <location filename="../../gui/change_pane.py" line="349" />
         <source>Change classes of D, regions seeded above {0:.1f}:</source>
         <translation>D 的变化等级（区域种子阈值 {0:.1f} 以上）：</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="168" />
+        <location filename="../../gui/change_pane.py" line="166" />
         <source>Comment</source>
         <translation>备注</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="192" />
+        <location filename="../../gui/change_pane.py" line="190" />
         <source>erosion</source>
         <translation>冲刷侵蚀</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="192" />
+        <location filename="../../gui/change_pane.py" line="190" />
         <source>scour</source>
         <translation>淘刷</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="192" />
+        <location filename="../../gui/change_pane.py" line="190" />
         <source>deposition</source>
         <translation>淤积</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="193" />
+        <location filename="../../gui/change_pane.py" line="191" />
         <source>rockfall / collapse</source>
         <translation>落石 / 坍塌</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="194" />
+        <location filename="../../gui/change_pane.py" line="192" />
         <source>revetment or dike damage</source>
         <translation>护岸或丁坝损毁</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="195" />
+        <location filename="../../gui/change_pane.py" line="193" />
         <source>new construction</source>
         <translation>新建构筑物</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="196" />
+        <location filename="../../gui/change_pane.py" line="194" />
         <source>encroachment on the waterway</source>
         <translation>侵占航道</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="197" />
+        <location filename="../../gui/change_pane.py" line="195" />
         <source>vegetation</source>
         <translation>植被</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="197" />
+        <location filename="../../gui/change_pane.py" line="195" />
         <source>water-level effect</source>
         <translation>水位影响</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="198" />
+        <location filename="../../gui/change_pane.py" line="196" />
         <source>false alarm</source>
         <translation>误报</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="198" />
+        <location filename="../../gui/change_pane.py" line="196" />
         <source>other</source>
         <translation>其他</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="204" />
+        <location filename="../../gui/change_pane.py" line="202" />
         <source>all regions</source>
         <translation>全部区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="204" />
+        <location filename="../../gui/change_pane.py" line="202" />
         <source>unreviewed</source>
         <translation>未审核</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="205" />
+        <location filename="../../gui/change_pane.py" line="203" />
         <source>reviewed</source>
         <translation>已审核</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="208" />
+        <location filename="../../gui/change_pane.py" line="206" />
         <source>any class</source>
         <translation>任意类别</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="212" />
+        <location filename="../../gui/change_pane.py" line="210" />
         <source>any size</source>
         <translation>任意面积</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="220" />
+        <location filename="../../gui/change_pane.py" line="218" />
         <source>0 (all)</source>
         <translation>0（全部）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="221" />
+        <location filename="../../gui/change_pane.py" line="219" />
         <source>Reporting minimum area: smaller regions are left out of the review list (slivers of a few m² are rarely worth a report line)</source>
         <translation>报告最小面积：更小的区域不列入审核列表（几平方米的碎片很少值得写进报告）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="223" />
+        <location filename="../../gui/change_pane.py" line="221" />
         <source>Show only the unreviewed (or the reviewed) regions</source>
         <translation>只显示未审核（或已审核）的区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="224" />
+        <location filename="../../gui/change_pane.py" line="222" />
         <source>Show only the regions reviewed as this class</source>
         <translation>只显示审核为该类别的区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="225" />
+        <location filename="../../gui/change_pane.py" line="223" />
         <source>Show only the regions at least this large</source>
         <translation>只显示不小于该面积的区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="230" />
+        <location filename="../../gui/change_pane.py" line="228" />
         <source>Report ≥</source>
         <translation>报告 ≥</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="255" />
+        <location filename="../../gui/change_pane.py" line="253" />
         <source>{0} of {1} regions shown</source>
         <translation>显示 {0} / {1} 个区域</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="257" />
+        <location filename="../../gui/change_pane.py" line="255" />
         <source>; {0} smaller than the reporting minimum not reported</source>
         <translation>；{0} 个小于报告最小面积的区域不报告</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="264" />
+        <location filename="../../gui/change_pane.py" line="262" />
         <source>One flight: there is no second epoch to compare it with, so no change map. Add the after flight (File → Add after survey…) and Run all (F9).</source>
         <translation>单次航飞：没有第二个时相可供比较，因此没有变化图。请添加后期航飞（文件 → 添加后期航测…）并全部运行（F9）。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="267" />
+        <location filename="../../gui/change_pane.py" line="265" />
         <source>No change map yet: Detect changes (F7).</source>
         <translation>尚无变化图：请检测变化（F7）。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="339" />
+        <location filename="../../gui/change_pane.py" line="337" />
         <source>{0:,.1f} m² ({1:.2f} % of the common coverage)</source>
         <translation>{0:,.1f} m²（占共同覆盖区的 {1:.2f} %）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="357" />
+        <location filename="../../gui/change_pane.py" line="355" />
         <source>drawn</source>
         <translation>手绘</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="357" />
+        <location filename="../../gui/change_pane.py" line="355" />
         <source>merged</source>
         <translation>合并</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="357" />
+        <location filename="../../gui/change_pane.py" line="355" />
         <source>split</source>
         <translation>拆分</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="391" />
+        <location filename="../../gui/change_pane.py" line="389" />
         <source>Drawing a region: {0} point(s). Click the corners on the map; double-click or Enter to finish, Backspace to undo, Esc to cancel.</source>
         <translation>正在绘制区域：{0} 个点。在地图上点击角点；双击或按回车结束，退格键撤销，Esc 取消。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="395" />
+        <location filename="../../gui/change_pane.py" line="393" />
         <source>Cut line: {0} point(s). Click across the region; double-click or Enter to cut, Esc to cancel.</source>
         <translation>拆分线：{0} 个点。在区域上横穿点击；双击或按回车拆分，Esc 取消。</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="49" />
+        <location filename="../../gui/change_pane.py" line="47" />
         <source>IR-MAD (robust to lighting)</source>
         <translation>IR-MAD（对光照稳健）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="48" />
+        <location filename="../../gui/change_pane.py" line="46" />
         <source>Difference (paper)</source>
         <translation>差值法（论文方法）</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="50" />
+        <location filename="../../gui/change_pane.py" line="48" />
         <source>Ignore moved shadows</source>
         <translation>忽略移动的阴影</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="51" />
+        <location filename="../../gui/change_pane.py" line="49" />
         <source>Ignore vegetation</source>
         <translation>忽略植被</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="52" />
+        <location filename="../../gui/change_pane.py" line="50" />
         <source>Ignore calm water</source>
         <translation>忽略平静水面</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="54" />
+        <location filename="../../gui/change_pane.py" line="52" />
         <source>Surfaces smooth in both epochs are left out as water; untick to find a sand bar deposited on calm water</source>
         <translation>两期都平滑的表面按水面排除；取消勾选可发现平静水面上新淤积的沙洲</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="56" />
+        <location filename="../../gui/change_pane.py" line="54" />
         <source>Detect again</source>
         <translation>重新检测</translation>
     </message>
     <message>
-        <location filename="../../gui/change_pane.py" line="120" />
+        <location filename="../../gui/change_pane.py" line="118" />
         <source>Change method</source>
         <translation>变化检测方法</translation>
     </message>
@@ -391,162 +391,162 @@
 <context>
     <name>EpochQuality</name>
     <message>
-        <location filename="../../gui/quality_pane.py" line="71" />
+        <location filename="../../gui/quality_pane.py" line="70" />
         <source>NIS / dof</source>
         <translation>NIS / 自由度</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="72" />
+        <location filename="../../gui/quality_pane.py" line="71" />
         <source>exposure (order flown)</source>
         <translation>曝光（按飞行顺序）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="90" />
+        <location filename="../../gui/quality_pane.py" line="89" />
         <source>No verdict: this run folder was made before the map verdict existed.</source>
         <translation>无结论：该运行文件夹生成于地图结论功能之前。</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="101" />
+        <location filename="../../gui/quality_pane.py" line="100" />
         <source>median</source>
         <translation>中位数</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="101" />
+        <location filename="../../gui/quality_pane.py" line="100" />
         <source>p95</source>
         <translation>p95</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="101" />
+        <location filename="../../gui/quality_pane.py" line="100" />
         <source>points</source>
         <translation>点数</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="103" />
+        <location filename="../../gui/quality_pane.py" line="102" />
         <source>check points (never used by the solver)</source>
         <translation>检查点（解算从未使用）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="104" />
+        <location filename="../../gui/quality_pane.py" line="103" />
         <source>fitted ties, refined POS</source>
         <translation>参与拟合的连接点，优化后 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="105" />
+        <location filename="../../gui/quality_pane.py" line="104" />
         <source>fitted ties, raw POS</source>
         <translation>参与拟合的连接点，原始 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="111" />
+        <location filename="../../gui/quality_pane.py" line="110" />
         <source>Seams between frames (camera pixels, metres on the ground at {0:.3f} m GSD)</source>
         <translation>影像间接缝（相机像素；地面米数，GSD {0:.3f} m）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="115" />
+        <location filename="../../gui/quality_pane.py" line="114" />
         <source>Error model: estimated from the ties / assumed</source>
         <translation>误差模型：由连接点估计 / 假定</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="117" />
+        <location filename="../../gui/quality_pane.py" line="116" />
         <source>not estimated: the POS was not refined (method none)</source>
         <translation>未估计：POS 未优化（方法 none）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="118" />
+        <location filename="../../gui/quality_pane.py" line="117" />
         <source>not estimated in this run</source>
         <translation>本次运行未估计</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="123" />
+        <location filename="../../gui/quality_pane.py" line="122" />
         <source>yaw noise per exposure</source>
         <translation>每次曝光的偏航噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="124" />
+        <location filename="../../gui/quality_pane.py" line="123" />
         <source>tilt noise per exposure</source>
         <translation>每次曝光的倾斜噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="125" />
+        <location filename="../../gui/quality_pane.py" line="124" />
         <source>horizontal noise per exposure</source>
         <translation>每次曝光的水平噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="126" />
+        <location filename="../../gui/quality_pane.py" line="125" />
         <source>height noise per exposure</source>
         <translation>每次曝光的高程噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="127" />
+        <location filename="../../gui/quality_pane.py" line="126" />
         <source>tie point noise</source>
         <translation>连接点噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="136" />
+        <location filename="../../gui/quality_pane.py" line="135" />
         <source>ground against the take-off point: {0:+.2f} m</source>
         <translation>地面相对起飞点：{0:+.2f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="139" />
+        <location filename="../../gui/quality_pane.py" line="138" />
         <source>consistent</source>
         <translation>一致</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="139" />
+        <location filename="../../gui/quality_pane.py" line="138" />
         <source>not within the bounds</source>
         <translation>超出界限</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="140" />
+        <location filename="../../gui/quality_pane.py" line="139" />
         <source>normalised residuals χ²/dof {0:.2f} (bounds {1:.2f}–{2:.2f}: {3}), {4} round(s)</source>
         <translation>归一化残差 χ²/自由度 {0:.2f}（界限 {1:.2f}–{2:.2f}：{3}），{4} 轮</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="143" />
+        <location filename="../../gui/quality_pane.py" line="142" />
         <source>estimated</source>
         <translation>估计值</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="143" />
+        <location filename="../../gui/quality_pane.py" line="142" />
         <source>assumed</source>
         <translation>假定值</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="154" />
+        <location filename="../../gui/quality_pane.py" line="153" />
         <source>&lt;b&gt;NIS&lt;/b&gt;: none (the filter did not run: the POS was not refined)</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt;：无（滤波未运行：POS 未优化）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="161" />
+        <location filename="../../gui/quality_pane.py" line="160" />
         <source>&lt;b&gt;NIS&lt;/b&gt; above its bound at {0} of {1} exposures (median NIS/dof {2:.2f}, bound {3:.2f}–{4:.2f})</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt; 超出界限：{1} 次曝光中 {0} 次（NIS/自由度 中位数 {2:.2f}，界限 {3:.2f}–{4:.2f}）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="169" />
+        <location filename="../../gui/quality_pane.py" line="168" />
         <source>&lt;b&gt;POS check&lt;/b&gt;: {0} repair(s), {1} suspect(s) left as recorded</source>
         <translation>&lt;b&gt;POS 检查&lt;/b&gt;：修复 {0} 处，可疑 {1} 处（保持原记录）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="177" />
+        <location filename="../../gui/quality_pane.py" line="176" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt; ({0}), worst first; click one to select it in the flight path</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;（{0}），最差在前；单击可在航迹中选中</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="179" />
+        <location filename="../../gui/quality_pane.py" line="178" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt;: none</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;：无</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="183" />
+        <location filename="../../gui/quality_pane.py" line="182" />
         <source>disagrees with its neighbours</source>
         <translation>与相邻影像不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="184" />
+        <location filename="../../gui/quality_pane.py" line="183" />
         <source>no check point with a neighbour</source>
         <translation>与相邻影像无检查点</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="187" />
+        <location filename="../../gui/quality_pane.py" line="186" />
         <source>check median {0}</source>
         <translation>检查点中位数 {0}</translation>
     </message>
@@ -589,42 +589,42 @@
 <context>
     <name>FlightPathPane</name>
     <message>
-        <location filename="../../gui/panes.py" line="103" />
+        <location filename="../../gui/panes.py" line="104" />
         <source>Easting (m)</source>
         <translation>东坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="104" />
+        <location filename="../../gui/panes.py" line="105" />
         <source>Northing (m)</source>
         <translation>北坐标 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="107" />
+        <location filename="../../gui/panes.py" line="108" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="108" />
+        <location filename="../../gui/panes.py" line="109" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="112" />
+        <location filename="../../gui/panes.py" line="113" />
         <source>Epoch</source>
         <translation>时相</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="131" />
+        <location filename="../../gui/panes.py" line="132" />
         <source>raw POS</source>
         <translation>原始 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="138" />
+        <location filename="../../gui/panes.py" line="139" />
         <source>refined POS</source>
         <translation>优化后 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="153" />
+        <location filename="../../gui/panes.py" line="154" />
         <source>check: disagrees</source>
         <translation>检查：不一致</translation>
     </message>
@@ -632,35 +632,35 @@
 <context>
     <name>LayersPane</name>
     <message>
-        <location filename="../../gui/panes.py" line="38" />
-        <location filename="../../gui/panes.py" line="86" />
+        <location filename="../../gui/panes.py" line="39" />
+        <location filename="../../gui/panes.py" line="87" />
         <source>Change map</source>
         <translation>变化图</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="38" />
-        <location filename="../../gui/panes.py" line="86" />
+        <location filename="../../gui/panes.py" line="39" />
+        <location filename="../../gui/panes.py" line="87" />
         <source>Footprints</source>
         <translation>像片覆盖范围</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="38" />
-        <location filename="../../gui/panes.py" line="86" />
+        <location filename="../../gui/panes.py" line="39" />
+        <location filename="../../gui/panes.py" line="87" />
         <source>DOMs (before/after)</source>
         <translation>正射影像（前/后）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="47" />
+        <location filename="../../gui/panes.py" line="48" />
         <source>Up</source>
         <translation>上移</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="47" />
+        <location filename="../../gui/panes.py" line="48" />
         <source>Down</source>
         <translation>下移</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="51" />
+        <location filename="../../gui/panes.py" line="52" />
         <source>Opacity</source>
         <translation>不透明度</translation>
     </message>
@@ -668,263 +668,263 @@
 <context>
     <name>MainWindow</name>
     <message>
-        <location filename="../../gui/main_window.py" line="55" />
+        <location filename="../../gui/main_window.py" line="62" />
         <source>Waterway Inspector</source>
         <translation>航道巡检 Waterway Inspector</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="73" />
+        <location filename="../../gui/main_window.py" line="80" />
         <source>Layers</source>
         <translation>图层</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="74" />
+        <location filename="../../gui/main_window.py" line="81" />
         <source>Flight path</source>
         <translation>航线</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="75" />
+        <location filename="../../gui/main_window.py" line="82" />
         <source>Change</source>
         <translation>变化</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="76" />
+        <location filename="../../gui/main_window.py" line="83" />
         <source>Map quality</source>
         <translation>地图质量</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="77" />
+        <location filename="../../gui/main_window.py" line="84" />
         <source>EKF residuals</source>
         <translation>EKF 残差</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="78" />
+        <location filename="../../gui/main_window.py" line="85" />
         <source>Log</source>
         <translation>日志</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="128" />
-        <location filename="../../gui/main_window.py" line="492" />
+        <location filename="../../gui/main_window.py" line="135" />
+        <location filename="../../gui/main_window.py" line="499" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="130" />
+        <location filename="../../gui/main_window.py" line="137" />
         <source>GSD —</source>
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="152" />
+        <location filename="../../gui/main_window.py" line="159" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="153" />
+        <location filename="../../gui/main_window.py" line="160" />
         <source>&amp;New inspection…</source>
         <translation>新建巡检(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="154" />
+        <location filename="../../gui/main_window.py" line="161" />
         <source>Pick the flights, check them, choose the options and run</source>
         <translation>选择航测、检查数据、设置选项并运行</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="155" />
+        <location filename="../../gui/main_window.py" line="162" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="156" />
+        <location filename="../../gui/main_window.py" line="163" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="158" />
+        <location filename="../../gui/main_window.py" line="165" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="159" />
+        <location filename="../../gui/main_window.py" line="166" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="160" />
+        <location filename="../../gui/main_window.py" line="167" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="162" />
+        <location filename="../../gui/main_window.py" line="169" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="163" />
+        <location filename="../../gui/main_window.py" line="170" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="164" />
+        <location filename="../../gui/main_window.py" line="171" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="167" />
+        <location filename="../../gui/main_window.py" line="174" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="168" />
+        <location filename="../../gui/main_window.py" line="175" />
         <source>&amp;Edit</source>
         <translation>编辑(&amp;E)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="169" />
+        <location filename="../../gui/main_window.py" line="176" />
         <source>&amp;Undo review edit</source>
         <translation>撤销审核修改(&amp;U)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="170" />
+        <location filename="../../gui/main_window.py" line="177" />
         <source>&amp;Redo review edit</source>
         <translation>重做审核修改(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="173" />
+        <location filename="../../gui/main_window.py" line="180" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="174" />
+        <location filename="../../gui/main_window.py" line="181" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="175" />
+        <location filename="../../gui/main_window.py" line="182" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="176" />
+        <location filename="../../gui/main_window.py" line="183" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="177" />
+        <location filename="../../gui/main_window.py" line="184" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="178" />
+        <location filename="../../gui/main_window.py" line="185" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="180" />
+        <location filename="../../gui/main_window.py" line="187" />
         <source>Output C&amp;RS...</source>
         <translation>输出坐标系(&amp;R)...</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="181" />
+        <location filename="../../gui/main_window.py" line="188" />
         <source>Reviewer &amp;name…</source>
         <translation>审核人姓名(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="182" />
+        <location filename="../../gui/main_window.py" line="189" />
         <source>Processing c&amp;luster…</source>
         <translation>处理集群(&amp;L)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="183" />
+        <location filename="../../gui/main_window.py" line="190" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="186" />
+        <location filename="../../gui/main_window.py" line="193" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="187" />
+        <location filename="../../gui/main_window.py" line="194" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="188" />
+        <location filename="../../gui/main_window.py" line="195" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="189" />
+        <location filename="../../gui/main_window.py" line="196" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="244" />
+        <location filename="../../gui/main_window.py" line="251" />
         <source>cannot write to the output folder: {0}</source>
         <translation>无法写入输出文件夹：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="287" />
+        <location filename="../../gui/main_window.py" line="294" />
         <source>Start a new inspection or add the before survey first (File menu).</source>
         <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="302" />
+        <location filename="../../gui/main_window.py" line="309" />
         <source>Processing cluster</source>
         <translation>处理集群</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="303" />
+        <location filename="../../gui/main_window.py" line="310" />
         <source>Dask scheduler address (tcp://host:8786); its workers must see the surveys and the run folder under the same paths. Empty: this computer's cores.</source>
         <translation>Dask 调度器地址（tcp://host:8786）；其工作节点须能以相同路径访问航测影像和运行文件夹。留空：使用本机的处理器核心。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="309" />
+        <location filename="../../gui/main_window.py" line="316" />
         <source>this computer</source>
         <translation>本机</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="310" />
+        <location filename="../../gui/main_window.py" line="317" />
         <source>Processing on: {0}</source>
         <translation>处理位置：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="317" />
+        <location filename="../../gui/main_window.py" line="324" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="319" />
+        <location filename="../../gui/main_window.py" line="326" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="320" />
+        <location filename="../../gui/main_window.py" line="327" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="333" />
+        <location filename="../../gui/main_window.py" line="340" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="334" />
+        <location filename="../../gui/main_window.py" line="341" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="352" />
+        <location filename="../../gui/main_window.py" line="359" />
         <source>Change detection needs an after survey: add it (File menu), then run again.</source>
         <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="391" />
+        <location filename="../../gui/main_window.py" line="398" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="496" />
+        <location filename="../../gui/main_window.py" line="503" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
@@ -985,22 +985,22 @@
 <context>
     <name>NIS</name>
     <message>
-        <location filename="../../gui/panes.py" line="192" />
+        <location filename="../../gui/panes.py" line="214" />
         <source>NIS/dof: how far each exposure's ties disagree with the POS the filter predicted, in units of the assumed error model (about 1: as assumed). Dashed: its {0:g} % chi-square bound; above it the flight's errors exceed the assumed model there. Many above: the assumed model is too tight for this flight and the refinement estimates its own; the check points, not the NIS, decide the verdict.</source>
         <translation>NIS/自由度：每次曝光的连接点与滤波预测 POS 的不符程度，以假定误差模型为单位（约为 1：与假定相符）。虚线：其 {0:g} % 卡方界限；高于界限表示该处航飞误差超出假定模型。多数高于界限：假定模型对本次航飞过紧，优化会自行估计误差模型；地图结论由检查点决定，而非 NIS。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="207" />
+        <location filename="../../gui/panes.py" line="229" />
         <source>NIS / dof, within the bound</source>
         <translation>NIS/自由度，界限内</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="210" />
+        <location filename="../../gui/panes.py" line="232" />
         <source>NIS / dof, above the bound</source>
         <translation>NIS/自由度，超出界限</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="212" />
+        <location filename="../../gui/panes.py" line="234" />
         <source>bound: chi-square {0:g} %</source>
         <translation>界限：卡方 {0:g} %</translation>
     </message>
@@ -1409,47 +1409,40 @@
 <context>
     <name>QualityPane</name>
     <message>
-        <location filename="../../gui/quality_pane.py" line="207" />
+        <location filename="../../gui/quality_pane.py" line="206" />
         <source>Open a run folder or run an inspection: how well its maps fit together is shown here.</source>
         <translation>打开运行文件夹或运行一次巡检：此处显示其地图的拼接质量。</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="232" />
         <source>Before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="232" />
         <source>After</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="236" />
         <source>fit for measurement</source>
         <translation>可用于量测</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="236" />
         <source>usable with visible seams</source>
         <translation>可用，但有可见接缝</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="237" />
         <source>not usable</source>
         <translation>不可用</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="237" />
         <source>unverified (no check point)</source>
         <translation>未验证（无检查点）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="238" />
         <source>not judged (the run folder predates the verdict)</source>
         <translation>未评定（该运行文件夹早于地图结论功能）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="255" />
+        <location filename="../../gui/quality_pane.py" line="244" />
         <source>{0}: map {1}</source>
         <translation>{0}：地图{1}</translation>
     </message>
@@ -1457,12 +1450,12 @@
 <context>
     <name>ResidualPane</name>
     <message>
-        <location filename="../../gui/panes.py" line="229" />
+        <location filename="../../gui/panes.py" line="251" />
         <source>innovation (px)</source>
         <translation>新息 (像素)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="233" />
+        <location filename="../../gui/panes.py" line="255" />
         <source>NIS / dof</source>
         <translation>NIS / 自由度</translation>
     </message>
@@ -1471,28 +1464,28 @@
         <translation>曝光点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="225" />
+        <location filename="../../gui/panes.py" line="247" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="226" />
+        <location filename="../../gui/panes.py" line="248" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="230" />
-        <location filename="../../gui/panes.py" line="234" />
+        <location filename="../../gui/panes.py" line="252" />
+        <location filename="../../gui/panes.py" line="256" />
         <source>exposure (order flown)</source>
         <translation>曝光（按飞行顺序）</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="241" />
+        <location filename="../../gui/panes.py" line="265" />
         <source>Select an exposure in the flight path.</source>
         <translation>请在航线中选择一个曝光点。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="244" />
+        <location filename="../../gui/panes.py" line="268" />
         <source>Epoch</source>
         <translation>时相</translation>
     </message>
@@ -1505,77 +1498,82 @@
         <translation>检查点，中位数 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="281" />
+        <location filename="../../gui/panes.py" line="301" />
+        <source>map {0}</source>
+        <translation>地图{0}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="310" />
         <source>The filter did not run (POS refinement: none): no innovation and no NIS; the check points still measure the seams.</source>
         <translation>滤波未运行（POS 优化：无）：没有新息和 NIS；检查点仍然测量接缝。</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="289" />
+        <location filename="../../gui/panes.py" line="318" />
         <source>tie innovation (px)</source>
         <translation>连接点新息 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="297" />
+        <location filename="../../gui/panes.py" line="326" />
         <source>check-point seam (px)</source>
         <translation>检查点接缝 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="301" />
+        <location filename="../../gui/panes.py" line="330" />
         <source>check: disagrees</source>
         <translation>检查：不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="315" />
+        <location filename="../../gui/panes.py" line="344" />
         <source>yaw</source>
         <translation>偏航</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="315" />
+        <location filename="../../gui/panes.py" line="344" />
         <source>tilt</source>
         <translation>倾斜</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="316" />
+        <location filename="../../gui/panes.py" line="345" />
         <source>height</source>
         <translation>高程</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="316" />
+        <location filename="../../gui/panes.py" line="345" />
         <source>ties</source>
         <translation>连接点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="319" />
+        <location filename="../../gui/panes.py" line="348" />
         <source>Error model estimated (assumed): {0}</source>
         <translation>估计的误差模型（假定值）：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="333" />
+        <location filename="../../gui/panes.py" line="362" />
         <source>{0} #{1} {2}: innovation {3:.2f} px, NIS {4:.2f} (bound {5:.2f}), ties {6:.0f} used / {7:.0f} rejected, correction dE {8:+.2f} m dN {9:+.2f} m dyaw {10:+.2f}°</source>
         <translation>{0} #{1} {2}：新息 {3:.2f} 像素，NIS {4:.2f}（界限 {5:.2f}），连接点 使用 {6:.0f} / 剔除 {7:.0f}，改正 dE {8:+.2f} m dN {9:+.2f} m d偏航 {10:+.2f}°</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="345" />
+        <location filename="../../gui/panes.py" line="374" />
         <source>agrees with its neighbours</source>
         <translation>与相邻影像一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="345" />
+        <location filename="../../gui/panes.py" line="374" />
         <source>DISAGREES with its neighbours</source>
         <translation>与相邻影像不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="346" />
+        <location filename="../../gui/panes.py" line="375" />
         <source>no check point with a neighbour</source>
         <translation>与相邻影像无检查点</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="347" />
+        <location filename="../../gui/panes.py" line="376" />
         <source>n/a</source>
         <translation>无</translation>
     </message>
     <message>
-        <location filename="../../gui/panes.py" line="348" />
+        <location filename="../../gui/panes.py" line="377" />
         <source>; check points {0}: {1}</source>
         <translation>；检查点 {0}：{1}</translation>
     </message>
@@ -1678,6 +1676,44 @@
         <location filename="../../gui/threshold.py" line="139" />
         <source>exact figures on release (below the precomputed range)</source>
         <translation type="unfinished" />
+    </message>
+</context>
+<context>
+    <name>Verdict</name>
+    <message>
+        <location filename="../../gui/panes.py" line="193" />
+        <source>Before</source>
+        <translation>前期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="194" />
+        <source>After</source>
+        <translation>后期</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="199" />
+        <source>fit for measurement</source>
+        <translation>可用于量测</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="200" />
+        <source>usable with visible seams</source>
+        <translation>可用，但有可见接缝</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="201" />
+        <source>not usable</source>
+        <translation>不可用</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="202" />
+        <source>unverified (no check point)</source>
+        <translation>未验证（无检查点）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/panes.py" line="203" />
+        <source>not judged (the run folder predates the verdict)</source>
+        <translation>未评定（该运行文件夹早于地图结论功能）</translation>
     </message>
 </context>
 </TS>
