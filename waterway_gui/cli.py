@@ -34,6 +34,7 @@ from .cli_args import (
 from .cli_output import _progress, configure_output, say
 from .core.compute import bound_gdal_cache
 from .core.errors import Cancelled, WaterwayError, WaterwayWarning, naming
+from .core.memory import bound_heap
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -216,6 +217,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    bound_heap()
     bound_gdal_cache()
     try:
         args = build_parser().parse_args(argv)

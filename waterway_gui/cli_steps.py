@@ -24,6 +24,7 @@ from .cli_output import say
 from .core.errors import InputError
 from .core.georef.crosscheck import check_epochs
 from .core.georef.intake import check_geometry
+from .core.memory import DEFAULT_BUDGET_MB, release_heap
 from .core.ortho.mosaic import DOM_COMPRESSIONS
 from .core.refine import DATUM_HELP, DATUMS
 from .core.refine import METHODS as REFINE_METHODS
@@ -207,7 +208,7 @@ def _run_config(args, before, after):
                      camera=getattr(args, "camera", None),
                      change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs),
                      resume=not getattr(args, "force", False), scheduler=getattr(args, "scheduler", None),
-                     workers=getattr(args, "workers", None))
+                     workers=getattr(args, "workers", None), memory_mb=_memory(args))
 
 
 def _print_run(doc: dict, out) -> None:
@@ -292,6 +293,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     if not (data / "truth" / "scene.json").exists():
         print(f"simulating the demo survey pair into {data} ...")
         simulate(data, SimConfig(seed=args.seed), _progress())
+        release_heap()
     args.dem = None
     args.title = args.title or "Jiayu reach, Yangtze (simulated demo)"
     doc = run_pipeline(_run_config(args, data / "before", data / "after"), _progress())
@@ -334,12 +336,20 @@ def add_compute_options(s: argparse.ArgumentParser) -> None:
     s.add_argument("--scheduler", metavar="ADDRESS",
                    help="a Dask distributed scheduler (tcp://host:8786) to run the tasks on; its workers "
                         "must see the surveys and the run folder under the same paths")
+    s.add_argument("--memory", type=positive_float, metavar="MB",
+                   help=f"memory budget of the whole process tree, workers included (default "
+                        f"{DEFAULT_BUDGET_MB} MB): fewer workers and smaller blocks where it is short")
+
+
+def _memory(args: argparse.Namespace) -> float:
+    """The run's memory budget, MB."""
+    return float(getattr(args, "memory", None) or DEFAULT_BUDGET_MB)
 
 
 def _compute(args: argparse.Namespace):
     from .core.compute import Compute
 
-    return Compute(getattr(args, "scheduler", None), getattr(args, "workers", None))
+    return Compute(getattr(args, "scheduler", None), getattr(args, "workers", None), _memory(args))
 
 
 def add_step_parsers(sub: argparse._SubParsersAction) -> None:

@@ -20,6 +20,7 @@ process or a cluster worker imports it), as must everything in the context.
 from __future__ import annotations
 
 import itertools
+import logging
 import multiprocessing
 import os
 import pickle
@@ -35,6 +36,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from .errors import WaterwayError
+from .memory import Budget, tree_rss_mb
+from .memory import release_heap as _release_heap
 from .progress import Progress
 
 POLL_S = 0.2
@@ -44,8 +47,11 @@ CONNECT_TIMEOUT_S = 10
 # Below this much work (output pixels) the default runs tasks in this process: starting worker
 # processes (about 2 s each, mostly imports) would cost more than they save.
 INLINE_MAX_PX = 25_000_000
+# The working set of one task in a worker when a pass does not say (a frame of 5 MP and its warp).
+TASK_MB = 150
 
 _CONTEXT: dict[int, Any] = {}
+log = logging.getLogger(__name__)
 
 
 class ComputeError(WaterwayError):
@@ -63,10 +69,12 @@ def default_workers() -> int:
 @dataclass(frozen=True)
 class Compute:
     """Where tasks run: ``scheduler`` a Dask scheduler address (``tcp://host:8786``), else
-    ``workers`` local processes (None: one per core; 1: in this process)."""
+    ``workers`` local processes (None: one per core, as many as ``memory_mb``, the budget of the
+    whole process tree, leaves room for; 1: in this process)."""
 
     scheduler: str | None = None
     workers: int | None = None
+    memory_mb: float | None = None
 
     def __post_init__(self) -> None:
         if self.workers is not None and int(self.workers) < 1:
@@ -76,8 +84,16 @@ class Compute:
 
     @property
     def local_workers(self) -> int:
-        """Local worker processes this compute uses (without a scheduler)."""
+        """Local worker processes this compute uses at most (without a scheduler)."""
         return int(self.workers) if self.workers else default_workers()
+
+    def workers_for(self, task_mb: float = TASK_MB) -> int:
+        """The local worker processes a pass starts: the explicit count, else one per core as
+        far as the memory budget leaves room for workers of tasks of ``task_mb`` beside what the
+        process tree holds now (no budget: one per core)."""
+        if self.workers or self.memory_mb is None:
+            return self.local_workers
+        return Budget(self.memory_mb).workers(default_workers(), task_mb)
 
     def describe(self) -> str:
         """Where the tasks run, for a log line."""
@@ -184,26 +200,31 @@ def _held_worker(parent_pid: int) -> None:
 
 
 _keys = itertools.count(1)
-# Worker pools kept by :func:`hold` for the passes of one step: (thread, workers) -> pool.
-_held: dict[tuple[int, int], ProcessPoolExecutor] = {}
+# Worker pools kept by :func:`hold` for the passes of one step: thread -> (pool, workers).
+_held: dict[int, tuple[ProcessPoolExecutor, int]] = {}
 
 
 @contextmanager
-def hold(compute: Compute | None) -> Iterator[None]:
+def hold(compute: Compute | None, task_mb: float = TASK_MB) -> Iterator[None]:
     """Keep one pool of local worker processes for every :func:`run_tasks` inside the block, so
     that a step of several passes (detect: shift field, difference, three region passes) starts
     its workers once, not once per pass (about 2 s each). Each task then carries its context
     pickled once by this process; a worker unpickles it once per pass. Nothing is held for a
     Dask cluster, in-process runs or when a pool is already held."""
     compute = compute or Compute()
-    key = (threading.get_ident(), compute.local_workers)
-    if compute.scheduler is not None or key[1] == 1 or key in _held:
+    key = threading.get_ident()
+    if compute.scheduler is not None or compute.local_workers == 1 or key in _held:
+        yield
+        return
+    n = compute.workers_for(task_mb)
+    _log_choice(compute, n, task_mb)
+    if n == 1:
         yield
         return
     # No process starts until a task is submitted: holding for a job run in process costs nothing.
-    pool = ProcessPoolExecutor(max_workers=key[1], mp_context=_mp_context(), initializer=_held_worker,
+    pool = ProcessPoolExecutor(max_workers=n, mp_context=_mp_context(), initializer=_held_worker,
                                initargs=(os.getpid(),))
-    _held[key] = pool
+    _held[key] = (pool, n)
     try:
         yield
     finally:
@@ -214,10 +235,16 @@ def release(compute: Compute | None) -> None:
     """End the pool :func:`hold` keeps for this thread now (its workers exit and give their memory
     back), for a step whose remaining work runs elsewhere; a later task inside the block runs as
     if nothing were held."""
-    compute = compute or Compute()
-    pool = _held.pop((threading.get_ident(), compute.local_workers), None)
-    if pool is not None:
-        pool.shutdown(wait=True, cancel_futures=True)
+    held = _held.pop(threading.get_ident(), None)
+    if held is not None:
+        held[0].shutdown(wait=True, cancel_futures=True)
+
+
+def _log_choice(compute: Compute, n: int, task_mb: float) -> None:
+    """Say what the budget chose when it is fewer workers than cores."""
+    if compute.memory_mb is not None and not compute.workers and n < default_workers():
+        log.info("memory budget %.0f MB: %d worker process(es) instead of %d (tasks of about %.0f MB "
+                 "each beside %.0f MB in use)", compute.memory_mb, n, default_workers(), task_mb, tree_rss_mb())
 
 
 def _call_held(fn: Callable, key: int, blob: bytes, item: Any) -> Any:
@@ -227,20 +254,6 @@ def _call_held(fn: Callable, key: int, blob: bytes, item: Any) -> Any:
         _release_heap()
         context = _CONTEXT[key] = pickle.loads(blob)
     return fn(context, item)
-
-
-def _release_heap() -> None:
-    """Give the C heap's free memory back to the system (glibc keeps freed blocks of up to 32 MB
-    for reuse): a held worker starts each pass at its working size, not at the previous pass's
-    peak. Nothing to do elsewhere."""
-    if not sys.platform.startswith("linux"):
-        return
-    import ctypes
-
-    try:
-        ctypes.CDLL("libc.so.6").malloc_trim(0)
-    except (OSError, AttributeError):
-        pass
 
 
 def _install(key: int, context: Any, parent_pid: int | None = None) -> None:
@@ -292,7 +305,7 @@ def _dask_threads(address: str) -> int:
 
 def run_tasks(compute: Compute | None, fn: Callable[[Any, Any], Any], context: Any, items: Iterable[Any],
               progress: Progress | None = None, in_flight: int | None = None,
-              work_px: float | None = None) -> Iterator[Any]:
+              work_px: float | None = None, task_mb: float = TASK_MB) -> Iterator[Any]:
     """``fn(context, item)`` for every item, where ``compute`` says; yields the results in item
     order. At most ``in_flight`` tasks (default 2 per worker) are submitted ahead of the one the
     caller waits for. ``work_px`` (the output pixels of the whole job): under ``INLINE_MAX_PX``
@@ -305,15 +318,20 @@ def run_tasks(compute: Compute | None, fn: Callable[[Any, Any], Any], context: A
     if not items:
         return
     small = compute.workers is None and work_px is not None and work_px < INLINE_MAX_PX
-    if compute.scheduler is None and (compute.local_workers == 1 or len(items) == 1 or small):
+    held = _held.get(threading.get_ident())
+    if compute.scheduler is not None:
+        yield from _run_dask(compute.scheduler, fn, context, items, progress, in_flight)
+        return
+    workers = 1 if compute.local_workers == 1 or len(items) == 1 or small else (
+        held[1] if held is not None else compute.workers_for(task_mb))
+    if held is None and workers < compute.local_workers and not small and len(items) > 1:
+        _log_choice(compute, workers, task_mb)
+    if workers == 1:
         for item in items:
             progress.check()
             yield fn(context, item)
         return
-    if compute.scheduler is not None:
-        yield from _run_dask(compute.scheduler, fn, context, items, progress, in_flight)
-    else:
-        yield from _run_local(compute.local_workers, fn, context, items, progress, in_flight)
+    yield from _run_local(workers, fn, context, items, progress, in_flight)
 
 
 def _drain(submit: Callable[[Any], Future], items: list, progress: Progress, ahead: int,
@@ -405,9 +423,9 @@ class _WorkerWatch:
 
 def _run_local(workers: int, fn, context, items, progress, in_flight) -> Iterator[Any]:
     key = next(_keys)
-    held = _held.get((threading.get_ident(), workers))
+    held = _held.get(threading.get_ident())
     if held is not None:
-        pool = held
+        pool = held[0]
         blob = pickle.dumps(context, protocol=pickle.HIGHEST_PROTOCOL)
 
         def submit(item):

@@ -24,6 +24,8 @@ from .georef.crosscheck import check_epochs
 from .georef.footprint import default_gsd, footprint
 from .georef.intake import default_run_folder
 from .georef.matching import MatchOptions
+from .memory import DEFAULT_BUDGET_MB, PeakSampler, release_heap
+from .memory import supported as memory_supported
 from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, require_dom_space, survey_mosaics
 from .ortho.rectify import Grid
 from .progress import Progress
@@ -65,7 +67,8 @@ class RunConfig:
     title: str | None = None
     crs_epsg: int | None = None
     scheduler: str | None = None    # Dask scheduler address for the per-tile tasks (compute.Compute)
-    workers: int | None = None      # local worker processes (None: one per core)
+    workers: int | None = None      # local worker processes (None: one per core, as the memory budget allows)
+    memory_mb: float = DEFAULT_BUDGET_MB   # memory budget of the run's whole process tree, workers included
 
     def __post_init__(self) -> None:
         self.mosaic = replace(self.mosaic, gsd=self.gsd, compression=self.dom_compression)
@@ -84,7 +87,7 @@ class RunConfig:
     def compute(self) -> Compute:
         """Where the run's per-frame and per-tile tasks run (not part of any step's inputs: a
         step done on a cluster is reused by a local run and the other way round)."""
-        return Compute(self.scheduler, self.workers)
+        return Compute(self.scheduler, self.workers, self.memory_mb)
 
 
 STEPS = ("refine", "dom", "detect", "report")
@@ -371,17 +374,19 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
             docs[step] = done or _run_step(out, cfg, step, progress)
         elif (doc := _step_doc(out, step)) is not None:
             docs[step] = doc
-    figures, timings = {}, {}
+    figures, timings, memory = {}, {}, {}
     for d in docs.values():
         figures.update(d.get("figures", {}))
         timings.update(d.get("timings_s", {}))
+        memory.update(d.get("memory_mb", {}))
     dom = docs.get("dom", {})
     work_epsg = dom.get("crs_epsg", figures.get("before_crs_epsg"))
     doc = {"schema_version": RUN_SCHEMA_VERSION, "software": f"waterway-inspector {__version__}",
            "parameters": _jsonable({**asdict(cfg), **fixed_settings()}),
            "surveys_relative": {e: os.path.relpath(getattr(cfg, e), out.resolve()) for e in epochs_of(cfg)},
            "crs_epsg": work_epsg, "output_crs_epsg": cfg.crs_epsg or work_epsg, "gsd": dom.get("gsd"),
-           "grid": dom.get("grid"), "timings_s": timings, "figures": figures, "reused_steps": reused}
+           "grid": dom.get("grid"), "timings_s": timings, "memory_mb": memory, "figures": figures,
+           "reused_steps": reused}
     if cfg.crs_epsg in GEOGRAPHIC_OUTPUTS and ({"dom", "detect"} & set(steps)):
         from .deliver.exports import export_output_crs
 
@@ -399,8 +404,12 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
         from .deliver.report import build_report
 
         t0 = time.perf_counter()
-        build_report(out, run.report_pdf, title=cfg.title, progress=progress.for_step("report"))
+        release_heap()
+        with PeakSampler() as meter:
+            build_report(out, run.report_pdf, title=cfg.title, progress=progress.for_step("report"))
         doc["timings_s"]["report"] = time.perf_counter() - t0
+        if memory_supported():
+            doc["memory_mb"]["report"] = round(meter.peak)
         run.save_run(doc)
     progress.for_step("done").update(1.0, "run complete", force=True)
     return doc
@@ -411,11 +420,19 @@ def _run_step(out: Path, cfg: RunConfig, step: str, progress: Progress) -> dict:
     changed while it ran (a frame copied in late) reruns it next time."""
     inputs = _part_keys(cfg, step)
     key = _step_key(cfg, step)
-    doc = STEP_FUNCS[step](cfg, progress)
+    release_heap()
+    with PeakSampler() as meter:
+        doc = STEP_FUNCS[step](cfg, progress)
+    release_heap()
     if doc.get("key") != key:
         log.warning("the inputs of step %s changed while it ran: it will be rerun", step)
         doc.update(key=key, inputs=inputs)
-        write_text_atomic(RunFolder(out).step_doc(step), json.dumps(doc, indent=1, default=str))
+    if memory_supported():
+        # The peak resident size of the whole process tree while the step ran, beside its timings.
+        doc["memory_mb"] = {step: round(meter.peak)}
+        log.info("step %s: peak memory %.0f MB of the process tree (budget %.0f MB)", step, meter.peak,
+                 cfg.memory_mb)
+    write_text_atomic(RunFolder(out).step_doc(step), json.dumps(doc, indent=1, default=str))
     return doc
 
 

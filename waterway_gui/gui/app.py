@@ -82,7 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     from ..cli_output import say
     from ..core.compute import bound_gdal_cache
     from ..core.errors import WaterwayError
+    from ..core.memory import bound_heap
 
+    bound_heap()
     bound_gdal_cache()
     p = OneLineParser(prog="waterway-gui", description="Waterway Inspector desktop application")
     p.add_argument("path", nargs="?", help="project file (.wwi) or run folder to open")

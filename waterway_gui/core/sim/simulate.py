@@ -8,6 +8,8 @@ true orthophotos, change mask, DEM) is written beside the image folders, never i
 from __future__ import annotations
 
 import json
+import shutil
+from contextlib import ExitStack
 from dataclasses import asdict, dataclass, field, replace
 from datetime import datetime, timedelta
 from pathlib import Path
@@ -17,6 +19,7 @@ import numpy as np
 import rasterio
 from PIL import Image
 from rasterio.transform import from_origin
+from rasterio.windows import Window
 
 from ..atomic import atomic_path
 from ..progress import Progress
@@ -24,7 +27,7 @@ from ..survey.camera import Camera, m3e_wide
 from ..survey.geodesy import WorkingCRS
 from ..survey.pose import Pose
 from .realscene import real_scene
-from .scene import WATER, SceneLayout, colourise, land_cover
+from .scene import WATER, Colouring, LandCover, SceneLayout
 
 
 @dataclass
@@ -116,12 +119,28 @@ def plan_flight(cfg: SimConfig, camera: Camera, shift: tuple[float, float] = (0.
     return pts, along, across
 
 
-class SceneRaster:
-    """The rendered scene of one epoch: RGB, classes, elevation, georeferenced."""
+SCENE_BLOCK_PX = 1_000_000     # pixels of a row block of the scene while it is generated
+_TILE = 256                    # tile size of the scene's rasters (row blocks are whole tile rows)
 
-    def __init__(self, rgb: np.ndarray, cls: np.ndarray, elev: np.ndarray, origin: tuple[float, float],
-                 cell: float) -> None:
-        self.rgb, self.cls, self.elev, self.origin, self.cell = rgb, cls, elev, origin, cell
+
+class SceneRaster:
+    """The rendered scene of one epoch on disk (RGB, classes and, with terrain, elevation;
+    georeferenced): each frame reads the window it sees, so memory follows the frame, not the
+    reach. ``psf_sigma``: the camera's point spread in scene cells, applied to the window read
+    with a halo (the same pixels as blurring the whole scene at once)."""
+
+    def __init__(self, rgb_path: Path, cls_path: Path, elev_path: Path | None, origin: tuple[float, float],
+                 cell: float, psf_sigma: float, elev_max: float = 0.0) -> None:
+        self.origin, self.cell, self.psf_sigma, self.elev_max = origin, cell, psf_sigma, elev_max
+        self.rgb = rasterio.open(rgb_path)
+        self.cls = rasterio.open(cls_path)
+        self.elev = rasterio.open(elev_path) if elev_path else None
+        self.height, self.width = self.rgb.height, self.rgb.width
+
+    def close(self) -> None:
+        for ds in (self.rgb, self.cls, self.elev):
+            if ds is not None:
+                ds.close()
 
     @property
     def transform(self):
@@ -131,10 +150,33 @@ class SceneRaster:
         """Grid coordinates to fractional (col, row) of cell centres."""
         return (e - self.origin[0]) / self.cell - 0.5, (self.origin[1] - n) / self.cell - 0.5
 
+    def window(self, c: np.ndarray, r: np.ndarray, halo: int) -> Window:
+        """The scene's window holding every pixel (col ``c``, row ``r``) with ``halo`` more."""
+        c0 = int(np.clip(np.floor(np.nanmin(c)) - halo, 0, self.width - 1))
+        c1 = int(np.clip(np.floor(np.nanmax(c)) + 2 + halo, c0 + 1, self.width))
+        r0 = int(np.clip(np.floor(np.nanmin(r)) - halo, 0, self.height - 1))
+        r1 = int(np.clip(np.floor(np.nanmax(r)) + 2 + halo, r0 + 1, self.height))
+        return Window(c0, r0, c1 - c0, r1 - r0)
+
+    def sample(self, ds, c: np.ndarray, r: np.ndarray, interpolation: int, border: int,
+               halo: int = 1, blur: float = 0.0) -> np.ndarray:
+        """``cv2.remap`` of the raster ``ds`` at (``c``, ``r``, float32), read on the window the
+        coordinates need (blurred by ``blur`` cells first); the coordinates are shifted by the
+        window's whole-pixel offset in float32, which is exact, so the samples are those of the
+        whole raster."""
+        ksize = int(round(blur * 4 * 2 + 1)) | 1 if blur > 0 else 1
+        win = self.window(c, r, halo + ksize // 2 + 1)
+        data = ds.read(window=win)
+        data = np.ascontiguousarray(np.moveaxis(data, 0, 2)) if data.shape[0] > 1 else data[0]
+        if blur > 0:
+            data = cv2.GaussianBlur(data, (0, 0), blur)
+        cw, rw = c - np.float32(win.col_off), r - np.float32(win.row_off)
+        return cv2.remap(data, cw, rw, interpolation, borderMode=border)
+
     def elevation(self, e: np.ndarray, n: np.ndarray, ground_z: float) -> np.ndarray:
         c, r = self.to_pixel(e, n)
-        z = cv2.remap(self.elev, c.astype(np.float32), r.astype(np.float32), cv2.INTER_LINEAR,
-                      borderMode=cv2.BORDER_REPLICATE)
+        z = self.sample(self.elev, c.astype(np.float32), r.astype(np.float32), cv2.INTER_LINEAR,
+                        cv2.BORDER_REPLICATE)
         return ground_z + z
 
 
@@ -151,13 +193,13 @@ def render_frame(scene: SceneRaster, pose: Pose, camera: Camera, ground_z: float
             t = (z - pose.C[2]) / rays[..., 2]
             pts = pose.C + rays * t[..., None]
     c, r = scene.to_pixel(pts[..., 0], pts[..., 1])
-    img = cv2.remap(scene.rgb, c.astype(np.float32), r.astype(np.float32), cv2.INTER_LINEAR,
-                    borderMode=cv2.BORDER_REFLECT).astype(np.float32)
+    c, r = c.astype(np.float32), r.astype(np.float32)
+    img = scene.sample(scene.rgb, c, r, cv2.INTER_LINEAR, cv2.BORDER_REFLECT,
+                       blur=scene.psf_sigma).astype(np.float32)
     rr = np.hypot((u - camera.cx) / camera.width, (v - camera.cy) / camera.width)
     img *= (1.0 - vignette * (rr / 0.6) ** 2)[..., None]
     if glint is not None:
-        water = cv2.remap(scene.cls, c.astype(np.float32), r.astype(np.float32), cv2.INTER_NEAREST,
-                          borderMode=cv2.BORDER_REFLECT) == WATER
+        water = scene.sample(scene.cls, c, r, cv2.INTER_NEAREST, cv2.BORDER_REFLECT) == WATER
         g = np.exp(-(((u - glint[0] * camera.width) ** 2 + (v - glint[1] * camera.height) ** 2)
                      / (2 * (0.08 * camera.width) ** 2)))
         img += (120 * g * water)[..., None]
@@ -301,15 +343,6 @@ def write_dji_jpeg(path: Path, img: np.ndarray, pos: dict, camera: Camera, when:
                                   xmp=_xmp(pos, camera))
 
 
-def _write_geotiff(path: Path, bands: np.ndarray, transform, epsg: int, nodata=None) -> None:
-    arr = bands if bands.ndim == 3 else bands[None]
-    with atomic_path(path) as tmp:
-        with rasterio.open(tmp, "w", driver="GTiff", width=arr.shape[2], height=arr.shape[1],
-                           count=arr.shape[0], dtype=arr.dtype, crs=f"EPSG:{epsg}",
-                           transform=transform, nodata=nodata, tiled=True, compress="deflate") as ds:
-            ds.write(arr)
-
-
 def _pos_errors(rng: np.random.Generator, n: int, m: PosErrorModel) -> dict[str, np.ndarray]:
     ang = rng.uniform(0, 2 * np.pi)
     bias = np.array([m.gnss_bias_h * np.cos(ang), m.gnss_bias_h * np.sin(ang),
@@ -359,89 +392,164 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
     rng_master = np.random.default_rng(cfg.seed)
     summary: dict = {"crs_epsg": crs.epsg, "camera": asdict(camera), "epochs": {},
                      "config": asdict(cfg)}
-    masks = []
-    for epoch, name in enumerate(("before", "after") if cfg.after_epoch else ("before",)):
-        progress.update(0.02 + 0.48 * epoch, f"building the {name} scene")
-        cls, elev, changes = land_cover(layout, cell, np.random.default_rng(cfg.seed), epoch)
-        gain = (1.0, 1.0, 1.0) if epoch == 0 else (0.86, 0.92, 1.06)
-        if cfg.texture:
-            real = real_scene(cfg.texture, cfg.texture_dir, cls.shape, cell, cfg.seed, epoch, layout,
-                              gain, offset=0.0 if epoch == 0 else 6.0)
-            rgb, cls, changes = real.rgb, real.cls, []
-        else:
-            rgb = colourise(cls, cell, cfg.seed + 100, gain, offset=0.0 if epoch == 0 else 6.0)
-        if not cfg.terrain:
-            elev = np.zeros_like(elev)
-        # The camera integrates over its pixel: render from a low-passed scene (PSF), not aliased.
-        psf = cv2.GaussianBlur(rgb, (0, 0), 0.5 * gsd / cell)
-        scene = SceneRaster(psf, cls, elev, (origin_e, origin_n + height_m), cell)
-        masks.append(cls)
-        _write_geotiff(truth / f"{name}_ortho.tif", np.moveaxis(rgb, 2, 0), scene.transform, crs.epsg)
-        if epoch == 0 and cfg.terrain:
-            _write_geotiff(truth / "dem.tif", (elev + cfg.ground_z).astype(np.float32)[None],
-                           scene.transform, crs.epsg, nodata=-9999.0)
-        if epoch == 0:
-            _write_geotiff(truth / "water_mask.tif", (cls == WATER).astype(np.uint8)[None],
-                           scene.transform, crs.epsg)
-        shift = (0.0, 0.0) if epoch == 0 else (4.0, -6.0)
-        plan, _, _ = plan_flight(cfg, camera, shift)
-        rng = np.random.default_rng(rng_master.integers(1 << 31))
-        errs = _pos_errors(rng, len(plan), cfg.errors)
-        start = datetime(2026, 6, 2, 9, 30) if epoch == 0 else datetime(2026, 10, 20, 14, 5)
-        folder = out / name
-        folder.mkdir(parents=True, exist_ok=True)
-        records = []
-        t = start
-        for i, (px, py, heading, strip) in enumerate(plan):
-            progress.update(0.05 + 0.48 * epoch + 0.43 * i / len(plan), f"{name}: frame {i + 1}/{len(plan)}")
-            if i > 0:
-                t += timedelta(seconds=along * (1 - cfg.overlap_forward) / cfg.speed
-                               if plan[i - 1][3] == strip else 25.0)
-            e = origin_e + px + offset_x + rng.normal(0, 1.0)
-            n = origin_n + py + offset_y + rng.normal(0, 1.0)
-            z = cfg.ground_z + cfg.altitude + rng.normal(0, 0.5)
-            lat, lon = crs.to_geographic(e, n)
-            gamma = float(crs.convergence_deg(lat, lon))
-            faults = cfg.faults if epoch == 0 else Faults()
-            true_yaw = heading + rng.normal(0, 2.0) + gamma
-            # Reversed-yaw strip: the camera kept facing the other way; the POS reports the
-            # flight heading as usual, so the recorded yaw is 180° away from the image content.
-            pos_yaw = true_yaw
-            if faults.reversed_yaw_strip == strip:
-                true_yaw = true_yaw + 180.0
-            true_yaw += faults.yaw_turn_frames.get(i, 0.0)
-            true_pitch, true_roll = -90.0 + rng.normal(0, 0.6), rng.normal(0, 0.6)
-            pose = Pose.from_dji(e, n, z, true_yaw, true_pitch, true_roll, gamma)
-            glint = (0.7 + 0.1 * np.sin(i), 0.3) if epoch == 1 else (0.3, 0.6)
-            img = render_frame(scene, pose, camera, cfg.ground_z, cfg.terrain, glint=glint)
-            img += rng.normal(0, cfg.noise_sigma, img.shape)
-            img = np.clip(img, 0, 255).astype(np.uint8)
-            de, dn, dz = errs["pos"][i]
-            dz += faults.altitude_drift_m * i / max(len(plan) - 1, 1)
-            if faults.gps_jump and faults.gps_jump[0] == i:
-                de += faults.gps_jump[1]
-            rlat, rlon = crs.to_geographic(e + de, n + dn)
-            rec = {"image": f"DJI_{t:%Y%m%d%H%M%S}_{i + 1:04d}_W.JPG", "lat": float(rlat),
-                   "lon": float(rlon), "alt": float(z + dz),
-                   "rel_alt": float(z - cfg.ground_z + cfg.errors.takeoff_below_ground
-                                    + _baro_error(cfg.errors, cfg.seed, epoch, i)),
-                   "yaw": float((pos_yaw + errs["att"][i, 0] + 180) % 360 - 180),
-                   "pitch": float(true_pitch + errs["att"][i, 1]),
-                   "roll": float(true_roll + errs["att"][i, 2])}
-            flags = {"zero_gimbal": faults.zero_gimbal, "no_gps": faults.missing_gps == i}
-            write_dji_jpeg(folder / rec["image"], img, {**rec, **flags}, camera, t, cfg.jpeg_quality)
-            records.append({"recorded": rec, "true": {
-                "e": e, "n": n, "z": z, "lat": float(lat), "lon": float(lon),
-                "yaw": float((true_yaw + 180) % 360 - 180), "pitch": true_pitch, "roll": true_roll,
-                "strip": strip, "time": t.isoformat()}})
-        (truth / f"{name}_poses.json").write_text(json.dumps(records, indent=1))
-        summary["epochs"][name] = {"folder": str(folder), "frames": len(records),
-                                   "changes": [{**c, "e": origin_e + c["x"], "n": origin_n + c["y"]}
-                                               for c in changes]}
-    if len(masks) == 2:
-        changed = (masks[0] != masks[1]).astype(np.uint8)
-        _write_geotiff(truth / "change_mask.tif", changed[None], scene.transform, crs.epsg)
+    scratch = truth / ".scene"
+    scratch.mkdir(exist_ok=True)
+    try:
+        for epoch, name in enumerate(("before", "after") if cfg.after_epoch else ("before",)):
+            gain = (1.0, 1.0, 1.0) if epoch == 0 else (0.86, 0.92, 1.06)
+            scene, changes = _build_scene(cfg, layout, cell, gsd, epoch, name, truth, scratch, crs.epsg,
+                                          (origin_e, origin_n + height_m), gain, progress)
+            try:
+                summary["epochs"][name] = _fly(cfg, camera, crs, scene, epoch, name, out, rng_master, along,
+                                               (origin_e, origin_n, offset_x, offset_y), progress)
+            finally:
+                scene.close()
+            summary["epochs"][name]["changes"] = [{**c, "e": origin_e + c["x"], "n": origin_n + c["y"]}
+                                                  for c in changes]
+        if cfg.after_epoch:
+            _write_change_mask(truth / "change_mask.tif", scratch, crs.epsg, scene.transform)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
     summary.update({"cell": cell, "ground_z": cfg.ground_z, "scene_origin": [origin_e, origin_n + height_m]})
     (truth / "scene.json").write_text(json.dumps(summary, indent=1, default=str))
     progress.update(1.0, "simulation done")
     return summary
+
+
+def _scene_rows(width: int) -> int:
+    """Rows of a row block of a scene this wide: whole tile rows, about SCENE_BLOCK_PX pixels."""
+    return max(_TILE, (SCENE_BLOCK_PX // max(width, 1)) // _TILE * _TILE)
+
+
+def _build_scene(cfg: SimConfig, layout: SceneLayout, cell: float, gsd: float, epoch: int, name: str,
+                 truth: Path, scratch: Path, epsg: int, origin: tuple[float, float],
+                 gain: tuple[float, float, float], progress: Progress) -> tuple[SceneRaster, list[dict]]:
+    """Generate one epoch's scene by row blocks into its truth rasters (the orthophoto; the DEM
+    and the water mask of the first epoch) and the scratch rasters the frames are rendered from:
+    the memory of a block, whatever the size of the reach."""
+    cover = LandCover(layout, cell, epoch)
+    h, w = cover.shape
+    offset = 0.0 if epoch == 0 else 6.0
+    real = colouring = None
+    if cfg.texture:
+        real = real_scene(cfg.texture, cfg.texture_dir, cover.shape, cell, cfg.seed, epoch, layout,
+                          gain, offset=offset)
+        changes: list[dict] = []
+    else:
+        colouring = Colouring(cover.shape, cell, cfg.seed + 100, gain, offset)
+        changes = cover.changes
+    profile = {"driver": "GTiff", "width": w, "height": h, "crs": f"EPSG:{epsg}",
+               "transform": from_origin(origin[0], origin[1], cell, cell), "tiled": True,
+               "blockxsize": _TILE, "blockysize": _TILE, "compress": "deflate"}
+    cls_path, elev_path = scratch / f"{name}_classes.tif", scratch / f"{name}_elevation.tif"
+    elev_max = 0.0
+    with ExitStack() as stack:
+        def raster(path: Path, count: int, dtype: str, nodata: float | None = None, final: bool = True):
+            tmp = stack.enter_context(atomic_path(path)) if final else path
+            return stack.enter_context(rasterio.open(tmp, "w", count=count, dtype=dtype, nodata=nodata,
+                                                     **profile))
+
+        ortho = raster(truth / f"{name}_ortho.tif", 3, "uint8")
+        classes = raster(cls_path, 1, "uint8", final=False)
+        elev_ds = raster(elev_path, 1, "float32", final=False) if cfg.terrain else None
+        dem = raster(truth / "dem.tif", 1, "float32", -9999.0) if cfg.terrain and epoch == 0 else None
+        water = raster(truth / "water_mask.tif", 1, "uint8") if epoch == 0 else None
+        rows = _scene_rows(w)
+        for r0 in range(0, h, rows):
+            r1 = min(r0 + rows, h)
+            progress.update(0.48 * epoch + 0.05 * r0 / h,
+                            f"building the {name} scene: {r0 * w / 1e6:.0f} of {h * w / 1e6:.0f} Mpx")
+            cls, elev = cover.rows(r0, r1)
+            if real is not None:
+                cls, rgb = real.cls[r0:r1], real.rgb[r0:r1]
+            else:
+                rgb = colouring.rows(cls, r0)
+            win = Window(0, r0, w, r1 - r0)
+            ortho.write(np.moveaxis(rgb, 2, 0), window=win)
+            classes.write(cls[None], window=win)
+            if elev_ds is not None:
+                elev_ds.write(elev[None], window=win)
+                elev_max = max(elev_max, float(elev.max()))
+            if dem is not None:
+                dem.write((elev + cfg.ground_z).astype(np.float32)[None], window=win)
+            if water is not None:
+                water.write((cls == WATER).astype(np.uint8)[None], window=win)
+    # The camera integrates over its pixel: frames see a low-passed scene (PSF), not aliased.
+    scene = SceneRaster(truth / f"{name}_ortho.tif", cls_path, elev_path if cfg.terrain else None, origin,
+                        cell, 0.5 * gsd / cell, elev_max)
+    return scene, changes
+
+
+def _write_change_mask(path: Path, scratch: Path, epsg: int, transform) -> None:
+    """Truth change mask: the cells whose class differs between the epochs, by row blocks."""
+    with rasterio.open(scratch / "before_classes.tif") as a, rasterio.open(scratch / "after_classes.tif") as b, \
+            atomic_path(path) as tmp, \
+            rasterio.open(tmp, "w", driver="GTiff", width=a.width, height=a.height, count=1, dtype="uint8",
+                          crs=f"EPSG:{epsg}", transform=transform, tiled=True, compress="deflate") as out:
+        rows = _scene_rows(a.width)
+        for r0 in range(0, a.height, rows):
+            win = Window(0, r0, a.width, min(rows, a.height - r0))
+            out.write((a.read(1, window=win) != b.read(1, window=win)).astype(np.uint8)[None], window=win)
+
+
+def _fly(cfg: SimConfig, camera: Camera, crs: WorkingCRS, scene: SceneRaster, epoch: int, name: str,
+         out: Path, rng_master: np.random.Generator, along: float, offset: tuple[float, float, float, float],
+         progress: Progress) -> dict:
+    """Fly one epoch over its scene: render, write every frame with its metadata, and the true
+    poses; returns the epoch's summary. ``offset``: the local frame's origin in grid
+    coordinates and the flight's offset in it."""
+    origin_e, origin_n, offset_x, offset_y = offset
+    truth = out / "truth"
+    shift = (0.0, 0.0) if epoch == 0 else (4.0, -6.0)
+    plan, _, _ = plan_flight(cfg, camera, shift)
+    rng = np.random.default_rng(rng_master.integers(1 << 31))
+    errs = _pos_errors(rng, len(plan), cfg.errors)
+    start = datetime(2026, 6, 2, 9, 30) if epoch == 0 else datetime(2026, 10, 20, 14, 5)
+    folder = out / name
+    folder.mkdir(parents=True, exist_ok=True)
+    records = []
+    t = start
+    for i, (px, py, heading, strip) in enumerate(plan):
+        progress.update(0.05 + 0.48 * epoch + 0.43 * i / len(plan), f"{name}: frame {i + 1}/{len(plan)}")
+        if i > 0:
+            t += timedelta(seconds=along * (1 - cfg.overlap_forward) / cfg.speed
+                           if plan[i - 1][3] == strip else 25.0)
+        e = origin_e + px + offset_x + rng.normal(0, 1.0)
+        n = origin_n + py + offset_y + rng.normal(0, 1.0)
+        z = cfg.ground_z + cfg.altitude + rng.normal(0, 0.5)
+        lat, lon = crs.to_geographic(e, n)
+        gamma = float(crs.convergence_deg(lat, lon))
+        faults = cfg.faults if epoch == 0 else Faults()
+        true_yaw = heading + rng.normal(0, 2.0) + gamma
+        # Reversed-yaw strip: the camera kept facing the other way; the POS reports the
+        # flight heading as usual, so the recorded yaw is 180° away from the image content.
+        pos_yaw = true_yaw
+        if faults.reversed_yaw_strip == strip:
+            true_yaw = true_yaw + 180.0
+        true_yaw += faults.yaw_turn_frames.get(i, 0.0)
+        true_pitch, true_roll = -90.0 + rng.normal(0, 0.6), rng.normal(0, 0.6)
+        pose = Pose.from_dji(e, n, z, true_yaw, true_pitch, true_roll, gamma)
+        glint = (0.7 + 0.1 * np.sin(i), 0.3) if epoch == 1 else (0.3, 0.6)
+        img = render_frame(scene, pose, camera, cfg.ground_z, cfg.terrain, glint=glint)
+        img += rng.normal(0, cfg.noise_sigma, img.shape)
+        img = np.clip(img, 0, 255).astype(np.uint8)
+        de, dn, dz = errs["pos"][i]
+        dz += faults.altitude_drift_m * i / max(len(plan) - 1, 1)
+        if faults.gps_jump and faults.gps_jump[0] == i:
+            de += faults.gps_jump[1]
+        rlat, rlon = crs.to_geographic(e + de, n + dn)
+        rec = {"image": f"DJI_{t:%Y%m%d%H%M%S}_{i + 1:04d}_W.JPG", "lat": float(rlat),
+               "lon": float(rlon), "alt": float(z + dz),
+               "rel_alt": float(z - cfg.ground_z + cfg.errors.takeoff_below_ground
+                                + _baro_error(cfg.errors, cfg.seed, epoch, i)),
+               "yaw": float((pos_yaw + errs["att"][i, 0] + 180) % 360 - 180),
+               "pitch": float(true_pitch + errs["att"][i, 1]),
+               "roll": float(true_roll + errs["att"][i, 2])}
+        flags = {"zero_gimbal": faults.zero_gimbal, "no_gps": faults.missing_gps == i}
+        write_dji_jpeg(folder / rec["image"], img, {**rec, **flags}, camera, t, cfg.jpeg_quality)
+        records.append({"recorded": rec, "true": {
+            "e": e, "n": n, "z": z, "lat": float(lat), "lon": float(lon),
+            "yaw": float((true_yaw + 180) % 360 - 180), "pitch": true_pitch, "roll": true_roll,
+            "strip": strip, "time": t.isoformat()}})
+    (truth / f"{name}_poses.json").write_text(json.dumps(records, indent=1))
+    return {"folder": str(folder), "frames": len(records)}

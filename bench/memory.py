@@ -1,0 +1,105 @@
+"""Peak resident memory of the whole process tree (this process, its worker processes and GDAL
+children), step by step, against the run's memory budget: the demo (simulation and run, as
+``waterway-inspect demo`` does them), a 2 x 35 frame pair of 5 MP and a 2 x 300 frame pair of
+20 MP (simulated frames). The tree is sampled every 0.1 s by a thread and each sample is
+attributed to the step the core last reported; the baseline is this process's resident size
+before the run, measured in the same process.
+
+Usage: python bench/memory.py [demo|5mp|20mp ...] [--budget MB] [--cache DIR] [--frames N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import threading
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from waterway_gui.core.memory import DEFAULT_BUDGET_MB, tree_rss_mb
+
+CASES = {
+    # name: (SimConfig fields, frames per flight)
+    "demo": ({}, 30),
+    "5mp": ({"n_strips": 5, "frames_per_strip": 7, "scale": 0.5}, 35),
+    "20mp": ({"n_strips": 10, "frames_per_strip": 30, "scale": 1.0}, 300),
+}
+
+
+class StepPeaks:
+    """Tree RSS sampled by a thread, the peak kept per step name."""
+
+    def __init__(self, interval_s: float = 0.1) -> None:
+        self.current = "start"
+        self.peaks: dict[str, float] = {}
+        self.interval = interval_s
+        self._stop = threading.Event()
+
+    def callback(self, step: str, fraction: float, message: str) -> None:
+        self.current = step or "run"
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            mb = tree_rss_mb()
+            self.peaks[self.current] = max(self.peaks.get(self.current, 0.0), mb)
+            self._stop.wait(self.interval)
+
+    def __enter__(self) -> StepPeaks:
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
+def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
+    from waterway_gui.core.pipeline import RunConfig, run_pipeline
+    from waterway_gui.core.progress import Progress
+    from waterway_gui.core.sim.simulate import SimConfig, simulate
+
+    fields, n = CASES[name]
+    cfg = SimConfig(seed=7, **fields)
+    if frames:
+        strips = max(1, round((frames / cfg.frames_per_strip)))
+        cfg = replace(cfg, n_strips=strips)
+        n = strips * cfg.frames_per_strip
+    survey = root / name / "survey"
+    base = tree_rss_mb()
+    meter = StepPeaks()
+    t0 = time.perf_counter()
+    with meter:
+        if not (survey / "truth" / "scene.json").exists():
+            simulate(survey, cfg, Progress(lambda s, f, m: meter.callback("simulate", f, m), min_interval_s=0.0))
+        t_sim = time.perf_counter() - t0
+        doc = run_pipeline(RunConfig(before=str(survey / "before"), after=str(survey / "after"),
+                                     out=str(root / name / "run"), resume=False, memory_mb=budget),
+                           Progress(meter.callback, min_interval_s=0.0))
+    seconds = time.perf_counter() - t0
+    peak = max(meter.peaks.values())
+    print(f"\n{name}: 2 x {n} frames; simulation {t_sim:.0f} s, run {seconds - t_sim:.0f} s; "
+          f"baseline {base:.0f} MB; peak of the process tree {peak:.0f} MB = "
+          f"{peak / budget:.2f} x the {budget:.0f} MB budget ({peak / base:.1f} x the baseline)")
+    print(f"  {'step':<22} {'peak MB':>8} {'x budget':>9}")
+    for step, mb in sorted(meter.peaks.items(), key=lambda kv: -kv[1]):
+        print(f"  {step:<22} {mb:8.0f} {mb / budget:9.2f}")
+    recorded = doc.get("memory_mb", {})
+    if recorded:
+        print("  run.json memory_mb: " + ", ".join(f"{k} {v:.0f}" for k, v in recorded.items()))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("cases", nargs="*", default=["demo", "5mp"], choices=sorted(CASES))
+    ap.add_argument("--budget", type=float, default=DEFAULT_BUDGET_MB)
+    ap.add_argument("--frames", type=int, help="frames per flight instead of the case's own")
+    ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "waterway_bench_memory2"))
+    args = ap.parse_args()
+    for name in args.cases:
+        run_case(name, Path(args.cache), args.budget, args.frames)
+
+
+if __name__ == "__main__":
+    main()
