@@ -87,6 +87,35 @@ def test_cleaning_in_grey_levels_is_the_binary_clean_up_at_every_level():
             assert np.array_equal((m > 0) & valid, (f > low) & valid)
 
 
+def test_the_pieces_carry_the_cleaned_magnitude_of_the_whole_rows():
+    """F computed on each piece's box with its margin equals F of the whole rows (halo
+    included) there, for several radii, pieces at the rows' edges and at the halo's."""
+    from types import SimpleNamespace
+
+    rng = np.random.default_rng(4)
+    for ro, rm in ((0, 0), (1, 0), (2, 3), (4, 8), (0, 5)):
+        d = cv2.GaussianBlur(rng.gamma(2.0, 6.0, (140, 170)).astype(np.float32), (0, 0), 1.5)
+        yy, xx = np.mgrid[:140, :170]
+        for cy, cx, r in rng.uniform((0, 0, 3), (140, 170, 14), (14, 3)):
+            d[(yy - cy) ** 2 + (xx - cx) ** 2 < r * r] += 40.0
+        valid = rng.random(d.shape) > 0.02
+        ko = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * ro + 1,) * 2) if ro else None
+        km = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * rm + 1,) * 2) if rm else None
+        s = slice(12, 128)
+        ctx = rg.RegionContext("", "", 170, 140, (0.1, 0, 0, 0, -0.1, 0), open_r=ro, merge_r=rm, floor=1.0,
+                               floor_low=float(np.quantile(d, 0.75)), min_px=5)
+        bp = rg.block_pieces(ctx, SimpleNamespace(open_k=ko, close_k=km), d, valid, s)
+        whole = rg.cleaned(d, valid, ko, km)[s]
+        assert len(bp.area) > 3
+        at = 0
+        for top, left, h, w in bp.box:
+            f = bp.f[at:at + h * w].reshape(h, w)
+            inside = f > -1
+            assert inside.any() and np.array_equal(f[inside], whole[top:top + h, left:left + w][inside])
+            assert np.array_equal(bp.d[at:at + h * w].reshape(h, w), d[s][top:top + h, left:left + w])
+            at += h * w
+
+
 @pytest.mark.parametrize("t", [12.0, 13.3, 16.0, 21.7, 28.0, 40.5])
 def test_index_figures_equal_a_full_detection_at_that_threshold(run, pair, tmp_path, monkeypatch, t):
     monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)

@@ -6,6 +6,7 @@ threshold, without recomputing D."""
 from __future__ import annotations
 
 import contextlib
+import logging
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, wait
@@ -48,6 +49,8 @@ from .tasks import (
     fit_window,
 )
 from .thresholds import resolve
+
+log = logging.getLogger(__name__)
 
 WINDOW = 1024
 FIT_PIXELS = 1_000_000      # full-resolution pixels sampled to fit the radiometric model
@@ -289,11 +292,16 @@ def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeO
     ctx = replace(ctx, low=float(low), seed=float(thr), open_r=settings["open_r"], merge_r=settings["merge_r"],
                   floor=floor, floor_low=float(floor * opts.hysteresis), min_px=settings["min_px"])
     stats = rg.extract(ctx, compute, progress, settings["min_px"])
+    progress.update(0.82, "threshold index for the slider")
     started = time.perf_counter()
-    index = lv.build(stats["pieces"], stats["parts"], mag, hist, analysed, floor, float(thr), settings, opts.method,
-                     started)
-    del stats["pieces"]
+    index = lv.build(stats.pop("pieces"), stats["parts"], mag, hist, analysed, floor, float(thr), settings,
+                     opts.method, started)
     index.save(RunFolder(outdir).change_levels)
+    built = {"floor": index.floor, "pixels": int(index.meta["pixels"]), "pieces": len(index.pieces),
+             "build_s": round(index.build_s, 3)}
+    del index
+    log.info("threshold index: thresholds from %.2f answered from %d px in %d pieces, built in %.2f s",
+             built["floor"], built["pixels"], built["pieces"], built["build_s"])
 
     def bounds_fn(h: np.ndarray) -> list[float]:
         return rg.class_bounds(h, low, opts.classes)
@@ -302,8 +310,7 @@ def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeO
     regions = _regions_from(stats, geoms, mag, thr)
     res = _written(outdir, regions, bounds, mag.crs, opts, thr, how, low, changed * gsd * gsd,
                    analysed * gsd * gsd, progress)
-    res.index = {"floor": index.floor, "pixels": int(index.meta["pixels"]), "pieces": len(index.pieces),
-                 "build_s": round(index.build_s, 3)}
+    res.index = built
     return res
 
 

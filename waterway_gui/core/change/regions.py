@@ -13,10 +13,11 @@ Three passes over the row blocks:
 3. from those labels, the regions kept, the final mask, the colour classes and the polygons of
    the block (nothing labelled or opened again).
 
-Pass 2 cleans the mask in grey levels: flat erosion and dilation commute with a threshold, so the
-opened and closed mask at any grow level is ``F > level`` for the cleaned magnitude F (D opened
-and closed as a grey image, -1 where not analysed). Its connected pieces above a floor level are
-what :mod:`.levels` keeps to answer every threshold at or above the floor without a pass.
+Pass 2 also finds the threshold index's pieces (:mod:`.levels`): flat erosion and dilation commute
+with a threshold, so the opened and closed mask at any grow level is ``F > level`` for the cleaned
+magnitude F (D opened and closed as a grey image, -1 where not analysed); the connected pieces of
+``F`` above a floor level, each with F on its box, answer every threshold at or above the floor
+without a pass.
 """
 
 from __future__ import annotations
@@ -161,7 +162,8 @@ def cleaned(d: np.ndarray, valid: np.ndarray, open_k: np.ndarray | None,
             close_k: np.ndarray | None) -> np.ndarray:
     """F: D on the analysed pixels (-1 elsewhere) opened and closed as a grey image (cv2's default
     borders). ``(F > level) & valid`` is the binary opening and closing of ``(D > level) & valid``
-    for every level >= 0, as flat erosion and dilation commute with thresholding."""
+    (:func:`grow_mask`) for every level >= 0, as flat erosion and dilation commute with
+    thresholding."""
     f = np.where(valid, d, np.float32(-1.0)).astype(np.float32, copy=False)
     if open_k is not None:
         f = cv2.morphologyEx(f, cv2.MORPH_OPEN, open_k)
@@ -170,19 +172,29 @@ def cleaned(d: np.ndarray, valid: np.ndarray, open_k: np.ndarray | None,
     return f
 
 
+def grow_mask(d: np.ndarray, valid: np.ndarray, level: float, open_k: np.ndarray | None,
+              close_k: np.ndarray | None) -> np.ndarray:
+    """The analysed pixels of D above ``level``, opened and closed (uint8, 1 inside)."""
+    m = ((d > level) & valid).astype(np.uint8)
+    if open_k is not None:
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, open_k)
+    if close_k is not None:
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, close_k)
+    return m
+
+
 def _labels(ctx: RegionContext, o: _Opened, r0: int, r1: int
-            ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Cleaned grow-level mask of rows r0..r1 (opened, closed with a halo), labelled; with D, the
-    analysed pixels and the cleaned magnitude F of the block."""
+            ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, slice]:
+    """Cleaned grow-level mask of rows r0..r1 (opened, closed with a halo), labelled; with D and
+    the analysed pixels of the rows with their halo, and the block's rows among them."""
     halo = 2 * max(ctx.open_r, ctx.merge_r)
     h0, h1 = max(r0 - halo, 0), min(r1 + halo, ctx.height)
     valid = o.analysed_rows(h0, h1)
     d = o.d_rows(h0, h1)
     s = slice(r0 - h0, r0 - h0 + (r1 - r0))
-    f = cleaned(d, valid, o.open_k, o.close_k)[s]
-    mask = (f > ctx.low) & valid[s]
+    mask = (grow_mask(d, valid, ctx.low, o.open_k, o.close_k)[s] > 0) & valid[s]
     n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-    return n - 1, lab, d[s], valid[s], f
+    return n - 1, lab, d, valid, s
 
 
 @dataclass
@@ -203,32 +215,43 @@ class BlockPieces:
     seconds: float = 0.0        # what finding them took (the index's build time)
 
 
-def block_pieces(ctx: RegionContext, f: np.ndarray, d: np.ndarray, valid: np.ndarray) -> BlockPieces:
-    """The index's pieces of one block from its F, D and analysed pixels."""
+def block_pieces(ctx: RegionContext, o: _Opened, d: np.ndarray, valid: np.ndarray, s: slice) -> BlockPieces:
+    """The index's pieces of one block (rows ``s`` of D and the analysed pixels ``d``, ``valid``
+    read with a halo). F is computed on each kept piece's box only, with the margin the clean-up
+    sees across (twice the opening's and the closing's radii): the same values as F of the whole
+    rows, at a fraction of the cost."""
     started = time.perf_counter()
-    pm = ((f > ctx.floor_low) & valid).astype(np.uint8)
-    n, plab, st, _ = cv2.connectedComponentsWithStats(pm, connectivity=8, ltype=cv2.CV_32S)
-    seeds = np.bincount(plab.ravel(), weights=(d > ctx.floor).ravel(), minlength=n)
+    pm = (grow_mask(d, valid, ctx.floor_low, o.open_k, o.close_k)[s] > 0) & valid[s]
+    n, plab, st, _ = cv2.connectedComponentsWithStats(pm.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+    db = d[s]
+    seeded = np.flatnonzero((db > ctx.floor) & pm)
+    seeds = np.bincount(plab.ravel()[seeded], minlength=n).astype(float)
     area = st[:, cv2.CC_STAT_AREA].astype(float)
     top, left = st[:, cv2.CC_STAT_TOP], st[:, cv2.CC_STAT_LEFT]
     h, w = st[:, cv2.CC_STAT_HEIGHT], st[:, cv2.CC_STAT_WIDTH]
-    border = (top == 0) | (top + h == f.shape[0])
+    border = (top == 0) | (top + h == pm.shape[0])
     strong = (area >= max(ctx.min_px, 1)) & (seeds >= max(1.0, ctx.min_px / 4))
     keep = border | strong
     keep[0] = False
     kept = np.flatnonzero(keep)
     new = np.zeros(n, np.int32)
     new[kept] = np.arange(1, len(kept) + 1)
+    margin = 2 * (ctx.open_r + ctx.merge_r)
     fs, ds = [], []
     for k in kept:
-        box = (slice(top[k], top[k] + h[k]), slice(left[k], left[k] + w[k]))
-        fs.append(np.where(plab[box] == k, f[box], np.float32(-1.0)).ravel())
-        ds.append(d[box].ravel())
+        a0, b0 = s.start + top[k], left[k]
+        a1, b1 = a0 + h[k], b0 + w[k]
+        c0, c1 = max(a0 - margin, 0), min(a1 + margin, d.shape[0])
+        e0, e1 = max(b0 - margin, 0), min(b1 + margin, d.shape[1])
+        f = cleaned(d[c0:c1, e0:e1], valid[c0:c1, e0:e1], o.open_k, o.close_k)[a0 - c0:a1 - c0, b0 - e0:b1 - e0]
+        box = (slice(top[k], top[k] + h[k]), slice(b0, b1))
+        fs.append(np.where(plab[box] == k, f, np.float32(-1.0)).ravel())
+        ds.append(db[box].ravel())
     boxes = np.column_stack([top[kept], left[kept], h[kept], w[kept]]).astype(np.int64)
     empty = np.zeros(0, np.float32)
     return BlockPieces(boxes, area[kept], seeds[kept], new[plab[0]], new[plab[-1]],
                        np.concatenate(fs) if fs else empty, np.concatenate(ds) if ds else empty,
-                       isal_zlib.compress(np.packbits(valid).data, 1), time.perf_counter() - started)
+                       isal_zlib.compress(np.packbits(valid[s]).data, 1), time.perf_counter() - started)
 
 
 @dataclass
@@ -253,9 +276,9 @@ def label_task(ctx: RegionContext, rows: tuple[int, int]) -> BlockLabels:
     """Pass 2: the block's labels and each label's figures (and its part of the threshold index
     when ``ctx.floor`` is set)."""
     with _Opened(ctx) as o:
-        n, lab, d, valid, f = _labels(ctx, o, *rows)
-    pieces = block_pieces(ctx, f, d, valid) if ctx.floor is not None else None
-    del f
+        n, lab, dh, vh, s = _labels(ctx, o, *rows)
+        pieces = block_pieces(ctx, o, dh, vh, s) if ctx.floor is not None else None
+    d, valid = dh[s], vh[s]
     sel = lab > 0
     ids = lab[sel]
     dv = d[sel]
