@@ -548,3 +548,33 @@ def test_an_export_is_refused_when_it_cannot_fit_and_not_when_its_old_files_make
     line = _refuse(["export", str(run), "--to", str(tmp_path / "fresh"), "-q"], capsys, str(tmp_path / "fresh"),
                    code=3)
     assert "not enough free disk space for the export" in line
+
+
+# --- the New inspection dialog says it before Run ---
+
+def test_the_new_inspection_dialog_refuses_two_flights_that_do_not_overlap(qtbot, window, tiny, tmp_path):
+    """Two flights read from their metadata whose footprints lie apart: the dialog names the
+    problem and Run stays off; the pair at the same place may run."""
+    from waterway_gui.core.georef.intake import pair_problem, summarize_survey
+
+    far = _folder(tmp_path, "far", {p.name: re.sub(rb'GpsLatitude="([0-9.]+)"',
+                                                   lambda m: b'GpsLatitude="%.10f"' % (float(m.group(1)) + 0.05),
+                                                   p.read_bytes())
+                                    for p in sorted((tiny / "after").glob("*.JPG"))})
+    assert pair_problem(summarize_survey(tiny / "before"), summarize_survey(tiny / "after")) is None
+    assert "km apart" in pair_problem(summarize_survey(tiny / "before"), summarize_survey(far))
+    dlg = window.new_inspection()
+    dlg.out.edit.setText(str(tmp_path / "run"))
+    dlg.folders["before"].edit.setText(str(tiny / "before"))
+    dlg.folders["after"].edit.setText(str(far))
+    dlg.inspect("before")
+    dlg.inspect("after")
+    assert dlg.wait_ready()
+    ok, why = dlg.can_run()
+    assert not ok and "after" in why
+    assert "does not overlap" in dlg.messages.toPlainText()
+    dlg.folders["after"].edit.setText(str(tiny / "after"))
+    dlg.inspect("after")
+    assert dlg.wait_ready()
+    assert dlg.can_run() == (True, "")
+    dlg.reject()

@@ -35,6 +35,7 @@ from ..core.georef.intake import (
     SurveySummary,
     default_run_folder,
     on_removable_media,
+    pair_problem,
     summarize_survey,
 )
 from ..core.project import Project
@@ -311,6 +312,8 @@ class NewInspectionDialog(QDialog):
             if s.skipped:
                 lines.append(self.tr("{0}: {1} file(s) left out: {2}").format(
                     self.tr(e), len(s.skipped), ", ".join(s.skipped[:5])))
+        if pair := self._pair_problem():
+            lines.append(self.tr("{0}: cannot be used: {1}").format(self.tr("after"), pair))
         self.table.resizeRowsToContents()
         self.messages.setPlainText("\n".join(lines) if lines else self.tr("No warning."))
         self._update_state()
@@ -320,6 +323,12 @@ class NewInspectionDialog(QDialog):
                 "focal": _fmt(s.focal_px), "intrinsics": s.intrinsics_from, "strips": str(s.strips),
                 "start": s.start or "—", "end": s.end or "—", "height": _fmt(s.height_above_ground_m),
                 "gsd": _fmt(s.gsd_m, ".3f"), "rtk": str(s.rtk)}
+
+    def _pair_problem(self) -> str | None:
+        """Why the two flights read are not one reach's epochs (the run's own overlap check)."""
+        if not self.folders["after"].text():
+            return None
+        return pair_problem(self.summaries["before"], self.summaries["after"])
 
     def _reading(self) -> bool:
         """A folder is being read, or is to be read once its text stops changing."""
@@ -351,6 +360,8 @@ class NewInspectionDialog(QDialog):
                 return False, self.tr("The {0} flight is not read yet.").format(self.tr(e))
         if before is None:
             return False, ""
+        if self._pair_problem():
+            return False, self.tr("The {0} flight cannot be used (see Warnings and problems).").format(self.tr("after"))
         if not self.out.text():
             return False, self.tr("Choose the output folder.")
         return True, ""

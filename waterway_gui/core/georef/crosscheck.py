@@ -121,26 +121,33 @@ def coverage(survey, poses: list[Pose], ground):
         return unary_union([footprint(p, survey.camera, ground) for p in poses])
 
 
-def check_overlap(before: tuple, after: tuple) -> None:
-    """The two epochs' recorded footprints overlap by :data:`MIN_OVERLAP` of the smaller
-    coverage; ``before`` and ``after`` are (survey, poses, ground) in one working CRS."""
-    (sb, pb, gb), (sa, pa, ga) = before, after
-    cb, ca = coverage(sb, pb, gb), coverage(sa, pa, ga)
-    if sb.crs.epsg != sa.crs.epsg:
+def overlap_problem(cb, epsg_b: int, ca, epsg_a: int, before_folder) -> str | None:
+    """Why two coverages (shapely geometries in their working CRSs) are not one reach's epochs,
+    or None when they share :data:`MIN_OVERLAP` of the smaller one."""
+    if epsg_b != epsg_a:
         from pyproj import Transformer
         from shapely.ops import transform
 
-        ca = transform(Transformer.from_crs(sa.crs.epsg, sb.crs.epsg, always_xy=True).transform, ca)
+        ca = transform(Transformer.from_crs(epsg_a, epsg_b, always_xy=True).transform, ca)
     smaller = min(cb.area, ca.area)
     common = cb.intersection(ca).area
     if smaller > 0 and common >= MIN_OVERLAP * smaller:
-        return
+        return None
     gap = cb.distance(ca)
     where = (f"their recorded footprints are {gap / 1000:.2f} km apart" if gap > 0 else
              f"their recorded footprints share {common:.0f} m2, {100 * common / max(smaller, 1e-9):.2f} % of "
              "the smaller coverage")
-    raise SurveyError(f"the after survey does not overlap the before survey {sb.folder} ({where}): check that "
-                      "both folders are flights of the same reach", sa.folder)
+    return (f"the after survey does not overlap the before survey {before_folder} ({where}): check that "
+            "both folders are flights of the same reach")
+
+
+def check_overlap(before: tuple, after: tuple) -> None:
+    """The two epochs' recorded footprints overlap by :data:`MIN_OVERLAP` of the smaller
+    coverage (:func:`overlap_problem`); ``before`` and ``after`` are (survey, poses, ground)."""
+    (sb, pb, gb), (sa, pa, ga) = before, after
+    why = overlap_problem(coverage(sb, pb, gb), sb.crs.epsg, coverage(sa, pa, ga), sa.crs.epsg, sb.folder)
+    if why:
+        raise SurveyError(why, sa.folder)
 
 
 def check_epochs(epochs: dict[str, tuple], gsd: float | None = None, decode: bool = True) -> None:

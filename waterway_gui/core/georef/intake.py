@@ -59,6 +59,8 @@ class SurveySummary:
     rtk: int = 0                    # frames with an RTK fixed solution
     warnings: list[str] = field(default_factory=list)
     error: str | None = None        # the survey cannot be used as it is
+    coverage: object | None = field(default=None, repr=False)   # the frames' footprints (shapely)
+    epsg: int | None = None         # the working CRS of ``coverage``
 
     @property
     def usable(self) -> bool:
@@ -75,6 +77,7 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
     its ``warnings`` (a dialog shows both at once, instead of failing later in a run)."""
     from ..survey.reader import read_survey
     from .blocks import make_ground
+    from .crosscheck import coverage
     from .footprint import default_gsd
 
     out = SurveySummary(str(folder))
@@ -89,6 +92,7 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
             image_notes = image_warning_lines(image_rows(survey))
             check_geometry(survey, poses, ground)
             out.gsd_m = float(default_gsd(poses, survey.camera, ground))
+            out.coverage, out.epsg = coverage(survey, poses, ground), survey.crs.epsg
         except WaterwayError as exc:
             out.error = str(exc)
         except (OSError, ValueError) as exc:   # a file the readers did not expect
@@ -96,6 +100,16 @@ def summarize_survey(folder: str | Path, pos: str | Path | None = None,
     out.warnings = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, WaterwayWarning)))
     out.warnings += image_notes
     return out
+
+
+def pair_problem(before: SurveySummary | None, after: SurveySummary | None) -> str | None:
+    """Why two usable flights' summaries are not epochs of one reach (their recorded footprints
+    do not overlap), or None: the New inspection dialog says it before Run, as a run would."""
+    from .crosscheck import overlap_problem
+
+    if before is None or after is None or before.coverage is None or after.coverage is None:
+        return None
+    return overlap_problem(before.coverage, before.epsg, after.coverage, after.epsg, before.folder)
 
 
 def image_rows(survey) -> list[dict]:
