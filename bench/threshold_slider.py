@@ -134,8 +134,8 @@ def main() -> None:
     m = index.meta
     print(f"auto threshold {thr:.2f} ({res.threshold_method}): {len(res.regions)} regions, "
           f"{res.changed_area_m2:.1f} m2")
-    print(f"re-threshold by passes over D (this version, below the floor; builds the index): {full_s:.2f} s, "
-          f"peak RSS of the process tree {rss.mb:.0f} MB")
+    print(f"first re-threshold, by passes over D (D's COG decoded cold, worker processes started; builds the "
+          f"index): {full_s:.2f} s, peak RSS of the process tree {rss.mb:.0f} MB")
     print(f"threshold index: floor {index.floor:.2f}, {m['pixels'] / 1e6:.2f} Mpx in {len(index.pieces)} pieces "
           f"({names.change_levels.stat().st_size / 1e6:.0f} MB on disk), built in {res.index['build_s']:.2f} s "
           "(pieces and join; the grey clean-up replaces the binary one in the labelling pass)")
@@ -146,6 +146,7 @@ def main() -> None:
     rng = np.random.default_rng(1)
     lo = max(index.floor, 0.5 * thr)
     walk = np.clip(thr + np.cumsum(rng.choice([-0.5, -0.2, -0.1, 0.1, 0.2, 0.5], args.moves)), lo, 2.5 * thr)
+    medians = {}
     for regions, what in ((False, "changed area, region count and legend"), (True, "and the region table")):
         times, counts = [], []
         for t in np.round(walk, 1):
@@ -154,6 +155,7 @@ def main() -> None:
             times.append(time.perf_counter() - t0)
             counts.append(fig.count)
         times = np.array(times)
+        medians[regions] = float(np.median(times))
         print(f"figures per slider move, {what} ({args.moves} moves of 0.1-0.5 DN between {lo:.1f} and "
               f"{2.5 * thr:.1f}, {min(counts)}-{max(counts)} regions): median {1000 * np.median(times):.0f} ms, "
               f"p90 {1000 * np.percentile(times, 90):.0f} ms, max {1000 * times.max():.0f} ms")
@@ -175,13 +177,15 @@ def main() -> None:
     slow_s = time.perf_counter() - t0
     same = (slow.changed_area_m2 == fresh.changed_area_m2 and len(slow.regions) == len(fresh.regions)
             and all(a.area_m2 == b.area_m2 and a.mean_d == b.mean_d for a, b in zip(slow.regions, fresh.regions)))
-    print(f"the same threshold by passes over D: {slow_s:.2f} s; figures and regions equal: {same}")
+    print(f"the same threshold by passes over D (this version below the index's floor, the index built again): "
+          f"{slow_s:.2f} s; figures and regions equal: {same}")
     base = baseline(run, args.base, t)
     if base is not None:
         print(f"previous version's re-threshold ({args.base}): {base['s']:.2f} s, {base['regions']} regions, "
               f"{base['area']:.1f} m2 (equal: {base['regions'] == len(fresh.regions) and abs(base['area'] - fresh.changed_area_m2) < 1e-6})")
-        print(f"ratio to it: figures per move x{base['s'] / np.median(times):.0f} faster, "
-              f"deliverables x{base['s'] / fresh_s:.1f} faster")
+        print(f"ratio to it: figures per move x{base['s'] / medians[False]:.0f} faster "
+              f"(x{base['s'] / medians[True]:.0f} with the region table), deliverables x{base['s'] / fresh_s:.1f} "
+              f"faster; passes over D x{slow_s / base['s']:.2f} its time (the index built in them)")
 
 
 if __name__ == "__main__":

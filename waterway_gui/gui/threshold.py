@@ -136,8 +136,7 @@ class ThresholdController(QObject):
             return
         c = self.w.change
         if fig is None:
-            c.area.setText(self.tr("exact figures on release (below the precomputed range)"))
-            c.count.setText("…")
+            self._unknown(t)
             return
         cover = fig.common_area_m2 or 1.0
         c.set_figures(fig.changed_area_m2, 100 * fig.changed_area_m2 / cover, fig.count, True)
@@ -148,6 +147,15 @@ class ThresholdController(QObject):
         w.failed.connect(lambda line, details: self.w.log.log(details))
         self.figures_worker = w
         self._start(w)
+
+    def _unknown(self, t: float) -> None:
+        """No exact figure of ``t`` before the release (below the index's floor, or a run folder
+        without an index): none is shown, rather than one of another threshold."""
+        c = self.w.change
+        c.area.setText(self.tr("exact figures on release (below the precomputed range)"))
+        c.count.setText("…")
+        c.legend.setText(self.tr("Change classes of D at {0:.1f}: on release").format(t))
+        c.set_regions([])
 
     def _table_done(self, result) -> None:
         t, fig = result
@@ -177,6 +185,8 @@ class ThresholdController(QObject):
         bounds, size = data.magnitude.bounds, max(self.w.map.d8.shape)
         if self.jobs is None:
             self.jobs = JobThread()
+            jobs = self.jobs
+            self.w.destroyed.connect(lambda *_: jobs.close())
         jobs, slider = self.jobs, self._index()
 
         def task(progress):
