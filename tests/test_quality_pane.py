@@ -258,3 +258,30 @@ def test_new_inspection_after_browse_screenshot(qtbot, window, monkeypatch, sim_
     assert dlg.run_button.isEnabled()
     _shot(dlg, "new-inspection-after-browse.png", tmp_path)
     dlg.reject()
+
+
+def test_repeated_repairs_are_one_line_and_the_wheel_scrolls_the_pane(qtbot, window, good_run):
+    from PySide6.QtCore import QPoint, QPointF
+    from PySide6.QtGui import QWheelEvent
+    from PySide6.QtWidgets import QApplication
+
+    w = window
+    _open(qtbot, w, good_run)
+    _raise(qtbot, w, "quality")
+    ep = w.quality.epochs["before"]
+    quirk = [{"image": f"DJI_07{k}.JPG", "problem": "gimbal angles recorded as all zeros",
+              "action": "flight yaw used, nadir camera assumed", "kind": "repair"} for k in range(53, 61)]
+    ep._repairs(quirk + [{"image": "DJI_0999.JPG", "problem": "yaw 180° off", "action": "left as recorded (suspect)",
+                          "kind": "suspect"}])
+    text = ep.repairs.text()
+    assert "8 repair(s), 1 suspect(s)" in text and text.count("all zeros") == 1
+    assert "8 frames (DJI_0753.JPG, DJI_0754.JPG, DJI_0755.JPG …)" in text and "DJI_0999.JPG: yaw" in text
+    # The wheel over the NIS plot is left to the pane (Qt passes an ignored wheel event to the
+    # parent: the scroll area); the plot's range stays (tried in a real X window: the pane scrolls).
+    y_range = ep.nis.getPlotItem().viewRange()[1]
+    centre = ep.nis.rect().center()
+    ev = QWheelEvent(QPointF(centre), QPointF(ep.nis.mapToGlobal(centre)), QPoint(0, 0), QPoint(0, -120),
+                     Qt.NoButton, Qt.NoModifier, Qt.NoScrollPhase, False)
+    QApplication.sendEvent(ep.nis.viewport(), ev)
+    assert not ev.isAccepted()
+    assert ep.nis.getPlotItem().viewRange()[1] == y_range

@@ -42,6 +42,19 @@ def _px_m(px: float | None, gsd: float) -> str:
     return f"{px:.2f} px ({px * gsd:.2f} m)"
 
 
+class SummaryPlot(pg.PlotWidget):
+    """A plot that summarises and is not explored: the wheel scrolls the pane holding it."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        self.setMouseEnabled(x=False, y=False)
+        self.setMenuEnabled(False)
+        self.hideButtons()
+
+    def wheelEvent(self, ev) -> None:
+        ev.ignore()
+
+
 class EpochQuality(QWidget):
     """The quality of one epoch's map."""
 
@@ -63,7 +76,7 @@ class EpochQuality(QWidget):
             label.setTextFormat(Qt.RichText)
             label.setTextInteractionFlags(Qt.TextSelectableByMouse)
         self.nis_help.setStyleSheet("QLabel { color: #555; }")
-        self.nis = pg.PlotWidget(axisItems={"bottom": ExposureAxis("bottom")})
+        self.nis = SummaryPlot(axisItems={"bottom": ExposureAxis("bottom")})
         self.nis.setBackground("w")
         self.nis.setMinimumHeight(150)
         self.nis.setMaximumHeight(190)
@@ -71,7 +84,6 @@ class EpochQuality(QWidget):
         self.nis.setLabel("bottom", self.tr("exposure (order flown)"))
         self.nis.addLegend(offset=(5, 1), colCount=2, labelTextColor=(40, 40, 40), brush=(255, 255, 255, 200))
         self.blame = QListWidget()
-        self.blame.setMaximumHeight(120)
         self.blame.itemClicked.connect(self._clicked)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
@@ -130,7 +142,8 @@ class EpochQuality(QWidget):
                 rows.append(f"<tr><td>{label}</td><td align='right'>{est[key]:.2f}{unit}</td>"
                             f"<td align='right'>{ass[key]:.2f}{unit}</td><td>{mark}</td></tr>")
         c = em.get("chi2") or {}
-        lines = []
+        lines = [self.tr("↑ the flight's errors are more than 1.5 times the assumed ones")] if any(
+            "↑" in r for r in rows) else []
         if "ground_offset_m" in em:
             lines.append(self.tr("ground against the take-off point: {0:+.2f} m").format(em["ground_offset_m"]))
         if c.get("ratio") is not None:
@@ -167,8 +180,14 @@ class EpochQuality(QWidget):
         suspects = [r for r in reps if r.get("kind") == "suspect"]
         lines = [self.tr("<b>POS check</b>: {0} repair(s), {1} suspect(s) left as recorded").format(
             len(fixed), len(suspects))]
+        groups: dict[tuple[str, str], list[str]] = {}
         for r in fixed + suspects:
-            lines.append(f"&nbsp;&nbsp;{escape(r['image'])}: {escape(r['problem'])} → {escape(r['action'])}")
+            groups.setdefault((r["problem"], r["action"]), []).append(r["image"])
+        for (problem, action), images in groups.items():
+            # The same finding on many frames (a firmware quirk) is one line, not one per frame.
+            names = ", ".join(images[:3]) + (" …" if len(images) > 3 else "")
+            who = names if len(images) == 1 else self.tr("{0} frames ({1})").format(len(images), names)
+            lines.append(f"&nbsp;&nbsp;{escape(who)}: {escape(problem)} → {escape(action)}")
         self.repairs.setText("<br>".join(lines))
 
     def _blame(self, frames: list[str], ep: EpochData | None) -> None:
@@ -177,6 +196,8 @@ class EpochQuality(QWidget):
                                          "the flight path").format(len(frames)) if frames
                                  else self.tr("<b>Frames to blame</b>: none"))
         self.blame.setVisible(bool(frames))
+        rows = min(max(len(frames), 1), 6)
+        self.blame.setFixedHeight(rows * (self.blame.fontMetrics().height() + 2) + 8)
         status = dict(zip(ep.names, ep.check_status)) if ep is not None else {}
         check = dict(zip(ep.names, ep.residuals.get("check_px", []))) if ep is not None else {}
         words = {"disagrees": self.tr("disagrees with its neighbours"),

@@ -391,162 +391,172 @@
 <context>
     <name>EpochQuality</name>
     <message>
-        <location filename="../../gui/quality_pane.py" line="70" />
+        <location filename="../../gui/quality_pane.py" line="83" />
         <source>NIS / dof</source>
         <translation>NIS / 自由度</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="71" />
+        <location filename="../../gui/quality_pane.py" line="84" />
         <source>exposure (order flown)</source>
         <translation>曝光（按飞行顺序）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="89" />
+        <location filename="../../gui/quality_pane.py" line="101" />
         <source>No verdict: this run folder was made before the map verdict existed.</source>
         <translation>无结论：该运行文件夹生成于地图结论功能之前。</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="100" />
+        <location filename="../../gui/quality_pane.py" line="112" />
         <source>median</source>
         <translation>中位数</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="100" />
+        <location filename="../../gui/quality_pane.py" line="112" />
         <source>p95</source>
         <translation>p95</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="100" />
+        <location filename="../../gui/quality_pane.py" line="112" />
         <source>points</source>
         <translation>点数</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="102" />
+        <location filename="../../gui/quality_pane.py" line="114" />
         <source>check points (never used by the solver)</source>
         <translation>检查点（解算从未使用）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="103" />
+        <location filename="../../gui/quality_pane.py" line="115" />
         <source>fitted ties, refined POS</source>
         <translation>参与拟合的连接点，优化后 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="104" />
+        <location filename="../../gui/quality_pane.py" line="116" />
         <source>fitted ties, raw POS</source>
         <translation>参与拟合的连接点，原始 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="110" />
+        <location filename="../../gui/quality_pane.py" line="122" />
         <source>Seams between frames (camera pixels, metres on the ground at {0:.3f} m GSD)</source>
         <translation>影像间接缝（相机像素；地面米数，GSD {0:.3f} m）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="114" />
+        <location filename="../../gui/quality_pane.py" line="126" />
         <source>Error model: estimated from the ties / assumed</source>
         <translation>误差模型：由连接点估计 / 假定</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="116" />
+        <location filename="../../gui/quality_pane.py" line="128" />
         <source>not estimated: the POS was not refined (method none)</source>
         <translation>未估计：POS 未优化（方法 none）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="117" />
+        <location filename="../../gui/quality_pane.py" line="129" />
         <source>not estimated in this run</source>
         <translation>本次运行未估计</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="122" />
+        <location filename="../../gui/quality_pane.py" line="134" />
         <source>yaw noise per exposure</source>
         <translation>每次曝光的偏航噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="123" />
+        <location filename="../../gui/quality_pane.py" line="135" />
         <source>tilt noise per exposure</source>
         <translation>每次曝光的倾斜噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="124" />
+        <location filename="../../gui/quality_pane.py" line="136" />
         <source>horizontal noise per exposure</source>
         <translation>每次曝光的水平噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="125" />
+        <location filename="../../gui/quality_pane.py" line="137" />
         <source>height noise per exposure</source>
         <translation>每次曝光的高程噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="126" />
+        <location filename="../../gui/quality_pane.py" line="138" />
         <source>tie point noise</source>
         <translation>连接点噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="135" />
+        <location filename="../../gui/quality_pane.py" line="145" />
+        <source>↑ the flight's errors are more than 1.5 times the assumed ones</source>
+        <translation>↑ 本次航飞的误差超过假定值的 1.5 倍</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="148" />
         <source>ground against the take-off point: {0:+.2f} m</source>
         <translation>地面相对起飞点：{0:+.2f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="138" />
+        <location filename="../../gui/quality_pane.py" line="151" />
         <source>consistent</source>
         <translation>一致</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="138" />
+        <location filename="../../gui/quality_pane.py" line="151" />
         <source>not within the bounds</source>
         <translation>超出界限</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="139" />
+        <location filename="../../gui/quality_pane.py" line="152" />
         <source>normalised residuals χ²/dof {0:.2f} (bounds {1:.2f}–{2:.2f}: {3}), {4} round(s)</source>
         <translation>归一化残差 χ²/自由度 {0:.2f}（界限 {1:.2f}–{2:.2f}：{3}），{4} 轮</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="142" />
+        <location filename="../../gui/quality_pane.py" line="155" />
         <source>estimated</source>
         <translation>估计值</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="142" />
+        <location filename="../../gui/quality_pane.py" line="155" />
         <source>assumed</source>
         <translation>假定值</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="153" />
+        <location filename="../../gui/quality_pane.py" line="166" />
         <source>&lt;b&gt;NIS&lt;/b&gt;: none (the filter did not run: the POS was not refined)</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt;：无（滤波未运行：POS 未优化）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="160" />
+        <location filename="../../gui/quality_pane.py" line="173" />
         <source>&lt;b&gt;NIS&lt;/b&gt; above its bound at {0} of {1} exposures (median NIS/dof {2:.2f}, bound {3:.2f}–{4:.2f})</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt; 超出界限：{1} 次曝光中 {0} 次（NIS/自由度 中位数 {2:.2f}，界限 {3:.2f}–{4:.2f}）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="168" />
+        <location filename="../../gui/quality_pane.py" line="181" />
         <source>&lt;b&gt;POS check&lt;/b&gt;: {0} repair(s), {1} suspect(s) left as recorded</source>
         <translation>&lt;b&gt;POS 检查&lt;/b&gt;：修复 {0} 处，可疑 {1} 处（保持原记录）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="176" />
+        <location filename="../../gui/quality_pane.py" line="189" />
+        <source>{0} frames ({1})</source>
+        <translation>{0} 张影像（{1}）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="195" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt; ({0}), worst first; click one to select it in the flight path</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;（{0}），最差在前；单击可在航迹中选中</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="178" />
+        <location filename="../../gui/quality_pane.py" line="197" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt;: none</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;：无</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="182" />
+        <location filename="../../gui/quality_pane.py" line="203" />
         <source>disagrees with its neighbours</source>
         <translation>与相邻影像不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="183" />
+        <location filename="../../gui/quality_pane.py" line="204" />
         <source>no check point with a neighbour</source>
         <translation>与相邻影像无检查点</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="186" />
+        <location filename="../../gui/quality_pane.py" line="207" />
         <source>check median {0}</source>
         <translation>检查点中位数 {0}</translation>
     </message>
@@ -1008,318 +1018,322 @@
 <context>
     <name>NewInspectionDialog</name>
     <message>
-        <location filename="../../gui/new_inspection.py" line="85" />
+        <location filename="../../gui/new_inspection.py" line="86" />
         <source>Images with a position</source>
         <translation>有定位的影像</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="86" />
+        <location filename="../../gui/new_inspection.py" line="87" />
         <source>Files left out</source>
         <translation>未使用的文件</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="87" />
+        <location filename="../../gui/new_inspection.py" line="88" />
         <source>Camera</source>
         <translation>相机</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="88" />
+        <location filename="../../gui/new_inspection.py" line="89" />
         <source>Image size (px)</source>
         <translation>影像尺寸 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="89" />
+        <location filename="../../gui/new_inspection.py" line="90" />
         <source>Focal length (px)</source>
         <translation>焦距 (px)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="90" />
+        <location filename="../../gui/new_inspection.py" line="91" />
         <source>Intrinsics from</source>
         <translation>内参来源</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="91" />
+        <location filename="../../gui/new_inspection.py" line="92" />
         <source>Flight strips</source>
         <translation>航带数</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="92" />
+        <location filename="../../gui/new_inspection.py" line="93" />
         <source>First exposure</source>
         <translation>首次曝光</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="93" />
+        <location filename="../../gui/new_inspection.py" line="94" />
         <source>Last exposure</source>
         <translation>末次曝光</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="94" />
+        <location filename="../../gui/new_inspection.py" line="95" />
         <source>Height above ground (m)</source>
         <translation>相对地面高度 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="95" />
+        <location filename="../../gui/new_inspection.py" line="96" />
         <source>Native GSD (m)</source>
         <translation>原始地面分辨率 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="96" />
+        <location filename="../../gui/new_inspection.py" line="97" />
         <source>RTK fixed frames</source>
         <translation>RTK 固定解影像</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="97" />
+        <location filename="../../gui/new_inspection.py" line="98" />
         <source>before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="98" />
+        <location filename="../../gui/new_inspection.py" line="99" />
+        <location filename="../../gui/new_inspection.py" line="316" />
+        <location filename="../../gui/new_inspection.py" line="364" />
         <source>after</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="103" />
+        <location filename="../../gui/new_inspection.py" line="104" />
         <source>New inspection</source>
         <translation>新建巡检</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="114" />
+        <location filename="../../gui/new_inspection.py" line="115" />
         <source>e.g. Jiayu reach, spur dikes 3–7</source>
         <translation>例如：嘉鱼河段，丁坝 3–7</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="115" />
+        <location filename="../../gui/new_inspection.py" line="116" />
         <source>Image folder of the {0} flight</source>
         <translation>{0}航测的影像文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="116" />
+        <location filename="../../gui/new_inspection.py" line="117" />
         <source>optional: a later flight of the same reach</source>
         <translation>可选：同一河段的后期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="117" />
+        <location filename="../../gui/new_inspection.py" line="118" />
         <source>Output (run) folder</source>
         <translation>输出（运行）文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="118" />
+        <location filename="../../gui/new_inspection.py" line="119" />
         <source>DEM</source>
         <translation>数字高程模型</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="118" />
+        <location filename="../../gui/new_inspection.py" line="119" />
         <source>GeoTIFF (*.tif *.tiff)</source>
         <translation>GeoTIFF 文件 (*.tif *.tiff)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="119" />
+        <location filename="../../gui/new_inspection.py" line="120" />
         <source>Ground / water elevation (m)</source>
         <translation>地面 / 水面高程 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="127" />
+        <location filename="../../gui/new_inspection.py" line="128" />
         <source>automatic (native)</source>
         <translation>自动（原始分辨率）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="129" />
+        <location filename="../../gui/new_inspection.py" line="130" />
         <source>lossless (DEFLATE)</source>
         <translation>无损 (DEFLATE)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="130" />
+        <location filename="../../gui/new_inspection.py" line="131" />
         <source>JPEG: about a sixth of the size, for sending</source>
         <translation>JPEG：约六分之一大小，便于发送</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="132" />
+        <location filename="../../gui/new_inspection.py" line="133" />
         <source>EKF + RTS smoother (the paper's method)</source>
         <translation>EKF + RTS 平滑（论文方法）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="133" />
+        <location filename="../../gui/new_inspection.py" line="134" />
         <source>EKF, forward pass only</source>
         <translation>EKF，仅前向滤波</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="133" />
+        <location filename="../../gui/new_inspection.py" line="134" />
         <source>bundle adjustment</source>
         <translation>光束法平差</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="134" />
+        <location filename="../../gui/new_inspection.py" line="135" />
         <source>none: the recorded POS</source>
         <translation>不优化：使用记录的 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="138" />
+        <location filename="../../gui/new_inspection.py" line="139" />
         <source>automatic: the DJI wide camera (_W), else the most frames</source>
         <translation>自动：大疆广角相机（_W），否则取影像最多的相机</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="139" />
+        <location filename="../../gui/new_inspection.py" line="140" />
         <source>Area of interest</source>
         <translation>关注区域</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="139" />
+        <location filename="../../gui/new_inspection.py" line="140" />
         <source>GeoJSON (*.geojson *.json)</source>
         <translation>GeoJSON 文件 (*.geojson *.json)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="140" />
+        <location filename="../../gui/new_inspection.py" line="141" />
         <source>Water mask</source>
         <translation>水体掩膜</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="140" />
+        <location filename="../../gui/new_inspection.py" line="141" />
         <source>GeoJSON or raster (*.geojson *.json *.tif)</source>
         <translation>GeoJSON 或栅格文件 (*.geojson *.json *.tif)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="142" />
+        <location filename="../../gui/new_inspection.py" line="143" />
         <source>Before</source>
         <translation>前期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="142" />
+        <location filename="../../gui/new_inspection.py" line="143" />
         <source>After</source>
         <translation>后期</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="151" />
+        <location filename="../../gui/new_inspection.py" line="152" />
         <source>Run</source>
         <translation>运行</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="152" />
+        <location filename="../../gui/new_inspection.py" line="153" />
         <source>Cancel</source>
         <translation>取消</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="176" />
+        <location filename="../../gui/new_inspection.py" line="177" />
         <source>Flights</source>
         <translation>航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="178" />
+        <location filename="../../gui/new_inspection.py" line="179" />
         <source>Inspection name</source>
         <translation>巡检名称</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="179" />
+        <location filename="../../gui/new_inspection.py" line="180" />
         <source>Before flight</source>
         <translation>前期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="180" />
+        <location filename="../../gui/new_inspection.py" line="181" />
         <source>After flight</source>
         <translation>后期航测</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="181" />
+        <location filename="../../gui/new_inspection.py" line="182" />
         <source>Camera (file name pattern)</source>
         <translation>相机（文件名模式）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="182" />
+        <location filename="../../gui/new_inspection.py" line="183" />
         <source>Processing</source>
         <translation>处理</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="184" />
+        <location filename="../../gui/new_inspection.py" line="185" />
         <source>Output folder</source>
         <translation>输出文件夹</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="185" />
+        <location filename="../../gui/new_inspection.py" line="186" />
         <source>DEM (optional)</source>
         <translation>数字高程模型（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="187" />
+        <location filename="../../gui/new_inspection.py" line="188" />
         <source>Output GSD (m)</source>
         <translation>输出地面分辨率 (m)</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="188" />
+        <location filename="../../gui/new_inspection.py" line="189" />
         <source>DOM storage</source>
         <translation>DOM 存储方式</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="189" />
+        <location filename="../../gui/new_inspection.py" line="190" />
         <source>POS refinement</source>
         <translation>POS 优化</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="190" />
+        <location filename="../../gui/new_inspection.py" line="191" />
         <source>Area of interest (optional)</source>
         <translation>关注区域（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="191" />
+        <location filename="../../gui/new_inspection.py" line="192" />
         <source>Water mask (optional)</source>
         <translation>水体掩膜（可选）</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="196" />
+        <location filename="../../gui/new_inspection.py" line="197" />
         <source>Warnings and problems</source>
         <translation>警告与问题</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="273" />
-        <location filename="../../gui/new_inspection.py" line="333" />
+        <location filename="../../gui/new_inspection.py" line="274" />
+        <location filename="../../gui/new_inspection.py" line="342" />
         <source>Reading the {0} flight…</source>
         <translation>正在读取{0}航测…</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="309" />
+        <location filename="../../gui/new_inspection.py" line="310" />
+        <location filename="../../gui/new_inspection.py" line="316" />
         <source>{0}: cannot be used: {1}</source>
         <translation>{0}：无法使用：{1}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="312" />
+        <location filename="../../gui/new_inspection.py" line="313" />
         <source>{0}: {1} file(s) left out: {2}</source>
         <translation>{0}：{1} 个文件未使用：{2}</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="315" />
+        <location filename="../../gui/new_inspection.py" line="318" />
         <source>No warning.</source>
         <translation>没有警告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="335" />
+        <location filename="../../gui/new_inspection.py" line="344" />
         <source>Ready: one flight gives its DOM, seams and report; add the after flight later to detect changes.</source>
         <translation>就绪：单次航测生成正射影像、接缝精度和报告；之后添加后期航测即可检测变化。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="338" />
+        <location filename="../../gui/new_inspection.py" line="347" />
         <source>Ready: both flights, their DOMs, the change map and the report.</source>
         <translation>就绪：两次航测、正射影像、变化图和报告。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="344" />
+        <location filename="../../gui/new_inspection.py" line="353" />
         <source>Choose the folder of the before flight.</source>
         <translation>请选择前期航测的文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="348" />
+        <location filename="../../gui/new_inspection.py" line="357" />
+        <location filename="../../gui/new_inspection.py" line="364" />
         <source>The {0} flight cannot be used (see Warnings and problems).</source>
         <translation>{0}航测无法使用（见“警告与问题”）。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="351" />
+        <location filename="../../gui/new_inspection.py" line="360" />
         <source>The {0} flight is not read yet.</source>
         <translation>{0}航测尚未读取。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="355" />
+        <location filename="../../gui/new_inspection.py" line="366" />
         <source>Choose the output folder.</source>
         <translation>请选择输出文件夹。</translation>
     </message>
     <message>
-        <location filename="../../gui/new_inspection.py" line="369" />
+        <location filename="../../gui/new_inspection.py" line="380" />
         <source>The output folder {0} is on removable media (a memory card or USB drive): outputs are slow to write there and lost with the card. Write there anyway?</source>
         <translation>输出文件夹 {0} 位于可移动存储（存储卡或 U 盘）上：写入缓慢，且会随存储卡丢失。仍要写入吗？</translation>
     </message>
@@ -1327,7 +1341,7 @@
 <context>
     <name>PathRow</name>
     <message>
-        <location filename="../../gui/new_inspection.py" line="60" />
+        <location filename="../../gui/new_inspection.py" line="61" />
         <source>Browse…</source>
         <translation>浏览…</translation>
     </message>
@@ -1409,7 +1423,7 @@
 <context>
     <name>QualityPane</name>
     <message>
-        <location filename="../../gui/quality_pane.py" line="206" />
+        <location filename="../../gui/quality_pane.py" line="227" />
         <source>Open a run folder or run an inspection: how well its maps fit together is shown here.</source>
         <translation>打开运行文件夹或运行一次巡检：此处显示其地图的拼接质量。</translation>
     </message>
@@ -1442,7 +1456,7 @@
         <translation>未评定（该运行文件夹早于地图结论功能）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="244" />
+        <location filename="../../gui/quality_pane.py" line="265" />
         <source>{0}: map {1}</source>
         <translation>{0}：地图{1}</translation>
     </message>
@@ -1673,8 +1687,13 @@
 <context>
     <name>ThresholdController</name>
     <message>
-        <location filename="../../gui/threshold.py" line="139" />
+        <location filename="../../gui/threshold.py" line="155" />
         <source>exact figures on release (below the precomputed range)</source>
+        <translation type="unfinished" />
+    </message>
+    <message>
+        <location filename="../../gui/threshold.py" line="157" />
+        <source>Change classes of D at {0:.1f}: on release</source>
         <translation type="unfinished" />
     </message>
 </context>
