@@ -98,6 +98,10 @@ def test_quality_panel_on_a_good_run(qtbot, window, good_run, tmp_path):
     assert "0 repair(s), 0 suspect(s)" in ep.repairs.text()
     assert not ep.blame.isVisible() and "none" in ep.blame_title.text()
     assert "fit for measurement" in w.verdict_label.text()
+    # The status bar's verdict clicked brings the pane forward again.
+    _raise(qtbot, w, "change")
+    qtbot.mouseClick(w.verdict_label, Qt.LeftButton)
+    qtbot.waitUntil(lambda: q.isVisible(), timeout=5000)
     # The residual plots: axes with units, a legend, exposure numbers from 1.
     _raise(qtbot, w, "residuals")
     r = w.residuals

@@ -343,5 +343,6 @@ ZH_CN = {
     "check-point seam (px)": "检查点接缝 (px)",
     "map {0}": "地图{0}",
     "{0} frames ({1})": "{0} 张影像（{1}）",
+    "Click for the map's quality.": "单击查看地图质量。",
     "↑ the flight's errors are more than 1.5 times the assumed ones": "↑ 本次航飞的误差超过假定值的 1.5 倍",
 }

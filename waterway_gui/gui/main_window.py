@@ -38,7 +38,7 @@ from .panes import (
     verdict_text,
 )
 from .project_files import ProjectFiles
-from .quality_pane import QualityPane, worst_verdict
+from .quality_pane import QualityPane, VerdictLabel, worst_verdict
 from .review_controller import ReviewController
 from .rundata import MAX_DISPLAY, RunData, load_run
 from .tasks import ProgressWidget, TaskRunner
@@ -136,8 +136,9 @@ class MainWindow(QMainWindow):
         self.value_label = QLabel("")
         self.gsd_label = QLabel(self.tr("GSD —"))
         self.epsg_label = QLabel("EPSG —")
-        self.verdict_label = QLabel("")
+        self.verdict_label = VerdictLabel("")
         self.verdict_label.setObjectName("verdict")
+        self.verdict_label.setCursor(Qt.PointingHandCursor)
         self.progress = ProgressWidget()
         for w in (self.coord_label, self.value_label):
             sb.addWidget(w)
@@ -203,6 +204,7 @@ class MainWindow(QMainWindow):
         self.map.detail_failed.connect(lambda why: self.log.log(f"map detail could not be read: {why}"))
         self.flight.selected.connect(self.select_exposure)
         self.quality.frame_chosen.connect(self.select_frame_to_blame)
+        self.verdict_label.clicked.connect(self.docks["quality"].raise_)
         self.change.mode_changed.connect(self.map.set_mode)
         self.change.threshold_moved.connect(self.thresholds.moved)
         self.change.threshold_released.connect(self.thresholds.released)
@@ -389,7 +391,8 @@ class MainWindow(QMainWindow):
         self.verdict_label.setText(" · ".join(f"{epoch_label(e)}: {verdict_text(v['verdict'])}"
                                               for e, v in verdicts.items()))
         self.verdict_label.setStyleSheet(verdict_style(worst) + "QLabel { padding: 0 6px; }")
-        self.verdict_label.setToolTip("\n".join(f"{e}: {v['reason']}" for e, v in verdicts.items()))
+        self.verdict_label.setToolTip("\n".join(f"{e}: {v['reason']}" for e, v in verdicts.items())
+                                      + "\n" + self.tr("Click for the map's quality."))
 
     def _show_run(self, data: RunData) -> None:
         self.data = data

@@ -42,6 +42,17 @@ def _px_m(px: float | None, gsd: float) -> str:
     return f"{px:.2f} px ({px * gsd:.2f} m)"
 
 
+class VerdictLabel(QLabel):
+    """The status bar's verdict: a click brings the Map quality pane forward."""
+
+    clicked = Signal()
+
+    def mousePressEvent(self, ev) -> None:
+        if ev.button() == Qt.LeftButton:
+            self.clicked.emit()
+        super().mousePressEvent(ev)
+
+
 class SummaryPlot(pg.PlotWidget):
     """A plot that summarises and is not explored: the wheel scrolls the pane holding it."""
 
@@ -281,4 +292,4 @@ class QualityPane(QWidget):
         self.placeholder.setVisible(True)
 
 
-__all__ = ["QualityPane", "EpochQuality", "worst_verdict"]
+__all__ = ["QualityPane", "EpochQuality", "VerdictLabel", "SummaryPlot", "worst_verdict"]

@@ -391,172 +391,172 @@
 <context>
     <name>EpochQuality</name>
     <message>
-        <location filename="../../gui/quality_pane.py" line="83" />
+        <location filename="../../gui/quality_pane.py" line="94" />
         <source>NIS / dof</source>
         <translation>NIS / 自由度</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="84" />
+        <location filename="../../gui/quality_pane.py" line="95" />
         <source>exposure (order flown)</source>
         <translation>曝光（按飞行顺序）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="101" />
+        <location filename="../../gui/quality_pane.py" line="112" />
         <source>No verdict: this run folder was made before the map verdict existed.</source>
         <translation>无结论：该运行文件夹生成于地图结论功能之前。</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="112" />
+        <location filename="../../gui/quality_pane.py" line="123" />
         <source>median</source>
         <translation>中位数</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="112" />
+        <location filename="../../gui/quality_pane.py" line="123" />
         <source>p95</source>
         <translation>p95</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="112" />
+        <location filename="../../gui/quality_pane.py" line="123" />
         <source>points</source>
         <translation>点数</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="114" />
+        <location filename="../../gui/quality_pane.py" line="125" />
         <source>check points (never used by the solver)</source>
         <translation>检查点（解算从未使用）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="115" />
+        <location filename="../../gui/quality_pane.py" line="126" />
         <source>fitted ties, refined POS</source>
         <translation>参与拟合的连接点，优化后 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="116" />
+        <location filename="../../gui/quality_pane.py" line="127" />
         <source>fitted ties, raw POS</source>
         <translation>参与拟合的连接点，原始 POS</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="122" />
+        <location filename="../../gui/quality_pane.py" line="133" />
         <source>Seams between frames (camera pixels, metres on the ground at {0:.3f} m GSD)</source>
         <translation>影像间接缝（相机像素；地面米数，GSD {0:.3f} m）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="126" />
+        <location filename="../../gui/quality_pane.py" line="137" />
         <source>Error model: estimated from the ties / assumed</source>
         <translation>误差模型：由连接点估计 / 假定</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="128" />
+        <location filename="../../gui/quality_pane.py" line="139" />
         <source>not estimated: the POS was not refined (method none)</source>
         <translation>未估计：POS 未优化（方法 none）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="129" />
+        <location filename="../../gui/quality_pane.py" line="140" />
         <source>not estimated in this run</source>
         <translation>本次运行未估计</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="134" />
+        <location filename="../../gui/quality_pane.py" line="145" />
         <source>yaw noise per exposure</source>
         <translation>每次曝光的偏航噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="135" />
+        <location filename="../../gui/quality_pane.py" line="146" />
         <source>tilt noise per exposure</source>
         <translation>每次曝光的倾斜噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="136" />
+        <location filename="../../gui/quality_pane.py" line="147" />
         <source>horizontal noise per exposure</source>
         <translation>每次曝光的水平噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="137" />
+        <location filename="../../gui/quality_pane.py" line="148" />
         <source>height noise per exposure</source>
         <translation>每次曝光的高程噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="138" />
+        <location filename="../../gui/quality_pane.py" line="149" />
         <source>tie point noise</source>
         <translation>连接点噪声</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="145" />
+        <location filename="../../gui/quality_pane.py" line="156" />
         <source>↑ the flight's errors are more than 1.5 times the assumed ones</source>
         <translation>↑ 本次航飞的误差超过假定值的 1.5 倍</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="148" />
+        <location filename="../../gui/quality_pane.py" line="159" />
         <source>ground against the take-off point: {0:+.2f} m</source>
         <translation>地面相对起飞点：{0:+.2f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="151" />
+        <location filename="../../gui/quality_pane.py" line="162" />
         <source>consistent</source>
         <translation>一致</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="151" />
+        <location filename="../../gui/quality_pane.py" line="162" />
         <source>not within the bounds</source>
         <translation>超出界限</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="152" />
+        <location filename="../../gui/quality_pane.py" line="163" />
         <source>normalised residuals χ²/dof {0:.2f} (bounds {1:.2f}–{2:.2f}: {3}), {4} round(s)</source>
         <translation>归一化残差 χ²/自由度 {0:.2f}（界限 {1:.2f}–{2:.2f}：{3}），{4} 轮</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="155" />
+        <location filename="../../gui/quality_pane.py" line="166" />
         <source>estimated</source>
         <translation>估计值</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="155" />
+        <location filename="../../gui/quality_pane.py" line="166" />
         <source>assumed</source>
         <translation>假定值</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="166" />
+        <location filename="../../gui/quality_pane.py" line="177" />
         <source>&lt;b&gt;NIS&lt;/b&gt;: none (the filter did not run: the POS was not refined)</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt;：无（滤波未运行：POS 未优化）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="173" />
+        <location filename="../../gui/quality_pane.py" line="184" />
         <source>&lt;b&gt;NIS&lt;/b&gt; above its bound at {0} of {1} exposures (median NIS/dof {2:.2f}, bound {3:.2f}–{4:.2f})</source>
         <translation>&lt;b&gt;NIS&lt;/b&gt; 超出界限：{1} 次曝光中 {0} 次（NIS/自由度 中位数 {2:.2f}，界限 {3:.2f}–{4:.2f}）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="181" />
+        <location filename="../../gui/quality_pane.py" line="192" />
         <source>&lt;b&gt;POS check&lt;/b&gt;: {0} repair(s), {1} suspect(s) left as recorded</source>
         <translation>&lt;b&gt;POS 检查&lt;/b&gt;：修复 {0} 处，可疑 {1} 处（保持原记录）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="189" />
+        <location filename="../../gui/quality_pane.py" line="200" />
         <source>{0} frames ({1})</source>
         <translation>{0} 张影像（{1}）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="195" />
+        <location filename="../../gui/quality_pane.py" line="206" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt; ({0}), worst first; click one to select it in the flight path</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;（{0}），最差在前；单击可在航迹中选中</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="197" />
+        <location filename="../../gui/quality_pane.py" line="208" />
         <source>&lt;b&gt;Frames to blame&lt;/b&gt;: none</source>
         <translation>&lt;b&gt;问题影像&lt;/b&gt;：无</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="203" />
+        <location filename="../../gui/quality_pane.py" line="214" />
         <source>disagrees with its neighbours</source>
         <translation>与相邻影像不一致</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="204" />
+        <location filename="../../gui/quality_pane.py" line="215" />
         <source>no check point with a neighbour</source>
         <translation>与相邻影像无检查点</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="207" />
+        <location filename="../../gui/quality_pane.py" line="218" />
         <source>check median {0}</source>
         <translation>检查点中位数 {0}</translation>
     </message>
@@ -714,7 +714,7 @@
     </message>
     <message>
         <location filename="../../gui/main_window.py" line="135" />
-        <location filename="../../gui/main_window.py" line="499" />
+        <location filename="../../gui/main_window.py" line="502" />
         <source>E — N —</source>
         <translation>东 — 北 —</translation>
     </message>
@@ -724,217 +724,222 @@
         <translation>地面分辨率 —</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="159" />
+        <location filename="../../gui/main_window.py" line="160" />
         <source>&amp;File</source>
         <translation>文件(&amp;F)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="160" />
+        <location filename="../../gui/main_window.py" line="161" />
         <source>&amp;New inspection…</source>
         <translation>新建巡检(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="161" />
+        <location filename="../../gui/main_window.py" line="162" />
         <source>Pick the flights, check them, choose the options and run</source>
         <translation>选择航测、检查数据、设置选项并运行</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="162" />
+        <location filename="../../gui/main_window.py" line="163" />
         <source>&amp;Open project…</source>
         <translation>打开项目(&amp;O)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="163" />
+        <location filename="../../gui/main_window.py" line="164" />
         <source>&amp;Save project</source>
         <translation>保存项目(&amp;S)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="165" />
+        <location filename="../../gui/main_window.py" line="166" />
         <source>Add &amp;before survey…</source>
         <translation>添加前期航测(&amp;B)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="166" />
+        <location filename="../../gui/main_window.py" line="167" />
         <source>Add &amp;after survey…</source>
         <translation>添加后期航测(&amp;A)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="167" />
+        <location filename="../../gui/main_window.py" line="168" />
         <source>Open &amp;run folder…</source>
         <translation>打开运行目录(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="169" />
+        <location filename="../../gui/main_window.py" line="170" />
         <source>Export PDF &amp;report…</source>
         <translation>导出 PDF 报告(&amp;R)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="170" />
+        <location filename="../../gui/main_window.py" line="171" />
         <source>Export change &amp;polygons / GeoTIFF…</source>
         <translation>导出变化多边形 / GeoTIFF(&amp;P)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="171" />
+        <location filename="../../gui/main_window.py" line="172" />
         <source>Recent projects</source>
         <translation>最近的项目</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="174" />
+        <location filename="../../gui/main_window.py" line="175" />
         <source>&amp;Quit</source>
         <translation>退出(&amp;Q)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="175" />
+        <location filename="../../gui/main_window.py" line="176" />
         <source>&amp;Edit</source>
         <translation>编辑(&amp;E)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="176" />
+        <location filename="../../gui/main_window.py" line="177" />
         <source>&amp;Undo review edit</source>
         <translation>撤销审核修改(&amp;U)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="177" />
+        <location filename="../../gui/main_window.py" line="178" />
         <source>&amp;Redo review edit</source>
         <translation>重做审核修改(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="180" />
+        <location filename="../../gui/main_window.py" line="181" />
         <source>&amp;Process</source>
         <translation>处理(&amp;P)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="181" />
+        <location filename="../../gui/main_window.py" line="182" />
         <source>&amp;Refine POS</source>
         <translation>优化 POS(&amp;R)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="182" />
+        <location filename="../../gui/main_window.py" line="183" />
         <source>Build &amp;DOMs</source>
         <translation>生成正射影像(&amp;D)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="183" />
+        <location filename="../../gui/main_window.py" line="184" />
         <source>Detect &amp;changes</source>
         <translation>变化检测(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="184" />
+        <location filename="../../gui/main_window.py" line="185" />
         <source>Run &amp;all</source>
         <translation>全部运行(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="185" />
+        <location filename="../../gui/main_window.py" line="186" />
         <source>&amp;Cancel</source>
         <translation>取消(&amp;C)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="187" />
+        <location filename="../../gui/main_window.py" line="188" />
         <source>Output C&amp;RS...</source>
         <translation>输出坐标系(&amp;R)...</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="188" />
+        <location filename="../../gui/main_window.py" line="189" />
         <source>Reviewer &amp;name…</source>
         <translation>审核人姓名(&amp;N)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="189" />
+        <location filename="../../gui/main_window.py" line="190" />
         <source>Processing c&amp;luster…</source>
         <translation>处理集群(&amp;L)…</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="190" />
+        <location filename="../../gui/main_window.py" line="191" />
         <source>&amp;View</source>
         <translation>视图(&amp;V)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="193" />
+        <location filename="../../gui/main_window.py" line="194" />
         <source>&amp;Help</source>
         <translation>帮助(&amp;H)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="194" />
+        <location filename="../../gui/main_window.py" line="195" />
         <source>&amp;About</source>
         <translation>关于(&amp;A)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="195" />
+        <location filename="../../gui/main_window.py" line="196" />
         <source>&amp;Keyboard shortcuts</source>
         <translation>快捷键(&amp;K)</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="196" />
+        <location filename="../../gui/main_window.py" line="197" />
         <source>Main</source>
         <translation>主工具栏</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="251" />
+        <location filename="../../gui/main_window.py" line="253" />
         <source>cannot write to the output folder: {0}</source>
         <translation>无法写入输出文件夹：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="294" />
+        <location filename="../../gui/main_window.py" line="296" />
         <source>Start a new inspection or add the before survey first (File menu).</source>
         <translation>请先新建巡检或添加前期航测（文件菜单）。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="309" />
+        <location filename="../../gui/main_window.py" line="311" />
         <source>Processing cluster</source>
         <translation>处理集群</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="310" />
+        <location filename="../../gui/main_window.py" line="312" />
         <source>Dask scheduler address (tcp://host:8786); its workers must see the surveys and the run folder under the same paths. Empty: this computer's cores.</source>
         <translation>Dask 调度器地址（tcp://host:8786）；其工作节点须能以相同路径访问航测影像和运行文件夹。留空：使用本机的处理器核心。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="316" />
+        <location filename="../../gui/main_window.py" line="318" />
         <source>this computer</source>
         <translation>本机</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="317" />
+        <location filename="../../gui/main_window.py" line="319" />
         <source>Processing on: {0}</source>
         <translation>处理位置：{0}</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="324" />
+        <location filename="../../gui/main_window.py" line="326" />
         <source>UTM zone of the survey (WGS 84, automatic)</source>
         <translation>测区所在 UTM 带（WGS 84，自动）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="326" />
+        <location filename="../../gui/main_window.py" line="328" />
         <source>CGCS2000 geographic, EPSG:4490 (computed in its Gauss-Krüger zone)</source>
         <translation>CGCS2000 地理坐标，EPSG:4490（在对应高斯-克吕格带中计算）</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="327" />
+        <location filename="../../gui/main_window.py" line="329" />
         <source>EPSG:{0}, CGCS2000 3-degree Gauss-Krüger, central meridian {1}° E</source>
         <translation>EPSG:{0}，CGCS2000 3 度带高斯-克吕格，中央经线 {1}° E</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="340" />
+        <location filename="../../gui/main_window.py" line="342" />
         <source>Output CRS</source>
         <translation>输出坐标系</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="341" />
+        <location filename="../../gui/main_window.py" line="343" />
         <source>DOMs, change rasters and polygons are written in:</source>
         <translation>正射影像、变化栅格和多边形的输出坐标系：</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="359" />
+        <location filename="../../gui/main_window.py" line="361" />
         <source>Change detection needs an after survey: add it (File menu), then run again.</source>
         <translation>变化检测需要后期航测：请添加（文件菜单）后重新运行。</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="398" />
+        <location filename="../../gui/main_window.py" line="395" />
+        <source>Click for the map's quality.</source>
+        <translation>单击查看地图质量。</translation>
+    </message>
+    <message>
+        <location filename="../../gui/main_window.py" line="401" />
         <source>GSD {0:.3f} m</source>
         <translation>地面分辨率 {0:.3f} m</translation>
     </message>
     <message>
-        <location filename="../../gui/main_window.py" line="503" />
+        <location filename="../../gui/main_window.py" line="506" />
         <source>E {0:,.1f}  N {1:,.1f}</source>
         <translation>东 {0:,.1f}  北 {1:,.1f}</translation>
     </message>
@@ -1423,7 +1428,7 @@
 <context>
     <name>QualityPane</name>
     <message>
-        <location filename="../../gui/quality_pane.py" line="227" />
+        <location filename="../../gui/quality_pane.py" line="238" />
         <source>Open a run folder or run an inspection: how well its maps fit together is shown here.</source>
         <translation>打开运行文件夹或运行一次巡检：此处显示其地图的拼接质量。</translation>
     </message>
@@ -1456,7 +1461,7 @@
         <translation>未评定（该运行文件夹早于地图结论功能）</translation>
     </message>
     <message>
-        <location filename="../../gui/quality_pane.py" line="265" />
+        <location filename="../../gui/quality_pane.py" line="276" />
         <source>{0}: map {1}</source>
         <translation>{0}：地图{1}</translation>
     </message>
