@@ -123,8 +123,8 @@ def test_index_figures_equal_a_full_detection_at_that_threshold(run, pair, tmp_p
     assert index is not None and len(index.blocks) == 3 and index.covers(t)
     fig, _ = index.figures(t)
     full = detect(pair / "b.tif", pair / "a.tif", tmp_path / "full", ChangeOptions(threshold=t, **OPTS))
-    assert fig.changed_area_m2 == pytest.approx(full.changed_area_m2, rel=1e-12)
-    assert fig.common_area_m2 == pytest.approx(full.common_area_m2, rel=1e-12)
+    assert fig.changed_area_m2 == full.changed_area_m2
+    assert fig.common_area_m2 == full.common_area_m2
     assert fig.class_bounds == full.class_bounds and fig.grow_threshold == full.grow_threshold
     assert len(fig.regions) == len(full.regions)
     assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full)
@@ -147,13 +147,13 @@ def test_the_sweep_finds_different_regions_and_the_release_writes_the_full_outpu
         (slow / "change_levels.npz").unlink(missing_ok=True)
         full = apply_threshold(slow, t, ChangeOptions(**OPTS))
         counts.add(len(fig.regions))
-        assert fig.changed_area_m2 == pytest.approx(full.changed_area_m2, rel=1e-12), t
+        assert fig.changed_area_m2 == full.changed_area_m2, t
         assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full), t
     assert len(counts) >= 3
     t = 21.7
     fast = rethreshold(run, t, ChangeOptions(**OPTS))
     full = detect(pair / "b.tif", pair / "a.tif", tmp_path / "full", ChangeOptions(threshold=t, **OPTS))
-    assert fast.changed_area_m2 == pytest.approx(full.changed_area_m2, rel=1e-12)
+    assert fast.changed_area_m2 == full.changed_area_m2
     for name in ("change_mask.tif", "change_color.tif"):
         assert np.array_equal(_read(run / name), _read(tmp_path / "full" / name)), name
     for name in ("changes.csv", "change_legend.json"):
@@ -180,7 +180,7 @@ def test_below_the_floor_the_release_passes_over_d_and_lowers_the_floor(run, mon
     low = apply_threshold(run, 12.0, ChangeOptions(**OPTS), index=high)
     again = load_index(RunFolder(run))
     assert again.covers(12.0)
-    assert again.figures(12.0)[0].changed_area_m2 == pytest.approx(low.changed_area_m2, rel=1e-12)
+    assert again.figures(12.0)[0].changed_area_m2 == low.changed_area_m2
     assert again.figures(30.0)[0].regions == high.figures(30.0)[0].regions
 
 

@@ -325,9 +325,10 @@ class ThresholdIndex:
             raise ValueError(f"threshold {t} is below the index's floor {self.floor}")
         with self._lock:
             lv = self._label(t)
-            gsd2 = self.meta["transform"][0] ** 2
+            gsd = abs(self.meta["transform"][0])
             changed = float(lv.area[lv.keep].sum())
-            return Figures(lv.t, lv.low, changed * gsd2, self.meta["analysed"] * gsd2,
+            # Areas as the detect step works them out, to the last bit.
+            return Figures(lv.t, lv.low, changed * gsd * gsd, self.meta["analysed"] * gsd * gsd,
                            self._regions(lv) if regions else [], self._bounds(lv), int(lv.keep.sum())), lv
 
     def raised(self, floor: float) -> ThresholdIndex:
