@@ -407,9 +407,12 @@ def _from_index(names: RunFolder, index: lv.ThresholdIndex, opts: ChangeOptions,
     thr, how = threshold_of(index, opts)
     if not (index.covers(thr) and index.holds_for(opts, gsd)):
         return None
+    m = index.meta
+    # What the passes over D would need (their scratch included): the same check as theirs.
+    require_free_space(names.root, rethreshold_peak_bytes(m["width"], m["height"]),
+                       f"the new threshold ({m['width']} x {m['height']} px)")
     progress.update(0.2, f"threshold {thr:.1f} ({how}) from the threshold index")
     fig, level = index.figures(thr)
-    m = index.meta
     crs = lv.crs_of(index)
     outs = index.block_outputs(level, fig.class_bounds)
     _, changed = rg.write_rasters(names.root, m["width"], m["height"], crs, tuple(m["transform"]),
