@@ -227,3 +227,26 @@ def test_slider_index_follows_the_run_folder(run, monkeypatch):
     monkeypatch.setattr("waterway_gui.core.change.session.run_options", lambda names: ChangeOptions())
     RunFolder(run).change_levels.touch()
     assert slider.index() is None and slider.figures(25.0) is None
+
+
+@pytest.mark.parametrize("rule", [dict(hysteresis=1.0, morph_radius_px=0, close_radius_px=0, merge_m=0.0),
+                                  dict(hysteresis=0.3, morph_radius_px=3, close_radius_px=1, merge_m=0.0,
+                                       min_area_m2=0.3)])
+def test_other_rules_of_the_regions(run, tmp_path, monkeypatch, rule):
+    """Without hysteresis or clean-up, and with a strong hysteresis and a large opening: the
+    index built by a re-threshold answers a sweep as the passes over D do."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    opts = ChangeOptions(**{**OPTS, **rule})
+    folder = tmp_path / "other"
+    folder.mkdir()
+    for name in ("change_magnitude.tif", "change_mask.tif"):
+        (folder / name).write_bytes((run / name).read_bytes())
+    apply_threshold(folder, 15.0, opts)
+    index = load_index(RunFolder(folder))
+    assert index.holds_for(opts, GSD) and not index.holds_for(ChangeOptions(**OPTS), GSD)
+    for t in (index.floor + 0.05, 17.5, 26.3, 44.0):
+        fig, _ = index.figures(t)
+        RunFolder(folder).change_levels.unlink()
+        full = apply_threshold(folder, t, opts)
+        assert fig.changed_area_m2 == full.changed_area_m2 and fig.class_bounds == full.class_bounds, t
+        assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full), t
