@@ -1,7 +1,8 @@
 """Peak resident memory of the whole process tree (this process, its worker processes and GDAL
 children), step by step, against the run's memory budget: the demo (simulation and run, as
 ``waterway-inspect demo`` does them), a 2 x 35 frame pair of 5 MP and a 2 x 300 frame pair of
-20 MP (simulated frames). The tree is sampled every 0.1 s by a thread and each sample is
+20 MP (frames simulated at 0.8 MP and upsampled keeping their metadata, bench/bigframes.py, as
+the speed benches make them). The tree is sampled every 0.1 s by a thread and each sample is
 attributed to the step the core last reported; the baseline is this process's resident size
 before the run, measured in the same process.
 
@@ -11,19 +12,23 @@ Usage: python bench/memory.py [demo|5mp|20mp ...] [--budget MB] [--cache DIR] [-
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import threading
 import time
-from dataclasses import replace
 from pathlib import Path
 
 from waterway_gui.core.memory import DEFAULT_BUDGET_MB, tree_rss_mb
 
+sys.path.insert(0, str(Path(__file__).parent))
+
+from bigframes import big_survey  # noqa: E402
+
 CASES = {
-    # name: (SimConfig fields, frames per flight)
-    "demo": ({}, 30),
-    "5mp": ({"n_strips": 5, "frames_per_strip": 7, "scale": 0.5}, 35),
-    "20mp": ({"n_strips": 10, "frames_per_strip": 30, "scale": 1.0}, 300),
+    # name: (megapixels of a frame (None: the demo's own simulation), strips, frames per strip)
+    "demo": (None, 3, 10),
+    "5mp": (5.0, 5, 7),
+    "20mp": (20.0, 10, 30),
 }
 
 
@@ -60,19 +65,21 @@ def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
     from waterway_gui.core.progress import Progress
     from waterway_gui.core.sim.simulate import SimConfig, simulate
 
-    fields, n = CASES[name]
-    cfg = SimConfig(seed=7, **fields)
+    mp, strips, per_strip = CASES[name]
     if frames:
-        strips = max(1, round((frames / cfg.frames_per_strip)))
-        cfg = replace(cfg, n_strips=strips)
-        n = strips * cfg.frames_per_strip
+        strips = max(1, round(frames / per_strip))
+    n = strips * per_strip
     survey = root / name / "survey"
     base = tree_rss_mb()
     meter = StepPeaks()
     t0 = time.perf_counter()
     with meter:
-        if not (survey / "truth" / "scene.json").exists():
-            simulate(survey, cfg, Progress(lambda s, f, m: meter.callback("simulate", f, m), min_interval_s=0.0))
+        if mp is not None:
+            meter.current = "simulate (bigframes)"
+            big_survey(survey, mp, strips, per_strip)
+        elif not (survey / "truth" / "scene.json").exists():
+            simulate(survey, SimConfig(seed=7, n_strips=strips, frames_per_strip=per_strip),
+                     Progress(lambda s, f, m: meter.callback("simulate", f, m), min_interval_s=0.0))
         t_sim = time.perf_counter() - t0
         doc = run_pipeline(RunConfig(before=str(survey / "before"), after=str(survey / "after"),
                                      out=str(root / name / "run"), resume=False, memory_mb=budget),
@@ -91,6 +98,12 @@ def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
 
 
 def main() -> None:
+    from waterway_gui.core.compute import bound_gdal_cache
+    from waterway_gui.core.memory import bound_heap
+
+    # As the CLI and the GUI do first thing: two heap arenas, GDAL's cache bounded.
+    bound_heap()
+    bound_gdal_cache()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=["demo", "5mp"], choices=sorted(CASES))
     ap.add_argument("--budget", type=float, default=DEFAULT_BUDGET_MB)

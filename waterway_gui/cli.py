@@ -206,13 +206,31 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the process exit code. An argument error is one line on stderr and
     ``SystemExit(2)``, as argparse does (``--help`` and ``--version``: ``SystemExit(0)``).
     SIGTERM is handled like SIGINT while it runs (exit 143)."""
-    if threading.current_thread() is not threading.main_thread():
-        return _main(argv)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    with _logging_restored():
+        if threading.current_thread() is not threading.main_thread():
+            return _main(argv)
+        previous = signal.signal(signal.SIGTERM, _terminate)
+        try:
+            return _main(argv)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def _logging_restored():
+    """The package logger as it was before a command (its level, handlers and propagation): the
+    command's terminal handler and level are its own, and a program calling :func:`main` more
+    than once (the tests) keeps its own logging after it."""
+    import logging
+
+    logger = logging.getLogger("waterway_gui")
+    saved = (logger.level, list(logger.handlers), logger.propagate)
     try:
-        return _main(argv)
+        yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        logger.setLevel(saved[0])
+        logger.handlers[:] = saved[1]
+        logger.propagate = saved[2]
 
 
 def _main(argv: list[str] | None) -> int:

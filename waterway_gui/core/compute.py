@@ -103,7 +103,14 @@ class Compute:
         return "this process" if n == 1 else f"{n} local worker processes"
 
 
-GDAL_CACHE_MB = 256
+GDAL_CACHE_MB = 128
+# A worker's own: it reads each window once or twice. Measured on the 5 MP bench pair's detect
+# (185 Mpx): the process tree's peak 2191 MB with 256 MB in every process, 1338 MB with 64 MB,
+# 18.0-17.9 s against 18.5-21.7 s (the same hour, alternating).
+WORKER_GDAL_CACHE_MB = 64
+# Set in the environment when the entry point chose GDAL's cache (the user did not): a worker
+# then takes its own, smaller one.
+_OWN_CACHE_ENV = "WATERWAY_GDAL_CACHE_CHOSEN"
 
 
 # GDAL's block cache of a step's own rasterio.Env (the mosaic's and detect's writes, overview
@@ -125,7 +132,9 @@ def bound_gdal_cache(mb: int = GDAL_CACHE_MB) -> None:
     a run reads each block once or twice (measured: detect's peak 890 → 745 MB on a 128 Mpx
     pair). GDAL reads the setting when its cache is first used, so the entry points call this
     first thing."""
-    os.environ.setdefault("GDAL_CACHEMAX", str(int(mb)))
+    if "GDAL_CACHEMAX" not in os.environ:
+        os.environ["GDAL_CACHEMAX"] = str(int(mb))
+        os.environ[_OWN_CACHE_ENV] = "1"
 
 
 _single_threaded = False
@@ -144,8 +153,10 @@ def single_threaded() -> None:
     cv2.setNumThreads(1)
     threadpool_limits(1)
     # GDAL's block cache defaults to 5 % of the machine's memory in every process; a worker
-    # reads each window once, so a small cache keeps N workers' memory bounded.
-    os.environ.setdefault("GDAL_CACHEMAX", "128")
+    # reads each window once, so a small cache keeps N workers' memory bounded (one the user
+    # set is kept).
+    if os.environ.get(_OWN_CACHE_ENV) or "GDAL_CACHEMAX" not in os.environ:
+        os.environ["GDAL_CACHEMAX"] = str(WORKER_GDAL_CACHE_MB)
     _single_threaded = True
 
 

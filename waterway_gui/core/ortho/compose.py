@@ -17,6 +17,7 @@ import cv2
 import numpy as np
 
 from ..errors import SurveyError
+from ..memory import WORKER_BASE_MB, available_mb
 from ..survey.camera import Camera
 from ..survey.pose import Pose
 from .rectify import Grid, warp_frame
@@ -24,6 +25,24 @@ from .rectify import Grid, warp_frame
 TILE = 512
 BLOCK_TILES = 4
 CACHE_BYTES = 640 * 2**20    # decoded frames a worker keeps (5 MP: 40 frames; 20 MP: 10)
+
+
+def frame_memory(camera: Camera, budget_mb: float | None, workers: int, resident_mb: float,
+                 block_tiles: int = BLOCK_TILES) -> tuple[int, float]:
+    """The frame cache of each worker (bytes) and the working set of one block task with it
+    (MB), under a memory budget of ``budget_mb`` for the whole process tree (None: no budget,
+    the full cache) with ``workers`` workers beside ``resident_mb`` held already. The cache
+    shrinks to what the budget leaves (at least two decoded frames: a block is mostly covered by
+    one or two); a smaller one decodes some frames again, slower but within the budget."""
+    frame_mb = camera.width * camera.height * 3 / 2**20
+    # A frame decoded and its warp (pixels and float maps), the block's float accumulators.
+    task_mb = 2.5 * frame_mb + (block_tiles * TILE) ** 2 * 24 / 2**20
+    full_mb = CACHE_BYTES / 2**20
+    if budget_mb is None:
+        return CACHE_BYTES, task_mb + full_mb
+    room = min(float(budget_mb), 0.9 * available_mb()) - resident_mb
+    cache_mb = min(full_mb, max(2 * frame_mb, room / max(workers, 1) - WORKER_BASE_MB - task_mb))
+    return int(cache_mb * 2**20), task_mb + cache_mb
 
 
 def flat_field(camera: Camera, coeffs: tuple[float, float]) -> np.ndarray:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import threading
 import time
 from collections.abc import Callable
@@ -25,14 +26,25 @@ from ..compute import Compute, run_tasks
 from ..diskspace import dom_peak_bytes, require_free_space
 from ..errors import Cancelled, MosaicError, SurveyError
 from ..georef.footprint import default_gsd, footprint
+from ..memory import tree_rss_mb
 from ..progress import Progress
 from ..survey.camera import Camera
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 from . import cog
 from .cogwriter import CogSink, writes_direct
-from .compose import BLOCK_TILES, TILE, MosaicContext, coarse_frame, compose_block
+from .compose import (
+    BLOCK_TILES,
+    CACHE_BYTES,
+    TILE,
+    MosaicContext,
+    coarse_frame,
+    compose_block,
+    frame_memory,
+)
 from .rectify import Grid
+
+log = logging.getLogger(__name__)
 
 # What a DOM may be stored as: lossless DEFLATE (the default), or JPEG in YCbCr (lossy, a sixth
 # to an eighth of the size: the test survey's DOMs 0.17-0.18, a 5 MP survey's 186 -> 27 MB at
@@ -232,8 +244,14 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     t0 = time.perf_counter()
     vig = estimate_vignetting(image_paths, frames, camera) if opts.devignette else None
     timings["vignetting"] = time.perf_counter() - t0
+    compute = compute or Compute()
+    cache_bytes, task_mb = frame_memory(camera, None if compute.scheduler else compute.memory_mb,
+                                        compute.local_workers, tree_rss_mb(), max(int(opts.block_tiles), 1))
+    if cache_bytes < CACHE_BYTES:
+        log.info("%s: memory budget %.0f MB: a frame cache of %.0f MB a worker (of %.0f MB)", out_path.name,
+                 compute.memory_mb, cache_bytes / 2**20, CACHE_BYTES / 2**20)
     ctx = MosaicContext(list(image_paths), list(poses), camera, ground, grid, vig,
-                        feather_m=opts.feather_px * grid.gsd)
+                        feather_m=opts.feather_px * grid.gsd, cache_bytes=cache_bytes)
     t0 = time.perf_counter()
     ctx.gains = (_coarse_gains(ctx, frames, compute, progress.for_step(progress.step))
                  if opts.balance and len(frames) > 1 else np.ones((len(poses), 3)))
@@ -248,7 +266,8 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         sink = scratch.enter_context(CogSink(out_path, grid.width, grid.height, 3, "uint8", f"EPSG:{epsg}",
                                              grid.transform, spec, compressed_scratch(grid)))
         done = 0
-        for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height):
+        for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height,
+                             task_mb=task_mb):
             done += 1
             progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
             for k in ("decode", "warp", "blend"):
