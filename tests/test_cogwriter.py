@@ -229,10 +229,10 @@ def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
 def test_a_cog_past_the_classic_limit_becomes_a_bigtiff_unless_forced_classic(tmp_path, monkeypatch):
     """The BigTIFF choice from the sizes alone (a classic header packed with offsets past
     4 GiB would overflow): the limit lowered below this file's size stands in for 4 GiB."""
-    from waterway_gui.core.ortho import cogwriter
+    from waterway_gui.core.ortho.cogwriter import layout
 
     rgb, valid = _image(1024, 1024, 6)
-    monkeypatch.setattr(cogwriter, "_CLASSIC_LIMIT", 10_000)
+    monkeypatch.setattr(layout, "_CLASSIC_LIMIT", 10_000)
     auto = write_cog(tmp_path / "auto.tif", rgb, valid, "EPSG:32650", from_origin(500000, 3400000, 1, 1),
                      cog.dom_spec())
     with open(auto, "rb") as f:
@@ -246,7 +246,7 @@ def test_a_cog_past_the_classic_limit_becomes_a_bigtiff_unless_forced_classic(tm
     # Offsets past 4 GiB pack in a BigTIFF header.
     with DirectCog(tmp_path / "big.tif", 1024, 1024, 3, "EPSG:32650", from_origin(500000, 3400000, 1, 1),
                    cog.dom_spec()) as d:
-        head = d._ifds(True, 5 * 2 ** 30, [0] * len(d.levels))
+        head = d.layout.ifds(True, 5 * 2 ** 30, [0] * len(d.levels))
         assert head[:4] == b"II+\x00"
 
 
