@@ -33,7 +33,7 @@ from rss import PeakRss, tree_cpu_s  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.actions import detect, rethreshold  # noqa: E402
-from waterway_gui.core.change import ChangeOptions  # noqa: E402
+from waterway_gui.core.change import ChangeOptions, rasters  # noqa: E402
 from waterway_gui.core.change.methods import quantize  # noqa: E402
 from waterway_gui.core.compute import Compute  # noqa: E402
 from waterway_gui.core.ortho import cog  # noqa: E402
@@ -47,7 +47,7 @@ def floor(before: Path, after: Path, out: Path) -> float:
     with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS"), rasterio.open(before) as b, rasterio.open(after) as a:
         prof = dict(driver="GTiff", width=b.width, height=b.height, count=1, dtype="float32", crs=b.crs,
                     transform=b.transform, tiled=True, blockxsize=512, blockysize=512, compress="lerc",
-                    max_z_error=cog.MAGNITUDE_MAX_ERROR, num_threads="ALL_CPUS", BIGTIFF="IF_SAFER")
+                    max_z_error=rasters.MAGNITUDE_MAX_ERROR, num_threads="ALL_CPUS", BIGTIFF="IF_SAFER")
         with rasterio.open(out, "w", **prof) as dst:
             for r in range(0, b.height, 1024):
                 win = rasterio.windows.Window(0, r, b.width, min(1024, b.height - r))
@@ -93,11 +93,11 @@ def floor_deliverables(before: Path, after: Path, out: Path, step_run: Path) -> 
         with ThreadPoolExecutor(2) as pool:
             jobs = [pool.submit(cog.convert, tmp_dom, run.after_dom_coreg,
                                 cog.dom_spec(), None, True, True),
-                    pool.submit(cog.convert, tmp_d, run.change_magnitude, cog.magnitude_spec(run, "DN"), None, False,
+                    pool.submit(cog.convert, tmp_d, run.change_magnitude, rasters.magnitude_spec(run, "DN"), None, False,
                                 True)]
             for j in jobs:
                 j.result()
-        cog.finalize_change_rasters(run)
+        rasters.finalize_change_rasters(run)
     return time.perf_counter() - t0
 
 

@@ -15,6 +15,7 @@ import rasterio.shutil
 from rasterio.transform import from_origin
 from rio_cogeo.cogeo import cog_validate
 
+from waterway_gui.core.change import rasters
 from waterway_gui.core.errors import Cancelled, MosaicError
 from waterway_gui.core.ortho import cog
 from waterway_gui.core.ortho.cogwriter import DirectCog, write_cog
@@ -202,7 +203,7 @@ def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
     with rasterio.open(src, "w", driver="GTiff", width=w, height=h, count=1, dtype="float32", nodata=-1.0,
                        crs="EPSG:32650", transform=transform, tiled=True) as ds:
         ds.write(d, 1)
-    spec = cog.magnitude_spec(RunFolder(tmp_path), "DN", tags={})
+    spec = rasters.magnitude_spec(RunFolder(tmp_path), "DN", tags={})
     factors = cog.overview_factors(w, h, spec.overview_count)
     with NodataOverviews(tmp_path / "d_cog.tif", w, h, "EPSG:32650", transform, -1.0, factors) as ov:
         for r in range(0, h, win):
@@ -216,14 +217,14 @@ def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
     level = d.astype(np.float64)
     with rasterio.open(out) as ds:
         assert ds.overviews(1) == factors and ds.nodata == -1.0
-        assert np.abs(ds.read(1) - d).max() <= cog.MAGNITUDE_MAX_ERROR
+        assert np.abs(ds.read(1) - d).max() <= rasters.MAGNITUDE_MAX_ERROR
     for k, f in enumerate(factors):
         level = _reference_halve_nodata(level.astype(np.float32), -1.0)
         with rasterio.open(out, overview_level=k) as o:
             got = o.read(1)
         assert got.shape == level.shape
         assert np.array_equal(got == -1.0, level == -1.0), f
-        assert np.abs(got - level)[level != -1.0].max() <= cog.MAGNITUDE_MAX_ERROR + 1e-4, f
+        assert np.abs(got - level)[level != -1.0].max() <= rasters.MAGNITUDE_MAX_ERROR + 1e-4, f
 
 
 def test_a_cog_past_the_classic_limit_becomes_a_bigtiff_unless_forced_classic(tmp_path, monkeypatch):
@@ -309,7 +310,7 @@ def test_raw_scratch_keeps_pixels_crs_and_statistics_through_a_cog_copy(tmp_path
             assert ds.crs.to_epsg() == 4547 and ds.transform == transform and ds.nodata == -1.0
             assert np.array_equal(ds.read(1), d)
         # As detect makes it: descriptions, units and tags set on a VRT of the raw scratch's VRT.
-        spec = cog.CogSpec("average", "lerc", max_error=cog.MAGNITUDE_MAX_ERROR, predictor=False,
+        spec = cog.CogSpec("average", "lerc", max_error=rasters.MAGNITUDE_MAX_ERROR, predictor=False,
                            descriptions=("change magnitude D",), units=("DN",), tags={"method": "difference"})
         cog.convert(raw.path, target, spec)
         # The copy leaves nothing of its own (VRT, overview files) beside the scratch.
@@ -342,12 +343,12 @@ def test_a_class_raster_written_directly_is_gdals_cog_of_the_same_pixels(tmp_pat
     classes[rng.random((h, w)) < 0.01] = 3
     tags = {"TIFFTAG_SOFTWARE": "waterway-inspector test", "BEFORE_ACQUISITION_TIME": "2026-05-01T10:00:00"}
     if spec_of == "mask":
-        data = np.where(classes > 3, cog.MASK_NODATA, classes % 2).astype(np.uint8)
-        spec, nodata = cog.mask_spec(tags), cog.MASK_NODATA
+        data = np.where(classes > 3, rasters.MASK_NODATA, classes % 2).astype(np.uint8)
+        spec, nodata = rasters.mask_spec(tags), rasters.MASK_NODATA
     else:
         data = classes
         table = {k: (0, 0, 0, 0) for k in range(256)} | {k: (40 * k, 255 - 40 * k, 60, 255) for k in range(1, 6)}
-        spec, nodata = cog.classes_spec(tags, table), 0
+        spec, nodata = rasters.classes_spec(tags, table), 0
     transform = from_origin(38_500_000.0, 3_300_000.0, 0.05, 0.05)
     direct = tmp_path / "direct.tif"
     with DirectCog(direct, w, h, 1, "EPSG:4547", transform, spec, nodata=nodata) as d:

@@ -25,6 +25,7 @@ from shapely.geometry import Polygon, shape
 
 from waterway_gui.cli import main
 from waterway_gui.core.actions import rethreshold
+from waterway_gui.core.change import rasters
 from waterway_gui.core.change.methods import D_QUANTUM
 from waterway_gui.core.deliver.review import (
     REVIEW_FIELDS,
@@ -205,10 +206,10 @@ def test_overviews_built_in_the_scratch_are_the_averages_and_compressed(tmp_path
     valid[:, :300] = False                     # an even-aligned band outside the coverage
     d = np.rint(base.astype(np.float32) / 3 * 128) / 128
     d[:, :300] = -1.0
-    spec_d = cog.magnitude_spec(RunFolder(tmp_path), "DN", {})
+    spec_d = rasters.magnitude_spec(RunFolder(tmp_path), "DN", {})
     for data, mask, spec, kw, tol in ((rgb, valid, cog.dom_spec(), {"photometric": "RGB"}, 1.0),
                                       (d[None].astype(np.float32), None, spec_d, {"nodata": -1.0},
-                                       cog.MAGNITUDE_MAX_ERROR + 1e-6)):
+                                       rasters.MAGNITUDE_MAX_ERROR + 1e-6)):
         fast = _scratch(tmp_path / "fast.tif", data, mask, **kw)
         plain = _scratch(tmp_path / "plain.tif", data, mask, **kw)
         a = cog.convert(fast, tmp_path / "a.tif", spec, scratch=True)
@@ -240,7 +241,7 @@ def _smooth_image(rng: np.random.Generator, h: int, w: int) -> np.ndarray:
 def test_change_rasters_carry_colours_classes_and_units(run_dir, tmp_path):
     work = tmp_path / "run"
     shutil.copytree(run_dir, work)
-    cog.finalize_change_rasters(RunFolder(work))  # as the detect step ends (idempotent)
+    rasters.finalize_change_rasters(RunFolder(work))  # as the detect step ends (idempotent)
     run = RunFolder(work)
     with rasterio.open(run.change_mask) as ds:
         cmap = ds.colormap(1)

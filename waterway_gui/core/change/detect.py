@@ -28,6 +28,7 @@ from ..runfolder import RunFolder
 from ..survey.geodesy import WorkingCRS
 from . import levels as lv
 from . import masks as mk
+from . import rasters
 from . import regions as rg
 from .coreg import (
     after_on_grid,
@@ -190,7 +191,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     # Stored as the after DOM is: JPEG stays JPEG, the rest lossless (RGB bytes written
     # straight into their COG as the windows come, the rest through a scratch GeoTIFF).
     spec = cog.dom_spec("jpeg" if cog.compression_of(ctx.after) == "jpeg" else "deflate")
-    mag_spec = cog.magnitude_spec(names, UNITS[opts.method], method=opts.method)
+    mag_spec = rasters.magnitude_spec(names, UNITS[opts.method], method=opts.method)
     # The thread pool last: its copies are waited for before the files they read go.
     with cog.RawScratch(names.change_magnitude, dtype="float32", nodata=-1.0, **raw) as mag, \
             cog.RawScratch(names.root / "change_state", dtype="uint8", **raw) as state, \

@@ -43,11 +43,12 @@ from shapely.ops import unary_union
 
 from ..atomic import atomic_path
 from ..compute import Compute, run_tasks
-from ..ortho.cog import MASK_NODATA, RawScratch, change_tags, classes_spec, mask_spec
+from ..ortho.cog import RawScratch
 from ..ortho.cogwriter import DirectCog, TileRows
 from ..progress import Progress
 from ..runfolder import RunFolder
 from . import masks as mk
+from .rasters import MASK_NODATA, change_tags, classes_spec, mask_spec
 
 STRIP_PIXELS = 4_000_000
 BINS = 1024                      # histogram of D over [0, 256): quarter-DN bins

@@ -17,6 +17,7 @@ from rasterio.enums import Resampling
 from rasterio.warp import calculate_default_transform
 
 from ..atomic import write_text_atomic
+from ..change.rasters import change_specs, finalize_change_rasters, write_mask_rat
 from ..diskspace import raw_bytes, replacing_bytes, require_free_space
 from ..errors import WaterwayError
 from ..ortho import cog
@@ -96,7 +97,7 @@ def reproject_raster(src_path: Path, dst_path: Path, epsg: int, resampling: Resa
                            "jpeg" if jpeg else "deflate", statistics=src.dtypes[0].startswith("float"))
         cog.convert(tmp, dst_path, spec, check, scratch=True)
     if Path(src_path).name == _NAMES.change_mask.name:
-        cog.write_mask_rat(dst_path)
+        write_mask_rat(dst_path)
 
 
 def _copy_metadata(src, dst) -> None:
@@ -181,7 +182,7 @@ def finalize_change_outputs(run_dir: str | Path, progress: Progress | None = Non
 
     progress = progress or Progress()
     progress.update(0.97, "writing the change rasters as Cloud-Optimized GeoTIFFs")
-    done = cog.finalize_change_rasters(RunFolder(run_dir), check=progress.check)
+    done = finalize_change_rasters(RunFolder(run_dir), check=progress.check)
     write_review_fields(run_dir)
     return done
 
@@ -235,7 +236,7 @@ def export_deliverables(run_dir: str | Path, to: str | Path | None = None,
     epsg = run.get("output_crs_epsg")
     if epsg in GEOGRAPHIC_OUTPUTS:
         rasters += [folder.in_crs(p, int(epsg)) for p in rasters if folder.in_crs(p, int(epsg)).exists()]
-    specs = {**{folder.dom(e): cog.dom_spec() for e in ("before", "after")}, **cog.change_specs(folder)}
+    specs = {**{folder.dom(e): cog.dom_spec() for e in ("before", "after")}, **change_specs(folder)}
     copies = [(src, out.root / src.name) for src in rasters] + [
         (src, dst) for src, dst in ((folder.report_pdf, out.report_pdf), (folder.change_legend, out.change_legend))
         if src.exists()]
@@ -255,7 +256,7 @@ def export_deliverables(run_dir: str | Path, to: str | Path | None = None,
             cog.convert(src, dst, spec, check=progress.check)
         written.append(dst)
         if src.name.startswith(_NAMES.change_mask.stem):
-            written.append(cog.write_mask_rat(dst))
+            written.append(write_mask_rat(dst))
     # The legend: the change classes' bounds of D (the project labels the classes with them).
     for src, dst in ((folder.report_pdf, out.report_pdf), (folder.change_legend, out.change_legend)):
         if src.exists():
