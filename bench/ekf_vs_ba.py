@@ -14,8 +14,7 @@ DSIFN imagery (5 strips x 7 frames), the real Mavic Mini frames (check points on
 when the real data folder is there, and ties synthesised from the true geometry (0.3 px noise,
 as ``bench/refine_scaling.py``) for 30 and 520 frames.
 
-Usage: python bench/ekf_vs_ba.py [CASE ...] [--old] [--ekf] [--dom] [--cache DIR]
-  --old   add the filter as it was before issue #16 (``bench/ekf_vs_ba_legacy.py``)
+Usage: python bench/ekf_vs_ba.py [CASE ...] [--ekf] [--dom] [--cache DIR]
   --ekf   add the forward filter alone (method "ekf")
   --dom   build each solution's DOM and measure it against the true orthophoto
   --indep add both solvers with independent per-exposure POS priors (no flight-wide bias: the
@@ -160,10 +159,6 @@ def solve(block: Block, method: str) -> tuple[np.ndarray, float, dict]:
     method = method.removesuffix("-indep")
     if method == "ba":
         X, _, info, _ = bundle_adjust(b.base, b.fit, b.ground, 0.5 * b.gsd, bias=bias)
-    elif method == "old":
-        from ekf_vs_ba_legacy import ekf_refine as legacy_refine
-
-        X, _, _ = legacy_refine(b.base, b.fit, b.ground, b.gsd, b.times, stats=info)
     else:
         X, _, _ = ekf_refine(b.base, b.fit, b.ground, b.gsd, b.times, smooth=method == "ekf-rts",
                              settings=EkfSettings(bias_pos=bias[0], bias_att=bias[1]), stats=info)
@@ -237,7 +232,6 @@ def load_block(name: str, cache_root: Path) -> Block:
 def main(argv: list[str]) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("cases", nargs="*", help="cases (default all): " + ", ".join(CASES).replace("%", "%%"))
-    ap.add_argument("--old", action="store_true", help="add the filter as it was before issue #16")
     ap.add_argument("--ekf", action="store_true", help='add the forward filter alone (method "ekf")')
     ap.add_argument("--dom", action="store_true", help="measure each solution's DOM against the truth")
     ap.add_argument("--indep", action="store_true", help="add both solvers without the flight-wide POS bias")
@@ -246,7 +240,7 @@ def main(argv: list[str]) -> None:
     unknown = [c for c in args.cases if c not in CASES]
     if unknown:
         ap.error(f"unknown case(s) {unknown}")
-    filters = ["ekf-rts"] + (["ekf"] if args.ekf else []) + (["old"] if args.old else [])
+    filters = ["ekf-rts"] + (["ekf"] if args.ekf else [])
     cols = ["check med / p95 px", "shape RMS / p95 m", "footprint RMS / p95 px", "s"]
     cols += ["DOM shape / local p95 px"] if args.dom else []
     head = (["case", "filter"] + [f"EKF {c}" for c in cols] + [f"BA {c}" for c in cols] +
