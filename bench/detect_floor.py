@@ -24,81 +24,18 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import rasterio
 
 sys.path.insert(0, str(Path(__file__).parent))
 
+from floors import build_doms, detect_floor, detect_floor_deliverables  # noqa: E402
 from rss import PeakRss, tree_cpu_s  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 
 from waterway_gui.core.actions import detect, rethreshold  # noqa: E402
-from waterway_gui.core.change import ChangeOptions, rasters  # noqa: E402
-from waterway_gui.core.change.methods import quantize  # noqa: E402
+from waterway_gui.core.change import ChangeOptions  # noqa: E402
 from waterway_gui.core.compute import Compute  # noqa: E402
-from waterway_gui.core.ortho import cog  # noqa: E402
 from waterway_gui.core.progress import Progress  # noqa: E402
-from waterway_gui.core.runfolder import RunFolder  # noqa: E402
-
-
-def floor(before: Path, after: Path, out: Path) -> float:
-    t0 = time.perf_counter()
-    w = np.array(ChangeOptions().weights, np.float32)[:, None, None]
-    with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS"), rasterio.open(before) as b, rasterio.open(after) as a:
-        prof = dict(driver="GTiff", width=b.width, height=b.height, count=1, dtype="float32", crs=b.crs,
-                    transform=b.transform, tiled=True, blockxsize=512, blockysize=512, compress="lerc",
-                    max_z_error=rasters.MAGNITUDE_MAX_ERROR, num_threads="ALL_CPUS", BIGTIFF="IF_SAFER")
-        with rasterio.open(out, "w", **prof) as dst:
-            for r in range(0, b.height, 1024):
-                win = rasterio.windows.Window(0, r, b.width, min(1024, b.height - r))
-                x = b.read(window=win).astype(np.float32)
-                y = a.read(window=win).astype(np.float32)
-                dst.write(quantize(np.sqrt((w * (y - x) ** 2).sum(axis=0))), 1, window=win)
-    return time.perf_counter() - t0
-
-
-def floor_deliverables(before: Path, after: Path, out: Path, step_run: Path) -> float:
-    """The floor's pass writing also the after DOM (RGB and mask) and, as scratch rasters, the
-    mask and classes the step delivered in ``step_run`` (the same pixels, so that they compress
-    as the step's do: a threshold of the floor's unsmoothed D is speckle that DEFLATE takes
-    several times longer over), then the four COGs of the step (seconds)."""
-    from concurrent.futures import ThreadPoolExecutor
-
-    t0 = time.perf_counter()
-    run, step = RunFolder(out), RunFolder(step_run)
-    out.mkdir(parents=True, exist_ok=True)
-    w = np.array(ChangeOptions().weights, np.float32)[:, None, None]
-    with rasterio.Env(GDAL_NUM_THREADS="ALL_CPUS", GDAL_TIFF_INTERNAL_MASK=True), \
-            rasterio.open(before) as b, rasterio.open(after) as a, \
-            rasterio.open(step.change_mask) as step_mask, rasterio.open(step.change_color) as step_classes, \
-            cog.scratch_path(run.after_dom_coreg) as tmp_dom, cog.scratch_path(run.change_magnitude) as tmp_d:
-        prof = dict(driver="GTiff", width=b.width, height=b.height, crs=b.crs, transform=b.transform, tiled=True,
-                    blockxsize=256, blockysize=256, BIGTIFF="IF_SAFER", **cog.SCRATCH)
-        with rasterio.open(tmp_d, "w", count=1, dtype="float32", nodata=-1.0, **prof) as dd, \
-                rasterio.open(tmp_dom, "w", count=3, dtype="uint8", photometric="RGB", **prof) as dom, \
-                rasterio.open(run.change_mask, "w", count=1, dtype="uint8", nodata=255, **prof) as mask, \
-                rasterio.open(run.change_color, "w", count=1, dtype="uint8", nodata=0, **prof) as classes:
-            classes.write_colormap(1, step_classes.colormap(1))
-            for r in range(0, b.height, 1024):
-                win = rasterio.windows.Window(0, r, b.width, min(1024, b.height - r))
-                x, y = b.read(window=win), a.read(window=win)
-                ok = (b.read_masks(1, window=win) > 0) & (a.read_masks(1, window=win) > 0)
-                d = quantize(np.sqrt((w * (y.astype(np.float32) - x) ** 2).sum(axis=0)))
-                d[~ok] = -1.0
-                dd.write(d, 1, window=win)
-                dom.write(y, window=win)
-                dom.write_mask((ok * 255).astype(np.uint8), window=win)
-                mask.write(step_mask.read(1, window=win), 1, window=win)
-                classes.write(step_classes.read(1, window=win), 1, window=win)
-        with ThreadPoolExecutor(2) as pool:
-            jobs = [pool.submit(cog.convert, tmp_dom, run.after_dom_coreg,
-                                cog.dom_spec(), None, True, True),
-                    pool.submit(cog.convert, tmp_d, run.change_magnitude, rasters.magnitude_spec(run, "DN"), None, False,
-                                True)]
-            for j in jobs:
-                j.result()
-        rasters.finalize_change_rasters(run)
-    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -112,8 +49,6 @@ def main() -> None:
     if a.before and a.after:
         before, after = Path(a.before), Path(a.after)
     else:
-        from ortho_floor import build_doms
-
         before, after = build_doms(Path(a.cache))
     out = scratch_dir(before.parent)
     with rasterio.open(before) as ds:
@@ -138,12 +73,12 @@ def main() -> None:
         if v >= 0.5:
             print(f"  {v:6.1f} s  {k}")
     c0 = tree_cpu_s()
-    tf = floor(before, after, out / "floor_d.tif")
+    tf = detect_floor(before, after, out / "floor_d.tif")
     cf = tree_cpu_s() - c0
     print(f"floor (read both, D, write D): {tf:.1f} s ({cf:.1f} CPU-s); ratio detect / floor: {total / tf:.2f}x "
           f"({cpu / cf:.2f}x in CPU-s)")
     c0 = tree_cpu_s()
-    tdf = floor_deliverables(before, after, out / "floor_deliverables", out / "run")
+    tdf = detect_floor_deliverables(before, after, out / "floor_deliverables", out / "run")
     cdf = tree_cpu_s() - c0
     print(f"floor with the deliverables (+ after DOM on the grid, mask, classes; the four COGs): {tdf:.1f} s "
           f"({cdf:.1f} CPU-s); ratio detect / this floor: {total / tdf:.2f}x ({cpu / cdf:.2f}x in CPU-s)")

@@ -17,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 
 from bigframes import big_survey  # noqa: E402
-from ortho_floor import build, common_grid, load  # noqa: E402
+from floors import build, common_grid, load  # noqa: E402
 from rss import PeakSampler  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 

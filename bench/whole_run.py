@@ -24,9 +24,7 @@ import cv2
 sys.path.insert(0, str(Path(__file__).parent))
 
 from bigframes import big_survey  # noqa: E402
-from detect_floor import floor as detect_floor  # noqa: E402
-from detect_floor import floor_deliverables  # noqa: E402
-from ortho_floor import floor as ortho_floor  # noqa: E402
+from floors import detect_floor, detect_floor_deliverables, ortho_floor  # noqa: E402
 from rss import PeakRss  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 
@@ -86,7 +84,7 @@ def main() -> None:
     grid = Grid(g["epsg"], g["xmin"], g["ymax"], g["gsd"], g["width"], g["height"])
     floors["dom"] = ortho_floor(surveys, grid, out.parent)["floor"]
     floors["detect"] = detect_floor(run.dom("before"), run.dom("after"), out.parent / "floor_d.tif")
-    with_outputs = floor_deliverables(run.dom("before"), run.dom("after"), out.parent / "floor_deliverables", out)
+    with_outputs = detect_floor_deliverables(run.dom("before"), run.dom("after"), out.parent / "floor_deliverables", out)
     print(f"DOMs stored as {a.dom_compression}: {run.dom('before').stat().st_size / 1e6:.0f} + "
           f"{run.dom('after').stat().st_size / 1e6:.0f} MB")
     print(f"whole run: {total:.0f} s ({total / 60:.1f} min), {frames / total:.2f} frames/s, DOM grid "
