@@ -6,7 +6,13 @@ the speed benches make them). The tree is sampled every 0.1 s by a thread and ea
 attributed to the step the core last reported; the baseline is this process's resident size
 before the run, measured in the same process.
 
-Usage: python bench/memory.py [demo|5mp|20mp ...] [--budget MB] [--cache DIR] [--frames N]
+With ``--compare CHECKOUT`` (a git worktree of an earlier version) each case's run is then made
+by ``waterway-inspect run`` of this version and of that one alternately (``--rounds`` each,
+the same survey, the same hour), and their wall times and process-tree peaks are printed with
+the ratio: the memory bought must not cost the speed.
+
+Usage: python bench/memory.py [demo|5mp|20mp-35|20mp ...] [--budget MB] [--cache DIR] [--frames N]
+       [--compare CHECKOUT [--rounds N]]
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ CASES = {
     # name: (megapixels of a frame (None: the demo's own simulation), strips, frames per strip)
     "demo": (None, 3, 10),
     "5mp": (5.0, 5, 7),
+    "20mp-35": (20.0, 5, 7),
     "20mp": (20.0, 10, 30),
 }
 
@@ -97,6 +104,45 @@ def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
         print("  run.json memory_mb: " + ", ".join(f"{k} {v:.0f}" for k, v in recorded.items()))
 
 
+def _cli_run(checkout: Path, survey: Path, out: Path) -> tuple[float, float]:
+    """Wall seconds and process-tree peak (MB) of ``waterway-inspect run`` of ``checkout``."""
+    import os
+    import subprocess
+
+    from waterway_gui.core.memory import PeakSampler
+
+    env = dict(os.environ, PYTHONPATH=str(checkout))
+    env.pop("GDAL_CACHEMAX", None)
+    env.pop("WATERWAY_GDAL_CACHE_CHOSEN", None)
+    env.pop("MALLOC_ARENA_MAX", None)
+    cmd = [sys.executable, "-m", "waterway_gui.cli", "run", str(survey / "before"), str(survey / "after"),
+           "--out", str(out), "--force", "-q"]
+    t0 = time.perf_counter()
+    with PeakSampler(interval_s=0.1) as meter:
+        done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"{checkout}: run failed: {done.stdout[-500:]} {done.stderr[-500:]}")
+    return time.perf_counter() - t0, meter.peak - meter.base
+
+
+def compare(name: str, root: Path, checkout: Path, rounds: int) -> None:
+    """This version against ``checkout`` on the case's survey, alternately."""
+    survey = root / name / "survey"
+    here = Path(__file__).resolve().parent.parent
+    runs: dict[str, list[tuple[float, float]]] = {"this": [], "earlier": []}
+    for k in range(rounds):
+        for label, tree in (("this", here), ("earlier", checkout)):
+            runs[label].append(_cli_run(tree, survey, root / name / f"compare_{label}"))
+            print(f"  round {k + 1} {label}: {runs[label][-1][0]:.0f} s, peak {runs[label][-1][1]:.0f} MB", flush=True)
+    t_this = sorted(t for t, _ in runs["this"])
+    t_old = sorted(t for t, _ in runs["earlier"])
+    m_this = max(m for _, m in runs["this"])
+    m_old = max(m for _, m in runs["earlier"])
+    print(f"{name}: this version {t_this[0]:.0f}-{t_this[-1]:.0f} s, peak {m_this:.0f} MB; {checkout}: "
+          f"{t_old[0]:.0f}-{t_old[-1]:.0f} s, peak {m_old:.0f} MB; best-of ratio {t_this[0] / t_old[0]:.2f}x "
+          f"the time, {m_this / m_old:.2f}x the memory")
+
+
 def main() -> None:
     from waterway_gui.core.compute import bound_gdal_cache
     from waterway_gui.core.memory import bound_heap
@@ -109,9 +155,13 @@ def main() -> None:
     ap.add_argument("--budget", type=float, default=DEFAULT_BUDGET_MB)
     ap.add_argument("--frames", type=int, help="frames per flight instead of the case's own")
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "waterway_bench_memory2"))
+    ap.add_argument("--compare", metavar="CHECKOUT", help="an earlier version's checkout to time against")
+    ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args()
     for name in args.cases:
         run_case(name, Path(args.cache), args.budget, args.frames)
+        if args.compare:
+            compare(name, Path(args.cache), Path(args.compare).resolve(), args.rounds)
 
 
 if __name__ == "__main__":
