@@ -50,8 +50,9 @@ MODULE_TESTS: dict[str, list[str]] = {
                                    "tests/test_conventions.py", "tests/test_pos_csv.py"],
     "waterway_gui/core/change/thresholds.py": ["tests/test_thresholds.py", "tests/test_change.py",
                                                "tests/test_change_methods.py"],
-    "waterway_gui/core/change/regions.py": ["tests/test_regions.py", "tests/test_change.py",
-                                            "tests/test_change_methods.py"],
+    "waterway_gui/core/change/regions.py": ["tests/test_regions.py", "tests/test_levels.py",
+                                            "tests/test_change.py"],
+    "waterway_gui/core/change/levels.py": ["tests/test_levels.py", "tests/test_regions.py"],
     "waterway_gui/core/georef/check.py": ["tests/test_check.py", "tests/test_figures.py::test_solver_never_receives_a_held_out_tie"],
     "waterway_gui/core/refine/ekf.py": ["tests/test_figures.py", "tests/test_refine.py"],
     "waterway_gui/core/refine/*": ["tests/test_refine.py", "tests/test_check.py", "tests/test_figures.py"],
@@ -66,8 +67,8 @@ ISSUE_MUTATIONS = [
      "p_vv = p_cond + p_v[:, r] @ G.T", "p_vv = p_cond"),
     ("a lower-case hemisphere letter keeps its angle positive", "waterway_gui/core/survey/pos.py",
      'hemi.upper() in "SW"', 'hemi in "SW"'),
-    ("the report's share of the coverage without its x100", "waterway_gui/core/deliver/report.py",
-     "format(100 * area / cover, cover)", "format(area / cover, cover)"),
+    ("the report's share of the coverage without its x100", "waterway_gui/core/change/outputs.py",
+     "return 100.0 * float(changed_area_m2)", "return float(changed_area_m2)"),
 ]
 
 KILLED = {"killed", "timeout", "segfault", "suspicious", "caught by type check"}

@@ -6,7 +6,8 @@ fails here.
 - the RTS smoothed covariance is the batch solution's inverse information, and the sigmas of
   the refined POS are those of the adjustment (within 2x) and no larger than the prior;
 - a hemisphere letter, in any spelling the parser accepts, gives the angle its sign;
-- every figure printed on the change report is the one run.json holds.
+- every figure printed on the change report is the one run.json holds;
+- every figure the CLI summary, the report and the GUI panes show is run.json's, alike in each.
 
 ``bench/mutation.py --issue`` puts the four hand-made bugs of the issue into a copy of the
 package, one at a time, and checks that this file catches each.
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import os
 import re
 
 import numpy as np
@@ -31,6 +33,8 @@ from waterway_gui.core.refine.run import refine_survey
 from waterway_gui.core.survey.metadata import gps_degrees
 from waterway_gui.core.survey.pos import parse_angle, read_pos_csv
 from waterway_gui.core.survey.reader import read_survey
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")   # the GUI panes of section 5
 
 
 def _argument(func, name: str, args: tuple, kwargs: dict):
@@ -380,3 +384,152 @@ def test_report_region_table_has_every_region_of_run_json(report_text, pair_run)
     if small:
         assert (f"{len(small)} regions below {REPORT_MIN_AREA_M2:g} m² not listed, total "
                 f"{sum(float(r['area_m2']) for r in small):.2f} m².") in table
+
+
+# --- 5. Every figure alike wherever it is shown: CLI summary, run.json, report, GUI panes ------
+#
+# Each figure is computed once (seams: georef.seams.SeamReport via refine.epoch figures(); check
+# points: georef.check.CheckReport.summary; error model: refine.errormodel.model_report; change
+# figures: the detect step's ChangeResult; the share of the coverage: change.outputs
+# .coverage_share_pct) and stored in run.json; the CLI summary, the report and the GUI panes show
+# that one value. These tests read each place as a user sees it.
+
+@pytest.fixture(scope="module")
+def cli_text(pair_run) -> str:
+    """What ``waterway-inspect run`` printed for the shared small run."""
+    return (pair_run.parent / "stdout.txt").read_text()
+
+
+@pytest.fixture(scope="module")
+def gui_text(qapp, pair_run, tmp_path_factory) -> dict:
+    """The texts of the GUI's panes with a copy of the shared run opened in the main window: the
+    Map quality pane's seams, error model and POS check per epoch, the EKF residual pane's error
+    model line per epoch, the Change pane's area, region count and threshold."""
+    import shutil
+
+    pytest.importorskip("PySide6")
+    from PySide6.QtCore import QEventLoop, QSettings, QTimer
+
+    from waterway_gui.gui.main_window import MainWindow
+
+    tmp = tmp_path_factory.mktemp("gui_figures")
+    run = tmp / "run"
+    shutil.copytree(pair_run, run)
+    w = MainWindow(QSettings(str(tmp / "settings.ini"), QSettings.IniFormat))
+    w.resize(1366, 768)
+    w.show()
+    loop = QEventLoop()
+    w.run_loaded.connect(loop.quit)
+    QTimer.singleShot(120000, loop.quit)
+    assert w.files.open_path(run)
+    loop.exec()
+    out: dict = {"area": w.change.area.text(), "count": w.change.count.text(),
+                 "threshold": w.change.spin.value(), "threshold_decimals": w.change.spin.decimals()}
+    for e in ("before", "after"):
+        q = w.quality.epochs[e]
+        out[e] = {"seams": q.seams.text(), "model": q.model.text(), "repairs": q.repairs.text()}
+        w.residuals.set_data(w.data, e)
+        out[e]["residual_model"] = w.residuals.model.text()
+    for worker in (w.tasks.worker, w.thresholds.worker):
+        if worker is not None and worker.isRunning():
+            worker.cancel()
+            worker.wait(10000)
+    w.close()
+    w.deleteLater()
+    return out
+
+
+@pytest.fixture(scope="module")
+def figures(pair_run) -> dict:
+    return json.loads((pair_run / "run.json").read_text())["figures"]
+
+
+def _cli_line(cli: str, start: str) -> str:
+    lines = [ln for ln in cli.splitlines() if ln.startswith(start)]
+    assert len(lines) == 1, (start, cli)
+    return lines[0]
+
+
+@pytest.mark.parametrize("epoch", ["before", "after"])
+def test_seam_figures_alike_everywhere(epoch, figures, cli_text, report_text, gui_text):
+    """Seam error on the fitted ties (raw and refined POS) and at the check points, median and
+    p95: the CLI's lines, run.json, the report's accuracy table and the Map quality pane."""
+    f, (pages, _) = figures, report_text
+    text = " ".join(pages)
+    raw, ref, chk = (f[f"{epoch}_seam_{k}"] for k in ("raw", "refined", "check"))
+    gsd = f[f"{epoch}_verdict"]["gsd_m"]
+    assert _cli_line(cli_text, f"{epoch}: {f[f'{epoch}_frames']} frames, seam error raw") == (
+        f"{epoch}: {f[f'{epoch}_frames']} frames, seam error raw median {_f2(raw['median_px'])} px / p95 "
+        f"{_f2(raw['p95_px'])} px, refined median {_f2(ref['median_px'])} px / p95 {_f2(ref['p95_px'])} px")
+    assert _cli_line(cli_text, f"{epoch}: check points").startswith(
+        f"{epoch}: check points (never used by the solver): median {_f2(chk['median_px'])} px, p95 "
+        f"{_f2(chk['p95_px'])} px over {chk['count']} points in {chk['pairs']} pairs")
+    seams = gui_text[epoch]["seams"]
+    for d in (raw, ref, chk):
+        for key in ("median_px", "p95_px"):
+            assert f"{_f2(d[key])} px ({d[key] * gsd:.2f} m)" in seams, (key, d, seams)
+        assert f"<td align='right'>{d['count']}</td>" in seams
+    # the report's table holds both epochs in one row; each epoch's pair is in it
+    for d in (raw, ref, chk):
+        assert f"{_f2(d['median_px'])} / {_f2(d['p95_px'])}" in text
+
+
+@pytest.mark.parametrize("epoch", ["before", "after"])
+def test_error_model_alike_everywhere(epoch, figures, cli_text, report_text, gui_text):
+    """The error model estimated from the ties (yaw, tilt and height noise, tie noise, the
+    ground against the take-off point, chi-square / dof): CLI, run.json, report, both panes."""
+    em = figures[f"{epoch}_error_model"]
+    est, ass, ratio = em["estimated"], em["assumed"], em["chi2"]["ratio"]
+    assert _cli_line(cli_text, f"{epoch}: error model") == (
+        f"{epoch}: error model from the ties ({em['rounds']} rounds): yaw {est['noise_yaw_deg']:.2f}°, tilt "
+        f"{est['noise_tilt_deg']:.2f}°, height {est['noise_v_m']:.2f} m per exposure, ties {est['tie_px']:.2f} px; "
+        f"ground {em['ground_offset_m']:+.2f} m against the take-off point; chi2/dof {ratio:.2f}")
+    text = " ".join(report_text[0])
+    rows = (("noise_yaw_deg", "°"), ("noise_tilt_deg", "°"), ("noise_v_m", " m"), ("tie_px", " px"))
+    model, line = gui_text[epoch]["model"], gui_text[epoch]["residual_model"]
+    for key, unit in rows:
+        assert f"{est[key]:.2f} / {ass[key]:.2f}{unit}" in text, key
+        assert f"<td align='right'>{est[key]:.2f}{unit}</td><td align='right'>{ass[key]:.2f}{unit}</td>" in model
+        assert f"{est[key]:.2f}{unit} ({ass[key]:.2f})" in line, (key, line)
+    assert f"{em['ground_offset_m']:+.2f}" in text
+    assert f"ground against the take-off point: {em['ground_offset_m']:+.2f} m" in model
+    assert f"χ²/dof {ratio:.2f}" in model and line.endswith(f"; χ²/dof {ratio:.2f}")
+    assert f"chi-square / dof {_f2(figures['before_error_model']['chi2']['ratio'])} " \
+           f"{_f2(figures['after_error_model']['chi2']['ratio'])}" in text
+
+
+def test_change_figures_alike_everywhere(figures, cli_text, report_text, gui_text):
+    """Threshold, region count, changed area, its share of the common coverage and the
+    co-registration: CLI, run.json, report, Change pane."""
+    from waterway_gui.core.change.outputs import coverage_share_pct
+
+    f, text = figures, " ".join(report_text[0])
+    area, n, t = f["changed_area_m2"], f["regions"], f["threshold"]
+    share = coverage_share_pct(area, f["common_area_m2"])
+    assert share == pytest.approx(100.0 * area / f["common_area_m2"]) and 0 < share < 100
+    sx, sy = f["coreg_shift_px"]
+    assert _cli_line(cli_text, "co-registration shift") == (
+        f"co-registration shift {sx:+.2f},{sy:+.2f} px, residual {_f2(f['coreg_residual_px'])} px; threshold "
+        f"{_f2(t)} ({f['threshold_method']}); {n} changed regions, {area:.1f} m2")
+    assert f"{n} changed regions, {_f2(area)} m² changed ({_f2(share)} % of the" in text
+    assert f"Threshold {_f2(t)} ({f['threshold_method']})" in text
+    assert gui_text["area"] == f"{area:,.1f} m² ({_f2(share)} % of the common coverage)"
+    assert gui_text["count"] == str(n)
+    assert gui_text["threshold"] == pytest.approx(t, abs=0.5 * 10 ** -gui_text["threshold_decimals"])
+
+
+@pytest.mark.parametrize("epoch", ["before", "after"])
+def test_pos_repairs_alike_everywhere(epoch, figures, cli_text, gui_text):
+    reps = figures[f"{epoch}_repairs"]
+    fixed = [r for r in reps if r.get("kind", "repair") == "repair"]
+    suspects = [r for r in reps if r.get("kind") == "suspect"]
+    assert _cli_line(cli_text, f"{epoch}: {len(reps)} POS repair(s)")
+    assert f"{len(fixed)} repair(s), {len(suspects)} suspect(s)" in gui_text[epoch]["repairs"]
+
+
+def test_share_of_the_coverage_is_a_percentage():
+    from waterway_gui.core.change.outputs import coverage_share_pct
+
+    assert coverage_share_pct(85.0, 100.0) == pytest.approx(85.0)
+    assert coverage_share_pct(1.0, 400.0) == pytest.approx(0.25)
+    assert coverage_share_pct(5.0, 0.0) is None and coverage_share_pct(5.0, None) is None

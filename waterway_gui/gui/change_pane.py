@@ -24,7 +24,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from ..core.change.outputs import legend_classes
+from ..core.change.outputs import coverage_share_pct, legend_classes
 from ..core.deliver.review import CLASSES
 
 
@@ -332,9 +332,12 @@ class ChangePane(QWidget):
         self.vegetation.setChecked(bool(vegetation))
         self.water.setChecked(bool(water))
 
-    def set_figures(self, area_m2: float, pct: float, regions: int, exact: bool) -> None:
+    def set_figures(self, area_m2: float, common_m2: float | None, regions: int, exact: bool) -> None:
+        """The changed area, its share of the common coverage (``common_m2``) and the region count."""
         mark = "" if exact else "≈ "
-        self.area.setText(mark + self.tr("{0:,.1f} m² ({1:.2f} % of the common coverage)").format(area_m2, pct))
+        pct = coverage_share_pct(area_m2, common_m2)
+        self.area.setText(mark + (self.tr("{0:,.1f} m² ({1:.2f} % of the common coverage)").format(area_m2, pct)
+                                  if pct is not None else f"{area_m2:,.1f} m²"))
         self.count.setText(f"{mark}{regions}")
 
     def set_region_count(self, regions: int) -> None:

@@ -432,9 +432,8 @@ class MainWindow(QMainWindow):
             self.change.set_mode(view["mode"])
         self.change.set_report_minimum(float(view.get("report_min_m2", 0.0)))
         if data.magnitude is not None:
-            area = f.get("changed_area_m2", 0.0)
-            cover = f.get("common_area_m2", 1.0) or 1.0
-            self.change.set_figures(area, 100 * area / cover, int(f.get("regions", len(data.regions))), True)
+            self.change.set_figures(f.get("changed_area_m2", 0.0), f.get("common_area_m2"),
+                                    int(f.get("regions", len(data.regions))), True)
         else:
             self.change.show_comparison("after" in data.epochs or data.after is not None, False)
         if data.magnitude is None or worst_verdict(f) not in (None, "fit"):

@@ -138,8 +138,7 @@ class ThresholdController(QObject):
         if fig is None:
             self._unknown(t)
             return
-        cover = fig.common_area_m2 or 1.0
-        c.set_figures(fig.changed_area_m2, 100 * fig.changed_area_m2 / cover, fig.count, True)
+        c.set_figures(fig.changed_area_m2, fig.common_area_m2, fig.count, True)
         self.recolour(t, fig.class_bounds)
         index = self.slider_index
         w = Worker("figures", lambda _progress: (t, index.figures(t, regions=True)), self.w)
@@ -208,8 +207,7 @@ class ThresholdController(QObject):
             self.w.data.run.setdefault("figures", {}).update(
                 threshold=res.threshold, threshold_method=res.threshold_method,
                 grow_threshold=res.grow_threshold, class_bounds=res.class_bounds)
-        cover = res.common_area_m2 or 1.0
-        self.w.change.set_figures(res.changed_area_m2, 100 * res.changed_area_m2 / cover, len(res.regions), True)
+        self.w.change.set_figures(res.changed_area_m2, res.common_area_m2, len(res.regions), True)
         if self._pending is None:
             self.w.change.set_threshold(res.threshold, auto=res.threshold_method != "manual")
             self.recolour(res.threshold)

@@ -24,6 +24,14 @@ REGION_COLUMNS = ["id", "significance", "area_m2", "perimeter_m", "centroid_e", 
                   "mean_d", "max_d", "bbox_xmin", "bbox_ymin", "bbox_xmax", "bbox_ymax"]
 
 
+def coverage_share_pct(changed_area_m2: float, common_area_m2: float | None) -> float | None:
+    """The changed area as a percentage of the common coverage (None without a coverage): the
+    one share the report, the Change pane and the threshold slider state."""
+    if not common_area_m2:
+        return None
+    return 100.0 * float(changed_area_m2) / float(common_area_m2)
+
+
 def palette(n: int) -> np.ndarray:
     """``n`` class colours from light yellow to deep red."""
     x = np.linspace(0, 1, n)

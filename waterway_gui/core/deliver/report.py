@@ -19,6 +19,7 @@ from reportlab.lib.units import mm
 from reportlab.platypus import CondPageBreak, KeepInFrame, KeepTogether, PageBreak, Spacer, Table
 from shapely.geometry import shape
 
+from ..change.outputs import coverage_share_pct
 from ..progress import Progress
 from ..runfolder import RunFolder
 from ..survey.reader import DEFAULT_STD_ATT, DEFAULT_STD_H, DEFAULT_STD_V
@@ -184,9 +185,10 @@ class ChangeReport:
         cover = float(f.get("common_area_m2") or 0.0)
         if not n_reg:
             return T("<b>No change was detected</b> above the threshold in the common coverage.")
+        share = coverage_share_pct(area, cover)
         return (T("<b>{0} changed regions</b>, {1:.2f} m² changed").format(n_reg, area)
-                + (T(" ({0:.2f} % of the {1:.0f} m² common coverage).").format(100 * area / cover, cover)
-                   if cover else "."))
+                + (T(" ({0:.2f} % of the {1:.0f} m² common coverage).").format(share, cover)
+                   if share is not None else "."))
 
     def title_block(self, operator: str | None) -> list:
         """The title, the surveys' dates, operator, software and CRS, the summary and verdict."""
