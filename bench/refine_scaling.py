@@ -20,7 +20,8 @@ from waterway_gui.core.refine.ekf import ekf_refine
 from waterway_gui.core.refine.model import PosBase, TieGeometry
 from waterway_gui.core.sim.simulate import PosErrorModel, SimConfig, _pos_errors, plan_flight
 from waterway_gui.core.survey.camera import m3e_wide
-from waterway_gui.core.survey.pose import GroundPlane, Pose
+from waterway_gui.core.survey.ground import GroundPlane
+from waterway_gui.core.survey.pose import Pose
 
 
 def synthetic(n_strips: int, per_strip: int, seed: int = 0):

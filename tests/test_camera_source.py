@@ -16,8 +16,8 @@ from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.run import refine_survey
 from waterway_gui.core.sim.simulate import SimConfig, simulate
 from waterway_gui.core.survey.camera import Camera, focal_from_35mm, load_camera, m3e_wide
+from waterway_gui.core.survey.ground import GroundPlane, ground_points
 from waterway_gui.core.survey.metadata import ImageMeta, read_image_meta
-from waterway_gui.core.survey.pose import GroundPlane, ground_points
 from waterway_gui.core.survey.reader import camera_from_meta, read_survey
 from waterway_gui.core.survey.sensors import SENSORS, fit_to_image, sensor_camera
 

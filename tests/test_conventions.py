@@ -5,13 +5,8 @@ import pytest
 
 from waterway_gui.core.survey.camera import Camera
 from waterway_gui.core.survey.geodesy import WorkingCRS, utm_epsg
-from waterway_gui.core.survey.pose import (
-    GroundPlane,
-    Pose,
-    dji_from_rotation,
-    ground_points,
-    rotation_from_dji,
-)
+from waterway_gui.core.survey.ground import GroundPlane, ground_points
+from waterway_gui.core.survey.pose import Pose, dji_from_rotation, rotation_from_dji
 
 LAT, LON = 29.975, 113.93
 

@@ -120,7 +120,7 @@ def test_ground_patches_sample_only_the_box_they_need_as_the_whole_frame_would(r
     from waterway_gui.core.errors import WaterwayWarning
     from waterway_gui.core.georef.blocks import make_ground
     from waterway_gui.core.georef.matching import _ground_patches, _patch_pixels
-    from waterway_gui.core.survey.pose import ground_points
+    from waterway_gui.core.survey.ground import ground_points
     from waterway_gui.core.survey.reader import read_survey
 
     with warnings.catch_warnings():

@@ -185,7 +185,8 @@ def test_plane_warp_lattice_matches_per_cell_projection():
 
     from waterway_gui.core.ortho.rectify import Grid, warp_frame
     from waterway_gui.core.survey.camera import Camera
-    from waterway_gui.core.survey.pose import GroundPlane, Pose
+    from waterway_gui.core.survey.ground import GroundPlane
+    from waterway_gui.core.survey.pose import Pose
 
     cam = Camera(1600, 1200, 1350.0, 1350.0, 803.5, 597.0, k1=-0.08, k2=0.03, p1=1e-4, p2=-2e-4)
     pose = Pose.from_dji(500.0, 800.0, 120.0, yaw=33.0, pitch=-82.0, roll=2.5)

@@ -10,11 +10,11 @@ import pytest
 from waterway_gui.core.errors import WaterwayWarning
 from waterway_gui.core.georef.blocks import make_ground
 from waterway_gui.core.georef.check import check_block, split_ties
-from waterway_gui.core.georef.ground import GroundPlane
 from waterway_gui.core.ortho.mosaic import survey_mosaic
 from waterway_gui.core.refine.epoch import refine_epoch
 from waterway_gui.core.sim.evaluate import dom_geometry_error, survey_with_true_pos
 from waterway_gui.core.sim.simulate import Faults, SimConfig, simulate
+from waterway_gui.core.survey.ground import GroundPlane
 from waterway_gui.core.survey.reader import read_survey
 
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from waterway_gui.cli import main
-from waterway_gui.core.survey.pose import GroundPlane, Pose, ground_points
+from waterway_gui.core.survey.ground import GroundPlane, ground_points
+from waterway_gui.core.survey.pose import Pose
 from waterway_gui.core.survey.reader import read_survey
 
 

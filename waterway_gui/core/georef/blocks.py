@@ -12,11 +12,11 @@ from shapely.ops import unary_union
 
 from ..errors import SurveyError
 from ..progress import Progress
+from ..survey.ground import DemGround, Ground, GroundPlane, load_dem
 from ..survey.metadata import check_complete
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 from .footprint import default_gsd, footprint
-from .ground import DemGround, GroundPlane, load_dem
 from .matching import MatchOptions, TiePair, candidate_pairs, match_survey
 from .seams import SeamReport, seam_error
 
@@ -118,7 +118,7 @@ def image_loader(survey: Survey) -> ImageLoader:
     return ImageLoader(survey)
 
 
-def survey_ties(survey: Survey, poses: list[Pose], ground, options: MatchOptions | None = None,
+def survey_ties(survey: Survey, poses: list[Pose], ground: Ground, options: MatchOptions | None = None,
                 progress: Progress | None = None, skip: set[tuple[int, int]] | None = None,
                 features: dict | None = None) -> list[TiePair]:
     """Tie points of all overlapping pairs predicted by ``poses`` (but those in ``skip``;
@@ -128,7 +128,7 @@ def survey_ties(survey: Survey, poses: list[Pose], ground, options: MatchOptions
                         skip=skip, features=features)
 
 
-def overlapping_pairs(survey: Survey, poses: list[Pose], ground,
+def overlapping_pairs(survey: Survey, poses: list[Pose], ground: Ground,
                       options: MatchOptions | None = None) -> list[tuple[int, int]]:
     """Frame pairs whose footprints overlap under ``poses``."""
     strips = [x.strip for x in survey.exposures]
@@ -136,7 +136,7 @@ def overlapping_pairs(survey: Survey, poses: list[Pose], ground,
                                                      options or MatchOptions())]
 
 
-def survey_seams(survey: Survey, poses: list[Pose], ground, ties: list[TiePair] | None = None,
+def survey_seams(survey: Survey, poses: list[Pose], ground: Ground, ties: list[TiePair] | None = None,
                  gsd: float | None = None, progress: Progress | None = None) -> SeamReport:
     """Seam error of a survey under ``poses`` (ties matched with those poses if not given)."""
     ties = ties if ties is not None else survey_ties(survey, poses, ground, progress=progress)

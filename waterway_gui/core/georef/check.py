@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..survey.camera import Camera
+from ..survey.ground import Ground
 from ..survey.pose import Pose
 from .matching import TiePair
 from .seams import tie_distances
@@ -134,7 +135,7 @@ def merge_check_ties(held_out: list[TiePair], fresh: list[TiePair]) -> list[TieP
     return [by_pair[k] for k in sorted(by_pair)]
 
 
-def check_block(check_ties: list[TiePair], poses: list[Pose], camera: Camera, ground, gsd: float,
+def check_block(check_ties: list[TiePair], poses: list[Pose], camera: Camera, ground: Ground, gsd: float,
                 names: list[str], expected: list[tuple[int, int]] | None = None) -> CheckReport:
     """Check seam error of ``poses`` on check points, and the frames it names.
 

@@ -15,6 +15,7 @@ import numpy as np
 from shapely.ops import unary_union
 
 from ..errors import SurveyError, gdal_reason
+from ..survey.ground import Ground
 from ..survey.pose import Pose
 from .footprint import footprint, native_gsd
 
@@ -89,7 +90,7 @@ def check_decodes(survey, workers: int | None = None) -> None:
         raise SurveyError(f"corrupt JPEG data ({why}): the file is damaged or was not copied whole{more}", path)
 
 
-def gsd_range(poses: list[Pose], camera, ground) -> tuple[float, float]:
+def gsd_range(poses: list[Pose], camera, ground: Ground) -> tuple[float, float]:
     """The output GSDs the frames can give: from a quarter of their finest native GSD to the
     GSD at which a frame spans :data:`MIN_FRAME_PX` pixels."""
     with np.errstate(all="ignore"):
@@ -99,7 +100,7 @@ def gsd_range(poses: list[Pose], camera, ground) -> tuple[float, float]:
             float(native.max()) * min(camera.width, camera.height) / MIN_FRAME_PX)
 
 
-def check_gsd(gsd: float | None, survey, poses: list[Pose], ground) -> None:
+def check_gsd(gsd: float | None, survey, poses: list[Pose], ground: Ground) -> None:
     """An output GSD (``--gsd``, the project's) within :func:`gsd_range` of the survey."""
     if gsd is None:
         return
@@ -115,7 +116,7 @@ def check_gsd(gsd: float | None, survey, poses: list[Pose], ground) -> None:
                           survey.folder)
 
 
-def coverage(survey, poses: list[Pose], ground):
+def coverage(survey, poses: list[Pose], ground: Ground):
     """The union of the frames' footprints under ``poses`` (a shapely geometry)."""
     with np.errstate(all="ignore"):
         return unary_union([footprint(p, survey.camera, ground) for p in poses])

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SurveyError, WaterwayError, WaterwayWarning
+from ..survey.ground import Ground
 
 
-def check_geometry(survey, poses, ground) -> None:
+def check_geometry(survey, poses, ground: Ground) -> None:
     """Every pose is finite, no frame is a copy of another, every camera is above the ground and
     looks at it; raises :class:`SurveyError` naming the frames otherwise (a ground elevation
     above the flight, a frame aimed at the horizon)."""

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from ..survey.camera import Camera
+from ..survey.ground import Ground
 from ..survey.pose import Pose
 from .matching import TiePair
 
@@ -39,14 +40,14 @@ class SeamReport:
         return asdict(self)
 
 
-def tie_distances(tie: TiePair, poses: list[Pose], camera: Camera, ground) -> np.ndarray:
+def tie_distances(tie: TiePair, poses: list[Pose], camera: Camera, ground: Ground) -> np.ndarray:
     """Ground distance (metres) between the two projections of every tie point."""
     gi = ground.intersect(poses[tie.i], poses[tie.i].rays(camera, tie.uv_i[:, 0], tie.uv_i[:, 1]))
     gj = ground.intersect(poses[tie.j], poses[tie.j].rays(camera, tie.uv_j[:, 0], tie.uv_j[:, 1]))
     return np.hypot(gi[:, 0] - gj[:, 0], gi[:, 1] - gj[:, 1])
 
 
-def seam_error(ties: list[TiePair], poses: list[Pose], camera: Camera, ground, gsd: float,
+def seam_error(ties: list[TiePair], poses: list[Pose], camera: Camera, ground: Ground, gsd: float,
                min_matches: int = 8) -> SeamReport:
     """Seam error in DOM pixels for every pair with at least ``min_matches`` tie points."""
     rep = SeamReport(gsd)

@@ -9,7 +9,8 @@ import numpy as np
 from affine import Affine
 
 from ..survey.camera import Camera
-from ..survey.pose import GroundPlane, Pose
+from ..survey.ground import Ground, GroundPlane
+from ..survey.pose import Pose
 
 
 @dataclass(frozen=True)
@@ -81,14 +82,14 @@ def _upsample(lattice: np.ndarray, h: int, w: int, step: int) -> np.ndarray:
     return _lerp_rows(cols, h, step)
 
 
-def _project_cells(pose: Pose, camera: Camera, ground, grid: Grid, window) -> tuple:
+def _project_cells(pose: Pose, camera: Camera, ground: Ground, grid: Grid, window) -> tuple:
     col0, row0, w, h = window
     e, n = grid.cell_centres(col0, row0, w, h)
     z = ground.elevation(e, n)
     return pose.project(camera, np.stack([e, n, z], axis=-1))
 
 
-def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground, grid: Grid,
+def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground: Ground, grid: Grid,
                window: tuple[int, int, int, int], as_float: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Back-project a frame into a grid window: ``(pixels HxWxC, valid mask HxW)``, the pixels
     float32, or the image's own type when not ``as_float``.

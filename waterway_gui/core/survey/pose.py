@@ -14,6 +14,10 @@ import numpy as np
 
 from .camera import Camera
 
+# The ground models live in .ground; GroundPlane and ground_points stay importable from here for
+# the code written against this module before they moved (refine.run, tests being written).
+from .ground import GroundPlane, ground_points  # noqa: F401
+
 # Columns: camera x (image right), y (image down), z (optical axis) in the gimbal body frame
 # (x forward, y right, z down).
 _BODY_FROM_CAM = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -91,26 +95,3 @@ class Pose:
         xn, yn = camera.undistort(u, v)
         d = np.stack([xn, yn, np.ones_like(xn)], axis=-1)
         return d @ self.R.T
-
-
-class GroundPlane:
-    """A horizontal plane at elevation ``z`` (take-off or water level)."""
-
-    def __init__(self, z: float) -> None:
-        self.z = float(z)
-
-    def elevation(self, e: np.ndarray, n: np.ndarray) -> np.ndarray:
-        """Ground elevation at grid coordinates."""
-        return np.full(np.shape(e), self.z)
-
-    def intersect(self, pose: Pose, rays: np.ndarray) -> np.ndarray:
-        """Ground points (..., 3) hit by the rays from the camera centre (NaN if parallel/up)."""
-        dz = rays[..., 2]
-        t = np.where(dz < -1e-9, (self.z - pose.C[2]) / np.where(dz < -1e-9, dz, -1.0), np.nan)
-        return pose.C + rays * t[..., None]
-
-
-def ground_points(pose: Pose, camera: Camera, ground: GroundPlane, u: np.ndarray,
-                  v: np.ndarray) -> np.ndarray:
-    """Ground coordinates (..., 3) of pixels ``(u, v)`` of a frame."""
-    return ground.intersect(pose, pose.rays(camera, u, v))

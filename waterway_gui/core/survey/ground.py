@@ -1,26 +1,64 @@
-"""Ground models: a flat plane (water/take-off level) or a DEM reprojected to the working CRS."""
+"""Ground models: a flat plane (water/take-off level) or a DEM reprojected to the working CRS,
+both answering the :class:`Ground` protocol that every step casting rays on the ground takes."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Protocol
 
 import cv2
 import numpy as np
 import rasterio
+from affine import Affine
 from rasterio.errors import RasterioIOError
 from rasterio.transform import from_origin
 from rasterio.warp import Resampling, reproject
 
 from ..errors import MosaicError
-from ..survey.pose import GroundPlane, Pose
 
-__all__ = ["GroundPlane", "DemGround", "load_dem"]
+if TYPE_CHECKING:
+    from .camera import Camera
+    from .pose import Pose
+
+__all__ = ["DemGround", "Ground", "GroundPlane", "ground_points", "load_dem"]
+
+
+class Ground(Protocol):
+    """What the steps need of the ground: its elevation at grid coordinates, where rays from a
+    camera hit it, and one representative elevation ``z`` (a plane's, a DEM's median)."""
+
+    z: float
+
+    def elevation(self, e: np.ndarray, n: np.ndarray) -> np.ndarray:
+        """Ground elevation at grid coordinates."""
+        ...
+
+    def intersect(self, pose: Pose, rays: np.ndarray) -> np.ndarray:
+        """Ground points (..., 3) hit by ``rays`` from ``pose``'s camera centre."""
+        ...
+
+
+class GroundPlane:
+    """A horizontal plane at elevation ``z`` (take-off or water level)."""
+
+    def __init__(self, z: float) -> None:
+        self.z = float(z)
+
+    def elevation(self, e: np.ndarray, n: np.ndarray) -> np.ndarray:
+        """Ground elevation at grid coordinates."""
+        return np.full(np.shape(e), self.z)
+
+    def intersect(self, pose: Pose, rays: np.ndarray) -> np.ndarray:
+        """Ground points (..., 3) hit by the rays from the camera centre (NaN if parallel/up)."""
+        dz = rays[..., 2]
+        t = np.where(dz < -1e-9, (self.z - pose.C[2]) / np.where(dz < -1e-9, dz, -1.0), np.nan)
+        return pose.C + rays * t[..., None]
 
 
 class DemGround:
     """Elevation raster in the working CRS, sampled bilinearly; holes filled with ``fill_z``."""
 
-    def __init__(self, z: np.ndarray, transform, fill_z: float, path: Path | None = None) -> None:
+    def __init__(self, z: np.ndarray, transform: Affine, fill_z: float, path: Path | None = None) -> None:
         self.zgrid = np.where(np.isfinite(z), z, fill_z).astype(np.float32)
         self.transform = transform
         self.z = float(np.nanmedian(z)) if np.isfinite(z).any() else fill_z
@@ -44,6 +82,12 @@ class DemGround:
             z = self.elevation(pts[..., 0], pts[..., 1]).astype(float)
             pts = pose.C + rays * ((z - pose.C[2]) / dz)[..., None]
         return pts
+
+
+def ground_points(pose: Pose, camera: Camera, ground: Ground, u: np.ndarray,
+                  v: np.ndarray) -> np.ndarray:
+    """Ground coordinates (..., 3) of pixels ``(u, v)`` of a frame."""
+    return ground.intersect(pose, pose.rays(camera, u, v))
 
 
 def load_dem(path: str | Path, epsg: int, bounds: tuple[float, float, float, float],
