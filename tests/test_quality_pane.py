@@ -194,9 +194,10 @@ def test_region_table_filters_and_reporting_minimum(qtbot, window, good_run, tmp
     w = window
     _open(qtbot, w, good_run)
     c = w.change
-    everything = list(w.review.rows)
+    everything = list(w.review.all_rows)
     areas = sorted(r["area_m2"] for r in everything)
     assert len(areas) >= 6
+    assert len(w.review.rows) == len(everything)     # no minimum until one is set
     # The class list covers new construction and encroachment.
     classes = [c.review_class.itemData(i) for i in range(c.review_class.count())]
     assert "new construction" in classes and "encroachment" in classes
@@ -289,3 +290,23 @@ def test_repeated_repairs_are_one_line_and_the_wheel_scrolls_the_pane(qtbot, win
     QApplication.sendEvent(ep.nis.viewport(), ev)
     assert not ev.isAccepted()
     assert ep.nis.getPlotItem().viewRange()[1] == y_range
+
+
+def test_the_pdf_exported_from_the_window_lists_what_the_table_reports(qtbot, window, good_run, tmp_path):
+    from pypdf import PdfReader
+
+    w = window
+    _open(qtbot, w, good_run)
+    c = w.change
+    areas = sorted(r["area_m2"] for r in w.review.all_rows)
+    cut = float(np.round(areas[len(areas) // 2], 1)) + 0.1
+    c.report_min.setValue(cut)
+    c.report_min.editingFinished.emit()
+    below = sum(a < cut for a in areas)
+    assert below and c.table.rowCount() == len(areas) - below
+    pdf = tmp_path / "report.pdf"
+    with qtbot.waitSignal(w.task_done, timeout=120000, check_params_cb=lambda n, ok: n == "report") as sig:
+        w.exports.export_report_to(pdf)
+    assert sig.args[1] is True
+    text = " ".join(" ".join((page.extract_text() or "").split()) for page in PdfReader(pdf).pages)
+    assert f"{below} regions below {cut:g} m² not listed" in text

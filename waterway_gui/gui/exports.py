@@ -57,7 +57,10 @@ class Exports(QObject):
         from ..core.deliver.report import build_report
 
         run_dir, lang = self.w.data.run_dir, self.report_language()
-        self.w.tasks.start("report", lambda progress: build_report(run_dir, path, progress=progress, lang=lang),
+        # The reporting minimum the review table applies, so that the PDF lists what it shows.
+        minimum = float(self.w.change.report_min.value())
+        self.w.tasks.start("report", lambda progress: build_report(run_dir, path, progress=progress, lang=lang,
+                                                                   min_report_area_m2=minimum),
                            lambda p: self.w.log.log(f"report written: {p}"))
 
     def about(self) -> None:

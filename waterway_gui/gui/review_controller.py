@@ -134,12 +134,17 @@ class ReviewController(QObject):
     def filtered(self, rows: list[dict]) -> tuple[list[dict], int]:
         """The rows the table's filters show, and how many are reported: detected regions below
         the reporting minimum area are left out (the inspector's own regions never are)."""
+        from ..core.deliver.report import split_by_area
+
         f = self.w.change.filters()
-        reported = [r for r in rows if r.get("source") != "detected" or float(r["area_m2"]) >= f["report_min_m2"]]
+        # The report's own rule (a region the inspector drew, merged, split or classed is always
+        # reported), on the rows with the classes given here.
+        classed = [dict(r, **{"class": self._class_of(r)}) for r in rows]
+        kept = {int(r["id"]) for r in split_by_area(classed, f["report_min_m2"])[0]}
+        reported = [r for r in rows if int(r["id"]) in kept]
 
         def shown(r: dict) -> bool:
-            rev = self.attached.get(int(r["id"]))
-            cls = rev.change_class if rev is not None else ""
+            cls = self._class_of(r)
             if (f["status"] == "unreviewed" and cls) or (f["status"] == "reviewed" and not cls):
                 return False
             return (not f["class"] or cls == f["class"]) and float(r["area_m2"]) >= f["min_area_m2"]
@@ -147,6 +152,11 @@ class ReviewController(QObject):
         out = [r for r in reported if shown(r)]
         self.w.change.show_filtered(len(out), len(reported), len(rows) - len(reported))
         return out, len(reported)
+
+    def _class_of(self, row: dict) -> str:
+        """The class the inspector gave the region of ``row`` ("" while unreviewed)."""
+        rev = self.attached.get(int(row["id"]))
+        return rev.change_class if rev is not None else ""
 
     def refilter(self) -> None:
         """The table's filters or the reporting minimum changed: show the rows they keep (the
