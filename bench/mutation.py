@@ -54,7 +54,12 @@ MODULE_TESTS: dict[str, list[str]] = {
                                             "tests/test_change.py"],
     "waterway_gui/core/change/levels.py": ["tests/test_levels.py", "tests/test_regions.py"],
     "waterway_gui/core/georef/check.py": ["tests/test_check.py", "tests/test_figures.py::test_solver_never_receives_a_held_out_tie"],
-    "waterway_gui/core/refine/ekf.py": ["tests/test_figures.py", "tests/test_refine.py"],
+    # Ties synthesised from a block's true geometry (no images): seconds per mutant.
+    "waterway_gui/core/refine/ekf.py": ["tests/test_refine_mutants.py",
+                                        "tests/test_figures.py::test_rts_smoothed_moments_are_the_batch_solution"],
+    "waterway_gui/core/refine/errormodel.py": ["tests/test_refine_mutants.py"],
+    "waterway_gui/core/refine/model.py": ["tests/test_refine_mutants.py"],
+    "waterway_gui/core/refine/ba.py": ["tests/test_refine_mutants.py"],
     "waterway_gui/core/refine/*": ["tests/test_refine.py", "tests/test_check.py", "tests/test_figures.py"],
     "waterway_gui/core/deliver/report*.py": ["tests/test_report.py", "tests/test_figures.py"],
 }

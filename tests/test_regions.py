@@ -4,9 +4,11 @@ by scipy: the same final mask and the same regions, whatever the blocks and the 
 import json
 
 import cv2
+import isal.isal_zlib as isal_zlib
 import numpy as np
 import pytest
 import rasterio
+import shapely
 from rasterio.transform import from_origin
 from scipy import ndimage
 
@@ -209,3 +211,130 @@ def test_regions_across_block_borders_without_morphology(tmp_path, monkeypatch):
     assert set(table) == set(range(256))
     assert [table[k] for k in range(1, len(colours) + 1)] == [(c[0], c[1], c[2], 255) for c in colours]
     assert all(table[v] == (0, 0, 0, 0) for v in range(256) if not 1 <= v <= len(colours))
+
+
+# --- The passes' own figures (what bench/mutation.py found unguarded in the row block tasks) --
+
+def _first_pass(tmp_path, edge_px=2, histogram=True, d_copy=False, levels=None):
+    """A 60 x 50 D and its state raster (both DOMs valid but on rows 0-9, a shadow excluded at
+    rows 30-34, calm water on a grid decimated by 4 at rows 40-43, columns 20-23), the first
+    pass run over two row blocks (then pass 2 at ``levels``, (grow level, seed), over the whole
+    raster); the analysed pixels it should mark, by construction."""
+    from contextlib import ExitStack
+    from dataclasses import replace
+
+    from rasterio.transform import Affine
+
+    from waterway_gui.core.change import masks as mk
+    from waterway_gui.core.ortho.cog import RawScratch
+
+    h, w, factor = 60, 50, 4
+    rng = np.random.default_rng(7)
+    d = rng.integers(0, 250, (h, w)).astype(np.float32)    # whole DN: some exactly at a level
+    st = np.full((h, w), mk.STATE_VALID, np.uint8)
+    st[:10] = 0
+    st[30:35, 10:20] |= mk.STATE_SHADOW
+    st[50:55, 30:40] |= mk.STATE_VEGETATION            # another bit: kept, not excluded
+    water = np.zeros((h // factor, w // factor), bool)
+    water[10, 5] = True
+    t = Affine(0.5, 0, 600000, 0, -0.5, 3300000)
+    with ExitStack() as stack:
+        dr = stack.enter_context(RawScratch(tmp_path / "d", w, h, "float32", "EPSG:32650", t, -1.0))
+        sr = stack.enter_context(RawScratch(tmp_path / "state", w, h, "uint8", "EPSG:32650", t))
+        copy = stack.enter_context(RawScratch(tmp_path / "copy", w, h, "float32", "EPSG:32650", t, -1.0)) \
+            if d_copy else None
+        dr.write(d, 0, 0)
+        sr.write(st, 0, 0)
+        ctx = rg.RegionContext(str(dr.path), str(sr.path), w, h, tuple(t)[:6], edge_px=edge_px,
+                               exclude=mk.STATE_SHADOW, water_packed=np.packbits(water.ravel()),
+                               water_shape=water.shape, factor=factor, histogram=histogram,
+                               d_copy=str(copy.path) if copy else None)
+        out = [rg.hist_task(ctx, rows) for rows in ((0, 32), (32, h))]
+        with rasterio.open(sr.path) as ds:
+            after = ds.read(1)
+        copied = None
+        if copy is not None:
+            with rasterio.open(copy.path) as ds:
+                copied = ds.read(1)
+        if levels is not None:
+            lctx = replace(ctx, low=levels[0], seed=levels[1], bounds=[200.0, 220.0, 240.0, 250.0])
+            labels = rg.label_task(lctx, (0, h))
+            every = np.arange(labels.n + 1)                 # every piece kept as its own region
+            copied = labels, rg.final_task(lctx, ((0, h), every, labels.labels))
+    want = np.zeros((h, w), bool)
+    want[10 + edge_px:h - edge_px, edge_px:w - edge_px] = True
+    want[30:35, 10:20] = False
+    want[40:44, 20:24] = False
+    return d, st, want, out, after, copied
+
+
+def test_first_pass_marks_the_analysed_pixels_and_counts_them(tmp_path):
+    """Pass 1 marks exactly the analysed pixels (valid, away from the coverage edge by edge_px,
+    none of the excluded state bits, off the calm water of the decimated mask), keeps every
+    other state bit, and returns their count and D's histogram over them, block by block."""
+    from waterway_gui.core.change import masks as mk
+
+    d, st, want, out, after, _ = _first_pass(tmp_path)
+    assert ((after & mk.STATE_ANALYSED) > 0).tolist() == want.tolist()
+    assert np.array_equal(after & ~np.uint8(mk.STATE_ANALYSED), st)
+    hist = sum(h for h, _ in out)
+    assert sum(n for _, n in out) == want.sum() == hist.sum()
+    assert np.array_equal(hist, np.bincount(rg.bin_of(d[want]), minlength=rg.BINS))
+    assert out[0][1] == want[:32].sum() and out[1][1] == want[32:].sum()
+
+
+def test_first_pass_without_a_histogram_counts_and_copies(tmp_path):
+    d, _, want, out, _, copied = _first_pass(tmp_path, edge_px=0, histogram=False, d_copy=True)
+    for (hist, n), rows in zip(out, (slice(0, 32), slice(32, None))):
+        assert hist.shape == (rg.BINS,) and hist.dtype == np.int64 and not hist.any()
+        assert n == want[rows].sum()
+    assert np.array_equal(copied, d)
+
+
+def test_opening_and_closing_of_one_pixel_radius_match_the_whole_image(tmp_path, monkeypatch):
+    """The smallest clean-up (radius 1) is applied, not skipped, across row blocks."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    d = _magnitude()
+    rng = np.random.default_rng(11)
+    d[rng.random(d.shape) < 0.02] = 40                   # specks a radius-1 opening removes
+    run = _run(tmp_path, d)
+    opts = ChangeOptions(method="difference", min_area_m2=0.05, morph_radius_px=1, close_radius_px=1,
+                         merge_m=0.0, hysteresis=0.5)
+    res = apply_threshold(run, 20.0, opts, compute=Compute(workers=1))
+    final, areas = _whole_image(d, opts, 20.0)
+    with rasterio.open(run / "change_mask.tif") as ds:
+        assert ((ds.read(1) == 1) == final).all()
+    assert sorted(r.area_m2 for r in res.regions) == pytest.approx(areas, rel=1e-6)
+
+
+def test_second_pass_labels_every_piece_of_the_grow_mask_once(tmp_path):
+    """Pass 2 (no clean-up): one label per 8-connected piece of D above the grow level on the
+    analysed pixels, the background counted nowhere, areas and seeds per label as the pixels
+    give them; a block without a piece has no label and one background entry."""
+    from scipy import ndimage
+
+    d, _, want, _, _, (labels, out) = _first_pass(tmp_path, levels=(200.0, 240.0))
+    lab, n = ndimage.label((d > 200.0) & want, structure=np.ones((3, 3)))
+    assert labels.n == n > 3
+    assert labels.area[0] == 0 and labels.area.sum() == ((d > 200.0) & want).sum()
+    assert sorted(labels.area[1:]) == sorted(np.bincount(lab.ravel())[1:])
+    assert labels.seeds.sum() == ((d > 240.0) & want).sum()
+    assert len(labels.area) == len(labels.dsum) == len(labels.dmax) == len(labels.seeds) == n + 1
+    assert (d == 240.0).any()                            # a seed is above the seed level, not at it
+    # the rows the next blocks join on, and the labels with -1 where nothing is analysed
+    grown = (d > 200.0) & want
+    assert np.array_equal(labels.first > 0, grown[0]) and np.array_equal(labels.last > 0, grown[-1])
+    stored = np.frombuffer(isal_zlib.decompress(labels.labels), "<i4").reshape(d.shape)
+    assert np.array_equal(stored == -1, ~want) and np.array_equal(stored > 0, grown)
+    # pass 3: the mask (255 not analysed), the classes (a D on a bound in the class above it)
+    # and one polygon per region whose areas add up to the changed pixels'
+    assert np.array_equal(out.mask, np.where(want, grown.astype(np.uint8), 255))
+    assert out.changed == grown.sum() and (d[grown] == 220.0).any() and (d[grown] == 240.0).any()
+    assert np.array_equal(out.classes[grown], np.digitize(d[grown], [200.0, 220.0, 240.0]))
+    assert not out.classes[~grown].any()
+    assert len(out.polygons) == n
+    assert sum(shapely.from_wkb(w).area for w, _ in out.polygons) == pytest.approx(grown.sum() * 0.25)
+    (tmp_path / "none").mkdir()
+    empty, nothing = _first_pass(tmp_path / "none", levels=(1000.0, 1000.0))[5]
+    assert nothing.classes is None and nothing.changed == 0 and not nothing.polygons
+    assert empty.n == 0 and len(empty.area) == len(empty.seeds) == 1 and empty.area[0] == 0
