@@ -42,6 +42,31 @@ class ChangePane(QWidget):
 
     def __init__(self, parent=None) -> None:
         super().__init__(parent)
+        self._build_method()
+        wrow = self._build_threshold()
+        self._build_figures()
+        self._build_table()
+        self._build_filters()
+        self._build_notice()
+        form = self._control_form(wrow)
+        self._build_legend_box()
+        self._build_review_widgets()
+        self._review_layout()
+        lay = QVBoxLayout(self)
+        lay.addWidget(self.no_change)
+        lay.addLayout(form)
+        lay.addWidget(self.legend_box)
+        lay.addLayout(self.filter_row)
+        lay.addWidget(self.table, 1)
+        lay.addWidget(self.shown)
+        lay.addWidget(self.review_box)
+        self.slider.valueChanged.connect(self._slider)
+        self.slider.sliderReleased.connect(lambda: self.threshold_released.emit(self.value()))
+        self.spin.editingFinished.connect(self._spin)
+        self.auto.toggled.connect(self._auto)
+
+    def _build_method(self) -> None:
+        """The change method and what it leaves out, and the button that detects again."""
         self.method = QComboBox()
         self.method.addItem(self.tr("Difference (paper)"), "difference")
         self.method.addItem(self.tr("IR-MAD (robust to lighting)"), "irmad")
@@ -53,6 +78,9 @@ class ChangePane(QWidget):
                                       "find a sand bar deposited on calm water"))
         self.detect_again = QPushButton(self.tr("Detect again"))
         self.detect_again.clicked.connect(lambda: self.method_changed.emit(self.method_options()))
+
+    def _build_threshold(self) -> QHBoxLayout:
+        """The view mode, the threshold slider, spin box and Auto, and the band weights (their row)."""
         self.mode = QComboBox()
         for key, text in (("before", self.tr("before")), ("swipe", self.tr("swipe")),
                           ("after", self.tr("after")), ("difference", self.tr("difference"))):
@@ -78,11 +106,18 @@ class ChangePane(QWidget):
         self.apply_weights = QPushButton(self.tr("Apply weights"))
         self.apply_weights.clicked.connect(lambda: self.weights_changed.emit(tuple(w.value() for w in self.weights)))
         wrow.addWidget(self.apply_weights)
+        return wrow
+
+    def _build_figures(self) -> None:
+        """The changed area, region count and legend labels."""
         self.area = QLabel("—")
         self.count = QLabel("—")
         self.legend = QLabel()
         self.legend.setWordWrap(True)
         self.legend.setTextFormat(Qt.RichText)
+
+    def _build_table(self) -> None:
+        """The region table: one compact row a region, clicked to go to it."""
         self.table = QTableWidget(0, 6)
         self.table.setHorizontalHeaderLabels([self.tr("id"), self.tr("area m²"), self.tr("E"), self.tr("N"),
                                               self.tr("mean D"), self.tr("review")])
@@ -93,13 +128,18 @@ class ChangePane(QWidget):
         # Compact rows: a reach's regions are read down the table, as many as fit.
         self.table.verticalHeader().setDefaultSectionSize(self.fontMetrics().height() + 6)
         self.table.cellClicked.connect(lambda r, _c: self.region_clicked.emit(int(self.table.item(r, 0).text())))
-        self._build_filters()
+
+    def _build_notice(self) -> None:
+        """The notice shown when nothing changed."""
         self.no_change = QLabel()
         self.no_change.setWordWrap(True)
         self.no_change.setObjectName("no_change")
         self.no_change.setStyleSheet("QLabel { background: #fff3cd; color: #5c4400; padding: 6px; }")
         self.no_change.setVisible(False)
         self.no_change.setSizePolicy(QSizePolicy.Preferred, QSizePolicy.Maximum)
+
+    def _control_form(self, wrow: QHBoxLayout) -> QFormLayout:
+        """The form of the controls and figures above the legend."""
         form = QFormLayout()
         form.addRow(self.tr("View"), self.mode)
         trow = QHBoxLayout()
@@ -119,10 +159,16 @@ class ChangePane(QWidget):
         form.addRow("", orow)
         form.addRow(self.tr("Changed area"), self.area)
         form.addRow(self.tr("Regions"), self.count)
-        box = QGroupBox(self.tr("Legend"))
+        return form
+
+    def _build_legend_box(self) -> None:
+        """The legend's group box."""
+        self.legend_box = box = QGroupBox(self.tr("Legend"))
         bl = QVBoxLayout(box)
         bl.addWidget(self.legend)
-        self.legend_box = box
+
+    def _build_review_widgets(self) -> None:
+        """The review form's widgets: navigation, class, severity, comment and the edits."""
         self.review_box = QGroupBox(self.tr("Review"))
         self.review_label = QLabel(self.tr("No region selected."))
         self.prev_button = QPushButton(self.tr("Previous"))
@@ -148,6 +194,9 @@ class ChangePane(QWidget):
         self.sketch_hint = QLabel()
         self.sketch_hint.setWordWrap(True)
         self.sketch_hint.setVisible(False)
+
+    def _review_layout(self) -> None:
+        """The review form's rows."""
         rl = QFormLayout(self.review_box)
         nav = QHBoxLayout()
         nav.addWidget(self.prev_button)
@@ -169,18 +218,6 @@ class ChangePane(QWidget):
             edit_row.addWidget(b)
         rl.addRow(edit_row)
         rl.addRow(self.sketch_hint)
-        lay = QVBoxLayout(self)
-        lay.addWidget(self.no_change)
-        lay.addLayout(form)
-        lay.addWidget(box)
-        lay.addLayout(self.filter_row)
-        lay.addWidget(self.table, 1)
-        lay.addWidget(self.shown)
-        lay.addWidget(self.review_box)
-        self.slider.valueChanged.connect(self._slider)
-        self.slider.sliderReleased.connect(lambda: self.threshold_released.emit(self.value()))
-        self.spin.editingFinished.connect(self._spin)
-        self.auto.toggled.connect(self._auto)
 
     def value(self) -> float:
         return self.slider.value() / 10.0
