@@ -30,7 +30,8 @@ from rasterio.transform import from_origin
 
 from waterway_gui.core.actions import detect
 from waterway_gui.core.change import ChangeOptions
-from waterway_gui.core.pipeline import RunConfig, run_pipeline
+from waterway_gui.core.config import run_config
+from waterway_gui.core.pipeline import run_pipeline
 from waterway_gui.core.runfolder import RunFolder
 from waterway_gui.core.sim.evaluate import evaluate_against_truth, scores
 from waterway_gui.core.sim.simulate import SimConfig, simulate
@@ -82,8 +83,8 @@ def survey_doms(cache: Path, name: str, cfg: SimConfig) -> Path:
     if not RunFolder(run).dom("after").exists():
         if not (root / "survey" / "truth" / "scene.json").exists():
             simulate(root / "survey", cfg)
-        run_pipeline(RunConfig(before=str(root / "survey" / "before"), after=str(root / "survey" / "after"),
-                               out=str(run)), steps=["refine", "dom"])
+        run_pipeline(run_config({"before": str(root / "survey" / "before"), "after": str(root / "survey" / "after"),
+                                 "out": str(run)}), steps=["refine", "dom"])
     return root
 
 

@@ -21,8 +21,9 @@ from rasterio.enums import Resampling
 from rasterio.vrt import WarpedVRT
 
 from waterway_gui.core.actions import rethreshold
+from waterway_gui.core.config import run_config
 from waterway_gui.core.georef.registration import block_shifts
-from waterway_gui.core.pipeline import RunConfig, run_pipeline
+from waterway_gui.core.pipeline import run_pipeline
 from waterway_gui.core.sim.evaluate import evaluate_against_truth
 from waterway_gui.core.sim.simulate import SimConfig, simulate
 
@@ -45,8 +46,8 @@ def one(tmp: Path, seed: int) -> None:
     truth = src / "truth"
     for datum in ("solver", "gnss"):
         out = tmp / f"out{seed}_{datum}"
-        doc = run_pipeline(RunConfig(before=str(src / "before"), after=str(src / "after"), out=str(out),
-                                     datum=datum), steps=("refine", "dom", "detect"))
+        doc = run_pipeline(run_config({"before": str(src / "before"), "after": str(src / "after"), "out": str(out),
+                                       "datum": datum}), steps=("refine", "dom", "detect"))
         dx, dy = dom_offset(out / "before_dom.tif", truth / "before_ortho.tif")
         cells = []
         for th in THRESHOLDS:

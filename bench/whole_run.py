@@ -28,9 +28,10 @@ from floors import detect_floor, detect_floor_deliverables, ortho_floor  # noqa:
 from rss import PeakRss  # noqa: E402
 from scratch import scratch_dir  # noqa: E402
 
+from waterway_gui.core.config import run_config  # noqa: E402
 from waterway_gui.core.georef.blocks import make_ground  # noqa: E402
 from waterway_gui.core.ortho.rectify import Grid  # noqa: E402
-from waterway_gui.core.pipeline import RunConfig, run_pipeline  # noqa: E402
+from waterway_gui.core.pipeline import run_pipeline  # noqa: E402
 from waterway_gui.core.progress import Progress  # noqa: E402
 from waterway_gui.core.runfolder import RunFolder  # noqa: E402
 from waterway_gui.core.survey.reader import read_survey  # noqa: E402
@@ -56,9 +57,9 @@ def main() -> None:
     print(f"2 x {n['before']} frames of {s.camera.width}x{s.camera.height} ({s.camera.width * s.camera.height / 1e6:.1f} MP)"
           f" (survey made/reused in {made:.0f} s)")
     out = scratch_dir(root) / "run"
-    cfg = RunConfig(before=str(folder / "before"), after=str(folder / "after"), out=str(out),
-                    scheduler=a.scheduler, workers=a.workers, resume=False, dom_compression=a.dom_compression,
-                    gsd=a.gsd)
+    cfg = run_config({"before": str(folder / "before"), "after": str(folder / "after"), "out": str(out),
+                      "scheduler": a.scheduler, "workers": a.workers, "resume": False,
+                      "dom_compression": a.dom_compression, "gsd": a.gsd})
     with PeakRss() as peak:
         t0 = time.perf_counter()
         doc = run_pipeline(cfg, Progress())

@@ -66,7 +66,7 @@ after = "empty_after"
     ('[[reach]]\nname = "a"\nbefore = "b"\n', "'after'"),
     ('[[reach]]\nname = "../up"\nbefore = "b"\nafter = "b"\n', "'name'"),
     ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\nrefine = "magic"\n', "refine"),
-    ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\ngsd = "fine"\n', "gsd must be a number"),
+    ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\ngsd = "fine"\n', "gsd: must be a number"),
     ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\ndom_compression = "webp"\n', "dom_compression"),
     ('[[reach]]\nname = "a"\nbefore = "b"\nafter = "b"\n[[reach]]\nname = "A"\nbefore = "b"\nafter = "b"\n',
      "used twice"),
@@ -112,3 +112,43 @@ gsd = 0.5
     assert (one.config.gsd, two.config.gsd) == (0.3, 0.5)
     assert one.config.dom_compression == two.config.dom_compression == "jpeg"
     assert one.config.scheduler == "tcp://127.0.0.1:8786" and c.compute.scheduler == one.config.scheduler
+
+
+def test_a_reach_sets_any_setting_of_the_tree_and_a_settings_file_sits_under_the_campaign(tmp_path):
+    """[defaults] and a reach hold any subset of the configuration tree (nested tables merged key
+    by key); a --config file is under them, the command's flags over them all; the older short
+    names (crs, threshold, min_area_m2) are still read; an unknown nested key names the reach."""
+    from waterway_gui.core.config import load_config_file
+
+    for name in ("b", "a"):
+        (tmp_path / name).mkdir()
+    settings = tmp_path / "settings.toml"
+    settings.write_text('gsd = 0.2\n[ekf]\nsweeps = 5\nnoise_pos = 0.5\n[match]\nratio = 0.7\n')
+    path = _write(tmp_path, """
+[defaults.ekf]
+sweeps = 6
+[[reach]]
+name = "One"
+before = "b"
+after = "a"
+crs = 4547
+threshold = 12.0
+[reach.change]
+min_area_m2 = 9.0
+[reach.ekf]
+tie_sigma_px = 0.7
+[[reach]]
+name = "Two"
+before = "b"
+after = "a"
+""")
+    one, two = load_campaign(path, load_config_file(settings), {"match": {"ratio": 0.6}}).reaches
+    assert one.config.gsd == two.config.gsd == 0.2
+    assert (one.config.ekf.sweeps, one.config.ekf.noise_pos, one.config.ekf.tie_sigma_px) == (6, 0.5, 0.7)
+    assert two.config.ekf.tie_sigma_px == 0.5 and two.config.ekf.sweeps == 6
+    assert one.config.match.ratio == two.config.match.ratio == 0.6
+    assert (one.config.crs_epsg, one.config.change.threshold, one.config.change.min_area_m2) == (4547, 12.0, 9.0)
+    bad = _write(tmp_path, '[[reach]]\nname = "a"\nbefore = "b"\nafter = "a"\n[reach.ekf]\nsweep = 3\n')
+    with pytest.raises(InputError, match="reach 'a': ekf.sweep: unknown setting") as e:
+        load_campaign(bad)
+    assert str(bad) in e.value.one_line()

@@ -33,13 +33,12 @@ from waterway_gui.core.deliver.review import (
     region_geometries,
     save_review,
 )
-from waterway_gui.core.errors import Cancelled, MosaicError
+from waterway_gui.core.errors import Cancelled, InputError, MosaicError
 from waterway_gui.core.ortho import cog
 from waterway_gui.core.ortho.cogwriter import DirectCog
 from waterway_gui.core.ortho.jobs import run_child_if_requested
 from waterway_gui.core.ortho.mosaic import (
     MosaicOptions,
-    build_mosaic,
     footprints_in_crs,
     write_footprints,
 )
@@ -149,8 +148,8 @@ def test_jpeg_dom_is_a_smaller_cog_in_ycbcr(dom_pair, tmp_path):
     assert jpeg.stat().st_size < dom.stat().st_size / 2
     with pytest.raises(MosaicError, match="compression"):
         cog.dom_spec("webp")
-    with pytest.raises(MosaicError, match="compression"):
-        build_mosaic([], [], None, None, 0, tmp_path / "x.tif", MosaicOptions(compression="webp"))
+    with pytest.raises(InputError, match="compression: DOM compression 'webp'"):   # MosaicOptions' own check
+        MosaicOptions(compression="webp")
 
 
 def _gdal():

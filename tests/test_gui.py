@@ -187,7 +187,7 @@ def test_output_crs_choice_reaches_the_run_config(qtbot, window, sim_small, tmp_
     window.choose_crs(code=4490)
     assert window.run_config().crs_epsg == 4490
     path = window.project.save(tmp_path / "p.wwi")
-    assert load_project(path).crs_epsg == 4490
+    assert load_project(path).get("crs_epsg") == 4490
     window.choose_crs(code=None)
     assert window.run_config().crs_epsg is None
 

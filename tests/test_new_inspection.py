@@ -127,7 +127,7 @@ def test_single_flight_goes_from_folder_to_dom_and_report(qtbot, window, tmp_pat
     assert "JPEG (YCbCr, lossy)" in text
     proj = load_project(run / "Reach 7 baseline.wwi")
     assert proj.before == str(before) and not proj.after and proj.run_dir == str(run)
-    assert proj.dom_compression == "jpeg"
+    assert proj.get("dom_compression") == "jpeg"
     assert window.data.before is not None and window.data.after is None
     shot = _save(window, shots / "new-inspection-2-single-flight-dom.png")
     assert _not_blank(shot) > 10
@@ -241,7 +241,7 @@ def test_closing_with_unsaved_changes_asks_and_cancel_keeps_the_window(qtbot, wi
     assert window.dirty and not window.files.ask_to_save() and "unsaved changes" in asked[0]
     monkeypatch.setattr(QMessageBox, "question", staticmethod(lambda *a, **k: QMessageBox.Save))
     assert window.files.ask_to_save() and not window.dirty
-    assert load_project(tmp_path / "reach.wwi").crs_epsg == 4547
+    assert load_project(tmp_path / "reach.wwi").get("crs_epsg") == 4547
 
 
 def test_the_command_line_runs_without_qt_and_the_gui_says_what_to_install(tmp_path, sim_small):

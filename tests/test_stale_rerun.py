@@ -109,16 +109,27 @@ def test_a_change_option_reruns_the_detection_alone(base_run, tiny_pair, tmp_pat
     assert doc["reused_steps"] == ["refine", "dom"]
 
 
-def test_a_library_default_changed_reruns_the_refinement(base_run, tiny_pair, tmp_path, monkeypatch):
-    """RobustSettings and MatchOptions cannot be set from a run yet: their defaults are
-    fingerprinted, so a new default in a new version is not hidden by old results."""
-    from functools import partial
+@pytest.mark.parametrize("tree, key, value", [("match", "ratio", 0.7), ("robust", "min_inliers", 10)])
+def test_a_match_or_robust_setting_reaches_the_refinement_and_reruns_it(base_run, tiny_pair, tmp_path,
+                                                                       monkeypatch, tree, key, value):
+    """MatchOptions and RobustSettings are fields of the run's tree: refine_epoch receives the
+    run's own, run.json records them and a changed one (set, or a new default in a new version:
+    the fingerprint holds every value, not the ones set) reruns the refinement and all after it."""
+    from waterway_gui.core.refine import epoch
 
-    from waterway_gui.core.georef.matching import MatchOptions
+    seen = []
+    real = epoch.refine_epoch
 
-    monkeypatch.setitem(pipeline.FIXED_SETTINGS, "match", partial(MatchOptions, ratio=0.7))
-    doc, _ = _rerun(base_run, tmp_path, tiny_pair)
-    assert doc["reused_steps"] == []
+    def spy(*args, **kw):
+        seen.append(kw[tree])
+        return real(*args, **kw)
+
+    monkeypatch.setattr(pipeline, "refine_epoch", spy)
+    cfg = _config(tiny_pair, base_run)
+    doc, _ = _rerun(base_run, tmp_path, tiny_pair, **{tree: replace(getattr(cfg, tree), **{key: value})})
+    assert _rerun_steps(doc) == list(STEPS)
+    assert doc["parameters"][tree][key] == value
+    assert seen and all(getattr(s, key) == value for s in seen)
 
 
 def test_a_new_software_version_reruns_every_step(base_run, tiny_pair, tmp_path, monkeypatch):
@@ -169,9 +180,12 @@ def test_a_settings_file_of_the_same_shape_is_checked_key_by_key():
     assert cfg.ekf.sweeps == 4 and cfg.ekf.tau_s == float("inf")
     with pytest.raises(InputError, match="ekf.sweep"):
         RunConfig.from_dict({**data, "ekf": {"sweep": 4}}, strict=True)
-    with pytest.raises(InputError, match="robust"):
-        RunConfig.from_dict({**data, "robust": {"max_dim": 800}}, strict=True)
+    assert RunConfig.from_dict({**data, "robust": {"max_dim": 800}}, strict=True).robust.max_dim == 800
     assert RunConfig.from_dict({**data, "ekf": {"sweep": 4}}).ekf.sweeps == 12
+    with pytest.raises(InputError, match="ekf.sweeps: must be a whole number"):
+        RunConfig.from_dict({**data, "ekf": {"sweeps": "4"}}, strict=True)
+    with pytest.raises(InputError, match="match.ratio: must be a ratio"):
+        RunConfig.from_dict({**data, "match": {"ratio": 1.5}}, strict=True)
 
 
 def test_config_command_prints_the_effective_tree_and_where_each_value_came_from(base_run, tmp_path, capsys):
@@ -181,7 +195,7 @@ def test_config_command_prints_the_effective_tree_and_where_each_value_came_from
     shutil.copytree(base_run, run)
     assert main(["config", str(run)]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert any(ln.startswith("ekf.tau_s = inf") and ln.endswith("# run.json") for ln in lines)
+    assert any(ln.startswith("ekf.tau_s = inf") and ln.endswith("# run folder") for ln in lines)
     assert any(ln.startswith("workers = 1") for ln in lines)
     doc = json.loads((run / "run.json").read_text())
     del doc["parameters"]["ekf"]   # as an older version wrote it
@@ -189,6 +203,6 @@ def test_config_command_prints_the_effective_tree_and_where_each_value_came_from
     assert main(["config", str(run), "--json"]) == 0
     rows = {r["key"]: r for r in map(json.loads, capsys.readouterr().out.splitlines())}
     assert rows["ekf.sweeps"] == {"key": "ekf.sweeps", "value": 12, "source": "default"}
-    assert rows["refine"]["source"] == "run.json"
+    assert rows["refine"]["source"] == "run folder"
     assert main(["config"]) == 0
     assert "# default" in capsys.readouterr().out

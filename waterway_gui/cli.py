@@ -77,19 +77,30 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_config(args: argparse.Namespace) -> int:
-    """Print the effective settings tree, each value with where it came from."""
-    from .core.pipeline import RunConfig, fixed_settings
+    """Print the effective settings tree (a run folder's, else the defaults; then the settings
+    file and the flags over it), each value with where it came from."""
+    from .cli_steps import setting_layers
+    from .core.config import DERIVED, RunConfig, build_config
     from .core.runfolder import RunFolder
-    from .core.settings import holds, leaves
+    from .core.settings import drop_dotted, known_part, leaves
 
-    recorded: dict = {}
+    layers: list = [("default", {"before": "", "after": None, "out": ""})]
+    recorded_sources: dict = {}
     if args.run_dir:
-        recorded = RunFolder(args.run_dir).load_run().get("parameters") or {}
-    cfg = RunConfig.from_dict({"before": None, "after": None, "out": None, **recorded})
-    rows = [(k, v, "run.json" if holds(recorded, k) else "default") for k, v in leaves(cfg)]
-    for name, values in fixed_settings().items():
-        rows += [(f"{name}.{k}", recorded[name][k], "run.json") if holds(recorded, f"{name}.{k}")
-                 else (f"{name}.{k}", v, "default (not settable yet)") for k, v in values.items()]
+        doc = RunFolder(args.run_dir).load_run()
+        recorded = known_part(RunConfig, doc.get("parameters") or {})
+        for key in DERIVED:   # recorded, and always the run's own gsd and dom_compression
+            drop_dotted(recorded, key)
+        layers.append(("run folder", recorded))
+        recorded_sources = doc.get("parameter_sources") or {}
+    layers += setting_layers(args)
+    cfg, sources = build_config(layers)
+    rows = []
+    for key, value in leaves(cfg):
+        source = sources[key]
+        if source == "run folder" and isinstance(recorded_sources.get(key), str):
+            source = f"run folder ({recorded_sources[key]})"
+        rows.append((key, value, source))
     if args.json:
         for key, value, source in rows:
             print(json.dumps({"key": key, "value": value, "source": source}, default=str))
@@ -134,13 +145,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_info)
 
-    s = sub.add_parser("config", help="the effective settings of a run folder (or the defaults), each with "
-                                      "where it came from")
+    from .cli_steps import add_report_parser, add_setting_flags, add_step_parsers
+
+    s = sub.add_parser("config", help="the effective settings of a run folder (or the defaults), with a "
+                                      "settings file and flags over them, each with where it came from")
     s.add_argument("run_dir", nargs="?", help="a run folder (default: show the defaults)")
     s.add_argument("--json", action="store_true", help="one JSON object per line: key, value, source")
+    add_setting_flags(s)
     s.set_defaults(func=cmd_config)
-
-    from .cli_steps import add_report_parser, add_step_parsers
 
     add_step_parsers(sub)
     add_report_parser(sub)

@@ -134,55 +134,137 @@ def cmd_seams(args: argparse.Namespace) -> int:
     return 0
 
 
+def _number_or_text(text: str) -> float | str:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _weights(text: str) -> list[float]:
+    try:
+        return [float(w) for w in text.split(",")]
+    except ValueError:
+        raise SystemExit(f"error: --weights must be comma-separated numbers, not {text!r}") from None
+
+
+def _same(value):
+    return value
+
+
+def _negated(value: bool) -> bool:
+    return not value
+
+
+# The flags that set a setting of the configuration tree (argparse dest -> dotted name, and how
+# the flag's value becomes the setting's). A flag left out leaves the setting to the settings
+# file or the default; any other setting is reached with --set KEY=VALUE.
+FLAG_SETTINGS: dict = {
+    "refine": ("refine", _same), "datum": ("datum", _same), "gsd": ("gsd", _same),
+    "dom_compression": ("dom_compression", _same), "dem": ("dem", _same),
+    "ground_elevation": ("ground_elevation", _same), "before_pos": ("before_pos", _same),
+    "after_pos": ("after_pos", _same), "camera": ("camera", _same), "title": ("title", _same),
+    "crs": ("crs_epsg", lambda text: _epsg(text)), "scheduler": ("scheduler", _same), "workers": ("workers", _same),
+    "memory": ("memory_mb", float), "force": ("resume", _negated),
+    "change_method": ("change.method", _same), "threshold": ("change.threshold", _number_or_text),
+    "probability": ("change.probability", _same), "hysteresis": ("change.hysteresis", _same),
+    "weights": ("change.weights", _weights), "min_area": ("change.min_area_m2", _same),
+    "aoi": ("change.aoi", _same), "water_mask": ("change.water_mask", _same),
+    "ignore_shadows": ("change.ignore_shadows", _same), "ignore_vegetation": ("change.ignore_vegetation", _same),
+    "no_auto_water": ("change.auto_water", _negated), "no_normalize": ("change.normalize", _negated),
+    "no_coregister": ("change.coregister", _negated),
+}
+
+
+def flag_settings(args: argparse.Namespace) -> dict:
+    """The subset of the configuration tree the command's flags set (``--set`` last)."""
+    from .core.settings import set_dotted
+
+    out: dict = {}
+    for dest, (key, convert) in FLAG_SETTINGS.items():
+        value = getattr(args, dest, None)
+        if value is not None and value is not False:
+            set_dotted(out, key, convert(value))
+    for key, value in getattr(args, "set", None) or []:
+        set_dotted(out, key, value)
+    return out
+
+
+def setting_layers(args: argparse.Namespace, inputs: dict | None = None) -> list:
+    """The layers of the configuration a command's arguments make: the settings file
+    (``--config``), then the flags, then ``inputs`` (the command's own positional inputs)."""
+    from .core.config import load_config_file
+
+    layers: list = []
+    if getattr(args, "config", None):
+        layers.append(("file", load_config_file(args.config)))
+    layers.append(("flag", {**flag_settings(args), **(inputs or {})}))
+    return layers
+
+
 def _change_options(args):
     from .core.change import ChangeOptions
+    from .core.settings import from_dict
 
+    return from_dict(ChangeOptions, flag_settings(args).get("change", {}), strict=True, where="change.")
+
+
+def set_arg(text: str) -> tuple[str, object]:
+    """argparse type: ``KEY=VALUE``, a dotted setting of the tree and a TOML value (text
+    without quotes is taken as text)."""
+    import tomllib
+
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise argparse.ArgumentTypeError(f"must look like KEY=VALUE (ekf.sweeps=4), not {text!r}")
     try:
-        weights = tuple(float(w) for w in args.weights.split(","))
-    except ValueError:
-        raise SystemExit(f"error: --weights must be comma-separated numbers, not {args.weights!r}") from None
-    thr = args.threshold
-    try:
-        thr = float(thr)
-    except ValueError:
-        pass
-    return ChangeOptions(method=args.change_method, threshold=thr, probability=args.probability,
-                         hysteresis=args.hysteresis, weights=weights, min_area_m2=args.min_area,
-                         normalize=not args.no_normalize, aoi=args.aoi, water_mask=args.water_mask,
-                         coregister=not args.no_coregister, ignore_shadows=args.ignore_shadows,
-                         ignore_vegetation=args.ignore_vegetation, auto_water=not args.no_auto_water)
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()
+    return key.strip(), parsed
+
+
+def add_config_options(s: argparse.ArgumentParser) -> None:
+    """``--config FILE`` and ``--set KEY=VALUE``: any setting of the tree, flags overriding."""
+    s.add_argument("--config", metavar="FILE",
+                   help="settings file (TOML) of any part of the configuration tree (waterway-inspect config "
+                        "lists it); the flags override it")
+    s.add_argument("--set", type=set_arg, action="append", metavar="KEY=VALUE",
+                   help="one setting of the tree, e.g. --set ekf.sweeps=4 (repeatable; overrides the file)")
 
 
 def _add_detect_options(s):
     from .core.change import METHODS, ChangeOptions
 
-    d = ChangeOptions()   # the defaults are the configuration's own
-    s.add_argument("--change-method", choices=list(METHODS), default=d.method,
+    d = ChangeOptions()   # the defaults are the configuration's own (a flag not given is None)
+    s.add_argument("--change-method", choices=list(METHODS),
                    help="difference: the paper's multi-band difference, normalised (default, the best "
                         "measured); irmad: IR-MAD with its chi-square statistic, insensitive to a global "
                         "change of brightness, contrast or colour balance")
-    s.add_argument("--threshold", type=threshold_arg, default=d.threshold,
+    s.add_argument("--threshold", type=threshold_arg,
                    help="a value of D, 'auto' (the method's own: Otsu for difference, the chi-square "
                         "level for irmad), "
                         "or one of " + ", ".join(THRESHOLD_METHODS[1:]))
-    s.add_argument("--probability", type=probability_arg, default=d.probability,
+    s.add_argument("--probability", type=probability_arg,
                    help=f"irmad: change probability of the chi-square level (default {d.probability:g})")
-    s.add_argument("--hysteresis", type=fraction_arg, default=d.hysteresis,
-                   help="regions are seeded above the threshold and grown down to this fraction of it (1 = off)")
-    s.add_argument("--weights", type=weights_arg, default=",".join(f"{w:g}" for w in d.weights), help="band weights, e.g. 1,1,1 (normalised)")
-    s.add_argument("--min-area", type=nonnegative_float, default=d.min_area_m2, help="minimum region area (m2)")
+    s.add_argument("--hysteresis", type=fraction_arg,
+                   help="regions are seeded above the threshold and grown down to this fraction of it (1 = off; "
+                        f"default {d.hysteresis:g})")
+    s.add_argument("--weights", type=weights_arg,
+                   help=f"band weights, e.g. 1,1,1 (normalised; default {','.join(f'{w:g}' for w in d.weights)})")
+    s.add_argument("--min-area", type=nonnegative_float, help=f"minimum region area (m2; default {d.min_area_m2:g})")
     s.add_argument("--aoi", help="GeoJSON polygon(s) of the area of interest")
     s.add_argument("--water-mask", help="GeoJSON polygon(s) or raster of water to leave out")
-    s.add_argument("--ignore-shadows", action="store_true",
+    s.add_argument("--ignore-shadows", action="store_true", default=None,
                    help="leave out brightness-only differences where one epoch is in shadow")
-    s.add_argument("--ignore-vegetation", action="store_true",
+    s.add_argument("--ignore-vegetation", action="store_true", default=None,
                    help="leave out pixels that are vegetation in both epochs (seasonal colour)")
-    s.add_argument("--no-auto-water", action="store_true",
+    s.add_argument("--no-auto-water", action="store_true", default=None,
                    help="analyse calm water too (by default surfaces smooth in both epochs are left out as "
                         "water; a sand bar deposited on calm water is smooth as well and needs this)")
-    s.add_argument("--no-normalize", action="store_true",
+    s.add_argument("--no-normalize", action="store_true", default=None,
                    help="difference method: no radiometric normalisation (the paper's plain variant)")
-    s.add_argument("--no-coregister", action="store_true", help="do not remove the misregistration between epochs")
+    s.add_argument("--no-coregister", action="store_true", default=None, help="do not remove the misregistration between epochs")
 
 
 def cmd_detect(args: argparse.Namespace) -> int:
@@ -198,17 +280,13 @@ def cmd_detect(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_config(args, before, after):
-    from .core.pipeline import RunConfig
+def _run_config(args, before, after, defaults: dict | None = None):
+    """The run's configuration and where each setting came from: ``defaults`` (the command's
+    own), the settings file, the flags, the surveys and run folder given."""
+    from .core.config import build_config
 
-    return RunConfig(before=str(before), after=str(after) if after is not None else None, out=str(args.out), refine=args.refine, datum=args.datum,
-                     gsd=args.gsd, dom_compression=args.dom_compression, dem=args.dem,
-                     ground_elevation=getattr(args, "ground_elevation", None),
-                     before_pos=getattr(args, "before_pos", None), after_pos=getattr(args, "after_pos", None),
-                     camera=getattr(args, "camera", None),
-                     change=_change_options(args), title=args.title, crs_epsg=_epsg(args.crs),
-                     resume=not getattr(args, "force", False), scheduler=getattr(args, "scheduler", None),
-                     workers=getattr(args, "workers", None), memory_mb=_memory(args))
+    inputs = {"before": str(before), "after": str(after) if after is not None else None, "out": str(args.out)}
+    return build_config([("default", defaults or {}), *setting_layers(args, inputs)])
 
 
 def _print_run(doc: dict, out) -> None:
@@ -273,12 +351,14 @@ def _print_detection(f: dict) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     from .core.pipeline import run_pipeline
 
-    for folder, pos in ((args.before, args.before_pos), (args.after, args.after_pos)):
+    cfg, sources = _run_config(args, args.before, args.after)   # the settings file checked first
+    crs = f"EPSG:{cfg.crs_epsg}" if cfg.crs_epsg else None
+    for folder, pos in ((cfg.before, cfg.before_pos), (cfg.after, cfg.after_pos)):
         if folder is not None:
-            check_survey_folder(folder, args.crs, pos, args.ground_elevation, args.camera)
-    if args.after is None and args.after_pos:
-        raise InputError("--after-pos given without an after survey", args.after_pos)
-    doc = run_pipeline(_run_config(args, args.before, args.after), _progress())
+            check_survey_folder(folder, crs, pos, cfg.ground_elevation, cfg.camera)
+    if cfg.after is None and cfg.after_pos:
+        raise InputError("--after-pos given without an after survey", cfg.after_pos)
+    doc = run_pipeline(cfg, _progress(), sources=sources)
     _print_run(doc, args.out)
     return 0
 
@@ -295,8 +375,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
         simulate(data, SimConfig(seed=args.seed), _progress())
         release_heap()
     args.dem = None
-    args.title = args.title or "Jiayu reach, Yangtze (simulated demo)"
-    doc = run_pipeline(_run_config(args, data / "before", data / "after"), _progress())
+    cfg, sources = _run_config(args, data / "before", data / "after",
+                               {"title": "Jiayu reach, Yangtze (simulated demo)"})
+    doc = run_pipeline(cfg, _progress(), sources=sources)
     _print_run(doc, out)
     ev = evaluate_against_truth(RunFolder(out).change_mask, data / "truth" / "change_mask.tif")
     print(f"against the simulator's truth: F1 {ev['f1']:.3f}, precision {ev['precision']:.3f}, "
@@ -350,6 +431,22 @@ def _compute(args: argparse.Namespace):
     from .core.compute import Compute
 
     return Compute(getattr(args, "scheduler", None), getattr(args, "workers", None), _memory(args))
+
+
+def add_setting_flags(s: argparse.ArgumentParser) -> None:
+    """The flags of ``run``, ``demo`` and ``config`` that set the configuration tree (each
+    left out unless given: the settings file or the default decides), ``--config`` and ``--set``."""
+    s.add_argument("--refine", choices=list(REFINE_METHODS), help=f"POS refinement method (default {REFINE_METHODS[0]})")
+    s.add_argument("--datum", choices=list(DATUMS), help=DATUM_HELP)
+    s.add_argument("--gsd", type=positive_float)
+    s.add_argument("--dom-compression", choices=list(DOM_COMPRESSIONS), help=DOM_COMPRESSION_HELP)
+    s.add_argument("--title", help="waterway / reach name for the report")
+    s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)
+    s.add_argument("--force", action="store_true", default=None,
+                   help="rerun every step (by default a step already done with the same inputs is reused)")
+    _add_detect_options(s)
+    add_compute_options(s)
+    add_config_options(s)
 
 
 def add_step_parsers(sub: argparse._SubParsersAction) -> None:
@@ -409,38 +506,26 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
         else:
             s.add_argument("out")
             s.add_argument("--seed", type=int, default=7)
-        s.add_argument("--refine", default=REFINE_METHODS[0], choices=list(REFINE_METHODS),
-                       help="POS refinement method")
-        s.add_argument("--datum", default=DATUMS[0], choices=list(DATUMS), help=DATUM_HELP)
-        s.add_argument("--gsd", type=positive_float)
-        s.add_argument("--dom-compression", default=DOM_COMPRESSIONS[0], choices=list(DOM_COMPRESSIONS),
-                       help=DOM_COMPRESSION_HELP)
-        s.add_argument("--title", help="waterway / reach name for the report")
-        s.add_argument("--crs", type=epsg_arg, help=CRS_HELP)
-        s.add_argument("--force", action="store_true",
-                       help="rerun every step (by default a step already done with the same inputs is reused)")
-        _add_detect_options(s)
-        add_compute_options(s)
+        add_setting_flags(s)
         s.set_defaults(func=func)
     s = sub.add_parser("campaign", help="several before/after reaches from a TOML file, each its own run "
                                         "folder, resumable, with one summary table")
     s.add_argument("campaign", help="campaign file (TOML: out, [[reach]] name/before/after, ...)")
     s.add_argument("--force", action="store_true", help="rerun every step of every reach")
     add_compute_options(s)
+    s.add_argument("--config", metavar="FILE",
+                   help="settings file (TOML) of any part of the configuration tree, for every reach; the "
+                        "campaign's [defaults] and reaches override it, the flags override them all")
     s.set_defaults(func=cmd_campaign)
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
     from .core.campaign import SUMMARY, load_campaign, run_campaign, summary_rows
+    from .core.config import load_config_file
 
-    campaign = load_campaign(args.campaign)
-    if args.scheduler or args.workers:
-        compute = _compute(args)
-        campaign.compute = compute
-        for reach in campaign.reaches:
-            reach.config = replace(reach.config, scheduler=compute.scheduler, workers=compute.workers)
+    overrides = flag_settings(args)
+    overrides.pop("resume", None)   # --force: run_campaign's own
+    campaign = load_campaign(args.campaign, load_config_file(args.config) if args.config else None, overrides)
     print(f"{campaign.title or campaign.path.name}: {len(campaign.reaches)} reach(es) into {campaign.out}, "
           f"on {campaign.compute.describe()}")
     results = run_campaign(campaign, _progress(), force=args.force)

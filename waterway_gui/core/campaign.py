@@ -22,8 +22,10 @@ A campaign file is TOML::
     before_pos = "jiayu/before_pos.csv"
     after_pos = "jiayu/after_pos.csv"
     camera = "*_W.JPG"
-    crs = 4547
+    crs_epsg = 4547                 # (``crs``, ``threshold`` and ``min_area_m2``: older names, still read)
     title = "Jiayu reach"
+    [reach.change]                  # any setting of the configuration tree (config.RunConfig),
+    threshold = 12.0                # in [defaults] too; ``waterway-inspect config`` lists them all
 
 Rerunning a campaign reuses every step a reach already finished with the same inputs (the run
 folder's own resume), so an interrupted campaign continues where it stopped. A reach that fails
@@ -42,20 +44,19 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .atomic import write_text_atomic
-from .change import ChangeOptions
 from .compute import Compute
+from .config import RunConfig, build_config, check_subset, resolve_paths
 from .errors import Cancelled, InputError, WaterwayError
-from .ortho.mosaic import DOM_COMPRESSIONS
-from .pipeline import RunConfig, run_pipeline
+from .pipeline import run_pipeline
 from .progress import Progress
-from .refine import DATUMS, METHODS
+from .settings import SettingError, merge, set_dotted
 
 log = logging.getLogger(__name__)
 
 SUMMARY = "campaign_summary.csv"
-_PATH_KEYS = ("before", "after", "dem", "before_pos", "after_pos")
-_REACH_KEYS = {"name", "before", "after", "dem", "ground_elevation", "before_pos", "after_pos", "camera",
-               "crs", "title", "refine", "datum", "gsd", "dom_compression", "threshold", "min_area_m2"}
+# A reach (and [defaults]) holds any subset of the configuration tree (config.RunConfig); these
+# shorter names of the first campaign files are still read.
+_LEGACY_KEYS = {"crs": "crs_epsg", "threshold": "change.threshold", "min_area_m2": "change.min_area_m2"}
 _TOP_KEYS = {"title", "out", "scheduler", "workers", "defaults", "reach"}
 _NAME = re.compile(r"^[\w][\w .\-]*$")
 
@@ -91,8 +92,11 @@ class ReachResult:
     figures: dict = field(default_factory=dict)
 
 
-def load_campaign(path: str | Path) -> Campaign:
-    """Read a campaign TOML file; a clear error names the file and the key at fault."""
+def load_campaign(path: str | Path, settings: dict | None = None, overrides: dict | None = None) -> Campaign:
+    """Read a campaign TOML file; a clear error names the file and the key at fault.
+    ``settings``: a subset of the configuration tree every reach starts from (``--config``),
+    which the campaign's ``[defaults]`` and each reach override; ``overrides`` (the command's
+    flags) override them all."""
     path = Path(path)
     try:
         doc = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -119,21 +123,21 @@ def load_campaign(path: str | Path) -> Campaign:
     for k, r in enumerate(reaches_doc, start=1):
         if not isinstance(r, dict):
             raise InputError(f"reach {k} is not a table", path)
-        item = {**defaults, **r}
-        reach = _reach(item, k, base, out, compute, path)
+        item = merge(defaults, r)
+        reach = _reach(item, k, base, out, compute, path, settings or {}, overrides or {})
         if reach.name.lower() in names:
             raise InputError(f"reach {k}: the name {reach.name!r} is used twice (each reach has its own run "
                              "folder)", path)
         names.add(reach.name.lower())
         reaches.append(reach)
+    if overrides:
+        compute = reaches[0].config.compute
     return Campaign(path, doc.get("title"), out, reaches, compute)
 
 
-def _reach(item: dict, k: int, base: Path, out: Path, compute: Compute, path: Path) -> Reach:
+def _reach(item: dict, k: int, base: Path, out: Path, compute: Compute, path: Path,
+           settings: dict, overrides: dict) -> Reach:
     where = f"reach {k}"
-    unknown = set(item) - _REACH_KEYS
-    if unknown:
-        raise InputError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}", path)
     name = str(item.get("name", "")).strip()
     if not name or not _NAME.match(name):
         raise InputError(f"{where}: 'name' must be a folder name (letters, digits, - _ . and spaces), "
@@ -142,41 +146,25 @@ def _reach(item: dict, k: int, base: Path, out: Path, compute: Compute, path: Pa
     for key in ("before", "after"):
         if not isinstance(item.get(key), str) or not item[key].strip():
             raise InputError(f"{where}: '{key}' (the {key} survey folder) is missing", path)
-    paths = {key: str((base / item[key]).resolve()) if item.get(key) else None for key in _PATH_KEYS}
+    for key in ("out", "resume"):
+        if key in item:
+            raise InputError(f"{where}: '{key}' is the campaign's own (each reach runs in its folder under out)", path)
+    tree = {k: v for k, v in item.items() if k != "name" and k not in _LEGACY_KEYS}
+    for old, key in _LEGACY_KEYS.items():
+        if old in item:
+            set_dotted(tree, key, item[old])
+    try:
+        check_subset(tree)
+    except SettingError as exc:
+        key = next((old for old, new in _LEGACY_KEYS.items() if new == exc.key and old in item), exc.key)
+        raise InputError(f"{where}: {key}: {exc.detail}", path) from None
+    tree = resolve_paths(tree, base)
     for key in ("before", "after"):
-        if not Path(paths[key]).is_dir():
-            raise InputError(f"{where}: the {key} survey folder does not exist", paths[key])
-    refine = item.get("refine", METHODS[0])
-    if refine not in METHODS:
-        raise InputError(f"{where}: refine = {refine!r} is not one of {', '.join(METHODS)}", path)
-    datum = item.get("datum", DATUMS[0])
-    if datum not in DATUMS:
-        raise InputError(f"{where}: datum = {datum!r} is not one of {', '.join(DATUMS)}", path)
-    dom_compression = item.get("dom_compression", DOM_COMPRESSIONS[0])
-    if dom_compression not in DOM_COMPRESSIONS:
-        raise InputError(f"{where}: dom_compression = {dom_compression!r} is not one of "
-                         f"{', '.join(DOM_COMPRESSIONS)}", path)
-    numbers = {}
-    for key in ("gsd", "ground_elevation", "min_area_m2"):
-        v = item.get(key)
-        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
-            raise InputError(f"{where}: {key} must be a number, not {v!r}", path)
-        numbers[key] = None if v is None else float(v)
-    if numbers["gsd"] is not None and numbers["gsd"] <= 0:
-        raise InputError(f"{where}: gsd must be positive", path)
-    crs = item.get("crs")
-    if crs is not None and (isinstance(crs, bool) or not isinstance(crs, int)):
-        raise InputError(f"{where}: crs must be an EPSG code (a whole number), not {crs!r}", path)
-    change = ChangeOptions()
-    if item.get("threshold") is not None:
-        change = replace(change, threshold=item["threshold"])
-    if numbers["min_area_m2"] is not None:
-        change = replace(change, min_area_m2=numbers["min_area_m2"])
-    cfg = RunConfig(before=paths["before"], after=paths["after"], out=str(out / name), refine=refine,
-                    datum=datum, gsd=numbers["gsd"], dom_compression=dom_compression, dem=paths["dem"], ground_elevation=numbers["ground_elevation"],
-                    before_pos=paths["before_pos"], after_pos=paths["after_pos"], camera=item.get("camera"),
-                    change=change, title=item.get("title") or name, crs_epsg=crs,
-                    scheduler=compute.scheduler, workers=compute.workers)
+        tree[key] = str(Path(tree[key]).resolve())
+        if not Path(tree[key]).is_dir():
+            raise InputError(f"{where}: the {key} survey folder does not exist", tree[key])
+    own = {"out": str(out / name), "title": name, "scheduler": compute.scheduler, "workers": compute.workers}
+    cfg, _ = build_config([("default", own), ("file", settings), ("file", tree), ("flag", overrides)])
     return Reach(name, cfg)
 
 

@@ -9,86 +9,31 @@ import json
 import logging
 import os
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 from shapely.ops import unary_union
 
 from .actions import detect
 from .atomic import write_text_atomic
-from .change import ChangeOptions
-from .compute import Compute
-from .errors import InputError, RefinementError, naming
+from .config import RunConfig
+from .errors import InputError, naming
 from .georef.blocks import make_ground
 from .georef.crosscheck import check_epochs
 from .georef.footprint import default_gsd, footprint
 from .georef.intake import default_run_folder
-from .georef.matching import MatchOptions
-from .memory import DEFAULT_BUDGET_MB, PeakSampler, release_heap
+from .memory import PeakSampler, release_heap
 from .memory import supported as memory_supported
-from .ortho.mosaic import DOM_COMPRESSIONS, MosaicOptions, require_dom_space, survey_mosaics
+from .ortho.mosaic import require_dom_space, survey_mosaics
 from .ortho.rectify import Grid
 from .progress import Progress
-from .project import Project, path_or_none
-from .refine import METHODS
-from .refine.ekf import EkfSettings
+from .project import Project
 from .refine.epoch import refine_epoch, write_epoch
-from .refine.robust import RobustSettings
 from .runfolder import RunFolder
-from .settings import from_dict
 from .survey.geodesy import GEOGRAPHIC_OUTPUTS
 from .survey.reader import list_images, matches_camera, read_survey
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class RunConfig:
-    """Everything a run needs; stored in ``run.json``."""
-
-    before: str
-    after: str | None   # None: a single flight (its DOM, seams and survey report; no detection)
-    out: str
-    refine: str = "ekf-rts"
-    datum: str = "gnss"         # block rotation/scale after refinement (refine.DATUMS)
-    gsd: float | None = None
-    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (YCbCr, ~6x smaller)
-    dem: str | None = None
-    ground_elevation: float | None = None
-    before_pos: str | None = None   # POS table (CSV) instead of the before images' metadata
-    after_pos: str | None = None    # POS table (CSV) instead of the after images' metadata
-    camera: str | None = None       # file name pattern of the camera to map (multi-sensor folders)
-    ekf: EkfSettings = field(default_factory=EkfSettings)    # the refinement's noise model and iteration
-    # The DOMs' mosaicking; its gsd and compression are always this configuration's gsd and
-    # dom_compression (the flags and project fields users set).
-    mosaic: MosaicOptions = field(default_factory=MosaicOptions)
-    change: ChangeOptions = field(default_factory=ChangeOptions)
-    resume: bool = True
-    title: str | None = None
-    crs_epsg: int | None = None
-    scheduler: str | None = None    # Dask scheduler address for the per-tile tasks (compute.Compute)
-    workers: int | None = None      # local worker processes (None: one per core, as the memory budget allows)
-    memory_mb: float = DEFAULT_BUDGET_MB   # memory budget of the run's whole process tree, workers included
-
-    def __post_init__(self) -> None:
-        self.mosaic = replace(self.mosaic, gsd=self.gsd, compression=self.dom_compression)
-
-    @classmethod
-    def from_dict(cls, data: dict, strict: bool = False) -> RunConfig:
-        """The configuration a run.json's "parameters" (or a file of the same shape) records;
-        settings it lacks (an older run folder) take their defaults, and the library settings
-        a run cannot set yet (:func:`fixed_settings`) are left out."""
-        fixed = sorted(set(data) & set(FIXED_SETTINGS))
-        if strict and fixed:
-            raise InputError(f"the {' and '.join(fixed)} settings cannot be set yet (run.json records their defaults)")
-        return from_dict(cls, {k: v for k, v in data.items() if k not in FIXED_SETTINGS}, strict=strict)
-
-    @property
-    def compute(self) -> Compute:
-        """Where the run's per-frame and per-tile tasks run (not part of any step's inputs: a
-        step done on a cluster is reused by a local run and the other way round)."""
-        return Compute(self.scheduler, self.workers, self.memory_mb)
-
 
 STEPS = ("refine", "dom", "detect", "report")
 RUN_SCHEMA_VERSION = 3   # 2: check figures, absolute and relative survey paths; 3: the whole settings tree
@@ -96,14 +41,6 @@ EPOCHS = ("before", "after")
 # Bumped when a step's code changes what it computes (within one package version, whose change
 # reruns every step anyway): a run folder's steps done by the older code are then redone.
 STEP_CODE_VERSIONS = {"refine": 1, "dom": 1, "detect": 1}
-# Library settings refine_epoch builds with their defaults inside (not settable from a run
-# yet): recorded in run.json and fingerprinted, so a changed default reruns the refinement.
-FIXED_SETTINGS = {"robust": RobustSettings, "match": MatchOptions}
-
-
-def fixed_settings() -> dict:
-    """The library settings a run uses at their defaults, as run.json records them."""
-    return {name: asdict(cls()) for name, cls in FIXED_SETTINGS.items()}
 
 
 def run_config_for(project: Project) -> RunConfig:
@@ -114,10 +51,7 @@ def run_config_for(project: Project) -> RunConfig:
         raise InputError("the project has no before survey: start a new inspection or add it first")
     run_dir = p.resolve(p.run_dir) if p.run_dir else default_run_folder(p.resolve(p.before), p.path)
     p.run_dir = str(run_dir)
-    return RunConfig(before=str(p.resolve(p.before)), after=path_or_none(p.resolve(p.after)), out=str(run_dir),
-                     refine=p.refine, datum=p.datum, gsd=p.gsd, dom_compression=p.dom_compression, dem=path_or_none(p.resolve(p.dem)),
-                     ground_elevation=p.ground_elevation, change=p.change_options(), crs_epsg=p.crs_epsg,
-                     camera=p.camera, title=p.name if p.name != Project.name else None)
+    return p.run_config()[0]
 
 
 def epochs_of(cfg: RunConfig) -> tuple[str, ...]:
@@ -170,7 +104,8 @@ def step_inputs(cfg: RunConfig, step: str) -> dict:
         d.update(surveys={e: _survey_key(getattr(cfg, e), cfg.camera) for e in epochs},
                  pos={e: _file_key(getattr(cfg, f"{e}_pos")) for e in epochs}, dem=_file_key(cfg.dem),
                  ground=cfg.ground_elevation, crs=cfg.crs_epsg, camera=cfg.camera,
-                 method=cfg.refine, datum=cfg.datum, gsd=cfg.gsd, ekf=asdict(cfg.ekf), **fixed_settings())
+                 method=cfg.refine, datum=cfg.datum, gsd=cfg.gsd, ekf=asdict(cfg.ekf), robust=asdict(cfg.robust),
+                 match=asdict(cfg.match))
     elif step == "dom":
         d.update(upstream=_step_key(cfg, "refine"), mosaic=asdict(cfg.mosaic))
     elif step == "detect":
@@ -259,7 +194,8 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
     check_epochs(epochs, cfg.gsd)
     for name, (s, _, ground) in epochs.items():
         t0 = time.perf_counter()
-        res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name, settings=cfg.ekf)
+        res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name, settings=cfg.ekf,
+                           robust=cfg.robust, match=cfg.match)
         timings[f"refine_{name}"] = res.refinement.seconds
         timings[f"ties_{name}"] = time.perf_counter() - t0 - res.refinement.seconds
         write_epoch(res, run.pos_refined(name), run.residuals(name), run.ties(name))
@@ -328,8 +264,10 @@ STEP_FUNCS = {"refine": step_refine, "dom": step_dom, "detect": step_detect}
 
 
 def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
-                 steps: tuple[str, ...] = STEPS) -> dict:
-    """Run the steps (skipping those already done with the same parameters); returns run.json."""
+                 steps: tuple[str, ...] = STEPS, sources: dict[str, str] | None = None) -> dict:
+    """Run the steps (skipping those already done with the same parameters); returns run.json
+    (``sources``: where each setting came from, :func:`~.config.build_config`, recorded beside
+    the settings)."""
     progress = progress or Progress()
     # Survey paths are stored absolute (a run folder opened from elsewhere still finds them)
     # and relative to the run folder (a project moved as a whole still finds them).
@@ -338,21 +276,17 @@ def run_pipeline(cfg: RunConfig, progress: Progress | None = None,
                   before_pos=str(Path(cfg.before_pos).resolve()) if cfg.before_pos else None,
                   after_pos=str(Path(cfg.after_pos).resolve()) if cfg.after_pos else None)
     out = Path(cfg.out)
-    if cfg.refine not in METHODS:
-        raise RefinementError(f"refinement method {cfg.refine!r} is not available (choose from "
-                              f"{', '.join(METHODS)})")
-    if cfg.dom_compression not in DOM_COMPRESSIONS:
-        raise InputError(f"DOM compression {cfg.dom_compression!r} is not one of {', '.join(DOM_COMPRESSIONS)}")
     if out.exists() and not out.is_dir():
         raise InputError("exists and is not a folder: give a run folder", out)
     out.mkdir(parents=True, exist_ok=True)
     # A GDAL or OS error naming no file names the input it names, else the run folder.
     with RunFolder(out).lock(), naming(out, cfg.before_pos, cfg.after_pos, cfg.dem, cfg.change.aoi,
                                        cfg.change.water_mask, cfg.before, cfg.after):
-        return _run_steps(cfg, out, progress, steps)
+        return _run_steps(cfg, out, progress, steps, sources or {})
 
 
-def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, ...]) -> dict:
+def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, ...],
+               sources: dict[str, str]) -> dict:
     """The steps of :func:`run_pipeline`, with the run folder locked."""
     from .. import __version__
 
@@ -382,7 +316,8 @@ def _run_steps(cfg: RunConfig, out: Path, progress: Progress, steps: tuple[str, 
     dom = docs.get("dom", {})
     work_epsg = dom.get("crs_epsg", figures.get("before_crs_epsg"))
     doc = {"schema_version": RUN_SCHEMA_VERSION, "software": f"waterway-inspector {__version__}",
-           "parameters": _jsonable({**asdict(cfg), **fixed_settings()}),
+           "parameters": _jsonable(asdict(cfg)),
+           "parameter_sources": {k: v for k, v in sources.items() if v != "default"},
            "surveys_relative": {e: os.path.relpath(getattr(cfg, e), out.resolve()) for e in epochs_of(cfg)},
            "crs_epsg": work_epsg, "output_crs_epsg": cfg.crs_epsg or work_epsg, "gsd": dom.get("gsd"),
            "grid": dom.get("grid"), "timings_s": timings, "memory_mb": memory, "figures": figures,

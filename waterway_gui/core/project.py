@@ -8,11 +8,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .atomic import write_text_atomic
-from .change import METHODS as CHANGE_METHODS
-from .change import ChangeOptions
+from .config import RunConfig, build_config, check_subset, defaults
 from .errors import InputError
-from .ortho.mosaic import DOM_COMPRESSIONS
-from .refine import DATUMS, METHODS
 from .runfiles import (
     check_fields,
     is_bool,
@@ -23,9 +20,13 @@ from .runfiles import (
     list_of,
     read_json,
 )
+from .settings import SettingError, drop_dotted, get_dotted, merge, set_dotted
 
 PROJECT_SUFFIX = ".wwi"
-FORMAT_VERSION = 1
+# 2: the run's settings as a subtree of the configuration (``settings``); 1: flat fields, read
+# and migrated (:func:`_migrate_v1`).
+FORMAT_VERSION = 2
+_DEFAULTS = defaults()
 
 
 class ProjectError(InputError):
@@ -34,32 +35,19 @@ class ProjectError(InputError):
 
 @dataclass
 class Project:
-    """What an inspector saves and reopens."""
+    """What an inspector saves and reopens: its own inputs (paths relative to the project file)
+    and the settings of its run, any subset of the configuration tree (:class:`RunConfig`)."""
 
     name: str = "Untitled inspection"
     before: str | None = None
     after: str | None = None
     run_dir: str | None = None
-    refine: str = METHODS[0]
-    datum: str = DATUMS[0]                  # block rotation/scale after refinement (refine.DATUMS)
-    gsd: float | None = None
-    dom_compression: str = DOM_COMPRESSIONS[0]   # "deflate" (lossless) or "jpeg" (lossy, ~6x smaller)
     dem: str | None = None
-    ground_elevation: float | None = None   # where there is no DEM; None: from the images
     aoi: str | None = None                  # GeoJSON polygon(s) the change analysis keeps
     water_mask: str | None = None           # GeoJSON polygon(s) or raster it drops
-    camera: str | None = None               # file name pattern of the camera to map (multi-sensor)
-    # The detect step's options the inspector can change, defaults from ChangeOptions.
-    change_method: str = ChangeOptions.method
-    threshold: float | str = ChangeOptions.threshold
-    weights: tuple[float, ...] = (1.0, 1.0, 1.0)
-    min_area_m2: float = ChangeOptions.min_area_m2
-    normalize: bool = ChangeOptions.normalize
-    hysteresis: float = ChangeOptions.hysteresis
-    ignore_shadows: bool = ChangeOptions.ignore_shadows
-    ignore_vegetation: bool = ChangeOptions.ignore_vegetation
-    auto_water: bool = ChangeOptions.auto_water
-    crs_epsg: int | None = None
+    # The run's settings that differ from the defaults, nested as the tree is
+    # ({"refine": "ba", "change": {"threshold": 12.0}}).
+    settings: dict = field(default_factory=dict)
     view: dict = field(default_factory=dict)
     path: str | None = None
 
@@ -72,12 +60,37 @@ class Project:
             p = Path(self.path).parent / p
         return p
 
-    def change_options(self) -> ChangeOptions:
-        """The detect step's options this project asks for (the rest at their defaults)."""
-        return ChangeOptions(method=self.change_method, threshold=self.threshold, weights=tuple(self.weights),
-                             min_area_m2=self.min_area_m2, normalize=self.normalize, hysteresis=self.hysteresis,
-                             ignore_shadows=self.ignore_shadows, ignore_vegetation=self.ignore_vegetation, auto_water=self.auto_water,
-                             aoi=path_or_none(self.resolve(self.aoi)), water_mask=path_or_none(self.resolve(self.water_mask)))
+    def get(self, key: str):
+        """A setting of the project's run by its dotted name (``change.threshold``): the
+        project's own value, else the default."""
+        value = get_dotted(self.settings, key, _DEFAULTS[key])
+        return tuple(value) if isinstance(value, list) else value
+
+    def set(self, key: str, value) -> None:
+        """Set a setting by its dotted name (checked; a value equal to the default is dropped:
+        the project then follows the default)."""
+        if key not in _DEFAULTS:
+            raise SettingError("unknown setting", key)
+        trial = merge(self.settings)
+        set_dotted(trial, key, list(value) if isinstance(value, tuple) else value)
+        check_subset(trial)
+        if value == _DEFAULTS[key]:
+            drop_dotted(trial, key)
+        self.settings = trial
+
+    def run_config(self) -> tuple[RunConfig, dict[str, str]]:
+        """The run this project asks for and where each setting came from ("project" or
+        "default"); the run folder as the project has it."""
+        inputs = {"before": str(self.resolve(self.before) or ""), "after": path_or_none(self.resolve(self.after)),
+                  "out": str(self.resolve(self.run_dir) or ""), "dem": path_or_none(self.resolve(self.dem)),
+                  "title": self.name if self.name != Project.name else None,
+                  "change": {"aoi": path_or_none(self.resolve(self.aoi)),
+                             "water_mask": path_or_none(self.resolve(self.water_mask))}}
+        return build_config([("project", self.settings), ("project", inputs)])
+
+    def change_options(self):
+        """The detect step's options this project asks for (ChangeOptions)."""
+        return self.run_config()[0].change
 
     def save(self, path: str | Path | None = None) -> Path:
         """Write the project atomically; returns its path."""
@@ -105,8 +118,8 @@ def _weights(v) -> bool:
     return list_of(is_finite)(v) and len(v) == 3 and all(w >= 0 for w in v) and any(w > 0 for w in v)
 
 
-# The kind of every field of a project file (null is allowed where the field may be unset).
-_PROJECT_FIELDS = {
+# The kind of every field of a version 1 project file (null is allowed where the field may be unset).
+_V1_FIELDS = {
     "name": is_text, "before": is_text, "after": is_text, "run_dir": is_text, "refine": is_text, "datum": is_text,
     "gsd": lambda v: is_finite(v) and v > 0, "dom_compression": is_text, "dem": is_text,
     "ground_elevation": is_finite, "aoi": is_text, "water_mask": is_text, "camera": is_text,
@@ -116,44 +129,74 @@ _PROJECT_FIELDS = {
     "auto_water": is_bool, "crs_epsg": is_epsg, "view": is_object, "view.mode": is_text,
     "view.threshold": is_finite, "view.auto": is_bool,
 }
-_PROJECT_EXPECTED = {"gsd": "a number > 0 (metres)", "threshold": "a value of D >= 0 or a method name",
-                     "weights": "three weights >= 0, not all zero", "min_area_m2": "a number >= 0 (m²)",
-                     "hysteresis": "a number in (0, 1]"}
-# Fields that are never null in a project (the dataclass has a value for them, not None).
-_NOT_NULL = ("name", "refine", "datum", "dom_compression", "change_method", "threshold", "weights", "min_area_m2",
-             "normalize", "hysteresis", "ignore_shadows", "ignore_vegetation", "auto_water", "view")
+_V1_EXPECTED = {"gsd": "a number > 0 (metres)", "threshold": "a value of D >= 0 or a method name",
+                "weights": "three weights >= 0, not all zero", "min_area_m2": "a number >= 0 (m²)",
+                "hysteresis": "a number in (0, 1]"}
+# Fields that are never null in a version 1 project.
+_V1_NOT_NULL = ("name", "refine", "datum", "dom_compression", "change_method", "threshold", "weights", "min_area_m2",
+                "normalize", "hysteresis", "ignore_shadows", "ignore_vegetation", "auto_water", "view")
+# Version 1's flat fields and the settings of the tree they are.
+_V1_SETTINGS = {"refine": "refine", "datum": "datum", "gsd": "gsd", "dom_compression": "dom_compression",
+                "ground_elevation": "ground_elevation", "camera": "camera", "crs_epsg": "crs_epsg",
+                "change_method": "change.method", "threshold": "change.threshold", "weights": "change.weights",
+                "min_area_m2": "change.min_area_m2", "normalize": "change.normalize",
+                "hysteresis": "change.hysteresis", "ignore_shadows": "change.ignore_shadows",
+                "ignore_vegetation": "change.ignore_vegetation", "auto_water": "change.auto_water"}
+_INPUTS = ("name", "before", "after", "run_dir", "dem", "aoi", "water_mask", "view")
+_FIELDS = {"name": is_text, "before": is_text, "after": is_text, "run_dir": is_text, "dem": is_text,
+           "aoi": is_text, "water_mask": is_text, "settings": is_object, "view": is_object, "view.mode": is_text,
+           "view.threshold": is_finite, "view.auto": is_bool}
 
 
 def load_project(path: str | Path) -> Project:
-    """Read a project file, every field checked for its kind; raise :class:`ProjectError` naming
-    the file and the field on any problem."""
+    """Read a project file (a version 1 file migrated), every field checked for its kind and
+    every setting for its domain; raise :class:`ProjectError` naming the file and the field."""
     path = Path(path)
     try:
         doc = read_json(path)
     except InputError as exc:
         raise ProjectError(f"not a readable project file ({exc.reason})", path) from None
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT_VERSION or isinstance(doc.get("format"), bool):
+    version = doc.get("format") if isinstance(doc, dict) else None
+    if isinstance(version, bool) or version not in (1, FORMAT_VERSION):
         raise ProjectError("not a Waterway Inspector project (format missing or newer)", path)
-    known = {k: v for k, v in doc.items() if k in Project.__dataclass_fields__ and k != "path"}
-    for key in _NOT_NULL:
-        if key in known and known[key] is None:
-            raise ProjectError(f"field {key!r} is null", path)
+    if version == 1:
+        doc, names = _migrate_v1(doc, path)
+    else:
+        names = {}
+        for key in ("name", "settings", "view"):
+            if key in doc and doc[key] is None:
+                raise ProjectError(f"field {key!r} is null", path)
+        _check(doc, _FIELDS, path)
+    proj = Project(**{k: doc[k] for k in (*_INPUTS, "settings") if k in doc})
     try:
-        check_fields(known, _PROJECT_FIELDS, path, expected=_PROJECT_EXPECTED)
-    except InputError as exc:
-        raise ProjectError(exc.reason, path) from None
-    proj = Project(**known)
-    proj.weights = tuple(proj.weights)
-    _validate(proj, path)
+        check_subset(proj.settings)
+    except SettingError as exc:
+        key = names.get(exc.key, f"settings.{exc.key}")
+        raise ProjectError(f"field {key!r}: {exc.detail}", path) from None
     proj.path = str(path)
     return proj
 
 
-def _validate(proj: Project, path: Path) -> None:
-    """The choices a project makes must be ones the core offers (tables checked up front, so a
-    hand-edited file fails on open, naming itself, not in the middle of a run)."""
-    for key, value, allowed in (("refine", proj.refine, METHODS), ("datum", proj.datum, DATUMS),
-                                ("dom_compression", proj.dom_compression, DOM_COMPRESSIONS),
-                                ("change_method", proj.change_method, tuple(CHANGE_METHODS))):
-        if value not in allowed:
-            raise ProjectError(f"{key} {value!r} is not one of {', '.join(allowed)}", path)
+def _check(doc: dict, fields: dict, path: Path, expected: dict | None = None) -> None:
+    try:
+        check_fields(doc, fields, path, expected=expected)
+    except InputError as exc:
+        raise ProjectError(exc.reason, path) from None
+
+
+def _migrate_v1(doc: dict, path: Path) -> tuple[dict, dict[str, str]]:
+    """A version 1 project (flat fields) as version 2 (its settings a subtree), and the names
+    the version 1 file gave the settings (for messages naming the file's own field)."""
+    known = {k: v for k, v in doc.items() if k in _V1_FIELDS}
+    for key in _V1_NOT_NULL:
+        if key in known and known[key] is None:
+            raise ProjectError(f"field {key!r} is null", path)
+    _check(known, _V1_FIELDS, path, _V1_EXPECTED)
+    settings: dict = {}
+    for old, key in _V1_SETTINGS.items():
+        value = known.get(old)
+        if value is not None and value != _DEFAULTS[key] and not (isinstance(value, list) and
+                                                                     tuple(value) == _DEFAULTS[key]):
+            set_dotted(settings, key, value)
+    new = {k: known[k] for k in _INPUTS if k in known}
+    return {**new, "settings": settings}, {key: old for old, key in _V1_SETTINGS.items()}

@@ -22,8 +22,9 @@ def demo_dir() -> Path:
 
 def ensure_demo(progress, folder: Path) -> Path:
     """Simulate the demo pair and run the pipeline once; return the project file."""
-    from ..core.change import ChangeOptions
-    from ..core.pipeline import RunConfig, run_pipeline
+    from dataclasses import replace
+
+    from ..core.pipeline import run_pipeline
     from ..core.project import Project
     from ..core.runfolder import RunFolder
     from ..core.sim.simulate import SimConfig, simulate
@@ -33,10 +34,11 @@ def ensure_demo(progress, folder: Path) -> Path:
         return proj
     if not (folder / "survey" / "truth" / "scene.json").exists():
         simulate(folder / "survey", SimConfig(), progress.for_step("simulate"))
-    run_pipeline(RunConfig(before=str(folder / "survey" / "before"), after=str(folder / "survey" / "after"),
-                           out=str(folder / "run"), change=ChangeOptions(),
-                           title="Jiayu reach, Yangtze (simulated demo)"), progress)
-    Project(name="Demo reach (simulated)", before="survey/before", after="survey/after", run_dir="run").save(proj)
+    project = Project(name="Demo reach (simulated)", before="survey/before", after="survey/after", run_dir="run",
+                      path=str(proj))
+    cfg, sources = project.run_config()
+    run_pipeline(replace(cfg, title="Jiayu reach, Yangtze (simulated demo)"), progress, sources=sources)
+    project.save(proj)
     return proj
 
 

@@ -24,6 +24,7 @@ from ..core.pipeline import RunConfig, run_config_for, run_pipeline
 from ..core.project import Project
 from ..core.runfolder import RunFolder
 from ..core.survey.geodesy import OUTPUT_CRS_CHOICES, WorkingCRS, gk3_central_meridian
+from .advanced import AdvancedSettings
 from .change_pane import ChangePane
 from .exports import Exports
 from .mapview import MapView
@@ -188,6 +189,7 @@ class MainWindow(QMainWindow):
         self.act_crs = self._action(p, self.tr("Output C&RS..."), self.choose_crs)
         self._action(p, self.tr("Reviewer &name…"), self.review.set_reviewer)
         self._action(p, self.tr("Processing c&luster…"), self.choose_scheduler)
+        self.act_advanced = self._action(p, self.tr("&Advanced settings…"), self.advanced_settings)
         v = mb.addMenu(self.tr("&View"))
         for dock in self.docks.values():
             v.addAction(dock.toggleViewAction())
@@ -338,17 +340,32 @@ class MainWindow(QMainWindow):
             from PySide6.QtWidgets import QInputDialog
 
             labels = [t for _, t in choices]
-            current = next((k for k, (c, _) in enumerate(choices) if c == self.project.crs_epsg), 0)
+            current = next((k for k, (c, _) in enumerate(choices) if c == self.project.get("crs_epsg")), 0)
             label, ok = QInputDialog.getItem(self, self.tr("Output CRS"),
                                              self.tr("DOMs, change rasters and polygons are written in:"),
                                              labels, current, False)
             if not ok:
                 return
             code = choices[labels.index(label)][0]
-        self.project.crs_epsg = code
+        self.project.set("crs_epsg", code)
         self.dirty = True
         self.log.log(f"output CRS: {'UTM (automatic)' if code is None else f'EPSG:{code}'}; "
                      "rerun the pipeline to apply it")
+
+    def advanced_settings(self, _checked: bool = False) -> AdvancedSettings:
+        """Process → Advanced settings: every setting of the run (the configuration tree), stored
+        in the project; returns the dialog (shown, not modal: tests drive it)."""
+        dlg = AdvancedSettings(self.project, self)
+
+        def done(result: int) -> None:
+            if result and dlg.changed:
+                self.dirty = True
+                self.log.log(self.tr("advanced settings changed; rerun the pipeline to apply them"))
+
+        dlg.finished.connect(done)
+        dlg.show()
+        self._advanced = dlg
+        return dlg
 
     def run_steps(self, steps: tuple[str, ...]) -> None:
         """Run pipeline steps in the worker, then (re)load the run folder."""
@@ -363,9 +380,10 @@ class MainWindow(QMainWindow):
         if steps == ("detect",):
             cfg.resume = False   # asked for again: detect even if nothing changed
         lang = self.exports.report_language()
+        sources = self.project.run_config()[1]
 
         def work(progress):
-            doc = run_pipeline(cfg, progress, steps)
+            doc = run_pipeline(cfg, progress, steps, sources)
             report = RunFolder(cfg.out).report_pdf
             if lang != "en" and "report" in steps and report.exists():
                 # The run writes its report in English; the interface's language replaces it.
@@ -448,15 +466,15 @@ class MainWindow(QMainWindow):
 
     # -- change pane --------------------------------------------------------------------------------
     def _weights(self, weights: tuple) -> None:
-        self.project.weights = tuple(weights)
+        self.project.set("change.weights", tuple(weights))
         self.dirty = True
         self.run_steps(("detect",))
 
     def _method(self, options: dict) -> None:
         """Detect again with the method, shadow and vegetation handling chosen in the pane."""
         for key, value in options.items():
-            setattr(self.project, key, value)
-        self.project.threshold = "auto"
+            self.project.set(f"change.{key.removeprefix('change_')}", value)
+        self.project.set("change.threshold", "auto")
         self.dirty = True
         self.run_steps(("detect",))
 

@@ -135,7 +135,7 @@ class NewInspectionDialog(QDialog):
                   "none": self.tr("none: the recorded POS")}
         for m in REFINE_METHODS:
             self.method.addItem(labels.get(m, m), m)
-        self.camera = QLineEdit(p.camera or "")
+        self.camera = QLineEdit(p.get("camera") or "")
         self.camera.setPlaceholderText(self.tr("automatic: the DJI wide camera (_W), else the most frames"))
         self.aoi = PathRow("file", self.tr("Area of interest"), self.tr("GeoJSON (*.geojson *.json)"))
         self.water = PathRow("file", self.tr("Water mask"), self.tr("GeoJSON or raster (*.geojson *.json *.tif)"))
@@ -219,12 +219,13 @@ class NewInspectionDialog(QDialog):
             self.out.edit.setText(str(p.resolve(p.run_dir)))
             self._out_edited = True
         self.dem.edit.setText(str(p.resolve(p.dem)) if p.dem else "")
-        self.use_ground.setChecked(p.ground_elevation is not None)
-        self.ground.setEnabled(p.ground_elevation is not None)
-        self.ground.setValue(p.ground_elevation or 0.0)
-        self.gsd.setValue(p.gsd or 0.0)
-        self.dom_compression.setCurrentIndex(max(0, self.dom_compression.findData(p.dom_compression)))
-        self.method.setCurrentIndex(max(0, self.method.findData(p.refine)))
+        ground = p.get("ground_elevation")
+        self.use_ground.setChecked(ground is not None)
+        self.ground.setEnabled(ground is not None)
+        self.ground.setValue(ground or 0.0)
+        self.gsd.setValue(p.get("gsd") or 0.0)
+        self.dom_compression.setCurrentIndex(max(0, self.dom_compression.findData(p.get("dom_compression"))))
+        self.method.setCurrentIndex(max(0, self.method.findData(p.get("refine"))))
         self.aoi.edit.setText(str(p.resolve(p.aoi)) if p.aoi else "")
         self.water.edit.setText(str(p.resolve(p.water_mask)) if p.water_mask else "")
         for e in EPOCHS:
@@ -399,12 +400,14 @@ class NewInspectionDialog(QDialog):
     def project(self) -> Project:
         """The project the dialog describes (absolute paths; saved by the caller)."""
         name = self.name.text().strip() or Path(self.folders["before"].text() or "inspection").name
-        return Project(name=name, before=self.folders["before"].text(), after=self.folders["after"].text(),
-                       run_dir=self.out.text(), refine=self.method.currentData(), gsd=self.gsd.value() or None,
-                       dom_compression=self.dom_compression.currentData(), dem=self.dem.text(),
-                       ground_elevation=self.ground.value() if self.use_ground.isChecked() else None,
-                       aoi=self.aoi.text(), water_mask=self.water.text(),
-                       camera=self.camera.text().strip() or None)
+        p = Project(name=name, before=self.folders["before"].text(), after=self.folders["after"].text(),
+                    run_dir=self.out.text(), dem=self.dem.text(), aoi=self.aoi.text(), water_mask=self.water.text())
+        for key, value in (("refine", self.method.currentData()), ("gsd", self.gsd.value() or None),
+                           ("dom_compression", self.dom_compression.currentData()),
+                           ("ground_elevation", self.ground.value() if self.use_ground.isChecked() else None),
+                           ("camera", self.camera.text().strip() or None)):
+            p.set(key, value)
+        return p
 
 
 def project_file_for(run_dir: str | Path, name: str) -> Path:

@@ -178,8 +178,8 @@ class ThresholdController(QObject):
             self._pending = t
             return
         run_dir = data.run_dir
-        if self.w.project.threshold != t:
-            self.w.project.threshold = t
+        if self.w.project.get("change.threshold") != t:
+            self.w.project.set("change.threshold", t)
             self.w.dirty = True
         bounds, size = data.magnitude.bounds, max(self.w.map.d8.shape)
         if self.jobs is None:

@@ -6,6 +6,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..settings import check_choices, choice, is_finite, require
+
 # IR-MAD's D is stored as 10·sqrt(Z), tenths of a standard deviation, on the paper's 0-255 scale of D.
 IRMAD_SCALE = 10.0
 
@@ -14,7 +16,8 @@ IRMAD_SCALE = 10.0
 class ChangeOptions:
     """Parameters of the detect step."""
 
-    method: str = "difference"          # methods.METHODS: the paper's "difference" or "irmad"
+    # methods.METHODS: the paper's "difference" or "irmad"
+    method: str = choice("difference", ("difference", "irmad"), "change detection method")
     threshold: float | str = "auto"     # a value of D, "auto" (the method's own) or thresholds.THRESHOLDS
     k_sigma: float = 2.5
     probability: float = 0.999          # IR-MAD: change probability of the chi-square threshold
@@ -38,6 +41,27 @@ class ChangeOptions:
     smooth_sigma_px: float = 1.0        # low-pass both epochs before differencing (0 = plain)
     edge_px: int = 4                    # ignore this many px along the edge of the common coverage
     classes: int = 5
+
+    def __post_init__(self) -> None:
+        from .thresholds import ALIASES, THRESHOLDS
+
+        check_choices(self)
+        names = ("auto", *THRESHOLDS, *ALIASES)
+        t = self.threshold
+        require(t.lower() in names if isinstance(t, str) else is_finite(t) and t >= 0, "threshold",
+                f"a value of D >= 0 or one of {', '.join(names)}", t)
+        require(0.5 < self.probability < 1, "probability", "strictly between 0.5 and 1", self.probability)
+        require(0 < self.hysteresis <= 1, "hysteresis", "a fraction in (0, 1]", self.hysteresis)
+        require(len(self.weights) > 0 and all(is_finite(w) and w >= 0 for w in self.weights)
+                and any(w > 0 for w in self.weights), "weights", "band weights >= 0, not all zero", self.weights)
+        for key in ("k_sigma",):
+            require(is_finite(getattr(self, key)) and getattr(self, key) > 0, key, "a number > 0", getattr(self, key))
+        for key in ("min_area_m2", "merge_m", "water_texture", "water_min_area_m2", "smooth_sigma_px"):
+            require(is_finite(getattr(self, key)) and getattr(self, key) >= 0, key, "a number >= 0", getattr(self, key))
+        for key in ("morph_radius_px", "close_radius_px", "edge_px"):
+            require(getattr(self, key) >= 0, key, "a whole number >= 0", getattr(self, key))
+        for key in ("field_block", "classes"):
+            require(getattr(self, key) >= 1, key, "a whole number >= 1", getattr(self, key))
 
 
 def significance_of(area_m2: float, mean_d: float, threshold: float) -> float:

@@ -13,6 +13,7 @@ from shapely.geometry import Polygon
 
 from ..georef.footprint import footprint
 from ..progress import Progress
+from ..settings import is_finite, require
 from ..survey.camera import Camera
 from ..survey.pose import Pose
 
@@ -59,6 +60,19 @@ class MatchOptions:
     area_search: int = 8         # search radius (px) of its coarse level, at half resolution
     area_min_ncc: float = 0.7    # normalised cross-correlation a template must reach
     area_max_patches: int = 400
+
+    def __post_init__(self) -> None:
+        for key in ("max_dim", "n_features", "min_matches", "area_template", "area_search", "area_max_patches"):
+            require(getattr(self, key) >= 1, key, "a whole number >= 1", getattr(self, key))
+        require(0 < self.ratio <= 1, "ratio", "a ratio in (0, 1]", self.ratio)
+        for key in ("ransac_px",):
+            require(is_finite(getattr(self, key)) and getattr(self, key) > 0, key, "a number > 0", getattr(self, key))
+        for key in ("margin_m", "min_overlap_m2"):
+            require(is_finite(getattr(self, key)) and getattr(self, key) >= 0, key, "a number >= 0", getattr(self, key))
+        require(self.refine_patch >= 0, "refine_patch", "a whole number >= 0 (0: off)", self.refine_patch)
+        require(-1 <= self.refine_min_response <= 1, "refine_min_response", "a correlation from -1 to 1",
+                self.refine_min_response)
+        require(-1 <= self.area_min_ncc <= 1, "area_min_ncc", "a correlation from -1 to 1", self.area_min_ncc)
 
 
 def detect_features(image: np.ndarray, options: MatchOptions,

@@ -28,6 +28,7 @@ from ..errors import Cancelled, MosaicError, SurveyError
 from ..georef.footprint import default_gsd, footprint
 from ..memory import tree_rss_mb
 from ..progress import Progress
+from ..settings import check_choices, choice, is_finite, require
 from ..survey.camera import Camera
 from ..survey.pose import Pose
 from ..survey.reader import Survey
@@ -61,10 +62,19 @@ class MosaicOptions:
     balance: bool = True              # per-frame gain balancing from the overlaps
     devignette: bool = True           # estimate and remove the radial light fall-off
     overviews: tuple[int, ...] = (2, 4, 8, 16, 32)  # kept while the level is >= 64 px; () none
-    compression: str = "deflate"      # "deflate" (lossless) or "jpeg" (YCbCr, lossy, ~8x smaller)
+    # "deflate" (lossless) or "jpeg" (YCbCr, lossy, ~8x smaller)
+    compression: str = choice("deflate", DOM_COMPRESSIONS, "DOM compression")
     jpeg_quality: int = 90
     acquisition: str | None = None    # ISO time / interval; default: from the frames' EXIF
     block_tiles: int = BLOCK_TILES    # a task composes block_tiles x block_tiles tiles of 512 px
+
+    def __post_init__(self) -> None:
+        check_choices(self)
+        require(self.gsd is None or (is_finite(self.gsd) and self.gsd > 0), "gsd", "a number > 0 (metres)", self.gsd)
+        require(is_finite(self.feather_px) and self.feather_px >= 0, "feather_px", "a number >= 0", self.feather_px)
+        require(all(k >= 2 for k in self.overviews), "overviews", "factors of 2 or more", self.overviews)
+        require(1 <= self.jpeg_quality <= 100, "jpeg_quality", "from 1 to 100", self.jpeg_quality)
+        require(self.block_tiles >= 1, "block_tiles", "a whole number >= 1", self.block_tiles)
 
 
 @dataclass
@@ -221,8 +231,6 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     the caller composes the next mosaic meanwhile and waits for it.
     """
     opts = options or MosaicOptions()
-    if opts.compression not in DOM_COMPRESSIONS:
-        raise MosaicError(f"unknown DOM compression {opts.compression!r} (one of: {', '.join(DOM_COMPRESSIONS)})")
     progress = progress or Progress()
     frames = list(range(len(poses))) if include is None else list(include)
     if not frames:

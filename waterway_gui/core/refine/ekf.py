@@ -53,6 +53,7 @@ from scipy.stats import chi2
 
 from ..georef.matching import TiePair
 from ..progress import Progress
+from ..settings import is_finite, require
 from .errormodel import Prior, Solution, adapt, starting_prior
 from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
@@ -87,6 +88,21 @@ class EkfSettings:
     adapt_rounds: int = 8          # at most this many solutions while the model is estimated
     ground_sigma: float = 5.0      # m, the ground's height against the take-off point the
     # heights refer to (an unknown common height error, not the exposures' few-cm height noise)
+
+    def __post_init__(self) -> None:
+        for key in ("bias_pos", "bias_att"):
+            require(is_finite(getattr(self, key)) and getattr(self, key) >= 0, key, "a number >= 0", getattr(self, key))
+        for key in ("noise_pos", "noise_att", "tie_sigma_px", "robust_scale", "ground_sigma"):
+            require(is_finite(getattr(self, key)) and getattr(self, key) > 0, key, "a number > 0", getattr(self, key))
+        for key in ("tau_s", "tau_att_s"):
+            require(getattr(self, key) > 0, key, "a time > 0 (s; inf: constant)", getattr(self, key))
+        require(0 < self.gate < 1, "gate", "a probability strictly between 0 and 1", self.gate)
+        for key in ("sweeps", "min_sweeps", "iterations", "adapt_rounds"):
+            require(getattr(self, key) >= 1, key, "a whole number >= 1", getattr(self, key))
+        require(self.converged_px >= 0, "converged_px", "a number >= 0", self.converged_px)
+        require(self.max_ties_per_pair >= 0, "max_ties_per_pair", "a whole number >= 0 (0: all)", self.max_ties_per_pair)
+        require(self.lag is None or self.lag >= 0, "lag", "a whole number >= 0 or unset", self.lag)
+        require(self.adapt_tol >= 1, "adapt_tol", "a ratio >= 1", self.adapt_tol)
 
 
 @dataclass

@@ -4,7 +4,7 @@ independent check figure."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..georef.blocks import image_loader, overlapping_pairs, survey_seams, survey_ties
@@ -16,7 +16,7 @@ from ..georef.verdict import map_verdict
 from ..progress import Progress
 from ..survey.reader import Survey
 from .ekf import EkfSettings
-from .robust import Repair, check_and_repair
+from .robust import Repair, RobustSettings, check_and_repair
 from .run import Refinement, refine_survey, write_refined_pos, write_residual_table
 
 EXPECTED_OVERLAP = 0.03   # a pair is expected to share check points above this share of a footprint
@@ -62,40 +62,44 @@ class EpochRefinement:
 
 def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "gnss",
                  gsd: float | None = None, progress: Progress | None = None,
-                 label: str = "", settings: EkfSettings | None = None) -> EpochRefinement:
+                 label: str = "", settings: EkfSettings | None = None,
+                 robust: RobustSettings | None = None, match: MatchOptions | None = None) -> EpochRefinement:
     """Check the POS for gross errors, match ties, hold a share out, refine, and check the
     refined block on the held-out points and a fresh matching pass (``label`` names the epoch
-    in progress messages; ``settings``: the refinement's noise model and iteration)."""
+    in progress messages; ``settings``: the refinement's noise model and iteration; ``robust``:
+    the gross-error check's thresholds; ``match``: the tie matching's options)."""
     progress = progress or Progress()
+    match = match or MatchOptions()
     step = lambda name: progress.for_step(f"{name} {label}".strip())  # noqa: E731
-    s, repairs, excluded = check_and_repair(survey, image_loader(survey), ground,
+    s, repairs, excluded = check_and_repair(survey, image_loader(survey), ground, robust,
                                             progress=step("check"))
     poses = s.poses()
     gsd = gsd or default_gsd(poses, s.camera, ground)
     # The check's fresh matching pass reuses the tie pass's frame features (the same images and
     # options): half the SIFT of an epoch, the same ties.
     features: dict = {}
-    ties = survey_ties(s, poses, ground, progress=step("ties"), features=features)
+    ties = survey_ties(s, poses, ground, match, progress=step("ties"), features=features)
     fit, held = split_ties(ties)
     raw = survey_seams(s, poses, ground, fit, gsd)
     ref = refine_survey(s, fit, ground, gsd, method, settings, progress=step("refine"), datum=datum)
     refined = survey_seams(s, ref.poses, ground, fit, gsd)
-    check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features)
+    check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features, match)
     return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
 
 
 def check_refinement(survey: Survey, poses, ground, gsd: float, ties: list[TiePair],
                      held_out: list[TiePair], progress: Progress | None = None,
-                     features: dict | None = None) -> CheckReport:
+                     features: dict | None = None, match: MatchOptions | None = None) -> CheckReport:
     """Check figure of ``poses``: held-out points plus a fresh matching pass over the pairs that
     overlap under ``poses`` and gave no usable tie (water, a false repair, a pair the raw POS
-    did not predict); ``features``: the tie pass's frame features, reused."""
-    opts = MatchOptions()
+    did not predict); ``features``: the tie pass's frame features, reused (``match``: the
+    options they were matched with)."""
+    opts = match or MatchOptions()
     have = {(t.i, t.j) for t in ties if t.count >= opts.min_matches}
-    fresh = survey_ties(survey, poses, ground, progress=progress, skip=have, features=features)
+    fresh = survey_ties(survey, poses, ground, opts, progress=progress, skip=have, features=features)
     area = min(footprint(p, survey.camera, ground).area for p in poses)
     expected = overlapping_pairs(survey, poses, ground,
-                                 MatchOptions(margin_m=0.0, min_overlap_m2=EXPECTED_OVERLAP * area))
+                                 replace(opts, margin_m=0.0, min_overlap_m2=EXPECTED_OVERLAP * area))
     return check_block(merge_check_ties(held_out, fresh), poses, survey.camera, ground, gsd,
                        survey.names, expected)
 

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..georef.matching import MatchOptions, detect_features, frame_features
 from ..progress import Progress
+from ..settings import is_finite, require
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 
@@ -46,6 +47,14 @@ class RobustSettings:
     gate_frac: float = 0.12          # match gate around the predicted position (share of width)
     dominance: float = 3.0           # a pose hypothesis must beat every other by this factor
     min_spread: float = 0.25         # flip inliers must span this share of the frame width
+
+    def __post_init__(self) -> None:
+        for key in ("max_dim", "min_inliers"):
+            require(getattr(self, key) >= 1, key, "a whole number >= 1", getattr(self, key))
+        for key in ("angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac", "dominance"):
+            require(is_finite(getattr(self, key)) and getattr(self, key) > 0, key, "a number > 0", getattr(self, key))
+        require(self.max_scale_ratio > 1, "max_scale_ratio", "a ratio > 1", self.max_scale_ratio)
+        require(0 <= self.min_spread <= 1, "min_spread", "a share from 0 to 1", self.min_spread)
 
 
 HYPOTHESES = (0.0, 90.0, 180.0, -90.0)
