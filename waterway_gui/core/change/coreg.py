@@ -13,10 +13,22 @@ from rasterio.windows import Window
 
 from ..georef.registration import block_shifts
 
+COREG_MAX_PX = 16_000_000     # the decimated grid of the global co-registration, at most
+
 
 def colour_bands(vrt) -> list[int]:
     """Colour band indexes of a warped view opened with an alpha band."""
     return list(range(1, vrt.count))
+
+
+def _band_mean(ds, bands, h: int, w: int) -> np.ndarray:
+    """The mean of ``bands`` of ``ds`` read at (h, w) by averaging, one band at a time (float32)."""
+    bands = list(bands)
+    acc = np.zeros((h, w), np.float32)
+    for k in bands:
+        acc += ds.read(k, out_shape=(h, w), resampling=Resampling.average)
+    acc /= np.float32(len(bands))
+    return acc
 
 
 def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray | None, float | None, int]:
@@ -27,11 +39,16 @@ def estimate_coregistration(before, after_vrt, factor: int) -> tuple[np.ndarray 
     squares. Returns the 2x3 ground affine (None if too few tiles), the median residual of the
     tiles after the fit (full-resolution px) and the tile count used.
     """
+    # The decimated grid at most COREG_MAX_PX (bounded memory whatever the DOMs' size: at 635
+    # Mpx a quarter-resolution read of both DOMs' bands in float32 held 1.3 GB); the local
+    # field refines what this coarse affine leaves.
+    factor = max(int(factor), int(np.ceil(np.sqrt(before.width * before.height / COREG_MAX_PX))))
     h, w = max(before.height // factor, 1), max(before.width // factor, 1)
-    b = before.read(out_shape=(before.count, h, w), resampling=Resampling.average).astype(np.float32)
-    a = after_vrt.read(colour_bands(after_vrt), out_shape=(after_vrt.count - 1, h, w), resampling=Resampling.average).astype(np.float32)
+    b = _band_mean(before, range(1, before.count + 1), h, w)
+    a = _band_mean(after_vrt, colour_bands(after_vrt), h, w)
     valid = (before.read_masks(1, out_shape=(h, w)) > 0) & (after_vrt.read_masks(1, out_shape=(h, w)) > 0)
-    sh = block_shifts(b.mean(axis=0), a.mean(axis=0), valid, block=64, min_response=0.05, sigma=0.7)
+    sh = block_shifts(b, a, valid, block=64, min_response=0.05, sigma=0.7)
+    del a, b
     if len(sh) < 6:
         return None, None, len(sh)
     t = before.transform
