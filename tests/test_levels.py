@@ -3,6 +3,7 @@ equal a full re-detection at that threshold, over a sweep of thresholds, with hy
 morphological clean-up, across row blocks."""
 
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -17,6 +18,10 @@ from waterway_gui.core.change.detect import apply_threshold, load_index
 from waterway_gui.core.runfolder import RunFolder
 
 H, W, GSD = 384, 320, 0.1
+# Under bench/mutation.py (mutmut's copy runs from mutants/) the fixtures are made for each test:
+# mutmut runs for a mutant only the tests that called the mutated function, and a module-wide
+# fixture's calls count for the first test that used it only.
+SCOPE = "function" if Path(__file__).resolve().parents[1].name == "mutants" else "module"
 OPTS = dict(method="difference", auto_water=False, coregister=False, min_area_m2=1.0, morph_radius_px=2,
             close_radius_px=3, merge_m=0.2, hysteresis=0.6)
 
@@ -27,7 +32,7 @@ def _write(path, arr):
         ds.write(arr)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=SCOPE)
 def pair(tmp_path_factory):
     """A textured pair with changes of several strengths (some across the 128-row blocks, one
     joined to another only through a weak bridge the hysteresis grows into, small ones the
@@ -58,7 +63,7 @@ def _read(path):
         return ds.read(1)
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=SCOPE)
 def run(pair, tmp_path_factory):
     mp = pytest.MonkeyPatch()
     mp.setattr(rg, "STRIP_PIXELS", 128 * W)

@@ -9,6 +9,7 @@ synthesised from its true geometry (no images: the whole file runs in seconds, s
 
 from __future__ import annotations
 
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -21,7 +22,7 @@ from waterway_gui.core.georef.seams import seam_error
 from waterway_gui.core.progress import Progress
 from waterway_gui.core.refine import errormodel as em
 from waterway_gui.core.refine.ba import bundle_adjust
-from waterway_gui.core.refine.ekf import EkfSettings, _nis, _relative_move, ekf_refine
+from waterway_gui.core.refine.ekf import EkfSettings, _nis, _pair_obs, _relative_move, ekf_refine
 from waterway_gui.core.refine.model import (
     PosBase,
     TieGeometry,
@@ -73,12 +74,18 @@ def _block(n_strips: int = 3, per_strip: int = 4, seed: int = 0, noise_px: float
                            times=times, true=true, gsd=(100 - GROUND_Z) / cam.fx, n=n)
 
 
-@pytest.fixture(scope="module")
+# Under mutmut (its copy of the project runs from mutants/) the fixtures are made for each test:
+# mutmut runs for a mutant only the tests that called the mutated function, and a module-wide
+# fixture's calls count for the first test that used it only.
+SCOPE = "function" if Path(__file__).resolve().parents[1].name == "mutants" else "module"
+
+
+@pytest.fixture(scope=SCOPE)
 def block():
     return _block()
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope=SCOPE)
 def fixed_model(block):
     """EKF-RTS, the plain EKF kept in the state to the end, and the adjustment, all under the
     assumed error model (no rounds)."""
@@ -277,14 +284,17 @@ def test_pose_applies_the_correction(block):
 
 
 def test_pos_base_from_a_survey_takes_each_exposures_sigmas():
-    xs = [SimpleNamespace(yaw=10.0 * k, pitch=-90.0, roll=0.5, lat=30.0 + k, lon=114.0, std_h=1.5 + k,
-                          std_v=3.0 + k, std_att=2.0) for k in range(3)]
-    crs = SimpleNamespace(convergence_deg=lambda lat, lon: lat - 30.0)
+    # whole numbers as a POS table may give them: the base holds floats all the same
+    xs = [SimpleNamespace(yaw=10 * k, pitch=-90, roll=1, lat=30.0 + k, lon=114.0 + 2 * k, std_h=1 + k,
+                          std_v=3 + k, std_att=2) for k in range(3)]
+    crs = SimpleNamespace(convergence_deg=lambda lat, lon: lat - 30.0 + (lon - 114.0) / 10)
     survey = SimpleNamespace(exposures=xs, crs=crs, grid_positions=lambda: np.arange(9.0).reshape(3, 3))
     base = PosBase.from_survey(survey)
-    np.testing.assert_allclose(base.std[1], [2.5, 2.5, 4.0, 2.0, 2.0, 2.0])
-    np.testing.assert_allclose(base.ypr[2], [20.0, -90.0, 0.5])
-    np.testing.assert_allclose(base.gamma, [0.0, 1.0, 2.0])
+    np.testing.assert_array_equal(base.enu, np.arange(9.0).reshape(3, 3))
+    assert base.ypr.dtype == base.std.dtype == np.float64
+    np.testing.assert_allclose(base.std[1], [2.0, 2.0, 4.0, 2.0, 2.0, 2.0])
+    np.testing.assert_allclose(base.ypr[2], [20.0, -90.0, 1.0])
+    np.testing.assert_allclose(base.gamma, [0.0, 1.2, 2.4])
     np.testing.assert_allclose(PosBase.from_survey(survey, std_att=0.3).std[:, 3:], 0.3)
 
 
@@ -308,6 +318,8 @@ def test_tie_geometry_keeps_pairs_with_enough_ties(block):
     tg = TieGeometry(b.ties[:2] + [short], b.cam)
     assert len(tg.pairs) == 2 and tg.count == b.ties[0].count + b.ties[1].count
     assert len(TieGeometry([short], b.cam, min_count=7).pairs) == 1
+    eight = TiePair(0, 1, "forward", b.ties[0].uv_i[:8], b.ties[0].uv_j[:8])
+    assert len(TieGeometry([eight], b.cam).pairs) == 1            # 8 ties are enough by default
     xn, yn = b.cam.undistort(b.ties[1].uv_j[:, 0], b.ties[1].uv_j[:, 1])
     np.testing.assert_allclose(tg.rays_j[1], np.column_stack([xn, yn, np.ones(len(xn))]))
     xn, yn = b.cam.undistort(b.ties[1].uv_i[:, 0], b.ties[1].uv_i[:, 1])
@@ -445,6 +457,23 @@ def test_variance_components_are_foerstners(seed):
     assert got.p_value == pytest.approx(chi2.sf(got.chi2, got.dof), rel=1e-9)
 
 
+def test_components_are_clipped_to_their_range_and_defined_without_ties():
+    """A factor beyond FACTOR_RANGE is clipped to it; one tie row gives one redundancy and a
+    p-value; no tie leaves no redundancy and no p-value (not an error)."""
+    pairs, X, B, prior = _linear_problem(3)
+    big = em.variance_components([em.PairLinear(p.i, p.j, 1e3 * p.r, p.Hi, p.Hj) for p in pairs],
+                                 1e3 * X, B, prior, robust_scale=1e9)
+    assert big.noise and big.tie == em.FACTOR_RANGE[1] and all(v == em.FACTOR_RANGE[1] for v in big.noise.values())
+    small = em.variance_components([em.PairLinear(p.i, p.j, 1e-6 * p.r, p.Hi, p.Hj) for p in pairs],
+                                   1e-6 * X, np.zeros(6), prior, robust_scale=3.0)
+    assert small.noise and small.tie == em.FACTOR_RANGE[0] and all(v == em.FACTOR_RANGE[0] for v in small.noise.values())
+    one = em.variance_components([em.PairLinear(0, 1, pairs[0].r[:1], pairs[0].Hi[:1], pairs[0].Hj[:1])],
+                                 X[:2], B, em.Prior(prior.sig_b, prior.sig_n[:2], 0.05), 3.0)
+    assert one.dof == pytest.approx(1.0) and one.p_value == pytest.approx(chi2.sf(one.chi2, one.dof))
+    none = em.variance_components([], X, B, prior, 3.0)
+    assert none.dof == pytest.approx(0.0, abs=1e-9) and np.isnan(none.p_value) and none.tie == 1.0
+
+
 def test_a_bias_per_exposure_is_its_mean():
     pairs, X, B, prior = _linear_problem(5)
     per = np.tile(B, (len(X), 1))
@@ -486,8 +515,16 @@ def test_chi2_summary_states_the_test():
     assert em.chi2_summary(em.Components(chi2=50.0, dof=100.0))["consistent"] is False
     edge = em.chi2_summary(em.Components(chi2=hi * 100, dof=100.0))
     assert edge["consistent"] is True
+    lo1 = float(chi2.ppf(0.025, 1.0))
+    assert em.chi2_summary(em.Components(chi2=lo1, dof=1.0))["consistent"] is True   # bounds included
     none = em.chi2_summary(em.Components())
     assert np.isnan(none["ratio"]) and none["consistent"] is False
+    for dof in (0.0, -1.0):                       # no redundancy: no ratio, no bounds
+        s = em.chi2_summary(em.Components(chi2=3.0, dof=dof))
+        assert np.isnan(s["ratio"]) and np.isnan(s["bounds"]).all() and s["consistent"] is False
+    half = em.chi2_summary(em.Components(chi2=0.25, dof=0.5))     # a fraction of a redundancy
+    assert half["ratio"] == pytest.approx(0.5)
+    assert half["bounds"] == pytest.approx(list(chi2.ppf([0.025, 0.975], 0.5) / 0.5))
 
 
 def test_scaled_prior_multiplies_variances_within_limits():
@@ -500,6 +537,9 @@ def test_scaled_prior_multiplies_variances_within_limits():
     np.testing.assert_allclose(q.sig_b, p.sig_b)
     assert q.tie_sigma == pytest.approx(0.01) and q.tie_floor == p.tie_floor
     assert p.scaled({}, 1e-6).tie_sigma == pytest.approx(0.004)       # the floor
+    free = em.Prior(p.sig_b, p.sig_n, 0.02, 0.0)
+    assert free.scaled({}, 1e6).tie_sigma == pytest.approx(0.2)       # factor clipped at 100
+    assert free.scaled({}, 1e-6).tie_sigma == pytest.approx(0.002)    # and at 0.01
     assert p.scaled({}, 1e-6).tie_sigma > 0.02 * 0.1 - 1e-12          # factor clipped at 0.01
     tiny = em.Prior(np.full(6, 1e-9), np.full((1, 6), 1e-9), 1e-9)
     t = tiny.scaled({}, 1.0)
@@ -712,3 +752,88 @@ def test_ekf_progress_runs_from_0_to_1(block):
     assert fractions == sorted(fractions) and fractions[0] == 0.0 and seen[-1] == (1.0, "EKF done")
     assert max(fractions[:-1]) < 1.0
     assert seen[0][1] == f"EKF sweep 1, exposure 1/{b.n}" and seen[-2][1] == f"EKF sweep 2, exposure {b.n}/{b.n}"
+
+
+# --- ekf.py: what one pair contributes --------------------------------------------------------
+
+def _obs(block, m: int, s: EkfSettings, robust: bool, rays_j=None):
+    b, t = block, block.tg.pairs[m]
+    rj = b.tg.rays_j[m] if rays_j is None else rays_j
+    return _pair_obs(b.base, b.ground, t, b.tg.rays_i[m], rj, np.zeros(6), np.zeros(6), np.full(6, 0.01),
+                     0.5 * b.gsd, s, robust, np.random.default_rng(0))
+
+
+def test_a_pair_is_weighted_by_the_adjustments_loss(block):
+    """Relinearised (robust), each tie's variance is the tie sigma's over the IRLS weight of
+    scipy's soft-L1 loss at f_scale robust_scale x sigma, the adjustment's loss: ties far off
+    count less, and the whitened rows are the Jacobian and residual over those sigmas."""
+    from scipy.optimize._lsq.least_squares import soft_l1
+
+    b, s = block, EkfSettings()
+    o = _obs(b, 0, s, robust=True)
+    t = b.tg.pairs[0]
+    sigma = 0.5 * b.gsd
+    r = tie_residual(b.base, b.ground, b.tg.rays_i[0], b.tg.rays_j[0], t.i, t.j, np.zeros(6), np.zeros(6)).ravel()
+    c = s.robust_scale * sigma
+    rho = np.empty((3, len(r)))
+    soft_l1((r / c) ** 2, rho, cost_only=False)
+    np.testing.assert_allclose(o.sigma ** 2, sigma ** 2 / rho[1], rtol=1e-9)
+    assert o.ids == (t.i, t.j) and o.used == t.count and o.rejected == 0
+    np.testing.assert_allclose(o.wz * o.sigma, -r, atol=1e-9)          # z = H x - r at x = 0
+
+
+def test_a_pairs_scatter_joins_its_noise_in_the_first_sweep(block):
+    """First sweep: a pair whose ties fit an affine map as well as the tie sigma keeps that sigma;
+    one whose ties scatter (relief, trees) by far more gets about that scatter added."""
+    b, s = block, EkfSettings()
+    sigma = 0.5 * b.gsd
+    clean = _obs(b, 0, s, robust=False)
+    np.testing.assert_allclose(clean.sigma, sigma)
+    rng = np.random.default_rng(2)
+    h = b.base.enu[b.tg.pairs[0].j, 2] - GROUND_Z
+    scatter = 10 * sigma                                    # per coordinate, on the ground
+    rays = b.tg.rays_j[0].copy()
+    rays[:, :2] += rng.normal(0, scatter / h, rays[:, :2].shape)
+    noisy = _obs(b, 0, s, robust=False, rays_j=rays)
+    added = np.sqrt(noisy.sigma ** 2 - sigma ** 2)
+    assert np.allclose(added, added[0]) and 0.8 * scatter < added[0] < 1.5 * scatter
+
+
+def test_a_pair_needs_four_consistent_ties_and_subsamples_without_repeats(block):
+    b = block
+    t = b.tg.pairs[0]
+    four = TieGeometry([TiePair(t.i, t.j, t.kind, t.uv_i[:4], t.uv_j[:4])], b.cam, min_count=4)
+    o = _pair_obs(b.base, b.ground, four.pairs[0], four.rays_i[0], four.rays_j[0], np.zeros(6), np.zeros(6),
+                  np.full(6, 0.01), 0.5 * b.gsd, EkfSettings(), False, np.random.default_rng(0))
+    assert o is not None and o.used == 4
+    for k in (1, 10):
+        sub = _obs(b, 0, EkfSettings(max_ties_per_pair=k), robust=True)
+        assert sub.used == k and len(np.unique(sub.wH, axis=0)) == 2 * k      # k distinct ties
+        # the subsample stands for all the pair's ties: its noise scaled down by k / n
+        full = _obs(b, 0, EkfSettings(), robust=False)
+        assert (_obs(b, 0, EkfSettings(max_ties_per_pair=k), robust=False).sigma[0] ==
+                pytest.approx(full.sigma[0] * np.sqrt(k / t.count)))
+
+
+def test_each_round_starts_from_the_last_solution(block, monkeypatch):
+    """With the error model estimated, the first round starts from the POS with the gated sweep
+    and every later round from the previous round's solution, smoothed."""
+    from waterway_gui.core.refine import ekf
+
+    b = block
+    calls: list = []
+    real = ekf._solve
+
+    def spy(*args):
+        out = real(*args)
+        calls.append((args[10], args[11], out[0]))       # start, smooth, the solution
+        return out
+
+    monkeypatch.setattr(ekf, "_solve", spy)
+    stats: dict = {}
+    X, _, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(adapt_rounds=3), stats=stats)
+    assert len(calls) == stats["error_model"]["rounds"] >= 2
+    assert calls[0][0] is None and all(smooth is True for _, smooth, _ in calls)
+    for (_, _, previous), (start, _, _) in zip(calls, calls[1:]):
+        np.testing.assert_array_equal(start, previous)
+    np.testing.assert_array_equal(X, calls[-1][2])
