@@ -241,3 +241,19 @@ def test_the_benches_and_the_demo_build_the_configuration_in_the_one_place():
                  if "RunConfig(" in p.read_text(encoding="utf-8")
                  and p.relative_to(root).as_posix() not in ("waterway_gui/core/config.py", "bench/memory.py")]
     assert offenders == []
+
+
+def test_config_command_shows_a_projects_settings(tmp_path, capsys):
+    """``config --project P.wwi``: the project's settings and inputs, sources "project", under the
+    settings file and the flags."""
+    from waterway_gui.cli import main
+
+    path = tmp_path / "old.wwi"
+    path.write_text(json.dumps(V1))
+    assert main(["config", "--project", str(path), "--set", "gsd=0.1", "--json"]) == 0
+    rows = {r["key"]: r for r in map(json.loads, capsys.readouterr().out.splitlines())}
+    assert rows["refine"] == {"key": "refine", "value": "ba", "source": "project"}
+    assert rows["before"]["value"] == str(tmp_path / "flights/b") and rows["before"]["source"] == "project"
+    assert rows["change.threshold"]["value"] == 14.5 and rows["change.threshold"]["source"] == "project"
+    assert (rows["gsd"]["value"], rows["gsd"]["source"]) == (0.1, "flag")
+    assert rows["ekf.sweeps"]["source"] == "default"

@@ -77,8 +77,8 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_config(args: argparse.Namespace) -> int:
-    """Print the effective settings tree (a run folder's, else the defaults; then the settings
-    file and the flags over it), each value with where it came from."""
+    """Print the effective settings tree (a run folder's, else the defaults; then a project's,
+    the settings file and the flags over it), each value with where it came from."""
     from .cli_steps import setting_layers
     from .core.config import DERIVED, RunConfig, build_config
     from .core.runfolder import RunFolder
@@ -93,6 +93,10 @@ def cmd_config(args: argparse.Namespace) -> int:
             drop_dotted(recorded, key)
         layers.append(("run folder", recorded))
         recorded_sources = doc.get("parameter_sources") or {}
+    if args.project:
+        from .core.project import load_project
+
+        layers += load_project(args.project).layers()
     layers += setting_layers(args)
     cfg, sources = build_config(layers)
     rows = []
@@ -150,6 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("config", help="the effective settings of a run folder (or the defaults), with a "
                                       "settings file and flags over them, each with where it came from")
     s.add_argument("run_dir", nargs="?", help="a run folder (default: show the defaults)")
+    s.add_argument("--project", metavar="FILE.wwi", help="a project file: its settings and inputs over the run folder's")
     s.add_argument("--json", action="store_true", help="one JSON object per line: key, value, source")
     add_setting_flags(s)
     s.set_defaults(func=cmd_config)

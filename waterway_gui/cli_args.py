@@ -243,7 +243,7 @@ def check_output_folder(path: str | Path) -> None:
         _check_writable_folder(p.parent, p)
 
 
-_INPUT_FILES = ("pos", "before_pos", "after_pos", "dem", "aoi", "water_mask", "review", "config")
+_INPUT_FILES = ("pos", "before_pos", "after_pos", "dem", "aoi", "water_mask", "review", "config", "project")
 _INPUT_FILE_ARGS = {"detect": ("before", "after"), "campaign": ("campaign",)}
 _OUTPUT_FILES = {"ortho": ("out",), "refine": ("out", "residuals"), "report": ("out",)}
 _OUTPUT_FOLDERS = {"detect": ("out",), "run": ("out",), "demo": ("out",), "simulate": ("outdir",)}

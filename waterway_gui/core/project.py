@@ -78,15 +78,22 @@ class Project:
             drop_dotted(trial, key)
         self.settings = trial
 
-    def run_config(self) -> tuple[RunConfig, dict[str, str]]:
-        """The run this project asks for and where each setting came from ("project" or
-        "default"); the run folder as the project has it."""
+    def layers(self) -> list[tuple[str, dict]]:
+        """The project's layers of the configuration (:func:`~.config.build_config`): its
+        settings, then its own inputs (paths resolved; those it leaves unset left out)."""
         inputs = {"before": str(self.resolve(self.before) or ""), "after": path_or_none(self.resolve(self.after)),
                   "out": str(self.resolve(self.run_dir) or ""), "dem": path_or_none(self.resolve(self.dem)),
                   "title": self.name if self.name != Project.name else None,
                   "change": {"aoi": path_or_none(self.resolve(self.aoi)),
                              "water_mask": path_or_none(self.resolve(self.water_mask))}}
-        return build_config([("project", self.settings), ("project", inputs)])
+        inputs = {k: v for k, v in inputs.items() if v is not None}
+        inputs["change"] = {k: v for k, v in inputs["change"].items() if v is not None}
+        return [("project", self.settings), ("project", inputs)]
+
+    def run_config(self) -> tuple[RunConfig, dict[str, str]]:
+        """The run this project asks for and where each setting came from ("project" or
+        "default"); the run folder as the project has it."""
+        return build_config(self.layers())
 
     def change_options(self):
         """The detect step's options this project asks for (ChangeOptions)."""
