@@ -86,7 +86,7 @@ class Project:
                   "title": self.name if self.name != Project.name else None,
                   "change": {"aoi": path_or_none(self.resolve(self.aoi)),
                              "water_mask": path_or_none(self.resolve(self.water_mask))}}
-        inputs = {k: v for k, v in inputs.items() if v is not None}
+        inputs = {k: v for k, v in inputs.items() if v is not None or k == "after"}   # after: required
         inputs["change"] = {k: v for k, v in inputs["change"].items() if v is not None}
         return [("project", self.settings), ("project", inputs)]
 
