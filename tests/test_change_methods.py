@@ -152,12 +152,18 @@ def test_regions_are_ranked_by_significance_and_the_rethreshold_keeps_the_method
 
 
 def test_bad_change_options_are_clear_errors(tmp_path):
+    """A value outside its domain is refused by ChangeOptions itself, naming the setting; a
+    threshold the method cannot have is the detection's error."""
+    from waterway_gui.core.settings import SettingError
+
     _two_blobs(tmp_path)
-    for kw, text in ((dict(method="magic"), "unknown change method"), (dict(hysteresis=0.0), "hysteresis"),
-                     (dict(method="difference", threshold="chi2"), "needs the IR-MAD method"),
-                     (dict(threshold="median"), "threshold must be")):
-        with pytest.raises(ChangeDetectionError, match=text):
-            detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o", ChangeOptions(**{**FAST, **kw}))
+    for kw, text in ((dict(method="magic"), "method: change detection method 'magic' is not one of"),
+                     (dict(hysteresis=0.0), "hysteresis: must be"), (dict(threshold="median"), "threshold: must be")):
+        with pytest.raises(SettingError, match=text):
+            ChangeOptions(**{**FAST, **kw})
+    with pytest.raises(ChangeDetectionError, match="needs the IR-MAD method"):
+        detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "o",
+               ChangeOptions(**{**FAST, "method": "difference", "threshold": "chi2"}))
 
 
 def test_shadow_option_drops_a_cast_shadow(tmp_path):
