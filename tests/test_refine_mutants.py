@@ -826,14 +826,50 @@ def test_each_round_starts_from_the_last_solution(block, monkeypatch):
 
     def spy(*args):
         out = real(*args)
-        calls.append((args[10], args[11], out[0]))       # start, smooth, the solution
+        calls.append((args[10], args[11], out[0], out[4]))  # start, smooth, solution, moves
         return out
 
     monkeypatch.setattr(ekf, "_solve", spy)
     stats: dict = {}
     X, _, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(adapt_rounds=3), stats=stats)
     assert len(calls) == stats["error_model"]["rounds"] >= 2
-    assert calls[0][0] is None and all(smooth is True for _, smooth, _ in calls)
-    for (_, _, previous), (start, _, _) in zip(calls, calls[1:]):
+    assert calls[0][0] is None and all(smooth is True for _, smooth, _, _ in calls)
+    for (_, _, previous, _), (start, _, _, _) in zip(calls, calls[1:]):
         np.testing.assert_array_equal(start, previous)
     np.testing.assert_array_equal(X, calls[-1][2])
+    # the first round moves the frames by pixels; a warm round starts where the last one ended
+    assert calls[0][3][0] > 1.0 and all(moves[0] < 1.0 for _, _, _, moves in calls[1:])
+
+
+def test_plain_ekf_keeps_an_exposure_twice_the_longest_pair_span(block):
+    """Without smoothing, an exposure stays in the state for twice the longest span of a tie
+    pair after its last pair (the default lag); a shorter lag gives other estimates; without a
+    tie the filter keeps the POS."""
+    b = block
+    span = max(abs(t.i - t.j) for t in b.tg.pairs)
+    s = dict(adapt=False, sweeps=2, min_sweeps=2)
+    X, std, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(**s), smooth=False)
+    Xl, stdl, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(lag=2 * span, **s), smooth=False)
+    np.testing.assert_array_equal(X, Xl)
+    np.testing.assert_array_equal(std, stdl)
+    X0, _, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(lag=0, **s), smooth=False)
+    assert np.abs(X0 - X).max() > 1e-3
+    none = TieGeometry([], b.cam)
+    Xn, stdn, resn = ekf_refine(b.base, none, b.ground, b.gsd, b.times, EkfSettings(**s), smooth=False)
+    assert not Xn.any() and all(r.ties_used == 0 for r in resn)
+
+
+@pytest.mark.parametrize("tau", [float("inf"), 60.0, 5.0])
+def test_without_ties_every_exposure_keeps_its_prior(block, tau):
+    """No tie, no information: each smoothed sigma is its prior's, bias and noise together, for
+    a constant bias and for a Gauss-Markov bias of any correlation time (a stationary process:
+    the bias keeps its sigma from exposure to exposure), over irregular exposure times."""
+    b = block
+    times = np.cumsum(np.r_[0.0, np.random.default_rng(4).uniform(2, 20, b.n - 1)])
+    s = EkfSettings(adapt=False, sweeps=1, min_sweeps=1, tau_s=tau, tau_att_s=tau / 2)
+    X, std, _ = ekf_refine(b.base, TieGeometry([], b.cam), b.ground, b.gsd, times, s)
+    prior = em.starting_prior(b.base, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att), s.tie_sigma_px,
+                              b.gsd, s.ground_sigma)
+    assert not X.any()
+    # (a constant bias still moves by 1e-3 of its sigma a step: the floor of the process noise)
+    np.testing.assert_allclose(std, np.sqrt(prior.sig_b[None] ** 2 + prior.sig_n ** 2), rtol=1e-4)
