@@ -66,10 +66,66 @@ def rethreshold(run_dir: str | Path, threshold: float | str, options: ChangeOpti
     threshold, else by row blocks where ``compute`` says), and every deliverable derived from them
     brought up to date."""
     progress = progress or Progress()
+    folder = RunFolder(run_dir)
     # A writer of the run folder like a run: one at a time, and a killed one's scratch cleaned.
-    with RunFolder(run_dir).lock(), naming(run_dir):
-        res = apply_threshold(run_dir, threshold, options, progress, compute, index)
-        refresh_change_outputs(run_dir, progress)
+    # Its files are written beside a mirror of the run folder in a staging folder and made
+    # current in one switch, as detect's: a kill leaves the old mask, regions and figures or
+    # the new ones, never the new mask with the old region list.
+    with folder.lock(), naming(run_dir), folder.staging("threshold") as stage:
+        before = _mirror(folder, stage.run)
+        res = apply_threshold(stage.root, threshold, options, progress, compute, index)
+        refresh_change_outputs(stage.root, progress)
+        progress.check()
+        stage.commit(_written(folder, stage.run, before))
     progress.update(1.0, regions_message(len(res.regions)))
     return res
 
+
+# Read-only inputs of a re-threshold, or rewritten under a new name when they change: linked
+# into its staging folder, not copied (D and the DOMs are the bulk of a run folder).
+_LINKED = (".tif", ".tiff", ".npz")
+
+
+def _mirror(folder: RunFolder, stage: RunFolder) -> dict[str, tuple[int, int]]:
+    """The run folder's files (not the hidden ones) in the staging folder: rasters and the
+    threshold index hard-linked (a symbolic link, else a copy, where the disk has no hard
+    links), the rest copied (a writer that rewrites a file in place, as GDAL does its .aux.xml
+    sidecars, must not touch the current set). Returns each file's (size, mtime) as mirrored."""
+    seen = {}
+    for src in folder.root.iterdir():
+        if src.name.startswith(".") or not src.is_file():
+            continue
+        dst = stage.root / src.name
+        if src.suffix.lower() in _LINKED:
+            try:
+                os.link(src, dst)
+            except OSError:
+                try:
+                    os.symlink(src.resolve(), dst)
+                except OSError:
+                    shutil.copy2(src, dst)
+        else:
+            shutil.copy2(src, dst)
+        st = dst.stat()
+        seen[src.name] = (st.st_size, st.st_mtime_ns)
+    return seen
+
+
+def _written(folder: RunFolder, stage: RunFolder, mirrored: dict[str, tuple[int, int]]) -> list[str]:
+    """The names a re-threshold wrote, replaced or removed in its staging folder: new files,
+    files that are no longer the mirrored ones, and mirrored files that are gone."""
+    out, present = [], set()
+    for p in stage.root.iterdir():
+        if p.name.startswith(".") or not p.is_file():
+            continue
+        present.add(p.name)
+        if p.name not in mirrored:
+            out.append(p.name)
+            continue
+        old = folder.root / p.name
+        st = p.stat()
+        replaced = (p.suffix.lower() in _LINKED and not p.is_symlink() and old.exists()
+                    and not os.path.samefile(p, old))
+        if replaced or (st.st_size, st.st_mtime_ns) != mirrored[p.name]:
+            out.append(p.name)
+    return out + [n for n in mirrored if n not in present]
