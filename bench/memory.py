@@ -68,7 +68,8 @@ class StepPeaks:
 
 
 def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
-    from waterway_gui.core.pipeline import RunConfig, run_pipeline
+    from waterway_gui.core.config import run_config
+    from waterway_gui.core.pipeline import run_pipeline
     from waterway_gui.core.progress import Progress
     from waterway_gui.core.sim.simulate import SimConfig, simulate
 
@@ -88,8 +89,8 @@ def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
             simulate(survey, SimConfig(seed=7, n_strips=strips, frames_per_strip=per_strip),
                      Progress(lambda s, f, m: meter.callback("simulate", f, m), min_interval_s=0.0))
         t_sim = time.perf_counter() - t0
-        doc = run_pipeline(RunConfig(before=str(survey / "before"), after=str(survey / "after"),
-                                     out=str(root / name / "run"), resume=False, memory_mb=budget),
+        doc = run_pipeline(run_config({"before": str(survey / "before"), "after": str(survey / "after"),
+                                       "out": str(root / name / "run"), "resume": False, "memory_mb": budget}),
                            Progress(meter.callback, min_interval_s=0.0))
     seconds = time.perf_counter() - t0
     peak = max(meter.peaks.values())

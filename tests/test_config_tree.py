@@ -239,7 +239,7 @@ def test_the_benches_and_the_demo_build_the_configuration_in_the_one_place():
     root = Path(__file__).resolve().parents[1]
     offenders = [str(p.relative_to(root)) for folder in ("waterway_gui", "bench") for p in (root / folder).rglob("*.py")
                  if "RunConfig(" in p.read_text(encoding="utf-8")
-                 and p.relative_to(root).as_posix() not in ("waterway_gui/core/config.py", "bench/memory.py")]
+                 and p.relative_to(root).as_posix() != "waterway_gui/core/config.py"]
     assert offenders == []
 
 
