@@ -313,7 +313,7 @@ def test_second_pass_labels_every_piece_of_the_grow_mask_once(tmp_path):
     give them; a block without a piece has no label and one background entry."""
     from scipy import ndimage
 
-    d, _, want, _, _, (labels, out) = _first_pass(tmp_path, levels=(200.0, 240.0))
+    d, _, want, _, _, (labels, out) = _first_pass(tmp_path, edge_px=0, levels=(200.0, 240.0))
     lab, n = ndimage.label((d > 200.0) & want, structure=np.ones((3, 3)))
     assert labels.n == n > 3
     assert labels.area[0] == 0 and labels.area.sum() == ((d > 200.0) & want).sum()
@@ -337,4 +337,4 @@ def test_second_pass_labels_every_piece_of_the_grow_mask_once(tmp_path):
     (tmp_path / "none").mkdir()
     empty, nothing = _first_pass(tmp_path / "none", levels=(1000.0, 1000.0))[5]
     assert nothing.classes is None and nothing.changed == 0 and not nothing.polygons
-    assert empty.n == 0 and len(empty.area) == len(empty.seeds) == 1 and empty.area[0] == 0
+    assert empty.n == 0 and len(empty.area) == len(empty.dsum) == len(empty.seeds) == 1 and empty.area[0] == 0
