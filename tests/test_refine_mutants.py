@@ -873,3 +873,34 @@ def test_without_ties_every_exposure_keeps_its_prior(block, tau):
     assert not X.any()
     # (a constant bias still moves by 1e-3 of its sigma a step: the floor of the process noise)
     np.testing.assert_allclose(std, np.sqrt(prior.sig_b[None] ** 2 + prior.sig_n ** 2), rtol=1e-4)
+
+
+def test_subsampled_refinement_is_reproducible(block):
+    """The ties subsampled at random are drawn the same way every run: the same result twice."""
+    b = block
+    s = EkfSettings(adapt=False, max_ties_per_pair=10, sweeps=2, min_sweeps=2)
+    X1, std1, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, s)
+    X2, std2, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, s)
+    np.testing.assert_array_equal(X1, X2)
+    np.testing.assert_array_equal(std1, std2)
+
+
+def test_first_sweep_gates_later_sweeps_weight_by_residual(block, monkeypatch):
+    """The first sweep linearises each pair at the running estimate with its scatter as noise
+    (the gated sweep); every later sweep relinearises at the last trajectory with soft-L1
+    weights (robust)."""
+    from waterway_gui.core.refine import ekf
+
+    b = block
+    flags: list[bool] = []
+    real = ekf._pair_obs
+
+    def spy(*args):
+        flags.append(bool(args[10]))
+        return real(*args)
+
+    monkeypatch.setattr(ekf, "_pair_obs", spy)
+    ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(adapt=False, sweeps=2, min_sweeps=2))
+    first = flags.index(True)
+    assert first >= len(b.tg.pairs) and not any(flags[:first]) and all(flags[first:])
+    assert len(flags) - first == len(b.tg.pairs)          # one linearisation a pair when warm
