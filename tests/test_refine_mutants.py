@@ -149,7 +149,7 @@ def test_sweeps_run_until_the_frames_stop_moving(fixed_model):
     assert stats["sweeps"] == len(moves) >= s.min_sweeps
     assert moves[-1] < s.converged_px or len(moves) == s.sweeps
     assert all(m >= s.converged_px for m in moves[s.min_sweeps - 1:-1])
-    assert moves[0] > 1.0                                # the first sweep moves the frames
+    assert moves[0] > 5.0                   # the first sweep moves the frames by the seams (px)
 
 
 def test_residual_table_counts_every_tie_of_each_exposure(block, fixed_model):
@@ -904,3 +904,36 @@ def test_first_sweep_gates_later_sweeps_weight_by_residual(block, monkeypatch):
     first = flags.index(True)
     assert first >= len(b.tg.pairs) and not any(flags[:first]) and all(flags[first:])
     assert len(flags) - first == len(b.tg.pairs)          # one linearisation a pair when warm
+
+
+def test_every_rejected_tie_of_an_exposure_is_counted(block):
+    """The residual row of an exposure adds up what each of its pairs rejected: outliers of a
+    good pair, a pair left with fewer than 4 consistent ties, a wrong match set the gate left out."""
+    b = block
+    k = b.n - 1
+    mine = [t for t in b.ties if max(t.i, t.j) == k]
+    others = [t for t in b.ties if max(t.i, t.j) != k]
+    t0 = mine[0]
+    uv = t0.uv_j.copy()
+    uv[:3] += 50.0                                          # three false matches
+    outliers = TiePair(t0.i, t0.j, t0.kind, t0.uv_i, uv)
+    few = TiePair(min(t0.i, t0.j), k, "side", t0.uv_i[:8], np.where(np.arange(8)[:, None] < 5, np.nan,
+                                                                     t0.uv_j[:8]))
+    far = int(np.argmax(np.hypot(*(b.base.enu[:k, :2] - b.base.enu[k, :2]).T)))
+    wrong = TiePair(far, k, "side", t0.uv_i.copy(), t0.uv_i.copy() + 1.0)
+    s = EkfSettings(adapt=False, sweeps=1, min_sweeps=1)
+    _, _, base_res = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, s)
+    tg = TieGeometry(others + [outliers, few, wrong] + mine[1:], b.cam)
+    _, _, res = ekf_refine(b.base, tg, b.ground, b.gsd, b.times, s)
+    assert res[k].ties_rejected == base_res[k].ties_rejected + 3 + few.count + wrong.count
+    assert res[k].ties_used == base_res[k].ties_used - 3
+
+
+def test_sweeps_stop_once_converged_and_not_before_the_minimum(block):
+    b = block
+    stats: dict = {}
+    ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(adapt=False, min_sweeps=1), stats=stats)
+    assert stats["sweeps"] >= 2 and stats["moved_px"][-1] < 0.05 <= stats["moved_px"][-2]
+    loose: dict = {}
+    ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(adapt=False, converged_px=1.0), stats=loose)
+    assert loose["sweeps"] == 3 and loose["moved_px"][1] < 1.0     # converged, but three at least
