@@ -39,6 +39,18 @@ def detect(before_path: str | Path, after_path: str | Path, outdir: str | Path,
     return res
 
 
+def _link(src: Path, dst: Path) -> None:
+    """``src`` seen at ``dst`` without copying its bytes: a hard link, else a symbolic link,
+    else (a disk with neither) a copy."""
+    try:
+        os.link(src, dst)
+    except OSError:
+        try:
+            os.symlink(src.resolve(), dst)
+        except OSError:
+            shutil.copy2(src, dst)
+
+
 def _show_inputs(folder: RunFolder, stage: RunFolder) -> None:
     """What the detect step's writers read beside their outputs, seen in the staging folder too:
     the DOMs (their acquisition times tag the change rasters) linked, the review file (the
@@ -47,13 +59,7 @@ def _show_inputs(folder: RunFolder, stage: RunFolder) -> None:
         src, dst = folder.dom(epoch), stage.dom(epoch)
         if not src.exists():
             continue
-        try:
-            os.link(src, dst)
-        except OSError:
-            try:
-                os.symlink(src.resolve(), dst)
-            except OSError:
-                shutil.copy2(src, dst)
+        _link(src, dst)
     if folder.review_json.exists():
         shutil.copy2(folder.review_json, stage.review_json)
 
@@ -97,13 +103,7 @@ def _mirror(folder: RunFolder, stage: RunFolder) -> dict[str, tuple[int, int]]:
             continue
         dst = stage.root / src.name
         if src.suffix.lower() in _LINKED:
-            try:
-                os.link(src, dst)
-            except OSError:
-                try:
-                    os.symlink(src.resolve(), dst)
-                except OSError:
-                    shutil.copy2(src, dst)
+            _link(src, dst)
         else:
             shutil.copy2(src, dst)
         st = dst.stat()

@@ -29,8 +29,6 @@ import cv2
 import numpy as np
 import rasterio
 from isal import isal_zlib
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from shapely.geometry import mapping
 from shapely.ops import unary_union
 
@@ -238,18 +236,7 @@ class ThresholdIndex:
                 rows[b][0][c:c + w] = np.maximum(rows[b][0][c:c + w], lab[0])
             if r + h == r1:
                 rows[b][1][c:c + w] = np.maximum(rows[b][1][c:c + w], lab[-1])
-        ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-        for k in range(1, len(self.blocks)):
-            prev, cur = rows[k - 1][1], rows[k][0]
-            for dx in (-1, 0, 1):
-                a = prev[max(0, -dx): width - max(0, dx)]
-                b = cur[max(0, dx): width - max(0, -dx)]
-                both = (a > 0) & (b > 0)
-                ea.append(a[both])
-                eb.append(b[both])
-        ea_, eb_ = np.concatenate(ea), np.concatenate(eb)
-        graph = coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n + 1, n + 1))
-        return connected_components(graph, directed=False)[1]
+        return rg.join_borders([r[0] for r in rows], [r[1] for r in rows], n, width)
 
     def _first_pixel(self, lv: _Level, s: int) -> int:
         """The raster index of label ``s``'s first pixel (row by row)."""
@@ -384,19 +371,8 @@ def build(pieces: list[rg.BlockPieces], blocks: list[tuple[int, int]], mag, hist
     width = mag.width
     offsets = np.cumsum([0] + [len(p.area) for p in pieces])
     n = int(offsets[-1])
-    ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-    for k in range(1, len(pieces)):
-        prev = np.where(pieces[k - 1].last > 0, pieces[k - 1].last + offsets[k - 1], 0)
-        cur = np.where(pieces[k].first > 0, pieces[k].first + offsets[k], 0)
-        for dx in (-1, 0, 1):
-            a = prev[max(0, -dx): width - max(0, dx)]
-            b = cur[max(0, dx): width - max(0, -dx)]
-            both = (a > 0) & (b > 0)
-            ea.append(a[both].astype(np.int64))
-            eb.append(b[both].astype(np.int64))
-    ea_, eb_ = np.concatenate(ea), np.concatenate(eb)
-    root = connected_components(coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n + 1, n + 1)),
-                                directed=False)[1][1:]
+    root = rg.border_roots([p.first for p in pieces], [p.last for p in pieces], [len(p.area) for p in pieces],
+                           width)[1:]
     area = np.bincount(root, weights=np.concatenate([p.area for p in pieces]), minlength=n + 1)
     seeds = np.bincount(root, weights=np.concatenate([p.seeds for p in pieces]), minlength=n + 1)
     min_px = settings["min_px"]

@@ -391,6 +391,35 @@ def threshold_histogram(ctx: RegionContext, compute: Compute | None, progress: P
     return hist, analysed
 
 
+def join_borders(firsts: list[np.ndarray], lasts: list[np.ndarray], n: int, width: int) -> np.ndarray:
+    """The component of every label 0..n of row blocks joined across the block borders:
+    ``firsts``/``lasts`` the labels (global, 0 none) of each block's first and last rows; pieces
+    meeting across a border at a side or a corner are one (8-connected), 0 (the background) has
+    a component of its own."""
+    ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    for k in range(1, len(firsts)):
+        prev, cur = lasts[k - 1], firsts[k]
+        for dx in (-1, 0, 1):
+            a = prev[max(0, -dx): width - max(0, dx)]
+            b = cur[max(0, dx): width - max(0, -dx)]
+            both = (a > 0) & (b > 0)
+            ea.append(a[both].astype(np.int64))
+            eb.append(b[both].astype(np.int64))
+    ea_, eb_ = np.concatenate(ea), np.concatenate(eb)
+    return connected_components(coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n + 1, n + 1)), directed=False)[1]
+
+
+def border_roots(firsts: list[np.ndarray], lasts: list[np.ndarray], counts: list[int], width: int) -> np.ndarray:
+    """:func:`join_borders` of blocks labelled each on its own (``firsts``/``lasts`` local
+    labels 1..count, 0 none): global label = local + the earlier blocks' counts."""
+    offsets = np.cumsum([0] + list(counts))
+
+    def glob(rows: list[np.ndarray]) -> list[np.ndarray]:
+        return [np.where(r > 0, r.astype(np.int64) + off, 0) for r, off in zip(rows, offsets)]
+
+    return join_borders(glob(firsts), glob(lasts), int(offsets[-1]), width)
+
+
 def extract(ctx: RegionContext, compute: Compute | None, progress: Progress, min_px: float) -> dict:
     """Pass 2: label, filter and measure the regions. A region is kept if it has ``min_px``
     pixels of which a quarter (at least one) reach ``ctx.seed`` (hysteresis thresholding:
@@ -403,20 +432,7 @@ def extract(ctx: RegionContext, compute: Compute | None, progress: Progress, min
         progress.update(0.70 + 0.12 * k / len(parts), "labelling regions")
         blocks.append(b)
     offsets = np.cumsum([0] + [b.n for b in blocks])   # global label = local + offset (0: none)
-    n_lab = int(offsets[-1]) + 1
-    ea, eb = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
-    for k in range(1, len(blocks)):
-        prev = np.where(blocks[k - 1].last > 0, blocks[k - 1].last + offsets[k - 1], 0)
-        cur = np.where(blocks[k].first > 0, blocks[k].first + offsets[k], 0)
-        for dx in (-1, 0, 1):
-            a = prev[max(0, -dx): width - max(0, dx)]
-            b = cur[max(0, dx): width - max(0, -dx)]
-            both = (a > 0) & (b > 0)
-            ea.append(a[both].astype(np.int64))
-            eb.append(b[both].astype(np.int64))
-    ea_, eb_ = np.concatenate(ea), np.concatenate(eb)
-    graph = coo_matrix((np.ones(len(ea_)), (ea_, eb_)), shape=(n_lab, n_lab))
-    _, root = connected_components(graph, directed=False)
+    root = border_roots([b.first for b in blocks], [b.last for b in blocks], [b.n for b in blocks], width)
     n_root = int(root.max()) + 1
     # Each block's local label -> region (root); its local 0 is the background's root.
     rids = [root[np.concatenate([[0], np.arange(1, b.n + 1) + off])] for b, off in zip(blocks, offsets[:-1])]
