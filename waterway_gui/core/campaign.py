@@ -39,13 +39,12 @@ import io
 import logging
 import re
 import time
-import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .atomic import write_text_atomic
 from .compute import Compute
-from .config import RunConfig, build_config, check_subset, resolve_paths
+from .config import RunConfig, build_config, check_subset, read_toml, resolve_paths
 from .errors import Cancelled, InputError, WaterwayError
 from .pipeline import run_pipeline
 from .progress import Progress
@@ -98,12 +97,7 @@ def load_campaign(path: str | Path, settings: dict | None = None, overrides: dic
     which the campaign's ``[defaults]`` and each reach override; ``overrides`` (the command's
     flags) override them all."""
     path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise InputError(f"cannot read the campaign file ({e.strerror or e})", path) from e
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise InputError(f"not a valid TOML campaign file ({e})", path) from e
+    doc = read_toml(path, "campaign file")
     unknown = set(doc) - _TOP_KEYS
     if unknown:
         raise InputError(f"unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(sorted(_TOP_KEYS))})", path)

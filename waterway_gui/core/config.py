@@ -161,16 +161,22 @@ def resolve_paths(data: Mapping[str, Any], base: Path) -> dict[str, Any]:
     return out
 
 
+def read_toml(path: Path, kind: str) -> dict[str, Any]:
+    """The table of a TOML file; an unreadable or malformed one raises :class:`InputError`
+    naming the file and what ``kind`` of file it should be (``"settings file"``)."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"cannot read the {kind} ({exc.strerror or exc})", path) from exc
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"not a valid TOML {kind} ({exc})", path) from exc
+
+
 def load_config_file(path: str | Path) -> dict[str, Any]:
     """A TOML file of any subset of the tree (``gsd = 0.05``, ``[ekf]`` ``sweeps = 4`` …), read
     with the standard library and checked key by key: an unknown key or a bad value raises
     :class:`InputError` naming the file and the key. Relative paths are the file's folder's."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"cannot read the settings file ({exc.strerror or exc})", path) from exc
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise InputError(f"not a valid TOML settings file ({exc})", path) from exc
+    data = read_toml(path, "settings file")
     check_subset(data, path)
     return resolve_paths(data, path.parent)
