@@ -79,7 +79,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 def cmd_config(args: argparse.Namespace) -> int:
     """Print the effective settings tree (a run folder's, else the defaults; then a project's,
     the settings file and the flags over it), each value with where it came from."""
-    from .cli_steps import setting_layers
+    from .cli_settings import setting_layers
     from .core.config import DERIVED, RunConfig, build_config
     from .core.runfolder import RunFolder
     from .core.settings import drop_dotted, known_part, leaves
@@ -149,7 +149,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_info)
 
-    from .cli_steps import add_report_parser, add_setting_flags, add_step_parsers
+    from .cli_report import add_report_parser
+    from .cli_run import add_run_parsers
+    from .cli_settings import add_setting_flags
+    from .cli_steps import add_step_parsers
 
     s = sub.add_parser("config", help="the effective settings of a run folder (or the defaults), with a "
                                       "settings file and flags over them, each with where it came from")
@@ -160,6 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_config)
 
     add_step_parsers(sub)
+    add_run_parsers(sub)
     add_report_parser(sub)
     for parser, default in ((p, None), *((s, argparse.SUPPRESS) for s in sub.choices.values())):
         # Before or after the command's name; a command's own default never overrides the main one.
