@@ -15,6 +15,7 @@ from ..georef.footprint import footprint
 from ..progress import Progress
 from ..settings import is_finite, require
 from ..survey.camera import Camera
+from ..survey.ground import Ground
 from ..survey.pose import Pose
 
 
@@ -96,7 +97,7 @@ def detect_features(image: np.ndarray, options: MatchOptions,
     return FrameFeatures(uv, desc)
 
 
-def _in_polygon(uv: np.ndarray, pose: Pose, camera: Camera, ground, poly: Polygon) -> np.ndarray:
+def _in_polygon(uv: np.ndarray, pose: Pose, camera: Camera, ground: Ground, poly: Polygon) -> np.ndarray:
     """Which pixels of a frame fall, on the ground, inside ``poly``."""
     import shapely
 
@@ -109,7 +110,7 @@ def _in_polygon(uv: np.ndarray, pose: Pose, camera: Camera, ground, poly: Polygo
     return inside
 
 
-def candidate_pairs(poses: list[Pose], camera: Camera, ground, strips: list[int],
+def candidate_pairs(poses: list[Pose], camera: Camera, ground: Ground, strips: list[int],
                     options: MatchOptions) -> list[tuple[int, int, str, Polygon]]:
     """Pairs of frames whose footprints overlap (with the search margin), and the search area."""
     fps = [footprint(p, camera, ground) for p in poses]
@@ -138,7 +139,7 @@ def frame_features(load_image, k: int, options: MatchOptions) -> FrameFeatures:
 
 
 def match_pair(fi: FrameFeatures, fj: FrameFeatures, pose_i: Pose, pose_j: Pose, camera: Camera,
-               ground, area: Polygon, options: MatchOptions) -> tuple[np.ndarray, np.ndarray, int]:
+               ground: Ground, area: Polygon, options: MatchOptions) -> tuple[np.ndarray, np.ndarray, int]:
     """Mutual nearest-neighbour SIFT matches inside ``area`` passing ratio test and RANSAC."""
     si = _in_polygon(fi.uv, pose_i, camera, ground, area)
     sj = _in_polygon(fj.uv, pose_j, camera, ground, area)
@@ -171,7 +172,7 @@ def _patch_axes(angle: float) -> tuple[np.ndarray, np.ndarray]:
     return np.array([np.cos(angle), np.sin(angle)]), np.array([np.sin(angle), -np.cos(angle)])
 
 
-def _patch_pixels(pose: Pose, camera: Camera, ground, centres: np.ndarray, step: float,
+def _patch_pixels(pose: Pose, camera: Camera, ground: Ground, centres: np.ndarray, step: float,
                   size: int | tuple[int, int], angle: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Frame pixels (u, v), each (n, rows, cols), of the ground-rectified patches around ground
     points (see :func:`_ground_patches`); -1e4 where a ground point does not project."""
@@ -188,7 +189,7 @@ def _patch_pixels(pose: Pose, camera: Camera, ground, centres: np.ndarray, step:
 REMAP_MAX_ROWS = 32766
 
 
-def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centres: np.ndarray,
+def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground: Ground, centres: np.ndarray,
                     step: float, size: int | tuple[int, int], angle: float = 0.0) -> np.ndarray:
     """Grey ground-rectified patches (n, rows, cols) around ground points; columns run along
     the direction ``angle`` (radians from east, counter-clockwise), rows across it (angle 0:
@@ -216,14 +217,14 @@ def _ground_patches(image: np.ndarray, pose: Pose, camera: Camera, ground, centr
     return out.reshape(-1, rows, cols)
 
 
-def _ground_step(pose: Pose, camera: Camera, ground) -> float:
+def _ground_step(pose: Pose, camera: Camera, ground: Ground) -> float:
     """Ground distance (m) of one pixel at the principal point: the frame's native GSD."""
     xy = ground.intersect(pose, pose.rays(camera, np.array([camera.cx, camera.cx + 1]), np.array([camera.cy] * 2)))
     return float(np.hypot(*np.diff(xy, axis=0)[0, :2]))
 
 
 def refine_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, camera: Camera,
-                ground, uv_i: np.ndarray, uv_j: np.ndarray, options: MatchOptions) -> tuple[np.ndarray, np.ndarray]:
+                ground: Ground, uv_i: np.ndarray, uv_j: np.ndarray, options: MatchOptions) -> tuple[np.ndarray, np.ndarray]:
     """Sub-pixel ties: phase correlation of ground-rectified patches around each SIFT match.
 
     Frame i's observation is kept; frame j's is moved to where the patch content really lies.
@@ -319,7 +320,7 @@ def _band_axes(overlap: Polygon) -> float:
 
 
 def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, camera: Camera,
-              ground, options: MatchOptions) -> tuple[np.ndarray, np.ndarray]:
+              ground: Ground, options: MatchOptions) -> tuple[np.ndarray, np.ndarray]:
     """Ties by normalised cross-correlation of ground-rectified templates over the overlap.
 
     At 10 % overlap on small or weakly textured frames SIFT can leave a pair with a handful of
@@ -390,7 +391,7 @@ def area_ties(img_i: np.ndarray, img_j: np.ndarray, pose_i: Pose, pose_j: Pose, 
     return a[keep], b[keep]
 
 
-def match_survey(load_image, poses: list[Pose], camera: Camera, ground, strips: list[int],
+def match_survey(load_image, poses: list[Pose], camera: Camera, ground: Ground, strips: list[int],
                  options: MatchOptions | None = None, progress: Progress | None = None,
                  executor: Executor | None = None,
                  skip: set[tuple[int, int]] | None = None,
