@@ -191,11 +191,6 @@ def test_ekf_rts_sigmas_are_the_adjustments_within_2x(sigmas):
     assert 0.5 <= ratio.min() and ratio.max() <= 2.0, (ratio.min(), ratio.max())
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "split_prior (core/refine/model.py) caps the flight-wide bias at the exposure's POS sigma and "
-    "adds 0.35 m / 0.35 deg of noise on top: the solvers' prior is sqrt(1.5^2 + 0.35^2) = 1.54 m "
-    "for a 1.5 m POS, and the smoothed horizontal sigma (about 1.51 m, the adjustment's too) "
-    "stays above the sigma the POS states"))
 def test_ekf_rts_sigmas_never_above_the_pos_prior(sigmas):
     ekf, _, prior = sigmas
     excess = ekf / prior

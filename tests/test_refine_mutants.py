@@ -298,18 +298,33 @@ def test_pos_base_from_a_survey_takes_each_exposures_sigmas():
     np.testing.assert_allclose(PosBase.from_survey(survey, std_att=0.3).std[:, 3:], 0.3)
 
 
-def test_split_prior_covers_each_exposures_sigma():
-    """The bias and noise of an exposure together are at least its POS sigma; the bias is never
-    above it (RTK frames); no bias leaves the sigmas as they are."""
-    std = np.array([[1.5, 1.5, 3.0, 1.0, 1.0, 1.0]] * 4 + [[0.02, 0.02, 0.03, 1.0, 1.0, 1.0]])
+def test_split_prior_adds_up_to_each_exposures_sigma():
+    """The bias and noise of an exposure together are its POS sigma, never more (the solvers'
+    prior is the POS's): the noise keeps its share, the bias takes the rest up to its own sigma,
+    no more than any exposure leaves (an RTK frame leaves none); no bias leaves the sigmas as
+    they are."""
+    std = np.array([[1.5, 1.5, 3.0, 1.0, 1.0, 1.0]] * 4 + [[1.6, 1.6, 3.2, 1.1, 0.9, 1.2]])
     sig_b, sig_n = split_prior(std, (1.5, 0.8), (0.35, 0.2))
-    np.testing.assert_allclose(sig_b, [1.5, 1.5, 1.5, 0.8, 0.8, 0.8])
-    assert (np.sqrt(sig_b ** 2 + sig_n ** 2) >= std - 1e-12).all()
-    np.testing.assert_allclose(sig_n[-1, :3], [0.02, 0.02, 0.03])      # RTK: its own sigma
+    np.testing.assert_allclose(np.sqrt(sig_b ** 2 + sig_n ** 2), std, rtol=1e-12)
+    np.testing.assert_allclose(sig_b, [np.sqrt(1.5 ** 2 - 0.35 ** 2)] * 2 + [1.5, 0.8, 0.8, 0.8])
     np.testing.assert_allclose(sig_n[0], [0.35, 0.35, np.sqrt(3.0 ** 2 - 1.5 ** 2), 0.6, 0.6, 0.6])
+    with_rtk = np.vstack([std, [[0.02, 0.02, 0.03, 1.0, 1.0, 1.0]]])
+    sig_b, sig_n = split_prior(with_rtk, (1.5, 0.8), (0.35, 0.2))
+    assert (np.sqrt(sig_b ** 2 + sig_n ** 2) <= with_rtk * (1 + 1e-12)).all()
+    np.testing.assert_allclose(np.sqrt(sig_b ** 2 + sig_n ** 2), with_rtk, rtol=1e-8)
+    np.testing.assert_allclose(sig_b[:3], 1e-4)                        # RTK: no room for a bias
+    np.testing.assert_allclose(sig_b[3:], 0.8)
     sig_b0, sig_n0 = split_prior(std, (0.0, 0.0), (0.35, 0.2))
-    np.testing.assert_allclose(sig_n0, std)
+    np.testing.assert_allclose(sig_n0, std, rtol=1e-8)
     np.testing.assert_allclose(sig_b0, 1e-4)
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        std = rng.uniform(0.01, 3.0, (int(rng.integers(1, 9)), 6))
+        bias, noise = tuple(rng.uniform(0, 2, 2)), tuple(rng.uniform(0.01, 2, 2))
+        sig_b, sig_n = split_prior(std, bias, noise)
+        total = np.sqrt(sig_b ** 2 + sig_n ** 2)
+        assert (total <= std * (1 + 1e-9)).all() and (total >= std * (1 - 1e-6)).all()
+        assert (sig_b <= np.maximum(np.repeat(bias, 3), 1e-4) + 1e-15).all() and (sig_n > 0).all()
 
 
 def test_tie_geometry_keeps_pairs_with_enough_ties(block):
@@ -562,9 +577,14 @@ def test_prior_summary_is_the_median_of_each_group():
 
 def test_starting_prior_holds_the_ground_uncertainty(block):
     p = em.starting_prior(block.base, (1.5, 1.5), (0.35, 0.35), 0.5, 0.1, 5.0)
-    assert p.sig_b[2] == 5.0 and p.sig_b[0] == 1.5 and p.sig_b[3] == 1.0
+    assert p.sig_b[2] == 5.0           # the ground's height, beside the POS's (1 m here)
+    assert p.sig_b[0] == pytest.approx(np.sqrt(1.5 ** 2 - 0.35 ** 2)) and p.sig_b[3] == pytest.approx(np.sqrt(1 - 0.35 ** 2))
+    keep = [0, 1, 3, 4, 5]             # elsewhere the POS's own sigma, bias and noise together
+    np.testing.assert_allclose(np.hypot(p.sig_b[keep], p.sig_n[:, keep]), block.base.std[:, keep], rtol=1e-12)
     assert p.tie_sigma == pytest.approx(0.05) and p.tie_floor == pytest.approx(em.TIE_FLOOR_PX * 0.1)
-    assert em.starting_prior(block.base, (1.5, 1.5), (0.35, 0.35), 0.5, 0.1, 0.5).sig_b[2] == 1.0
+    low = em.starting_prior(block.base, (1.5, 1.5), (0.35, 0.35), 0.5, 0.1, 0.5)
+    assert low.sig_b[2] == pytest.approx(np.sqrt(1 - 0.35 ** 2))    # the POS's when the ground's is less
+    np.testing.assert_allclose(np.hypot(low.sig_b, low.sig_n), block.base.std, rtol=1e-12)
 
 
 def test_height_ratio_is_the_share_of_the_recorded_height_left(block):

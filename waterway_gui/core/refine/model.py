@@ -50,12 +50,15 @@ def split_prior(std: np.ndarray, bias: tuple[float, float], noise: tuple[float, 
     """Split each exposure's POS sigma (N, 6) into one flight-wide systematic part (6,) and a
     per-exposure noise part (N, 6), as the EKF's bias model and the adjustment's bias
     parameters share them. ``bias``/``noise`` are (position m, attitude deg); a bias of 0 means
-    independent errors. A bias is never larger than the exposure's own sigma (RTK frames)."""
+    independent errors. The two add up to the exposure's sigma, never more (the solvers' prior
+    is the POS's): the noise keeps ``noise`` of it (at most the whole), the bias takes the rest up
+    to ``bias``, and as the bias is one for the flight it takes no more than any exposure leaves
+    (one RTK frame among others leaves none: errors independent per exposure)."""
     b = np.array([bias[0]] * 3 + [bias[1]] * 3)
-    sig_b_k = np.minimum(b, std)
-    sig_n = np.maximum(np.minimum(np.array([noise[0]] * 3 + [noise[1]] * 3), std),
-                       np.sqrt(np.clip(std ** 2 - sig_b_k ** 2, 0, None)))
-    return np.maximum(np.median(sig_b_k, axis=0), 1e-4), sig_n
+    least = np.minimum(np.array([noise[0]] * 3 + [noise[1]] * 3), std)
+    room = np.sqrt(np.clip(std ** 2 - least ** 2, 0, None))
+    sig_b = np.maximum(np.minimum(b, room.min(axis=0)) if len(std) else b, 1e-4)
+    return sig_b, np.sqrt(np.clip(std ** 2 - sig_b ** 2, 0, None))
 
 
 class TieGeometry:
