@@ -255,3 +255,145 @@ def test_other_rules_of_the_regions(run, tmp_path, monkeypatch, rule):
         full = apply_threshold(folder, t, opts)
         assert fig.changed_area_m2 == full.changed_area_m2 and fig.class_bounds == full.class_bounds, t
         assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full), t
+
+
+# --- A raised index (ThresholdIndex.raised and build's raising) ---------------------------------
+
+def _full_at(run, folder: Path, t: float, opts=None):
+    """A full re-threshold at ``t`` (the row block passes over D, no index) in a copy of the
+    run's D: its result and its change mask."""
+    folder.mkdir(exist_ok=True)
+    for name in ("change_magnitude.tif", "change_mask.tif"):
+        (folder / name).write_bytes((run / name).read_bytes())
+    RunFolder(folder).change_levels.unlink(missing_ok=True)
+    res = apply_threshold(folder, t, ChangeOptions(**(opts or OPTS)))
+    return res, _read(folder / "change_mask.tif")
+
+
+def _rasters(index):
+    """F and D of an index's pieces on the whole raster (F -1 outside its pieces' regions, D nan
+    outside their boxes) and each piece's box; the pieces' layout checked on the way."""
+    f = np.full((H, W), -1.0, np.float32)
+    d = np.full((H, W), np.nan, np.float32)
+    sizes = index.pieces[:, 3] * index.pieces[:, 4]
+    assert np.array_equal(index.pieces[:, 5], np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64))
+    assert index.meta["pixels"] == int(sizes.sum()) == len(index.f) == len(index.d)
+    boxes = []
+    for b, r, c, h, w, off in index.pieces:
+        r0, r1 = index.blocks[b]
+        assert r0 <= r and r + h <= r1 and 0 <= c and c + w <= W and h > 0 and w > 0
+        box = (slice(r, r + h), slice(c, c + w))
+        f[box] = np.maximum(f[box], index.f[off:off + h * w].reshape(h, w))
+        d[box] = index.d[off:off + h * w].reshape(h, w)
+        boxes.append((int(b), int(r), int(c), int(h), int(w), index.f[off:off + h * w].tobytes(),
+                      index.d[off:off + h * w].tobytes()))
+    return f, d, sorted(boxes)
+
+
+def _block_mask(index, lv):
+    """The change mask the index's rasters would be written with at ``lv``'s threshold."""
+    outs = list(index.block_outputs(lv, index._bounds(lv)))
+    assert [o.rows for o in outs] == [tuple(map(int, b)) for b in index.blocks]
+    for o in outs:
+        assert o.changed == int((o.mask == 1).sum()) and (o.classes is None) == (o.changed == 0)
+        if o.classes is not None:
+            assert ((o.classes > 0) == (o.mask == 1)).all()
+    return np.concatenate([o.mask for o in outs])
+
+
+def _same_figures(a, b):
+    assert (a.changed_area_m2, a.common_area_m2, a.grow_threshold, a.class_bounds, a.count) == \
+        (b.changed_area_m2, b.common_area_m2, b.grow_threshold, b.class_bounds, b.count)
+    assert [(r.area_m2, r.mean_d, r.max_d, r.bbox, r.significance, r.geometry) for r in a.regions] == \
+        [(r.area_m2, r.mean_d, r.max_d, r.bbox, r.significance, r.geometry) for r in b.regions]
+
+
+@pytest.mark.parametrize("floor", [13.3, 22.5, 47.0])
+def test_a_raised_index_holds_the_regions_at_its_floor_and_answers_above_it(run, tmp_path, monkeypatch, floor):
+    """Raised to a floor, the index holds exactly the pixels of the regions a full re-threshold
+    at that floor finds (F there as the index had it, D on their whole boxes), in tight boxes
+    within the row blocks; from there it answers every threshold at or above the floor as the
+    full passes over D do (figures, regions, mask), and below it none."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    index = load_index(RunFolder(run))
+    assert index.floor < 13.0
+    high = index.raised(floor)
+    assert high.floor == floor and high.covers(floor) and not high.covers(np.nextafter(floor, 0))
+    assert high.meta["pixels"] < index.meta["pixels"] and len(high.pieces) > 0
+    assert {k: v for k, v in high.meta.items() if k not in ("floor", "pixels")} == \
+        {k: v for k, v in index.meta.items() if k not in ("floor", "pixels")}
+    assert high.hist is index.hist and high.bits is index.bits and high.blocks is index.blocks
+    full, mask = _full_at(run, tmp_path / "full", floor)
+    f, d, _ = _rasters(high)
+    f0, d0, _ = _rasters(index)
+    inside = f > -1
+    assert np.array_equal(inside, mask == 1)
+    assert np.array_equal(f[inside], f0[inside]) and (f[inside] > floor * OPTS["hysteresis"]).all()
+    boxed = ~np.isnan(d)
+    assert np.array_equal(d[boxed], d0[boxed])
+    for _, r, c, h, w, _ in high.pieces:         # each box the tight box of what it holds
+        held = inside[r:r + h, c:c + w]
+        assert held[0].any() and held[-1].any() and held[:, 0].any() and held[:, -1].any()
+    fig, lvl = high.figures(floor)
+    assert fig.changed_area_m2 == full.changed_area_m2 and fig.class_bounds == full.class_bounds
+    assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full)
+    assert np.array_equal(_block_mask(high, lvl), mask)
+    for t in (floor + 0.4, floor + 6.1, 2 * floor + 3.0):
+        a, la = high.figures(t)
+        b, lb = index.figures(t)
+        _same_figures(a, b)
+        assert np.array_equal(_block_mask(high, la), _block_mask(index, lb)), t
+    with pytest.raises(ValueError):
+        high.figures(floor - 0.5)
+
+
+def test_raising_in_steps_is_raising_at_once(run, monkeypatch):
+    """The index raised to a floor is the same whether raised once or through a lower floor
+    (build raises it in steps), and raising to its own floor changes nothing."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    index = load_index(RunFolder(run))
+    once = index.raised(30.0)
+    steps = index.raised(14.0).raised(22.0).raised(30.0)
+    assert _rasters(once)[2] == _rasters(steps)[2]
+    assert _rasters(once.raised(30.0))[2] == _rasters(once)[2]
+    _same_figures(once.figures(31.0)[0], steps.figures(31.0)[0])
+
+
+def test_an_index_raised_above_every_change_answers_no_change(run, tmp_path, monkeypatch):
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    index = load_index(RunFolder(run))
+    top = float(index.d.max()) + 1.0
+    high = index.raised(top)
+    assert high.pieces.shape == (0, 6) and len(high.f) == len(high.d) == 0 == high.meta["pixels"]
+    fig, lvl = high.figures(top)
+    full, mask = _full_at(run, tmp_path / "full", top)
+    assert fig.count == 0 == len(full.regions) and fig.regions == [] and fig.changed_area_m2 == 0.0
+    assert fig.common_area_m2 == full.common_area_m2 > 0
+    assert np.array_equal(_block_mask(high, lvl), mask) and (mask != 1).all() and (mask == 0).any()
+
+
+def test_the_index_is_raised_until_its_pieces_fit(run, tmp_path, monkeypatch):
+    """When the pieces' boxes at the histogram's floor exceed INDEX_PX, the index is raised in
+    steps to the lowest of them whose pieces fit: the index saved is the one raised at once to
+    its floor from an index of every level, holds at most INDEX_PX pixels where a lower step's
+    would not, and answers the run's threshold and above as the full passes do."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    monkeypatch.setattr("waterway_gui.core.change.levels.INDEX_PX", 20_000)
+    from waterway_gui.core.change import levels
+
+    t, hy = 30.0, OPTS["hysteresis"]
+    index = load_index(RunFolder(run))
+    full, mask = _full_at(run, tmp_path / "full", t)
+    built = load_index(RunFolder(tmp_path / "full"))
+    steps = [levels.choose_floor(built.hist, t, hy, 20_000 * 0.85 ** k) for k in range(21)]
+    assert steps[0] < built.floor < t                # raised, and not to the threshold
+    assert index.raised(steps[0]).meta["pixels"] > 20_000
+    assert built.meta["pixels"] <= 20_000
+    k = steps.index(built.floor)
+    assert k > 1 and all(index.raised(s).meta["pixels"] > 20_000 for s in steps[:k] if s < built.floor)
+    assert _rasters(built)[2] == _rasters(index.raised(built.floor))[2]
+    for v in (t, 41.0):
+        _same_figures(built.figures(v)[0], index.figures(v)[0])
+    fig, lvl = built.figures(t)
+    assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full)
+    assert np.array_equal(_block_mask(built, lvl), mask)
