@@ -8,6 +8,7 @@ from pathlib import Path
 
 from .cli_args import nonnegative_int
 from .cli_output import _progress
+from .cli_settings import add_config_options, step_config
 from .cli_steps import clean_before_writing
 from .core.runfolder import RunFolder
 
@@ -17,7 +18,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     RunFolder(args.run_dir).clean_stale()   # a killed step's switch completed before reading
     clean_before_writing(args.out or RunFolder(args.run_dir).report_pdf)
-    path = build_report(args.run_dir, args.out, title=args.title, operator=args.operator,
+    path = build_report(args.run_dir, args.out, title=step_config(args)[0].title, operator=args.operator,
                         max_regions=args.max_regions, progress=_progress(), lang=args.lang,
                         review=args.review, include_false_alarms=args.include_false_alarms)
     print(f"report written: {path}")
@@ -56,6 +57,7 @@ def add_report_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--lang", default="en", choices=["en", "zh"], help="report language")
     s.add_argument("--review", help="inspector review JSON (default: RUN_DIR/review.json if present)")
     s.add_argument("--include-false-alarms", action="store_true", help="list regions reviewed as false alarms")
+    add_config_options(s)
     s.set_defaults(func=cmd_report)
     s = sub.add_parser("export", help="the reviewed deliverables of a run folder (region list with the "
                                       "inspector's review, Cloud-Optimized GeoTIFFs, report)")

@@ -72,6 +72,7 @@ FLAG_SETTINGS: dict = {
     "after_pos": ("after_pos", _same), "camera": ("camera", _same), "title": ("title", _same),
     "crs": ("crs_epsg", lambda text: _epsg(text)), "scheduler": ("scheduler", _same), "workers": ("workers", _same),
     "memory": ("memory_mb", float), "force": ("resume", _negated),
+    "method": ("refine", _same), "no_balance": ("mosaic.balance", _negated),
     "change_method": ("change.method", _same), "threshold": ("change.threshold", _number_or_text),
     "probability": ("change.probability", _same), "hysteresis": ("change.hysteresis", _same),
     "weights": ("change.weights", _weights), "min_area": ("change.min_area_m2", _same),
@@ -106,13 +107,6 @@ def setting_layers(args: argparse.Namespace, inputs: dict | None = None) -> list
         layers.append(("file", load_config_file(args.config)))
     layers.append(("flag", {**flag_settings(args), **(inputs or {})}))
     return layers
-
-
-def _change_options(args):
-    from .core.change import ChangeOptions
-    from .core.settings import from_dict
-
-    return from_dict(ChangeOptions, flag_settings(args).get("change", {}), strict=True, where="change.")
 
 
 def set_arg(text: str) -> tuple[str, object]:
@@ -173,6 +167,15 @@ def _add_detect_options(s):
     s.add_argument("--no-coregister", action="store_true", default=None, help="do not remove the misregistration between epochs")
 
 
+def step_config(args: argparse.Namespace):
+    """The configuration of a single step (``refine``, ``ortho``, ``seams``, ``detect``,
+    ``report``) and where each setting came from: the defaults, the settings file, the flags; the
+    step reads the settings it uses (its inputs and outputs are its own arguments)."""
+    from .core.config import build_config
+
+    return build_config([("default", {"before": "", "after": None, "out": ""}), *setting_layers(args)])
+
+
 def _run_config(args, before, after, defaults: dict | None = None):
     """The run's configuration and where each setting came from: ``defaults`` (the command's
     own), the settings file, the flags, the surveys and run folder given."""
@@ -192,17 +195,6 @@ def add_compute_options(s: argparse.ArgumentParser) -> None:
     s.add_argument("--memory", type=positive_float, metavar="MB",
                    help=f"memory budget of the whole process tree, workers included (default "
                         f"{DEFAULT_BUDGET_MB} MB): fewer workers and smaller blocks where it is short")
-
-
-def _memory(args: argparse.Namespace) -> float:
-    """The run's memory budget, MB."""
-    return float(getattr(args, "memory", None) or DEFAULT_BUDGET_MB)
-
-
-def _compute(args: argparse.Namespace):
-    from .core.compute import Compute
-
-    return Compute(getattr(args, "scheduler", None), getattr(args, "workers", None), _memory(args))
 
 
 def add_setting_flags(s: argparse.ArgumentParser) -> None:

@@ -15,19 +15,20 @@ from .cli_settings import (
     CRS_HELP,
     DOM_COMPRESSION_HELP,
     _add_detect_options,
-    _change_options,
-    _compute,
-    _epsg,
     _run_config,  # noqa: F401 - the configuration of a command's arguments, where tests look for it
     add_compute_options,
+    add_config_options,
+    step_config,
 )
-from .cli_summary import _print_model
+from .cli_summary import _print_model, print_verdict
+from .core.config import RunConfig
 from .core.georef.crosscheck import check_epochs
 from .core.georef.intake import check_geometry
 from .core.ortho.mosaic import DOM_COMPRESSIONS
 from .core.refine import DATUM_HELP, DATUMS
 from .core.refine import METHODS as REFINE_METHODS
 from .core.runfolder import RunFolder
+from .core.survey.ground import Ground
 
 
 def clean_before_writing(*outputs: str | Path | None) -> None:
@@ -42,34 +43,35 @@ def clean_before_writing(*outputs: str | Path | None) -> None:
         RunFolder(folder).clean_stale(names)
 
 
-def _survey_and_ground(args):
+def _survey_and_ground(args: argparse.Namespace, cfg: RunConfig):
+    """The survey of a single step (``args.survey``, its POS table ``args.pos``), its poses and
+    ground, read with the settings of ``cfg`` and checked."""
     from .core.georef.blocks import make_ground
     from .core.survey.reader import read_survey
 
-    survey = read_survey(args.survey, pos_csv=args.pos, ground_z=getattr(args, "ground_elevation", None),
-                         camera=getattr(args, "camera", None),
-                         crs_epsg=_epsg(getattr(args, "crs", None)))
+    survey = read_survey(args.survey, pos_csv=args.pos, ground_z=cfg.ground_elevation, camera=cfg.camera,
+                         crs_epsg=cfg.crs_epsg)
     poses = survey.poses()
-    ground = make_ground(survey, getattr(args, "ground_elevation", None), getattr(args, "dem", None), poses)
+    ground = make_ground(survey, cfg.ground_elevation, cfg.dem, poses)
     check_geometry(survey, poses, ground)
-    check_epochs({"survey": (survey, poses, ground)}, getattr(args, "gsd", None))
+    check_epochs({"survey": (survey, poses, ground)}, cfg.gsd)
     return survey, poses, ground
 
 
 def cmd_ortho(args: argparse.Namespace) -> int:
-    from .core.ortho.mosaic import MosaicOptions, survey_mosaic
+    from .core.ortho.mosaic import survey_mosaic
 
-    survey, poses, ground = _survey_and_ground(args)
+    cfg, _ = step_config(args)
+    survey, poses, ground = _survey_and_ground(args, cfg)
     out = Path(args.out)
-    out_epsg = _epsg(args.crs)
+    out_epsg = cfg.crs_epsg
     clean_before_writing(out, out.with_suffix(".footprints.geojson"), _in_crs_name(out, out_epsg))
-    res = survey_mosaic(survey, poses, ground, out, MosaicOptions(gsd=args.gsd, balance=not args.no_balance,
-                                                                     compression=args.dom_compression),
-                        progress=_progress(), footprints=out.with_suffix(".footprints.geojson"),
-                        compute=_compute(args))
+    res = survey_mosaic(survey, poses, ground, out, cfg.mosaic, progress=_progress(),
+                        footprints=out.with_suffix(".footprints.geojson"), compute=cfg.compute)
     g = res.grid
     print(f"{out}: {g.width}x{g.height} px, GSD {g.gsd:.3f} m, EPSG:{g.epsg}, {len(res.frames_used)} frames, "
           f"{res.timings['total']:.1f} s")
+    print_verdict("", _verdict(survey, poses, ground, cfg))
     if out_epsg is not None and out_epsg != g.epsg:
         from rasterio.enums import Resampling
 
@@ -79,6 +81,19 @@ def cmd_ortho(args: argparse.Namespace) -> int:
         reproject_raster(out, geo, out_epsg, Resampling.bilinear)
         print(f"{geo}: the DOM in the output CRS EPSG:{out_epsg}")
     return 0
+
+
+def _verdict(survey, poses, ground: Ground, cfg: RunConfig) -> dict:
+    """The map's verdict (``georef.verdict``) on ``poses``, as ``run`` and ``refine`` give it:
+    from check points matched afresh under the poses the DOM was built with."""
+    from .core.georef.footprint import default_gsd
+    from .core.georef.verdict import map_verdict
+    from .core.refine.epoch import check_refinement
+
+    gsd = cfg.gsd or default_gsd(poses, survey.camera, ground)
+    check = check_refinement(survey, poses, ground, gsd, [], [], _progress().for_step("check points"),
+                             match=cfg.match)
+    return map_verdict(check)
 
 
 def _in_crs_name(out: Path, epsg: int | None) -> Path | None:
@@ -91,10 +106,12 @@ def _in_crs_name(out: Path, epsg: int | None) -> Path | None:
 
 
 def cmd_seams(args: argparse.Namespace) -> int:
-    from .core.georef.blocks import survey_seams
+    from .core.georef.blocks import survey_seams, survey_ties
 
-    survey, poses, ground = _survey_and_ground(args)
-    rep = survey_seams(survey, poses, ground, progress=_progress())
+    cfg, _ = step_config(args)
+    survey, poses, ground = _survey_and_ground(args, cfg)
+    ties = survey_ties(survey, poses, ground, cfg.match, progress=_progress())
+    rep = survey_seams(survey, poses, ground, ties)
     if args.json:
         print(json.dumps(rep.to_dict(), indent=1))
         return 0
@@ -114,9 +131,10 @@ def cmd_detect(args: argparse.Namespace) -> int:
     from .core.actions import detect
 
     # The detect folder's lock, with the scratch of a killed detect removed: one writer at a time.
+    cfg, _ = step_config(args)
     folder = RunFolder(args.out)
     with folder.lock(outputs=folder.change_names()):
-        res = detect(args.before, args.after, args.out, _change_options(args), _progress(), _compute(args))
+        res = detect(args.before, args.after, args.out, cfg.change, _progress(), cfg.compute)
     print(f"threshold {res.threshold:.2f} ({res.threshold_method}), {len(res.regions)} regions, "
           f"{res.changed_area_m2:.1f} m2 changed of {res.common_area_m2:.0f} m2, co-registration shift "
           f"{res.coreg_shift_px[0]:+.2f},{res.coreg_shift_px[1]:+.2f} px (residual {res.coreg_residual_px}) -> {args.out}")
@@ -127,9 +145,11 @@ def cmd_refine(args: argparse.Namespace) -> int:
     from .core.georef.check import check_line
     from .core.refine.epoch import refine_epoch, write_epoch
 
-    survey, _, ground = _survey_and_ground(args)
+    cfg, _ = step_config(args)
+    survey, _, ground = _survey_and_ground(args, cfg)
     clean_before_writing(args.out, args.residuals)
-    res = refine_epoch(survey, ground, args.method, args.datum, progress=_progress())
+    res = refine_epoch(survey, ground, cfg.refine, cfg.datum, cfg.gsd, progress=_progress(), settings=cfg.ekf,
+                       robust=cfg.robust, match=cfg.match)
     for r in res.repairs:
         print(f"repair: {r.image}: {r.problem} -> {r.action}")
     if not res.repairs:
@@ -140,7 +160,7 @@ def cmd_refine(args: argparse.Namespace) -> int:
         return "n/a" if v is None else f"{v:.2f}"
 
     raw, new, chk = res.raw, res.refined, res.check
-    print(f"{args.method}: {len(res.survey.exposures)} exposures, {sum(t.count for t in res.ties)} ties, "
+    print(f"{cfg.refine}: {len(res.survey.exposures)} exposures, {sum(t.count for t in res.ties)} ties, "
           f"{res.refinement.seconds:.1f} s; seam error median {fmt(raw.median_px)} -> {fmt(new.median_px)} px, "
           f"p95 {fmt(raw.p95_px)} -> {fmt(new.p95_px)} px -> {args.out}")
     print(check_line("", chk.summary()))
@@ -154,13 +174,14 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("survey")
     s.add_argument("--out", required=True, help="refined POS CSV")
     s.add_argument("--residuals", help="per-exposure residual table CSV")
-    s.add_argument("--method", default=REFINE_METHODS[0], choices=list(REFINE_METHODS))
+    s.add_argument("--method", choices=list(REFINE_METHODS), help=f"default {REFINE_METHODS[0]}")
     s.add_argument("--pos", help="POS CSV instead of the image metadata")
     s.add_argument("--ground-elevation", type=finite_float)
     s.add_argument("--dem")
     s.add_argument("--crs", type=epsg_arg, help="working CRS, projected (default: UTM zone)")
-    s.add_argument("--datum", default=DATUMS[0], choices=list(DATUMS), help=DATUM_HELP)
+    s.add_argument("--datum", choices=list(DATUMS), help=DATUM_HELP)
     s.add_argument("--camera", help=CAMERA_HELP)
+    add_config_options(s)
     s.set_defaults(func=cmd_refine)
     for name, func, hlp in (("ortho", cmd_ortho, "orthophoto mosaic (DOM) of a survey"),
                             ("seams", cmd_seams, "seam error between overlapping frames")):
@@ -175,11 +196,11 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
             s.add_argument("--out", required=True)
             s.add_argument("--gsd", type=positive_float, help="output ground sampling distance (m)")
             s.add_argument("--no-balance", action="store_true", help="no exposure balancing")
-            s.add_argument("--dom-compression", default=DOM_COMPRESSIONS[0], choices=list(DOM_COMPRESSIONS),
-                           help=DOM_COMPRESSION_HELP)
+            s.add_argument("--dom-compression", choices=list(DOM_COMPRESSIONS), help=DOM_COMPRESSION_HELP)
             add_compute_options(s)
         else:
             s.add_argument("--json", action="store_true")
+        add_config_options(s)
         s.set_defaults(func=func)
     s = sub.add_parser("detect", help="multi-band difference change detection of two DOMs")
     s.add_argument("before")
@@ -187,4 +208,5 @@ def add_step_parsers(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--out", required=True)
     _add_detect_options(s)
     add_compute_options(s)
+    add_config_options(s)
     s.set_defaults(func=cmd_detect)

@@ -41,8 +41,6 @@ def _print_run(doc: dict, out) -> None:
 
 def _print_model(name: str, f: dict) -> None:
     """The estimated error model and the map's verdict (a ``warning:`` line unless fit)."""
-    from .core.georef.verdict import verdict_line
-
     key = f"{name}_" if name else "_"
     em = f.get(f"{key}error_model")
     if em:
@@ -52,7 +50,14 @@ def _print_model(name: str, f: dict) -> None:
               f"{e['noise_yaw_deg']:.2f}°, tilt {e['noise_tilt_deg']:.2f}°, height {e['noise_v_m']:.2f} m "
               f"per exposure, ties {e['tie_px']:.2f} px; ground {em['ground_offset_m']:+.2f} m against the "
               f"take-off point" + (f"; chi2/dof {chi['ratio']:.2f}" if chi else ""))
-    v = f.get(f"{key}verdict")
+    print_verdict(name, f.get(f"{key}verdict"))
+
+
+def print_verdict(name: str, v: dict | None) -> None:
+    """The map's verdict of epoch ``name``: a ``warning:`` line naming the figure and the frames
+    to blame unless it is fit, else the verdict and its figure."""
+    from .core.georef.verdict import verdict_line
+
     line = verdict_line(name, v) if v else None
     if line:
         say(f"warning: {line}")
