@@ -62,6 +62,8 @@ MODULE_TESTS: dict[str, list[str]] = {
     "waterway_gui/core/refine/ba.py": ["tests/test_refine_mutants.py"],
     # The epoch's images replaced by ties from its true geometry: under a second per mutant.
     "waterway_gui/core/refine/epoch.py": ["tests/test_epoch.py"],
+    # Frame features from the true geometry instead of the images' (no SIFT): seconds per mutant.
+    "waterway_gui/core/refine/robust.py": ["tests/test_robust_mutants.py"],
     "waterway_gui/core/refine/*": ["tests/test_refine.py", "tests/test_check.py", "tests/test_figures.py"],
     "waterway_gui/core/deliver/report*.py": ["tests/test_report.py", "tests/test_figures.py"],
 }
