@@ -406,6 +406,26 @@ class ChangePane(QWidget):
         # The rows are other regions now: a selection made before would name the wrong ones.
         self.table.clearSelection()
 
+    def show_review(self, label: str, review=None) -> None:
+        """The review form: ``label`` over the class, severity and comment of ``review`` (None:
+        the form empty)."""
+        self.review_label.setText(label)
+        self.review_class.setCurrentIndex(max(self.review_class.findData(review.change_class if review else ""), 0))
+        self.review_severity.setValue(review.severity if review and review.severity
+                                      else self.review_severity.minimum())
+        self.review_comment.setText(review.comment if review else "")
+
+    def review_form(self) -> tuple[str, int, str]:
+        """What the review form holds: class, severity and comment."""
+        return self.review_class.currentData(), self.review_severity.value(), self.review_comment.text()
+
+    def show_pending_figures(self, area: str, legend: str) -> None:
+        """No exact figure for the value shown before the release: ``area`` and ``legend`` say
+        so, and the count is open."""
+        self.area.setText(area)
+        self.count.setText("…")
+        self.legend.setText(legend)
+
     def show_row(self, row: int) -> None:
         """Highlight row ``row`` (the current region) alone, and scroll it into view."""
         if not 0 <= row < self.table.rowCount():

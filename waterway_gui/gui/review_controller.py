@@ -20,6 +20,7 @@ from ..core.deliver.review import (
 )
 from ..core.errors import WaterwayError
 from ..core.runfolder import RunFolder
+from .viewmodel import RunView
 
 
 def shape_area(geometry: dict) -> float:
@@ -40,12 +41,14 @@ def outline(geometry: dict) -> np.ndarray:
 
 
 class ReviewController(QObject):
-    """The review of the run shown in ``window``: its regions (``rows``, most significant
-    first), the current one (``index``), the reviews attached to them, the edit history."""
+    """The review of the run ``view`` shows (:class:`~.viewmodel.RunView`): its regions
+    (``rows``, most significant first), the current one (``index``), the reviews attached to
+    them, the edit history; ``settings`` keep the reviewer's name."""
 
-    def __init__(self, window) -> None:
-        super().__init__(window)
-        self.w = window
+    def __init__(self, view: RunView, settings, parent=None) -> None:
+        super().__init__(parent)
+        self.view = view
+        self.settings = settings
         self.reviews: ReviewSet | None = None
         self.attached: dict = {}
         self.all_rows: list[dict] = []    # the reviewed region list, unfiltered
@@ -59,7 +62,7 @@ class ReviewController(QObject):
     def reviewer(self) -> str:
         """Who signs review edits: the name set in the settings, else the login name (getpass
         works on Windows too, where $USER is not set)."""
-        name = self.w.settings.value("reviewer") or ""
+        name = self.settings.value("reviewer") or ""
         if not name:
             import getpass
 
@@ -74,27 +77,27 @@ class ReviewController(QObject):
         if name is None:
             from PySide6.QtWidgets import QInputDialog
 
-            name, ok = QInputDialog.getText(self.w, self.tr("Reviewer name"),
+            name, ok = QInputDialog.getText(self.parent(), self.tr("Reviewer name"),
                                             self.tr("Name recorded with every review edit:"), text=self.reviewer())
             if not ok:
                 return
-        self.w.settings.setValue("reviewer", name.strip())
+        self.settings.setValue("reviewer", name.strip())
 
     # -- loading and the region list ------------------------------------------------------------
     def path(self) -> Path | None:
-        return RunFolder(self.w.data.run_dir).review_json if self.w.data else None
+        return RunFolder(self.view.data.run_dir).review_json if self.view.data else None
 
     def load(self) -> None:
         """Read review.json and attach it to the current regions (by overlap)."""
         self._unreadable = None
         try:
-            self.reviews = load_reviews(self.path()) if self.w.data else None
+            self.reviews = load_reviews(self.path()) if self.view.data else None
         except WaterwayError as exc:
             # Show the run without its reviews; the file is kept (copied aside before the first
             # save would replace it), so nothing the inspector wrote is lost.
             self._unreadable = self.path()
             self.reviews = ReviewSet()
-            self.w.error(self.tr("{0}: the reviews were not loaded; the file is kept and copied aside "
+            self.view.error(self.tr("{0}: the reviews were not loaded; the file is kept and copied aside "
                                  "before the next save").format(exc))
         self.index = -1
         self._history = [copy.deepcopy(self.reviews.reviews)] if self.reviews is not None else []
@@ -105,7 +108,7 @@ class ReviewController(QObject):
     def region_list(self, reviews: ReviewSet | None) -> tuple[list[dict], dict]:
         """The reviewed region list with ``reviews`` (detected regions, minus those the
         inspector's own regions replace, plus those) and region id -> review."""
-        data = self.w.data
+        data = self.view.data
         if data and reviews is not None and (data.regions or reviews.edits()):
             return reviewed_regions(data.run_dir, reviews)
         return [], {}
@@ -118,8 +121,8 @@ class ReviewController(QObject):
         self.all_rows, self.attached = computed if computed is not None else self.region_list(self.reviews)
         self.rows, reported = self.filtered(self.all_rows)
         self._show_classes()
-        if self.all_rows or (self.w.data is not None and self.w.data.magnitude is not None):
-            self.w.change.set_region_count(reported)
+        if self.all_rows or (self.view.data is not None and self.view.data.magnitude is not None):
+            self.view.notify("region_count", regions=reported)
         target = None
         if select is not None:
             target = next((rid for rid, rev in self.attached.items() if rev is select), None)
@@ -136,7 +139,7 @@ class ReviewController(QObject):
         the reporting minimum area are left out (the inspector's own regions never are)."""
         from ..core.deliver.report import split_by_area
 
-        f = self.w.change.filters()
+        f = self.view.filters
         # The report's own rule (a region the inspector drew, merged, split or classed is always
         # reported), on the rows with the classes given here.
         classed = [dict(r, **{"class": self._class_of(r)}) for r in rows]
@@ -150,7 +153,7 @@ class ReviewController(QObject):
             return (not f["class"] or cls == f["class"]) and float(r["area_m2"]) >= f["min_area_m2"]
 
         out = [r for r in reported if shown(r)]
-        self.w.change.show_filtered(len(out), len(reported), len(rows) - len(reported))
+        self.view.notify("filtered", shown=len(out), reported=len(reported), below=len(rows) - len(reported))
         return out, len(reported)
 
     def _class_of(self, row: dict) -> str:
@@ -161,26 +164,16 @@ class ReviewController(QObject):
     def refilter(self) -> None:
         """The table's filters or the reporting minimum changed: show the rows they keep (the
         current region stays current if it is still shown); the minimum is the project's."""
-        m2 = self.w.change.report_min.value()
-        view = self.w.project.view or {}
-        if m2 != float(view.get("report_min_m2", 0.0)):
-            self.w.project.view = dict(view, report_min_m2=m2)
-            self.w.dirty = True
+        self.view.set_report_minimum(self.view.filters["report_min_m2"])
         self.refresh(computed=(self.all_rows, self.attached))
 
     def _show_classes(self) -> None:
-        self.w.change.set_regions(self.rows, {k: r.change_class for k, r in self.attached.items()})
+        self.view.show_regions(self.rows, {k: r.change_class for k, r in self.attached.items()})
 
     def _clear_current(self) -> None:
         """No current region: the label, the form, the outline and the table say so."""
         self.index = -1
-        c = self.w.change
-        c.review_label.setText(self.tr("No region selected."))
-        c.review_class.setCurrentIndex(0)
-        c.review_severity.setValue(c.review_severity.minimum())
-        c.review_comment.setText("")
-        c.table.clearSelection()
-        self.w.map.highlight_polygon(None)
+        self.view.show_current(self.tr("No region selected."))
 
     def step(self, step: int) -> None:
         """Go to the next/previous region (most significant first), show its review and outline it."""
@@ -198,23 +191,16 @@ class ReviewController(QObject):
         """Show the current region: its label and review in the form, its outline on the map
         (zoomed to it), and its row highlighted in the table (unless the table chose it)."""
         r = self.rows[self.index]
-        c = self.w.change
-        c.review_label.setText(self.tr("Region {0} of {1} (id {2}, {3:.1f} m²)").format(
-            self.index + 1, len(self.rows), r["id"], r["area_m2"]))
-        rev = self.attached.get(int(r["id"]))
-        c.review_class.setCurrentIndex(max(c.review_class.findData(rev.change_class if rev else ""), 0))
-        c.review_severity.setValue(rev.severity if rev and rev.severity else c.review_severity.minimum())
-        c.review_comment.setText(rev.comment if rev else "")
-        if table:
-            c.show_row(self.index)
-        if zoom:
-            self.w.map.zoom_to((r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]))
-        self.w.map.highlight_polygon(outline(r["geometry"]))
+        label = self.tr("Region {0} of {1} (id {2}, {3:.1f} m²)").format(
+            self.index + 1, len(self.rows), r["id"], r["area_m2"])
+        box = (r["bbox_xmin"], r["bbox_ymin"], r["bbox_xmax"], r["bbox_ymax"]) if zoom else None
+        self.view.show_current(label, self.attached.get(int(r["id"])), self.index, box, outline(r["geometry"]),
+                               table)
 
     def zoom_region(self, rid: int) -> None:
         """A region clicked in the table: zoom the map to it, outline it, make it the current one
         (the table's selection is the inspector's, for a merge)."""
-        if self.w.data is None:
+        if self.view.data is None:
             return
         for k, r in enumerate(self.rows):
             if int(r["id"]) == rid:
@@ -223,7 +209,7 @@ class ReviewController(QObject):
                 return
 
     def current_row(self) -> dict | None:
-        if not self.w.data or self.reviews is None or not (0 <= self.index < len(self.rows)):
+        if not self.view.data or self.reviews is None or not (0 <= self.index < len(self.rows)):
             return None
         return self.rows[self.index]
 
@@ -233,11 +219,11 @@ class ReviewController(QObject):
         and keep the window as it was."""
         try:
             self._keep_unreadable()
-            save_review(self.w.data.run_dir, self.reviews)
+            save_review(self.view.data.run_dir, self.reviews)
         except Exception as exc:  # noqa: BLE001 - shown to the user
-            self.w.error(self.tr("Could not save the review: {0}").format(exc))
+            self.view.error(self.tr("Could not save the review: {0}").format(exc))
             return False
-        self.w.log.log(what)
+        self.view.log(what)
         if record:
             del self._history[self._history_pos + 1:]
             self._history.append(copy.deepcopy(self.reviews.reviews))
@@ -255,11 +241,10 @@ class ReviewController(QObject):
 
             backup = Path(path).with_name(f"review.unreadable-{time.strftime('%Y%m%d-%H%M%S')}.json")
             shutil.copy2(path, backup)
-            self.w.log.log(self.tr("the unreadable review file was kept as {0}").format(backup))
+            self.view.log(self.tr("the unreadable review file was kept as {0}").format(backup))
 
     def _update_undo(self) -> None:
-        self.w.act_undo.setEnabled(self._history_pos > 0)
-        self.w.act_redo.setEnabled(self._history_pos < len(self._history) - 1)
+        self.view.set_undo(self._history_pos > 0, self._history_pos < len(self._history) - 1)
 
     def undo(self, step: int = -1) -> None:
         """Ctrl+Z / Ctrl+Shift+Z: go back to (or forward to) the review as it was saved before
@@ -288,7 +273,7 @@ class ReviewController(QObject):
             computed = self.region_list(self.reviews)
         except Exception as exc:  # noqa: BLE001 - shown to the user, nothing saved
             self._restore()
-            self.w.error(self.tr("The edit was not made: {0}").format(exc))
+            self.view.error(self.tr("The edit was not made: {0}").format(exc))
             return False
         if not self._save(what):
             self._restore()
@@ -297,34 +282,33 @@ class ReviewController(QObject):
         return True
 
     # -- edits ------------------------------------------------------------------------------------
-    def save_current(self) -> None:
-        """Store the current region's class/severity/comment, atomically, in review.json."""
+    def save_current(self, change_class: str, severity: int, comment: str) -> None:
+        """Store the current region's class/severity/comment (as the form gives them),
+        atomically, in review.json."""
         row = self.current_row()
         if row is None:
             return
-        c = self.w.change
         try:
-            rev = self.reviews.set(row["geometry"], c.review_class.currentData(), c.review_severity.value(),
-                                   c.review_comment.text(), reviewer=self.reviewer(),
+            rev = self.reviews.set(row["geometry"], change_class, severity, comment, reviewer=self.reviewer(),
                                    source=row["source"])
         except Exception as exc:  # noqa: BLE001 - shown to the user
-            self.w.error(str(exc))
+            self.view.error(str(exc))
             return
         if self._save(f"review saved: region {row['id']}: {rev.change_class} severity {rev.severity}"):
             self.attached[int(row["id"])] = rev
             self._show_classes()
-            c.show_row(self.index)
+            self.view.notify("row", row=self.index)
         else:
             self._restore()
 
     def start_sketch(self, kind: str) -> None:
         """Start drawing a new region (``polygon``) or a cut line through the current one."""
-        if not self.w.data:
+        if not self.view.data:
             return
         if kind == "line" and self.current_row() is None:
-            self.w.error(self.tr("Choose the region to split first (Next/Previous or the table)."))
+            self.view.error(self.tr("Choose the region to split first (Next/Previous or the table)."))
             return
-        self.w.map.start_sketch(kind)
+        self.view.request("sketch", kind=kind)
 
     def sketch_done(self, kind: str, points: list) -> None:
         """A drawn polygon becomes a new region; a cut line splits the current region (or the
@@ -344,29 +328,28 @@ class ReviewController(QObject):
                 what = f"region {row['id']} split in {len(new)} parts"
         except ReviewError as exc:
             self._restore()
-            self.w.error(exc.one_line())
+            self.view.error(exc.one_line())
             return
         except Exception as exc:  # noqa: BLE001 - a geometry the cut cannot handle: shown, not saved
             self._restore()
-            self.w.error(self.tr("The region could not be cut along this line: {0}").format(exc))
+            self.view.error(self.tr("The region could not be cut along this line: {0}").format(exc))
             return
         self._commit(what, new[0])
 
-    def merge(self) -> None:
-        """Merge the regions selected in the table (since it last changed) into one."""
+    def merge(self, ids: list[int]) -> None:
+        """Merge the regions ``ids`` (those selected in the table since it last changed) into one."""
         if self.reviews is None:
             return
-        ids = self.w.change.selected_ids()
         rows = {int(r["id"]): r for r in self.rows}
         geoms = [rows[i]["geometry"] for i in ids if i in rows]
         if len(geoms) < 2:
-            self.w.error(self.tr("Select the regions to merge in the table first (at least two, Ctrl+click)."))
+            self.view.error(self.tr("Select the regions to merge in the table first (at least two, Ctrl+click)."))
             return
         try:
             merged = self.reviews.merge(geoms, reviewer=self.reviewer())
         except ReviewError as exc:
             self._restore()
-            self.w.error(exc.one_line())
+            self.view.error(exc.one_line())
             return
         self._commit(f"regions {', '.join(map(str, ids))} merged", merged)
 
@@ -374,7 +357,7 @@ class ReviewController(QObject):
         """Delete the current region if the inspector made it (drawn, merged or split)."""
         row = self.current_row()
         if row is None or row["source"] == "detected":
-            self.w.error(self.tr("Only regions drawn, merged or split by the inspector can be deleted; "
+            self.view.error(self.tr("Only regions drawn, merged or split by the inspector can be deleted; "
                                  "mark a detected region as a false alarm instead."))
             return
         if self.reviews.remove_edit(row["geometry"]):

@@ -19,29 +19,32 @@ from ..core.actions import rethreshold
 from ..core.change.session import JobThread, SliderIndex
 from ..core.runfolder import RunFolder
 from .rundata import load_regions, read_view
+from .viewmodel import RunView
 from .worker import Worker
 
 
 class ThresholdController(QObject):
-    """Live recolouring, the exact figures of a move and the re-threshold of the run shown in ``window``."""
+    """Live recolouring, the exact figures of a move and the re-threshold of the run ``view``
+    shows (:class:`~.viewmodel.RunView`; its ``parent``, the window, is watched for its close)."""
 
-    def __init__(self, window) -> None:
-        super().__init__(window)
-        self.w = window
+    def __init__(self, view: RunView, parent=None) -> None:
+        super().__init__(parent)
+        self.view = view
         self.worker: Worker | None = None          # the release
         self.figures_worker: Worker | None = None  # a move's figures, then its region table
         self._pending: float | str | None = None
         self._figures_pending: float | None = None
         self.jobs: JobThread | None = None
         self.slider_index: SliderIndex | None = None
-        window.installEventFilter(self)
+        if parent is not None:
+            parent.installEventFilter(self)
         app = QCoreApplication.instance()
         if app is not None:
             app.aboutToQuit.connect(self.close)
 
     def eventFilter(self, obj, event) -> bool:  # noqa: N802 - Qt override
         """The window closes: a move's figures are waited for (its thread must not outlive it)."""
-        if obj is self.w and event.type() == QEvent.Close and self.figures_worker is not None:
+        if obj is self.parent() and event.type() == QEvent.Close and self.figures_worker is not None:
             self._figures_pending = None
             self.figures_worker.wait(10000)
         return False
@@ -59,10 +62,10 @@ class ThresholdController(QObject):
         w.start()
 
     def _figures(self) -> dict:
-        return self.w.data.run.get("figures", {}) if self.w.data is not None else {}
+        return self.view.figures
 
     def _index(self) -> SliderIndex | None:
-        data = self.w.data
+        data = self.view.data
         if data is None:
             return None
         if self.slider_index is None or self.slider_index.names.root != Path(data.run_dir):
@@ -88,19 +91,18 @@ class ThresholdController(QObject):
         """The threshold in force in the run shown: its value and whether it is the automatic one."""
         f = self._figures()
         thr = float(f.get("threshold") or 30.0)
-        self.w.change.set_threshold(thr, auto=f.get("threshold_method") != "manual")
+        self.view.set_threshold(thr, auto=f.get("threshold_method") != "manual")
         self.recolour(thr)
 
     def recolour(self, t: float, bounds: list[float] | None = None) -> None:
         """The colour table and legend for threshold ``t`` (the classes ``bounds``, by default
         the run's own at its threshold)."""
         bounds = bounds or self.class_bounds(t)
-        self.w.map.set_lut(self.w.map.threshold_lut(t, bounds))
-        self.w.change.set_legend(bounds, t)
+        self.view.colour(t, bounds)
 
     def moved(self, t: float) -> None:
         """At once: the map's colour table; then the exact figures from the threshold index."""
-        self.w.map.set_lut(self.w.map.threshold_lut(t, self.class_bounds(t)))
+        self.view.colour(t, self.class_bounds(t), legend=False)
         self._ask_figures(t)
 
     def _ask_figures(self, t: float) -> None:
@@ -110,14 +112,14 @@ class ThresholdController(QObject):
         if self.figures_worker is not None and self.figures_worker.isRunning():
             self._figures_pending = t
             return
-        w = Worker("figures", lambda _progress: (t, index.figures(t)), self.w)
+        w = Worker("figures", lambda _progress: (t, index.figures(t)), self)
         w.finished_ok.connect(self._figures_done)
-        w.failed.connect(lambda line, details: self.w.log.log(details))
+        w.failed.connect(lambda line, details: self.view.log(details))
         self.figures_worker = w
         self._start(w)
 
     def _current(self, t: float) -> bool:
-        return abs(self.w.change.value() - t) < 1e-9
+        return abs(self.view.threshold - t) < 1e-9
 
     def _next_figures(self) -> bool:
         """Ask for the value the slider moved to meanwhile, if any (True). The worker that
@@ -132,35 +134,32 @@ class ThresholdController(QObject):
 
     def _figures_done(self, result) -> None:
         t, fig = result
-        if self._next_figures() or not self._current(t) or self.w.data is None:
+        if self._next_figures() or not self._current(t) or self.view.data is None:
             return
-        c = self.w.change
         if fig is None:
             self._unknown(t)
             return
-        c.set_figures(fig.changed_area_m2, fig.common_area_m2, fig.count, True)
+        self.view.show_figures(fig.changed_area_m2, fig.common_area_m2, fig.count, True)
         self.recolour(t, fig.class_bounds)
         index = self.slider_index
-        w = Worker("figures", lambda _progress: (t, index.figures(t, regions=True)), self.w)
+        w = Worker("figures", lambda _progress: (t, index.figures(t, regions=True)), self)
         w.finished_ok.connect(self._table_done)
-        w.failed.connect(lambda line, details: self.w.log.log(details))
+        w.failed.connect(lambda line, details: self.view.log(details))
         self.figures_worker = w
         self._start(w)
 
     def _unknown(self, t: float) -> None:
         """No exact figure of ``t`` before the release (below the index's floor, or a run folder
         without an index): none is shown, rather than one of another threshold."""
-        c = self.w.change
-        c.area.setText(self.tr("exact figures on release (below the precomputed range)"))
-        c.count.setText("…")
-        c.legend.setText(self.tr("Change classes of D at {0:.1f}: on release").format(t))
-        c.set_regions([])
+        self.view.notify("figures_pending", area=self.tr("exact figures on release (below the precomputed range)"),
+                         legend=self.tr("Change classes of D at {0:.1f}: on release").format(t))
+        self.view.show_regions([])
 
     def _table_done(self, result) -> None:
         t, fig = result
         if self._next_figures() or not self._current(t) or fig is None:
             return
-        self.w.change.set_regions([{"id": r.id, "area_m2": r.area_m2, "centroid_e": r.centroid_e,
+        self.view.show_regions([{"id": r.id, "area_m2": r.area_m2, "centroid_e": r.centroid_e,
                                     "centroid_n": r.centroid_n, "mean_d": r.mean_d, "source": "detected"}
                                    for r in fig.regions])
 
@@ -171,21 +170,19 @@ class ThresholdController(QObject):
     def released(self, t: float | str) -> None:
         """On release: the deliverables at ``t`` (a value of D, or "auto") written by the core
         on the job thread; the project's threshold changes (an unsaved change)."""
-        data = self.w.data
+        data = self.view.data
         if data is None or not RunFolder(data.run_dir).change_magnitude.exists():
             return
         if self.worker is not None and self.worker.isRunning():
             self._pending = t
             return
         run_dir = data.run_dir
-        if self.w.project.get("change.threshold") != t:
-            self.w.project.set("change.threshold", t)
-            self.w.dirty = True
-        bounds, size = data.magnitude.bounds, max(self.w.map.d8.shape)
+        self.view.set_setting("change.threshold", t)
+        bounds, size = data.magnitude.bounds, max(data.magnitude.data.shape[:2])
         if self.jobs is None:
             self.jobs = JobThread()
             jobs = self.jobs
-            self.w.destroyed.connect(lambda *_: jobs.close())
+            self.destroyed.connect(lambda *_: jobs.close())
         jobs, slider = self.jobs, self._index()
 
         def task(progress):
@@ -194,26 +191,27 @@ class ThresholdController(QObject):
             res = jobs.run(lambda: rethreshold(run_dir, t, None, progress, index=index))
             return res, load_regions(run_dir), read_view(RunFolder(run_dir).change_mask, bounds, max_size=size)
 
-        w = Worker("threshold", task, self.w)
+        w = Worker("threshold", task, self)
         w.finished_ok.connect(self._done)
-        w.failed.connect(lambda line, details: (self.w.log.log(details), self.w.error(line)))
+        w.failed.connect(lambda line, details: (self.view.log(details), self.view.error(line)))
         self.worker = w
         self._start(w)
 
     def _done(self, result) -> None:
         res, rows, _mask = result
-        if self.w.data is not None:
-            self.w.data.regions = rows
-            self.w.data.run.setdefault("figures", {}).update(
+        data = self.view.data
+        if data is not None:
+            data.regions = rows
+            data.run.setdefault("figures", {}).update(
                 threshold=res.threshold, threshold_method=res.threshold_method,
                 grow_threshold=res.grow_threshold, class_bounds=res.class_bounds)
-        self.w.change.set_figures(res.changed_area_m2, res.common_area_m2, len(res.regions), True)
+        self.view.show_figures(res.changed_area_m2, res.common_area_m2, len(res.regions), True)
         if self._pending is None:
-            self.w.change.set_threshold(res.threshold, auto=res.threshold_method != "manual")
+            self.view.set_threshold(res.threshold, auto=res.threshold_method != "manual")
             self.recolour(res.threshold)
-        self.w.review.load()
+        self.view.notify("regions_changed")   # the review attaches itself to the new regions
         if self._pending is not None:
             t, self._pending = self._pending, None
             self.released(t)
         else:
-            self.w.task_done.emit("threshold", True)
+            self.view.notify("task_done", name="threshold", ok=True)
