@@ -171,18 +171,7 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
     names = RunFolder(outdir)
     opts = ctx.opts
     wins = list(_windows(bef))
-    gains = np.array([[1.0, 0.0]] * bef.count)
-    mad: IrMad | None = None
-    if opts.method == "irmad" or opts.normalize:
-        # The paper's plain variant fits nothing: no sample is read for it.
-        progress.update(0.09, f"fitting the radiometric model ({opts.method})")
-        sb, sa = _fit_sample(ctx, wins, compute, progress, bef.width * bef.height)
-        if sb.shape[1] == 0:
-            raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
-        if opts.method == "irmad":
-            mad = fit_irmad(sb, sa)
-        else:
-            gains = fit_gains(sb, sa)
+    gains, mad = _radiometric_model(ctx, wins, compute, progress, bef, before_path)
     ctx = replace(ctx, gains=gains, mad=mad)
     # D and the state bits are read back by the region passes' row blocks, with a halo (the
     # first pass also marks the analysed pixels in the state): kept as raw pixels, neither
@@ -200,74 +189,112 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             NodataOverviews(names.change_magnitude, bef.width, bef.height, bef.crs, bef.transform, -1.0,
                             cog.overview_factors(bef.width, bef.height, mag_spec.overview_count)) as d_overviews, \
             ThreadPoolExecutor(2) as bg:
-        items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
-        water = mk.WaterOverview(bef.height, bef.width) if opts.auto_water else None
-        d_stats = []
-        for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress,
-                                        work_px=bef.width * bef.height)):
-            progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
-            mag.write(r.d, r.window[0], r.window[1])
-            d_overviews.add(r.d, r.window[0], r.window[1])
-            state.write(r.state, r.window[0], r.window[1])
-            if water is not None:
-                water.add(r.state, r.window[0], r.window[1])
-            dom.write(np.moveaxis(r.after, 0, 2), r.after_valid, r.window[0], r.window[1])
-            d_stats.append(r.d_stats)
-        mag.close()
-        count, total, total_sq, low, high = zip(*d_stats)
-        mag.set_statistics(sum(count), sum(total), sum(total_sq), min(low), max(high))
-        state.close()
-        dom.close_blocks()
+        water = _difference_pass(ctx, wins, compute, progress, mag, d_overviews, state, dom)
         d_levels = d_overviews.finish(progress.check)
-        # D and the after DOM on the before DOM's grid (the co-registration applied once) are
-        # final now and become COGs while the regions are found: the after DOM's overviews and
-        # layout at once on a thread here, then D's copy by a low-priority child once that is done
-        # or the regions are (two copies beside the workers took the peak RSS from 1.7 to
-        # 2.1 GB); the workers exit when the regions are done.
-        progress.update(0.62, "writing the co-registered after DOM and D")
-        regions_done, abort = threading.Event(), threading.Event()
-
-        def check() -> None:
-            progress.check()
-            if abort.is_set():
-                raise Cancelled()
-
-        first = bg.submit(dom.finish, check, True)
-
-        def copy_d() -> Path | None:
-            while not (first.done() or regions_done.wait(0.2) or abort.is_set()):
-                pass
-            if abort.is_set():
-                return None
-            # The statistics are the step's own (RawScratch.set_statistics), not computed again.
-            return cog.convert(mag.path, names.change_magnitude, replace(mag_spec, statistics=False), progress.check,
-                               background=not regions_done.is_set(), overview_files=d_levels)
-
-        cogs = [first, bg.submit(copy_d)]
-        try:
-            water_small, factor = ((water.cleaned(opts.water_min_area_m2, gsd), water.factor)
-                                   if water is not None else (None, 1))
-            with rasterio.open(mag.path) as d:
-                rctx = region_context(d, state.path, water_small, factor, opts.edge_px, exclude_bits(opts))
-                res = _regions_and_outputs(outdir, d, rctx, opts, gsd, progress, before_path, compute)
-            release(compute)
-            regions_done.set()
-        except BaseException:
-            abort.set()
-            wait(cogs)   # the scratch copies go only once their children are done with them
-            raise
-        finally:
-            state.remove()
-        progress.update(0.96, "finishing the co-registered after DOM and D", force=True)
-        try:
-            for f in cogs:
-                f.result()
-        except BaseException:
-            abort.set()
-            wait(cogs)
-            raise
+        res = _regions_beside_cogs(names, bg, dom, mag, mag_spec, d_levels, state, water, opts, gsd, progress,
+                                   before_path, compute)
     res.gains = gains.tolist()
     res.irmad = mad.summary() if mad is not None else None
+    return res
+
+
+def _radiometric_model(ctx: DetectContext, wins: list[Window], compute: Compute | None, progress: Progress, bef,
+                       before_path) -> tuple[np.ndarray, IrMad | None]:
+    """The per-band gains (the difference method with ``normalize``) or the IR-MAD model,
+    fitted on a sample of the windows; unit gains and no model otherwise."""
+    opts = ctx.opts
+    gains = np.array([[1.0, 0.0]] * bef.count)
+    mad: IrMad | None = None
+    if opts.method == "irmad" or opts.normalize:
+        # The paper's plain variant fits nothing: no sample is read for it.
+        progress.update(0.09, f"fitting the radiometric model ({opts.method})")
+        sb, sa = _fit_sample(ctx, wins, compute, progress, bef.width * bef.height)
+        if sb.shape[1] == 0:
+            raise ChangeDetectionError("no valid pixel in the common coverage", before_path)
+        if opts.method == "irmad":
+            mad = fit_irmad(sb, sa)
+        else:
+            gains = fit_gains(sb, sa)
+    return gains, mad
+
+
+def _difference_pass(ctx: DetectContext, wins: list[Window], compute: Compute | None, progress: Progress, mag,
+                     d_overviews, state, dom) -> mk.WaterOverview | None:
+    """D, the state bits and the co-registered after DOM window by window (D's overviews and
+    the calm water's overview gathered as they come); D's statistics set. Returns the water
+    overview (None without ``auto_water``)."""
+    opts = ctx.opts
+    items = [(int(w.col_off), int(w.row_off), int(w.width), int(w.height)) for w in wins]
+    water = mk.WaterOverview(mag.height, mag.width) if opts.auto_water else None
+    d_stats = []
+    for k, r in enumerate(run_tasks(compute, difference_window, ctx, items, progress,
+                                    work_px=mag.width * mag.height)):
+        progress.update(0.1 + 0.5 * k / len(wins), f"difference window {k + 1}/{len(wins)}")
+        mag.write(r.d, r.window[0], r.window[1])
+        d_overviews.add(r.d, r.window[0], r.window[1])
+        state.write(r.state, r.window[0], r.window[1])
+        if water is not None:
+            water.add(r.state, r.window[0], r.window[1])
+        dom.write(np.moveaxis(r.after, 0, 2), r.after_valid, r.window[0], r.window[1])
+        d_stats.append(r.d_stats)
+    mag.close()
+    count, total, total_sq, low, high = zip(*d_stats)
+    mag.set_statistics(sum(count), sum(total), sum(total_sq), min(low), max(high))
+    state.close()
+    dom.close_blocks()
+    return water
+
+
+def _regions_beside_cogs(names: RunFolder, bg: ThreadPoolExecutor, dom, mag, mag_spec, d_levels, state,
+                         water: mk.WaterOverview | None, opts: ChangeOptions, gsd: float, progress: Progress,
+                         before_path, compute: Compute | None) -> ChangeResult:
+    """The regions and their outputs, while D and the after DOM on the before DOM's grid (the
+    co-registration applied once, final now) become COGs: the after DOM's overviews and layout
+    at once on a thread of ``bg``, then D's copy by a low-priority child once that is done or the
+    regions are (two copies beside the workers took the peak RSS from 1.7 to 2.1 GB); the
+    workers exit when the regions are done."""
+    progress.update(0.62, "writing the co-registered after DOM and D")
+    regions_done, abort = threading.Event(), threading.Event()
+
+    def check() -> None:
+        progress.check()
+        if abort.is_set():
+            raise Cancelled()
+
+    first = bg.submit(dom.finish, check, True)
+
+    def copy_d() -> Path | None:
+        while not (first.done() or regions_done.wait(0.2) or abort.is_set()):
+            pass
+        if abort.is_set():
+            return None
+        # The statistics are the step's own (RawScratch.set_statistics), not computed again.
+        return cog.convert(mag.path, names.change_magnitude, replace(mag_spec, statistics=False), progress.check,
+                           background=not regions_done.is_set(), overview_files=d_levels)
+
+    cogs = [first, bg.submit(copy_d)]
+    try:
+        water_small, factor = ((water.cleaned(opts.water_min_area_m2, gsd), water.factor)
+                               if water is not None else (None, 1))
+        with rasterio.open(mag.path) as d:
+            rctx = region_context(d, state.path, water_small, factor, opts.edge_px, exclude_bits(opts))
+            res = _regions_and_outputs(names.root, d, rctx, opts, gsd, progress, before_path, compute)
+        release(compute)
+        regions_done.set()
+    except BaseException:
+        abort.set()
+        wait(cogs)   # the scratch copies go only once their children are done with them
+        raise
+    finally:
+        state.remove()
+    progress.update(0.96, "finishing the co-registered after DOM and D", force=True)
+    try:
+        for f in cogs:
+            f.result()
+    except BaseException:
+        abort.set()
+        wait(cogs)
+        raise
     return res
 
 

@@ -237,6 +237,43 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         raise MosaicError("no frame to mosaic")
     timings = {"decode": 0.0, "warp": 0.0, "blend": 0.0, "write": 0.0, "overviews": 0.0, "balance": 0.0}
     t_start = time.perf_counter()
+    fps, frames, grid = _footprints_and_grid(poses, camera, ground, epsg, frames, opts, grid)
+    out_path = Path(out_path)
+    require_dom_space(out_path.parent, grid, 1, out_path.name, opts.compression)
+    compute = compute or Compute()
+    ctx, task_mb = _context(image_paths, poses, camera, ground, grid, frames, opts, compute, progress, out_path,
+                            timings)
+    levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
+    blocks = _blocks(grid, frames, fps, max(int(opts.block_tiles), 1))
+    spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
+                        opts.acquisition or _acquisition([image_paths[i] for i in frames]))
+    pending = None
+    with contextlib.ExitStack() as scratch:
+        sink = scratch.enter_context(CogSink(out_path, grid.width, grid.height, 3, "uint8", f"EPSG:{epsg}",
+                                             grid.transform, spec, compressed_scratch(grid)))
+        decodes = _compose_blocks(sink, ctx, blocks, compute, progress, task_mb, timings)
+        sink.close_blocks()
+        pending = _finish_cog(sink, scratch, cog_executor, progress, timings)
+    timings["decodes_per_frame"] = decodes / len(frames)
+    timings["total"] = time.perf_counter() - t_start
+    fp_path = None
+    if footprints_path is not None:
+        fp_path = Path(footprints_path)
+        write_footprints(fp_path, {image_paths[i].name: fps[i] for i in frames}, epsg)
+    res = MosaicResult(out_path, grid, ctx.gains, fp_path, timings, frames)
+    res.vignetting = ctx.vignetting
+    if cog_executor is None:
+        progress.update(1.0, "mosaic written")
+    else:
+        res.pending = pending
+        progress.update(0.95, "mosaic composed; its Cloud-Optimized GeoTIFF is being written", force=True)
+    return res
+
+
+def _footprints_and_grid(poses: list[Pose], camera: Camera, ground, epsg: int, frames: list[int],
+                         opts: MosaicOptions, grid: Grid | None) -> tuple[dict, list[int], Grid]:
+    """The frames' footprints on the ground (those that land on it), the frames kept, and the
+    output grid (``grid``, else one covering every footprint at ``opts.gsd``)."""
     fps = {i: footprint(poses[i], camera, ground) for i in frames}
     fps = {i: p for i, p in fps.items() if not p.is_empty and p.area > 0}
     if not fps:
@@ -247,12 +284,17 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
         grid = Grid.from_bounds(epsg, unary_union(list(fps.values())).bounds, gsd)
     if grid.width * grid.height > 2_000_000_000:
         raise MosaicError(f"mosaic grid too large ({grid.width}x{grid.height} cells)")
-    out_path = Path(out_path)
-    require_dom_space(out_path.parent, grid, 1, out_path.name, opts.compression)
+    return fps, frames, grid
+
+
+def _context(image_paths: list[Path], poses: list[Pose], camera: Camera, ground, grid: Grid, frames: list[int],
+             opts: MosaicOptions, compute: Compute, progress: Progress, out_path: Path,
+             timings: dict) -> tuple[MosaicContext, float]:
+    """What every block task shares (vignetting, the frame cache sized from the memory budget,
+    the colour balance's gains) and the memory a task needs, MB."""
     t0 = time.perf_counter()
     vig = estimate_vignetting(image_paths, frames, camera) if opts.devignette else None
     timings["vignetting"] = time.perf_counter() - t0
-    compute = compute or Compute()
     cache_bytes, task_mb = frame_memory(camera, None if compute.scheduler else compute.memory_mb,
                                         compute.local_workers, tree_rss_mb(), max(int(opts.block_tiles), 1))
     if cache_bytes < CACHE_BYTES:
@@ -264,63 +306,56 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     ctx.gains = (_coarse_gains(ctx, frames, compute, progress.for_step(progress.step))
                  if opts.balance and len(frames) > 1 else np.ones((len(poses), 3)))
     timings["balance"] = time.perf_counter() - t0
-    levels = [f for f in opts.overviews if max(grid.width, grid.height) / f >= 64]
-    blocks = _blocks(grid, frames, fps, max(int(opts.block_tiles), 1))
+    return ctx, task_mb
+
+
+def _compose_blocks(sink: CogSink, ctx: MosaicContext, blocks: list, compute: Compute, progress: Progress,
+                    task_mb: float, timings: dict) -> int:
+    """Every block composed where ``compute`` says and written into ``sink`` as it comes; the
+    frames decoded in all."""
     ntiles = sum(len(b[1]) for b in blocks)
+    grid = ctx.grid
     decodes = 0
-    spec = cog.dom_spec(opts.compression, opts.jpeg_quality, len(levels),
-                        opts.acquisition or _acquisition([image_paths[i] for i in frames]))
-    with contextlib.ExitStack() as scratch:
-        sink = scratch.enter_context(CogSink(out_path, grid.width, grid.height, 3, "uint8", f"EPSG:{epsg}",
-                                             grid.transform, spec, compressed_scratch(grid)))
-        done = 0
-        for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height,
-                             task_mb=task_mb):
-            done += 1
-            progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
-            for k in ("decode", "warp", "blend"):
-                timings[k] += res.timings[k]
-            decodes += int(res.timings["decodes"])
-            t0 = time.perf_counter()
-            sink.write(res.rgb, res.covered, res.window[0], res.window[1])
-            timings["write"] += time.perf_counter() - t0
-        sink.close_blocks()
-        if cog_executor is None:
-            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
-            # The overviews and the file's layout are reported where the overviews were.
-            timings["overviews"] = _finish(sink, progress.check)
-        else:
-            progress.update(0.92, "writing the Cloud-Optimized GeoTIFF beside the next work", force=True)
-            aborted = threading.Event()
+    done = 0
+    for res in run_tasks(compute, compose_block, ctx, blocks, progress, work_px=grid.width * grid.height,
+                         task_mb=task_mb):
+        done += 1
+        progress.update(0.1 + 0.8 * done / len(blocks), f"block {done}/{len(blocks)} ({ntiles} tiles)")
+        for k in ("decode", "warp", "blend"):
+            timings[k] += res.timings[k]
+        decodes += int(res.timings["decodes"])
+        t0 = time.perf_counter()
+        sink.write(res.rgb, res.covered, res.window[0], res.window[1])
+        timings["write"] += time.perf_counter() - t0
+    return decodes
 
-            def check() -> None:
-                progress.check()
-                if aborted.is_set():
-                    raise Cancelled()
 
-            cleanup = scratch.pop_all()
-            try:
-                future = cog_executor.submit(_finish, sink, check, True, cleanup)
-            except BaseException:
-                cleanup.close()
-                raise
-            # A copy cancelled before it ran never enters its cleanup: the scratch goes here.
-            future.add_done_callback(lambda f: f.cancelled() and cleanup.close())
-            pending = PendingCopy(future, aborted.set)
-    timings["decodes_per_frame"] = decodes / len(frames)
-    timings["total"] = time.perf_counter() - t_start
-    fp_path = None
-    if footprints_path is not None:
-        fp_path = Path(footprints_path)
-        write_footprints(fp_path, {image_paths[i].name: fps[i] for i in frames}, epsg)
-    res = MosaicResult(out_path, grid, ctx.gains, fp_path, timings, frames)
-    res.vignetting = vig
+def _finish_cog(sink: CogSink, scratch: contextlib.ExitStack, cog_executor: Executor | None, progress: Progress,
+                timings: dict) -> PendingCopy | None:
+    """The COG's last part written here, or handed to ``cog_executor`` with the scratch's
+    removal (its future returned as a :class:`PendingCopy`)."""
     if cog_executor is None:
-        progress.update(1.0, "mosaic written")
-    else:
-        res.pending = pending
-        progress.update(0.95, "mosaic composed; its Cloud-Optimized GeoTIFF is being written", force=True)
-    return res
+        progress.update(0.92, "writing the Cloud-Optimized GeoTIFF")
+        # The overviews and the file's layout are reported where the overviews were.
+        timings["overviews"] = _finish(sink, progress.check)
+        return None
+    progress.update(0.92, "writing the Cloud-Optimized GeoTIFF beside the next work", force=True)
+    aborted = threading.Event()
+
+    def check() -> None:
+        progress.check()
+        if aborted.is_set():
+            raise Cancelled()
+
+    cleanup = scratch.pop_all()
+    try:
+        future = cog_executor.submit(_finish, sink, check, True, cleanup)
+    except BaseException:
+        cleanup.close()
+        raise
+    # A copy cancelled before it ran never enters its cleanup: the scratch goes here.
+    future.add_done_callback(lambda f: f.cancelled() and cleanup.close())
+    return PendingCopy(future, aborted.set)
 
 
 def _finish(sink: CogSink, check, background: bool = False, cleanup: contextlib.ExitStack | None = None) -> float:
