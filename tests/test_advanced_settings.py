@@ -77,3 +77,58 @@ def test_a_value_outside_its_domain_is_named_and_changes_nothing(qtbot, window, 
     page.accept()
     assert "gsd" in page.problem.text() and window.project.settings == before
     page.reject()
+
+
+def _labels(page) -> dict:
+    """The page's label of each setting (the form's label beside its field)."""
+    from PySide6.QtWidgets import QFormLayout, QLabel
+
+    out = {}
+    for k in range(page.tabs.count()):
+        form = page.tabs.widget(k).widget().layout()
+        assert isinstance(form, QFormLayout)
+        for row in range(form.rowCount()):
+            label = form.itemAt(row, QFormLayout.LabelRole).widget()
+            field = form.itemAt(row, QFormLayout.FieldRole).widget()
+            assert isinstance(label, QLabel) and label.buddy() is field
+            out[field.objectName()] = label
+    return out
+
+
+def test_every_field_has_a_human_label_and_tooltip_from_one_place(page):
+    """Labels and tooltips come from core/config_help.py (one entry per setting of the tree,
+    none for a setting that is not there), never the raw field name."""
+    from waterway_gui.core.config_help import HELP
+
+    shown = {leaf.key for leaf in describe(RunConfig) if leaf.key not in ADVANCED_HIDDEN}
+    assert set(HELP) == shown
+    labels = _labels(page)
+    assert set(labels) == shown
+    for key, label in labels.items():
+        text, tip = HELP[key]
+        assert label.text() == text and text != key.rpartition(".")[2], key
+        assert page.editors[key].widget.toolTip().startswith(tip) and key in label.toolTip(), key
+    assert labels["ekf.sweeps"].text() == "Maximum sweeps"
+    assert page.editors["ekf.lag"].widget.toolTip().endswith("ekf.lag, default unset")
+
+
+def test_the_page_in_chinese_has_every_label_tooltip_and_tab_translated(qtbot, qapp, window, tmp_path):
+    from waterway_gui.core.config_help import HELP
+    from waterway_gui.gui.i18n import install_translator
+
+    tr = install_translator(qapp, "zh_CN")
+    assert tr is not None
+    try:
+        window.project = Project(before=str(tmp_path / "b"), run_dir=str(tmp_path / "run"))
+        dlg = window.advanced_settings()
+        qtbot.addWidget(dlg)
+        english = {text for pair in HELP.values() for text in pair}
+        for key, label in _labels(dlg).items():
+            tip = dlg.editors[key].widget.toolTip().split("\n")[0]
+            assert label.text() not in english and tip not in english, key
+            assert any("\u4e00" <= ch <= "\u9fff" for ch in label.text() + tip), key
+        tabs = [dlg.tabs.tabText(k) for k in range(dlg.tabs.count())]
+        assert tabs[0] == "运行" and dlg.windowTitle() == "高级设置"
+        assert dlg.editors["ekf.lag"].widget.specialValueText() == "未设置"
+    finally:
+        qapp.removeTranslator(tr)

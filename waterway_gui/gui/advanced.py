@@ -1,14 +1,17 @@
 """Process → Advanced settings…: every setting of the run's configuration tree on one page of
 tabs, generated from the dataclasses (:func:`core.settings.describe`): a check box for a boolean,
 a list for a choice, a spin box for a whole number or a finite number, a text field for the
-rest. OK stores what differs from the defaults in the project (``Project.settings``); a new
-field of the tree appears here without an edit."""
+rest, each with its human label and tooltip (:mod:`core.config_help`, translated in the context
+``AdvancedSettings``). OK stores what differs from the defaults in the project
+(``Project.settings``); a new field of the tree appears here with its label and tooltip added
+in that one place."""
 
 from __future__ import annotations
 
 import math
 from typing import Any
 
+from PySide6.QtCore import QCoreApplication
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -26,11 +29,17 @@ from PySide6.QtWidgets import (
 )
 
 from ..core.config import ADVANCED_HIDDEN, RunConfig
+from ..core.config_help import help_of
 from ..core.project import Project
 from ..core.settings import Leaf, SettingError, describe
 
 UNSET = -1            # a whole number's spin box at its minimum: unset (None)
 _INT_MAX = 2 ** 31 - 1
+
+
+def translated(text: str) -> str:
+    """``text`` (a label, tooltip or tab title of the page) in the interface's language."""
+    return QCoreApplication.translate("AdvancedSettings", text)
 
 
 def _is_finite_number(v: Any) -> bool:
@@ -56,7 +65,7 @@ class Editor:
             spin = QSpinBox()
             spin.setRange(UNSET if leaf.optional else -_INT_MAX, _INT_MAX)
             if leaf.optional:
-                spin.setSpecialValueText("unset")
+                spin.setSpecialValueText(translated("unset"))
             return spin
         if leaf.kind == "float" and not leaf.optional and _is_finite_number(leaf.default):
             spin = QDoubleSpinBox()
@@ -64,7 +73,7 @@ class Editor:
             spin.setDecimals(6)
             return spin
         edit = QLineEdit()
-        edit.setPlaceholderText("unset" if leaf.optional else "")
+        edit.setPlaceholderText(translated("unset") if leaf.optional else "")
         return edit
 
     def set(self, value: Any) -> None:
@@ -149,12 +158,18 @@ class AdvancedSettings(QDialog):
                 scroll = QScrollArea()
                 scroll.setWidgetResizable(True)
                 scroll.setWidget(page)
-                self.tabs.addTab(scroll, self.tr(TABS.get(group, group)))
+                self.tabs.addTab(scroll, translated(TABS.get(group, group)))
             editor = Editor(leaf)
             editor.set(project.get(leaf.key))
             editor.widget.setObjectName(leaf.key)
-            editor.widget.setToolTip(f"{leaf.key} (default {_text(leaf.default) or 'unset'})")
-            forms[group].addRow(leaf.key.rpartition(".")[2], editor.widget)
+            label, tip = (translated(text) if text else "" for text in help_of(leaf.key))
+            tip = "\n".join(filter(None, (tip, self.tr("{0}, default {1}").format(
+                leaf.key, _text(leaf.default) or translated("unset")))))
+            editor.widget.setToolTip(tip)
+            name = QLabel(label)
+            name.setToolTip(tip)
+            name.setBuddy(editor.widget)
+            forms[group].addRow(name, editor.widget)
             self.editors[leaf.key] = editor
         self.problem = QLabel()
         self.problem.setWordWrap(True)

@@ -1,6 +1,884 @@
 <?xml version='1.0' encoding='utf-8'?>
 <TS version="2.1" language="zh_CN">
 <context>
+    <name>AdvancedSettings</name>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Advanced settings</source>
+        <translation>高级设置</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Run</source>
+        <translation>运行</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Refinement (EKF)</source>
+        <translation>精化（EKF）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>POS check</source>
+        <translation>POS 检查</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Tie matching</source>
+        <translation>连接点匹配</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Mosaic</source>
+        <translation>镶嵌</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Change detection</source>
+        <translation>变化检测</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>unset</source>
+        <translation>未设置</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>{0}, default {1}</source>
+        <translation>{0}，默认 {1}</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Refinement method</source>
+        <translation>精化方法</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>How the POS is refined from the tie points: EKF with RTS smoothing (the paper's), the plain EKF, bundle adjustment, or none</source>
+        <translation>由连接点精化 POS 的方法：带 RTS 平滑的 EKF（论文方法）、普通 EKF、光束法平差或不精化</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Block datum</source>
+        <translation>区块基准</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>What sets the refined block's rotation and scale, which no tie point sees: the GNSS positions, or what the solver left</source>
+        <translation>精化后区块的旋转和尺度由什么确定（连接点无法约束）：GNSS 位置，或保持解算结果</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Output GSD (m)</source>
+        <translation>输出地面分辨率（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ground sampling distance of the DOMs; unset: the survey's native GSD</source>
+        <translation>DOM 的地面采样间隔；未设置：采用航测的原始分辨率</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>DOM compression</source>
+        <translation>DOM 压缩方式</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>deflate: lossless; jpeg: YCbCr, lossy, about a sixth of the size (for sending and viewing)</source>
+        <translation>deflate：无损；jpeg：YCbCr 有损，约为六分之一大小（用于发送和浏览）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ground/water elevation (m)</source>
+        <translation>地面/水面高程（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Elevation of the ground or water surface where there is no DEM; unset: the take-off elevation from the images</source>
+        <translation>无 DEM 时地面或水面的高程；未设置：采用影像中的起飞点高程</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Camera</source>
+        <translation>相机</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>The camera to map in a multi-sensor folder, as a file name pattern (*_W.JPG) or part (_W); unset: the wide camera</source>
+        <translation>多传感器文件夹中要制图的相机，文件名模式（*_W.JPG）或其一部分（_W）；未设置：广角相机</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>GNSS bias (m)</source>
+        <translation>GNSS 偏差（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Standard deviation of the GNSS position bias common to the flight (0: none, errors independent per exposure)</source>
+        <translation>整个航次共有的 GNSS 位置偏差的标准差（0：无，各曝光误差独立）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Attitude bias (°)</source>
+        <translation>姿态偏差（°）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Standard deviation of the attitude/boresight bias common to the flight (0: none)</source>
+        <translation>整个航次共有的姿态/视准轴偏差的标准差（0：无）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>GNSS noise (m)</source>
+        <translation>GNSS 噪声（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Per-exposure GNSS position noise beside the bias</source>
+        <translation>偏差之外每次曝光的 GNSS 位置噪声</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Attitude noise (°)</source>
+        <translation>姿态噪声（°）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Per-exposure attitude noise beside the bias</source>
+        <translation>偏差之外每次曝光的姿态噪声</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>GNSS bias correlation time (s)</source>
+        <translation>GNSS 偏差相关时间（秒）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Correlation time of the GNSS bias (inf: constant over the flight)</source>
+        <translation>GNSS 偏差的相关时间（inf：整个航次不变）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Attitude bias correlation time (s)</source>
+        <translation>姿态偏差相关时间（秒）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Correlation time of the attitude bias (inf: constant over the flight)</source>
+        <translation>姿态偏差的相关时间（inf：整个航次不变）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Tie point sigma (px)</source>
+        <translation>连接点中误差（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Standard deviation of a tie point's measurement</source>
+        <translation>连接点量测的标准差</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Outlier gate probability</source>
+        <translation>粗差门限概率</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Chi-square gate probability: a tie beyond it is rejected</source>
+        <translation>卡方门限概率：超出门限的连接点被剔除</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Maximum sweeps</source>
+        <translation>最大遍数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>At most this many forward-backward passes of the filter</source>
+        <translation>滤波器前向-后向遍历的最多次数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Minimum sweeps</source>
+        <translation>最少遍数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>At least this many passes, then until converged</source>
+        <translation>至少遍历这么多次，之后直到收敛</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Convergence (px)</source>
+        <translation>收敛阈值（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Converged when no footprint moves more than this relative to the flight</source>
+        <translation>任何像幅足迹相对航线的移动不超过此值即视为收敛</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Iterations per update</source>
+        <translation>每次更新的迭代次数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Iterated-EKF linearisations per update in the first sweep</source>
+        <translation>第一遍中每次更新的迭代 EKF 线性化次数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ties per pair</source>
+        <translation>每对连接点数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ties of a pair used (spread at random); 0: all of them</source>
+        <translation>每个像对使用的连接点数（随机分布）；0：全部</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Robust scale (sigmas)</source>
+        <translation>稳健尺度（倍中误差）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Soft-L1 scale of the tie weights, in tie sigmas (as the bundle adjustment)</source>
+        <translation>连接点权重的 soft-L1 尺度，以连接点中误差为单位（与光束法平差相同）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smoothing lag (exposures)</source>
+        <translation>平滑滞后（曝光数）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Without smoothing: exposures stay this many exposures in the state after their last pair; unset: twice the longest span of a tie pair</source>
+        <translation>不平滑时：曝光在最后一个像对之后仍在状态中保留的曝光数；未设置：连接像对最长跨度的两倍</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Estimate the error model</source>
+        <translation>估计误差模型</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>The sigmas above are starting values: the error model is estimated from the survey's ties; off: the model as assumed</source>
+        <translation>以上中误差为初值：由航测的连接点估计误差模型；关闭：采用假定的模型</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Error model tolerance</source>
+        <translation>误差模型容差</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>The error model has converged when no sigma changes by more than this ratio</source>
+        <translation>任何中误差的变化比例不超过此值时误差模型收敛</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Error model rounds</source>
+        <translation>误差模型轮数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>At most this many solutions while the error model is estimated</source>
+        <translation>估计误差模型时最多求解的次数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ground height sigma (m)</source>
+        <translation>地面高程中误差（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Uncertainty of the ground's height against the take-off point the heights refer to</source>
+        <translation>地面相对于高程基准起飞点的高程不确定度</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Check image size (px)</source>
+        <translation>检查影像尺寸（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Frames are downscaled to this size for the whole-frame matching of the gross-error check</source>
+        <translation>粗差检查的整幅匹配中影像缩小到此尺寸</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Minimum inliers</source>
+        <translation>最少内点数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Matches a frame pair needs for the gross-error check to judge it</source>
+        <translation>粗差检查判断一个像对所需的匹配数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Flip tolerance (°)</source>
+        <translation>翻转容差（°）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Degrees from a multiple of 90° within which a rotation is called a flip</source>
+        <translation>旋转与 90° 整数倍相差在此度数内即视为翻转</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smallest flip (°)</source>
+        <translation>最小翻转（°）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smaller attitude mismatches are left to the EKF</source>
+        <translation>更小的姿态偏差交给 EKF 处理</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smallest altitude drift (m)</source>
+        <translation>最小高度漂移（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Altitude drifts below this over the flight are left to the EKF</source>
+        <translation>航次中小于此值的高度漂移交给 EKF 处理</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smallest position jump (m)</source>
+        <translation>最小位置跳变（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Position jumps below this are left to the EKF</source>
+        <translation>小于此值的位置跳变交给 EKF 处理</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Repaired position sigma (m)</source>
+        <translation>修复位置中误差（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Standard deviation given to a repaired position</source>
+        <translation>赋予修复后位置的标准差</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Largest scale ratio</source>
+        <translation>最大尺度比</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>A measured/predicted scale beyond this is a false match</source>
+        <translation>实测/预测尺度超过此值即为误匹配</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Match gate (share of width)</source>
+        <translation>匹配门限（占幅宽比例）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Match gate around the predicted position, as a share of the frame width</source>
+        <translation>预测位置周围的匹配门限，以像幅宽度的比例表示</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Hypothesis dominance</source>
+        <translation>假设优势倍数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>A pose hypothesis must beat every other by this factor</source>
+        <translation>一个位姿假设须以此倍数胜过其他所有假设</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Inlier spread (share of width)</source>
+        <translation>内点分布（占幅宽比例）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Flip inliers must span this share of the frame width</source>
+        <translation>翻转的内点须覆盖像幅宽度的此比例</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Yaw search (°)</source>
+        <translation>航偏角搜索（°）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Residual yaw tried on either frame under each hypothesis</source>
+        <translation>每个假设下在两幅影像上尝试的残余航偏角</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Matching image size (px)</source>
+        <translation>匹配影像尺寸（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Frames are downscaled to at most this many pixels wide for the tie matching</source>
+        <translation>连接点匹配时影像宽度最多缩小到此像素数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Features per frame</source>
+        <translation>每幅特征点数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>SIFT features detected per frame</source>
+        <translation>每幅影像检测的 SIFT 特征点数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ratio test</source>
+        <translation>比值检验</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Lowe's ratio of the best to the second-best match</source>
+        <translation>最佳匹配与次佳匹配的 Lowe 比值</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>RANSAC tolerance (px)</source>
+        <translation>RANSAC 容差（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>RANSAC inlier tolerance, in downscaled pixels</source>
+        <translation>RANSAC 内点容差，以缩小后的像素计</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Search margin (m)</source>
+        <translation>搜索边距（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Search margin around the predicted overlap (for the POS error)</source>
+        <translation>预测重叠区周围的搜索边距（考虑 POS 误差）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smallest overlap (m²)</source>
+        <translation>最小重叠（平方米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Frame pairs overlapping less are not matched</source>
+        <translation>重叠小于此值的像对不做匹配</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Minimum matches</source>
+        <translation>最少匹配数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>A pair with fewer matches gives no tie</source>
+        <translation>匹配数少于此值的像对不产生连接点</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Refinement patch (px)</source>
+        <translation>精化窗口（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ground patch for the sub-pixel refinement of the ties; 0: off</source>
+        <translation>连接点亚像素精化的地面窗口；0：关闭</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Refinement minimum response</source>
+        <translation>精化最小响应</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>A sub-pixel refinement weaker than this is not used</source>
+        <translation>弱于此值的亚像素精化不予采用</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Area-based ties</source>
+        <translation>区域匹配连接点</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Area-based ties where SIFT finds too few (narrow overlaps)</source>
+        <translation>SIFT 匹配过少处（窄重叠）采用区域匹配连接点</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Area template (px)</source>
+        <translation>区域模板（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Template length along the overlap band (ground px), a third across</source>
+        <translation>沿重叠带的模板长度（地面像素），横向为其三分之一</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Area search radius (px)</source>
+        <translation>区域搜索半径（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Search radius of the coarse level, at half resolution</source>
+        <translation>粗层的搜索半径（半分辨率）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Area minimum correlation</source>
+        <translation>区域最小相关系数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Normalised cross-correlation a template must reach</source>
+        <translation>模板须达到的归一化互相关系数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Area patches per pair</source>
+        <translation>每对区域模板数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>At most this many area-based templates per pair</source>
+        <translation>每个像对最多的区域匹配模板数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Seam feather (px)</source>
+        <translation>接缝羽化（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Width of the blend across a seam</source>
+        <translation>接缝两侧的融合宽度</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Balance exposures</source>
+        <translation>曝光均衡</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Per-frame gain balancing from the overlaps</source>
+        <translation>根据重叠区逐幅进行增益均衡</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Remove vignetting</source>
+        <translation>去除暗角</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Estimate and remove the radial light fall-off</source>
+        <translation>估计并去除径向亮度衰减</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Overview levels</source>
+        <translation>金字塔层级</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Overview factors kept while the level is at least 64 px (empty: none)</source>
+        <translation>保留的概览倍数（该层不小于 64 像素时）；空：无</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>JPEG quality</source>
+        <translation>JPEG 质量</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Quality of a JPEG-compressed DOM (1-100)</source>
+        <translation>JPEG 压缩 DOM 的质量（1-100）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Acquisition time</source>
+        <translation>采集时间</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>ISO time or interval of the survey; unset: from the frames' EXIF</source>
+        <translation>航测的 ISO 时间或时段；未设置：取自影像 EXIF</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Tiles per task</source>
+        <translation>每任务瓦片数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>A task composes this many by this many tiles of 512 px</source>
+        <translation>每个任务拼接 N×N 个 512 像素瓦片</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Change method</source>
+        <translation>变化检测方法</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>difference: the paper's multi-band difference; irmad: IR-MAD, insensitive to a global change of brightness or colour</source>
+        <translation>difference：论文的多波段差值法；irmad：IR-MAD，对整体亮度或色彩变化不敏感</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Threshold</source>
+        <translation>阈值</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>A value of D, auto (the method's own), or a threshold method (otsu, ksigma, robust, …)</source>
+        <translation>D 的数值、auto（方法自带）或阈值方法（otsu、ksigma、robust 等）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>k (sigmas)</source>
+        <translation>k（倍标准差）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>The k-sigma threshold: the mean of D plus k standard deviations</source>
+        <translation>k-sigma 阈值：D 的均值加 k 倍标准差</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Change probability</source>
+        <translation>变化概率</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>IR-MAD: change probability of the chi-square threshold</source>
+        <translation>IR-MAD：卡方阈值的变化概率</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Hysteresis</source>
+        <translation>滞后比例</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Regions grow down to this fraction of the threshold (1: off)</source>
+        <translation>区域向下生长到阈值的此比例（1：关闭）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Band weights</source>
+        <translation>波段权重</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Weights of the bands in D (normalised)</source>
+        <translation>D 中各波段的权重（归一化）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Minimum region area (m²)</source>
+        <translation>最小区域面积（平方米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smaller regions are left out</source>
+        <translation>更小的区域被舍去</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Opening radius (px)</source>
+        <translation>开运算半径（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Specks thinner than 2 r + 1 px are not changes</source>
+        <translation>细于 2r+1 像素的斑点不算变化</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Closing radius (px)</source>
+        <translation>闭运算半径（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Gaps up to 2 r px inside one change are bridged</source>
+        <translation>同一变化内不超过 2r 像素的空隙被连接</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Merge distance (m)</source>
+        <translation>合并距离（米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Fragments of one change closer than this are one region</source>
+        <translation>距离小于此值的同一变化碎片合为一个区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Radiometric normalisation</source>
+        <translation>辐射归一化</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Difference method: per-band gain and offset from invariant pixels</source>
+        <translation>差值法：由不变像元估计各波段增益和偏移</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Co-register the epochs</source>
+        <translation>两期配准</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Remove the misregistration between the epochs</source>
+        <translation>消除两期之间的配准误差</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Local co-registration</source>
+        <translation>局部配准</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Also remove local (non-affine) misregistration</source>
+        <translation>同时消除局部（非仿射）配准误差</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Shift field block (px)</source>
+        <translation>位移场块大小（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Block size of the local shift field</source>
+        <translation>局部位移场的块大小</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Leave out calm water</source>
+        <translation>排除平静水面</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Leave out areas that are smooth water in both epochs</source>
+        <translation>排除两期均为平静水面的区域</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Water texture (DN)</source>
+        <translation>水面纹理（DN）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Local grey standard deviation below which a pixel looks like water</source>
+        <translation>局部灰度标准差低于此值的像元视为水面</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smallest water area (m²)</source>
+        <translation>最小水面面积（平方米）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smooth areas smaller than this are not taken as water</source>
+        <translation>小于此值的平滑区域不视为水面</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ignore moved shadows</source>
+        <translation>忽略移动的阴影</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Leave out brightness-only differences where one epoch is dark</source>
+        <translation>舍去一期较暗处仅亮度不同的差异</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ignore vegetation</source>
+        <translation>忽略植被</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Leave out pixels that are vegetation in both epochs</source>
+        <translation>舍去两期均为植被的像元</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Smoothing (px)</source>
+        <translation>平滑（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Low-pass both epochs before differencing (0: plain)</source>
+        <translation>差分前对两期做低通滤波（0：不滤波）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Edge margin (px)</source>
+        <translation>边缘余量（像素）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Ignore this many pixels along the edge of the common coverage</source>
+        <translation>忽略共同覆盖区边缘的此像素数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Change classes</source>
+        <translation>变化等级数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Number of change classes of D on the map and in the report</source>
+        <translation>地图和报告中 D 的变化等级数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Output CRS (EPSG)</source>
+        <translation>输出坐标系（EPSG）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>EPSG code of the output CRS; unset: the survey's UTM zone</source>
+        <translation>输出坐标系的 EPSG 代码；未设置：航测所在的 UTM 带</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Worker processes</source>
+        <translation>工作进程数</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Local worker processes; unset: one per core, as the memory budget allows</source>
+        <translation>本机工作进程数；未设置：每核一个（内存预算允许时）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Memory budget (MB)</source>
+        <translation>内存预算（MB）</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>Memory budget of the whole process tree, workers included</source>
+        <translation>整个进程树（含工作进程）的内存预算</translation>
+    </message>
+</context>
+<context>
     <name>ChangePane</name>
     <message>
         <location filename="../../gui/change_pane.py" line="57" />
