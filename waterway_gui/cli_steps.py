@@ -29,6 +29,8 @@ from .core.refine import DATUM_HELP, DATUMS
 from .core.refine import METHODS as REFINE_METHODS
 from .core.runfolder import RunFolder
 from .core.survey.ground import Ground
+from .core.survey.pose import Pose
+from .core.survey.reader import Survey
 
 
 def clean_before_writing(*outputs: str | Path | None) -> None:
@@ -43,7 +45,7 @@ def clean_before_writing(*outputs: str | Path | None) -> None:
         RunFolder(folder).clean_stale(names)
 
 
-def _survey_and_ground(args: argparse.Namespace, cfg: RunConfig):
+def _survey_and_ground(args: argparse.Namespace, cfg: RunConfig) -> tuple[Survey, list[Pose], Ground]:
     """The survey of a single step (``args.survey``, its POS table ``args.pos``), its poses and
     ground, read with the settings of ``cfg`` and checked."""
     from .core.georef.blocks import make_ground
@@ -83,7 +85,7 @@ def cmd_ortho(args: argparse.Namespace) -> int:
     return 0
 
 
-def _verdict(survey, poses, ground: Ground, cfg: RunConfig) -> dict:
+def _verdict(survey: Survey, poses: list[Pose], ground: Ground, cfg: RunConfig) -> dict:
     """The map's verdict (``georef.verdict``) on ``poses``, as ``run`` and ``refine`` give it:
     from check points matched afresh under the poses the DOM was built with."""
     from .core.georef.footprint import default_gsd
