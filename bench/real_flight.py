@@ -8,7 +8,13 @@ Per survey, both solvers with default settings and with the error model fixed at
 values (``--fixed``, the product before #37): the held-out check figure (median / p95 in camera
 pixels), the estimated sigmas against the rendered ones, the ground offset found, and the
 verdict. Ratios: EKF-RTS / BA check median, adaptive / fixed.
+With ``--real``, the real Mavic Mini flight of ../shared/data/real instead (8 frames nobody here
+made; no truth, so the held-out check points are the figure): both solvers with default settings
+against the best of a sweep of hand-set priors (per-exposure attitude and height sigmas written
+into the POS, the error model fixed at them), the issue's "adjustment with the best hand-set
+priors". Ratios: default / best hand-set, EKF-RTS / BA.
 Usage: python bench/real_flight.py [--seeds 1 2 3] [--textures mini dsifn] [--fixed] [--json FILE]
+       python bench/real_flight.py --real [--json FILE]
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import sys
 import tempfile
 import time
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -51,8 +58,46 @@ def run_case(src: Path, method: str, settings: EkfSettings) -> dict:
     info = res.refinement.info
     return {"method": method, "check_median_px": res.check.median_px, "check_p95_px": res.check.p95_px,
             "check_count": res.check.count, "seconds": time.perf_counter() - t0,
-            "model": info.get("error_model"), "verdict": info.get("verdict"),
+            "model": info.get("error_model"), "verdict": res.verdict,
             "repairs": len(res.repairs), "gsd": res.gsd}
+
+
+HAND_SET = [(att, v) for att in (1.0, 3.0, 8.0, 20.0) for v in (0.5, 2.0, 5.0)]
+
+
+def real_flight(folder: Path, methods: list[str]) -> list[dict]:
+    """The real flight with default settings, then with each hand-set prior (attitude deg,
+    height m) and the error model fixed at it; the check figure of each."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = read_survey(folder)
+    g = make_ground(s)
+    rows = []
+    for label, survey, st in [("default", s, EkfSettings())] + [
+            (f"hand-set att {att:g}° v {v:g} m", replace(s, exposures=[replace(x, std_att=att, std_v=v) for x in s.exposures]),
+             EkfSettings(adapt=False)) for att, v in HAND_SET]:
+        for method in methods:
+            t0 = time.perf_counter()
+            res = refine_epoch(survey, g, method, settings=st)
+            r = {"prior": label, "method": method, "check_median_px": res.check.median_px,
+                 "check_p95_px": res.check.p95_px, "check_count": res.check.count,
+                 "verdict": res.verdict["verdict"],
+                 "repairs": len(res.repairs), "seconds": time.perf_counter() - t0}
+            rows.append(r)
+            print(f"{label:26s} {method:7s} check median {r['check_median_px'] or float('nan'):6.2f} p95 "
+                  f"{r['check_p95_px'] or float('nan'):6.2f} px ({r['check_count']} pts) {r['verdict']} "
+                  f"{r['seconds']:.1f} s", flush=True)
+    best = min((r for r in rows if r["prior"] != "default" and r["method"] == "ba"),
+               key=lambda r: r["check_median_px"] or np.inf)
+    print(f"\nbest hand-set adjustment: {best['prior']} {best['check_median_px']:.2f} px")
+    for r in rows:
+        if r["prior"] == "default":
+            print(f"  default {r['method']:7s} {r['check_median_px']:.2f} px = "
+                  f"{r['check_median_px'] / best['check_median_px']:.2f}x the best hand-set adjustment")
+    d = {r["method"]: r["check_median_px"] for r in rows if r["prior"] == "default"}
+    if "ekf-rts" in d and "ba" in d:
+        print(f"  default EKF-RTS / BA: {d['ekf-rts'] / d['ba']:.2f}")
+    return rows
 
 
 def main() -> int:
@@ -61,11 +106,17 @@ def main() -> int:
     ap.add_argument("--textures", nargs="+", default=["mini", "dsifn"])
     ap.add_argument("--methods", nargs="+", default=["ekf-rts", "ba"])
     ap.add_argument("--fixed", action="store_true", help="also run with the error model fixed")
+    ap.add_argument("--real", action="store_true", help="the real Mavic Mini flight, default against hand-set priors")
     ap.add_argument("--json")
     a = ap.parse_args()
     if not DATA.is_dir():
         print(f"no real data at {DATA}", file=sys.stderr)
         return 2
+    if a.real:
+        rows = real_flight(DATA / "dji_mavic_mini_ilkeston", a.methods)
+        if a.json:
+            Path(a.json).write_text(json.dumps(rows, indent=1, default=str))
+        return 0
     rows = []
     variants = [("adaptive", EkfSettings())]
     if a.fixed:

@@ -8,12 +8,13 @@ import warnings
 import pytest
 
 from waterway_gui.core.errors import WaterwayWarning
-from waterway_gui.core.georef.blocks import make_ground
+from waterway_gui.core.georef.blocks import image_loader, make_ground
 from waterway_gui.core.georef.check import check_block, split_ties
 from waterway_gui.core.ortho.mosaic import survey_mosaic
 from waterway_gui.core.refine.epoch import refine_epoch
+from waterway_gui.core.refine.robust import check_and_repair
 from waterway_gui.core.sim.evaluate import dom_geometry_error, survey_with_true_pos
-from waterway_gui.core.sim.simulate import Faults, SimConfig, simulate
+from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
 from waterway_gui.core.survey.ground import GroundPlane
 from waterway_gui.core.survey.reader import read_survey
 
@@ -72,3 +73,25 @@ def test_narrow_field_overlap_ties_its_frame_by_area_matching(tmp_path, real_dat
     survey_mosaic(res.survey, res.refinement.poses, g, tmp_path / "dom.tif")
     err = dom_geometry_error(tmp_path / "dom.tif", tmp_path / "truth" / "before_ortho.tif")
     assert err["shape"]["p95"] < 1.0 and err["local"]["p95"] < 1.0, err
+
+
+@pytest.mark.parametrize("texture,seed", [("mini", 2), ("dsifn", 3)])
+def test_reversed_strip_under_consumer_yaw_scatter_is_repaired_whole(tmp_path, real_data, texture, seed):
+    """A reversed strip among yaws that scatter 5° per exposure with frames 10-15° off (a real
+    consumer flight's class): every frame of it is turned, and no other. Within the strip both
+    frames of a pair are off alike, so only their overlap's side tells (the old stage tested one
+    frame turned at a time and missed 3 of the 6 frames here, 1 with dsifn seed 3), and a frame
+    14° further off than its hypothesis puts its overlap outside the match gate unless the
+    residual yaw is searched too."""
+    simulate(tmp_path, SimConfig(n_strips=3, frames_per_strip=6, scale=0.15, seed=seed, texture=texture,
+                                 texture_dir=str(real_data), errors=PosErrorModel.consumer(),
+                                 faults=Faults(reversed_yaw_strip=1), after_epoch=False))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", WaterwayWarning)
+        s = read_survey(tmp_path / "before")
+    truth = json.loads((tmp_path / "truth" / "before_poses.json").read_text())
+    want = {t["recorded"]["image"] for t in truth if t["true"]["strip"] == 1}
+    _, repairs, _ = check_and_repair(s, image_loader(s), make_ground(s))
+    turned = {r.image: r.problem for r in repairs if r.kind == "repair" and "yaw" in r.problem}
+    assert set(turned) == want
+    assert all("-180°" in p or "+180°" in p for p in turned.values()), turned

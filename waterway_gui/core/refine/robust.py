@@ -47,11 +47,13 @@ class RobustSettings:
     gate_frac: float = 0.12          # match gate around the predicted position (share of width)
     dominance: float = 3.0           # a pose hypothesis must beat every other by this factor
     min_spread: float = 0.25         # flip inliers must span this share of the frame width
+    yaw_search: float = 12.0         # residual yaw (deg) tried on either frame under each hypothesis
 
     def __post_init__(self) -> None:
         for key in ("max_dim", "min_inliers"):
             require(getattr(self, key) >= 1, key, "a whole number >= 1", getattr(self, key))
-        for key in ("angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac", "dominance"):
+        for key in ("angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac", "dominance",
+                    "yaw_search"):
             require(is_finite(getattr(self, key)) and getattr(self, key) > 0, key, "a number > 0", getattr(self, key))
         require(self.max_scale_ratio > 1, "max_scale_ratio", "a ratio > 1", self.max_scale_ratio)
         require(0 <= self.min_spread <= 1, "min_spread", "a share from 0 to 1", self.min_spread)
@@ -71,6 +73,12 @@ class PairEvidence:
     dyaw: float = 0.0             # residual angle (deg) under that hypothesis
     dlog: float = 0.0             # log measured/predicted scale
     inliers: int = 0
+    turn: float = 0.0             # frame i's turn under that hypothesis (frame j's: turn + q)
+
+    @property
+    def consistent(self) -> bool:
+        """The matches confirm both frames' recorded yaws as they are."""
+        return self.q == 0.0 and self.turn == 0.0
 
 
 def _matches(fa, fb, ratio: float = 0.75) -> tuple[np.ndarray, np.ndarray]:
@@ -85,9 +93,11 @@ def _matches(fa, fb, ratio: float = 0.75) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _hypothesis_inliers(a: np.ndarray, b: np.ndarray, M: np.ndarray, gate: float,
-                        st: RobustSettings) -> tuple[int, float, float, float]:
+                        st: RobustSettings, ref: np.ndarray | None = None) -> tuple[int, float, float, float]:
     """Inliers of the matches near where the pose hypothesis ``M`` (a -> b) puts them, with the
-    residual angle, log scale and the inliers' spread (px) of their similarity."""
+    residual angle, log scale (against ``ref``, the hypothesis before a residual yaw was tried;
+    default ``M``) and the inliers' spread (px) of their similarity."""
+    ref = M if ref is None else ref
     near = np.hypot(*(a @ M[:, :2].T + M[:, 2] - b).T) < gate
     if near.sum() < st.min_inliers:
         return 0, 0.0, 0.0, 0.0
@@ -95,8 +105,8 @@ def _hypothesis_inliers(a: np.ndarray, b: np.ndarray, M: np.ndarray, gate: float
                                          maxIters=4000)
     if F is None or inl is None:
         return 0, 0.0, 0.0, 0.0
-    dang = _wrap(np.degrees(np.arctan2(F[1, 0], F[0, 0]) - np.arctan2(M[1, 0], M[0, 0])))
-    dlog = float(np.log(max(np.hypot(F[0, 0], F[1, 0]), 1e-9) / max(np.hypot(M[0, 0], M[1, 0]), 1e-9)))
+    dang = _wrap(np.degrees(np.arctan2(F[1, 0], F[0, 0]) - np.arctan2(ref[1, 0], ref[0, 0])))
+    dlog = float(np.log(max(np.hypot(F[0, 0], F[1, 0]), 1e-9) / max(np.hypot(ref[0, 0], ref[1, 0]), 1e-9)))
     if abs(dang) > st.angle_tol or abs(dlog) > np.log(st.max_scale_ratio):
         return 0, 0.0, 0.0, 0.0
     pts = a[near][inl.ravel().astype(bool)]
@@ -106,49 +116,73 @@ def _hypothesis_inliers(a: np.ndarray, b: np.ndarray, M: np.ndarray, gate: float
 
 def pair_evidence(fa, fb, pa: Pose, pb: Pose, camera, ground, st: RobustSettings,
                   i: int = 0, j: int = 1) -> PairEvidence:
-    """Test frame b's recorded yaw against yaw turned by 90, 180 and -90 degrees.
+    """Test the pair's recorded yaws against each frame turned by 0, 90, 180 or -90 degrees.
 
-    Each hypothesis predicts where a's matches must land in b (within the POS uncertainty) and
-    with what rotation; only matches there count. Repetitive or uniform texture gives matches
-    under several hypotheses, or a few scattered ones: such a pair decides nothing. A turn
-    needs solid, well-spread inliers that beat every other hypothesis by ``st.dominance``.
+    Each hypothesis (frame a turned by ``ra``, frame b by ``rb``) predicts where a's matches
+    must land in b (within the POS uncertainty) and with what rotation; only matches there
+    count. A relative offset q = rb - ra is frame b turned by q, frame a by -q, or both turned
+    alike (a reversed strip: the rotation between the images is the recorded one, but the
+    overlap lies on the other side): the same rotation between the images, the overlap in
+    different places. Repetitive or uniform texture gives matches under several hypotheses, or a
+    few scattered ones: such a pair decides nothing. A turn needs solid, well-spread inliers
+    that beat every other hypothesis by ``st.dominance``.
     """
     a, b = _matches(fa, fb)
     gate = st.gate_frac * camera.width
-    counts, fits = {}, {}
+    fits: dict[tuple[float, float], tuple[int, float, float, float]] = {}
+    d = st.yaw_search
+    grid = _sample_grid(camera)
     for q in HYPOTHESES:
-        # A relative offset q is frame b turned by q, or frame a by -q: the same rotation between
-        # the images, but each puts the overlap elsewhere.
-        fits[q] = (0, 0.0, 0.0, 0.0)
-        for ra, rb in ((0.0, q), (-q, 0.0)) if q else ((0.0, 0.0),):
-            M = _predicted_matrix(Pose(pa.C, _turn(pa.R, ra)), Pose(pb.C, _turn(pb.R, rb)), camera,
-                                  ground) if len(a) else None
-            fit = _hypothesis_inliers(a, b, M, gate, st) if M is not None else fits[q]
-            fits[q] = max(fits[q], fit, key=lambda f: f[0])
-        counts[q] = fits[q][0]
-    best = max(HYPOTHESES, key=lambda q: counts[q])
-    n1 = counts[best]
-    n2 = max(counts[q] for q in HYPOTHESES if q != best)
-    need = st.min_inliers if best == 0 else 2 * st.min_inliers
+        for ra in HYPOTHESES:
+            rb = _wrap(ra + q)
+            fits[(q, ra)] = none = (0, 0.0, 0.0, 0.0)
+            if not len(a):
+                continue
+            M0 = _predicted_matrix(Pose(pa.C, _turn(pa.R, ra)), Pose(pb.C, _turn(pb.R, rb)), camera, ground, grid)
+            if M0 is None:
+                continue
+            # A consumer flight's yaws scatter by 5-15° per exposure: the overlap of a hypothesis
+            # is looked for also with either frame, or both, turned a little further.
+            for da, db in ((0.0, 0.0), (d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d), (d, d), (-d, -d)):
+                M = M0 if not (da or db) else _predicted_matrix(
+                    Pose(pa.C, _turn(pa.R, ra + da)), Pose(pb.C, _turn(pb.R, rb + db)), camera, ground, grid)
+                fit = _hypothesis_inliers(a, b, M, gate, st, M0) if M is not None else none
+                fits[(q, ra)] = max(fits[(q, ra)], fit, key=lambda f: f[0])
+    counts = {q: max(fits[(q, ra)][0] for ra in HYPOTHESES) for q in HYPOTHESES}
+    best = max(fits, key=lambda h: (fits[h][0], h == (0.0, 0.0)))
+    n1 = fits[best][0]
+    n2 = max(n for h, (n, *_rest) in fits.items() if h != best)
+    turned = best != (0.0, 0.0)
+    need = 2 * st.min_inliers if turned else st.min_inliers
     decided = n1 >= need and n1 >= st.dominance * n2
-    if best != 0 and fits[best][3] < st.min_spread * camera.width:
+    if turned and fits[best][3] < st.min_spread * camera.width:
         decided = False
-    ev = PairEvidence(i, j, counts, best if decided else None)
+    ev = PairEvidence(i, j, counts, best[0] if decided else None)
     if decided:
-        ev.dyaw, ev.dlog, ev.inliers = fits[best][1], fits[best][2], n1
+        ev.dyaw, ev.dlog, ev.inliers, ev.turn = fits[best][1], fits[best][2], n1, best[1]
     return ev
 
 
-def _predicted_matrix(pa: Pose, pb: Pose, camera, ground) -> np.ndarray | None:
-    """2x3 similarity a -> b that the poses predict (through the ground)."""
+def _sample_grid(camera) -> tuple[np.ndarray, np.ndarray]:
+    """A 5x5 grid of pixels over the frame and their camera-frame ray directions (undistorted
+    once: every hypothesis of a pair turns the same rays)."""
     v, u = np.mgrid[0.1:0.91:0.2, 0.1:0.91:0.2]
     u, v = u.ravel() * camera.width, v.ravel() * camera.height
-    g = ground.intersect(pa, pa.rays(camera, u, v))
+    xn, yn = camera.undistort(u, v)
+    return np.column_stack([u, v]), np.stack([xn, yn, np.ones_like(xn)], axis=-1)
+
+
+def _predicted_matrix(pa: Pose, pb: Pose, camera, ground,
+                      grid: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
+    """2x3 similarity a -> b that the poses predict (through the ground); ``grid``: the sample
+    pixels and their rays, from ``_sample_grid``."""
+    uv, dirs = grid or _sample_grid(camera)
+    g = ground.intersect(pa, dirs @ pa.R.T)
     ub, vb, ok = pb.project(camera, g)
     ok &= np.isfinite(ub)
     if ok.sum() < 4:
         return None
-    M, _ = cv2.estimateAffinePartial2D(np.column_stack([u, v])[ok].astype(np.float32),
+    M, _ = cv2.estimateAffinePartial2D(uv[ok].astype(np.float32),
                                        np.column_stack([ub, vb])[ok].astype(np.float32), method=cv2.LMEDS)
     return M
 
@@ -202,7 +236,7 @@ def check_and_repair(survey: Survey, load_image, ground, settings: RobustSetting
     for n, (i, j) in enumerate(pairs):
         progress.update(0.6 + 0.3 * (n + 1) / max(len(pairs), 1), "relative motion from the images")
         evidence.append(pair_evidence(feats[i], feats[j], poses[i], poses[j], cam, ground, st, i, j))
-    edges = [(e.i, e.j, e.q, e.dlog, e.inliers) for e in evidence if e.q is not None]
+    edges = [(e.i, e.j, e.q, e.dlog, e.inliers, e.turn) for e in evidence if e.q is not None]
     verified = {k for e in edges for k in e[:2]}
     repairs += _repair_yaw(survey, edges, evidence, pairs, load_image, ground, st)
     # With the attitude unknown (assumed nadir), a tilted camera changes the scale between frames
@@ -270,10 +304,12 @@ def _repair_jumps(survey: Survey, st: RobustSettings) -> list[Repair]:
 
 
 def _yaw_offsets(n: int, edges) -> dict[int, float]:
-    """Frame-level yaw offsets in multiples of 90° from the decided pairs (graph walk); in each
-    connected block the majority of frames is taken as right."""
+    """Frame-level yaw offsets in multiples of 90° from the decided pairs (graph walk). Each
+    decided pair also says how its first frame is turned (the side its overlap lies on): in each
+    connected block the reference the most pairs agree on is taken as right, the majority of
+    frames where the pairs are split evenly."""
     adj: dict[int, list[tuple[int, float]]] = {k: [] for k in range(n)}
-    for i, j, q, _dscale, _inl in edges:
+    for i, j, q, _dscale, _inl, _turn in edges:
         adj[i].append((j, q))
         adj[j].append((i, -q))
     corr: dict[int, float] = {}
@@ -289,7 +325,11 @@ def _yaw_offsets(n: int, edges) -> dict[int, float]:
                     corr[j] = _wrap(corr[k] + q)
                     comp.append(j)
                     queue.append(j)
-        vals, counts = np.unique(np.round([corr[k] for k in comp]), return_counts=True)
+        members = set(comp)
+        votes = [_wrap(corr[i] - turn) for i, _j, _q, _dscale, _inl, turn in edges if i in members]
+        vals, counts = np.unique(np.round(votes), return_counts=True)
+        if len(counts) == 0 or (len(counts) > 1 and np.sort(counts)[-2] == counts.max()):
+            vals, counts = np.unique(np.round([corr[k] for k in comp]), return_counts=True)
         ref = vals[int(np.argmax(counts))]
         for k in comp:
             corr[k] = _wrap(corr[k] - ref)
@@ -310,7 +350,7 @@ def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load
     corr = _yaw_offsets(n, edges)
     proposed = {k: c for k, c in corr.items() if abs(c) >= st.flip_min}
     out = []
-    vouched = {k for e in evidence if e.q == 0.0 for k in (e.i, e.j)}
+    vouched = {k for e in evidence if e.consistent for k in (e.i, e.j)}
     suspects = {k for e in evidence if e.q is None and max(e.counts, key=e.counts.get) != 0
                 and max(e.counts.values()) >= 2 * st.min_inliers for k in (e.i, e.j)} - vouched
     if proposed:
@@ -330,8 +370,8 @@ def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load
                     continue
                 before = pair_evidence(f(i), f(j), poses[i], poses[j], cam, ground, st, i, j)
                 after = pair_evidence(f(i), f(j), turned[i], turned[j], cam, ground, st, i, j)
-                support += after.q == 0.0 and before.q != 0.0
-                oppose += before.q == 0.0
+                support += after.consistent and not before.consistent
+                oppose += before.consistent
             x = survey.exposures[k]
             if support >= 1 and oppose == 0:
                 x.yaw = _wrap(x.yaw + c)
@@ -354,7 +394,7 @@ def _drift(survey: Survey, edges) -> tuple[np.ndarray, float, float] | None:
     barometric altitude is best): the drift per frame, its span and the scatter about it."""
     n = len(survey.exposures)
     rows, rhs, w = [], [], []
-    for i, j, _dyaw, dlog, inl in edges:
+    for i, j, _q, dlog, inl, _turn in edges:
         r = np.zeros(n)
         r[i], r[j] = 1.0, -1.0   # scale a->b = h_a/h_b, so log ratio = c_i - c_j
         rows.append(r)
