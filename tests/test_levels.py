@@ -397,3 +397,138 @@ def test_the_index_is_raised_until_its_pieces_fit(run, tmp_path, monkeypatch):
     fig, lvl = built.figures(t)
     assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full)
     assert np.array_equal(_block_mask(built, lvl), mask)
+
+
+# --- The slider's speed-ups: one labelling on the canvas, shapes kept between moves ----------------
+
+def test_moves_back_and_forth_equal_a_fresh_index_at_every_value(run):
+    """Shapes kept from earlier moves (and the labelling kept from the figures asked just
+    before the region list of the same value) give the regions a fresh index gives at each
+    value of a walk that comes back to its values, warmed first at the run's threshold; the
+    cache let go beyond its vertex budget changes nothing either."""
+    from waterway_gui.core.change import levels
+
+    walked = load_index(RunFolder(run))
+    walked.warm(12.0)
+    assert walked._shapes and walked._last is not None and walked._last.t == 12.0
+    for t in (12.0, 13.3, 12.0, 21.7, 13.3, 40.5, 21.7, 12.0):
+        fresh = load_index(RunFolder(run)).figures(t)[0]
+        count = walked.figures(t, regions=False)[0]
+        again = walked.figures(t)[0]
+        assert count.regions == [] and count.count == len(again.regions) == fresh.count
+        assert again.regions == fresh.regions and again.class_bounds == fresh.class_bounds, t
+        assert again.changed_area_m2 == fresh.changed_area_m2
+    held = sum(s.vertices for s in walked._shapes.values())
+    assert held == walked._shape_vertices <= levels.SHAPE_CACHE_VERTICES
+    small = load_index(RunFolder(run))
+    small_budget = max(s.vertices for s in walked._shapes.values())
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(levels, "SHAPE_CACHE_VERTICES", small_budget)
+        for t in (13.3, 21.7, 13.3):
+            assert small.figures(t)[0].regions == load_index(RunFolder(run)).figures(t)[0].regions
+        assert small._shape_vertices <= small_budget or len(small._shapes) == 1
+
+
+def test_the_canvas_keeps_every_piece_apart_and_whole():
+    """The pieces laid out on the canvas: each piece's box of F and D where it was put, no two
+    boxes touching (a gap of -inf between them), and each box corner found back by piece_of."""
+    from waterway_gui.core.change import levels
+
+    rng = np.random.default_rng(3)
+    hw = rng.integers(1, 60, (80, 2))
+    hw[0] = (3, 2500)                                   # wider than the canvas's own width
+    sizes = hw[:, 0] * hw[:, 1]
+    offs = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    pieces = np.column_stack([np.zeros(80, np.int64), np.zeros(80, np.int64), np.zeros(80, np.int64),
+                              hw[:, 0], hw[:, 1], offs]).astype(np.int64)
+    f = rng.uniform(0, 50, int(sizes.sum())).astype(np.float32)
+    d = rng.uniform(0, 50, int(sizes.sum())).astype(np.float32)
+    cv = levels._canvas(pieces, np.array([[0, 100]]), f, d)
+    owner = np.full(cv.f.shape, -1)
+    for p, ((y, x), (h, w, off)) in enumerate(zip(cv.origin, pieces[:, 3:6])):
+        box = (slice(y, y + h), slice(x, x + w))
+        assert np.array_equal(cv.f[box].ravel(), f[off:off + h * w]) and np.array_equal(cv.d[box].ravel(), d[off:off + h * w])
+        grown = (slice(max(y - 1, 0), y + h + 1), slice(max(x - 1, 0), x + w + 1))
+        assert (owner[grown] == -1).all()
+        owner[box] = p
+        assert cv.piece_of(np.array([y, y + h - 1]), np.array([x, x + w - 1])).tolist() == [p, p]
+    assert np.isneginf(cv.f[owner == -1]).all()
+    assert np.array_equal(cv.bins[owner >= 0], rg.bin_of(cv.d[owner >= 0]))
+
+
+def test_region_geojson_is_shapelys_mapping():
+    """The region list's geometry written without shapely's per-coordinate loop: the same
+    tuples as ``mapping`` for a polygon with holes and a multipolygon."""
+    from shapely.geometry import MultiPolygon, Polygon, mapping
+
+    from waterway_gui.core.change.levels import geojson
+
+    holed = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(2, 2), (3, 2), (3, 3)], [(5, 5), (6, 5), (6, 7)]])
+    multi = MultiPolygon([holed, Polygon([(20, 0), (21.5, 0), (21, 1e-7)])])
+    for g in (holed, multi, holed.normalize(), multi.normalize()):
+        assert geojson(g) == mapping(g) and type(geojson(g)["coordinates"]) is type(mapping(g)["coordinates"])
+
+
+def test_a_raised_index_is_the_one_the_labelling_pass_builds_from_that_floor(run, tmp_path, monkeypatch):
+    """The pieces, F and D of an index raised to a floor are, byte for byte and in the same
+    layout (int64 pieces, float32 F and D, -1 outside a piece's region), those the labelling
+    pass keeps when its floor is that one."""
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * W)
+    index = load_index(RunFolder(run))
+    for floor in (17.0, 22.5):
+        monkeypatch.setattr("waterway_gui.core.change.levels.choose_floor", lambda *a, f=floor, **k: f)
+        _full_at(run, tmp_path / f"at{floor}", 30.0)
+        direct = load_index(RunFolder(tmp_path / f"at{floor}"))
+        high = index.raised(floor)
+        assert direct.floor == high.floor == floor
+        assert _rasters(direct)[2] == _rasters(high)[2]
+        for a in (direct, high):
+            assert a.pieces.dtype == np.int64 and a.f.dtype == a.d.dtype == np.float32
+            assert set(np.unique(a.f[a.f <= floor * OPTS["hysteresis"]]).tolist()) == {-1.0}
+
+
+def _flat_pair(folder: Path, h: int, w: int, patches):
+    """A flat pair (no texture: D is the same over a patch) with ``patches`` of change, each
+    (rows, columns, DN)."""
+    before = np.full((3, h, w), 100, np.uint8)
+    after = before.copy()
+    for (r0, r1), (c0, c1), dv in patches:
+        after[:, r0:r1, c0:c1] += np.uint8(dv)
+    for name, arr in (("b.tif", before), ("a.tif", after)):
+        with rasterio.open(folder / name, "w", driver="GTiff", width=w, height=h, count=3, dtype="uint8",
+                           crs="EPSG:32649", transform=from_origin(500000, 3300000, GSD, GSD)) as ds:
+            ds.write(arr)
+
+
+def test_equal_regions_nested_boxes_and_a_width_of_odd_bytes(tmp_path, monkeypatch):
+    """Regions of equal significance are listed in raster order, as the full passes list them;
+    a region inside another's box, and a piece that drops out before the block's others, leave
+    the mask as the full passes write it; a raster whose rows are not whole bytes of the
+    analysed-pixel bits is read back right (163 columns)."""
+    h, w = 300, 163                       # row blocks 0-128, 128-256, 256-300
+    monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * w)
+    monkeypatch.setattr("waterway_gui.core.change.levels.choose_floor", lambda *a, **k: 10.0)
+    same = [((10, 16), (20, 26)), ((10, 16), (120, 126)), ((140, 146), (5, 11)), ((140, 146), (140, 146))]
+    patches = [((2, 6), (40, 52), 16)]    # a weak patch, first in its block
+    patches += [(r, c, 40) for r, c in same]
+    patches += [((56, 62), (40, 86), 25), ((40, 62), (80, 86), 25),      # an L whose box holds ...
+                ((40, 46), (50, 56), 60),                                # ... a square before it
+                ((120, 136), (60, 100), 50), ((262, 290), (30, 150), 30)]
+    _flat_pair(tmp_path, h, w, patches)
+    opts = dict(OPTS, hysteresis=1.0, morph_radius_px=0, close_radius_px=0, merge_m=0.0, min_area_m2=0.2)
+    detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "run", ChangeOptions(threshold=12.0, **opts))
+    index = load_index(RunFolder(tmp_path / "run"))
+    assert index.floor == 10.0 and len(index.blocks) == 3
+    for t in (12.0, 20.0, 30.0):
+        folder = tmp_path / f"full{t}"
+        folder.mkdir()
+        full = detect(tmp_path / "b.tif", tmp_path / "a.tif", folder, ChangeOptions(threshold=t, **opts))
+        fig, lvl = index.figures(t)
+        equal = len({r.significance for r in full.regions}) < len(full.regions)
+        assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full), t
+        masks = list(index.block_outputs(lvl, fig.class_bounds))
+        assert np.array_equal(np.concatenate([o.mask for o in masks]), _read(folder / "change_mask.tif")), t
+        assert equal or t == 30.0                       # equal ones there (the squares, two by two)
+        fmax = [float(index.f[off:off + ph * pw].max()) for _, _, _, ph, pw, off in index.pieces]
+        first = min(range(len(fmax)), key=lambda p: tuple(index.pieces[p, :3]))
+        assert (fmax[first] <= t) == (t > 12.0)         # the weak one gone, before the block's others

@@ -20,6 +20,7 @@ import json
 import threading
 import time
 import zipfile
+from collections import OrderedDict
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -28,7 +29,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rasterio
+import shapely
 from isal import isal_zlib
+from scipy.ndimage import find_objects
 from shapely.geometry import mapping
 from shapely.ops import unary_union
 
@@ -74,6 +77,8 @@ class RegionShape:
     latlon: tuple[float, float]
     bbox: tuple[float, float, float, float]
     max_d: float = float("nan")
+    dsum: float = float("nan")
+    vertices: int = 0
 
 
 def region_shape(geom, wcrs: WorkingCRS, half_px: float) -> RegionShape:
@@ -83,8 +88,23 @@ def region_shape(geom, wcrs: WorkingCRS, half_px: float) -> RegionShape:
     poly = geom.normalize().simplify(half_px, preserve_topology=True)
     c = poly.centroid
     lat, lon = wcrs.to_geographic(c.x, c.y)
-    return RegionShape(mapping(poly), float(poly.area), float(poly.length), (float(c.x), float(c.y)),
-                       (float(lat), float(lon)), tuple(float(v) for v in poly.bounds))
+    return RegionShape(geojson(poly), float(poly.area), float(poly.length), (float(c.x), float(c.y)),
+                       (float(lat), float(lon)), tuple(float(v) for v in poly.bounds),
+                       vertices=int(shapely.get_num_coordinates(poly)))
+
+
+def _rings(poly) -> tuple:
+    return tuple(tuple(map(tuple, np.asarray(r.coords).tolist())) for r in (poly.exterior, *poly.interiors))
+
+
+def geojson(geom) -> dict:
+    """``shapely.geometry.mapping(geom)`` of a polygon or multipolygon (the same tuples),
+    without its loop over every coordinate in Python; other geometries by ``mapping``."""
+    if geom.geom_type == "Polygon" and not geom.is_empty:
+        return {"type": "Polygon", "coordinates": _rings(geom)}
+    if geom.geom_type == "MultiPolygon" and not any(g.is_empty for g in geom.geoms):
+        return {"type": "MultiPolygon", "coordinates": [_rings(g) for g in geom.geoms]}
+    return mapping(geom)
 
 
 def make_region(s: RegionShape, n_px: float, dsum: float, dmax: float, threshold: float) -> Region:
@@ -116,21 +136,91 @@ class Figures:
 
 
 @dataclass
+class _Canvas:
+    """Every piece laid out once in one image (shelves of pieces, a gap of -inf between them, so
+    that no two pieces touch): a threshold labels all of them in one pass. ``origin``: each
+    piece's row and column in it; the pixels of the pieces' first and last rows on a row
+    block's border, by block, as (canvas index, raster column) for the join across borders."""
+
+    f: np.ndarray
+    d: np.ndarray
+    bins: np.ndarray            # D's histogram bin of every pixel (int16)
+    origin: np.ndarray          # (m, 2)
+    shelves: np.ndarray         # first canvas row of every shelf
+    keys: np.ndarray            # sorted shelf * width + column of the pieces, and the piece of each
+    key_piece: np.ndarray
+    tops: dict[int, tuple[np.ndarray, np.ndarray]]
+    bottoms: dict[int, tuple[np.ndarray, np.ndarray]]
+
+    def piece_of(self, top: np.ndarray, left: np.ndarray) -> np.ndarray:
+        """The piece holding each canvas position (a label's box corner)."""
+        shelf = np.searchsorted(self.shelves, top, side="right") - 1
+        at = np.searchsorted(self.keys, shelf * self.f.shape[1] + left, side="right") - 1
+        return self.key_piece[at]
+
+
+CANVAS_W = 2048
+GAP = np.float32(-np.inf)
+
+
+def _canvas(pieces: np.ndarray, blocks: np.ndarray, f: np.ndarray, d: np.ndarray) -> _Canvas:
+    """The pieces in shelves of one image, tallest first (see :class:`_Canvas`)."""
+    hw = pieces[:, 3:5]
+    width = max(CANVAS_W, int(hw[:, 1].max()) + 1) if len(pieces) else CANVAS_W
+    origin = np.zeros((len(pieces), 2), np.int64)
+    shelves, y, x, shelf_h = [0], 0, 0, 0
+    for p in np.lexsort((-hw[:, 1], -hw[:, 0])):
+        h, w = (int(v) for v in hw[p])
+        if x + w > width:
+            y, x, shelf_h = y + shelf_h + 1, 0, 0
+            shelves.append(y)
+        origin[p] = (y, x)
+        x, shelf_h = x + w + 1, max(shelf_h, h)
+    height = max(y + shelf_h, 1)
+    cf = np.full((height, width), GAP, np.float32)
+    cd = np.zeros((height, width), np.float32)
+    tops: dict[int, list] = {}
+    bottoms: dict[int, list] = {}
+    for (y0, x0), (b, r, c, h, w, off) in zip(origin, pieces):
+        cf[y0:y0 + h, x0:x0 + w] = f[off:off + h * w].reshape(h, w)
+        cd[y0:y0 + h, x0:x0 + w] = d[off:off + h * w].reshape(h, w)
+        r0, r1 = blocks[b]
+        for row, at, side in ((0, r == r0, tops), (h - 1, r + h == r1, bottoms)):
+            if at:
+                inside = np.flatnonzero(cf[y0 + row, x0:x0 + w] > -1)
+                side.setdefault(int(b), []).append(((y0 + row) * width + x0 + inside, c + inside))
+    shelf_of = np.searchsorted(np.array(shelves), origin[:, 0], side="right") - 1
+    key = shelf_of * width + origin[:, 1]
+    order = np.argsort(key, kind="stable")
+
+    def joined(side: dict[int, list]) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+        return {b: (np.concatenate([i for i, _ in v]), np.concatenate([c for _, c in v])) for b, v in side.items()}
+
+    return _Canvas(cf, cd, rg.bin_of(cd).astype(np.int16), origin, np.array(shelves, np.int64), key[order],
+                   order, joined(tops), joined(bottoms))
+
+
+@dataclass
 class _Level:
-    """The pieces labelled at one threshold: the labels of every piece above the grow level,
-    each label's piece and box in it, its region (a root of the join) and whether that is kept."""
+    """The pieces labelled at one threshold (on the canvas): each label's region (a root of the
+    join across the row blocks) and whether that is kept; the kept labels' pieces and boxes
+    (canvas top, left, height, width) once the regions are asked."""
 
     t: float
     low: float
-    labels: dict[int, np.ndarray]   # piece -> its labels (global numbers, 0 none)
-    piece: np.ndarray
-    box: np.ndarray             # (n + 1, 4): top, left, height, width in the piece
-    root: np.ndarray
-    kept: np.ndarray            # per label
+    lab: np.ndarray             # canvas labels (0: none)
+    root: np.ndarray            # per label
+    kept: np.ndarray
     area: np.ndarray            # per root
-    dsum: np.ndarray
-    keep: np.ndarray            # per root
-    pixels: np.ndarray          # stored pixels of the kept regions (indices into f and d)
+    keep: np.ndarray
+    hist: np.ndarray            # D's histogram over the kept regions
+    piece: np.ndarray | None = None     # per kept label (:meth:`ThresholdIndex._boxes`)
+    box: np.ndarray | None = None
+
+
+# What the shapes kept between moves may hold (their polygons' vertices, about 100 bytes each
+# as the region list's coordinates): a region that comes back as it was is not traced again.
+SHAPE_CACHE_VERTICES = 600_000
 
 
 @dataclass
@@ -146,7 +236,9 @@ class ThresholdIndex:
     bits: np.ndarray            # every block's analysed pixels (packed, compressed), one after the other
     bit_offsets: np.ndarray
     build_s: float = 0.0        # what building it took (finding the pieces in the blocks, joining, raising)
-    _shapes: dict = field(default_factory=dict, repr=False)
+    _shapes: OrderedDict = field(default_factory=OrderedDict, repr=False)
+    _shape_vertices: int = field(default=0, repr=False)
+    _last: _Level | None = field(default=None, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @property
@@ -188,126 +280,136 @@ class ThresholdIndex:
 
     # -- one threshold ---------------------------------------------------------------------
 
+    @cached_property
+    def canvas(self) -> _Canvas:
+        """The pieces laid out in one image (made at the first threshold asked)."""
+        return _canvas(self.pieces, self.blocks, self.f, self.d)
+
+    @cached_property
+    def wcrs(self) -> WorkingCRS:
+        return WorkingCRS(self.meta["epsg"] or 4326)
+
     def _label(self, t: float) -> _Level:
         t = float(t)
+        if self._last is not None and self._last.t == t:
+            return self._last
         low = t * self.meta["settings"]["hysteresis"]     # as the detect step computes it
-        m = self.meta
-        labels: dict[int, np.ndarray] = {}
-        piece_of, boxes, areas = [np.zeros(1, np.int64)], [np.zeros((1, 4), np.int32)], [np.zeros(1, np.int32)]
-        at, sub = [], []
-        n = 0
-        for p in np.flatnonzero(self.fmax > low):
-            _, _, _, h, w, off = self.pieces[p]
-            mask = self.f[off:off + h * w].reshape(h, w) > low
-            k, lab, st, _ = cv2.connectedComponentsWithStats(mask.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-            lab[mask] += n
-            labels[int(p)] = lab
-            flat = lab.ravel()
-            nz = np.flatnonzero(flat)
-            at.append(nz + off)
-            sub.append(flat[nz])
-            piece_of.append(np.full(k - 1, p, np.int64))
-            boxes.append(st[1:, :4][:, [1, 0, 3, 2]])
-            areas.append(st[1:, cv2.CC_STAT_AREA])
-            n += k - 1
-        piece, box = np.concatenate(piece_of), np.concatenate(boxes).astype(np.int64)
-        at_, sub_ = (np.concatenate(at), np.concatenate(sub)) if at else (np.zeros(0, np.int64), np.zeros(0, np.int32))
-        d = self.d[at_]
-        root = self._join(labels, n, m["width"])
+        cv = self.canvas
+        mask = cv.f > low
+        # Labels alone (cv2's statistics cost 5x the labelling: its centroids); areas counted.
+        k, lab = cv2.connectedComponents(mask.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
+        flat = lab.ravel()
+        root = self._join(flat, k - 1)
         n_root = int(root.max()) + 1
-        area = np.bincount(root, weights=np.concatenate(areas), minlength=n_root)
-        of = root[sub_]
-        dsum = np.bincount(of, weights=d, minlength=n_root)
-        seeds = np.bincount(of, weights=d > t, minlength=n_root)
-        min_px = m["settings"]["min_px"]
+        area = np.bincount(root, weights=np.bincount(flat, minlength=k), minlength=n_root)
+        strong = np.flatnonzero((cv.d > t).ravel() & mask.ravel())
+        seeds = np.bincount(root[flat[strong]], minlength=n_root)
+        min_px = self.meta["settings"]["min_px"]
         keep = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
         keep[root[0]] = False
         kept = keep[root]
-        return _Level(t, low, labels, piece, box, root, kept, area, dsum, keep, at_[kept[sub_]])
+        hist = np.bincount(cv.bins[kept[lab]], minlength=rg.BINS).astype(float)
+        self._last = _Level(t, low, lab, root, kept, area, keep, hist)
+        return self._last
 
-    def _join(self, labels: dict[int, np.ndarray], n: int, width: int) -> np.ndarray:
+    def _boxes(self, lv: _Level) -> None:
+        """Every kept label's piece and box on the canvas (top, left, height, width)."""
+        if lv.piece is not None:
+            return
+        k = len(lv.kept)
+        lv.box = np.zeros((k, 4), np.int64)
+        lv.piece = np.full(k, -1, np.int64)
+        subs = np.flatnonzero(lv.kept)
+        if len(subs) == 0:
+            return
+        found = find_objects(lv.lab, int(subs.max()))
+        for s in subs:
+            rs, cs = found[s - 1]
+            lv.box[s] = (rs.start, cs.start, rs.stop - rs.start, cs.stop - cs.start)
+        lv.piece[subs] = self.canvas.piece_of(lv.box[subs, 0], lv.box[subs, 1])
+
+    def _join(self, flat: np.ndarray, n: int) -> np.ndarray:
         """The region (a root) of every label: labels of consecutive blocks joined where they
         touch across the border (8-connected), as the labelling pass joins its blocks'."""
+        width = self.meta["width"]
+        cv = self.canvas
         rows = [[np.zeros(width, np.int64), np.zeros(width, np.int64)] for _ in self.blocks]
-        for p, lab in labels.items():
-            b, r, c, h, w, _ = self.pieces[p]
-            r0, r1 = self.blocks[b]
-            if r == r0:
-                rows[b][0][c:c + w] = np.maximum(rows[b][0][c:c + w], lab[0])
-            if r + h == r1:
-                rows[b][1][c:c + w] = np.maximum(rows[b][1][c:c + w], lab[-1])
+        for side, parts in ((0, cv.tops), (1, cv.bottoms)):
+            for b, (at, cols) in parts.items():
+                rows[b][side][cols] = flat[at]
         return rg.join_borders([r[0] for r in rows], [r[1] for r in rows], n, width)
+
+    def _where(self, lv: _Level, s: int) -> tuple[int, int, int, tuple[slice, slice]]:
+        """Label ``s``'s block, its box's raster row and column, and the box on the canvas."""
+        p = int(lv.piece[s])
+        b, r, c, _, _, _ = self.pieces[p]
+        y0, x0 = self.canvas.origin[p]
+        top, left, bh, bw = lv.box[s]
+        return int(b), int(r + top - y0), int(c + left - x0), (slice(top, top + bh), slice(left, left + bw))
 
     def _first_pixel(self, lv: _Level, s: int) -> int:
         """The raster index of label ``s``'s first pixel (row by row)."""
-        p = int(lv.piece[s])
-        _, r, c, _, _, _ = self.pieces[p]
-        top, left, _, bw = lv.box[s]
-        row = lv.labels[p][top, left:left + bw]
-        return int((r + top) * self.meta["width"] + c + left + int(np.argmax(row == s)))
+        _, row, col, (rs, cs) = self._where(lv, s)
+        return int(row * self.meta["width"] + col + int(np.argmax(lv.lab[rs.start, cs] == s)))
 
-    def _inside(self, lv: _Level, s: int) -> tuple[np.ndarray, np.ndarray]:
-        """Label ``s`` on its box, and D there."""
-        p = int(lv.piece[s])
-        _, _, _, h, w, off = self.pieces[p]
-        top, left, bh, bw = lv.box[s]
-        sl = (slice(top, top + bh), slice(left, left + bw))
-        return lv.labels[p][sl] == s, self.d[off:off + h * w].reshape(h, w)[sl]
-
-    def _shape(self, lv: _Level, subs: list[int], wcrs: WorkingCRS) -> RegionShape:
-        """A kept region's polygon, traced block by block and joined as the writing pass does."""
+    def _shape(self, lv: _Level, subs: list[int]) -> RegionShape:
+        """A kept region's polygon, traced block by block and joined as the writing pass does,
+        with its D sum and maximum."""
         m = self.meta
         per_block: dict[int, list] = {}
-        dmax = -np.inf
-        for s in subs:
-            b, r, c, _, _, _ = self.pieces[lv.piece[s]]
-            top, left, _, _ = lv.box[s]
-            inside, dv = self._inside(lv, s)
-            dmax = max(dmax, float(dv[inside].max()))
-            r0, r1 = self.blocks[b]
-            t = rg.block_transform(tuple(m["transform"]), m["width"], (int(r0), int(r1)))
-            per_block.setdefault(int(b), []).extend(rg.trace_component(inside, int(c + left), int(r - r0 + top), t))
+        dmax, dsum = -np.inf, 0.0
+        with rasterio.Env():
+            for s in subs:
+                b, row, col, box = self._where(lv, s)
+                inside = lv.lab[box] == s
+                dv = self.canvas.d[box][inside]
+                dmax, dsum = max(dmax, float(dv.max())), dsum + float(dv.sum(dtype=np.float64))
+                r0, r1 = self.blocks[b]
+                t = rg.block_transform(tuple(m["transform"]), m["width"], (int(r0), int(r1)))
+                per_block.setdefault(b, []).extend(rg.trace_component(inside, col, int(row - r0), t))
         geoms = [p[0] if len(p) == 1 else unary_union(p) for _, p in sorted(per_block.items())]
-        s_ = region_shape(geoms[0] if len(geoms) == 1 else unary_union(geoms), wcrs, 0.5 * abs(m["transform"][0]))
-        s_.max_d = dmax
+        s_ = region_shape(geoms[0] if len(geoms) == 1 else unary_union(geoms), self.wcrs,
+                          0.5 * abs(m["transform"][0]))
+        s_.max_d, s_.dsum = dmax, dsum
         return s_
+
+    def _remember(self, key: tuple[int, int], shape_: RegionShape) -> None:
+        """Keep a traced shape for later moves, the least recently used ones let go beyond
+        ``SHAPE_CACHE_VERTICES``."""
+        self._shapes[key] = shape_
+        self._shape_vertices += shape_.vertices
+        while self._shape_vertices > SHAPE_CACHE_VERTICES and len(self._shapes) > 1:
+            _, old = self._shapes.popitem(last=False)
+            self._shape_vertices -= old.vertices
 
     def _regions(self, lv: _Level) -> list[Region]:
         """The kept regions with their figures, most significant first."""
-        wcrs = WorkingCRS(self.meta["epsg"] or 4326)
+        self._boxes(lv)
         subs = np.flatnonzero(lv.kept)
         firsts = {int(s): self._first_pixel(lv, int(s)) for s in subs}
         by_root: dict[int, list[int]] = {}
         for s in sorted(firsts, key=firsts.get):       # raster order: the writing pass's order
             by_root.setdefault(int(lv.root[s]), []).append(s)
-        out, used = [], {}
+        out = []
         for r, ss in by_root.items():
             key = (firsts[ss[0]], int(lv.area[r]))      # nested sets: same first pixel and size, same pixels
             shape_ = self._shapes.get(key)
             if shape_ is None:
-                shape_ = self._shape(lv, ss, wcrs)
-            used[key] = shape_
-            out.append(make_region(shape_, lv.area[r], lv.dsum[r], shape_.max_d, lv.t))
-        # The shapes of this threshold's regions kept for the next (a region a move leaves as it
-        # was is not traced again; a release at the value shown traces none), not every value's.
-        self._shapes = used
+                shape_ = self._shape(lv, ss)
+                self._remember(key, shape_)
+            else:
+                self._shapes.move_to_end(key)
+            out.append(make_region(shape_, lv.area[r], shape_.dsum, shape_.max_d, lv.t))
         return order_regions(out)
 
     def _bounds(self, lv: _Level) -> list[float]:
-        hist = np.bincount(rg.bin_of(self.d[lv.pixels]), minlength=rg.BINS).astype(float)
-        return rg.class_bounds(hist, lv.low, self.meta["settings"]["classes"])
-
-    @cached_property
-    def fmax(self) -> np.ndarray:
-        """The highest F of every piece (a piece below the grow level holds no region)."""
-        if len(self.pieces) == 0:
-            return np.zeros(0, np.float32)
-        return np.maximum.reduceat(self.f, self.pieces[:, 5])
+        return rg.class_bounds(lv.hist, lv.low, self.meta["settings"]["classes"])
 
     def figures(self, t: float, regions: bool = True) -> tuple[Figures, _Level]:
         """The exact figures at threshold ``t`` (at or above the floor) and the labelling behind
         them; without ``regions`` the region list is left empty (its polygons are most of the
-        work) and ``count`` says how many there are."""
+        work) and ``count`` says how many there are. The last threshold's labelling is kept: the
+        region list asked after the figures of the same value labels nothing again."""
         if not self.covers(t):
             raise ValueError(f"threshold {t} is below the index's floor {self.floor}")
         with self._lock:
@@ -318,21 +420,27 @@ class ThresholdIndex:
             return Figures(lv.t, lv.low, changed * gsd * gsd, self.meta["analysed"] * gsd * gsd,
                            self._regions(lv) if regions else [], self._bounds(lv), int(lv.keep.sum())), lv
 
+    def warm(self, t: float) -> None:
+        """Label and trace threshold ``t`` (the run's own, when the index is opened) so that the
+        first moves of the slider find the regions they leave as they were."""
+        if self.covers(t):
+            self.figures(t, regions=True)
+
     def raised(self, floor: float) -> ThresholdIndex:
         """The index from a higher floor (``floor`` at or above this one's): the pieces of ``F
         above the new floor's grow level`` within these, each in its own box, those of a whole
         too small or too weakly seeded at the new floor left out."""
         lv = self._label(floor)
+        self._boxes(lv)
+        cv = self.canvas
         rows, fs, ds, at = [], [], [], 0
         for s_ in np.flatnonzero(lv.kept):
-            p = int(lv.piece[s_])
-            b, r, c, h, w, off = self.pieces[p]
-            top, left, bh, bw = lv.box[s_]
-            box = (slice(top, top + bh), slice(left, left + bw))
-            fs.append(np.where(lv.labels[p][box] == s_, self.f[off:off + h * w].reshape(h, w)[box], np.float32(-1)).ravel())
-            ds.append(self.d[off:off + h * w].reshape(h, w)[box].ravel())
-            rows.append((b, r + top, c + left, bh, bw, at))
-            at += int(bh * bw)
+            b, row, col, box = self._where(lv, int(s_))
+            bh, bw = int(lv.box[s_][2]), int(lv.box[s_][3])
+            fs.append(np.where(lv.lab[box] == s_, cv.f[box], np.float32(-1)).ravel())
+            ds.append(cv.d[box].ravel())
+            rows.append((b, row, col, bh, bw, at))
+            at += bh * bw
         meta = {**self.meta, "floor": float(floor), "pixels": at}
         empty = np.zeros(0, np.float32)
         return ThresholdIndex(meta, self.blocks, np.array(rows, np.int64).reshape(-1, 6),
@@ -342,6 +450,7 @@ class ThresholdIndex:
     def block_outputs(self, lv: _Level, bounds: list[float]) -> Iterator[rg.BlockOutput]:
         """Every row block's final mask and colour classes at ``lv``'s threshold, in row order."""
         width = self.meta["width"]
+        cv = self.canvas
         by_block: dict[int, list[int]] = {}
         for p, b in enumerate(self.pieces[:, 0]):
             by_block.setdefault(int(b), []).append(p)
@@ -352,13 +461,15 @@ class ThresholdIndex:
             final = np.zeros(valid.shape, bool)
             classes = np.zeros(valid.shape, np.uint8)
             for p in by_block.get(k, []):
-                if p not in lv.labels:
+                _, r, c, h, w, _ = self.pieces[p]
+                y0, x0 = cv.origin[p]
+                on = (slice(y0, y0 + h), slice(x0, x0 + w))
+                kept = lv.kept[lv.lab[on]]
+                if not kept.any():
                     continue
-                _, r, c, h, w, off = self.pieces[p]
-                kept = lv.kept[lv.labels[p]]
                 box = (slice(r - r0, r - r0 + h), slice(c, c + w))
                 final[box] |= kept
-                dv = self.d[off:off + h * w].reshape(h, w)[kept]
+                dv = cv.d[on][kept]
                 classes[box][kept] = np.clip(np.searchsorted(bounds, dv, side="right"), 1, len(bounds) - 1)
             mask = np.where(valid, final.astype(np.uint8), 255).astype(np.uint8)
             yield rg.BlockOutput((int(r0), int(r1)), mask, classes if final.any() else None, [], int(final.sum()))

@@ -38,7 +38,6 @@ from scipy.ndimage import find_objects
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from shapely import from_wkb, to_wkb
-from shapely.geometry import shape
 from shapely.ops import unary_union
 
 from ..atomic import atomic_path
@@ -335,12 +334,13 @@ def component_polygons(lab: np.ndarray, gid: np.ndarray, transform: rasterio.Aff
     every pixel it is given, and a 4 Mpx row block with a few regions took twice as long traced
     whole."""
     parts: dict[int, list] = {}
-    for label, box in enumerate(find_objects(lab), start=1):
-        if box is None or gid[label] == 0:
-            continue
-        rows, cols = box
-        parts.setdefault(int(gid[label]), []).extend(
-            trace_component(lab[box] == label, cols.start, rows.start, transform))
+    with rasterio.Env():    # one GDAL environment for the block's traces, not one per trace
+        for label, box in enumerate(find_objects(lab), start=1):
+            if box is None or gid[label] == 0:
+                continue
+            rows, cols = box
+            parts.setdefault(int(gid[label]), []).extend(
+                trace_component(lab[box] == label, cols.start, rows.start, transform))
     return parts
 
 
@@ -348,15 +348,20 @@ def trace_component(inside: np.ndarray, c0: int, r0: int, transform: rasterio.Af
     """The polygons of one component, ``inside`` its bounding box at column ``c0`` and row ``r0``
     of a block whose ``transform`` is given. The traced pixel corners are put on the ground as
     GDAL would put them (x = c + col * a + row * b), so the polygons are the same as tracing the
-    block at once."""
+    block at once. The rings are made from arrays (shapely's constructor from the traced tuples
+    loops over every vertex in Python)."""
     t = transform
 
-    def to_ground(xy: np.ndarray) -> np.ndarray:
+    def ring(coords: list) -> shapely.LinearRing:
+        xy = np.asarray(coords, dtype=float)
         col, row = xy[:, 0] + c0, xy[:, 1] + r0
-        return np.column_stack([t.c + col * t.a + row * t.b, t.f + col * t.d + row * t.e])
+        return shapely.linearrings(np.column_stack([t.c + col * t.a + row * t.b, t.f + col * t.d + row * t.e]))
 
-    return [shapely.transform(shape(g), to_ground)
-            for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8)]
+    out = []
+    for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8):
+        rings = g["coordinates"]
+        out.append(shapely.Polygon(ring(rings[0]), [ring(r) for r in rings[1:]]))
+    return out
 
 
 def block_transform(ctx_transform: tuple, width: int, rows: tuple[int, int]) -> rasterio.Affine:

@@ -5,6 +5,7 @@ on which the re-thresholds run one at a time inside one held pool of worker proc
 
 from __future__ import annotations
 
+import logging
 import queue
 import threading
 from collections.abc import Callable
@@ -13,9 +14,12 @@ from pathlib import Path
 from typing import Any
 
 from ..compute import Compute, ComputeError, hold
+from ..errors import WaterwayError
 from ..runfolder import RunFolder
 from .detect import run_options
 from .levels import Figures, ThresholdIndex
+
+log = logging.getLogger(__name__)
 
 
 class JobThread:
@@ -96,7 +100,26 @@ class SliderIndex:
             gsd = abs(index.meta["transform"][0]) if index is not None else 1.0
             self._index = index if index is not None and index.holds_for(run_options(self.names), gsd) else None
             self._stamp = stamp
+            if self._index is not None:
+                self._warm(self._index)
         return self._index
+
+    def _warm(self, index: ThresholdIndex) -> None:
+        """The run's own threshold labelled and its regions traced on a thread of their own
+        (about 0.5 s at 128 Mpx): the first slider moves then trace only the regions they
+        change. A move asked meanwhile waits for it (the index's lock)."""
+        try:
+            t = float(self.names.figures().get("threshold"))
+        except (WaterwayError, OSError, KeyError, TypeError, ValueError):
+            return
+
+        def warm() -> None:
+            try:
+                index.warm(t)
+            except Exception:  # noqa: BLE001 - a move asks again and reports what fails
+                log.debug("warming the threshold index failed", exc_info=True)
+
+        threading.Thread(target=warm, name="waterway-threshold-warm", daemon=True).start()
 
     def figures(self, t: float, regions: bool = False) -> Figures | None:
         """The exact figures at threshold ``t``, or None when the index does not answer it."""
