@@ -365,6 +365,7 @@ def test_an_index_raised_above_every_change_answers_no_change(run, tmp_path, mon
     top = float(index.d.max()) + 1.0
     high = index.raised(top)
     assert high.pieces.shape == (0, 6) and len(high.f) == len(high.d) == 0 == high.meta["pixels"]
+    assert high.pieces.dtype == np.int64 and high.f.dtype == high.d.dtype == np.float32   # the file's layout
     fig, lvl = high.figures(top)
     full, mask = _full_at(run, tmp_path / "full", top)
     assert fig.count == 0 == len(full.regions) and fig.regions == [] and fig.changed_area_m2 == 0.0
@@ -508,12 +509,13 @@ def test_equal_regions_nested_boxes_and_a_width_of_odd_bytes(tmp_path, monkeypat
     h, w = 300, 163                       # row blocks 0-128, 128-256, 256-300
     monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * w)
     monkeypatch.setattr("waterway_gui.core.change.levels.choose_floor", lambda *a, **k: 10.0)
-    same = [((10, 16), (20, 26)), ((10, 16), (120, 126)), ((140, 146), (5, 11)), ((140, 146), (140, 146))]
     patches = [((2, 6), (40, 52), 16)]    # a weak patch, first in its block
-    patches += [(r, c, 40) for r, c in same]
+    patches += [(r, c, 40) for r, c in [((10, 16), (20, 26)), ((10, 16), (120, 126))]]
     patches += [((56, 62), (40, 86), 25), ((40, 62), (80, 86), 25),      # an L whose box holds ...
                 ((40, 46), (50, 56), 60),                                # ... a square before it
-                ((120, 136), (60, 100), 50), ((262, 290), (30, 150), 30)]
+                ((120, 136), (110, 150), 50), ((262, 290), (30, 150), 30)]
+    # Four equal squares on one weak patch: one piece at the floor, four equal regions above it.
+    patches += [((140, 200), (5, 95), 16)] + [((r, r + 6), (c, c + 6), 24) for r in (155, 180) for c in (25, 65)]
     _flat_pair(tmp_path, h, w, patches)
     opts = dict(OPTS, hysteresis=1.0, morph_radius_px=0, close_radius_px=0, merge_m=0.0, min_area_m2=0.2)
     detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "run", ChangeOptions(threshold=12.0, **opts))
@@ -528,6 +530,8 @@ def test_equal_regions_nested_boxes_and_a_width_of_odd_bytes(tmp_path, monkeypat
         assert _region_rows(type(full)(**{**full.__dict__, "regions": fig.regions})) == _region_rows(full), t
         masks = list(index.block_outputs(lvl, fig.class_bounds))
         assert np.array_equal(np.concatenate([o.mask for o in masks]), _read(folder / "change_mask.tif")), t
+        classes = [o.classes if o.classes is not None else np.zeros_like(o.mask) for o in masks]
+        assert np.array_equal(np.concatenate(classes), _read(folder / "change_color.tif")), t
         assert equal or t == 30.0                       # equal ones there (the squares, two by two)
         fmax = [float(index.f[off:off + ph * pw].max()) for _, _, _, ph, pw, off in index.pieces]
         first = min(range(len(fmax)), key=lambda p: tuple(index.pieces[p, :3]))
