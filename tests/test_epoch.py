@@ -18,11 +18,12 @@ import pytest
 from waterway_gui.core.georef import check as gc
 from waterway_gui.core.georef.footprint import default_gsd, footprint
 from waterway_gui.core.georef.matching import MatchOptions, TiePair, candidate_pairs, load_ties
+from waterway_gui.core.georef.seams import seam_error
 from waterway_gui.core.georef.verdict import map_verdict
 from waterway_gui.core.progress import Progress
 from waterway_gui.core.refine import epoch
 from waterway_gui.core.refine.ekf import EkfSettings
-from waterway_gui.core.refine.robust import Repair
+from waterway_gui.core.refine.robust import Repair, RobustSettings
 from waterway_gui.core.sim.simulate import SimConfig, plan_flight
 from waterway_gui.core.survey.camera import m3e_wide
 from waterway_gui.core.survey.geodesy import WorkingCRS
@@ -33,6 +34,7 @@ from waterway_gui.core.survey.reader import Exposure, Survey
 GROUND_Z = 2.0
 E0, N0 = 500_000.0, 3_300_000.0
 WATER = (0, 1)             # the pair whose tie pass finds too few matches (water)
+EIGHT = (1, 2)             # the pair whose tie pass finds just enough (MatchOptions().min_matches)
 # Under bench/mutation.py (mutmut's copy runs from mutants/) the fixture is made for each test:
 # mutmut runs for a mutant only the tests that called the mutated function.
 SCOPE = "function" if Path(__file__).resolve().parents[1].name == "mutants" else "module"
@@ -76,7 +78,9 @@ class FakeMatcher:
 
     def __call__(self, survey, poses, ground, options=None, progress=None, skip=None, features=None):
         self.calls.append({"survey": survey, "poses": poses, "skip": set(skip or ()), "features": features,
-                           "options": options})
+                           "options": options, "ground": ground, "progress": progress})
+        if progress is not None:
+            progress.update(1.0, "matched")
         if features is not None:
             features.setdefault("frames", set()).update(range(len(poses)))
         out = []
@@ -107,6 +111,8 @@ class FakeMatcher:
         uv_i, uv_j = np.vstack([uv_i, uv_i[twice]]), np.vstack([uv_j, uv_j[twice] + 0.05])
         if (i, j) == WATER:
             uv_i, uv_j = uv_i[:3], uv_j[:3]
+        if (i, j) == EIGHT:
+            uv_i, uv_j = uv_i[:8], uv_j[:8]
         return TiePair(i, j, kind, uv_i, uv_j, len(uv_i) + 7)
 
 
@@ -126,6 +132,7 @@ def refined():
 
     def repair(survey, loader, g, robust, progress=None):
         seen["repair"].append((survey, loader, g, robust))
+        progress.update(1.0, "checked")
         return repaired, repairs, [7]
 
     def solver(*args, **kwargs):
@@ -143,6 +150,7 @@ def refined():
     messages: list[tuple[str, str]] = []
     progress = Progress(lambda step, f, msg: messages.append((step, msg)), min_interval_s=0.0)
     settings = EkfSettings(adapt=False)
+    checks = RobustSettings(jump_min_m=9.0)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(epoch, "check_and_repair", repair)
         mp.setattr(epoch, "image_loader", lambda survey: ("loader", survey))
@@ -150,7 +158,7 @@ def refined():
         mp.setattr(epoch, "refine_survey", solver)
         mp.setattr(epoch, "check_refinement", check)
         mp.setattr(epoch, "check_block", block)
-        res = epoch.refine_epoch(s, ground, "ekf-rts", progress=progress, label="before", settings=settings)
+        res = epoch.refine_epoch(s, ground, progress=progress, label="before", settings=settings, robust=checks)
     return res, s, repaired, true, ground, matcher, seen, messages, settings
 
 
@@ -180,10 +188,10 @@ def test_the_solver_is_given_the_fitted_ties_and_never_a_held_out_one(refined):
 def test_everything_after_the_gross_error_check_is_of_the_repaired_survey(refined):
     res, s, repaired, _, ground, matcher, seen, _, _ = refined
     (survey, loader, g, robust), = seen["repair"]
-    assert survey is s and loader == ("loader", s) and g is ground and robust is None
+    assert survey is s and loader == ("loader", s) and g is ground and robust == RobustSettings(jump_min_m=9.0)
     assert res.survey is repaired and res.repairs[0].image == s.exposures[5].name and res.excluded == [7]
     tie_pass = matcher.calls[0]
-    assert tie_pass["survey"] is repaired and tie_pass["skip"] == set()
+    assert tie_pass["survey"] is repaired and tie_pass["skip"] == set() and tie_pass["ground"] is ground
     assert [p.C.tolist() for p in tie_pass["poses"]] == [p.C.tolist() for p in repaired.poses()]
     assert np.allclose(tie_pass["poses"][5].R, repaired.poses()[5].R) and \
         not np.allclose(tie_pass["poses"][5].R, s.poses()[5].R)
@@ -194,8 +202,6 @@ def test_everything_after_the_gross_error_check_is_of_the_repaired_survey(refine
 def test_the_seams_are_measured_on_the_fitted_ties_before_and_after(refined):
     """The raw and refined seam figures are those of the fitted ties (not the held-out ones)
     at the recorded and at the refined poses: refinement closes them."""
-    from waterway_gui.core.georef.seams import seam_error
-
     res, _, repaired, _, _, _, seen, _, _ = refined
     fit = seen["solver"][0][0][1]
     for rep, poses in ((res.raw, repaired.poses()), (res.refined, res.refinement.poses)):
@@ -214,10 +220,11 @@ def test_the_check_figure_is_of_the_held_out_points_and_a_fresh_pass_at_the_refi
     assert cargs[3] == res.gsd and cargs[4] is res.ties
     assert len(matcher.calls) == 2
     tie_pass, fresh = matcher.calls
-    assert fresh["poses"] is res.refinement.poses and fresh["survey"] is repaired
+    assert fresh["poses"] is res.refinement.poses and fresh["survey"] is repaired and fresh["ground"] is ground
+    assert fresh["progress"].step == "check points before" and tie_pass["progress"].step == "ties before"
     assert fresh["features"] is tie_pass["features"] and fresh["features"]["frames"] == set(range(12))
     usable = {(t.i, t.j) for t in res.ties if t.count >= MatchOptions().min_matches}
-    assert WATER not in usable and fresh["skip"] == usable
+    assert WATER not in usable and EIGHT in usable and fresh["skip"] == usable
     assert fresh["options"] == MatchOptions()
     (bargs, _), = seen["block"]
     check_ties = bargs[0]
@@ -270,8 +277,7 @@ def test_the_figures_are_those_of_their_parts(refined):
 
 def test_progress_names_each_step_of_the_epoch(refined):
     *_, messages, _ = refined
-    steps = {step for step, _ in messages}
-    assert "refine before" in steps and all(st.endswith("before") for st in steps)
+    assert {step for step, _ in messages} == {"check before", "ties before", "refine before", "check points before"}
 
 
 def test_write_epoch_writes_what_the_refinement_found(refined, tmp_path):
@@ -285,6 +291,9 @@ def test_write_epoch_writes_what_the_refinement_found(refined, tmp_path):
     with open(table, newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert [r[next(iter(r))] for r in rows] == res.survey.names
+    frames = {f.image: f for f in res.check.frames}
+    assert [(r["check_px"], r["check"]) for r in rows] == \
+        [(f"{frames[n].median_px:.3f}", frames[n].status) for n in res.survey.names]
     back = load_ties(ties)
     assert _rows(back) == _rows(res.ties)
 
@@ -300,10 +309,45 @@ def test_another_method_datum_and_gsd_are_passed_on(monkeypatch):
     real = epoch.refine_survey
     monkeypatch.setattr(epoch, "refine_survey", lambda *a, **k: calls.append((a, k)) or real(*a, **k))
     match = MatchOptions(min_matches=10)
-    res = epoch.refine_epoch(s, ground, "none", "solver", gsd=0.05, match=match)
+    messages = []
+    progress = Progress(lambda step, f, msg: messages.append(step), min_interval_s=0.0)
+    res = epoch.refine_epoch(s, ground, "none", "solver", gsd=0.05, match=match, progress=progress)
     (a, k), = calls
     assert a[3:5] == (0.05, "none") and k["datum"] == "solver" and res.gsd == 0.05
+    assert set(messages) == {"ties", "check points"}          # no label: the steps' own names
+    fit = a[1]
+    for rep, poses in ((res.raw, s.poses()), (res.refined, res.refinement.poses)):   # at this GSD
+        want = seam_error(fit, poses, s.camera, ground, 0.05)
+        assert (rep.median_px, rep.p95_px) == (want.median_px, want.p95_px)
     assert [c["options"] for c in matcher.calls] == [match, match]
     assert matcher.calls[1]["skip"] == {(t.i, t.j) for t in res.ties if t.count >= 10}
     assert res.refinement.method == "none" and not res.refinement.corrections.any()
     assert res.check.median_px > 1.0            # the raw POS measured at its check points
+
+
+@pytest.mark.parametrize("share,expected", [(0.029, False), (0.031, True), (0.2, True)])
+def test_a_pair_is_expected_to_share_check_points_from_three_per_cent_of_a_frame(monkeypatch, share, expected):
+    """Two nadir frames side by side, overlapping by ``share`` of a footprint (no search margin):
+    the check expects check points of the pair from 3 %."""
+    s, _ = _survey()
+    ground = GroundPlane(GROUND_Z)
+    p = s.poses()[0]
+    fp = footprint(p, s.camera, ground)
+    minx, _, maxx, _ = fp.bounds
+
+    def moved(dx):
+        return Pose(p.C + [dx, 0.0, 0.0], p.R)
+
+    lo, hi = 0.0, maxx - minx                     # the shift that leaves ``share`` overlapping
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if footprint(moved(mid), s.camera, ground).intersection(fp).area > share * fp.area \
+            else (lo, mid)
+    other = moved(lo)
+    assert footprint(other, s.camera, ground).intersection(fp).area / fp.area == pytest.approx(share, rel=1e-3)
+    seen = []
+    monkeypatch.setattr(epoch, "survey_ties", lambda *a, **k: [])
+    monkeypatch.setattr(epoch, "check_block", lambda *a, **k: seen.append(a[6]))
+    two = replace(s, exposures=s.exposures[:2])
+    epoch.check_refinement(two, [p, other], ground, 0.05, [], [])
+    assert seen == [[(0, 1)] if expected else []]
