@@ -751,11 +751,37 @@ def test_adjustment_with_a_flight_wide_bias_solves_it(block):
     assert (std <= np.sqrt(sig_b ** 2 + sig_n ** 2) * (1 + 1e-9)).all()
 
 
-def test_adaptive_adjustment_reports_its_error_model():
+def test_a_small_flight_wide_bias_is_still_solved_for(block):
+    """Any bias above zero (here 0.5 m and 0.3°, below the POS sigma) adds the flight-wide bias
+    to the solution; its prior and the noise's add up to the POS sigma."""
+    b = block
+    X, std, _, x = bundle_adjust(b.base, b.tg, b.ground, 0.3 * b.gsd, bias=(0.5, 0.3), max_nfev=10)
+    assert x.shape == (6 * b.n + 6,) and np.array_equal(x[:6 * b.n].reshape(b.n, 6), X)
+    assert (std <= b.base.std * (1 + 1e-9)).all()
+
+
+def test_adaptive_adjustment_reports_its_error_model(monkeypatch):
+    """Each round of the error model starts the adjustment from the last round's solution
+    (its whole vector, the bias included) and reports its progress; the last one is returned."""
+    from waterway_gui.core.refine import ba
     from waterway_gui.core.refine.ba import adaptive_bundle_adjust
 
     b = _block(2, 3)
-    X, std, info = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd, EkfSettings(adapt_rounds=2))
+    calls, real = [], ba.bundle_adjust
+
+    def spy(*args, **kwargs):
+        out = real(*args, **kwargs)
+        calls.append((args, kwargs, out))
+        return out
+
+    monkeypatch.setattr(ba, "bundle_adjust", spy)
+    progress, seen = _recording()
+    X, std, info = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd, EkfSettings(adapt_rounds=2), progress)
+    assert len(calls) == 2 and calls[0][1]["x0"] is None
+    assert calls[1][1]["x0"] is calls[0][2][3] and calls[1][1]["x0"].shape == (6 * b.n + 6,)
+    assert all(args[4] is progress for args, _, _ in calls)
+    assert [m for _, m in seen].count("bundle adjustment done") == 2
+    assert np.array_equal(X, calls[1][2][0]) and np.array_equal(std, calls[1][2][1])
     rep = info["error_model"]
     assert rep["rounds"] == 2 and _seams(b, X) < 1.5
     assert rep["assumed"]["tie_px"] == pytest.approx(0.5) and 0.2 < rep["estimated"]["tie_px"] < 0.5
