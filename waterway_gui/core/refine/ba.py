@@ -13,11 +13,12 @@ from scipy.optimize import least_squares
 from scipy.sparse import lil_matrix
 
 from ..progress import Progress
+from ..survey.ground import Ground
 from .errormodel import Prior, Solution, adapt, starting_prior
 from .model import PosBase, TieGeometry, split_prior, tie_residual
 
 
-def adaptive_bundle_adjust(base: PosBase, ties: TieGeometry, ground, gsd: float, settings,
+def adaptive_bundle_adjust(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, settings,
                            progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
     """The adjustment with the error model estimated from the survey (``settings``:
     ``EkfSettings``): solved, Förstner's variance components at the solution, solved again from
@@ -38,7 +39,7 @@ def adaptive_bundle_adjust(base: PosBase, ties: TieGeometry, ground, gsd: float,
     return best.X, std, info
 
 
-def bundle_adjust(base: PosBase, ties: TieGeometry, ground, tie_sigma_m: float,
+def bundle_adjust(base: PosBase, ties: TieGeometry, ground: Ground, tie_sigma_m: float,
                   progress: Progress | None = None, max_nfev: int = 60,
                   bias: tuple[float, float] = (0.0, 0.0), noise: tuple[float, float] = (0.35, 0.35),
                   prior: Prior | None = None, x0: np.ndarray | None = None

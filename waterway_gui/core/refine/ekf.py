@@ -54,6 +54,7 @@ from scipy.stats import chi2
 from ..georef.matching import TiePair
 from ..progress import Progress
 from ..settings import is_finite, require
+from ..survey.ground import Ground
 from .errormodel import Prior, Solution, adapt, starting_prior
 from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
@@ -231,7 +232,7 @@ class _PairObs:
     rejected: int
 
 
-def _pair_obs(base: PosBase, ground, t: TiePair, ri: np.ndarray, rj: np.ndarray, xi: np.ndarray,
+def _pair_obs(base: PosBase, ground: Ground, t: TiePair, ri: np.ndarray, rj: np.ndarray, xi: np.ndarray,
               xj: np.ndarray, eps: np.ndarray, tie_sigma: float, s: EkfSettings, robust: bool,
               rng: np.random.Generator) -> _PairObs | None:
     """Linearise the ties of a pair at corrections ``xi``, ``xj``; ``robust``: weight each tie by
@@ -268,7 +269,7 @@ def _nis(P: np.ndarray, wH: np.ndarray, wy: np.ndarray) -> float:
     return float(wy @ wy - b @ np.linalg.solve(M, b))
 
 
-def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray,
+def ekf_refine(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: np.ndarray,
                settings: EkfSettings | None = None, smooth: bool = True,
                progress: Progress | None = None, stats: dict | None = None
                ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual]]:
@@ -313,7 +314,7 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.n
     return X, std, residuals
 
 
-def _solve(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray, s: EkfSettings,
+def _solve(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: np.ndarray, s: EkfSettings,
            prior: Prior, at: dict[int, list[int]], last: np.ndarray, probe: dict,
            start: np.ndarray | None, smooth: bool, progress: Progress, rnd: tuple[int, int]
            ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray, list[float]]:
@@ -333,7 +334,7 @@ def _solve(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarr
     return X, Pc, residuals, bias, moves
 
 
-def _sweep(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarray, s: EkfSettings,
+def _sweep(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: np.ndarray, s: EkfSettings,
            prior: Prior, at: dict[int, list[int]], last: np.ndarray, ref: np.ndarray | None,
            smooth: bool, progress: Progress, sweep: tuple[int, int]
            ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray]:
@@ -381,7 +382,7 @@ def _sweep(base: PosBase, ties: TieGeometry, ground, gsd: float, times: np.ndarr
     return X, P, residuals, B
 
 
-def _update(win: _Window, base: PosBase, ties: TieGeometry, ground, gsd: float, k: int,
+def _update(win: _Window, base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, k: int,
             pairs: list[int], ref: np.ndarray | None, s: EkfSettings, tie_sigma: float,
             eps: np.ndarray) -> ExposureResidual:
     """EKF update of the state with the pairs between exposure k and earlier exposures."""
@@ -471,7 +472,7 @@ def _scale(obs: list[_PairObs], factors: list[float]) -> None:
         o.wH, o.wz, o.sigma = o.wH / np.sqrt(f), o.wz / np.sqrt(f), o.sigma * np.sqrt(f)
 
 
-def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, ground) -> float:
+def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, ground: Ground) -> float:
     """Largest movement (m) of a frame's tie points on the ground between two estimates, after
     removing the movement common to the whole flight: the flight as a whole drifts slowly towards
     its POS-weighted position sweep after sweep, which no seam sees; what frames do to each other

@@ -14,6 +14,7 @@ from ..georef.matching import MatchOptions, TiePair, save_ties
 from ..georef.seams import SeamReport
 from ..georef.verdict import map_verdict
 from ..progress import Progress
+from ..survey.ground import Ground
 from ..survey.reader import Survey
 from .ekf import EkfSettings
 from .robust import Repair, RobustSettings, check_and_repair
@@ -60,7 +61,7 @@ class EpochRefinement:
         return out
 
 
-def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "gnss",
+def refine_epoch(survey: Survey, ground: Ground, method: str = "ekf-rts", datum: str = "gnss",
                  gsd: float | None = None, progress: Progress | None = None,
                  label: str = "", settings: EkfSettings | None = None,
                  robust: RobustSettings | None = None, match: MatchOptions | None = None) -> EpochRefinement:
@@ -87,7 +88,7 @@ def refine_epoch(survey: Survey, ground, method: str = "ekf-rts", datum: str = "
     return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
 
 
-def check_refinement(survey: Survey, poses, ground, gsd: float, ties: list[TiePair],
+def check_refinement(survey: Survey, poses, ground: Ground, gsd: float, ties: list[TiePair],
                      held_out: list[TiePair], progress: Progress | None = None,
                      features: dict | None = None, match: MatchOptions | None = None) -> CheckReport:
     """Check figure of ``poses``: held-out points plus a fresh matching pass over the pairs that

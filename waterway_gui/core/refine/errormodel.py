@@ -44,6 +44,7 @@ import numpy as np
 from scipy.stats import chi2
 
 from ..georef.verdict import MIN_HEIGHT_RATIO
+from ..survey.ground import Ground
 from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
 NOISE_GROUPS = {"h": [0, 1], "v": [2], "yaw": [3], "tilt": [4, 5]}
@@ -69,7 +70,7 @@ class PairLinear:
     Hj: np.ndarray
 
 
-def linearise_pairs(base: PosBase, ties: TieGeometry, ground, X: np.ndarray, tie_sigma: float,
+def linearise_pairs(base: PosBase, ties: TieGeometry, ground: Ground, X: np.ndarray, tie_sigma: float,
                     max_ties: int = MAX_TIES) -> list[PairLinear]:
     """Every pair's consistent ties (see :func:`model.consistent_ties`) linearised at ``X``."""
     eps = np.full(6, 0.01)
@@ -228,7 +229,7 @@ class Solution:
 
 
 def adapt(solve: Callable[[Prior, Any, tuple[int, int]], Solution], base: PosBase, ties: TieGeometry,
-          ground, assumed: Prior, gsd: float, rounds: int, tol: float, robust_scale: float
+          ground: Ground, assumed: Prior, gsd: float, rounds: int, tol: float, robust_scale: float
           ) -> tuple[list[Solution], dict]:
     """Solve under ``assumed``, then under the model the variance components at each solution
     give, warm-started, for at most ``rounds`` rounds or until no sigma changes by more than
@@ -270,7 +271,7 @@ def model_report(assumed: Prior, estimated: Prior, gsd: float, rounds: int,
     return out
 
 
-def height_ratio(base: PosBase, X: np.ndarray, ground) -> float:
+def height_ratio(base: PosBase, X: np.ndarray, ground: Ground) -> float:
     """Median height above the ground plane after the corrections, as a share of the recorded
     one (1.0 over a DEM, where no single plane applies). A solution far below 1 has let the
     ties pull the block onto its ground (a degenerate fit with no seam left to see)."""

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..georef.matching import TiePair
 from ..survey.camera import Camera
+from ..survey.ground import Ground
 from ..survey.pose import Pose, rotation_from_dji
 from ..survey.reader import Survey
 
@@ -76,17 +77,17 @@ class TieGeometry:
         return sum(t.count for t in self.pairs)
 
 
-def ground_xy(pose: Pose, cam_rays: np.ndarray, ground) -> np.ndarray:
+def ground_xy(pose: Pose, cam_rays: np.ndarray, ground: Ground) -> np.ndarray:
     """Horizontal ground coordinates (n, 2) of camera-frame rays under ``pose``."""
     return ground.intersect(pose, cam_rays @ pose.R.T)[:, :2]
 
 
-def tie_residual(base: PosBase, ground, rays_i, rays_j, i, j, xi, xj) -> np.ndarray:
+def tie_residual(base: PosBase, ground: Ground, rays_i, rays_j, i, j, xi, xj) -> np.ndarray:
     """Ground disagreement (n, 2) in metres of one pair under corrections ``xi``, ``xj``."""
     return ground_xy(base.pose(i, xi), rays_i, ground) - ground_xy(base.pose(j, xj), rays_j, ground)
 
 
-def ground_jacobian(base: PosBase, k: int, c: np.ndarray, rays: np.ndarray, ground,
+def ground_jacobian(base: PosBase, k: int, c: np.ndarray, rays: np.ndarray, ground: Ground,
                     eps: np.ndarray) -> np.ndarray:
     """d(ground xy)/d(c) of exposure ``k``'s rays at correction ``c``, by central differences,
     shape (2n, 6)."""

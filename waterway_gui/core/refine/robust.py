@@ -15,6 +15,7 @@ import numpy as np
 from ..georef.matching import MatchOptions, detect_features, frame_features
 from ..progress import Progress
 from ..settings import is_finite, require
+from ..survey.ground import Ground
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 
@@ -114,7 +115,7 @@ def _hypothesis_inliers(a: np.ndarray, b: np.ndarray, M: np.ndarray, gate: float
     return int(inl.sum()), float(dang), dlog, spread
 
 
-def pair_evidence(fa, fb, pa: Pose, pb: Pose, camera, ground, st: RobustSettings,
+def pair_evidence(fa, fb, pa: Pose, pb: Pose, camera, ground: Ground, st: RobustSettings,
                   i: int = 0, j: int = 1) -> PairEvidence:
     """Test the pair's recorded yaws against each frame turned by 0, 90, 180 or -90 degrees.
 
@@ -172,7 +173,7 @@ def _sample_grid(camera) -> tuple[np.ndarray, np.ndarray]:
     return np.column_stack([u, v]), np.stack([xn, yn, np.ones_like(xn)], axis=-1)
 
 
-def _predicted_matrix(pa: Pose, pb: Pose, camera, ground,
+def _predicted_matrix(pa: Pose, pb: Pose, camera, ground: Ground,
                       grid: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
     """2x3 similarity a -> b that the poses predict (through the ground); ``grid``: the sample
     pixels and their rays, from ``_sample_grid``."""
@@ -207,7 +208,7 @@ def _pairs(survey: Survey, pos: np.ndarray, across: float) -> list[tuple[int, in
     return out
 
 
-def check_and_repair(survey: Survey, load_image, ground, settings: RobustSettings | None = None,
+def check_and_repair(survey: Survey, load_image, ground: Ground, settings: RobustSettings | None = None,
                      progress: Progress | None = None) -> tuple[Survey, list[Repair], list[int]]:
     """Repaired survey, the list of repairs and the exposures to leave out of the mosaic."""
     st = settings or RobustSettings()
@@ -342,7 +343,7 @@ def _second_features(image: np.ndarray, st: RobustSettings):
     return detect_features(image, MatchOptions(max_dim=int(0.6 * st.max_dim), n_features=3000))
 
 
-def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load_image, ground,
+def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load_image, ground: Ground,
                 st: RobustSettings) -> list[Repair]:
     """Turn frames by the offsets the decided pairs give, each only when a second detector
     confirms it against its neighbours; otherwise the frame is reported as suspect."""

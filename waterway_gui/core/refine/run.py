@@ -15,6 +15,7 @@ from ..atomic import write_text_atomic
 from ..errors import RefinementError
 from ..georef.matching import TiePair
 from ..progress import Progress
+from ..survey.ground import Ground
 from ..survey.pos import PosRecord, write_pos_csv
 from ..survey.pose import GroundPlane, Pose
 from ..survey.reader import Survey
@@ -37,7 +38,7 @@ class Refinement:
     info: dict = field(default_factory=dict)
 
 
-def refine_survey(survey: Survey, ties: list[TiePair], ground, gsd: float, method: str = "ekf-rts",
+def refine_survey(survey: Survey, ties: list[TiePair], ground: Ground, gsd: float, method: str = "ekf-rts",
                   settings: EkfSettings | None = None, progress: Progress | None = None,
                   datum: str = "gnss") -> Refinement:
     """Refine the POS of ``survey`` from tie points with the chosen method; with ``datum="gnss"``
@@ -82,7 +83,7 @@ def fit_similarity(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, float,
     return rot, scale, float(np.degrees(np.arctan2(rot[1, 0], rot[0, 0])))
 
 
-def gnss_datum(base: PosBase, X: np.ndarray, ground) -> tuple[np.ndarray, dict]:
+def gnss_datum(base: PosBase, X: np.ndarray, ground: Ground) -> tuple[np.ndarray, dict]:
     """The GNSS datum of a solved block: on a ground plane :func:`restore_datum`; over a DEM the
     block stays as solved, because ties across relief place it on the terrain and moving it by a
     similarity would shift every frame against the DEM and open the seams (terrain survey: check
