@@ -19,6 +19,7 @@ from waterway_gui.core.georef.check import CheckReport, FrameCheck
 from waterway_gui.core.georef.verdict import FIT, NOT_USABLE, SEAMS, map_verdict
 from waterway_gui.core.refine.ekf import EkfSettings
 from waterway_gui.core.refine.epoch import refine_epoch
+from waterway_gui.core.refine.robust import RobustSettings
 from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
 from waterway_gui.core.survey.reader import read_survey
 
@@ -114,19 +115,20 @@ def test_a_wrong_starting_model_gives_the_same_result(consumer):
 
 @needs_real
 def test_frames_left_180_degrees_off_make_the_map_not_usable(tmp_path):
-    """The robust stage leaves three frames of the reversed strip 180° off on this render; their
-    ties fail, the rest of the block measures 0.3 px at its check points, and the verdict must
-    not say "fit": it says "not usable" and blames exactly those frames."""
+    """Frames left 180° off (here the robust stage told to repair no turn, as it cannot when
+    the images decide nothing: the old stage left three frames of this render's reversed
+    strip so) tie to no neighbour, the rest of the block measures 0.3 px at its check points,
+    and the verdict must not say "fit": it says "not usable" and blames exactly those frames."""
     simulate(tmp_path, _consumer("mini", 2))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         s = read_survey(tmp_path / "before")
-    res = refine_epoch(s, make_ground(s))
+    res = refine_epoch(s, make_ground(s), robust=RobustSettings(flip_min=180.5))
     err = _true_errors(tmp_path, res.survey)[:, 3]
     wrong = {x.name for x, e in zip(res.survey.exposures, err) if abs(e) > 90}
-    assert wrong
+    assert len(wrong) == 6
     assert res.verdict["verdict"] == NOT_USABLE
-    assert wrong <= set(res.verdict["frames"])
+    assert wrong == set(res.verdict["frames"])
 
 
 def test_raw_pos_is_not_usable_and_a_refined_map_is_fit(sim_small, capsys):
