@@ -53,7 +53,8 @@ class Scene:
     """Ground points with a descriptor each (two independent sets: the first and the second
     detector), and every frame's features: the points its true pose sees, where it sees them."""
 
-    def __init__(self, truth: Survey, seed: int = 0, per_frame: int = 260, repeat: bool = False):
+    def __init__(self, truth: Survey, seed: int = 0, per_frame: int = 260, repeat: bool = False,
+                 binary: bool = False):
         rng = np.random.default_rng(seed)
         self.truth, self.cam, self.ground = truth, truth.camera, GroundPlane(GROUND_Z)
         poses = truth.poses()
@@ -64,7 +65,7 @@ class Scene:
         self.sets = []
         for _ in range(2):
             pts = np.column_stack([rng.uniform(minx, maxx, n), rng.uniform(miny, maxy, n), np.full(n, GROUND_Z)])
-            desc = rng.normal(0, 1, (n, 64)).astype(np.float32)
+            desc = rng.integers(0, 256, (n, 32), np.uint8) if binary else rng.normal(0, 1, (n, 64)).astype(np.float32)
             if repeat:                        # a texture that repeats every 8 points: no unique match
                 desc = desc[np.arange(n) % 8]
             self.sets.append((pts, desc))
@@ -74,6 +75,11 @@ class Scene:
         u, v, ok = pose.project(self.cam, pts)
         ok &= (u > 0) & (v > 0) & (u < self.cam.width - 1) & (v < self.cam.height - 1)
         uv = np.column_stack([u[ok], v[ok]]) + rng.normal(0, 0.3, (ok.sum(), 2))
+        if desc.dtype == np.uint8:            # binary: the top bit of 20 of 32 bytes flipped (20 bits of 256)
+            seen = desc[ok].copy()
+            flip = np.argsort(rng.random(seen.shape), axis=1)[:, :20]
+            np.put_along_axis(seen, flip, np.take_along_axis(seen, flip, axis=1) ^ np.uint8(0x80), axis=1)
+            return SimpleNamespace(uv=uv, desc=seen)
         return SimpleNamespace(uv=uv, desc=desc[ok] + rng.normal(0, 0.05, (ok.sum(), desc.shape[1])).astype(np.float32))
 
     def check(self, recorded: Survey, st: RobustSettings | None = None, monkeypatch=None, progress=None):
@@ -150,6 +156,36 @@ def test_a_turned_frame_is_turned_back_and_nothing_else(truth, scene, frame, deg
     assert all(s.exposures[k].yaw == truth.exposures[k].yaw for k in range(N) if k != frame)
     assert set(calls["second"]) >= {frame}
     assert recorded.exposures[frame].yaw == truth.exposures[frame].yaw + deg       # the input is left alone
+
+
+def test_binary_descriptors_are_matched_by_their_hamming_distance(truth):
+    """Features with binary descriptors (ORB-like), each seen with 20 of its 256 bits flipped (in
+    the bytes' top bits: far in L2, near in Hamming): the turned frame is still found and turned
+    back."""
+    recorded = _with(truth, f5={"yaw": truth.exposures[5].yaw + 180.0})
+    s, repairs, _, _ = Scene(truth, seed=2, per_frame=700, binary=True).check(recorded)
+    assert [r.image for r in _repairs(repairs)] == [truth.exposures[5].name]
+    assert _yaw_error(s.exposures[5].yaw, truth.exposures[5].yaw) < 1e-6
+
+
+def test_the_second_detector_sees_the_frame_coarser():
+    """The detector that confirms a turn: at most 3000 keypoints, found on the frame reduced to
+    0.6 of the first detector's size (fewer than the first's), in the full frame's pixels."""
+    import cv2
+
+    from waterway_gui.core.georef.matching import MatchOptions, detect_features
+
+    rng = np.random.default_rng(0)
+    image = cv2.GaussianBlur(rng.integers(0, 256, (900, 1200), np.uint8), (0, 0), 2.0)
+    st = RobustSettings(max_dim=900)
+    second = robust._second_features(image, st)
+    first = detect_features(image, MatchOptions(max_dim=900, n_features=4000))
+    assert 1000 < len(second.uv) <= 3000 and second.desc.shape == (len(second.uv), 128)
+    assert (second.uv >= -1).all() and (second.uv[:, 0] <= 1200).all() and (second.uv[:, 1] <= 900).all()
+    assert len(second.uv) < len(first.uv)
+    small = detect_features(cv2.resize(image, (540, 405), interpolation=cv2.INTER_AREA),
+                            MatchOptions(max_dim=540, n_features=3000))
+    np.testing.assert_allclose(np.sort(second.uv[:, 0])[:50], np.sort(small.uv[:, 0] * 1200 / 540)[:50], atol=2.0)
 
 
 def test_a_reversed_strip_is_turned_back_and_no_frame_turned_wrong(truth, scene):
