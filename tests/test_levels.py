@@ -501,11 +501,14 @@ def _flat_pair(folder: Path, h: int, w: int, patches):
             ds.write(arr)
 
 
-def test_equal_regions_nested_boxes_and_a_width_of_odd_bytes(tmp_path, monkeypatch):
+@pytest.mark.parametrize("canvas_w", [2048, 40])
+def test_equal_regions_nested_boxes_and_a_width_of_odd_bytes(tmp_path, monkeypatch, canvas_w):
     """Regions of equal significance are listed in raster order, as the full passes list them;
     a region inside another's box, and a piece that drops out before the block's others, leave
     the mask as the full passes write it; a raster whose rows are not whole bytes of the
-    analysed-pixel bits is read back right (163 columns)."""
+    analysed-pixel bits is read back right (163 columns); the pieces on one shelf of the canvas
+    or on many (40 columns wide) give the same."""
+    monkeypatch.setattr("waterway_gui.core.change.levels.CANVAS_W", canvas_w)
     h, w = 300, 163                       # row blocks 0-128, 128-256, 256-300
     monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * w)
     monkeypatch.setattr("waterway_gui.core.change.levels.choose_floor", lambda *a, **k: 10.0)
