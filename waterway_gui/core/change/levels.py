@@ -29,6 +29,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rasterio
+import rasterio.features
 import shapely
 from isal import isal_zlib
 from scipy.ndimage import find_objects
@@ -221,6 +222,28 @@ class _Level:
 # What the shapes kept between moves may hold (their polygons' vertices, about 100 bytes each
 # as the region list's coordinates): a region that comes back as it was is not traced again.
 SHAPE_CACHE_VERTICES = 600_000
+# Labels are traced together while their window grows by at most this many pixels besides
+# their boxes (a polygonize call costs about what scanning that many pixels does).
+GROUP_SLACK_PX = 20_000
+
+
+def _groups(box: np.ndarray, labels: list[int]) -> list[tuple[list[int], tuple[int, int, int, int]]]:
+    """The labels in groups of near ones (in canvas order), each with the canvas window (top,
+    left, bottom, right) holding its labels' boxes whole."""
+    out: list = []
+    for s in sorted(labels, key=lambda s: (box[s][0], box[s][1])):
+        top, left, h, w = (int(v) for v in box[s])
+        bottom, right = top + h, left + w
+        if out:
+            group, (y0, x0, y1, x1) = out[-1]
+            union = (min(y0, top), min(x0, left), max(y1, bottom), max(x1, right))
+            grown = (union[2] - union[0]) * (union[3] - union[1]) - (y1 - y0) * (x1 - x0) - h * w
+            if grown <= GROUP_SLACK_PX:
+                group.append(s)
+                out[-1] = (group, union)
+                continue
+        out.append(([s], (top, left, bottom, right)))
+    return out
 
 
 @dataclass
@@ -352,21 +375,44 @@ class ThresholdIndex:
         _, row, col, (rs, cs) = self._where(lv, s)
         return int(row * self.meta["width"] + col + int(np.argmax(lv.lab[rs.start, cs] == s)))
 
-    def _shape(self, lv: _Level, subs: list[int]) -> RegionShape:
-        """A kept region's polygon, traced block by block and joined as the writing pass does,
-        with its D sum and maximum."""
+    def _traces(self, lv: _Level, labels: list[int]) -> dict[int, list]:
+        """The polygons of these labels on the ground, each traced as the writing pass traces a
+        component of its row block: near ones together, by one polygonize of the canvas window
+        that holds their boxes (:func:`_groups`). The same polygons to the bit as one by one on
+        each box (GDAL traces the same pixels the same way), for a third to a half of the time:
+        each call of rasterio's polygonize costs about a millisecond of its own."""
+        out: dict[int, list] = {}
+        sel = np.zeros(len(lv.kept), bool)
+        with rasterio.Env():
+            for group, (y0, x0, y1, x1) in _groups(lv.box, labels):
+                sel[group] = True
+                window = lv.lab[y0:y1, x0:x1]
+                for g, v in rasterio.features.shapes(window, mask=sel[window], connectivity=8):
+                    s = int(v)
+                    b, row, col, _ = self._where(lv, s)
+                    # From the window's pixel corners to the block's, then on the ground.
+                    dx = col - (int(lv.box[s][1]) - x0)
+                    dy = int(row - self.blocks[b][0]) - (int(lv.box[s][0]) - y0)
+                    out.setdefault(s, []).append(rg.polygon_of(g, dx, dy, self._block_transform(b)))
+                sel[group] = False
+        return out
+
+    def _block_transform(self, b: int) -> rasterio.Affine:
+        m = self.meta
+        r0, r1 = self.blocks[b]
+        return rg.block_transform(tuple(m["transform"]), m["width"], (int(r0), int(r1)))
+
+    def _shape(self, lv: _Level, subs: list[int], traces: dict[int, list]) -> RegionShape:
+        """A kept region's polygon from its labels' traces, joined block by block as the
+        writing pass joins them, with its D sum and maximum."""
         m = self.meta
         per_block: dict[int, list] = {}
         dmax, dsum = -np.inf, 0.0
-        with rasterio.Env():
-            for s in subs:
-                b, row, col, box = self._where(lv, s)
-                inside = lv.lab[box] == s
-                dv = self.canvas.d[box][inside]
-                dmax, dsum = max(dmax, float(dv.max())), dsum + float(dv.sum(dtype=np.float64))
-                r0, r1 = self.blocks[b]
-                t = rg.block_transform(tuple(m["transform"]), m["width"], (int(r0), int(r1)))
-                per_block.setdefault(b, []).extend(rg.trace_component(inside, col, int(row - r0), t))
+        for s in subs:
+            b, _, _, box = self._where(lv, s)
+            dv = self.canvas.d[box][lv.lab[box] == s]
+            dmax, dsum = max(dmax, float(dv.max())), dsum + float(dv.sum(dtype=np.float64))
+            per_block.setdefault(b, []).extend(traces[s])
         geoms = [p[0] if len(p) == 1 else unary_union(p) for _, p in sorted(per_block.items())]
         s_ = region_shape(geoms[0] if len(geoms) == 1 else unary_union(geoms), self.wcrs,
                           0.5 * abs(m["transform"][0]))
@@ -390,15 +436,18 @@ class ThresholdIndex:
         by_root: dict[int, list[int]] = {}
         for s in sorted(firsts, key=firsts.get):       # raster order: the writing pass's order
             by_root.setdefault(int(lv.root[s]), []).append(s)
+        # Nested sets: the same first pixel and size are the same pixels, the same shape.
+        keys = {r: (firsts[ss[0]], int(lv.area[r])) for r, ss in by_root.items()}
+        missing = [r for r in by_root if keys[r] not in self._shapes]
+        traces = self._traces(lv, [s for r in missing for s in by_root[r]])
         out = []
         for r, ss in by_root.items():
-            key = (firsts[ss[0]], int(lv.area[r]))      # nested sets: same first pixel and size, same pixels
-            shape_ = self._shapes.get(key)
+            shape_ = self._shapes.get(keys[r])
             if shape_ is None:
-                shape_ = self._shape(lv, ss)
-                self._remember(key, shape_)
+                shape_ = self._shape(lv, ss, traces)
+                self._remember(keys[r], shape_)
             else:
-                self._shapes.move_to_end(key)
+                self._shapes.move_to_end(keys[r])
             out.append(make_region(shape_, lv.area[r], shape_.dsum, shape_.max_d, lv.t))
         return order_regions(out)
 

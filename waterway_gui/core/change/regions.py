@@ -348,20 +348,22 @@ def trace_component(inside: np.ndarray, c0: int, r0: int, transform: rasterio.Af
     """The polygons of one component, ``inside`` its bounding box at column ``c0`` and row ``r0``
     of a block whose ``transform`` is given. The traced pixel corners are put on the ground as
     GDAL would put them (x = c + col * a + row * b), so the polygons are the same as tracing the
-    block at once. The rings are made from arrays (shapely's constructor from the traced tuples
-    loops over every vertex in Python)."""
-    t = transform
+    block at once."""
+    return [polygon_of(g, c0, r0, transform) for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8)]
+
+
+def polygon_of(g: dict, c0: int, r0: int, t: rasterio.Affine) -> shapely.Polygon:
+    """A traced polygon (GeoJSON-like, in the traced image's pixel corners) moved by ``c0``
+    columns and ``r0`` rows and put on the ground through ``t``. The rings are made from arrays
+    (shapely's constructor from the traced tuples loops over every vertex in Python)."""
 
     def ring(coords: list) -> shapely.LinearRing:
         xy = np.asarray(coords, dtype=float)
         col, row = xy[:, 0] + c0, xy[:, 1] + r0
         return shapely.linearrings(np.column_stack([t.c + col * t.a + row * t.b, t.f + col * t.d + row * t.e]))
 
-    out = []
-    for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8):
-        rings = g["coordinates"]
-        out.append(shapely.Polygon(ring(rings[0]), [ring(r) for r in rings[1:]]))
-    return out
+    rings = g["coordinates"]
+    return shapely.Polygon(ring(rings[0]), [ring(r) for r in rings[1:]])
 
 
 def block_transform(ctx_transform: tuple, width: int, rows: tuple[int, int]) -> rasterio.Affine:
