@@ -168,6 +168,29 @@ def test_binary_descriptors_are_matched_by_their_hamming_distance(truth):
     assert _yaw_error(s.exposures[5].yaw, truth.exposures[5].yaw) < 1e-6
 
 
+@pytest.mark.parametrize("binary", [False, True])
+def test_the_matches_are_every_unambiguous_pair_of_any_two_frames(binary):
+    """Two frames seeing the same points (and others each): every shared point is matched (two
+    of them already), in pixel coordinates of each frame; a frame with fewer than two features
+    matches nothing, and no match is two empty (0, 2) float32 arrays."""
+    rng = np.random.default_rng(1)
+    desc = rng.integers(0, 256, (40, 32), np.uint8) if binary else rng.normal(0, 1, (40, 64)).astype(np.float32)
+    uv = rng.uniform(0, 500, (40, 2))
+
+    def frame(idx, shift):
+        return SimpleNamespace(uv=uv[idx] + shift, desc=desc[idx])
+
+    for shared, others in ((2, 0), (2, 5), (3, 5), (25, 5)):
+        fa, fb = frame(np.r_[:shared, 30:30 + others], 0.0), frame(np.r_[35:35 + others, :shared][::-1], 7.0)
+        a, b = robust._matches(fa, fb)
+        assert a.dtype == b.dtype == np.float32 and a.shape == b.shape == (shared, 2)
+        np.testing.assert_allclose(b - a, 7.0, atol=1e-3)
+        assert sorted(map(tuple, np.round(a, 3))) == sorted(map(tuple, np.round(uv[:shared].astype(np.float32), 3)))
+    for few_a, few_b in ((1, 10), (10, 1), (0, 10), (1, 1)):
+        a, b = robust._matches(frame(np.r_[:few_a], 0.0), frame(np.r_[:few_b], 0.0))
+        assert a.shape == b.shape == (0, 2) and a.dtype == b.dtype == np.float32
+
+
 def test_the_second_detector_sees_the_frame_coarser():
     """The detector that confirms a turn: at most 3000 keypoints, found on the frame reduced to
     0.6 of the first detector's size (fewer than the first's), in the full frame's pixels."""
