@@ -147,6 +147,13 @@ def _cache_for(ctx: MosaicContext) -> FrameCache:
     return entry[1]
 
 
+def drop_frame_caches() -> None:
+    """Let this process's decoded frames go: a mosaic composed here (its blocks run in this
+    process when the budget leaves room for one worker only) kept its frame cache, hundreds of
+    MB of 20 MP frames, into the next step (the 20 MP run's detect peaked 270 MB higher for it)."""
+    _worker_caches.clear()
+
+
 def coarse_frame(ctx: MosaicContext, item: tuple[int, Grid]) -> tuple[int, np.ndarray, np.ndarray]:
     """Task: frame ``i`` warped onto a coarse grid (for exposure balancing), decoded at reduced
     size; returns (i, pixels, valid)."""

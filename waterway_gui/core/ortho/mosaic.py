@@ -41,6 +41,7 @@ from .compose import (
     MosaicContext,
     coarse_frame,
     compose_block,
+    drop_frame_caches,
     frame_memory,
 )
 from .rectify import Grid
@@ -251,7 +252,10 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     with contextlib.ExitStack() as scratch:
         sink = scratch.enter_context(CogSink(out_path, grid.width, grid.height, 3, "uint8", f"EPSG:{epsg}",
                                              grid.transform, spec, compressed_scratch(grid)))
-        decodes = _compose_blocks(sink, ctx, blocks, compute, progress, task_mb, timings)
+        try:
+            decodes = _compose_blocks(sink, ctx, blocks, compute, progress, task_mb, timings)
+        finally:
+            drop_frame_caches()
         sink.close_blocks()
         pending = _finish_cog(sink, scratch, cog_executor, progress, timings)
     timings["decodes_per_frame"] = decodes / len(frames)
