@@ -539,3 +539,20 @@ def test_equal_regions_nested_boxes_and_a_width_of_odd_bytes(tmp_path, monkeypat
         fmax = [float(index.f[off:off + ph * pw].max()) for _, _, _, ph, pw, off in index.pieces]
         first = min(range(len(fmax)), key=lambda p: tuple(index.pieces[p, :3]))
         assert (fmax[first] <= t) == (t > 12.0)         # the weak one gone, before the block's others
+
+
+@pytest.mark.parametrize("slack", [-10**9, 0, 10**9])
+def test_grouped_traces_are_the_traces_one_by_one(run, monkeypatch, slack):
+    """Regions traced one by one on their boxes, in groups, or all in one window of the canvas
+    are the same polygons to the bit."""
+    from waterway_gui.core.change import levels
+
+    want = {t: load_index(RunFolder(run)).figures(t)[0].regions for t in (12.0, 21.7, 40.5)}
+    monkeypatch.setattr(levels, "GROUP_SLACK_PX", slack)
+    for t, regions in want.items():
+        index = load_index(RunFolder(run))
+        lv = index._label(t)
+        index._boxes(lv)
+        groups = levels._groups(lv.box, [int(s) for s in np.flatnonzero(lv.kept)])
+        assert (len(groups) == int(lv.kept.sum())) if slack < 0 else (len(groups) == 1) if slack > 0 else True
+        assert index.figures(t)[0].regions == regions, t
