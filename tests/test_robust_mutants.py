@@ -198,12 +198,13 @@ def test_the_second_detector_sees_the_frame_coarser():
 
     from waterway_gui.core.georef.matching import MatchOptions, detect_features
 
-    rng = np.random.default_rng(0)
-    image = cv2.GaussianBlur(rng.integers(0, 256, (900, 1200), np.uint8), (0, 0), 2.0)
+    rng = np.random.default_rng(0)                # texture at several scales: keypoints to spare
+    acc = sum(cv2.GaussianBlur(rng.normal(0, 1, (900, 1200)), (0, 0), s) * s for s in (1.8, 2.5, 3.5, 5, 7))
+    image = cv2.normalize(acc, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
     st = RobustSettings(max_dim=900)
     second = robust._second_features(image, st)
     first = detect_features(image, MatchOptions(max_dim=900, n_features=4000))
-    assert 1000 < len(second.uv) <= 3000 and second.desc.shape == (len(second.uv), 128)
+    assert len(second.uv) == 3000 and second.desc.shape == (3000, 128)
     assert (second.uv >= -1).all() and (second.uv[:, 0] <= 1200).all() and (second.uv[:, 1] <= 900).all()
     assert len(second.uv) < len(first.uv)
     small = detect_features(cv2.resize(image, (540, 405), interpolation=cv2.INTER_AREA),
