@@ -32,8 +32,9 @@ E0, N0 = 500_000.0, 3_300_000.0
 CRS = WorkingCRS(32649)
 
 
-def _flight(seed: int = 0, n_strips: int = 3, per_strip: int = 6):
-    """True exposures of a serpentine flight (a consumer flight's few degrees of yaw scatter)."""
+def _flight(seed: int = 0, n_strips: int = 3, per_strip: int = 6, yaw_scatter: float = 2.0, climb: float = 0.0):
+    """True exposures of a serpentine flight (``yaw_scatter``: degrees of yaw scatter, a consumer
+    flight's 5-15; ``climb``: metres the flight climbs from the first frame to the last)."""
     rng = np.random.default_rng(seed)
     cfg = SimConfig(n_strips=n_strips, frames_per_strip=per_strip, scale=0.1)
     cam = m3e_wide(cfg.scale)
@@ -43,9 +44,10 @@ def _flight(seed: int = 0, n_strips: int = 3, per_strip: int = 6):
     for k, (px, py, heading, strip) in enumerate(plan):
         lat, lon = CRS.to_geographic(E0 + px + rng.normal(0, 0.5), N0 + py + rng.normal(0, 0.5))
         xs.append(Exposure(f"DJI_{k:04d}.JPG", Path(f"DJI_{k:04d}.JPG"), cam.width, cam.height, float(lat),
-                           float(lon), 100.0 + rng.normal(0, 0.2), heading + rng.normal(0, 2.0),
+                           float(lon), 100.0 + rng.normal(0, 0.2) + climb * k / (len(plan) - 1),
+                           heading + rng.normal(0, yaw_scatter),
                            -90.0 + rng.normal(0, 0.3), rng.normal(0, 0.3), t0 + timedelta(seconds=4.0 * k),
-                           rel_alt=98.0, strip=int(strip)))
+                           rel_alt=98.0 + climb * k / (len(plan) - 1), strip=int(strip)))
     return Survey(Path("flight"), xs, cam, CRS, GROUND_Z)
 
 
@@ -275,6 +277,27 @@ def test_an_altitude_drift_is_corrected_by_the_image_scale(truth, scene):
     moved = [(x.alt - r.alt, x.rel_alt - r.rel_alt) for x, r in zip(s.exposures, recorded.exposures)]
     np.testing.assert_allclose(*np.transpose(moved), atol=1e-9)      # the relative altitude alike
     assert s.exposures[0].alt == recorded.exposures[0].alt          # anchored on the first frame
+
+
+def test_a_climbing_flight_recorded_right_gets_no_altitude_repair():
+    """The flight climbs 15 m, its heights recorded as flown: the scale between frames is what
+    the recorded heights predict, no drift is found."""
+    truth = _flight(climb=15.0)
+    s, repairs, _, _ = Scene(truth).check(truth)
+    assert repairs == [] and [x.alt for x in s.exposures] == [x.alt for x in truth.exposures]
+
+
+def test_a_turned_frame_under_a_consumer_flights_yaw_scatter():
+    """Yaws scattered by 8° from frame to frame (recorded as flown): no frame is turned, and a
+    frame recorded 180° off is turned back to its true yaw."""
+    truth = _flight(seed=1, yaw_scatter=8.0)
+    scene = Scene(truth, seed=1)
+    _, repairs, _, _ = scene.check(truth)
+    assert _repairs(repairs) == []
+    recorded = _with(truth, f7={"yaw": truth.exposures[7].yaw + 180.0})
+    s, repairs, _, _ = scene.check(recorded)
+    assert [r.image for r in _repairs(repairs)] == [truth.exposures[7].name]
+    assert _yaw_error(s.exposures[7].yaw, truth.exposures[7].yaw) < 1e-6
 
 
 def test_a_drift_below_the_threshold_or_with_unknown_attitude_is_left(truth, scene):
