@@ -112,6 +112,56 @@ def baseline(run: Path, rev: str, t: float) -> dict | None:
         shutil.rmtree(copy, ignore_errors=True)
 
 
+def moves(index, thr: float, n: int) -> dict[bool, float]:
+    """The slider's moves timed on ``index``: a walk without and with the region table, the
+    application's sequence (figures, then the table) on another walk, and jumps anywhere; the
+    walk's medians."""
+    if hasattr(index, "warm"):
+        t0 = time.perf_counter()
+        index.warm(thr)
+        print(f"index warmed at the run's threshold (what opening the run does on a thread): "
+              f"{time.perf_counter() - t0:.2f} s")
+
+    def timed(values, regions, what):
+        times, counts = [], []
+        for t in values:
+            t0 = time.perf_counter()
+            fig, _ = index.figures(float(t), regions)
+            times.append(time.perf_counter() - t0)
+            counts.append(fig.count)
+        times = np.array(times)
+        print(f"{what} ({len(values)}, {min(counts)}-{max(counts)} regions): median {1000 * np.median(times):.0f} ms, "
+              f"p90 {1000 * np.percentile(times, 90):.0f} ms, max {1000 * times.max():.0f} ms", flush=True)
+        return times
+
+    rng = np.random.default_rng(1)
+    lo = max(index.floor, 0.5 * thr)
+    walk = np.round(np.clip(thr + np.cumsum(rng.choice([-0.5, -0.2, -0.1, 0.1, 0.2, 0.5], n)), lo,
+                            2.5 * thr), 1)
+    span = f"moves of 0.1-0.5 DN from {thr:.1f}, {walk.min():.1f}-{walk.max():.1f}"
+    medians = {False: float(np.median(timed(walk, False, f"figures per slider move, changed area, region count "
+                                                          f"and legend ({span})"))),
+               True: float(np.median(timed(walk, True, f"figures per slider move, and the region table ({span})")))}
+    # A move as the application makes it: the figures, then the region table of the same value
+    # (another walk: values the table has not been asked at before).
+    rng = np.random.default_rng(2)
+    walk2 = np.round(np.clip(thr + np.cumsum(rng.choice([-0.5, -0.2, -0.1, 0.1, 0.2, 0.5], n)), lo,
+                             2.5 * thr), 1)
+    both = []
+    for t in walk2:
+        t0 = time.perf_counter()
+        index.figures(float(t), False)
+        index.figures(float(t), True)
+        both.append(time.perf_counter() - t0)
+    both = np.array(both)
+    print(f"a move as the application makes it, figures then the region table ({len(walk2)} moves, "
+          f"{walk2.min():.1f}-{walk2.max():.1f}): median {1000 * np.median(both):.0f} ms, "
+          f"p90 {1000 * np.percentile(both, 90):.0f} ms, max {1000 * both.max():.0f} ms", flush=True)
+    jumps = np.round(np.random.default_rng(3).uniform(lo, 2.5 * thr, 20), 1)
+    timed(jumps, True, f"jumps anywhere in {lo:.1f}-{2.5 * thr:.1f} with the region table (most regions traced again)")
+    return medians
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("size", nargs="?", type=int, default=11314)
@@ -143,49 +193,7 @@ def main() -> None:
     index = load_index(names)
     print(f"index loaded in {time.perf_counter() - t0:.2f} s")
 
-    if hasattr(index, "warm"):
-        t0 = time.perf_counter()
-        index.warm(thr)
-        print(f"index warmed at the run's threshold (what opening the run does on a thread): "
-              f"{time.perf_counter() - t0:.2f} s")
-
-    def timed(values, regions, what):
-        times, counts = [], []
-        for t in values:
-            t0 = time.perf_counter()
-            fig, _ = index.figures(float(t), regions)
-            times.append(time.perf_counter() - t0)
-            counts.append(fig.count)
-        times = np.array(times)
-        print(f"{what} ({len(values)}, {min(counts)}-{max(counts)} regions): median {1000 * np.median(times):.0f} ms, "
-              f"p90 {1000 * np.percentile(times, 90):.0f} ms, max {1000 * times.max():.0f} ms", flush=True)
-        return times
-
-    rng = np.random.default_rng(1)
-    lo = max(index.floor, 0.5 * thr)
-    walk = np.round(np.clip(thr + np.cumsum(rng.choice([-0.5, -0.2, -0.1, 0.1, 0.2, 0.5], args.moves)), lo,
-                            2.5 * thr), 1)
-    span = f"moves of 0.1-0.5 DN from {thr:.1f}, {walk.min():.1f}-{walk.max():.1f}"
-    medians = {False: float(np.median(timed(walk, False, f"figures per slider move, changed area, region count "
-                                                          f"and legend ({span})"))),
-               True: float(np.median(timed(walk, True, f"figures per slider move, and the region table ({span})")))}
-    # A move as the application makes it: the figures, then the region table of the same value
-    # (another walk: values the table has not been asked at before).
-    rng = np.random.default_rng(2)
-    walk2 = np.round(np.clip(thr + np.cumsum(rng.choice([-0.5, -0.2, -0.1, 0.1, 0.2, 0.5], args.moves)), lo,
-                             2.5 * thr), 1)
-    both = []
-    for t in walk2:
-        t0 = time.perf_counter()
-        index.figures(float(t), False)
-        index.figures(float(t), True)
-        both.append(time.perf_counter() - t0)
-    both = np.array(both)
-    print(f"a move as the application makes it, figures then the region table ({len(walk2)} moves, "
-          f"{walk2.min():.1f}-{walk2.max():.1f}): median {1000 * np.median(both):.0f} ms, "
-          f"p90 {1000 * np.percentile(both, 90):.0f} ms, max {1000 * both.max():.0f} ms", flush=True)
-    jumps = np.round(np.random.default_rng(3).uniform(lo, 2.5 * thr, 20), 1)
-    timed(jumps, True, f"jumps anywhere in {lo:.1f}-{2.5 * thr:.1f} with the region table (most regions traced again)")
+    medians = moves(index, thr, args.moves)
     t = float(np.round(thr + 2.3, 1))
     fast_t = []
     for k in range(2):
