@@ -433,7 +433,7 @@ def test_moves_back_and_forth_equal_a_fresh_index_at_every_value(run):
 def test_the_canvas_keeps_every_piece_apart_and_whole():
     """The pieces laid out on the canvas: each piece's box of F and D where it was put, no two
     boxes touching (a gap of -inf between them), and each box corner found back by piece_of."""
-    from waterway_gui.core.change import levels
+    from waterway_gui.core.change import canvas
 
     rng = np.random.default_rng(3)
     hw = rng.integers(1, 60, (80, 2))
@@ -444,7 +444,7 @@ def test_the_canvas_keeps_every_piece_apart_and_whole():
                               hw[:, 0], hw[:, 1], offs]).astype(np.int64)
     f = rng.uniform(0, 50, int(sizes.sum())).astype(np.float32)
     d = rng.uniform(0, 50, int(sizes.sum())).astype(np.float32)
-    cv = levels._canvas(pieces, np.array([[0, 100]]), f, d)
+    cv = canvas.layout(pieces, np.array([[0, 100]]), f, d)
     owner = np.full(cv.f.shape, -1)
     for p, ((y, x), (h, w, off)) in enumerate(zip(cv.origin, pieces[:, 3:6])):
         box = (slice(y, y + h), slice(x, x + w))
@@ -462,7 +462,7 @@ def test_region_geojson_is_shapelys_mapping():
     tuples as ``mapping`` for a polygon with holes and a multipolygon."""
     from shapely.geometry import MultiPolygon, Polygon, mapping
 
-    from waterway_gui.core.change.levels import geojson
+    from waterway_gui.core.change.shapes import geojson
 
     holed = Polygon([(0, 0), (10, 0), (10, 10), (0, 10)], [[(2, 2), (3, 2), (3, 3)], [(5, 5), (6, 5), (6, 7)]])
     multi = MultiPolygon([holed, Polygon([(20, 0), (21.5, 0), (21, 1e-7)])])
@@ -508,7 +508,7 @@ def test_equal_regions_nested_boxes_and_a_width_of_odd_bytes(tmp_path, monkeypat
     the mask as the full passes write it; a raster whose rows are not whole bytes of the
     analysed-pixel bits is read back right (163 columns); the pieces on one shelf of the canvas
     or on many (40 columns wide) give the same."""
-    monkeypatch.setattr("waterway_gui.core.change.levels.CANVAS_W", canvas_w)
+    monkeypatch.setattr("waterway_gui.core.change.canvas.CANVAS_W", canvas_w)
     h, w = 300, 163                       # row blocks 0-128, 128-256, 256-300
     monkeypatch.setattr(rg, "STRIP_PIXELS", 128 * w)
     monkeypatch.setattr("waterway_gui.core.change.levels.choose_floor", lambda *a, **k: 10.0)

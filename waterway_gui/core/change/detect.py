@@ -28,7 +28,7 @@ from ..runfolder import RunFolder
 from ..survey.geodesy import WorkingCRS
 from . import levels as lv
 from . import masks as mk
-from . import rasters
+from . import rasters, shapes
 from . import regions as rg
 from .coreg import (
     after_on_grid,
@@ -371,7 +371,7 @@ def _regions_from(stats: dict, geoms: dict, ds, threshold: float) -> list[Region
     """Regions with their figures, most significant first (significance = area × mean D / threshold)."""
     wcrs = WorkingCRS(ds.crs.to_epsg() or 4326)
     half_px = 0.5 * abs(ds.transform.a)
-    return lv.order_regions([lv.make_region(lv.region_shape(geom, wcrs, half_px), stats["area_px"][rid],
+    return shapes.order_regions([shapes.make_region(shapes.region_shape(geom, wcrs, half_px), stats["area_px"][rid],
                                             stats["dsum"][rid], stats["dmax"][rid], threshold)
                              for rid, geom in geoms.items()])
 

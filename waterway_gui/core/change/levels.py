@@ -30,16 +30,16 @@ import cv2
 import numpy as np
 import rasterio
 import rasterio.features
-import shapely
 from isal import isal_zlib
 from scipy.ndimage import find_objects
-from shapely.geometry import mapping
 from shapely.ops import unary_union
 
 from ..atomic import atomic_path
 from ..survey.geodesy import WorkingCRS
 from . import regions as rg
-from .options import ChangeOptions, Region, significance_of
+from .canvas import Canvas, layout
+from .options import ChangeOptions, Region
+from .shapes import RegionShape, make_region, order_regions, polygon_of, region_shape
 
 # Pixels of D above the floor's grow level the index holds at most (F and D as float32: 8 bytes
 # each), unless the run's own threshold needs more.
@@ -68,62 +68,6 @@ def settings_of(opts: ChangeOptions, gsd: float) -> dict:
 
 
 @dataclass
-class RegionShape:
-    """What a region's polygon gives (the same for the same pixels, whatever the threshold)."""
-
-    geometry: dict
-    area_m2: float
-    perimeter_m: float
-    centroid: tuple[float, float]
-    latlon: tuple[float, float]
-    bbox: tuple[float, float, float, float]
-    max_d: float = float("nan")
-    dsum: float = float("nan")
-    vertices: int = 0
-
-
-def region_shape(geom, wcrs: WorkingCRS, half_px: float) -> RegionShape:
-    """A region's polygon simplified to about half a pixel (area and shape kept to that), and
-    its figures. Normalised first: the same region gives the same polygon whatever order its
-    parts were joined in (row blocks, workers)."""
-    poly = geom.normalize().simplify(half_px, preserve_topology=True)
-    c = poly.centroid
-    lat, lon = wcrs.to_geographic(c.x, c.y)
-    return RegionShape(geojson(poly), float(poly.area), float(poly.length), (float(c.x), float(c.y)),
-                       (float(lat), float(lon)), tuple(float(v) for v in poly.bounds),
-                       vertices=int(shapely.get_num_coordinates(poly)))
-
-
-def _rings(poly) -> tuple:
-    return tuple(tuple(map(tuple, np.asarray(r.coords).tolist())) for r in (poly.exterior, *poly.interiors))
-
-
-def geojson(geom) -> dict:
-    """``shapely.geometry.mapping(geom)`` of a polygon or multipolygon (the same tuples),
-    without its loop over every coordinate in Python; other geometries by ``mapping``."""
-    if geom.geom_type == "Polygon" and not geom.is_empty:
-        return {"type": "Polygon", "coordinates": _rings(geom)}
-    if geom.geom_type == "MultiPolygon" and not any(g.is_empty for g in geom.geoms):
-        return {"type": "MultiPolygon", "coordinates": [_rings(g) for g in geom.geoms]}
-    return mapping(geom)
-
-
-def make_region(s: RegionShape, n_px: float, dsum: float, dmax: float, threshold: float) -> Region:
-    """A region of the list (id 0 until the list is ordered) from its shape and D's figures."""
-    mean_d = float(dsum / n_px)
-    return Region(0, s.area_m2, s.perimeter_m, s.centroid[0], s.centroid[1], s.latlon[0], s.latlon[1], mean_d,
-                  float(dmax), s.bbox, s.geometry, significance=significance_of(s.area_m2, mean_d, threshold))
-
-
-def order_regions(regions: list[Region]) -> list[Region]:
-    """Most significant first (a stable sort: equal ones in raster order), numbered from 1."""
-    regions.sort(key=lambda r: -r.significance)
-    for k, r in enumerate(regions, start=1):
-        r.id = k
-    return regions
-
-
-@dataclass
 class Figures:
     """The exact figures of one threshold, as a full re-detection would give them."""
 
@@ -134,71 +78,6 @@ class Figures:
     regions: list[Region]
     class_bounds: list[float]
     count: int = 0              # the number of regions (also when the list is not asked for)
-
-
-@dataclass
-class _Canvas:
-    """Every piece laid out once in one image (shelves of pieces, a gap of -inf between them, so
-    that no two pieces touch): a threshold labels all of them in one pass. ``origin``: each
-    piece's row and column in it; the pixels of the pieces' first and last rows on a row
-    block's border, by block, as (canvas index, raster column) for the join across borders."""
-
-    f: np.ndarray
-    d: np.ndarray
-    bins: np.ndarray            # D's histogram bin of every pixel (int16)
-    origin: np.ndarray          # (m, 2)
-    shelves: np.ndarray         # first canvas row of every shelf
-    keys: np.ndarray            # sorted shelf * width + column of the pieces, and the piece of each
-    key_piece: np.ndarray
-    tops: dict[int, tuple[np.ndarray, np.ndarray]]
-    bottoms: dict[int, tuple[np.ndarray, np.ndarray]]
-
-    def piece_of(self, top: np.ndarray, left: np.ndarray) -> np.ndarray:
-        """The piece holding each canvas position (a label's box corner)."""
-        shelf = np.searchsorted(self.shelves, top, side="right") - 1
-        at = np.searchsorted(self.keys, shelf * self.f.shape[1] + left, side="right") - 1
-        return self.key_piece[at]
-
-
-CANVAS_W = 2048
-GAP = np.float32(-np.inf)
-
-
-def _canvas(pieces: np.ndarray, blocks: np.ndarray, f: np.ndarray, d: np.ndarray) -> _Canvas:
-    """The pieces in shelves of one image, tallest first (see :class:`_Canvas`)."""
-    hw = pieces[:, 3:5]
-    width = max(CANVAS_W, int(hw[:, 1].max()) + 1) if len(pieces) else CANVAS_W
-    origin = np.zeros((len(pieces), 2), np.int64)
-    shelves, y, x, shelf_h = [0], 0, 0, 0
-    for p in np.lexsort((-hw[:, 1], -hw[:, 0])):
-        h, w = (int(v) for v in hw[p])
-        if x + w > width:
-            y, x, shelf_h = y + shelf_h + 1, 0, 0
-            shelves.append(y)
-        origin[p] = (y, x)
-        x, shelf_h = x + w + 1, max(shelf_h, h)
-    height = max(y + shelf_h, 1)
-    cf = np.full((height, width), GAP, np.float32)
-    cd = np.zeros((height, width), np.float32)
-    tops: dict[int, list] = {}
-    bottoms: dict[int, list] = {}
-    for (y0, x0), (b, r, c, h, w, off) in zip(origin, pieces):
-        cf[y0:y0 + h, x0:x0 + w] = f[off:off + h * w].reshape(h, w)
-        cd[y0:y0 + h, x0:x0 + w] = d[off:off + h * w].reshape(h, w)
-        r0, r1 = blocks[b]
-        for row, at, side in ((0, r == r0, tops), (h - 1, r + h == r1, bottoms)):
-            if at:
-                inside = np.flatnonzero(cf[y0 + row, x0:x0 + w] > -1)
-                side.setdefault(int(b), []).append(((y0 + row) * width + x0 + inside, c + inside))
-    shelf_of = np.searchsorted(np.array(shelves), origin[:, 0], side="right") - 1
-    key = shelf_of * width + origin[:, 1]
-    order = np.argsort(key, kind="stable")
-
-    def joined(side: dict[int, list]) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-        return {b: (np.concatenate([i for i, _ in v]), np.concatenate([c for _, c in v])) for b, v in side.items()}
-
-    return _Canvas(cf, cd, rg.bin_of(cd).astype(np.int16), origin, np.array(shelves, np.int64), key[order],
-                   order, joined(tops), joined(bottoms))
 
 
 @dataclass
@@ -304,9 +183,9 @@ class ThresholdIndex:
     # -- one threshold ---------------------------------------------------------------------
 
     @cached_property
-    def canvas(self) -> _Canvas:
+    def canvas(self) -> Canvas:
         """The pieces laid out in one image (made at the first threshold asked)."""
-        return _canvas(self.pieces, self.blocks, self.f, self.d)
+        return layout(self.pieces, self.blocks, self.f, self.d)
 
     @cached_property
     def wcrs(self) -> WorkingCRS:
@@ -393,7 +272,7 @@ class ThresholdIndex:
                     # From the window's pixel corners to the block's, then on the ground.
                     dx = col - (int(lv.box[s][1]) - x0)
                     dy = int(row - self.blocks[b][0]) - (int(lv.box[s][0]) - y0)
-                    out.setdefault(s, []).append(rg.polygon_of(g, dx, dy, self._block_transform(b)))
+                    out.setdefault(s, []).append(polygon_of(g, dx, dy, self._block_transform(b)))
                 sel[group] = False
         return out
 

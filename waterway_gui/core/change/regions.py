@@ -30,11 +30,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 import rasterio
-import shapely
 from isal import isal_zlib
-from rasterio.features import shapes
 from rasterio.windows import Window
-from scipy.ndimage import find_objects
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from shapely import from_wkb, to_wkb
@@ -48,6 +45,7 @@ from ..progress import Progress
 from ..runfolder import RunFolder
 from . import masks as mk
 from .rasters import MASK_NODATA, change_tags, classes_spec, mask_spec
+from .shapes import component_polygons
 
 STRIP_PIXELS = 4_000_000
 BINS = 1024                      # histogram of D over [0, 256): quarter-DN bins
@@ -325,45 +323,6 @@ def final_task(ctx: RegionContext, item: tuple[tuple[int, int], np.ndarray, byte
     # One geometry per region and block, as WKB (compact to send; the caller joins the blocks).
     polys = [(to_wkb(p[0] if len(p) == 1 else unary_union(p)), v) for v, p in parts.items()]
     return BlockOutput((r0, r1), mask, classes, polys, int(final.sum()))
-
-
-def component_polygons(lab: np.ndarray, gid: np.ndarray, transform: rasterio.Affine) -> dict[int, list]:
-    """The polygons of a block's kept components (``lab``: 8-connected labels, ``gid``: region
-    id per label, 0 where not kept) by region id, on the ground through the block's
-    ``transform``. Each component is traced on its bounding box only: GDAL's polygonize scans
-    every pixel it is given, and a 4 Mpx row block with a few regions took twice as long traced
-    whole."""
-    parts: dict[int, list] = {}
-    with rasterio.Env():    # one GDAL environment for the block's traces, not one per trace
-        for label, box in enumerate(find_objects(lab), start=1):
-            if box is None or gid[label] == 0:
-                continue
-            rows, cols = box
-            parts.setdefault(int(gid[label]), []).extend(
-                trace_component(lab[box] == label, cols.start, rows.start, transform))
-    return parts
-
-
-def trace_component(inside: np.ndarray, c0: int, r0: int, transform: rasterio.Affine) -> list:
-    """The polygons of one component, ``inside`` its bounding box at column ``c0`` and row ``r0``
-    of a block whose ``transform`` is given. The traced pixel corners are put on the ground as
-    GDAL would put them (x = c + col * a + row * b), so the polygons are the same as tracing the
-    block at once."""
-    return [polygon_of(g, c0, r0, transform) for g, _ in shapes(inside.view(np.uint8), mask=inside, connectivity=8)]
-
-
-def polygon_of(g: dict, c0: int, r0: int, t: rasterio.Affine) -> shapely.Polygon:
-    """A traced polygon (GeoJSON-like, in the traced image's pixel corners) moved by ``c0``
-    columns and ``r0`` rows and put on the ground through ``t``. The rings are made from arrays
-    (shapely's constructor from the traced tuples loops over every vertex in Python)."""
-
-    def ring(coords: list) -> shapely.LinearRing:
-        xy = np.asarray(coords, dtype=float)
-        col, row = xy[:, 0] + c0, xy[:, 1] + r0
-        return shapely.linearrings(np.column_stack([t.c + col * t.a + row * t.b, t.f + col * t.d + row * t.e]))
-
-    rings = g["coordinates"]
-    return shapely.Polygon(ring(rings[0]), [ring(r) for r in rings[1:]])
 
 
 def block_transform(ctx_transform: tuple, width: int, rows: tuple[int, int]) -> rasterio.Affine:
