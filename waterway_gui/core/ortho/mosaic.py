@@ -30,6 +30,7 @@ from ..memory import tree_rss_mb
 from ..progress import Progress
 from ..settings import check_choices, choice, is_finite, require
 from ..survey.camera import Camera
+from ..survey.ground import Ground
 from ..survey.pose import Pose
 from ..survey.reader import Survey
 from . import cog
@@ -217,7 +218,7 @@ def require_dom_space(folder: str | Path, grid: Grid, count: int = 1, name: str 
     require_free_space(folder, need, f"{what} ({grid.width} x {grid.height} px)")
 
 
-def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, ground, epsg: int,
+def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, ground: Ground, epsg: int,
                  out_path: str | Path, options: MosaicOptions | None = None, grid: Grid | None = None,
                  include: list[int] | None = None, progress: Progress | None = None,
                  compute: Compute | None = None, footprints_path: str | Path | None = None,
@@ -274,7 +275,7 @@ def build_mosaic(image_paths: list[Path], poses: list[Pose], camera: Camera, gro
     return res
 
 
-def _footprints_and_grid(poses: list[Pose], camera: Camera, ground, epsg: int, frames: list[int],
+def _footprints_and_grid(poses: list[Pose], camera: Camera, ground: Ground, epsg: int, frames: list[int],
                          opts: MosaicOptions, grid: Grid | None) -> tuple[dict, list[int], Grid]:
     """The frames' footprints on the ground (those that land on it), the frames kept, and the
     output grid (``grid``, else one covering every footprint at ``opts.gsd``)."""
@@ -291,7 +292,7 @@ def _footprints_and_grid(poses: list[Pose], camera: Camera, ground, epsg: int, f
     return fps, frames, grid
 
 
-def _context(image_paths: list[Path], poses: list[Pose], camera: Camera, ground, grid: Grid, frames: list[int],
+def _context(image_paths: list[Path], poses: list[Pose], camera: Camera, ground: Ground, grid: Grid, frames: list[int],
              opts: MosaicOptions, compute: Compute, progress: Progress, out_path: Path,
              timings: dict) -> tuple[MosaicContext, float]:
     """What every block task shares (vignetting, the frame cache sized from the memory budget,
@@ -455,7 +456,7 @@ def survey_mosaics(jobs: dict[str, dict]) -> dict[str, MosaicResult]:
     return out
 
 
-def survey_mosaic(survey: Survey, poses: list[Pose], ground, out: str | Path,
+def survey_mosaic(survey: Survey, poses: list[Pose], ground: Ground, out: str | Path,
                   options: MosaicOptions | None = None, grid=None, include: list[int] | None = None,
                   progress: Progress | None = None, footprints: str | Path | None = None,
                   compute: Compute | None = None, cog_executor: Executor | None = None) -> MosaicResult:
