@@ -237,13 +237,13 @@ def check_and_repair(survey: Survey, load_image, ground: Ground, settings: Robus
     for n, (i, j) in enumerate(pairs):
         progress.update(0.6 + 0.3 * (n + 1) / max(len(pairs), 1), "relative motion from the images")
         evidence.append(pair_evidence(feats[i], feats[j], poses[i], poses[j], cam, ground, st, i, j))
-    edges = [(e.i, e.j, e.q, e.dlog, e.inliers, e.turn) for e in evidence if e.q is not None]
-    verified = {k for e in edges for k in e[:2]}
-    repairs += _repair_yaw(survey, edges, evidence, pairs, load_image, ground, st)
+    decided = [e for e in evidence if e.q is not None]
+    verified = {k for e in decided for k in (e.i, e.j)}
+    repairs += _repair_yaw(survey, evidence, pairs, load_image, ground, st)
     # With the attitude unknown (assumed nadir), a tilted camera changes the scale between frames
     # just as an altitude error would: the two cannot be told apart, so the altitude is left alone.
     if not any(x.std_att > 3.0 for x in survey.exposures):
-        repairs += _repair_altitude(survey, edges, st)
+        repairs += _repair_altitude(survey, decided, st)
     excluded = [k for k, x in enumerate(survey.exposures)
                 if k not in verified and any(r.image == x.name and "jump" in r.problem for r in repairs)]
     for k in excluded:
@@ -304,15 +304,15 @@ def _repair_jumps(survey: Survey, st: RobustSettings) -> list[Repair]:
     return out
 
 
-def _yaw_offsets(n: int, edges) -> dict[int, float]:
+def _yaw_offsets(n: int, decided: list[PairEvidence]) -> dict[int, float]:
     """Frame-level yaw offsets in multiples of 90° from the decided pairs (graph walk). Each
     decided pair also says how its first frame is turned (the side its overlap lies on): in each
     connected block the reference the most pairs agree on is taken as right, the majority of
     frames where the pairs are split evenly."""
     adj: dict[int, list[tuple[int, float]]] = {k: [] for k in range(n)}
-    for i, j, q, _dscale, _inl, _turn in edges:
-        adj[i].append((j, q))
-        adj[j].append((i, -q))
+    for e in decided:
+        adj[e.i].append((e.j, e.q))
+        adj[e.j].append((e.i, -e.q))
     corr: dict[int, float] = {}
     for start in range(n):
         if start in corr or not adj[start]:
@@ -327,7 +327,7 @@ def _yaw_offsets(n: int, edges) -> dict[int, float]:
                     comp.append(j)
                     queue.append(j)
         members = set(comp)
-        votes = [_wrap(corr[i] - turn) for i, _j, _q, _dscale, _inl, turn in edges if i in members]
+        votes = [_wrap(corr[e.i] - e.turn) for e in decided if e.i in members]
         vals, counts = np.unique(np.round(votes), return_counts=True)
         if len(counts) == 0 or (len(counts) > 1 and np.sort(counts)[-2] == counts.max()):
             vals, counts = np.unique(np.round([corr[k] for k in comp]), return_counts=True)
@@ -343,12 +343,12 @@ def _second_features(image: np.ndarray, st: RobustSettings):
     return detect_features(image, MatchOptions(max_dim=int(0.6 * st.max_dim), n_features=3000))
 
 
-def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load_image, ground: Ground,
+def _repair_yaw(survey: Survey, evidence: list[PairEvidence], pairs, load_image, ground: Ground,
                 st: RobustSettings) -> list[Repair]:
     """Turn frames by the offsets the decided pairs give, each only when a second detector
     confirms it against its neighbours; otherwise the frame is reported as suspect."""
     n = len(survey.exposures)
-    corr = _yaw_offsets(n, edges)
+    corr = _yaw_offsets(n, [e for e in evidence if e.q is not None])
     proposed = {k: c for k, c in corr.items() if abs(c) >= st.flip_min}
     out = []
     vouched = {k for e in evidence if e.consistent for k in (e.i, e.j)}
@@ -358,19 +358,27 @@ def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load
         cam, poses = survey.camera, survey.poses()
         turned = [Pose(p.C, _turn(p.R, proposed.get(k, 0.0))) for k, p in enumerate(poses)]
         feats: dict[int, object] = {}
+        checked: dict[tuple[int, int], tuple[PairEvidence, PairEvidence]] = {}
 
         def f(k):
             if k not in feats:
                 feats[k] = _second_features(load_image(k), st)
             return feats[k]
 
+        def before_after(i: int, j: int) -> tuple[PairEvidence, PairEvidence]:
+            """The pair under the recorded and the turned poses, by the second detector (the
+            same for both frames of the pair: tested once)."""
+            if (i, j) not in checked:
+                checked[(i, j)] = (pair_evidence(f(i), f(j), poses[i], poses[j], cam, ground, st, i, j),
+                                   pair_evidence(f(i), f(j), turned[i], turned[j], cam, ground, st, i, j))
+            return checked[(i, j)]
+
         for k, c in sorted(proposed.items()):
             support = oppose = 0
             for i, j in pairs:
                 if k not in (i, j):
                     continue
-                before = pair_evidence(f(i), f(j), poses[i], poses[j], cam, ground, st, i, j)
-                after = pair_evidence(f(i), f(j), turned[i], turned[j], cam, ground, st, i, j)
+                before, after = before_after(i, j)
                 support += after.consistent and not before.consistent
                 oppose += before.consistent
             x = survey.exposures[k]
@@ -389,18 +397,18 @@ def _repair_yaw(survey: Survey, edges, evidence: list[PairEvidence], pairs, load
     return out
 
 
-def _drift(survey: Survey, edges) -> tuple[np.ndarray, float, float] | None:
+def _drift(survey: Survey, decided: list[PairEvidence]) -> tuple[np.ndarray, float, float] | None:
     """Linear altitude drift in time fitted to the heights that the measured scale between
     frames gives (log(h_true/h_rec) by least squares, anchored on the first frame, where the
     barometric altitude is best): the drift per frame, its span and the scatter about it."""
     n = len(survey.exposures)
     rows, rhs, w = [], [], []
-    for i, j, _q, dlog, inl, _turn in edges:
+    for e in decided:
         r = np.zeros(n)
-        r[i], r[j] = 1.0, -1.0   # scale a->b = h_a/h_b, so log ratio = c_i - c_j
+        r[e.i], r[e.j] = 1.0, -1.0   # scale a->b = h_a/h_b, so log ratio = c_i - c_j
         rows.append(r)
-        rhs.append(dlog)
-        w.append(np.sqrt(inl))
+        rhs.append(e.dlog)
+        w.append(np.sqrt(e.inliers))
     if len(rows) < 2:
         return None
     anchor = np.zeros(n)
@@ -418,18 +426,18 @@ def _drift(survey: Survey, edges) -> tuple[np.ndarray, float, float] | None:
     return fit - fit[0], float(fit[-1] - fit[0]), float(np.std(dh - fit)) + 1e-6
 
 
-def _repair_altitude(survey: Survey, edges, st: RobustSettings) -> list[Repair]:
+def _repair_altitude(survey: Survey, decided: list[PairEvidence], st: RobustSettings) -> list[Repair]:
     """Repair a barometric/GNSS altitude drift (smooth in time) that is large, clearly above the
     scatter of the per-frame scale heights, and found alike by two disjoint halves of the pairs
     (the repair must not rest on a few matches)."""
     n = len(survey.exposures)
-    whole = _drift(survey, edges)
+    whole = _drift(survey, decided)
     if whole is None:
         return []
     delta, span, scatter = whole
     if abs(span) < st.alt_min_m or abs(span) < 4 * scatter / np.sqrt(max(n / 4, 1)):
         return []
-    halves = [_drift(survey, edges[k::2]) for k in (0, 1)]
+    halves = [_drift(survey, decided[k::2]) for k in (0, 1)]
     if any(h is None or h[1] * span <= 0 or abs(h[1]) < 0.5 * abs(span) for h in halves):
         x = survey.exposures[-1]
         return [Repair(x.name, f"the image scale hints at an altitude drift of {span:+.1f} m over the "
