@@ -13,6 +13,7 @@ import sys
 import time
 import uuid
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -69,6 +70,17 @@ def _start(argv: list[str], tag: str) -> subprocess.Popen:
     env = dict(os.environ, **{TAG: tag})
     return subprocess.Popen([sys.executable, "-m", "waterway_gui.cli", *argv], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
+
+
+def kill_when(p: subprocess.Popen, ready: Callable[[], bool], poll: float = 0.005) -> None:
+    """SIGKILL ``p`` once ``ready()`` holds (or once it has ended by itself), then reap it."""
+    try:
+        while p.poll() is None and not ready():
+            time.sleep(poll)
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+    finally:
+        p.communicate()
 
 
 def _wait_for_workers(p: subprocess.Popen, tag: str, timeout: float = 60.0) -> list[int]:
@@ -361,16 +373,12 @@ def test_a_killed_redetect_leaves_the_old_set_or_the_new_one(staged, tiny_run, c
     shutil.copytree(tiny_run, run)
     tag = uuid.uuid4().hex
     p = _start(_redetect_argv(run), tag)
-    try:
-        while p.poll() is None:
-            stages = [d for d in run.glob(f"{STAGING_PREFIX}*") if d.is_dir()]
-            if stages and len(list(stages[0].iterdir())) >= staged:
-                break
-            time.sleep(0.005)
-        p.send_signal(signal.SIGKILL)
-        p.wait(10)
-    finally:
-        p.communicate()
+
+    def ready() -> bool:
+        stages = [d for d in run.glob(f"{STAGING_PREFIX}*") if d.is_dir()]
+        return bool(stages) and len(list(stages[0].iterdir())) >= staged
+
+    kill_when(p, ready)
     RunFolder(run).clean_stale()      # what the next command does first
     got = _change_set(run)
     print(f"killed with {staged} staged: {'old' if got == old else 'new' if got == new else 'MIXED'} set")

@@ -7,7 +7,6 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -16,7 +15,7 @@ from pathlib import Path
 import pytest
 import rasterio
 
-from tests.test_no_orphan import tiny, tiny_run  # noqa: F401  (fixtures)
+from tests.test_no_orphan import kill_when, tiny, tiny_run  # noqa: F401  (fixtures)
 from waterway_gui.core.runfolder import STAGING_PREFIX, RunFolder
 
 
@@ -65,21 +64,17 @@ def test_a_killed_rethreshold_leaves_the_old_set_or_the_new_one(delay, tiny_run,
     shutil.copytree(tiny_run, run)
     p = subprocess.Popen([sys.executable, "-c", _rethreshold_code(run, t)], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
-    try:
-        seen = None
-        while p.poll() is None:
-            if delay is None:
-                if list(run.glob(".*.commit.json")):
-                    break
-            elif list(run.glob(f"{STAGING_PREFIX}*")):
-                seen = seen or time.monotonic()
-                if time.monotonic() - seen >= delay:
-                    break
-            time.sleep(0.002)
-        p.send_signal(signal.SIGKILL)
-        p.wait(10)
-    finally:
-        p.communicate()
+    seen: list[float] = []
+
+    def ready() -> bool:
+        if delay is None:
+            return bool(list(run.glob(".*.commit.json")))
+        if not list(run.glob(f"{STAGING_PREFIX}*")):
+            return False
+        seen[:] = seen or [time.monotonic()]
+        return time.monotonic() - seen[0] >= delay
+
+    kill_when(p, ready, poll=0.002)
     RunFolder(run).clean_stale()      # what the next command does first
     got = _threshold_set(run)
     print(f"killed after {delay} s: {'old' if got == old else 'new' if got == new else 'MIXED'} set")
