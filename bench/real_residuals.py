@@ -28,17 +28,11 @@ import numpy as np
 
 from waterway_gui.core.georef.blocks import image_loader
 from waterway_gui.core.georef.matching import MatchOptions, detect_features
+from waterway_gui.core.refine.robust import _matches as ratio_matches
 from waterway_gui.core.survey.reader import read_survey
 
 DATA = Path(os.environ.get("WATERWAY_REAL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data" / "real"))
 K1S = (-0.15, -0.10, -0.05, -0.02, 0.0, 0.02, 0.05)
-
-
-def pair_matches(fa, fb, ratio: float = 0.75) -> tuple[np.ndarray, np.ndarray]:
-    """Ratio-test SIFT matches between two frames (full-resolution pixels)."""
-    good = [m[0] for m in cv2.BFMatcher(cv2.NORM_L2).knnMatch(fa.desc, fb.desc, k=2)
-            if len(m) == 2 and m[0].distance < ratio * m[1].distance]
-    return fa.uv[[m.queryIdx for m in good]], fb.uv[[m.trainIdx for m in good]]
 
 
 def undistort(uv: np.ndarray, cam, k1: float) -> np.ndarray:
@@ -82,7 +76,7 @@ def main() -> int:
     per_k1: dict[float, list[float]] = {k: [] for k in K1S}
     resid_all, rows = [], []
     for k in range(len(xs) - 1):
-        ua, ub = pair_matches(feats[k], feats[k + 1])
+        ua, ub = (m.astype(np.float64) for m in ratio_matches(feats[k], feats[k + 1]))
         if len(ua) < 20:
             print(f"  {xs[k].name}-{xs[k + 1].name}: {len(ua)} matches, skipped")
             continue
