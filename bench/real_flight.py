@@ -35,7 +35,8 @@ from waterway_gui.core.georef.blocks import make_ground
 from waterway_gui.core.refine.ekf import EkfSettings
 from waterway_gui.core.refine.epoch import refine_epoch
 from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
-from waterway_gui.core.survey.reader import read_survey
+from waterway_gui.core.survey.ground import Ground
+from waterway_gui.core.survey.reader import Survey, read_survey
 
 DATA = Path(os.environ.get("WATERWAY_REAL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data" / "real"))
 
@@ -52,7 +53,11 @@ def run_case(src: Path, method: str, settings: EkfSettings) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         s = read_survey(src / "before")
-    g = make_ground(s)
+    return refine_case(s, make_ground(s), method, settings)
+
+
+def refine_case(s: Survey, g: Ground, method: str, settings: EkfSettings) -> dict:
+    """Refine one epoch; its check figure, error model, verdict, repairs and time."""
     t0 = time.perf_counter()
     res = refine_epoch(s, g, method, settings=settings)
     info = res.refinement.info
@@ -77,15 +82,10 @@ def real_flight(folder: Path, methods: list[str]) -> list[dict]:
             (f"hand-set att {att:g}° v {v:g} m", replace(s, exposures=[replace(x, std_att=att, std_v=v) for x in s.exposures]),
              EkfSettings(adapt=False)) for att, v in HAND_SET]:
         for method in methods:
-            t0 = time.perf_counter()
-            res = refine_epoch(survey, g, method, settings=st)
-            r = {"prior": label, "method": method, "check_median_px": res.check.median_px,
-                 "check_p95_px": res.check.p95_px, "check_count": res.check.count,
-                 "verdict": res.verdict["verdict"],
-                 "repairs": len(res.repairs), "seconds": time.perf_counter() - t0}
+            r = refine_case(survey, g, method, st) | {"prior": label}
             rows.append(r)
             print(f"{label:26s} {method:7s} check median {r['check_median_px'] or float('nan'):6.2f} p95 "
-                  f"{r['check_p95_px'] or float('nan'):6.2f} px ({r['check_count']} pts) {r['verdict']} "
+                  f"{r['check_p95_px'] or float('nan'):6.2f} px ({r['check_count']} pts) {r['verdict']['verdict']} "
                   f"{r['seconds']:.1f} s", flush=True)
     best = min((r for r in rows if r["prior"] != "default" and r["method"] == "ba"),
                key=lambda r: r["check_median_px"] or np.inf)
