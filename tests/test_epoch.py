@@ -17,7 +17,13 @@ import pytest
 
 from waterway_gui.core.georef import check as gc
 from waterway_gui.core.georef.footprint import default_gsd, footprint
-from waterway_gui.core.georef.matching import MatchOptions, TiePair, candidate_pairs, load_ties
+from waterway_gui.core.georef.matching import (
+    FrameFeatures,
+    MatchOptions,
+    TiePair,
+    candidate_pairs,
+    load_ties,
+)
 from waterway_gui.core.georef.seams import seam_error
 from waterway_gui.core.georef.verdict import map_verdict
 from waterway_gui.core.progress import Progress
@@ -78,11 +84,13 @@ class FakeMatcher:
 
     def __call__(self, survey, poses, ground, options=None, progress=None, skip=None, features=None):
         self.calls.append({"survey": survey, "poses": poses, "skip": set(skip or ()), "features": features,
-                           "options": options, "ground": ground, "progress": progress})
+                           "options": options, "ground": ground, "progress": progress,
+                           "known": set(features or ())})
         if progress is not None:
             progress.update(1.0, "matched")
         if features is not None:
-            features.setdefault("frames", set()).update(range(len(poses)))
+            for k in range(len(poses)):
+                features[(k, 0, 0)] = FrameFeatures(np.zeros((0, 2)), np.zeros((0, 128), np.float32))
         out = []
         strips = [x.strip for x in survey.exposures]
         for i, j, kind, _ in candidate_pairs(poses, self.cam, self.ground, strips, MatchOptions(margin_m=0)):
@@ -130,7 +138,7 @@ def refined():
     seen: dict = {"repair": [], "solver": [], "check": [], "block": []}
     real_refine, real_check, real_block = epoch.refine_survey, epoch.check_refinement, epoch.check_block
 
-    def repair(survey, loader, g, robust, progress=None):
+    def repair(survey, loader, g, robust, progress=None, work_dir=None):
         seen["repair"].append((survey, loader, g, robust))
         progress.update(1.0, "checked")
         return repaired, repairs, [7]
@@ -222,7 +230,7 @@ def test_the_check_figure_is_of_the_held_out_points_and_a_fresh_pass_at_the_refi
     tie_pass, fresh = matcher.calls
     assert fresh["poses"] is res.refinement.poses and fresh["survey"] is repaired and fresh["ground"] is ground
     assert fresh["progress"].step == "check points before" and tie_pass["progress"].step == "ties before"
-    assert fresh["features"] is tie_pass["features"] and fresh["features"]["frames"] == set(range(12))
+    assert fresh["features"] is tie_pass["features"] and fresh["known"] == {(k, 0, 0) for k in range(12)}
     usable = {(t.i, t.j) for t in res.ties if t.count >= MatchOptions().min_matches}
     assert WATER not in usable and EIGHT in usable and fresh["skip"] == usable
     assert fresh["options"] == MatchOptions()

@@ -195,7 +195,7 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
     for name, (s, _, ground) in epochs.items():
         t0 = time.perf_counter()
         res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name, settings=cfg.ekf,
-                           robust=cfg.robust, match=cfg.match)
+                           robust=cfg.robust, match=cfg.match, work_dir=out)
         timings[f"refine_{name}"] = res.refinement.seconds
         timings[f"ties_{name}"] = time.perf_counter() - t0 - res.refinement.seconds
         write_epoch(res, run.pos_refined(name), run.residuals(name), run.ties(name))

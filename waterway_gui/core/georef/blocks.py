@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
+from collections.abc import MutableMapping
 from pathlib import Path
 
 import cv2
@@ -77,6 +78,12 @@ class ImageLoader:
                 size -= self._cache.popitem(last=False)[1].nbytes
         return img
 
+    def release(self, k: int) -> None:
+        """Let exposure ``k``'s pixels go from the cache: the pass reading them needs them no
+        more (a later read decodes the frame again)."""
+        with self._lock:
+            self._cache.pop(k, None)
+
     def grey(self, k: int, max_dim: int) -> tuple[np.ndarray, tuple[int, int]]:
         """Exposure ``k`` in grey at the least resolution that still has ``max_dim`` pixels
         along its longer side, and the frame's full size (width, height): feature detection
@@ -120,7 +127,7 @@ def image_loader(survey: Survey) -> ImageLoader:
 
 def survey_ties(survey: Survey, poses: list[Pose], ground: Ground, options: MatchOptions | None = None,
                 progress: Progress | None = None, skip: set[tuple[int, int]] | None = None,
-                features: dict | None = None) -> list[TiePair]:
+                features: MutableMapping | None = None) -> list[TiePair]:
     """Tie points of all overlapping pairs predicted by ``poses`` (but those in ``skip``;
     ``features``: see :func:`~.matching.match_survey`)."""
     strips = [x.strip for x in survey.exposures]

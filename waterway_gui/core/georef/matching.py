@@ -4,6 +4,9 @@ both use it."""
 
 from __future__ import annotations
 
+import threading
+from collections import Counter
+from collections.abc import MutableMapping
 from concurrent.futures import Executor, ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -395,44 +398,66 @@ def match_survey(load_image, poses: list[Pose], camera: Camera, ground: Ground, 
                  options: MatchOptions | None = None, progress: Progress | None = None,
                  executor: Executor | None = None,
                  skip: set[tuple[int, int]] | None = None,
-                 features: dict[tuple[int, int, int], FrameFeatures] | None = None) -> list[TiePair]:
+                 features: MutableMapping[tuple[int, int, int], FrameFeatures] | None = None) -> list[TiePair]:
     """Tie points for every overlapping pair of a survey (features once per frame), leaving
     out the pairs in ``skip``. ``features``: frame features kept between passes over the same
-    images (keyed by frame and the options they depend on), read and filled here; a frame's
-    features do not depend on the poses, so a second pass finds the same ones."""
+    images (keyed by frame and the options they depend on; a :class:`~.streaming.FeatureStore`
+    keeps them on disk), read and filled here; a frame's features do not depend on the poses, so
+    a second pass finds the same ones. Without it they are kept in a store of this call's own.
+    The pairs are matched in an order that needs few frames at once (:func:`~.streaming.pair_order`); a
+    frame is let go by the loader (its ``release``, where it has one) once its last pair is
+    matched, so what the pass holds does not grow with the number of frames. The ties are
+    returned in the pairs' own order."""
+    from .streaming import FeatureStore, pair_order
+
     opts = options or MatchOptions()
     progress = progress or Progress()
     pairs = [p for p in candidate_pairs(poses, camera, ground, strips, opts) if (p[0], p[1]) not in (skip or ())]
     needed = sorted({k for p in pairs for k in p[:2]})
     own = executor is None
     pool = executor or ThreadPoolExecutor(max_workers=2)
-    known = features if features is not None else {}
+    known = features if features is not None else FeatureStore()
     key = lambda k: (k, opts.max_dim, opts.n_features)  # noqa: E731
     todo = [k for k in needed if key(k) not in known]
-    try:
-        for n, (k, f) in enumerate(zip(todo, pool.map(lambda k: frame_features(load_image, k, opts), todo))):
-            known[key(k)] = f
-            progress.update(0.6 * (n + 1) / max(len(todo), 1), f"features {n + 1}/{len(todo)}")
-        feats = {k: known[key(k)] for k in needed}
+    uses = Counter(k for p in pairs for k in p[:2])
+    release = getattr(load_image, "release", None)
+    lock = threading.Lock()
 
-        def job(p):
-            i, j, kind, area = p
-            a, b, cand = match_pair(feats[i], feats[j], poses[i], poses[j], camera, ground, area, opts)
+    def done_with(*frames: int) -> None:
+        with lock:
+            for k in frames:
+                uses[k] -= 1
+                if uses[k] == 0 and release is not None:
+                    release(k)
+
+    def job(p):
+        i, j, kind, area = p
+        try:
+            a, b, cand = match_pair(known[key(i)], known[key(j)], poses[i], poses[j], camera, ground, area, opts)
             if len(a) >= opts.min_matches:
                 a, b = refine_ties(load_image(i), load_image(j), poses[i], poses[j], camera, ground,
                                    a, b, opts)
             if len(a) < opts.min_matches and opts.area_fallback:
                 a, b = area_ties(load_image(i), load_image(j), poses[i], poses[j], camera, ground, opts)
-            return TiePair(i, j, kind, a, b, cand)
+        finally:
+            done_with(i, j)
+        return TiePair(i, j, kind, a, b, cand)
 
-        out = []
-        for n, tp in enumerate(pool.map(job, pairs)):
-            out.append(tp)
+    try:
+        for n, (k, f) in enumerate(zip(todo, pool.map(lambda k: frame_features(load_image, k, opts), todo))):
+            known[key(k)] = f
+            progress.update(0.6 * (n + 1) / max(len(todo), 1), f"features {n + 1}/{len(todo)}")
+        order = pair_order(pairs, len(poses))
+        out: list[TiePair | None] = [None] * len(pairs)
+        for n, (m, tp) in enumerate(zip(order, pool.map(job, [pairs[m] for m in order]))):
+            out[m] = tp
             progress.update(0.6 + 0.4 * (n + 1) / max(len(pairs), 1), f"pairs {n + 1}/{len(pairs)}")
     finally:
         if own:
             pool.shutdown(wait=True)
-    return out
+        if features is None:
+            known.close()
+    return [tp for tp in out if tp is not None]
 
 
 def save_ties(path, ties: list[TiePair]) -> None:

@@ -4,6 +4,7 @@ independent check figure."""
 
 from __future__ import annotations
 
+from collections.abc import MutableMapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -12,7 +13,9 @@ from ..georef.check import CheckReport, check_block, merge_check_ties, split_tie
 from ..georef.footprint import default_gsd, footprint
 from ..georef.matching import MatchOptions, TiePair, save_ties
 from ..georef.seams import SeamReport
+from ..georef.streaming import FeatureStore
 from ..georef.verdict import map_verdict
+from ..memory import release_heap
 from ..progress import Progress
 from ..survey.ground import Ground
 from ..survey.reader import Survey
@@ -64,33 +67,37 @@ class EpochRefinement:
 def refine_epoch(survey: Survey, ground: Ground, method: str = "ekf-rts", datum: str = "gnss",
                  gsd: float | None = None, progress: Progress | None = None,
                  label: str = "", settings: EkfSettings | None = None,
-                 robust: RobustSettings | None = None, match: MatchOptions | None = None) -> EpochRefinement:
+                 robust: RobustSettings | None = None, match: MatchOptions | None = None,
+                 work_dir: str | Path | None = None) -> EpochRefinement:
     """Check the POS for gross errors, match ties, hold a share out, refine, and check the
     refined block on the held-out points and a fresh matching pass (``label`` names the epoch
     in progress messages; ``settings``: the refinement's noise model and iteration; ``robust``:
-    the gross-error check's thresholds; ``match``: the tie matching's options)."""
+    the gross-error check's thresholds; ``match``: the tie matching's options; ``work_dir``:
+    where the frames' features are kept between the passes, default a temporary folder)."""
     progress = progress or Progress()
     match = match or MatchOptions()
     step = lambda name: progress.for_step(f"{name} {label}".strip())  # noqa: E731
     s, repairs, excluded = check_and_repair(survey, image_loader(survey), ground, robust,
-                                            progress=step("check"))
+                                            progress=step("check"), work_dir=work_dir)
+    release_heap()   # the check's frames and SIFT pyramids, freed, given back before the ties
     poses = s.poses()
     gsd = gsd or default_gsd(poses, s.camera, ground)
     # The check's fresh matching pass reuses the tie pass's frame features (the same images and
-    # options): half the SIFT of an epoch, the same ties.
-    features: dict = {}
-    ties = survey_ties(s, poses, ground, match, progress=step("ties"), features=features)
-    fit, held = split_ties(ties)
-    raw = survey_seams(s, poses, ground, fit, gsd)
-    ref = refine_survey(s, fit, ground, gsd, method, settings, progress=step("refine"), datum=datum)
-    refined = survey_seams(s, ref.poses, ground, fit, gsd)
-    check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features, match)
+    # options): half the SIFT of an epoch, the same ties. They wait on disk, not in memory.
+    with FeatureStore(work_dir) as features:
+        ties = survey_ties(s, poses, ground, match, progress=step("ties"), features=features)
+        release_heap()
+        fit, held = split_ties(ties)
+        raw = survey_seams(s, poses, ground, fit, gsd)
+        ref = refine_survey(s, fit, ground, gsd, method, settings, progress=step("refine"), datum=datum)
+        refined = survey_seams(s, ref.poses, ground, fit, gsd)
+        check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features, match)
     return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
 
 
 def check_refinement(survey: Survey, poses, ground: Ground, gsd: float, ties: list[TiePair],
                      held_out: list[TiePair], progress: Progress | None = None,
-                     features: dict | None = None, match: MatchOptions | None = None) -> CheckReport:
+                     features: MutableMapping | None = None, match: MatchOptions | None = None) -> CheckReport:
     """Check figure of ``poses``: held-out points plus a fresh matching pass over the pairs that
     overlap under ``poses`` and gave no usable tie (water, a false repair, a pair the raw POS
     did not predict); ``features``: the tie pass's frame features, reused (``match``: the

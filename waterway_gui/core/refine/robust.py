@@ -8,11 +8,13 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import asdict, dataclass, replace
+from pathlib import Path
 
 import cv2
 import numpy as np
 
 from ..georef.matching import MatchOptions, detect_features, frame_features
+from ..georef.streaming import FeatureStore
 from ..progress import Progress
 from ..settings import is_finite, require
 from ..survey.ground import Ground
@@ -209,8 +211,10 @@ def _pairs(survey: Survey, pos: np.ndarray, across: float) -> list[tuple[int, in
 
 
 def check_and_repair(survey: Survey, load_image, ground: Ground, settings: RobustSettings | None = None,
-                     progress: Progress | None = None) -> tuple[Survey, list[Repair], list[int]]:
-    """Repaired survey, the list of repairs and the exposures to leave out of the mosaic."""
+                     progress: Progress | None = None,
+                     work_dir: str | Path | None = None) -> tuple[Survey, list[Repair], list[int]]:
+    """Repaired survey, the list of repairs and the exposures to leave out of the mosaic
+    (``work_dir``: where the frames' features are kept meanwhile, default a temporary folder)."""
     st = settings or RobustSettings()
     progress = progress or Progress()
     repairs: list[Repair] = [Repair(name, "no GPS position", "left out") for name in survey.skipped]
@@ -228,15 +232,15 @@ def check_and_repair(survey: Survey, load_image, ground: Ground, settings: Robus
     across = cam.width * float(np.median(pos[:, 2] - survey.ground_z)) / cam.fx
     pairs = _pairs(survey, pos, across)
     opts = MatchOptions(max_dim=st.max_dim, n_features=4000)
-    feats = {}
     needed = sorted({k for p in pairs for k in p})
-    for n, k in enumerate(needed):
-        progress.update(0.6 * (n + 1) / max(len(needed), 1), f"checking POS against images {n + 1}/{len(needed)}")
-        feats[k] = frame_features(load_image, k, opts)
-    evidence = []
-    for n, (i, j) in enumerate(pairs):
-        progress.update(0.6 + 0.3 * (n + 1) / max(len(pairs), 1), "relative motion from the images")
-        evidence.append(pair_evidence(feats[i], feats[j], poses[i], poses[j], cam, ground, st, i, j))
+    with FeatureStore(work_dir) as feats:   # on disk: what the stage holds does not grow with the frames
+        for n, k in enumerate(needed):
+            progress.update(0.6 * (n + 1) / max(len(needed), 1), f"checking POS against images {n + 1}/{len(needed)}")
+            feats[k] = frame_features(load_image, k, opts)
+        evidence = []
+        for n, (i, j) in enumerate(pairs):
+            progress.update(0.6 + 0.3 * (n + 1) / max(len(pairs), 1), "relative motion from the images")
+            evidence.append(pair_evidence(feats[i], feats[j], poses[i], poses[j], cam, ground, st, i, j))
     decided = [e for e in evidence if e.q is not None]
     verified = {k for e in decided for k in (e.i, e.j)}
     repairs += _repair_yaw(survey, evidence, pairs, load_image, ground, st)
