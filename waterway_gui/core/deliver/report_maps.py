@@ -85,19 +85,31 @@ def _read(path: Path, bounds=None, max_px: int = 1400, resampling=Resampling.ave
     return data, mask, (b[0], b[1], b[2], b[3])
 
 
+MAP_BAND_ROWS = 128
+
+
 def render_map(run_dir: Path, layer: str, bounds=None, max_px: int = 1400, alpha: float = 0.85) -> MapImage:
     """``before``, ``after`` or ``change`` (after DOM with the coloured change overlay)."""
     names = RunFolder(run_dir)
     dom = names.display_dom("before" if layer == "before" else "after")
     data, mask, b = _read(dom, bounds, max_px)
-    rgb = np.moveaxis(data[:3], 0, 2).astype(np.float32)
-    rgb[~mask] = 255.0
+    h, w = mask.shape
+    col = None
     if layer == "change":
         col = class_colours(names.change_color, _read(names.change_color, b, max_px, Resampling.nearest)[0])
-        col = np.asarray(Image.fromarray(col).resize((rgb.shape[1], rgb.shape[0]), Image.NEAREST))
-        a = (col[..., 3:4] / 255.0) * alpha
-        rgb = rgb * (1 - a) + col[..., :3] * a
-    return MapImage(np.clip(rgb, 0, 255).astype(np.uint8), b)
+        col = np.asarray(Image.fromarray(col).resize((w, h), Image.NEAREST))
+    # Blended band by band (the same arithmetic, pixel for pixel): the whole map's float64
+    # blend took 178 MB for a 1600 x 1533 px overview, more the squarer the survey.
+    out = np.empty((h, w, 3), np.uint8)
+    for r0 in range(0, h, MAP_BAND_ROWS):
+        rows = slice(r0, r0 + MAP_BAND_ROWS)
+        rgb = np.moveaxis(data[:3, rows], 0, 2).astype(np.float32)
+        rgb[~mask[rows]] = 255.0
+        if col is not None:
+            a = (col[rows, :, 3:4] / 255.0) * alpha
+            rgb = rgb * (1 - a) + col[rows, :, :3] * a
+        out[rows] = np.clip(rgb, 0, 255).astype(np.uint8)
+    return MapImage(out, b)
 
 
 def class_colours(path: Path, data: np.ndarray) -> np.ndarray:
