@@ -148,3 +148,16 @@ def test_ties_are_those_of_a_pass_holding_every_frame_and_frames_are_let_go(surv
     again = blocks.survey_ties(s, poses, g, features=store)
     assert calls == [] and all(np.array_equal(a.uv_j, b.uv_j) for a, b in zip(again, want))
     store.close()
+
+
+def test_what_a_killed_refine_leaves_in_the_run_folder_the_next_command_removes(tmp_path):
+    from waterway_gui.core.runfolder import STAGING_PREFIX, RunFolder
+
+    work = tmp_path / f"{STAGING_PREFIX}refine.abc123"
+    work.mkdir()
+    store = FeatureStore(work)
+    store[0] = FrameFeatures(np.zeros((1, 2)), np.zeros((1, 128), np.float32))
+    store._closed.detach()                  # killed: nothing removed the folder
+    (tmp_path / "before_ties.npz").write_bytes(b"kept")
+    RunFolder(tmp_path).clean_stale()
+    assert not work.exists() and (tmp_path / "before_ties.npz").exists()

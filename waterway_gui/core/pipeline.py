@@ -8,6 +8,7 @@ import datetime as dt
 import json
 import logging
 import os
+import tempfile
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -29,7 +30,7 @@ from .ortho.rectify import Grid
 from .progress import Progress
 from .project import Project
 from .refine.epoch import refine_epoch, write_epoch
-from .runfolder import RunFolder
+from .runfolder import STAGING_PREFIX, RunFolder
 from .survey.geodesy import GEOGRAPHIC_OUTPUTS
 from .survey.reader import list_images, matches_camera, read_survey
 
@@ -192,14 +193,17 @@ def step_refine(cfg: RunConfig, progress: Progress) -> dict:
         epochs[name] = _read(cfg, name)
     # The epochs checked against each other (and their frames decoded) before any tie is matched.
     check_epochs(epochs, cfg.gsd)
-    for name, (s, _, ground) in epochs.items():
-        t0 = time.perf_counter()
-        res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name, settings=cfg.ekf,
-                           robust=cfg.robust, match=cfg.match, work_dir=out)
-        timings[f"refine_{name}"] = res.refinement.seconds
-        timings[f"ties_{name}"] = time.perf_counter() - t0 - res.refinement.seconds
-        write_epoch(res, run.pos_refined(name), run.residuals(name), run.ties(name))
-        figures.update(res.figures(name))
+    # The frames' features wait on the run folder's disk between passes (a laptop's /tmp is often
+    # memory), in a staging folder: what a killed run leaves there the next command removes.
+    with tempfile.TemporaryDirectory(prefix=f"{STAGING_PREFIX}refine.", dir=out) as work:
+        for name, (s, _, ground) in epochs.items():
+            t0 = time.perf_counter()
+            res = refine_epoch(s, ground, cfg.refine, cfg.datum, cfg.gsd, progress, label=name, settings=cfg.ekf,
+                               robust=cfg.robust, match=cfg.match, work_dir=work)
+            timings[f"refine_{name}"] = res.refinement.seconds
+            timings[f"ties_{name}"] = time.perf_counter() - t0 - res.refinement.seconds
+            write_epoch(res, run.pos_refined(name), run.residuals(name), run.ties(name))
+            figures.update(res.figures(name))
     return _finish(out, cfg, "refine", {"figures": figures, "timings_s": timings})
 
 
