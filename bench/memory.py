@@ -12,7 +12,10 @@ the same survey, the same hour), and their wall times and process-tree peaks are
 the ratio: the memory bought must not cost the speed.
 
 Usage: python bench/memory.py [demo|5mp|20mp-35|20mp ...] [--budget MB] [--cache DIR] [--frames N]
-       [--compare CHECKOUT [--rounds N]]
+       [--steps refine dom detect report] [--resume] [--compare CHECKOUT [--rounds N]]
+
+Each step is printed with its peak, its first sample (what the process carried in from the steps
+before) and this process's own resident size at the step's peak (the rest was in workers).
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import time
 from pathlib import Path
 
 from waterway_gui.core.memory import DEFAULT_BUDGET_MB, tree_rss_mb
+from waterway_gui.core.pipeline import STEPS
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -39,12 +43,27 @@ CASES = {
 }
 
 
+def own_rss_mb() -> float:
+    """This process's resident size alone, MB (``/proc/self/statm``; 0 where it is not there)."""
+    import os
+
+    try:
+        with open("/proc/self/statm") as f:
+            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2 ** 20
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 class StepPeaks:
-    """Tree RSS sampled by a thread, the peak kept per step name."""
+    """Tree RSS sampled by a thread, the peak kept per step name, with the step's first sample
+    (what it began with: what the process carried in from the steps before) and this process's
+    own resident size at the step's peak (the rest was in workers)."""
 
     def __init__(self, interval_s: float = 0.1) -> None:
         self.current = "start"
         self.peaks: dict[str, float] = {}
+        self.entry: dict[str, float] = {}
+        self.main: dict[str, float] = {}
         self.interval = interval_s
         self._stop = threading.Event()
 
@@ -53,8 +72,10 @@ class StepPeaks:
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            mb = tree_rss_mb()
-            self.peaks[self.current] = max(self.peaks.get(self.current, 0.0), mb)
+            step, mb, own = self.current, tree_rss_mb(), own_rss_mb()
+            self.entry.setdefault(step, mb)
+            if mb >= self.peaks.get(step, 0.0):
+                self.peaks[step], self.main[step] = mb, own
             self._stop.wait(self.interval)
 
     def __enter__(self) -> StepPeaks:
@@ -67,7 +88,8 @@ class StepPeaks:
         self._thread.join()
 
 
-def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
+def run_case(name: str, root: Path, budget: float, frames: int | None, steps: tuple[str, ...] | None = None,
+             resume: bool = False) -> None:
     from waterway_gui.core.config import run_config
     from waterway_gui.core.pipeline import run_pipeline
     from waterway_gui.core.progress import Progress
@@ -90,16 +112,16 @@ def run_case(name: str, root: Path, budget: float, frames: int | None) -> None:
                      Progress(lambda s, f, m: meter.callback("simulate", f, m), min_interval_s=0.0))
         t_sim = time.perf_counter() - t0
         doc = run_pipeline(run_config({"before": str(survey / "before"), "after": str(survey / "after"),
-                                       "out": str(root / name / "run"), "resume": False, "memory_mb": budget}),
-                           Progress(meter.callback, min_interval_s=0.0))
+                                       "out": str(root / name / "run"), "resume": resume, "memory_mb": budget}),
+                           Progress(meter.callback, min_interval_s=0.0), **({"steps": steps} if steps else {}))
     seconds = time.perf_counter() - t0
     peak = max(meter.peaks.values())
     print(f"\n{name}: 2 x {n} frames; simulation {t_sim:.0f} s, run {seconds - t_sim:.0f} s; "
           f"baseline {base:.0f} MB; peak of the process tree {peak:.0f} MB = "
           f"{peak / budget:.2f} x the {budget:.0f} MB budget ({peak / base:.1f} x the baseline)")
-    print(f"  {'step':<22} {'peak MB':>8} {'x budget':>9}")
+    print(f"  {'step':<22} {'peak MB':>8} {'x budget':>9} {'entry MB':>9} {'main MB':>8}")
     for step, mb in sorted(meter.peaks.items(), key=lambda kv: -kv[1]):
-        print(f"  {step:<22} {mb:8.0f} {mb / budget:9.2f}")
+        print(f"  {step:<22} {mb:8.0f} {mb / budget:9.2f} {meter.entry[step]:9.0f} {meter.main[step]:8.0f}")
     recorded = doc.get("memory_mb", {})
     if recorded:
         print("  run.json memory_mb: " + ", ".join(f"{k} {v:.0f}" for k, v in recorded.items()))
@@ -155,12 +177,16 @@ def main() -> None:
     ap.add_argument("cases", nargs="*", default=["demo", "5mp"], choices=sorted(CASES))
     ap.add_argument("--budget", type=float, default=DEFAULT_BUDGET_MB)
     ap.add_argument("--frames", type=int, help="frames per flight instead of the case's own")
+    ap.add_argument("--steps", nargs="+", choices=STEPS, help="only these steps of the run (default all)")
+    ap.add_argument("--resume", action="store_true",
+                    help="reuse the steps the case's run folder has finished (their peaks are in its step records)")
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "waterway_bench_memory2"))
     ap.add_argument("--compare", metavar="CHECKOUT", help="an earlier version's checkout to time against")
     ap.add_argument("--rounds", type=int, default=2)
     args = ap.parse_args()
     for name in args.cases:
-        run_case(name, Path(args.cache), args.budget, args.frames)
+        run_case(name, Path(args.cache), args.budget, args.frames, tuple(args.steps) if args.steps else None,
+                 args.resume)
         if args.compare:
             compare(name, Path(args.cache), Path(args.compare).resolve(), args.rounds)
 
