@@ -556,3 +556,24 @@ def test_grouped_traces_are_the_traces_one_by_one(run, monkeypatch, slack):
         groups = levels._groups(lv.box, [int(s) for s in np.flatnonzero(lv.kept)])
         assert (len(groups) == int(lv.kept.sum())) if slack < 0 else (len(groups) == 1) if slack > 0 else True
         assert index.figures(t)[0].regions == regions, t
+
+
+def test_a_pixel_exactly_on_a_class_bound_is_in_the_class_above(tmp_path):
+    """Class k holds b[k-1] <= D < b[k]: the flat patches' D (16, 24 and 40 DN exactly) on the
+    bounds 16 and 24 are coloured in the class that starts there, the one between bounds in its
+    own."""
+    h, w = 60, 80
+    _flat_pair(tmp_path, h, w, [((5, 15), (5, 20), 16), ((20, 30), (5, 20), 24), ((40, 50), (30, 60), 40)])
+    opts = dict(OPTS, hysteresis=1.0, morph_radius_px=0, close_radius_px=0, merge_m=0.0, min_area_m2=0.2)
+    detect(tmp_path / "b.tif", tmp_path / "a.tif", tmp_path / "run", ChangeOptions(threshold=12.0, **opts))
+    index = load_index(RunFolder(tmp_path / "run"))
+    _, lvl = index.figures(12.0)
+    d = _rasters(index)[1][:h, :w]                   # D of the pieces (nan elsewhere)
+    bounds = [12.0, 16.0, 24.0, 32.0, 48.0]
+    outs = list(index.block_outputs(lvl, bounds))
+    classes = np.concatenate([o.classes if o.classes is not None else np.zeros_like(o.mask) for o in outs])
+    on = classes > 0
+    assert (d[on] == 16.0).sum() >= 20 and (d[on] == 24.0).sum() >= 20 and ((d[on] > 15.9) & (d[on] < 16.0)).any()
+    for k in range(1, len(bounds)):
+        inside = (d >= bounds[k - 1]) & ((d < bounds[k]) | (k == len(bounds) - 1)) & on
+        assert inside.any() and (classes[inside] == k).all(), k

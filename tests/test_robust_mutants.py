@@ -32,9 +32,11 @@ E0, N0 = 500_000.0, 3_300_000.0
 CRS = WorkingCRS(32649)
 
 
-def _flight(seed: int = 0, n_strips: int = 3, per_strip: int = 6, yaw_scatter: float = 2.0, climb: float = 0.0):
+def _flight(seed: int = 0, n_strips: int = 3, per_strip: int = 6, yaw_scatter: float = 2.0, climb: float = 0.0,
+            scatter_m: float = 0.5):
     """True exposures of a serpentine flight (``yaw_scatter``: degrees of yaw scatter, a consumer
-    flight's 5-15; ``climb``: metres the flight climbs from the first frame to the last)."""
+    flight's 5-15; ``climb``: metres the flight climbs from the first frame to the last;
+    ``scatter_m``: of the positions about their strip lines)."""
     rng = np.random.default_rng(seed)
     cfg = SimConfig(n_strips=n_strips, frames_per_strip=per_strip, scale=0.1)
     cam = m3e_wide(cfg.scale)
@@ -42,7 +44,7 @@ def _flight(seed: int = 0, n_strips: int = 3, per_strip: int = 6, yaw_scatter: f
     t0 = datetime(2026, 5, 4, 10, 0, 0)
     xs = []
     for k, (px, py, heading, strip) in enumerate(plan):
-        lat, lon = CRS.to_geographic(E0 + px + rng.normal(0, 0.5), N0 + py + rng.normal(0, 0.5))
+        lat, lon = CRS.to_geographic(E0 + px + rng.normal(0, scatter_m), N0 + py + rng.normal(0, scatter_m))
         xs.append(Exposure(f"DJI_{k:04d}.JPG", Path(f"DJI_{k:04d}.JPG"), cam.width, cam.height, float(lat),
                            float(lon), 100.0 + rng.normal(0, 0.2) + climb * k / (len(plan) - 1),
                            heading + rng.normal(0, yaw_scatter),
@@ -93,6 +95,7 @@ class Scene:
             return self.features[0][k]
 
         def second(image, settings):
+            assert isinstance(settings, RobustSettings) and (st is None or settings is st)   # the stage's own
             calls["second"].append(image)
             return self.features[1][image]
 
@@ -154,9 +157,14 @@ def test_a_turned_frame_is_turned_back_and_nothing_else(truth, scene, frame, deg
     assert [r.image for r in fixed] == [truth.exposures[frame].name] and excluded == []
     assert f"{-deg:+.0f}°" in fixed[0].problem and "yaw corrected" in fixed[0].action
     assert _yaw_error(s.exposures[frame].yaw, truth.exposures[frame].yaw) < 1e-6
-    assert s.exposures[frame].std_att >= 2.0
+    assert s.exposures[frame].std_att == 2.0                          # 1.5° recorded: at least 2°
     assert all(s.exposures[k].yaw == truth.exposures[k].yaw for k in range(N) if k != frame)
-    assert set(calls["second"]) >= {frame}
+    # Confirmed by each of its neighbours, the second detector run once on it and on them only.
+    pos = truth.grid_positions()
+    across = truth.camera.width * float(np.median(pos[:, 2] - GROUND_Z)) / truth.camera.fx
+    near = [p for p in robust._pairs(truth, pos, across) if frame in p]
+    assert fixed[0].action.endswith(f"(confirmed against {len(near)} neighbour(s))")
+    assert sorted(calls["second"]) == sorted({k for p in near for k in p})
     assert recorded.exposures[frame].yaw == truth.exposures[frame].yaw + deg       # the input is left alone
 
 
@@ -214,11 +222,12 @@ def test_the_second_detector_sees_the_frame_coarser():
     np.testing.assert_allclose(np.sort(second.uv[:, 0])[:50], np.sort(small.uv[:, 0] * 1200 / 540)[:50], atol=2.0)
 
 
-def test_a_reversed_strip_is_turned_back_and_no_frame_turned_wrong(truth, scene):
-    """A strip recorded 180° off: its frames are turned back to their true yaws, most of them
-    (a strip's frame can be left, see test_error_model), and no other frame is turned."""
+@pytest.mark.parametrize("deg", [180.0, 90.0, -90.0])
+def test_a_reversed_strip_is_turned_back_and_no_frame_turned_wrong(truth, scene, deg):
+    """A strip recorded 180° (or 90°) off: its frames are turned back to their true yaws, most
+    of them (a strip's frame can be left, see test_error_model), and no other frame is turned."""
     strip = [k for k, x in enumerate(truth.exposures) if x.strip == 1]
-    recorded = _with(truth, **{f"f{k}": {"yaw": truth.exposures[k].yaw + 180.0} for k in strip})
+    recorded = _with(truth, **{f"f{k}": {"yaw": truth.exposures[k].yaw + deg} for k in strip})
     s, repairs, excluded, _ = scene.check(recorded)
     turned = {r.image for r in _repairs(repairs)}
     assert turned <= {truth.exposures[k].name for k in strip} and len(turned) >= len(strip) - 1
@@ -321,7 +330,8 @@ def test_a_jumped_frame_the_images_cannot_place_is_left_out(truth, scene):
     blind.features = [[empty if j == k else f for j, f in enumerate(fs)] for fs in scene.features]
     s, repairs, excluded, _ = blind.check(_with(truth, f9={"lat": float(lat), "lon": float(lon)}))
     assert excluded == [k]
-    assert [r.action for r in repairs if r.image == truth.exposures[k].name][-1] == "left out of the mosaic"
+    assert [(r.problem, r.action) for r in repairs if r.image == truth.exposures[k].name][-1] == (
+        "cannot be placed (no image match to a neighbour)", "left out of the mosaic")
 
 
 def test_what_the_images_cannot_decide_is_suspect_not_repaired(truth, scene):
@@ -342,7 +352,8 @@ def test_what_the_images_cannot_decide_is_suspect_not_repaired(truth, scene):
     s, repairs, _, _ = ghost.check(recorded)
     assert _repairs(repairs) == []
     assert [r.image for r in _repairs(repairs, "suspect")] == [truth.exposures[5].name]
-    assert "left as recorded" in _repairs(repairs, "suspect")[0].action
+    assert _repairs(repairs, "suspect")[0].action == "left as recorded (suspect)"
+    assert _repairs(repairs, "suspect")[0].problem.startswith("image matches hint at a yaw error but are weak")
     assert s.exposures[5].yaw == recorded.exposures[5].yaw
     _, repairs, _, _ = ghost.check(recorded, RobustSettings(dominance=1.2))     # decided by a laxer rule
     assert [r.image for r in _repairs(repairs)] == [truth.exposures[5].name]
@@ -363,10 +374,691 @@ def test_skipped_frames_and_the_zero_gimbal_quirk_are_reported(truth, scene):
                                        ("dominance", float("inf")), ("max_scale_ratio", 1.0),
                                        ("min_spread", 1.5), ("min_spread", -0.1)])
 def test_settings_out_of_their_domain_are_refused(key, value):
-    with pytest.raises(InputError):
+    """Refused with an error that names the setting, what it must be and the value given."""
+    expect = {"max_dim": ">= 1", "min_inliers": ">= 1", "max_scale_ratio": "a ratio > 1",
+              "min_spread": "a share from 0 to 1"}.get(key, "a number > 0")
+    with pytest.raises(InputError) as err:
         RobustSettings(**{key: value})
+    assert err.value.key == key and expect in err.value.detail and repr(value) in err.value.detail
+
+
+@pytest.mark.parametrize("key", ["angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac",
+                                 "dominance", "yaw_search"])
+def test_every_positive_setting_refuses_zero_and_takes_a_small_number(key):
+    with pytest.raises(InputError) as err:
+        RobustSettings(**{key: 0.0})
+    assert err.value.key == key
+    assert getattr(RobustSettings(**{key: 1e-3}), key) == 1e-3
 
 
 def test_settings_at_the_edges_of_their_domain_are_accepted():
     RobustSettings(max_dim=1, min_inliers=1, min_spread=0.0)
     RobustSettings(min_spread=1.0, max_scale_ratio=1.01)
+
+
+# --- One hypothesis's inliers (_hypothesis_inliers) on matches made from a known similarity ---
+
+def _similarity(deg: float, scale: float = 1.0, t=(0.0, 0.0)) -> np.ndarray:
+    a = np.radians(deg)
+    return np.array([[scale * np.cos(a), -scale * np.sin(a), t[0]], [scale * np.sin(a), scale * np.cos(a), t[1]]])
+
+
+def _apply(M: np.ndarray, a: np.ndarray) -> np.ndarray:
+    return a @ M[:, :2].T + M[:, 2]
+
+
+def _matches_of(F: np.ndarray, n: int = 80, seed: int = 0, off: tuple[float, ...] = ()):
+    """``n`` matches a -> b that ``F`` explains (0.1 px noise), then one match for each of
+    ``off``, displaced from where ``F`` puts it by that many pixels (in a random direction)."""
+    rng = np.random.default_rng(seed)
+    a = np.column_stack([rng.uniform(-300, 300, n + len(off)), rng.uniform(-200, 200, n + len(off))])
+    b = _apply(F, a) + rng.normal(0, 0.1, a.shape)
+    ang = rng.uniform(0, 2 * np.pi, len(off))
+    b[n:] += np.column_stack([np.cos(ang), np.sin(ang)]) * np.asarray(off, float)[:, None]
+    return a.astype(np.float32), b.astype(np.float32)
+
+
+NO_FIT = (0, 0.0, 0.0, 0.0)
+
+
+def test_a_hypothesis_counts_the_matches_its_similarity_explains_and_measures_against_its_reference():
+    """Frame b turned 10° further and 5 % larger than the reference hypothesis, looked for with
+    the residual yaw tried (12°): every explained match counts, one 5 px off too (the RANSAC
+    tolerance is 6 px), one 6.4 px off and the far ones do not; the angle and the scale are
+    measured against the reference, the spread is the diagonal of the inliers in frame a."""
+    st = RobustSettings()
+    ref = _similarity(90.0, 1.0, (40.0, -25.0))
+    F = _similarity(100.0, 1.05, (40.0, -25.0))
+    a, b = _matches_of(F, off=(5.0, 6.4, 40.0, 60.0))
+    far_a, far_b = _matches_of(F, n=10, seed=1)
+    a, b = np.vstack([a, far_a]), np.vstack([b, far_b + 400.0])        # outside the gate
+    M = _similarity(102.0, 1.0, (40.0, -25.0))
+    n, dang, dlog, spread = robust._hypothesis_inliers(a, b, M, 120.0, st, ref)
+    assert n == 81
+    assert abs(dang - 10.0) < 0.1 and abs(dlog - np.log(1.05)) < 1e-3
+    assert abs(spread - np.hypot(*np.ptp(a[:81], axis=0))) < 1e-3
+    n0, dang0, _, _ = robust._hypothesis_inliers(a, b, M, 120.0, st)     # no reference: M itself
+    assert n0 == 81 and abs(dang0 - -2.0) < 0.1
+
+
+def test_a_hypothesis_with_too_few_matches_in_its_gate_or_none_to_fit_finds_nothing():
+    st = RobustSettings(min_inliers=12)
+    F = _similarity(3.0)
+    for n in (12, 20):
+        a, b = _matches_of(F, n=n)
+        assert robust._hypothesis_inliers(a, b, F, 50.0, st)[0] == n
+    a, b = _matches_of(F, n=11)
+    assert robust._hypothesis_inliers(a, b, F, 50.0, st) == NO_FIT
+    a, b = np.zeros((20, 2), np.float32), np.ones((20, 2), np.float32)   # one point seen twenty times
+    assert robust._hypothesis_inliers(a, b, _similarity(0.0, 1.0, (1.0, 1.0)), 50.0, st) == NO_FIT
+
+
+@pytest.mark.parametrize("deg,scale,found", [(19.0, 1.0, True), (21.0, 1.0, False), (-21.0, 1.0, False),
+                                             (0.0, 1.45, True), (0.0, 1.55, False), (0.0, 1 / 1.55, False),
+                                             (19.0, 1.45, True)])
+def test_a_hypothesis_is_refused_beyond_its_angle_or_its_scale(deg, scale, found):
+    """Matches turned by ``deg`` and scaled by ``scale`` from what the hypothesis predicts:
+    within 20° and a ratio of 1.5 they are its inliers, beyond either it finds nothing."""
+    st = RobustSettings(angle_tol=20.0, max_scale_ratio=1.5)
+    ref = _similarity(180.0)
+    a, b = _matches_of(_similarity(180.0 + deg, scale))
+    fit = robust._hypothesis_inliers(a, b, ref, 1000.0, st)
+    if found:
+        assert fit[0] == 80 and abs(fit[1] - deg) < 0.1 and abs(fit[2] - np.log(scale)) < 1e-3
+    else:
+        assert fit == NO_FIT
+
+
+# --- One pair's evidence (pair_evidence) ---
+
+@pytest.fixture(scope=SCOPE)
+def straight():
+    """A flight flown with its camera yaws as recorded (no scatter), and its features."""
+    truth = _flight(yaw_scatter=0.0)
+    return truth, Scene(truth)
+
+
+def _pair(truth, scene, i, j, da=0.0, db=0.0, st=None):
+    """The evidence of frames i, j recorded turned by ``da`` and ``db`` degrees."""
+    rec = _with(truth, **{f"f{i}": {"yaw": truth.exposures[i].yaw + da}, f"f{j}": {"yaw": truth.exposures[j].yaw + db}})
+    p = rec.poses()
+    return robust.pair_evidence(scene.features[0][i], scene.features[0][j], p[i], p[j], truth.camera, scene.ground,
+                                st or RobustSettings(), i, j)
+
+
+@pytest.mark.parametrize("i,j", [(7, 8), (2, 9)])          # along a strip, across to the next
+@pytest.mark.parametrize("da,db", [(0.0, 0.0), (12.0, 0.0), (-12.0, 0.0), (0.0, 12.0), (0.0, -12.0),
+                                   (12.0, 12.0), (-12.0, -12.0)])
+def test_a_pair_off_by_a_consumer_yaw_scatter_is_found_where_its_true_yaws_put_it(straight, i, j, da, db):
+    """Either frame, or both alike, recorded 12° off (a consumer flight's scatter), looked for
+    in a tight gate (3 % of the width): the residual yaw tried finds every match where the true
+    yaws put them, the pair confirms the recorded yaws as they are (no turn) and measures the
+    residual angle between the frames; the other hypotheses find nothing."""
+    truth, scene = straight
+    ev = _pair(truth, scene, i, j, da, db, RobustSettings(gate_frac=0.03))
+    exact = _pair(truth, scene, i, j)
+    assert (ev.i, ev.j) == (i, j) and ev.consistent and ev.inliers == exact.inliers >= 20
+    assert abs(ev.dyaw - (db - da)) < 0.5
+    assert ev.counts == {0.0: ev.inliers, 90.0: 0, 180.0: 0, -90.0: 0}
+
+
+# --- The pieces of the check, each on its own ---
+
+@pytest.mark.parametrize("deg,wrapped", [(0.0, 0.0), (179.0, 179.0), (180.0, -180.0), (190.0, -170.0),
+                                         (-190.0, 170.0), (359.0, -1.0), (-180.0, -180.0), (720.0, 0.0)])
+def test_angles_are_wrapped_to_a_half_open_turn(deg, wrapped):
+    assert robust._wrap(deg) == pytest.approx(wrapped)
+
+
+@pytest.mark.parametrize("deg", [90.0, -90.0, 180.0, 12.0])
+def test_turning_a_pose_is_recording_its_yaw_turned(truth, deg):
+    """A pose turned by ``deg`` about the vertical is the pose of its exposure with the yaw
+    ``deg`` further, tilted frames alike."""
+    x = replace(truth.exposures[4], pitch=-80.0, roll=3.0)
+    s = replace(truth, exposures=[x, replace(x, yaw=x.yaw + deg)])
+    before, after = s.poses()
+    np.testing.assert_allclose(robust._turn(before.R, deg), after.R, atol=1e-9)
+
+
+def test_the_sample_grid_spans_the_frame_and_its_rays_see_its_pixels(truth):
+    cam = truth.camera
+    uv, rays = robust._sample_grid(cam)
+    assert uv.shape == (25, 2) and rays.shape == (25, 3)
+    assert (uv > 0).all() and (uv[:, 0] < cam.width).all() and (uv[:, 1] < cam.height).all()
+    assert np.ptp(uv[:, 0]) >= 0.75 * cam.width and np.ptp(uv[:, 1]) >= 0.75 * cam.height
+    assert len(np.unique(uv[:, 0])) == len(np.unique(uv[:, 1])) == 5
+    pose = Pose(np.zeros(3), np.eye(3))
+    u, v, ok = pose.project(cam, rays * 10.0)
+    assert ok.all()
+    np.testing.assert_allclose(np.column_stack([u, v]), uv, atol=1e-6)
+
+
+def test_the_predicted_similarity_takes_a_frames_ground_to_where_the_other_sees_it(truth):
+    poses, cam, ground = truth.poses(), truth.camera, GroundPlane(GROUND_Z)
+    M = robust._predicted_matrix(poses[7], poses[8], cam, ground)
+    pts = np.column_stack([np.full(5, 0.0), np.zeros(5), np.full(5, GROUND_Z)])
+    c = poses[7].C + poses[8].C
+    pts[:, :2] = c[:2] / 2 + np.array([[0, 0], [10, 0], [0, 10], [-10, 5], [5, -10]])
+    ua, va, _ = poses[7].project(cam, pts)
+    ub, vb, _ = poses[8].project(cam, pts)
+    np.testing.assert_allclose(_apply(M, np.column_stack([ua, va])), np.column_stack([ub, vb]), atol=1.0)
+    up = Pose(poses[7].C, np.diag([1.0, -1.0, -1.0]) @ poses[7].R)       # the camera looking at the sky
+    assert robust._predicted_matrix(up, poses[8], cam, ground) is None
+
+
+def test_a_pair_whose_frame_sees_no_ground_decides_nothing(truth, scene):
+    p = truth.poses()
+    up = Pose(p[8].C, np.diag([1.0, -1.0, -1.0]) @ p[8].R)
+    ev = robust.pair_evidence(scene.features[0][7], scene.features[0][8], up, p[8], truth.camera, scene.ground,
+                              RobustSettings(), 7, 8)
+    assert ev.q is None and ev.counts == {q: 0 for q in robust.HYPOTHESES} and ev.inliers == 0
+
+
+@pytest.mark.parametrize("ratio,matched", [(0.70, True), (0.74, True), (0.76, False), (0.9, False)])
+def test_a_match_must_be_clearly_nearer_than_the_next_candidate(ratio, matched):
+    """Lowe's ratio test at 0.75: a descriptor whose nearest candidate is at ``ratio`` of the
+    distance to the second nearest is matched below 0.75, not above."""
+    e0 = np.eye(64, dtype=np.float32)[0]
+    fa = SimpleNamespace(uv=np.array([[10.0, 20.0], [30.0, 40.0]]), desc=np.vstack([e0, -50 * e0]))
+    fb = SimpleNamespace(uv=np.array([[1.0, 2.0], [3.0, 4.0]]), desc=np.vstack([(1 - ratio) * e0, 2 * e0]))
+    a, b = robust._matches(fa, fb)
+    assert ((10.0, 20.0) in map(tuple, a)) == matched
+
+
+def _strips(spacing: float, per_strip: int = 4, n_strips: int = 3):
+    """Frames of ``n_strips`` parallel strips ``spacing`` apart (10 m along a strip)."""
+    xs, pos = [], []
+    for s in range(n_strips):
+        for k in range(per_strip):
+            xs.append(SimpleNamespace(strip=s))
+            pos.append((10.0 * k + 0.3 * s, spacing * s, 100.0))
+    return SimpleNamespace(exposures=xs), np.array(pos)
+
+
+def test_pairs_are_consecutive_frames_of_a_strip_and_nearest_frames_of_the_next_strip():
+    s, pos = _strips(spacing=40.0)
+    pairs = robust._pairs(s, pos, across=40.0 / 1.29)
+    along = [(k, k + 1) for st in range(3) for k in range(4 * st, 4 * st + 3)]
+    across = [(k, k + 4) for k in range(8)]
+    assert pairs == along + across                           # never strip 0 with strip 2
+    s, pos = _strips(spacing=40.0)
+    assert robust._pairs(s, pos, across=40.0 / 1.31) == along  # strips farther than 1.3 footprints apart
+
+
+def _moved(truth, moves: dict[int, tuple[float, float]]):
+    """``truth`` with frame k recorded (dE, dN) metres off, for each k of ``moves``."""
+    changes = {}
+    for k, (de, dn) in moves.items():
+        e, n = CRS.to_grid(truth.exposures[k].lat, truth.exposures[k].lon)
+        lat, lon = CRS.to_geographic(e + de, n + dn)
+        changes[f"f{k}"] = {"lat": float(lat), "lon": float(lon)}
+    return _with(truth, **changes)
+
+
+@pytest.fixture(scope=SCOPE)
+def exact():
+    """A flight whose positions lie on their strip lines (no scatter)."""
+    return _flight(scatter_m=0.0)
+
+
+@pytest.mark.parametrize("off,fixed", [(8.2, True), (7.8, False)])
+def test_a_jump_just_above_its_threshold_is_repaired_just_below_left(exact, off, fixed):
+    """A frame 8.2 m off its strip line (the threshold 8 m) is interpolated, named with its
+    jump; one 7.8 m off is left to the refinement."""
+    s = _moved(exact, {9: (off, 0.0)})
+    out = robust._repair_jumps(s, RobustSettings(jump_min_m=8.0, jump_std_m=4.5))
+    if fixed:
+        assert [r.image for r in out] == [exact.exposures[9].name]
+        assert out[0].problem == f"position jump of {off:.1f} m against its strip neighbours"
+        assert out[0].action.endswith("de-weighted (σ 4.5 m)") and s.exposures[9].std_h == 4.5
+        assert np.hypot(*(s.grid_positions()[9, :2] - exact.grid_positions()[9, :2])) < 0.01
+    else:
+        assert out == [] and s.exposures[9].lat == _moved(exact, {9: (off, 0.0)}).exposures[9].lat
+
+
+def test_a_jump_is_measured_against_six_times_the_flights_own_scatter(truth):
+    """The flight's positions scatter by 0.5 m about their strip lines: with the fixed
+    threshold out of the way (1 m), a frame 12 m off is a jump, one 2.5 m off is scatter."""
+    st = RobustSettings(jump_min_m=1.0)
+    assert [r.image for r in robust._repair_jumps(_moved(truth, {9: (12.0, 0.0)}), st)] == [truth.exposures[9].name]
+    assert robust._repair_jumps(_moved(truth, {9: (2.5, 0.0)}), st) == []
+    assert robust._repair_jumps(replace(truth, exposures=[replace(x) for x in truth.exposures]), st) == []
+
+
+def test_two_jumps_in_one_strip_are_both_repaired_and_their_neighbours_are_not():
+    """Two frames of a 10-frame strip thrown 30 m and 20 m: the worst is taken first, so that
+    neither makes its neighbours look wrong; each is put back within the σ it is given, and
+    nothing else moves."""
+    exact = _flight(n_strips=2, per_strip=10, scatter_m=0.0)
+    s = _moved(exact, {3: (0.0, 30.0), 6: (0.0, -20.0)})
+    st = RobustSettings()
+    out = robust._repair_jumps(s, st)
+    assert [r.image for r in out] == [exact.exposures[3].name, exact.exposures[6].name]
+    jumps = [float(r.problem.split("position jump of ")[1].split(" m ")[0]) for r in out]
+    assert abs(jumps[0] - 30.0) < 4.5 and abs(jumps[1] - 20.0) < 0.5
+    err = np.hypot(*(s.grid_positions()[:, :2] - exact.grid_positions()[:, :2]).T)
+    assert err[[3, 6]].max() < st.jump_std_m and err[6] < 0.01
+    assert all(s.exposures[j].lat == exact.exposures[j].lat for j in range(20) if j not in (3, 6))
+
+
+@pytest.mark.xfail(strict=True, reason="found by this file (issue 42): the first frame of a strip is "
+                   "extrapolated from the next three; a jump on the second frame makes the first look "
+                   "40 m off, and the first, right, frame is moved")
+def test_a_jump_on_a_strips_second_frame_moves_no_other_frame(exact):
+    s = _moved(exact, {7: (0.0, 30.0)})
+    out = robust._repair_jumps(s, RobustSettings())
+    assert [r.image for r in out] == [exact.exposures[7].name]
+
+
+def test_a_frame_recorded_twice_is_a_duplicate_only_if_taken_later(truth):
+    """The same position recorded for the next frame 4 s later is a duplicate; the same
+    position half a second later is a hover, left alone."""
+    s = _with(truth, f4={"lat": truth.exposures[3].lat, "lon": truth.exposures[3].lon})
+    out = robust._repair_jumps(s, RobustSettings(jump_min_m=500.0))
+    assert [(r.image, r.problem) for r in out] == [(truth.exposures[4].name, "position duplicated from the previous frame")]
+    assert out[0].action == "position interpolated from the neighbours, de-weighted"
+    hover = _with(truth, f4={"lat": truth.exposures[3].lat, "lon": truth.exposures[3].lon,
+                             "time": truth.exposures[3].time + timedelta(seconds=0.5)})
+    assert robust._repair_jumps(hover, RobustSettings(jump_min_m=500.0)) == []
+
+
+def _ev(i, j, q=0.0, turn=0.0, dlog=0.0, inliers=20):
+    return robust.PairEvidence(i, j, {h: inliers * (h == q) for h in robust.HYPOTHESES}, q, 0.0, dlog, inliers, turn)
+
+
+def test_yaw_offsets_walk_the_decided_pairs():
+    """A frame turned 90° in a chain, a reversed block (its pairs' overlap on the other side),
+    an isolated frame (no offset), and the majority of pairs deciding the reference."""
+    assert robust._yaw_offsets(5, [_ev(0, 1), _ev(1, 2, 90.0), _ev(2, 3, -90.0)]) == {0: 0.0, 1: 0.0, 2: 90.0, 3: 0.0}
+    rev = robust._yaw_offsets(3, [_ev(0, 1, turn=180.0), _ev(1, 2, turn=180.0)])
+    assert {k: abs(v) for k, v in rev.items()} == {0: 180.0, 1: 180.0, 2: 180.0}
+    votes = robust._yaw_offsets(3, [_ev(0, 1, 180.0), _ev(0, 2, 180.0), _ev(1, 2)])
+    assert {k: abs(v) for k, v in votes.items()} == {0: 0.0, 1: 180.0, 2: 180.0}     # two pairs of three
+    tie = robust._yaw_offsets(3, [_ev(0, 1, 180.0), _ev(1, 2)])
+    assert {k: abs(v) for k, v in tie.items()} == {0: 180.0, 1: 0.0, 2: 0.0}        # the frames' majority
+    tie = robust._yaw_offsets(3, [_ev(0, 1), _ev(1, 2, 180.0, turn=180.0)])
+    assert {k: abs(v) for k, v in tie.items()} == {0: 0.0, 1: 0.0, 2: 180.0}        # whichever vote sorts first
+    two = robust._yaw_offsets(6, [_ev(0, 1, 90.0), _ev(3, 4), _ev(4, 5, 180.0), _ev(3, 5, 180.0)])
+    assert {k: abs(v) for k, v in two.items()} == {0: 0.0, 1: 90.0, 3: 0.0, 4: 0.0, 5: 180.0}
+
+
+def _scale_evidence(truth: Survey, recorded: Survey, pairs, inliers: int = 20):
+    """Decided pairs measuring the exact scale between the frames: log(h_i/h_j) of the true
+    heights against the recorded ones (``c_i - c_j``, c = log(h_true/h_rec))."""
+    h = np.array([x.alt for x in truth.exposures]) - truth.ground_z
+    r = np.array([x.alt for x in recorded.exposures]) - recorded.ground_z
+    c = np.log(h / r)
+    return [_ev(i, j, dlog=float(c[i] - c[j]), inliers=inliers) for i, j in pairs]
+
+
+def _drifted(truth: Survey, span: float, t: np.ndarray | None = None):
+    """``truth`` recorded with heights drifting linearly in time (``t``: seconds of each frame,
+    default equally spaced) by ``span`` metres over the flight."""
+    drift = np.linspace(0.0, span, len(truth.exposures)) if t is None else span * (t - t[0]) / (t[-1] - t[0])
+    return _with(truth, **{f"f{k}": {"alt": truth.exposures[k].alt + d, "rel_alt": truth.exposures[k].rel_alt + d}
+                           for k, d in enumerate(drift)}), drift
+
+
+def test_the_drift_is_recovered_exactly_from_exact_scales(truth):
+    """Exact scale ratios between the frames of a flight whose heights drift linearly by 12 m:
+    the drift (anchored on the first frame), its span and no scatter."""
+    pairs = [(k, k + 1) for k in range(N - 1)] + [(2, 9), (5, 6)]
+    recorded, drift = _drifted(truth, 12.0)
+    delta, span, scatter = robust._drift(recorded, _scale_evidence(truth, recorded, pairs))
+    np.testing.assert_allclose(delta, -drift, atol=1e-6)
+    assert span == pytest.approx(-12.0, abs=1e-6) and scatter < 1e-5
+    assert robust._drift(recorded, _scale_evidence(truth, recorded, pairs[:1])) is None
+    # A minute's pause between the strips: the drift is linear in time, not in frame number.
+    t0 = truth.exposures[0].time
+    secs = np.array([4.0 * k + 60.0 * x.strip for k, x in enumerate(truth.exposures)])
+    paused = _with(truth, **{f"f{k}": {"time": t0 + timedelta(seconds=float(v))} for k, v in enumerate(secs)})
+    recorded, drift = _drifted(paused, 12.0, secs)
+    delta, span, _ = robust._drift(recorded, _scale_evidence(paused, recorded, pairs))
+    np.testing.assert_allclose(delta, -drift, atol=1e-6)
+    # No times: the frames' order stands for them.
+    untimed = _with(truth, **{f"f{k}": {"time": None} for k in range(N)})
+    recorded, drift = _drifted(untimed, 12.0)
+    delta, span, _ = robust._drift(recorded, _scale_evidence(untimed, recorded, pairs))
+    np.testing.assert_allclose(delta, -drift, atol=1e-6)
+    assert robust._drift(recorded, _scale_evidence(truth, recorded, pairs[:2])) is not None
+
+
+@pytest.mark.parametrize("span,repaired", [(5.3, True), (4.7, False), (-5.3, True)])
+def test_an_altitude_drift_just_above_its_threshold_is_repaired_just_below_left(truth, span, repaired):
+    """The threshold 5 m over the flight: each frame drifted by 1 m or more is put back and
+    named with its drift and the flight's; those under 1 m are left."""
+    pairs = [(k, k + 1) for k in range(N - 1)] + [(k, N - 1 - k) for k in range(6)]
+    recorded, drift = _drifted(truth, span)
+    out = robust._repair_altitude(recorded, _scale_evidence(truth, recorded, pairs), RobustSettings(alt_min_m=5.0))
+    if not repaired:
+        assert out == [] and [x.alt for x in recorded.exposures] == [x.alt + d for x, d in zip(truth.exposures, drift)]
+        return
+    named = [x.name for x, d in zip(truth.exposures, drift) if abs(d) >= 1.0]
+    assert [r.image for r in out] == named and len(named) < N - 1
+    k = N - 1
+    assert out[-1].problem == f"altitude drift: {-drift[k]:+.1f} m against the image scale ({abs(span):.1f} m over the flight)"
+    assert out[-1].action == "altitude corrected by the drift fitted to the measured scale between frames"
+    fixed = {x.name for x in recorded.exposures if x.name in named}
+    for x, t in zip(recorded.exposures, truth.exposures):
+        assert abs(x.alt - t.alt) < 1e-6 if x.name in fixed else abs(x.alt - t.alt) < 1.0
+        assert x.alt - t.alt == pytest.approx(x.rel_alt - t.rel_alt, abs=1e-9)
+
+
+def _stub_drift(monkeypatch, whole, halves):
+    """_drift returning ``whole`` for all the pairs, then ``halves`` for the two halves."""
+    answers = iter([whole, *halves])
+    monkeypatch.setattr(robust, "_drift", lambda survey, decided: next(answers))
+
+
+@pytest.mark.parametrize("scatter,repaired", [(4.1, True), (4.4, False)])
+def test_a_drift_must_stand_four_standard_errors_above_the_scatter(truth, monkeypatch, scatter, repaired):
+    """A drift of 8 m with the per-frame scale heights scattered by ``scatter`` m over 18
+    frames: repaired while 8 m is over 4 scatter / sqrt(18 / 4) (scatter 4.24 m)."""
+    delta = np.linspace(0.0, 8.0, N)
+    _stub_drift(monkeypatch, (delta, 8.0, scatter), [(delta, 8.0, scatter)] * 2)
+    out = robust._repair_altitude(replace(truth, exposures=[replace(x) for x in truth.exposures]), [], RobustSettings())
+    assert bool(out) == repaired
+
+
+@pytest.mark.parametrize("halves,agree", [((6.0, 6.0), True), ((4.2, 11.0), True), ((4.0, 12.0), True),
+                                          ((3.8, 12.0), False),
+                                          ((-1.0, 16.0), False), ((0.0, 16.0), False), (None, False)])
+def test_a_drift_the_two_halves_of_the_pairs_do_not_agree_on_is_suspect(truth, monkeypatch, halves, agree):
+    """The drift of 8 m must be found by each half of the pairs, same sign and at least half of
+    it; otherwise it is reported on the last frame as a suspect, with its figure, and nothing
+    is changed."""
+    delta = np.linspace(0.0, 8.0, N)
+    parts = [None, (delta, 8.0, 0.1)] if halves is None else [(delta, h, 0.1) for h in halves]
+    _stub_drift(monkeypatch, (delta, 8.0, 0.1), parts)
+    s = replace(truth, exposures=[replace(x) for x in truth.exposures])
+    out = robust._repair_altitude(s, [], RobustSettings())
+    if agree:
+        assert out and all(r.kind == "repair" for r in out)
+    else:
+        assert [(r.image, r.kind, r.action) for r in out] == [(truth.exposures[-1].name, "suspect",
+                                                               "left as recorded (suspect)")]
+        assert "altitude drift of +8.0 m over the flight" in out[0].problem
+        assert [x.alt for x in s.exposures] == [x.alt for x in truth.exposures]
+
+
+def test_a_short_flight_asks_the_drift_to_stand_above_its_whole_scatter(monkeypatch):
+    """Three frames: the scatter bound is 4 scatter (the sqrt(n / 4) never below 1)."""
+    truth = _flight(n_strips=1, per_strip=3)
+    delta = np.array([0.0, 3.0, 6.0])
+    for scatter, repaired in ((1.4, True), (1.6, False)):
+        _stub_drift(monkeypatch, (delta, 6.0, scatter), [(delta, 6.0, scatter)] * 2)
+        s = replace(truth, exposures=[replace(x) for x in truth.exposures])
+        assert bool(robust._repair_altitude(s, [], RobustSettings())) == repaired
+
+
+def test_a_turned_frame_keeps_a_larger_attitude_sigma_and_a_laxer_flip_threshold_is_met_at_90(truth, scene):
+    """The repaired frame's attitude σ is at least 2°, its recorded one when larger; a 90°
+    turn is repaired when the smallest turn repaired is exactly 90°, and left beyond it."""
+    recorded = _with(truth, f2={"yaw": truth.exposures[2].yaw + 90.0, "std_att": 2.5})
+    s, repairs, _, _ = scene.check(recorded, RobustSettings(flip_min=90.0))
+    assert [r.image for r in _repairs(repairs)] == [truth.exposures[2].name] and s.exposures[2].std_att == 2.5
+    s, repairs, _, _ = scene.check(recorded, RobustSettings(flip_min=91.0))
+    assert _repairs(repairs) == [] and s.exposures[2].yaw == recorded.exposures[2].yaw
+
+
+def test_progress_counts_the_frames_then_the_pairs_and_ends_at_one_with_the_repairs(truth, scene):
+    messages = []
+    progress = Progress(lambda step, f, msg: messages.append((f, msg)), min_interval_s=0.0)
+    recorded = _with(truth, f5={"yaw": truth.exposures[5].yaw + 180.0})
+    _, repairs, _, _ = scene.check(recorded, progress=progress)
+    pos = truth.grid_positions()
+    across = truth.camera.width * float(np.median(pos[:, 2] - GROUND_Z)) / truth.camera.fx
+    n_pairs = len(robust._pairs(truth, pos, across))
+    frames = [m for _, m in messages if m.startswith("checking POS")]
+    assert frames == [f"checking POS against images {k}/{N}" for k in range(1, N + 1)]
+    assert [m for _, m in messages[N:-1]] == ["relative motion from the images"] * n_pairs
+    fractions = [f for f, _ in messages]
+    assert fractions == sorted(fractions) and 0.0 < fractions[0] and len(set(fractions)) == len(fractions)
+    assert messages[-1] == (1.0, f"{len(repairs)} POS repairs") and len(repairs) == 1
+
+
+@pytest.mark.parametrize("std_att,repaired", [(3.0, True), (3.5, False)])
+def test_the_altitude_is_repaired_while_the_attitude_is_known_to_3_degrees(truth, scene, std_att, repaired):
+    n = len(truth.exposures)
+    drift = np.linspace(0, 12.0, n)
+    recorded = _with(truth, **{f"f{k}": {"alt": truth.exposures[k].alt + drift[k],
+                                          "std_att": std_att if k == 4 else 1.5} for k in range(n)})
+    _, repairs, _, _ = scene.check(recorded)
+    assert bool(_repairs(repairs)) == repaired
+
+
+def test_a_frame_without_gimbal_angles_is_reported(truth, scene):
+    recorded = _with(truth, f6={"warnings": ["no gimbal angles: flight yaw used"]}, f7={"warnings": ["other"]})
+    _, repairs, _, _ = scene.check(recorded)
+    assert [(r.image, r.problem) for r in repairs] == [(truth.exposures[6].name, "gimbal angles recorded as all zeros")]
+
+
+def test_a_frame_taken_after_a_pause_where_the_flight_was_then_is_no_jump(exact):
+    """The drone hovers 8 s before frame 9 and flies on at its speed: frames 9-11 lie one
+    spacing further along the strip, as their times say; the line through the neighbours is
+    fitted in time, so nothing is a jump. Without times, the frames' order stands for them and a
+    jump is still found."""
+    pos = exact.grid_positions()
+    step = pos[7, :2] - pos[6, :2]                    # one frame's travel (4 s) along strip 1
+    t0 = exact.exposures[0].time
+    later = {k: (float(step[0]), float(step[1])) for k in (9, 10, 11)}
+    s = _moved(exact, later)
+    s = _with(s, **{f"f{k}": {"time": t0 + timedelta(seconds=4.0 * k + 4.0)} for k in (9, 10, 11)})
+    assert np.hypot(*step) > 2 * RobustSettings().jump_min_m
+    assert robust._repair_jumps(s, RobustSettings()) == []
+    untimed = _with(_moved(exact, {9: (25.0, 0.0)}), **{f"f{k}": {"time": None} for k in range(N)})
+    assert [r.image for r in robust._repair_jumps(untimed, RobustSettings())] == [exact.exposures[9].name]
+
+
+@pytest.mark.parametrize("best,count,suspect", [(180.0, 24, True), (180.0, 23, False), (90.0, 30, True),
+                                                (0.0, 40, False)])
+def test_an_undecided_pair_whose_best_hypothesis_is_a_turn_makes_its_frames_suspect(truth, best, count, suspect):
+    """A pair that decides nothing but whose most supported hypothesis is a turn with at least
+    twice the inliers a pair needs (12): its frames are suspects, reported once each, in frame
+    order, unless another pair confirms their recorded yaws; nothing is turned."""
+    counts = {h: 0 for h in robust.HYPOTHESES}
+    counts[0.0], counts[best] = 10, count
+    undecided = robust.PairEvidence(4, 5, counts, None)
+    evidence = [_ev(2, 3), _ev(3, 4), undecided, robust.PairEvidence(5, 11, counts, None)]
+    s = replace(truth, exposures=[replace(x) for x in truth.exposures])
+    out = robust._repair_yaw(s, evidence, [], lambda k: pytest.fail("no turn to confirm"), GroundPlane(GROUND_Z),
+                             RobustSettings(min_inliers=12))
+    names = [truth.exposures[k].name for k in (5, 11)] if suspect else []
+    assert [r.image for r in out] == names and all(r.kind == "suspect" for r in out)
+    assert all(r.action == "left as recorded (suspect)" and "hint at a yaw error" in r.problem for r in out)
+    assert [x.yaw for x in s.exposures] == [x.yaw for x in truth.exposures]
+
+
+def test_a_turn_the_second_detector_does_not_confirm_is_not_made(truth, scene):
+    """Frame 5's first features look as if it were turned 180° (its recorded yaw is right): the
+    first detector proposes the turn, the second sees the frame as recorded against its
+    neighbours, so the frame is reported as suspect and left as it was."""
+    wrong = _with(truth, f5={"yaw": truth.exposures[5].yaw + 180.0}).poses()[5]
+    fooled = Scene.__new__(Scene)
+    fooled.__dict__.update(scene.__dict__)
+    pts, desc = scene.sets[0]
+    first = [scene._frame(wrong, pts, desc, np.random.default_rng(3)) if k == 5 else f
+             for k, f in enumerate(scene.features[0])]
+    fooled.features = [first, scene.features[1]]
+    s, repairs, _, calls = fooled.check(truth)
+    assert _repairs(repairs) == [] and s.exposures[5].yaw == truth.exposures[5].yaw
+    assert [r.image for r in _repairs(repairs, "suspect")] == [truth.exposures[5].name]
+    assert 5 in calls["second"]
+
+
+def _only(f, uv_kept: np.ndarray):
+    """Frame features ``f`` reduced to those at the pixels ``uv_kept``."""
+    keep = np.isin(f.uv.astype(np.float32).view(np.complex64).ravel(), uv_kept.view(np.complex64).ravel())
+    return SimpleNamespace(uv=f.uv[keep], desc=f.desc[keep])
+
+
+@pytest.mark.parametrize("turn", [0.0, 180.0])
+def test_a_pair_decides_with_exactly_the_inliers_it_needs(straight, turn):
+    """Frames 7 and 8 sharing exactly 12 matches decide the recorded yaws with 12 inliers needed,
+    not with 13; frame 8 recorded 180° off, its 24 matches decide the turn with 12 needed (a
+    turn asks twice as many), not with 13."""
+    truth, scene = straight
+    fa, fb = scene.features[0][7], scene.features[0][8]
+    a, _ = robust._matches(fa, fb)
+    assert len(a) >= 24
+    fa = _only(fa, a[:12] if turn == 0.0 else a[:24])
+    p = _with(truth, f8={"yaw": truth.exposures[8].yaw + turn}).poses()
+    for need, decided in ((12, True), (13, False)):
+        ev = robust.pair_evidence(fa, fb, p[7], p[8], truth.camera, scene.ground, RobustSettings(min_inliers=need), 7, 8)
+        assert (ev.q == turn if decided else ev.q is None), need
+        assert ev.inliers == (12 if turn == 0.0 else 24) * decided
+
+
+def test_a_turn_resting_on_clustered_matches_is_not_decided(straight):
+    """Frame 8 recorded 180° off, frame 7's matches kept within 100 px of the overlap's width:
+    the turn is decided while their spread is at least the share of the width asked for, and
+    not just beyond it."""
+    truth, scene = straight
+    fa, fb = scene.features[0][7], scene.features[0][8]
+    a, _ = robust._matches(fa, fb)
+    a = a[(a[:, 0] > 200) & (a[:, 0] < 300)]
+    assert len(a) >= 4
+    fa = _only(fa, a)
+    share = float(np.hypot(*np.ptp(a, axis=0))) / truth.camera.width
+    p = _with(truth, f8={"yaw": truth.exposures[8].yaw + 180.0}).poses()
+    for min_spread, decided in ((share - 0.01, True), (share + 0.01, False), (0.25, False)):
+        st = RobustSettings(min_inliers=2, min_spread=min_spread)
+        ev = robust.pair_evidence(fa, fb, p[7], p[8], truth.camera, scene.ground, st, 7, 8)
+        assert (ev.q == 180.0) == decided and (ev.q is None) == (not decided), min_spread
+
+
+@pytest.mark.parametrize("drifted_half", [0, 1])
+def test_a_drift_only_one_half_of_the_pairs_shows_is_suspect(truth, drifted_half):
+    """Every pair of the strips measured twice, one measurement showing the 12 m drift and the
+    other none, alternately: over all the pairs a 6 m drift, above the 5 m threshold, but the two
+    disjoint halves disagree, so it is reported as suspect and no height changes."""
+    pairs = [(k, k + 1) for k in range(N - 1)]
+    recorded, _ = _drifted(truth, 12.0)
+    shows = _scale_evidence(truth, recorded, pairs)
+    none = [_ev(e.i, e.j, dlog=0.0) for e in shows]
+    both = [e for two in zip(shows, none) for e in (two if drifted_half == 0 else two[::-1])]
+    heights = [x.alt for x in recorded.exposures]
+    out = robust._repair_altitude(recorded, both, RobustSettings(alt_min_m=5.0))
+    assert [(r.image, r.kind) for r in out] == [(truth.exposures[-1].name, "suspect")]
+    figure = float(out[0].problem.split("altitude drift of ")[1].split(" m ")[0])
+    assert abs(figure - -6.0) < 0.5 and [x.alt for x in recorded.exposures] == heights
+
+
+def test_a_small_drift_both_halves_find_is_repaired_under_a_small_threshold(truth, monkeypatch):
+    """A 1 m drift with the threshold at 0.5 m, each half of the pairs finding 0.8 m of it."""
+    delta = np.linspace(0.0, 1.0, N)
+    _stub_drift(monkeypatch, (delta, 1.0, 0.01), [(delta, 0.8, 0.01)] * 2)
+    s = replace(truth, exposures=[replace(x) for x in truth.exposures])
+    out = robust._repair_altitude(s, [], RobustSettings(alt_min_m=0.5))
+    assert [r.image for r in out] == [truth.exposures[-1].name] and out[0].kind == "repair"
+
+
+def test_strips_that_do_not_overlap_are_not_paired():
+    """The second strip flown 400 m further out (footprints about 140 m wide): only the frames
+    along each strip are paired, as the pair phase's progress counts."""
+    flown = _flight(n_strips=2)
+    far = []
+    for x in flown.exposures:
+        e, n = CRS.to_grid(x.lat, x.lon)
+        lat, lon = CRS.to_geographic(e + 400.0 * x.strip, n)
+        far.append(replace(x, lat=float(lat), lon=float(lon)))
+    truth = replace(flown, exposures=far)
+    messages = []
+    progress = Progress(lambda step, f, msg: messages.append(msg), min_interval_s=0.0)
+    Scene(truth).check(truth, progress=progress)
+    assert messages.count("relative motion from the images") == 2 * (6 - 1)
+    pos = truth.grid_positions()
+    gap = min(np.hypot(*(p - q)) for p, x in zip(pos[:, :2], far) for q, y in zip(pos[:, :2], far) if x.strip != y.strip)
+    assert gap > 1.5 * truth.camera.width * (100.0 - GROUND_Z) / truth.camera.fx
+    messages.clear()
+    Scene(flown).check(flown, progress=progress)                      # as flown: each frame across too
+    assert messages.count("relative motion from the images") == 2 * (6 - 1) + 6
+
+
+# Mutants of robust.py these tests leave alive (bench/mutation.py), and why:
+# - Equivalent:
+#   - `<` for `<=` (or back) on continuous figures: the gate, the angle and scale tolerances, the
+#     spread, the drift's span against its thresholds; a figure never sits exactly on them.
+#   - RANSAC's method dropped (RANSAC is the default), maxIters 4000 -> 4001 or the default 2000
+#     (the adaptive stop ends far sooner at the inlier shares a hypothesis needs), `F is None and
+#     inl is None` (OpenCV returns both or neither), an empty-inlier branch RANSAC never takes.
+#   - The values of a zero-count fit in pair_evidence (it never becomes the decided one), ties
+#     between search points of one hypothesis (the same inliers measured against the same
+#     reference), the (0, 0) tie-break spelled (1, 0) (the dict's first key wins anyway).
+#   - A 1° change in one point of the ±12° residual-yaw grid (inside the 20° angle tolerance).
+#   - The sample grid passed as None (a cache: the same grid rebuilt); pair_evidence's default
+#     i, j (every caller passes them), and no i, j in the second detector's check (only whether
+#     it is consistent is read); `decided = None` for False.
+#   - _repair_yaw: the frames not proposed turned by 1° instead of 0 in the second detector's
+#     check (inside every tolerance); `oppose -= ...` (non-zero exactly when `+=` is).
+#   - _drift, _repair_jumps: the anchor row's weight (10 -> 11), lstsq's rcond (None is the
+#     default), the time origin xs[1] (a line fit is shift-free), the scatter's 1e-6 added or
+#     taken away; _yaw_offsets: the walk starting at 1° (the reference taken off removes it).
+#   - pair_evidence: `_hypothesis_inliers` called when M is None (M is None only when M0 is,
+#     which is skipped before: a turn about the vertical does not take the ground out of view).
+#   - _repair_altitude: `h / span` for `h * span` in the sign test; a half's zero span (below
+#     half the whole span anyway).
+#   - Progress: the pair phase's share (n + 2, max(len, 2)): still monotone, still ends at 1.0;
+#     `max(len(needed), 2)` (frames come in pairs); the last update at 2.0 (clamped to 1.0);
+#     FeatureStore(None) (only the folder).
+# - Not killed:
+#   - The footprint width's `H + ground_z` (2 m of ground under 98 m here; it pairs strips a
+#     little farther apart) and the tie-break for dominance <= 1 (the setting allows it, the rule
+#     means nothing there).
+#   - Mixed timed and untimed frames in _drift and _repair_jumps (`or` for `and`, xs[1] for
+#     xs[0] in the test): the fallback puts frame numbers among seconds, itself doubtful.
+#   - _repair_jumps' neighbour window (k - 4 for k - 3, a neighbour twice): on a straight strip
+#     any two neighbours give the same line.
+#   - The suspect message's "(repetitive or uniform texture)" in other letters: its first words
+#     are asserted, not its wording.
+#   - `n1 > dominance * n2` for `>=`: a pair at exactly three times the next count; `oppose =`
+#     for `+=` (an earlier neighbour opposing, the last confirming): both need a scene built to it.
+
+
+@pytest.mark.parametrize("blind,turned", [(5, False), (6, True)])
+def test_a_turn_needs_a_neighbour_the_second_detector_confirms_it_with(truth, scene, blind, turned):
+    """Frame 5 recorded 180° off (pairs with 4 and 6), the second detector finding nothing on
+    frame ``blind``: blind on frame 5 itself, no neighbour confirms the turn, so it is not made
+    and the frame is suspect; blind on 6 only, frame 4 confirms it, which is enough."""
+    recorded = _with(truth, f5={"yaw": truth.exposures[5].yaw + 180.0})
+    partial = Scene.__new__(Scene)
+    partial.__dict__.update(scene.__dict__)
+    empty = SimpleNamespace(uv=np.zeros((0, 2)), desc=np.zeros((0, 64), np.float32))
+    partial.features = [scene.features[0], [empty if k == blind else f for k, f in enumerate(scene.features[1])]]
+    s, repairs, _, _ = partial.check(recorded)
+    if turned:
+        assert [r.image for r in _repairs(repairs)] == [truth.exposures[5].name]
+        assert _repairs(repairs)[0].action.endswith("(confirmed against 1 neighbour(s))")
+        assert _yaw_error(s.exposures[5].yaw, truth.exposures[5].yaw) < 1e-6
+    else:
+        assert _repairs(repairs) == [] and s.exposures[5].yaw == recorded.exposures[5].yaw
+        assert [r.image for r in _repairs(repairs, "suspect")] == [truth.exposures[5].name]
+
+
+def test_a_frame_turned_back_and_a_turn_not_confirmed_are_reported_each_as_what_it_is(truth, scene):
+    """Frame 2 recorded 90° off, and frame 9's first features looking turned (its record is
+    right): 2 is turned back, 9 is reported as suspect and left."""
+    recorded = _with(truth, f2={"yaw": truth.exposures[2].yaw + 90.0})
+    wrong = _with(truth, f9={"yaw": truth.exposures[9].yaw + 180.0}).poses()[9]
+    mixed = Scene.__new__(Scene)
+    mixed.__dict__.update(scene.__dict__)
+    pts, desc = scene.sets[0]
+    mixed.features = [[scene._frame(wrong, pts, desc, np.random.default_rng(4)) if k == 9 else f
+                       for k, f in enumerate(scene.features[0])], scene.features[1]]
+    s, repairs, _, _ = mixed.check(recorded)
+    assert [r.image for r in _repairs(repairs)] == [truth.exposures[2].name]
+    assert [r.image for r in _repairs(repairs, "suspect")] == [truth.exposures[9].name]
+    assert s.exposures[9].yaw == truth.exposures[9].yaw
+
+
+@pytest.mark.parametrize("deg", [90.0, -90.0])
+def test_a_flight_recorded_a_quarter_turn_off_throughout_is_turned_back_where_it_is_turned(truth, scene, deg):
+    """Every frame recorded 90° off (a compass offset): the pairs' overlap, on the other side,
+    tells. Every frame turned is turned to its true yaw, two thirds of them at least (frames
+    at the strips' ends can be left, see the reversed strip)."""
+    recorded = _with(truth, **{f"f{k}": {"yaw": truth.exposures[k].yaw + deg} for k in range(N)})
+    s, repairs, _, _ = scene.check(recorded)
+    turned = {r.image for r in _repairs(repairs)}
+    assert len(turned) >= 2 * N // 3
+    for x, t, r in zip(s.exposures, truth.exposures, recorded.exposures):
+        assert _yaw_error(x.yaw, t.yaw if x.name in turned else r.yaw) < 1e-6
