@@ -53,6 +53,9 @@ MODULE_TESTS: dict[str, list[str]] = {
     "waterway_gui/core/change/regions.py": ["tests/test_regions.py", "tests/test_levels.py",
                                             "tests/test_change.py"],
     "waterway_gui/core/change/levels.py": ["tests/test_levels.py", "tests/test_regions.py"],
+    # Moved out of regions.py and levels.py (the region shapes, the threshold index's canvas).
+    "waterway_gui/core/change/shapes.py": ["tests/test_regions.py", "tests/test_levels.py"],
+    "waterway_gui/core/change/canvas.py": ["tests/test_levels.py"],
     "waterway_gui/core/georef/check.py": ["tests/test_check.py", "tests/test_figures.py::test_solver_never_receives_a_held_out_tie"],
     # Ties synthesised from a block's true geometry (no images): seconds per mutant.
     "waterway_gui/core/refine/ekf.py": ["tests/test_refine_mutants.py",
