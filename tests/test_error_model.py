@@ -6,6 +6,7 @@ verdict on every run."""
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import warnings
@@ -14,12 +15,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from waterway_gui.core.georef.blocks import make_ground
-from waterway_gui.core.georef.check import CheckReport, FrameCheck
+from waterway_gui.core.georef.blocks import make_ground, survey_ties
+from waterway_gui.core.georef.check import CheckReport, FrameCheck, split_ties
+from waterway_gui.core.georef.footprint import default_gsd
+from waterway_gui.core.georef.matching import MatchOptions
 from waterway_gui.core.georef.verdict import FIT, NOT_USABLE, SEAMS, map_verdict
 from waterway_gui.core.refine.ekf import EkfSettings
-from waterway_gui.core.refine.epoch import refine_epoch
+from waterway_gui.core.refine.epoch import check_refinement, refine_epoch
 from waterway_gui.core.refine.robust import RobustSettings
+from waterway_gui.core.refine.run import refine_survey
 from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
 from waterway_gui.core.survey.reader import read_survey
 
@@ -67,20 +71,24 @@ def consumer(request, tmp_path_factory):
 
 @needs_real
 def test_estimated_sigmas_recover_the_rendered_errors(consumer):
-    """The per-exposure yaw scatter and the ground's height against the take-off point, as the
-    ties estimate them, within 30 % of what the renderer drew (after the robust stage's
-    repairs); the starting model said 0.35° and 0 m. Measured: EKF-RTS 6.0° for 6.7°, the
-    adjustment 4.4° (-34 %, held to 40 %)."""
+    """The per-exposure yaw scatter, the horizontal GNSS noise and the ground's height against
+    the take-off point, as the ties estimate them, within 30 % of what the renderer drew (after
+    the robust stage's repairs); the starting model said 0.35°, 0.35 m and 0 m. Measured on
+    this render: yaw 7.00 / 6.50° (EKF-RTS / BA) for 6.66°, horizontal noise 0.60 / 0.57 m for
+    0.48 m (over six renders 0.54-0.81 m for 0.48-0.57 m: the one pair that ties a frame lets
+    it drift), ground 4.76 / 4.68 m for 4.51 m."""
     src, s, g, runs = consumer
     for method in ("ekf-rts", "ba"):
         res = runs[(method, "adaptive")]
         em = res.refinement.info["error_model"]
         true = _true_errors(src, res.survey)
         yaw_true = float(np.std(true[:, 3]))
+        h_true = float(np.std(true[:, :2] - true[:, :2].mean(axis=0)))
         ground_true = -float(np.mean(true[:, 2]))
         assert em["assumed"]["noise_yaw_deg"] == pytest.approx(0.35)
-        tol = 0.3 if method == "ekf-rts" else 0.4
-        assert abs(em["estimated"]["noise_yaw_deg"] / yaw_true - 1) < tol, (method, em["estimated"], yaw_true)
+        assert em["assumed"]["noise_h_m"] == pytest.approx(0.35)
+        assert abs(em["estimated"]["noise_yaw_deg"] / yaw_true - 1) < 0.3, (method, em["estimated"], yaw_true)
+        assert abs(em["estimated"]["noise_h_m"] / h_true - 1) < 0.3, (method, em["estimated"], h_true)
         assert abs(em["ground_offset_m"] / ground_true - 1) < 0.3, (method, em["ground_offset_m"], ground_true)
         assert em["chi2"]["ratio"] == pytest.approx(1.0, abs=0.3)
 
@@ -99,18 +107,66 @@ def test_learnt_model_keeps_the_check_seams_and_the_solvers_agree(consumer):
 
 @needs_real
 def test_a_wrong_starting_model_gives_the_same_result(consumer):
-    """Starting sigmas 10x too loose give the same check figure within 15 % (measured 7 %, and
-    10.0 % once the scene's water texture changed by 1 DN here and there: the adjustment's fixed
-    point is that sensitive to the start, short of the issue's 5 %); the
-    yaw scatter from either start is within 40 % of the rendered one (the adjustment's fixed
-    point depends on the start: 4.4° from the defaults, 6.9° from the loose start, 6.7° drawn)."""
-    _, s, g, runs = consumer
-    base = runs[("ba", "adaptive")]
-    loose = refine_epoch(s, g, "ba", settings=EkfSettings(noise_pos=3.5, noise_att=3.5, tie_sigma_px=5.0))
-    assert loose.check.median_px == pytest.approx(base.check.median_px, rel=0.15)
-    yaw_true = float(np.std(_true_errors(consumer[0], base.survey)[:, 3]))
-    for r in (base, loose):
-        assert r.refinement.info["error_model"]["estimated"]["noise_yaw_deg"] == pytest.approx(yaw_true, rel=0.4)
+    """A start 10x too tight (0.035 m, 0.035°, 0.05 px) and one far too loose (the POS and the
+    noise at 5 m and 20°, ties 5 px: beyond the diffuse start, so it runs from its own model)
+    give the same check figure within 5 % and a yaw scatter within 30 % of the rendered one,
+    for both solvers (the same ties, the same check points). Measured on this render: check
+    0.340-0.345 px for all six, yaw 6.5-7.3° for 6.7° drawn. Kept at the assumed horizontal
+    sigma and started from the assumed model, the tight start had given 1.21x (BA) and 1.49x
+    (EKF-RTS, its yaw at the 30° ceiling); the tight start now solves its first round under
+    the diffuse model (see the next test), which is what makes it agree."""
+    src, _, g, runs = consumer
+    for method in ("ekf-rts", "ba"):
+        base = runs[(method, "adaptive")]
+        fit, held = split_ties(base.ties)
+        yaw_true = float(np.std(_true_errors(src, base.survey)[:, 3]))
+        loose = copy.deepcopy(base.survey)
+        for x in loose.exposures:
+            x.std_h, x.std_v, x.std_att = 5.0, 5.0, 20.0
+        starts = {"tight": (base.survey, EkfSettings(noise_pos=0.035, noise_att=0.035, tie_sigma_px=0.05)),
+                  "loose": (loose, EkfSettings(noise_pos=5.0, noise_att=20.0, tie_sigma_px=5.0))}
+        for name, (survey, st) in starts.items():
+            ref = refine_survey(survey, fit, g, base.gsd, method, st)
+            check = check_refinement(survey, ref.poses, g, base.gsd, base.ties, held)
+            em = ref.info["error_model"]
+            assert em["assumed"]["noise_yaw_deg"] == pytest.approx(0.035 if name == "tight" else 20.0)
+            assert check.median_px == pytest.approx(base.check.median_px, rel=0.05), (method, name)
+            assert em["estimated"]["noise_yaw_deg"] == pytest.approx(yaw_true, rel=0.3), (method, name, em)
+
+
+def test_the_first_round_starts_diffuse_unless_told_otherwise(sim_small, monkeypatch):
+    """The first solution is made under the assumed sigmas widened to the diffuse start (at
+    least 3.5 m, 3.5° and 5 px), so that a start too tight gates no tie out; with
+    ``adapt_start="assumed"`` under the sigmas as given; the report says which start ran."""
+    import waterway_gui.core.refine.ba as ba
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = read_survey(sim_small / "before")
+    g = make_ground(s)
+    gsd = default_gsd(s.poses(), s.camera, g)
+    fit, _ = split_ties(survey_ties(s, s.poses(), g, MatchOptions()))
+    solve = ba.bundle_adjust
+    first: dict = {}
+
+    def spy(*args, **kw):
+        first.setdefault("prior", kw["prior"])
+        return solve(*args, **kw)
+
+    monkeypatch.setattr(ba, "bundle_adjust", spy)
+    for start in ("diffuse", "assumed"):
+        first.clear()
+        ref = refine_survey(s, fit, g, gsd, "ba", EkfSettings(adapt_start=start, adapt_rounds=2))
+        prior = first["prior"]
+        sig = np.median(prior.sig_n, axis=0)
+        if start == "diffuse":
+            assert sig[0] == pytest.approx(3.5) and sig[2] == pytest.approx(3.5)
+            assert sig[3:] == pytest.approx([3.5] * 3)
+            assert prior.tie_sigma == pytest.approx(5.0 * gsd)
+        else:
+            assert sig[3:] == pytest.approx([0.35] * 3, rel=0.02)
+            assert prior.tie_sigma == pytest.approx(0.5 * gsd)
+        assert ref.info["error_model"]["start"] == start
 
 
 @needs_real

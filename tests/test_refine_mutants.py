@@ -460,11 +460,20 @@ def test_variance_components_are_foerstners(seed):
     assert set(got.redundancy) == {*(f"noise_{g}" for g in em.NOISE_GROUPS),
                                    *(f"bias_{g}" for g in em.BIAS_GROUPS), "tie"}
     for g in em.NOISE_GROUPS:
-        if g in em.ESTIMATED and red[f"noise_{g}"] >= em.MIN_REDUNDANCY:
+        if g in em.ESTIMATED and g != "h" and red[f"noise_{g}"] >= em.MIN_REDUNDANCY:
             want = np.clip(omega[f"noise_{g}"] / red[f"noise_{g}"], *em.FACTOR_RANGE)
             assert got.noise[g] == pytest.approx(want, rel=1e-6), g
         else:
-            assert g not in got.noise
+            assert g not in got.noise           # the horizontal noise only with the centres given
+    # with the centres, the horizontal noise from its residuals less the block's rotation and
+    # scale, over its redundancy less those two
+    centres = np.random.default_rng(seed).uniform(-200, 200, (len(X), 2))
+    with_c = em.variance_components(pairs, X, B, prior, 3.0, centres)
+    pn = 1.0 / prior.sig_n[:, :2] ** 2
+    gf = em.gauge_free((X - B)[:, :2], centres, pn)
+    want = np.clip(float((gf ** 2 * pn).sum()) / (red["noise_h"] - 2), *em.FACTOR_RANGE)
+    assert with_c.noise["h"] == pytest.approx(want, rel=1e-6)
+    assert {k: v for k, v in with_c.noise.items() if k != "h"} == pytest.approx(got.noise)
     assert got.tie == pytest.approx(np.clip(omega["tie"] / red["tie"], *em.FACTOR_RANGE), rel=1e-6)
     # the global test: every weighted square over the total redundancy (observations - unknowns)
     assert got.dof == pytest.approx(dof, rel=1e-9) and got.dof == pytest.approx(sum(red.values()))
@@ -503,8 +512,28 @@ def test_a_group_the_ties_barely_see_keeps_its_sigma():
     pairs, X, B, prior = _linear_problem(3, sig_n=sig)
     got = em.variance_components(pairs, X, B, prior, 3.0)
     assert got.redundancy["noise_yaw"] < em.MIN_REDUNDANCY and "yaw" not in got.noise
-    assert "h" not in got.noise                         # the horizontal noise is never estimated
+    assert "h" not in got.noise                         # no centres: no gauge-free residuals
     assert {"v", "tilt"} <= set(got.noise)
+    centres = np.array([[0.0, 0.0], [30.0, 0.0], [0.0, 40.0], [30.0, 40.0]])
+    assert "h" in em.variance_components(pairs, X, B, prior, 3.0, centres).noise
+
+
+def test_the_block_turned_or_scaled_as_a_whole_is_no_horizontal_noise():
+    """A small rotation and scale of the whole block, which ties do not see, leave the
+    gauge-free residuals as they were; a pure one leaves none; what is left is orthogonal
+    (weighted) to both."""
+    rng = np.random.default_rng(7)
+    centres = rng.uniform(-300, 300, (9, 2)) + [5e5, 3e6]
+    w = rng.uniform(0.5, 2.0, (9, 2))
+    v = rng.normal(0, 0.4, (9, 2))
+    d = centres - centres.mean(axis=0)
+    turn = np.column_stack([-d[:, 1], d[:, 0]])
+    base = em.gauge_free(v, centres, w)
+    np.testing.assert_allclose(em.gauge_free(v + 0.01 * d - 0.004 * turn, centres, w), base, atol=1e-9)
+    np.testing.assert_allclose(em.gauge_free(0.02 * d + 0.003 * turn, centres, w), 0.0, atol=1e-9)
+    for col in (d, turn):
+        assert float((base * w * col).sum()) == pytest.approx(0.0, abs=1e-8)
+    assert float((base ** 2 * w).sum()) < float((v ** 2 * w).sum())
 
 
 def test_a_singular_system_gives_no_components():
@@ -652,7 +681,8 @@ def _components(factors):
     the tie, and a finite chi-square test."""
     seen = []
 
-    def fake(pairs, X, B, prior, robust_scale):
+    def fake(pairs, X, B, prior, robust_scale, centres):
+        assert centres.shape == (len(X), 2)          # the recorded centres: the gauge-free h
         seen.append(prior)
         f = factors[len(seen) - 1]
         return em.Components(noise={"v": f}, tie=f, redundancy={"tie": 10.0}, chi2=9.0, dof=10.0, p_value=0.5)
@@ -665,7 +695,7 @@ def test_adapt_solves_again_under_the_estimated_model(monkeypatch, one_frame):
     monkeypatch.setattr(em, "variance_components", fake)
     monkeypatch.setattr(em, "linearise_pairs", lambda *a, **k: [])
     solve, calls = _fake_solver([1.0, 1.0, 1.0, 1.0])
-    accepted, rep = em.adapt(solve, base, None, ground, assumed, 0.1, 5, 1.1, 3.0)
+    accepted, rep = em.adapt(solve, base, None, ground, assumed, 0.1, 5, 1.1, 3.0, diffuse=False)
     assert len(accepted) == len(calls) == 2 and rep["rounds"] == 2
     assert calls[0][0] is assumed and calls[0][1] is None and calls[0][2] == (0, 5)
     assert calls[1][1] == "warm1" and calls[1][2] == (1, 5)           # warm start from the last
@@ -678,13 +708,37 @@ def test_adapt_solves_again_under_the_estimated_model(monkeypatch, one_frame):
     assert "note" not in rep
 
 
+def test_adapt_starts_diffuse_and_reports_the_assumed_model(monkeypatch, one_frame):
+    """By default the first solution is made under the assumed model widened to the diffuse
+    start (every noise sigma at least DIFFUSE_NOISE, the tie at least DIFFUSE_TIE_PX); the
+    report's "assumed" is still the model given, and a single round keeps it as given."""
+    base, assumed, ground = one_frame
+    fake, _ = _components([1.0, 1.0])
+    monkeypatch.setattr(em, "variance_components", fake)
+    monkeypatch.setattr(em, "linearise_pairs", lambda *a, **k: [])
+    solve, calls = _fake_solver([1.0, 1.0])
+    _, rep = em.adapt(solve, base, None, ground, assumed, 0.1, 4, 1.1, 3.0)
+    first = calls[0][0]
+    want = [em.DIFFUSE_NOISE[g] for g in ("h", "h", "v", "yaw", "tilt", "tilt")]
+    np.testing.assert_allclose(first.sig_n, [want])
+    assert first.tie_sigma == pytest.approx(em.DIFFUSE_TIE_PX * 0.1)
+    np.testing.assert_array_equal(first.sig_b, assumed.sig_b)
+    assert rep["start"] == "diffuse" and rep["assumed"]["noise_v_m"] == pytest.approx(0.35)
+    assert rep["estimated"]["noise_v_m"] == pytest.approx(3.5)
+    loose = em.Prior(assumed.sig_b, np.full((1, 6), 8.0), 1.0, 0.01)
+    em.adapt(solve, base, None, ground, loose, 0.1, 4, 1.1, 3.0)
+    assert calls[-1][0].sig_n == pytest.approx(np.full((1, 6), 8.0)) and calls[-1][0].tie_sigma == 1.0
+    _, one = em.adapt(_fake_solver([1.0])[0], base, None, ground, assumed, 0.1, 1, 1.1, 3.0)
+    assert one["start"] == "assumed" and one["estimated"] == one["assumed"]
+
+
 def test_adapt_stops_after_its_rounds(monkeypatch, one_frame):
     base, assumed, ground = one_frame
     fake, seen = _components([4.0] * 10)
     monkeypatch.setattr(em, "variance_components", fake)
     monkeypatch.setattr(em, "linearise_pairs", lambda *a, **k: [])
     solve, calls = _fake_solver([1.0] * 10)
-    accepted, rep = em.adapt(solve, base, None, ground, assumed, 0.1, 3, 1.1, 3.0)
+    accepted, rep = em.adapt(solve, base, None, ground, assumed, 0.1, 3, 1.1, 3.0, diffuse=False)
     assert len(calls) == len(accepted) == 3 and rep["rounds"] == 3 and len(seen) == 2
     # the report's model is the one the last solution was solved under
     np.testing.assert_allclose(rep["estimated"]["noise_v_m"], 0.35 * 2 ** 2)
@@ -699,7 +753,7 @@ def test_adapt_refuses_a_model_that_pulls_the_block_onto_its_ground(monkeypatch,
     monkeypatch.setattr(em, "variance_components", fake)
     monkeypatch.setattr(em, "linearise_pairs", lambda *a, **k: [])
     solve, calls = _fake_solver([1.0, 0.9, 0.1, 1.0])
-    accepted, rep = em.adapt(solve, base, None, ground, assumed, 0.1, 6, 1.1, 3.0)
+    accepted, rep = em.adapt(solve, base, None, ground, assumed, 0.1, 6, 1.1, 3.0, diffuse=False)
     assert len(calls) == 3 and len(accepted) == 2
     assert rep["note"].startswith("stopped") and rep["rounds"] == 3
     np.testing.assert_allclose(rep["estimated"]["noise_v_m"], 0.7)  # the last model accepted
@@ -776,7 +830,8 @@ def test_adaptive_adjustment_reports_its_error_model(monkeypatch):
 
     monkeypatch.setattr(ba, "bundle_adjust", spy)
     progress, seen = _recording()
-    X, std, info = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd, EkfSettings(adapt_rounds=2), progress)
+    X, std, info = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd,
+                                          EkfSettings(adapt_rounds=2, adapt_start="assumed"), progress)
     assert len(calls) == 2 and calls[0][1]["x0"] is None
     assert calls[1][1]["x0"] is calls[0][2][3] and calls[1][1]["x0"].shape == (6 * b.n + 6,)
     assert all(args[4] is progress for args, _, _ in calls)

@@ -32,7 +32,7 @@ def adaptive_bundle_adjust(base: PosBase, ties: TieGeometry, ground: Ground, gsd
         return Solution(X, x[6 * len(X):], x, (std, info))
 
     accepted, report = adapt(solve, base, ties, ground, assumed, gsd, s.adapt_rounds if s.adapt else 1,
-                             s.adapt_tol, s.robust_scale)
+                             s.adapt_tol, s.robust_scale, diffuse=s.adapt_start == "diffuse")
     best = accepted[-1]
     std, info = best.extra
     info["error_model"] = report

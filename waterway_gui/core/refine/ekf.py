@@ -53,11 +53,12 @@ from scipy.stats import chi2
 
 from ..georef.matching import TiePair
 from ..progress import Progress
-from ..settings import is_finite, require
+from ..settings import check_choices, choice, is_finite, require
 from ..survey.ground import Ground
 from .errormodel import Prior, Solution, adapt, starting_prior
 from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
+ADAPT_STARTS = ("diffuse", "assumed")   # EkfSettings.adapt_start
 GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong match set
 
 
@@ -87,6 +88,9 @@ class EkfSettings:
     # solution, solved again until they agree); False: the model as assumed
     adapt_tol: float = 1.1         # converged when no sigma changes by more than this ratio
     adapt_rounds: int = 8          # at most this many solutions while the model is estimated
+    adapt_start: str = choice("diffuse", ADAPT_STARTS, "error model start")   # the first round's model: the sigmas above widened to a
+    # diffuse start (errormodel.DIFFUSE_NOISE: no tie misfit and gated out by a start too
+    # tight), or "assumed": the sigmas above as they are
     ground_sigma: float = 5.0      # m, the ground's height against the take-off point the
     # heights refer to (an unknown common height error, not the exposures' few-cm height noise)
 
@@ -104,6 +108,7 @@ class EkfSettings:
         require(self.max_ties_per_pair >= 0, "max_ties_per_pair", "a whole number >= 0 (0: all)", self.max_ties_per_pair)
         require(self.lag is None or self.lag >= 0, "lag", "a whole number >= 0 or unset", self.lag)
         require(self.adapt_tol >= 1, "adapt_tol", "a ratio >= 1", self.adapt_tol)
+        check_choices(self)
 
 
 @dataclass
@@ -304,7 +309,8 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, tim
         return Solution(X, bias, X, (Pc, residuals, moves))
 
     accepted, report = adapt(solve, base, ties, ground, assumed, gsd,
-                             s.adapt_rounds if s.adapt and smooth else 1, s.adapt_tol, s.robust_scale)
+                             s.adapt_rounds if s.adapt and smooth else 1, s.adapt_tol, s.robust_scale,
+                             diffuse=s.adapt_start == "diffuse")
     X, (Pc, residuals, _) = accepted[-1].X, accepted[-1].extra
     if stats is not None:
         moves = [m for sol in accepted for m in sol.extra[2]]

@@ -8,7 +8,12 @@ evidence away.
 
 * :func:`adapt` — the rounds: solve with the current model, estimate its components at the
   solution, solve again from there until no sigma changes by more than ``adapt_tol``; a round
-  that pulls the cameras onto the ground is refused and the previous model kept.
+  that pulls the cameras onto the ground is refused and the previous model kept. The first
+  round starts from the assumed model widened to at least :data:`DIFFUSE_NOISE` (a diffuse
+  start, ``EkfSettings.adapt_start``): started tight, the rounds kept a fixed point of their own
+  (the frames whose yaw was 10-15° off, misfit under a 0.35° prior, gated out of the estimate
+  that would have widened it: the yaw scatter "estimated" at 4.4° for 6.7° drawn, the check
+  seams 1.09-1.49x those of a loose start on the same render).
 * :func:`variance_components` — Förstner's variance component estimation at a solution (the
   adjustment's, or the smoothed EKF trajectory, which is the same linearised batch solution):
   ``λ_g = v_g' P_g v_g / r_g`` with the group redundancies ``r_g = n_g - tr(N_g N⁻¹)`` from the
@@ -26,12 +31,12 @@ oscillated and let the block collapse onto its ground plane.
 The flight-wide biases keep their assumed sigmas (their redundancies are reported): a flight
 draws one bias, and a variance from one draw is no estimate (left free, the vertical one ran to
 100 m and the block collapsed onto its ground plane). Their values are estimated — the vertical
-one is the ground's height against the take-off point. The horizontal per-exposure noise keeps
-its sigma as well: without control the ties do not fix the block's rotation and scale, a
-flight-wide yaw error turns the block and shows as position residuals of metres, and a sigma
-grown from them let the frames slide together (on a rendered survey, 0.56 m of GNSS noise was
-"estimated" at 20 m and the block collapsed onto its ground). A noise group whose redundancy is
-below :data:`MIN_REDUNDANCY` keeps its sigma too.
+one is the ground's height against the take-off point. The horizontal per-exposure noise is
+estimated like the rest: kept at its assumed sigma it made the result the start's (10x too
+tight: χ²/r 22 and the check seams 1.2-1.5x; on consumer renders of the real imagery 0.5 m of
+GNSS noise is estimated at 0.54-0.75 m). An early version that estimated it collapsed the block
+onto its ground (0.56 m "estimated" at 20 m); the height-ratio guard below refuses such a round.
+A noise group whose redundancy is below :data:`MIN_REDUNDANCY` keeps its sigma.
 """
 
 from __future__ import annotations
@@ -48,7 +53,7 @@ from ..survey.ground import Ground
 from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
 
 NOISE_GROUPS = {"h": [0, 1], "v": [2], "yaw": [3], "tilt": [4, 5]}
-ESTIMATED = ("v", "yaw", "tilt")   # the horizontal noise keeps its sigma (see below)
+ESTIMATED = ("h", "v", "yaw", "tilt")   # the noise groups whose sigmas are estimated
 BIAS_GROUPS = {"v": [2], "yaw": [3], "tilt": [4, 5]}   # redundancy reported, sigma kept
 TIE_FLOOR_PX = 0.1         # the tie sigma is not estimated below this (px): a tighter one
 # let the ties pull a block onto its ground plane (Mavic Mini frames: 0.003 px, cameras at 0 m)
@@ -57,6 +62,9 @@ FACTOR_RANGE = (1e-2, 1e2)   # variance factors per step are clipped to this ran
 MAX_TIES = 60              # ties per pair used by the estimators (spread evenly)
 SIGMA_FLOOR = np.array([0.005, 0.005, 0.005, 0.002, 0.002, 0.002])   # m, m, m, deg, deg, deg
 SIGMA_CEIL = np.array([20.0, 20.0, 10.0, 30.0, 30.0, 30.0])   # beyond: no POS, not an error model
+DIFFUSE_NOISE = {"h": 3.5, "v": 3.5, "yaw": 3.5, "tilt": 3.5}   # m, m, deg, deg: the first round's
+DIFFUSE_TIE_PX = 5.0       # noise and tie sigmas at least (10x the defaults: a consumer flight's
+# yaw scatter, 5-15°, inside its soft-L1 core)
 
 
 @dataclass
@@ -109,6 +117,15 @@ class Prior:
                      max(self.tie_sigma * float(np.sqrt(np.clip(tie, *FACTOR_RANGE))), self.tie_floor, 1e-4),
                      self.tie_floor)
 
+    def diffuse(self, gsd: float) -> Prior:
+        """This model widened to at least :data:`DIFFUSE_NOISE` and :data:`DIFFUSE_TIE_PX`: the
+        first round's, so that no tie is misfit and gated out by a start that was too tight."""
+        sig_n = self.sig_n.copy()
+        for g, s in DIFFUSE_NOISE.items():
+            sig_n[:, NOISE_GROUPS[g]] = np.maximum(sig_n[:, NOISE_GROUPS[g]], s)
+        return Prior(self.sig_b.copy(), np.clip(sig_n, SIGMA_FLOOR, SIGMA_CEIL),
+                     max(self.tie_sigma, DIFFUSE_TIE_PX * gsd), self.tie_floor)
+
     def summary(self, gsd: float) -> dict:
         """Median sigmas per group, as run.json, the report and the GUI show them."""
         n = np.median(self.sig_n, axis=0)
@@ -136,9 +153,11 @@ class Components:
 
 
 def variance_components(pairs: list[PairLinear], X: np.ndarray, B: np.ndarray, prior: Prior,
-                        robust_scale: float) -> Components:
+                        robust_scale: float, centres: np.ndarray | None = None) -> Components:
     """Förstner's variance components at the solution ``X`` (N, 6) with flight-wide bias ``B``
-    ((N, 6) per exposure or (6,)), the pairs linearised there."""
+    ((N, 6) per exposure or (6,)), the pairs linearised there; the horizontal noise only with
+    the recorded ``centres`` (N, 2) given, from its residuals less the block's rotation and
+    scale (:func:`gauge_free`)."""
     n = len(X)
     B = np.broadcast_to(B, X.shape)
     b_mean = B.mean(axis=0)
@@ -180,8 +199,13 @@ def variance_components(pairs: list[PairLinear], X: np.ndarray, B: np.ndarray, p
     for g, cols in NOISE_GROUPS.items():
         r_g = float(red_n[:, cols].sum())
         out.redundancy[f"noise_{g}"] = r_g
+        omega = float(om_n[:, cols].sum())
+        if g == "h":
+            if centres is None:
+                continue
+            omega, r_g = float((gauge_free(v[:, :2], centres, pn[:, :2]) ** 2 * pn[:, :2]).sum()), r_g - 2
         if g in ESTIMATED and r_g >= MIN_REDUNDANCY:
-            out.noise[g] = float(np.clip(om_n[:, cols].sum() / r_g, *FACTOR_RANGE))
+            out.noise[g] = float(np.clip(omega / r_g, *FACTOR_RANGE))
     for g, cols in BIAS_GROUPS.items():
         r_g = float(red_b[cols].sum())
         out.redundancy[f"bias_{g}"] = r_g
@@ -194,6 +218,20 @@ def variance_components(pairs: list[PairLinear], X: np.ndarray, B: np.ndarray, p
     out.chi2, out.dof = total, dof
     out.p_value = float(chi2.sf(total, dof)) if dof > 0 else float("nan")
     return out
+
+
+def gauge_free(v: np.ndarray, centres: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Horizontal residuals ``v`` (N, 2) less their weighted least-squares small rotation and
+    scale about the block's centre (``centres`` (N, 2), weights ``w`` (N, 2)). Ties do not fix a
+    control-free block's rotation and scale, the priors do; a block turned or shrunk as a whole
+    (over a plane, shrunk and lowered alike: the same images) is no GNSS noise, and a sigma grown
+    from it let the frames slide together (a synthetic 12-frame block's GNSS noise "estimated"
+    at 1.9-8.1 m, its cameras pulled to 86-95 % of their height; 0.29 m with the gauge out)."""
+    d = centres - centres.mean(axis=0)
+    A = np.stack([np.column_stack([d[:, 0], -d[:, 1]]), np.column_stack([d[:, 1], d[:, 0]])], axis=1)  # (N, 2, 2)
+    A, y, sw = A.reshape(-1, 2), v.reshape(-1), np.sqrt(w.reshape(-1))
+    coef = np.linalg.lstsq(A * sw[:, None], y * sw, rcond=None)[0]
+    return (y - A @ coef).reshape(v.shape)
 
 
 def chi2_summary(c: Components) -> dict:
@@ -229,14 +267,16 @@ class Solution:
 
 
 def adapt(solve: Callable[[Prior, Any, tuple[int, int]], Solution], base: PosBase, ties: TieGeometry,
-          ground: Ground, assumed: Prior, gsd: float, rounds: int, tol: float, robust_scale: float
-          ) -> tuple[list[Solution], dict]:
-    """Solve under ``assumed``, then under the model the variance components at each solution
-    give, warm-started, for at most ``rounds`` rounds or until no sigma changes by more than
-    ``tol``; a round that pulls the cameras below :data:`MIN_HEIGHT_RATIO` of their height is
-    refused and the previous model kept. ``solve(prior, warm, (round, rounds))``; returns the
-    accepted solutions (the last is the result) and the error model's report."""
-    prior, previous, comp, note = assumed, assumed, None, ""
+          ground: Ground, assumed: Prior, gsd: float, rounds: int, tol: float, robust_scale: float,
+          diffuse: bool = True) -> tuple[list[Solution], dict]:
+    """Solve under ``assumed`` (widened by :meth:`Prior.diffuse` when ``diffuse`` and the model
+    is estimated), then under the model the variance components at each solution give,
+    warm-started, for at most ``rounds`` rounds or until no sigma changes by more than ``tol``;
+    a round that pulls the cameras below :data:`MIN_HEIGHT_RATIO` of their height is refused and
+    the previous model kept. ``solve(prior, warm, (round, rounds))``; returns the accepted
+    solutions (the last is the result) and the error model's report."""
+    start = assumed.diffuse(gsd) if diffuse and rounds > 1 else assumed
+    prior, previous, comp, note = start, start, None, ""
     accepted: list[Solution] = []
     for rnd in range(rounds):
         sol = solve(prior, accepted[-1].warm if accepted else None, (rnd, rounds))
@@ -247,14 +287,15 @@ def adapt(solve: Callable[[Prior, Any, tuple[int, int]], Solution], base: PosBas
         if rnd + 1 == rounds:
             break
         comp = variance_components(linearise_pairs(base, ties, ground, sol.X, prior.tie_sigma),
-                                   sol.X, sol.bias, prior, robust_scale)
+                                   sol.X, sol.bias, prior, robust_scale, base.enu[:, :2])
         if comp.largest_change() < tol:
             break
         previous, prior = prior, prior.scaled(comp.noise, comp.tie)
     best = accepted[-1]
     bias_z = float(np.median(np.atleast_2d(best.bias)[:, 2]))
-    return accepted, model_report(assumed, prior, gsd, rnd + 1, comp, bias_z, note,
-                                  height_ratio(base, best.X, ground))
+    report = model_report(assumed, prior, gsd, rnd + 1, comp, bias_z, note, height_ratio(base, best.X, ground))
+    report["start"] = "diffuse" if start is not assumed else "assumed"
+    return accepted, report
 
 
 def model_report(assumed: Prior, estimated: Prior, gsd: float, rounds: int,

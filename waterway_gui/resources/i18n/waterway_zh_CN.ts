@@ -279,6 +279,16 @@
     </message>
     <message>
         <location filename="../../gui/advanced.py" line="1" />
+        <source>Error model start</source>
+        <translation>误差模型初值</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>diffuse: the first solution under the sigmas above widened to 3.5 m, 3.5° and 5 px, so that a start too tight rejects no tie; assumed: under the sigmas as they are</source>
+        <translation>diffuse：第一次求解使用放宽到至少 3.5 m、3.5° 和 5 px 的上述中误差，使过紧的初值不会剔除任何连接点；assumed：按上述中误差原样求解</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
         <source>Error model rounds</source>
         <translation>误差模型轮数</translation>
     </message>
