@@ -371,11 +371,12 @@ def test_skipped_frames_and_the_zero_gimbal_quirk_are_reported(truth, scene):
 
 @pytest.mark.parametrize("key,value", [("max_dim", 0), ("min_inliers", 0), ("angle_tol", 0.0),
                                        ("flip_min", float("nan")), ("jump_std_m", -1.0), ("gate_frac", 0.0),
-                                       ("dominance", float("inf")), ("max_scale_ratio", 1.0),
+                                       ("dominance", float("inf")), ("dominance", 1.0), ("dominance", 0.5),
+                                       ("dominance", float("nan")), ("max_scale_ratio", 1.0),
                                        ("min_spread", 1.5), ("min_spread", -0.1)])
 def test_settings_out_of_their_domain_are_refused(key, value):
     """Refused with an error that names the setting, what it must be and the value given."""
-    expect = {"max_dim": ">= 1", "min_inliers": ">= 1", "max_scale_ratio": "a ratio > 1",
+    expect = {"max_dim": ">= 1", "min_inliers": ">= 1", "max_scale_ratio": "a ratio > 1", "dominance": "a factor > 1",
               "min_spread": "a share from 0 to 1"}.get(key, "a number > 0")
     with pytest.raises(InputError) as err:
         RobustSettings(**{key: value})
@@ -383,7 +384,7 @@ def test_settings_out_of_their_domain_are_refused(key, value):
 
 
 @pytest.mark.parametrize("key", ["angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac",
-                                 "dominance", "yaw_search"])
+                                 "yaw_search"])
 def test_every_positive_setting_refuses_zero_and_takes_a_small_number(key):
     with pytest.raises(InputError) as err:
         RobustSettings(**{key: 0.0})
@@ -394,6 +395,7 @@ def test_every_positive_setting_refuses_zero_and_takes_a_small_number(key):
 def test_settings_at_the_edges_of_their_domain_are_accepted():
     RobustSettings(max_dim=1, min_inliers=1, min_spread=0.0)
     RobustSettings(min_spread=1.0, max_scale_ratio=1.01)
+    assert RobustSettings(dominance=1.001).dominance == 1.001      # just beating every other hypothesis
 
 
 # --- One hypothesis's inliers (_hypothesis_inliers) on matches made from a known similarity ---
@@ -641,13 +643,83 @@ def test_two_jumps_in_one_strip_are_both_repaired_and_their_neighbours_are_not()
     assert all(s.exposures[j].lat == exact.exposures[j].lat for j in range(20) if j not in (3, 6))
 
 
-@pytest.mark.xfail(strict=True, reason="found by this file (issue 42): the first frame of a strip is "
-                   "extrapolated from the next three; a jump on the second frame makes the first look "
-                   "40 m off, and the first, right, frame is moved")
 def test_a_jump_on_a_strips_second_frame_moves_no_other_frame(exact):
+    """Issue 42: the first frame of a strip was extrapolated from the next three; a jump on the
+    second made the first look 40 m off, and the first, right, frame was moved."""
     s = _moved(exact, {7: (0.0, 30.0)})
     out = robust._repair_jumps(s, RobustSettings())
     assert [r.image for r in out] == [exact.exposures[7].name]
+
+
+def test_a_strips_end_is_judged_from_the_frames_beyond_a_repaired_neighbour():
+    """Frame 7 thrown 15 m on a flight scattered by 0.5 m, the threshold at 1 m: once 7 is put
+    back (and left out of the predictions), the first frame 6 is judged from the next frames of
+    its strip that are not jumps (8-11), not from 8 and 9 alone, so its scatter is not a jump."""
+    flown = _flight(seed=25)
+    out = robust._repair_jumps(_moved(flown, {7: (0.0, 15.0)}), RobustSettings(jump_min_m=1.0))
+    assert [r.image for r in out] == [flown.exposures[7].name]
+
+
+# Strips of the 3 x 6 flight: 0-5, 6-11, 12-17.
+@pytest.mark.parametrize("k", [6, 7, 8, 9, 10, 11, 0, 1, 16, 17],
+                         ids=["first", "second", "third", "fourth", "penultimate", "last",
+                              "flights-first", "flights-second", "flights-penultimate", "flights-last"])
+@pytest.mark.parametrize("move", [(0.0, 30.0), (30.0, 0.0), (-12.0, 9.0)], ids=["north-30", "east-30", "15-m"])
+def test_a_jump_on_any_frame_of_a_strip_repairs_that_frame_and_moves_no_other(exact, k, move):
+    """A frame thrown off its strip line, at either end of its strip, next to an end or inside
+    it: that frame is put back where it was and no other is moved (issue 42: a jump on a strip's
+    second frame made the right first frame look 40 m off, and moved it)."""
+    s = _moved(exact, {k: move})
+    out = robust._repair_jumps(s, RobustSettings())
+    assert [r.image for r in out] == [exact.exposures[k].name]
+    assert out[0].problem == f"position jump of {np.hypot(*move):.1f} m against its strip neighbours"
+    assert np.hypot(*(s.grid_positions()[k, :2] - exact.grid_positions()[k, :2])) < 0.01
+    assert all(s.exposures[j].lat == exact.exposures[j].lat and s.exposures[j].lon == exact.exposures[j].lon
+               for j in range(N) if j != k)
+
+
+@pytest.mark.parametrize("k", [6, 7, 10, 11])
+def test_a_jump_next_to_a_strips_end_under_the_flights_scatter_moves_no_other_frame(truth, k):
+    """The same on the flight whose positions scatter by 0.5 m: the jumped frame is put back
+    within the σ it is given, and nothing else moves."""
+    s = _moved(truth, {k: (0.0, 30.0)})
+    st = RobustSettings()
+    assert [r.image for r in robust._repair_jumps(s, st)] == [truth.exposures[k].name]
+    assert np.hypot(*(s.grid_positions()[k, :2] - truth.grid_positions()[k, :2])) < st.jump_std_m
+    assert all(s.exposures[j].lat == truth.exposures[j].lat for j in range(N) if j != k)
+
+
+@pytest.mark.parametrize("jumps", [(0, 5), (1, 8), (0, 9), (1, 4), (4, 5)],
+                         ids=["first-and-middle", "second-and-penultimate", "both-ends", "second-and-middle",
+                              "side-by-side-in-the-middle"])
+def test_two_jumps_in_one_strip_anywhere_are_both_repaired_exactly(jumps):
+    """Two frames of a 10-frame strip thrown 30 m and 20 m, at its ends, next to them or side
+    by side inside it: both are put back where they were, nothing else moves."""
+    exact = _flight(n_strips=2, per_strip=10, scatter_m=0.0)
+    s = _moved(exact, {jumps[0]: (0.0, 30.0), jumps[1]: (20.0, 0.0)})
+    out = robust._repair_jumps(s, RobustSettings())
+    assert [r.image for r in out] == [exact.exposures[k].name for k in jumps]
+    err = np.hypot(*(s.grid_positions()[:, :2] - exact.grid_positions()[:, :2]).T)
+    assert err.max() < 0.01
+    assert all(s.exposures[j].lat == exact.exposures[j].lat for j in range(20) if j not in jumps)
+
+
+def test_a_strip_with_a_frame_without_time_is_judged_in_frame_order_the_others_in_time(exact):
+    """Strip 1 timed throughout, with an 8 s hover before frame 9 (frames 9-11 one spacing
+    further, as their times say); frame 14 of strip 2 has no time: strip 2 is judged in frame
+    order (its seconds not mixed with frame numbers), strip 1 still in time. Nothing is a jump;
+    a jump on frame 15 is found and put back."""
+    pos = exact.grid_positions()
+    step = pos[7, :2] - pos[6, :2]
+    t0 = exact.exposures[0].time
+    s = _moved(exact, {k: (float(step[0]), float(step[1])) for k in (9, 10, 11)})
+    s = _with(s, **{f"f{k}": {"time": t0 + timedelta(seconds=4.0 * k + 4.0)} for k in (9, 10, 11)},
+              f14={"time": None})
+    assert robust._repair_jumps(s, RobustSettings()) == []
+    jumped = _with(_moved(exact, {15: (0.0, 25.0)}), f14={"time": None})
+    assert [r.image for r in robust._repair_jumps(jumped, RobustSettings())] == [exact.exposures[15].name]
+    assert np.hypot(*(jumped.grid_positions()[15, :2] - pos[15, :2])) < 0.01
+    assert robust._times([]).shape == (0,)
 
 
 def test_a_frame_recorded_twice_is_a_duplicate_only_if_taken_later(truth):
@@ -721,6 +793,13 @@ def test_the_drift_is_recovered_exactly_from_exact_scales(truth):
     delta, span, _ = robust._drift(recorded, _scale_evidence(untimed, recorded, pairs))
     np.testing.assert_allclose(delta, -drift, atol=1e-6)
     assert robust._drift(recorded, _scale_evidence(truth, recorded, pairs[:2])) is not None
+    # Some frames without a time (the first, or one inside the flight): the frames' order
+    # throughout, not frame numbers among the others' seconds.
+    for k in (0, 9):
+        partly = _with(paused, **{f"f{k}": {"time": None}})
+        recorded, drift = _drifted(partly, 12.0)
+        delta, span, _ = robust._drift(recorded, _scale_evidence(partly, recorded, pairs))
+        np.testing.assert_allclose(delta, -drift, atol=1e-6)
 
 
 @pytest.mark.parametrize("span,repaired", [(5.3, True), (4.7, False), (-5.3, True)])
@@ -1003,12 +1082,11 @@ def test_strips_that_do_not_overlap_are_not_paired():
 #     FeatureStore(None) (only the folder).
 # - Not killed:
 #   - The footprint width's `H + ground_z` (2 m of ground under 98 m here; it pairs strips a
-#     little farther apart) and the tie-break for dominance <= 1 (the setting allows it, the rule
-#     means nothing there).
-#   - Mixed timed and untimed frames in _drift and _repair_jumps (`or` for `and`, xs[1] for
-#     xs[0] in the test): the fallback puts frame numbers among seconds, itself doubtful.
+#     little farther apart).
 #   - _repair_jumps' neighbour window (k - 4 for k - 3, a neighbour twice): on a straight strip
-#     any two neighbours give the same line.
+#     any two neighbours give the same line. (Listed before the consensus prediction of issue
+#     42; the dominance <= 1 tie-break and the mixed-times fallback, listed here then, are now
+#     refused and tested; the bench not run again since.)
 #   - The suspect message's "(repetitive or uniform texture)" in other letters: its first words
 #     are asserted, not its wording.
 #   - `n1 > dominance * n2` for `>=`: a pair at exactly three times the next count; `oppose =`

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import asdict, dataclass, replace
+from itertools import combinations
 from pathlib import Path
 
 import cv2
@@ -19,7 +20,7 @@ from ..progress import Progress
 from ..settings import is_finite, require
 from ..survey.ground import Ground
 from ..survey.pose import Pose
-from ..survey.reader import Survey
+from ..survey.reader import Exposure, Survey
 
 
 @dataclass
@@ -55,9 +56,10 @@ class RobustSettings:
     def __post_init__(self) -> None:
         for key in ("max_dim", "min_inliers"):
             require(getattr(self, key) >= 1, key, "a whole number >= 1", getattr(self, key))
-        for key in ("angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac", "dominance",
-                    "yaw_search"):
+        for key in ("angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac", "yaw_search"):
             require(is_finite(getattr(self, key)) and getattr(self, key) > 0, key, "a number > 0", getattr(self, key))
+        # "beats every other hypothesis by this factor" means nothing at a factor of 1 or less
+        require(is_finite(self.dominance) and self.dominance > 1, "dominance", "a factor > 1", self.dominance)
         require(self.max_scale_ratio > 1, "max_scale_ratio", "a ratio > 1", self.max_scale_ratio)
         require(0 <= self.min_spread <= 1, "min_spread", "a share from 0 to 1", self.min_spread)
 
@@ -264,32 +266,99 @@ def _turn(R: np.ndarray, deg: float) -> np.ndarray:
     return rz @ R
 
 
+def _times(xs: list[Exposure]) -> np.ndarray:
+    """Seconds from the first of ``xs`` when every one has a time, else their order (0, 1, ...):
+    never frame numbers among seconds."""
+    if xs and all(x.time for x in xs):
+        return np.array([(x.time - xs[0].time).total_seconds() for x in xs])
+    return np.arange(len(xs), dtype=float)
+
+
+JUMP_WINDOW = 3       # strip neighbours on either side a frame's position is predicted from
+
+
+def _line_at(t: np.ndarray, p: np.ndarray, t0: float) -> np.ndarray:
+    """The least-squares line through positions ``p`` at times ``t``, at time ``t0``."""
+    A = np.column_stack([np.ones(len(t)), t - t0])
+    return np.linalg.lstsq(A, p, rcond=None)[0][0]
+
+
+def _consensus_prediction(k: int, nb: list[int], t: np.ndarray, pos: np.ndarray, tol: float) -> np.ndarray:
+    """Frame ``k``'s position predicted from the neighbours ``nb`` that agree with each other.
+
+    Each line through two neighbours is scored by the median distance to it over the window,
+    frame ``k`` included (a few neighbours, as at a short strip's end, cannot tell alone which
+    of them is off: the frame itself is one more witness). The neighbours within ``tol`` of the
+    best line are fitted by least squares; frame ``k`` never is, so a jumped frame is judged
+    against the others, and a right frame is not judged against a jumped neighbour.
+    """
+    win = [k, *nb]
+    h = len(win) // 2
+    best: tuple[float, float] | None = None
+    line = np.zeros((len(win), 2))
+    for a, b in combinations(nb, 2):
+        if t[b] == t[a]:
+            continue
+        fit = pos[a] + np.outer(t[win] - t[a], (pos[b] - pos[a]) / (t[b] - t[a]))
+        r = np.hypot(*(pos[win] - fit).T)
+        score = (float(np.sort(r)[h]), float(r.sum()))
+        if best is None or score < best:
+            best, line = score, fit
+    if best is None:
+        return _line_at(t[nb], pos[nb], t[k])
+    agree = [j for n, j in enumerate(nb, 1) if np.hypot(*(pos[j] - line[n])) <= tol]
+    return _line_at(t[agree], pos[agree], t[k])
+
+
 def _repair_jumps(survey: Survey, st: RobustSettings) -> list[Repair]:
-    """Positions far from the line through their strip neighbours (by time) are replaced, worst
-    first, so that one jump does not make its neighbours look wrong."""
+    """Positions far from the line through their strip neighbours (in time when every frame of
+    the strip has one, else in frame order) are replaced, worst first. Each frame is judged
+    against the neighbours on both sides (one side at a strip's end) that agree with each other,
+    so that a jump does not make its neighbours look wrong."""
     xs = survey.exposures
     pos = survey.grid_positions()[:, :2]
-    t = np.array([(x.time - xs[0].time).total_seconds() if x.time and xs[0].time else float(k)
-                  for k, x in enumerate(xs)])
+    t = np.zeros(len(xs))
+    strips: dict[int, list[int]] = {}
+    for k, x in enumerate(xs):
+        strips.setdefault(x.strip, []).append(k)
+    place = {}
+    for members in strips.values():
+        t[members] = _times([xs[k] for k in members])
+        place.update({k: (members, n) for n, k in enumerate(members)})
     flagged: set[int] = set()
     out = []
 
-    def predict(k: int):
-        nb = [j for j in (k - 3, k - 2, k - 1, k + 1, k + 2, k + 3)
-              if 0 <= j < len(xs) and xs[j].strip == xs[k].strip and j not in flagged]
+    def neighbours(k: int) -> list[int]:
+        """The nearest frames of the strip that are not jumps themselves: as many on either side,
+        more on one side where the other ends (one-sided at a strip's end)."""
+        members, n = place[k]
+        before = [j for j in members[:n] if j not in flagged][::-1]
+        after = [j for j in members[n + 1:] if j not in flagged]
+        n_before = max(JUMP_WINDOW, 2 * JUMP_WINDOW - len(after))
+        n_after = max(JUMP_WINDOW, 2 * JUMP_WINDOW - len(before))
+        return sorted(before[:n_before] + after[:n_after])
+
+    def predict(k: int, tol: float | None) -> np.ndarray | None:
+        """From all the neighbours (``tol`` None), or from those that agree (within ``tol``)."""
+        nb = neighbours(k)
         if len(nb) < 2:
             return None
-        A = np.column_stack([np.ones(len(nb)), t[nb] - t[k]])
-        return np.linalg.lstsq(A, pos[nb], rcond=None)[0][0]
+        return _line_at(t[nb], pos[nb], t[k]) if tol is None else _consensus_prediction(k, nb, t, pos, tol)
 
+    def residuals(tol: float | None) -> tuple[dict[int, np.ndarray], dict[int, float]]:
+        preds = {k: predict(k, tol) for k in range(len(xs)) if k not in flagged}
+        preds = {k: p for k, p in preds.items() if p is not None}
+        return preds, {k: float(np.hypot(*(pos[k] - p))) for k, p in preds.items()}
+
+    thr = st.jump_min_m
     for _ in range(len(xs)):
-        preds = {k: predict(k) for k in range(len(xs)) if k not in flagged}
-        resid = {k: float(np.hypot(*(pos[k] - p))) for k, p in preds.items() if p is not None}
-        if not resid:
+        _, plain = residuals(None)       # the flight's own scatter: the median frame's
+        if not plain:
             break
-        base = float(np.median(list(resid.values())))
+        thr = max(st.jump_min_m, 6 * float(np.median(list(plain.values()))))
+        preds, resid = residuals(thr / 2)
         k = max(resid, key=resid.get)
-        if resid[k] <= max(st.jump_min_m, 6 * base):
+        if resid[k] <= thr:
             break
         flagged.add(k)
         lat, lon = survey.crs.to_geographic(*preds[k])
@@ -298,8 +367,9 @@ def _repair_jumps(survey: Survey, st: RobustSettings) -> list[Repair]:
         xs[k].lat, xs[k].lon, xs[k].std_h = float(lat), float(lon), st.jump_std_m
         pos[k] = preds[k]
     for k in range(1, len(xs)):
-        if k not in flagged and np.hypot(*(pos[k] - pos[k - 1])) < 0.05 and t[k] - t[k - 1] > 1.0:
-            p = predict(k)
+        later = xs[k].time and xs[k - 1].time and (xs[k].time - xs[k - 1].time).total_seconds() > 1.0
+        if k not in flagged and later and np.hypot(*(pos[k] - pos[k - 1])) < 0.05:
+            p = predict(k, thr / 2)
             if p is not None:
                 lat, lon = survey.crs.to_geographic(*p)
                 xs[k].lat, xs[k].lon, xs[k].std_h = float(lat), float(lon), st.jump_std_m
@@ -421,9 +491,7 @@ def _drift(survey: Survey, decided: list[PairEvidence]) -> tuple[np.ndarray, flo
     b = np.concatenate([np.array(rhs) * np.array(w), [0.0]])
     c = np.linalg.lstsq(A, b, rcond=None)[0]
     heights = np.array([x.alt - survey.ground_z for x in survey.exposures])
-    xs = survey.exposures
-    t = np.array([(x.time - xs[0].time).total_seconds() if x.time and xs[0].time else float(k)
-                  for k, x in enumerate(xs)])
+    t = _times(survey.exposures)
     dh = heights * (np.exp(c) - 1.0)
     T = np.column_stack([np.ones(n), t])
     fit = T @ np.linalg.lstsq(T, dh, rcond=None)[0]
