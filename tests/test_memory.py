@@ -206,3 +206,32 @@ def test_a_run_inside_a_kernel_memory_limit_of_its_budget_finishes(sim_small, tm
                 import time
 
                 time.sleep(0.1)
+
+
+def test_the_budget_counts_what_the_step_adds_to_this_process():
+    b = memory.Budget(memory_mb=10_000)
+    room = b.usable_mb() - 300
+    assert b.workers(8, task_mb=100, main_mb=300, grows_mb=0) == min(8, int(room // 290))
+    assert b.workers(8, task_mb=100, main_mb=300, grows_mb=580) == min(8, int((room - 580) // 290))
+    # 1500 MB, 300 MB in use: two workers of 340 MB beside it, one once detect's growth is counted.
+    assert memory.Budget(1500).workers(2, task_mb=150, main_mb=300, grows_mb=0) == min(2, int(
+        (memory.Budget(1500).usable_mb() - 300) // 340))
+    assert memory.Budget(1500).workers(2, task_mb=150, main_mb=600, grows_mb=400) == 1
+
+
+def test_detect_holds_its_workers_with_its_own_growth_counted(monkeypatch):
+    from contextlib import contextmanager
+
+    from waterway_gui.core.change import detect as dt
+
+    seen = []
+
+    @contextmanager
+    def hold(compute, task_mb=150, grows_mb=0.0):
+        seen.append(grows_mb)
+        yield
+
+    monkeypatch.setattr(dt, "hold", hold)
+    monkeypatch.setattr(dt, "_detect_changes", lambda *a: "done")
+    assert dt.detect_changes("b.tif", "a.tif", "out") == "done"
+    assert seen == [dt.GROWS_MB] and dt.GROWS_MB > 0

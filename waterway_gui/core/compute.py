@@ -87,13 +87,14 @@ class Compute:
         """Local worker processes this compute uses at most (without a scheduler)."""
         return int(self.workers) if self.workers else default_workers()
 
-    def workers_for(self, task_mb: float = TASK_MB) -> int:
+    def workers_for(self, task_mb: float = TASK_MB, grows_mb: float = 0.0) -> int:
         """The local worker processes a pass starts: the explicit count, else one per core as
         far as the memory budget leaves room for workers of tasks of ``task_mb`` beside what the
-        process tree holds now (no budget: one per core)."""
+        process tree holds now and what the step adds to this process (``grows_mb``, see
+        :meth:`.memory.Budget.workers`; no budget: one per core)."""
         if self.workers or self.memory_mb is None:
             return self.local_workers
-        return Budget(self.memory_mb).workers(default_workers(), task_mb)
+        return Budget(self.memory_mb).workers(default_workers(), task_mb, grows_mb=grows_mb)
 
     def describe(self) -> str:
         """Where the tasks run, for a log line."""
@@ -216,7 +217,7 @@ _held: dict[int, tuple[ProcessPoolExecutor, int]] = {}
 
 
 @contextmanager
-def hold(compute: Compute | None, task_mb: float = TASK_MB) -> Iterator[None]:
+def hold(compute: Compute | None, task_mb: float = TASK_MB, grows_mb: float = 0.0) -> Iterator[None]:
     """Keep one pool of local worker processes for every :func:`run_tasks` inside the block, so
     that a step of several passes (detect: shift field, difference, three region passes) starts
     its workers once, not once per pass (about 2 s each). Each task then carries its context
@@ -227,8 +228,8 @@ def hold(compute: Compute | None, task_mb: float = TASK_MB) -> Iterator[None]:
     if compute.scheduler is not None or compute.local_workers == 1 or key in _held:
         yield
         return
-    n = compute.workers_for(task_mb)
-    _log_choice(compute, n, task_mb)
+    n = compute.workers_for(task_mb, grows_mb)
+    _log_choice(compute, n, task_mb, grows_mb)
     if n == 1:
         yield
         return
@@ -251,11 +252,12 @@ def release(compute: Compute | None) -> None:
         held[0].shutdown(wait=True, cancel_futures=True)
 
 
-def _log_choice(compute: Compute, n: int, task_mb: float) -> None:
+def _log_choice(compute: Compute, n: int, task_mb: float, grows_mb: float = 0.0) -> None:
     """Say what the budget chose when it is fewer workers than cores."""
     if compute.memory_mb is not None and not compute.workers and n < default_workers():
         log.info("memory budget %.0f MB: %d worker process(es) instead of %d (tasks of about %.0f MB "
-                 "each beside %.0f MB in use)", compute.memory_mb, n, default_workers(), task_mb, tree_rss_mb())
+                 "each beside %.0f MB in use and %.0f MB the step adds to this process)", compute.memory_mb, n,
+                 default_workers(), task_mb, tree_rss_mb(), grows_mb)
 
 
 def _call_held(fn: Callable, key: int, blob: bytes, item: Any) -> Any:

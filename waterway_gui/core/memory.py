@@ -129,12 +129,14 @@ class Budget:
         """The budget, or what the machine has free if that is less (less 10 % for others)."""
         return min(float(self.memory_mb), 0.9 * available_mb())
 
-    def workers(self, wanted: int, task_mb: float, main_mb: float | None = None) -> int:
+    def workers(self, wanted: int, task_mb: float, main_mb: float | None = None, grows_mb: float = 0.0) -> int:
         """How many worker processes fit: ``wanted`` (one per core) at most, each costing
         ``WORKER_BASE_MB`` + ``task_mb``, beside this process's resident size (``main_mb``,
-        measured now by default). At least one: a step then runs in this process alone, slower
-        but within the budget."""
-        main = tree_rss_mb() if main_mb is None else main_mb
+        measured now by default) and what the step adds to it besides its workers while they run
+        (``grows_mb``: its own working set, children other than the workers; detect's main
+        process went from 230-320 MB at its start to 550-1080 MB). At least one: a step then runs
+        in this process alone, slower but within the budget."""
+        main = (tree_rss_mb() if main_mb is None else main_mb) + max(float(grows_mb), 0.0)
         room = self.usable_mb() - main
         fit = int(room // (WORKER_BASE_MB + max(task_mb, 0.0)))
         return max(1, min(int(wanted), fit))

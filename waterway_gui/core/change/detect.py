@@ -21,6 +21,7 @@ from rasterio.windows import Window
 from ..compute import Compute, hold, release, run_tasks
 from ..diskspace import detect_peak_bytes, require_free_space, rethreshold_peak_bytes
 from ..errors import Cancelled, ChangeDetectionError, WaterwayError
+from ..memory import release_heap
 from ..ortho import cog
 from ..ortho.cogwriter import CogSink, NodataOverviews
 from ..progress import Progress
@@ -58,6 +59,13 @@ FIT_PIXELS = 1_000_000      # full-resolution pixels sampled to fit the radiomet
 FIT_WINDOWS = 16
 FIT_SIDE = 512             # the part of each sampled window read for the fit
 UNITS = {"difference": "DN", "irmad": "0.1 sigma (IR-MAD)"}
+# What the step adds to its own process and its children other than the workers while the workers
+# run, MB, beside what the process holds as the step starts (the budget's worker choice counts
+# it, :meth:`.memory.Budget.workers`): GDAL's block cache (128 MB), the writers, the passes' results
+# and the threshold index's pieces (at most about levels.INDEX_PX px of F and D once), and the COG
+# copy child of D beside them (about 180 MB). Measured on the 5 MP bench pair: the main process
+# 270-410 MB in the passes from 250-320 at the start, the copy 165-190 MB.
+GROWS_MB = 400
 
 
 def check_options(opts: ChangeOptions, bands: int | None = None, where: str | Path | None = None) -> None:
@@ -80,7 +88,7 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
     """Run change detection of two DOMs into ``outdir`` (magnitude, mask, colour, polygons, CSV);
     the shift field, the difference and the region passes are computed window by window (row
     block by row block) where ``compute`` says, on one set of workers for the whole step."""
-    with hold(compute):
+    with hold(compute, grows_mb=GROWS_MB):
         return _detect_changes(before_path, after_path, outdir, options, progress, compute)
 
 
@@ -191,6 +199,8 @@ def _detect(bef, vrt, outdir: Path, ctx: DetectContext, progress: Progress, gsd:
             ThreadPoolExecutor(2) as bg:
         water = _difference_pass(ctx, wins, compute, progress, mag, d_overviews, state, dom)
         d_levels = d_overviews.finish(progress.check)
+        # The windows' arrays are gone; what they took of the C heap goes back before the regions.
+        release_heap()
         res = _regions_beside_cogs(names, bg, dom, mag, mag_spec, d_levels, state, water, opts, gsd, progress,
                                    before_path, compute)
     res.gains = gains.tolist()
@@ -320,6 +330,7 @@ def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeO
     ctx = replace(ctx, low=float(low), seed=float(thr), open_r=settings["open_r"], merge_r=settings["merge_r"],
                   floor=floor, floor_low=float(floor * opts.hysteresis), min_px=settings["min_px"])
     stats = rg.extract(ctx, compute, progress, settings["min_px"])
+    release_heap()
     progress.update(0.82, "threshold index for the slider")
     started = time.perf_counter()
     index = lv.build(stats.pop("pieces"), stats["parts"], mag, hist, analysed, floor, float(thr), settings,
@@ -328,6 +339,7 @@ def _regions_and_outputs(outdir: Path, mag, ctx: rg.RegionContext, opts: ChangeO
     built = {"floor": index.floor, "pixels": int(index.meta["pixels"]), "pieces": len(index.pieces),
              "build_s": round(index.build_s, 3)}
     del index
+    release_heap()
     log.info("threshold index: thresholds from %.2f answered from %d px in %d pieces, built in %.2f s",
              built["floor"], built["pixels"], built["pieces"], built["build_s"])
 

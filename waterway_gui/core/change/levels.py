@@ -406,47 +406,111 @@ class ThresholdIndex:
 def build(pieces: list[rg.BlockPieces], blocks: list[tuple[int, int]], mag, hist: np.ndarray, analysed: int,
           floor: float, threshold: float, settings: dict, method: str, started: float) -> ThresholdIndex:
     """The index from the labelling pass's pieces of every block: pieces joined across the block
-    borders, those of a whole too small or too weakly seeded at the floor left out."""
+    borders, those of a whole too small or too weakly seeded at the floor left out, raised (block
+    by block, :func:`raise_block`) until they fit ``INDEX_PX``. Takes ``pieces`` over: each
+    block's arrays are let go as soon as their next form is made, so that what this holds is
+    the pieces once, not the pieces, the index and a canvas of them (the demo's 477 MB)."""
     width = mag.width
-    offsets = np.cumsum([0] + [len(p.area) for p in pieces])
-    n = int(offsets[-1])
-    root = rg.border_roots([p.first for p in pieces], [p.last for p in pieces], [len(p.area) for p in pieces],
-                           width)[1:]
-    area = np.bincount(root, weights=np.concatenate([p.area for p in pieces]), minlength=n + 1)
-    seeds = np.bincount(root, weights=np.concatenate([p.seeds for p in pieces]), minlength=n + 1)
-    min_px = settings["min_px"]
-    whole = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
-    rows, fs, ds, at = [], [], [], 0
-    for k, (p, (r0, _)) in enumerate(zip(pieces, blocks)):
-        sizes = p.box[:, 2] * p.box[:, 3]
-        starts = np.concatenate([[0], np.cumsum(sizes)])
-        for j in np.flatnonzero(whole[root[offsets[k]:offsets[k + 1]]]):
-            top, left, h, w = p.box[j]
-            rows.append((k, r0 + top, left, h, w, at))
-            fs.append(p.f[starts[j]:starts[j + 1]])
-            ds.append(p.d[starts[j]:starts[j + 1]])
-            at += int(sizes[j])
     bits = [np.frombuffer(p.analysed, np.uint8) for p in pieces]
-    meta = {"format": FORMAT, "floor": float(floor), "settings": settings, "method": method,
-            "width": int(mag.width), "height": int(mag.height), "transform": list(mag.transform)[:6],
-            "epsg": mag.crs.to_epsg(), "crs": mag.crs.to_wkt(), "analysed": int(analysed), "pixels": at}
-    empty = np.zeros(0, np.float32)
-    index = ThresholdIndex(meta, np.array(blocks, np.int64).reshape(-1, 2),
-                           np.array(rows, np.int64).reshape(-1, 6), np.concatenate(fs) if fs else empty,
-                           np.concatenate(ds) if ds else empty, np.asarray(hist, float),
-                           np.concatenate(bits) if bits else np.zeros(0, np.uint8),
-                           np.cumsum([0] + [len(b) for b in bits]).astype(np.int64))
+    seconds = sum(p.seconds for p in pieces)
+    pieces = whole_pieces(pieces, width, settings)
+    at = _box_px(pieces)
     # Raised until the pieces' boxes fit INDEX_PX (or the floor is the run's threshold), in steps
-    # of 0.85 in the pixels above the grow level: each a labelling of the pieces kept.
+    # of 0.85 in the pixels above the grow level: each a labelling of the pieces kept, block by block.
     for k in range(1, 21):
         if at <= INDEX_PX or floor >= threshold:
             break
-        floor = threshold if k == 20 else choose_floor(hist, threshold, settings["hysteresis"], INDEX_PX * 0.85 ** k)
-        if floor > index.floor:
-            index = index.raised(floor)
-            at = index.meta["pixels"]
-    index.build_s = time.perf_counter() - started + sum(p.seconds for p in pieces)
+        higher = threshold if k == 20 else choose_floor(hist, threshold, settings["hysteresis"], INDEX_PX * 0.85 ** k)
+        if higher > floor:
+            floor = higher
+            for j, (r0, r1) in enumerate(blocks):
+                pieces[j] = raise_block(pieces[j], int(r1 - r0), floor, settings)
+            pieces = whole_pieces(pieces, width, settings)
+            at = _box_px(pieces)
+    rows = [(k, r0 + int(b[0]), int(b[1]), int(b[2]), int(b[3])) for k, (p, (r0, _)) in enumerate(zip(pieces, blocks))
+            for b in p.box]
+    f, d = np.empty(at, np.float32), np.empty(at, np.float32)
+    pos = 0
+    for k, p in enumerate(pieces):
+        f[pos:pos + len(p.f)], d[pos:pos + len(p.d)] = p.f, p.d
+        pos += len(p.f)
+        pieces[k] = None
+    sizes = np.array([h * w for *_, h, w in rows], np.int64)
+    table = np.column_stack([np.array(rows, np.int64).reshape(-1, 5),
+                             np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)[:len(rows)]])
+    meta = {"format": FORMAT, "floor": float(floor), "settings": settings, "method": method,
+            "width": int(mag.width), "height": int(mag.height), "transform": list(mag.transform)[:6],
+            "epsg": mag.crs.to_epsg(), "crs": mag.crs.to_wkt(), "analysed": int(analysed), "pixels": at}
+    index = ThresholdIndex(meta, np.array(blocks, np.int64).reshape(-1, 2), table.reshape(-1, 6), f, d,
+                           np.asarray(hist, float), np.concatenate(bits) if bits else np.zeros(0, np.uint8),
+                           np.cumsum([0] + [len(b) for b in bits]).astype(np.int64))
+    index.build_s = time.perf_counter() - started + seconds
     return index
+
+
+def _box_px(pieces: list[rg.BlockPieces]) -> int:
+    """The pixels of every piece's box."""
+    return int(sum(len(p.f) for p in pieces))
+
+
+def whole_pieces(pieces: list[rg.BlockPieces], width: int, settings: dict) -> list[rg.BlockPieces]:
+    """Each block's pieces whose whole (the pieces joined across the block borders) has enough
+    pixels and enough above the floor to be a region there; the others let go (their labels in
+    the blocks' first and last rows too: a whole is dropped entirely, so no join of the rest
+    changes)."""
+    counts = [len(p.area) for p in pieces]
+    offsets = np.cumsum([0] + counts)
+    n = int(offsets[-1])
+    root = rg.border_roots([p.first for p in pieces], [p.last for p in pieces], counts, width)[1:]
+    area = np.bincount(root, weights=np.concatenate([p.area for p in pieces] + [np.zeros(0)]), minlength=n + 1)
+    seeds = np.bincount(root, weights=np.concatenate([p.seeds for p in pieces] + [np.zeros(0)]), minlength=n + 1)
+    min_px = settings["min_px"]
+    whole = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
+    out = []
+    for k, p in enumerate(pieces):
+        keep = whole[root[offsets[k]:offsets[k + 1]]]
+        if keep.all():
+            out.append(p)
+            continue
+        sizes = p.box[:, 2] * p.box[:, 3]
+        starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        sel = np.concatenate([np.arange(starts[j], starts[j + 1]) for j in np.flatnonzero(keep)] + [np.zeros(0, np.int64)])
+        new = np.zeros(len(keep) + 1, np.int32)
+        new[1:][keep] = np.arange(1, int(keep.sum()) + 1)
+        out.append(rg.BlockPieces(p.box[keep], p.area[keep], p.seeds[keep], new[p.first], new[p.last], p.f[sel],
+                                  p.d[sel], p.analysed, p.seconds))
+        pieces[k] = None
+    return out
+
+
+def raise_block(p: rg.BlockPieces, height: int, floor: float, settings: dict) -> rg.BlockPieces:
+    """One row block's pieces at a higher ``floor``, from its pieces at a lower one: the sets are
+    nested, so the pieces of ``F > floor's grow level`` lie each inside one piece below, and
+    labelling the rows the pieces span (F and D put back where the pieces have them) finds them
+    as the labelling pass would from that floor (:func:`.regions.pieces_from`). Holds those rows
+    of the block once (a block is about ``regions.STRIP_PIXELS``), whatever the survey."""
+    started = time.perf_counter()
+    if len(p.area) == 0:
+        return p
+    width = len(p.first)
+    y0 = int(p.box[:, 0].min())
+    y1 = int((p.box[:, 0] + p.box[:, 2]).max())
+    f = np.full((y1 - y0, width), np.float32(-1.0), np.float32)
+    d = np.zeros((y1 - y0, width), np.float32)
+    at = 0
+    for top, left, h, w in p.box:
+        box = (slice(int(top) - y0, int(top + h) - y0), slice(int(left), int(left + w)))
+        n = int(h * w)
+        np.maximum(f[box], p.f[at:at + n].reshape(int(h), int(w)), out=f[box])
+        d[box] = p.d[at:at + n].reshape(int(h), int(w))
+        at += n
+    pm = f > np.float32(floor * settings["hysteresis"])
+
+    def f_box(a0: int, a1: int, b0: int, b1: int) -> np.ndarray:
+        return f[a0:a1, b0:b1]
+
+    return rg.pieces_from(pm, d, floor, settings["min_px"], f_box, p.analysed, p.seconds + time.perf_counter() - started,
+                          first_row=y0 == 0, last_row=y1 == height, row0=y0)
 
 
 def crs_of(index: ThresholdIndex) -> rasterio.crs.CRS:

@@ -220,36 +220,55 @@ def block_pieces(ctx: RegionContext, o: _Opened, d: np.ndarray, valid: np.ndarra
     rows, at a fraction of the cost."""
     started = time.perf_counter()
     pm = (grow_mask(d, valid, ctx.floor_low, o.open_k, o.close_k)[s] > 0) & valid[s]
+    margin = 2 * (ctx.open_r + ctx.merge_r)
+
+    def f_box(a0: int, a1: int, b0: int, b1: int) -> np.ndarray:
+        a0, a1 = a0 + s.start, a1 + s.start
+        c0, c1 = max(a0 - margin, 0), min(a1 + margin, d.shape[0])
+        e0, e1 = max(b0 - margin, 0), min(b1 + margin, d.shape[1])
+        return cleaned(d[c0:c1, e0:e1], valid[c0:c1, e0:e1], o.open_k, o.close_k)[a0 - c0:a1 - c0, b0 - e0:b1 - e0]
+
+    return pieces_from(pm, d[s], ctx.floor, ctx.min_px, f_box, isal_zlib.compress(np.packbits(valid[s]).data, 1),
+                       started)
+
+
+def pieces_from(pm: np.ndarray, db: np.ndarray, floor: float, min_px: float,
+                f_box: Callable[[int, int, int, int], np.ndarray], analysed: bytes, started: float,
+                first_row: bool = True, last_row: bool = True, row0: int = 0) -> BlockPieces:
+    """The pieces of ``pm`` (``F > floor's grow level`` on rows of a block, D ``db`` on them):
+    its 8-connected components, those inside the block too small or too weakly seeded at
+    ``floor`` left out, each in its box with F (``f_box(top, bottom, left, right)`` in ``pm``'s
+    rows, -1 outside the piece) and D. ``first_row``/``last_row``: whether ``pm``'s first and
+    last rows are the block's (a piece there may go on across its border); ``row0``: its first
+    row in the block."""
     n, plab, st, _ = cv2.connectedComponentsWithStats(pm.view(np.uint8), connectivity=8, ltype=cv2.CV_32S)
-    db = d[s]
-    seeded = np.flatnonzero((db > ctx.floor) & pm)
+    seeded = np.flatnonzero((db > floor) & pm)
     seeds = np.bincount(plab.ravel()[seeded], minlength=n).astype(float)
     area = st[:, cv2.CC_STAT_AREA].astype(float)
     top, left = st[:, cv2.CC_STAT_TOP], st[:, cv2.CC_STAT_LEFT]
     h, w = st[:, cv2.CC_STAT_HEIGHT], st[:, cv2.CC_STAT_WIDTH]
-    border = (top == 0) | (top + h == pm.shape[0])
-    strong = (area >= max(ctx.min_px, 1)) & (seeds >= max(1.0, ctx.min_px / 4))
+    border = ((top == 0) & first_row) | ((top + h == pm.shape[0]) & last_row)
+    strong = (area >= max(min_px, 1)) & (seeds >= max(1.0, min_px / 4))
     keep = border | strong
     keep[0] = False
     kept = np.flatnonzero(keep)
     new = np.zeros(n, np.int32)
     new[kept] = np.arange(1, len(kept) + 1)
-    margin = 2 * (ctx.open_r + ctx.merge_r)
-    fs, ds = [], []
-    for k in kept:
-        a0, b0 = s.start + top[k], left[k]
-        a1, b1 = a0 + h[k], b0 + w[k]
-        c0, c1 = max(a0 - margin, 0), min(a1 + margin, d.shape[0])
-        e0, e1 = max(b0 - margin, 0), min(b1 + margin, d.shape[1])
-        f = cleaned(d[c0:c1, e0:e1], valid[c0:c1, e0:e1], o.open_k, o.close_k)[a0 - c0:a1 - c0, b0 - e0:b1 - e0]
-        box = (slice(top[k], top[k] + h[k]), slice(b0, b1))
-        fs.append(np.where(plab[box] == k, f, np.float32(-1.0)).ravel())
-        ds.append(db[box].ravel())
-    boxes = np.column_stack([top[kept], left[kept], h[kept], w[kept]]).astype(np.int64)
-    empty = np.zeros(0, np.float32)
-    return BlockPieces(boxes, area[kept], seeds[kept], new[plab[0]], new[plab[-1]],
-                       np.concatenate(fs) if fs else empty, np.concatenate(ds) if ds else empty,
-                       isal_zlib.compress(np.packbits(valid[s]).data, 1), time.perf_counter() - started)
+    sizes = (h[kept] * w[kept]).astype(np.int64)
+    fs, ds = np.empty(int(sizes.sum()), np.float32), np.empty(int(sizes.sum()), np.float32)
+    at = 0
+    for k, size in zip(kept, sizes):
+        a0, b0 = int(top[k]), int(left[k])
+        a1, b1 = a0 + int(h[k]), b0 + int(w[k])
+        box = (slice(a0, a1), slice(b0, b1))
+        np.copyto(fs[at:at + size], np.where(plab[box] == k, f_box(a0, a1, b0, b1), np.float32(-1.0)).ravel())
+        ds[at:at + size] = db[box].ravel()
+        at += int(size)
+    boxes = np.column_stack([top[kept] + row0, left[kept], h[kept], w[kept]]).astype(np.int64)
+    width = pm.shape[1]
+    none = np.zeros(width, np.int32)
+    return BlockPieces(boxes, area[kept], seeds[kept], new[plab[0]] if first_row else none,
+                       new[plab[-1]] if last_row else none, fs, ds, analysed, time.perf_counter() - started)
 
 
 @dataclass
