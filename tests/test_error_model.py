@@ -16,12 +16,12 @@ import numpy as np
 import pytest
 
 from waterway_gui.core.georef.blocks import make_ground, survey_ties
-from waterway_gui.core.georef.check import CheckReport, FrameCheck, split_ties
+from waterway_gui.core.georef.check import CheckReport, FrameCheck, check_block, split_ties
 from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.georef.matching import MatchOptions
 from waterway_gui.core.georef.verdict import FIT, NOT_USABLE, SEAMS, map_verdict
 from waterway_gui.core.refine.ekf import EkfSettings
-from waterway_gui.core.refine.epoch import check_refinement, refine_epoch
+from waterway_gui.core.refine.epoch import refine_epoch
 from waterway_gui.core.refine.robust import RobustSettings
 from waterway_gui.core.refine.run import refine_survey
 from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
@@ -110,8 +110,8 @@ def test_a_wrong_starting_model_gives_the_same_result(consumer):
     """A start 10x too tight (0.035 m, 0.035°, 0.05 px) and one far too loose (the POS and the
     noise at 5 m and 20°, ties 5 px: beyond the diffuse start, so it runs from its own model)
     give the same check figure within 5 % and a yaw scatter within 30 % of the rendered one,
-    for both solvers (the same ties, the same check points). Measured on this render: check
-    0.340-0.345 px for all six, yaw 6.5-7.3° for 6.7° drawn. Kept at the assumed horizontal
+    for both solvers (the same ties, the same held-out check points). Measured on this render:
+    check 0.340-0.345 px for all six (held-out points and the fresh pass), yaw 6.5-7.3° for 6.7° drawn. Kept at the assumed horizontal
     sigma and started from the assumed model, the tight start had given 1.21x (BA) and 1.49x
     (EKF-RTS, its yaw at the 30° ceiling); the tight start now solves its first round under
     the diffuse model (see the next test), which is what makes it agree."""
@@ -119,18 +119,20 @@ def test_a_wrong_starting_model_gives_the_same_result(consumer):
     for method in ("ekf-rts", "ba"):
         base = runs[(method, "adaptive")]
         fit, held = split_ties(base.ties)
-        yaw_true = float(np.std(_true_errors(src, base.survey)[:, 3]))
-        loose = copy.deepcopy(base.survey)
+        s = base.survey
+        default = check_block(held, base.refinement.poses, s.camera, g, base.gsd, s.names)
+        yaw_true = float(np.std(_true_errors(src, s)[:, 3]))
+        loose = copy.deepcopy(s)
         for x in loose.exposures:
             x.std_h, x.std_v, x.std_att = 5.0, 5.0, 20.0
         starts = {"tight": (base.survey, EkfSettings(noise_pos=0.035, noise_att=0.035, tie_sigma_px=0.05)),
                   "loose": (loose, EkfSettings(noise_pos=5.0, noise_att=20.0, tie_sigma_px=5.0))}
         for name, (survey, st) in starts.items():
             ref = refine_survey(survey, fit, g, base.gsd, method, st)
-            check = check_refinement(survey, ref.poses, g, base.gsd, base.ties, held)
             em = ref.info["error_model"]
             assert em["assumed"]["noise_yaw_deg"] == pytest.approx(0.035 if name == "tight" else 20.0)
-            assert check.median_px == pytest.approx(base.check.median_px, rel=0.05), (method, name)
+            check = check_block(held, ref.poses, s.camera, g, base.gsd, s.names)
+            assert check.median_px == pytest.approx(default.median_px, rel=0.05), (method, name, check.median_px)
             assert em["estimated"]["noise_yaw_deg"] == pytest.approx(yaw_true, rel=0.3), (method, name, em)
 
 
