@@ -472,9 +472,7 @@ def whole_pieces(pieces: list[rg.BlockPieces], width: int, settings: dict) -> li
         if keep.all():
             out.append(p)
             continue
-        sizes = p.box[:, 2] * p.box[:, 3]
-        starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
-        sel = np.concatenate([np.arange(starts[j], starts[j + 1]) for j in np.flatnonzero(keep)] + [np.zeros(0, np.int64)])
+        sel = np.repeat(keep, p.box[:, 2] * p.box[:, 3])       # one byte a pixel of the boxes
         new = np.zeros(len(keep) + 1, np.int32)
         new[1:][keep] = np.arange(1, int(keep.sum()) + 1)
         out.append(rg.BlockPieces(p.box[keep], p.area[keep], p.seeds[keep], new[p.first], new[p.last], p.f[sel],
