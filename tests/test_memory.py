@@ -219,8 +219,13 @@ def test_the_budget_counts_what_the_step_adds_to_this_process():
     assert memory.Budget(1500).workers(2, task_mb=150, main_mb=600, grows_mb=400) == 1
 
 
-def test_detect_holds_its_workers_with_its_own_growth_counted(monkeypatch):
+def test_detect_holds_its_workers_with_its_own_growth_counted(monkeypatch, tmp_path):
+    """Detect's budget counts what it adds to its process, scaled by the before DOM's pixels up
+    to GROWS_FULL_PX (a map of 1 Mpx adds 1 % of GROWS_MB; one of 120 Mpx all of it); a file it
+    cannot open counts nothing here, the step's own reading names it."""
     from contextlib import contextmanager
+
+    import rasterio
 
     from waterway_gui.core.change import detect as dt
 
@@ -233,5 +238,10 @@ def test_detect_holds_its_workers_with_its_own_growth_counted(monkeypatch):
 
     monkeypatch.setattr(dt, "hold", hold)
     monkeypatch.setattr(dt, "_detect_changes", lambda *a: "done")
-    assert dt.detect_changes("b.tif", "a.tif", "out") == "done"
-    assert seen == [dt.GROWS_MB] and dt.GROWS_MB > 0
+    for name, (w, h) in {"small.tif": (1000, 1000), "big.tif": (12000, 10000)}.items():
+        with rasterio.open(tmp_path / name, "w", driver="GTiff", width=w, height=h, count=1, dtype="uint8",
+                           tiled=True, SPARSE_OK=True):
+            pass
+        assert dt.detect_changes(tmp_path / name, "a.tif", "out") == "done"
+    assert dt.detect_changes(tmp_path / "missing.tif", "a.tif", "out") == "done"
+    assert seen == [pytest.approx(dt.GROWS_MB * 1e6 / dt.GROWS_FULL_PX), dt.GROWS_MB, 0.0] and dt.GROWS_MB > 0

@@ -64,8 +64,24 @@ UNITS = {"difference": "DN", "irmad": "0.1 sigma (IR-MAD)"}
 # it, :meth:`.memory.Budget.workers`): GDAL's block cache (128 MB), the writers, the passes' results
 # and the threshold index's pieces (at most about levels.INDEX_PX px of F and D once), and the COG
 # copy child of D beside them (about 180 MB). Measured on the 5 MP bench pair: the main process
-# 270-410 MB in the passes from 250-320 at the start, the copy 165-190 MB.
+# 270-410 MB in the passes from 250-320 at the start, the copy 165-190 MB. It scales with the
+# raster (row blocks of it, the index's pieces, the copy of D): a map below GROWS_FULL_PX counts
+# its share (a 0.5 Mpx map adds next to nothing, and counting 400 MB for it left one worker of two
+# in a process that already held 430-560 MB).
 GROWS_MB = 400
+GROWS_FULL_PX = 100_000_000
+
+
+def grows_mb(before_path: str | Path) -> float:
+    """What detect adds to its process for the before DOM at ``before_path`` (:data:`GROWS_MB`
+    scaled by its pixels up to :data:`GROWS_FULL_PX`); a file that cannot be opened counts
+    nothing here (the step's own reading names it)."""
+    try:
+        with rasterio.open(before_path) as src:
+            px = float(src.width) * float(src.height)
+    except Exception:   # noqa: BLE001 - any unreadable input is reported by the step itself
+        return 0.0
+    return GROWS_MB * min(1.0, px / GROWS_FULL_PX)
 
 
 def check_options(opts: ChangeOptions, bands: int | None = None, where: str | Path | None = None) -> None:
@@ -88,7 +104,7 @@ def detect_changes(before_path: str | Path, after_path: str | Path, outdir: str 
     """Run change detection of two DOMs into ``outdir`` (magnitude, mask, colour, polygons, CSV);
     the shift field, the difference and the region passes are computed window by window (row
     block by row block) where ``compute`` says, on one set of workers for the whole step."""
-    with hold(compute, grows_mb=GROWS_MB):
+    with hold(compute, grows_mb=grows_mb(before_path)):
         return _detect_changes(before_path, after_path, outdir, options, progress, compute)
 
 
