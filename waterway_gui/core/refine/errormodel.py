@@ -32,11 +32,12 @@ The flight-wide biases keep their assumed sigmas (their redundancies are reporte
 draws one bias, and a variance from one draw is no estimate (left free, the vertical one ran to
 100 m and the block collapsed onto its ground plane). Their values are estimated — the vertical
 one is the ground's height against the take-off point. The horizontal per-exposure noise is
-estimated like the rest: kept at its assumed sigma it made the result the start's (10x too
-tight: χ²/r 22 and the check seams 1.2-1.5x; on consumer renders of the real imagery 0.5 m of
-GNSS noise is estimated at 0.54-0.75 m). An early version that estimated it collapsed the block
-onto its ground (0.56 m "estimated" at 20 m); the height-ratio guard below refuses such a round.
-A noise group whose redundancy is below :data:`MIN_REDUNDANCY` keeps its sigma.
+estimated too, from its residuals less the block's rotation and scale (:func:`gauge_free`):
+kept at its assumed sigma it made the result the start's (10x too tight: χ²/r 22 and the check
+seams 1.2-1.5x), and estimated from the raw residuals it ran away with the block's free rotation
+and scale and let the block collapse onto its ground (0.56 m "estimated" at 20 m). Gauge-free, on
+consumer renders of the real imagery 0.48-0.57 m of GNSS noise is estimated at 0.53-0.73 m. A
+noise group whose redundancy is below :data:`MIN_REDUNDANCY` keeps its sigma.
 """
 
 from __future__ import annotations
