@@ -122,6 +122,10 @@ def scene(truth):
     return Scene(truth)
 
 
+# The whole of what a frame the images cannot decide is reported with.
+SUSPECT_YAW = "image matches hint at a yaw error but are weak or ambiguous (repetitive or uniform texture)"
+
+
 def _with(survey: Survey, **changes) -> Survey:
     """A copy with ``changes`` = {frame: {field: value}} applied to its exposures."""
     return replace(survey, exposures=[replace(x, **changes.get(f"f{k}", {})) for k, x in enumerate(survey.exposures)])
@@ -353,7 +357,7 @@ def test_what_the_images_cannot_decide_is_suspect_not_repaired(truth, scene):
     assert _repairs(repairs) == []
     assert [r.image for r in _repairs(repairs, "suspect")] == [truth.exposures[5].name]
     assert _repairs(repairs, "suspect")[0].action == "left as recorded (suspect)"
-    assert _repairs(repairs, "suspect")[0].problem.startswith("image matches hint at a yaw error but are weak")
+    assert _repairs(repairs, "suspect")[0].problem == SUSPECT_YAW
     assert s.exposures[5].yaw == recorded.exposures[5].yaw
     _, repairs, _, _ = ghost.check(recorded, RobustSettings(dominance=1.2))     # decided by a laxer rule
     assert [r.image for r in _repairs(repairs)] == [truth.exposures[5].name]
@@ -944,7 +948,7 @@ def test_an_undecided_pair_whose_best_hypothesis_is_a_turn_makes_its_frames_susp
                              RobustSettings(min_inliers=12))
     names = [truth.exposures[k].name for k in (5, 11)] if suspect else []
     assert [r.image for r in out] == names and all(r.kind == "suspect" for r in out)
-    assert all(r.action == "left as recorded (suspect)" and "hint at a yaw error" in r.problem for r in out)
+    assert all(r.action == "left as recorded (suspect)" and r.problem == SUSPECT_YAW for r in out)
     assert [x.yaw for x in s.exposures] == [x.yaw for x in truth.exposures]
 
 
@@ -1054,6 +1058,96 @@ def test_strips_that_do_not_overlap_are_not_paired():
     assert messages.count("relative motion from the images") == 2 * (6 - 1) + 6
 
 
+def _pairs_checked(survey: Survey) -> list[tuple[int, int]]:
+    """The pairs check_and_repair measures for ``survey`` (every frame without features)."""
+    empty = SimpleNamespace(uv=np.zeros((0, 2)), desc=np.zeros((0, 64), np.float32))
+    seen = []
+    real = robust.pair_evidence
+
+    def spy(fa, fb, pa, pb, camera, ground, st, i=0, j=1):
+        seen.append((i, j))
+        return real(fa, fb, pa, pb, camera, ground, st, i, j)
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(robust, "frame_features", lambda load_image, k, opts: empty)
+        mp.setattr(robust, "pair_evidence", spy)
+        check_and_repair(survey, lambda k: k, GroundPlane(survey.ground_z))
+    return seen
+
+
+def test_the_footprint_width_that_pairs_strips_is_the_height_above_the_ground_not_the_altitude():
+    """The two-strip flight over ground 300 m up (its altitudes 300 m higher, the same 98 m
+    above the ground, footprints about 140 m wide): strips 400 m apart are not paired, only the
+    frames along each strip; as flown, every frame is paired with the next strip too."""
+    low = _flight(n_strips=2)
+    flown = replace(low, exposures=[replace(x, alt=x.alt + 300.0) for x in low.exposures], ground_z=GROUND_Z + 300.0)
+    along = [(k, k + 1) for k in range(11) if k != 5]
+    far = []
+    for x in flown.exposures:
+        e, n = CRS.to_grid(x.lat, x.lon)
+        lat, lon = CRS.to_geographic(e + 400.0 * x.strip, n)
+        far.append(replace(x, lat=float(lat), lon=float(lon)))
+    assert _pairs_checked(replace(flown, exposures=far)) == along
+    pairs = _pairs_checked(flown)
+    assert pairs[:len(along)] == along and sorted(i for i, _ in pairs[len(along):]) == list(range(6))
+    assert all(flown.exposures[j].strip == 1 for _, j in pairs[len(along):])
+
+
+@pytest.mark.parametrize("dominance,min_inliers", [(3.0, 8), (2.0, 12)])
+def test_a_pair_whose_best_hypothesis_has_exactly_the_dominance_times_the_next_decides(straight, dominance,
+                                                                                      min_inliers):
+    """Frames 7 and 8 with their 24 matches as recorded, and 24 / ``dominance`` matches of other
+    points that frame 8 would show turned 180°: the recorded yaws beat the turn by exactly the
+    dominance asked for, which decides them; a dominance a hair larger decides nothing."""
+    truth, scene = straight
+    p = truth.poses()
+    turned = _with(truth, f8={"yaw": truth.exposures[8].yaw + 180.0}).poses()[8]
+    pts, desc = scene.sets[1]
+    ghost_b = scene._frame(turned, pts, desc, np.random.default_rng(5))
+    a, _ = robust._matches(scene.features[1][7], ghost_b)
+    n2 = round(24 / dominance)
+    ghost_a = _only(scene.features[1][7], a[:n2])
+    fa, fb = scene.features[0][7], scene.features[0][8]
+    fa = SimpleNamespace(uv=np.vstack([fa.uv, ghost_a.uv]), desc=np.vstack([fa.desc, ghost_a.desc]))
+    fb = SimpleNamespace(uv=np.vstack([fb.uv, ghost_b.uv]), desc=np.vstack([fb.desc, ghost_b.desc]))
+    for dom, decided in ((dominance, True), (np.nextafter(dominance, np.inf), False)):
+        st = RobustSettings(dominance=dom, min_inliers=min_inliers)
+        ev = robust.pair_evidence(fa, fb, p[7], p[8], truth.camera, scene.ground, st, 7, 8)
+        assert ev.counts == {0.0: 24, 90.0: 0, 180.0: n2, -90.0: 0}
+        assert (ev.consistent and ev.inliers == 24) if decided else (ev.q is None and ev.inliers == 0), dom
+
+
+@pytest.mark.parametrize("opposes,confirms,turned", [((3,), (5,), False), ((5,), (3,), False), ((), (3, 5), True)],
+                         ids=["earlier-opposes", "last-opposes", "both-confirm"])
+def test_a_turn_any_neighbour_opposes_is_not_made_whichever_confirms(truth, monkeypatch, opposes, confirms, turned):
+    """Frame 4 proposed turned 180° (by the first detector's pairs with 3 and 5); the second
+    detector finds a neighbour's pair consistent as recorded (it opposes the turn) or only once
+    frame 4 is turned (it confirms it). One neighbour opposing, the earlier or the last
+    checked, leaves the frame as recorded and suspect; both confirming turn it."""
+    s = replace(truth, exposures=[replace(x) for x in truth.exposures])
+    recorded = s.poses()
+
+    def second(fa, fb, pa, pb, camera, ground, st, i=0, j=1):
+        after = not (np.allclose(pa.R, recorded[i].R) and np.allclose(pb.R, recorded[j].R))
+        other = i if j == 4 else j
+        agrees = other in opposes if not after else other in confirms
+        return _ev(i, j) if agrees else robust.PairEvidence(i, j, {h: 0 for h in robust.HYPOTHESES}, None)
+
+    evidence = [_ev(2, 3), _ev(3, 4, 180.0), _ev(4, 5, -180.0), _ev(5, 6)]
+    monkeypatch.setattr(robust, "pair_evidence", second)
+    monkeypatch.setattr(robust, "_second_features", lambda image, st: image)
+    out = robust._repair_yaw(s, evidence, [(3, 4), (4, 5)], lambda k: k, GroundPlane(GROUND_Z), RobustSettings())
+    name = truth.exposures[4].name
+    if turned:
+        assert [(r.image, r.kind) for r in out] == [(name, "repair")]
+        assert out[0].action.endswith("(confirmed against 2 neighbour(s))")
+        assert _yaw_error(s.exposures[4].yaw, truth.exposures[4].yaw + 180.0) < 1e-9
+    else:
+        assert [(r.image, r.kind, r.problem) for r in out] == [(name, "suspect", SUSPECT_YAW)]
+        assert s.exposures[4].yaw == truth.exposures[4].yaw
+    assert all(s.exposures[k].yaw == truth.exposures[k].yaw for k in range(N) if k != 4)
+
+
 # Mutants of robust.py these tests leave alive (bench/mutation.py), and why:
 # - Equivalent:
 #   - `<` for `<=` (or back) on continuous figures: the gate, the angle and scale tolerances, the
@@ -1080,17 +1174,12 @@ def test_strips_that_do_not_overlap_are_not_paired():
 #   - Progress: the pair phase's share (n + 2, max(len, 2)): still monotone, still ends at 1.0;
 #     `max(len(needed), 2)` (frames come in pairs); the last update at 2.0 (clamped to 1.0);
 #     FeatureStore(None) (only the folder).
-# - Not killed:
-#   - The footprint width's `H + ground_z` (2 m of ground under 98 m here; it pairs strips a
-#     little farther apart).
-#   - _repair_jumps' neighbour window (k - 4 for k - 3, a neighbour twice): on a straight strip
-#     any two neighbours give the same line. (Listed before the consensus prediction of issue
-#     42; the dominance <= 1 tie-break and the mixed-times fallback, listed here then, are now
-#     refused and tested; the bench not run again since.)
-#   - The suspect message's "(repetitive or uniform texture)" in other letters: its first words
-#     are asserted, not its wording.
-#   - `n1 > dominance * n2` for `>=`: a pair at exactly three times the next count; `oppose =`
-#     for `+=` (an earlier neighbour opposing, the last confirming): both need a scene built to it.
+# - Killed since by direct tests (the four listed here as not killed on 24 Dec):
+#   - the footprint width's `H + ground_z` (test_the_footprint_width_that_pairs_strips_is_the_
+#     height_above_the_ground_not_the_altitude: ground 300 m up), `n1 > dominance * n2` for `>=`
+#     (test_a_pair_whose_best_hypothesis_has_exactly_the_dominance_times_the_next_decides),
+#     `oppose =` for `+=` (test_a_turn_any_neighbour_opposes_is_not_made_whichever_confirms), the
+#     suspect message's wording (SUSPECT_YAW asserted whole).
 
 
 @pytest.mark.parametrize("blind,turned", [(5, False), (6, True)])
