@@ -10,6 +10,7 @@ import copy
 import json
 import os
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -134,6 +135,48 @@ def test_a_wrong_starting_model_gives_the_same_result(consumer):
             check = check_block(held, ref.poses, s.camera, g, base.gsd, s.names)
             assert check.median_px == pytest.approx(default.median_px, rel=0.05), (method, name, check.median_px)
             assert em["estimated"]["noise_yaw_deg"] == pytest.approx(yaw_true, rel=0.3), (method, name, em)
+
+
+@needs_real
+def test_a_ground_sloping_one_per_cent_leaves_the_seams_and_the_verdict(consumer, tmp_path):
+    """The same render over a ground sloping 1 % east (3 m across the block's 300 m: 3 % of
+    the flying height, the real park flight's 1.5 m at 40 m is 3.75 %) refined on the level
+    plane: the slope is the same images as a common camera tilt with a height trend, and the
+    flight-wide tilt bias takes it. Measured: check median 0.363 px sloped against 0.340 px
+    level (EKF-RTS, 1.07x) and the map fit. (At 3 %, 9 m, EKF-RTS let the block shrink to 0.78
+    of its height, p95 6.5 px, and the verdict says "visible seams".)"""
+    _, _, _, runs = consumer
+    src = tmp_path / "sloped"
+    simulate(src, replace(_consumer("mini", 1), ground_slope=(0.01, 0.0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = read_survey(src / "before")
+    sloped = refine_epoch(s, make_ground(s), "ekf-rts")
+    level = runs[("ekf-rts", "adaptive")]
+    assert sloped.check.median_px <= 1.15 * level.check.median_px, (sloped.check.median_px, level.check.median_px)
+    assert sloped.verdict["verdict"] == FIT, sloped.verdict
+
+
+def test_a_sloping_plane_is_hit_where_it_lies():
+    """GroundPlane with a slope: every ray's hit lies on the plane, a nadir ray hits it at the
+    plane's elevation under the camera, and a level plane's hits are the level formula's."""
+    from waterway_gui.core.survey.ground import GroundPlane
+    from waterway_gui.core.survey.pose import Pose
+
+    plane = GroundPlane(10.0, (0.03, -0.02), (500.0, 800.0))
+    pose = Pose.from_dji(620.0, 760.0, 110.0, 30.0, -80.0, 2.0, 0.0)
+    rng = np.random.default_rng(3)
+    rays = np.column_stack([rng.uniform(-0.5, 0.5, (50, 2)), -np.ones(50)])
+    hit = plane.intersect(pose, rays)
+    np.testing.assert_allclose(hit[:, 2], plane.elevation(hit[:, 0], hit[:, 1]), atol=1e-9)
+    direction = (hit - pose.C) / np.linalg.norm(hit - pose.C, axis=1)[:, None]
+    np.testing.assert_allclose(direction, rays / np.linalg.norm(rays, axis=1)[:, None], atol=1e-9)
+    down = plane.intersect(pose, np.array([[0.0, 0.0, -1.0]]))[0]
+    assert down[:2] == pytest.approx(pose.C[:2]) and down[2] == pytest.approx(10.0 + 0.03 * 120 + 0.02 * 40)
+    level = GroundPlane(10.0).intersect(pose, rays)
+    t = (10.0 - pose.C[2]) / rays[:, 2]
+    np.testing.assert_allclose(level, pose.C + rays * t[:, None], atol=1e-9)
+    assert np.isnan(plane.intersect(pose, np.array([[0.0, 0.0, 1.0]]))).all()
 
 
 def test_the_first_round_starts_diffuse_unless_told_otherwise(sim_small, monkeypatch):

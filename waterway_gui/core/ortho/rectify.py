@@ -104,7 +104,7 @@ def warp_frame(image: np.ndarray, pose: Pose, camera: Camera, ground: Ground, gr
         # interpolate (error well below 0.01 px for lens-like distortion), 50x fewer projections.
         cw, ch = (w - 1) // step + 2, (h - 1) // step + 2
         e, n = grid.cell_centres(col0, row0, cw * step, ch * step, step)
-        u, v, front = pose.project(camera, np.stack([e, n, np.full_like(e, ground.z)], axis=-1))
+        u, v, front = pose.project(camera, np.stack([e, n, ground.elevation(e, n)], axis=-1))
         if not front.all():
             u, v, front = _project_cells(pose, camera, ground, grid, window)
         else:

@@ -25,6 +25,7 @@ from ..atomic import atomic_path
 from ..progress import Progress
 from ..survey.camera import Camera, m3e_wide
 from ..survey.geodesy import WorkingCRS
+from ..survey.ground import GroundPlane
 from ..survey.pose import Pose
 from .realscene import real_scene
 from .scene import WATER, Colouring, LandCover, SceneLayout
@@ -93,6 +94,8 @@ class SimConfig:
     camera_model: str = "M3E"      # camera and metadata profile (CAMERA_PROFILES); scale is of its full frame
     speed: float = 10.0            # m/s
     terrain: bool = False          # banks and dikes rise above the water (DEM in truth/)
+    ground_slope: tuple[float, float] = (0.0, 0.0)   # dz/dE, dz/dN of a sloping ground (no
+    # terrain), through ground_z at the flight's centre: the drone flies level above take-off
     errors: PosErrorModel = field(default_factory=PosErrorModel)
     jpeg_quality: int = 92
     noise_sigma: float = 1.5
@@ -181,12 +184,13 @@ class SceneRaster:
 
 
 def render_frame(scene: SceneRaster, pose: Pose, camera: Camera, ground_z: float, terrain: bool,
-                 vignette: float = 0.25, glint: tuple[float, float] | None = None) -> np.ndarray:
-    """Image seen through ``pose``: exact ray casting onto the ground, bilinear texture lookup."""
+                 vignette: float = 0.25, glint: tuple[float, float] | None = None,
+                 slope: tuple[float, float] = (0.0, 0.0), origin: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Image seen through ``pose``: exact ray casting onto the ground (level, or the plane of
+    ``slope`` through ``ground_z`` at ``origin``), bilinear texture lookup."""
     v, u = np.mgrid[0:camera.height, 0:camera.width].astype(np.float64)
     rays = pose.rays(camera, u, v)
-    t = (ground_z - pose.C[2]) / rays[..., 2]
-    pts = pose.C + rays * t[..., None]
+    pts = GroundPlane(ground_z, slope, origin).intersect(pose, rays)
     if terrain:
         for _ in range(6):
             z = scene.elevation(pts[..., 0], pts[..., 1], ground_z)
@@ -367,6 +371,8 @@ def simulate(outdir: str | Path, cfg: SimConfig | None = None, progress: Progres
     Returns a summary (paths, CRS, frame counts). Deterministic for a given seed.
     """
     cfg = cfg or SimConfig()
+    if cfg.terrain and tuple(cfg.ground_slope) != (0.0, 0.0):
+        raise ValueError("a sloping ground is simulated without terrain (the DEM written is level)")
     progress = progress or Progress()
     out = Path(outdir)
     camera = sim_camera(cfg)
@@ -499,6 +505,9 @@ def _fly(cfg: SimConfig, camera: Camera, crs: WorkingCRS, scene: SceneRaster, ep
     poses; returns the epoch's summary. ``offset``: the local frame's origin in grid
     coordinates and the flight's offset in it."""
     origin_e, origin_n, offset_x, offset_y = offset
+    planned = plan_flight(cfg, camera)[0]
+    mid = [(min(p[a] for p in planned) + max(p[a] for p in planned)) / 2 for a in (0, 1)]
+    centre = (origin_e + offset_x + mid[0], origin_n + offset_y + mid[1])   # the ground's slope origin
     truth = out / "truth"
     shift = (0.0, 0.0) if epoch == 0 else (4.0, -6.0)
     plan, _, _ = plan_flight(cfg, camera, shift)
@@ -530,7 +539,8 @@ def _fly(cfg: SimConfig, camera: Camera, crs: WorkingCRS, scene: SceneRaster, ep
         true_pitch, true_roll = -90.0 + rng.normal(0, 0.6), rng.normal(0, 0.6)
         pose = Pose.from_dji(e, n, z, true_yaw, true_pitch, true_roll, gamma)
         glint = (0.7 + 0.1 * np.sin(i), 0.3) if epoch == 1 else (0.3, 0.6)
-        img = render_frame(scene, pose, camera, cfg.ground_z, cfg.terrain, glint=glint)
+        img = render_frame(scene, pose, camera, cfg.ground_z, cfg.terrain, glint=glint,
+                           slope=cfg.ground_slope, origin=centre)
         img += rng.normal(0, cfg.noise_sigma, img.shape)
         img = np.clip(img, 0, 255).astype(np.uint8)
         de, dn, dz = errs["pos"][i]

@@ -39,19 +39,34 @@ class Ground(Protocol):
 
 
 class GroundPlane:
-    """A horizontal plane at elevation ``z`` (take-off or water level)."""
+    """A plane at elevation ``z`` (take-off or water level) at the grid point ``origin``: level,
+    or sloping by ``slope`` (dz/dE, dz/dN; the simulator's sloping ground)."""
 
-    def __init__(self, z: float) -> None:
+    def __init__(self, z: float, slope: tuple[float, float] = (0.0, 0.0),
+                 origin: tuple[float, float] = (0.0, 0.0)) -> None:
         self.z = float(z)
+        self.slope = (float(slope[0]), float(slope[1]))
+        self.origin = (float(origin[0]), float(origin[1]))
+
+    @property
+    def tilted(self) -> bool:
+        return self.slope != (0.0, 0.0)
 
     def elevation(self, e: np.ndarray, n: np.ndarray) -> np.ndarray:
         """Ground elevation at grid coordinates."""
-        return np.full(np.shape(e), self.z)
+        if not self.tilted:
+            return np.full(np.shape(e), self.z)
+        return (self.z + self.slope[0] * (np.asarray(e, float) - self.origin[0])
+                + self.slope[1] * (np.asarray(n, float) - self.origin[1]))
 
     def intersect(self, pose: Pose, rays: np.ndarray) -> np.ndarray:
         """Ground points (..., 3) hit by the rays from the camera centre (NaN if parallel/up)."""
-        dz = rays[..., 2]
-        t = np.where(dz < -1e-9, (self.z - pose.C[2]) / np.where(dz < -1e-9, dz, -1.0), np.nan)
+        a, b = self.slope
+        # the plane a*e + b*n - z = a*e0 + b*n0 - z0: along a ray its height above the plane
+        # falls at the rate rz - a*rx - b*ry
+        dz = rays[..., 2] - a * rays[..., 0] - b * rays[..., 1]
+        above = pose.C[2] - float(self.elevation(pose.C[0], pose.C[1]))
+        t = np.where(dz < -1e-9, -above / np.where(dz < -1e-9, dz, -1.0), np.nan)
         return pose.C + rays * t[..., None]
 
 
