@@ -552,6 +552,28 @@ def test_the_predicted_similarity_takes_a_frames_ground_to_where_the_other_sees_
     assert robust._predicted_matrix(up, poses[8], cam, ground) is None
 
 
+@pytest.mark.parametrize("seen,predicted", [((0, 4, 20, 24), True), ((0, 4, 20), False), (range(25), True)],
+                         ids=["four-corners", "three-corners", "all"])
+def test_the_predicted_similarity_needs_four_of_the_sample_grids_ground_points(truth, seen, predicted):
+    """A ground that gives a point for only the sample rays ``seen`` of 25 (a DEM with holes):
+    four points (the grid's corners) are enough for the prediction, three are not."""
+    plane = GroundPlane(GROUND_Z)
+
+    class Holes:
+        def intersect(self, pose, dirs):
+            g = plane.intersect(pose, dirs)
+            g[np.setdiff1d(np.arange(len(g)), list(seen))] = np.nan
+            return g
+
+    poses = truth.poses()
+    M = robust._predicted_matrix(poses[7], poses[8], truth.camera, Holes())
+    assert (M is not None) == predicted
+    if predicted:                     # the same similarity, within the frame's perspective
+        full = robust._predicted_matrix(poses[7], poses[8], truth.camera, plane)
+        np.testing.assert_allclose(M[:, :2], full[:, :2], atol=0.01)
+        np.testing.assert_allclose(M[:, 2], full[:, 2], atol=2.0)
+
+
 def test_a_pair_whose_frame_sees_no_ground_decides_nothing(truth, scene):
     p = truth.poses()
     up = Pose(p[8].C, np.diag([1.0, -1.0, -1.0]) @ p[8].R)
@@ -706,6 +728,24 @@ def test_two_jumps_in_one_strip_anywhere_are_both_repaired_exactly(jumps):
     err = np.hypot(*(s.grid_positions()[:, :2] - exact.grid_positions()[:, :2]).T)
     assert err.max() < 0.01
     assert all(s.exposures[j].lat == exact.exposures[j].lat for j in range(20) if j not in jumps)
+
+
+@pytest.mark.parametrize("frozen", [(5, 6), (2, 3), (13, 14)], ids=["inside", "near-the-start", "second-strip"])
+def test_a_position_frozen_for_two_frames_puts_both_back_and_moves_no_other(frozen):
+    """The receiver's position frozen for two frames (each recorded where the frame before the
+    freeze was) on a flight scattered by 0.5 m: a line through the two frozen frames passes
+    through three recorded positions exactly, closer than any line through the scattered right
+    frames passes through three; judged by the median distance over the window it is not
+    taken, so both are put back within the σ they are given and nothing else moves."""
+    flown = _flight(n_strips=2, per_strip=10)
+    src = flown.exposures[frozen[0] - 1]
+    s = _with(flown, **{f"f{k}": {"lat": src.lat, "lon": src.lon} for k in frozen})
+    st = RobustSettings()
+    out = robust._repair_jumps(s, st)
+    assert sorted(r.image for r in out) == [flown.exposures[k].name for k in frozen]
+    err = np.hypot(*(s.grid_positions()[:, :2] - flown.grid_positions()[:, :2]).T)
+    assert err[list(frozen)].max() < st.jump_std_m
+    assert all(s.exposures[j].lat == flown.exposures[j].lat for j in range(20) if j not in frozen)
 
 
 def test_a_strip_with_a_frame_without_time_is_judged_in_frame_order_the_others_in_time(exact):
@@ -898,6 +938,9 @@ def test_progress_counts_the_frames_then_the_pairs_and_ends_at_one_with_the_repa
     fractions = [f for f, _ in messages]
     assert fractions == sorted(fractions) and 0.0 < fractions[0] and len(set(fractions)) == len(fractions)
     assert messages[-1] == (1.0, f"{len(repairs)} POS repairs") and len(repairs) == 1
+    # The frames take the first 60 %, the pairs the next 30 %, in equal steps.
+    assert fractions[:N] == pytest.approx([0.6 * k / N for k in range(1, N + 1)])
+    assert fractions[N:-1] == pytest.approx([0.6 + 0.3 * k / n_pairs for k in range(1, n_pairs + 1)])
 
 
 @pytest.mark.parametrize("std_att,repaired", [(3.0, True), (3.5, False)])
@@ -1058,8 +1101,9 @@ def test_strips_that_do_not_overlap_are_not_paired():
     assert messages.count("relative motion from the images") == 2 * (6 - 1) + 6
 
 
-def _pairs_checked(survey: Survey) -> list[tuple[int, int]]:
-    """The pairs check_and_repair measures for ``survey`` (every frame without features)."""
+def _pairs_checked(survey: Survey, progress=None, work_dir=None, features=None) -> list[tuple[int, int]]:
+    """The pairs check_and_repair measures for ``survey`` (every frame without features, or
+    ``features(k)``'s)."""
     empty = SimpleNamespace(uv=np.zeros((0, 2)), desc=np.zeros((0, 64), np.float32))
     seen = []
     real = robust.pair_evidence
@@ -1069,10 +1113,28 @@ def _pairs_checked(survey: Survey) -> list[tuple[int, int]]:
         return real(fa, fb, pa, pb, camera, ground, st, i, j)
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(robust, "frame_features", lambda load_image, k, opts: empty)
+        mp.setattr(robust, "frame_features", lambda load_image, k, opts: features(k) if features else empty)
         mp.setattr(robust, "pair_evidence", spy)
-        check_and_repair(survey, lambda k: k, GroundPlane(survey.ground_z))
+        check_and_repair(survey, lambda k: k, GroundPlane(survey.ground_z), progress=progress, work_dir=work_dir)
     return seen
+
+
+def test_a_two_frame_flight_reports_its_pair_at_nine_tenths_and_keeps_the_features_in_the_work_folder(tmp_path):
+    """Two frames, one pair: the frames at 30 % and 60 %, the pair at 90 %, the end at 100 %;
+    the frames' features wait on disk in the folder given (the run folder, not the system's
+    temporary folder), which is left empty."""
+    flown = _flight(n_strips=1, per_strip=2)
+    messages, kept = [], []
+    progress = Progress(lambda step, f, msg: messages.append(f), min_interval_s=0.0)
+
+    def features(k):
+        kept.append([q.name for q in tmp_path.iterdir()])
+        return SimpleNamespace(uv=np.zeros((0, 2)), desc=np.zeros((0, 64), np.float32))
+
+    assert _pairs_checked(flown, progress, tmp_path, features) == [(0, 1)]
+    assert messages == pytest.approx([0.3, 0.6, 0.9, 1.0])
+    assert len(kept) == 2 and all(len(names) == 1 and names[0].startswith(".features-") for names in kept)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_the_footprint_width_that_pairs_strips_is_the_height_above_the_ground_not_the_altitude():
