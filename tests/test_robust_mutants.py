@@ -748,6 +748,38 @@ def test_a_position_frozen_for_two_frames_puts_both_back_and_moves_no_other(froz
     assert all(s.exposures[j].lat == flown.exposures[j].lat for j in range(20) if j not in frozen)
 
 
+@pytest.mark.parametrize("k", [2, 5, 8])
+def test_a_jump_on_a_strip_flown_along_a_bend_is_judged_from_its_nearest_neighbours(k):
+    """Strips flown along a bend (a river's: each frame 0.5 (n - 4.5)² m off the straight
+    line, 40 m at the ends), one frame thrown 15 m: judged from the nearest frames on either
+    side, which lie close to a line there, the jumped frame is found and put back within its σ
+    and nothing else moves (farther neighbours, or not the nearest, do not lie on a line with
+    it: the jump is missed or the right frames are moved)."""
+    exact = _flight(n_strips=2, per_strip=10, scatter_m=0.0)
+    pos = exact.grid_positions()
+    along = (pos[1, :2] - pos[0, :2]) / np.hypot(*(pos[1, :2] - pos[0, :2]))
+    across = np.array([-along[1], along[0]])
+    bend = {j: tuple(across * 0.5 * (j % 10 - 4.5) ** 2 * (1 if j < 10 else -1)) for j in range(20)}
+    flown = _moved(exact, bend)
+    s = _moved(exact, {**bend, k: tuple(np.add(bend[k], (12.0, 9.0)))})
+    st = RobustSettings()
+    out = robust._repair_jumps(s, st)
+    assert [r.image for r in out] == [exact.exposures[k].name]
+    assert np.hypot(*(s.grid_positions()[k, :2] - flown.grid_positions()[k, :2])) < st.jump_std_m
+    assert all(s.exposures[j].lat == flown.exposures[j].lat for j in range(20) if j != k)
+
+
+@pytest.mark.xfail(strict=True, reason="found by the mutation bench (24 Dec): neighbours at one time give a "
+                   "singular line fit, whose minimum-norm solution puts the frame near the grid's origin")
+def test_a_short_strip_whose_frames_share_a_time_stamp_has_no_jump():
+    """Three frames, the first two stamped the same second (a camera's whole-second clock):
+    no frame is a jump. Now the third is predicted from a line through two frames at one time
+    (lstsq's minimum-norm answer: 3287 km off) and moved there."""
+    flown = _flight(n_strips=1, per_strip=3, scatter_m=0.0)
+    s = _with(flown, f1={"time": flown.exposures[0].time})
+    assert robust._repair_jumps(s, RobustSettings()) == []
+
+
 def test_a_strip_with_a_frame_without_time_is_judged_in_frame_order_the_others_in_time(exact):
     """Strip 1 timed throughout, with an 8 s hover before frame 9 (frames 9-11 one spacing
     further, as their times say); frame 14 of strip 2 has no time: strip 2 is judged in frame
