@@ -209,11 +209,14 @@ def test_everything_after_the_gross_error_check_is_of_the_repaired_survey(refine
 
 def test_the_seams_are_measured_on_the_fitted_ties_before_and_after(refined):
     """The raw and refined seam figures are those of the fitted ties (not the held-out ones)
-    at the recorded and at the refined poses: refinement closes them."""
+    at the recorded and at the refined poses, each on its ground (the refined ones on the plane
+    the refinement solved on, with the slope it found): refinement closes them."""
     res, _, repaired, _, _, _, seen, _, _ = refined
     fit = seen["solver"][0][0][1]
-    for rep, poses in ((res.raw, repaired.poses()), (res.refined, res.refinement.poses)):
-        want = seam_error(fit, poses, repaired.camera, GroundPlane(GROUND_Z), res.gsd)
+    assert isinstance(res.refinement.ground, GroundPlane) and res.refinement.ground.z == GROUND_Z
+    for rep, poses, ground in ((res.raw, repaired.poses(), GroundPlane(GROUND_Z)),
+                               (res.refined, res.refinement.poses, res.refinement.ground)):
+        want = seam_error(fit, poses, repaired.camera, ground, res.gsd)
         assert (rep.median_px, rep.p95_px, rep.count, rep.pairs_measured) == \
             (want.median_px, want.p95_px, want.count, want.pairs_measured)
     assert res.refined.p95_px < 0.5 * res.raw.p95_px and res.refined.median_px < 1.0
@@ -224,11 +227,11 @@ def test_the_check_figure_is_of_the_held_out_points_and_a_fresh_pass_at_the_refi
     pass (reusing the tie pass's features) over exactly the pairs that gave no usable tie."""
     res, _, repaired, _, ground, matcher, seen, _, _ = refined
     (cargs, ckw), = seen["check"]
-    assert cargs[0] is repaired and cargs[1] is res.refinement.poses and cargs[2] is ground
+    assert cargs[0] is repaired and cargs[1] is res.refinement.poses and cargs[2] is res.refinement.ground
     assert cargs[3] == res.gsd and cargs[4] is res.ties
     assert len(matcher.calls) == 2
     tie_pass, fresh = matcher.calls
-    assert fresh["poses"] is res.refinement.poses and fresh["survey"] is repaired and fresh["ground"] is ground
+    assert fresh["poses"] is res.refinement.poses and fresh["survey"] is repaired and fresh["ground"] is res.refinement.ground
     assert fresh["progress"].step == "check points before" and tie_pass["progress"].step == "ties before"
     assert fresh["features"] is tie_pass["features"] and fresh["known"] == {(k, 0, 0) for k in range(12)}
     usable = {(t.i, t.j) for t in res.ties if t.count >= MatchOptions().min_matches}
@@ -239,7 +242,7 @@ def test_the_check_figure_is_of_the_held_out_points_and_a_fresh_pass_at_the_refi
     assert {(t.i, t.j) for t in check_ties} == {(t.i, t.j) for t in res.ties}
     assert _rows([t for t in check_ties if (t.i, t.j) != WATER]) == _rows([t for t in cargs[5] if (t.i, t.j) != WATER])
     assert bargs[1] is res.refinement.poses
-    again = gc.check_block(check_ties, res.refinement.poses, repaired.camera, ground, res.gsd, repaired.names,
+    again = gc.check_block(check_ties, res.refinement.poses, repaired.camera, res.refinement.ground, res.gsd, repaired.names,
                            bargs[6])
     assert res.check.to_dict() == again.to_dict()
     assert res.check.count == sum(t.count for t in check_ties if t.count >= gc.MIN_CHECK_POINTS) > 0
@@ -250,13 +253,13 @@ def test_the_check_expects_every_pair_that_overlaps_by_three_per_cent_of_a_frame
     res, _, repaired, _, ground, _, seen, _, _ = refined
     (bargs, _), = seen["block"]
     expected = set(bargs[6])
-    fps = [footprint(p, repaired.camera, ground) for p in res.refinement.poses]
+    fps = [footprint(p, repaired.camera, res.refinement.ground) for p in res.refinement.poses]
     least = min(f.area for f in fps)
     shares = {(i, j): fps[i].intersection(fps[j]).area / least
               for i in range(len(fps)) for j in range(i + 1, len(fps))}
     assert expected == {p for p, a in shares.items() if a >= epoch.EXPECTED_OVERLAP}
     assert expected and {(t.i, t.j) for t in res.ties} - expected       # a corner's ties: not expected
-    assert bargs[2] is repaired.camera and bargs[3] is ground and bargs[4] == res.gsd
+    assert bargs[2] is repaired.camera and bargs[3] is res.refinement.ground and bargs[4] == res.gsd
     assert bargs[5] == repaired.names
 
 

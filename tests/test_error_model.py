@@ -26,6 +26,7 @@ from waterway_gui.core.refine.epoch import refine_epoch
 from waterway_gui.core.refine.robust import RobustSettings
 from waterway_gui.core.refine.run import refine_survey
 from waterway_gui.core.sim.simulate import Faults, PosErrorModel, SimConfig, simulate
+from waterway_gui.core.survey.ground import GroundPlane
 from waterway_gui.core.survey.reader import read_survey
 
 DATA = Path(os.environ.get("WATERWAY_REAL_DATA", Path(__file__).resolve().parents[2] / "shared" / "data" / "real"))
@@ -137,30 +138,84 @@ def test_a_wrong_starting_model_gives_the_same_result(consumer):
             assert em["estimated"]["noise_yaw_deg"] == pytest.approx(yaw_true, rel=0.3), (method, name, em)
 
 
-@needs_real
-def test_a_ground_sloping_one_per_cent_leaves_the_seams_and_the_verdict(consumer, tmp_path):
-    """The same render over a ground sloping 1 % east (3 m across the block's 300 m: 3 % of
-    the flying height, the real park flight's 1.5 m at 40 m is 3.75 %) refined on the level
-    plane: the slope is the same images as a common camera tilt with a height trend, and the
-    flight-wide tilt bias takes it. Measured: check median 0.363 px sloped against 0.340 px
-    level (EKF-RTS, 1.07x) and the map fit. (At 3 %, 9 m, EKF-RTS let the block shrink to 0.78
-    of its height, p95 6.5 px, and the verdict says "visible seams".)"""
-    _, _, _, runs = consumer
-    src = tmp_path / "sloped"
-    simulate(src, replace(_consumer("mini", 1), ground_slope=(0.01, 0.0)))
+SLOPE = (0.03, 0.01)     # the rendered ground rises 3 % to the east and 1 % to the north
+
+
+@pytest.fixture(scope="module")
+def sloped(tmp_path_factory):
+    """The consumer render over a ground sloping 3.2 % (9 m across the block's 300 m, at 100 m
+    height), refined by both solvers with the slope estimated (the default) and by EKF-RTS on
+    the level plane; the true poses on the true ground for the independent figure."""
+    src = tmp_path_factory.mktemp("sloped")
+    simulate(src, replace(_consumer("mini", 1), ground_slope=SLOPE))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         s = read_survey(src / "before")
-    sloped = refine_epoch(s, make_ground(s), "ekf-rts")
-    level = runs[("ekf-rts", "adaptive")]
-    assert sloped.check.median_px <= 1.15 * level.check.median_px, (sloped.check.median_px, level.check.median_px)
-    assert sloped.verdict["verdict"] == FIT, sloped.verdict
+    g = make_ground(s)
+    runs = {"ekf-rts": refine_epoch(s, g, "ekf-rts"), "ba": refine_epoch(s, g, "ba"),
+            "level": refine_epoch(s, g, "ekf-rts", settings=EkfSettings(ground_tilt=False))}
+    scene = json.loads((src / "truth" / "scene.json").read_text())
+    true_ground = GroundPlane(scene["ground_z"], SLOPE, tuple(scene["epochs"]["before"]["ground_origin"]))
+    truth = {t["recorded"]["image"]: t["true"] for t in json.loads((src / "truth" / "before_poses.json").read_text())}
+    return runs, truth, true_ground
+
+
+def _footprint_error_px(run, truth: dict, true_ground) -> np.ndarray:
+    """Where each frame's 3 x 3 image grid lands on the solved ground, against where the true
+    pose puts it on the true ground, after the block's best similarity (no ground control: its
+    place, turn and scale are the GNSS's), in ground pixels: what the DOM shows, from truth/."""
+    from waterway_gui.core.refine.run import fit_similarity
+    from waterway_gui.core.survey.pose import Pose
+
+    s, cam = run.survey, run.survey.camera
+    u, v = np.meshgrid([0.1, 0.5, 0.9], [0.1, 0.5, 0.9])
+    u, v = u.ravel() * cam.width, v.ravel() * cam.height
+    got, want = [], []
+    for x, p in zip(s.exposures, run.refinement.poses):
+        t = truth[x.name]
+        e, n = s.crs.to_grid(t["lat"], t["lon"])
+        tp = Pose.from_dji(e, n, t["z"], t["yaw"], t["pitch"], t["roll"], float(s.crs.convergence_deg(t["lat"], t["lon"])))
+        got.append(run.refinement.ground.intersect(p, p.rays(cam, u, v))[:, :2])
+        want.append(true_ground.intersect(tp, tp.rays(cam, u, v))[:, :2])
+    got, want = np.vstack(got), np.vstack(want)
+    rot, scale, _ = fit_similarity(got, want)
+    return np.hypot(*(scale * (got - got.mean(0)) @ rot.T - (want - want.mean(0))).T) / run.gsd
+
+
+@needs_real
+def test_the_grounds_slope_is_estimated_with_the_poses(sloped):
+    """Relative altitude is level over the take-off point, the ground under the flight is not.
+    Both solvers find the rendered slope (3.16 % up towards 71.6°) within 10 % and 5°, and its
+    map is where the truth puts it: the frames' footprints against the true poses on the true
+    ground, RMS within 5 px and under a third of the level plane's. Measured on this render:
+    3.0 % slope alone gave 2.96 % for both solvers, footprints 2.6-2.7 px RMS against 80 px
+    (EKF-RTS) and 14 px (BA) on the level plane, where EKF-RTS let the block shrink to 0.78 of
+    its height and BA's tilt and yaw sigmas ran to their 30° ceiling."""
+    runs, truth, true_ground = sloped
+    grade, uphill = np.hypot(*SLOPE) * 100, np.degrees(np.arctan2(*SLOPE)) % 360
+    errors = {}
+    for method in ("ekf-rts", "ba"):
+        gt = runs[method].refinement.info["error_model"]["ground_tilt"]
+        assert gt["percent"] == pytest.approx(grade, rel=0.1) and abs(gt["uphill_deg"] - uphill) < 5.0, (method, gt)
+        assert 0 < gt["sigma_percent"] < 0.5 and gt["seen"]
+        assert runs[method].refinement.ground.slope == pytest.approx((gt["slope_e"], gt["slope_n"]))
+        errors[method] = float(np.sqrt(np.mean(_footprint_error_px(runs[method], truth, true_ground) ** 2)))
+    level = float(np.sqrt(np.mean(_footprint_error_px(runs["level"], truth, true_ground) ** 2)))
+    assert "ground_tilt" not in runs["level"].refinement.info["error_model"]
+    assert all(rms < 5.0 and rms < level / 3 for rms in errors.values()), (errors, level)
+
+
+@needs_real
+def test_a_level_ground_is_found_level(consumer):
+    """Over the level render the slope found is small (measured 0.16 %: 0.5 m across 300 m)."""
+    _, _, _, runs = consumer
+    for method in ("ekf-rts", "ba"):
+        assert runs[(method, "adaptive")].refinement.info["error_model"]["ground_tilt"]["percent"] < 0.4
 
 
 def test_a_sloping_plane_is_hit_where_it_lies():
     """GroundPlane with a slope: every ray's hit lies on the plane, a nadir ray hits it at the
     plane's elevation under the camera, and a level plane's hits are the level formula's."""
-    from waterway_gui.core.survey.ground import GroundPlane
     from waterway_gui.core.survey.pose import Pose
 
     plane = GroundPlane(10.0, (0.03, -0.02), (500.0, 800.0))

@@ -30,7 +30,7 @@ def _refined_p95(folder):
     ties = survey_ties(s, poses, g)
     gsd = default_gsd(poses, s.camera, g)
     ref = refine_survey(s, ties, g, gsd, "ekf-rts")
-    return survey_seams(s, ref.poses, g, ties, gsd).p95_px, repairs, s
+    return survey_seams(s, ref.poses, ref.ground, ties, gsd).p95_px, repairs, s
 
 
 @pytest.fixture(scope="module")

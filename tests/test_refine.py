@@ -36,7 +36,7 @@ def setup(sim_small):
 def test_refinement_makes_seams_sub_pixel(setup, method, p95_max):
     s, g, ties, gsd, raw, truth = setup
     ref = refine_survey(s, ties, g, gsd, method)
-    new = survey_seams(s, ref.poses, g, ties, gsd)
+    new = survey_seams(s, ref.poses, ref.ground, ties, gsd)     # on the plane it solved on
     assert raw.p95_px > 8.0
     assert new.p95_px < p95_max and new.p95_px < 0.15 * raw.p95_px
     true_yaw = np.array([t["true"]["yaw"] for t in truth])
@@ -71,7 +71,8 @@ def test_refined_pos_csv_reads_back(setup, tmp_path):
 def test_refined_pos_keeps_the_ground_of_the_refinement(setup, tmp_path):
     """The ground elevation of a survey read with a POS table comes from altitude minus relative
     altitude; with the refined altitudes that moved the ground by the median height correction,
-    and the DOM no longer had the geometry the refinement found. The refined CSV states its ground."""
+    and the DOM no longer had the geometry the refinement found. The refined CSV states its ground
+    under each exposure: read back, it is the plane the refinement solved on, slope and all."""
     s, g, ties, gsd, _, _ = setup
     ref = refine_survey(s, ties, g, gsd, "ekf-rts", datum="gnss")
     assert abs(np.median(ref.corrections[:, 2])) > 0.05      # heights were corrected
@@ -79,8 +80,11 @@ def test_refined_pos_keeps_the_ground_of_the_refinement(setup, tmp_path):
     back = read_survey(s.folder, pos_csv=tmp_path / "r.csv")
     assert back.ground_z == pytest.approx(s.ground_z, abs=1e-3)
     g2 = make_ground(back)
+    assert ref.ground.tilted and g2.slope == pytest.approx(ref.ground.slope, abs=1e-6)
+    at = back.grid_positions()
+    np.testing.assert_allclose(g2.elevation(at[:, 0], at[:, 1]), ref.ground.elevation(at[:, 0], at[:, 1]), atol=2e-4)
     seam_back = survey_seams(back, back.poses(), g2, ties, gsd).p95_px
-    seam_ref = survey_seams(s, ref.poses, g, ties, gsd).p95_px
+    seam_ref = survey_seams(s, ref.poses, ref.ground, ties, gsd).p95_px
     assert seam_back == pytest.approx(seam_ref, abs=0.05)
 
 

@@ -29,6 +29,7 @@ from waterway_gui.core.refine.model import (
     consistent_ties,
     ground_jacobian,
     ground_xy,
+    sloped,
     split_prior,
     tie_residual,
 )
@@ -96,7 +97,7 @@ def fixed_model(block):
     kept = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(adapt=False, lag=b.n),
                       smooth=False)
     prior = em.starting_prior(b.base, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att),
-                              s.tie_sigma_px, b.gsd, s.ground_sigma)
+                              s.tie_sigma_px, b.gsd, s.ground_sigma, tilt=s.ground_tilt)
     ba = bundle_adjust(b.base, b.tg, b.ground, prior.tie_sigma, prior=prior, max_nfev=20)
     return rts, kept, ba, prior, stats
 
@@ -111,10 +112,12 @@ def test_rts_solution_is_the_adjustments(block, fixed_model):
     """Under one error model the iterated EKF-RTS is the batch optimum: the adjustment's
     corrections (the frames relative to each other within 0.2 px: the adjustment stops after
     20 evaluations) and its sigmas (within 10 %)."""
-    (X, std, _), _, (Xb, std_b, _, _), _, _ = fixed_model
+    (X, std, _), _, (Xb, std_b, _, xb), prior, stats = fixed_model
     b = block
     probe = {k: r[:4] for t, ri, rj in zip(b.tg.pairs, b.tg.rays_i, b.tg.rays_j) for k, r in ((t.i, ri), (t.j, rj))}
-    assert _relative_move(b.base, Xb, X, probe, b.ground) / b.gsd < 0.2
+    on_b = sloped(b.ground, xb[6 * b.n + 6:], prior.slope_origin)     # each on the slope it solved
+    assert _relative_move(b.base, Xb, X, probe, on_b, stats["ground"]) / b.gsd < 0.2
+    np.testing.assert_allclose(np.array(stats["ground"].slope) * 1000, xb[6 * b.n + 6:], atol=0.5)
     np.testing.assert_allclose(std, std_b, rtol=0.1)
 
 
@@ -681,7 +684,7 @@ def _components(factors):
     the tie, and a finite chi-square test."""
     seen = []
 
-    def fake(pairs, X, B, prior, robust_scale, centres):
+    def fake(pairs, X, B, prior, robust_scale, centres, slope=None):
         assert centres.shape == (len(X), 2)          # the recorded centres: the gauge-free h
         seen.append(prior)
         f = factors[len(seen) - 1]
@@ -833,12 +836,12 @@ def test_adaptive_adjustment_reports_its_error_model(monkeypatch):
     X, std, info = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd,
                                           EkfSettings(adapt_rounds=2, adapt_start="assumed"), progress)
     assert len(calls) == 2 and calls[0][1]["x0"] is None
-    assert calls[1][1]["x0"] is calls[0][2][3] and calls[1][1]["x0"].shape == (6 * b.n + 6,)
+    assert calls[1][1]["x0"] is calls[0][2][3] and calls[1][1]["x0"].shape == (6 * b.n + 6 + 2,)  # the slope
     assert all(args[4] is progress for args, _, _ in calls)
     assert [m for _, m in seen].count("bundle adjustment done") == 2
     assert np.array_equal(X, calls[1][2][0]) and np.array_equal(std, calls[1][2][1])
     rep = info["error_model"]
-    assert rep["rounds"] == 2 and _seams(b, X) < 1.5
+    assert rep["rounds"] == 2 and seam_error(b.ties, b.base.poses(X), b.cam, info["ground"], b.gsd).p95_px < 1.5
     assert rep["assumed"]["tie_px"] == pytest.approx(0.5) and 0.2 < rep["estimated"]["tie_px"] < 0.5
     single = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd, EkfSettings(adapt=False))[2]
     assert single["error_model"]["rounds"] == 1
@@ -936,7 +939,7 @@ def test_each_round_starts_from_the_last_solution(block, monkeypatch):
     assert len(calls) == stats["error_model"]["rounds"] >= 2
     assert calls[0][0] is None and all(smooth is True for _, smooth, _, _ in calls)
     for (_, _, previous, _), (start, _, _, _) in zip(calls, calls[1:]):
-        np.testing.assert_array_equal(start, previous)
+        np.testing.assert_array_equal(start[0], previous)       # the corrections (and the slope)
     np.testing.assert_array_equal(X, calls[-1][2])
     # the first round moves the frames by pixels; a warm round starts where the last one ended
     assert calls[0][3][0] > 1.0 and all(moves[0] < 1.0 for _, _, _, moves in calls[1:])

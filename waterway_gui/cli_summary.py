@@ -49,7 +49,9 @@ def _print_model(name: str, f: dict) -> None:
         print(f"{name + ': ' if name else ''}error model from the ties ({em['rounds']} rounds): yaw "
               f"{e['noise_yaw_deg']:.2f}°, tilt {e['noise_tilt_deg']:.2f}°, height {e['noise_v_m']:.2f} m "
               f"per exposure, ties {e['tie_px']:.2f} px; ground {em['ground_offset_m']:+.2f} m against the "
-              f"take-off point" + (f"; chi2/dof {chi['ratio']:.2f}" if chi else ""))
+              f"take-off point" + (f", sloping {gt['percent']:.2f} ± {gt['sigma_percent']:.2f} % up towards "
+                                   f"{gt['uphill_deg']:.0f}°" if (gt := em.get("ground_tilt")) else "")
+              + (f"; chi2/dof {chi['ratio']:.2f}" if chi else ""))
     print_verdict(name, f.get(f"{key}verdict"))
 
 

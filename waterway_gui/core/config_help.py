@@ -57,6 +57,8 @@ HELP: dict[str, tuple[str, str]] = {
                         "At most this many solutions while the error model is estimated"),
     "ekf.adapt_start": ("Error model start",
                        "diffuse: the first solution under the sigmas above widened to 3.5 m, 3.5° and 5 px, so that a start too tight rejects no tie; assumed: under the sigmas as they are"),
+    "ekf.ground_tilt": ("Estimate the ground's slope",
+                       "On a ground plane, its slope is estimated with the poses (relative altitude is level over the take-off point while the ground under a flight slopes); off: the plane level"),
     "ekf.ground_sigma": ("Ground height sigma (m)",
                         "Uncertainty of the ground's height against the take-off point the heights refer to"),
     "robust.max_dim": ("Check image size (px)",

@@ -84,6 +84,9 @@ def _model_rows(f: dict, epochs: tuple[str, ...], T) -> list[list[str]]:
     rows.append([T("Ground against the take-off point (m)")] +
                 [_fmt(f[f"{e}_error_model"]["ground_offset_m"], "+.2f") if f.get(f"{e}_error_model") else "n/a"
                  for e in epochs])
+    rows.append([T("Ground slope (%), up towards (grid °)")] +
+                [_slope(f[f"{e}_error_model"].get("ground_tilt")) if f.get(f"{e}_error_model") else "n/a"
+                 for e in epochs])
     rows.append([T("Normalised residuals, chi-square / dof")] +
                 [_fmt(f[f"{e}_error_model"].get("chi2", {}).get("ratio")) if f.get(f"{e}_error_model") else "n/a"
                  for e in epochs])
@@ -180,3 +183,10 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
     _write_pdf(out, story, T("Waterway Inspector survey report — {0}").format(reach), f"Survey report {reach}", T, face)
     progress.update(1.0, "report written")
     return out
+
+
+def _slope(gt: dict | None) -> str:
+    """The ground's slope cell: per cent with its sigma, and the uphill direction."""
+    if not gt:
+        return "n/a"
+    return f"{gt['percent']:.2f} ± {gt['sigma_percent']:.2f}, {gt['uphill_deg']:.0f}°"

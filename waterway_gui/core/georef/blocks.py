@@ -24,9 +24,10 @@ from .seams import SeamReport, seam_error
 
 def make_ground(survey: Survey, ground_z: float | None = None, dem: str | Path | None = None,
                 poses: list[Pose] | None = None) -> GroundPlane | DemGround:
-    """The ground model: a DEM reprojected over the survey, or a plane at the given elevation."""
+    """The ground model: a DEM reprojected over the survey, or a plane at the given elevation
+    (with the slope a refined POS gives, through that elevation at its origin)."""
     z = survey.ground_z if ground_z is None else float(ground_z)
-    plane = GroundPlane(z)
+    plane = GroundPlane(z, survey.ground_slope, survey.ground_origin)
     if dem is None:
         return plane
     poses = poses or survey.poses()

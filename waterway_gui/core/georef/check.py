@@ -168,7 +168,10 @@ def check_block(check_ties: list[TiePair], poses: list[Pose], camera: Camera, gr
     for k, name in enumerate(names):
         mine = [p for p in rep.pairs if k in (p.i, p.j)]
         meas = [p for p in mine if p.median_px is not None]
-        status = "disagrees" if k in blamed else ("unverified" if mine and not meas else "ok")
+        # a frame no check point ties to a neighbour is unverified, also when it overlaps no
+        # frame at all under the poses (a frame left turned and shrunk out of its strip's
+        # overlap: two of a reversed strip's six were "ok" so, with no evidence)
+        status = "disagrees" if k in blamed else ("unverified" if not meas and len(names) > 1 else "ok")
         rep.frames.append(FrameCheck(name, len(mine), len(meas), sum(p.bad for p in meas),
                                      float(np.median([p.median_px for p in meas])) if meas else None, status))
     return rep

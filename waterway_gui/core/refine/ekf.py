@@ -54,9 +54,17 @@ from scipy.stats import chi2
 from ..georef.matching import TiePair
 from ..progress import Progress
 from ..settings import check_choices, choice, is_finite, require
-from ..survey.ground import Ground
+from ..survey.ground import Ground, GroundPlane
 from .errormodel import Prior, Solution, adapt, starting_prior
-from .model import PosBase, TieGeometry, consistent_ties, ground_jacobian, ground_xy
+from .model import (
+    PosBase,
+    TieGeometry,
+    consistent_ties,
+    ground_jacobian,
+    ground_xy,
+    slope_jacobian,
+    sloped,
+)
 
 ADAPT_STARTS = ("diffuse", "assumed")   # EkfSettings.adapt_start
 GROSS = 25.0  # a pair whose NIS exceeds this many times its gate is a wrong match set
@@ -93,6 +101,8 @@ class EkfSettings:
     # tight), or "assumed": the sigmas above as they are
     ground_sigma: float = 5.0      # m, the ground's height against the take-off point the
     # heights refer to (an unknown common height error, not the exposures' few-cm height noise)
+    ground_tilt: bool = True       # on a ground plane, its slope is estimated with the poses
+    # (two parameters about the block's centre); False: the plane level
 
     def __post_init__(self) -> None:
         for key in ("bias_pos", "bias_att"):
@@ -229,8 +239,8 @@ class _Window:
 class _PairObs:
     """One tie pair linearised at a point: whitened Jacobian on (c_i, c_j) and observation."""
 
-    ids: tuple[int, int]
-    wH: np.ndarray        # (2n, 12)
+    ids: tuple[int, ...]  # (i, j), and the slope variable when estimated
+    wH: np.ndarray        # (2n, 12), or (2n, 18) with the slope
     wz: np.ndarray        # (2n,) whitened observation of H x
     sigma: np.ndarray     # (2n,) noise sigma of each row (m)
     used: int
@@ -239,11 +249,14 @@ class _PairObs:
 
 def _pair_obs(base: PosBase, ground: Ground, t: TiePair, ri: np.ndarray, rj: np.ndarray, xi: np.ndarray,
               xj: np.ndarray, eps: np.ndarray, tie_sigma: float, s: EkfSettings, robust: bool,
-              rng: np.random.Generator) -> _PairObs | None:
-    """Linearise the ties of a pair at corrections ``xi``, ``xj``; ``robust``: weight each tie by
-    the soft-L1 loss of its residual there (otherwise the pair's scatter joins its noise)."""
-    gi = ground_xy(base.pose(t.i, xi), ri, ground)
-    gj = ground_xy(base.pose(t.j, xj), rj, ground)
+              rng: np.random.Generator, slope: _Slope | None = None, g: np.ndarray | None = None
+              ) -> _PairObs | None:
+    """Linearise the ties of a pair at corrections ``xi``, ``xj`` (and the ground's slope ``g``
+    of the variable ``slope``); ``robust``: weight each tie by the soft-L1 loss of its residual
+    there (otherwise the pair's scatter joins its noise)."""
+    on = sloped(ground, g, slope.origin) if slope is not None else ground
+    gi = ground_xy(base.pose(t.i, xi), ri, on)
+    gj = ground_xy(base.pose(t.j, xj), rj, on)
     idx, dev = consistent_ties(gi, gj, tie_sigma)
     if len(idx) < 4:
         return None
@@ -260,11 +273,17 @@ def _pair_obs(base: PosBase, ground: Ground, t: TiePair, ri: np.ndarray, rj: np.
         # scatter about the affine fit: it joins the noise, so such pairs are down-weighted.
         model = 1.4826 * float(np.median(dev[idx]) / np.sqrt(2))
         var = np.full(len(r), var0 + (model ** 2 if model > 3 * tie_sigma else 0.0))
-    H = np.hstack([ground_jacobian(base, t.i, xi, ri[idx], ground, eps),
-                   -ground_jacobian(base, t.j, xj, rj[idx], ground, eps)])
+    blocks = [ground_jacobian(base, t.i, xi, ri[idx], on, eps), -ground_jacobian(base, t.j, xj, rj[idx], on, eps)]
+    at, ids = [xi, xj], (t.i, t.j)
+    if slope is not None:
+        Hg = slope_jacobian(base, t.i, t.j, xi, xj, ri[idx], rj[idx], ground, g, slope.origin)
+        blocks.append(np.hstack([Hg, np.zeros((len(Hg), 4))]))
+        at.append(np.concatenate([g, np.zeros(4)]))
+        ids = (t.i, t.j, slope.id)
+    H = np.hstack(blocks)
     w = 1.0 / np.sqrt(var)
-    z = H @ np.concatenate([xi, xj]) - r
-    return _PairObs((t.i, t.j), H * w[:, None], z * w, 1.0 / w, len(idx), len(gi) - n_ok)
+    z = H @ np.concatenate(at) - r
+    return _PairObs(ids, H * w[:, None], z * w, 1.0 / w, len(idx), len(gi) - n_ok)
 
 
 def _nis(P: np.ndarray, wH: np.ndarray, wy: np.ndarray) -> float:
@@ -289,7 +308,7 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, tim
     # (no larger than the exposure's own sigma) and a per-exposure noise part: the starting
     # values of the error model the rounds estimate (errormodel.adapt).
     assumed = starting_prior(base, (s.bias_pos, s.bias_att), (s.noise_pos, s.noise_att),
-                             s.tie_sigma_px, gsd, s.ground_sigma)
+                             s.tie_sigma_px, gsd, s.ground_sigma, tilt=s.ground_tilt and isinstance(ground, GroundPlane))
     at: dict[int, list[int]] = {k: [] for k in range(n)}   # pairs whose later frame is k
     last = np.arange(n)
     by_frame: dict[int, list[np.ndarray]] = {k: [] for k in range(n)}
@@ -301,12 +320,12 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, tim
         by_frame[t.j].append(rj[:4])
     probe = {k: np.vstack(r) for k, r in by_frame.items() if r}
 
-    def solve(prior: Prior, start: np.ndarray | None, rnd: tuple[int, int]) -> Solution:
+    def solve(prior: Prior, start: tuple | None, rnd: tuple[int, int]) -> Solution:
         # A warm round relinearises at the last solution: no gate, the ties weighted by their
         # residuals.
-        X, Pc, residuals, bias, moves = _solve(base, ties, ground, gsd, times, s, prior,
-                                               at, last, probe, start, smooth, progress, rnd)
-        return Solution(X, bias, X, (Pc, residuals, moves))
+        X, Pc, residuals, bias, moves, g = _solve(base, ties, ground, gsd, times, s, prior,
+                                                  at, last, probe, start, smooth, progress, rnd)
+        return Solution(X, bias, (X, g), (Pc, residuals, moves), g)
 
     accepted, report = adapt(solve, base, ties, ground, assumed, gsd,
                              s.adapt_rounds if s.adapt and smooth else 1, s.adapt_tol, s.robust_scale,
@@ -314,7 +333,8 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, tim
     X, (Pc, residuals, _) = accepted[-1].X, accepted[-1].extra
     if stats is not None:
         moves = [m for sol in accepted for m in sol.extra[2]]
-        stats.update(sweeps=len(moves), moved_px=moves, error_model=report)
+        stats.update(sweeps=len(moves), moved_px=moves, error_model=report,
+                     ground=sloped(ground, accepted[-1].slope, assumed.slope_origin))
     std = np.sqrt(np.clip(np.diagonal(Pc, axis1=1, axis2=2), 0, None))
     progress.update(1.0, "EKF done")
     return X, std, residuals
@@ -322,31 +342,37 @@ def ekf_refine(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, tim
 
 def _solve(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: np.ndarray, s: EkfSettings,
            prior: Prior, at: dict[int, list[int]], last: np.ndarray, probe: dict,
-           start: np.ndarray | None, smooth: bool, progress: Progress, rnd: tuple[int, int]
-           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray, list[float]]:
+           start: tuple | None, smooth: bool, progress: Progress, rnd: tuple[int, int]
+           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray, list[float], np.ndarray | None]:
     """Sweeps under one error model until the frames stop moving (relative to the flight);
-    from ``start`` (a previous solution) or, without it, from the POS with the gated sweep."""
-    X = np.zeros((len(base.enu), 6)) if start is None else start
+    from ``start`` (a previous solution: corrections and the ground's slope) or, without it,
+    from the POS with the gated sweep. Returns the ground's slope (m/km) as the last item when
+    the model estimates it."""
+    X, g = (np.zeros((len(base.enu), 6)), np.zeros(2) if prior.has_slope else None) if start is None else start
     moves: list[float] = []
     sweeps = max(1, s.sweeps)
     for sweep in range(sweeps):
-        ref = X.copy() if sweep or start is not None else None
-        X_new, P_new, residuals, bias = _sweep(base, ties, ground, gsd, times, s, prior, at, last,
-                                               ref, smooth, progress, ((rnd[0] * sweeps + sweep), rnd[1] * sweeps))
-        moves.append(_relative_move(base, X, X_new, probe, ground) / gsd)
-        X, Pc = X_new, P_new
+        ref = (X.copy(), g) if sweep or start is not None else None
+        X_new, P_new, residuals, bias, g_new = _sweep(base, ties, ground, gsd, times, s, prior, at, last,
+                                                      ref, smooth, progress, ((rnd[0] * sweeps + sweep), rnd[1] * sweeps))
+        moves.append(_relative_move(base, X, X_new, probe, sloped(ground, g, prior.slope_origin),
+                                    sloped(ground, g_new, prior.slope_origin)) / gsd)
+        X, Pc, g = X_new, P_new, g_new
         if sweep + 1 >= s.min_sweeps and moves[-1] < s.converged_px:
             break
-    return X, Pc, residuals, bias, moves
+    return X, Pc, residuals, bias, moves, g
 
 
 def _sweep(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: np.ndarray, s: EkfSettings,
-           prior: Prior, at: dict[int, list[int]], last: np.ndarray, ref: np.ndarray | None,
+           prior: Prior, at: dict[int, list[int]], last: np.ndarray, ref: tuple | None,
            smooth: bool, progress: Progress, sweep: tuple[int, int]
-           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray]:
+           ) -> tuple[np.ndarray, np.ndarray, list[ExposureResidual], np.ndarray, np.ndarray | None]:
     """One forward pass (and the RTS pass if ``smooth``), linearised at ``ref`` (the previous
-    sweep's trajectory) or, without it, at the filter's running estimate; also returns the
-    flight-wide bias at each exposure (smoothed, or as filtered when it moved on)."""
+    sweep's trajectory and ground slope) or, without it, at the filter's running estimate; also
+    returns the flight-wide bias at each exposure (smoothed, or as filtered when it moved on)
+    and the ground's slope (m/km E, N; None when the model has none). The slope is one state
+    variable for the whole flight (its first two components; it never leaves the state), so
+    every pair's update moves it with the poses."""
     n = len(base.enu)
     eps = np.full(6, 0.01)
     sig_b, sig_n_k, tie_sigma = prior.sig_b, prior.sig_n, prior.tie_sigma
@@ -355,11 +381,14 @@ def _sweep(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: 
     win = _Window()
     residuals = [ExposureResidual() for _ in range(n)]
     X, P, B = np.zeros((n, 6)), np.zeros((n, 6, 6)), np.zeros((n, 6))
+    slope = _Slope(2 * n, prior.slope_origin, ref[1] if ref is not None else None) if prior.has_slope else None
     for k in range(n):
         progress.update((sweep[0] + k / n) / sweep[1],
                         f"EKF sweep {sweep[0] + 1}, exposure {k + 1}/{n}")
         # Time update: the bias moves on (Gauss–Markov), the new exposure is bias plus noise.
         if k == 0:
+            if slope is not None:
+                win.add(slope.id, {}, np.diag([prior.sig_g ** 2] * 2 + [1.0] * 4))
             win.add(n, {}, np.diag(sig_b ** 2))
         else:
             dt = max(float(times[k] - times[k - 1]), 0.0)
@@ -370,7 +399,8 @@ def _sweep(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: 
             win.eliminate(n + k - 1)
         win.add(k, {n + k: np.eye(6)}, np.diag(sig_n_k[k] ** 2))
         if at[k]:
-            residuals[k] = _update(win, base, ties, ground, gsd, k, at[k], ref, s, tie_sigma, eps)
+            residuals[k] = _update(win, base, ties, ground, gsd, k, at[k], None if ref is None else ref[0],
+                                   s, tie_sigma, eps, slope)
         done = [j for j in win.ids if j < n and min(last[j] + lag, n - 1) <= k]
         if not smooth:
             for j in done:
@@ -379,19 +409,35 @@ def _sweep(base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, times: 
         for j in done:
             win.eliminate(j)
     B[n - 1] = win.mu[win.rows([2 * n - 1])]
+    g = win.mu[win.rows([slope.id])][:2].copy() if slope is not None else None
     if smooth:
         for j, (m, c) in win.smooth().items():
             if j < n:
                 X[j], P[j] = m, c
             else:
                 B[j - n] = m
-    return X, P, residuals, B
+    return X, P, residuals, B, g
+
+
+@dataclass
+class _Slope:
+    """The ground's slope in the filter: its state variable (a 6-vector, the slope in m/km E
+    and N in its first two components, the rest unused), the point it is about, and the slope
+    a later sweep linearises at (the previous sweep's; None: the running estimate)."""
+
+    id: int
+    origin: tuple[float, float]
+    ref: np.ndarray | None
+
+    def at(self, mean_of) -> np.ndarray:
+        return self.ref if self.ref is not None else mean_of(self.id)[:2]
 
 
 def _update(win: _Window, base: PosBase, ties: TieGeometry, ground: Ground, gsd: float, k: int,
             pairs: list[int], ref: np.ndarray | None, s: EkfSettings, tie_sigma: float,
-            eps: np.ndarray) -> ExposureResidual:
-    """EKF update of the state with the pairs between exposure k and earlier exposures."""
+            eps: np.ndarray, slope: _Slope | None = None) -> ExposureResidual:
+    """EKF update of the state with the pairs between exposure k and earlier exposures (and the
+    ground's slope, when the model estimates it)."""
     res = ExposureResidual()
     rng = np.random.default_rng(k)
     mu = win.mu
@@ -400,9 +446,10 @@ def _update(win: _Window, base: PosBase, ties: TieGeometry, ground: Ground, gsd:
         return ref[v] if ref is not None else mean[win.rows([v])]
 
     def linearise(mean: np.ndarray, which: list[int]) -> list[_PairObs | None]:
+        g = slope.at(lambda v: mean[win.rows([v])]) if slope is not None else None
         return [_pair_obs(base, ground, ties.pairs[m], ties.rays_i[m], ties.rays_j[m],
                           at_point(ties.pairs[m].i, mean), at_point(ties.pairs[m].j, mean), eps,
-                          tie_sigma, s, ref is not None, rng) for m in which]
+                          tie_sigma, s, ref is not None, rng, slope, g) for m in which]
 
     # Chi-square gate per pair at the prior, in the first sweep: a pair that contradicts the POS
     # beyond any plausible error (a wrong match set) is left out rather than bending the poses.
@@ -462,14 +509,15 @@ def _update(win: _Window, base: PosBase, ties: TieGeometry, ground: Ground, gsd:
 
 
 def _joint_ids(k: int, obs: list[_PairObs]) -> list[int]:
-    """Exposure k and its partners in the pairs ``obs``."""
+    """Exposure k and the other variables of the pairs ``obs`` (its partners, the slope)."""
     return [k] + sorted({v for o in obs for v in o.ids} - {k})
 
 
 def _columns(ids: list[int], obs: list[_PairObs]) -> list[np.ndarray]:
-    """Columns of each pair's (c_i, c_j) among the variables ``ids`` (6 each)."""
+    """Columns of each pair's variables (c_i, c_j, and the slope) among the variables ``ids``
+    (6 each)."""
     col = {v: 6 * p for p, v in enumerate(ids)}
-    return [np.r_[col[o.ids[0]]:col[o.ids[0]] + 6, col[o.ids[1]]:col[o.ids[1]] + 6] for o in obs]
+    return [np.concatenate([np.arange(col[v], col[v] + 6) for v in o.ids]) for o in obs]
 
 
 def _scale(obs: list[_PairObs], factors: list[float]) -> None:
@@ -478,14 +526,16 @@ def _scale(obs: list[_PairObs], factors: list[float]) -> None:
         o.wH, o.wz, o.sigma = o.wH / np.sqrt(f), o.wz / np.sqrt(f), o.sigma * np.sqrt(f)
 
 
-def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, ground: Ground) -> float:
+def _relative_move(base: PosBase, X0: np.ndarray, X1: np.ndarray, probe: dict, ground: Ground,
+                   ground1: Ground | None = None) -> float:
     """Largest movement (m) of a frame's tie points on the ground between two estimates, after
     removing the movement common to the whole flight: the flight as a whole drifts slowly towards
     its POS-weighted position sweep after sweep, which no seam sees; what frames do to each other
     is what the sweeps are for."""
     if not probe:
         return 0.0
-    moved = [ground_xy(base.pose(k, X1[k]), r, ground) - ground_xy(base.pose(k, X0[k]), r, ground)
+    ground1 = ground1 or ground
+    moved = [ground_xy(base.pose(k, X1[k]), r, ground1) - ground_xy(base.pose(k, X0[k]), r, ground)
              for k, r in probe.items()]
     common = np.median([m.mean(0) for m in moved], axis=0)
     return float(max(np.abs(m - common).max() for m in moved))

@@ -90,8 +90,9 @@ def refine_epoch(survey: Survey, ground: Ground, method: str = "ekf-rts", datum:
         fit, held = split_ties(ties)
         raw = survey_seams(s, poses, ground, fit, gsd)
         ref = refine_survey(s, fit, ground, gsd, method, settings, progress=step("refine"), datum=datum)
-        refined = survey_seams(s, ref.poses, ground, fit, gsd)
-        check = check_refinement(s, ref.poses, ground, gsd, ties, held, step("check points"), features, match)
+        solved_on = ref.ground or ground      # the plane given the slope the ties see
+        refined = survey_seams(s, ref.poses, solved_on, fit, gsd)
+        check = check_refinement(s, ref.poses, solved_on, gsd, ties, held, step("check points"), features, match)
     return EpochRefinement(s, repairs, excluded, ties, gsd, raw, refined, check, ref)
 
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..georef.matching import TiePair
 from ..survey.camera import Camera
-from ..survey.ground import Ground
+from ..survey.ground import Ground, GroundPlane
 from ..survey.pose import Pose, rotation_from_dji
 from ..survey.reader import Survey
 
@@ -118,3 +118,27 @@ def consistent_ties(gi: np.ndarray, gj: np.ndarray, tie_sigma: float) -> tuple[n
         ok = dev < max(4.0 * 1.4826 * np.median(dev[ok]), 3 * tie_sigma)
     idx = np.nonzero(ok)[0]
     return (idx if len(idx) >= 4 else np.zeros(0, int)), dev
+
+
+def sloped(ground: Ground, slope: np.ndarray | None, origin: tuple[float, float] | None) -> Ground:
+    """``ground`` (a plane) through its elevation at ``origin`` with the slope ``slope`` (m/km
+    E, N) added: the ground the solvers estimate the slope of; ``ground`` itself without one."""
+    if slope is None or origin is None or not isinstance(ground, GroundPlane):
+        return ground
+    z = float(ground.elevation(origin[0], origin[1]))
+    return GroundPlane(z, (ground.slope[0] + slope[0] / 1000.0, ground.slope[1] + slope[1] / 1000.0), origin)
+
+
+def slope_jacobian(base: PosBase, i: int, j: int, xi: np.ndarray, xj: np.ndarray, rays_i: np.ndarray,
+                   rays_j: np.ndarray, ground: Ground, slope: np.ndarray, origin: tuple[float, float],
+                   eps: float = 0.5) -> np.ndarray:
+    """d(tie residual)/d(slope) of one pair's rays at the corrections and slope given, by
+    central differences (``eps`` m/km), shape (2n, 2)."""
+    cols = []
+    for m in range(2):
+        d = np.zeros(2)
+        d[m] = eps
+        rp = tie_residual(base, sloped(ground, slope + d, origin), rays_i, rays_j, i, j, xi, xj)
+        rm = tie_residual(base, sloped(ground, slope - d, origin), rays_i, rays_j, i, j, xi, xj)
+        cols.append(((rp - rm) / (2 * eps)).ravel())
+    return np.stack(cols, axis=1)

@@ -36,6 +36,8 @@ class Refinement:
     residuals: list[ExposureResidual]
     seconds: float
     info: dict = field(default_factory=dict)
+    ground: Ground | None = None     # the ground solved on (the plane given the slope the ties
+    # see), None: the one given; the check and the DOMs are made on it
 
 
 def refine_survey(survey: Survey, ties: list[TiePair], ground: Ground, gsd: float, method: str = "ekf-rts",
@@ -67,9 +69,10 @@ def refine_survey(survey: Survey, ties: list[TiePair], ground: Ground, gsd: floa
         info: dict = {}
         X, std, res = ekf_refine(base, tg, ground, gsd, times, s, smooth=(method == "ekf-rts"),
                                  progress=progress, stats=info)
+    solved_on = info.pop("ground", None) or ground
     if datum == "gnss" and method != "none" and tg.count:
-        X, info["datum"] = gnss_datum(base, X, ground)
-    return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info)
+        X, info["datum"] = gnss_datum(base, X, solved_on)
+    return Refinement(method, X, std, base.poses(X), res, time.perf_counter() - t0, info, solved_on)
 
 
 def fit_similarity(src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -89,17 +92,18 @@ def gnss_datum(base: PosBase, X: np.ndarray, ground: Ground) -> tuple[np.ndarray
     similarity would shift every frame against the DEM and open the seams (terrain survey: check
     p95 0.66 px as solved, 3.69 px after the move)."""
     if isinstance(ground, GroundPlane):
-        return restore_datum(base, X, float(ground.z))
+        return restore_datum(base, X, ground.elevation(base.enu[:, 0], base.enu[:, 1]))
     return X, {"note": "terrain: the block stays where the ties put it on the DEM"}
 
 
-def restore_datum(base: PosBase, X: np.ndarray, ground_z: float) -> tuple[np.ndarray, dict]:
+def restore_datum(base: PosBase, X: np.ndarray, ground_z: float | np.ndarray) -> tuple[np.ndarray, dict]:
     """Give the refined block the rotation, scale and position of the GNSS positions.
 
     Tie points fix a GCP-free block only up to a similarity: its offset, rotation about the
     vertical and scale are set by the POS alone, and a sequential filter lets them wander. The
     least-squares 2D similarity from the refined camera centres onto the recorded ones is applied
-    to the whole block (centres; heights above the ground scaled alike; yaw turned alike): every
+    to the whole block (centres; heights above the ground, ``ground_z`` one elevation or each
+    camera's, scaled alike; yaw turned alike): every
     ground point of every frame moves by that same similarity, so the seams stay as they are.
     """
     c = base.enu + X[:, :3]
@@ -124,8 +128,12 @@ def _ba_residuals(tg: TieGeometry, n: int) -> list[ExposureResidual]:
 
 def write_refined_pos(path: str | Path, survey: Survey, ref: Refinement) -> None:
     """Refined POS CSV in the input's columns (DJI convention), with sigma columns and the ground
-    elevation the refinement used (``ground_z``: the DOM must be built on the same ground)."""
+    elevation the refinement used (``ground_z``: the DOM must be built on the same ground; under
+    each exposure, so that a sloping plane is read back as the plane, see ``read_survey``)."""
     base = PosBase.from_survey(survey)
+    plane = ref.ground if isinstance(ref.ground, GroundPlane) and ref.ground.tilted else None
+    at = base.enu[:, :2] + ref.corrections[:, :2]       # under the refined positions the CSV holds
+    under = (plane.elevation(at[:, 0], at[:, 1]) if plane is not None else np.full(len(base.enu), survey.ground_z))
     recs = []
     for k, x in enumerate(survey.exposures):
         e, n, z = base.enu[k] + ref.corrections[k, :3]
@@ -134,7 +142,7 @@ def write_refined_pos(path: str | Path, survey: Survey, ref: Refinement) -> None
         sd = ref.std[k]
         recs.append(PosRecord(x.name, float(lat), float(lon), float(z), float((yaw + 180) % 360 - 180),
                               float(pitch), float(roll), float(np.hypot(sd[0], sd[1]) / np.sqrt(2)),
-                              float(sd[2]), float(np.max(sd[3:])), survey.ground_z))
+                              float(sd[2]), float(np.max(sd[3:])), float(under[k])))
     write_pos_csv(path, recs)
 
 

@@ -562,4 +562,4 @@ def _fly(cfg: SimConfig, camera: Camera, crs: WorkingCRS, scene: SceneRaster, ep
             "yaw": float((true_yaw + 180) % 360 - 180), "pitch": true_pitch, "roll": true_roll,
             "strip": strip, "time": t.isoformat()}})
     (truth / f"{name}_poses.json").write_text(json.dumps(records, indent=1))
-    return {"folder": str(folder), "frames": len(records)}
+    return {"folder": str(folder), "frames": len(records), "ground_origin": list(centre)}

@@ -231,6 +231,8 @@ class Survey:
     crs: WorkingCRS
     ground_z: float
     skipped: list[str] = field(default_factory=list)
+    ground_slope: tuple[float, float] = (0.0, 0.0)    # dz/dE, dz/dN of the ground plane through
+    ground_origin: tuple[float, float] = (0.0, 0.0)   # ground_z at this grid point (a refined POS)
 
     @property
     def names(self) -> list[str]:
@@ -361,14 +363,38 @@ def read_survey(folder: str | Path, pos_csv: str | Path | None = None,
     if pos_csv is not None:
         table = read_pos_csv(pos_csv)
         survey = survey.with_pos(table, f"POS table {Path(pos_csv).name}")
-        if ground_z is None:
-            # A refined POS states the ground its altitudes were refined against; deriving the
-            # ground from the refined altitudes instead would move it with every height
-            # correction and break the geometry the refinement found.
-            used = {x.name for x in survey.exposures}
-            refs = [r.ground_z for r in table.values() if r.ground_z is not None and r.image in used]
-            ground_z = float(np.median(refs)) if refs else None
+        # A refined POS states the ground its altitudes were refined against, under each exposure
+        # (the plane the refinement gave the slope the ties see); deriving the ground from the
+        # refined altitudes instead would move it with every height correction and break the
+        # geometry the refinement found.
+        used = {x.name for x in survey.exposures}
+        refs = {r.image: r.ground_z for r in table.values() if r.ground_z is not None and r.image in used}
+        given = ground_z is not None
+        if not given and refs:
+            ground_z = float(np.median(list(refs.values())))
+        survey = finalise_survey(survey, ground_z, crs_epsg)
+        return with_ground_plane(survey, refs, keep_z=given) if refs else survey
     return finalise_survey(survey, ground_z, crs_epsg)
+
+
+def with_ground_plane(survey: Survey, refs: dict[str, float], keep_z: bool = False) -> Survey:
+    """The survey on the plane through the ground elevations ``refs`` a POS table gives under
+    its exposures (by name): level at their median when they agree to a millimetre, else the
+    least-squares plane, its elevation at the exposures' centre as ``ground_z`` (``keep_z``: the
+    survey's own there, an elevation the user gave). Elevations that no plane explains to 5 cm
+    are no plane the refinement wrote: the median, level."""
+    keep = [k for k, x in enumerate(survey.exposures) if x.name in refs]
+    z = np.array([refs[survey.exposures[k].name] for k in keep])
+    if len(z) < 3 or np.ptp(z) < 1e-3:
+        return survey
+    pos = survey.grid_positions()[keep, :2]
+    origin = pos.mean(axis=0)
+    A = np.column_stack([np.ones(len(z)), pos - origin])
+    coef = np.linalg.lstsq(A, z, rcond=None)[0]
+    if np.abs(A @ coef - z).max() > 0.05:
+        return survey
+    return replace(survey, ground_z=survey.ground_z if keep_z else float(coef[0]),
+                   ground_slope=(float(coef[1]), float(coef[2])), ground_origin=(float(origin[0]), float(origin[1])))
 
 
 def _exposure_no_gps(meta: ImageMeta) -> Exposure:

@@ -284,6 +284,16 @@
     </message>
     <message>
         <location filename="../../gui/advanced.py" line="1" />
+        <source>Estimate the ground's slope</source>
+        <translation>估计地面坡度</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
+        <source>On a ground plane, its slope is estimated with the poses (relative altitude is level over the take-off point while the ground under a flight slopes); off: the plane level</source>
+        <translation>在地面平面上，与位姿一起估计其坡度（相对高度以起飞点为水平基准，而航线下的地面是倾斜的）；关闭：平面保持水平</translation>
+    </message>
+    <message>
+        <location filename="../../gui/advanced.py" line="1" />
         <source>diffuse: the first solution under the sigmas above widened to 3.5 m, 3.5° and 5 px, so that a start too tight rejects no tie; assumed: under the sigmas as they are</source>
         <translation>diffuse：第一次求解使用放宽到至少 3.5 m、3.5° 和 5 px 的上述中误差，使过紧的初值不会剔除任何连接点；assumed：按上述中误差原样求解</translation>
     </message>
@@ -1377,6 +1387,11 @@
         <location filename="../../gui/quality_pane.py" line="159" />
         <source>ground against the take-off point: {0:+.2f} m</source>
         <translation>地面相对起飞点：{0:+.2f} m</translation>
+    </message>
+    <message>
+        <location filename="../../gui/quality_pane.py" line="161" />
+        <source>ground slope: {0:.2f} ± {1:.2f} %, up towards {2:.0f}° (grid)</source>
+        <translation>地面坡度：{0:.2f} ± {1:.2f} %，上坡方向 {2:.0f}°（坐标北起）</translation>
     </message>
     <message>
         <location filename="../../gui/quality_pane.py" line="162" />
