@@ -780,6 +780,30 @@ def test_a_short_strip_whose_frames_share_a_time_stamp_has_no_jump():
     assert robust._repair_jumps(s, RobustSettings()) == []
 
 
+def test_strips_of_two_frames_have_no_neighbours_to_judge_a_frame_by():
+    """Three strips of two frames, the second frame recorded where the first was (4 s later):
+    no frame has two strip neighbours to be predicted from, so nothing is a jump and the
+    duplicate is left as recorded (no line to put it on), and the check goes on."""
+    flown = _flight(n_strips=3, per_strip=2)
+    s = _with(flown, f1={"lat": flown.exposures[0].lat, "lon": flown.exposures[0].lon})
+    assert robust._repair_jumps(s, RobustSettings()) == []
+    assert (s.exposures[1].lat, s.exposures[1].lon) == (flown.exposures[0].lat, flown.exposures[0].lon)
+
+
+@pytest.mark.xfail(strict=True, reason="found by the mutation bench (24 Dec): with two neighbours there is one "
+                   "line, the frame itself no witness against it; the worst-first choice then takes a right frame")
+@pytest.mark.parametrize("k", [10, 11, 12])
+def test_a_jump_on_a_three_frame_strip_moves_no_right_frame(k):
+    """A flight of a 10-frame strip and a 3-frame one, a frame of the short strip thrown 30 m:
+    no right frame is moved (it is put back, or the strip left as recorded). Now a right frame
+    of the strip is taken for the jump and moved 30-60 m, the jumped one left."""
+    flown = _flight(n_strips=2, per_strip=10, scatter_m=0.0)
+    flown = replace(flown, exposures=flown.exposures[:13])
+    s = _moved(flown, {k: (0.0, 30.0)})
+    robust._repair_jumps(s, RobustSettings())
+    assert all(s.exposures[j].lat == flown.exposures[j].lat for j in range(13) if j != k)
+
+
 def test_a_strip_with_a_frame_without_time_is_judged_in_frame_order_the_others_in_time(exact):
     """Strip 1 timed throughout, with an 8 s hover before frame 9 (frames 9-11 one spacing
     further, as their times say); frame 14 of strip 2 has no time: strip 2 is judged in frame
