@@ -380,7 +380,7 @@ def test_skipped_frames_and_the_zero_gimbal_quirk_are_reported(truth, scene):
                                        ("min_spread", 1.5), ("min_spread", -0.1)])
 def test_settings_out_of_their_domain_are_refused(key, value):
     """Refused with an error that names the setting, what it must be and the value given."""
-    expect = {"max_dim": ">= 1", "min_inliers": ">= 1", "max_scale_ratio": "a ratio > 1", "dominance": "a factor > 1",
+    expect = {"max_dim": "a whole number >= 1", "min_inliers": "a whole number >= 1", "max_scale_ratio": "a ratio > 1", "dominance": "a factor > 1",
               "min_spread": "a share from 0 to 1"}.get(key, "a number > 0")
     with pytest.raises(InputError) as err:
         RobustSettings(**{key: value})
@@ -802,6 +802,36 @@ def test_a_jump_on_a_three_frame_strip_moves_no_right_frame(k):
     s = _moved(flown, {k: (0.0, 30.0)})
     robust._repair_jumps(s, RobustSettings())
     assert all(s.exposures[j].lat == flown.exposures[j].lat for j in range(13) if j != k)
+
+
+@pytest.mark.parametrize("later_s,off_m,duplicate", [(4.0, 0.0, True), (1.5, 0.0, True), (1.0, 0.0, False),
+                                                   (4.0, 0.5, False)])
+def test_the_flights_second_frame_recorded_where_the_first_was_is_a_duplicate(exact, later_s, off_m, duplicate):
+    """Frame 1 recorded at frame 0's position (no jump threshold in the way): a duplicate when
+    taken more than a second later and within 5 cm of it, put back on its strip where its time
+    says; one second later is a hover, half a metre away a move, both left."""
+    t0 = exact.exposures[0].time
+    e, n = CRS.to_grid(exact.exposures[0].lat, exact.exposures[0].lon)
+    lat, lon = CRS.to_geographic(e + off_m, n)
+    s = _with(exact, f1={"lat": float(lat), "lon": float(lon), "time": t0 + timedelta(seconds=later_s)})
+    out = robust._repair_jumps(s, RobustSettings(jump_min_m=500.0))
+    if duplicate:
+        assert [(r.image, r.problem) for r in out] == [(exact.exposures[1].name,
+                                                        "position duplicated from the previous frame")]
+        pos = exact.grid_positions()[:, :2]          # where its time puts it on the strip
+        put = pos[0] + (pos[1] - pos[0]) * later_s / 4.0
+        assert np.hypot(*(s.grid_positions()[1, :2] - put)) < 0.01
+    else:
+        assert out == [] and s.exposures[1].lat == float(lat)
+
+
+def test_a_frame_alone_on_its_strip_is_judged_by_nothing_and_the_others_as_before(exact):
+    """The flight's last frame given a strip of its own (timed, as every frame): it has no
+    strip neighbours, nothing is a jump; a jump on another strip is still found."""
+    alone = _with(exact, f17={"strip": 9})
+    assert robust._repair_jumps(alone, RobustSettings()) == []
+    jumped = _with(_moved(exact, {8: (0.0, 25.0)}), f17={"strip": 9})
+    assert [r.image for r in robust._repair_jumps(jumped, RobustSettings())] == [exact.exposures[8].name]
 
 
 def test_a_strip_with_a_frame_without_time_is_judged_in_frame_order_the_others_in_time(exact):
