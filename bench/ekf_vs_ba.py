@@ -150,7 +150,8 @@ def _cached_ties(survey, poses, ground, path: Path) -> list[TiePair]:
 
 
 def solve(block: Block, method: str) -> tuple[np.ndarray, float, dict]:
-    """Corrections (GNSS datum, as ``refine_survey`` gives them), wall time and solver figures."""
+    """Corrections (GNSS datum, as ``refine_survey`` gives them), wall time and solver figures
+    (``info["ground"]``: the ground solved on, the plane with the slope the filter found)."""
     b = block
     t0 = time.perf_counter()
     info: dict = {}
@@ -162,7 +163,8 @@ def solve(block: Block, method: str) -> tuple[np.ndarray, float, dict]:
     else:
         X, _, _ = ekf_refine(b.base, b.fit, b.ground, b.gsd, b.times, smooth=method == "ekf-rts",
                              settings=EkfSettings(bias_pos=bias[0], bias_att=bias[1]), stats=info)
-    X, _ = gnss_datum(b.base, X, b.ground)
+    info.setdefault("ground", b.ground)
+    X, _ = gnss_datum(b.base, X, info["ground"])
     return X, time.perf_counter() - t0, info
 
 
@@ -179,19 +181,21 @@ def ground_grid(poses: list[Pose], camera, ground) -> np.ndarray:
     return np.vstack([ground.intersect(p, p.rays(camera, u, v))[:, :2] for p in poses])
 
 
-def figures(block: Block, X: np.ndarray, dom_dir: Path | None = None) -> dict:
+def figures(block: Block, X: np.ndarray, dom_dir: Path | None = None, ground=None) -> dict:
     """Check seam error (px), camera-centre shape error (m), footprint shape error (px: the
     frames' image grid on the ground against where the true poses put it, on the true ground)
-    and, with ``dom_dir``, the DOM's error against the true orthophoto."""
+    and, with ``dom_dir``, the DOM's error against the true orthophoto; all on ``ground``, the
+    one the solution was solved on (default the block's)."""
     b = block
+    ground = ground or b.ground
     poses = b.base.poses(X)
-    chk = check_block(b.held, poses, b.camera, b.ground, b.gsd, b.names)
+    chk = check_block(b.held, poses, b.camera, ground, b.gsd, b.names)
     out = {"check_med": chk.median_px, "check_p95": chk.p95_px}
     if b.true_poses:
         d = _shape(np.array([p.C[:2] for p in poses]), b.true_en)
         # The refined poses live on the refinement's ground model, the true ones on the true
         # ground: both grids are cast on the ground each was made for.
-        f = _shape(ground_grid(poses, b.camera, b.ground),
+        f = _shape(ground_grid(poses, b.camera, ground),
                    ground_grid(b.true_poses, b.camera, b.true_ground)) / b.gsd
         out.update(shape_rms=float(np.sqrt(np.mean(d ** 2))), shape_p95=float(np.percentile(d, 95)),
                    foot_rms=float(np.sqrt(np.mean(f ** 2))), foot_p95=float(np.percentile(f, 95)))
@@ -200,7 +204,7 @@ def figures(block: Block, X: np.ndarray, dom_dir: Path | None = None) -> dict:
         from waterway_gui.core.sim.evaluate import dom_geometry_error
 
         path = dom_dir / f"dom_{time.perf_counter_ns()}.tif"
-        build_mosaic(b.images, poses, b.camera, b.ground, b.epsg, path, MosaicOptions(gsd=b.gsd))
+        build_mosaic(b.images, poses, b.camera, ground, b.epsg, path, MosaicOptions(gsd=b.gsd))
         err = dom_geometry_error(path, b.truth_ortho)
         out["dom_shape_p95"], out["dom_local_p95"] = err["shape"]["p95"], err["local"]["p95"]
     return out
@@ -259,11 +263,11 @@ def main(argv: list[str]) -> None:
             base_figs: dict[str, tuple] = {}
             for ba, f in runs:
                 if ba not in base_figs:
-                    Xb, tb, _ = solve(block, ba)
-                    base_figs[ba] = (figures(block, Xb, dom_dir), tb)
+                    Xb, tb, ib = solve(block, ba)
+                    base_figs[ba] = (figures(block, Xb, dom_dir, ib["ground"]), tb)
                 fb, tb = base_figs[ba]
                 Xe, te, info = solve(block, f)
-                fe = figures(block, Xe, dom_dir)
+                fe = figures(block, Xe, dom_dir, info["ground"])
                 cells = [name, f"{f} ({info.get('sweeps', '?')} sweeps)"]
                 for fig, t in ((fe, te), (fb, tb)):
                     cells += [_pair(fig, "check_med", "check_p95"), _pair(fig, "shape_rms", "shape_p95", 3),

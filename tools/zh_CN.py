@@ -293,6 +293,7 @@ ZH_CN = {
     "ground against the take-off point: {0:+.2f} m": "地面相对起飞点：{0:+.2f} m",
     "ground slope: {0:.2f} ± {1:.2f} %, up towards {2:.0f}° (grid)": "地面坡度：{0:.2f} ± {1:.2f} %，上坡方向 {2:.0f}°（坐标北起）",
     "Estimate the ground's slope": "估计地面坡度",
+    "ground level: a slope of {0:.2f} ± {1:.2f} % not seen": "地面水平：{0:.2f} ± {1:.2f} % 的坡度不显著",
     "On a ground plane, its slope is estimated with the poses (relative altitude is level over the take-off point while the ground under a flight slopes); off: the plane level": "在地面平面上，与位姿一起估计其坡度（相对高度以起飞点为水平基准，而航线下的地面是倾斜的）；关闭：平面保持水平",
     "consistent": "一致",
     "not within the bounds": "超出界限",

@@ -49,10 +49,18 @@ def _print_model(name: str, f: dict) -> None:
         print(f"{name + ': ' if name else ''}error model from the ties ({em['rounds']} rounds): yaw "
               f"{e['noise_yaw_deg']:.2f}°, tilt {e['noise_tilt_deg']:.2f}°, height {e['noise_v_m']:.2f} m "
               f"per exposure, ties {e['tie_px']:.2f} px; ground {em['ground_offset_m']:+.2f} m against the "
-              f"take-off point" + (f", sloping {gt['percent']:.2f} ± {gt['sigma_percent']:.2f} % up towards "
-                                   f"{gt['uphill_deg']:.0f}°" if (gt := em.get("ground_tilt")) else "")
+              f"take-off point" + _slope_text(em.get("ground_tilt"))
               + (f"; chi2/dof {chi['ratio']:.2f}" if chi else ""))
     print_verdict(name, f.get(f"{key}verdict"))
+
+
+def _slope_text(gt: dict | None) -> str:
+    """The ground's slope in the error-model line: applied, or found and not seen (level)."""
+    if not gt:
+        return ""
+    if gt.get("applied", True):
+        return f", sloping {gt['percent']:.2f} ± {gt['sigma_percent']:.2f} % up towards {gt['uphill_deg']:.0f}°"
+    return f", level (a slope of {gt['percent']:.2f} ± {gt['sigma_percent']:.2f} % not seen)"
 
 
 def print_verdict(name: str, v: dict | None) -> None:

@@ -157,9 +157,12 @@ class EpochQuality(QWidget):
             "↑" in r for r in rows) else []
         if "ground_offset_m" in em:
             lines.append(self.tr("ground against the take-off point: {0:+.2f} m").format(em["ground_offset_m"]))
-        if gt := em.get("ground_tilt"):
+        if (gt := em.get("ground_tilt")) and gt.get("applied", True):
             lines.append(self.tr("ground slope: {0:.2f} ± {1:.2f} %, up towards {2:.0f}° (grid)")
                          .format(gt["percent"], gt["sigma_percent"], gt["uphill_deg"]))
+        elif gt:
+            lines.append(self.tr("ground level: a slope of {0:.2f} ± {1:.2f} % not seen")
+                         .format(gt["percent"], gt["sigma_percent"]))
         if c.get("ratio") is not None:
             lo, hi = (c.get("bounds") or [float("nan")] * 2)[:2]
             verdict = self.tr("consistent") if c.get("consistent") else self.tr("not within the bounds")

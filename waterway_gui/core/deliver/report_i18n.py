@@ -115,6 +115,7 @@ ZH = {
     "Tie point noise, estimated / assumed": "连接点噪声，估计值 / 假定值",
     "Ground against the take-off point (m)": "地面相对起飞点高差（米）",
     "Ground slope (%), up towards (grid °)": "地面坡度（%），上坡方向（坐标北起 °）",
+    "level": "水平",
     "Normalised residuals, chi-square / dof": "归一化残差，卡方 / 自由度",
     "{0} regions below {1:g} m² not listed, total {2:.2f} m².": "{0} 个面积小于 {1:g} 平方米的区域未列出，合计 {2:.2f} 平方米。",
     "Outlined in blue: the regions of the table, with their numbers.": "蓝色轮廓：表中所列区域及其编号。",

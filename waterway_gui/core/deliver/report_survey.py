@@ -85,7 +85,7 @@ def _model_rows(f: dict, epochs: tuple[str, ...], T) -> list[list[str]]:
                 [_fmt(f[f"{e}_error_model"]["ground_offset_m"], "+.2f") if f.get(f"{e}_error_model") else "n/a"
                  for e in epochs])
     rows.append([T("Ground slope (%), up towards (grid °)")] +
-                [_slope(f[f"{e}_error_model"].get("ground_tilt")) if f.get(f"{e}_error_model") else "n/a"
+                [_slope(f[f"{e}_error_model"].get("ground_tilt"), T) if f.get(f"{e}_error_model") else "n/a"
                  for e in epochs])
     rows.append([T("Normalised residuals, chi-square / dof")] +
                 [_fmt(f[f"{e}_error_model"].get("chi2", {}).get("ratio")) if f.get(f"{e}_error_model") else "n/a"
@@ -185,8 +185,11 @@ def _survey_report(run_dir: Path, run: dict, out: Path, title: str | None, opera
     return out
 
 
-def _slope(gt: dict | None) -> str:
-    """The ground's slope cell: per cent with its sigma, and the uphill direction."""
+def _slope(gt: dict | None, T) -> str:
+    """The ground's slope cell: per cent with its sigma and the uphill direction, or "level"
+    with the slope found and not seen."""
     if not gt:
         return "n/a"
+    if not gt.get("applied", True):
+        return f"{T('level')} ({gt['percent']:.2f} ± {gt['sigma_percent']:.2f})"
     return f"{gt['percent']:.2f} ± {gt['sigma_percent']:.2f}, {gt['uphill_deg']:.0f}°"

@@ -56,7 +56,7 @@ and 1.0 px with the slope (1.01 % found). The slope and its sigma are reported
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -81,6 +81,7 @@ TIE_FLOOR_PX = 0.1         # the tie sigma is not estimated below this (px): a t
 # let the ties pull a block onto its ground plane (Mavic Mini frames: 0.003 px, cameras at 0 m)
 MIN_REDUNDANCY = 0.5       # a group with less redundancy keeps its sigma
 TREND_SIGMA = 100.0        # m/km (10 %): the prior of the ground's slope
+MIN_SPAN_RATIO = 0.2       # a block narrower than this share of its length (one strip) stays level
 TREND_SEEN = 3.0           # a slope this many sigmas from level is reported as seen
 FACTOR_RANGE = (1e-2, 1e2)   # variance factors per step are clipped to this range
 MAX_TIES = 60              # ties per pair used by the estimators (spread evenly)
@@ -299,14 +300,26 @@ def starting_prior(base: PosBase, bias: tuple[float, float], noise: tuple[float,
     """The assumed model: the exposures' POS sigmas split into bias and noise
     (:func:`model.split_prior`); the common height error (the ground against the take-off point
     the heights refer to) at least ``ground_sigma`` metres; with ``tilt`` the ground's slope
-    estimated about the block's centre (3 exposures at least)."""
+    estimated about the block's centre where the block spans an area (:func:`spans_area`)."""
     from .model import split_prior
 
     sig_b, sig_n = split_prior(base.std, bias, noise)
     sig_b = sig_b.copy()
     sig_b[2] = max(sig_b[2], ground_sigma)
-    origin = tuple(float(v) for v in base.enu[:, :2].mean(axis=0)) if tilt and len(base.enu) >= 3 else None
+    origin = tuple(float(v) for v in base.enu[:, :2].mean(axis=0)) if tilt and spans_area(base.enu[:, :2]) else None
     return Prior(sig_b, sig_n, tie_sigma_px * gsd, TIE_FLOOR_PX * gsd, origin)
+
+
+def spans_area(centres: np.ndarray) -> bool:
+    """Whether a block spans an area, not a line: its narrower spread at least
+    :data:`MIN_SPAN_RATIO` of its wider, 5 exposures at least. Along one strip the slope trades
+    with the pitch of a camera looking off nadir, and across it no tie sees it: on the real
+    Mavic Mini strip (16° off nadir) it took 3.9 % (BA) and 16 % (EKF-RTS), the check going
+    2.0 -> 3.2 and 7.4 px; the plane stays level there."""
+    if len(centres) < 5:
+        return False
+    spread = np.linalg.eigvalsh(np.cov((centres - centres.mean(axis=0)).T))
+    return bool(np.sqrt(max(spread[0], 0.0)) >= MIN_SPAN_RATIO * np.sqrt(max(spread[1], 1e-12)))
 
 
 @dataclass
@@ -348,13 +361,35 @@ def adapt(solve: Callable[[Prior, Any, tuple[int, int]], Solution], base: PosBas
             break
         previous, prior = prior, prior.scaled(comp.noise, comp.tie)
     best = accepted[-1]
+    tilt = None
+    if best.slope is not None:
+        cov = comp.slope_cov if comp is not None and comp.slope_cov is not None else np.eye(2) * prior.sig_g ** 2
+        tilt = tilt_report(best.slope, cov, prior.sig_g)
+        tilt["applied"] = tilt["seen"]
+        if not tilt["seen"]:
+            # A slope the ties do not see is no slope: the last model solved again on the level
+            # plane, warm (a 12-frame level render's footprints were 0.48 px RMS from the truth
+            # with an unseen 0.02 % slope left in, 0.22 px level).
+            prior = replace(prior, slope_origin=None)
+            best = solve(prior, _without_slope(best.warm, len(best.X)), (rnd, rounds))
+            accepted.append(best)
     bias_z = float(np.median(np.atleast_2d(best.bias)[:, 2]))
     solved_on = sloped(ground, best.slope, prior.slope_origin)
     report = model_report(assumed, prior, gsd, rnd + 1, comp, bias_z, note, height_ratio(base, best.X, solved_on))
     report["start"] = "diffuse" if start is not assumed else "assumed"
-    if best.slope is not None:
-        report["ground_tilt"] = tilt_report(best.slope, comp.slope_cov if comp is not None else None, prior.sig_g)
+    if tilt is not None:
+        report["ground_tilt"] = tilt
     return accepted, report
+
+
+def _without_slope(warm: Any, n: int) -> Any:
+    """A warm start with the slope taken out: corrections and bias of a solution vector, or the
+    (corrections, slope) pair of the filter with no slope."""
+    if isinstance(warm, tuple):
+        return warm[0], None
+    if isinstance(warm, np.ndarray) and warm.ndim == 1:
+        return warm[:6 * n + 6]
+    return warm
 
 
 def tilt_report(g: np.ndarray, cov: np.ndarray | None, sig_g: float) -> dict:

@@ -1394,6 +1394,11 @@
         <translation>地面坡度：{0:.2f} ± {1:.2f} %，上坡方向 {2:.0f}°（坐标北起）</translation>
     </message>
     <message>
+        <location filename="../../gui/quality_pane.py" line="164" />
+        <source>ground level: a slope of {0:.2f} ± {1:.2f} % not seen</source>
+        <translation>地面水平：{0:.2f} ± {1:.2f} % 的坡度不显著</translation>
+    </message>
+    <message>
         <location filename="../../gui/quality_pane.py" line="162" />
         <source>consistent</source>
         <translation>一致</translation>
