@@ -227,6 +227,36 @@ def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
         assert np.abs(got - level)[level != -1.0].max() <= rasters.MAGNITUDE_MAX_ERROR + 1e-4, f
 
 
+def test_d_overviews_halved_in_column_chunks_equal_the_whole_rows(tmp_path, monkeypatch):
+    """D's overview levels halved a row of tiles in column chunks (what bounds the memory of a
+    wide D, issue 38) are the same pixels as halved whole rows, an odd last column included."""
+    from waterway_gui.core.ortho.cogwriter import NodataOverviews, pyramid
+
+    h, w, win = 2100, 5123, 1024
+    rng = np.random.default_rng(7)
+    d = np.round(rng.gamma(2.0, 6.0, (h, w)) * 128) / 128
+    d[:300] = -1.0
+    d[rng.random((h, w)) < 0.05] = -1.0
+    d = d.astype(np.float32)
+    transform = from_origin(500000, 3400000, 0.05, 0.05)
+    factors = [2, 4, 8, 16]
+    levels = {}
+    for cols in (10 ** 9, 512, 1024):
+        monkeypatch.setattr(pyramid, "FINISH_COLS", cols)
+        with NodataOverviews(tmp_path / f"d{cols}.tif", w, h, "EPSG:32650", transform, -1.0, factors) as ov:
+            for r in range(0, h, win):
+                for c in range(0, w, win):
+                    ov.add(d[r:r + win, c:c + win], c, r)
+            levels[cols] = []
+            for path in ov.finish():
+                with rasterio.open(path) as ds:
+                    levels[cols].append(ds.read(1))
+    for cols in (512, 1024):
+        assert len(levels[cols]) == len(factors)
+        for whole, chunked in zip(levels[10 ** 9], levels[cols]):
+            assert whole.shape == chunked.shape and np.array_equal(whole, chunked), cols
+
+
 def test_a_cog_past_the_classic_limit_becomes_a_bigtiff_unless_forced_classic(tmp_path, monkeypatch):
     """The BigTIFF choice from the sizes alone (a classic header packed with offsets past
     4 GiB would overflow): the limit lowered below this file's size stands in for 4 GiB."""

@@ -132,6 +132,11 @@ class Plane:
         self._band = None
 
 
+# The columns of the level below that :meth:`NodataOverviews.finish` halves at once (a multiple
+# of BLOCK, so even): 4096 x 512 px of float32, 8 MB, with halve_nodata's temporaries about 40 MB.
+FINISH_COLS = 8 * BLOCK
+
+
 class NodataOverviews(ScratchOwner):
     """The average overviews of a one-band float raster with a ``nodata`` value (D), made from
     its windows as they arrive and the rest from the level below, into plain tiled GeoTIFFs
@@ -176,19 +181,24 @@ class NodataOverviews(ScratchOwner):
 
     def finish(self, check: Check = None) -> list[Path]:
         """The remaining levels from the first; the files, largest first. The level below is read
-        a row of tiles at a time through a dataset of its own, closed once read: GDAL's block
-        cache then lets those blocks go (each is read once) instead of filling up to its size
-        (the 5 MP bench pair's detect held 210 MB more here for 0.3 s, its workers still there)."""
+        a row of tiles at a time, in chunks of at most :data:`FINISH_COLS` columns (even
+        offsets: each chunk halves the same 2 x 2 cells, the same pixels as the whole row),
+        each through a dataset of its own, closed once read: GDAL's block cache then lets those
+        blocks go (each is read once) instead of filling up to its size (the 5 MP bench pair's
+        detect held 210 MB more here for 0.3 s, its workers still there), and what a chunk
+        holds does not grow with the raster's width (a whole row of tiles of the 2 x 70 x 20 MP
+        pair's first level, 24177 px, held 183-242 MB here with halve_nodata's temporaries)."""
         self._close_first()
         for k in range(1, len(self.factors)):
             height, width = self._profiles[k - 1]["height"], self._profiles[k - 1]["width"]
             with rasterio.open(self.paths[k], "w", **self._profiles[k]) as dst:
                 for r in range(0, height, BLOCK):
-                    if check is not None:
-                        check()
-                    with rasterio.open(self.paths[k - 1]) as src:
-                        band = src.read(1, window=Window(0, r, width, min(BLOCK, height - r)))
-                    small = halve_nodata(band, self.nodata)
-                    del band
-                    dst.write(small, 1, window=Window(0, r // 2, small.shape[1], small.shape[0]))
+                    for c in range(0, width, FINISH_COLS):
+                        if check is not None:
+                            check()
+                        with rasterio.open(self.paths[k - 1]) as src:
+                            band = src.read(1, window=Window(c, r, min(FINISH_COLS, width - c), min(BLOCK, height - r)))
+                        small = halve_nodata(band, self.nodata)
+                        del band
+                        dst.write(small, 1, window=Window(c // 2, r // 2, small.shape[1], small.shape[0]))
         return list(self.paths)
