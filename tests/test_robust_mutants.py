@@ -385,6 +385,7 @@ def test_settings_out_of_their_domain_are_refused(key, value):
     with pytest.raises(InputError) as err:
         RobustSettings(**{key: value})
     assert err.value.key == key and expect in err.value.detail and repr(value) in err.value.detail
+    assert err.value.detail.startswith(f"must be {expect}")
 
 
 @pytest.mark.parametrize("key", ["angle_tol", "flip_min", "alt_min_m", "jump_min_m", "jump_std_m", "gate_frac",
@@ -1296,38 +1297,64 @@ def test_a_turn_any_neighbour_opposes_is_not_made_whichever_confirms(truth, monk
     assert all(s.exposures[k].yaw == truth.exposures[k].yaw for k in range(N) if k != 4)
 
 
-# Mutants of robust.py these tests leave alive (bench/mutation.py), and why:
+# Mutants of robust.py these tests leave alive (bench/mutation.py, 24 Dec on e91f5dd: 1322 of 1367
+# tried, 113 survived; re-tested one by one against the tests written after that run), and why:
 # - Equivalent:
 #   - `<` for `<=` (or back) on continuous figures: the gate, the angle and scale tolerances, the
-#     spread, the drift's span against its thresholds; a figure never sits exactly on them.
+#     spread, the ratio test, the drift's span against its thresholds, a jump's residual against
+#     its threshold, the 5 cm of a duplicate, the consensus tolerance; a figure never sits on them.
 #   - RANSAC's method dropped (RANSAC is the default), maxIters 4000 -> 4001 or the default 2000
 #     (the adaptive stop ends far sooner at the inlier shares a hypothesis needs), `F is None and
 #     inl is None` (OpenCV returns both or neither), an empty-inlier branch RANSAC never takes.
+#   - _predicted_matrix: `ok = isfinite(u)` or `ok |= ...` (project gives NaN exactly where a
+#     point is not in front), LMEDS for RANSAC or the default, float64 for float32 (the points
+#     are exact projections of a plane: every method fits them alike).
 #   - The values of a zero-count fit in pair_evidence (it never becomes the decided one), ties
 #     between search points of one hypothesis (the same inliers measured against the same
-#     reference), the (0, 0) tie-break spelled (1, 0) (the dict's first key wins anyway).
+#     reference), the (0, 0) tie-break spelled `!=`, (1, 0) or (0, 1) (a tie never decides:
+#     the dominance is > 1), M0 recomputed for the (0, 0) search point (the same matrix).
 #   - A 1° change in one point of the ±12° residual-yaw grid (inside the 20° angle tolerance).
-#   - The sample grid passed as None (a cache: the same grid rebuilt); pair_evidence's default
-#     i, j (every caller passes them), and no i, j in the second detector's check (only whether
-#     it is consistent is read); `decided = None` for False.
+#   - The sample grid passed as None (a cache: the same grid rebuilt), np.stack's axis +1 for -1
+#     (1-D rays); pair_evidence's default i, j (every caller passes them), and no i, j in the
+#     second detector's check (only whether it is consistent is read); `decided = None` for False.
+#   - _wrap's `a - 180` for `a + 180` (the same modulo 360); reshape(-2, 2) (numpy takes any
+#     negative size as the rest); _times' arange as int (assigned into a float array).
 #   - _repair_yaw: the frames not proposed turned by 1° instead of 0 in the second detector's
 #     check (inside every tolerance); `oppose -= ...` (non-zero exactly when `+=` is).
-#   - _drift, _repair_jumps: the anchor row's weight (10 -> 11), lstsq's rcond (None is the
-#     default), the time origin xs[1] (a line fit is shift-free), the scatter's 1e-6 added or
-#     taken away; _yaw_offsets: the walk starting at 1° (the reference taken off removes it).
+#   - _drift, _line_at: the anchor row's weight (10 -> 11: the differences leave the anchor
+#     exact), lstsq's rcond (None is numpy 2's default), the scatter's 1e-6 added or taken away;
+#     _yaw_offsets: the walk starting at 1° (the reference taken off removes it).
+#   - _consensus_prediction: the line's initial value (never read: no line returns first), the
+#     last of equal scores (the same line).
+#   - _repair_jumps: a repaired frame not marked (it lies on its neighbours' line, so judging
+#     it again or by it changes nothing) or its position set to NaN (read again only by the
+#     duplicate test of the next frame, never at a predicted position); the duplicate loop from
+#     frame 0 (compared with the last frame, never later).
 #   - pair_evidence: `_hypothesis_inliers` called when M is None (M is None only when M0 is,
 #     which is skipped before: a turn about the vertical does not take the ground out of view).
 #   - _repair_altitude: `h / span` for `h * span` in the sign test; a half's zero span (below
 #     half the whole span anyway).
-#   - Progress: the pair phase's share (n + 2, max(len, 2)): still monotone, still ends at 1.0;
-#     `max(len(needed), 2)` (frames come in pairs); the last update at 2.0 (clamped to 1.0);
-#     FeatureStore(None) (only the folder).
-# - Killed since by direct tests (the four listed here as not killed on 24 Dec):
-#   - the footprint width's `H + ground_z` (test_the_footprint_width_that_pairs_strips_is_the_
-#     height_above_the_ground_not_the_altitude: ground 300 m up), `n1 > dominance * n2` for `>=`
-#     (test_a_pair_whose_best_hypothesis_has_exactly_the_dominance_times_the_next_decides),
-#     `oppose =` for `+=` (test_a_turn_any_neighbour_opposes_is_not_made_whichever_confirms), the
-#     suspect message's wording (SUSPECT_YAW asserted whole).
+#   - Progress: `max(len(needed), 2)` (a pair has two frames); the last update at 2.0 (clamped).
+# - Not killed, not equivalent:
+#   - _consensus_prediction when every pair of neighbours shares one time (the fallback's
+#     arguments, `break` for `continue`): reached only by frames stamped alike, where the
+#     fallback is itself wrong (the strict xfail above: a frame moved 3287 km).
+#   - _repair_jumps' `len(nb) < 2` as `<= 2` or `< 3` (a frame with two neighbours not judged):
+#     on a three-frame strip the judgement by two is itself wrong (the strict xfail above), the
+#     mutant would leave the strip as recorded.
+#   - The one-sided window at a strip's end held to 3 (`2 / JUMP_WINDOW`) or widened by the
+#     other side's length: on the bend of the tests either window is near enough to a line.
+#   - The duplicate's prediction from all the neighbours or at another tolerance (None, x2, /3):
+#     differs only when a neighbour of the duplicate is off by between the tolerances.
+# - Killed since by direct tests: the four listed here as not killed before the run (the
+#   footprint width's `H + ground_z`: ground 300 m up; `n1 > dominance * n2` for `>=`: a pair at
+#   exactly the dominance; `oppose =` for `+=`: an earlier neighbour opposing; the suspect
+#   message asserted whole), and of that run's 113 survivors 27: the median's rank in the
+#   consensus score (a position frozen for two frames), the neighbour windows (a strip flown
+#   along a bend), four ground points for a prediction (a DEM with holes), the progress shares,
+#   the work folder, an unset threshold and an early return (strips of two frames), the
+#   duplicate's second, 5 cm and frame 1 (the flight's second frame), _times' origin (a frame
+#   alone on its strip), the settings' message.
 
 
 @pytest.mark.parametrize("blind,turned", [(5, False), (6, True)])
