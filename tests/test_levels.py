@@ -577,3 +577,17 @@ def test_a_pixel_exactly_on_a_class_bound_is_in_the_class_above(tmp_path):
     for k in range(1, len(bounds)):
         inside = (d >= bounds[k - 1]) & ((d < bounds[k]) | (k == len(bounds) - 1)) & on
         assert inside.any() and (classes[inside] == k).all(), k
+
+
+# Mutants of change/canvas.py these tests leave alive (bench/mutation.py, 24 Dec on 501b9a7: 195 of
+# 195 tried, 24 survived; change/shapes.py: 47 of 197 tried, none survived, 150 untried), and why:
+# - Equivalent (the canvas laid out otherwise, its pieces still apart and found: only its size
+#   changes): the pieces' order (`+` for `-` in either lexsort key, the width for the height), a
+#   gap of 2 between pieces or shelves, a first row, column or shelf height of 1, a new shelf a
+#   pixel early (`>=`), a wider canvas by one column, a height of at least 2; np.full's dtype
+#   dropped or None (GAP is float32), the shelves' int64 dropped; argsort's kind None, "STABLE"
+#   or dropped (the keys are unique).
+# - Not killed: a piece's bottom border row read at h - 2 (a region that reaches a block's
+#   border only in the piece's last row, or a one-row piece); the border pixels taken above +1
+#   (needs a floor at which F <= 1 lies on a border), above -2 or at >= -1 (equivalent if the
+#   box's pixels outside the piece are never in [-2, -1]; not checked).
