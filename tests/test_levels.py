@@ -457,6 +457,34 @@ def test_the_canvas_keeps_every_piece_apart_and_whole():
     assert np.array_equal(cv.bins[owner >= 0], rg.bin_of(cv.d[owner >= 0]))
 
 
+def test_the_canvas_lists_each_pieces_pixels_on_its_blocks_borders():
+    """Pieces of a row block (rows 0-10) that reach its top or bottom border: the canvas lists,
+    by block, the canvas index and raster column of each of their pixels in that first or last
+    row (those of the piece: F above -1, not the box's -1 around it), for the join across borders; a
+    piece of one row at the bottom border is listed from that row."""
+    from waterway_gui.core.change import canvas
+
+    rng = np.random.default_rng(5)
+    # block, first row, first column, height, width: across the block, bottom only, one row at the bottom
+    boxes = [(0, 0, 5, 10, 4), (0, 7, 20, 3, 3), (0, 9, 30, 1, 2), (0, 3, 40, 4, 5)]
+    sizes = [h * w for *_, h, w in boxes]
+    offs = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    pieces = np.array([(*bx, off) for bx, off in zip(boxes, offs)], np.int64)
+    f = rng.uniform(0, 50, sum(sizes)).astype(np.float32)
+    f[rng.random(len(f)) < 0.3] = -1.0                          # the box's pixels outside its piece
+    cv = canvas.layout(pieces, np.array([[0, 10]]), f, f)
+    width = cv.f.shape[1]
+    want = {"tops": set(), "bottoms": set()}
+    for (y0, x0), (_, r, c, h, w, off) in zip(cv.origin, pieces):
+        rows = f[off:off + h * w].reshape(h, w)
+        for side, row, at in (("tops", 0, r == 0), ("bottoms", h - 1, r + h == 10)):
+            if at:
+                want[side] |= {((y0 + row) * width + x0 + k, c + k) for k in np.flatnonzero(rows[row] > -1)}
+    for side, got in (("tops", cv.tops), ("bottoms", cv.bottoms)):
+        idx, cols = got[0]
+        assert set(zip(idx.tolist(), cols.tolist())) == want[side] and len(idx) == len(want[side]), side
+
+
 def test_region_geojson_is_shapelys_mapping():
     """The region list's geometry written without shapely's per-coordinate loop: the same
     tuples as ``mapping`` for a polygon with holes and a multipolygon."""
@@ -580,14 +608,13 @@ def test_a_pixel_exactly_on_a_class_bound_is_in_the_class_above(tmp_path):
 
 
 # Mutants of change/canvas.py these tests leave alive (bench/mutation.py, 24 Dec on 501b9a7: 195 of
-# 195 tried, 24 survived; change/shapes.py: 47 of 197 tried, none survived, 150 untried), and why:
+# 195 tried, 24 survived, 20 left; change/shapes.py: 47 of 197 tried, none survived, 150 untried), and why:
 # - Equivalent (the canvas laid out otherwise, its pieces still apart and found: only its size
 #   changes): the pieces' order (`+` for `-` in either lexsort key, the width for the height), a
 #   gap of 2 between pieces or shelves, a first row, column or shelf height of 1, a new shelf a
 #   pixel early (`>=`), a wider canvas by one column, a height of at least 2; np.full's dtype
 #   dropped or None (GAP is float32), the shelves' int64 dropped; argsort's kind None, "STABLE"
 #   or dropped (the keys are unique).
-# - Not killed: a piece's bottom border row read at h - 2 (a region that reaches a block's
-#   border only in the piece's last row, or a one-row piece); the border pixels taken above +1
-#   (needs a floor at which F <= 1 lies on a border), above -2 or at >= -1 (equivalent if the
-#   box's pixels outside the piece are never in [-2, -1]; not checked).
+# - Killed since by test_the_canvas_lists_each_pieces_pixels_on_its_blocks_borders (verified by
+#   hand): a piece's bottom border row read at h - 2, its border pixels taken above +1, above -2
+#   or at >= -1 (the box's pixels outside the piece are -1).
