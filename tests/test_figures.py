@@ -472,13 +472,17 @@ def test_seam_figures_alike_everywhere(epoch, figures, cli_text, report_text, gu
 @pytest.mark.parametrize("epoch", ["before", "after"])
 def test_error_model_alike_everywhere(epoch, figures, cli_text, report_text, gui_text):
     """The error model estimated from the ties (yaw, tilt and height noise, tie noise, the
-    ground against the take-off point, chi-square / dof): CLI, run.json, report, both panes."""
+    ground against the take-off point and its slope, chi-square / dof): CLI, run.json, report,
+    both panes."""
     em = figures[f"{epoch}_error_model"]
-    est, ass, ratio = em["estimated"], em["assumed"], em["chi2"]["ratio"]
+    est, ass, ratio, gt = em["estimated"], em["assumed"], em["chi2"]["ratio"], em["ground_tilt"]
+    pm = f"{gt['percent']:.2f} ± {gt['sigma_percent']:.2f}"
+    slope = (f", sloping {pm} % up towards {gt['uphill_deg']:.0f}°" if gt["applied"]
+             else f", level (a slope of {pm} % not seen)")
     assert _cli_line(cli_text, f"{epoch}: error model") == (
         f"{epoch}: error model from the ties ({em['rounds']} rounds): yaw {est['noise_yaw_deg']:.2f}°, tilt "
         f"{est['noise_tilt_deg']:.2f}°, height {est['noise_v_m']:.2f} m per exposure, ties {est['tie_px']:.2f} px; "
-        f"ground {em['ground_offset_m']:+.2f} m against the take-off point; chi2/dof {ratio:.2f}")
+        f"ground {em['ground_offset_m']:+.2f} m against the take-off point{slope}; chi2/dof {ratio:.2f}")
     text = " ".join(report_text[0])
     rows = (("noise_yaw_deg", "°"), ("noise_tilt_deg", "°"), ("noise_v_m", " m"), ("tie_px", " px"))
     model, line = gui_text[epoch]["model"], gui_text[epoch]["residual_model"]
@@ -488,6 +492,9 @@ def test_error_model_alike_everywhere(epoch, figures, cli_text, report_text, gui
         assert f"{est[key]:.2f}{unit} ({ass[key]:.2f})" in line, (key, line)
     assert f"{em['ground_offset_m']:+.2f}" in text
     assert f"ground against the take-off point: {em['ground_offset_m']:+.2f} m" in model
+    assert f"({pm})" in text if not gt["applied"] else f"{pm}, {gt['uphill_deg']:.0f}°" in text
+    assert (f"ground slope: {pm} %, up towards {gt['uphill_deg']:.0f}° (grid)" if gt["applied"]
+            else f"ground level: a slope of {pm} % not seen") in model
     assert f"χ²/dof {ratio:.2f}" in model and line.endswith(f"; χ²/dof {ratio:.2f}")
     assert f"chi-square / dof {_f2(figures['before_error_model']['chi2']['ratio'])} " \
            f"{_f2(figures['after_error_model']['chi2']['ratio'])}" in text

@@ -1,6 +1,7 @@
 """POS refinement on a simulated 10 % overlap survey: seams, pose errors, NIS consistency."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ import pytest
 from waterway_gui.core.georef.blocks import make_ground, survey_seams, survey_ties
 from waterway_gui.core.georef.footprint import default_gsd
 from waterway_gui.core.refine.run import refine_survey, write_refined_pos, write_residual_table
+from waterway_gui.core.survey.ground import GroundPlane
 from waterway_gui.core.survey.reader import read_survey
 
 
@@ -80,12 +82,18 @@ def test_refined_pos_keeps_the_ground_of_the_refinement(setup, tmp_path):
     back = read_survey(s.folder, pos_csv=tmp_path / "r.csv")
     assert back.ground_z == pytest.approx(s.ground_z, abs=1e-3)
     g2 = make_ground(back)
-    assert ref.ground.tilted and g2.slope == pytest.approx(ref.ground.slope, abs=1e-6)
-    at = back.grid_positions()
-    np.testing.assert_allclose(g2.elevation(at[:, 0], at[:, 1]), ref.ground.elevation(at[:, 0], at[:, 1]), atol=2e-4)
+    assert g2.slope == pytest.approx(ref.ground.slope, abs=1e-6)
     seam_back = survey_seams(back, back.poses(), g2, ties, gsd).p95_px
     seam_ref = survey_seams(s, ref.poses, ref.ground, ties, gsd).p95_px
     assert seam_back == pytest.approx(seam_ref, abs=0.05)
+    # a refinement on a sloping plane: the CSV's ground under each exposure reads back as it
+    c = s.grid_positions()[:, :2].mean(axis=0)
+    tilted = replace(ref, ground=GroundPlane(s.ground_z, (0.012, -0.004), (float(c[0]), float(c[1]))))
+    write_refined_pos(tmp_path / "t.csv", s, tilted)
+    g3 = make_ground(read_survey(s.folder, pos_csv=tmp_path / "t.csv"))
+    assert g3.tilted and g3.slope == pytest.approx(tilted.ground.slope, abs=1e-6)
+    at = back.grid_positions()
+    np.testing.assert_allclose(g3.elevation(at[:, 0], at[:, 1]), tilted.ground.elevation(at[:, 0], at[:, 1]), atol=2e-4)
 
 
 def test_gnss_datum_keeps_the_seams_and_improves_positions(setup):

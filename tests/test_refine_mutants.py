@@ -835,12 +835,15 @@ def test_adaptive_adjustment_reports_its_error_model(monkeypatch):
     progress, seen = _recording()
     X, std, info = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd,
                                           EkfSettings(adapt_rounds=2, adapt_start="assumed"), progress)
-    assert len(calls) == 2 and calls[0][1]["x0"] is None
-    assert calls[1][1]["x0"] is calls[0][2][3] and calls[1][1]["x0"].shape == (6 * b.n + 6 + 2,)  # the slope
-    assert all(args[4] is progress for args, _, _ in calls)
-    assert [m for _, m in seen].count("bundle adjustment done") == 2
-    assert np.array_equal(X, calls[1][2][0]) and np.array_equal(std, calls[1][2][1])
     rep = info["error_model"]
+    level = not rep["ground_tilt"]["applied"]       # a slope not applied: one more round, level
+    assert len(calls) == 2 + level and calls[0][1]["x0"] is None
+    assert calls[1][1]["x0"] is calls[0][2][3] and calls[1][1]["x0"].shape == (6 * b.n + 6 + 2,)  # the slope
+    if level:
+        np.testing.assert_array_equal(calls[2][1]["x0"], calls[1][2][3][:6 * b.n + 6])
+    assert all(args[4] is progress for args, _, _ in calls)
+    assert [m for _, m in seen].count("bundle adjustment done") == 2 + level
+    assert np.array_equal(X, calls[-1][2][0]) and np.array_equal(std, calls[-1][2][1])
     assert rep["rounds"] == 2 and seam_error(b.ties, b.base.poses(X), b.cam, info["ground"], b.gsd).p95_px < 1.5
     assert rep["assumed"]["tie_px"] == pytest.approx(0.5) and 0.2 < rep["estimated"]["tie_px"] < 0.5
     single = adaptive_bundle_adjust(b.base, b.tg, b.ground, b.gsd, EkfSettings(adapt=False))[2]
@@ -936,7 +939,8 @@ def test_each_round_starts_from_the_last_solution(block, monkeypatch):
     monkeypatch.setattr(ekf, "_solve", spy)
     stats: dict = {}
     X, _, _ = ekf_refine(b.base, b.tg, b.ground, b.gsd, b.times, EkfSettings(adapt_rounds=3), stats=stats)
-    assert len(calls) == stats["error_model"]["rounds"] >= 2
+    level = not stats["error_model"]["ground_tilt"]["applied"]   # then one more round, level
+    assert len(calls) == stats["error_model"]["rounds"] + level >= 2
     assert calls[0][0] is None and all(smooth is True for _, smooth, _, _ in calls)
     for (_, _, previous, _), (start, _, _, _) in zip(calls, calls[1:]):
         np.testing.assert_array_equal(start[0], previous)       # the corrections (and the slope)

@@ -82,6 +82,7 @@ TIE_FLOOR_PX = 0.1         # the tie sigma is not estimated below this (px): a t
 MIN_REDUNDANCY = 0.5       # a group with less redundancy keeps its sigma
 TREND_SIGMA = 100.0        # m/km (10 %): the prior of the ground's slope
 MIN_SPAN_RATIO = 0.2       # a block narrower than this share of its length (one strip) stays level
+MIN_RISE_M = 0.5           # a slope lifting the ground by less across the block is not applied
 TREND_SEEN = 3.0           # a slope this many sigmas from level is reported as seen
 FACTOR_RANGE = (1e-2, 1e2)   # variance factors per step are clipped to this range
 MAX_TIES = 60              # ties per pair used by the estimators (spread evenly)
@@ -365,11 +366,15 @@ def adapt(solve: Callable[[Prior, Any, tuple[int, int]], Solution], base: PosBas
     if best.slope is not None:
         cov = comp.slope_cov if comp is not None and comp.slope_cov is not None else np.eye(2) * prior.sig_g ** 2
         tilt = tilt_report(best.slope, cov, prior.sig_g)
-        tilt["applied"] = tilt["seen"]
-        if not tilt["seen"]:
-            # A slope the ties do not see is no slope: the last model solved again on the level
-            # plane, warm (a 12-frame level render's footprints were 0.48 px RMS from the truth
-            # with an unseen 0.02 % slope left in, 0.22 px level).
+        tilt["rise_m"] = slope_rise(best.slope, base.enu[:, :2])
+        # (a single round is the model as assumed, slope and all)
+        tilt["applied"] = rounds == 1 or (tilt["seen"] and tilt["rise_m"] >= MIN_RISE_M)
+        if not tilt["applied"]:
+            # A slope the ties do not see, or one that lifts the ground across the block by less
+            # than MIN_RISE_M, is no slope to map on: the last model solved again on the level
+            # plane, warm (level renders' footprints were 0.22 -> 0.48 px RMS from the truth with
+            # an unseen 0.02 % slope left in, 0.29 -> 0.61 px with a 0.05 % one "seen" at 3.3
+            # sigmas: the slope's sigma is optimistic where it trades with the tilt bias).
             prior = replace(prior, slope_origin=None)
             best = solve(prior, _without_slope(best.warm, len(best.X)), (rnd, rounds))
             accepted.append(best)
@@ -380,6 +385,16 @@ def adapt(solve: Callable[[Prior, Any, tuple[int, int]], Solution], base: PosBas
     if tilt is not None:
         report["ground_tilt"] = tilt
     return accepted, report
+
+
+def slope_rise(slope: np.ndarray, centres: np.ndarray) -> float:
+    """How far (m) the slope (m/km) lifts the ground across the block: over the cameras' extent
+    along its direction."""
+    grade = float(np.hypot(*slope)) / 1000.0
+    if grade == 0:
+        return 0.0
+    along = centres @ (np.asarray(slope, float) / 1000.0 / grade)
+    return grade * float(np.ptp(along))
 
 
 def _without_slope(warm: Any, n: int) -> Any:
