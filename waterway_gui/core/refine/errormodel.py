@@ -42,7 +42,7 @@ noise group whose redundancy is below :data:`MIN_REDUNDANCY` keeps its sigma.
 The ground's slope (``Prior.slope_origin``, ``EkfSettings.ground_tilt``): relative altitude is
 level over the take-off point, the ground under a flight is not. On a ground plane both solvers
 estimate its slope with the poses, two parameters (m/km east and north, prior
-:data:`TREND_SIGMA`) about the block's centre, so that the heights above the ground change
+:data:`SLOPE_SIGMA`) about the block's centre, so that the heights above the ground change
 across the block as the frames' scale says. A common camera tilt is not the same: a gimbal's tilt
 bias is in the body frame and turns with the heading on a serpentine flight, a slope does not.
 On a consumer render over a ground rising 3 % (9 m across 300 m at 100 m height) the level plane
@@ -80,10 +80,10 @@ BIAS_GROUPS = {"v": [2], "yaw": [3], "tilt": [4, 5]}   # redundancy reported, si
 TIE_FLOOR_PX = 0.1         # the tie sigma is not estimated below this (px): a tighter one
 # let the ties pull a block onto its ground plane (Mavic Mini frames: 0.003 px, cameras at 0 m)
 MIN_REDUNDANCY = 0.5       # a group with less redundancy keeps its sigma
-TREND_SIGMA = 100.0        # m/km (10 %): the prior of the ground's slope
+SLOPE_SIGMA = 100.0        # m/km (10 %): the prior of the ground's slope
 MIN_SPAN_RATIO = 0.2       # a block narrower than this share of its length (one strip) stays level
 MIN_RISE_M = 0.5           # a slope lifting the ground by less across the block is not applied
-TREND_SEEN = 3.0           # a slope this many sigmas from level is reported as seen
+SLOPE_SEEN = 3.0           # a slope this many sigmas from level is reported as seen
 FACTOR_RANGE = (1e-2, 1e2)   # variance factors per step are clipped to this range
 MAX_TIES = 60              # ties per pair used by the estimators (spread evenly)
 SIGMA_FLOOR = np.array([0.005, 0.005, 0.005, 0.002, 0.002, 0.002])   # m, m, m, deg, deg, deg
@@ -141,8 +141,8 @@ class Prior:
     tie_floor: float = 0.0     # m: no tie is more precise than a tenth of a pixel
     slope_origin: tuple[float, float] | None = None   # the ground's slope is estimated with
     # the poses, about this grid point (the block's centre): two parameters (m/km E, N) of the
-    # ground plane (see ground_slope); None: the ground as given
-    sig_g: float = TREND_SIGMA   # m/km, the slope's prior sigma
+    # ground plane (see :func:`model.sloped`); None: the ground as given
+    sig_g: float = SLOPE_SIGMA   # m/km, the slope's prior sigma
 
     @property
     def has_slope(self) -> bool:
@@ -411,7 +411,7 @@ def tilt_report(g: np.ndarray, cov: np.ndarray | None, sig_g: float) -> dict:
     """The ground's slope ``g`` (m/km E, N) as run.json, the report and the GUI show it: per
     cent, degrees, the uphill direction (clockwise from grid north), its sigma in per cent (from
     the slope's covariance at the last model, else its prior) and whether the ties see it
-    (``seen``: at least :data:`TREND_SEEN` sigmas from level)."""
+    (``seen``: at least :data:`SLOPE_SEEN` sigmas from level)."""
     slope = np.asarray(g, float) / 1000.0
     grade = float(np.hypot(*slope))
     c = (np.asarray(cov, float) if cov is not None else np.eye(2) * sig_g ** 2) / 1e6
@@ -420,7 +420,7 @@ def tilt_report(g: np.ndarray, cov: np.ndarray | None, sig_g: float) -> dict:
     return {"slope_e": float(slope[0]), "slope_n": float(slope[1]), "percent": 100.0 * grade,
             "degrees": float(np.degrees(np.arctan(grade))),
             "uphill_deg": float(np.degrees(np.arctan2(slope[0], slope[1])) % 360.0),
-            "sigma_percent": 100.0 * sigma, "seen": bool(grade > TREND_SEEN * sigma)}
+            "sigma_percent": 100.0 * sigma, "seen": bool(grade > SLOPE_SEEN * sigma)}
 
 
 def model_report(assumed: Prior, estimated: Prior, gsd: float, rounds: int,
