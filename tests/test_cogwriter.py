@@ -184,6 +184,16 @@ def _reference_halve_nodata(d: np.ndarray, nodata: float) -> np.ndarray:
     return np.where(n > 0, s / np.maximum(n, 1), nodata)
 
 
+def _d_raster(h: int, w: int, seed: int) -> np.ndarray:
+    """A D-like float32 raster: gamma-distributed magnitudes on a 1/128 grid, nodata (-1) over
+    its first 300 rows and on 5 % of the cells at random."""
+    rng = np.random.default_rng(seed)
+    d = np.round(rng.gamma(2.0, 6.0, (h, w)) * 128) / 128
+    d[:300] = -1.0
+    d[rng.random((h, w)) < 0.05] = -1.0
+    return d.astype(np.float32)
+
+
 def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
     """D's average overviews made from its windows (as detect makes them) and handed to GDAL's
     COG copy: every level is the mean of the valid cells of the level below, nodata where none
@@ -192,11 +202,7 @@ def test_d_overviews_made_from_its_windows_are_what_the_cog_holds(tmp_path):
     from waterway_gui.core.runfolder import RunFolder
 
     h, w, win = 2100, 2500, 1024
-    rng = np.random.default_rng(5)
-    d = np.round(rng.gamma(2.0, 6.0, (h, w)) * 128) / 128
-    d[:300] = -1.0
-    d[rng.random((h, w)) < 0.05] = -1.0
-    d = d.astype(np.float32)
+    d = _d_raster(h, w, 5)
     assert np.allclose(halve_nodata(d[:301, :777], -1.0), _reference_halve_nodata(d[:301, :777], -1.0), atol=1e-4)
     transform = from_origin(500000, 3400000, 0.05, 0.05)
     src = tmp_path / "d.tif"
@@ -233,11 +239,7 @@ def test_d_overviews_halved_in_column_chunks_equal_the_whole_rows(tmp_path, monk
     from waterway_gui.core.ortho.cogwriter import NodataOverviews, pyramid
 
     h, w, win = 2100, 5123, 1024
-    rng = np.random.default_rng(7)
-    d = np.round(rng.gamma(2.0, 6.0, (h, w)) * 128) / 128
-    d[:300] = -1.0
-    d[rng.random((h, w)) < 0.05] = -1.0
-    d = d.astype(np.float32)
+    d = _d_raster(h, w, 7)
     transform = from_origin(500000, 3400000, 0.05, 0.05)
     factors = [2, 4, 8, 16]
     levels = {}
